@@ -1,0 +1,48 @@
+# One-command set-up, demo, tests and benchmarks. See README.md.
+SHELL := /bin/bash
+CARGO ?= cargo
+OUT ?= out
+
+# Debian packages the project needs: IPOPT (with MUMPS), libclang for bindgen,
+# pkg-config to find IPOPT, Chromium for the report's rendering test.
+DEB_PACKAGES := coinor-libipopt-dev libclang-dev pkg-config chromium
+
+.PHONY: setup demo test bench lint fmt clean
+
+## setup: install the missing Debian packages (a quick no-op when all are present)
+setup:
+	@missing=""; for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "setup: installing$$missing"; \
+	  SUDO=""; [ "$$(id -u)" -ne 0 ] && SUDO=sudo; \
+	  $$SUDO apt-get update && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y $$missing; \
+	else echo "setup: all system packages present"; fi
+
+## demo: the paper's task end to end (plan, replay, track, pendulum study, reports under out/)
+demo: setup
+	$(CARGO) build --release --bin wip
+	bash scripts/demo.sh $(OUT)
+
+## test: the whole test suite (unit, integration, doc tests) plus lint checks
+test: setup
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(CARGO) test --workspace --release
+
+## bench: criterion benchmarks and the solve-time table, saved under out/bench/
+bench: setup
+	mkdir -p $(OUT)/bench
+	$(CARGO) bench --workspace
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+fmt:
+	$(CARGO) fmt --all
+
+clean:
+	$(CARGO) clean
+	rm -rf $(OUT)

@@ -1,0 +1,4 @@
+//! Variational models of the wheeled inverted pendulum (WIP).
+#![warn(missing_docs)]
+
+pub mod pendulum;

@@ -1,0 +1,1 @@
+//! The pendulum study of the paper, section 3.

@@ -1,0 +1,2 @@
+//! The optimal control problem (19)-(20) of the paper.
+#![warn(missing_docs)]
