@@ -26,18 +26,36 @@ struct Cli {
 enum Command {
     /// Solve the HS071 test problem with IPOPT (a smoke test of the solver set-up).
     Hs071(commands::hs071::Args),
+    /// Plan an optimal motion through waypoints: solve the NLP (19)-(20) of a JSON spec with IPOPT.
+    Plan(commands::plan::Args),
+    /// Replay a plan's controls through the explicit model and report the drift (the paper's fig. 11).
+    Replay(commands::replay::Args),
     /// Step the explicit variational model: JSON lines in, next states out.
     Step(commands::step::Args),
     /// The pendulum study of the paper's section 3 (FEM, RK4, VI, Lie-group VI).
     Pendulum(commands::pendulum::Args),
+    /// The paper's linearised model (21) and its LQR gain, closed-loop eigenvalues and Riccati residual.
+    Lqr(commands::lqr::Args),
+    /// Track a plan in closed loop (feedforward + LQR feedback) under disturbances.
+    Track(commands::track::Args),
+    /// Write a self-contained HTML report (plots and 3D animation) of a plan and tracked runs.
+    Report(commands::report::Args),
+    /// Check that IPOPT, its linear solver and everything else the project needs are present and working.
+    Doctor(commands::doctor::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Hs071(args) => commands::hs071::run(args),
+        Command::Plan(args) => commands::plan::run(args),
+        Command::Replay(args) => commands::replay::run(args),
         Command::Step(args) => commands::step::run(args),
         Command::Pendulum(args) => commands::pendulum::run(args),
+        Command::Lqr(args) => commands::lqr::run(args),
+        Command::Track(args) => commands::track::run(args),
+        Command::Report(args) => commands::report::run(args),
+        Command::Doctor(args) => commands::doctor::run(args),
     };
     match result {
         Ok(code) => code,

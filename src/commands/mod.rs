@@ -1,4 +1,10 @@
 //! One module per subcommand.
+pub mod doctor;
 pub mod hs071;
+pub mod lqr;
 pub mod pendulum;
+pub mod plan;
+pub mod replay;
+pub mod report;
 pub mod step;
+pub mod track;

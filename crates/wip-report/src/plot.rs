@@ -1,0 +1,1 @@
+//! Line plots rendered to SVG.
