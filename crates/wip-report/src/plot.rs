@@ -1,1 +1,610 @@
 //! Line plots rendered to SVG.
+//!
+//! A small builder over plotters' SVG backend: a title, axis labels (put the
+//! unit in the label, e.g. `"t [s]"`), a grid, a legend, any number of line
+//! or marker series and dashed horizontal bound lines.
+//!
+//! ```
+//! use wip_report::plot::LinePlot;
+//! let t = [0.0, 1.0, 2.0];
+//! let svg = LinePlot::new("Energy", "t [s]", "E [J]")
+//!     .series("VI", &t, &[0.0, 1e-12, -1e-12])
+//!     .hline(0.0, "exact")
+//!     .to_svg()
+//!     .unwrap();
+//! assert!(svg.contains("Energy"));
+//! ```
+//!
+//! Robustness rules, so callers can pass raw simulation output:
+//! - non-finite points are skipped; a line is broken at them (it is not
+//!   joined across the gap);
+//! - with [`LinePlot::log_y`], non-positive `y` values are skipped likewise;
+//! - empty series are allowed (they still get a legend entry);
+//! - constant data (or a single point) gets a padded range;
+//! - series longer than [`LinePlot::max_points`] are thinned to a subsequence
+//!   that keeps each bucket's minimum and maximum, so the envelope of e.g. an
+//!   energy oscillation survives while the SVG stays small.
+//!
+//! Text is written as SVG `<text>` elements; plotters is built without its
+//! `ttf` feature, so no font library is needed (text sizes for layout are
+//! estimated).
+
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+/// Why a plot could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// A series was given `x` and `y` slices of different lengths.
+    #[error("plot {plot:?}: series {series:?} has {x_len} x values but {y_len} y values")]
+    LengthMismatch {
+        /// Title of the plot.
+        plot: String,
+        /// Name of the series.
+        series: String,
+        /// Number of x values.
+        x_len: usize,
+        /// Number of y values.
+        y_len: usize,
+    },
+    /// The requested picture size is unusable.
+    #[error("plot {plot:?}: size {width}x{height} px is too small (need at least 120x90)")]
+    InvalidSize {
+        /// Title of the plot.
+        plot: String,
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+    },
+    /// plotters failed while drawing.
+    #[error("plot {plot:?}: drawing failed: {message}")]
+    Render {
+        /// Title of the plot.
+        plot: String,
+        /// plotters' error, in words.
+        message: String,
+    },
+}
+
+/// The fixed palette series are coloured from, in order (Tableau 10).
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// Colour of the dashed bound lines.
+const HLINE_COLOR: RGBColor = RGBColor(90, 90, 90);
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Line,
+    Points,
+}
+
+#[derive(Debug, Clone)]
+struct Series {
+    name: String,
+    kind: Kind,
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct HLine {
+    y: f64,
+    label: String,
+}
+
+/// A 2-D line plot, built step by step and rendered with [`LinePlot::to_svg`].
+#[derive(Debug, Clone)]
+pub struct LinePlot {
+    title: String,
+    x_label: String,
+    y_label: String,
+    series: Vec<Series>,
+    hlines: Vec<HLine>,
+    equal_aspect: bool,
+    log_y: bool,
+    width: u32,
+    height: u32,
+    max_points: usize,
+}
+
+/// Pixel layout constants (margins and label areas) shared by layout maths.
+const MARGIN: u32 = 12;
+const X_LABEL_AREA: u32 = 45;
+const Y_LABEL_AREA: u32 = 75;
+
+impl LinePlot {
+    /// A new, empty plot: 800x480 px, linear axes, at most 4000 points per series.
+    pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
+        LinePlot {
+            title: title.to_string(),
+            x_label: x_label.to_string(),
+            y_label: y_label.to_string(),
+            series: Vec::new(),
+            hlines: Vec::new(),
+            equal_aspect: false,
+            log_y: false,
+            width: 800,
+            height: 480,
+            max_points: 4000,
+        }
+    }
+
+    /// Add a line series; its colour is the next one of [`PALETTE`].
+    /// Length mismatches are reported by [`LinePlot::to_svg`].
+    pub fn series(mut self, name: &str, x: &[f64], y: &[f64]) -> Self {
+        self.series.push(Series {
+            name: name.to_string(),
+            kind: Kind::Line,
+            x: x.to_vec(),
+            y: y.to_vec(),
+        });
+        self
+    }
+
+    /// Add a series drawn as markers (small circles) without a line.
+    pub fn points(mut self, name: &str, x: &[f64], y: &[f64]) -> Self {
+        self.series.push(Series {
+            name: name.to_string(),
+            kind: Kind::Points,
+            x: x.to_vec(),
+            y: y.to_vec(),
+        });
+        self
+    }
+
+    /// Add a dashed horizontal line at `y` (e.g. a bound `±tau_max`), listed in the legend as `label`.
+    pub fn hline(mut self, y: f64, label: &str) -> Self {
+        self.hlines.push(HLine {
+            y,
+            label: label.to_string(),
+        });
+        self
+    }
+
+    /// Use the same scale (units per pixel) on both axes, for XY paths and phase portraits.
+    pub fn equal_aspect(mut self) -> Self {
+        self.equal_aspect = true;
+        self
+    }
+
+    /// Logarithmic y axis (for error plots); non-positive values are skipped.
+    pub fn log_y(mut self) -> Self {
+        self.log_y = true;
+        self
+    }
+
+    /// Picture size in pixels.
+    pub fn size(mut self, width: u32, height: u32) -> Self {
+        self.width = width;
+        self.height = height;
+        self
+    }
+
+    /// Maximum number of points drawn per series (min/max thinning beyond it); at least 16.
+    pub fn max_points(mut self, n: usize) -> Self {
+        self.max_points = n.max(16);
+        self
+    }
+
+    /// Whether a point can be drawn on this plot's axes.
+    fn usable(&self, x: f64, y: f64) -> bool {
+        x.is_finite() && y.is_finite() && (!self.log_y || y > 0.0)
+    }
+
+    /// Render to an SVG document.
+    pub fn to_svg(&self) -> Result<String, PlotError> {
+        if self.width < 120 || self.height < 90 {
+            return Err(PlotError::InvalidSize {
+                plot: self.title.clone(),
+                width: self.width,
+                height: self.height,
+            });
+        }
+        for s in &self.series {
+            if s.x.len() != s.y.len() {
+                return Err(PlotError::LengthMismatch {
+                    plot: self.title.clone(),
+                    series: s.name.clone(),
+                    x_len: s.x.len(),
+                    y_len: s.y.len(),
+                });
+            }
+        }
+        // Drawable pieces: each series split at unusable points, then thinned.
+        let pieces: Vec<Vec<Vec<(f64, f64)>>> = self
+            .series
+            .iter()
+            .map(|s| {
+                let segs = split_segments(&s.x, &s.y, |x, y| self.usable(x, y));
+                let total: usize = segs.iter().map(Vec::len).sum();
+                if total > self.max_points {
+                    // Share the point budget between segments by length.
+                    segs.into_iter()
+                        .map(|seg| {
+                            let budget = (self.max_points * seg.len() / total).max(2);
+                            thin_min_max(&seg, budget)
+                        })
+                        .collect()
+                } else {
+                    segs
+                }
+            })
+            .collect();
+
+        let (x_range, y_range) = self.ranges(&pieces);
+        let mut svg = String::new();
+        {
+            let root =
+                SVGBackend::with_string(&mut svg, (self.width, self.height)).into_drawing_area();
+            let render = |e: &dyn std::fmt::Display| PlotError::Render {
+                plot: self.title.clone(),
+                message: e.to_string(),
+            };
+            root.fill(&WHITE).map_err(|e| render(&e))?;
+            let area = root
+                .titled(&self.title, ("sans-serif", 20))
+                .map_err(|e| render(&e))?;
+            let (x_range, y_range) = if self.equal_aspect {
+                let (aw, ah) = area.dim_in_pixel();
+                let pw = aw.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1) as f64;
+                let ph = ah.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1) as f64;
+                equalize(x_range, y_range, pw, ph)
+            } else {
+                (x_range, y_range)
+            };
+            let mut builder = ChartBuilder::on(&area);
+            builder
+                .margin(MARGIN)
+                .x_label_area_size(X_LABEL_AREA)
+                .y_label_area_size(Y_LABEL_AREA);
+            if self.log_y {
+                let chart = builder
+                    .build_cartesian_2d(x_range.0..x_range.1, (y_range.0..y_range.1).log_scale())
+                    .map_err(|e| render(&e))?;
+                self.draw(chart, &pieces).map_err(|e| render(&e))?;
+            } else {
+                let chart = builder
+                    .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
+                    .map_err(|e| render(&e))?;
+                self.draw(chart, &pieces).map_err(|e| render(&e))?;
+            }
+            root.present().map_err(|e| render(&e))?;
+        }
+        Ok(svg)
+    }
+
+    /// Axis ranges of the drawable data and bound lines, padded.
+    fn ranges(&self, pieces: &[Vec<Vec<(f64, f64)>>]) -> ((f64, f64), (f64, f64)) {
+        let mut xs = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut ys = (f64::INFINITY, f64::NEG_INFINITY);
+        for &(x, y) in pieces.iter().flatten().flatten() {
+            xs = (xs.0.min(x), xs.1.max(x));
+            ys = (ys.0.min(y), ys.1.max(y));
+        }
+        for h in &self.hlines {
+            if self.usable(0.0, h.y) {
+                ys = (ys.0.min(h.y), ys.1.max(h.y));
+            }
+        }
+        let x_range = pad_linear(xs);
+        let y_range = if self.log_y {
+            pad_log(ys)
+        } else {
+            pad_linear(ys)
+        };
+        (x_range, y_range)
+    }
+
+    /// Draw grid, series, bound lines and legend on a built chart.
+    fn draw<'a, 'b: 'a, Y>(
+        &self,
+        mut chart: ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+        pieces: &[Vec<Vec<(f64, f64)>>],
+    ) -> Result<(), DrawingAreaErrorKind<<SVGBackend<'b> as DrawingBackend>::ErrorType>>
+    where
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(205, 205, 205))
+            .draw()?;
+        let x_span = chart.x_range();
+        for (i, (s, segs)) in self.series.iter().zip(pieces).enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            match s.kind {
+                Kind::Line => {
+                    let style = color.stroke_width(2);
+                    // The first segment carries the legend entry (an empty series gets
+                    // an empty one so that it is still listed).
+                    let first = segs.first().cloned().unwrap_or_default();
+                    chart
+                        .draw_series(LineSeries::new(first, style))?
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        });
+                    for seg in segs.iter().skip(1) {
+                        chart.draw_series(LineSeries::new(seg.iter().copied(), style))?;
+                    }
+                }
+                Kind::Points => {
+                    let style = color.filled();
+                    chart
+                        .draw_series(
+                            segs.iter()
+                                .flatten()
+                                .map(|&(x, y)| Circle::new((x, y), 3, style)),
+                        )?
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                }
+            }
+        }
+        for h in &self.hlines {
+            if !self.usable(0.0, h.y) {
+                continue;
+            }
+            let style = HLINE_COLOR.stroke_width(1);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(x_span.start, h.y), (x_span.end, h.y)],
+                    6,
+                    4,
+                    style,
+                ))?
+                .label(h.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], style));
+        }
+        if !self.series.is_empty() || !self.hlines.is_empty() {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font(("sans-serif", 13))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(160, 160, 160))
+                .draw()?;
+        }
+        Ok(())
+    }
+}
+
+/// Split `(x, y)` into maximal runs of points accepted by `ok`.
+fn split_segments(x: &[f64], y: &[f64], ok: impl Fn(f64, f64) -> bool) -> Vec<Vec<(f64, f64)>> {
+    let mut segs = Vec::new();
+    let mut cur = Vec::new();
+    for (&a, &b) in x.iter().zip(y) {
+        if ok(a, b) {
+            cur.push((a, b));
+        } else if !cur.is_empty() {
+            segs.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        segs.push(cur);
+    }
+    segs
+}
+
+/// Thin a polyline to about `budget` points: split it into buckets by index and
+/// keep, in their original order, the first and last point and each bucket's
+/// points of smallest and largest `y`. The result is a subsequence of the input.
+pub fn thin_min_max(points: &[(f64, f64)], budget: usize) -> Vec<(f64, f64)> {
+    let n = points.len();
+    if n <= budget.max(4) {
+        return points.to_vec();
+    }
+    let buckets = (budget.max(4) / 2).max(1);
+    let mut keep = vec![false; n];
+    keep[0] = true;
+    keep[n - 1] = true;
+    for b in 0..buckets {
+        let lo = b * n / buckets;
+        let hi = ((b + 1) * n / buckets).min(n);
+        if lo >= hi {
+            continue;
+        }
+        let (mut imin, mut imax) = (lo, lo);
+        for i in lo..hi {
+            if points[i].1 < points[imin].1 {
+                imin = i;
+            }
+            if points[i].1 > points[imax].1 {
+                imax = i;
+            }
+        }
+        keep[imin] = true;
+        keep[imax] = true;
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(*p))
+        .collect()
+}
+
+/// A padded linear range; `(inf, -inf)` (no data) becomes `0..1`.
+fn pad_linear((lo, hi): (f64, f64)) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    if span > 1e-300 * lo.abs().max(hi.abs()).max(1.0) && span.is_finite() {
+        let pad = 0.04 * span;
+        (lo - pad, hi + pad)
+    } else {
+        // Constant data: open a window around it that scales with its size.
+        let pad = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
+        (lo - pad, hi + pad)
+    }
+}
+
+/// A padded logarithmic range of positive values; no data becomes `1e-16..1`.
+fn pad_log((lo, hi): (f64, f64)) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0) {
+        return (1e-16, 1.0);
+    }
+    if hi / lo < 1.0 + 1e-9 {
+        (lo / 10.0, hi * 10.0)
+    } else {
+        let f = (hi / lo).powf(0.04);
+        (lo / f, hi * f)
+    }
+}
+
+/// Widen one of the ranges so that both axes have the same units per pixel
+/// on a plotting area of `pw` x `ph` pixels.
+fn equalize(x: (f64, f64), y: (f64, f64), pw: f64, ph: f64) -> ((f64, f64), (f64, f64)) {
+    let sx = (x.1 - x.0) / pw;
+    let sy = (y.1 - y.0) / ph;
+    if sx > sy {
+        let half = 0.5 * sx * ph;
+        let c = 0.5 * (y.0 + y.1);
+        (x, (c - half, c + half))
+    } else {
+        let half = 0.5 * sy * pw;
+        let c = 0.5 * (x.0 + x.1);
+        ((c - half, c + half), y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn count(hay: &str, needle: &str) -> usize {
+        hay.matches(needle).count()
+    }
+
+    #[test]
+    fn contains_title_labels_legend_and_one_path_per_series() {
+        let x: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
+        let a: Vec<f64> = x.iter().map(|t| t.sin()).collect();
+        let b: Vec<f64> = x.iter().map(|t| t.cos()).collect();
+        let svg = LinePlot::new("Pendulum energy", "t [s]", "E [J]")
+            .series("alpha-series", &x, &a)
+            .series("beta-series", &x, &b)
+            .to_svg()
+            .unwrap();
+        assert!(svg.starts_with("<svg") || svg.contains("<svg"));
+        for s in [
+            "Pendulum energy",
+            "t [s]",
+            "E [J]",
+            "alpha-series",
+            "beta-series",
+        ] {
+            assert!(svg.contains(s), "missing {s:?}");
+        }
+        // Data lines are <polyline>s in the series colours: one per series, plus
+        // one legend sample each (legend samples are PathElements = polylines too).
+        for c in [PALETTE[0], PALETTE[1]] {
+            let rgb = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+            assert_eq!(
+                count(
+                    &svg,
+                    &format!("polyline fill=\"none\" opacity=\"1\" stroke=\"{rgb}\"")
+                ),
+                2,
+                "colour {rgb}"
+            );
+        }
+    }
+
+    #[test]
+    fn non_finite_points_are_skipped_and_lines_broken() {
+        let x = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let y = [0.0, 1.0, f64::NAN, 3.0, f64::INFINITY, 5.0];
+        let svg = LinePlot::new("gaps", "x", "y")
+            .series("s", &x, &y)
+            .points("p", &[f64::NAN, 1.0], &[1.0, f64::NEG_INFINITY])
+            .to_svg()
+            .unwrap();
+        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{svg}");
+        // Three finite runs -> three data polylines, plus the legend sample.
+        let rgb = format!(
+            "#{:02X}{:02X}{:02X}",
+            PALETTE[0].0, PALETTE[0].1, PALETTE[0].2
+        );
+        assert_eq!(count(&svg, &format!("stroke=\"{rgb}\"")), 4);
+    }
+
+    #[test]
+    fn empty_constant_and_log_data_render() {
+        let empty = LinePlot::new("empty", "x", "y")
+            .series("none", &[], &[])
+            .to_svg()
+            .unwrap();
+        assert!(empty.contains("none"));
+        let constant = LinePlot::new("const", "x", "y")
+            .series("c", &[0.0, 1.0], &[2.0, 2.0])
+            .hline(2.0, "bound")
+            .to_svg()
+            .unwrap();
+        assert!(constant.contains("bound") && !constant.contains("NaN"));
+        let log = LinePlot::new("log", "h [s]", "error")
+            .log_y()
+            .series("e", &[1.0, 2.0, 3.0], &[1e-12, 0.0, -1.0])
+            .to_svg()
+            .unwrap();
+        assert!(!log.contains("NaN") && !log.contains("inf"));
+        let eq = LinePlot::new("xy", "x [m]", "y [m]")
+            .equal_aspect()
+            .series("path", &[0.0, 10.0], &[0.0, 1.0])
+            .to_svg()
+            .unwrap();
+        assert!(!eq.contains("NaN"));
+    }
+
+    #[test]
+    fn length_mismatch_and_bad_size_are_errors() {
+        let e = LinePlot::new("t", "x", "y")
+            .series("bad", &[1.0], &[])
+            .to_svg()
+            .unwrap_err();
+        assert!(e.to_string().contains("bad"), "{e}");
+        let e = LinePlot::new("t", "x", "y")
+            .size(10, 10)
+            .to_svg()
+            .unwrap_err();
+        assert!(matches!(e, PlotError::InvalidSize { .. }));
+    }
+
+    #[test]
+    fn thinning_keeps_extremes_and_order() {
+        let pts: Vec<(f64, f64)> = (0..100_000)
+            .map(|i| (i as f64, ((i as f64) * 0.01).sin()))
+            .collect();
+        let thin = thin_min_max(&pts, 1000);
+        assert!(thin.len() <= 1002 && thin.len() > 500);
+        assert!(thin.windows(2).all(|w| w[0].0 < w[1].0));
+        let max = thin.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let min = thin.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert!(max > 0.9999 && min < -0.9999);
+    }
+
+    #[test]
+    fn equal_aspect_gives_equal_scales() {
+        let (x, y) = equalize((0.0, 10.0), (0.0, 1.0), 500.0, 250.0);
+        let sx = (x.1 - x.0) / 500.0;
+        let sy = (y.1 - y.0) / 250.0;
+        assert!((sx - sy).abs() < 1e-12 && x == (0.0, 10.0));
+    }
+}
