@@ -1,1 +1,20 @@
-//! Raw bindings to IPOPT's C interface. Generated at build time by bindgen.
+//! Raw FFI bindings to IPOPT's C interface (`IpStdCInterface.h`, IPOPT 3.11).
+//!
+//! Generated at build time by bindgen from the header that pkg-config points
+//! to (Debian's `coinor-libipopt-dev`). Only the functions and types of the
+//! C interface are bound; everything here is `unsafe` to use. The safe layer
+//! is the `ipopt` crate.
+//!
+//! `ApplicationReturnStatus` and `AlgorithmMode` are plain integer aliases
+//! with one constant per C enumerator (`Solve_Succeeded`, `RegularMode`, ...),
+//! so that an unexpected return code is a value, never undefined behaviour.
+#![allow(non_upper_case_globals)]
+#![allow(non_camel_case_types)]
+#![allow(non_snake_case)]
+#![allow(missing_docs)]
+#![allow(clippy::all)]
+
+include!(concat!(env!("OUT_DIR"), "/bindings.rs"));
+
+/// The IPOPT version found at build time (pkg-config's `modversion`), e.g. `"3.11.9"`.
+pub const IPOPT_VERSION: &str = env!("IPOPT_VERSION");

@@ -1,0 +1,254 @@
+//! IPOPT's HS071 example through the raw C interface.
+//!
+//! min x1 x4 (x1 + x2 + x3) + x3  s.t.  x1 x2 x3 x4 >= 25,  sum xi^2 = 40,  1 <= x <= 5,
+//! from x0 = (1, 5, 5, 1). Reference values are the ones IPOPT's documentation
+//! prints for this example; the KKT conditions are checked independently.
+
+// Index loops mirror the maths of the example.
+#![allow(clippy::needless_range_loop)]
+
+use ipopt_sys::*;
+use std::ffi::CString;
+use std::os::raw::c_char;
+use std::slice;
+
+const X_STAR: [f64; 4] = [1.0, 4.742_999_63, 3.821_149_98, 1.379_408_29];
+const F_STAR: f64 = 17.014_017_14;
+/// IPOPT's sign convention: grad f + J^T lambda - z_L + z_U = 0.
+const LAMBDA_STAR: [f64; 2] = [-0.552_293_66, 0.161_468_56];
+const Z_L0_STAR: f64 = 1.087_871;
+
+unsafe extern "C" fn eval_f(
+    _n: Index,
+    x: *mut Number,
+    _new_x: Bool,
+    obj: *mut Number,
+    _u: UserDataPtr,
+) -> Bool {
+    let x = slice::from_raw_parts(x, 4);
+    *obj = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2];
+    1
+}
+
+unsafe extern "C" fn eval_grad_f(
+    _n: Index,
+    x: *mut Number,
+    _new_x: Bool,
+    grad: *mut Number,
+    _u: UserDataPtr,
+) -> Bool {
+    let x = slice::from_raw_parts(x, 4);
+    let g = slice::from_raw_parts_mut(grad, 4);
+    g[0] = x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]);
+    g[1] = x[0] * x[3];
+    g[2] = x[0] * x[3] + 1.0;
+    g[3] = x[0] * (x[0] + x[1] + x[2]);
+    1
+}
+
+unsafe extern "C" fn eval_g(
+    _n: Index,
+    x: *mut Number,
+    _new_x: Bool,
+    _m: Index,
+    g: *mut Number,
+    _u: UserDataPtr,
+) -> Bool {
+    let x = slice::from_raw_parts(x, 4);
+    let g = slice::from_raw_parts_mut(g, 2);
+    g[0] = x[0] * x[1] * x[2] * x[3];
+    g[1] = x.iter().map(|v| v * v).sum();
+    1
+}
+
+unsafe extern "C" fn eval_jac_g(
+    _n: Index,
+    x: *mut Number,
+    _new_x: Bool,
+    _m: Index,
+    _nele: Index,
+    i_row: *mut Index,
+    j_col: *mut Index,
+    values: *mut Number,
+    _u: UserDataPtr,
+) -> Bool {
+    if values.is_null() {
+        // Dense 2x4.
+        let r = slice::from_raw_parts_mut(i_row, 8);
+        let c = slice::from_raw_parts_mut(j_col, 8);
+        for k in 0..8 {
+            r[k] = (k / 4) as Index;
+            c[k] = (k % 4) as Index;
+        }
+    } else {
+        let x = slice::from_raw_parts(x, 4);
+        let v = slice::from_raw_parts_mut(values, 8);
+        v[0] = x[1] * x[2] * x[3];
+        v[1] = x[0] * x[2] * x[3];
+        v[2] = x[0] * x[1] * x[3];
+        v[3] = x[0] * x[1] * x[2];
+        for k in 0..4 {
+            v[4 + k] = 2.0 * x[k];
+        }
+    }
+    1
+}
+
+unsafe extern "C" fn eval_h(
+    _n: Index,
+    x: *mut Number,
+    _new_x: Bool,
+    obj_factor: Number,
+    _m: Index,
+    lambda: *mut Number,
+    _new_lambda: Bool,
+    _nele: Index,
+    i_row: *mut Index,
+    j_col: *mut Index,
+    values: *mut Number,
+    _u: UserDataPtr,
+) -> Bool {
+    if values.is_null() {
+        // Lower triangle, row by row.
+        let r = slice::from_raw_parts_mut(i_row, 10);
+        let c = slice::from_raw_parts_mut(j_col, 10);
+        let mut k = 0;
+        for row in 0..4 {
+            for col in 0..=row {
+                r[k] = row;
+                c[k] = col;
+                k += 1;
+            }
+        }
+    } else {
+        let x = slice::from_raw_parts(x, 4);
+        let l = slice::from_raw_parts(lambda, 2);
+        let v = slice::from_raw_parts_mut(values, 10);
+        let s = obj_factor;
+        // Order: (0,0) (1,0) (1,1) (2,0) (2,1) (2,2) (3,0) (3,1) (3,2) (3,3)
+        v[0] = s * 2.0 * x[3] + l[1] * 2.0;
+        v[1] = s * x[3] + l[0] * x[2] * x[3];
+        v[2] = l[1] * 2.0;
+        v[3] = s * x[3] + l[0] * x[1] * x[3];
+        v[4] = l[0] * x[0] * x[3];
+        v[5] = l[1] * 2.0;
+        v[6] = s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2];
+        v[7] = s * x[0] + l[0] * x[0] * x[2];
+        v[8] = s * x[0] + l[0] * x[0] * x[1];
+        v[9] = l[1] * 2.0;
+    }
+    1
+}
+
+fn cstr(s: &str) -> CString {
+    CString::new(s).expect("no NUL in option names")
+}
+
+#[test]
+fn hs071_through_the_raw_c_interface() {
+    let mut x_l = [1.0; 4];
+    let mut x_u = [5.0; 4];
+    let mut g_l = [25.0, 40.0];
+    let mut g_u = [2.0e19, 40.0];
+    let mut x = [1.0, 5.0, 5.0, 1.0];
+    let mut g = [0.0; 2];
+    let mut obj = 0.0;
+    let mut lambda = [0.0; 2];
+    let mut z_l = [0.0; 4];
+    let mut z_u = [0.0; 4];
+
+    let status = unsafe {
+        let problem = CreateIpoptProblem(
+            4,
+            x_l.as_mut_ptr(),
+            x_u.as_mut_ptr(),
+            2,
+            g_l.as_mut_ptr(),
+            g_u.as_mut_ptr(),
+            8,
+            10,
+            0,
+            Some(eval_f),
+            Some(eval_g),
+            Some(eval_grad_f),
+            Some(eval_jac_g),
+            Some(eval_h),
+        );
+        assert!(!problem.is_null(), "CreateIpoptProblem returned NULL");
+        let (sb, yes) = (cstr("sb"), cstr("yes"));
+        assert_eq!(
+            AddIpoptStrOption(
+                problem,
+                sb.as_ptr() as *mut c_char,
+                yes.as_ptr() as *mut c_char
+            ),
+            1
+        );
+        let pl = cstr("print_level");
+        assert_eq!(AddIpoptIntOption(problem, pl.as_ptr() as *mut c_char, 0), 1);
+        let tol = cstr("tol");
+        assert_eq!(
+            AddIpoptNumOption(problem, tol.as_ptr() as *mut c_char, 1e-9),
+            1
+        );
+        let status = IpoptSolve(
+            problem,
+            x.as_mut_ptr(),
+            g.as_mut_ptr(),
+            &mut obj,
+            lambda.as_mut_ptr(),
+            z_l.as_mut_ptr(),
+            z_u.as_mut_ptr(),
+            std::ptr::null_mut(),
+        );
+        FreeIpoptProblem(problem);
+        status
+    };
+
+    assert_eq!(status, Solve_Succeeded);
+    assert!((obj - F_STAR).abs() < 1e-6, "objective {obj}");
+    for i in 0..4 {
+        assert!((x[i] - X_STAR[i]).abs() < 1e-6, "x[{i}] = {}", x[i]);
+    }
+    // IPOPT relaxes bounds by 1e-8 relative (bound_relax_factor).
+    assert!(
+        (g[0] - 25.0).abs() < 1e-6 && (g[1] - 40.0).abs() < 1e-6,
+        "g = {g:?}"
+    );
+    for i in 0..2 {
+        assert!(
+            (lambda[i] - LAMBDA_STAR[i]).abs() < 1e-6,
+            "lambda[{i}] = {}",
+            lambda[i]
+        );
+    }
+    assert!((z_l[0] - Z_L0_STAR).abs() < 1e-5, "z_L[0] = {}", z_l[0]);
+    // Bounds inactive at the optimum: their multipliers vanish.
+    for i in 1..4 {
+        assert!(z_l[i].abs() < 1e-6, "z_L[{i}] = {}", z_l[i]);
+    }
+    for (i, z) in z_u.iter().enumerate() {
+        assert!(z.abs() < 1e-6, "z_U[{i}] = {z}");
+    }
+
+    // Stationarity of the Lagrangian, from the analytic gradient and Jacobian.
+    let grad = [
+        x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]),
+        x[0] * x[3],
+        x[0] * x[3] + 1.0,
+        x[0] * (x[0] + x[1] + x[2]),
+    ];
+    let jac = [
+        [
+            x[1] * x[2] * x[3],
+            x[0] * x[2] * x[3],
+            x[0] * x[1] * x[3],
+            x[0] * x[1] * x[2],
+        ],
+        [2.0 * x[0], 2.0 * x[1], 2.0 * x[2], 2.0 * x[3]],
+    ];
+    for i in 0..4 {
+        let r = grad[i] + jac[0][i] * lambda[0] + jac[1][i] * lambda[1] - z_l[i] + z_u[i];
+        assert!(r.abs() < 1e-7, "stationarity residual {i}: {r}");
+    }
+}
