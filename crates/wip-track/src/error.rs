@@ -1,0 +1,103 @@
+//! The crate's one error type.
+
+use thiserror::Error;
+
+/// Everything that can go wrong while designing a controller or simulating a run.
+#[derive(Debug, Error)]
+pub enum TrackError {
+    /// A matrix or vector has the wrong shape for the operation.
+    #[error("{what}: expected {expected}, got {got}")]
+    Dimension {
+        /// Which argument is wrong.
+        what: String,
+        /// The shape it should have.
+        expected: String,
+        /// The shape it has.
+        got: String,
+    },
+    /// A mode that must be stabilised cannot be reached by the input.
+    #[error(
+        "({context}) is not stabilisable: the mode with eigenvalue {re:.6} {sign} {im_abs:.6}i \
+         ({criterion}) is not controllable (PBH test, relative singular value {sigma:.2e}); {hint}"
+    )]
+    NotStabilisable {
+        /// Which design this is (e.g. "the paper's linear model").
+        context: String,
+        /// Real part of the offending eigenvalue.
+        re: f64,
+        /// "+" or "-" for printing.
+        sign: &'static str,
+        /// |imaginary part|.
+        im_abs: f64,
+        /// Why the mode needs stabilising ("Re λ ≥ 0" or "|λ| ≥ 1").
+        criterion: &'static str,
+        /// The smallest singular value of [A − λI, B] relative to its scale.
+        sigma: f64,
+        /// What to do about it.
+        hint: String,
+    },
+    /// An iterative Riccati solver did not converge.
+    #[error("{solver} did not converge for {context} after {iterations} iterations (last relative change {change:.2e}): {hint}")]
+    NoConvergence {
+        /// Which solver.
+        solver: &'static str,
+        /// Which design this is.
+        context: String,
+        /// Iterations done.
+        iterations: usize,
+        /// Last relative change of the iterate.
+        change: f64,
+        /// Likely reason.
+        hint: String,
+    },
+    /// A solver produced a matrix it had to invert but that is singular.
+    #[error("{solver} for {context}: {what} is singular ({hint})")]
+    Singular {
+        /// Which solver.
+        solver: &'static str,
+        /// Which design this is.
+        context: String,
+        /// Which matrix.
+        what: &'static str,
+        /// Likely reason.
+        hint: String,
+    },
+    /// A Riccati solution failed its own check (residual, definiteness or closed-loop stability).
+    #[error("{solver} for {context}: the solution fails its check: {what}")]
+    BadSolution {
+        /// Which solver.
+        solver: &'static str,
+        /// Which design this is.
+        context: String,
+        /// What failed.
+        what: String,
+    },
+    /// The reference (plan) is unusable.
+    #[error("reference: {0}")]
+    Reference(String),
+    /// The scenario is unusable (names the field).
+    #[error("scenario: {field}: {message}")]
+    Scenario {
+        /// The offending field, as written in the scenario file.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The scenario file is not valid JSON for the scenario schema.
+    #[error("scenario file: {0}")]
+    ScenarioJson(#[from] serde_json::Error),
+    /// An unknown controller name.
+    #[error("unknown controller {0:?}: expected one of open-loop, paper-lqr, lqr-rest, tvlqr")]
+    UnknownController(String),
+    /// The model rejected its parameters.
+    #[error("model: {0}")]
+    Model(#[from] wip_model::ModelError),
+    /// A model step failed while designing a controller (linearising along the reference).
+    #[error("linearising the variational model at node {node}: {source}")]
+    Linearise {
+        /// The reference node.
+        node: usize,
+        /// The model's error.
+        source: wip_model::StepError,
+    },
+}
