@@ -1,1 +1,102 @@
-//! A safe layer over IPOPT.
+//! A safe layer over IPOPT's C interface (Debian's IPOPT 3.11).
+//!
+//! A problem implements [`BasicProblem`] and [`ConstrainedProblem`]; [`solve`]
+//! checks its sizes and sparsity structures, runs IPOPT with [`Options`] and
+//! returns an owned [`Solution`]. No panic crosses into IPOPT's C++: every
+//! callback runs under `catch_unwind`, and a panic ends the solve with
+//! [`SolveError::CallbackPanicked`]. IPOPT prints nothing unless
+//! [`Options::print_level`] asks for it.
+//!
+//! # Example: a small QP
+//!
+//! min (x0 - 1)² + (x1 - 2)²  subject to  x0 + x1 = 1, whose solution is
+//! x = (0, 1) with multiplier λ = 2 (from ∇f + λ∇g = 0).
+//!
+//! ```
+//! use ipopt::{BasicProblem, ConstrainedProblem, Options, SolveStatus};
+//!
+//! struct Qp;
+//! impl BasicProblem for Qp {
+//!     fn num_variables(&self) -> usize { 2 }
+//!     fn bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) -> bool {
+//!         x_l.fill(f64::NEG_INFINITY);
+//!         x_u.fill(f64::INFINITY);
+//!         true
+//!     }
+//!     fn initial_point(&self, x: &mut [f64]) -> bool { x.fill(0.0); true }
+//!     fn objective(&mut self, x: &[f64], _new_x: bool, obj: &mut f64) -> bool {
+//!         *obj = (x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2);
+//!         true
+//!     }
+//!     fn objective_grad(&mut self, x: &[f64], _new_x: bool, grad: &mut [f64]) -> bool {
+//!         grad[0] = 2.0 * (x[0] - 1.0);
+//!         grad[1] = 2.0 * (x[1] - 2.0);
+//!         true
+//!     }
+//! }
+//! impl ConstrainedProblem for Qp {
+//!     fn num_constraints(&self) -> usize { 1 }
+//!     fn num_constraint_jacobian_non_zeros(&self) -> usize { 2 }
+//!     fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) -> bool {
+//!         g_l[0] = 1.0;
+//!         g_u[0] = 1.0;
+//!         true
+//!     }
+//!     fn constraint(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
+//!         g[0] = x[0] + x[1];
+//!         true
+//!     }
+//!     fn constraint_jacobian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
+//!         rows.copy_from_slice(&[0, 0]);
+//!         cols.copy_from_slice(&[0, 1]);
+//!         true
+//!     }
+//!     fn constraint_jacobian_values(&mut self, _x: &[f64], _new_x: bool, vals: &mut [f64]) -> bool {
+//!         vals.copy_from_slice(&[1.0, 1.0]);
+//!         true
+//!     }
+//!     fn num_hessian_non_zeros(&self) -> usize { 2 }
+//!     fn hessian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
+//!         rows.copy_from_slice(&[0, 1]);
+//!         cols.copy_from_slice(&[0, 1]);
+//!         true
+//!     }
+//!     fn hessian_values(&mut self, _x: &[f64], _new_x: bool, obj_factor: f64, _lambda: &[f64], vals: &mut [f64]) -> bool {
+//!         vals.copy_from_slice(&[2.0 * obj_factor, 2.0 * obj_factor]);
+//!         true
+//!     }
+//! }
+//!
+//! let mut iterations_seen = 0;
+//! let mut progress = |info: &ipopt::IterationInfo| { iterations_seen = info.iter; true };
+//! let sol = ipopt::solve(&mut Qp, &Options::new().tol(1e-10), Some(&mut progress)).unwrap();
+//! assert_eq!(sol.status, SolveStatus::SolveSucceeded);
+//! assert!((sol.x[0] - 0.0).abs() < 1e-8 && (sol.x[1] - 1.0).abs() < 1e-8);
+//! assert!((sol.lambda[0] - 2.0).abs() < 1e-8);
+//! assert_eq!(sol.iterations, iterations_seen);
+//! ```
+#![warn(missing_docs)]
+
+mod callbacks;
+mod definition;
+mod error;
+mod options;
+mod problem;
+mod solution;
+mod solve;
+mod status;
+
+pub use error::{DefinitionError, SolveError};
+pub use options::{
+    HessianApproximation, LinearSolver, MuStrategy, OptionValue, Options, OUTPUT_FILE_PRINT_LEVEL,
+    WARM_START_PUSH,
+};
+pub use problem::{BasicProblem, ConstrainedProblem};
+pub use solution::{CallbackFailure, FailureKind, IterationInfo, Solution};
+pub use solve::solve;
+pub use status::SolveStatus;
+
+/// The IPOPT version this crate was built against (from pkg-config), e.g. `"3.11.9"`.
+pub fn ipopt_version() -> &'static str {
+    ipopt_sys::IPOPT_VERSION
+}

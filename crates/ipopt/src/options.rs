@@ -1,0 +1,340 @@
+//! IPOPT options: a builder with typed settings, documented defaults and a
+//! raw escape hatch for everything else.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// How the Hessian of the Lagrangian is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HessianApproximation {
+    /// The problem's own [`hessian_values`](crate::ConstrainedProblem::hessian_values) (IPOPT's `exact`, the default).
+    #[default]
+    Exact,
+    /// IPOPT's L-BFGS quasi-Newton approximation (`limited-memory`); the Hessian callbacks are never called.
+    LimitedMemory,
+}
+
+impl HessianApproximation {
+    /// IPOPT's value of the option `hessian_approximation`.
+    pub fn ipopt_value(self) -> &'static str {
+        match self {
+            HessianApproximation::Exact => "exact",
+            HessianApproximation::LimitedMemory => "limited-memory",
+        }
+    }
+}
+
+/// How the barrier parameter is updated (IPOPT's `mu_strategy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MuStrategy {
+    /// Fiacco-McCormick: decrease mu once a barrier problem is solved well enough (IPOPT's default).
+    #[default]
+    Monotone,
+    /// Choose mu anew at every iteration; often fewer iterations on well-scaled problems.
+    Adaptive,
+}
+
+impl MuStrategy {
+    /// IPOPT's value of the option `mu_strategy`.
+    pub fn ipopt_value(self) -> &'static str {
+        match self {
+            MuStrategy::Monotone => "monotone",
+            MuStrategy::Adaptive => "adaptive",
+        }
+    }
+}
+
+/// The sparse symmetric indefinite solver (IPOPT's `linear_solver`).
+///
+/// Debian's IPOPT ships MUMPS only; the others need the HSL, Pardiso or WSMP
+/// libraries and otherwise make the solve fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearSolver {
+    /// MUMPS, sequential (Debian's default).
+    Mumps,
+    /// HSL MA27.
+    Ma27,
+    /// HSL MA57.
+    Ma57,
+    /// HSL MA77.
+    Ma77,
+    /// HSL MA86.
+    Ma86,
+    /// HSL MA97.
+    Ma97,
+    /// Pardiso.
+    Pardiso,
+    /// WSMP.
+    Wsmp,
+}
+
+impl LinearSolver {
+    /// IPOPT's value of the option `linear_solver`.
+    pub fn ipopt_value(self) -> &'static str {
+        match self {
+            LinearSolver::Mumps => "mumps",
+            LinearSolver::Ma27 => "ma27",
+            LinearSolver::Ma57 => "ma57",
+            LinearSolver::Ma77 => "ma77",
+            LinearSolver::Ma86 => "ma86",
+            LinearSolver::Ma97 => "ma97",
+            LinearSolver::Pardiso => "pardiso",
+            LinearSolver::Wsmp => "wsmp",
+        }
+    }
+}
+
+/// The value of one IPOPT option; IPOPT types options as string, number or integer.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptionValue {
+    /// A string option (`AddIpoptStrOption`).
+    Str(String),
+    /// A real option (`AddIpoptNumOption`).
+    Num(f64),
+    /// An integer option (`AddIpoptIntOption`).
+    Int(i32),
+}
+
+impl fmt::Display for OptionValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OptionValue::Str(s) => f.write_str(s),
+            OptionValue::Num(v) => write!(f, "{v:e}"),
+            OptionValue::Int(v) => write!(f, "{v}"),
+        }
+    }
+}
+
+impl From<&str> for OptionValue {
+    fn from(s: &str) -> Self {
+        OptionValue::Str(s.to_string())
+    }
+}
+impl From<String> for OptionValue {
+    fn from(s: String) -> Self {
+        OptionValue::Str(s)
+    }
+}
+impl From<f64> for OptionValue {
+    fn from(v: f64) -> Self {
+        OptionValue::Num(v)
+    }
+}
+impl From<i32> for OptionValue {
+    fn from(v: i32) -> Self {
+        OptionValue::Int(v)
+    }
+}
+
+/// Value of the warm-start push/fraction options: keep a warm start where it is
+/// instead of pushing it 1e-2 into the interior (IPOPT's defaults).
+pub const WARM_START_PUSH: f64 = 1e-9;
+
+/// Solver options, built by chaining: `Options::new().tol(1e-9).max_iter(200)`.
+///
+/// Defaults: `tol` 1e-8, `max_iter` 3000, `print_level` 0 with IPOPT's banner
+/// off (`sb yes`), exact Hessian, monotone mu, IPOPT's default linear solver
+/// (MUMPS on Debian), no warm start, no output file, no raw options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    tol: f64,
+    max_iter: i32,
+    print_level: i32,
+    hessian: HessianApproximation,
+    mu_strategy: MuStrategy,
+    linear_solver: Option<LinearSolver>,
+    warm_start: bool,
+    output_file: Option<PathBuf>,
+    raw: Vec<(String, OptionValue)>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            tol: 1e-8,
+            max_iter: 3000,
+            print_level: 0,
+            hessian: HessianApproximation::Exact,
+            mu_strategy: MuStrategy::Monotone,
+            linear_solver: None,
+            warm_start: false,
+            output_file: None,
+            raw: Vec::new(),
+        }
+    }
+}
+
+/// Print level of the output file (IPOPT's default `file_print_level`).
+pub const OUTPUT_FILE_PRINT_LEVEL: i32 = 5;
+
+impl Options {
+    /// The defaults listed on [`Options`].
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Relative convergence tolerance of the scaled KKT error (`tol`, default 1e-8; must be > 0).
+    pub fn tol(mut self, tol: f64) -> Self {
+        self.tol = tol;
+        self
+    }
+
+    /// Iteration limit (`max_iter`, default 3000); values above `i32::MAX` are clamped.
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = i32::try_from(max_iter).unwrap_or(i32::MAX);
+        self
+    }
+
+    /// Console verbosity 0..=12 (`print_level`, default 0). At 0 IPOPT prints
+    /// nothing, not even its banner; above 0 the banner is shown too.
+    pub fn print_level(mut self, level: i32) -> Self {
+        self.print_level = level;
+        self
+    }
+
+    /// Exact Hessian (default) or L-BFGS.
+    pub fn hessian_approximation(mut self, h: HessianApproximation) -> Self {
+        self.hessian = h;
+        self
+    }
+
+    /// Barrier parameter update (`mu_strategy`, default monotone).
+    pub fn mu_strategy(mut self, s: MuStrategy) -> Self {
+        self.mu_strategy = s;
+        self
+    }
+
+    /// The linear solver (`linear_solver`; default: IPOPT's, MUMPS on Debian).
+    pub fn linear_solver(mut self, s: LinearSolver) -> Self {
+        self.linear_solver = Some(s);
+        self
+    }
+
+    /// Start from the problem's initial point *and* multipliers
+    /// ([`initial_bound_multipliers`](crate::BasicProblem::initial_bound_multipliers),
+    /// [`initial_constraint_multipliers`](crate::ConstrainedProblem::initial_constraint_multipliers)).
+    ///
+    /// Sets `warm_start_init_point yes`, the push and fraction options
+    /// (`warm_start_bound_push`, `warm_start_bound_frac`, `warm_start_slack_bound_push`,
+    /// `warm_start_slack_bound_frac`, `warm_start_mult_bound_push`) to
+    /// [`WARM_START_PUSH`], and `mu_init` to [`WARM_START_PUSH`] so that the
+    /// barrier does not pull a converged point back into the interior.
+    /// Raw options set afterwards override these.
+    pub fn warm_start(mut self, on: bool) -> Self {
+        self.warm_start = on;
+        self
+    }
+
+    /// Also write IPOPT's log to `path` (at print level [`OUTPUT_FILE_PRINT_LEVEL`]).
+    pub fn output_file(mut self, path: impl Into<PathBuf>) -> Self {
+        self.output_file = Some(path.into());
+        self
+    }
+
+    /// Any IPOPT option by name, passed after (so overriding) the typed ones:
+    /// `.raw("acceptable_tol", 1e-6)`, `.raw("max_soc", 0)`, `.raw("nlp_scaling_method", "none")`.
+    /// The value's Rust type picks IPOPT's option type: `&str`/`String`, `f64`, `i32`.
+    /// `hessian_approximation` given here updates the typed setting, so that
+    /// the Hessian callbacks are skipped consistently.
+    pub fn raw(mut self, name: impl Into<String>, value: impl Into<OptionValue>) -> Self {
+        let name = name.into();
+        let value = value.into();
+        if name == "hessian_approximation" {
+            match &value {
+                OptionValue::Str(s) if s == "exact" => self.hessian = HessianApproximation::Exact,
+                OptionValue::Str(s) if s == "limited-memory" => {
+                    self.hessian = HessianApproximation::LimitedMemory
+                }
+                _ => {}
+            }
+        }
+        self.raw.push((name, value));
+        self
+    }
+
+    /// The Hessian setting.
+    pub fn hessian(&self) -> HessianApproximation {
+        self.hessian
+    }
+
+    /// Whether [`warm_start`](Self::warm_start) is on.
+    pub fn is_warm_start(&self) -> bool {
+        self.warm_start
+    }
+
+    /// The output file, if any.
+    pub fn output_path(&self) -> Option<&Path> {
+        self.output_file.as_deref()
+    }
+
+    /// The options handed to IPOPT, in the order they are set (later ones win):
+    /// what to record next to a result to reproduce it.
+    pub fn ipopt_options(&self) -> Vec<(String, OptionValue)> {
+        let mut out: Vec<(String, OptionValue)> = Vec::new();
+        let mut push = |name: &str, value: OptionValue| out.push((name.to_string(), value));
+        if self.print_level <= 0 {
+            // Without `sb yes` IPOPT prints its banner even at print_level 0.
+            push("sb", "yes".into());
+        }
+        push("print_level", OptionValue::Int(self.print_level));
+        push("tol", OptionValue::Num(self.tol));
+        push("max_iter", OptionValue::Int(self.max_iter));
+        push("hessian_approximation", self.hessian.ipopt_value().into());
+        push("mu_strategy", self.mu_strategy.ipopt_value().into());
+        if let Some(s) = self.linear_solver {
+            push("linear_solver", s.ipopt_value().into());
+        }
+        if self.warm_start {
+            push("warm_start_init_point", "yes".into());
+            for name in [
+                "warm_start_bound_push",
+                "warm_start_bound_frac",
+                "warm_start_slack_bound_push",
+                "warm_start_slack_bound_frac",
+                "warm_start_mult_bound_push",
+                "mu_init",
+            ] {
+                push(name, OptionValue::Num(WARM_START_PUSH));
+            }
+        }
+        out.extend(self.raw.iter().cloned());
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_silence_ipopt_and_raw_comes_last() {
+        let list = Options::new().raw("tol", 1e-3).ipopt_options();
+        assert_eq!(list[0], ("sb".to_string(), OptionValue::Str("yes".into())));
+        assert_eq!(list[1], ("print_level".to_string(), OptionValue::Int(0)));
+        assert_eq!(
+            list.last().unwrap(),
+            &("tol".to_string(), OptionValue::Num(1e-3))
+        );
+        let loud = Options::new().print_level(5).ipopt_options();
+        assert!(loud.iter().all(|(n, _)| n != "sb"));
+    }
+
+    #[test]
+    fn warm_start_sets_the_init_point_option() {
+        let list = Options::new().warm_start(true).ipopt_options();
+        assert!(list.contains(&(
+            "warm_start_init_point".to_string(),
+            OptionValue::Str("yes".into())
+        )));
+        assert!(list.contains(&(
+            "warm_start_mult_bound_push".to_string(),
+            OptionValue::Num(WARM_START_PUSH)
+        )));
+    }
+
+    #[test]
+    fn raw_hessian_approximation_updates_the_typed_setting() {
+        let o = Options::new().raw("hessian_approximation", "limited-memory");
+        assert_eq!(o.hessian(), HessianApproximation::LimitedMemory);
+    }
+}

@@ -1,0 +1,206 @@
+//! One solve: validate, create the IPOPT problem, set the options, run, collect.
+
+use crate::callbacks::{self, Intermediate, State};
+use crate::definition::Definition;
+use crate::options::{OptionValue, OUTPUT_FILE_PRINT_LEVEL};
+use crate::{
+    ConstrainedProblem, HessianApproximation, IterationInfo, Options, Solution, SolveError,
+    SolveStatus,
+};
+use std::ffi::CString;
+use std::ptr::NonNull;
+use std::time::Instant;
+
+/// Owns an `IpoptProblem`; frees it exactly once.
+struct ProblemHandle(NonNull<ipopt_sys::IpoptProblemInfo>);
+
+impl Drop for ProblemHandle {
+    fn drop(&mut self) {
+        // SAFETY: the pointer came from CreateIpoptProblem and is freed only here.
+        unsafe { ipopt_sys::FreeIpoptProblem(self.0.as_ptr()) }
+    }
+}
+
+impl ProblemHandle {
+    fn raw(&self) -> ipopt_sys::IpoptProblem {
+        self.0.as_ptr()
+    }
+
+    /// Sets one option; IPOPT answers `false` for an unknown name or a bad value.
+    fn set(&self, name: &str, value: &OptionValue) -> Result<(), SolveError> {
+        let invalid = |reason| SolveError::InvalidOption {
+            name: name.to_string(),
+            value: value.to_string(),
+            reason,
+        };
+        let key = CString::new(name).map_err(|_| invalid("the name contains a NUL byte"))?;
+        // SAFETY: the problem is live; IPOPT copies the strings and does not write to them.
+        let ok = unsafe {
+            match value {
+                OptionValue::Str(s) => {
+                    let val = CString::new(s.as_str())
+                        .map_err(|_| invalid("the value contains a NUL byte"))?;
+                    ipopt_sys::AddIpoptStrOption(
+                        self.raw(),
+                        key.as_ptr().cast_mut(),
+                        val.as_ptr().cast_mut(),
+                    )
+                }
+                OptionValue::Num(v) => {
+                    ipopt_sys::AddIpoptNumOption(self.raw(), key.as_ptr().cast_mut(), *v)
+                }
+                OptionValue::Int(v) => {
+                    ipopt_sys::AddIpoptIntOption(self.raw(), key.as_ptr().cast_mut(), *v)
+                }
+            }
+        };
+        if ok != 0 {
+            Ok(())
+        } else {
+            Err(invalid("unknown name, wrong type or value out of range"))
+        }
+    }
+}
+
+/// Solves `problem` with IPOPT.
+///
+/// `intermediate` is called once per iteration with the iteration's
+/// [`IterationInfo`]; returning `false` stops the solve with
+/// [`SolveStatus::UserRequestedStop`].
+///
+/// Sizes, bounds, the starting point and the sparsity structures are checked
+/// before IPOPT is called ([`SolveError::InvalidSizes`]). A panic in any
+/// callback is caught, stops the solve and gives [`SolveError::CallbackPanicked`].
+/// An evaluation that returns `false` or a NaN/infinity is reported to IPOPT as
+/// failed (it usually shortens the step) and recorded in
+/// [`Solution::failed_callback`]. Any other outcome, converged or not, is an
+/// `Ok(Solution)`: look at [`Solution::status`].
+pub fn solve<P: ConstrainedProblem>(
+    problem: &mut P,
+    options: &Options,
+    intermediate: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Solution, SolveError> {
+    let exact_hessian = options.hessian() == HessianApproximation::Exact;
+    let mut def = Definition::read(problem, exact_hessian)?;
+    let as_index = |v: usize| v as ipopt_sys::Index; // in range: checked by Definition::read
+
+    // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the
+    // callbacks are the generic functions of `callbacks` for this P.
+    let raw = unsafe {
+        ipopt_sys::CreateIpoptProblem(
+            as_index(def.n),
+            def.x_l.as_mut_ptr(),
+            def.x_u.as_mut_ptr(),
+            as_index(def.m),
+            def.g_l.as_mut_ptr(),
+            def.g_u.as_mut_ptr(),
+            as_index(def.jac_rows.len()),
+            as_index(def.hess_rows.len()),
+            0, // C-style (zero-based) indices
+            Some(callbacks::eval_f::<P>),
+            Some(callbacks::eval_g::<P>),
+            Some(callbacks::eval_grad_f::<P>),
+            Some(callbacks::eval_jac_g::<P>),
+            Some(callbacks::eval_h::<P>),
+        )
+    };
+    let handle = ProblemHandle(NonNull::new(raw).ok_or(SolveError::CreateFailed)?);
+
+    for (name, value) in options.ipopt_options() {
+        handle.set(&name, &value)?;
+    }
+    if let Some(path) = options.output_path() {
+        let shown = path.display().to_string();
+        let invalid = |reason| SolveError::InvalidOption {
+            name: "output_file".into(),
+            value: shown.clone(),
+            reason,
+        };
+        let c_path = path
+            .to_str()
+            .and_then(|s| CString::new(s).ok())
+            .ok_or_else(|| invalid("the path is not UTF-8 or contains a NUL byte"))?;
+        // SAFETY: live problem; IPOPT copies the name.
+        let ok = unsafe {
+            ipopt_sys::OpenIpoptOutputFile(
+                handle.raw(),
+                c_path.as_ptr().cast_mut(),
+                OUTPUT_FILE_PRINT_LEVEL,
+            )
+        };
+        if ok == 0 {
+            return Err(invalid("IPOPT could not open the file"));
+        }
+    }
+    // Always installed: it counts iterations and stops the solve after a panic.
+    // SAFETY: live problem.
+    unsafe { ipopt_sys::SetIntermediateCallback(handle.raw(), Some(callbacks::intermediate::<P>)) };
+
+    let (n, m) = (def.n, def.m);
+    let mut x = std::mem::take(&mut def.x0);
+    let mut g = vec![0.0; m];
+    let mut objective = f64::NAN;
+    let mut lambda = std::mem::take(&mut def.lambda);
+    let mut z_l = std::mem::take(&mut def.z_l);
+    let mut z_u = std::mem::take(&mut def.z_u);
+    let mut state = State {
+        problem,
+        intermediate: intermediate.map(|f| f as Intermediate<'_>),
+        n,
+        m,
+        jac_rows: std::mem::take(&mut def.jac_rows),
+        jac_cols: std::mem::take(&mut def.jac_cols),
+        hess_rows: std::mem::take(&mut def.hess_rows),
+        hess_cols: std::mem::take(&mut def.hess_cols),
+        exact_hessian,
+        function_time: Default::default(),
+        iterations: 0,
+        failure: None,
+        failures: 0,
+        panic: None,
+    };
+
+    let start = Instant::now();
+    // SAFETY: x, z_l, z_u have length n, g and lambda length m; `state` outlives
+    // the call and is only touched by the callbacks during it.
+    let code = unsafe {
+        ipopt_sys::IpoptSolve(
+            handle.raw(),
+            x.as_mut_ptr(),
+            g.as_mut_ptr(),
+            &mut objective,
+            lambda.as_mut_ptr(),
+            z_l.as_mut_ptr(),
+            z_u.as_mut_ptr(),
+            (&mut state as *mut State<'_, P>).cast(),
+        )
+    };
+    let wall_time = start.elapsed();
+    drop(handle);
+
+    let failed_callback = state.failure.map(|mut f| {
+        f.occurrences = state.failures;
+        f
+    });
+    let solution = Solution {
+        status: SolveStatus::from_code(code),
+        x,
+        z_l,
+        z_u,
+        lambda,
+        g,
+        objective,
+        iterations: state.iterations,
+        wall_time,
+        function_time: state.function_time,
+        failed_callback,
+    };
+    match state.panic {
+        Some((callback, message)) => Err(SolveError::CallbackPanicked {
+            callback,
+            message,
+            solution: Box::new(solution),
+        }),
+        None => Ok(solution),
+    }
+}
