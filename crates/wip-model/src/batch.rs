@@ -1,0 +1,1 @@
+//! Batch evaluation of the dynamics constraints of an N-step trajectory.
