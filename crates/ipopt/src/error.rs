@@ -14,6 +14,10 @@ pub enum SolveError {
         reason: DefinitionError,
     },
     /// IPOPT rejected an option (unknown name, wrong type or out-of-range value).
+    ///
+    /// IPOPT itself also prints a short explanation to stdout: its C interface
+    /// sets up the console output before options take effect, so this one
+    /// message cannot be silenced.
     #[error("IPOPT rejected option `{name}` = {value} ({reason})")]
     InvalidOption {
         /// The option's name.

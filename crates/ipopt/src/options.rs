@@ -217,9 +217,10 @@ impl Options {
     /// Sets `warm_start_init_point yes`, the push and fraction options
     /// (`warm_start_bound_push`, `warm_start_bound_frac`, `warm_start_slack_bound_push`,
     /// `warm_start_slack_bound_frac`, `warm_start_mult_bound_push`) to
-    /// [`WARM_START_PUSH`], and `mu_init` to [`WARM_START_PUSH`] so that the
-    /// barrier does not pull a converged point back into the interior.
-    /// Raw options set afterwards override these.
+    /// [`WARM_START_PUSH`], so that a converged point is not pushed back into
+    /// the interior. `mu_init` is left alone (a start far from the optimum
+    /// needs IPOPT's 0.1); from a known solution `.raw("mu_init", 1e-9)` may
+    /// save a few more iterations. Raw options set afterwards override these.
     pub fn warm_start(mut self, on: bool) -> Self {
         self.warm_start = on;
         self
@@ -292,7 +293,6 @@ impl Options {
                 "warm_start_slack_bound_push",
                 "warm_start_slack_bound_frac",
                 "warm_start_mult_bound_push",
-                "mu_init",
             ] {
                 push(name, OptionValue::Num(WARM_START_PUSH));
             }

@@ -9,7 +9,12 @@ use crate::{
 };
 use std::ffi::CString;
 use std::ptr::NonNull;
+use std::sync::Mutex;
 use std::time::Instant;
+
+/// Serialises solves: Debian's IPOPT uses sequential MUMPS, whose global state
+/// makes concurrent solves crash (seen as "PB allocation in DMUMPS_LOAD_INIT").
+static IPOPT_LOCK: Mutex<()> = Mutex::new(());
 
 /// Owns an `IpoptProblem`; frees it exactly once.
 struct ProblemHandle(NonNull<ipopt_sys::IpoptProblemInfo>);
@@ -75,6 +80,9 @@ impl ProblemHandle {
 /// failed (it usually shortens the step) and recorded in
 /// [`Solution::failed_callback`]. Any other outcome, converged or not, is an
 /// `Ok(Solution)`: look at [`Solution::status`].
+///
+/// Solves from several threads run one after the other (IPOPT's MUMPS is not
+/// thread-safe); calling `solve` from inside a callback would therefore deadlock.
 pub fn solve<P: ConstrainedProblem>(
     problem: &mut P,
     options: &Options,
@@ -83,6 +91,11 @@ pub fn solve<P: ConstrainedProblem>(
     let exact_hessian = options.hessian() == HessianApproximation::Exact;
     let mut def = Definition::read(problem, exact_hessian)?;
     let as_index = |v: usize| v as ipopt_sys::Index; // in range: checked by Definition::read
+
+    // No panic can happen while it is held (callbacks catch theirs), so poisoning is moot.
+    let _serial = IPOPT_LOCK
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
 
     // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the
     // callbacks are the generic functions of `callbacks` for this P.

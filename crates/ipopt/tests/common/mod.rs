@@ -1,0 +1,187 @@
+//! Test problems shared by the safe-layer tests.
+#![allow(dead_code)] // each test file uses a different subset
+
+use ipopt::{BasicProblem, ConstrainedProblem};
+
+/// HS071's documented optimum (IPOPT's example output).
+pub const HS071_X: [f64; 4] = [1.0, 4.742_999_63, 3.821_149_98, 1.379_408_29];
+/// HS071's optimal objective.
+pub const HS071_F: f64 = 17.014_017_14;
+/// HS071's constraint multipliers (IPOPT's sign convention).
+pub const HS071_LAMBDA: [f64; 2] = [-0.552_293_66, 0.161_468_56];
+
+/// A fault to inject into one callback of [`Hs071`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// Panic on the k-th call (1-based) of the named callback.
+    PanicAt(&'static str, usize),
+    /// Write NaN at this output index of the named callback, always.
+    NanAt(&'static str, usize),
+    /// The named callback returns `false`, always.
+    ReturnFalse(&'static str),
+}
+
+/// min x1 x4 (x1 + x2 + x3) + x3  s.t.  x1 x2 x3 x4 >= 25,  Σ xi² = 40,  1 <= x <= 5.
+#[derive(Default)]
+pub struct Hs071 {
+    pub fault: Option<Fault>,
+    /// Calls of each evaluation callback, in the order f, grad_f, g, jac_g, h.
+    pub calls: [usize; 5],
+    /// Starting point (IPOPT's example start when `None`).
+    pub start: Option<[f64; 4]>,
+    /// Warm-start multipliers (z_l, z_u, lambda).
+    pub multipliers: Option<([f64; 4], [f64; 4], [f64; 2])>,
+    /// Structure corruption for the size tests.
+    pub jac_col_override: Option<i32>,
+    pub hessian_upper: bool,
+    /// Upper bound of x2 below its lower bound.
+    pub inverted_bounds: bool,
+}
+
+impl Hs071 {
+    /// Counts the call and applies the fault; the callback's return value.
+    fn hit(&mut self, name: &'static str, slot: usize, out: &mut [f64]) -> bool {
+        self.calls[slot] += 1;
+        match self.fault {
+            Some(Fault::PanicAt(n, k)) if n == name && self.calls[slot] == k => {
+                panic!("injected panic in {name} (call {k})")
+            }
+            Some(Fault::NanAt(n, i)) if n == name => out[i] = f64::NAN,
+            Some(Fault::ReturnFalse(n)) if n == name => return false,
+            _ => {}
+        }
+        true
+    }
+}
+
+impl BasicProblem for Hs071 {
+    fn num_variables(&self) -> usize {
+        4
+    }
+    fn bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) -> bool {
+        x_l.fill(1.0);
+        x_u.fill(5.0);
+        if self.inverted_bounds {
+            x_u[2] = 0.5;
+        }
+        true
+    }
+    fn initial_point(&self, x: &mut [f64]) -> bool {
+        x.copy_from_slice(&self.start.unwrap_or([1.0, 5.0, 5.0, 1.0]));
+        true
+    }
+    fn objective(&mut self, x: &[f64], _new_x: bool, obj: &mut f64) -> bool {
+        *obj = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2];
+        self.hit("eval_f", 0, std::slice::from_mut(obj))
+    }
+    fn objective_grad(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
+        g[0] = x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]);
+        g[1] = x[0] * x[3];
+        g[2] = x[0] * x[3] + 1.0;
+        g[3] = x[0] * (x[0] + x[1] + x[2]);
+        self.hit("eval_grad_f", 1, g)
+    }
+    fn initial_bound_multipliers(&self, z_l: &mut [f64], z_u: &mut [f64]) -> bool {
+        match self.multipliers {
+            Some((l, u, _)) => {
+                z_l.copy_from_slice(&l);
+                z_u.copy_from_slice(&u);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+impl ConstrainedProblem for Hs071 {
+    fn num_constraints(&self) -> usize {
+        2
+    }
+    fn num_constraint_jacobian_non_zeros(&self) -> usize {
+        8
+    }
+    fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) -> bool {
+        g_l.copy_from_slice(&[25.0, 40.0]);
+        g_u.copy_from_slice(&[f64::INFINITY, 40.0]);
+        true
+    }
+    fn constraint(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
+        g[0] = x[0] * x[1] * x[2] * x[3];
+        g[1] = x.iter().map(|v| v * v).sum();
+        self.hit("eval_g", 2, g)
+    }
+    fn constraint_jacobian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
+        for k in 0..8 {
+            rows[k] = (k / 4) as i32;
+            cols[k] = (k % 4) as i32;
+        }
+        if let Some(c) = self.jac_col_override {
+            cols[7] = c;
+        }
+        true
+    }
+    fn constraint_jacobian_values(&mut self, x: &[f64], _new_x: bool, v: &mut [f64]) -> bool {
+        v[0] = x[1] * x[2] * x[3];
+        v[1] = x[0] * x[2] * x[3];
+        v[2] = x[0] * x[1] * x[3];
+        v[3] = x[0] * x[1] * x[2];
+        for k in 0..4 {
+            v[4 + k] = 2.0 * x[k];
+        }
+        self.hit("eval_jac_g", 3, v)
+    }
+    fn num_hessian_non_zeros(&self) -> usize {
+        10
+    }
+    fn hessian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
+        let mut k = 0;
+        for r in 0..4 {
+            for c in 0..=r {
+                (rows[k], cols[k]) = if self.hessian_upper { (c, r) } else { (r, c) };
+                k += 1;
+            }
+        }
+        true
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        _new_x: bool,
+        s: f64,
+        l: &[f64],
+        v: &mut [f64],
+    ) -> bool {
+        // Order: (0,0) (1,0) (1,1) (2,0) (2,1) (2,2) (3,0) (3,1) (3,2) (3,3)
+        v[0] = s * 2.0 * x[3] + l[1] * 2.0;
+        v[1] = s * x[3] + l[0] * x[2] * x[3];
+        v[2] = l[1] * 2.0;
+        v[3] = s * x[3] + l[0] * x[1] * x[3];
+        v[4] = l[0] * x[0] * x[3];
+        v[5] = l[1] * 2.0;
+        v[6] = s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2];
+        v[7] = s * x[0] + l[0] * x[0] * x[2];
+        v[8] = s * x[0] + l[0] * x[0] * x[1];
+        v[9] = l[1] * 2.0;
+        self.hit("eval_h", 4, v)
+    }
+    fn initial_constraint_multipliers(&self, lambda: &mut [f64]) -> bool {
+        match self.multipliers {
+            Some((_, _, l)) => {
+                lambda.copy_from_slice(&l);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+/// Asserts `a` and `b` agree to `tol`, naming `what`.
+pub fn assert_close(what: &str, a: &[f64], b: &[f64], tol: f64) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= tol,
+            "{what}[{i}] = {x}, expected {y} (tol {tol})"
+        );
+    }
+}
