@@ -80,6 +80,7 @@
 mod callbacks;
 mod definition;
 mod error;
+mod hs071;
 mod options;
 mod problem;
 mod solution;
@@ -87,6 +88,7 @@ mod solve;
 mod status;
 
 pub use error::{DefinitionError, SolveError};
+pub use hs071::Hs071;
 pub use options::{
     HessianApproximation, LinearSolver, MuStrategy, OptionValue, Options, OUTPUT_FILE_PRINT_LEVEL,
     WARM_START_PUSH,
