@@ -1,0 +1,457 @@
+//! Controller designs: the paper's continuous-time LQR on the linear model (21),
+//! and discrete-time LQR on the variational model itself (stationary at upright
+//! rest, and time-varying along a plan).
+//!
+//! # Reduced state at rest
+//!
+//! Linearised at upright rest, the explicit model has three directions that
+//! the input cannot move and that must be left out of a stationary design:
+//! the wheel angles φ1, φ2 (nothing depends on them) and the lateral position
+//! `−sin θ x + cos θ y` (a wheeled robot cannot slide sideways; linearly, the
+//! lateral mode is an uncontrollable eigenvalue 1). The rest design therefore
+//! works on `z = (d, θ, α, vα, vφ1, vφ2)` with `d = cos θ x + sin θ y` the
+//! position along the heading; [`rest_projection`] maps the full state to it,
+//! and [`design_rest_lqr`] checks that the dropped directions do not feed the
+//! kept ones before it solves the DARE.
+
+use crate::error::TrackError;
+use crate::linear::{discretise_zoh, paper_linear_model, spectral_radius, LinearModel};
+use crate::reference::Reference;
+use crate::riccati::{riccati_step, solve_care, solve_dare, RiccatiSettings};
+use nalgebra::{Complex, DMatrix, SMatrix};
+use serde::{Deserialize, Serialize};
+use wip_model::state::{State, ALPHA, NU, NX, PHI1, PHI2, THETA, VALPHA, VPHI1, VPHI2, X, Y};
+use wip_model::{Model, Params};
+
+/// A 2×9 feedback gain on the variational state, `u = −K (x − x_ref)`.
+pub type Gain = SMatrix<f64, NU, NX>;
+
+/// The paper's state weights `Q = diag(1500, 350, 0.1, 0, 0, 1)` on `(d, α, θ, ḋ, α̇, θ̇)`.
+pub const PAPER_Q: [f64; 6] = [1500.0, 350.0, 0.1, 0.0, 0.0, 1.0];
+
+/// The paper's design: linear model, weights, CARE solution, gain and closed loop.
+#[derive(Debug, Clone)]
+pub struct PaperLqr {
+    /// The linear model (21) it is designed on.
+    pub model: LinearModel,
+    /// Viscous damping used in the model.
+    pub damping: f64,
+    /// State weights (6×6).
+    pub q: DMatrix<f64>,
+    /// Input weights (2×2).
+    pub r: DMatrix<f64>,
+    /// CARE solution.
+    pub p: DMatrix<f64>,
+    /// Gain (2×6): rows τ1, τ2; columns d, α, θ, ḋ, α̇, θ̇; `u = −K x`.
+    pub k: DMatrix<f64>,
+    /// Relative residual of the CARE at `p`.
+    pub riccati_residual: f64,
+    /// Eigenvalues of `A − BK`.
+    pub eigenvalues: Vec<Complex<f64>>,
+}
+
+/// Design the paper's LQR (section 6.2) for a robot: `K = R⁻¹BᵀP`, `Q` = [`PAPER_Q`], `R = I`.
+pub fn design_paper_lqr(params: &Params, damping: f64) -> Result<PaperLqr, TrackError> {
+    params.validate()?;
+    if !(damping.is_finite() && damping >= 0.0) {
+        return Err(TrackError::Scenario {
+            field: "damping".into(),
+            message: format!("{damping} must be finite and ≥ 0"),
+        });
+    }
+    let model = paper_linear_model(params, damping);
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&PAPER_Q));
+    let r = DMatrix::identity(2, 2);
+    let sol = solve_care(
+        &model.a,
+        &model.b,
+        &q,
+        &r,
+        &RiccatiSettings::default(),
+        "the paper's linear model (21)",
+    )?;
+    let closed = &model.a - &model.b * &sol.k;
+    let eigenvalues = closed.complex_eigenvalues().iter().cloned().collect();
+    Ok(PaperLqr {
+        model,
+        damping,
+        q,
+        r,
+        p: sol.p,
+        k: sol.k,
+        riccati_residual: sol.residual,
+        eigenvalues,
+    })
+}
+
+/// Whether a continuous-time gain still stabilises when applied at period `h`
+/// with the torque held between samples (zero-order hold).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SampledCheck {
+    /// The control period (s).
+    pub h: f64,
+    /// Spectral radius of `Φ − ΓK`.
+    pub spectral_radius: f64,
+    /// `spectral_radius < 1`.
+    pub stable: bool,
+}
+
+/// Discretise `ẋ = Ax + Bu` with ZOH at `h` and close the loop with `u_k = −K x_k`.
+pub fn sampled_stability(model: &LinearModel, k: &DMatrix<f64>, h: f64) -> SampledCheck {
+    let (phi, gamma) = discretise_zoh(&model.a, &model.b, h);
+    let rho = spectral_radius(&(phi - gamma * k));
+    SampledCheck {
+        h,
+        spectral_radius: rho,
+        stable: rho < 1.0,
+    }
+}
+
+/// The largest control period at which the sampled loop is still stable
+/// (bisection between `h_lo` (stable) and `h_hi`), or `None` if `h_lo` is not stable.
+pub fn largest_stable_period(
+    model: &LinearModel,
+    k: &DMatrix<f64>,
+    mut h_lo: f64,
+    mut h_hi: f64,
+) -> Option<f64> {
+    if !sampled_stability(model, k, h_lo).stable {
+        return None;
+    }
+    if sampled_stability(model, k, h_hi).stable {
+        return Some(h_hi);
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (h_lo + h_hi);
+        if sampled_stability(model, k, mid).stable {
+            h_lo = mid;
+        } else {
+            h_hi = mid;
+        }
+    }
+    Some(h_lo)
+}
+
+/// Diagonal weights of a discrete design on the variational model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    /// State weights in the state order `[x, y, θ, α, φ1, φ2, vα, vφ1, vφ2]`
+    /// (per step; φ1, φ2 must be 0: the wheel angles are not stabilisable and
+    /// do not matter). At rest, x and y act as the along-heading and lateral
+    /// errors; keep them equal so that the cost does not depend on the heading.
+    pub q: [f64; NX],
+    /// Torque weights `[τ1, τ2]` (per step, positive).
+    pub r: [f64; NU],
+}
+
+impl Default for Weights {
+    /// Position errors of a centimetre cost as much as 0.1 N m of torque:
+    /// `q = (1e4, 1e4, 1e3, 1e2, 0, 0, 1, 1e-2, 1e-2)`, `r = (1e2, 1e2)`.
+    fn default() -> Self {
+        Weights {
+            q: [1e4, 1e4, 1e3, 1e2, 0.0, 0.0, 1.0, 1e-2, 1e-2],
+            r: [1e2, 1e2],
+        }
+    }
+}
+
+impl Weights {
+    /// Check signs and the zero φ weights; the error names the entry.
+    pub fn validate(&self) -> Result<(), TrackError> {
+        use wip_model::state::STATE_NAMES;
+        for (i, &v) in self.q.iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(TrackError::Scenario {
+                    field: format!("weights.q[{i}] ({})", STATE_NAMES[i]),
+                    message: format!("{v} must be finite and ≥ 0"),
+                });
+            }
+        }
+        for i in [PHI1, PHI2] {
+            if self.q[i] != 0.0 {
+                return Err(TrackError::Scenario {
+                    field: format!("weights.q[{i}] ({})", STATE_NAMES[i]),
+                    message: "must be 0: the wheel angles affect nothing and cannot be stabilised"
+                        .into(),
+                });
+            }
+        }
+        for (i, &v) in self.r.iter().enumerate() {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(TrackError::Scenario {
+                    field: format!("weights.r[{i}]"),
+                    message: format!("{v} must be finite and > 0"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn q_full(&self) -> DMatrix<f64> {
+        DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.q))
+    }
+
+    fn r_mat(&self) -> DMatrix<f64> {
+        DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.r))
+    }
+}
+
+/// The 6×9 projection of the full state onto the rest design's reduced state
+/// `(d, θ, α, vα, vφ1, vφ2)` at heading `θ` (orthonormal rows).
+pub fn rest_projection(theta: f64) -> DMatrix<f64> {
+    let mut t = DMatrix::<f64>::zeros(6, NX);
+    t[(0, X)] = theta.cos();
+    t[(0, Y)] = theta.sin();
+    for (row, col) in [(1, THETA), (2, ALPHA), (3, VALPHA), (4, VPHI1), (5, VPHI2)] {
+        t[(row, col)] = 1.0;
+    }
+    t
+}
+
+/// The 3×9 basis of the directions the rest design leaves out: lateral position, φ1, φ2.
+fn rest_dropped(theta: f64) -> DMatrix<f64> {
+    let mut n = DMatrix::<f64>::zeros(3, NX);
+    n[(0, X)] = -theta.sin();
+    n[(0, Y)] = theta.cos();
+    n[(1, PHI1)] = 1.0;
+    n[(2, PHI2)] = 1.0;
+    n
+}
+
+/// Linearise the explicit model at `x` under `u`: `(A, B)` as dynamic matrices.
+fn jacobians(
+    model: &Model,
+    h: f64,
+    x: &State,
+    u: &[f64; NU],
+    node: usize,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), TrackError> {
+    let (_, a, b) = model
+        .explicit_step_jacobians(h, x, u)
+        .map_err(|source| TrackError::Linearise { node, source })?;
+    Ok((
+        DMatrix::from_column_slice(NX, NX, a.as_slice()),
+        DMatrix::from_column_slice(NX, NU, b.as_slice()),
+    ))
+}
+
+/// The stationary discrete LQR at upright rest, designed on the reduced state.
+#[derive(Debug, Clone)]
+pub struct RestLqr {
+    /// Step the design is for (s).
+    pub h: f64,
+    /// Gain on the reduced state `(d, θ, α, vα, vφ1, vφ2)` (2×6).
+    pub k_reduced: DMatrix<f64>,
+    /// Cost-to-go on the reduced state (6×6).
+    pub p_reduced: DMatrix<f64>,
+    /// Relative residual of the DARE.
+    pub riccati_residual: f64,
+    /// Spectral radius of the reduced closed loop.
+    pub spectral_radius: f64,
+}
+
+impl RestLqr {
+    /// The full-state gain at heading `θ`: `K_red T(θ)` (zero on the lateral and φ directions).
+    pub fn gain_at(&self, theta: f64) -> Gain {
+        let k = &self.k_reduced * rest_projection(theta);
+        Gain::from_fn(|i, j| k[(i, j)])
+    }
+
+    /// The full-state cost-to-go at heading `θ`, `T(θ)ᵀ P_red T(θ)`, plus `q_lat` on the lateral direction.
+    pub fn cost_to_go_at(&self, theta: f64, q_lat: f64) -> DMatrix<f64> {
+        let t = rest_projection(theta);
+        let n = rest_dropped(theta);
+        t.transpose() * &self.p_reduced * &t + n.row(0).transpose() * n.row(0) * q_lat
+    }
+}
+
+/// Design the stationary DARE gain of the explicit model at upright rest (step `h`).
+///
+/// Errors: the linearisation fails, the dropped directions feed the kept ones
+/// (not a rest state), or the DARE has no stabilising solution.
+pub fn design_rest_lqr(model: &Model, h: f64, weights: &Weights) -> Result<RestLqr, TrackError> {
+    weights.validate()?;
+    let x = [0.0; NX];
+    let (a, b) = jacobians(model, h, &x, &[0.0; NU], 0)?;
+    let t = rest_projection(0.0);
+    let n = rest_dropped(0.0);
+    let leak = (&t * &a * n.transpose()).norm();
+    if leak > 1e-9 * a.norm() {
+        return Err(TrackError::BadSolution {
+            solver: "rest LQR",
+            context: "the variational model at upright rest".into(),
+            what: format!(
+                "lateral/wheel-angle directions feed the reduced state (coupling {leak:.2e})"
+            ),
+        });
+    }
+    let ar = &t * &a * t.transpose();
+    let br = &t * &b;
+    let qr = &t * weights.q_full() * t.transpose();
+    let sol = solve_dare(
+        &ar,
+        &br,
+        &qr,
+        &weights.r_mat(),
+        &RiccatiSettings::default(),
+        "the variational model at upright rest (reduced state)",
+    )?;
+    let rho = spectral_radius(&(&ar - &br * &sol.k));
+    Ok(RestLqr {
+        h,
+        k_reduced: sol.k,
+        p_reduced: sol.p,
+        riccati_residual: sol.residual,
+        spectral_radius: rho,
+    })
+}
+
+/// Design a stationary DARE gain on the *full* 9-state rest linearisation: it
+/// fails by construction (φ and the lateral position are uncontrollable
+/// eigenvalues 1) and is kept so that the error path is exercised.
+pub fn design_full_state_rest_lqr(
+    model: &Model,
+    h: f64,
+    weights: &Weights,
+) -> Result<DMatrix<f64>, TrackError> {
+    let (a, b) = jacobians(model, h, &[0.0; NX], &[0.0; NU], 0)?;
+    let sol = solve_dare(
+        &a,
+        &b,
+        &weights.q_full(),
+        &weights.r_mat(),
+        &RiccatiSettings::default(),
+        "the variational model at rest (full 9-state)",
+    )?;
+    Ok(sol.k)
+}
+
+/// Time-varying LQR along a plan: one gain per step.
+#[derive(Debug, Clone)]
+pub struct Tvlqr {
+    /// Gains `K_0 .. K_{N−1}`, `u_k = τ*_k − K_k (x_k − x*_k)`.
+    pub gains: Vec<Gain>,
+    /// The stationary rest design used as terminal cost.
+    pub terminal: RestLqr,
+}
+
+/// Design the time-varying LQR along `reference`: linearise the explicit
+/// model with the plan's robot at every `(x*_k, τ*_k)` and run the backward
+/// Riccati recursion from the terminal cost `T(θ_N)ᵀ P_rest T(θ_N)` (the
+/// stationary DARE solution at upright rest at the final pose, plus the lateral
+/// weight `q[y]`).
+pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, TrackError> {
+    reference.validate()?;
+    weights.validate()?;
+    let model = Model::new(reference.params)?;
+    let terminal = design_rest_lqr(&model, reference.h, weights)?;
+    let theta_n = reference.states[reference.n_steps()][THETA];
+    let mut p = terminal.cost_to_go_at(theta_n, weights.q[Y]);
+    let q = weights.q_full();
+    let r = weights.r_mat();
+    let n = reference.n_steps();
+    let mut gains = vec![Gain::zeros(); n];
+    for k in (0..n).rev() {
+        let (a, b) = jacobians(
+            &model,
+            reference.h,
+            &reference.states[k],
+            &reference.controls[k],
+            k,
+        )?;
+        let (p_k, k_k) = riccati_step(&a, &b, &q, &r, &p).ok_or_else(|| TrackError::Singular {
+            solver: "TVLQR backward recursion",
+            context: format!("node {k}"),
+            what: "R + BᵀPB",
+            hint: "the torque weights must be positive".into(),
+        })?;
+        if p_k.iter().any(|v| !v.is_finite()) {
+            return Err(TrackError::BadSolution {
+                solver: "TVLQR backward recursion",
+                context: format!("node {k}"),
+                what: "the cost-to-go is not finite".into(),
+            });
+        }
+        gains[k] = Gain::from_fn(|i, j| k_k[(i, j)]);
+        p = p_k;
+    }
+    Ok(Tvlqr { gains, terminal })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_design_has_small_residual_and_stable_closed_loop() {
+        let d = design_paper_lqr(&Params::default(), 0.0).unwrap();
+        assert!(d.riccati_residual < 1e-9, "{}", d.riccati_residual);
+        assert!(d.eigenvalues.iter().all(|l| l.re < 0.0));
+        // Independent check of the gain: the CARE residual recomputed here.
+        let res = crate::riccati::care_residual(&d.model.a, &d.model.b, &d.q, &d.r, &d.p);
+        assert!(res < 1e-9);
+        // Symmetric torques for the symmetric modes, antisymmetric for the heading.
+        assert!((d.k[(0, 0)] - d.k[(1, 0)]).abs() < 1e-8 * d.k[(0, 0)].abs());
+        assert!((d.k[(0, 2)] + d.k[(1, 2)]).abs() < 1e-8 * d.k[(0, 2)].abs().max(1.0));
+    }
+
+    #[test]
+    fn sampled_check_agrees_with_a_fine_simulation_of_the_linear_loop() {
+        // Integrate the sampled loop with many RK4 substeps and compare growth with ρ.
+        let d = design_paper_lqr(&Params::default(), 0.0).unwrap();
+        let h = 0.002;
+        let chk = sampled_stability(&d.model, &d.k, h);
+        let (phi, gamma) = discretise_zoh(&d.model.a, &d.model.b, h);
+        // One sample period by RK4 with the held input.
+        let x0 = nalgebra::DVector::from_row_slice(&[0.01, 0.02, 0.0, 0.0, 0.0, 0.0]);
+        let u = -&d.k * &x0;
+        let f = |x: &nalgebra::DVector<f64>| &d.model.a * x + &d.model.b * &u;
+        let mut x = x0.clone();
+        let m = 2000;
+        let dt = h / m as f64;
+        for _ in 0..m {
+            let k1 = f(&x);
+            let k2 = f(&(&x + &k1 * (dt / 2.0)));
+            let k3 = f(&(&x + &k2 * (dt / 2.0)));
+            let k4 = f(&(&x + &k3 * dt));
+            x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        }
+        let x_zoh = &phi * &x0 + &gamma * &u;
+        assert!(
+            (&x - &x_zoh).norm() < 1e-9 * x0.norm(),
+            "{}",
+            (&x - &x_zoh).norm()
+        );
+        assert!(chk.spectral_radius.is_finite());
+    }
+
+    #[test]
+    fn rest_design_on_the_variational_model() {
+        let model = Model::new(Params::default()).unwrap();
+        let d = design_rest_lqr(&model, 0.05, &Weights::default()).unwrap();
+        assert!(d.riccati_residual < 1e-9);
+        assert!(d.spectral_radius < 1.0);
+        // The full-state design must refuse: φ and the lateral position are uncontrollable.
+        let e = design_full_state_rest_lqr(&model, 0.05, &Weights::default()).unwrap_err();
+        assert!(e.to_string().contains("not stabilisable"), "{e}");
+    }
+
+    #[test]
+    fn weights_errors_name_the_entry() {
+        let mut w = Weights::default();
+        w.q[PHI1] = 1.0;
+        assert!(w
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("weights.q[4] (φ1)"));
+        let mut w = Weights::default();
+        w.r[1] = 0.0;
+        assert!(w
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("weights.r[1]"));
+    }
+}

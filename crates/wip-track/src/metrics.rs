@@ -1,0 +1,139 @@
+//! Figures of merit of a closed-loop run, and their summary over seeds.
+
+use serde::{Deserialize, Serialize};
+
+/// The metrics of one run (the track result's `metrics` object).
+///
+/// When the robot fell, the run stops there and the "final" values are those at the fall.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Largest distance between the plant's and the plan's position (m).
+    pub max_position_error: f64,
+    /// That distance at the end of the run (m).
+    pub final_position_error: f64,
+    /// `θ − θ_ref` at the end of the run (rad).
+    pub final_heading_error: f64,
+    /// Largest `|α|` (rad).
+    pub max_abs_alpha: f64,
+    /// `|α|` passed the bound or a plant step failed.
+    pub fell: bool,
+    /// When it fell (s), if it did.
+    pub fell_at: Option<f64>,
+    /// `Σ h_plant |τ|²` of the commanded torques (N² m² s).
+    pub control_effort: f64,
+}
+
+/// Median and worst metrics over several seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedSummary {
+    /// Number of runs.
+    pub n: usize,
+    /// How many fell.
+    pub n_fell: usize,
+    /// The seed of the worst run (fallen runs first, then the largest final position error).
+    pub worst_seed: u64,
+    /// Per-field medians (`fell`: more than half fell; `fell_at`: median over the fallen runs).
+    pub median: Metrics,
+    /// Per-field worst values (largest errors, `fell` if any fell, earliest fall).
+    pub worst: Metrics,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn badness(m: &Metrics) -> (bool, f64) {
+    (m.fell, m.final_position_error)
+}
+
+/// Summarise runs (`runs[i]` belongs to `seeds[i]`); `None` when there are none.
+pub fn summarise(seeds: &[u64], runs: &[Metrics]) -> Option<SeedSummary> {
+    if runs.is_empty() || seeds.len() != runs.len() {
+        return None;
+    }
+    let col = |f: fn(&Metrics) -> f64| runs.iter().map(f).collect::<Vec<_>>();
+    let max = |f: fn(&Metrics) -> f64| runs.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let n_fell = runs.iter().filter(|m| m.fell).count();
+    let falls: Vec<f64> = runs.iter().filter_map(|m| m.fell_at).collect();
+    let worst_i = (0..runs.len())
+        .max_by(|&a, &b| {
+            let (fa, ea) = badness(&runs[a]);
+            let (fb, eb) = badness(&runs[b]);
+            fa.cmp(&fb).then(ea.total_cmp(&eb))
+        })
+        .unwrap_or(0);
+    Some(SeedSummary {
+        n: runs.len(),
+        n_fell,
+        worst_seed: seeds[worst_i],
+        median: Metrics {
+            max_position_error: median(col(|m| m.max_position_error)),
+            final_position_error: median(col(|m| m.final_position_error)),
+            final_heading_error: median(col(|m| m.final_heading_error.abs())),
+            max_abs_alpha: median(col(|m| m.max_abs_alpha)),
+            fell: 2 * n_fell > runs.len(),
+            fell_at: if falls.is_empty() {
+                None
+            } else {
+                Some(median(falls.clone()))
+            },
+            control_effort: median(col(|m| m.control_effort)),
+        },
+        worst: Metrics {
+            max_position_error: max(|m| m.max_position_error),
+            final_position_error: max(|m| m.final_position_error),
+            final_heading_error: max(|m| m.final_heading_error.abs()),
+            max_abs_alpha: max(|m| m.max_abs_alpha),
+            fell: n_fell > 0,
+            fell_at: falls.iter().cloned().reduce(f64::min),
+            control_effort: max(|m| m.control_effort),
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn m(final_err: f64, fell: bool) -> Metrics {
+        Metrics {
+            max_position_error: 2.0 * final_err,
+            final_position_error: final_err,
+            final_heading_error: -final_err,
+            max_abs_alpha: 0.1,
+            fell,
+            fell_at: fell.then_some(3.0),
+            control_effort: 1.0,
+        }
+    }
+
+    #[test]
+    fn median_and_worst() {
+        let runs = [
+            m(0.01, false),
+            m(0.03, false),
+            m(0.02, false),
+            m(0.001, true),
+        ];
+        let s = summarise(&[10, 11, 12, 13], &runs).unwrap();
+        assert_eq!(s.n_fell, 1);
+        assert_eq!(
+            s.worst_seed, 13,
+            "a fallen run is the worst whatever its error"
+        );
+        assert!((s.median.final_position_error - 0.015).abs() < 1e-15);
+        assert!((s.worst.final_position_error - 0.03).abs() < 1e-15);
+        assert!((s.worst.final_heading_error - 0.03).abs() < 1e-15);
+        assert!(s.worst.fell && !s.median.fell);
+        assert!(summarise(&[], &[]).is_none());
+    }
+}

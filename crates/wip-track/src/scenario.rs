@@ -1,0 +1,368 @@
+//! The scenario file: which controller, which plant, which disturbances.
+//!
+//! ```json
+//! {
+//!   "controller": "tvlqr",
+//!   "plant_scale": {"mb": 1.2, "b": 1.1},
+//!   "torque_noise": 0.005, "sensor_noise": 0.0,
+//!   "pushes": [{"t": 1.0, "d_valpha": 2.0}],
+//!   "saturate": false, "tau_max": 0.1,
+//!   "substeps": 1, "controller_rate": "plan",
+//!   "weights": {"q": [1e4, 1e4, 1e3, 1e2, 0, 0, 1, 0.01, 0.01], "r": [100, 100]},
+//!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0
+//! }
+//! ```
+//!
+//! Every field is optional (defaults below) and unknown fields are rejected;
+//! errors name the field (`pushes[0].t`, `plant_scale.mb`, ...).
+
+use crate::error::TrackError;
+use crate::lqr::Weights;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt;
+use std::str::FromStr;
+use wip_model::Params;
+
+/// Which feedback closes the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ControllerKind {
+    /// The planned torques only (the paper's fig. 11).
+    OpenLoop,
+    /// The paper's continuous-time LQR on the linear model (21) with the guidance law.
+    PaperLqr,
+    /// The stationary discrete LQR of the variational model at upright rest, along the plan.
+    LqrRest,
+    /// The time-varying discrete LQR of the variational model along the plan.
+    Tvlqr,
+}
+
+impl ControllerKind {
+    /// All controllers, in the order of the comparison table.
+    pub const ALL: [ControllerKind; 4] = [
+        ControllerKind::OpenLoop,
+        ControllerKind::PaperLqr,
+        ControllerKind::LqrRest,
+        ControllerKind::Tvlqr,
+    ];
+
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::OpenLoop => "open-loop",
+            ControllerKind::PaperLqr => "paper-lqr",
+            ControllerKind::LqrRest => "lqr-rest",
+            ControllerKind::Tvlqr => "tvlqr",
+        }
+    }
+}
+
+impl fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ControllerKind {
+    type Err = TrackError;
+    fn from_str(s: &str) -> Result<Self, TrackError> {
+        ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| TrackError::UnknownController(s.to_string()))
+    }
+}
+
+/// When the controller computes a new torque.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerRate {
+    /// Once per plan step (the torque is held over the plant's substeps).
+    #[default]
+    Plan,
+    /// Every plant substep, with the gain of the enclosing plan node and the
+    /// reference interpolated linearly between nodes.
+    Plant,
+}
+
+/// A push: `d_valpha` (rad/s) added to the tilt rate at time `t` (s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    /// When (s, from the start of the plan).
+    pub t: f64,
+    /// Tilt-rate change (rad/s).
+    pub d_valpha: f64,
+}
+
+fn default_controller() -> String {
+    "tvlqr".into()
+}
+fn default_substeps() -> usize {
+    1
+}
+fn default_seeds() -> usize {
+    1
+}
+fn default_alpha_fall() -> f64 {
+    0.5
+}
+
+/// A closed-loop scenario (see the module docs for the file format).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// A name for reports (default: the file's stem, filled in by the CLI).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// `open-loop` | `paper-lqr` | `lqr-rest` | `tvlqr` (default `tvlqr`).
+    #[serde(default = "default_controller")]
+    pub controller: String,
+    /// Plant parameter = plan parameter × factor, by MODEL.md name (default: none).
+    #[serde(default)]
+    pub plant_scale: BTreeMap<String, f64>,
+    /// σ of the Gaussian torque disturbance added to each torque at every plant step (N m, default 0).
+    #[serde(default)]
+    pub torque_noise: f64,
+    /// σ of the Gaussian noise added to every component of the measured state (default 0).
+    #[serde(default)]
+    pub sensor_noise: f64,
+    /// Pushes on the tilt rate (default none).
+    #[serde(default)]
+    pub pushes: Vec<Push>,
+    /// Clamp the commanded torques to `±tau_max` (default false).
+    #[serde(default)]
+    pub saturate: bool,
+    /// Torque limit (N m; default: the plan's bound, else 0.1).
+    #[serde(default)]
+    pub tau_max: Option<f64>,
+    /// Plant steps per plan step (default 1).
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
+    /// `plan` (default) or `plant`.
+    #[serde(default)]
+    pub controller_rate: ControllerRate,
+    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`; default [`Weights::default`]).
+    #[serde(default)]
+    pub weights: Weights,
+    /// First seed of the random disturbances (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// Number of seeds to run (default 1).
+    #[serde(default = "default_seeds")]
+    pub seeds: usize,
+    /// The robot has fallen when `|α|` exceeds this (rad, default 0.5).
+    #[serde(default = "default_alpha_fall")]
+    pub alpha_fall: f64,
+    /// Viscous damping `d_v` of the paper's linear model used by `paper-lqr` (default 0).
+    #[serde(default)]
+    pub damping: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: None,
+            controller: default_controller(),
+            plant_scale: BTreeMap::new(),
+            torque_noise: 0.0,
+            sensor_noise: 0.0,
+            pushes: Vec::new(),
+            saturate: false,
+            tau_max: None,
+            substeps: 1,
+            controller_rate: ControllerRate::Plan,
+            weights: Weights::default(),
+            seed: 0,
+            seeds: 1,
+            alpha_fall: 0.5,
+            damping: 0.0,
+        }
+    }
+}
+
+fn field_err(field: impl Into<String>, message: impl Into<String>) -> TrackError {
+    TrackError::Scenario {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+impl Scenario {
+    /// Parse a scenario from JSON and check it; errors name the field.
+    pub fn from_json_str(s: &str) -> Result<Scenario, TrackError> {
+        let de = &mut serde_json::Deserializer::from_str(s);
+        let sc: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            if path == "." {
+                TrackError::ScenarioJson(inner)
+            } else {
+                field_err(path, inner.to_string())
+            }
+        })?;
+        sc.validate()?;
+        Ok(sc)
+    }
+
+    /// The controller named in the file.
+    pub fn controller_kind(&self) -> Result<ControllerKind, TrackError> {
+        self.controller.parse()
+    }
+
+    /// Check every field on its own (ranges, names); [`Scenario::check_against`] checks it against a plan.
+    pub fn validate(&self) -> Result<(), TrackError> {
+        self.controller_kind()
+            .map_err(|e| field_err("controller", e.to_string()))?;
+        let nonneg = |field: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(field_err(field, format!("{v} must be finite and ≥ 0")))
+            }
+        };
+        nonneg("torque_noise", self.torque_noise)?;
+        nonneg("sensor_noise", self.sensor_noise)?;
+        nonneg("damping", self.damping)?;
+        if let Some(t) = self.tau_max {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(field_err("tau_max", format!("{t} must be finite and > 0")));
+            }
+        }
+        if self.substeps == 0 || self.substeps > 10_000 {
+            return Err(field_err(
+                "substeps",
+                format!("{} must be between 1 and 10000", self.substeps),
+            ));
+        }
+        if self.seeds == 0 || self.seeds > 100_000 {
+            return Err(field_err(
+                "seeds",
+                format!("{} must be between 1 and 100000", self.seeds),
+            ));
+        }
+        if !(self.alpha_fall.is_finite() && self.alpha_fall > 0.0) {
+            return Err(field_err(
+                "alpha_fall",
+                format!("{} must be finite and > 0", self.alpha_fall),
+            ));
+        }
+        for (i, p) in self.pushes.iter().enumerate() {
+            if !(p.t.is_finite() && p.t >= 0.0) {
+                return Err(field_err(
+                    format!("pushes[{i}].t"),
+                    format!("{} must be finite and ≥ 0", p.t),
+                ));
+            }
+            if !p.d_valpha.is_finite() {
+                return Err(field_err(
+                    format!("pushes[{i}].d_valpha"),
+                    format!("{} must be finite", p.d_valpha),
+                ));
+            }
+        }
+        self.weights.validate()?;
+        self.plant_params(&Params::default())?;
+        Ok(())
+    }
+
+    /// The plant's parameters: the plan's, scaled per `plant_scale`.
+    pub fn plant_params(&self, plan: &Params) -> Result<Params, TrackError> {
+        let mut p = *plan;
+        for (name, &f) in &self.plant_scale {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(field_err(
+                    format!("plant_scale.{name}"),
+                    format!("{f} must be finite and > 0"),
+                ));
+            }
+            let slot = match name.as_str() {
+                "rw" => &mut p.rw,
+                "dw" => &mut p.dw,
+                "mw" => &mut p.mw,
+                "mb" => &mut p.mb,
+                "b" => &mut p.b,
+                "g" => &mut p.g,
+                "IWyy" => &mut p.i_wyy,
+                "IWzz" => &mut p.i_wzz,
+                "IBxx" => &mut p.i_bxx,
+                "IByy" => &mut p.i_byy,
+                "IBzz" => &mut p.i_bzz,
+                _ => return Err(field_err(
+                    format!("plant_scale.{name}"),
+                    "unknown parameter: expected one of rw dw mw mb b g IWyy IWzz IBxx IByy IBzz",
+                )),
+            };
+            *slot *= f;
+        }
+        p.validate()
+            .map_err(|e| field_err("plant_scale", format!("the scaled plant is invalid: {e}")))?;
+        Ok(p)
+    }
+
+    /// Check the scenario against a plan of duration `duration` (s): pushes must fall inside it.
+    pub fn check_against(&self, duration: f64) -> Result<(), TrackError> {
+        for (i, p) in self.pushes.iter().enumerate() {
+            if p.t > duration {
+                return Err(field_err(
+                    format!("pushes[{i}].t"),
+                    format!("{} s is after the end of the plan ({duration} s): the scenario does not match this plan", p.t),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_a_full_file() {
+        let s = Scenario::from_json_str("{}").unwrap();
+        assert_eq!(s, Scenario::default());
+        let s = Scenario::from_json_str(
+            r#"{"controller":"paper-lqr","plant_scale":{"mb":1.2,"b":1.1},"torque_noise":0.005,
+               "pushes":[{"t":1.0,"d_valpha":2.0}],"saturate":true,"tau_max":0.1,"substeps":10,
+               "controller_rate":"plant","seed":3,"seeds":20,"alpha_fall":0.4}"#,
+        )
+        .unwrap();
+        assert_eq!(s.controller_kind().unwrap(), ControllerKind::PaperLqr);
+        let p = s.plant_params(&Params::default()).unwrap();
+        assert!((p.mb - 1.2 * Params::default().mb).abs() < 1e-15);
+        assert_eq!(s.controller_rate, ControllerRate::Plant);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let cases = [
+            (r#"{"controler":"tvlqr"}"#, "controler"),
+            (r#"{"controller":"pid"}"#, "controller"),
+            (r#"{"pushes":[{"t":"soon","d_valpha":1}]}"#, "pushes[0].t"),
+            (r#"{"pushes":[{"t":1,"dv":1}]}"#, "dv"),
+            (r#"{"plant_scale":{"mass":2}}"#, "plant_scale.mass"),
+            (r#"{"plant_scale":{"mb":-1}}"#, "plant_scale.mb"),
+            (r#"{"torque_noise":-0.1}"#, "torque_noise"),
+            (r#"{"substeps":0}"#, "substeps"),
+            (r#"{"weights":{"q":[1,2,3],"r":[1,1]}}"#, "weights.q"),
+            (r#"{"controller_rate":"fast"}"#, "controller_rate"),
+        ];
+        for (json, field) in cases {
+            let e = Scenario::from_json_str(json).unwrap_err().to_string();
+            assert!(e.contains(field), "{json}: {e}");
+        }
+        let s = Scenario {
+            pushes: vec![Push {
+                t: 9.0,
+                d_valpha: 1.0,
+            }],
+            ..Scenario::default()
+        };
+        assert!(s
+            .check_against(8.0)
+            .unwrap_err()
+            .to_string()
+            .contains("pushes[0].t"));
+    }
+}

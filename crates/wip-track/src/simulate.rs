@@ -1,0 +1,355 @@
+//! Closed-loop simulation: the explicit model as the plant (with its own
+//! parameters), `τ = τ*_k + feedback`, disturbances, saturation and plant
+//! substeps; seeded and reproducible.
+
+use crate::error::TrackError;
+use crate::guidance::{linear_error, linear_to_variational_torque};
+use crate::lqr::{design_paper_lqr, design_rest_lqr, design_tvlqr, Gain, RestLqr, Tvlqr};
+use crate::metrics::{summarise, Metrics, SeedSummary};
+use crate::reference::Reference;
+use crate::scenario::{ControllerKind, ControllerRate, Scenario};
+use nalgebra::{SMatrix, SVector};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use serde::Serialize;
+use wip_model::state::{Control, State, ALPHA, NX, THETA, VALPHA, X, Y};
+use wip_model::{Model, Params};
+
+/// A designed feedback law, ready to run.
+#[derive(Debug, Clone)]
+pub enum Controller {
+    /// No feedback.
+    OpenLoop,
+    /// The paper's gain on the guidance errors, torques mapped to the variational model.
+    PaperLqr {
+        /// Gain 2×6 on `(e_d, α, e_θ, ḋ, α̇, θ̇)` errors.
+        k: SMatrix<f64, 2, 6>,
+        /// The plan's robot (for the measured rates).
+        params: Params,
+    },
+    /// The stationary rest gain, applied in the robot's body frame.
+    LqrRest(RestLqr),
+    /// The time-varying gains along the plan.
+    Tvlqr(Tvlqr),
+}
+
+impl Controller {
+    /// Design the controller `kind` for `reference` with the scenario's weights
+    /// (designs use the plan's robot, never the plant's).
+    pub fn design(
+        kind: ControllerKind,
+        reference: &Reference,
+        scenario: &Scenario,
+    ) -> Result<Controller, TrackError> {
+        reference.validate()?;
+        Ok(match kind {
+            ControllerKind::OpenLoop => Controller::OpenLoop,
+            ControllerKind::PaperLqr => {
+                let d = design_paper_lqr(&reference.params, scenario.damping)?;
+                Controller::PaperLqr {
+                    k: SMatrix::from_fn(|i, j| d.k[(i, j)]),
+                    params: reference.params,
+                }
+            }
+            ControllerKind::LqrRest => Controller::LqrRest(design_rest_lqr(
+                &Model::new(reference.params)?,
+                reference.h,
+                &scenario.weights,
+            )?),
+            ControllerKind::Tvlqr => Controller::Tvlqr(design_tvlqr(reference, &scenario.weights)?),
+        })
+    }
+
+    /// Which controller this is.
+    pub fn kind(&self) -> ControllerKind {
+        match self {
+            Controller::OpenLoop => ControllerKind::OpenLoop,
+            Controller::PaperLqr { .. } => ControllerKind::PaperLqr,
+            Controller::LqrRest(_) => ControllerKind::LqrRest,
+            Controller::Tvlqr(_) => ControllerKind::Tvlqr,
+        }
+    }
+
+    /// The feedback torque (added to the feedforward) at plan node `k` for a
+    /// measured state against the reference state.
+    pub fn feedback(&self, k: usize, measured: &State, desired: &State) -> Control {
+        match self {
+            Controller::OpenLoop => [0.0, 0.0],
+            Controller::PaperLqr { k: gain, params } => {
+                let e = SVector::<f64, 6>::from(linear_error(params, measured, desired));
+                let u = -(gain * e);
+                linear_to_variational_torque([u[0], u[1]])
+            }
+            Controller::LqrRest(rest) => {
+                // Body-frame errors at the robot's heading, as the guidance law does.
+                let gain: Gain = rest.gain_at(measured[THETA]);
+                let u = -(gain * state_error(measured, desired));
+                [u[0], u[1]]
+            }
+            Controller::Tvlqr(tv) => {
+                let gain = &tv.gains[k.min(tv.gains.len() - 1)];
+                let u = -(gain * state_error(measured, desired));
+                [u[0], u[1]]
+            }
+        }
+    }
+}
+
+fn state_error(measured: &State, desired: &State) -> SVector<f64, NX> {
+    SVector::<f64, NX>::from_fn(|i, _| measured[i] - desired[i])
+}
+
+/// One closed-loop run: time series and metrics.
+#[derive(Debug, Clone, Serialize)]
+pub struct Run {
+    /// The seed of its disturbances.
+    pub seed: u64,
+    /// Plant step (s).
+    pub h_plant: f64,
+    /// Plant times (M + 1, fewer when it fell).
+    pub t: Vec<f64>,
+    /// Plant states.
+    pub states: Vec<State>,
+    /// Reference states at the same times (interpolated between plan nodes).
+    pub reference: Vec<State>,
+    /// Commanded torques (after saturation; the torque noise is a disturbance on top), M rows.
+    pub controls: Vec<Control>,
+    /// `|(x, y) − (x_ref, y_ref)|` (m).
+    pub position_error: Vec<f64>,
+    /// `θ − θ_ref` (rad).
+    pub heading_error: Vec<f64>,
+    /// The figures of merit.
+    pub metrics: Metrics,
+}
+
+/// Simulate the closed loop once with disturbance seed `seed`.
+///
+/// Plant: the explicit model with the plan's parameters scaled per the
+/// scenario, step `h / substeps`, starting at the plan's initial state. At
+/// each plant step: pushes due by then are added to `vα`; the controller
+/// measures (state + sensor noise) at plan nodes (or every substep); the
+/// command `τ*_k + feedback` is clamped to `±tau_max` when saturating;
+/// Gaussian torque noise is added; the plant steps. A failed step or
+/// `|α| > alpha_fall` ends the run as fallen.
+pub fn simulate(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    seed: u64,
+) -> Result<Run, TrackError> {
+    reference.validate()?;
+    scenario.validate()?;
+    scenario.check_against(reference.duration())?;
+    let plant = Model::new(scenario.plant_params(&reference.params)?)?;
+    let tau_max = scenario.tau_max.unwrap_or(0.1);
+    let sub = scenario.substeps;
+    let hp = reference.h / sub as f64;
+    let n = reference.n_steps();
+    let m_steps = n * sub;
+    // Separate streams so that one kind of noise does not shift the other.
+    let mut rng_torque = StdRng::seed_from_u64(seed);
+    let mut rng_sensor = StdRng::seed_from_u64(seed ^ 0x5eed_5e45_0123_4567);
+    let mut pushes: Vec<_> = scenario.pushes.clone();
+    pushes.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut next_push = 0;
+
+    let mut x = reference.states[0];
+    let mut run = Run {
+        seed,
+        h_plant: hp,
+        t: Vec::with_capacity(m_steps + 1),
+        states: Vec::with_capacity(m_steps + 1),
+        reference: Vec::with_capacity(m_steps + 1),
+        controls: Vec::with_capacity(m_steps),
+        position_error: Vec::with_capacity(m_steps + 1),
+        heading_error: Vec::with_capacity(m_steps + 1),
+        metrics: Metrics {
+            max_position_error: 0.0,
+            final_position_error: 0.0,
+            final_heading_error: 0.0,
+            max_abs_alpha: 0.0,
+            fell: false,
+            fell_at: None,
+            control_effort: 0.0,
+        },
+    };
+    let record = |run: &mut Run, t: f64, x: &State, r: &State| {
+        let pe = ((x[X] - r[X]).powi(2) + (x[Y] - r[Y]).powi(2)).sqrt();
+        run.t.push(t);
+        run.states.push(*x);
+        run.reference.push(*r);
+        run.position_error.push(pe);
+        run.heading_error.push(x[THETA] - r[THETA]);
+        run.metrics.max_position_error = run.metrics.max_position_error.max(pe);
+        run.metrics.max_abs_alpha = run.metrics.max_abs_alpha.max(x[ALPHA].abs());
+    };
+    let mut u_cmd: Control = [0.0; 2];
+    for j in 0..m_steps {
+        let (k, i) = (j / sub, j % sub);
+        let t = j as f64 * hp;
+        while next_push < pushes.len() && pushes[next_push].t <= t + 1e-9 * hp {
+            x[VALPHA] += pushes[next_push].d_valpha;
+            next_push += 1;
+        }
+        let r = reference.state_between(k, i as f64 / sub as f64);
+        record(&mut run, t, &x, &r);
+        if x[ALPHA].abs() > scenario.alpha_fall {
+            run.metrics.fell = true;
+            run.metrics.fell_at = Some(t);
+            break;
+        }
+        let update = i == 0 || scenario.controller_rate == ControllerRate::Plant;
+        // Draw the sensor noise every substep whatever the rate, so runs at both rates share torque-noise draws.
+        let noise: [f64; NX] = std::array::from_fn(|_| {
+            scenario.sensor_noise * rng_sensor.sample::<f64, _>(StandardNormal)
+        });
+        if update {
+            let measured: State = std::array::from_fn(|c| x[c] + noise[c]);
+            let fb = controller.feedback(k, &measured, &r);
+            let ff = reference.controls[k];
+            u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
+            if scenario.saturate {
+                u_cmd = u_cmd.map(|v| v.clamp(-tau_max, tau_max));
+            }
+        }
+        let w: [f64; 2] = std::array::from_fn(|_| {
+            scenario.torque_noise * rng_torque.sample::<f64, _>(StandardNormal)
+        });
+        let u_plant = [u_cmd[0] + w[0], u_cmd[1] + w[1]];
+        run.controls.push(u_cmd);
+        run.metrics.control_effort += hp * (u_cmd[0] * u_cmd[0] + u_cmd[1] * u_cmd[1]);
+        match plant.explicit_step(hp, &x, &u_plant) {
+            Ok(next) => x = next,
+            Err(_) => {
+                run.metrics.fell = true;
+                run.metrics.fell_at = Some(t);
+                break;
+            }
+        }
+        if j + 1 == m_steps {
+            let r = reference.states[n];
+            record(&mut run, (j + 1) as f64 * hp, &x, &r);
+            if x[ALPHA].abs() > scenario.alpha_fall {
+                run.metrics.fell = true;
+                run.metrics.fell_at = Some((j + 1) as f64 * hp);
+            }
+        }
+    }
+    // Keep `controls` one shorter than the states even when the run stopped early.
+    run.controls.truncate(run.states.len().saturating_sub(1));
+    if let (Some(pe), Some(he)) = (run.position_error.last(), run.heading_error.last()) {
+        run.metrics.final_position_error = *pe;
+        run.metrics.final_heading_error = *he;
+    }
+    Ok(run)
+}
+
+/// Runs over seeds `seed .. seed + n` with their summary; `worst` is the worst run.
+#[derive(Debug, Clone)]
+pub struct SeedRuns {
+    /// Median and worst figures.
+    pub summary: SeedSummary,
+    /// The metrics of every run, in seed order.
+    pub metrics: Vec<Metrics>,
+    /// The worst run in full.
+    pub worst: Run,
+}
+
+/// Run `n` seeds starting at the scenario's `seed`.
+pub fn run_seeds(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    n: usize,
+) -> Result<SeedRuns, TrackError> {
+    if n == 0 {
+        return Err(TrackError::Scenario {
+            field: "seeds".into(),
+            message: "must be at least 1".into(),
+        });
+    }
+    let seeds: Vec<u64> = (0..n as u64)
+        .map(|i| scenario.seed.wrapping_add(i))
+        .collect();
+    let mut metrics = Vec::with_capacity(n);
+    let mut runs = Vec::new();
+    for &s in &seeds {
+        let r = simulate(reference, controller, scenario, s)?;
+        metrics.push(r.metrics);
+        runs.push(r);
+    }
+    let summary = summarise(&seeds, &metrics).expect("n ≥ 1 runs");
+    let worst = runs
+        .into_iter()
+        .find(|r| r.seed == summary.worst_seed)
+        .expect("the worst seed is one of the runs");
+    Ok(SeedRuns {
+        summary,
+        metrics,
+        worst,
+    })
+}
+
+/// The track result file (`wip-track/1`, docs/CONTRACTS.md), plus the seed summary when several seeds ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackResult<'a> {
+    /// `"wip-track/1"`.
+    pub format: &'static str,
+    /// Controller name.
+    pub controller: &'static str,
+    /// Scenario name.
+    pub scenario: String,
+    /// The seed of the run whose series are given.
+    pub seed: u64,
+    /// The plan's step (s).
+    pub h: f64,
+    /// Plant steps per plan step.
+    pub plant_substeps: usize,
+    /// Plant times.
+    pub t: &'a [f64],
+    /// Plant states.
+    pub states: &'a [State],
+    /// Reference states at the same times.
+    pub reference: &'a [State],
+    /// Commanded torques.
+    pub controls: &'a [Control],
+    /// Position error series (m).
+    pub position_error: &'a [f64],
+    /// Heading error series (rad).
+    pub heading_error: &'a [f64],
+    /// Metrics of this run.
+    pub metrics: Metrics,
+    /// Median and worst over the seeds (absent for a single seed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<&'a SeedSummary>,
+}
+
+impl<'a> TrackResult<'a> {
+    /// The result document of `run`.
+    pub fn new(
+        controller: ControllerKind,
+        scenario: &str,
+        h: f64,
+        substeps: usize,
+        run: &'a Run,
+        seeds: Option<&'a SeedSummary>,
+    ) -> Self {
+        TrackResult {
+            format: "wip-track/1",
+            controller: controller.name(),
+            scenario: scenario.to_string(),
+            seed: run.seed,
+            h,
+            plant_substeps: substeps,
+            t: &run.t,
+            states: &run.states,
+            reference: &run.reference,
+            controls: &run.controls,
+            position_error: &run.position_error,
+            heading_error: &run.heading_error,
+            metrics: run.metrics,
+            seeds,
+        }
+    }
+}
