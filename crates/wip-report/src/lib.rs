@@ -1,4 +1,66 @@
 //! SVG plots and self-contained HTML reports.
+//!
+//! - [`plan_report`]: one HTML page for a plan and any closed-loop runs over it:
+//!   the XY path with waypoints and headings, controls, tilt, rates, tracking
+//!   errors and energy against time, a 3-D animation (2-D canvas, own
+//!   projection, no libraries), the solve report and the tracking metrics.
+//! - [`pendulum_report`]: the pendulum study's page (energy, coordinates,
+//!   phase portraits and constraint errors of each method and step size).
+//!
+//! Pages need no network: the plots are inline SVG, the script and style are
+//! inline, and the data of the animation is embedded as JSON in a
+//! `<script type="application/json" id="wip-data">` element.
+//!
+//! ```
+//! use wip_report::{pendulum_report, PendulumRunData};
+//! let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
+//! let run = PendulumRunData {
+//!     method: "VI".into(),
+//!     h: 0.01,
+//!     qx: t.iter().map(|s| s.sin()).collect(),
+//!     qy: t.iter().map(|s| -s.cos()).collect(),
+//!     energy: vec![0.0; 100],
+//!     constraint_error: vec![0.0; 100],
+//!     t,
+//! };
+//! let html = pendulum_report(&[run]);
+//! assert!(html.starts_with("<!DOCTYPE html>") && html.contains("VI"));
+//! ```
 #![warn(missing_docs)]
 
+pub mod data;
+pub mod energy;
+mod html;
+mod pendulum;
 pub mod plot;
+mod report;
+
+pub use data::{Bounds, PlanData, PlanParams, TrackData, TrackMetrics, Waypoint};
+pub use pendulum::{pendulum_report, PendulumRunData};
+pub use report::{plan_report, robot_scale};
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The input text is not JSON (or not a JSON object).
+    #[error("{what}: not valid JSON: {message}")]
+    Json {
+        /// Which input (`"plan"`, `"track result"`).
+        what: &'static str,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A field is missing or malformed.
+    #[error("{what}: field `{field}` {message}")]
+    Field {
+        /// Which input (`"plan"`, `"track result"`).
+        what: &'static str,
+        /// The field's path, e.g. `states[12]` or `bounds.tau_max`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+}

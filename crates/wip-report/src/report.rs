@@ -1,0 +1,540 @@
+//! The plan report: one self-contained HTML page for a plan and the
+//! closed-loop runs tracked over it.
+
+use crate::data::{PlanData, TrackData, NX};
+use crate::energy::EnergyParams;
+use crate::html::{
+    decimate_indices, embed_json, esc, figure, grid_table, kv_table, num, opt_num, page, round5,
+    LAYOUT_JS,
+};
+use crate::plot::LinePlot;
+use crate::ReportError;
+use serde_json::json;
+
+/// The animation: a 2-D canvas with its own perspective projection.
+const ANIM_JS: &str = include_str!("../assets/anim.js");
+
+/// Frames embedded per run for the animation (linearly interpolated in the page).
+const MAX_FRAMES: usize = 2000;
+/// Points per plotted series (LinePlot thins beyond this, keeping extremes).
+const MAX_PLOT_POINTS: usize = 1500;
+/// Size of the time plots [px].
+const PLOT_W: u32 = 600;
+const PLOT_H: u32 = 330;
+/// Size of the XY plot [px]: taller than wide, so that with equal axes there
+/// is room above the path for the legend.
+const XY_W: u32 = 460;
+const XY_H: u32 = 600;
+
+/// How much larger than life the animation draws the robot: the nice number
+/// (1, 2, 3, 5 × 10^k, at least 1) closest below the factor that makes the
+/// robot's height (`rw + 2b`) a sixth of the scene's extent `extent` [m].
+pub fn robot_scale(rw: f64, b: f64, extent: f64) -> f64 {
+    let height = rw + 2.0 * b;
+    let target = extent / 6.0 / height;
+    if !(target.is_finite() && target > 1.0) {
+        return 1.0;
+    }
+    let decade = 10f64.powf(target.log10().floor());
+    let mut best = decade;
+    for m in [1.0, 2.0, 3.0, 5.0] {
+        if m * decade <= target * (1.0 + 1e-12) {
+            best = m * decade;
+        }
+    }
+    best
+}
+
+fn column(states: &[[f64; NX]], i: usize) -> Vec<f64> {
+    states.iter().map(|s| s[i]).collect()
+}
+
+/// Headings as arrows for the XY plot: one polyline per waypoint (shaft and
+/// two barbs), separated by NaN so the plot breaks the line between them.
+fn heading_arrows(plan: &PlanData, len: f64) -> (Vec<f64>, Vec<f64>) {
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for w in &plan.waypoints {
+        let (s, c) = w.theta.sin_cos();
+        let tip = (w.x + len * c, w.y + len * s);
+        let barb = |turn: f64| {
+            let a = w.theta + std::f64::consts::PI + turn;
+            (tip.0 + 0.35 * len * a.cos(), tip.1 + 0.35 * len * a.sin())
+        };
+        let (l, r) = (barb(0.45), barb(-0.45));
+        for p in [(w.x, w.y), tip, l, tip, r] {
+            xs.push(p.0);
+            ys.push(p.1);
+        }
+        xs.push(f64::NAN);
+        ys.push(f64::NAN);
+    }
+    (xs, ys)
+}
+
+/// The bounding box `(xmin, xmax, ymin, ymax)` of the plan, tracks and waypoints.
+fn scene_box(plan: &PlanData, tracks: &[TrackData]) -> (f64, f64, f64, f64) {
+    let mut b = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut add = |x: f64, y: f64| {
+        if x.is_finite() && y.is_finite() {
+            b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
+        }
+    };
+    plan.states.iter().for_each(|s| add(s[0], s[1]));
+    plan.waypoints.iter().for_each(|w| add(w.x, w.y));
+    tracks
+        .iter()
+        .flat_map(|t| &t.states)
+        .for_each(|s| add(s[0], s[1]));
+    b
+}
+
+fn svg(plot: LinePlot) -> Result<Result<String, String>, ReportError> {
+    Ok(Ok(plot.max_points(MAX_PLOT_POINTS).to_svg()?))
+}
+
+/// The run's animation frames: times and `[x, y, θ, α, φ1, φ2]`, decimated and rounded.
+fn frames(t: &[f64], states: &[[f64; NX]]) -> serde_json::Value {
+    let idx = decimate_indices(t.len().min(states.len()), MAX_FRAMES);
+    let ts: Vec<f64> = idx.iter().map(|&i| round5(t[i])).collect();
+    let qs: Vec<Vec<f64>> = idx
+        .iter()
+        .map(|&i| states[i][..6].iter().map(|&x| round5(x)).collect())
+        .collect();
+    json!({ "t": ts, "q": qs })
+}
+
+/// Build the HTML page of a plan and the closed-loop runs over it.
+///
+/// The page holds: the XY path (waypoints with heading arrows, start, goal,
+/// tracked paths), a 3-D animation of the plan with the selected tracked run as
+/// a ghost (play/pause, time slider, speed 0.25x–4x, follow/orbit camera, drag
+/// to orbit, wheel to zoom; `?autoplay=1` starts it, `?t=SECONDS` sets the
+/// time), the solve report and waypoint tables, the tracking metrics, and plots
+/// of the controls (±τmax), tilt (±αmax), rates (±ν), tracking errors and
+/// energy against time. Every series is drawn from the inputs as given.
+pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, ReportError> {
+    let t = &plan.t;
+    let n = plan.controls.len();
+    let t_end = t.last().copied().unwrap_or(0.0);
+    let bounds = plan.bounds;
+    let labels: Vec<String> = tracks
+        .iter()
+        .enumerate()
+        .map(|(i, tr)| format!("#{} {}", i + 1, tr.label()))
+        .collect();
+
+    // XY path.
+    let bx = scene_box(plan, tracks);
+    let extent = (bx.1 - bx.0).max(bx.3 - bx.2).max(1e-3);
+    let (ax, ay) = heading_arrows(plan, 0.08 * extent);
+    let mut xy = LinePlot::new("Path in the plane", "x [m]", "y [m]")
+        .size(XY_W, XY_H)
+        .equal_aspect()
+        .series("plan", &column(&plan.states, 0), &column(&plan.states, 1));
+    for (tr, label) in tracks.iter().zip(&labels) {
+        xy = xy.series(label, &column(&tr.states, 0), &column(&tr.states, 1));
+    }
+    // Intermediate waypoints, then start and goal (the first and last).
+    let nw = plan.waypoints.len();
+    let inner = if nw > 2 {
+        &plan.waypoints[1..nw - 1]
+    } else {
+        &[][..]
+    };
+    let wx: Vec<f64> = inner.iter().map(|w| w.x).collect();
+    let wy: Vec<f64> = inner.iter().map(|w| w.y).collect();
+    xy = xy
+        .series("heading at waypoints", &ax, &ay)
+        .points("waypoints", &wx, &wy);
+    if let (Some(first), Some(last)) = (plan.waypoints.first(), plan.waypoints.last()) {
+        xy = xy
+            .points("start", &[first.x], &[first.y])
+            .points("goal", &[last.x], &[last.y]);
+    }
+    let fig_xy = figure("fig-xy", svg(xy)?);
+
+    // Time plots.
+    let tu = &t[..n];
+    let controls = LinePlot::new("Planned wheel torques", "t [s]", "τ [N m]")
+        .size(PLOT_W, PLOT_H)
+        .series(
+            "τ1 (left)",
+            tu,
+            &plan.controls.iter().map(|u| u[0]).collect::<Vec<_>>(),
+        )
+        .series(
+            "τ2 (right)",
+            tu,
+            &plan.controls.iter().map(|u| u[1]).collect::<Vec<_>>(),
+        )
+        .hline(bounds.tau_max, "+τmax")
+        .hline(-bounds.tau_max, "−τmax");
+    let mut figs = vec![figure("fig-controls", svg(controls)?)];
+
+    if tracks.iter().any(|tr| !tr.controls.is_empty()) {
+        let mut applied = LinePlot::new("Applied torques (tracked runs)", "t [s]", "τ [N m]")
+            .size(PLOT_W, PLOT_H);
+        for (tr, label) in tracks.iter().zip(&labels) {
+            let m = tr.controls.len().min(tr.t.len());
+            let tt = &tr.t[..m];
+            applied = applied
+                .series(
+                    &format!("{label} τ1"),
+                    tt,
+                    &tr.controls[..m].iter().map(|u| u[0]).collect::<Vec<_>>(),
+                )
+                .series(
+                    &format!("{label} τ2"),
+                    tt,
+                    &tr.controls[..m].iter().map(|u| u[1]).collect::<Vec<_>>(),
+                );
+        }
+        applied = applied
+            .hline(bounds.tau_max, "+τmax")
+            .hline(-bounds.tau_max, "−τmax");
+        figs.push(figure("fig-applied", svg(applied)?));
+    }
+
+    let mut tilt = LinePlot::new("Tilt", "t [s]", "α [rad]")
+        .size(PLOT_W, PLOT_H)
+        .series("plan", t, &column(&plan.states, 3));
+    for (tr, label) in tracks.iter().zip(&labels) {
+        tilt = tilt.series(label, &tr.t, &column(&tr.states, 3));
+    }
+    tilt = tilt
+        .hline(bounds.alpha_max, "+αmax")
+        .hline(-bounds.alpha_max, "−αmax");
+    figs.push(figure("fig-tilt", svg(tilt)?));
+
+    let rates = LinePlot::new("Planned tilt and wheel rates", "t [s]", "rate [rad/s]")
+        .size(PLOT_W, PLOT_H)
+        .series("vα", t, &column(&plan.states, 6))
+        .series("vφ1 (left)", t, &column(&plan.states, 7))
+        .series("vφ2 (right)", t, &column(&plan.states, 8))
+        .hline(bounds.v_max, "+ν")
+        .hline(-bounds.v_max, "−ν");
+    figs.push(figure("fig-rates", svg(rates)?));
+
+    let heading = {
+        let mut p = LinePlot::new("Heading", "t [s]", "θ [rad]")
+            .size(PLOT_W, PLOT_H)
+            .series("plan", t, &column(&plan.states, 2));
+        for (tr, label) in tracks.iter().zip(&labels) {
+            p = p.series(label, &tr.t, &column(&tr.states, 2));
+        }
+        let wt: Vec<f64> = plan.waypoints.iter().map(|w| w.t).collect();
+        let wth: Vec<f64> = plan.waypoints.iter().map(|w| w.theta).collect();
+        p.points("waypoint headings", &wt, &wth)
+    };
+    figs.push(figure("fig-heading", svg(heading)?));
+
+    if !tracks.is_empty() {
+        let mut pos = LinePlot::new("Tracking: position error", "t [s]", "|Δ(x, y)| [m]")
+            .size(PLOT_W, PLOT_H);
+        let mut head =
+            LinePlot::new("Tracking: heading error", "t [s]", "Δθ [rad]").size(PLOT_W, PLOT_H);
+        for (tr, label) in tracks.iter().zip(&labels) {
+            if !tr.position_error.is_empty() {
+                pos = pos.series(label, &tr.t, &tr.position_error);
+            }
+            if !tr.heading_error.is_empty() {
+                head = head.series(label, &tr.t, &tr.heading_error);
+            }
+        }
+        figs.push(figure("fig-position-error", svg(pos)?));
+        figs.push(figure("fig-heading-error", svg(head)?));
+    }
+
+    let energy_params = EnergyParams::from_params(&plan.params);
+    match &energy_params {
+        Some(ep) => {
+            let e: Vec<f64> = plan.states.iter().map(|s| ep.energy(s)).collect();
+            let mut p = LinePlot::new("Total energy ½vᵀM(α)v + mb·b·g·cos α", "t [s]", "E [J]")
+                .size(PLOT_W, PLOT_H)
+                .series("plan", t, &e);
+            for (tr, label) in tracks.iter().zip(&labels) {
+                let e: Vec<f64> = tr.states.iter().map(|s| ep.energy(s)).collect();
+                p = p.series(label, &tr.t, &e);
+            }
+            figs.push(figure("fig-energy", svg(p)?));
+        }
+        None => figs.push(figure(
+            "fig-energy",
+            Err("the plan's params lack mw, mb, g or an inertia (IWyy IWzz IBxx IByy IBzz), so the energy cannot be computed".into()),
+        )),
+    }
+
+    // Tables.
+    let solved = plan.converged.unwrap_or(plan.status == "solved");
+    let status = format!(
+        "<span class=\"badge {}\">{}</span>",
+        if solved { "ok" } else { "bad" },
+        esc(&plan.status)
+    );
+    let versions = plan
+        .versions
+        .iter()
+        .map(|(k, v)| format!("{} {}", esc(k), esc(v)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut rows: Vec<(&str, String)> = vec![("status", status)];
+    if let Some(m) = plan.message.as_ref().filter(|m| !m.trim().is_empty()) {
+        rows.push(("diagnosis", esc(m)));
+    }
+    rows.extend([
+        ("iterations", plan.iterations.to_string()),
+        ("solve time [s]", num(plan.solve_seconds)),
+        ("in model functions [s]", num(plan.function_seconds)),
+        ("objective Σ h/2 |τ|²", num(plan.objective)),
+        ("max dynamics residual", num(plan.max_dynamics_residual)),
+        ("max bound violation", opt_num(plan.max_bound_violation)),
+        ("model", esc(&plan.model)),
+    ]);
+    if let Some(h) = &plan.hessian {
+        rows.push(("Hessian", esc(h)));
+    }
+    if let Some(i) = &plan.init {
+        rows.push(("initial guess", esc(i)));
+    }
+    rows.extend([
+        (
+            "steps",
+            format!("N = {n}, h = {} s, T = {} s", num(plan.h), num(t_end)),
+        ),
+        (
+            "bounds",
+            format!(
+                "τmax = {} N m, ν = {} rad/s, αmax = {} rad",
+                num(bounds.tau_max),
+                num(bounds.v_max),
+                num(bounds.alpha_max)
+            ),
+        ),
+        ("versions", versions),
+    ]);
+    let solve_table = kv_table("solve-table", &rows);
+
+    let wp_rows: Vec<Vec<String>> = plan
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            // The plan's pose at the waypoint's node (or the nearest time).
+            let k = w
+                .node
+                .filter(|&k| k < plan.states.len())
+                .unwrap_or_else(|| nearest(t, w.t));
+            let s = plan.states[k];
+            vec![
+                i.to_string(),
+                num(w.t),
+                format!("({}, {})", num(w.x), num(w.y)),
+                format!("{:.1}", w.theta.to_degrees()),
+                num((s[0] - w.x).hypot(s[1] - w.y)),
+                format!("{:.2}", (s[2] - w.theta).to_degrees()),
+            ]
+        })
+        .collect();
+    let wp_table = grid_table(
+        "waypoint-table",
+        &[
+            "#",
+            "t [s]",
+            "(x, y) [m]",
+            "θ [°]",
+            "plan's distance [m]",
+            "plan's Δθ [°]",
+        ],
+        &wp_rows,
+    );
+
+    let track_rows: Vec<Vec<String>> = tracks
+        .iter()
+        .zip(&labels)
+        .map(|(tr, label)| {
+            let m = &tr.metrics;
+            let fell = match (m.fell, m.fell_at) {
+                (Some(true), Some(at)) => {
+                    format!("<b class=\"bad-text\">yes, at {} s</b>", num(at))
+                }
+                (Some(true), None) => "<b class=\"bad-text\">yes</b>".into(),
+                (Some(false), _) => "no".into(),
+                (None, _) => "—".into(),
+            };
+            vec![
+                esc(label),
+                opt_num(m.max_position_error),
+                opt_num(m.final_position_error),
+                opt_num(m.final_heading_error.map(f64::to_degrees)),
+                opt_num(m.max_abs_alpha),
+                fell,
+                opt_num(m.control_effort),
+            ]
+        })
+        .collect();
+    let track_table = if tracks.is_empty() {
+        "<p class=\"note\">No tracked runs given (<code>wip report PLAN.json --track RESULT.json</code> adds them).</p>".to_string()
+    } else {
+        grid_table(
+            "tracking-table",
+            &[
+                "run",
+                "max position error [m]",
+                "final position error [m]",
+                "final heading error [°]",
+                "max |α| [rad]",
+                "fell",
+                "control effort",
+            ],
+            &track_rows,
+        )
+    };
+
+    // Animation data.
+    let scale = robot_scale(plan.params.rw, plan.params.b, extent);
+    let data = json!({
+        "scale": scale,
+        "robot": { "rw": plan.params.rw, "dw": plan.params.dw, "b": plan.params.b },
+        "box": [bx.0, bx.1, bx.2, bx.3],
+        "plan": { "label": "plan", "frames": frames(t, &plan.states) },
+        "tracks": tracks.iter().zip(&labels).map(|(tr, label)| json!({
+            "label": label,
+            "fell": tr.metrics.fell.unwrap_or(false),
+            "frames": frames(&tr.t, &tr.states),
+        })).collect::<Vec<_>>(),
+        "waypoints": plan.waypoints.iter().map(|w| json!({
+            "t": w.t, "x": w.x, "y": w.y, "theta": w.theta
+        })).collect::<Vec<_>>(),
+    });
+
+    let track_select = if tracks.is_empty() {
+        String::new()
+    } else {
+        let mut s =
+            String::from("<label>ghost <select id=\"ghost\"><option value=\"-1\">none</option>");
+        for (i, l) in labels.iter().enumerate() {
+            s.push_str(&format!(
+                "<option value=\"{i}\"{}>{}</option>",
+                if i == 0 { " selected" } else { "" },
+                esc(l)
+            ));
+        }
+        s.push_str("</select></label>");
+        s
+    };
+    let subtitle = format!(
+        "{} · {} model · N = {n}, h = {} s, T = {} s · {} waypoint(s) · {} tracked run(s)",
+        status_text(plan),
+        esc(&plan.model),
+        num(plan.h),
+        num(t_end),
+        plan.waypoints.len(),
+        tracks.len()
+    );
+    let body = format!(
+        r#"<header><h1>Wheeled inverted pendulum — plan report</h1><p class="sub">{subtitle}</p></header>
+<section class="row">
+<div class="card anim-card" id="anim-card">
+<canvas id="anim" width="740" height="460" data-frame="0" data-time="0" data-playing="0"></canvas>
+<div class="controls">
+<button id="play" type="button">▶ Play</button>
+<input id="slider" type="range" min="0" max="1000" value="0" step="1" aria-label="time">
+<span id="tlabel" class="mono">t = 0.00 s</span>
+<label>speed <select id="speed"><option value="0.25">0.25×</option><option value="0.5">0.5×</option><option value="1" selected>1×</option><option value="2">2×</option><option value="4">4×</option></select></label>
+<button id="camera" type="button">camera: orbit</button>
+{track_select}
+</div>
+<p class="note">3-D view: the robot (blue) follows the plan{ghost_note}. The robot is drawn <b id="scale-note">{scale}×</b> larger than life so it can be seen on the path; positions, headings, tilt and wheel angles are to scale. Drag to orbit, wheel to zoom; <i>camera</i> switches between orbiting the scene and following the robot.</p>
+</div>
+{fig_xy}
+</section>
+<section class="row">
+<div class="card table-card"><h2>Solve report</h2>{solve_table}</div>
+<div class="card table-card"><h2>Waypoints</h2>{wp_table}<h2>Tracking metrics</h2>{track_table}</div>
+</section>
+<section class="plots">
+{figs}
+</section>
+<footer>Generated by wip-report {version}. Self-contained: no network access needed.</footer>
+<script type="application/json" id="wip-data">{data}</script>"#,
+        ghost_note = if tracks.is_empty() {
+            ""
+        } else {
+            "; the orange ghost is the selected tracked run"
+        },
+        figs = figs.join("\n"),
+        version = env!("CARGO_PKG_VERSION"),
+        data = embed_json(&data),
+    );
+    Ok(page("WIP plan report", &body, &[ANIM_JS, LAYOUT_JS]))
+}
+
+fn status_text(plan: &PlanData) -> String {
+    format!("status <b>{}</b>", esc(&plan.status))
+}
+
+/// Index of the time in `t` nearest to `x`.
+fn nearest(t: &[f64], x: f64) -> usize {
+    let mut best = 0;
+    for (i, &ti) in t.iter().enumerate() {
+        if (ti - x).abs() < (t[best] - x).abs() {
+            best = i;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scale_is_nice_and_makes_the_robot_visible() {
+        // The default robot (rw + 2b ≈ 0.13 m) on a 5 m scene: 5/6/0.13 ≈ 6.4 → 5.
+        let s = robot_scale(0.0331, 0.04867, 5.0);
+        assert_eq!(s, 5.0);
+        // Never shrinks the robot.
+        assert_eq!(robot_scale(0.0331, 0.04867, 0.1), 1.0);
+        for extent in [0.5, 2.0, 7.0, 40.0, 300.0] {
+            let s = robot_scale(0.0331, 0.04867, extent);
+            let visible = s * (0.0331 + 2.0 * 0.04867) / extent;
+            assert!(s >= 1.0);
+            // At most a sixth of the scene, and at least half of that (1, 2, 3, 5, 10 steps).
+            assert!(
+                visible <= 1.0 / 6.0 + 1e-12 || s == 1.0,
+                "{extent}: {visible}"
+            );
+            assert!(visible >= 1.0 / 12.0 || s == 1.0, "{extent}: {visible}");
+        }
+    }
+
+    #[test]
+    fn arrows_point_along_the_heading() {
+        let t = vec![0.0, 1.0];
+        let plan = tiny_plan(t);
+        let (xs, ys) = heading_arrows(&plan, 1.0);
+        // Waypoint 0 at (0, 0) heading 90°: the tip is at (0, 1).
+        assert!((xs[1] - 0.0).abs() < 1e-12 && (ys[1] - 1.0).abs() < 1e-12);
+        assert!(xs[5].is_nan());
+    }
+
+    pub(crate) fn tiny_plan(t: Vec<f64>) -> PlanData {
+        let text = serde_json::json!({
+            "status": "solved", "objective": 1.0, "iterations": 3, "solve_seconds": 0.1,
+            "function_seconds": 0.01, "model": "explicit", "h": 1.0,
+            "params": { "rw": 0.03, "dw": 0.05, "b": 0.05 },
+            "bounds": { "tau_max": 0.1, "v_max": 50, "alpha_max": 0.5 },
+            "t": t, "states": [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]],
+            "controls": [[0.0, 0.0]],
+            "waypoints": [{ "t": 0.0, "x": 0.0, "y": 0.0, "theta": std::f64::consts::FRAC_PI_2 }],
+            "max_dynamics_residual": 0.0, "versions": {}
+        })
+        .to_string();
+        PlanData::from_json_str(&text).unwrap()
+    }
+}

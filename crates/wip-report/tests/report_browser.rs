@@ -1,0 +1,174 @@
+//! The plan report in a real browser: headless Chromium loads the page,
+//! plays the animation and takes a screenshot; the test checks that every
+//! plot and the animation canvas drew something (pixels of the screenshot
+//! that are not background, in the regions the page reports for them) and
+//! that the animation's clock and frame counter advanced while playing.
+//!
+//! Skips with a loud message when Chromium is absent and `CI` is unset;
+//! under CI a missing Chromium is a failure.
+
+mod common;
+
+use common::*;
+use wip_report::{plan_report, PlanData, TrackData};
+
+/// Window size of both browser runs (the same layout for the DOM and the screenshot).
+const WIN: (u32, u32) = (1300, 2700);
+
+fn build_report() -> String {
+    let plan_json = synthetic_plan_json();
+    let plan = PlanData::from_json_str(&plan_json.to_string()).expect("synthetic plan loads");
+    let tracks = [
+        synthetic_track_json(&plan_json, "push", false),
+        synthetic_track_json(&plan_json, "slope", true),
+    ]
+    .iter()
+    .map(|j| TrackData::from_json_str(&j.to_string()).expect("synthetic track loads"))
+    .collect::<Vec<_>>();
+    plan_report(&plan, &tracks).expect("report builds")
+}
+
+fn out_dir() -> std::path::PathBuf {
+    // Under target/ so the screenshot can be looked at after the run.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("report_browser");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn report_renders_and_animation_plays_in_chromium() {
+    let html = build_report();
+    let dir = out_dir();
+    let page = dir.join("report.html");
+    std::fs::write(&page, &html).unwrap();
+    // Self-contained: nothing is fetched from elsewhere.
+    for bad in ["src=\"http", "href=\"http", "<link", "@import", "url(http"] {
+        assert!(
+            !html.contains(bad),
+            "page refers to an outside resource ({bad})"
+        );
+    }
+    let Some(chrome) = chromium_or_skip("report_renders_and_animation_plays_in_chromium") else {
+        return;
+    };
+    let url = format!("file://{}", page.display());
+    let size = format!("--window-size={},{}", WIN.0, WIN.1);
+
+    // 1. Play for 3 s of virtual time, then read the DOM.
+    let dom = run_chromium(
+        &chrome,
+        &dir,
+        "dom",
+        &format!("{url}?autoplay=1"),
+        &[
+            size.clone(),
+            "--virtual-time-budget=3000".into(),
+            "--dump-dom".into(),
+        ],
+    );
+    std::fs::write(dir.join("dom.html"), &dom).unwrap();
+    assert!(
+        dom.contains("data-layout=\"done\""),
+        "the page's scripts did not run (no data-layout on <body>)"
+    );
+    let frame: u64 = attr_of(&dom, "id=\"anim\"", "data-frame")
+        .expect("canvas has data-frame")
+        .parse()
+        .unwrap();
+    let time: f64 = attr_of(&dom, "id=\"anim\"", "data-time")
+        .expect("canvas has data-time")
+        .parse()
+        .unwrap();
+    // The static page says frame 0 at t = 0; the load draws frame 1; playing draws more.
+    assert!(
+        frame > 5,
+        "animation did not advance: data-frame = {frame} after 3 s of playing"
+    );
+    assert!(
+        time > 0.5 && time <= 8.0,
+        "animation clock did not move as played: t = {time} s after 3 s at 1x"
+    );
+    let nonbg: usize = attr_of(&dom, "id=\"anim\"", "data-nonbg")
+        .expect("canvas self-check ran")
+        .parse()
+        .expect("canvas pixels readable");
+    assert!(
+        nonbg > 740 * 460 / 50,
+        "first canvas frame nearly blank: {nonbg} drawn pixels"
+    );
+
+    // 2. A screenshot of a paused frame at t = 3 s.
+    let shot = dir.join("report.png");
+    let _ = std::fs::remove_file(&shot);
+    run_chromium(
+        &chrome,
+        &dir,
+        "shot",
+        &format!("{url}?t=3"),
+        &[
+            size,
+            "--virtual-time-budget=1500".into(),
+            format!("--screenshot={}", shot.display()),
+        ],
+    );
+    let img = Image::load(&shot);
+    assert_eq!((img.width, img.height), WIN, "screenshot size");
+
+    // The canvas: its background plus plenty of drawing, and the blue robot body.
+    let canvas = rect_of(&dom, "id=\"anim\"").expect("canvas position");
+    let (drawn, area) = img.count_not(canvas, [0xf4, 0xf7, 0xfb], 24);
+    assert!(
+        drawn * 50 > area,
+        "canvas nearly blank in the screenshot: {drawn} of {area} pixels"
+    );
+    let (blue, _) = img.count(canvas, |p| {
+        p[2] as i32 > p[0] as i32 + 60 && p[2] > 120 && p[1] > 60
+    });
+    assert!(blue > 100, "robot body (blue) not visible: {blue} pixels");
+    let (orange, _) = img.count(canvas, |p| {
+        p[0] > 180 && p[1] > 90 && p[1] < 200 && p[2] < 120
+    });
+    assert!(
+        orange > 30,
+        "ghost run (orange) not visible: {orange} pixels"
+    );
+
+    // Every plot: inside the page, drawn on, and showing series colours.
+    let ids = [
+        "fig-xy",
+        "fig-controls",
+        "fig-applied",
+        "fig-tilt",
+        "fig-rates",
+        "fig-heading",
+        "fig-position-error",
+        "fig-heading-error",
+        "fig-energy",
+    ];
+    for id in ids {
+        let marker = format!("id=\"{id}\"");
+        let r = rect_of(&dom, &marker).unwrap_or_else(|| panic!("{id}: no data-rect"));
+        assert!(
+            r[2] >= 300 && r[3] >= 200,
+            "{id}: figure too small on the page: {r:?}"
+        );
+        assert!(
+            r[1] + r[3] <= WIN.1,
+            "{id}: below the screenshot ({r:?}); make the window taller"
+        );
+        let (ink, area) = img.count_not(r, [255, 255, 255], 30);
+        assert!(
+            ink * 100 > area * 2,
+            "{id}: plot nearly blank: {ink} of {area} pixels"
+        );
+        // Tableau blue (31, 119, 180) is the first series of every plot.
+        let (series, _) = img.count(r, |p| {
+            (p[0] as i32 - 31).abs() < 40
+                && (p[1] as i32 - 119).abs() < 40
+                && (p[2] as i32 - 180).abs() < 40
+        });
+        // (The legend's sample line alone is about 40 px.)
+        assert!(series > 80, "{id}: first series not drawn ({series} px)");
+    }
+    eprintln!("report screenshot: {}", shot.display());
+}
