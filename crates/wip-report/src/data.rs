@@ -615,3 +615,134 @@ impl TrackData {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn plan_json() -> Value {
+        json!({
+            "format": "wip-plan/1", "status": "solved", "objective": 0.5, "iterations": 7,
+            "solve_seconds": 0.1, "function_seconds": 0.01, "model": "implicit", "h": 0.5,
+            "params": { "rw": 0.03, "dw": 0.05, "b": 0.05, "mb": 0.3, "unknown": 1 },
+            "bounds": { "tau_max": 0.1, "v_max": 50, "alpha_max": 0.5 },
+            "t": [0.0, 0.5, 1.0],
+            "states": [[0, 0, 0, 0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0, 0], [2, 0, 0, 0, 0, 0, 0, 0, 0]],
+            "controls": [[0.0, 0.0], [0.01, -0.01]],
+            "waypoints": [{ "node": 0, "t": 0.0, "x": 0.0, "y": 0.0, "theta": 0.0 }],
+            "max_dynamics_residual": null, "versions": { "wip": "0.1.0", "ipopt": 3 },
+            "extra": { "ignored": true }
+        })
+    }
+
+    fn plan_err(edit: impl FnOnce(&mut Value)) -> String {
+        let mut v = plan_json();
+        edit(&mut v);
+        PlanData::from_json_str(&v.to_string())
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_valid_plan_loads_tolerantly() {
+        let p = PlanData::from_json_str(&plan_json().to_string()).unwrap();
+        assert_eq!(p.states.len(), 3);
+        assert_eq!(p.controls[1], [0.01, -0.01]);
+        assert!(p.max_dynamics_residual.is_nan(), "null reads as NaN");
+        assert_eq!(p.params.mb, Some(0.3));
+        assert_eq!(p.params.mw, None);
+        assert_eq!(p.versions["ipopt"], "3");
+        assert_eq!(p.waypoints[0].node, Some(0));
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let cases: Vec<(String, &str)> = vec![
+            (
+                plan_err(|v| drop(v.as_object_mut().unwrap().remove("t"))),
+                "field `t` missing",
+            ),
+            (
+                plan_err(|v| v["params"]["rw"] = json!("big")),
+                "field `params.rw` expected a number",
+            ),
+            (
+                plan_err(|v| v["bounds"] = json!(3)),
+                "field `bounds` expected an object",
+            ),
+            (
+                plan_err(|v| v["states"][1] = json!([1, 2])),
+                "field `states[1]` has 2 numbers, expected 9",
+            ),
+            (
+                plan_err(|v| v["states"][2][4] = Value::Null),
+                "field `states[2][4]` is null",
+            ),
+            (
+                plan_err(|v| v["controls"] = json!([[0, 0]])),
+                "field `controls` has 1 rows",
+            ),
+            (
+                plan_err(|v| v["t"] = json!([0.0, 1.0, 0.5])),
+                "field `t[2]` times must be",
+            ),
+            (
+                plan_err(|v| v["waypoints"][0]["theta"] = json!(true)),
+                "field `waypoints[0].theta`",
+            ),
+            (
+                plan_err(|v| v["format"] = json!("wip-track/1")),
+                "field `format` is \"wip-track/1\"",
+            ),
+            (
+                plan_err(|v| v["iterations"] = json!(-3)),
+                "field `iterations` expected a non-negative integer",
+            ),
+            (
+                plan_err(|v| v["params"]["dw"] = json!(0.0)),
+                "field `params.dw` must be a positive length",
+            ),
+        ];
+        for (msg, want) in cases {
+            assert!(msg.starts_with("plan: "), "{msg}");
+            assert!(msg.contains(want), "{msg:?} should contain {want:?}");
+        }
+        let e = PlanData::from_json_str("{\"t\": [1,")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not valid JSON") && e.contains("line 1"), "{e}");
+    }
+
+    #[test]
+    fn track_errors_are_computed_from_the_reference_when_absent() {
+        let v = json!({
+            "format": "wip-track/1", "scenario": "push", "controller": "tvlqr", "seed": 4,
+            "t": [0.0, 1.0],
+            "states": [[3, 4, 0.5, 0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0, 0, 0, 0]],
+            "reference": [[0, 0, 0.25, 0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0, 0, 0, 0]],
+            "metrics": { "fell": true, "fell_at": 0.5 }
+        });
+        let t = TrackData::from_json_str(&v.to_string()).unwrap();
+        assert_eq!(t.position_error, vec![5.0, 0.0]);
+        assert_eq!(t.heading_error, vec![0.25, 0.0]);
+        assert_eq!(t.metrics.fell_at, Some(0.5));
+        assert!(t.controls.is_empty());
+        assert_eq!(t.label(), "push (tvlqr, seed 4)");
+        let mut bad = v.clone();
+        bad["reference"] = json!([[0, 0, 0, 0, 0, 0, 0, 0, 0]]);
+        let e = TrackData::from_json_str(&bad.to_string())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("track result: field `reference` has 1 rows"),
+            "{e}"
+        );
+        let mut bad = v;
+        bad["position_error"] = json!([0.0]);
+        let e = TrackData::from_json_str(&bad.to_string())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("field `position_error` has 1 entries"), "{e}");
+    }
+}

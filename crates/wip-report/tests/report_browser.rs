@@ -8,8 +8,11 @@
 //! under CI a missing Chromium is a failure.
 
 mod common;
+#[path = "common/image.rs"]
+mod image;
 
 use common::*;
+use image::Image;
 use wip_report::{plan_report, PlanData, TrackData};
 
 /// Window size of both browser runs (the same layout for the DOM and the screenshot).
