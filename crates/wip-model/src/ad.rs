@@ -19,7 +19,6 @@ pub(crate) fn grad<const N: usize>(d: &DualSVec64<N>) -> SVector<f64, N> {
 
 /// Second-order duals for `N` independent variables at `x`.
 #[inline(always)]
-#[allow(dead_code)] // used by the batch Hessians
 pub(crate) fn seed2<const N: usize>(x: [f64; N]) -> [Dual2SVec64<N>; N] {
     std::array::from_fn(|i| {
         Dual2SVec64::new(
@@ -32,7 +31,6 @@ pub(crate) fn seed2<const N: usize>(x: [f64; N]) -> [Dual2SVec64<N>; N] {
 
 /// The Hessian part of a second-order dual.
 #[inline(always)]
-#[allow(dead_code)] // used by the batch Hessians
 pub(crate) fn hess<const N: usize>(d: &Dual2SVec64<N>) -> SMatrix<f64, N, N> {
     d.v2.unwrap_generic(Const::<N>, Const::<N>)
 }

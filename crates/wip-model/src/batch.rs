@@ -1,1 +1,523 @@
-//! Batch evaluation of the dynamics constraints of an N-step trajectory.
+//! Batch evaluation of the dynamics constraints of an N-step trajectory, for
+//! the planner's NLP (19)–(20): residuals, their Jacobian and the Hessian of
+//! `Σ λ_i c_i(z)`, each in a sparsity pattern fixed at construction.
+//!
+//! Variable layout `z`: node `k` (0..N−1) at offset `11k` holds
+//! `[state(9), control(2)]`; the final node `N` at `11N` holds a state only.
+//! `n_vars = 11N + 9`. Constraint rows `9k..9k+9` belong to step `k`:
+//!
+//! - [`Formulation::Explicit`]: `X_{k+1} − F(X_k, u_k)` with `F` the explicit
+//!   step (13), (14), (16)–(18);
+//! - [`Formulation::Implicit`]: the implicit rows of
+//!   [`Model::implicit_residual`](crate::Model::implicit_residual): group (13),
+//!   shape (14) and momentum (15) residuals.
+//!
+//! Derivatives are exact (forward-mode dual numbers through the model's one
+//! set of generic formulas). Each block is differentiated only with respect to
+//! the variables it depends on, and only those entries are in the patterns:
+//! `v'` of the explicit step depends on `α, vα, vφ1, vφ2, τ1, τ2`; the group
+//! update on `θ, vφ1, vφ2` (plus unit slopes in `x, y, θ`); the momentum
+//! `M(α) v` on `α, vα, vφ1, vφ2`. The Hessian is block diagonal by node:
+//! every nonlinear term of a step involves one node only.
+
+use crate::ad::{grad, hess, seed, seed2};
+use crate::error::StepError;
+use crate::kernels::{group_increment, momentum, momentum_next, velocity_update, Consts};
+use crate::model::{explicit_next, implicit_rows};
+use crate::state::*;
+use crate::Model;
+use std::collections::HashMap;
+
+/// Which discretisation the dynamics constraints use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Formulation {
+    /// `X_{k+1} − F(X_k, u_k)`: the explicit step (16)–(18).
+    Explicit,
+    /// The implicit residuals (13)–(15), linear in the next momentum's torque term.
+    Implicit,
+}
+
+/// Variables per non-final node: state and control.
+const NZ: usize = NX + NU;
+/// Local column of the next node's state component `j` within a step's 20 columns.
+const fn next(j: usize) -> usize {
+    NZ + j
+}
+
+/// Group block variables (node-local indices), ascending.
+const GROUP_VARS: [usize; 3] = [THETA, VPHI1, VPHI2];
+/// Explicit velocity block variables, ascending.
+const VEL_VARS: [usize; 6] = [ALPHA, VALPHA, VPHI1, VPHI2, NX, NX + 1];
+/// Momentum block variables, ascending.
+const MOM_VARS: [usize; 4] = [ALPHA, VALPHA, VPHI1, VPHI2];
+/// Which pairs of a block's Hessian are structurally non-zero.
+#[derive(Clone, Copy)]
+enum Keep {
+    /// All pairs.
+    All,
+    /// `M(α) v` is linear in v: only pairs involving α.
+    WithAlpha,
+    /// `M(α') v' − h C(α', v')`: C has no `vα'²` term, so all but `(vα', vα')`.
+    NotVAlphaSquared,
+}
+
+/// Lower-triangle pairs `(a, b)`, `a ≥ b`, of a block's variables that `keep` retains.
+fn block_pairs(vars: &[usize], keep: Keep) -> impl Iterator<Item = (usize, usize)> + '_ {
+    vars.iter()
+        .enumerate()
+        .flat_map(move |(a, &i)| vars[..=a].iter().map(move |&j| (i, j)))
+        .filter(move |&(i, j)| match keep {
+            Keep::All => true,
+            Keep::WithAlpha => i == ALPHA || j == ALPHA,
+            Keep::NotVAlphaSquared => (i, j) != (VALPHA, VALPHA),
+        })
+}
+
+/// The Jacobian entries `(row, local column)` of one step, in the order the
+/// value routines write them. Local columns 0..11 are node k, 11..20 node k+1.
+fn step_template(f: Formulation) -> Vec<(usize, usize)> {
+    let mut t = vec![
+        (0, next(X)),
+        (0, X),
+        (0, THETA),
+        (0, VPHI1),
+        (0, VPHI2),
+        (1, next(Y)),
+        (1, Y),
+        (1, THETA),
+        (1, VPHI1),
+        (1, VPHI2),
+        (2, next(THETA)),
+        (2, THETA),
+        (2, VPHI1),
+        (2, VPHI2),
+        (3, next(ALPHA)),
+        (3, ALPHA),
+        (3, VALPHA),
+        (4, next(PHI1)),
+        (4, PHI1),
+        (4, VPHI1),
+        (5, next(PHI2)),
+        (5, PHI2),
+        (5, VPHI2),
+    ];
+    match f {
+        Formulation::Explicit => {
+            for j in 0..3 {
+                t.push((6 + j, next(VALPHA + j)));
+                t.extend(VEL_VARS.iter().map(|&c| (6 + j, c)));
+            }
+        }
+        Formulation::Implicit => {
+            for j in 0..3 {
+                t.extend(MOM_VARS.iter().map(|&c| (6 + j, next(c))));
+                t.extend(MOM_VARS.iter().map(|&c| (6 + j, c)));
+                if j > 0 {
+                    t.push((6 + j, NX + j - 1)); // −h τ_j
+                }
+            }
+        }
+    }
+    t
+}
+
+/// Where each pair `(a ≥ b)` of a block's variables lands in a node's Hessian
+/// segment (`usize::MAX` for a pair left out of the pattern).
+fn pair_map<const M: usize, const P: usize>(
+    vars: &[usize; M],
+    pos: &HashMap<(usize, usize), usize>,
+) -> [usize; P] {
+    let mut out = [usize::MAX; P];
+    let mut n = 0;
+    for a in 0..M {
+        for b in 0..=a {
+            out[n] = pos.get(&(vars[a], vars[b])).copied().unwrap_or(usize::MAX);
+            n += 1;
+        }
+    }
+    debug_assert_eq!(n, P);
+    out
+}
+
+/// Hessian positions of one node's blocks (offsets relative to the node's segment).
+#[derive(Debug, Clone)]
+struct NodeHessian {
+    /// Segment start in the values array.
+    offset: usize,
+    /// Number of entries in the segment.
+    len: usize,
+    /// Group block (θ, vφ1, vφ2) pair positions, if node k < N.
+    group: Option<[usize; 6]>,
+    /// Explicit velocity block pair positions, if explicit and k < N.
+    vel: Option<[usize; 21]>,
+    /// Momentum block pair positions, if implicit (`usize::MAX` where the node's
+    /// pattern has no such pair: that block's entry is structurally zero there).
+    mom: Option<[usize; 10]>,
+}
+
+/// All dynamics constraints of an N-step trajectory with exact sparse derivatives.
+///
+/// See the [module documentation](self) for the variable and row layout.
+#[derive(Debug, Clone)]
+pub struct BatchDynamics {
+    model: Model,
+    formulation: Formulation,
+    h: f64,
+    n: usize,
+    template: Vec<(usize, usize)>,
+    jac_rows: Vec<usize>,
+    jac_cols: Vec<usize>,
+    hess_rows: Vec<usize>,
+    hess_cols: Vec<usize>,
+    nodes: Vec<NodeHessian>,
+}
+
+impl BatchDynamics {
+    /// Set up the evaluation of `n_steps` steps of size `h`; computes both sparsity patterns once.
+    ///
+    /// An invalid `h` (not positive and finite) is reported by every evaluation.
+    pub fn new(model: Model, formulation: Formulation, h: f64, n_steps: usize) -> Self {
+        let template = step_template(formulation);
+        let mut jac_rows = Vec::with_capacity(template.len() * n_steps);
+        let mut jac_cols = Vec::with_capacity(template.len() * n_steps);
+        for k in 0..n_steps {
+            for &(r, c) in &template {
+                jac_rows.push(NX * k + r);
+                jac_cols.push(NZ * k + c);
+            }
+        }
+        let (mut hess_rows, mut hess_cols, mut nodes) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..=n_steps {
+            let has_step = k < n_steps; // node k starts step k
+            let mut pairs: Vec<(usize, usize)> = Vec::new();
+            if has_step {
+                pairs.extend(block_pairs(&GROUP_VARS, Keep::All));
+            }
+            match formulation {
+                Formulation::Explicit if has_step => {
+                    pairs.extend(block_pairs(&VEL_VARS, Keep::All))
+                }
+                Formulation::Explicit => {}
+                Formulation::Implicit => {
+                    if has_step {
+                        pairs.extend(block_pairs(&MOM_VARS, Keep::WithAlpha)); // M(α_k) v_k of step k
+                    }
+                    if k > 0 {
+                        pairs.extend(block_pairs(&MOM_VARS, Keep::NotVAlphaSquared));
+                        // step k−1's next momentum
+                    }
+                }
+            }
+            pairs.sort_unstable();
+            pairs.dedup();
+            let pos: HashMap<(usize, usize), usize> =
+                pairs.iter().enumerate().map(|(n, &p)| (p, n)).collect();
+            let offset = hess_rows.len();
+            for &(i, j) in &pairs {
+                hess_rows.push(NZ * k + i);
+                hess_cols.push(NZ * k + j);
+            }
+            nodes.push(NodeHessian {
+                offset,
+                len: pairs.len(),
+                group: has_step.then(|| pair_map(&GROUP_VARS, &pos)),
+                vel: (has_step && formulation == Formulation::Explicit)
+                    .then(|| pair_map(&VEL_VARS, &pos)),
+                mom: (formulation == Formulation::Implicit).then(|| pair_map(&MOM_VARS, &pos)),
+            });
+        }
+        BatchDynamics {
+            model,
+            formulation,
+            h,
+            n: n_steps,
+            template,
+            jac_rows,
+            jac_cols,
+            hess_rows,
+            hess_cols,
+            nodes,
+        }
+    }
+
+    /// The model the constraints are built on.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The formulation of the constraints.
+    pub fn formulation(&self) -> Formulation {
+        self.formulation
+    }
+
+    /// Step size h (s).
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// Number of steps N.
+    pub fn n_steps(&self) -> usize {
+        self.n
+    }
+
+    /// Number of NLP variables, `11N + 9`.
+    pub fn n_vars(&self) -> usize {
+        NZ * self.n + NX
+    }
+
+    /// Number of dynamics constraint rows, `9N`.
+    pub fn n_constraints(&self) -> usize {
+        NX * self.n
+    }
+
+    /// Offset in `z` of node `k`'s state (its control follows at `+9` for `k < N`).
+    pub fn node_offset(k: usize) -> usize {
+        NZ * k
+    }
+
+    fn check(
+        &self,
+        z: &[f64],
+        other: Option<(&'static str, usize, usize)>,
+    ) -> Result<(), StepError> {
+        if z.len() != self.n_vars() {
+            return Err(StepError::Length {
+                what: "z",
+                expected: self.n_vars(),
+                got: z.len(),
+            });
+        }
+        if let Some((what, expected, got)) = other {
+            if expected != got {
+                return Err(StepError::Length {
+                    what,
+                    expected,
+                    got,
+                });
+            }
+        }
+        if !(self.h > 0.0 && self.h.is_finite()) {
+            return Err(StepError::InvalidStepSize {
+                step: None,
+                h: self.h,
+            });
+        }
+        if let Some(i) = z.iter().position(|v| !v.is_finite()) {
+            let (k, j) = (i / NZ, i % NZ);
+            let name = if j < NX {
+                STATE_NAMES[j]
+            } else {
+                CONTROL_NAMES[j - NX]
+            };
+            return Err(StepError::NonFinite {
+                step: Some(k.min(self.n.saturating_sub(1))),
+                quantity: format!("z[{i}] (node {k} {name})"),
+                value: z[i],
+            });
+        }
+        Ok(())
+    }
+
+    /// The node-k state and control, and node k+1's state.
+    #[inline(always)]
+    fn step_vars(z: &[f64], k: usize) -> (&[f64; NX], &[f64; NU], &[f64; NX]) {
+        let o = NZ * k;
+        (
+            z[o..o + NX].try_into().unwrap(),
+            z[o + NX..o + NZ].try_into().unwrap(),
+            z[o + NZ..o + NZ + NX].try_into().unwrap(),
+        )
+    }
+
+    /// All `9N` dynamics residuals at `z` into `out`.
+    pub fn residuals(&self, z: &[f64], out: &mut [f64]) -> Result<(), StepError> {
+        self.check(z, Some(("out", self.n_constraints(), out.len())))?;
+        let c = &self.model.c;
+        for (k, row) in out.chunks_exact_mut(NX).enumerate() {
+            let (x, u, xn) = Self::step_vars(z, k);
+            let r = match self.formulation {
+                Formulation::Explicit => {
+                    let f = explicit_next(c, self.h, x, u).map_err(|e| e.at_step(k))?;
+                    std::array::from_fn(|i| xn[i] - f[i])
+                }
+                Formulation::Implicit => implicit_rows(c, self.h, x, u, xn),
+            };
+            row.copy_from_slice(&r);
+        }
+        Ok(())
+    }
+
+    /// Jacobian sparsity pattern `(rows, cols)`, fixed for the lifetime of `self`.
+    ///
+    /// Entries of step k are contiguous and in the same order for every step.
+    pub fn jacobian_structure(&self) -> (&[usize], &[usize]) {
+        (&self.jac_rows, &self.jac_cols)
+    }
+
+    /// Number of Jacobian entries per step.
+    pub fn jacobian_nnz_per_step(&self) -> usize {
+        self.template.len()
+    }
+
+    /// Jacobian values at `z`, in the order of [`BatchDynamics::jacobian_structure`].
+    pub fn jacobian_values(&self, z: &[f64], vals: &mut [f64]) -> Result<(), StepError> {
+        self.check(z, Some(("vals", self.jac_rows.len(), vals.len())))?;
+        let (c, h) = (&self.model.c, self.h);
+        let per = self.template.len();
+        for (k, v) in vals.chunks_exact_mut(per).enumerate() {
+            let (x, u, _) = Self::step_vars(z, k);
+            let mut n = group_jacobian(c, h, x, v);
+            match self.formulation {
+                Formulation::Explicit => {
+                    let p = seed([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
+                    let vel = velocity_update(c, h, &p).map_err(|e| e.at_step(k))?;
+                    for out in &vel {
+                        v[n] = 1.0;
+                        let g = grad(out);
+                        for i in 0..6 {
+                            v[n + 1 + i] = -g[i];
+                        }
+                        n += 7;
+                    }
+                }
+                Formulation::Implicit => {
+                    let _ = u;
+                    let (_, _, xn) = Self::step_vars(z, k);
+                    let q1 = seed([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
+                    let q0 = seed([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
+                    let m1 = momentum_next(c, h, &q1);
+                    let m0 = momentum(c, &q0);
+                    for j in 0..3 {
+                        let (g1, g0) = (grad(&m1[j]), grad(&m0[j]));
+                        for i in 0..4 {
+                            v[n + i] = g1[i];
+                            v[n + 4 + i] = -g0[i];
+                        }
+                        n += 8;
+                        if j > 0 {
+                            v[n] = -h;
+                            n += 1;
+                        }
+                    }
+                }
+            }
+            debug_assert_eq!(n, per);
+        }
+        Ok(())
+    }
+
+    /// Hessian sparsity pattern `(rows, cols)` of `Σ λ_i c_i(z)`: lower triangle
+    /// (`row ≥ col`), no duplicates, fixed for the lifetime of `self`.
+    pub fn hessian_structure(&self) -> (&[usize], &[usize]) {
+        (&self.hess_rows, &self.hess_cols)
+    }
+
+    /// Values of the Hessian of `Σ_i λ_i c_i(z)` at `z`, in the order of
+    /// [`BatchDynamics::hessian_structure`]. Contributions of the two steps
+    /// that share a node (implicit model) are summed.
+    pub fn hessian_values(
+        &self,
+        z: &[f64],
+        lambda: &[f64],
+        vals: &mut [f64],
+    ) -> Result<(), StepError> {
+        self.check(z, Some(("vals", self.hess_rows.len(), vals.len())))?;
+        if lambda.len() != self.n_constraints() {
+            return Err(StepError::Length {
+                what: "lambda",
+                expected: self.n_constraints(),
+                got: lambda.len(),
+            });
+        }
+        let (c, h) = (&self.model.c, self.h);
+        vals.fill(0.0);
+        for k in 0..self.n {
+            let (x, u, xn) = Self::step_vars(z, k);
+            let l: &[f64; NX] = lambda[NX * k..NX * k + NX].try_into().unwrap();
+            let node = &self.nodes[k];
+            let seg = &mut vals[node.offset..node.offset + node.len];
+            // Rows are X' − (group update): −Σ λ_i ∇² g_i.
+            let gv = seed2([x[THETA], x[VPHI1], x[VPHI2]]);
+            let g = group_increment(c, h, gv[0], gv[1], gv[2]);
+            add_lower(
+                seg,
+                node.group.as_ref().unwrap(),
+                &hess(&(g[0] * -l[0] + g[1] * -l[1])),
+            );
+            match self.formulation {
+                Formulation::Explicit => {
+                    let p = seed2([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
+                    let v = velocity_update(c, h, &p).map_err(|e| e.at_step(k))?;
+                    let s = v[0] * -l[6] + v[1] * -l[7] + v[2] * -l[8];
+                    add_lower(seg, node.vel.as_ref().unwrap(), &hess(&s));
+                }
+                Formulation::Implicit => {
+                    let q0 = seed2([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
+                    let m0 = momentum(c, &q0);
+                    let s0 = m0[0] * -l[6] + m0[1] * -l[7] + m0[2] * -l[8];
+                    add_lower(seg, node.mom.as_ref().unwrap(), &hess(&s0));
+                    let q1 = seed2([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
+                    let m1 = momentum_next(c, h, &q1);
+                    let s1 = m1[0] * l[6] + m1[1] * l[7] + m1[2] * l[8];
+                    let nn = &self.nodes[k + 1];
+                    let seg1 = &mut vals[nn.offset..nn.offset + nn.len];
+                    add_lower(seg1, nn.mom.as_ref().unwrap(), &hess(&s1));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Add the lower triangle of a block Hessian into a node segment at `map`'s positions.
+#[inline(always)]
+fn add_lower<const M: usize, const P: usize>(
+    seg: &mut [f64],
+    map: &[usize; P],
+    hm: &nalgebra::SMatrix<f64, M, M>,
+) {
+    let mut n = 0;
+    for a in 0..M {
+        for b in 0..=a {
+            if let Some(s) = seg.get_mut(map[n]) {
+                *s += hm[(a, b)];
+            }
+            n += 1;
+        }
+    }
+}
+
+/// Write the 23 group and shape entries of a step (rows 0–5) into `v`; returns the count.
+#[inline(always)]
+fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> usize {
+    let gv = seed([x[THETA], x[VPHI1], x[VPHI2]]);
+    let g = group_increment(c, h, gv[0], gv[1], gv[2]);
+    let (gx, gy, gθ) = (grad(&g[0]), grad(&g[1]), grad(&g[2]));
+    let block = [
+        1.0,
+        -1.0,
+        -gx[0],
+        -gx[1],
+        -gx[2], // x'
+        1.0,
+        -1.0,
+        -gy[0],
+        -gy[1],
+        -gy[2], // y'
+        1.0,
+        -1.0 - gθ[0],
+        -gθ[1],
+        -gθ[2], // θ' (gθ[0] = 0: w does not depend on θ)
+        1.0,
+        -1.0,
+        -h, // α'
+        1.0,
+        -1.0,
+        -h, // φ1'
+        1.0,
+        -1.0,
+        -h, // φ2'
+    ];
+    v[..23].copy_from_slice(&block);
+    23
+}

@@ -2,6 +2,9 @@
 //! the SE(2) matrix exponential, Jacobians vs finite differences, energy,
 //! parameters and errors.
 
+// Index loops mirror the maths (rows i, columns j) more clearly than iterators.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::*;
@@ -192,20 +195,6 @@ fn group_update_is_smooth_at_zero_heading_increment() {
     for &w in &[1e-9, -1e-9, 1e-5, 0.099_999_999, 0.100_000_001, 0.3] {
         let xw = base(dv_for(w));
         // Independent series of S, C to high order (exact to rounding for |w| ≤ 0.3).
-        let mut s = 0.0;
-        let mut c = 0.0;
-        let mut term = 1.0; // w^n / n!
-        for n in 0..30 {
-            let sign = if (n / 2) % 2 == 0 { 1.0 } else { -1.0 };
-            if n % 2 == 0 {
-                s += sign * term;
-            } else {
-                c += sign * term;
-            }
-            term *= w / (n as f64 + 1.0);
-        }
-        let (s, c) = (s, c / w); // C = (1 − cos w)/w: odd terms w, w³.. are of 1 − cos w? no: build directly below
-        let _ = (s, c);
         let s_ref: f64 = (0..15)
             .map(|n| (-1f64).powi(n) * w.powi(2 * n) / fact(2 * n as u32 + 1))
             .sum();
@@ -414,7 +403,8 @@ fn default_params_and_json_round_trip() {
 
 #[test]
 fn bad_params_name_the_field() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut Params)>)> = vec![
+    type Mutate = Box<dyn Fn(&mut Params)>;
+    let cases: Vec<(&str, Mutate)> = vec![
         ("rw", Box::new(|p| p.rw = 0.0)),
         ("dw", Box::new(|p| p.dw = -1.0)),
         ("mw", Box::new(|p| p.mw = 0.0)),
@@ -451,8 +441,10 @@ fn bad_params_name_the_field() {
         .to_string();
     assert!(e.contains("IByy"), "{e}");
     // Zero inertias other than IWyy are admissible.
-    let mut p = Params::default();
-    p.i_bzz = 0.0;
-    p.i_wzz = 0.0;
+    let p = Params {
+        i_bzz: 0.0,
+        i_wzz: 0.0,
+        ..Params::default()
+    };
     assert!(Model::new(p).is_ok());
 }

@@ -1,0 +1,304 @@
+//! Batch dynamics: residuals agree with the single-step API, Jacobians and
+//! Hessians agree with finite differences, and the sparsity patterns contain
+//! every structurally non-zero entry (dense finite differences vanish outside them).
+
+// Index loops mirror the maths (rows i, columns j) more clearly than iterators.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use common::*;
+use rand::Rng;
+use std::collections::HashSet;
+use wip_model::batch::{BatchDynamics, Formulation};
+use wip_model::{state::*, Model, Params, StepError};
+
+const BOTH: [Formulation; 2] = [Formulation::Explicit, Formulation::Implicit];
+
+fn model() -> Model {
+    Model::new(Params::default()).unwrap()
+}
+
+/// A random NLP point (states need not be consistent) where every explicit
+/// step has a real root, and random multipliers.
+fn random_point(b: &BatchDynamics, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
+    loop {
+        let mut z = Vec::with_capacity(b.n_vars());
+        for k in 0..=b.n_steps() {
+            let mut x = random_state(r);
+            for v in &mut x[VALPHA..] {
+                *v *= 0.4; // |v| < 20 rad/s keeps FD neighbourhoods away from the no-root boundary
+            }
+            z.extend_from_slice(&x);
+            if k < b.n_steps() {
+                z.extend_from_slice(&random_control(r));
+            }
+        }
+        let mut out = vec![0.0; b.n_constraints()];
+        if b.residuals(&z, &mut out).is_ok() {
+            let lambda = (0..b.n_constraints())
+                .map(|_| r.gen_range(-1.0..1.0))
+                .collect();
+            return (z, lambda);
+        }
+    }
+}
+
+#[test]
+fn residuals_agree_with_single_step_api() {
+    let m = model();
+    let mut r = rng(10);
+    for f in BOTH {
+        let b = BatchDynamics::new(m.clone(), f, 0.05, 5);
+        assert_eq!(b.n_vars(), 11 * 5 + 9);
+        assert_eq!(b.n_constraints(), 45);
+        let (z, _) = random_point(&b, &mut r);
+        let mut out = vec![0.0; 45];
+        b.residuals(&z, &mut out).unwrap();
+        for k in 0..5 {
+            let x: State = z[11 * k..11 * k + 9].try_into().unwrap();
+            let u: Control = z[11 * k + 9..11 * k + 11].try_into().unwrap();
+            let xn: State = z[11 * k + 11..11 * k + 20].try_into().unwrap();
+            let want: Vec<f64> = match f {
+                Formulation::Explicit => {
+                    let f = m.explicit_step(0.05, &x, &u).unwrap();
+                    (0..9).map(|i| xn[i] - f[i]).collect()
+                }
+                Formulation::Implicit => m.implicit_residual(0.05, &x, &u, &xn).to_vec(),
+            };
+            assert_eq!(&out[9 * k..9 * k + 9], &want[..], "{f:?} step {k}");
+        }
+    }
+}
+
+#[test]
+fn jacobian_matches_finite_differences_and_pattern_is_complete() {
+    let m = model();
+    let mut r = rng(11);
+    for f in BOTH {
+        for h in [0.01, 0.05, 0.1] {
+            let b = BatchDynamics::new(m.clone(), f, h, 3);
+            let (rows, cols) = b.jacobian_structure();
+            let pattern: HashSet<(usize, usize)> =
+                rows.iter().copied().zip(cols.iter().copied()).collect();
+            assert_eq!(
+                pattern.len(),
+                rows.len(),
+                "{f:?}: duplicate Jacobian entries"
+            );
+            for _ in 0..5 {
+                let (z, _) = random_point(&b, &mut r);
+                let mut vals = vec![0.0; rows.len()];
+                b.jacobian_values(&z, &mut vals).unwrap();
+                let mut res = |z: &[f64]| {
+                    let mut out = vec![0.0; b.n_constraints()];
+                    match b.residuals(z, &mut out) {
+                        Ok(()) => out,
+                        Err(_) => vec![f64::NAN; b.n_constraints()],
+                    }
+                };
+                let dense: Vec<Vec<f64>> = (0..b.n_vars())
+                    .map(|j| central_diff(&mut res, &z, j, 1e-5))
+                    .collect();
+                let row_scale: Vec<f64> = (0..b.n_constraints())
+                    .map(|i| {
+                        (0..b.n_vars())
+                            .map(|j| dense[j][i].abs())
+                            .fold(0.0, f64::max)
+                    })
+                    .collect();
+                for (n, (&i, &j)) in rows.iter().zip(cols.iter()).enumerate() {
+                    assert!(
+                        close(vals[n], dense[j][i], 1e-6, 1e-3 * row_scale[i]),
+                        "{f:?} h={h}: dc{i}/dz{j} = {} vs FD {}",
+                        vals[n],
+                        dense[j][i]
+                    );
+                }
+                // Entries outside the pattern: a large step keeps rounding noise
+                // low; a structural zero has no truncation error anyway.
+                let coarse: Vec<Vec<f64>> = (0..b.n_vars())
+                    .map(|j| central_diff(&mut res, &z, j, 1e-3))
+                    .collect();
+                for i in 0..b.n_constraints() {
+                    for (j, col) in coarse.iter().enumerate() {
+                        if !pattern.contains(&(i, j)) {
+                            assert!(
+                                col[i].abs() <= 1e-11 * row_scale[i].max(1.0),
+                                "{f:?}: dc{i}/dz{j} = {} is outside the pattern",
+                                col[i]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn hessian_matches_finite_differences_and_pattern_is_complete() {
+    let m = model();
+    let mut r = rng(12);
+    for f in BOTH {
+        for h in [0.01, 0.05, 0.1] {
+            let b = BatchDynamics::new(m.clone(), f, h, 3);
+            let (hr, hc) = b.hessian_structure();
+            assert!(
+                hr.iter().zip(hc).all(|(i, j)| i >= j),
+                "{f:?}: entry above the diagonal"
+            );
+            let pattern: HashSet<(usize, usize)> =
+                hr.iter().copied().zip(hc.iter().copied()).collect();
+            assert_eq!(pattern.len(), hr.len(), "{f:?}: duplicate Hessian entries");
+            let (jr, jc) = b.jacobian_structure();
+            for _ in 0..5 {
+                let (z, lambda) = random_point(&b, &mut r);
+                let mut vals = vec![0.0; hr.len()];
+                b.hessian_values(&z, &lambda, &mut vals).unwrap();
+                // ∇(Σ λ_i c_i) = Jᵀλ from the (separately FD-checked) Jacobian; its FD is the Hessian.
+                let mut gradient = |z: &[f64]| {
+                    let mut jv = vec![0.0; jr.len()];
+                    if b.jacobian_values(z, &mut jv).is_err() {
+                        return vec![f64::NAN; b.n_vars()];
+                    }
+                    let mut g = vec![0.0; b.n_vars()];
+                    for n in 0..jr.len() {
+                        g[jc[n]] += lambda[jr[n]] * jv[n];
+                    }
+                    g
+                };
+                let dense: Vec<Vec<f64>> = (0..b.n_vars())
+                    .map(|j| central_diff(&mut gradient, &z, j, 1e-5))
+                    .collect();
+                let scale = dense.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
+                for (n, (&i, &j)) in hr.iter().zip(hc.iter()).enumerate() {
+                    assert!(
+                        close(vals[n], dense[j][i], 1e-6, 1e-4 * scale),
+                        "{f:?} h={h}: H[{i},{j}] = {} vs FD {}",
+                        vals[n],
+                        dense[j][i]
+                    );
+                }
+                // Outside the pattern: a large step keeps rounding noise low
+                // (structural zeros have no truncation error).
+                let coarse: Vec<Vec<f64>> = (0..b.n_vars())
+                    .map(|j| central_diff(&mut gradient, &z, j, 1e-3))
+                    .collect();
+                // Rounding noise of the coarse FD ~ 1e-16 |∇L| / 1e-3.
+                let noise = 1e-11 * gradient(&z).iter().fold(1.0_f64, |a, v| a.max(v.abs()));
+                for i in 0..b.n_vars() {
+                    for j in 0..=i {
+                        if !pattern.contains(&(i, j)) {
+                            assert!(
+                                coarse[j][i].abs() <= noise && coarse[i][j].abs() <= noise,
+                                "{f:?}: H[{i},{j}] = {} is outside the pattern",
+                                coarse[j][i]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn hessian_of_shared_nodes_sums_both_steps() {
+    // Implicit steps k−1 and k share node k: the Hessian of λ over both equals
+    // the sum of the Hessians with each step's multipliers alone.
+    let m = model();
+    let mut r = rng(13);
+    let b = BatchDynamics::new(m, Formulation::Implicit, 0.05, 2);
+    let (z, lambda) = random_point(&b, &mut r);
+    let nnz = b.hessian_structure().0.len();
+    let (mut all, mut first, mut second) = (vec![0.0; nnz], vec![0.0; nnz], vec![0.0; nnz]);
+    b.hessian_values(&z, &lambda, &mut all).unwrap();
+    let mut l1 = lambda.clone();
+    l1[9..].iter_mut().for_each(|v| *v = 0.0);
+    let mut l2 = lambda.clone();
+    l2[..9].iter_mut().for_each(|v| *v = 0.0);
+    b.hessian_values(&z, &l1, &mut first).unwrap();
+    b.hessian_values(&z, &l2, &mut second).unwrap();
+    let mut shared = 0;
+    for n in 0..nnz {
+        assert!((all[n] - first[n] - second[n]).abs() <= 1e-15 * all[n].abs().max(1e-3));
+        if first[n] != 0.0 && second[n] != 0.0 {
+            shared += 1;
+        }
+    }
+    // Node 1: the α row of M(α)v (4 entries) and the vφ pairs of the group update (3).
+    assert_eq!(shared, 7, "entries of node 1 that both steps contribute to");
+}
+
+#[test]
+fn errors_name_step_and_variable() {
+    let m = model();
+    let b = BatchDynamics::new(m, Formulation::Explicit, 0.05, 4);
+    let mut z = vec![0.0; b.n_vars()];
+    let mut out = vec![0.0; b.n_constraints()];
+    b.residuals(&z, &mut out).unwrap(); // upright at rest is an equilibrium
+    assert!(out.iter().all(|v| *v == 0.0));
+    z[11 * 2 + 7] = f64::NAN;
+    let e = b.residuals(&z, &mut out).unwrap_err();
+    assert_eq!(e.step(), Some(2));
+    assert!(e.to_string().contains("node 2 vφ1"), "{e}");
+    // A step without a real root names the step.
+    let mut z = vec![0.0; b.n_vars()];
+    z[11 * 3 + ALPHA] = 1.0;
+    z[11 * 3 + VALPHA] = 300.0;
+    let e = b.residuals(&z, &mut out).unwrap_err();
+    assert!(
+        matches!(e, StepError::NoRealRoot { step: Some(3), .. }),
+        "{e:?}"
+    );
+    assert!(e.to_string().starts_with("step 3:"), "{e}");
+    // Wrong lengths are errors, not panics.
+    let mut short = vec![0.0; 3];
+    assert!(matches!(
+        b.residuals(&z, &mut short),
+        Err(StepError::Length { what: "out", .. })
+    ));
+    assert!(matches!(
+        b.jacobian_values(&z[1..], &mut short),
+        Err(StepError::Length { what: "z", .. })
+    ));
+}
+
+#[test]
+fn patterns_hold_no_structural_zeros() {
+    // Every pattern entry is non-zero at a generic point: the patterns are minimal.
+    let m = model();
+    let mut r = rng(14);
+    for f in BOTH {
+        let b = BatchDynamics::new(m.clone(), f, 0.05, 4);
+        let (z, lambda) = random_point(&b, &mut r);
+        let mut jv = vec![0.0; b.jacobian_structure().0.len()];
+        b.jacobian_values(&z, &mut jv).unwrap();
+        let mut hv = vec![0.0; b.hessian_structure().0.len()];
+        b.hessian_values(&z, &lambda, &mut hv).unwrap();
+        let (jr, jc) = b.jacobian_structure();
+        for (n, v) in jv.iter().enumerate() {
+            assert!(
+                *v != 0.0,
+                "{f:?}: Jacobian entry ({}, {}) is zero",
+                jr[n],
+                jc[n]
+            );
+        }
+        let (hr, hc) = b.hessian_structure();
+        for (n, v) in hv.iter().enumerate() {
+            assert!(
+                *v != 0.0,
+                "{f:?}: Hessian entry ({}, {}) is zero",
+                hr[n],
+                hc[n]
+            );
+        }
+        eprintln!(
+            "{f:?}, N = 4: {} Jacobian and {} Hessian entries",
+            jv.len(),
+            hv.len()
+        );
+    }
+}
