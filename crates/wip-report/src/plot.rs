@@ -317,8 +317,15 @@ impl LinePlot {
     where
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
+        let xr = chart.x_range();
+        let yr = chart.y_range();
+        let x_fmt = tick_formatter(xr.start, xr.end, false);
+        let y_fmt = tick_formatter(yr.start, yr.end, self.log_y);
         chart
             .configure_mesh()
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
+            .max_light_lines(4)
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
             .label_style(("sans-serif", 13))
@@ -383,6 +390,56 @@ impl LinePlot {
                 .draw()?;
         }
         Ok(())
+    }
+}
+
+/// Tick labels that stay short and exact enough for any range: fixed decimals
+/// matched to the tick spacing, switching to scientific notation for tiny or
+/// huge values (so `1e-12`-sized energy errors do not all read "0.0").
+fn tick_formatter(lo: f64, hi: f64, log: bool) -> impl Fn(&f64) -> String {
+    let span = (hi - lo).abs();
+    let mag = lo.abs().max(hi.abs());
+    move |&v: &f64| {
+        if log {
+            return if (1e-3..1e5).contains(&v) {
+                trim_float(&format!("{v:.3}"))
+            } else {
+                trim_exp(&format!("{v:.1e}"))
+            };
+        }
+        let step = if span > 0.0 && span.is_finite() {
+            span / 10.0
+        } else {
+            1.0
+        };
+        if v.abs() < step * 1e-6 {
+            return "0".to_string();
+        }
+        let step_exp = step.log10().floor() as i32;
+        let decimals = (-step_exp).max(0) as usize;
+        if mag >= 1e5 || decimals > 4 {
+            let digits = (mag.log10().floor() as i32 - step_exp).clamp(0, 6) as usize;
+            trim_exp(&format!("{v:.digits$e}"))
+        } else {
+            format!("{v:.decimals$}")
+        }
+    }
+}
+
+/// `"1.500"` -> `"1.5"`, `"2.000"` -> `"2"`.
+fn trim_float(s: &str) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// `"1.0e-12"` -> `"1e-12"`, `"2.50e3"` -> `"2.5e3"`.
+fn trim_exp(s: &str) -> String {
+    match s.split_once('e') {
+        Some((m, e)) => format!("{}e{e}", trim_float(m)),
+        None => s.to_string(),
     }
 }
 
@@ -598,6 +655,21 @@ mod tests {
         let max = thin.iter().map(|p| p.1).fold(f64::MIN, f64::max);
         let min = thin.iter().map(|p| p.1).fold(f64::MAX, f64::min);
         assert!(max > 0.9999 && min < -0.9999);
+    }
+
+    #[test]
+    fn tick_labels_are_short_and_distinct() {
+        let f = tick_formatter(-2e-12, 2e-12, false);
+        assert_eq!(f(&1e-12), "1e-12");
+        assert_eq!(f(&0.0), "0");
+        assert_ne!(f(&1e-12), f(&2e-12));
+        let f = tick_formatter(0.0, 100.0, false);
+        assert_eq!(f(&20.0), "20");
+        let f = tick_formatter(-1.0, 1.0, false);
+        assert_eq!(f(&-0.4), "-0.4");
+        let f = tick_formatter(1e-15, 1.0, true);
+        assert_eq!(f(&1e-12), "1e-12");
+        assert_eq!(f(&0.01), "0.01");
     }
 
     #[test]
