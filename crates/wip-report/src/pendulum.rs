@@ -27,11 +27,19 @@ pub struct PendulumRunData {
 /// Points per plotted series: long runs (2000 s at h = 0.01) are thinned
 /// keeping each bucket's extremes, so energy envelopes survive.
 const MAX_POINTS: usize = 2000;
-const W: u32 = 420;
-const H: u32 = 300;
+/// Overlay plots (three to a row on a 1300 px window).
+const W: u32 = 400;
+const H: u32 = 290;
+/// Per-run plots (energy, coordinates, phase portrait, constraint error: four to a row).
+const W_RUN: u32 = 292;
+const H_RUN: u32 = 270;
 
 fn plot(p: LinePlot) -> Result<String, String> {
-    p.size(W, H)
+    plot_sized(p, W, H)
+}
+
+fn plot_sized(p: LinePlot, w: u32, h: u32) -> Result<String, String> {
+    p.size(w, h)
         .max_points(MAX_POINTS)
         .to_svg()
         .map_err(|e| e.to_string())
@@ -131,23 +139,36 @@ pub fn pendulum_report(runs: &[PendulumRunData]) -> String {
             ));
             continue;
         }
-        let energy = LinePlot::new("Total energy", "t [s]", "E [J]").series(&name, &r.t, &r.energy);
+        let energy =
+            LinePlot::new("Total energy", "t [s]", "E [J]").series(&r.method, &r.t, &r.energy);
         let coords = LinePlot::new("Coordinates", "t [s]", "position [m]")
             .series("x", &r.t, &r.qx)
             .series("y", &r.t, &r.qy);
         let phase = LinePlot::new("Phase portrait x–y", "x [m]", "y [m]")
             .equal_aspect()
-            .series(&name, &r.qx, &r.qy);
-        rows.push_str(&figure(&format!("fig-run-{i}-energy"), plot(energy)));
-        rows.push_str(&figure(&format!("fig-run-{i}-coords"), plot(coords)));
-        rows.push_str(&figure(&format!("fig-run-{i}-phase"), plot(phase)));
+            .series(&r.method, &r.qx, &r.qy);
+        rows.push_str(&figure(
+            &format!("fig-run-{i}-energy"),
+            plot_sized(energy, W_RUN, H_RUN),
+        ));
+        rows.push_str(&figure(
+            &format!("fig-run-{i}-coords"),
+            plot_sized(coords, W_RUN, H_RUN),
+        ));
+        rows.push_str(&figure(
+            &format!("fig-run-{i}-phase"),
+            plot_sized(phase, W_RUN, H_RUN),
+        ));
         if r.constraint_error.len() == n {
             let c = LinePlot::new("Constraint error", "t [s]", "error [m]").series(
-                &name,
+                &r.method,
                 &r.t,
                 &r.constraint_error,
             );
-            rows.push_str(&figure(&format!("fig-run-{i}-constraint"), plot(c)));
+            rows.push_str(&figure(
+                &format!("fig-run-{i}-constraint"),
+                plot_sized(c, W_RUN, H_RUN),
+            ));
         }
         rows.push_str("</div>");
     }

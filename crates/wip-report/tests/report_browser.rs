@@ -175,3 +175,121 @@ fn report_renders_and_animation_plays_in_chromium() {
     }
     eprintln!("report screenshot: {}", shot.display());
 }
+
+/// A planar pendulum (length 1 m, g = 9.81) integrated three ways, as the
+/// pendulum study would: explicit Euler, RK4 and symplectic Euler.
+fn pendulum_runs() -> Vec<wip_report::PendulumRunData> {
+    let g = 9.81;
+    let f = |th: f64, om: f64| (om, -g * th.sin());
+    let mut runs = Vec::new();
+    for (method, h, steps) in [
+        ("FEM", 0.001, 10_000),
+        ("RK4", 0.01, 10_000),
+        ("RK4", 0.1, 1_000),
+        ("VI", 0.01, 10_000),
+    ] {
+        let (mut th, mut om) = (1.0f64, 0.0f64);
+        let mut run = wip_report::PendulumRunData {
+            method: method.into(),
+            h,
+            ..Default::default()
+        };
+        for k in 0..=steps {
+            run.t.push(k as f64 * h);
+            run.qx.push(th.sin());
+            run.qy.push(-th.cos());
+            run.energy.push(0.5 * om * om - g * th.cos());
+            run.constraint_error.push(0.0);
+            match method {
+                "FEM" => {
+                    let (a, b) = f(th, om);
+                    th += h * a;
+                    om += h * b;
+                }
+                "RK4" => {
+                    let k1 = f(th, om);
+                    let k2 = f(th + 0.5 * h * k1.0, om + 0.5 * h * k1.1);
+                    let k3 = f(th + 0.5 * h * k2.0, om + 0.5 * h * k2.1);
+                    let k4 = f(th + h * k3.0, om + h * k3.1);
+                    th += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+                    om += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+                }
+                _ => {
+                    om -= h * g * th.sin();
+                    th += h * om;
+                }
+            }
+        }
+        runs.push(run);
+    }
+    runs
+}
+
+#[test]
+fn pendulum_report_renders_in_chromium() {
+    let html = wip_report::pendulum_report(&pendulum_runs());
+    let dir = out_dir();
+    let page = dir.join("pendulum.html");
+    std::fs::write(&page, &html).unwrap();
+    assert!(
+        html.len() < 3_000_000,
+        "page too large: {} bytes",
+        html.len()
+    );
+    let Some(chrome) = chromium_or_skip("pendulum_report_renders_in_chromium") else {
+        return;
+    };
+    let url = format!("file://{}", page.display());
+    let win = (1300u32, 2000u32);
+    let size = format!("--window-size={},{}", win.0, win.1);
+    let dom = run_chromium(
+        &chrome,
+        &dir,
+        "pdom",
+        &url,
+        &[
+            size.clone(),
+            "--virtual-time-budget=500".into(),
+            "--dump-dom".into(),
+        ],
+    );
+    let shot = dir.join("pendulum.png");
+    let _ = std::fs::remove_file(&shot);
+    run_chromium(
+        &chrome,
+        &dir,
+        "pshot",
+        &url,
+        &[
+            size,
+            "--virtual-time-budget=500".into(),
+            format!("--screenshot={}", shot.display()),
+        ],
+    );
+    let img = Image::load(&shot);
+    let mut checked = 0;
+    for id in [
+        "fig-overlay-0",
+        "fig-overlay-1",
+        "fig-run-0-energy",
+        "fig-run-0-phase",
+        "fig-run-1-phase",
+    ] {
+        let r =
+            rect_of(&dom, &format!("id=\"{id}\"")).unwrap_or_else(|| panic!("{id}: no data-rect"));
+        if r[1] + r[3] > win.1 {
+            continue; // below the screenshot
+        }
+        let (ink, area) = img.count_not(r, [255, 255, 255], 30);
+        assert!(
+            ink * 100 > area * 2,
+            "{id}: plot nearly blank: {ink} of {area} pixels"
+        );
+        checked += 1;
+    }
+    assert!(
+        checked >= 3,
+        "only {checked} pendulum plots inside the screenshot"
+    );
+    eprintln!("pendulum screenshot: {}", shot.display());
+}
