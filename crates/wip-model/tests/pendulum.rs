@@ -164,8 +164,9 @@ fn lie_variant_keeps_the_constraint_to_rounding_with_bounded_energy_error() {
 
 /// RK4 over 100 s at h = 0.01 s (paper fig. 4). What it really does with (8)
 /// as printed: for the first ~30 s the energy error is small and negative
-/// (−3.9e-4 J at 10 s), then it turns positive and grows (≈ 6e-3 J at 40 s,
-/// 0.09 J at 70 s, 0.34 J at 80 s); once E > 0 the bob rises above the
+/// (max |ΔE| 3.9e-4 J over 10 s), then it turns positive and grows (max |ΔE|
+/// 1.0e-3 J over 30 s, 4.1e-2 J over 60 s, 0.34 J over 80 s: roughly tenfold
+/// every 15 s, not a linear drift); once E > 0 the bob rises above the
 /// horizontal at its turning points, where the embedding (8) is unstable
 /// off the circle (for e = |q|² − L², ë = −(2e/L²)(|q̇|² − g q_y), which has
 /// growing solutions where g q_y > |q̇|²). The run leaves |q| ≤ 10 L at
@@ -276,8 +277,11 @@ fn measured_period(r: &PendulumRun) -> f64 {
 }
 
 /// Independent check: a small swing about the bottom (ε = 0.01 rad) has the
-/// period 2π sqrt(L/g) (1 + ε²/16 + …) = 2.00607 s (the correction is 6e-6).
-/// The time-reversible schemes get it to about (ωh)²/24 ≈ 4e-7 at h = 1e-3.
+/// period 2π sqrt(L/g) (1 + ε²/16 + …) = 2.006079 s (the amplitude correction is 6e-6).
+/// At h = 1e-3, RK4's period error is O(h⁴) (measured 5e-11). The two VIs are, at small
+/// amplitude, the Störmer–Verlet recursion `Δ²θ = −h² ω² δθ`, whose discrete frequency
+/// satisfies `2 sin(ω̃h/2) = ωh`: the period is short by `(ωh)²/24` = 4.09e-7
+/// (measured −4.09e-7 for both). Forward Euler's period is off by 4e-6.
 #[test]
 fn small_amplitude_period() {
     let eps = 0.01;
@@ -285,12 +289,22 @@ fn small_amplitude_period() {
         theta0: -std::f64::consts::FRAC_PI_2 + eps,
         ..paper()
     };
+    let h = 1e-3;
     let exact = p.small_amplitude_period() * (1.0 + eps * eps / 16.0);
-    for m in [Method::Rk4, Method::Vi, Method::Lie] {
-        let r = simulate(m, 1e-3, 20.0, &p).unwrap();
+    let omega_h = (p.g / p.l).sqrt() * h;
+    for (m, expected, tol) in [
+        (Method::Rk4, 0.0, 1e-9),
+        (Method::Vi, -omega_h * omega_h / 24.0, 2e-8),
+        (Method::Lie, -omega_h * omega_h / 24.0, 2e-8),
+        (Method::Fem, 0.0, 1e-5),
+    ] {
+        let r = simulate(m, h, 20.0, &p).unwrap();
         let period = measured_period(&r);
-        let rel = (period / exact - 1.0).abs();
-        assert!(rel < 1e-5, "{m}: period {period} vs {exact} (rel {rel:e})");
+        let rel = period / exact - 1.0;
+        assert!(
+            (rel - expected).abs() < tol,
+            "{m}: period {period} vs {exact} (rel {rel:e}, expected {expected:e})"
+        );
     }
 }
 
