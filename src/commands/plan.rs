@@ -1,11 +1,202 @@
-//! (not yet implemented)
+//! `wip plan`: solve the optimal control problem of a spec and write the plan.
+
+use crate::io::write_atomic;
+use anyhow::Context;
+use clap::ValueEnum;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use wip_plan::{HessianKind, InitKind, ModelKind, PlanSettings, Spec};
 
-/// Arguments.
+/// Exit code of a solve that ran but did not converge.
+pub const EXIT_NOT_CONVERGED: u8 = 1;
+/// Exit code of a solve stopped by Ctrl-C.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModelArg {
+    Explicit,
+    Implicit,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum HessianArg {
+    Exact,
+    Lbfgs,
+}
+
+/// Plan an optimal motion through the waypoints of a JSON spec.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(
+    after_help = "Examples:\n  wip plan examples/paper-4-waypoints.json -o out/plan.json --csv out/plan.csv\n  \
+wip plan examples/paper-4-waypoints.json --model implicit --init interpolate\n  \
+wip plan examples/paper-4-waypoints.json --init out/plan.json   # warm start\n  \
+wip plan examples/paper-4-waypoints.json --check-derivatives\n\n\
+Exit codes: 0 solved, 1 not converged (the last iterate is still written), 2 bad input, 130 interrupted."
+)]
+pub struct Args {
+    /// The spec (JSON): start, waypoints, goal, bounds, model, solver options.
+    spec: PathBuf,
+    /// Where to write the plan (JSON). Default: out/<spec name>.plan.json
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Also write the plan as CSV (one row per node).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Model of the dynamics constraints (overrides the spec).
+    #[arg(long, value_enum)]
+    model: Option<ModelArg>,
+    /// Second derivatives (overrides the spec).
+    #[arg(long, value_enum)]
+    hessian: Option<HessianArg>,
+    /// Initial guess: `interpolate`, `consistent`, or the path of a plan to warm-start from.
+    #[arg(long)]
+    init: Option<String>,
+    /// Compare the exact derivatives with finite differences at the initial point, then exit.
+    #[arg(long)]
+    check_derivatives: bool,
+    /// No progress output.
+    #[arg(short, long)]
+    quiet: bool,
+    /// IPOPT's own output level (0–12; 5 is IPOPT's usual iteration table).
+    #[arg(long, default_value_t = 0)]
+    print_level: i32,
+    /// Overwrite an existing output even when the solve fails.
+    #[arg(long)]
+    force: bool,
+}
 
-/// Run the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+/// Run `wip plan`.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let mut spec = Spec::from_file(&args.spec)?;
+    let settings = PlanSettings {
+        model: args.model.map(|m| match m {
+            ModelArg::Explicit => ModelKind::Explicit,
+            ModelArg::Implicit => ModelKind::Implicit,
+        }),
+        hessian: args.hessian.map(|h| match h {
+            HessianArg::Exact => HessianKind::Exact,
+            HessianArg::Lbfgs => HessianKind::Lbfgs,
+        }),
+        init: args.init.as_deref().map(|s| match s {
+            "interpolate" => InitKind::Interpolate,
+            "consistent" => InitKind::Consistent,
+            path => InitKind::Plan(PathBuf::from(path)),
+        }),
+        print_level: Some(args.print_level),
+    };
+
+    if args.check_derivatives {
+        settings.apply(&mut spec);
+        let mut nlp = wip_plan::transcribe(&spec)?;
+        let z = nlp.x0.clone();
+        let check = wip_plan::derivcheck::check(&mut nlp, &z)
+            .context("evaluating the model at the initial point")?;
+        for w in [&check.jacobian, &check.hessian] {
+            println!(
+                "{:<20} worst relative error {:.2e} at {} (exact {:.6e}, finite difference {:.6e}){}",
+                w.what,
+                w.error,
+                w.location,
+                w.exact,
+                w.finite_difference,
+                if w.outside_pattern { "; NON-ZERO ENTRIES OUTSIDE THE PATTERN" } else { "" }
+            );
+        }
+        let ok = check.jacobian.error < 1e-5
+            && check.hessian.error < 1e-4
+            && !check.jacobian.outside_pattern
+            && !check.hessian.outside_pattern;
+        println!(
+            "{}",
+            if ok {
+                "derivatives OK"
+            } else {
+                "derivatives DISAGREE"
+            }
+        );
+        return Ok(if ok {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(EXIT_NOT_CONVERGED)
+        });
+    }
+
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&args.spec));
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // A second handler registration fails harmlessly (tests call run twice).
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let bar = crate::progress::spinner(args.quiet, "solving");
+    let mut progress = |info: &ipopt::IterationInfo| {
+        bar.set_message(format!(
+            "iter {:>3}  objective {:.6e}  inf_pr {:.1e}  inf_du {:.1e}{}",
+            info.iter,
+            info.objective,
+            info.inf_pr,
+            info.inf_du,
+            if info.restoration {
+                "  (restoration)"
+            } else {
+                ""
+            }
+        ));
+        bar.tick();
+        !interrupted.load(Ordering::SeqCst)
+    };
+    let plan = wip_plan::solve(&spec, &settings, Some(&mut progress))?;
+    bar.finish_and_clear();
+    let was_interrupted = interrupted.load(Ordering::SeqCst);
+
+    let target = if plan.converged || args.force || !output.exists() {
+        output.clone()
+    } else {
+        // Keep the previous good plan; save the failed iterate beside it.
+        output.with_extension("failed.json")
+    };
+    write_atomic(&target, serde_json::to_string_pretty(&plan)?.as_bytes())?;
+    if let Some(csv) = &args.csv {
+        write_atomic(csv, plan.to_csv().as_bytes())?;
+    }
+    if !args.quiet || !plan.converged {
+        eprintln!(
+            "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
+            args.spec.display(),
+            plan.status,
+            plan.model,
+            plan.hessian,
+            plan.init,
+            plan.objective,
+            plan.iterations,
+            plan.solve_seconds,
+            100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
+            plan.max_dynamics_residual
+        );
+        eprintln!("plan written to {}", target.display());
+    }
+    if !plan.converged {
+        eprintln!("{}", plan.message);
+    }
+    Ok(if was_interrupted {
+        eprintln!("interrupted: the last iterate is saved, marked as not converged");
+        ExitCode::from(EXIT_INTERRUPTED)
+    } else if plan.converged {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_NOT_CONVERGED)
+    })
+}
+
+fn default_output(spec: &Path) -> PathBuf {
+    let stem = spec
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "plan".into());
+    PathBuf::from("out").join(format!("{stem}.plan.json"))
 }

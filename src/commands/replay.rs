@@ -1,11 +1,66 @@
-//! (not yet implemented)
+//! `wip replay`: replay a plan's controls through the explicit model (the paper's fig. 11).
+
+use crate::io::write_atomic;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use wip_plan::Plan;
 
-/// Arguments.
+/// Replay a plan's controls open loop through the explicit model and report the drift.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(after_help = "Example:\n  wip replay out/plan.json --threshold 0.01 -o out/replay.json")]
+pub struct Args {
+    /// The plan (JSON, from `wip plan`).
+    plan: PathBuf,
+    /// Deviation threshold whose first crossing is reported (m).
+    #[arg(long, default_value_t = 0.01)]
+    threshold: f64,
+    /// Write the replay (time series of states and deviations) as JSON.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
 
-/// Run the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+/// Run `wip replay`.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(
+        args.threshold > 0.0,
+        "--threshold must be positive, got {}",
+        args.threshold
+    );
+    let plan = Plan::from_file(&args.plan)?;
+    let r = wip_plan::verify::replay(&plan, args.threshold)?;
+    println!(
+        "replay of {} ({} steps of h = {} s, {} model plan)",
+        args.plan.display(),
+        plan.n_steps,
+        plan.h,
+        plan.model
+    );
+    println!(
+        "{:>8} {:>14} {:>14}",
+        "t (s)", "position (m)", "max state dev"
+    );
+    let every = (r.t.len() / 10).max(1);
+    for k in (0..r.t.len())
+        .step_by(every)
+        .chain(std::iter::once(r.t.len() - 1))
+    {
+        println!(
+            "{:>8.2} {:>14.3e} {:>14.3e}",
+            r.t[k], r.position_deviation[k], r.state_deviation[k]
+        );
+    }
+    match r.first_exceeds {
+        Some(t) => println!(
+            "position deviation first exceeds {} m at t = {t:.2} s",
+            r.threshold
+        ),
+        None => println!("position deviation stays below {} m", r.threshold),
+    }
+    if let Some(f) = &r.failure {
+        println!("the replay stopped early: {f}");
+    }
+    if let Some(out) = &args.output {
+        write_atomic(out, serde_json::to_string_pretty(&r)?.as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,177 @@
+//! A failed solve explained in the user's terms: which dynamics rows and nodes
+//! are most violated, the nearest waypoint, which bounds are active where, and
+//! for a non-finite number, which function, node and variable produced it.
+
+use crate::plan::Plan;
+use crate::spec::Spec;
+use crate::transcription::{row_name, Transcription};
+use std::fmt::Write;
+
+/// Group sorted node indices into ranges: `[3,4,5,9]` → "3–5, 9".
+pub fn node_ranges(nodes: &[usize]) -> String {
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < nodes.len() {
+        let start = nodes[i];
+        let mut end = start;
+        while i + 1 < nodes.len() && nodes[i + 1] == end + 1 {
+            i += 1;
+            end = nodes[i];
+        }
+        parts.push(if start == end {
+            format!("{start}")
+        } else {
+            format!("{start}–{end}")
+        });
+        i += 1;
+    }
+    parts.join(", ")
+}
+
+/// The pinned pose nearest in time to node `k`.
+fn nearest_pose(spec: &Spec, k: usize) -> String {
+    let (i, _) = spec
+        .poses
+        .iter()
+        .enumerate()
+        .min_by_key(|(_, p)| p.node.abs_diff(k))
+        .expect("a spec has a start and a goal");
+    spec.pose_name(i)
+}
+
+/// Active bounds of a plan: one line per kind, with the node ranges.
+pub fn active_bounds(plan: &Plan) -> Vec<String> {
+    let b = plan.bounds;
+    let near = |v: f64, bound: f64| v.abs() >= bound * (1.0 - 1e-4);
+    let mut lines = Vec::new();
+    let mut report = |what: String, nodes: Vec<usize>| {
+        if !nodes.is_empty() {
+            lines.push(format!("{what} active on nodes {}", node_ranges(&nodes)));
+        }
+    };
+    for j in 0..2 {
+        let nodes = (0..plan.controls.len())
+            .filter(|&k| near(plan.controls[k][j], b.tau_max))
+            .collect();
+        report(
+            format!("torque bound |τ{}| ≤ {} N m", j + 1, b.tau_max),
+            nodes,
+        );
+    }
+    // The goal's tilt and rates are pinned to zero, not bounds: leave it out.
+    let last = plan.states.len().saturating_sub(1);
+    let nodes = (1..last)
+        .filter(|&k| near(plan.states[k][3], b.alpha_max))
+        .collect();
+    report(format!("tilt bound |α| ≤ {} rad", b.alpha_max), nodes);
+    for (j, name) in [(6, "vα"), (7, "vφ1"), (8, "vφ2")] {
+        let nodes = (1..last)
+            .filter(|&k| near(plan.states[k][j], b.v_max))
+            .collect();
+        report(format!("rate bound |{name}| ≤ {} rad/s", b.v_max), nodes);
+    }
+    lines
+}
+
+/// Explain a failed solve.
+pub fn explain(
+    spec: &Spec,
+    nlp: &Transcription,
+    plan: &Plan,
+    residuals: &[f64],
+    solution: &ipopt::Solution,
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "IPOPT stopped after {} iterations: {}.",
+        solution.iterations,
+        solution.status.describe()
+    );
+    if let Some(f) = &nlp.failure {
+        let _ = writeln!(
+            out,
+            "The model could not evaluate the {}: {}.",
+            f.function, f.message
+        );
+    }
+    if let Some(cf) = &solution.failed_callback {
+        let _ = writeln!(out, "{}", describe_callback_failure(cf, nlp));
+    }
+    if residuals.iter().all(|r| r.is_finite()) {
+        // Worst steps by their largest row.
+        let mut worst: Vec<(usize, usize, f64)> = (0..nlp.n_steps)
+            .map(|k| {
+                let (r, v) = (0..9)
+                    .map(|r| (r, residuals[9 * k + r].abs()))
+                    .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+                (k, r, v)
+            })
+            .collect();
+        worst.sort_by(|a, b| b.2.total_cmp(&a.2));
+        let tol = spec.solver.tol.max(1e-6);
+        let violated: Vec<_> = worst.iter().filter(|w| w.2 > tol).take(3).collect();
+        if violated.is_empty() {
+            let _ = writeln!(
+                out,
+                "The dynamics are satisfied (largest residual {:.1e}).",
+                plan.max_dynamics_residual
+            );
+        } else {
+            let _ = writeln!(out, "Most violated dynamics:");
+            for &&(k, r, v) in &violated {
+                let _ = writeln!(
+                    out,
+                    "  step {k} (t = {:.3} s, near {}): {} off by {v:.2e}",
+                    k as f64 * spec.h,
+                    nearest_pose(spec, k),
+                    row_name(spec.model, r)
+                );
+            }
+        }
+    }
+    let active = active_bounds(plan);
+    if !active.is_empty() {
+        let _ = writeln!(out, "Bounds at their limit:");
+        for line in active {
+            let _ = writeln!(out, "  {line}");
+        }
+        let _ = writeln!(
+            out,
+            "If a waypoint cannot be reached in time, move it, give it more time, or relax the active bounds."
+        );
+    }
+    out.trim_end().to_string()
+}
+
+/// Name the function, node and variable (or row) of a non-finite callback output.
+fn describe_callback_failure(cf: &ipopt::CallbackFailure, nlp: &Transcription) -> String {
+    let index = match cf.kind {
+        ipopt::FailureKind::NonFinite { index, .. } => Some(index),
+        ipopt::FailureKind::ReturnedFalse => None,
+    };
+    let at = match (cf.callback, index) {
+        ("eval_g", Some(i)) => format!(" at step {}, row {}", i / 9, row_name(nlp.model, i % 9)),
+        ("eval_grad_f" | "eval_x", Some(i)) => {
+            let (k, name) = crate::transcription::variable_name(i);
+            format!(" at node {k}, variable {name}")
+        }
+        ("eval_jac_g", Some(i)) => {
+            let (rows, cols) = nlp.jacobian_pattern();
+            let (k, name) = crate::transcription::variable_name(cols[i]);
+            format!(
+                " at step {}, row {}, derivative by {name} of node {k}",
+                rows[i] / 9,
+                row_name(nlp.model, rows[i] % 9)
+            )
+        }
+        ("eval_h", Some(i)) => {
+            let (rows, cols) = nlp.hessian_pattern();
+            let (k1, n1) = crate::transcription::variable_name(rows[i]);
+            let (k2, n2) = crate::transcription::variable_name(cols[i]);
+            format!(" at the entry ({n1} of node {k1}, {n2} of node {k2})")
+        }
+        _ => String::new(),
+    };
+    format!("Evaluation failure: {cf}{at}.")
+}

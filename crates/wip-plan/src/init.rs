@@ -1,0 +1,237 @@
+//! Initial guesses for the NLP.
+//!
+//! - [`interpolate`]: the paper's. Poses interpolated linearly between the
+//!   pinned poses, everything else zero.
+//! - [`consistent`]: a smooth path through the pinned poses whose tangent follows
+//!   their headings (the robot cannot slide sideways), wheel rates recovered from
+//!   the path by inverting the group update (13) step by step, wheel angles
+//!   integrated with (14), tilt zero and the torques that the wheel rows of (15)
+//!   need. The guess satisfies the kinematic rows nearly exactly and leaves
+//!   only the tilt balance for the solver to find.
+
+use crate::spec::Spec;
+use crate::transcription::{control_index, state_index, NODE};
+use wip_model::state::State;
+use wip_model::state::{ALPHA, NX, PHI1, PHI2, THETA, VPHI1, VPHI2, X, Y};
+use wip_model::Model;
+
+/// Headings of every pinned pose, free ones interpolated in time from their neighbours.
+fn resolved_headings(spec: &Spec) -> Vec<f64> {
+    let poses = &spec.poses;
+    let mut out = Vec::with_capacity(poses.len());
+    for (i, p) in poses.iter().enumerate() {
+        out.push(p.theta.unwrap_or_else(|| {
+            // The start and the goal always have a heading, so both neighbours exist.
+            let prev = poses[..i]
+                .iter()
+                .rev()
+                .find(|q| q.theta.is_some())
+                .expect("start has a heading");
+            let next = poses[i + 1..]
+                .iter()
+                .find(|q| q.theta.is_some())
+                .expect("goal has a heading");
+            let s = (p.t - prev.t) / (next.t - prev.t);
+            prev.theta.unwrap() + s * (next.theta.unwrap() - prev.theta.unwrap())
+        }));
+    }
+    out
+}
+
+/// The paper's guess: poses interpolated linearly between the pinned poses, other states and the controls zero.
+pub fn interpolate(spec: &Spec) -> Vec<f64> {
+    let n = spec.n_steps;
+    let mut z = vec![0.0; NODE * n + NX];
+    let th = resolved_headings(spec);
+    for (i, pair) in spec.poses.windows(2).enumerate() {
+        let (a, b) = (pair[0], pair[1]);
+        for k in a.node..=b.node {
+            let s = (k - a.node) as f64 / (b.node - a.node) as f64;
+            z[state_index(k, X)] = a.x + s * (b.x - a.x);
+            z[state_index(k, Y)] = a.y + s * (b.y - a.y);
+            z[state_index(k, THETA)] = th[i] + s * (th[i + 1] - th[i]);
+        }
+    }
+    z[..NX].copy_from_slice(&spec.start_state);
+    z
+}
+
+/// Poses `(x, y, θ)` at every node along a smooth path through the pinned poses.
+///
+/// Each segment is a cubic Hermite curve whose end tangents point along the
+/// poses' headings (backwards when the segment runs against them), with the
+/// chord length as magnitude. The first and last segments are time-warped so
+/// that the robot leaves the start and reaches the goal with zero speed.
+/// Headings follow the tangent, unwrapped continuously and corrected linearly so
+/// that they meet the pinned headings exactly (extra turns included).
+fn smooth_poses(spec: &Spec) -> Vec<[f64; 3]> {
+    let n = spec.n_steps;
+    let th = resolved_headings(spec);
+    let segments = spec.poses.len() - 1;
+    let mut poses = vec![[0.0; 3]; n + 1];
+    // Per segment: chord length, duration, and direction of travel (forwards when
+    // the chord runs along the mean heading, backwards otherwise).
+    let seg: Vec<(f64, f64, f64)> = spec
+        .poses
+        .windows(2)
+        .enumerate()
+        .map(|(i, pair)| {
+            let (a, b) = (pair[0], pair[1]);
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
+            let along = dx * (th[i].cos() + th[i + 1].cos()) + dy * (th[i].sin() + th[i + 1].sin());
+            (
+                dx.hypot(dy),
+                b.t - a.t,
+                if along < 0.0 { -1.0 } else { 1.0 },
+            )
+        })
+        .collect();
+    // Speed (m/s) through each interior pose: the mean of its two segments'
+    // chord speeds, so that the path's velocity is continuous in time; zero at
+    // a reversal. The start and goal are reached through the time warp below.
+    let speed: Vec<f64> = (0..spec.poses.len())
+        .map(|i| {
+            if i == 0 || i == segments {
+                return f64::NAN;
+            }
+            let (l0, t0, s0) = seg[i - 1];
+            let (l1, t1, s1) = seg[i];
+            if s0 != s1 {
+                0.0
+            } else {
+                0.5 * (l0 / t0 + l1 / t1)
+            }
+        })
+        .collect();
+    for (i, pair) in spec.poses.windows(2).enumerate() {
+        let (a, b) = (pair[0], pair[1]);
+        let (chord, duration, sigma) = seg[i];
+        let (ta, tb) = (th[i], th[i + 1]);
+        // Tangent magnitudes in curve units: speed × duration through interior
+        // poses, the chord at the start and goal (where the warp sets the speed to zero).
+        let mag = |j: usize| {
+            if speed[j].is_nan() {
+                chord
+            } else {
+                speed[j] * duration
+            }
+        };
+        let (ma, mb) = (
+            [sigma * mag(i) * ta.cos(), sigma * mag(i) * ta.sin()],
+            [sigma * mag(i + 1) * tb.cos(), sigma * mag(i + 1) * tb.sin()],
+        );
+        let warp = |tau: f64| -> (f64, f64) {
+            let first = i == 0;
+            let last = i + 1 == segments;
+            match (first, last) {
+                (true, true) => (tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau)),
+                (true, false) => (tau * tau * (2.0 - tau), tau * (4.0 - 3.0 * tau)),
+                (false, true) => {
+                    let r = 1.0 - tau;
+                    (1.0 - r * r * (2.0 - r), r * (4.0 - 3.0 * r))
+                }
+                (false, false) => (tau, 1.0),
+            }
+        };
+        let mut prev_theta = ta;
+        let mut raw = Vec::with_capacity(b.node - a.node + 1);
+        for k in a.node..=b.node {
+            let tau = (k - a.node) as f64 / (b.node - a.node) as f64;
+            let (s, _) = warp(tau);
+            let (h00, h10, h01, h11) = (
+                2.0 * s.powi(3) - 3.0 * s * s + 1.0,
+                s.powi(3) - 2.0 * s * s + s,
+                -2.0 * s.powi(3) + 3.0 * s * s,
+                s.powi(3) - s * s,
+            );
+            let (d00, d10, d01, d11) = (
+                6.0 * s * s - 6.0 * s,
+                3.0 * s * s - 4.0 * s + 1.0,
+                -6.0 * s * s + 6.0 * s,
+                3.0 * s * s - 2.0 * s,
+            );
+            let x = h00 * a.x + h10 * ma[0] + h01 * b.x + h11 * mb[0];
+            let y = h00 * a.y + h10 * ma[1] + h01 * b.y + h11 * mb[1];
+            let tx = d00 * a.x + d10 * ma[0] + d01 * b.x + d11 * mb[0];
+            let ty = d00 * a.y + d10 * ma[1] + d01 * b.y + d11 * mb[1];
+            let theta = if tx.hypot(ty) > 1e-9 * (1.0 + chord) {
+                let heading = (sigma * ty).atan2(sigma * tx);
+                // Unwrap: the branch nearest the previous heading.
+                let turns = ((prev_theta - heading) / std::f64::consts::TAU).round();
+                heading + turns * std::f64::consts::TAU
+            } else {
+                ta + tau * (tb - ta)
+            };
+            prev_theta = theta;
+            raw.push([x, y, theta]);
+        }
+        // Meet the pinned end headings exactly: spread the mismatch linearly.
+        let m = raw.len() - 1;
+        let (e0, e1) = (ta - raw[0][2], tb - raw[m][2]);
+        for (j, p) in raw.iter_mut().enumerate() {
+            let s = j as f64 / m as f64;
+            p[2] += e0 + s * (e1 - e0);
+        }
+        for (j, p) in raw.into_iter().enumerate() {
+            poses[a.node + j] = p;
+        }
+    }
+    poses
+}
+
+/// The dynamically (almost) consistent guess.
+pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
+    let n = spec.n_steps;
+    let h = spec.h;
+    let p = model.params();
+    let b = spec.bounds;
+    let poses = smooth_poses(spec);
+    let mut z = vec![0.0; NODE * n + NX];
+    let mut states: Vec<State> = vec![[0.0; NX]; n + 1];
+    for (k, s) in states.iter_mut().enumerate() {
+        s[X] = poses[k][0];
+        s[Y] = poses[k][1];
+        s[THETA] = poses[k][2];
+    }
+    // Invert the group update (13) on each step: heading increment w and forward
+    // displacement u (least squares on the two position components).
+    for k in 0..n {
+        let (g0, g1) = (poses[k], poses[k + 1]);
+        let w = g1[2] - g0[2];
+        let (c, s) = (g0[2].cos(), g0[2].sin());
+        let (dx, dy) = (g1[0] - g0[0], g1[1] - g0[1]);
+        let (fx, fy) = (c * dx + s * dy, -s * dx + c * dy);
+        let (sw, cw) = if w.abs() < 1e-6 {
+            (1.0 - w * w / 6.0, w / 2.0 - w.powi(3) / 24.0)
+        } else {
+            (w.sin() / w, (1.0 - w.cos()) / w)
+        };
+        let u = (fx * sw + fy * cw) / (sw * sw + cw * cw);
+        // u = h rw (vφ1 + vφ2), w = −h (rw/dw)(vφ1 − vφ2)
+        let sum = u / (h * p.rw);
+        let diff = -w * p.dw / (h * p.rw);
+        states[k][VPHI1] = (0.5 * (sum + diff)).clamp(-b.v_max, b.v_max);
+        states[k][VPHI2] = (0.5 * (sum - diff)).clamp(-b.v_max, b.v_max);
+        states[k + 1][PHI1] = states[k][PHI1] + h * states[k][VPHI1];
+        states[k + 1][PHI2] = states[k][PHI2] + h * states[k][VPHI2];
+    }
+    states[0][ALPHA] = spec.start_state[ALPHA];
+    for k in 0..n {
+        // Torques that the wheel rows of (15) need: with τ = 0 the residual of
+        // those rows is exactly h τ.
+        let r = model.implicit_residual(h, &states[k], &[0.0, 0.0], &states[k + 1]);
+        for j in 0..2 {
+            let tau = r[7 + j] / h;
+            z[control_index(k, j)] = if tau.is_finite() {
+                tau.clamp(-b.tau_max, b.tau_max)
+            } else {
+                0.0
+            };
+        }
+    }
+    for (k, s) in states.iter().enumerate() {
+        z[state_index(k, 0)..state_index(k, 0) + NX].copy_from_slice(s);
+    }
+    z[..NX].copy_from_slice(&spec.start_state);
+    z
+}

@@ -1,0 +1,275 @@
+//! From a validated spec to a plan: initial guess, IPOPT options, the solve,
+//! and the plan with its diagnosis.
+
+use crate::diagnose;
+use crate::error::PlanError;
+use crate::init;
+use crate::plan::{Multipliers, Plan, Versions, PLAN_FORMAT};
+use crate::spec::{HessianKind, InitKind, ModelKind, Spec};
+use crate::transcription::{Transcription, INF};
+use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
+use wip_model::state::NX;
+use wip_model::Model;
+
+/// Overrides of the spec's choices (from the command line).
+#[derive(Debug, Clone, Default)]
+pub struct PlanSettings {
+    /// Model of the dynamics constraints.
+    pub model: Option<ModelKind>,
+    /// Second derivatives.
+    pub hessian: Option<HessianKind>,
+    /// Initial guess.
+    pub init: Option<InitKind>,
+    /// IPOPT's print level (0: silent).
+    pub print_level: Option<i32>,
+}
+
+impl PlanSettings {
+    /// Apply the overrides to a spec.
+    pub fn apply(&self, spec: &mut Spec) {
+        if let Some(m) = self.model {
+            spec.model = m;
+        }
+        if let Some(h) = self.hessian {
+            spec.hessian = h;
+        }
+        if let Some(i) = &self.init {
+            spec.init = i.clone();
+        }
+    }
+}
+
+/// The model's name in plans.
+pub fn model_name(m: ModelKind) -> &'static str {
+    match m {
+        ModelKind::Explicit => "explicit",
+        ModelKind::Implicit => "implicit",
+    }
+}
+
+/// The Hessian choice's name in plans.
+pub fn hessian_name(h: HessianKind) -> &'static str {
+    match h {
+        HessianKind::Exact => "exact",
+        HessianKind::Lbfgs => "lbfgs",
+    }
+}
+
+fn init_name(i: &InitKind) -> String {
+    match i {
+        InitKind::Interpolate => "interpolate".into(),
+        InitKind::Consistent => "consistent".into(),
+        InitKind::Plan(p) => format!("plan:{}", p.display()),
+    }
+}
+
+/// Build the NLP of a spec (initial guess included), without solving it.
+pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
+    let model = Model::new(spec.params.clone())
+        .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))?;
+    let (x0, warm) = match &spec.init {
+        InitKind::Interpolate => (init::interpolate(spec), None),
+        InitKind::Consistent => (init::consistent(spec, &model), None),
+        InitKind::Plan(path) => {
+            let plan = Plan::from_file(path)?;
+            let err = |message: String| PlanError::WarmStart {
+                path: path.clone(),
+                message,
+            };
+            if plan.n_steps != spec.n_steps || (plan.h - spec.h).abs() > 1e-12 {
+                return Err(err(format!(
+                    "the plan has N = {} steps of h = {} s, the spec N = {} steps of h = {} s",
+                    plan.n_steps, plan.h, spec.n_steps, spec.h
+                )));
+            }
+            let z = plan.to_vector();
+            let m = &plan.multipliers;
+            let from = match plan.model.as_str() {
+                "explicit" => ModelKind::Explicit,
+                "implicit" => ModelKind::Implicit,
+                other => return Err(err(format!("unknown model `{other}`"))),
+            };
+            let complete = m.dynamics.len() == 9 * spec.n_steps
+                && m.bound_lower.len() == z.len()
+                && m.bound_upper.len() == z.len();
+            let warm = if complete {
+                let lambda = crate::warm::convert_multipliers(
+                    &model,
+                    spec.h,
+                    spec.n_steps,
+                    &z,
+                    &m.dynamics,
+                    from,
+                    spec.model,
+                )
+                .map_err(err)?;
+                Some((m.bound_lower.clone(), m.bound_upper.clone(), lambda))
+            } else {
+                None
+            };
+            (z, warm)
+        }
+    };
+    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+        let (node, name) = crate::transcription::variable_name(i);
+        return Err(PlanError::InitialGuess(format!(
+            "{name} at node {node} is not finite"
+        )));
+    }
+    let mut nlp = Transcription::new(spec, &model, x0);
+    // Start inside the bounds: IPOPT would move the point anyway, and a guess
+    // outside them is a sign of trouble worth fixing here.
+    for i in 0..nlp.x0.len() {
+        nlp.x0[i] = nlp.x0[i].clamp(nlp.x_l[i], nlp.x_u[i]);
+    }
+    nlp.warm = warm;
+    Ok(nlp)
+}
+
+/// IPOPT options for a spec.
+pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Options, PlanError> {
+    let mut o = Options::new()
+        .tol(spec.solver.tol)
+        .max_iter(spec.solver.max_iter)
+        .print_level(print_level)
+        .hessian_approximation(match spec.hessian {
+            HessianKind::Exact => HessianApproximation::Exact,
+            HessianKind::Lbfgs => HessianApproximation::LimitedMemory,
+        })
+        .mu_strategy(MuStrategy::Adaptive)
+        .raw("nlp_lower_bound_inf", -INF)
+        .raw("nlp_upper_bound_inf", INF);
+    if warm {
+        o = o.warm_start(true);
+    }
+    for (name, value) in &spec.solver.options {
+        o = match value {
+            serde_json::Value::String(s) => o.raw(name.as_str(), s.as_str()),
+            serde_json::Value::Number(n) if n.is_i64() => {
+                match i32::try_from(n.as_i64().unwrap_or(i64::MAX)) {
+                    Ok(i) => o.raw(name.as_str(), i),
+                    Err(_) => {
+                        return Err(PlanError::Spec(crate::SpecError::field(
+                            format!("solver.options.{name}"),
+                            format!("integer {n} is out of range"),
+                        )))
+                    }
+                }
+            }
+            serde_json::Value::Number(n) => o.raw(name.as_str(), n.as_f64().unwrap_or(f64::NAN)),
+            other => {
+                return Err(PlanError::Spec(crate::SpecError::field(
+                    format!("solver.options.{name}"),
+                    format!("must be a string or a number, got {other}"),
+                )))
+            }
+        };
+    }
+    Ok(o)
+}
+
+/// Solve a spec. Returns the plan whether or not IPOPT converged (see
+/// [`Plan::converged`]); errors are for problems that never reached a solve.
+pub fn solve(
+    spec: &Spec,
+    settings: &PlanSettings,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
+    let mut spec = spec.clone();
+    settings.apply(&mut spec);
+    let mut nlp = transcribe(&spec)?;
+    let options = solver_options(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?;
+    let (solution, panic_message) = match ipopt::solve(&mut nlp, &options, progress) {
+        Ok(s) => (s, None),
+        Err(ipopt::SolveError::CallbackPanicked {
+            callback,
+            message,
+            solution,
+        }) => (
+            *solution,
+            Some(format!(
+                "internal error: callback {callback} panicked: {message}"
+            )),
+        ),
+        Err(e) => return Err(PlanError::Solver(e.to_string())),
+    };
+    let converged = solution.status.is_success() && panic_message.is_none();
+    let z = &solution.x;
+    let n = spec.n_steps;
+    let states = (0..=n)
+        .map(|k| {
+            let mut s = [0.0; NX];
+            s.copy_from_slice(&z[11 * k..11 * k + NX]);
+            s
+        })
+        .collect();
+    let controls = (0..n).map(|k| [z[11 * k + 9], z[11 * k + 10]]).collect();
+    let residuals = nlp
+        .raw_residuals(z)
+        .unwrap_or_else(|_| vec![f64::NAN; nlp.n_constraints()]);
+    let max_dynamics_residual =
+        residuals.iter().fold(
+            0.0f64,
+            |m, r| if r.is_nan() { f64::NAN } else { m.max(r.abs()) },
+        );
+    let max_bound_violation = z
+        .iter()
+        .zip(nlp.x_l.iter().zip(&nlp.x_u))
+        .map(|(v, (l, u))| (l - v).max(v - u).max(0.0))
+        .fold(0.0, f64::max);
+    let mut plan = Plan {
+        format: PLAN_FORMAT.into(),
+        status: if converged {
+            "solved".into()
+        } else {
+            status_words(&solution.status)
+        },
+        converged,
+        message: String::new(),
+        objective: nlp.objective_value(z),
+        iterations: solution.iterations,
+        solve_seconds: solution.wall_time.as_secs_f64(),
+        function_seconds: solution.function_time.as_secs_f64(),
+        model: model_name(spec.model).into(),
+        hessian: hessian_name(spec.hessian).into(),
+        init: init_name(&spec.init),
+        h: spec.h,
+        n_steps: n,
+        params: spec.params.clone(),
+        bounds: spec.bounds,
+        t: (0..=n).map(|k| k as f64 * spec.h).collect(),
+        states,
+        controls,
+        waypoints: spec.poses.clone(),
+        multipliers: Multipliers {
+            dynamics: solution.lambda.clone(),
+            bound_lower: solution.z_l.clone(),
+            bound_upper: solution.z_u.clone(),
+        },
+        max_dynamics_residual,
+        max_bound_violation,
+        spec: spec.raw.clone(),
+        options: options
+            .ipopt_options()
+            .into_iter()
+            .map(|(k, v)| (k, v.to_string()))
+            .collect(),
+        versions: Versions {
+            wip: env!("CARGO_PKG_VERSION").into(),
+            ipopt: ipopt::ipopt_version().into(),
+        },
+    };
+    if !converged {
+        let mut msg = diagnose::explain(&spec, &nlp, &plan, &residuals, &solution);
+        if let Some(p) = panic_message {
+            msg = format!("{p}\n{msg}");
+        }
+        plan.message = msg;
+    }
+    Ok(plan)
+}
+
+/// IPOPT's status in plain words.
+pub fn status_words(s: &ipopt::SolveStatus) -> String {
+    s.describe().to_string()
+}

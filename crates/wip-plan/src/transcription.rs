@@ -1,0 +1,445 @@
+//! The NLP (19)–(20): variables, bounds, objective and dynamics constraints,
+//! handed to IPOPT through the safe layer's [`ipopt::ConstrainedProblem`].
+//!
+//! Variables follow `wip_model::batch`'s layout: node k at offset 11k holds the
+//! state (9) and the control (2), the final node N holds a state only. Only the
+//! dynamics are constraints (9 per step); the torque, rate and tilt bounds and
+//! the pinned start, waypoint and goal values are variable bounds (lb = ub
+//! where pinned), which IPOPT treats as fixed parameters.
+
+use crate::spec::{ModelKind, Spec};
+use std::collections::HashMap;
+use wip_model::batch::{BatchDynamics, Formulation};
+use wip_model::state::{ALPHA, NU, NX, PHI1, PHI2, THETA, VALPHA, VPHI1, VPHI2, X, Y};
+use wip_model::{Model, Params};
+
+/// Variables per interior node: the state and the control.
+pub const NODE: usize = NX + NU;
+/// IPOPT reads bounds beyond ±1e19 as infinite.
+pub const INF: f64 = 1e19;
+
+/// Names of the state components, in order.
+pub const STATE_NAMES: [&str; NX] = ["x", "y", "θ", "α", "φ1", "φ2", "vα", "vφ1", "vφ2"];
+
+/// Index of state component `j` at node `k`.
+pub fn state_index(k: usize, j: usize) -> usize {
+    NODE * k + j
+}
+
+/// Index of control component `j` (0 or 1) at node `k`.
+pub fn control_index(k: usize, j: usize) -> usize {
+    NODE * k + NX + j
+}
+
+/// Node and name of variable `i` ("x", …, "τ1", "τ2").
+pub fn variable_name(i: usize) -> (usize, &'static str) {
+    let (k, j) = (i / NODE, i % NODE);
+    match j {
+        j if j < NX => (k, STATE_NAMES[j]),
+        9 => (k, "τ1"),
+        _ => (k, "τ2"),
+    }
+}
+
+/// Names of the 9 dynamics rows of one step, for each formulation.
+pub fn row_name(model: ModelKind, r: usize) -> &'static str {
+    const EXPLICIT: [&str; 9] = [
+        "x update",
+        "y update",
+        "θ update",
+        "α update",
+        "φ1 update",
+        "φ2 update",
+        "vα update",
+        "vφ1 update",
+        "vφ2 update",
+    ];
+    const IMPLICIT: [&str; 9] = [
+        "group x (13)",
+        "group y (13)",
+        "group θ (13)",
+        "shape α (14)",
+        "shape φ1 (14)",
+        "shape φ2 (14)",
+        "tilt momentum (15)",
+        "wheel-1 momentum (15)",
+        "wheel-2 momentum (15)",
+    ];
+    match model {
+        ModelKind::Explicit => EXPLICIT[r % 9],
+        ModelKind::Implicit => IMPLICIT[r % 9],
+    }
+}
+
+/// A failed evaluation inside a callback, kept for the diagnosis.
+#[derive(Debug, Clone)]
+pub struct EvalFailure {
+    /// The function: "constraints", "constraint Jacobian", "Hessian".
+    pub function: &'static str,
+    /// The model's message (it names the step and the quantity).
+    pub message: String,
+}
+
+/// The transcribed problem.
+pub struct Transcription {
+    /// Number of steps N.
+    pub n_steps: usize,
+    /// Time step.
+    pub h: f64,
+    /// Which model the constraints use.
+    pub model: ModelKind,
+    dynamics: BatchDynamics,
+    /// Constant scale of each dynamics row (the implicit momentum rows are in
+    /// units of angular momentum, about 1e-3 of the others; scaling them keeps
+    /// `tol` meaningful in velocity terms).
+    row_scale: Vec<f64>,
+    /// Variable bounds.
+    pub x_l: Vec<f64>,
+    /// Variable bounds.
+    pub x_u: Vec<f64>,
+    /// Initial point.
+    pub x0: Vec<f64>,
+    /// Warm-start multipliers `(z_l, z_u, λ)`.
+    pub warm: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    hess_rows: Vec<usize>,
+    hess_cols: Vec<usize>,
+    /// Position in the merged Hessian of each τ diagonal entry (objective term).
+    tau_diag: Vec<usize>,
+    scaled_lambda: Vec<f64>,
+    dyn_hess: Vec<f64>,
+    /// The first failed evaluation, if any.
+    pub failure: Option<EvalFailure>,
+}
+
+impl Transcription {
+    /// Build the NLP of a validated spec, with `x0` as initial point.
+    pub fn new(spec: &Spec, model: &Model, x0: Vec<f64>) -> Transcription {
+        let n = spec.n_steps;
+        let formulation = match spec.model {
+            ModelKind::Explicit => Formulation::Explicit,
+            ModelKind::Implicit => Formulation::Implicit,
+        };
+        let dynamics = BatchDynamics::new(model.clone(), formulation, spec.h, n);
+        let row_scale = row_scales(spec.model, model.params(), n);
+        let (x_l, x_u) = variable_bounds(spec);
+
+        // Merge the objective's diagonal τ entries into the dynamics Hessian pattern.
+        let (dr, dc) = dynamics.hessian_structure();
+        let (mut hess_rows, mut hess_cols) = (dr.to_vec(), dc.to_vec());
+        let mut at: HashMap<(usize, usize), usize> = dr
+            .iter()
+            .zip(dc)
+            .enumerate()
+            .map(|(i, (&r, &c))| ((r, c), i))
+            .collect();
+        let mut tau_diag = Vec::with_capacity(n * NU);
+        for k in 0..n {
+            for j in 0..NU {
+                let c = control_index(k, j);
+                let idx = *at.entry((c, c)).or_insert_with(|| {
+                    hess_rows.push(c);
+                    hess_cols.push(c);
+                    hess_rows.len() - 1
+                });
+                tau_diag.push(idx);
+            }
+        }
+        let m = dynamics.n_constraints();
+        let dyn_nnz = dr.len();
+        Transcription {
+            n_steps: n,
+            h: spec.h,
+            model: spec.model,
+            dynamics,
+            row_scale,
+            x_l,
+            x_u,
+            x0,
+            warm: None,
+            hess_rows,
+            hess_cols,
+            tau_diag,
+            scaled_lambda: vec![0.0; m],
+            dyn_hess: vec![0.0; dyn_nnz],
+            failure: None,
+        }
+    }
+
+    /// Number of variables.
+    pub fn n_vars(&self) -> usize {
+        self.dynamics.n_vars()
+    }
+
+    /// Number of dynamics constraints.
+    pub fn n_constraints(&self) -> usize {
+        self.dynamics.n_constraints()
+    }
+
+    /// The objective (19): `Σ h/2 |τ_k|²`.
+    pub fn objective_value(&self, z: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for k in 0..self.n_steps {
+            for j in 0..NU {
+                let t = z[control_index(k, j)];
+                s += t * t;
+            }
+        }
+        0.5 * self.h * s
+    }
+
+    /// Scaled dynamics residuals at `z`.
+    pub fn residuals(&self, z: &[f64], out: &mut [f64]) -> Result<(), wip_model::StepError> {
+        self.dynamics.residuals(z, out)?;
+        for (o, s) in out.iter_mut().zip(&self.row_scale) {
+            *o *= s;
+        }
+        Ok(())
+    }
+
+    /// Unscaled dynamics residuals at `z` (model units), for reports.
+    pub fn raw_residuals(&self, z: &[f64]) -> Result<Vec<f64>, wip_model::StepError> {
+        let mut out = vec![0.0; self.n_constraints()];
+        self.dynamics.residuals(z, &mut out)?;
+        Ok(out)
+    }
+
+    /// The scale applied to each dynamics row.
+    pub fn row_scale(&self) -> &[f64] {
+        &self.row_scale
+    }
+
+    /// The merged Hessian pattern (lower triangle).
+    pub fn hessian_pattern(&self) -> (&[usize], &[usize]) {
+        (&self.hess_rows, &self.hess_cols)
+    }
+
+    /// The constraint Jacobian pattern.
+    pub fn jacobian_pattern(&self) -> (&[usize], &[usize]) {
+        self.dynamics.jacobian_structure()
+    }
+
+    /// Scaled Jacobian values.
+    pub fn jacobian(&self, z: &[f64], vals: &mut [f64]) -> Result<(), wip_model::StepError> {
+        self.dynamics.jacobian_values(z, vals)?;
+        let (rows, _) = self.dynamics.jacobian_structure();
+        for (v, &r) in vals.iter_mut().zip(rows) {
+            *v *= self.row_scale[r];
+        }
+        Ok(())
+    }
+
+    /// Hessian of `obj_factor·f + Σ λ_i c_i` (scaled constraints), merged pattern.
+    pub fn hessian(
+        &mut self,
+        z: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        vals: &mut [f64],
+    ) -> Result<(), wip_model::StepError> {
+        for ((s, l), r) in self
+            .scaled_lambda
+            .iter_mut()
+            .zip(lambda)
+            .zip(&self.row_scale)
+        {
+            *s = l * r;
+        }
+        self.dynamics
+            .hessian_values(z, &self.scaled_lambda, &mut self.dyn_hess)?;
+        vals[..self.dyn_hess.len()].copy_from_slice(&self.dyn_hess);
+        vals[self.dyn_hess.len()..].fill(0.0);
+        for &i in &self.tau_diag {
+            vals[i] += obj_factor * self.h;
+        }
+        Ok(())
+    }
+
+    fn fail(&mut self, function: &'static str, e: &wip_model::StepError) {
+        if self.failure.is_none() {
+            self.failure = Some(EvalFailure {
+                function,
+                message: e.to_string(),
+            });
+        }
+    }
+}
+
+/// Row scales: 1 for the kinematic rows and the explicit model, `1/Ω` and `1/γ(0)`
+/// for the implicit momentum rows (the diagonal of M at upright).
+pub(crate) fn row_scales(model: ModelKind, p: &Params, n: usize) -> Vec<f64> {
+    let mut per_step = [1.0; 9];
+    if model == ModelKind::Implicit {
+        let omega = p.mb * p.b * p.b + p.i_byy;
+        let i_theta0 = 2.0 * p.i_wzz + p.i_bzz + 2.0 * p.mw * p.dw * p.dw;
+        let gamma0 = p.rw * p.rw * ((p.mb + 2.0 * p.mw) + i_theta0 / (2.0 * p.dw * p.dw)) + p.i_wyy;
+        per_step[6] = 1.0 / omega;
+        per_step[7] = 1.0 / gamma0;
+        per_step[8] = 1.0 / gamma0;
+    }
+    (0..n).flat_map(|_| per_step).collect()
+}
+
+/// Bounds of every variable: rate, tilt and torque bounds everywhere, the start
+/// fixed, the waypoints' poses fixed, the goal's pose, tilt and rates fixed.
+fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
+    let n = spec.n_steps;
+    let nv = NODE * n + NX;
+    let b = spec.bounds;
+    let mut lo = vec![-INF; nv];
+    let mut hi = vec![INF; nv];
+    for k in 0..=n {
+        lo[state_index(k, ALPHA)] = -b.alpha_max;
+        hi[state_index(k, ALPHA)] = b.alpha_max;
+        for j in [VALPHA, VPHI1, VPHI2] {
+            lo[state_index(k, j)] = -b.v_max;
+            hi[state_index(k, j)] = b.v_max;
+        }
+        if k < n {
+            for j in 0..NU {
+                lo[control_index(k, j)] = -b.tau_max;
+                hi[control_index(k, j)] = b.tau_max;
+            }
+        }
+    }
+    let mut fix = |i: usize, v: f64| {
+        lo[i] = v;
+        hi[i] = v;
+    };
+    for (j, &v) in spec.start_state.iter().enumerate() {
+        fix(state_index(0, j), v);
+    }
+    for p in &spec.poses[1..] {
+        fix(state_index(p.node, X), p.x);
+        fix(state_index(p.node, Y), p.y);
+        if let Some(th) = p.theta {
+            fix(state_index(p.node, THETA), th);
+        }
+    }
+    for j in [ALPHA, VALPHA, VPHI1, VPHI2] {
+        fix(state_index(n, j), 0.0);
+    }
+    let _ = (PHI1, PHI2); // wheel angles are free except at the start
+    (lo, hi)
+}
+
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl ipopt::BasicProblem for Transcription {
+    fn num_variables(&self) -> usize {
+        self.n_vars()
+    }
+    fn bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) -> bool {
+        x_l.copy_from_slice(&self.x_l);
+        x_u.copy_from_slice(&self.x_u);
+        true
+    }
+    fn initial_point(&self, x: &mut [f64]) -> bool {
+        x.copy_from_slice(&self.x0);
+        true
+    }
+    fn objective(&mut self, x: &[f64], _new_x: bool, obj: &mut f64) -> bool {
+        *obj = self.objective_value(x);
+        obj.is_finite()
+    }
+    fn objective_grad(&mut self, x: &[f64], _new_x: bool, grad: &mut [f64]) -> bool {
+        grad.fill(0.0);
+        for k in 0..self.n_steps {
+            for j in 0..NU {
+                let i = control_index(k, j);
+                grad[i] = self.h * x[i];
+            }
+        }
+        true
+    }
+    fn initial_bound_multipliers(&self, z_l: &mut [f64], z_u: &mut [f64]) -> bool {
+        match &self.warm {
+            Some((l, u, _)) => {
+                z_l.copy_from_slice(l);
+                z_u.copy_from_slice(u);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+impl ipopt::ConstrainedProblem for Transcription {
+    fn num_constraints(&self) -> usize {
+        self.n_constraints()
+    }
+    fn num_constraint_jacobian_non_zeros(&self) -> usize {
+        self.dynamics.jacobian_structure().0.len()
+    }
+    fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) -> bool {
+        g_l.fill(0.0);
+        g_u.fill(0.0);
+        true
+    }
+    fn constraint(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
+        match self.residuals(x, g) {
+            Ok(()) => all_finite(g),
+            Err(e) => {
+                self.fail("constraints", &e);
+                false
+            }
+        }
+    }
+    fn constraint_jacobian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
+        let (r, c) = self.dynamics.jacobian_structure();
+        for (dst, &src) in rows.iter_mut().zip(r) {
+            *dst = src as i32;
+        }
+        for (dst, &src) in cols.iter_mut().zip(c) {
+            *dst = src as i32;
+        }
+        true
+    }
+    fn constraint_jacobian_values(&mut self, x: &[f64], _new_x: bool, vals: &mut [f64]) -> bool {
+        match self.jacobian(x, vals) {
+            Ok(()) => true,
+            Err(e) => {
+                self.fail("constraint Jacobian", &e);
+                false
+            }
+        }
+    }
+    fn num_hessian_non_zeros(&self) -> usize {
+        self.hess_rows.len()
+    }
+    fn hessian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
+        for (dst, &src) in rows.iter_mut().zip(&self.hess_rows) {
+            *dst = src as i32;
+        }
+        for (dst, &src) in cols.iter_mut().zip(&self.hess_cols) {
+            *dst = src as i32;
+        }
+        true
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        _new_x: bool,
+        obj_factor: f64,
+        lambda: &[f64],
+        vals: &mut [f64],
+    ) -> bool {
+        match self.hessian(x, obj_factor, lambda, vals) {
+            Ok(()) => true,
+            Err(e) => {
+                self.fail("Hessian", &e);
+                false
+            }
+        }
+    }
+    fn initial_constraint_multipliers(&self, lambda: &mut [f64]) -> bool {
+        match &self.warm {
+            Some((_, _, l)) => {
+                lambda.copy_from_slice(l);
+                true
+            }
+            None => false,
+        }
+    }
+}

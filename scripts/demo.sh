@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# `make demo`: the paper's task end to end. Plans it with both models, replays
+# the plan open loop, tracks it under the scenarios of examples/scenarios/,
+# runs the pendulum study, writes the reports under OUT, prints a summary.
+set -euo pipefail
+OUT=${1:-out}
+WIP=${WIP:-target/release/wip}
+SPEC=examples/paper-4-waypoints.json
+mkdir -p "$OUT"
+
+echo "== Planning the paper's task (fig. 9) with both models"
+for model in explicit implicit; do
+  "$WIP" plan "$SPEC" --model "$model" --quiet -o "$OUT/plan-$model.json" --csv "$OUT/plan-$model.csv"
+done
+printf '\n%-10s %8s %10s %12s %16s %12s\n' model iters "solve (s)" "functions %" objective "max resid"
+for model in explicit implicit; do
+  python3 - "$OUT/plan-$model.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+print(f"{p['model']:<10} {p['iterations']:>8} {p['solve_seconds']:>10.3f} {100*p['function_seconds']/max(p['solve_seconds'],1e-12):>12.1f} {p['objective']:>16.8e} {p['max_dynamics_residual']:>12.1e}")
+PY
+done
+
+echo
+echo "== Replaying the explicit plan's controls open loop (fig. 11)"
+"$WIP" replay "$OUT/plan-explicit.json" -o "$OUT/replay.json" | tail -3
+
+if ls examples/scenarios/*.json >/dev/null 2>&1; then
+  echo
+  echo "== Tracking the plan in closed loop under disturbances"
+  args=()
+  for s in examples/scenarios/*.json; do args+=(--scenario "$s"); done
+  "$WIP" track "$OUT/plan-explicit.json" "${args[@]}" --compare --out-dir "$OUT/tracks"
+fi
+
+echo
+echo "== The pendulum study (section 3)"
+"$WIP" pendulum --method all --h 0.01 --t 100 --out "$OUT/pendulum" --report
+
+echo
+echo "== Reports"
+tracks=()
+if [ -d "$OUT/tracks" ]; then for t in "$OUT"/tracks/*.json; do tracks+=(--track "$t"); done; fi
+"$WIP" report "$OUT/plan-explicit.json" "${tracks[@]}" -o "$OUT/report.html"
+echo "report: $OUT/report.html; pendulum report: $OUT/pendulum/report.html"

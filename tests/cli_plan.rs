@@ -1,0 +1,169 @@
+//! The `wip plan` / `wip replay` command line: exit codes, clear errors, atomic
+//! outputs, failed solves that still save their last iterate.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn wip() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wip"))
+}
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(name)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wip-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn a_bad_spec_exits_2_and_names_the_file_and_field() {
+    let dir = scratch("bad");
+    let spec = dir.join("bad.json");
+    std::fs::write(&spec, r#"{"h": 0.05, "start": {"x": 0, "y": 0, "theta": 0}, "goal": {"t": 1.03, "x": 1, "y": 0, "theta": 0}}"#).unwrap();
+    let out = wip()
+        .arg("plan")
+        .arg(&spec)
+        .arg("-o")
+        .arg(dir.join("p.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.json") && err.contains("goal.t") && err.contains("multiple of h"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("p.json").exists(),
+        "nothing is written for a rejected spec"
+    );
+}
+
+#[test]
+fn an_unreachable_spec_is_rejected_before_solving() {
+    let out = wip()
+        .arg("plan")
+        .arg(example("unreachable.json"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unreachable") && err.contains("waypoint 1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_solve_writes_plan_and_csv_and_replay_reports_the_drift() {
+    let dir = scratch("ok");
+    let plan = dir.join("plan.json");
+    let csv = dir.join("plan.csv");
+    let out = wip()
+        .args([
+            "plan",
+            example("straight-run.json").to_str().unwrap(),
+            "--quiet",
+            "-o",
+        ])
+        .arg(&plan)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(p["status"], "solved");
+    assert_eq!(p["format"], "wip-plan/1");
+    let n = p["n_steps"].as_u64().unwrap() as usize;
+    assert_eq!(p["states"].as_array().unwrap().len(), n + 1);
+    assert_eq!(p["controls"].as_array().unwrap().len(), n);
+    assert_eq!(p["states"][0].as_array().unwrap().len(), 9);
+    assert!(p["versions"]["ipopt"].as_str().unwrap().starts_with("3."));
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap().lines().count(),
+        n + 2
+    );
+    // No temporary files are left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+
+    let out = wip().arg("replay").arg(&plan).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("position deviation"), "{text}");
+}
+
+#[test]
+fn a_failed_solve_saves_its_last_iterate_marked_and_keeps_the_previous_plan() {
+    let dir = scratch("fail");
+    let plan = dir.join("plan.json");
+    std::fs::write(&plan, "previous good plan").unwrap();
+    let out = wip()
+        .args([
+            "plan",
+            example("infeasible-tight-torque.json").to_str().unwrap(),
+            "--quiet",
+            "-o",
+        ])
+        .arg(&plan)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("torque bound"),
+        "the diagnosis names the active bounds: {err}"
+    );
+    // The previous output is untouched; the failed iterate is beside it.
+    assert_eq!(
+        std::fs::read_to_string(&plan).unwrap(),
+        "previous good plan"
+    );
+    let failed = dir.join("plan.failed.json");
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&failed).unwrap()).unwrap();
+    assert_eq!(p["converged"], false);
+    assert_ne!(p["status"], "solved");
+    assert!(!p["message"].as_str().unwrap().is_empty());
+}
+
+#[test]
+fn check_derivatives_reports_agreement() {
+    let out = wip()
+        .args([
+            "plan",
+            example("slalom.json").to_str().unwrap(),
+            "--check-derivatives",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("derivatives OK"), "{text}");
+}

@@ -1,0 +1,175 @@
+//! The paper's task (fig. 9) end to end: both models solve it, share their
+//! optimum, warm starts work, and the plan replays through the explicit model.
+
+use std::path::Path;
+use std::sync::OnceLock;
+use wip_plan::{InitKind, ModelKind, Plan, PlanSettings, Spec};
+
+fn paper_spec() -> Spec {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-4-waypoints.json");
+    Spec::from_file(&path).expect("the paper's spec parses")
+}
+
+fn solve_with(model: ModelKind, init: Option<InitKind>) -> Plan {
+    let settings = PlanSettings {
+        model: Some(model),
+        init,
+        ..Default::default()
+    };
+    wip_plan::solve(&paper_spec(), &settings, None).expect("the solve runs")
+}
+
+/// The explicit and implicit solutions, solved once for all tests of this file.
+fn solutions() -> &'static (Plan, Plan) {
+    static CELL: OnceLock<(Plan, Plan)> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let explicit = solve_with(ModelKind::Explicit, None);
+        let implicit = solve_with(ModelKind::Implicit, None);
+        eprintln!(
+            "{:<10} {:>6} {:>9} {:>9} {:>14} {:>10}",
+            "model", "iters", "solve s", "funcs s", "objective", "max res"
+        );
+        for p in [&explicit, &implicit] {
+            eprintln!(
+                "{:<10} {:>6} {:>9.3} {:>9.4} {:>14.8e} {:>10.1e}",
+                p.model,
+                p.iterations,
+                p.solve_seconds,
+                p.function_seconds,
+                p.objective,
+                p.max_dynamics_residual
+            );
+        }
+        (explicit, implicit)
+    })
+}
+
+fn temp_plan(plan: &Plan, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("wip-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string(plan).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn both_models_solve_the_paper_task_to_tolerance() {
+    let (e, i) = solutions();
+    for p in [e, i] {
+        assert!(
+            p.converged,
+            "{} model: {} — {}",
+            p.model, p.status, p.message
+        );
+        assert_eq!(p.status, "solved");
+        assert!(
+            p.max_dynamics_residual < 1e-7,
+            "{}: residual {}",
+            p.model,
+            p.max_dynamics_residual
+        );
+        assert!(
+            p.max_bound_violation < 1e-7,
+            "{}: bound violation {}",
+            p.model,
+            p.max_bound_violation
+        );
+        // Waypoints are hard constraints (the seed's code made them soft penalties).
+        for w in &p.waypoints {
+            let s = p.states[w.node];
+            assert!(
+                (s[0] - w.x).abs() < 1e-9 && (s[1] - w.y).abs() < 1e-9,
+                "{} misses node {}",
+                p.model,
+                w.node
+            );
+            if let Some(th) = w.theta {
+                assert!((s[2] - th).abs() < 1e-9);
+            }
+        }
+        // Goal upright at rest.
+        let last = p.states.last().unwrap();
+        assert!(last[3].abs() < 1e-9 && last[6..].iter().all(|v| v.abs() < 1e-9));
+    }
+}
+
+#[test]
+fn both_models_reach_the_same_optimum() {
+    let (e, i) = solutions();
+    // The explicit step solves the implicit equation exactly (MODEL.md), so the
+    // two NLPs have the same feasible set and the same optima; from the same
+    // initial guess they reach the same local one.
+    let rel = (e.objective - i.objective).abs() / e.objective;
+    assert!(rel < 1e-5, "objectives {} vs {}", e.objective, i.objective);
+}
+
+#[test]
+fn warm_starting_the_explicit_nlp_from_the_implicit_solution_converges_at_once() {
+    let (e, i) = solutions();
+    let path = temp_plan(i, "implicit.json");
+    let warm = solve_with(ModelKind::Explicit, Some(InitKind::Plan(path)));
+    assert!(warm.converged, "{}", warm.message);
+    assert!(warm.iterations <= 10, "{} iterations", warm.iterations);
+    let rel = (warm.objective - e.objective).abs() / e.objective;
+    assert!(
+        rel < 1e-6,
+        "objective {} vs {}",
+        warm.objective,
+        e.objective
+    );
+}
+
+#[test]
+fn resolving_a_spec_from_its_own_plan_takes_at_most_five_iterations() {
+    let (e, _) = solutions();
+    let path = temp_plan(e, "explicit.json");
+    let warm = solve_with(ModelKind::Explicit, Some(InitKind::Plan(path)));
+    assert!(warm.converged, "{}", warm.message);
+    assert!(warm.iterations <= 5, "{} iterations", warm.iterations);
+}
+
+#[test]
+fn moving_a_waypoint_by_10_cm_warm_starts_in_far_fewer_iterations_than_cold() {
+    let (e, _) = solutions();
+    let path = temp_plan(e, "explicit-for-move.json");
+    let mut raw = paper_spec().raw;
+    raw.waypoints[1].x += 0.1;
+    let moved = Spec::from_raw(raw, Path::new(".")).unwrap();
+    let cold = wip_plan::solve(&moved, &PlanSettings::default(), None).unwrap();
+    let warm_settings = PlanSettings {
+        init: Some(InitKind::Plan(path)),
+        ..Default::default()
+    };
+    let warm = wip_plan::solve(&moved, &warm_settings, None).unwrap();
+    assert!(cold.converged && warm.converged);
+    eprintln!(
+        "moved waypoint: cold {} iterations, warm {}",
+        cold.iterations, warm.iterations
+    );
+    assert!(
+        2 * warm.iterations <= cold.iterations,
+        "warm {} vs cold {}",
+        warm.iterations,
+        cold.iterations
+    );
+}
+
+#[test]
+fn the_replayed_plan_matches_the_planned_states_over_the_first_half_second() {
+    let (e, _) = solutions();
+    let r = wip_plan::verify::replay(e, 0.01).unwrap();
+    let nodes = (0.5 / e.h).round() as usize;
+    for k in 0..=nodes {
+        assert!(
+            r.state_deviation[k] < 1e-6,
+            "node {k}: deviation {}",
+            r.state_deviation[k]
+        );
+    }
+    // ... and then drifts: the robot is open-loop unstable (the paper's fig. 11).
+    let drift = r
+        .first_exceeds
+        .expect("the open-loop replay drifts past 1 cm");
+    eprintln!("replay first deviates by 1 cm at t = {drift} s");
+    assert!(drift > 0.5);
+}
