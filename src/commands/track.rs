@@ -1,11 +1,307 @@
-//! (not yet implemented)
+//! `wip track`: track a plan in closed loop (feedforward τ* plus LQR feedback)
+//! under the disturbances of a scenario file, or compare the controllers.
+
+use crate::io::write_atomic;
+use anyhow::{bail, Context};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use wip_model::Params;
+use wip_track::metrics::Metrics;
+use wip_track::{
+    run_seeds, Controller, ControllerKind, Reference, Scenario, SeedRuns, TrackResult,
+};
 
-/// Arguments.
+/// Track a plan in closed loop under a scenario's disturbances.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(
+    after_help = "Examples:\n  wip track out/plan.json --scenario examples/scenarios/push.json -o out/track-push.json\n  \
+                        wip track out/plan.json --scenario examples/scenarios/noise.json --seeds 20\n  \
+                        wip track out/plan.json --compare --scenario examples/scenarios/nominal.json --scenario examples/scenarios/push.json"
+)]
+pub struct Args {
+    /// The plan (JSON `wip-plan/1`, from `wip plan`).
+    plan: PathBuf,
+    /// Scenario file (JSON); repeat it with --compare.
+    #[arg(long = "scenario", required = true)]
+    scenarios: Vec<PathBuf>,
+    /// Override the scenario's controller: open-loop, paper-lqr, lqr-rest or tvlqr.
+    #[arg(long)]
+    controller: Option<String>,
+    /// Override the scenario's number of seeds (median and worst are reported).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Write the result (JSON `wip-track/1`; with --compare, the table as JSON).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Run open-loop, paper-lqr, lqr-rest and tvlqr on every scenario and print one table.
+    #[arg(long)]
+    compare: bool,
+}
 
-/// Run the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+/// The fields of a plan file that tracking needs (others are ignored).
+#[derive(Deserialize)]
+struct PlanFile {
+    format: String,
+    h: f64,
+    n_steps: usize,
+    params: Params,
+    states: Vec<Vec<f64>>,
+    controls: Vec<Vec<f64>>,
+    #[serde(default)]
+    t: Option<Vec<f64>>,
+    #[serde(default)]
+    bounds: Option<PlanBounds>,
+    #[serde(default)]
+    converged: Option<bool>,
+}
+
+#[derive(Deserialize)]
+struct PlanBounds {
+    #[serde(default)]
+    tau_max: Option<f64>,
+}
+
+/// A plan read and checked: the reference and the planner's torque bound.
+struct LoadedPlan {
+    reference: Reference,
+    tau_max: Option<f64>,
+    converged: Option<bool>,
+}
+
+fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading the plan {}", path.display()))?;
+    let plan: PlanFile = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a plan file (wip-plan/1)", path.display()))?;
+    let at = path.display();
+    if plan.format != "wip-plan/1" {
+        bail!("{at}: format is {:?}, expected \"wip-plan/1\"", plan.format);
+    }
+    if !(plan.h.is_finite() && plan.h > 0.0) {
+        bail!("{at}: h = {} must be positive", plan.h);
+    }
+    if plan.states.len() != plan.n_steps + 1 {
+        bail!(
+            "{at}: {} states for n_steps = {}: expected N + 1 = {}",
+            plan.states.len(),
+            plan.n_steps,
+            plan.n_steps + 1
+        );
+    }
+    if plan.controls.len() != plan.n_steps {
+        bail!(
+            "{at}: {} controls for n_steps = {}: expected N = {}",
+            plan.controls.len(),
+            plan.n_steps,
+            plan.n_steps
+        );
+    }
+    if let Some(t) = &plan.t {
+        if t.len() != plan.n_steps + 1 {
+            bail!(
+                "{at}: t has {} entries, expected N + 1 = {}",
+                t.len(),
+                plan.n_steps + 1
+            );
+        }
+        if let Some(k) =
+            (0..t.len()).find(|&k| (t[k] - k as f64 * plan.h).abs() > 1e-9 * (1.0 + t[k].abs()))
+        {
+            bail!("{at}: t[{k}] = {} does not match k h = {} (the plan's grid must be uniform with step h)", t[k], k as f64 * plan.h);
+        }
+    }
+    let mut states = Vec::with_capacity(plan.states.len());
+    for (k, s) in plan.states.iter().enumerate() {
+        let row: [f64; 9] = s.as_slice().try_into().map_err(|_| {
+            anyhow::anyhow!("{at}: states[{k}] has {} numbers, expected 9", s.len())
+        })?;
+        states.push(row);
+    }
+    let mut controls = Vec::with_capacity(plan.controls.len());
+    for (k, u) in plan.controls.iter().enumerate() {
+        let row: [f64; 2] = u.as_slice().try_into().map_err(|_| {
+            anyhow::anyhow!("{at}: controls[{k}] has {} numbers, expected 2", u.len())
+        })?;
+        controls.push(row);
+    }
+    let reference = Reference {
+        h: plan.h,
+        states,
+        controls,
+        params: plan.params,
+    };
+    reference.validate().with_context(|| format!("{at}"))?;
+    Ok(LoadedPlan {
+        reference,
+        tau_max: plan.bounds.and_then(|b| b.tau_max),
+        converged: plan.converged,
+    })
+}
+
+fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading the scenario {}", path.display()))?;
+    let mut sc = Scenario::from_json_str(&text).with_context(|| format!("{}", path.display()))?;
+    if sc.name.is_none() {
+        sc.name = Some(
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario".into()),
+        );
+    }
+    if sc.tau_max.is_none() {
+        sc.tau_max = plan.tau_max;
+    }
+    sc.check_against(plan.reference.duration())
+        .with_context(|| format!("{} does not match the plan", path.display()))?;
+    Ok(sc)
+}
+
+fn describe(m: &Metrics) -> String {
+    let state = match m.fell_at {
+        Some(t) if m.fell => format!("FELL at t = {t:.2} s"),
+        _ if m.fell => "FELL".to_string(),
+        _ => "stays up".to_string(),
+    };
+    format!(
+        "{state}, final position error {:.3e} m (max {:.3e} m), final heading error {:.3e} rad, max |α| {:.3} rad, effort {:.3e}",
+        m.final_position_error, m.max_position_error, m.final_heading_error, m.max_abs_alpha, m.control_effort
+    )
+}
+
+fn run_one(
+    plan: &LoadedPlan,
+    sc: &Scenario,
+    kind: ControllerKind,
+    seeds: usize,
+) -> anyhow::Result<SeedRuns> {
+    let controller = Controller::design(kind, &plan.reference, sc)
+        .with_context(|| format!("designing {kind}"))?;
+    Ok(run_seeds(&plan.reference, &controller, sc, seeds)?)
+}
+
+/// Run `wip track`.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let plan = load_plan(&args.plan)?;
+    if plan.converged == Some(false) {
+        eprintln!(
+            "warning: {} did not converge; tracking it anyway",
+            args.plan.display()
+        );
+    }
+    let override_kind = args
+        .controller
+        .as_deref()
+        .map(str::parse::<ControllerKind>)
+        .transpose()?;
+    if let Some(0) = args.seeds {
+        bail!("--seeds must be at least 1");
+    }
+    let mut scenarios = Vec::new();
+    for p in &args.scenarios {
+        scenarios.push(load_scenario(p, &plan)?);
+    }
+    if args.compare {
+        return compare(&plan, &scenarios, &args);
+    }
+    if scenarios.len() > 1 {
+        bail!(
+            "{} scenario files given: several --scenario files need --compare",
+            scenarios.len()
+        );
+    }
+    let sc = &scenarios[0];
+    let kind = match override_kind {
+        Some(k) => k,
+        None => sc.controller_kind()?,
+    };
+    let n = args.seeds.unwrap_or(sc.seeds);
+    let runs = run_one(&plan, sc, kind, n)?;
+    let name = sc.name.clone().unwrap_or_default();
+    if n == 1 {
+        println!(
+            "{kind} on {name} (seed {}): {}",
+            runs.worst.seed,
+            describe(&runs.worst.metrics)
+        );
+    } else {
+        let s = &runs.summary;
+        println!(
+            "{kind} on {name}, {n} seeds from {}: {} fell; final position error median {:.3e} m, worst {:.3e} m (seed {}); \
+             max |α| worst {:.3} rad",
+            sc.seed, s.n_fell, s.median.final_position_error, s.worst.final_position_error, s.worst_seed, s.worst.max_abs_alpha
+        );
+    }
+    if let Some(out) = &args.output {
+        let summary = (n > 1).then_some(&runs.summary);
+        let doc = TrackResult::new(
+            kind,
+            &name,
+            plan.reference.h,
+            sc.substeps,
+            &runs.worst,
+            summary,
+        );
+        write_atomic(out, serde_json::to_string(&doc)?.as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Result<ExitCode> {
+    let kinds = ControllerKind::ALL;
+    let width = 30;
+    print!("{:<32}", "scenario");
+    for k in kinds {
+        print!(" {:<width$}", k.name());
+    }
+    println!();
+    println!(
+        "{:<32}{}",
+        "",
+        format!(" {:<width$}", "final err / max err (m)").repeat(kinds.len())
+    );
+    let mut rows = Vec::new();
+    for sc in scenarios {
+        let n = args.seeds.unwrap_or(sc.seeds);
+        let name = sc.name.clone().unwrap_or_default();
+        let label = if n > 1 {
+            format!("{name} ({n} seeds)")
+        } else {
+            name.clone()
+        };
+        print!("{label:<32}");
+        let mut cells = serde_json::Map::new();
+        for k in kinds {
+            let runs = run_one(plan, sc, k, n)?;
+            let s = &runs.summary;
+            let w = &s.worst;
+            let cell = if w.fell {
+                let when = w
+                    .fell_at
+                    .map(|t| format!(" at {t:.2}s"))
+                    .unwrap_or_default();
+                if n > 1 {
+                    format!("{}/{} fell (first{when})", s.n_fell, n)
+                } else {
+                    format!("fell{when}")
+                }
+            } else {
+                format!(
+                    "{:.1e} / {:.1e}",
+                    w.final_position_error, w.max_position_error
+                )
+            };
+            print!(" {cell:<width$}");
+            cells.insert(k.name().to_string(), serde_json::to_value(s)?);
+        }
+        println!();
+        rows.push(serde_json::json!({ "scenario": name, "seeds": n, "controllers": cells }));
+    }
+    println!("(worst seed where several; errors are the distance to the plan's position)");
+    if let Some(out) = &args.output {
+        let doc = serde_json::json!({ "format": "wip-track-compare/1", "h": plan.reference.h, "rows": rows });
+        write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -23,6 +23,8 @@ pub mod simulate;
 
 pub use error::TrackError;
 pub use lqr::Weights;
+/// The linear-algebra crate of the public API (matrices of gains and models).
+pub use nalgebra;
 pub use reference::Reference;
 pub use scenario::{ControllerKind, ControllerRate, Push, Scenario};
 pub use simulate::{run_seeds, simulate, Controller, Run, SeedRuns, TrackResult};

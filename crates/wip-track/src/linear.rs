@@ -162,7 +162,11 @@ pub fn paper_linear_model(p: &Params, dv: f64) -> LinearModel {
     }
     b[(LDTHETA, 0)] = -b6;
     b[(LDTHETA, 1)] = b6;
-    LinearModel { a, b }
+    // Adding 0.0 turns the −0.0 of the undamped terms into 0.0 (tidier output).
+    LinearModel {
+        a: a.map(|v| v + 0.0),
+        b,
+    }
 }
 
 /// Central finite-difference linearisation of [`section61_accelerations`] at rest

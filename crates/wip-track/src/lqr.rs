@@ -379,6 +379,36 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
     Ok(Tvlqr { gains, terminal })
 }
 
+/// Spectral radius of the paper's gain closing the loop around the *variational*
+/// model linearised at upright rest with step `h` (the plant the simulations
+/// use): measured rates from the model's kinematics, torques through
+/// [`crate::guidance::linear_to_variational_torque`], on the reduced state of
+/// [`rest_projection`]. Below 1 means the paper's design would hold the
+/// variational robot upright at that control period.
+pub fn paper_gain_on_variational(
+    model: &Model,
+    k: &DMatrix<f64>,
+    h: f64,
+) -> Result<f64, TrackError> {
+    let p = model.params();
+    let (a, b) = jacobians(model, h, &[0.0; NX], &[0.0; NU], 0)?;
+    let t = rest_projection(0.0);
+    let ar = &t * &a * t.transpose();
+    let br = &t * &b;
+    // Linear-model error (d, α, θ, ḋ, α̇, θ̇) from the reduced state (d, θ, α, vα, vφ1, vφ2).
+    let mut c = DMatrix::<f64>::zeros(6, 6);
+    c[(0, 0)] = 1.0;
+    c[(1, 2)] = 1.0;
+    c[(2, 1)] = 1.0;
+    c[(3, 4)] = p.rw;
+    c[(3, 5)] = p.rw;
+    c[(4, 3)] = 1.0;
+    c[(5, 4)] = -p.rw / p.dw;
+    c[(5, 5)] = p.rw / p.dw;
+    let map = DMatrix::from_row_slice(2, 2, &[1.5, 0.5, 0.5, 1.5]);
+    Ok(spectral_radius(&(&ar - &br * map * k * c)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -91,8 +91,8 @@ impl Reference {
                 .map_err(|e| {
                     TrackError::Reference(format!("the plan's step {k} cannot be taken: {e}"))
                 })?;
-            for i in 0..NX {
-                worst = worst.max((next[i] - self.states[k + 1][i]).abs());
+            for (a, b) in next.iter().zip(&self.states[k + 1]) {
+                worst = worst.max((a - b).abs());
             }
         }
         Ok(worst)

@@ -205,7 +205,7 @@ fn verify(
     if p.iter().any(|v| !v.is_finite()) {
         return Err(bad("P has non-finite entries".into()));
     }
-    if !(residual <= settings.max_residual) {
+    if residual.is_nan() || residual > settings.max_residual {
         return Err(bad(format!(
             "relative residual {residual:.2e} > {:.0e}",
             settings.max_residual
@@ -430,7 +430,7 @@ pub fn solve_dare(
             break;
         }
     }
-    if !(change <= settings.tol.max(1e-10)) {
+    if change.is_nan() || change > settings.tol.max(1e-10) {
         return Err(TrackError::NoConvergence {
             solver: SOLVER,
             context: context.to_string(),
@@ -581,6 +581,25 @@ mod tests {
         let ad = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.5]);
         let e = solve_dare(&ad, &b, &q, &r, &RiccatiSettings::default(), "toy").unwrap_err();
         assert!(e.to_string().contains("not stabilisable"), "{e}");
+    }
+
+    #[test]
+    fn too_few_iterations_is_a_convergence_error() {
+        let (a, b) = double_integrator();
+        let q = DMatrix::identity(2, 2);
+        let r = DMatrix::identity(1, 1);
+        let s = RiccatiSettings {
+            max_iter: 2,
+            ..RiccatiSettings::default()
+        };
+        let e = solve_care(&a, &b, &q, &r, &s, "test").unwrap_err();
+        assert!(
+            matches!(e, TrackError::NoConvergence { iterations: 2, .. }),
+            "{e}"
+        );
+        let ad = DMatrix::from_row_slice(2, 2, &[1.0, 0.1, 0.0, 1.0]);
+        let e = solve_dare(&ad, &b, &q, &r, &s, "test").unwrap_err();
+        assert!(matches!(e, TrackError::NoConvergence { .. }), "{e}");
     }
 
     #[test]

@@ -1,0 +1,25 @@
+//! Write the synthetic reference as a `wip-plan/1` file, for trying `wip track`
+//! without a planner: `cargo run -p wip-track --example synthetic_plan -- out/synthetic-plan.json`.
+use wip_track::reference::synthetic_reference;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "synthetic-plan.json".into());
+    let (h, n) = (0.05, 160);
+    let r = synthetic_reference(wip_model::Params::default(), h, n)?;
+    let t: Vec<f64> = (0..=n).map(|k| k as f64 * h).collect();
+    let doc = serde_json::json!({
+        "format": "wip-plan/1", "status": "synthetic", "converged": true,
+        "message": "not a plan: the explicit model driven by the rest LQR towards a moving setpoint",
+        "model": "explicit", "h": h, "n_steps": n, "params": r.params,
+        "bounds": {"tau_max": 0.1, "v_max": 50, "alpha_max": 0.5},
+        "t": t, "states": r.states, "controls": r.controls,
+    });
+    if let Some(dir) = std::path::Path::new(&path).parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(&path, serde_json::to_string(&doc)?)?;
+    println!("wrote {path}");
+    Ok(())
+}

@@ -1,0 +1,267 @@
+//! Closed-loop targets of issue 5 on a dynamically consistent stand-in for a
+//! plan (the explicit model driven along a curve and back to rest, 160 steps
+//! of 0.05 s on MODEL.md's robot). The planner's task plan is checked the same
+//! way through `wip track` once plans exist.
+
+use std::sync::OnceLock;
+use wip_model::state::{ALPHA, THETA};
+use wip_model::{Model, Params};
+use wip_track::lqr::{design_paper_lqr, design_rest_lqr, design_tvlqr, sampled_stability};
+use wip_track::reference::synthetic_reference;
+use wip_track::{
+    run_seeds, simulate, Controller, ControllerKind, ControllerRate, Push, Reference, Scenario,
+    TrackError,
+};
+
+fn reference() -> &'static Reference {
+    static R: OnceLock<Reference> = OnceLock::new();
+    R.get_or_init(|| synthetic_reference(Params::default(), 0.05, 160).unwrap())
+}
+
+fn mismatch() -> std::collections::BTreeMap<String, f64> {
+    [("mb".to_string(), 1.2), ("b".to_string(), 1.1)]
+        .into_iter()
+        .collect()
+}
+
+fn run(kind: ControllerKind, sc: &Scenario) -> wip_track::Run {
+    let c = Controller::design(kind, reference(), sc).unwrap();
+    simulate(reference(), &c, sc, sc.seed).unwrap()
+}
+
+#[test]
+fn the_reference_moves_and_ends_near_rest() {
+    let r = reference();
+    let end = r.states.last().unwrap();
+    let start = &r.states[0];
+    assert!(
+        ((end[0] - start[0]).powi(2) + (end[1] - start[1]).powi(2)).sqrt() > 0.5,
+        "it must travel"
+    );
+    assert!((end[THETA] - start[THETA]).abs() > 0.3, "it must turn");
+    assert!(
+        end[6..].iter().all(|v| v.abs() < 1e-4),
+        "it must end close to rest: {end:?}"
+    );
+    assert!(
+        r.max_dynamics_residual().unwrap() == 0.0,
+        "a rollout is its own model's trajectory"
+    );
+}
+
+#[test]
+fn nominal_tvlqr_follows_and_open_loop_diverges_from_a_tiny_perturbation() {
+    let sc = Scenario {
+        pushes: vec![Push {
+            t: 0.0,
+            d_valpha: 1e-6,
+        }],
+        ..Scenario::default()
+    };
+    let tv = run(ControllerKind::Tvlqr, &sc);
+    assert!(!tv.metrics.fell);
+    assert!(tv.metrics.max_position_error <= 1e-6, "{:?}", tv.metrics);
+    let ol = run(ControllerKind::OpenLoop, &sc);
+    assert!(ol.metrics.fell, "open loop must fall: {:?}", ol.metrics);
+    let t_fall = ol.metrics.fell_at.unwrap();
+    assert!(
+        t_fall > 0.3 && t_fall < 3.0,
+        "a 1e-6 rad/s seed grows at the pendulum's rate: fell at {t_fall}"
+    );
+}
+
+#[test]
+fn tvlqr_survives_a_push_of_2_rad_s() {
+    let sc = Scenario {
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 2.0,
+        }],
+        ..Scenario::default()
+    };
+    let r = run(ControllerKind::Tvlqr, &sc);
+    assert!(!r.metrics.fell, "{:?}", r.metrics);
+    assert!(r.metrics.final_position_error <= 0.01, "{:?}", r.metrics);
+    // The push is really there: the tilt rate jumps by 2 rad/s at t = 1 s.
+    let k = r.t.iter().position(|&t| (t - 1.0).abs() < 1e-9).unwrap();
+    assert!((r.states[k][6] - r.reference[k][6] - 2.0).abs() < 0.1);
+    // And it would have knocked the open loop over.
+    assert!(run(ControllerKind::OpenLoop, &sc).metrics.fell);
+}
+
+#[test]
+fn torque_noise_over_20_seeds_is_reproducible_and_never_falls() {
+    let sc = Scenario {
+        torque_noise: 0.005,
+        ..Scenario::default()
+    };
+    let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
+    let runs = run_seeds(reference(), &c, &sc, 20).unwrap();
+    assert_eq!(runs.summary.n_fell, 0);
+    assert!(
+        runs.summary.worst.final_position_error <= 0.05,
+        "{:?}",
+        runs.summary
+    );
+    // Same seed, same run; another seed, another run.
+    let a = simulate(reference(), &c, &sc, 7).unwrap();
+    let b = simulate(reference(), &c, &sc, 7).unwrap();
+    let d = simulate(reference(), &c, &sc, 8).unwrap();
+    assert_eq!(a.states, b.states);
+    assert_ne!(a.states, d.states);
+    assert_eq!(runs.metrics[7], a.metrics);
+}
+
+#[test]
+fn parameter_mismatch_stays_up() {
+    let sc = Scenario {
+        plant_scale: mismatch(),
+        ..Scenario::default()
+    };
+    let r = run(ControllerKind::Tvlqr, &sc);
+    assert!(
+        !r.metrics.fell && r.metrics.final_position_error <= 0.05,
+        "{:?}",
+        r.metrics
+    );
+    // The plant really differs: the open loop does not replay the plan.
+    let ol = run(ControllerKind::OpenLoop, &sc);
+    assert!(ol.metrics.fell || ol.metrics.max_position_error > 1e-3);
+}
+
+#[test]
+fn mismatch_push_and_noise_over_20_seeds() {
+    let sc = Scenario {
+        plant_scale: mismatch(),
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 1.0,
+        }],
+        torque_noise: 0.005,
+        ..Scenario::default()
+    };
+    let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
+    let runs = run_seeds(reference(), &c, &sc, 20).unwrap();
+    assert_eq!(runs.summary.n_fell, 0);
+    assert!(
+        runs.summary.worst.final_position_error <= 0.15,
+        "{:?}",
+        runs.summary
+    );
+}
+
+#[test]
+fn saturation_bounds_the_commanded_torque() {
+    let sc = Scenario {
+        saturate: true,
+        tau_max: Some(0.02),
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 1.0,
+        }],
+        ..Scenario::default()
+    };
+    let r = run(ControllerKind::Tvlqr, &sc);
+    assert!(r.controls.iter().flatten().all(|u| u.abs() <= 0.02 + 1e-15));
+    let unsat = run(
+        ControllerKind::Tvlqr,
+        &Scenario {
+            saturate: false,
+            ..sc.clone()
+        },
+    );
+    assert!(
+        unsat.controls.iter().flatten().any(|u| u.abs() > 0.02),
+        "the limit must bind in this test"
+    );
+}
+
+#[test]
+fn a_finer_plant_needs_the_controller_at_the_plant_rate() {
+    let fast = Scenario {
+        substeps: 10,
+        controller_rate: ControllerRate::Plant,
+        ..Scenario::default()
+    };
+    let r = run(ControllerKind::Tvlqr, &fast);
+    assert!(!r.metrics.fell, "{:?}", r.metrics);
+    assert_eq!(r.t.len(), 1601);
+    assert!(r.metrics.final_position_error < 0.01, "{:?}", r.metrics);
+}
+
+#[test]
+fn tvlqr_gain_at_the_rest_end_converges_to_the_stationary_gain() {
+    // Independent route: the backward recursion over the final rest segment
+    // must reproduce the DARE gain at the final heading.
+    let r = reference();
+    let w = wip_track::Weights::default();
+    let tv = design_tvlqr(r, &w).unwrap();
+    let rest = design_rest_lqr(&Model::new(r.params).unwrap(), r.h, &w).unwrap();
+    let k_rest = rest.gain_at(r.states[r.n_steps()][THETA]);
+    let k_end = tv.gains[r.n_steps() - 1];
+    assert!(
+        (k_end - k_rest).norm() < 1e-4 * k_rest.norm(),
+        "{k_end}\n{k_rest}"
+    );
+    // Well before the end the gains differ (the reference moves there).
+    assert!((tv.gains[40] - rest.gain_at(r.states[40][THETA])).norm() > 1e-3 * k_rest.norm());
+}
+
+#[test]
+fn lqr_rest_holds_a_rest_reference_against_a_push() {
+    let p = Params::default();
+    let rest_ref = Reference::from_rollout(p, 0.05, [0.0, 0.0, 0.7], vec![[0.0, 0.0]; 80]).unwrap();
+    let sc = Scenario {
+        pushes: vec![Push {
+            t: 0.5,
+            d_valpha: 2.0,
+        }],
+        ..Scenario::default()
+    };
+    let c = Controller::design(ControllerKind::LqrRest, &rest_ref, &sc).unwrap();
+    let r = simulate(&rest_ref, &c, &sc, 0).unwrap();
+    assert!(
+        !r.metrics.fell && r.metrics.final_position_error < 1e-3,
+        "{:?}",
+        r.metrics
+    );
+    assert!(r.states.last().unwrap()[ALPHA].abs() < 1e-3);
+}
+
+#[test]
+fn the_papers_gain_cannot_be_run_at_20_hz() {
+    // The analysis (ZOH loop unstable at 0.05 s) and the simulation agree.
+    let d = design_paper_lqr(&Params::default(), 0.0).unwrap();
+    assert!(!sampled_stability(&d.model, &d.k, 0.05).stable);
+    let sc = Scenario {
+        pushes: vec![Push {
+            t: 0.0,
+            d_valpha: 1e-3,
+        }],
+        ..Scenario::default()
+    };
+    assert!(run(ControllerKind::PaperLqr, &sc).metrics.fell);
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let e = "pid".parse::<ControllerKind>().unwrap_err();
+    assert!(e.to_string().contains("unknown controller \"pid\""), "{e}");
+    let sc = Scenario {
+        pushes: vec![Push {
+            t: 100.0,
+            d_valpha: 1.0,
+        }],
+        ..Scenario::default()
+    };
+    let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
+    let e = simulate(reference(), &c, &sc, 0).unwrap_err();
+    assert!(
+        matches!(e, TrackError::Scenario { ref field, .. } if field == "pushes[0].t"),
+        "{e}"
+    );
+    let mut bad = reference().clone();
+    bad.controls.pop();
+    let e = Controller::design(ControllerKind::Tvlqr, &bad, &Scenario::default()).unwrap_err();
+    assert!(e.to_string().contains("expected N + 1"), "{e}");
+}
