@@ -34,6 +34,7 @@ mod html;
 mod pendulum;
 pub mod plot;
 mod report;
+mod xy;
 
 pub use data::{Bounds, PlanData, PlanParams, TrackData, TrackMetrics, Waypoint};
 pub use pendulum::{pendulum_report, PendulumRunData};

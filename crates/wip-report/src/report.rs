@@ -8,6 +8,7 @@ use crate::html::{
     LAYOUT_JS,
 };
 use crate::plot::LinePlot;
+use crate::xy;
 use crate::ReportError;
 use serde_json::json;
 
@@ -21,10 +22,9 @@ const MAX_PLOT_POINTS: usize = 1500;
 /// Size of the time plots [px].
 const PLOT_W: u32 = 600;
 const PLOT_H: u32 = 330;
-/// Size of the XY plot [px]: taller than wide, so that with equal axes there
-/// is room above the path for the legend.
+/// Size of the XY plot's axes area [px] (its legend goes below).
 const XY_W: u32 = 460;
-const XY_H: u32 = 600;
+const XY_H: u32 = 520;
 
 /// How much larger than life the animation draws the robot: the nice number
 /// (1, 2, 3, 5 × 10^k, at least 1) closest below the factor that makes the
@@ -47,28 +47,6 @@ pub fn robot_scale(rw: f64, b: f64, extent: f64) -> f64 {
 
 fn column(states: &[[f64; NX]], i: usize) -> Vec<f64> {
     states.iter().map(|s| s[i]).collect()
-}
-
-/// Headings as arrows for the XY plot: one polyline per waypoint (shaft and
-/// two barbs), separated by NaN so the plot breaks the line between them.
-fn heading_arrows(plan: &PlanData, len: f64) -> (Vec<f64>, Vec<f64>) {
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for w in &plan.waypoints {
-        let (s, c) = w.theta.sin_cos();
-        let tip = (w.x + len * c, w.y + len * s);
-        let barb = |turn: f64| {
-            let a = w.theta + std::f64::consts::PI + turn;
-            (tip.0 + 0.35 * len * a.cos(), tip.1 + 0.35 * len * a.sin())
-        };
-        let (l, r) = (barb(0.45), barb(-0.45));
-        for p in [(w.x, w.y), tip, l, tip, r] {
-            xs.push(p.0);
-            ys.push(p.1);
-        }
-        xs.push(f64::NAN);
-        ys.push(f64::NAN);
-    }
-    (xs, ys)
 }
 
 /// The bounding box `(xmin, xmax, ymin, ymax)` of the plan, tracks and waypoints.
@@ -131,32 +109,48 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
     // XY path.
     let bx = scene_box(plan, tracks);
     let extent = (bx.1 - bx.0).max(bx.3 - bx.2).max(1e-3);
-    let (ax, ay) = heading_arrows(plan, 0.08 * extent);
-    let mut xy = LinePlot::new("Path in the plane", "x [m]", "y [m]")
-        .size(XY_W, XY_H)
-        .equal_aspect()
-        .series("plan", &column(&plan.states, 0), &column(&plan.states, 1));
-    for (tr, label) in tracks.iter().zip(&labels) {
-        xy = xy.series(label, &column(&tr.states, 0), &column(&tr.states, 1));
+    let mut paths = vec![xy::Path {
+        name: "plan".into(),
+        color: xy::palette(0),
+        pts: plan.states.iter().map(|s| (s[0], s[1])).collect(),
+        width: 2.5,
+        dashed: false,
+    }];
+    for (i, (tr, label)) in tracks.iter().zip(&labels).enumerate() {
+        paths.push(xy::Path {
+            name: label.clone(),
+            color: xy::palette(i + 1),
+            pts: tr.states.iter().map(|s| (s[0], s[1])).collect(),
+            width: 1.6,
+            dashed: false,
+        });
     }
-    // Intermediate waypoints, then start and goal (the first and last).
     let nw = plan.waypoints.len();
-    let inner = if nw > 2 {
-        &plan.waypoints[1..nw - 1]
-    } else {
-        &[][..]
-    };
-    let wx: Vec<f64> = inner.iter().map(|w| w.x).collect();
-    let wy: Vec<f64> = inner.iter().map(|w| w.y).collect();
-    xy = xy
-        .series("heading at waypoints", &ax, &ay)
-        .points("waypoints", &wx, &wy);
-    if let (Some(first), Some(last)) = (plan.waypoints.first(), plan.waypoints.last()) {
-        xy = xy
-            .points("start", &[first.x], &[first.y])
-            .points("goal", &[last.x], &[last.y]);
-    }
-    let fig_xy = figure("fig-xy", svg(xy)?);
+    let poses: Vec<xy::Pose> = plan
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let (color, name) = if i == 0 {
+                (xy::START, "start".to_string())
+            } else if i + 1 == nw {
+                (xy::GOAL, "goal".to_string())
+            } else {
+                (xy::WAYPOINT, format!("wp {i}"))
+            };
+            xy::Pose {
+                color,
+                x: w.x,
+                y: w.y,
+                theta: w.theta,
+                text: format!("{name} ({} s)", num_short(w.t)),
+            }
+        })
+        .collect();
+    let fig_xy = figure(
+        "fig-xy",
+        Ok(xy::xy_svg("Path in the plane", &paths, &poses, XY_W, XY_H)),
+    );
 
     // Time plots.
     let tu = &t[..n];
@@ -478,6 +472,15 @@ fn status_text(plan: &PlanData) -> String {
     format!("status <b>{}</b>", esc(&plan.status))
 }
 
+/// A time for a label: one decimal, or more when needed.
+fn num_short(t: f64) -> String {
+    if (t * 10.0 - (t * 10.0).round()).abs() < 1e-9 {
+        format!("{t:.1}")
+    } else {
+        num(t)
+    }
+}
+
 /// Index of the time in `t` nearest to `x`.
 fn nearest(t: &[f64], x: f64) -> usize {
     let mut best = 0;
@@ -514,16 +517,31 @@ mod tests {
     }
 
     #[test]
-    fn arrows_point_along_the_heading() {
-        let t = vec![0.0, 1.0];
-        let plan = tiny_plan(t);
-        let (xs, ys) = heading_arrows(&plan, 1.0);
-        // Waypoint 0 at (0, 0) heading 90°: the tip is at (0, 1).
-        assert!((xs[1] - 0.0).abs() < 1e-12 && (ys[1] - 1.0).abs() < 1e-12);
-        assert!(xs[5].is_nan());
+    fn minimal_plan_gives_a_page_with_notes_for_what_is_missing() {
+        let html = plan_report(&tiny_plan(vec![0.0, 1.0]), &[]).unwrap();
+        for id in [
+            "fig-xy",
+            "fig-controls",
+            "fig-tilt",
+            "fig-rates",
+            "solve-table",
+            "wip-data",
+        ] {
+            assert!(html.contains(&format!("id=\"{id}\"")), "missing {id}");
+        }
+        // No tracks: no tracking plots, a hint instead of the table.
+        assert!(!html.contains("fig-position-error") && html.contains("No tracked runs given"));
+        // The params lack the masses: the energy plot says why it is absent.
+        assert!(html.contains("energy cannot be computed"));
+        // The embedded data parses back and holds both nodes.
+        let start = html.find("id=\"wip-data\">").unwrap() + "id=\"wip-data\">".len();
+        let end = start + html[start..].find("</script>").unwrap();
+        let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+        assert_eq!(data["plan"]["frames"]["t"].as_array().unwrap().len(), 2);
+        assert_eq!(data["plan"]["frames"]["q"][1][0], 1.0);
     }
 
-    pub(crate) fn tiny_plan(t: Vec<f64>) -> PlanData {
+    fn tiny_plan(t: Vec<f64>) -> PlanData {
         let text = serde_json::json!({
             "status": "solved", "objective": 1.0, "iterations": 3, "solve_seconds": 0.1,
             "function_seconds": 0.01, "model": "explicit", "h": 1.0,
