@@ -91,7 +91,7 @@ pub fn explain(
     if let Some(f) = &nlp.failure {
         let _ = writeln!(
             out,
-            "The model could not evaluate the {}: {}.",
+            "At one trial point the model could not evaluate the {} (IPOPT then shortened its step): {}.",
             f.function, f.message
         );
     }

@@ -119,7 +119,7 @@ impl Plan {
                 self.controls.len()
             ));
         }
-        if !(self.h > 0.0) {
+        if self.h.is_nan() || self.h <= 0.0 {
             return Err(format!("h must be positive, got {}", self.h));
         }
         for (k, s) in self.states.iter().enumerate() {

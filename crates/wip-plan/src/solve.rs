@@ -65,7 +65,7 @@ fn init_name(i: &InitKind) -> String {
 
 /// Build the NLP of a spec (initial guess included), without solving it.
 pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
-    let model = Model::new(spec.params.clone())
+    let model = Model::new(spec.params)
         .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))?;
     let (x0, warm) = match &spec.init {
         InitKind::Interpolate => (init::interpolate(spec), None),
@@ -235,7 +235,7 @@ pub fn solve(
         init: init_name(&spec.init),
         h: spec.h,
         n_steps: n,
-        params: spec.params.clone(),
+        params: spec.params,
         bounds: spec.bounds,
         t: (0..=n).map(|k| k as f64 * spec.h).collect(),
         states,

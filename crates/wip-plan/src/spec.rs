@@ -241,7 +241,7 @@ impl Spec {
     pub fn from_raw(raw: RawSpec, base: &Path) -> Result<Spec, SpecError> {
         let params = match &raw.params {
             None => Params::default(),
-            Some(ParamsSource::Inline(p)) => p.clone(),
+            Some(ParamsSource::Inline(p)) => *p,
             Some(ParamsSource::Path(p)) => {
                 let path = base.join(p);
                 let text = std::fs::read_to_string(&path).map_err(|e| SpecError::Io {

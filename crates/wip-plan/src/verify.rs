@@ -33,7 +33,7 @@ pub struct Replay {
 
 /// Replay a plan's controls through the explicit model with the plan's parameters.
 pub fn replay(plan: &Plan, threshold: f64) -> Result<Replay, wip_model::ModelError> {
-    let model = Model::new(plan.params.clone())?;
+    let model = Model::new(plan.params)?;
     let mut states = vec![plan.states[0]];
     let mut failure = None;
     for (k, u) in plan.controls.iter().enumerate() {

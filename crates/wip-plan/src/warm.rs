@@ -21,6 +21,9 @@ use wip_model::batch::{BatchDynamics, Formulation};
 use wip_model::state::{ALPHA, VALPHA};
 use wip_model::Model;
 
+/// `P = ∂G/∂v'` and `q = ∂G/∂α'` of one step.
+type MomentumBlock = ([[f64; 3]; 3], [f64; 3]);
+
 /// `P` (rows: momentum rows 0..3, cols: vα', vφ1', vφ2') and `q` of every step, from
 /// the implicit formulation's Jacobian at `z`.
 fn momentum_blocks(
@@ -28,7 +31,7 @@ fn momentum_blocks(
     h: f64,
     n: usize,
     z: &[f64],
-) -> Result<Vec<([[f64; 3]; 3], [f64; 3])>, wip_model::StepError> {
+) -> Result<Vec<MomentumBlock>, wip_model::StepError> {
     let batch = BatchDynamics::new(model.clone(), Formulation::Implicit, h, n);
     let (rows, cols) = batch.jacobian_structure();
     let mut vals = vec![0.0; rows.len()];
