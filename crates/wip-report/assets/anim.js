@@ -421,4 +421,49 @@
     canvas.setAttribute('data-nonbg', String(count));
   } catch (err) { canvas.setAttribute('data-nonbg', 'error: ' + err); }
   if (params.get('autoplay') === '1') { S.play(); }
+  if (params.get('selftest') === '1') { selftest(); }
+
+  // ?selftest=1: drive the controls as a user would and record the outcome in
+  // data-selftest on the canvas ("pass" or the list of failures).
+  function selftest() {
+    var fails = [];
+    function check(ok, what) { if (!ok) { fails.push(what); } }
+    function fire(el, type) { el.dispatchEvent(new Event(type, { bubbles: true })); }
+    S.pause(); S.seek(t0);
+    playBtn.click();
+    check(S.playing, 'play button did not start playing');
+    var tStart = S.time, fStart = S.frame;
+    window.setTimeout(function () {
+      check(S.time > tStart, 'time did not advance while playing');
+      check(S.frame > fStart, 'no frames drawn while playing');
+      playBtn.click();
+      check(!S.playing, 'pause button did not stop');
+      var tPaused = S.time;
+      window.setTimeout(function () {
+        check(S.time === tPaused, 'time moved while paused');
+        slider.value = '500'; fire(slider, 'input');
+        check(Math.abs(S.time - (t0 + 0.5 * (t1 - t0))) < 1e-6 * (t1 - t0) + 1e-9, 'slider did not seek');
+        speedSel.value = '4'; fire(speedSel, 'change');
+        check(S.speed === 4, 'speed select did not set 4x');
+        camBtn.click();
+        check(S.mode === 'follow', 'camera button did not switch to follow');
+        camBtn.click();
+        check(S.mode === 'orbit', 'camera button did not switch back to orbit');
+        var yaw = S.yaw, pitch = S.pitch;
+        canvas.dispatchEvent(new PointerEvent('pointerdown', { clientX: 100, clientY: 100, pointerId: 1, bubbles: true }));
+        canvas.dispatchEvent(new PointerEvent('pointermove', { clientX: 160, clientY: 80, pointerId: 1, bubbles: true }));
+        canvas.dispatchEvent(new PointerEvent('pointerup', { clientX: 160, clientY: 80, pointerId: 1, bubbles: true }));
+        check(S.yaw !== yaw && S.pitch !== pitch, 'dragging did not orbit the camera');
+        var zoom = S.zoom;
+        canvas.dispatchEvent(new WheelEvent('wheel', { deltaY: 200, bubbles: true, cancelable: true }));
+        check(S.zoom > zoom, 'wheel did not zoom');
+        if (ghostSel) {
+          ghostSel.value = '-1'; fire(ghostSel, 'change');
+          check(S.ghost === -1, 'ghost select did not hide the ghost');
+          ghostSel.value = '0'; fire(ghostSel, 'change');
+        }
+        canvas.setAttribute('data-selftest', fails.length ? 'fail: ' + fails.join('; ') : 'pass');
+      }, 300);
+    }, 600);
+  }
 })();

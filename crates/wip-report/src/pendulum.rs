@@ -100,17 +100,22 @@ pub fn pendulum_report(runs: &[PendulumRunData]) -> String {
         &summary_rows,
     );
 
-    // Figs. 6–7: each method's energy drift for all its step sizes.
+    // Figs. 6–7: each method's energy error for all its step sizes, on a log
+    // scale so that 1e-14 and 1e4 can be compared (exact zeros are skipped).
     let mut overlay = Vec::new();
     for (mi, m) in methods.iter().enumerate() {
         let mut p = LinePlot::new(
-            &format!("{m}: energy drift for each step size"),
+            &format!("{m}: energy error for each step size"),
             "t [s]",
-            "E − E(0) [J]",
-        );
-        for r in runs.iter().filter(|r| r.method == *m) {
+            "|E − E(0)| [J]",
+        )
+        .log_y();
+        // Largest step first, as in the paper's figures.
+        let mut of_m: Vec<&PendulumRunData> = runs.iter().filter(|r| r.method == *m).collect();
+        of_m.sort_by(|a, b| b.h.total_cmp(&a.h));
+        for r in of_m {
             let e0 = r.energy.first().copied().unwrap_or(f64::NAN);
-            let de: Vec<f64> = r.energy.iter().map(|e| e - e0).collect();
+            let de: Vec<f64> = r.energy.iter().map(|e| (e - e0).abs()).collect();
             p = p.series(&format!("h = {} s", num(r.h)), &r.t, &de);
         }
         overlay.push(figure(&format!("fig-overlay-{mi}"), plot(p)));

@@ -100,7 +100,23 @@ fn report_renders_and_animation_plays_in_chromium() {
         "first canvas frame nearly blank: {nonbg} drawn pixels"
     );
 
-    // 2. A screenshot of a paused frame at t = 3 s.
+    // 2. The controls, driven by the page's self-test (clicks, slider, select,
+    //    drag and wheel events, as a user would).
+    let dom2 = run_chromium(
+        &chrome,
+        &dir,
+        "selftest",
+        &format!("{url}?selftest=1"),
+        &[
+            size.clone(),
+            "--virtual-time-budget=3000".into(),
+            "--dump-dom".into(),
+        ],
+    );
+    let verdict = attr_of(&dom2, "id=\"anim\"", "data-selftest").expect("self-test finished");
+    assert_eq!(verdict, "pass", "animation controls self-test");
+
+    // 3. A screenshot of a paused frame at t = 3 s.
     let shot = dir.join("report.png");
     let _ = std::fs::remove_file(&shot);
     run_chromium(

@@ -204,7 +204,8 @@ pub fn chromium_or_skip(test: &str) -> Option<PathBuf> {
 }
 
 /// Run headless Chromium on `url` with `extra` arguments and a fresh profile
-/// under `work`; returns stdout. Killed after 90 s.
+/// under `work`; returns stdout. Fails on an uncaught JavaScript error in
+/// the page; killed after 90 s.
 pub fn run_chromium(chrome: &Path, work: &Path, tag: &str, url: &str, extra: &[String]) -> String {
     let profile = work.join(format!("profile-{tag}"));
     let _ = std::fs::remove_dir_all(&profile);
@@ -225,6 +226,9 @@ pub fn run_chromium(chrome: &Path, work: &Path, tag: &str, url: &str, extra: &[S
         "--hide-scrollbars",
         "--force-device-scale-factor=1",
         "--mute-audio",
+        // Page console messages go to stderr, where uncaught errors are looked for.
+        "--enable-logging=stderr",
+        "--v=0",
     ])
     .arg(format!("--user-data-dir={}", profile.display()))
     .args(extra)
@@ -253,6 +257,15 @@ pub fn run_chromium(chrome: &Path, work: &Path, tag: &str, url: &str, extra: &[S
                 let stdout = reader.join().unwrap();
                 let stderr = err_reader.join().unwrap();
                 assert!(status.success(), "chromium failed ({status}):\n{stderr}");
+                let js_errors: Vec<&str> = stderr
+                    .lines()
+                    .filter(|l| l.contains(":CONSOLE") && l.contains("Uncaught"))
+                    .collect();
+                assert!(
+                    js_errors.is_empty(),
+                    "JavaScript errors on {url}:\n{}",
+                    js_errors.join("\n")
+                );
                 let _ = std::fs::remove_dir_all(&profile);
                 return stdout;
             }
