@@ -6,6 +6,10 @@ use anyhow::Context;
 use std::io::Write;
 use std::path::Path;
 
+/// Set this variable to make the process abort after writing the temporary
+/// file and before renaming it (a crash mid-write, for the tests).
+pub const CRASH_BEFORE_RENAME: &str = "WIP_TEST_CRASH_BEFORE_RENAME";
+
 /// Write `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let dir = match path.parent() {
@@ -23,6 +27,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
+        if std::env::var_os(CRASH_BEFORE_RENAME).is_some() {
+            // Fault injection for the tests: die the hardest way between write and rename.
+            std::process::abort();
+        }
         std::fs::rename(&tmp, path)
     })();
     if let Err(e) = result {

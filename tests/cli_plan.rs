@@ -167,3 +167,84 @@ fn check_derivatives_reports_agreement() {
     );
     assert!(text.contains("derivatives OK"), "{text}");
 }
+
+#[test]
+fn a_crash_between_write_and_rename_leaves_the_previous_output_intact() {
+    let dir = scratch("crash");
+    let plan = dir.join("plan.json");
+    std::fs::write(&plan, "previous plan").unwrap();
+    let out = wip()
+        .args([
+            "plan",
+            example("straight-run.json").to_str().unwrap(),
+            "--quiet",
+            "--force",
+            "-o",
+        ])
+        .arg(&plan)
+        .env("WIP_TEST_CRASH_BEFORE_RENAME", "1")
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "the process was killed mid-write");
+    assert_eq!(std::fs::read_to_string(&plan).unwrap(), "previous plan");
+    // Without the fault the same command replaces it.
+    let out = wip()
+        .args([
+            "plan",
+            example("straight-run.json").to_str().unwrap(),
+            "--quiet",
+            "--force",
+            "-o",
+        ])
+        .arg(&plan)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(std::fs::read_to_string(&plan)
+        .unwrap()
+        .contains("wip-plan/1"));
+}
+
+#[test]
+fn ctrl_c_stops_the_solve_saves_the_last_iterate_and_exits_130() {
+    let dir = scratch("sigint");
+    // A long horizon, so that the solve is still running when the signal comes.
+    let spec = dir.join("long.json");
+    std::fs::write(
+        &spec,
+        r#"{"h": 0.01, "start": {"x": 0, "y": 0, "theta_deg": 0},
+            "waypoints": [{"t": 20, "x": 20, "y": 10, "theta_deg": 90}, {"t": 40, "x": 0, "y": 20, "theta_deg": 180}],
+            "goal": {"t": 60, "x": 0, "y": 0, "theta_deg": 360}, "init": "interpolate"}"#,
+    )
+    .unwrap();
+    let plan = dir.join("plan.json");
+    let mut child = wip()
+        .arg("plan")
+        .arg(&spec)
+        .arg("--quiet")
+        .arg("-o")
+        .arg(&plan)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let still_running = child.try_wait().unwrap().is_none();
+    assert!(
+        still_running,
+        "the solve finished before the signal: make the test problem longer"
+    );
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(p["converged"], false);
+    assert!(
+        p["status"].as_str().unwrap().contains("stop"),
+        "{}",
+        p["status"]
+    );
+}
