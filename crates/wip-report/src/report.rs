@@ -105,6 +105,21 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         .enumerate()
         .map(|(i, tr)| format!("#{} {}", i + 1, tr.label()))
         .collect();
+    // Plot legends sit over the axes: keep their entries short ("#3 push");
+    // the tables and the XY legend carry the full names.
+    let short: Vec<String> = tracks
+        .iter()
+        .enumerate()
+        .map(|(i, tr)| {
+            let name = tr.scenario.as_deref().unwrap_or("run");
+            let name: String = if name.chars().count() > 14 {
+                name.chars().take(13).chain(['…']).collect()
+            } else {
+                name.to_string()
+            };
+            format!("#{} {name}", i + 1)
+        })
+        .collect();
 
     // XY path.
     let bx = scene_box(plan, tracks);
@@ -171,33 +186,52 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
     let mut figs = vec![figure("fig-controls", svg(controls)?)];
 
     if tracks.iter().any(|tr| !tr.controls.is_empty()) {
-        let mut applied = LinePlot::new("Applied torques (tracked runs)", "t [s]", "τ [N m]")
-            .size(PLOT_W, PLOT_H);
-        for (tr, label) in tracks.iter().zip(&labels) {
+        // Both wheels of up to two runs; beyond that the larger |τ| of each run
+        // (what matters against the bound), so the legend stays readable.
+        let both = tracks.len() <= 2;
+        let title = if both {
+            "Applied torques (tracked runs)"
+        } else {
+            "Applied torques (tracked runs): max(|τ1|, |τ2|)"
+        };
+        let mut applied = LinePlot::new(title, "t [s]", "τ [N m]").size(PLOT_W, PLOT_H);
+        for (tr, label) in tracks.iter().zip(&short) {
             let m = tr.controls.len().min(tr.t.len());
             let tt = &tr.t[..m];
-            applied = applied
-                .series(
-                    &format!("{label} τ1"),
+            let u = &tr.controls[..m];
+            if both {
+                applied = applied
+                    .series(
+                        &format!("{label} τ1"),
+                        tt,
+                        &u.iter().map(|u| u[0]).collect::<Vec<_>>(),
+                    )
+                    .series(
+                        &format!("{label} τ2"),
+                        tt,
+                        &u.iter().map(|u| u[1]).collect::<Vec<_>>(),
+                    );
+            } else {
+                applied = applied.series(
+                    label,
                     tt,
-                    &tr.controls[..m].iter().map(|u| u[0]).collect::<Vec<_>>(),
-                )
-                .series(
-                    &format!("{label} τ2"),
-                    tt,
-                    &tr.controls[..m].iter().map(|u| u[1]).collect::<Vec<_>>(),
+                    &u.iter()
+                        .map(|u| u[0].abs().max(u[1].abs()))
+                        .collect::<Vec<_>>(),
                 );
+            }
         }
-        applied = applied
-            .hline(bounds.tau_max, "+τmax")
-            .hline(-bounds.tau_max, "−τmax");
+        applied = applied.hline(bounds.tau_max, "+τmax");
+        if both {
+            applied = applied.hline(-bounds.tau_max, "−τmax");
+        }
         figs.push(figure("fig-applied", svg(applied)?));
     }
 
     let mut tilt = LinePlot::new("Tilt", "t [s]", "α [rad]")
         .size(PLOT_W, PLOT_H)
         .series("plan", t, &column(&plan.states, 3));
-    for (tr, label) in tracks.iter().zip(&labels) {
+    for (tr, label) in tracks.iter().zip(&short) {
         tilt = tilt.series(label, &tr.t, &column(&tr.states, 3));
     }
     tilt = tilt
@@ -218,7 +252,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         let mut p = LinePlot::new("Heading", "t [s]", "θ [rad]")
             .size(PLOT_W, PLOT_H)
             .series("plan", t, &column(&plan.states, 2));
-        for (tr, label) in tracks.iter().zip(&labels) {
+        for (tr, label) in tracks.iter().zip(&short) {
             p = p.series(label, &tr.t, &column(&tr.states, 2));
         }
         let wt: Vec<f64> = plan.waypoints.iter().map(|w| w.t).collect();
@@ -232,7 +266,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
             .size(PLOT_W, PLOT_H);
         let mut head =
             LinePlot::new("Tracking: heading error", "t [s]", "Δθ [rad]").size(PLOT_W, PLOT_H);
-        for (tr, label) in tracks.iter().zip(&labels) {
+        for (tr, label) in tracks.iter().zip(&short) {
             if !tr.position_error.is_empty() {
                 pos = pos.series(label, &tr.t, &tr.position_error);
             }
@@ -251,7 +285,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
             let mut p = LinePlot::new("Total energy ½vᵀM(α)v + mb·b·g·cos α", "t [s]", "E [J]")
                 .size(PLOT_W, PLOT_H)
                 .series("plan", t, &e);
-            for (tr, label) in tracks.iter().zip(&labels) {
+            for (tr, label) in tracks.iter().zip(&short) {
                 let e: Vec<f64> = tr.states.iter().map(|s| ep.energy(s)).collect();
                 p = p.series(label, &tr.t, &e);
             }
