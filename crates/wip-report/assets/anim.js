@@ -407,6 +407,17 @@
     if (!S.playing) { render(); }
   }, { passive: false });
 
+  // Keys on the focused canvas: space plays/pauses, arrows step 0.1 s, c toggles the camera.
+  canvas.setAttribute('tabindex', '0');
+  canvas.addEventListener('keydown', function (e) {
+    if (e.key === ' ') { if (S.playing) { S.pause(); } else { S.play(); } }
+    else if (e.key === 'ArrowRight') { S.seek(S.time + 0.1); }
+    else if (e.key === 'ArrowLeft') { S.seek(S.time - 0.1); }
+    else if (e.key === 'c') { setMode(S.mode === 'orbit' ? 'follow' : 'orbit'); render(); }
+    else { return; }
+    e.preventDefault();
+  });
+
   // URL options, then the first frame.
   if (params.get('speed')) { S.speed = Number(params.get('speed')) || 1; if (speedSel) { speedSel.value = String(S.speed); } }
   if (params.get('camera') === 'follow') { setMode('follow'); }
@@ -457,6 +468,9 @@
         var zoom = S.zoom;
         canvas.dispatchEvent(new WheelEvent('wheel', { deltaY: 200, bubbles: true, cancelable: true }));
         check(S.zoom > zoom, 'wheel did not zoom');
+        S.seek(t0);
+        canvas.dispatchEvent(new KeyboardEvent('keydown', { key: 'ArrowRight', bubbles: true }));
+        check(Math.abs(S.time - Math.min(t1, t0 + 0.1)) < 1e-9, 'arrow key did not step the time');
         if (ghostSel) {
           ghostSel.value = '-1'; fire(ghostSel, 'change');
           check(S.ghost === -1, 'ghost select did not hide the ghost');

@@ -477,7 +477,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
 <button id="camera" type="button">camera: orbit</button>
 {track_select}
 </div>
-<p class="note">3-D view: the robot (blue) follows the plan{ghost_note}. The robot is drawn <b id="scale-note">{scale}×</b> larger than life so it can be seen on the path; positions, headings, tilt and wheel angles are to scale. Drag to orbit, wheel to zoom; <i>camera</i> switches between orbiting the scene and following the robot.</p>
+<p class="note">3-D view: the robot (blue) follows the plan{ghost_note}. The robot is drawn <b id="scale-note">{scale}×</b> larger than life so it can be seen on the path; positions, headings, tilt and wheel angles are to scale. Drag to orbit, wheel to zoom; <i>camera</i> switches between orbiting the scene and following the robot. Keys (click the view first): space play/pause, ←/→ step 0.1 s, c camera.</p>
 </div>
 {fig_xy}
 </section>
