@@ -3,6 +3,7 @@
 //! so nothing here needs more than serde_json).
 #![allow(dead_code)]
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -191,7 +192,10 @@ pub fn chromium_or_skip(test: &str) -> Option<PathBuf> {
              `chromium` package (`make setup`) or set WIP_CHROMIUM"
         ),
         None => {
-            eprintln!(
+            // Written to the stderr handle, not with eprintln!, so that the test
+            // harness does not capture (and hide) it.
+            let _ = writeln!(
+                std::io::stderr(),
                 "\n==============================================================\n\
                  SKIPPED {test}: Chromium not found on PATH (and CI is unset).\n\
                  Install it with `make setup` (Debian package `chromium`) or\n\
