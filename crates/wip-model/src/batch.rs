@@ -20,10 +20,12 @@
 //! `M(α) v` on `α, vα, vφ1, vφ2`. The Hessian is block diagonal by node:
 //! every nonlinear term of a step involves one node only.
 
-use crate::ad::{grad, hess, seed, seed2};
 use crate::error::StepError;
-use crate::kernels::{group_increment, momentum, momentum_next, velocity_update, Consts};
+use crate::kernels::{
+    group_increment, momentum, momentum_next, velocity_gradient, velocity_update, Consts,
+};
 use crate::model::{explicit_next, implicit_rows};
+use crate::scalar::{Jet, Jet2};
 use crate::state::*;
 use crate::Model;
 use std::collections::HashMap;
@@ -369,11 +371,11 @@ impl BatchDynamics {
             let mut n = group_jacobian(c, h, x, v);
             match self.formulation {
                 Formulation::Explicit => {
-                    let p = seed([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
+                    let p = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
                     let vel = velocity_update(c, h, &p).map_err(|e| e.at_step(k))?;
                     for out in &vel {
                         v[n] = 1.0;
-                        let g = grad(out);
+                        let g = out.d;
                         for i in 0..6 {
                             v[n + 1 + i] = -g[i];
                         }
@@ -383,12 +385,12 @@ impl BatchDynamics {
                 Formulation::Implicit => {
                     let _ = u;
                     let (_, _, xn) = Self::step_vars(z, k);
-                    let q1 = seed([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
-                    let q0 = seed([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
+                    let q1 = Jet::vars([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
+                    let q0 = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
                     let m1 = momentum_next(c, h, &q1);
                     let m0 = momentum(c, &q0);
                     for j in 0..3 {
-                        let (g1, g0) = (grad(&m1[j]), grad(&m0[j]));
+                        let (g1, g0) = (m1[j].d, m0[j].d);
                         for i in 0..4 {
                             v[n + i] = g1[i];
                             v[n + 4 + i] = -g0[i];
@@ -437,31 +439,40 @@ impl BatchDynamics {
             let node = &self.nodes[k];
             let seg = &mut vals[node.offset..node.offset + node.len];
             // Rows are X' − (group update): −Σ λ_i ∇² g_i.
-            let gv = seed2([x[THETA], x[VPHI1], x[VPHI2]]);
+            let gv = Jet2::<3, 6>::vars([x[THETA], x[VPHI1], x[VPHI2]]);
             let g = group_increment(c, h, gv[0], gv[1], gv[2]);
-            add_lower(
+            add_packed(
                 seg,
                 node.group.as_ref().unwrap(),
-                &hess(&(g[0] * -l[0] + g[1] * -l[1])),
+                &(g[0] * -l[0] + g[1] * -l[1]).h,
             );
             match self.formulation {
                 Formulation::Explicit => {
-                    let p = seed2([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
-                    let v = velocity_update(c, h, &p).map_err(|e| e.at_step(k))?;
-                    let s = v[0] * -l[6] + v[1] * -l[7] + v[2] * -l[8];
-                    add_lower(seg, node.vel.as_ref().unwrap(), &hess(&s));
+                    // Forward over reverse: the Jacobian of the gradient.
+                    let p = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
+                    let g = velocity_gradient(c, h, &p, [-l[6], -l[7], -l[8]])
+                        .map_err(|e| e.at_step(k))?;
+                    let mut packed = [0.0; 21];
+                    let mut n = 0;
+                    for a in 0..6 {
+                        for b in 0..=a {
+                            packed[n] = g[a].d[b];
+                            n += 1;
+                        }
+                    }
+                    add_packed(seg, node.vel.as_ref().unwrap(), &packed);
                 }
                 Formulation::Implicit => {
-                    let q0 = seed2([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
+                    let q0 = Jet2::<4, 10>::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
                     let m0 = momentum(c, &q0);
                     let s0 = m0[0] * -l[6] + m0[1] * -l[7] + m0[2] * -l[8];
-                    add_lower(seg, node.mom.as_ref().unwrap(), &hess(&s0));
-                    let q1 = seed2([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
+                    add_packed(seg, node.mom.as_ref().unwrap(), &s0.h);
+                    let q1 = Jet2::<4, 10>::vars([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
                     let m1 = momentum_next(c, h, &q1);
                     let s1 = m1[0] * l[6] + m1[1] * l[7] + m1[2] * l[8];
                     let nn = &self.nodes[k + 1];
                     let seg1 = &mut vals[nn.offset..nn.offset + nn.len];
-                    add_lower(seg1, nn.mom.as_ref().unwrap(), &hess(&s1));
+                    add_packed(seg1, nn.mom.as_ref().unwrap(), &s1.h);
                 }
             }
         }
@@ -469,20 +480,13 @@ impl BatchDynamics {
     }
 }
 
-/// Add the lower triangle of a block Hessian into a node segment at `map`'s positions.
+/// Add a packed lower-triangle block Hessian into a node segment at `map`'s
+/// positions (`usize::MAX`: structurally zero there, skipped).
 #[inline(always)]
-fn add_lower<const M: usize, const P: usize>(
-    seg: &mut [f64],
-    map: &[usize; P],
-    hm: &nalgebra::SMatrix<f64, M, M>,
-) {
-    let mut n = 0;
-    for a in 0..M {
-        for b in 0..=a {
-            if let Some(s) = seg.get_mut(map[n]) {
-                *s += hm[(a, b)];
-            }
-            n += 1;
+fn add_packed<const P: usize>(seg: &mut [f64], map: &[usize; P], packed: &[f64; P]) {
+    for (m, v) in map.iter().zip(packed) {
+        if let Some(s) = seg.get_mut(*m) {
+            *s += v;
         }
     }
 }
@@ -490,9 +494,9 @@ fn add_lower<const M: usize, const P: usize>(
 /// Write the 23 group and shape entries of a step (rows 0–5) into `v`; returns the count.
 #[inline(always)]
 fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> usize {
-    let gv = seed([x[THETA], x[VPHI1], x[VPHI2]]);
+    let gv = Jet::vars([x[THETA], x[VPHI1], x[VPHI2]]);
     let g = group_increment(c, h, gv[0], gv[1], gv[2]);
-    let (gx, gy, gθ) = (grad(&g[0]), grad(&g[1]), grad(&g[2]));
+    let (gx, gy, gθ) = (g[0].d, g[1].d, g[2].d);
     let block = [
         1.0,
         -1.0,

@@ -8,7 +8,7 @@
 
 use crate::error::StepError;
 use crate::params::Params;
-use num_dual::DualNum;
+use crate::scalar::Real;
 
 /// Constants derived once from validated [`Params`] (MODEL.md "Derived quantities").
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,19 +65,19 @@ impl Consts {
 
     /// Iθ(α) from sin α and cos α.
     #[inline(always)]
-    fn i_theta<T: DualNum<f64> + Copy>(&self, sin: T, cos: T) -> T {
+    fn i_theta<T: Real>(&self, sin: T, cos: T) -> T {
         cos * cos * self.i_bzz + sin * sin * self.i_theta_s + self.i_theta0
     }
 
     /// ξ(α) = rw² Iθ(α) / dw² + IWyy.
     #[inline(always)]
-    fn xi<T: DualNum<f64> + Copy>(&self, sin: T, cos: T) -> T {
+    fn xi<T: Real>(&self, sin: T, cos: T) -> T {
         self.i_theta(sin, cos) * (self.rw2 / self.dw2) + self.i_wyy
     }
 
     /// (γ(α), K(α)) with H, K = rw² ((mb + 2 mw) ± Iθ / (2 dw²)), γ = H + IWyy.
     #[inline(always)]
-    fn gamma_k<T: DualNum<f64> + Copy>(&self, sin: T, cos: T) -> (T, T) {
+    fn gamma_k<T: Real>(&self, sin: T, cos: T) -> (T, T) {
         let half = self.i_theta(sin, cos) * (self.rw2 / (2.0 * self.dw2));
         let base = self.rw2 * self.m_tot;
         (half + base + self.i_wyy, -half + base)
@@ -90,7 +90,7 @@ impl Consts {
 /// remainder there is below 1e-26, so values and derivatives are continuous
 /// across the switch to rounding. `1 − cos w = 2 sin²(w/2)` avoids cancellation.
 #[inline(always)]
-pub(crate) fn s_c<T: DualNum<f64> + Copy>(w: T) -> (T, T) {
+pub(crate) fn s_c<T: Real>(w: T) -> (T, T) {
     if w.re().abs() < 0.1 {
         let w2 = w * w;
         // Horner in w²: S = Σ (−1)^n w^{2n}/(2n+1)!, C = w Σ (−1)^n w^{2n}/(2n+2)!.
@@ -130,13 +130,7 @@ pub(crate) fn s_c<T: DualNum<f64> + Copy>(w: T) -> (T, T) {
 /// Only θ, vφ1, vφ2 enter nonlinearly; x and y enter with unit slope, so the
 /// kernel returns the increments `(x' − x, y' − y, θ' − θ)`.
 #[inline(always)]
-pub(crate) fn group_increment<T: DualNum<f64> + Copy>(
-    c: &Consts,
-    h: f64,
-    θ: T,
-    vφ1: T,
-    vφ2: T,
-) -> [T; 3] {
+pub(crate) fn group_increment<T: Real>(c: &Consts, h: f64, θ: T, vφ1: T, vφ2: T) -> [T; 3] {
     let u = (vφ1 + vφ2) * (h * c.rw);
     let w = (vφ1 - vφ2) * (-h * c.rw_dw);
     let (s, cc) = s_c(w);
@@ -185,18 +179,40 @@ fn root_check(step: Option<usize>, ρ: f64, λ: f64, μ: f64) -> Result<(), Step
     Ok(())
 }
 
-/// Velocity update of the explicit model, eqs. (16)–(18) as corrected in MODEL.md.
-///
-/// Inputs `[α, vα, vφ1, vφ2, τ1, τ2]` (the only variables `v'` depends on);
-/// returns `[vα', vφ1', vφ2']`, or an error when `ρ² − 4λμ < 0` or
-/// `ρ + sqrt(ρ² − 4λμ) = 0`.
+/// The intermediate quantities of the explicit velocity update (MODEL.md's names).
+#[allow(non_snake_case)] // Φ is the paper's name
+struct VelocityForward<T> {
+    vα: T,
+    sin0: T,
+    cos0: T,
+    sin1: T,
+    cos1: T,
+    ψ0: T,
+    ψ1: T,
+    Φ1: T,
+    ξ0: T,
+    ξ1: T,
+    σv: T,
+    δv: T,
+    d: T,
+    η: T,
+    λ: T,
+    ρ: T,
+    μ: T,
+    r: T,
+    den: T,
+    vα1: T,
+    σ1: T,
+}
+
+/// Forward pass of eqs. (16)–(18): every intermediate, for the value and the adjoint.
 #[allow(non_snake_case)] // Φ is the paper's name
 #[inline(always)]
-pub(crate) fn velocity_update<T: DualNum<f64> + Copy>(
+fn velocity_forward<T: Real>(
     c: &Consts,
     h: f64,
     p: &[T; 6],
-) -> Result<[T; 3], StepError> {
+) -> Result<VelocityForward<T>, StepError> {
     let [α, vα, vφ1, vφ2, τ1, τ2] = *p;
     let α1 = α + vα * h; // α'
     let (sin0, cos0) = α.sin_cos();
@@ -207,7 +223,8 @@ pub(crate) fn velocity_update<T: DualNum<f64> + Copy>(
     let ξ0 = c.xi(sin0, cos0);
     let ξ1 = c.xi(sin1, cos1);
     let σv = vφ1 + vφ2;
-    let d = ((vφ1 - vφ2) * ξ0 + (τ1 - τ2) * h) / ξ1; // D = vφ1' − vφ2'
+    let δv = vφ1 - vφ2;
+    let d = (δv * ξ0 + (τ1 - τ2) * h) / ξ1; // D = vφ1' − vφ2'
     let η = ψ0 * vα * (2.0 / c.delta) + σv + (τ1 + τ2) * (h / c.delta);
     let z = vα * c.omega + ψ0 * σv;
     let c0 = sin1 * cos1 * d * d * (2.0 * c.c_r) + sin1 * c.mbbg; // c_r sin 2α' D² + mb b g sin α'
@@ -215,15 +232,137 @@ pub(crate) fn velocity_update<T: DualNum<f64> + Copy>(
     let ρ = ψ1 * ψ1 * (-2.0 / c.delta) + Φ1 * η * h + c.omega;
     let μ = z + c0 * h - ψ1 * η;
     root_check(None, ρ.re(), λ.re(), μ.re())?;
-    let vα1 = μ * 2.0 / (ρ + (ρ * ρ - λ * μ * 4.0).sqrt());
-    let σ1 = η - ψ1 * vα1 * (2.0 / c.delta);
-    Ok([vα1, (σ1 + d) * 0.5, (σ1 - d) * 0.5])
+    let r = (ρ * ρ - λ * μ * 4.0).sqrt();
+    let den = ρ + r;
+    let vα1 = μ * 2.0 / den; // the root of λ vα'² − ρ vα' + μ = 0 finite as λ → 0
+    let σ1 = η - ψ1 * vα1 * (2.0 / c.delta); // Σ' = vφ1' + vφ2'
+    Ok(VelocityForward {
+        vα,
+        sin0,
+        cos0,
+        sin1,
+        cos1,
+        ψ0,
+        ψ1,
+        Φ1,
+        ξ0,
+        ξ1,
+        σv,
+        δv,
+        d,
+        η,
+        λ,
+        ρ,
+        μ,
+        r,
+        den,
+        vα1,
+        σ1,
+    })
+}
+
+/// Velocity update of the explicit model, eqs. (16)–(18) as corrected in MODEL.md.
+///
+/// Inputs `[α, vα, vφ1, vφ2, τ1, τ2]` (the only variables `v'` depends on);
+/// returns `[vα', vφ1', vφ2']`, or an error when `ρ² − 4λμ < 0` or
+/// `ρ + sqrt(ρ² − 4λμ) = 0`.
+#[inline(always)]
+pub(crate) fn velocity_update<T: Real>(
+    c: &Consts,
+    h: f64,
+    p: &[T; 6],
+) -> Result<[T; 3], StepError> {
+    let f = velocity_forward(c, h, p)?;
+    Ok([f.vα1, (f.σ1 + f.d) * 0.5, (f.σ1 - f.d) * 0.5])
+}
+
+/// Gradient `∇_p Σ_j w_j v'_j(p)` of a weighted velocity update, by a
+/// hand-written reverse sweep over [`velocity_forward`]'s intermediates.
+///
+/// Evaluated with `T = Jet<6>` (forward over reverse) the gradient's
+/// derivative parts are the Hessian of `Σ_j w_j v'_j`: about a third of the
+/// cost of second-order forward mode. Each line below is the adjoint of one
+/// forward line (`x̄ = ∂L/∂x`), in reverse order.
+#[allow(non_snake_case)] // Φ is the paper's name
+#[inline(always)]
+pub(crate) fn velocity_gradient<T: Real>(
+    c: &Consts,
+    h: f64,
+    p: &[T; 6],
+    w: [f64; 3],
+) -> Result<[T; 6], StepError> {
+    let f = velocity_forward(c, h, p)?;
+    let k2 = 2.0 / c.delta;
+    // L = w0 vα' + w1 (Σ' + D)/2 + w2 (Σ' − D)/2 = w0 vα' + ws Σ' + wd D.
+    let (ws, wd) = ((w[1] + w[2]) * 0.5, (w[1] - w[2]) * 0.5);
+    // Σ' = η − (2/δ) ψ1 vα'
+    let vα1_b = f.ψ1 * (-k2 * ws) + w[0];
+    let ψ1_b = f.vα1 * (-k2 * ws);
+    // vα' = 2μ / den, den = ρ + r, r = sqrt(ρ² − 4λμ)
+    let q = vα1_b / f.den;
+    let den_b = -(q * f.vα1);
+    let disc_b = den_b / f.r * 0.5;
+    let ρ_b = den_b + disc_b * f.ρ * 2.0;
+    let λ_b = disc_b * f.μ * -4.0;
+    let μ_b = q * 2.0 + disc_b * f.λ * -4.0;
+    // μ = z + h C0 − ψ1 η
+    let (z_b, c0_b) = (μ_b, μ_b * h);
+    let ψ1_b = ψ1_b - μ_b * f.η;
+    let η_b = -(μ_b * f.ψ1) + ws;
+    // ρ = −(2/δ) ψ1² + h Φ1 η + Ω
+    let ψ1_b = ψ1_b + ρ_b * f.ψ1 * (-2.0 * k2);
+    let Φ1_b = ρ_b * f.η * h;
+    let η_b = η_b + ρ_b * f.Φ1 * h;
+    // λ = (2h/δ) ψ1 Φ1
+    let ψ1_b = ψ1_b + λ_b * f.Φ1 * (h * k2);
+    let Φ1_b = Φ1_b + λ_b * f.ψ1 * (h * k2);
+    // C0 = 2 c_r sin α' cos α' D² + mb b g sin α'
+    let dd = f.d * f.d;
+    let sin1_b = c0_b * (f.cos1 * dd * (2.0 * c.c_r) + c.mbbg);
+    let cos1_b = c0_b * f.sin1 * dd * (2.0 * c.c_r);
+    let d_b = c0_b * f.sin1 * f.cos1 * f.d * (4.0 * c.c_r) + wd;
+    // z = Ω vα + ψ0 Σv
+    let vα_b = z_b * c.omega;
+    let ψ0_b = z_b * f.σv;
+    let σv_b = z_b * f.ψ0;
+    // η = (2/δ) ψ0 vα + Σv + (h/δ)(τ1 + τ2)
+    let ψ0_b = ψ0_b + η_b * f.vα * k2;
+    let vα_b = vα_b + η_b * f.ψ0 * k2;
+    let σv_b = σv_b + η_b;
+    let τp_b = η_b * (h / c.delta);
+    // D = (Δv ξ0 + h (τ1 − τ2)) / ξ1
+    let num_b = d_b / f.ξ1;
+    let ξ1_b = -(num_b * f.d);
+    let δv_b = num_b * f.ξ0;
+    let ξ0_b = num_b * f.δv;
+    let τm_b = num_b * h;
+    // ξ(α) = (IBzz cos²α + iθs sin²α + iθ0) rw²/dw² + IWyy; ψ = mb b rw cos α; Φ = mb b rw sin α
+    let (kc, ks) = (
+        2.0 * c.i_bzz * c.rw2 / c.dw2,
+        2.0 * c.i_theta_s * c.rw2 / c.dw2,
+    );
+    let cos1_b = cos1_b + ξ1_b * f.cos1 * kc + ψ1_b * c.mbbrw;
+    let sin1_b = sin1_b + ξ1_b * f.sin1 * ks + Φ1_b * c.mbbrw;
+    let cos0_b = ξ0_b * f.cos0 * kc + ψ0_b * c.mbbrw;
+    let sin0_b = ξ0_b * f.sin0 * ks;
+    // (sin, cos) of α' and α; α' = α + h vα
+    let α1_b = sin1_b * f.cos1 - cos1_b * f.sin1;
+    let α_b = sin0_b * f.cos0 - cos0_b * f.sin0 + α1_b;
+    let vα_b = vα_b + α1_b * h;
+    Ok([
+        α_b,
+        vα_b,
+        σv_b + δv_b,
+        σv_b - δv_b,
+        τp_b + τm_b,
+        τp_b - τm_b,
+    ])
 }
 
 /// `M(α) v` of eq. (15), inputs `[α, vα, vφ1, vφ2]`, with
 /// `M(α) = [[Ω, ψ, ψ], [ψ, γ, K], [ψ, K, γ]]`.
 #[inline(always)]
-pub(crate) fn momentum<T: DualNum<f64> + Copy>(c: &Consts, q: &[T; 4]) -> [T; 3] {
+pub(crate) fn momentum<T: Real>(c: &Consts, q: &[T; 4]) -> [T; 3] {
     let [α, vα, vφ1, vφ2] = *q;
     let (sin, cos) = α.sin_cos();
     let ψ = cos * c.mbbrw;
@@ -238,7 +377,7 @@ pub(crate) fn momentum<T: DualNum<f64> + Copy>(c: &Consts, q: &[T; 4]) -> [T; 3]
 /// `M(α') v' − h C(α', v')` of eq. (15), inputs `[α', vα', vφ1', vφ2']`, with
 /// `C(α, v) = (c_r sin 2α (vφ1 − vφ2)² − mb b rw sin α · vα (vφ1 + vφ2) + mb b g sin α, 0, 0)`.
 #[inline(always)]
-pub(crate) fn momentum_next<T: DualNum<f64> + Copy>(c: &Consts, h: f64, q: &[T; 4]) -> [T; 3] {
+pub(crate) fn momentum_next<T: Real>(c: &Consts, h: f64, q: &[T; 4]) -> [T; 3] {
     let [α, vα, vφ1, vφ2] = *q;
     let (sin, cos) = α.sin_cos();
     let ψ = cos * c.mbbrw;
@@ -251,4 +390,128 @@ pub(crate) fn momentum_next<T: DualNum<f64> + Copy>(c: &Consts, h: f64, q: &[T; 
         ψ * vα + γ * vφ1 + k * vφ2,
         ψ * vα + k * vφ1 + γ * vφ2,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fast derivative routes (own jets, hand-written adjoint) against
+    //! num-dual's first- and second-order duals: an independent dual-number route.
+    use super::*;
+    use crate::ad::{grad, hess, seed, seed2};
+    use crate::scalar::{Jet, Jet2};
+
+    fn consts() -> Consts {
+        Consts::new(&Params::default())
+    }
+
+    const POINTS: [[f64; 6]; 4] = [
+        [0.1, -2.0, 13.0, -4.0, 0.01, -0.02],
+        [-0.4, 7.0, -30.0, 25.0, -0.05, 0.08],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.3, 1.0, 40.0, 39.0, 0.001, 0.002],
+    ];
+
+    #[test]
+    fn velocity_adjoint_and_forward_over_reverse_match_num_dual() {
+        let c = consts();
+        let w = [0.7, -1.3, 0.4];
+        for h in [0.01, 0.05] {
+            for p in POINTS {
+                let d = velocity_update(&c, h, &seed::<6>(p)).unwrap();
+                let jt: Vec<f64> = (0..6)
+                    .map(|i| (0..3).map(|j| w[j] * grad(&d[j])[i]).sum())
+                    .collect();
+                let g = velocity_gradient(&c, h, &p, w).unwrap();
+                let d2 = velocity_update(&c, h, &seed2::<6>(p)).unwrap();
+                let hm = hess(&(d2[0] * w[0] + d2[1] * w[1] + d2[2] * w[2]));
+                let gj = velocity_gradient(&c, h, &Jet::vars(p), w).unwrap();
+                let scale = hm.iter().fold(1e-300_f64, |a, v| a.max(v.abs()));
+                for a in 0..6 {
+                    assert!(
+                        (g[a] - jt[a]).abs() <= 1e-12 * jt[a].abs().max(1.0),
+                        "grad {a}"
+                    );
+                    assert!((gj[a].re - g[a]).abs() <= 1e-12 * g[a].abs().max(1.0));
+                    for b in 0..6 {
+                        assert!(
+                            (gj[a].d[b] - hm[(a, b)]).abs() <= 1e-12 * scale,
+                            "h={h} p={p:?} H[{a},{b}]: {} vs {}",
+                            gj[a].d[b],
+                            hm[(a, b)]
+                        );
+                    }
+                }
+                let j = velocity_update(&c, h, &Jet::vars(p)).unwrap();
+                for k in 0..3 {
+                    for i in 0..6 {
+                        assert!(
+                            (j[k].d[i] - grad(&d[k])[i]).abs()
+                                <= 1e-12 * grad(&d[k])[i].abs().max(1.0)
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn second_order_jets_match_num_dual_on_group_and_momentum() {
+        let c = consts();
+        let q = [0.2, -3.0, 17.0, 5.0];
+        let a = momentum_next(&c, 0.05, &Jet2::<4, 10>::vars(q));
+        let b = momentum_next(&c, 0.05, &seed2::<4>(q));
+        let a0 = momentum(&c, &Jet2::<4, 10>::vars(q));
+        let b0 = momentum(&c, &seed2::<4>(q));
+        for (x, y) in a.iter().zip(&b).chain(a0.iter().zip(&b0)) {
+            let hm = hess(y);
+            let mut n = 0;
+            for i in 0..4 {
+                for j in 0..=i {
+                    assert!((x.h[n] - hm[(i, j)]).abs() <= 1e-15 * hm.amax().max(1.0));
+                    n += 1;
+                }
+            }
+        }
+        for v in [
+            [0.3, 20.0, -20.0],
+            [1.0, 5.0, 5.0 + 1e-9],
+            [-2.0, 40.0, 10.0],
+        ] {
+            let a = group_increment(
+                &c,
+                0.05,
+                Jet2::<3, 6>::vars(v)[0],
+                Jet2::<3, 6>::vars(v)[1],
+                Jet2::<3, 6>::vars(v)[2],
+            );
+            let s = seed2::<3>(v);
+            let b = group_increment(&c, 0.05, s[0], s[1], s[2]);
+            for (x, y) in a.iter().zip(&b) {
+                let hm = hess(y);
+                let mut n = 0;
+                for i in 0..3 {
+                    for j in 0..=i {
+                        assert!((x.h[n] - hm[(i, j)]).abs() <= 1e-14 * hm.amax().max(1e-3));
+                        n += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn s_c_series_and_closed_form_agree_at_the_switch() {
+        for w in [0.099_999_999_999, 0.1, 0.05, -0.0999, 1e-3] {
+            let (s, cc) = s_c(w);
+            let (s2, c2) = (f64::sin(w) / w, 2.0 * (w / 2.0).sin().powi(2) / w);
+            assert!((s - s2).abs() < 4e-16 && (cc - c2).abs() < 1e-16, "w = {w}: {s} {s2} {cc} {c2}");
+            // First and second derivatives too (second-order duals on both branches).
+            let below = s_c(Jet2::<1, 1>::vars([0.1 - 1e-12])[0]);
+            let above = s_c(Jet2::<1, 1>::vars([0.1 + 1e-12])[0]);
+            assert!(
+                (below.0.d[0] - above.0.d[0]).abs() < 1e-11
+                    && (below.1.h[0] - above.1.h[0]).abs() < 1e-10
+            );
+        }
+    }
 }

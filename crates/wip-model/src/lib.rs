@@ -27,13 +27,15 @@
 // Greek local names follow the paper (ρ, μ, ψ, ...), next to Latin ones like `p`.
 #![allow(confusable_idents)]
 
-mod ad;
+#[cfg(test)]
+mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
 pub mod error;
 mod kernels;
 mod model;
 pub mod params;
 pub mod pendulum;
+mod scalar;
 pub mod state;
 
 pub use error::{ModelError, StepError};

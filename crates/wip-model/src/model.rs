@@ -1,12 +1,11 @@
 //! The WIP model: single explicit steps, their Jacobians, the implicit residual, rollouts, energy.
 
-use crate::ad::{grad, seed};
 use crate::error::{ModelError, StepError};
 use crate::kernels::{group_increment, momentum, momentum_next, velocity_update, Consts};
 use crate::params::Params;
+use crate::scalar::{Jet, Real};
 use crate::state::*;
 use nalgebra::{Matrix3, SMatrix, Vector3};
-use num_dual::DualNum;
 
 /// Validated parameters plus the constants derived from them once (Ω, δ, c_r, ...).
 ///
@@ -59,7 +58,7 @@ fn check_output(x: &State) -> Result<(), StepError> {
 
 /// `F(X, u)`: the explicit step (13), (14), (16)–(18), for any scalar type.
 #[inline(always)]
-pub(crate) fn explicit_next<T: DualNum<f64> + Copy>(
+pub(crate) fn explicit_next<T: Real>(
     c: &Consts,
     h: f64,
     x: &[T; NX],
@@ -125,14 +124,14 @@ impl Model {
         let mut z = [0.0; NX + NU];
         z[..NX].copy_from_slice(x);
         z[NX..].copy_from_slice(u);
-        let d = seed(z);
+        let d = Jet::vars(z);
         let xd: [_; NX] = std::array::from_fn(|i| d[i]);
         let ud: [_; NU] = std::array::from_fn(|i| d[NX + i]);
         let next = explicit_next(&self.c, h, &xd, &ud)?;
         let mut jx = SMatrix::<f64, NX, NX>::zeros();
         let mut ju = SMatrix::<f64, NX, NU>::zeros();
         for (i, n) in next.iter().enumerate() {
-            let g = grad(n);
+            let g = n.d;
             for j in 0..NX {
                 jx[(i, j)] = g[j];
             }
@@ -189,7 +188,7 @@ impl Model {
 
 /// The implicit rows of one step, any scalar type.
 #[inline(always)]
-pub(crate) fn implicit_rows<T: DualNum<f64> + Copy>(
+pub(crate) fn implicit_rows<T: Real>(
     c: &Consts,
     h: f64,
     x: &[T; NX],
