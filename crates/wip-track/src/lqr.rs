@@ -143,15 +143,22 @@ pub struct Weights {
     pub q: [f64; NX],
     /// Torque weights `[τ1, τ2]` (per step, positive).
     pub r: [f64; NU],
+    /// Weights of the integrals of the along-heading position error (m s) and
+    /// of the heading error (rad s): integral action against model mismatch.
+    /// 0 (the default) leaves that integrator out.
+    pub qi: [f64; NI],
 }
 
 impl Default for Weights {
-    /// Position errors of a centimetre cost as much as 0.1 N m of torque:
-    /// `q = (1e4, 1e4, 1e3, 1e2, 0, 0, 1, 1e-2, 1e-2)`, `r = (1e2, 1e2)`.
+    /// Tuned on the paper's task plan (see the crate docs for the figures):
+    /// `q = (1e4, 1e4, 1e3, 1e3, 0, 0, 10, 1e-2, 1e-2)`, `r = (1, 1)`, no integral
+    /// action. The tilt and its rate weigh heavily so that a 2 rad/s push near
+    /// the plan's largest tilt (0.3 rad) does not carry the robot past 0.5 rad.
     fn default() -> Self {
         Weights {
-            q: [1e4, 1e4, 1e3, 1e2, 0.0, 0.0, 1.0, 1e-2, 1e-2],
-            r: [1e2, 1e2],
+            q: [1e4, 1e4, 1e3, 1e3, 0.0, 0.0, 10.0, 1e-2, 1e-2],
+            r: [1.0, 1.0],
+            qi: [0.0, 0.0],
         }
     }
 }
@@ -174,6 +181,14 @@ impl Weights {
                     field: format!("weights.q[{i}] ({})", STATE_NAMES[i]),
                     message: "must be 0: the wheel angles affect nothing and cannot be stabilised"
                         .into(),
+                });
+            }
+        }
+        for (i, &v) in self.qi.iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(TrackError::Scenario {
+                    field: format!("weights.qi[{i}]"),
+                    message: format!("{v} must be finite and ≥ 0"),
                 });
             }
         }
@@ -236,14 +251,25 @@ fn jacobians(
     ))
 }
 
-/// The stationary discrete LQR at upright rest, designed on the reduced state.
+/// Number of integrator states of the augmented designs: `(ζ_d, ζ_θ)`.
+pub const NI: usize = 2;
+/// Size of the augmented state `(δx, ζ_d, ζ_θ)` of the time-varying design.
+pub const NA: usize = NX + NI;
+/// A 2×2 gain on the integrators `(ζ_d, ζ_θ)`.
+pub type IntegralGain = SMatrix<f64, NU, NI>;
+
+/// The stationary discrete LQR at upright rest, designed on the reduced state
+/// `(d, θ, α, vα, vφ1, vφ2)`, augmented with the integrators whose weight
+/// `qi` is positive (`ζ_d = Σ h e_d`, `ζ_θ = Σ h e_θ`).
 #[derive(Debug, Clone)]
 pub struct RestLqr {
     /// Step the design is for (s).
     pub h: f64,
-    /// Gain on the reduced state `(d, θ, α, vα, vφ1, vφ2)` (2×6).
+    /// Which integrators are in the design (indices into `(ζ_d, ζ_θ)`).
+    pub integrators: Vec<usize>,
+    /// Gain on the reduced state then the integrators (2×(6 + integrators)).
     pub k_reduced: DMatrix<f64>,
-    /// Cost-to-go on the reduced state (6×6).
+    /// Cost-to-go on the same coordinates.
     pub p_reduced: DMatrix<f64>,
     /// Relative residual of the DARE.
     pub riccati_residual: f64,
@@ -252,18 +278,60 @@ pub struct RestLqr {
 }
 
 impl RestLqr {
-    /// The full-state gain at heading `θ`: `K_red T(θ)` (zero on the lateral and φ directions).
-    pub fn gain_at(&self, theta: f64) -> Gain {
-        let k = &self.k_reduced * rest_projection(theta);
-        Gain::from_fn(|i, j| k[(i, j)])
+    /// `(6 + ni) × NA` map from the augmented full state to the design's coordinates at heading `θ`.
+    fn embedding(&self, theta: f64) -> DMatrix<f64> {
+        let ni = self.integrators.len();
+        let mut t = DMatrix::<f64>::zeros(6 + ni, NA);
+        t.view_mut((0, 0), (6, NX))
+            .copy_from(&rest_projection(theta));
+        for (j, &i) in self.integrators.iter().enumerate() {
+            t[(6 + j, NX + i)] = 1.0;
+        }
+        t
     }
 
-    /// The full-state cost-to-go at heading `θ`, `T(θ)ᵀ P_red T(θ)`, plus `q_lat` on the lateral direction.
-    pub fn cost_to_go_at(&self, theta: f64, q_lat: f64) -> DMatrix<f64> {
-        let t = rest_projection(theta);
-        let n = rest_dropped(theta);
-        t.transpose() * &self.p_reduced * &t + n.row(0).transpose() * n.row(0) * q_lat
+    /// The full-state gain at heading `θ`: `K_red T(θ)` (zero on the lateral and
+    /// φ directions), and the gain on the integrators (zero when not designed).
+    pub fn gain_at(&self, theta: f64) -> (Gain, IntegralGain) {
+        let k = &self.k_reduced * self.embedding(theta);
+        (
+            Gain::from_fn(|i, j| k[(i, j)]),
+            IntegralGain::from_fn(|i, j| k[(i, NX + j)]),
+        )
     }
+
+    /// The augmented cost-to-go at heading `θ`, `Tᵀ P_red T`, plus `q_lat` on the lateral direction.
+    pub fn cost_to_go_at(&self, theta: f64, q_lat: f64) -> DMatrix<f64> {
+        let t = self.embedding(theta);
+        let mut p = t.transpose() * &self.p_reduced * &t;
+        let n = rest_dropped(theta);
+        for i in 0..NX {
+            for j in 0..NX {
+                p[(i, j)] += q_lat * n[(0, i)] * n[(0, j)];
+            }
+        }
+        p
+    }
+}
+
+/// The augmented linearisation `[[A, 0], [h C, I]]`, `[B; 0]` where `C` reads
+/// `(e_d, e_θ)` at reference heading `θ*` (the integrators' inputs).
+fn augment(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    h: f64,
+    theta_ref: f64,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut aa = DMatrix::<f64>::zeros(NA, NA);
+    aa.view_mut((0, 0), (NX, NX)).copy_from(a);
+    aa[(NX, X)] = h * theta_ref.cos();
+    aa[(NX, Y)] = h * theta_ref.sin();
+    aa[(NX + 1, THETA)] = h;
+    aa[(NX, NX)] = 1.0;
+    aa[(NX + 1, NX + 1)] = 1.0;
+    let mut ba = DMatrix::<f64>::zeros(NA, NU);
+    ba.view_mut((0, 0), (NX, NU)).copy_from(b);
+    (aa, ba)
 }
 
 /// Design the stationary DARE gain of the explicit model at upright rest (step `h`).
@@ -272,8 +340,7 @@ impl RestLqr {
 /// (not a rest state), or the DARE has no stabilising solution.
 pub fn design_rest_lqr(model: &Model, h: f64, weights: &Weights) -> Result<RestLqr, TrackError> {
     weights.validate()?;
-    let x = [0.0; NX];
-    let (a, b) = jacobians(model, h, &x, &[0.0; NU], 0)?;
+    let (a, b) = jacobians(model, h, &[0.0; NX], &[0.0; NU], 0)?;
     let t = rest_projection(0.0);
     let n = rest_dropped(0.0);
     let leak = (&t * &a * n.transpose()).norm();
@@ -286,9 +353,21 @@ pub fn design_rest_lqr(model: &Model, h: f64, weights: &Weights) -> Result<RestL
             ),
         });
     }
-    let ar = &t * &a * t.transpose();
-    let br = &t * &b;
-    let qr = &t * weights.q_full() * t.transpose();
+    let integrators: Vec<usize> = (0..NI).filter(|&i| weights.qi[i] > 0.0).collect();
+    let ni = integrators.len();
+    let mut ar = DMatrix::<f64>::identity(6 + ni, 6 + ni);
+    ar.view_mut((0, 0), (6, 6))
+        .copy_from(&(&t * &a * t.transpose()));
+    let mut br = DMatrix::<f64>::zeros(6 + ni, NU);
+    br.view_mut((0, 0), (6, NU)).copy_from(&(&t * &b));
+    let mut qr = DMatrix::<f64>::zeros(6 + ni, 6 + ni);
+    qr.view_mut((0, 0), (6, 6))
+        .copy_from(&(&t * weights.q_full() * t.transpose()));
+    for (j, &i) in integrators.iter().enumerate() {
+        // ζ_d integrates d (reduced index 0), ζ_θ integrates θ (reduced index 1).
+        ar[(6 + j, i)] = h;
+        qr[(6 + j, 6 + j)] = weights.qi[i];
+    }
     let sol = solve_dare(
         &ar,
         &br,
@@ -300,6 +379,7 @@ pub fn design_rest_lqr(model: &Model, h: f64, weights: &Weights) -> Result<RestL
     let rho = spectral_radius(&(&ar - &br * &sol.k));
     Ok(RestLqr {
         h,
+        integrators,
         k_reduced: sol.k,
         p_reduced: sol.p,
         riccati_residual: sol.residual,
@@ -330,17 +410,23 @@ pub fn design_full_state_rest_lqr(
 /// Time-varying LQR along a plan: one gain per step.
 #[derive(Debug, Clone)]
 pub struct Tvlqr {
-    /// Gains `K_0 .. K_{N−1}`, `u_k = τ*_k − K_k (x_k − x*_k)`.
+    /// Gains `K_0 .. K_{N−1}`, `u_k = τ*_k − K_k (x_k − x*_k) − K^ζ_k ζ_k`.
     pub gains: Vec<Gain>,
+    /// Gains on the integrators `(ζ_d, ζ_θ)` (zero without integral action).
+    pub integral_gains: Vec<IntegralGain>,
     /// The stationary rest design used as terminal cost.
     pub terminal: RestLqr,
 }
 
 /// Design the time-varying LQR along `reference`: linearise the explicit
 /// model with the plan's robot at every `(x*_k, τ*_k)` and run the backward
-/// Riccati recursion from the terminal cost `T(θ_N)ᵀ P_rest T(θ_N)` (the
-/// stationary DARE solution at upright rest at the final pose, plus the lateral
-/// weight `q[y]`).
+/// Riccati recursion from the terminal cost `Tᵀ P_rest T` (the stationary DARE
+/// solution at upright rest at the final pose, plus the lateral weight `q[y]`).
+///
+/// The state is augmented with the integrators `ζ_d' = ζ_d + h e_d`,
+/// `ζ_θ' = ζ_θ + h e_θ` of the along-heading and heading errors (integral
+/// action against model mismatch); with `qi = 0` their gains are zero and the
+/// design is the plain TVLQR.
 pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, TrackError> {
     reference.validate()?;
     weights.validate()?;
@@ -348,10 +434,14 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
     let terminal = design_rest_lqr(&model, reference.h, weights)?;
     let theta_n = reference.states[reference.n_steps()][THETA];
     let mut p = terminal.cost_to_go_at(theta_n, weights.q[Y]);
-    let q = weights.q_full();
+    let mut q = DMatrix::<f64>::zeros(NA, NA);
+    q.view_mut((0, 0), (NX, NX)).copy_from(&weights.q_full());
+    q[(NX, NX)] = weights.qi[0];
+    q[(NX + 1, NX + 1)] = weights.qi[1];
     let r = weights.r_mat();
     let n = reference.n_steps();
     let mut gains = vec![Gain::zeros(); n];
+    let mut integral_gains = vec![IntegralGain::zeros(); n];
     for k in (0..n).rev() {
         let (a, b) = jacobians(
             &model,
@@ -360,6 +450,7 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
             &reference.controls[k],
             k,
         )?;
+        let (a, b) = augment(&a, &b, reference.h, reference.states[k][THETA]);
         let (p_k, k_k) = riccati_step(&a, &b, &q, &r, &p).ok_or_else(|| TrackError::Singular {
             solver: "TVLQR backward recursion",
             context: format!("node {k}"),
@@ -374,9 +465,14 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
             });
         }
         gains[k] = Gain::from_fn(|i, j| k_k[(i, j)]);
+        integral_gains[k] = IntegralGain::from_fn(|i, j| k_k[(i, NX + j)]);
         p = p_k;
     }
-    Ok(Tvlqr { gains, terminal })
+    Ok(Tvlqr {
+        gains,
+        integral_gains,
+        terminal,
+    })
 }
 
 /// Spectral radius of the paper's gain closing the loop around the *variational*

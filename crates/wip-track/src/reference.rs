@@ -156,7 +156,7 @@ pub fn synthetic_reference(params: Params, h: f64, n: usize) -> Result<Reference
         set[2] += h * w;
         let mut target = [0.0; NX];
         target[..3].copy_from_slice(&set);
-        let gain = rest.gain_at(x[2]);
+        let (gain, _) = rest.gain_at(x[2]);
         let e = nalgebra::SVector::<f64, NX>::from_fn(|i, _| x[i] - target[i]);
         let u = -(gain * e);
         let u = [u[0].clamp(-0.08, 0.08), u[1].clamp(-0.08, 0.08)];

@@ -4,7 +4,9 @@
 
 use crate::error::TrackError;
 use crate::guidance::{linear_error, linear_to_variational_torque};
-use crate::lqr::{design_paper_lqr, design_rest_lqr, design_tvlqr, Gain, RestLqr, Tvlqr};
+use crate::lqr::{
+    design_paper_lqr, design_rest_lqr, design_tvlqr, Gain, IntegralGain, RestLqr, Tvlqr,
+};
 use crate::metrics::{summarise, Metrics, SeedSummary};
 use crate::reference::Reference;
 use crate::scenario::{ControllerKind, ControllerRate, Scenario};
@@ -72,8 +74,16 @@ impl Controller {
     }
 
     /// The feedback torque (added to the feedforward) at plan node `k` for a
-    /// measured state against the reference state.
-    pub fn feedback(&self, k: usize, measured: &State, desired: &State) -> Control {
+    /// measured state against the reference state, with the integrator state
+    /// `zeta = (ζ_d, ζ_θ)` (see [`Controller::integrand`]).
+    pub fn feedback(
+        &self,
+        k: usize,
+        measured: &State,
+        desired: &State,
+        zeta: &[f64; 2],
+    ) -> Control {
+        let z = SVector::<f64, 2>::from(*zeta);
         match self {
             Controller::OpenLoop => [0.0, 0.0],
             Controller::PaperLqr { k: gain, params } => {
@@ -83,16 +93,31 @@ impl Controller {
             }
             Controller::LqrRest(rest) => {
                 // Body-frame errors at the robot's heading, as the guidance law does.
-                let gain: Gain = rest.gain_at(measured[THETA]);
-                let u = -(gain * state_error(measured, desired));
+                let (gain, gz): (Gain, IntegralGain) = rest.gain_at(measured[THETA]);
+                let u = -(gain * state_error(measured, desired)) - gz * z;
                 [u[0], u[1]]
             }
             Controller::Tvlqr(tv) => {
-                let gain = &tv.gains[k.min(tv.gains.len() - 1)];
-                let u = -(gain * state_error(measured, desired));
+                let i = k.min(tv.gains.len() - 1);
+                let u = -(tv.gains[i] * state_error(measured, desired)) - tv.integral_gains[i] * z;
                 [u[0], u[1]]
             }
         }
+    }
+
+    /// The rates of the integrators `(ζ̇_d, ζ̇_θ) = (e_d, e_θ)`: the position
+    /// error along the heading the design uses (the reference's for `tvlqr`,
+    /// the robot's for `lqr-rest`) and the heading error.
+    pub fn integrand(&self, measured: &State, desired: &State) -> [f64; 2] {
+        let heading = match self {
+            Controller::Tvlqr(_) => desired[THETA],
+            _ => measured[THETA],
+        };
+        let (s, c) = heading.sin_cos();
+        [
+            c * (measured[X] - desired[X]) + s * (measured[Y] - desired[Y]),
+            measured[THETA] - desired[THETA],
+        ]
     }
 }
 
@@ -185,6 +210,7 @@ pub fn simulate(
         run.metrics.max_abs_alpha = run.metrics.max_abs_alpha.max(x[ALPHA].abs());
     };
     let mut u_cmd: Control = [0.0; 2];
+    let mut zeta = [0.0f64; 2];
     for j in 0..m_steps {
         let (k, i) = (j / sub, j % sub);
         let t = j as f64 * hp;
@@ -206,7 +232,15 @@ pub fn simulate(
         });
         if update {
             let measured: State = std::array::from_fn(|c| x[c] + noise[c]);
-            let fb = controller.feedback(k, &measured, &r);
+            let fb = controller.feedback(k, &measured, &r, &zeta);
+            // ζ' = ζ + dt e: over the time until the next update.
+            let dt = if scenario.controller_rate == ControllerRate::Plant {
+                hp
+            } else {
+                reference.h
+            };
+            let e = controller.integrand(&measured, &r);
+            zeta = [zeta[0] + dt * e[0], zeta[1] + dt * e[1]];
             let ff = reference.controls[k];
             u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
             if scenario.saturate {

@@ -197,14 +197,14 @@ fn tvlqr_gain_at_the_rest_end_converges_to_the_stationary_gain() {
     let w = wip_track::Weights::default();
     let tv = design_tvlqr(r, &w).unwrap();
     let rest = design_rest_lqr(&Model::new(r.params).unwrap(), r.h, &w).unwrap();
-    let k_rest = rest.gain_at(r.states[r.n_steps()][THETA]);
+    let k_rest = rest.gain_at(r.states[r.n_steps()][THETA]).0;
     let k_end = tv.gains[r.n_steps() - 1];
     assert!(
         (k_end - k_rest).norm() < 1e-4 * k_rest.norm(),
         "{k_end}\n{k_rest}"
     );
     // Well before the end the gains differ (the reference moves there).
-    assert!((tv.gains[40] - rest.gain_at(r.states[40][THETA])).norm() > 1e-3 * k_rest.norm());
+    assert!((tv.gains[40] - rest.gain_at(r.states[40][THETA]).0).norm() > 1e-3 * k_rest.norm());
 }
 
 #[test]
