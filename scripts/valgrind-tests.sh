@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Run a crate's test binaries under valgrind memcheck; any memory error fails.
+# Usage: scripts/valgrind-tests.sh CRATE
+set -euo pipefail
+crate=${1:-ipopt}
+command -v valgrind >/dev/null || { apt-get update && apt-get install -y valgrind; }
+bins=$(cargo test -p "$crate" --release --no-run --message-format=json 2>/dev/null \
+  | python3 -c 'import json,sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["profile"]["test"]:
+        print(m["executable"])')
+for b in $bins; do
+  echo "valgrind: $b"
+  # One test thread: valgrind serialises threads anyway, and the output stays readable.
+  valgrind --quiet --error-exitcode=99 --leak-check=no "$b" --test-threads=1 -q
+done
+echo "valgrind: no memory errors in $crate's tests"
