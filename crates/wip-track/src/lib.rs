@@ -27,4 +27,4 @@ pub use lqr::Weights;
 pub use nalgebra;
 pub use reference::Reference;
 pub use scenario::{ControllerKind, ControllerRate, Push, Scenario};
-pub use simulate::{run_seeds, simulate, Controller, Run, SeedRuns, TrackResult};
+pub use simulate::{run_seeds, simulate, Controller, ControllerState, Run, SeedRuns, TrackResult};

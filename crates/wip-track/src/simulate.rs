@@ -36,6 +36,13 @@ pub enum Controller {
     Tvlqr(Tvlqr),
 }
 
+/// What a controller remembers between updates.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControllerState {
+    /// Integrators `(ζ_d, ζ_θ)` of the along-heading position and heading errors.
+    pub zeta: [f64; 2],
+}
+
 impl Controller {
     /// Design the controller `kind` for `reference` with the scenario's weights
     /// (designs use the plan's robot, never the plant's).
@@ -97,12 +104,24 @@ impl Controller {
                 let u = -(gain * state_error(measured, desired)) - gz * z;
                 [u[0], u[1]]
             }
-            Controller::Tvlqr(tv) => {
-                let i = k.min(tv.gains.len() - 1);
-                let u = -(tv.gains[i] * state_error(measured, desired)) - tv.integral_gains[i] * z;
-                [u[0], u[1]]
-            }
+            Controller::Tvlqr(tv) => tvlqr_feedback(tv, k, measured, desired, &z),
         }
+    }
+
+    /// One controller update: the feedback torque at node `k`, then the
+    /// integrators advanced over `dt` (the time to the next update).
+    pub fn update(
+        &self,
+        k: usize,
+        measured: &State,
+        desired: &State,
+        state: &mut ControllerState,
+        dt: f64,
+    ) -> Control {
+        let fb = self.feedback(k, measured, desired, &state.zeta);
+        let e = self.integrand(measured, desired);
+        state.zeta = [state.zeta[0] + dt * e[0], state.zeta[1] + dt * e[1]];
+        fb
     }
 
     /// The rates of the integrators `(ζ̇_d, ζ̇_θ) = (e_d, e_θ)`: the position
@@ -119,6 +138,18 @@ impl Controller {
             measured[THETA] - desired[THETA],
         ]
     }
+}
+
+fn tvlqr_feedback(
+    tv: &Tvlqr,
+    k: usize,
+    measured: &State,
+    desired: &State,
+    z: &SVector<f64, 2>,
+) -> Control {
+    let i = k.min(tv.gains.len() - 1);
+    let u = -(tv.gains[i] * state_error(measured, desired)) - tv.integral_gains[i] * z;
+    [u[0], u[1]]
 }
 
 fn state_error(measured: &State, desired: &State) -> SVector<f64, NX> {
@@ -210,7 +241,7 @@ pub fn simulate(
         run.metrics.max_abs_alpha = run.metrics.max_abs_alpha.max(x[ALPHA].abs());
     };
     let mut u_cmd: Control = [0.0; 2];
-    let mut zeta = [0.0f64; 2];
+    let mut cstate = ControllerState::default();
     for j in 0..m_steps {
         let (k, i) = (j / sub, j % sub);
         let t = j as f64 * hp;
@@ -232,15 +263,13 @@ pub fn simulate(
         });
         if update {
             let measured: State = std::array::from_fn(|c| x[c] + noise[c]);
-            let fb = controller.feedback(k, &measured, &r, &zeta);
-            // ζ' = ζ + dt e: over the time until the next update.
+            // The integrators advance over the time to the next update.
             let dt = if scenario.controller_rate == ControllerRate::Plant {
                 hp
             } else {
                 reference.h
             };
-            let e = controller.integrand(&measured, &r);
-            zeta = [zeta[0] + dt * e[0], zeta[1] + dt * e[1]];
+            let fb = controller.update(k, &measured, &r, &mut cstate, dt);
             let ff = reference.controls[k];
             u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
             if scenario.saturate {
