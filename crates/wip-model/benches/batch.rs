@@ -46,6 +46,12 @@ fn bench(c: &mut Criterion) {
         g.bench_function("jacobian_values", |bn| {
             bn.iter(|| b.jacobian_values(black_box(&z), &mut jv).unwrap())
         });
+        g.bench_function("residuals_and_jacobian_values", |bn| {
+            bn.iter(|| {
+                b.residuals_and_jacobian_values(black_box(&z), &mut out, &mut jv)
+                    .unwrap()
+            })
+        });
         g.bench_function("hessian_values", |bn| {
             bn.iter(|| {
                 b.hessian_values(black_box(&z), black_box(&lambda), &mut hv)

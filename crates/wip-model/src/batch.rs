@@ -22,7 +22,8 @@
 
 use crate::error::StepError;
 use crate::kernels::{
-    group_increment, momentum, momentum_next, velocity_gradient, velocity_update, Consts,
+    group_increment, momentum, momentum_gradient, momentum_next, velocity_gradient,
+    velocity_jacobian, Consts,
 };
 use crate::model::{explicit_next, implicit_rows};
 use crate::scalar::{Jet, Jet2};
@@ -304,7 +305,10 @@ impl BatchDynamics {
                 h: self.h,
             });
         }
-        if let Some(i) = z.iter().position(|v| !v.is_finite()) {
+        // One vectorisable pass (v·0 is NaN exactly for non-finite v); the
+        // culprit is located only when there is one.
+        if z.iter().fold(0.0, |a, &v| a + v * 0.0) != 0.0 {
+            let i = z.iter().position(|v| !v.is_finite()).unwrap_or(0);
             let (k, j) = (i / NZ, i % NZ);
             let name = if j < NX {
                 STATE_NAMES[j]
@@ -364,27 +368,58 @@ impl BatchDynamics {
     /// Jacobian values at `z`, in the order of [`BatchDynamics::jacobian_structure`].
     pub fn jacobian_values(&self, z: &[f64], vals: &mut [f64]) -> Result<(), StepError> {
         self.check(z, Some(("vals", self.jac_rows.len(), vals.len())))?;
+        self.jacobian_pass(z, vals, None)
+    }
+
+    /// Residuals and Jacobian values in one pass (one set of trigonometric
+    /// evaluations): what an NLP needs at a new point, about the cost of
+    /// [`BatchDynamics::jacobian_values`] alone.
+    pub fn residuals_and_jacobian_values(
+        &self,
+        z: &[f64],
+        out: &mut [f64],
+        vals: &mut [f64],
+    ) -> Result<(), StepError> {
+        self.check(z, Some(("vals", self.jac_rows.len(), vals.len())))?;
+        if out.len() != self.n_constraints() {
+            return Err(StepError::Length {
+                what: "out",
+                expected: self.n_constraints(),
+                got: out.len(),
+            });
+        }
+        self.jacobian_pass(z, vals, Some(out))
+    }
+
+    /// Jacobian values, and the residuals too when `out` is given (checked sizes).
+    fn jacobian_pass(
+        &self,
+        z: &[f64],
+        vals: &mut [f64],
+        mut out: Option<&mut [f64]>,
+    ) -> Result<(), StepError> {
         let (c, h) = (&self.model.c, self.h);
         let per = self.template.len();
         for (k, v) in vals.chunks_exact_mut(per).enumerate() {
-            let (x, u, _) = Self::step_vars(z, k);
-            let mut n = group_jacobian(c, h, x, v);
+            let (x, u, xn) = Self::step_vars(z, k);
+            let (mut n, g) = group_jacobian(c, h, x, v);
+            let mut r = [0.0; NX];
             match self.formulation {
                 Formulation::Explicit => {
-                    let p = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
-                    let vel = velocity_update(c, h, &p).map_err(|e| e.at_step(k))?;
-                    for out in &vel {
+                    let p = [x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]];
+                    let (vel, jac) = velocity_jacobian(c, h, &p).map_err(|e| e.at_step(k))?;
+                    for g in &jac {
                         v[n] = 1.0;
-                        let g = out.d;
                         for i in 0..6 {
                             v[n + 1 + i] = -g[i];
                         }
                         n += 7;
                     }
+                    for j in 0..3 {
+                        r[VALPHA + j] = xn[VALPHA + j] - vel[j];
+                    }
                 }
                 Formulation::Implicit => {
-                    let _ = u;
-                    let (_, _, xn) = Self::step_vars(z, k);
                     let q1 = Jet::vars([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
                     let q0 = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
                     let m1 = momentum_next(c, h, &q1);
@@ -401,9 +436,21 @@ impl BatchDynamics {
                             n += 1;
                         }
                     }
+                    r[VALPHA] = m1[0].re - m0[0].re;
+                    r[VPHI1] = m1[1].re - m0[1].re - u[0] * h;
+                    r[VPHI2] = m1[2].re - m0[2].re - u[1] * h;
                 }
             }
             debug_assert_eq!(n, per);
+            if let Some(out) = out.as_deref_mut() {
+                r[X] = xn[X] - x[X] - g[0];
+                r[Y] = xn[Y] - x[Y] - g[1];
+                r[THETA] = xn[THETA] - x[THETA] - g[2];
+                for j in 0..3 {
+                    r[ALPHA + j] = xn[ALPHA + j] - x[ALPHA + j] - x[VALPHA + j] * h;
+                }
+                out[NX * k..NX * k + NX].copy_from_slice(&r);
+            }
         }
         Ok(())
     }
@@ -452,32 +499,38 @@ impl BatchDynamics {
                     let p = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]]);
                     let g = velocity_gradient(c, h, &p, [-l[6], -l[7], -l[8]])
                         .map_err(|e| e.at_step(k))?;
-                    let mut packed = [0.0; 21];
-                    let mut n = 0;
-                    for a in 0..6 {
-                        for b in 0..=a {
-                            packed[n] = g[a].d[b];
-                            n += 1;
-                        }
-                    }
-                    add_packed(seg, node.vel.as_ref().unwrap(), &packed);
+                    add_packed(seg, node.vel.as_ref().unwrap(), &pack::<6, 21>(&g));
                 }
                 Formulation::Implicit => {
-                    let q0 = Jet2::<4, 10>::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
-                    let m0 = momentum(c, &q0);
-                    let s0 = m0[0] * -l[6] + m0[1] * -l[7] + m0[2] * -l[8];
-                    add_packed(seg, node.mom.as_ref().unwrap(), &s0.h);
-                    let q1 = Jet2::<4, 10>::vars([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
-                    let m1 = momentum_next(c, h, &q1);
-                    let s1 = m1[0] * l[6] + m1[1] * l[7] + m1[2] * l[8];
+                    // Forward over reverse; h = 0 gives M(α) v without C.
+                    let q0 = Jet::vars([x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
+                    let g0 = momentum_gradient(c, 0.0, &q0, [-l[6], -l[7], -l[8]]);
+                    add_packed(seg, node.mom.as_ref().unwrap(), &pack(&g0));
+                    let q1 = Jet::vars([xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
+                    let g1 = momentum_gradient(c, h, &q1, [l[6], l[7], l[8]]);
                     let nn = &self.nodes[k + 1];
                     let seg1 = &mut vals[nn.offset..nn.offset + nn.len];
-                    add_packed(seg1, nn.mom.as_ref().unwrap(), &s1.h);
+                    add_packed(seg1, nn.mom.as_ref().unwrap(), &pack(&g1));
                 }
             }
         }
         Ok(())
     }
+}
+
+/// The packed lower triangle (`(a, b)`, `a ≥ b`, row by row) of the Hessian
+/// held in a forward-over-reverse gradient.
+#[inline(always)]
+fn pack<const N: usize, const P: usize>(g: &[Jet<N>; N]) -> [f64; P] {
+    let mut packed = [0.0; P];
+    let mut n = 0;
+    for (a, ga) in g.iter().enumerate() {
+        for b in 0..=a {
+            packed[n] = ga.d[b];
+            n += 1;
+        }
+    }
+    packed
 }
 
 /// Add a packed lower-triangle block Hessian into a node segment at `map`'s
@@ -491,9 +544,10 @@ fn add_packed<const P: usize>(seg: &mut [f64], map: &[usize; P], packed: &[f64; 
     }
 }
 
-/// Write the 23 group and shape entries of a step (rows 0–5) into `v`; returns the count.
+/// Write the 23 group and shape entries of a step (rows 0–5) into `v`;
+/// returns the count and the group increments `(x' − x, y' − y, θ' − θ)`.
 #[inline(always)]
-fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> usize {
+fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> (usize, [f64; 3]) {
     let gv = Jet::vars([x[THETA], x[VPHI1], x[VPHI2]]);
     let g = group_increment(c, h, gv[0], gv[1], gv[2]);
     let (gx, gy, gθ) = (g[0].d, g[1].d, g[2].d);
@@ -523,5 +577,5 @@ fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> usize {
         -h, // φ2'
     ];
     v[..23].copy_from_slice(&block);
-    23
+    (23, [g[0].re, g[1].re, g[2].re])
 }

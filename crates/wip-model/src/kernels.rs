@@ -117,9 +117,10 @@ pub(crate) fn s_c<T: Real>(w: T) -> (T, T) {
             * w;
         (s, c)
     } else {
-        let (sin_w, _) = w.sin_cos();
-        let half = (w * 0.5).sin();
-        (sin_w / w, half * half * 2.0 / w)
+        // sin w = 2 sin(w/2) cos(w/2), 1 − cos w = 2 sin²(w/2): one sin_cos.
+        let (sh, ch) = (w * 0.5).sin_cos();
+        let two_sh_w = sh * 2.0 / w;
+        (two_sh_w * ch, two_sh_w * sh)
     }
 }
 
@@ -142,45 +143,43 @@ pub(crate) fn group_increment<T: Real>(c: &Consts, h: f64, θ: T, vφ1: T, vφ2:
     ]
 }
 
-/// Check that `λ vα'² − ρ vα' + μ = 0` has the real, finite root MODEL.md selects.
-fn root_check(step: Option<usize>, ρ: f64, λ: f64, μ: f64) -> Result<(), StepError> {
-    let disc = ρ * ρ - 4.0 * λ * μ;
+/// The error for a quadratic `λ vα'² − ρ vα' + μ = 0` without the root MODEL.md
+/// selects (kept out of line: the hot path only tests two numbers).
+#[cold]
+#[inline(never)]
+fn root_error(ρ: f64, λ: f64, μ: f64, disc: f64, den: f64) -> StepError {
     if disc.is_nan() {
-        return Err(StepError::NonFinite {
-            step,
+        StepError::NonFinite {
+            step: None,
             quantity: "ρ² − 4λμ".into(),
             value: disc,
-        });
-    }
-    if disc < 0.0 {
-        return Err(StepError::NoRealRoot {
-            step,
+        }
+    } else if disc < 0.0 {
+        StepError::NoRealRoot {
+            step: None,
             discriminant: disc,
             rho: ρ,
             lambda: λ,
             mu: μ,
-        });
-    }
-    let den = ρ + disc.sqrt();
-    if den == 0.0 {
-        return Err(StepError::ZeroDenominator {
-            step,
+        }
+    } else if den == 0.0 {
+        StepError::ZeroDenominator {
+            step: None,
             quantity: "ρ + sqrt(ρ² − 4λμ)",
             value: den,
-        });
-    }
-    if !den.is_finite() {
-        return Err(StepError::NonFinite {
-            step,
+        }
+    } else {
+        StepError::NonFinite {
+            step: None,
             quantity: "ρ + sqrt(ρ² − 4λμ)".into(),
             value: den,
-        });
+        }
     }
-    Ok(())
 }
 
 /// The intermediate quantities of the explicit velocity update (MODEL.md's names).
 #[allow(non_snake_case)] // Φ is the paper's name
+#[derive(Clone, Copy)]
 struct VelocityForward<T> {
     vα: T,
     sin0: T,
@@ -231,9 +230,15 @@ fn velocity_forward<T: Real>(
     let λ = ψ1 * Φ1 * (2.0 * h / c.delta);
     let ρ = ψ1 * ψ1 * (-2.0 / c.delta) + Φ1 * η * h + c.omega;
     let μ = z + c0 * h - ψ1 * η;
-    root_check(None, ρ.re(), λ.re(), μ.re())?;
-    let r = (ρ * ρ - λ * μ * 4.0).sqrt();
+    let disc = ρ * ρ - λ * μ * 4.0;
+    if disc.re().is_nan() || disc.re() < 0.0 {
+        return Err(root_error(ρ.re(), λ.re(), μ.re(), disc.re(), f64::NAN));
+    }
+    let r = disc.sqrt();
     let den = ρ + r;
+    if den.re() == 0.0 || !den.re().is_finite() {
+        return Err(root_error(ρ.re(), λ.re(), μ.re(), disc.re(), den.re()));
+    }
     let vα1 = μ * 2.0 / den; // the root of λ vα'² − ρ vα' + μ = 0 finite as λ → 0
     let σ1 = η - ψ1 * vα1 * (2.0 / c.delta); // Σ' = vφ1' + vφ2'
     Ok(VelocityForward {
@@ -277,13 +282,11 @@ pub(crate) fn velocity_update<T: Real>(
 }
 
 /// Gradient `∇_p Σ_j w_j v'_j(p)` of a weighted velocity update, by a
-/// hand-written reverse sweep over [`velocity_forward`]'s intermediates.
+/// hand-written reverse sweep ([`velocity_reverse`]) over [`velocity_forward`]'s intermediates.
 ///
 /// Evaluated with `T = Jet<6>` (forward over reverse) the gradient's
 /// derivative parts are the Hessian of `Σ_j w_j v'_j`: about a third of the
-/// cost of second-order forward mode. Each line below is the adjoint of one
-/// forward line (`x̄ = ∂L/∂x`), in reverse order.
-#[allow(non_snake_case)] // Φ is the paper's name
+/// cost of second-order forward mode.
 #[inline(always)]
 pub(crate) fn velocity_gradient<T: Real>(
     c: &Consts,
@@ -292,6 +295,32 @@ pub(crate) fn velocity_gradient<T: Real>(
     w: [f64; 3],
 ) -> Result<[T; 6], StepError> {
     let f = velocity_forward(c, h, p)?;
+    Ok(velocity_reverse(c, h, &f, w))
+}
+
+/// The velocity update and its 3×6 Jacobian: one forward pass in `f64` and
+/// three reverse sweeps (cheaper than 6-direction forward mode).
+#[inline(always)]
+pub(crate) fn velocity_jacobian(
+    c: &Consts,
+    h: f64,
+    p: &[f64; 6],
+) -> Result<([f64; 3], [[f64; 6]; 3]), StepError> {
+    let f = velocity_forward(c, h, p)?;
+    let v = [f.vα1, (f.σ1 + f.d) * 0.5, (f.σ1 - f.d) * 0.5];
+    let j = [
+        velocity_reverse(c, h, &f, [1.0, 0.0, 0.0]),
+        velocity_reverse(c, h, &f, [0.0, 1.0, 0.0]),
+        velocity_reverse(c, h, &f, [0.0, 0.0, 1.0]),
+    ];
+    Ok((v, j))
+}
+
+/// Reverse sweep of [`velocity_forward`] for `L = Σ_j w_j v'_j`: each line is
+/// the adjoint (`x_b = ∂L/∂x`) of one forward line, in reverse order.
+#[allow(non_snake_case)] // Φ is the paper's name
+#[inline(always)]
+fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64; 3]) -> [T; 6] {
     let k2 = 2.0 / c.delta;
     // L = w0 vα' + w1 (Σ' + D)/2 + w2 (Σ' − D)/2 = w0 vα' + ws Σ' + wd D.
     let (ws, wd) = ((w[1] + w[2]) * 0.5, (w[1] - w[2]) * 0.5);
@@ -349,14 +378,14 @@ pub(crate) fn velocity_gradient<T: Real>(
     let α1_b = sin1_b * f.cos1 - cos1_b * f.sin1;
     let α_b = sin0_b * f.cos0 - cos0_b * f.sin0 + α1_b;
     let vα_b = vα_b + α1_b * h;
-    Ok([
+    [
         α_b,
         vα_b,
         σv_b + δv_b,
         σv_b - δv_b,
         τp_b + τm_b,
         τp_b - τm_b,
-    ])
+    ]
 }
 
 /// `M(α) v` of eq. (15), inputs `[α, vα, vφ1, vφ2]`, with
@@ -392,7 +421,44 @@ pub(crate) fn momentum_next<T: Real>(c: &Consts, h: f64, q: &[T; 4]) -> [T; 3] {
     ]
 }
 
+/// Gradient `∇_q Σ_j w_j m_j(q)` of `m = M(α) v − h C(α, v)` (so `h = 0` gives
+/// `M(α) v`), by a hand-written reverse sweep over [`momentum_next`]'s formulas.
+///
+/// Evaluated with `T = Jet<4>` (forward over reverse) the derivative parts are
+/// the Hessian of `Σ_j w_j m_j`.
+#[inline(always)]
+pub(crate) fn momentum_gradient<T: Real>(c: &Consts, h: f64, q: &[T; 4], w: [f64; 3]) -> [T; 4] {
+    let [α, vα, vφ1, vφ2] = *q;
+    let (sin, cos) = α.sin_cos();
+    let ψ = cos * c.mbbrw;
+    let (γ, k) = c.gamma_k(sin, cos);
+    let σ = vφ1 + vφ2;
+    let δv = vφ1 - vφ2;
+    // m0 = Ω vα + ψ σ − h C1, m1 = ψ vα + γ vφ1 + K vφ2, m2 = ψ vα + K vφ1 + γ vφ2
+    let c1_b = -h * w[0];
+    let w12 = w[1] + w[2];
+    let ψ_b = σ * w[0] + vα * w12;
+    let γ_b = vφ1 * w[1] + vφ2 * w[2];
+    let k_b = vφ2 * w[1] + vφ1 * w[2];
+    // C1 = 2 c_r sin α cos α Δv² − mb b rw sin α vα σ + mb b g sin α
+    let sσk = sin * c.mbbrw;
+    let σ_b = ψ * w[0] - sσk * vα * c1_b;
+    let vα_b = ψ * w12 - sσk * σ * c1_b + c.omega * w[0];
+    let δv_b = sin * cos * δv * (4.0 * c.c_r * c1_b);
+    let sin_b = (cos * δv * δv * (2.0 * c.c_r) - vα * σ * c.mbbrw + c.mbbg) * c1_b;
+    let cos_b = sin * δv * δv * (2.0 * c.c_r * c1_b);
+    // γ, K = base ± Iθ rw²/(2 dw²), Iθ = IBzz cos² + iθs sin² + iθ0; ψ = mb b rw cos α
+    let iθ_b = (γ_b - k_b) * (c.rw2 / (2.0 * c.dw2));
+    let cos_b = cos_b + iθ_b * cos * (2.0 * c.i_bzz) + ψ_b * c.mbbrw;
+    let sin_b = sin_b + iθ_b * sin * (2.0 * c.i_theta_s);
+    let α_b = sin_b * cos - cos_b * sin;
+    let vφ1_b = γ * w[1] + k * w[2] + σ_b + δv_b;
+    let vφ2_b = k * w[1] + γ * w[2] + σ_b - δv_b;
+    [α_b, vα_b, vφ1_b, vφ2_b]
+}
+
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops mirror the matrices
 mod tests {
     //! The fast derivative routes (own jets, hand-written adjoint) against
     //! num-dual's first- and second-order duals: an independent dual-number route.
@@ -441,12 +507,59 @@ mod tests {
                         );
                     }
                 }
+                let (v, jr) = velocity_jacobian(&c, h, &p).unwrap();
+                for k in 0..3 {
+                    assert!((v[k] - d[k].re).abs() <= 1e-14 * d[k].re.abs().max(1.0));
+                    for i in 0..6 {
+                        let want = grad(&d[k])[i];
+                        assert!(
+                            (jr[k][i] - want).abs() <= 1e-12 * want.abs().max(1.0),
+                            "reverse J[{k}][{i}]"
+                        );
+                    }
+                }
                 let j = velocity_update(&c, h, &Jet::vars(p)).unwrap();
                 for k in 0..3 {
                     for i in 0..6 {
                         assert!(
                             (j[k].d[i] - grad(&d[k])[i]).abs()
                                 <= 1e-12 * grad(&d[k])[i].abs().max(1.0)
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn momentum_adjoint_matches_num_dual() {
+        let c = consts();
+        let w = [0.3, -0.8, 1.1];
+        for q in [[0.2, -3.0, 17.0, 5.0], [-0.45, 9.0, -40.0, 33.0], [0.0; 4]] {
+            for h in [0.0, 0.05] {
+                let m = |q: &[num_dual::Dual2SVec64<4>; 4]| {
+                    if h == 0.0 {
+                        momentum(&c, q)
+                    } else {
+                        momentum_next(&c, h, q)
+                    }
+                };
+                let d2 = m(&seed2::<4>(q));
+                let l = d2[0] * w[0] + d2[1] * w[1] + d2[2] * w[2];
+                let (g, hm) = (
+                    l.v1.unwrap_generic(nalgebra::U1, nalgebra::Const::<4>),
+                    hess(&l),
+                );
+                let gj = momentum_gradient(&c, h, &Jet::vars(q), w);
+                for a in 0..4 {
+                    assert!(
+                        (gj[a].re - g[a]).abs() <= 1e-15 * g[a].abs().max(1.0),
+                        "h={h} grad {a}"
+                    );
+                    for b in 0..4 {
+                        assert!(
+                            (gj[a].d[b] - hm[(a, b)]).abs() <= 1e-15 * hm.amax().max(1.0),
+                            "h={h} H[{a},{b}]"
                         );
                     }
                 }
@@ -504,7 +617,10 @@ mod tests {
         for w in [0.099_999_999_999, 0.1, 0.05, -0.0999, 1e-3] {
             let (s, cc) = s_c(w);
             let (s2, c2) = (f64::sin(w) / w, 2.0 * (w / 2.0).sin().powi(2) / w);
-            assert!((s - s2).abs() < 4e-16 && (cc - c2).abs() < 1e-16, "w = {w}: {s} {s2} {cc} {c2}");
+            assert!(
+                (s - s2).abs() < 4e-16 && (cc - c2).abs() < 1e-16,
+                "w = {w}: {s} {s2} {cc} {c2}"
+            );
             // First and second derivatives too (second-order duals on both branches).
             let below = s_c(Jet2::<1, 1>::vars([0.1 - 1e-12])[0]);
             let above = s_c(Jet2::<1, 1>::vars([0.1 + 1e-12])[0]);

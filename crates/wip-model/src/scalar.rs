@@ -7,6 +7,9 @@
 //! Hessian). They carry the batch derivatives; num-dual's types serve as the
 //! independent route in the tests.
 
+// Product rules add inside `Mul` impls by nature.
+#![allow(clippy::suspicious_arithmetic_impl)]
+
 use num_dual::DualNum;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -27,10 +30,6 @@ pub(crate) trait Real:
     fn re(&self) -> f64;
     /// `(sin x, cos x)`.
     fn sin_cos(&self) -> (Self, Self);
-    /// `sin x`.
-    fn sin(&self) -> Self {
-        self.sin_cos().0
-    }
     /// `√x`.
     fn sqrt(&self) -> Self;
 }
@@ -43,10 +42,6 @@ impl<T: DualNum<f64> + Copy> Real for T {
     #[inline(always)]
     fn sin_cos(&self) -> (Self, Self) {
         DualNum::sin_cos(self)
-    }
-    #[inline(always)]
-    fn sin(&self) -> Self {
-        DualNum::sin(self)
     }
     #[inline(always)]
     fn sqrt(&self) -> Self {
@@ -181,11 +176,6 @@ impl<const N: usize> Real for Jet<N> {
     fn sin_cos(&self) -> (Self, Self) {
         let (s, c) = self.re.sin_cos();
         (self.chain(s, c), self.chain(c, -s))
-    }
-    #[inline(always)]
-    fn sin(&self) -> Self {
-        let (s, c) = self.re.sin_cos();
-        self.chain(s, c)
     }
     #[inline(always)]
     fn sqrt(&self) -> Self {
@@ -351,11 +341,6 @@ impl<const N: usize, const M: usize> Real for Jet2<N, M> {
         (self.chain(s, c, -s), self.chain(c, -s, -c))
     }
     #[inline(always)]
-    fn sin(&self) -> Self {
-        let (s, c) = self.re.sin_cos();
-        self.chain(s, c, -s)
-    }
-    #[inline(always)]
     fn sqrt(&self) -> Self {
         let r = self.re.sqrt();
         self.chain(r, 0.5 / r, -0.25 / (r * self.re))
@@ -370,7 +355,7 @@ mod tests {
     /// A formula exercising every operation.
     fn f<T: Real>(x: [T; 3]) -> T {
         let (s, c) = (x[0] * x[1]).sin_cos();
-        (s * x[2] + c / x[1] - x[0] * 2.5 + 3.0).sqrt() / (x[2] + 3.0) - (-x[1]).sin() * 0.5
+        (s * x[2] + c / x[1] - x[0] * 2.5 + 3.0).sqrt() / (x[2] + 3.0) - (-x[1]).sin_cos().0 * 0.5
             + x[0] / 4.0
             - 0.1
     }

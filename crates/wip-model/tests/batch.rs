@@ -302,3 +302,28 @@ fn patterns_hold_no_structural_zeros() {
         );
     }
 }
+
+#[test]
+fn combined_residuals_and_jacobian_agree_with_separate_calls() {
+    let m = model();
+    let mut r = rng(15);
+    for f in BOTH {
+        let b = BatchDynamics::new(m.clone(), f, 0.05, 6);
+        let (z, _) = random_point(&b, &mut r);
+        let nnz = b.jacobian_structure().0.len();
+        let (mut out, mut vals) = (vec![0.0; b.n_constraints()], vec![0.0; nnz]);
+        let (mut out2, mut vals2) = (vec![0.0; b.n_constraints()], vec![0.0; nnz]);
+        b.residuals_and_jacobian_values(&z, &mut out, &mut vals)
+            .unwrap();
+        b.residuals(&z, &mut out2).unwrap();
+        b.jacobian_values(&z, &mut vals2).unwrap();
+        assert_eq!(vals, vals2, "{f:?}");
+        for (a, c) in out.iter().zip(&out2) {
+            // Same formulas; the jets divide as a·(1/b), hence rounding-level differences.
+            assert!(
+                (a - c).abs() <= 1e-14 * c.abs().max(1.0),
+                "{f:?}: {a} vs {c}"
+            );
+        }
+    }
+}
