@@ -190,7 +190,7 @@ struct VelocityForward<T> {
     ψ1: T,
     Φ1: T,
     ξ0: T,
-    ξ1: T,
+    inv_ξ1: T,
     σv: T,
     δv: T,
     d: T,
@@ -198,8 +198,8 @@ struct VelocityForward<T> {
     λ: T,
     ρ: T,
     μ: T,
-    r: T,
-    den: T,
+    inv_r: T,
+    inv_den: T,
     vα1: T,
     σ1: T,
 }
@@ -223,7 +223,9 @@ fn velocity_forward<T: Real>(
     let ξ1 = c.xi(sin1, cos1);
     let σv = vφ1 + vφ2;
     let δv = vφ1 - vφ2;
-    let d = (δv * ξ0 + (τ1 - τ2) * h) / ξ1; // D = vφ1' − vφ2'
+    // Reciprocals once: the reverse sweeps multiply by them.
+    let inv_ξ1 = ξ1.recip();
+    let d = (δv * ξ0 + (τ1 - τ2) * h) * inv_ξ1; // D = vφ1' − vφ2'
     let η = ψ0 * vα * (2.0 / c.delta) + σv + (τ1 + τ2) * (h / c.delta);
     let z = vα * c.omega + ψ0 * σv;
     let c0 = sin1 * cos1 * d * d * (2.0 * c.c_r) + sin1 * c.mbbg; // c_r sin 2α' D² + mb b g sin α'
@@ -239,7 +241,8 @@ fn velocity_forward<T: Real>(
     if den.re() == 0.0 || !den.re().is_finite() {
         return Err(root_error(ρ.re(), λ.re(), μ.re(), disc.re(), den.re()));
     }
-    let vα1 = μ * 2.0 / den; // the root of λ vα'² − ρ vα' + μ = 0 finite as λ → 0
+    let (inv_r, inv_den) = (r.recip(), den.recip());
+    let vα1 = μ * 2.0 * inv_den; // the root of λ vα'² − ρ vα' + μ = 0 finite as λ → 0
     let σ1 = η - ψ1 * vα1 * (2.0 / c.delta); // Σ' = vφ1' + vφ2'
     Ok(VelocityForward {
         vα,
@@ -251,7 +254,7 @@ fn velocity_forward<T: Real>(
         ψ1,
         Φ1,
         ξ0,
-        ξ1,
+        inv_ξ1,
         σv,
         δv,
         d,
@@ -259,8 +262,8 @@ fn velocity_forward<T: Real>(
         λ,
         ρ,
         μ,
-        r,
-        den,
+        inv_r,
+        inv_den,
         vα1,
         σ1,
     })
@@ -328,9 +331,9 @@ fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64
     let vα1_b = f.ψ1 * (-k2 * ws) + w[0];
     let ψ1_b = f.vα1 * (-k2 * ws);
     // vα' = 2μ / den, den = ρ + r, r = sqrt(ρ² − 4λμ)
-    let q = vα1_b / f.den;
+    let q = vα1_b * f.inv_den;
     let den_b = -(q * f.vα1);
-    let disc_b = den_b / f.r * 0.5;
+    let disc_b = den_b * f.inv_r * 0.5;
     let ρ_b = den_b + disc_b * f.ρ * 2.0;
     let λ_b = disc_b * f.μ * -4.0;
     let μ_b = q * 2.0 + disc_b * f.λ * -4.0;
@@ -360,7 +363,7 @@ fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64
     let σv_b = σv_b + η_b;
     let τp_b = η_b * (h / c.delta);
     // D = (Δv ξ0 + h (τ1 − τ2)) / ξ1
-    let num_b = d_b / f.ξ1;
+    let num_b = d_b * f.inv_ξ1;
     let ξ1_b = -(num_b * f.d);
     let δv_b = num_b * f.ξ0;
     let ξ0_b = num_b * f.δv;

@@ -32,6 +32,8 @@ pub(crate) trait Real:
     fn sin_cos(&self) -> (Self, Self);
     /// `√x`.
     fn sqrt(&self) -> Self;
+    /// `1/x`.
+    fn recip(&self) -> Self;
 }
 
 impl<T: DualNum<f64> + Copy> Real for T {
@@ -46,6 +48,10 @@ impl<T: DualNum<f64> + Copy> Real for T {
     #[inline(always)]
     fn sqrt(&self) -> Self {
         DualNum::sqrt(self)
+    }
+    #[inline(always)]
+    fn recip(&self) -> Self {
+        DualNum::recip(self)
     }
 }
 
@@ -181,6 +187,11 @@ impl<const N: usize> Real for Jet<N> {
     fn sqrt(&self) -> Self {
         let r = self.re.sqrt();
         self.chain(r, 0.5 / r)
+    }
+    #[inline(always)]
+    fn recip(&self) -> Self {
+        let inv = 1.0 / self.re;
+        self.chain(inv, -inv * inv)
     }
 }
 
@@ -345,6 +356,11 @@ impl<const N: usize, const M: usize> Real for Jet2<N, M> {
         let r = self.re.sqrt();
         self.chain(r, 0.5 / r, -0.25 / (r * self.re))
     }
+    #[inline(always)]
+    fn recip(&self) -> Self {
+        let inv = 1.0 / self.re;
+        self.chain(inv, -inv * inv, 2.0 * inv * inv * inv)
+    }
 }
 
 #[cfg(test)]
@@ -355,7 +371,8 @@ mod tests {
     /// A formula exercising every operation.
     fn f<T: Real>(x: [T; 3]) -> T {
         let (s, c) = (x[0] * x[1]).sin_cos();
-        (s * x[2] + c / x[1] - x[0] * 2.5 + 3.0).sqrt() / (x[2] + 3.0) - (-x[1]).sin_cos().0 * 0.5
+        (s * x[2] + c / x[1] - x[0] * 2.5 + 3.0 + x[1].recip()).sqrt() / (x[2] + 3.0)
+            - (-x[1]).sin_cos().0 * 0.5
             + x[0] / 4.0
             - 0.1
     }
