@@ -251,13 +251,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Result<ExitCode> {
     let kinds = ControllerKind::ALL;
     let width = 30;
-    print!("{:<32}", "scenario");
+    print!("{:<40}", "scenario");
     for k in kinds {
         print!(" {:<width$}", k.name());
     }
     println!();
     println!(
-        "{:<32}{}",
+        "{:<40}{}",
         "",
         format!(" {:<width$}", "final err / max err (m)").repeat(kinds.len())
     );
@@ -270,7 +270,7 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
         } else {
             name.clone()
         };
-        print!("{label:<32}");
+        print!("{label:<40}");
         let mut cells = serde_json::Map::new();
         for k in kinds {
             let runs = run_one(plan, sc, k, n)?;

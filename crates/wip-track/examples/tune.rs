@@ -111,7 +111,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let w = &r.worst;
         let (xe, re) = (w.states.last().unwrap(), w.reference.last().unwrap());
         let e = wip_track::guidance::pose_errors([xe[0], xe[1], xe[2]], [re[0], re[1], re[2]]);
-        print!("[along {:+.2e} lat {:+.2e}] ", e.e_d, e.e_lat);
+        print!(
+            "[along {:+.2e} lat {:+.2e} head worst {:.2e}] ",
+            e.e_d,
+            e.e_lat,
+            r.summary.worst.final_heading_error.abs()
+        );
         println!("{name:10} fell {}/{} at {:?}  final med {:.2e} worst {:.2e} max {:.2e} max|α| {:.3} effort {:.2e}", r.summary.n_fell, n, r.summary.worst.fell_at, r.summary.median.final_position_error, r.summary.worst.final_position_error, r.summary.worst.max_position_error, r.summary.worst.max_abs_alpha, r.summary.worst.control_effort);
     }
     Ok(())

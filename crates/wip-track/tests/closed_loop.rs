@@ -265,3 +265,33 @@ fn bad_inputs_give_clear_errors() {
     let e = Controller::design(ControllerKind::Tvlqr, &bad, &Scenario::default()).unwrap_err();
     assert!(e.to_string().contains("expected N + 1"), "{e}");
 }
+
+#[test]
+fn integral_action_removes_most_of_the_mismatch_lag() {
+    let plain = Scenario {
+        plant_scale: mismatch(),
+        ..Scenario::default()
+    };
+    let mut with_i = plain.clone();
+    with_i.weights.qi = [1e5, 1e3];
+    let a = run(ControllerKind::Tvlqr, &plain);
+    let b = run(ControllerKind::Tvlqr, &with_i);
+    assert!(!a.metrics.fell && !b.metrics.fell);
+    assert!(
+        b.metrics.max_position_error < 0.5 * a.metrics.max_position_error,
+        "with integral {:?}\nwithout {:?}",
+        b.metrics,
+        a.metrics
+    );
+    // Nominal plant: the integrators see no error and change nothing.
+    let nominal = Scenario {
+        weights: with_i.weights,
+        ..Scenario::default()
+    };
+    assert!(
+        run(ControllerKind::Tvlqr, &nominal)
+            .metrics
+            .max_position_error
+            < 1e-9
+    );
+}
