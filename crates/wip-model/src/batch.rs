@@ -478,6 +478,18 @@ impl BatchDynamics {
                 got: lambda.len(),
             });
         }
+        if lambda.iter().fold(0.0, |a, &v| a + v * 0.0) != 0.0 {
+            let i = lambda.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(StepError::NonFinite {
+                step: Some(i / NX),
+                quantity: format!(
+                    "lambda[{i}] (multiplier of row {} of step {})",
+                    i % NX,
+                    i / NX
+                ),
+                value: lambda[i],
+            });
+        }
         let (c, h) = (&self.model.c, self.h);
         vals.fill(0.0);
         for k in 0..self.n {

@@ -253,6 +253,16 @@ fn errors_name_step_and_variable() {
         "{e:?}"
     );
     assert!(e.to_string().starts_with("step 3:"), "{e}");
+    // Non-finite multipliers are named too.
+    let z = vec![0.0; b.n_vars()];
+    let mut lambda = vec![0.0; b.n_constraints()];
+    lambda[9 + 4] = f64::INFINITY; // step 1, row 4
+    let mut hv = vec![0.0; b.hessian_structure().0.len()];
+    let e = b.hessian_values(&z, &lambda, &mut hv).unwrap_err();
+    assert!(
+        e.to_string().contains("lambda[13]") && e.step() == Some(1),
+        "{e}"
+    );
     // Wrong lengths are errors, not panics.
     let mut short = vec![0.0; 3];
     assert!(matches!(
@@ -262,6 +272,18 @@ fn errors_name_step_and_variable() {
     assert!(matches!(
         b.jacobian_values(&z[1..], &mut short),
         Err(StepError::Length { what: "z", .. })
+    ));
+    // No steps: a single node, no constraints.
+    let b0 = BatchDynamics::new(model(), Formulation::Implicit, 0.05, 0);
+    assert_eq!((b0.n_vars(), b0.n_constraints()), (9, 0));
+    assert!(b0.jacobian_structure().0.is_empty() && b0.hessian_structure().0.is_empty());
+    b0.residuals(&[0.0; 9], &mut []).unwrap();
+    // An invalid step size is reported by every evaluation.
+    let bh = BatchDynamics::new(model(), Formulation::Explicit, -1.0, 2);
+    let mut out = vec![0.0; 18];
+    assert!(matches!(
+        bh.residuals(&[0.0; 31], &mut out),
+        Err(StepError::InvalidStepSize { .. })
     ));
 }
 
