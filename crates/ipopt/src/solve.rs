@@ -7,6 +7,7 @@ use crate::{
     ConstrainedProblem, HessianApproximation, IterationInfo, Options, Solution, SolveError,
     SolveStatus,
 };
+use std::cell::Cell;
 use std::ffi::CString;
 use std::ptr::NonNull;
 use std::sync::Mutex;
@@ -15,6 +16,28 @@ use std::time::Instant;
 /// Serialises solves: Debian's IPOPT uses sequential MUMPS, whose global state
 /// makes concurrent solves crash (seen as "PB allocation in DMUMPS_LOAD_INIT").
 static IPOPT_LOCK: Mutex<()> = Mutex::new(());
+
+thread_local! {
+    /// Set while this thread is inside `IpoptSolve`: a nested solve from a
+    /// callback would deadlock on `IPOPT_LOCK` (and IPOPT is not reentrant).
+    static IN_SOLVE: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Clears `IN_SOLVE` however the solve ends.
+struct InSolve;
+
+impl InSolve {
+    fn enter() -> InSolve {
+        IN_SOLVE.with(|f| f.set(true));
+        InSolve
+    }
+}
+
+impl Drop for InSolve {
+    fn drop(&mut self) {
+        IN_SOLVE.with(|f| f.set(false));
+    }
+}
 
 /// Owns an `IpoptProblem`; frees it exactly once.
 struct ProblemHandle(NonNull<ipopt_sys::IpoptProblemInfo>);
@@ -81,13 +104,25 @@ impl ProblemHandle {
 /// [`Solution::failed_callback`]. Any other outcome, converged or not, is an
 /// `Ok(Solution)`: look at [`Solution::status`].
 ///
+/// The problem's set-up methods (`bounds`, `initial_point`, the structures, ...)
+/// are called before IPOPT starts, outside any FFI: a panic there propagates
+/// to the caller as usual.
+///
 /// Solves from several threads run one after the other (IPOPT's MUMPS is not
-/// thread-safe); calling `solve` from inside a callback would therefore deadlock.
+/// thread-safe).
+///
+/// # Panics
+/// When called from inside one of its own callbacks (IPOPT is not reentrant);
+/// that panic is caught like any other and ends the outer solve with
+/// [`SolveError::CallbackPanicked`].
 pub fn solve<P: ConstrainedProblem>(
     problem: &mut P,
     options: &Options,
     intermediate: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Solution, SolveError> {
+    if IN_SOLVE.with(|f| f.get()) {
+        panic!("ipopt::solve called from inside an IPOPT callback: IPOPT is not reentrant");
+    }
     let exact_hessian = options.hessian() == HessianApproximation::Exact;
     let mut def = Definition::read(problem, exact_hessian)?;
     let as_index = |v: usize| v as ipopt_sys::Index; // in range: checked by Definition::read
@@ -96,6 +131,7 @@ pub fn solve<P: ConstrainedProblem>(
     let _serial = IPOPT_LOCK
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
+    let _in_solve = InSolve::enter();
 
     // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the
     // callbacks are the generic functions of `callbacks` for this P.

@@ -302,3 +302,23 @@ fn the_version_is_the_one_pkg_config_reports() {
         _ => assert!(ipopt::ipopt_version().starts_with("3.")),
     }
 }
+
+#[test]
+fn a_nested_solve_from_a_callback_is_refused_not_deadlocked() {
+    let mut nested = |_: &IterationInfo| {
+        let _ = ipopt::solve(&mut ipopt::Hs071, &Options::new(), None);
+        true
+    };
+    match ipopt::solve(&mut Hs071::default(), &Options::new(), Some(&mut nested)) {
+        Err(SolveError::CallbackPanicked {
+            callback, message, ..
+        }) => {
+            assert_eq!(callback, "intermediate");
+            assert!(message.contains("not reentrant"), "{message}");
+        }
+        other => panic!("expected CallbackPanicked, got {other:?}"),
+    }
+    // The lock and the flag are released: the next solve works.
+    let sol = ipopt::solve(&mut ipopt::Hs071, &Options::new(), None).unwrap();
+    assert!(sol.status.is_success());
+}
