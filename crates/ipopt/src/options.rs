@@ -134,7 +134,9 @@ pub const WARM_START_PUSH: f64 = 1e-9;
 ///
 /// Defaults: `tol` 1e-8, `max_iter` 3000, `print_level` 0 with IPOPT's banner
 /// off (`sb yes`), exact Hessian, monotone mu, IPOPT's default linear solver
-/// (MUMPS on Debian), no warm start, no output file, no raw options.
+/// (MUMPS on Debian), no warm start, no output file, no options file (IPOPT
+/// would otherwise read `ipopt.opt` from the current folder, so that a stray
+/// file changes results), no raw options.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
     tol: f64,
@@ -145,6 +147,7 @@ pub struct Options {
     linear_solver: Option<LinearSolver>,
     warm_start: bool,
     output_file: Option<PathBuf>,
+    option_file: Option<PathBuf>,
     raw: Vec<(String, OptionValue)>,
 }
 
@@ -159,6 +162,7 @@ impl Default for Options {
             linear_solver: None,
             warm_start: false,
             output_file: None,
+            option_file: None,
             raw: Vec::new(),
         }
     }
@@ -232,6 +236,13 @@ impl Options {
         self
     }
 
+    /// Read IPOPT options from this file (IPOPT's `option_file_name`); by
+    /// default none is read, not even `./ipopt.opt`.
+    pub fn option_file(mut self, path: impl Into<PathBuf>) -> Self {
+        self.option_file = Some(path.into());
+        self
+    }
+
     /// Any IPOPT option by name, passed after (so overriding) the typed ones:
     /// `.raw("acceptable_tol", 1e-6)`, `.raw("max_soc", 0)`, `.raw("nlp_scaling_method", "none")`.
     /// The value's Rust type picks IPOPT's option type: `&str`/`String`, `f64`, `i32`.
@@ -278,6 +289,15 @@ impl Options {
             push("sb", "yes".into());
         }
         push("print_level", OptionValue::Int(self.print_level));
+        // "" reads no file: results depend on these options only.
+        let option_file = self
+            .option_file
+            .as_ref()
+            .map(|p| p.to_string_lossy().into_owned());
+        push(
+            "option_file_name",
+            OptionValue::Str(option_file.unwrap_or_default()),
+        );
         push("tol", OptionValue::Num(self.tol));
         push("max_iter", OptionValue::Int(self.max_iter));
         push("hessian_approximation", self.hessian.ipopt_value().into());
@@ -311,6 +331,10 @@ mod tests {
         let list = Options::new().raw("tol", 1e-3).ipopt_options();
         assert_eq!(list[0], ("sb".to_string(), OptionValue::Str("yes".into())));
         assert_eq!(list[1], ("print_level".to_string(), OptionValue::Int(0)));
+        assert!(list.contains(&(
+            "option_file_name".to_string(),
+            OptionValue::Str(String::new())
+        )));
         assert_eq!(
             list.last().unwrap(),
             &("tol".to_string(), OptionValue::Num(1e-3))
