@@ -305,3 +305,67 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
     }
     Ok(ExitCode::SUCCESS)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan_json(n: usize, states: usize, controls: usize, format: &str, t_shift: f64) -> String {
+        let h = 0.05;
+        let t: Vec<f64> = (0..=n)
+            .map(|k| k as f64 * h + if k == 1 { t_shift } else { 0.0 })
+            .collect();
+        serde_json::json!({
+            "format": format, "h": h, "n_steps": n,
+            "params": Params::default(),
+            "t": t,
+            "states": vec![vec![0.0; 9]; states],
+            "controls": vec![vec![0.0; 2]; controls],
+            "bounds": {"tau_max": 0.1},
+            "converged": true,
+        })
+        .to_string()
+    }
+
+    fn load_str(text: &str) -> anyhow::Result<LoadedPlan> {
+        let dir = std::env::temp_dir().join(format!("wip-track-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        let path = dir.join(format!(
+            "plan-{:x}.json",
+            text.len() ^ (text.as_ptr() as usize)
+        ));
+        std::fs::write(&path, text)?;
+        let r = load_plan(&path);
+        let _ = std::fs::remove_file(&path);
+        r
+    }
+
+    #[test]
+    fn a_good_plan_loads() {
+        let p = load_str(&plan_json(4, 5, 4, "wip-plan/1", 0.0)).unwrap();
+        assert_eq!(p.reference.n_steps(), 4);
+        assert_eq!(p.tau_max, Some(0.1));
+    }
+
+    #[test]
+    fn mismatched_plans_are_refused_with_the_reason() {
+        let cases = [
+            (plan_json(4, 4, 4, "wip-plan/1", 0.0), "expected N + 1 = 5"),
+            (plan_json(4, 5, 3, "wip-plan/1", 0.0), "expected N = 4"),
+            (
+                plan_json(4, 5, 4, "wip-track/1", 0.0),
+                "expected \"wip-plan/1\"",
+            ),
+            (plan_json(4, 5, 4, "wip-plan/1", 0.01), "t[1]"),
+        ];
+        for (text, want) in cases {
+            let e = format!("{:#}", load_str(&text).err().expect("must fail"));
+            assert!(e.contains(want), "{want}: {e}");
+        }
+        let mut v: serde_json::Value =
+            serde_json::from_str(&plan_json(2, 3, 2, "wip-plan/1", 0.0)).unwrap();
+        v["states"][1] = serde_json::json!([0.0, 1.0]);
+        let e = format!("{:#}", load_str(&v.to_string()).err().unwrap());
+        assert!(e.contains("states[1] has 2 numbers"), "{e}");
+    }
+}

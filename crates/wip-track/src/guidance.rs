@@ -101,6 +101,26 @@ mod tests {
         assert!((e.e_theta - 4.0 * std::f64::consts::PI).abs() < 1e-12);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn errors_are_a_rotation_of_the_position_error(
+            x in -10.0f64..10.0, y in -10.0f64..10.0, th in -7.0f64..7.0,
+            xd in -10.0f64..10.0, yd in -10.0f64..10.0, thd in -7.0f64..7.0, turn in -3.0f64..3.0,
+        ) {
+            let e = pose_errors([x, y, th], [xd, yd, thd]);
+            let d2 = (x - xd).powi(2) + (y - yd).powi(2);
+            proptest::prop_assert!((e.e_d.powi(2) + e.e_lat.powi(2) - d2).abs() < 1e-9 * (1.0 + d2));
+            // Rotating the whole scene about the origin changes nothing.
+            let (s, c) = turn.sin_cos();
+            let rot = |px: f64, py: f64| (c * px - s * py, s * px + c * py);
+            let (xr, yr) = rot(x, y);
+            let (xdr, ydr) = rot(xd, yd);
+            let f = pose_errors([xr, yr, th + turn], [xdr, ydr, thd + turn]);
+            proptest::prop_assert!((e.e_d - f.e_d).abs() < 1e-9 && (e.e_lat - f.e_lat).abs() < 1e-9);
+            proptest::prop_assert!((e.e_theta - f.e_theta).abs() < 1e-9);
+        }
+    }
+
     #[test]
     fn body_rates_match_the_group_update_of_the_model() {
         // One tiny step of the explicit model: displacement / h and heading change / h.
