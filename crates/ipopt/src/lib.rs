@@ -7,6 +7,20 @@
 //! [`SolveError::CallbackPanicked`]. IPOPT prints nothing unless
 //! [`Options::print_level`] asks for it.
 //!
+//! - **Before IPOPT**: sizes, bounds (no NaN, lower <= upper), the starting
+//!   point, warm-start multipliers and the sparsity structures (indices inside
+//!   the matrix, Hessian lower triangle only) are checked; a problem is
+//!   reported as [`SolveError::InvalidSizes`] naming the entry.
+//! - **During**: an evaluation that returns `false` or writes a NaN/infinity
+//!   is reported to IPOPT as failed and recorded in [`Solution::failed_callback`];
+//!   time inside evaluations is measured ([`Solution::function_time`]); the
+//!   optional intermediate callback sees every iteration and may stop the solve.
+//! - **After**: the status ([`SolveStatus`], one variant per IPOPT 3.11 return
+//!   code, with [`SolveStatus::describe`] in plain words), the iterate and all
+//!   multipliers, owned.
+//! - **Threads**: solves are serialised by a global lock, because Debian's
+//!   sequential MUMPS is not thread-safe.
+//!
 //! # Example: a small QP
 //!
 //! min (x0 - 1)² + (x1 - 2)²  subject to  x0 + x1 = 1, whose solution is
