@@ -322,3 +322,17 @@ fn a_nested_solve_from_a_callback_is_refused_not_deadlocked() {
     let sol = ipopt::solve(&mut ipopt::Hs071, &Options::new(), None).unwrap();
     assert!(sol.status.is_success());
 }
+
+#[test]
+fn a_panic_with_a_non_string_payload_is_reported_too() {
+    let mut odd = |_: &IterationInfo| -> bool { std::panic::panic_any(42_u32) };
+    match ipopt::solve(&mut Hs071::default(), &Options::new(), Some(&mut odd)) {
+        Err(SolveError::CallbackPanicked {
+            callback, message, ..
+        }) => {
+            assert_eq!(callback, "intermediate");
+            assert_eq!(message, "panic with a non-string payload");
+        }
+        other => panic!("expected CallbackPanicked, got {other:?}"),
+    }
+}
