@@ -1,4 +1,5 @@
-//! Try weights on a plan file: `cargo run --release -p wip-track --example tune -- PLAN.json`.
+//! Try weights on a plan file:
+//! `FINAL_T=1.5 FINAL_QPOS=3 cargo run --release -p wip-track --example tune -- PLAN.json qpos qθ qα qvα qvφ r [qi_d qi_θ]`.
 use wip_track::scenario::Push;
 use wip_track::{run_seeds, Controller, ControllerKind, Reference, Scenario, Weights};
 
@@ -32,6 +33,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         q: [qp, qp, qth, qa, 0.0, 0.0, qva, qv, qv],
         r: [r, r],
         qi,
+        final_phase: std::env::var("FINAL_T")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .map(|duration| wip_track::lqr::FinalPhase {
+                duration,
+                position_scale: std::env::var("FINAL_QPOS")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(1.0),
+            }),
     };
     let base = Scenario {
         weights: w,

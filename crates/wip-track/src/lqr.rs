@@ -147,6 +147,21 @@ pub struct Weights {
     /// of the heading error (rad s): integral action against model mismatch.
     /// 0 (the default) leaves that integrator out.
     pub qi: [f64; NI],
+    /// An optional final approach for `tvlqr`: over its last `duration` seconds
+    /// the position weights are scaled and the integrators run (before it they
+    /// are off, so that a push early on is not integrated as a model error).
+    /// Without it the integrators (if any) run over the whole plan.
+    pub final_phase: Option<FinalPhase>,
+}
+
+/// The final approach of a time-varying design (see [`Weights::final_phase`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FinalPhase {
+    /// Length of the final phase (s).
+    pub duration: f64,
+    /// Factor on the x and y weights during it.
+    pub position_scale: f64,
 }
 
 impl Default for Weights {
@@ -159,6 +174,7 @@ impl Default for Weights {
             q: [1e4, 1e4, 1e3, 1e3, 0.0, 0.0, 10.0, 1e-2, 1e-2],
             r: [1.0, 1.0],
             qi: [0.0, 0.0],
+            final_phase: None,
         }
     }
 }
@@ -181,6 +197,20 @@ impl Weights {
                     field: format!("weights.q[{i}] ({})", STATE_NAMES[i]),
                     message: "must be 0: the wheel angles affect nothing and cannot be stabilised"
                         .into(),
+                });
+            }
+        }
+        if let Some(f) = &self.final_phase {
+            if !(f.duration.is_finite() && f.duration > 0.0) {
+                return Err(TrackError::Scenario {
+                    field: "weights.final_phase.duration".into(),
+                    message: format!("{} must be finite and > 0", f.duration),
+                });
+            }
+            if !(f.position_scale.is_finite() && f.position_scale > 0.0) {
+                return Err(TrackError::Scenario {
+                    field: "weights.final_phase.position_scale".into(),
+                    message: format!("{} must be finite and > 0", f.position_scale),
                 });
             }
         }
@@ -416,6 +446,8 @@ pub struct Tvlqr {
     pub integral_gains: Vec<IntegralGain>,
     /// The stationary rest design used as terminal cost.
     pub terminal: RestLqr,
+    /// First node at which the integrators run.
+    pub integrate_from: usize,
 }
 
 /// Design the time-varying LQR along `reference`: linearise the explicit
@@ -442,6 +474,19 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
     let n = reference.n_steps();
     let mut gains = vec![Gain::zeros(); n];
     let mut integral_gains = vec![IntegralGain::zeros(); n];
+    // The final phase starts at node k_final; without one, k_final = n (never).
+    let (k_final, position_scale) = match &weights.final_phase {
+        Some(f) => (
+            n.saturating_sub((f.duration / reference.h).round() as usize),
+            f.position_scale,
+        ),
+        None => (n, 1.0),
+    };
+    let integrate_from = if weights.final_phase.is_some() {
+        k_final
+    } else {
+        0
+    };
     for k in (0..n).rev() {
         let (a, b) = jacobians(
             &model,
@@ -450,8 +495,23 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
             &reference.controls[k],
             k,
         )?;
-        let (a, b) = augment(&a, &b, reference.h, reference.states[k][THETA]);
-        let (p_k, k_k) = riccati_step(&a, &b, &q, &r, &p).ok_or_else(|| TrackError::Singular {
+        let (mut a, b) = augment(&a, &b, reference.h, reference.states[k][THETA]);
+        let mut qk = q.clone();
+        if k < integrate_from {
+            // Integrators off before the final phase: ζ stays 0 there.
+            for j in 0..NX {
+                a[(NX, j)] = 0.0;
+                a[(NX + 1, j)] = 0.0;
+            }
+            qk[(NX, NX)] = 0.0;
+            qk[(NX + 1, NX + 1)] = 0.0;
+        }
+        if k >= k_final {
+            qk[(X, X)] *= position_scale;
+            qk[(Y, Y)] *= position_scale;
+        }
+        let q = &qk;
+        let (p_k, k_k) = riccati_step(&a, &b, q, &r, &p).ok_or_else(|| TrackError::Singular {
             solver: "TVLQR backward recursion",
             context: format!("node {k}"),
             what: "R + BᵀPB",
@@ -472,6 +532,7 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
         gains,
         integral_gains,
         terminal,
+        integrate_from,
     })
 }
 

@@ -119,7 +119,12 @@ impl Controller {
         dt: f64,
     ) -> Control {
         let fb = self.feedback(k, measured, desired, &state.zeta);
-        let e = self.integrand(measured, desired);
+        let mut e = self.integrand(measured, desired);
+        if let Controller::Tvlqr(tv) = self {
+            if k < tv.integrate_from {
+                e = [0.0, 0.0];
+            }
+        }
         state.zeta = [state.zeta[0] + dt * e[0], state.zeta[1] + dt * e[1]];
         fb
     }

@@ -295,3 +295,48 @@ fn integral_action_removes_most_of_the_mismatch_lag() {
             < 1e-9
     );
 }
+
+#[test]
+fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
+    use wip_track::lqr::FinalPhase;
+    let mut sc = Scenario {
+        plant_scale: mismatch(),
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 2.0,
+        }],
+        ..Scenario::default()
+    };
+    sc.weights.qi = [3e5, 3e3];
+    sc.weights.final_phase = Some(FinalPhase {
+        duration: 1.5,
+        position_scale: 3.0,
+    });
+    let tv = design_tvlqr(reference(), &sc.weights).unwrap();
+    assert_eq!(tv.integrate_from, 160 - 30);
+    let r = run(ControllerKind::Tvlqr, &sc);
+    assert!(!r.metrics.fell, "{:?}", r.metrics);
+    let plain = run(
+        ControllerKind::Tvlqr,
+        &Scenario {
+            weights: wip_track::Weights::default(),
+            ..sc.clone()
+        },
+    );
+    assert!(!plain.metrics.fell);
+    assert!(
+        r.metrics.final_position_error < plain.metrics.final_position_error,
+        "{:?} vs {:?}",
+        r.metrics,
+        plain.metrics
+    );
+    // Field errors name the field.
+    let e = Scenario::from_json_str(
+        r#"{"weights":{"final_phase":{"duration":-1,"position_scale":1}}}"#,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("weights.final_phase.duration"),
+        "{e}"
+    );
+}
