@@ -286,6 +286,11 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
                 } else {
                     format!("fell{when}")
                 }
+            } else if n > 1 {
+                format!(
+                    "{:.1e} (med {:.1e}) / {:.1e}",
+                    w.final_position_error, s.median.final_position_error, w.max_position_error
+                )
             } else {
                 format!(
                     "{:.1e} / {:.1e}",
@@ -298,7 +303,7 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
         println!();
         rows.push(serde_json::json!({ "scenario": name, "seeds": n, "controllers": cells }));
     }
-    println!("(worst seed where several; errors are the distance to the plan's position)");
+    println!("(several seeds: worst final error (median) / worst max error; errors are distances to the plan's position)");
     if let Some(out) = &args.output {
         let doc = serde_json::json!({ "format": "wip-track-compare/1", "h": plan.reference.h, "rows": rows });
         write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())?;
