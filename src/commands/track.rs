@@ -34,6 +34,9 @@ pub struct Args {
     /// Write the result (JSON `wip-track/1`; with --compare, the table as JSON).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Also write every run's result (`wip-track/1`) as DIR/<scenario>-<controller>.json.
+    #[arg(long, value_name = "DIR")]
+    out_dir: Option<PathBuf>,
     /// Run open-loop, paper-lqr, lqr-rest and tvlqr on every scenario and print one table.
     #[arg(long)]
     compare: bool,
@@ -245,7 +248,32 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
         write_atomic(out, serde_json::to_string(&doc)?.as_bytes())?;
     }
+    if let Some(dir) = &args.out_dir {
+        write_run(dir, kind, &name, &plan, sc, &runs)?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Write one run (the worst seed's series, with the seed summary) as DIR/<scenario>-<controller>.json.
+fn write_run(
+    dir: &Path,
+    kind: ControllerKind,
+    name: &str,
+    plan: &LoadedPlan,
+    sc: &Scenario,
+    runs: &SeedRuns,
+) -> anyhow::Result<()> {
+    let summary = (runs.summary.n > 1).then_some(&runs.summary);
+    let doc = TrackResult::new(
+        kind,
+        name,
+        plan.reference.h,
+        sc.substeps,
+        &runs.worst,
+        summary,
+    );
+    let path = dir.join(format!("{name}-{}.json", kind.name()));
+    write_atomic(&path, serde_json::to_string(&doc)?.as_bytes())
 }
 
 fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Result<ExitCode> {
@@ -274,6 +302,9 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
         let mut cells = serde_json::Map::new();
         for k in kinds {
             let runs = run_one(plan, sc, k, n)?;
+            if let Some(dir) = &args.out_dir {
+                write_run(dir, k, &name, plan, sc, &runs)?;
+            }
             let s = &runs.summary;
             let w = &s.worst;
             let cell = if w.fell {
