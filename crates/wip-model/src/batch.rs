@@ -22,7 +22,7 @@
 
 use crate::error::StepError;
 use crate::kernels::{
-    group_increment, momentum, momentum_gradient, momentum_next, velocity_gradient,
+    group_direction, group_rates, momentum, momentum_gradient, momentum_next, velocity_gradient,
     velocity_jacobian, Consts,
 };
 use crate::model::{explicit_next, implicit_rows};
@@ -498,12 +498,10 @@ impl BatchDynamics {
             let node = &self.nodes[k];
             let seg = &mut vals[node.offset..node.offset + node.len];
             // Rows are X' − (group update): −Σ λ_i ∇² g_i.
-            let gv = Jet2::<3, 6>::vars([x[THETA], x[VPHI1], x[VPHI2]]);
-            let g = group_increment(c, h, gv[0], gv[1], gv[2]);
             add_packed(
                 seg,
                 node.group.as_ref().unwrap(),
-                &(g[0] * -l[0] + g[1] * -l[1]).h,
+                &group_hessian(c, h, x, [-l[0], -l[1]]),
             );
             match self.formulation {
                 Formulation::Explicit => {
@@ -528,6 +526,31 @@ impl BatchDynamics {
         }
         Ok(())
     }
+}
+
+/// Packed Hessian, over `(θ, vφ1, vφ2)`, of `w0 (x' − x) + w1 (y' − y)` of the group update.
+///
+/// With `F(θ, w) = w0 f + w1 g` (`(f, g)` = [`group_direction`]) the weighted
+/// increment is `u F`; its Hessian over `(θ, u, w)` is
+/// `[[u F_θθ, F_θ, u F_θw], [F_θ, 0, F_w], [u F_θw, F_w, u F_ww]]`, mapped to
+/// `(θ, vφ1, vφ2)` by `u = a (vφ1 + vφ2)`, `w = b (vφ1 − vφ2)`.
+#[inline(always)]
+fn group_hessian(c: &Consts, h: f64, x: &[f64; NX], wt: [f64; 2]) -> [f64; 6] {
+    let (a, b) = group_rates(c, h);
+    let u = (x[VPHI1] + x[VPHI2]) * a;
+    let w = (x[VPHI1] - x[VPHI2]) * b;
+    let d = Jet2::<2, 3>::vars([x[THETA], w]);
+    let [f, g] = group_direction(d[0], d[1]);
+    let ff = f * wt[0] + g * wt[1];
+    let (fθ, fw, fθθ, fθw, fww) = (ff.d[0], ff.d[1], ff.h[0], ff.h[1], ff.h[2]);
+    [
+        u * fθθ,                             // (θ, θ)
+        a * fθ + b * u * fθw,                // (vφ1, θ)
+        2.0 * a * b * fw + b * b * u * fww,  // (vφ1, vφ1)
+        a * fθ - b * u * fθw,                // (vφ2, θ)
+        -b * b * u * fww,                    // (vφ2, vφ1)
+        -2.0 * a * b * fw + b * b * u * fww, // (vφ2, vφ2)
+    ]
 }
 
 /// The packed lower triangle (`(a, b)`, `a ≥ b`, row by row) of the Hessian
@@ -560,9 +583,21 @@ fn add_packed<const P: usize>(seg: &mut [f64], map: &[usize; P], packed: &[f64; 
 /// returns the count and the group increments `(x' − x, y' − y, θ' − θ)`.
 #[inline(always)]
 fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> (usize, [f64; 3]) {
-    let gv = Jet::vars([x[THETA], x[VPHI1], x[VPHI2]]);
-    let g = group_increment(c, h, gv[0], gv[1], gv[2]);
-    let (gx, gy, gθ) = (g[0].d, g[1].d, g[2].d);
+    // Increments u·(f, g) with (f, g) = group_direction(θ, w): differentiate
+    // (f, g) in (θ, w) only and apply the chain rule through u and w (linear in vφ).
+    let (a, b) = group_rates(c, h);
+    let u = (x[VPHI1] + x[VPHI2]) * a;
+    let w = (x[VPHI1] - x[VPHI2]) * b;
+    let d = Jet::vars([x[THETA], w]);
+    let [f, g] = group_direction(d[0], d[1]);
+    let partials = |f: &Jet<2>| {
+        [
+            u * f.d[0],
+            a * f.re + u * b * f.d[1],
+            a * f.re - u * b * f.d[1],
+        ]
+    };
+    let (gx, gy, gθ) = (partials(&f), partials(&g), [0.0, b, -b]);
     let block = [
         1.0,
         -1.0,
@@ -589,5 +624,5 @@ fn group_jacobian(c: &Consts, h: f64, x: &[f64; NX], v: &mut [f64]) -> (usize, [
         -h, // φ2'
     ];
     v[..23].copy_from_slice(&block);
-    (23, [g[0].re, g[1].re, g[2].re])
+    (23, [u * f.re, u * g.re, w])
 }

@@ -132,15 +132,27 @@ pub(crate) fn s_c<T: Real>(w: T) -> (T, T) {
 /// kernel returns the increments `(x' − x, y' − y, θ' − θ)`.
 #[inline(always)]
 pub(crate) fn group_increment<T: Real>(c: &Consts, h: f64, θ: T, vφ1: T, vφ2: T) -> [T; 3] {
-    let u = (vφ1 + vφ2) * (h * c.rw);
-    let w = (vφ1 - vφ2) * (-h * c.rw_dw);
+    let (a, b) = group_rates(c, h);
+    let u = (vφ1 + vφ2) * a;
+    let w = (vφ1 - vφ2) * b;
+    let [f, g] = group_direction(θ, w);
+    [u * f, u * g, w]
+}
+
+/// `(a, b)` with `u = a (vφ1 + vφ2)` and `w = b (vφ1 − vφ2)`: `a = h rw`, `b = −h rw/dw`.
+#[inline(always)]
+pub(crate) fn group_rates(c: &Consts, h: f64) -> (f64, f64) {
+    (h * c.rw, -h * c.rw_dw)
+}
+
+/// The direction of the group update's displacement, `R(θ) (S(w), C(w))`:
+/// the increments are `u` times it. Depends on θ and w only, which keeps the
+/// batch derivatives of the group update two-dimensional.
+#[inline(always)]
+pub(crate) fn group_direction<T: Real>(θ: T, w: T) -> [T; 2] {
     let (s, cc) = s_c(w);
     let (sin_θ, cos_θ) = θ.sin_cos();
-    [
-        u * (cos_θ * s - sin_θ * cc),
-        u * (sin_θ * s + cos_θ * cc),
-        w,
-    ]
+    [cos_θ * s - sin_θ * cc, sin_θ * s + cos_θ * cc]
 }
 
 /// The error for a quadratic `λ vα'² − ρ vα' + μ = 0` without the root MODEL.md
