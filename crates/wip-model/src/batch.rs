@@ -12,13 +12,22 @@
 //!   [`Model::implicit_residual`](crate::Model::implicit_residual): group (13),
 //!   shape (14) and momentum (15) residuals.
 //!
-//! Derivatives are exact (forward-mode dual numbers through the model's one
-//! set of generic formulas). Each block is differentiated only with respect to
-//! the variables it depends on, and only those entries are in the patterns:
+//! Derivatives are exact, through the model's one set of generic formulas:
+//! forward-mode jets for the group and momentum blocks, reverse sweeps for the
+//! explicit velocity Jacobian, and forward over reverse (jets through the
+//! hand-written adjoints) for the Hessians; unit tests compare every route
+//! with num-dual's dual numbers, integration tests with finite differences.
+//! Each block is differentiated only with respect to the variables it depends
+//! on, and only those entries are in the patterns:
 //! `v'` of the explicit step depends on `α, vα, vφ1, vφ2, τ1, τ2`; the group
 //! update on `θ, vφ1, vφ2` (plus unit slopes in `x, y, θ`); the momentum
 //! `M(α) v` on `α, vα, vφ1, vφ2`. The Hessian is block diagonal by node:
-//! every nonlinear term of a step involves one node only.
+//! every nonlinear term of a step involves one node only; the momentum blocks
+//! leave out their structural zeros (`M(α) v` is linear in v, `C` has no `vα²`).
+//!
+//! At N = 160 one [`BatchDynamics::residuals_and_jacobian_values`] of the
+//! explicit model costs about 19 µs and one [`BatchDynamics::hessian_values`]
+//! about 32 µs on the project's 2-core machine (`cargo bench -p wip-model`).
 
 use crate::error::StepError;
 use crate::kernels::{
