@@ -1,0 +1,152 @@
+//! The targets on the paper's task plan (a fixture written by
+//! `wip plan examples/paper-4-waypoints.json`, explicit model, h = 0.05 s,
+//! N = 160; its tilt reaches 0.30 rad and its wheel rates 43 rad/s).
+
+use std::sync::OnceLock;
+use wip_track::lqr::FinalPhase;
+use wip_track::{
+    run_seeds, simulate, Controller, ControllerKind, ControllerRate, Push, Reference, Scenario,
+};
+
+fn plan() -> &'static Reference {
+    static R: OnceLock<Reference> = OnceLock::new();
+    R.get_or_init(|| {
+        let text = include_str!("data/paper-plan.json");
+        let v: serde_json::Value = serde_json::from_str(text).unwrap();
+        assert_eq!(v["format"], "wip-plan/1");
+        let r = Reference {
+            h: v["h"].as_f64().unwrap(),
+            states: serde_json::from_value(v["states"].clone()).unwrap(),
+            controls: serde_json::from_value(v["controls"].clone()).unwrap(),
+            params: serde_json::from_value(v["params"].clone()).unwrap(),
+        };
+        r.validate().unwrap();
+        r
+    })
+}
+
+fn mismatch() -> std::collections::BTreeMap<String, f64> {
+    [("mb".to_string(), 1.2), ("b".to_string(), 1.1)]
+        .into_iter()
+        .collect()
+}
+
+fn one(kind: ControllerKind, sc: &Scenario) -> wip_track::Run {
+    let c = Controller::design(kind, plan(), sc).unwrap();
+    simulate(plan(), &c, sc, sc.seed).unwrap()
+}
+
+#[test]
+fn the_fixture_is_a_solution_of_the_explicit_model() {
+    assert!(plan().max_dynamics_residual().unwrap() < 1e-8);
+}
+
+#[test]
+fn nominal_tvlqr_follows_to_a_micrometre_while_open_loop_falls() {
+    let sc = Scenario::default();
+    let tv = one(ControllerKind::Tvlqr, &sc);
+    assert!(
+        !tv.metrics.fell && tv.metrics.max_position_error <= 1e-6,
+        "{:?}",
+        tv.metrics
+    );
+    let ol = one(ControllerKind::OpenLoop, &sc);
+    assert!(ol.metrics.fell, "{:?}", ol.metrics);
+}
+
+#[test]
+fn push_of_2_rad_s_at_1_s() {
+    let sc = Scenario {
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 2.0,
+        }],
+        ..Scenario::default()
+    };
+    let m = one(ControllerKind::Tvlqr, &sc).metrics;
+    assert!(!m.fell && m.final_position_error <= 0.01, "{m:?}");
+}
+
+#[test]
+fn torque_noise_20_seeds() {
+    let sc = Scenario {
+        torque_noise: 0.005,
+        ..Scenario::default()
+    };
+    let c = Controller::design(ControllerKind::Tvlqr, plan(), &sc).unwrap();
+    let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
+    assert!(
+        s.n_fell == 0 && s.worst.final_position_error <= 0.05,
+        "{s:?}"
+    );
+}
+
+#[test]
+fn parameter_mismatch() {
+    let sc = Scenario {
+        plant_scale: mismatch(),
+        ..Scenario::default()
+    };
+    let m = one(ControllerKind::Tvlqr, &sc).metrics;
+    assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
+}
+
+#[test]
+fn mismatch_push_and_noise_20_seeds() {
+    let sc = Scenario {
+        plant_scale: mismatch(),
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 1.0,
+        }],
+        torque_noise: 0.005,
+        ..Scenario::default()
+    };
+    let c = Controller::design(ControllerKind::Tvlqr, plan(), &sc).unwrap();
+    let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
+    assert!(
+        s.n_fell == 0 && s.worst.final_position_error <= 0.15,
+        "{s:?}"
+    );
+    // The final-phase design halves the median and also survives a 2 rad/s push.
+    let mut fin = Scenario {
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: 2.0,
+        }],
+        ..sc.clone()
+    };
+    fin.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
+    fin.weights.qi = [3e5, 3e3];
+    fin.weights.final_phase = Some(FinalPhase {
+        duration: 1.5,
+        position_scale: 3.0,
+    });
+    let c = Controller::design(ControllerKind::Tvlqr, plan(), &fin).unwrap();
+    let f = run_seeds(plan(), &c, &fin, 20).unwrap().summary;
+    assert!(f.n_fell == 0, "{f:?}");
+    assert!(
+        f.median.final_position_error < 0.5 * s.median.final_position_error,
+        "{f:?} vs {s:?}"
+    );
+}
+
+#[test]
+fn a_finer_plant_with_the_controller_at_the_plant_rate() {
+    let sc = Scenario {
+        substeps: 10,
+        controller_rate: ControllerRate::Plant,
+        ..Scenario::default()
+    };
+    let m = one(ControllerKind::Tvlqr, &sc).metrics;
+    assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
+}
+
+#[test]
+fn the_papers_gain_falls_at_the_plans_rate() {
+    assert!(
+        one(ControllerKind::PaperLqr, &Scenario::default())
+            .metrics
+            .fell
+    );
+}
