@@ -34,7 +34,10 @@ test: setup
 ## bench: criterion benchmarks and the solve-time table, saved under out/bench/
 bench: setup
 	mkdir -p $(OUT)/bench
-	$(CARGO) bench --workspace
+	$(CARGO) bench --workspace --exclude wip-plan
+	@echo; echo "== Criterion medians"; python3 scripts/bench-table.py $(OUT)
+	@echo; echo "== Solve-time table of the paper's task (median of 5 solves each)"
+	$(CARGO) bench -p wip-plan --bench solve_table
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -28,14 +28,20 @@ echo "== Replaying the explicit plan's controls open loop (fig. 11)"
 if ls examples/scenarios/*.json >/dev/null 2>&1; then
   echo
   echo "== Tracking the plan in closed loop under disturbances"
+  mkdir -p "$OUT/tracks"
   args=()
-  for s in examples/scenarios/*.json; do args+=(--scenario "$s"); done
-  "$WIP" track "$OUT/plan-explicit.json" "${args[@]}" --compare --out-dir "$OUT/tracks"
+  for s in examples/scenarios/*.json; do
+    args+=(--scenario "$s")
+    name=$(basename "$s" .json)
+    # One tracked run per scenario (the scenario's own controller) for the report.
+    "$WIP" track "$OUT/plan-explicit.json" --scenario "$s" --seeds 1 -o "$OUT/tracks/$name.json" >/dev/null
+  done
+  "$WIP" track "$OUT/plan-explicit.json" "${args[@]}" --compare -o "$OUT/track-comparison.json"
 fi
 
 echo
 echo "== The pendulum study (section 3)"
-"$WIP" pendulum --method all --h 0.01 --t 100 --out "$OUT/pendulum" --report
+"$WIP" pendulum --method all --h 0.01 --t 100 --out "$OUT/pendulum" --sweep --report
 
 echo
 echo "== Reports"
