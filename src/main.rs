@@ -16,7 +16,7 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(name = "wip", version, about, long_about = None)]
 #[command(
-    after_help = "Example:\n  wip plan examples/paper-4-waypoints.json -o out/plan.json\n  wip replay out/plan.json"
+    after_help = "The paper's task end to end:\n  wip plan examples/paper-4-waypoints.json -o out/plan.json\n  wip replay out/plan.json\n  wip track out/plan.json --scenario examples/scenarios/push.json -o out/track-push.json\n  wip report out/plan.json --track out/track-push.json -o out/report.html\n\n`wip <command> --help` shows each command's options and examples."
 )]
 struct Cli {
     #[command(subcommand)]
