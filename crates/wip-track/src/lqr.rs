@@ -264,21 +264,32 @@ fn rest_dropped(theta: f64) -> DMatrix<f64> {
     n
 }
 
-/// Linearise the explicit model at `x` under `u`: `(A, B)` as dynamic matrices.
+/// Linearise `sub` explicit steps of `h / sub` from `x` under the held `u`
+/// (one step when `sub = 1`): `(A, B)` of the composed map, by the chain rule.
 fn jacobians(
     model: &Model,
     h: f64,
+    sub: usize,
     x: &State,
     u: &[f64; NU],
     node: usize,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), TrackError> {
-    let (_, a, b) = model
-        .explicit_step_jacobians(h, x, u)
-        .map_err(|source| TrackError::Linearise { node, source })?;
-    Ok((
-        DMatrix::from_column_slice(NX, NX, a.as_slice()),
-        DMatrix::from_column_slice(NX, NU, b.as_slice()),
-    ))
+    let sub = sub.max(1);
+    let hs = h / sub as f64;
+    let mut xs = *x;
+    let mut at = DMatrix::<f64>::identity(NX, NX);
+    let mut bt = DMatrix::<f64>::zeros(NX, NU);
+    for _ in 0..sub {
+        let (xn, a, b) = model
+            .explicit_step_jacobians(hs, &xs, u)
+            .map_err(|source| TrackError::Linearise { node, source })?;
+        let a = DMatrix::from_column_slice(NX, NX, a.as_slice());
+        let b = DMatrix::from_column_slice(NX, NU, b.as_slice());
+        at = &a * at;
+        bt = &a * bt + b;
+        xs = xn;
+    }
+    Ok((at, bt))
 }
 
 /// Number of integrator states of the augmented designs: `(ζ_d, ζ_θ)`.
@@ -369,8 +380,19 @@ fn augment(
 /// Errors: the linearisation fails, the dropped directions feed the kept ones
 /// (not a rest state), or the DARE has no stabilising solution.
 pub fn design_rest_lqr(model: &Model, h: f64, weights: &Weights) -> Result<RestLqr, TrackError> {
+    design_rest_lqr_on(model, h, 1, weights)
+}
+
+/// [`design_rest_lqr`] on the map of `model_substeps` explicit steps of
+/// `h / model_substeps` with the torque held (the design model of a finer plant).
+pub fn design_rest_lqr_on(
+    model: &Model,
+    h: f64,
+    model_substeps: usize,
+    weights: &Weights,
+) -> Result<RestLqr, TrackError> {
     weights.validate()?;
-    let (a, b) = jacobians(model, h, &[0.0; NX], &[0.0; NU], 0)?;
+    let (a, b) = jacobians(model, h, model_substeps, &[0.0; NX], &[0.0; NU], 0)?;
     let t = rest_projection(0.0);
     let n = rest_dropped(0.0);
     let leak = (&t * &a * n.transpose()).norm();
@@ -425,7 +447,7 @@ pub fn design_full_state_rest_lqr(
     h: f64,
     weights: &Weights,
 ) -> Result<DMatrix<f64>, TrackError> {
-    let (a, b) = jacobians(model, h, &[0.0; NX], &[0.0; NU], 0)?;
+    let (a, b) = jacobians(model, h, 1, &[0.0; NX], &[0.0; NU], 0)?;
     let sol = solve_dare(
         &a,
         &b,
@@ -460,10 +482,21 @@ pub struct Tvlqr {
 /// action against model mismatch); with `qi = 0` their gains are zero and the
 /// design is the plain TVLQR.
 pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, TrackError> {
+    design_tvlqr_on(reference, 1, weights)
+}
+
+/// [`design_tvlqr`] on the map of `model_substeps` explicit steps of `h / model_substeps`
+/// from each plan node with its torque held: the gains then fit a plant that
+/// is `model_substeps` times finer than the plan while still acting once per plan step.
+pub fn design_tvlqr_on(
+    reference: &Reference,
+    model_substeps: usize,
+    weights: &Weights,
+) -> Result<Tvlqr, TrackError> {
     reference.validate()?;
     weights.validate()?;
     let model = Model::new(reference.params)?;
-    let terminal = design_rest_lqr(&model, reference.h, weights)?;
+    let terminal = design_rest_lqr_on(&model, reference.h, model_substeps, weights)?;
     let theta_n = reference.states[reference.n_steps()][THETA];
     let mut p = terminal.cost_to_go_at(theta_n, weights.q[Y]);
     let mut q = DMatrix::<f64>::zeros(NA, NA);
@@ -491,6 +524,7 @@ pub fn design_tvlqr(reference: &Reference, weights: &Weights) -> Result<Tvlqr, T
         let (a, b) = jacobians(
             &model,
             reference.h,
+            model_substeps,
             &reference.states[k],
             &reference.controls[k],
             k,
@@ -548,7 +582,7 @@ pub fn paper_gain_on_variational(
     h: f64,
 ) -> Result<f64, TrackError> {
     let p = model.params();
-    let (a, b) = jacobians(model, h, &[0.0; NX], &[0.0; NU], 0)?;
+    let (a, b) = jacobians(model, h, 1, &[0.0; NX], &[0.0; NU], 0)?;
     let t = rest_projection(0.0);
     let ar = &t * &a * t.transpose();
     let br = &t * &b;

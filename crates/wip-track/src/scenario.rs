@@ -7,8 +7,9 @@
 //!   "torque_noise": 0.005, "sensor_noise": 0.0,
 //!   "pushes": [{"t": 1.0, "d_valpha": 2.0}],
 //!   "saturate": false, "tau_max": 0.1,
-//!   "substeps": 1, "controller_rate": "plan",
-//!   "weights": {"q": [1e4, 1e4, 1e3, 1e2, 0, 0, 1, 0.01, 0.01], "r": [100, 100]},
+//!   "substeps": 1, "controller_rate": "plan", "design_substeps": 1,
+//!   "weights": {"q": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01], "r": [1, 1], "qi": [0, 0],
+//!               "final_phase": null},
 //!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0
 //! }
 //! ```
@@ -142,6 +143,11 @@ pub struct Scenario {
     /// `plan` (default) or `plant`.
     #[serde(default)]
     pub controller_rate: ControllerRate,
+    /// The discrete designs (`lqr-rest`, `tvlqr`) linearise this many explicit
+    /// steps of `h / design_substeps` per plan step, torque held (default 1:
+    /// the plan's own model). Set it to `substeps` to design for the finer plant.
+    #[serde(default = "default_substeps")]
+    pub design_substeps: usize,
     /// Weights of the discrete designs (`lqr-rest`, `tvlqr`; default [`Weights::default`]).
     #[serde(default)]
     pub weights: Weights,
@@ -172,6 +178,7 @@ impl Default for Scenario {
             tau_max: None,
             substeps: 1,
             controller_rate: ControllerRate::Plan,
+            design_substeps: 1,
             weights: Weights::default(),
             seed: 0,
             seeds: 1,
@@ -233,6 +240,12 @@ impl Scenario {
             return Err(field_err(
                 "substeps",
                 format!("{} must be between 1 and 10000", self.substeps),
+            ));
+        }
+        if self.design_substeps == 0 || self.design_substeps > 1000 {
+            return Err(field_err(
+                "design_substeps",
+                format!("{} must be between 1 and 1000", self.design_substeps),
             ));
         }
         if self.seeds == 0 || self.seeds > 100_000 {
@@ -345,6 +358,7 @@ mod tests {
             (r#"{"plant_scale":{"mb":-1}}"#, "plant_scale.mb"),
             (r#"{"torque_noise":-0.1}"#, "torque_noise"),
             (r#"{"substeps":0}"#, "substeps"),
+            (r#"{"design_substeps":0}"#, "design_substeps"),
             (r#"{"weights":{"q":[1,2,3],"r":[1,1]}}"#, "weights.q"),
             (r#"{"controller_rate":"fast"}"#, "controller_rate"),
         ];

@@ -5,7 +5,7 @@
 use crate::error::TrackError;
 use crate::guidance::{linear_error, linear_to_variational_torque};
 use crate::lqr::{
-    design_paper_lqr, design_rest_lqr, design_tvlqr, Gain, IntegralGain, RestLqr, Tvlqr,
+    design_paper_lqr, design_rest_lqr_on, design_tvlqr_on, Gain, IntegralGain, RestLqr, Tvlqr,
 };
 use crate::metrics::{summarise, Metrics, SeedSummary};
 use crate::reference::Reference;
@@ -61,12 +61,17 @@ impl Controller {
                     params: reference.params,
                 }
             }
-            ControllerKind::LqrRest => Controller::LqrRest(design_rest_lqr(
+            ControllerKind::LqrRest => Controller::LqrRest(design_rest_lqr_on(
                 &Model::new(reference.params)?,
                 reference.h,
+                scenario.design_substeps,
                 &scenario.weights,
             )?),
-            ControllerKind::Tvlqr => Controller::Tvlqr(design_tvlqr(reference, &scenario.weights)?),
+            ControllerKind::Tvlqr => Controller::Tvlqr(design_tvlqr_on(
+                reference,
+                scenario.design_substeps,
+                &scenario.weights,
+            )?),
         })
     }
 

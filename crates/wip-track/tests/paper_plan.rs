@@ -150,3 +150,14 @@ fn the_papers_gain_falls_at_the_plans_rate() {
             .fell
     );
 }
+
+#[test]
+fn a_finer_plant_at_the_plans_rate_needs_gains_designed_for_it() {
+    let sc = Scenario {
+        substeps: 10,
+        design_substeps: 10,
+        ..Scenario::default()
+    };
+    let m = one(ControllerKind::Tvlqr, &sc).metrics;
+    assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
+}
