@@ -22,7 +22,7 @@ fn random_spec(rng: &mut impl Rng) -> serde_json::Value {
     for i in 0..=n {
         let dt = (rng.gen_range(1.5f64..3.0) / h).round() * h;
         let dist = rng.gen_range(0.0..0.5) * reach * dt;
-        let dir: f64 = rng.gen_range(-3.14..3.14);
+        let dir: f64 = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
         x += dist * dir.cos();
         y += dist * dir.sin();
         t += dt;
