@@ -248,3 +248,26 @@ fn ctrl_c_stops_the_solve_saves_the_last_iterate_and_exits_130() {
         p["status"]
     );
 }
+
+#[test]
+fn an_invalid_ipopt_option_is_named_with_its_spec_field() {
+    let dir = scratch("badopt");
+    let spec = dir.join("spec.json");
+    std::fs::write(
+        &spec,
+        r#"{"h": 0.05, "start": {"x": 0, "y": 0, "theta_deg": 0}, "goal": {"t": 4, "x": 3, "y": 0, "theta_deg": 0},
+            "solver": {"options": {"max_itr": 5}}}"#,
+    )
+    .unwrap();
+    let out = wip()
+        .arg("plan")
+        .arg(&spec)
+        .arg("--quiet")
+        .arg("-o")
+        .arg(dir.join("p.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("solver.options.max_itr"), "{err}");
+}

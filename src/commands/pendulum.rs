@@ -110,7 +110,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut runs = Vec::new();
     // Runs handed to the HTML report (main runs, then sweep runs).
     let mut report_runs: Vec<PendulumRunData> = Vec::new();
+    let bar = crate::progress::spinner(false, "simulating");
     for &method in &methods {
+        bar.set_message(format!(
+            "simulating {} over {} s at h = {} s",
+            method.name(),
+            args.t,
+            args.h
+        ));
         let run = simulate_strided(method, args.h, args.t, &params, args.every)?;
         write_run_files(out, &run)?;
         if args.report {
@@ -118,6 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }
         runs.push(run);
     }
+    bar.finish_and_clear();
     let summaries: Vec<&PendulumSummary> = runs.iter().map(|r| &r.summary).collect();
     let json = if summaries.len() == 1 {
         serde_json::to_string_pretty(summaries[0])?

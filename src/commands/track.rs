@@ -205,8 +205,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     for p in &args.scenarios {
         scenarios.push(load_scenario(p, &plan)?);
     }
+    let bar = crate::progress::spinner(false, "simulating the closed loop");
     if args.compare {
-        return compare(&plan, &scenarios, &args);
+        let result = compare(&plan, &scenarios, &args);
+        bar.finish_and_clear();
+        return result;
     }
     if scenarios.len() > 1 {
         bail!(
@@ -221,6 +224,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     let n = args.seeds.unwrap_or(sc.seeds);
     let runs = run_one(&plan, sc, kind, n)?;
+    bar.finish_and_clear();
     let name = sc.name.clone().unwrap_or_default();
     if n == 1 {
         println!(

@@ -175,3 +175,53 @@ fn describe_callback_failure(cf: &ipopt::CallbackFailure, nlp: &Transcription) -
     };
     format!("Evaluation failure: {cf}{at}.")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::Spec;
+
+    fn nlp() -> Transcription {
+        let text = include_str!("../../../examples/straight-run.json");
+        let spec = Spec::from_json_str(text, std::path::Path::new(".")).unwrap();
+        crate::transcribe(&spec).unwrap()
+    }
+
+    fn failure(callback: &'static str, index: usize) -> ipopt::CallbackFailure {
+        ipopt::CallbackFailure {
+            callback,
+            kind: ipopt::FailureKind::NonFinite {
+                index,
+                value: f64::NAN,
+            },
+            iteration: 3,
+            occurrences: 1,
+        }
+    }
+
+    #[test]
+    fn a_non_finite_constraint_names_the_step_and_the_row() {
+        let msg = describe_callback_failure(&failure("eval_g", 9 * 7 + 6), &nlp());
+        assert!(msg.contains("step 7") && msg.contains("vα update"), "{msg}");
+    }
+
+    #[test]
+    fn a_non_finite_jacobian_entry_names_the_row_and_the_variable() {
+        let nlp = nlp();
+        let (rows, cols) = nlp.jacobian_pattern();
+        let i = rows.iter().position(|&r| r == 9 * 5 + 7).unwrap();
+        let (node, var) = crate::transcription::variable_name(cols[i]);
+        let msg = describe_callback_failure(&failure("eval_jac_g", i), &nlp);
+        assert!(
+            msg.contains("step 5") && msg.contains("vφ1 update"),
+            "{msg}"
+        );
+        assert!(msg.contains(&format!("by {var} of node {node}")), "{msg}");
+    }
+
+    #[test]
+    fn node_ranges_are_compact() {
+        assert_eq!(node_ranges(&[1, 2, 3, 7, 9, 10]), "1–3, 7, 9–10");
+        assert_eq!(node_ranges(&[]), "");
+    }
+}

@@ -191,6 +191,20 @@ pub fn solve(
                 "internal error: callback {callback} panicked: {message}"
             )),
         ),
+        Err(e @ ipopt::SolveError::InvalidOption { .. }) => {
+            let ipopt::SolveError::InvalidOption { name, .. } = &e else {
+                unreachable!()
+            };
+            // Name the spec's field when the option came from the spec.
+            return Err(if spec.solver.options.contains_key(name) {
+                PlanError::Spec(crate::SpecError::field(
+                    format!("solver.options.{name}"),
+                    e.to_string(),
+                ))
+            } else {
+                PlanError::Solver(e.to_string())
+            });
+        }
         Err(e) => return Err(PlanError::Solver(e.to_string())),
     };
     let converged = solution.status.is_success() && panic_message.is_none();
