@@ -10,7 +10,7 @@
 use crate::spec::{ModelKind, Spec};
 use std::collections::HashMap;
 use wip_model::batch::{BatchDynamics, Formulation};
-use wip_model::state::{ALPHA, NU, NX, PHI1, PHI2, THETA, VALPHA, VPHI1, VPHI2, X, Y};
+use wip_model::state::{ALPHA, NU, NX, THETA, VALPHA, VPHI1, VPHI2, X, Y};
 use wip_model::{Model, Params};
 
 /// Variables per interior node: the state and the control.
@@ -315,10 +315,10 @@ fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
             fix(state_index(p.node, THETA), th);
         }
     }
+    // The goal: upright at rest; its wheel angles stay free (MODEL.md).
     for j in [ALPHA, VALPHA, VPHI1, VPHI2] {
         fix(state_index(n, j), 0.0);
     }
-    let _ = (PHI1, PHI2); // wheel angles are free except at the start
     (lo, hi)
 }
 
