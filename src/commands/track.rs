@@ -25,7 +25,7 @@ pub struct Args {
     /// Scenario file (JSON); repeat it with --compare.
     #[arg(long = "scenario", required = true)]
     scenarios: Vec<PathBuf>,
-    /// Override the scenario's controller: open-loop, paper-lqr, lqr-rest or tvlqr.
+    /// Override the scenario's controller: open-loop, paper-lqr, lqr-rest, tvlqr or tvlqr-dob.
     #[arg(long)]
     controller: Option<String>,
     /// Override the scenario's number of seeds (median and worst are reported).
@@ -37,7 +37,7 @@ pub struct Args {
     /// Also write every run's result (`wip-track/1`) as DIR/<scenario>-<controller>.json.
     #[arg(long, value_name = "DIR")]
     out_dir: Option<PathBuf>,
-    /// Run open-loop, paper-lqr, lqr-rest and tvlqr on every scenario and print one table.
+    /// Run open-loop, paper-lqr, lqr-rest, tvlqr and tvlqr-dob on every scenario and print one table.
     #[arg(long)]
     compare: bool,
 }

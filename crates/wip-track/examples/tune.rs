@@ -43,6 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .and_then(|v| v.parse().ok())
                     .unwrap_or(1.0),
             }),
+        ..Weights::default()
     };
     let base = Scenario {
         weights: w,

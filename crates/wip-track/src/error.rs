@@ -87,7 +87,7 @@ pub enum TrackError {
     #[error("scenario file: {0}")]
     ScenarioJson(#[from] serde_json::Error),
     /// An unknown controller name.
-    #[error("unknown controller {0:?}: expected one of open-loop, paper-lqr, lqr-rest, tvlqr")]
+    #[error("unknown controller {0:?}: expected one of open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob")]
     UnknownController(String),
     /// The model rejected its parameters.
     #[error("model: {0}")]

@@ -7,6 +7,8 @@
 //! - [`lqr`]: the paper's LQR design; discrete LQR on the variational model
 //!   (stationary at upright rest on a reduced state, time-varying along a plan,
 //!   optionally with integral action).
+//! - [`observer`]: a disturbance observer (torque bias from the explicit
+//!   model's one-step prediction error) for `tvlqr-dob`.
 //! - [`guidance`]: distance and heading errors; the map between the two models.
 //! - [`reference`]: the plan to track (filled by the CLI from a plan file).
 //! - [`scenario`]: the scenario file (controller, plant, disturbances).
@@ -49,6 +51,7 @@ pub mod guidance;
 pub mod linear;
 pub mod lqr;
 pub mod metrics;
+pub mod observer;
 pub mod reference;
 pub mod riccati;
 pub mod scenario;

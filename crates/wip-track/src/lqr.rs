@@ -152,6 +152,10 @@ pub struct Weights {
     /// are off, so that a push early on is not integrated as a model error).
     /// Without it the integrators (if any) run over the whole plan.
     pub final_phase: Option<FinalPhase>,
+    /// Extra terminal cost on the final pose `(x, y, θ)` of `tvlqr`, added to
+    /// the rest design's cost-to-go at the last node (default 0: none). Large
+    /// values make the last steps reject the noise on the final pose.
+    pub terminal_pose: [f64; 3],
 }
 
 /// The final approach of a time-varying design (see [`Weights::final_phase`]).
@@ -175,6 +179,7 @@ impl Default for Weights {
             r: [1.0, 1.0],
             qi: [0.0, 0.0],
             final_phase: None,
+            terminal_pose: [0.0; 3],
         }
     }
 }
@@ -211,6 +216,14 @@ impl Weights {
                 return Err(TrackError::Scenario {
                     field: "weights.final_phase.position_scale".into(),
                     message: format!("{} must be finite and > 0", f.position_scale),
+                });
+            }
+        }
+        for (i, &v) in self.terminal_pose.iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(TrackError::Scenario {
+                    field: format!("weights.terminal_pose[{i}]"),
+                    message: format!("{v} must be finite and ≥ 0"),
                 });
             }
         }
@@ -499,6 +512,9 @@ pub fn design_tvlqr_on(
     let terminal = design_rest_lqr_on(&model, reference.h, model_substeps, weights)?;
     let theta_n = reference.states[reference.n_steps()][THETA];
     let mut p = terminal.cost_to_go_at(theta_n, weights.q[Y]);
+    for (i, &w) in [X, Y, THETA].iter().zip(&weights.terminal_pose) {
+        p[(*i, *i)] += w;
+    }
     let mut q = DMatrix::<f64>::zeros(NA, NA);
     q.view_mut((0, 0), (NX, NX)).copy_from(&weights.q_full());
     q[(NX, NX)] = weights.qi[0];

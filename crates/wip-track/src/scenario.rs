@@ -9,7 +9,8 @@
 //!   "saturate": false, "tau_max": 0.1,
 //!   "substeps": 1, "controller_rate": "plan", "design_substeps": 1,
 //!   "weights": {"q": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01], "r": [1, 1], "qi": [0, 0],
-//!               "final_phase": null},
+//!               "final_phase": null, "terminal_pose": [0, 0, 0]},
+//!   "observer": {"time_constant": 0.5, "max_bias": 0.05},
 //!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0
 //! }
 //! ```
@@ -19,6 +20,7 @@
 
 use crate::error::TrackError;
 use crate::lqr::Weights;
+use crate::observer::ObserverSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -36,15 +38,19 @@ pub enum ControllerKind {
     LqrRest,
     /// The time-varying discrete LQR of the variational model along the plan.
     Tvlqr,
+    /// [`ControllerKind::Tvlqr`] plus a disturbance observer whose torque-bias
+    /// estimate is cancelled in the feedforward (see [`crate::observer`]).
+    TvlqrDob,
 }
 
 impl ControllerKind {
     /// All controllers, in the order of the comparison table.
-    pub const ALL: [ControllerKind; 4] = [
+    pub const ALL: [ControllerKind; 5] = [
         ControllerKind::OpenLoop,
         ControllerKind::PaperLqr,
         ControllerKind::LqrRest,
         ControllerKind::Tvlqr,
+        ControllerKind::TvlqrDob,
     ];
 
     /// The name used in files and on the command line.
@@ -54,6 +60,7 @@ impl ControllerKind {
             ControllerKind::PaperLqr => "paper-lqr",
             ControllerKind::LqrRest => "lqr-rest",
             ControllerKind::Tvlqr => "tvlqr",
+            ControllerKind::TvlqrDob => "tvlqr-dob",
         }
     }
 }
@@ -116,7 +123,7 @@ pub struct Scenario {
     /// A name for reports (default: the file's stem, filled in by the CLI).
     #[serde(default)]
     pub name: Option<String>,
-    /// `open-loop` | `paper-lqr` | `lqr-rest` | `tvlqr` (default `tvlqr`).
+    /// `open-loop` | `paper-lqr` | `lqr-rest` | `tvlqr` | `tvlqr-dob` (default `tvlqr`).
     #[serde(default = "default_controller")]
     pub controller: String,
     /// Plant parameter = plan parameter × factor, by MODEL.md name (default: none).
@@ -148,9 +155,12 @@ pub struct Scenario {
     /// the plan's own model). Set it to `substeps` to design for the finer plant.
     #[serde(default = "default_substeps")]
     pub design_substeps: usize,
-    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`; default [`Weights::default`]).
+    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`; default [`Weights::default`]).
     #[serde(default)]
     pub weights: Weights,
+    /// The disturbance observer of `tvlqr-dob` (default [`ObserverSettings::default`]).
+    #[serde(default)]
+    pub observer: ObserverSettings,
     /// First seed of the random disturbances (default 0).
     #[serde(default)]
     pub seed: u64,
@@ -180,6 +190,7 @@ impl Default for Scenario {
             controller_rate: ControllerRate::Plan,
             design_substeps: 1,
             weights: Weights::default(),
+            observer: ObserverSettings::default(),
             seed: 0,
             seeds: 1,
             alpha_fall: 0.5,
@@ -275,6 +286,7 @@ impl Scenario {
             }
         }
         self.weights.validate()?;
+        self.observer.validate()?;
         self.plant_params(&Params::default())?;
         Ok(())
     }
@@ -361,6 +373,15 @@ mod tests {
             (r#"{"design_substeps":0}"#, "design_substeps"),
             (r#"{"weights":{"q":[1,2,3],"r":[1,1]}}"#, "weights.q"),
             (r#"{"controller_rate":"fast"}"#, "controller_rate"),
+            (
+                r#"{"observer":{"time_constant":-1}}"#,
+                "observer.time_constant",
+            ),
+            (r#"{"observer":{"gain":1}}"#, "gain"),
+            (
+                r#"{"weights":{"terminal_pose":[1,-1,0]}}"#,
+                "weights.terminal_pose[1]",
+            ),
         ];
         for (json, field) in cases {
             let e = Scenario::from_json_str(json).unwrap_err().to_string();

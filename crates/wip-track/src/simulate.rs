@@ -8,6 +8,7 @@ use crate::lqr::{
     design_paper_lqr, design_rest_lqr_on, design_tvlqr_on, Gain, IntegralGain, RestLqr, Tvlqr,
 };
 use crate::metrics::{summarise, Metrics, SeedSummary};
+use crate::observer::{Dob, DobState};
 use crate::reference::Reference;
 use crate::scenario::{ControllerKind, ControllerRate, Scenario};
 use nalgebra::{SMatrix, SVector};
@@ -34,6 +35,8 @@ pub enum Controller {
     LqrRest(RestLqr),
     /// The time-varying gains along the plan.
     Tvlqr(Tvlqr),
+    /// The time-varying gains plus a disturbance observer whose bias estimate is cancelled.
+    TvlqrDob(Tvlqr, Box<Dob>),
 }
 
 /// What a controller remembers between updates.
@@ -41,6 +44,8 @@ pub enum Controller {
 pub struct ControllerState {
     /// Integrators `(ζ_d, ζ_θ)` of the along-heading position and heading errors.
     pub zeta: [f64; 2],
+    /// The disturbance observer's memory (`tvlqr-dob` only).
+    pub observer: DobState,
 }
 
 impl Controller {
@@ -72,6 +77,16 @@ impl Controller {
                 scenario.design_substeps,
                 &scenario.weights,
             )?),
+            ControllerKind::TvlqrDob => {
+                let tv = design_tvlqr_on(reference, scenario.design_substeps, &scenario.weights)?;
+                // The observer predicts over the time between two updates with the plan's robot.
+                let (dt, sub) = match scenario.controller_rate {
+                    ControllerRate::Plan => (reference.h, scenario.design_substeps),
+                    ControllerRate::Plant => (reference.h / scenario.substeps as f64, 1),
+                };
+                let dob = Dob::new(Model::new(reference.params)?, dt, sub, scenario.observer)?;
+                Controller::TvlqrDob(tv, Box::new(dob))
+            }
         })
     }
 
@@ -82,18 +97,21 @@ impl Controller {
             Controller::PaperLqr { .. } => ControllerKind::PaperLqr,
             Controller::LqrRest(_) => ControllerKind::LqrRest,
             Controller::Tvlqr(_) => ControllerKind::Tvlqr,
+            Controller::TvlqrDob(..) => ControllerKind::TvlqrDob,
         }
     }
 
     /// The feedback torque (added to the feedforward) at plan node `k` for a
     /// measured state against the reference state, with the integrator state
-    /// `zeta = (ζ_d, ζ_θ)` (see [`Controller::integrand`]).
+    /// `zeta = (ζ_d, ζ_θ)` (see [`Controller::integrand`]) and, for
+    /// `tvlqr-dob`, the observer's bias estimate `bias` (cancelled).
     pub fn feedback(
         &self,
         k: usize,
         measured: &State,
         desired: &State,
         zeta: &[f64; 2],
+        bias: &Control,
     ) -> Control {
         let z = SVector::<f64, 2>::from(*zeta);
         match self {
@@ -110,6 +128,10 @@ impl Controller {
                 [u[0], u[1]]
             }
             Controller::Tvlqr(tv) => tvlqr_feedback(tv, k, measured, desired, &z),
+            Controller::TvlqrDob(tv, _) => {
+                let u = tvlqr_feedback(tv, k, measured, desired, &z);
+                [u[0] - bias[0], u[1] - bias[1]]
+            }
         }
     }
 
@@ -123,9 +145,12 @@ impl Controller {
         state: &mut ControllerState,
         dt: f64,
     ) -> Control {
-        let fb = self.feedback(k, measured, desired, &state.zeta);
+        if let Controller::TvlqrDob(_, dob) = self {
+            dob.observe(&mut state.observer, measured);
+        }
+        let fb = self.feedback(k, measured, desired, &state.zeta, &state.observer.bias);
         let mut e = self.integrand(measured, desired);
-        if let Controller::Tvlqr(tv) = self {
+        if let Controller::Tvlqr(tv) | Controller::TvlqrDob(tv, _) = self {
             if k < tv.integrate_from {
                 e = [0.0, 0.0];
             }
@@ -134,12 +159,20 @@ impl Controller {
         fb
     }
 
+    /// Tell the controller the total command sent after an update (feedforward
+    /// plus feedback, saturated): the observer predicts with it.
+    pub fn commanded(&self, state: &mut ControllerState, measured: &State, command: &Control) {
+        if let Controller::TvlqrDob(..) = self {
+            state.observer.previous = Some((*measured, *command));
+        }
+    }
+
     /// The rates of the integrators `(ζ̇_d, ζ̇_θ) = (e_d, e_θ)`: the position
     /// error along the heading the design uses (the reference's for `tvlqr`,
     /// the robot's for `lqr-rest`) and the heading error.
     pub fn integrand(&self, measured: &State, desired: &State) -> [f64; 2] {
         let heading = match self {
-            Controller::Tvlqr(_) => desired[THETA],
+            Controller::Tvlqr(_) | Controller::TvlqrDob(..) => desired[THETA],
             _ => measured[THETA],
         };
         let (s, c) = heading.sin_cos();
@@ -285,6 +318,7 @@ pub fn simulate(
             if scenario.saturate {
                 u_cmd = u_cmd.map(|v| v.clamp(-tau_max, tau_max));
             }
+            controller.commanded(&mut cstate, &measured, &u_cmd);
         }
         let w: [f64; 2] = std::array::from_fn(|_| {
             scenario.torque_noise * rng_torque.sample::<f64, _>(StandardNormal)

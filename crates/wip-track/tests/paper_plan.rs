@@ -161,3 +161,58 @@ fn a_finer_plant_at_the_plans_rate_needs_gains_designed_for_it() {
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
     assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
 }
+
+/// The go-beyond design: heavier tilt weights, a terminal cost on the final
+/// pose and the disturbance observer (examples/scenarios/mismatch-push-noise-dob.json).
+fn dob_scenario(push: f64) -> Scenario {
+    let mut sc = Scenario {
+        controller: "tvlqr-dob".into(),
+        plant_scale: mismatch(),
+        pushes: vec![Push {
+            t: 1.0,
+            d_valpha: push,
+        }],
+        torque_noise: 0.005,
+        ..Scenario::default()
+    };
+    sc.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
+    sc.weights.terminal_pose = [1e7, 1e7, 1e6];
+    sc.observer.time_constant = 0.5;
+    sc
+}
+
+#[test]
+fn the_observer_design_brings_mismatch_push_and_noise_under_2_cm() {
+    // Measured (20 seeds): worst 1.41e-2 m, median 7.2e-3 m with either push
+    // (the push's effect has died out by the end; the last steps' noise is
+    // what is left); plain tvlqr with the default weights: worst 5.2e-2 m.
+    for push in [1.0, 2.0] {
+        let sc = dob_scenario(push);
+        let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
+        let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
+        assert!(
+            s.n_fell == 0 && s.worst.final_position_error < 0.02,
+            "push {push}: {s:?}"
+        );
+    }
+}
+
+#[test]
+fn the_observer_alone_helps_and_the_terminal_cost_alone_helps() {
+    // Each half of the design on its own, on push 1 (20 seeds): the observer
+    // with the plain weights and tvlqr with the terminal cost both beat tvlqr
+    // with the same weights; measured worst 1.30e-1 m (tvlqr, tilt weights),
+    // 1.79e-2 m with the terminal cost, 8.5e-2 m with the observer.
+    let sc = dob_scenario(1.0);
+    let worst = |kind: ControllerKind, sc: &Scenario| {
+        let c = Controller::design(kind, plan(), sc).unwrap();
+        let s = run_seeds(plan(), &c, sc, 20).unwrap().summary;
+        assert_eq!(s.n_fell, 0, "{kind}: {s:?}");
+        s.worst.final_position_error
+    };
+    let mut plain = sc.clone();
+    plain.weights.terminal_pose = [0.0; 3];
+    let base = worst(ControllerKind::Tvlqr, &plain);
+    assert!(worst(ControllerKind::TvlqrDob, &plain) < base);
+    assert!(worst(ControllerKind::Tvlqr, &sc) < base);
+}
