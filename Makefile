@@ -64,4 +64,4 @@ fuzz: setup
 
 ## valgrind: the safe IPOPT layer's tests under valgrind's memcheck (errors fail the run)
 valgrind: setup
-	bash scripts/valgrind-tests.sh ipopt
+	bash scripts/valgrind-tests.sh ipopt-sys ipopt

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Run a crate's test binaries under valgrind memcheck; any memory error fails.
-# Usage: scripts/valgrind-tests.sh CRATE
+# Usage: scripts/valgrind-tests.sh CRATE...
 set -euo pipefail
-crate=${1:-ipopt}
 command -v valgrind >/dev/null || { apt-get update && apt-get install -y valgrind; }
+for crate in "${@:-ipopt}"; do
 bins=$(cargo test -p "$crate" --release --no-run --message-format=json 2>/dev/null \
   | python3 -c 'import json,sys
 for line in sys.stdin:
@@ -16,3 +16,4 @@ for b in $bins; do
   valgrind --quiet --error-exitcode=99 --leak-check=no "$b" --test-threads=1 -q
 done
 echo "valgrind: no memory errors in $crate's tests"
+done
