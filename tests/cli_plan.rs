@@ -271,3 +271,37 @@ fn an_invalid_ipopt_option_is_named_with_its_spec_field() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("solver.options.max_itr"), "{err}");
 }
+
+#[test]
+fn a_time_limit_stops_a_long_solve_and_keeps_its_last_iterate() {
+    let dir = scratch("timelimit");
+    let spec = dir.join("long.json");
+    std::fs::write(
+        &spec,
+        r#"{"h": 0.01, "start": {"x": 0, "y": 0, "theta_deg": 0},
+            "waypoints": [{"t": 20, "x": 20, "y": 10, "theta_deg": 90}, {"t": 40, "x": 0, "y": 20, "theta_deg": 180}],
+            "goal": {"t": 60, "x": 0, "y": 0, "theta_deg": 360}, "init": "interpolate"}"#,
+    )
+    .unwrap();
+    let plan = dir.join("plan.json");
+    let started = std::time::Instant::now();
+    let out = wip()
+        .arg("plan")
+        .arg(&spec)
+        .args(["--quiet", "--time-limit", "0.5", "-o"])
+        .arg(&plan)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // One iteration of this problem takes well under a few seconds.
+    assert!(started.elapsed().as_secs_f64() < 30.0);
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(p["converged"], false);
+    assert_eq!(p["status"], "time limit of 0.5 s reached");
+}

@@ -62,6 +62,9 @@ pub struct Args {
     /// IPOPT's own output level (0–12; 5 is IPOPT's usual iteration table).
     #[arg(long, default_value_t = 0)]
     print_level: i32,
+    /// Stop the solve after this many seconds of wall-clock time (the last iterate is saved).
+    #[arg(long)]
+    time_limit: Option<f64>,
     /// Overwrite an existing output even when the solve fails.
     #[arg(long)]
     force: bool,
@@ -85,7 +88,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             path => InitKind::Plan(PathBuf::from(path)),
         }),
         print_level: Some(args.print_level),
+        time_limit: args.time_limit,
     };
+    if let Some(t) = args.time_limit {
+        anyhow::ensure!(
+            t.is_finite() && t > 0.0,
+            "--time-limit must be a positive number of seconds, got {t}"
+        );
+    }
 
     if args.check_derivatives {
         settings.apply(&mut spec);

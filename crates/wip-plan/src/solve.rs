@@ -22,6 +22,8 @@ pub struct PlanSettings {
     pub init: Option<InitKind>,
     /// IPOPT's print level (0: silent).
     pub print_level: Option<i32>,
+    /// Wall-clock limit of the solve (s).
+    pub time_limit: Option<f64>,
 }
 
 impl PlanSettings {
@@ -35,6 +37,9 @@ impl PlanSettings {
         }
         if let Some(i) = &self.init {
             spec.init = i.clone();
+        }
+        if let Some(t) = self.time_limit {
+            spec.solver.time_limit = Some(t);
         }
     }
 }
@@ -179,7 +184,22 @@ pub fn solve(
     settings.apply(&mut spec);
     let mut nlp = transcribe(&spec)?;
     let options = solver_options(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?;
-    let (solution, panic_message) = match ipopt::solve(&mut nlp, &options, progress) {
+    // The wall-clock limit is checked once per iteration, around the caller's progress callback.
+    let started = std::time::Instant::now();
+    let limit = spec
+        .solver
+        .time_limit
+        .map(std::time::Duration::from_secs_f64);
+    let mut timed_out = false;
+    let mut progress = progress;
+    let mut watch = |info: &IterationInfo| -> bool {
+        if limit.is_some_and(|l| started.elapsed() > l) {
+            timed_out = true;
+            return false;
+        }
+        progress.as_mut().map_or(true, |p| p(info))
+    };
+    let (solution, panic_message) = match ipopt::solve(&mut nlp, &options, Some(&mut watch)) {
         Ok(s) => (s, None),
         Err(ipopt::SolveError::CallbackPanicked {
             callback,
@@ -235,6 +255,11 @@ pub fn solve(
         format: PLAN_FORMAT.into(),
         status: if converged {
             "solved".into()
+        } else if timed_out {
+            format!(
+                "time limit of {} s reached",
+                spec.solver.time_limit.unwrap_or_default()
+            )
         } else {
             status_words(&solution.status)
         },

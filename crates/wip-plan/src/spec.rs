@@ -122,6 +122,10 @@ pub struct SolverSpec {
     /// IPOPT's `max_iter` (default 500).
     #[serde(default = "default_max_iter")]
     pub max_iter: usize,
+    /// Wall-clock limit of the solve in seconds (none by default). Unlike IPOPT's
+    /// `max_cpu_time` it also counts time spent waiting, e.g. in slow callbacks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit: Option<f64>,
     /// Raw IPOPT options: name to string, integer or number.
     #[serde(default)]
     pub options: serde_json::Map<String, serde_json::Value>,
@@ -139,6 +143,7 @@ impl Default for SolverSpec {
         SolverSpec {
             tol: default_tol(),
             max_iter: default_max_iter(),
+            time_limit: None,
             options: Default::default(),
         }
     }
@@ -264,6 +269,14 @@ impl Spec {
             ));
         }
         check_bounds(&raw.bounds)?;
+        if let Some(t) = raw.solver.time_limit {
+            if !t.is_finite() || t <= 0.0 {
+                return Err(SpecError::field(
+                    "solver.time_limit",
+                    format!("must be a positive number of seconds, got {t}"),
+                ));
+            }
+        }
         if !raw.solver.tol.is_finite() || raw.solver.tol <= 0.0 {
             return Err(SpecError::field(
                 "solver.tol",
