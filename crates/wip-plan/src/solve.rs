@@ -197,7 +197,7 @@ pub fn solve(
             timed_out = true;
             return false;
         }
-        progress.as_mut().map_or(true, |p| p(info))
+        progress.as_mut().is_none_or(|p| p(info))
     };
     let (solution, panic_message) = match ipopt::solve(&mut nlp, &options, Some(&mut watch)) {
         Ok(s) => (s, None),
