@@ -54,121 +54,249 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         terminal_pose: [v, v, v / 10.0],
         ..w
     };
-    let designs: Vec<(String, ControllerKind, Weights, ObserverSettings)> = vec![
+    let fp = |w: Weights, duration: f64, position_scale: f64| Weights {
+        final_phase: Some(FinalPhase {
+            duration,
+            position_scale,
+        }),
+        ..w
+    };
+    let rr = |w: Weights, r: f64| Weights { r: [r, r], ..w };
+    use ControllerKind::{Tvlqr as TV, TvlqrDob as DOB};
+    let designs: Vec<(&str, ControllerKind, Weights, ObserverSettings)> = vec![
         (
-            "tvlqr default".into(),
-            ControllerKind::Tvlqr,
+            "tvlqr, default weights (baseline)",
+            TV,
+            Weights::default(),
+            obs(0.5),
+        ),
+        ("tvlqr, final phase (previous best)", TV, final_w, obs(0.5)),
+        (
+            "DOB T = 0.25 s, default weights",
+            DOB,
+            Weights::default(),
+            obs(0.25),
+        ),
+        (
+            "DOB T = 0.5 s, default weights",
+            DOB,
             Weights::default(),
             obs(0.5),
         ),
         (
-            "tvlqr final phase".into(),
-            ControllerKind::Tvlqr,
-            final_w,
-            obs(0.5),
+            "DOB T = 1 s, default weights",
+            DOB,
+            Weights::default(),
+            obs(1.0),
         ),
+        ("DOB T = 0.5 s, final phase", DOB, final_w, obs(0.5)),
+        ("tvlqr, tilt weights (α 1e4, vα 100)", TV, tilt_w, obs(0.5)),
+        ("DOB T = 0.5 s, tilt weights", DOB, tilt_w, obs(0.5)),
         (
-            "tvlqr tilt w".into(),
-            ControllerKind::Tvlqr,
-            tilt_w,
-            obs(0.5),
-        ),
-        (
-            "dob T=.25 tilt w".into(),
-            ControllerKind::TvlqrDob,
-            tilt_w,
-            obs(0.25),
-        ),
-        (
-            "dob T=.5 tilt w".into(),
-            ControllerKind::TvlqrDob,
-            tilt_w,
-            obs(0.5),
-        ),
-        (
-            "dob T=.25 tilt w term 1e6".into(),
-            ControllerKind::TvlqrDob,
-            tp(tilt_w, 1e6),
-            obs(0.25),
-        ),
-        (
-            "dob T=.25 tilt w term 1e7".into(),
-            ControllerKind::TvlqrDob,
+            "tvlqr, tilt w, terminal pose 1e7",
+            TV,
             tp(tilt_w, 1e7),
-            obs(0.25),
-        ),
-        (
-            "dob T=.25 final w".into(),
-            ControllerKind::TvlqrDob,
-            final_w,
-            obs(0.25),
-        ),
-        (
-            "dob T=.5 final w".into(),
-            ControllerKind::TvlqrDob,
-            final_w,
             obs(0.5),
         ),
         (
-            "tvlqr tilt w term 1e7".into(),
-            ControllerKind::Tvlqr,
-            tp(tilt_w, 1e7),
-            obs(0.25),
-        ),
-        (
-            "tvlqr final w term 1e7".into(),
-            ControllerKind::Tvlqr,
+            "tvlqr, final phase, terminal pose 1e7",
+            TV,
             tp(final_w, 1e7),
-            obs(0.25),
+            obs(0.5),
         ),
         (
-            "dob T=.1 tilt w term 1e7".into(),
-            ControllerKind::TvlqrDob,
+            "DOB T = 0.5 s, tilt w, terminal 1e6",
+            DOB,
+            tp(tilt_w, 1e6),
+            obs(0.5),
+        ),
+        (
+            "DOB T = 0.5 s, tilt w, terminal 3e6",
+            DOB,
+            tp(tilt_w, 3e6),
+            obs(0.5),
+        ),
+        (
+            "DOB T = 0.5 s, tilt w, terminal 1e7",
+            DOB,
+            tp(tilt_w, 1e7),
+            obs(0.5),
+        ),
+        (
+            "DOB T = 0.5 s, tilt w, terminal 3e7",
+            DOB,
+            tp(tilt_w, 3e7),
+            obs(0.5),
+        ),
+        (
+            "DOB T = 0.5 s, tilt w, terminal 1e8",
+            DOB,
+            tp(tilt_w, 1e8),
+            obs(0.5),
+        ),
+        (
+            "DOB T = 0.1 s, tilt w, terminal 1e7",
+            DOB,
             tp(tilt_w, 1e7),
             obs(0.1),
         ),
         (
-            "dob T=.5 tilt w term 1e7".into(),
-            ControllerKind::TvlqrDob,
+            "DOB T = 0.25 s, tilt w, terminal 1e7",
+            DOB,
             tp(tilt_w, 1e7),
+            obs(0.25),
+        ),
+        (
+            "DOB T = 1 s, tilt w, terminal 1e7",
+            DOB,
+            tp(tilt_w, 1e7),
+            obs(1.0),
+        ),
+        (
+            "DOB 0.5, tilt w, terminal 1e7, final 0.3 s × 10",
+            DOB,
+            fp(tp(tilt_w, 1e7), 0.3, 10.0),
             obs(0.5),
         ),
         (
-            "dob T=.25 tilt w term 1e8".into(),
-            ControllerKind::TvlqrDob,
-            tp(tilt_w, 1e8),
-            obs(0.25),
+            "DOB 0.5, tilt w, terminal 1e7, final 1 s × 3",
+            DOB,
+            fp(tp(tilt_w, 1e7), 1.0, 3.0),
+            obs(0.5),
         ),
         (
-            "dob T=.25 default w term 1e7".into(),
-            ControllerKind::TvlqrDob,
-            tp(Weights::default(), 1e7),
-            obs(0.25),
+            "DOB 0.5, tilt w, terminal 1e7, r 1e3",
+            DOB,
+            rr(tp(tilt_w, 1e7), 1e3),
+            obs(0.5),
+        ),
+        (
+            "DOB 0.5, tilt w, terminal 1e7, r 1e4",
+            DOB,
+            rr(tp(tilt_w, 1e7), 1e4),
+            obs(0.5),
+        ),
+        (
+            "DOB 0.5, tilt w, terminal 1e7, r 1e5",
+            DOB,
+            rr(tp(tilt_w, 1e7), 1e5),
+            obs(0.5),
+        ),
+        (
+            "DOB 0.5, tilt w, terminal 3e7, r 1e5",
+            DOB,
+            rr(tp(tilt_w, 3e7), 1e5),
+            obs(0.5),
+        ),
+        (
+            "DOB 0.5, tilt w, terminal 3e7, r 3e5",
+            DOB,
+            rr(tp(tilt_w, 3e7), 3e5),
+            obs(0.5),
+        ),
+        (
+            "tvlqr, tilt w, r 1e4 (no terminal)",
+            TV,
+            rr(tilt_w, 1e4),
+            obs(0.5),
+        ),
+        (
+            "DOB 0.5, tilt w, r 1e4 (no terminal)",
+            DOB,
+            rr(tilt_w, 1e4),
+            obs(0.5),
+        ),
+        (
+            "tvlqr, tilt w, terminal 3e7, r 1e4",
+            TV,
+            rr(tp(tilt_w, 3e7), 1e4),
+            obs(0.5),
+        ),
+        (
+            "DOB 0.5, tilt w, terminal 3e7, r 1e4, no gate",
+            DOB,
+            rr(tp(tilt_w, 3e7), 1e4),
+            ObserverSettings {
+                gate: 1e9,
+                ..obs(0.5)
+            },
+        ),
+        (
+            "**tvlqr-dob: DOB 0.5, tilt w, terminal 3e7, r 1e4 (shipped)**",
+            DOB,
+            rr(tp(tilt_w, 3e7), 1e4),
+            obs(0.5),
         ),
     ];
     let only: Option<String> = std::env::args().nth(2);
-    for push in [1.0, 2.0] {
+    let cell = |kind: ControllerKind,
+                w: &Weights,
+                obs: &ObserverSettings,
+                push: f64,
+                seed: u64,
+                n: usize| {
+        let sc = Scenario {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: push,
+            }],
+            weights: *w,
+            observer: *obs,
+            seed,
+            ..base.clone()
+        };
+        let c = Controller::design(kind, &r, &sc)?;
+        run_seeds(&r, &c, &sc, n)
+    };
+    if std::env::var("TABLE").is_ok() {
+        println!("| design | push 1, seeds 0–19: worst (median) | push 2, seeds 0–19 | push 2, seeds 1000–1099 | max abs α, seeds 1000–1099 (rad) |");
+        println!("|---|---|---|---|---|");
         for (name, kind, w, obs) in &designs {
             if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
                 continue;
             }
-            let sc = Scenario {
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: push,
-                }],
-                weights: *w,
-                observer: *obs,
-                ..base.clone()
+            let fmt = |s: &wip_track::metrics::SeedSummary| {
+                let fell = if s.n_fell > 0 {
+                    format!("**{} fell**, ", s.n_fell)
+                } else {
+                    String::new()
+                };
+                format!(
+                    "{fell}{:.1e} ({:.1e})",
+                    s.worst.final_position_error, s.median.final_position_error
+                )
             };
-            let c = Controller::design(*kind, &r, &sc)?;
-            let runs = run_seeds(&r, &c, &sc, seeds)?;
+            let a = cell(*kind, w, obs, 1.0, 0, seeds)?.summary;
+            let b = cell(*kind, w, obs, 2.0, 0, seeds)?.summary;
+            let c = cell(*kind, w, obs, 2.0, 1000, 100)?.summary;
+            println!(
+                "| {name} | {} | {} | {} | {:.2} |",
+                fmt(&a),
+                fmt(&b),
+                fmt(&c),
+                c.worst.max_abs_alpha
+            );
+        }
+        return Ok(());
+    }
+    let pushes: Vec<f64> = std::env::var("PUSHES")
+        .map(|v| v.split(',').map(|x| x.parse().unwrap()).collect())
+        .unwrap_or(vec![1.0, 2.0]);
+    let seed0: u64 = std::env::var("SEED")
+        .map(|v| v.parse().unwrap())
+        .unwrap_or(0);
+    for &push in &pushes {
+        for (name, kind, w, obs) in &designs {
+            if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
+                continue;
+            }
+            let runs = cell(*kind, w, obs, push, seed0, seeds)?;
             let s = runs.summary;
             let last = runs.worst.states.last().unwrap();
             println!(
-                "push {push} | {name:36} | fell {:2}/{} | final worst {:.2e} med {:.2e} | max err {:.2e} | max|α| {:.3} | heading worst {:.1e} | worst seed end α {:.3} vα {:.2} vφ {:.1} {:.1}",
+                "push {push} | {name:36} | fell {:2}/{} | final worst {:.2e} med {:.2e} | max err {:.2e} | max|α| {:.3} | heading worst {:.1e} | worst seed {} fell_at {:?} end α {:.3} vα {:.2} vφ {:.1} {:.1}",
                 s.n_fell, s.n, s.worst.final_position_error, s.median.final_position_error,
-                s.worst.max_position_error, s.worst.max_abs_alpha, s.worst.final_heading_error, last[3], last[6], last[7], last[8]
+                s.worst.max_position_error, s.worst.max_abs_alpha, s.worst.final_heading_error, s.worst_seed, runs.worst.metrics.fell_at, last[3], last[6], last[7], last[8]
             );
         }
     }

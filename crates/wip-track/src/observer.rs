@@ -27,6 +27,8 @@ use serde::{Deserialize, Serialize};
 use wip_model::state::{Control, State, NU, NX, VALPHA};
 use wip_model::Model;
 
+/// Default [`ObserverSettings::gate`] (rad/s).
+const GATE: f64 = 0.5;
 /// Gauss–Newton iterations of [`Dob::innovation`] (the residual is tiny after 3).
 const GAUSS_NEWTON_ITERATIONS: usize = 3;
 
@@ -38,8 +40,12 @@ pub struct ObserverSettings {
     /// noise out better, shorter follows a mismatch that changes along the plan.
     pub time_constant: f64,
     /// Largest bias the observer may cancel, per wheel (N m): a guard against
-    /// a wild estimate after a push.
+    /// a wild estimate.
     pub max_bias: f64,
+    /// Skip a step whose prediction error no torque explains by more than this
+    /// (rad/s, the norm over `vα, vφ1, vφ2`): a push on the tilt is not a torque
+    /// bias, and folding it in kicks the estimate.
+    pub gate: f64,
 }
 
 impl Default for ObserverSettings {
@@ -48,6 +54,7 @@ impl Default for ObserverSettings {
         ObserverSettings {
             time_constant: 0.5,
             max_bias: 0.05,
+            gate: GATE,
         }
     }
 }
@@ -67,6 +74,12 @@ impl ObserverSettings {
                 message: format!("{} must be finite and ≥ 0", self.max_bias),
             });
         }
+        if !(self.gate.is_finite() && self.gate > 0.0) {
+            return Err(TrackError::Scenario {
+                field: "observer.gate".into(),
+                message: format!("{} must be finite and > 0", self.gate),
+            });
+        }
         Ok(())
     }
 }
@@ -81,6 +94,16 @@ pub struct Dob {
     pub substeps: usize,
     /// The settings it was built with.
     pub settings: ObserverSettings,
+}
+
+/// One step's prediction error seen by the observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Innovation {
+    /// The torque offset (N m, per wheel) that best explains the measured velocities.
+    pub torque: Control,
+    /// The velocity error no torque explains, `|v − v̂(u + d)|` (rad/s): a push
+    /// on the tilt, or the part of a model mismatch the wheels cannot cancel.
+    pub unexplained: f64,
 }
 
 /// What the observer remembers between updates.
@@ -115,20 +138,27 @@ impl Dob {
         })
     }
 
-    /// The torque-equivalent prediction error `d` of one step from `(x, u)` to
+    /// The torque-equivalent prediction error of one step from `(x, u)` to
     /// the measured `next`: the least-squares torque offset that makes the
     /// predicted velocities match, by Gauss–Newton (the step is nonlinear in
-    /// the torque through the tilt's quadratic). `None` when a prediction fails.
-    pub fn innovation(&self, x: &State, u: &Control, next: &State) -> Option<Control> {
+    /// the torque through the tilt's quadratic), and what it leaves
+    /// unexplained. `None` when a prediction fails.
+    pub fn innovation(&self, x: &State, u: &Control, next: &State) -> Option<Innovation> {
         let mut d = nalgebra::Vector2::<f64>::zeros();
+        let mut unexplained = f64::INFINITY;
         for _ in 0..GAUSS_NEWTON_ITERATIONS {
             let ud = [u[0] + d[0], u[1] + d[1]];
             let (xs, bt) = self.predict(x, &ud)?;
             let bv = bt.fixed_view::<3, NU>(VALPHA, 0).into_owned();
             let r = nalgebra::Vector3::from_fn(|i, _| next[VALPHA + i] - xs[VALPHA + i]);
-            d += (bv.transpose() * bv).try_inverse()? * bv.transpose() * r;
+            let step = (bv.transpose() * bv).try_inverse()? * bv.transpose() * r;
+            unexplained = (r - bv * step).norm();
+            d += step;
         }
-        d.iter().all(|v| v.is_finite()).then(|| [d[0], d[1]])
+        (d.iter().all(|v| v.is_finite()) && unexplained.is_finite()).then(|| Innovation {
+            torque: [d[0], d[1]],
+            unexplained,
+        })
     }
 
     /// The prediction `F(x, u)` over `dt` and its torque Jacobian.
@@ -148,7 +178,12 @@ impl Dob {
     /// measurement and command kept in `state`).
     pub fn observe(&self, state: &mut DobState, measured: &State) {
         if let Some((x, u)) = state.previous {
-            if let Some(d) = self.innovation(&x, &u, measured) {
+            if let Some(inn) = self.innovation(&x, &u, measured) {
+                if inn.unexplained > self.settings.gate {
+                    // A push (or a wild excursion): not a torque, leave the estimate alone.
+                    return;
+                }
+                let d = inn.torque;
                 let g = (self.dt / self.settings.time_constant).min(1.0);
                 let m = self.settings.max_bias;
                 for (b, di) in state.bias.iter_mut().zip(d) {
@@ -179,7 +214,7 @@ mod tests {
         let next = model
             .explicit_step(0.05, &x, &[u[0] + d[0], u[1] + d[1]])
             .unwrap();
-        let e = dob.innovation(&x, &u, &next).unwrap();
+        let e = dob.innovation(&x, &u, &next).unwrap().torque;
         assert!(
             (e[0] - d[0]).abs() < 1e-10 && (e[1] - d[1]).abs() < 1e-10,
             "{e:?}"

@@ -176,16 +176,20 @@ fn dob_scenario(push: f64) -> Scenario {
         ..Scenario::default()
     };
     sc.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
-    sc.weights.terminal_pose = [1e7, 1e7, 1e6];
+    // Torque weights large enough to matter (below ~1e3 the gains are those of
+    // cheap control and ring at the Nyquist rate under the mismatch).
+    sc.weights.r = [1e4, 1e4];
+    sc.weights.terminal_pose = [3e7, 3e7, 3e6];
     sc.observer.time_constant = 0.5;
     sc
 }
 
 #[test]
 fn the_observer_design_brings_mismatch_push_and_noise_under_2_cm() {
-    // Measured (20 seeds): worst 1.41e-2 m, median 7.2e-3 m with either push
+    // Measured (20 seeds): worst 8.8e-3 m, median 4.4e-3 m with either push
     // (the push's effect has died out by the end; the last steps' noise is
     // what is left); plain tvlqr with the default weights: worst 5.2e-2 m.
+    // Over 400 more seeds (from 1000, 5000, 9000) it never fell, worst 1.7e-2 m.
     for push in [1.0, 2.0] {
         let sc = dob_scenario(push);
         let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
@@ -201,8 +205,8 @@ fn the_observer_design_brings_mismatch_push_and_noise_under_2_cm() {
 fn the_observer_alone_helps_and_the_terminal_cost_alone_helps() {
     // Each half of the design on its own, on push 1 (20 seeds): the observer
     // with the plain weights and tvlqr with the terminal cost both beat tvlqr
-    // with the same weights; measured worst 1.30e-1 m (tvlqr, tilt weights),
-    // 1.79e-2 m with the terminal cost, 8.5e-2 m with the observer.
+    // with the same weights; measured worst 1.29e-1 m (tvlqr without the
+    // terminal cost), 8.0e-2 m with the observer, 1.03e-2 m with the terminal cost.
     let sc = dob_scenario(1.0);
     let worst = |kind: ControllerKind, sc: &Scenario| {
         let c = Controller::design(kind, plan(), sc).unwrap();
@@ -215,4 +219,19 @@ fn the_observer_alone_helps_and_the_terminal_cost_alone_helps() {
     let base = worst(ControllerKind::Tvlqr, &plain);
     assert!(worst(ControllerKind::TvlqrDob, &plain) < base);
     assert!(worst(ControllerKind::Tvlqr, &sc) < base);
+}
+
+#[test]
+fn the_observer_design_still_holds_with_saturation_at_the_plans_bound() {
+    // tau_max 0.1 N m (the plan's bound; its torques peak at 0.041): measured
+    // worst 8.7e-3 m, as without saturation. At 0.07 N m it starts to fall.
+    let mut sc = dob_scenario(2.0);
+    sc.saturate = true;
+    sc.tau_max = Some(0.1);
+    let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
+    let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
+    assert!(
+        s.n_fell == 0 && s.worst.final_position_error < 0.02,
+        "{s:?}"
+    );
 }
