@@ -173,3 +173,21 @@ fn the_replayed_plan_matches_the_planned_states_over_the_first_half_second() {
     eprintln!("replay first deviates by 1 cm at t = {drift} s");
     assert!(drift > 0.5);
 }
+
+#[test]
+fn the_plan_records_its_iterate_history_and_the_report_plots_it() {
+    let (e, _) = solutions();
+    let h = &e.history;
+    // Iteration 0 is the initial point.
+    assert_eq!(h.iter.len(), e.iterations + 1);
+    assert_eq!(h.iter.first(), Some(&0));
+    assert!(
+        *h.inf_pr.last().unwrap() <= 1e-8,
+        "last primal infeasibility {}",
+        h.inf_pr.last().unwrap()
+    );
+    assert!(h.inf_pr[0] > 1e-3, "the initial guess is not feasible yet");
+    let data = wip_report::PlanData::from_json_str(&serde_json::to_string(e).unwrap()).unwrap();
+    let html = wip_report::plan_report(&data, &[]).unwrap();
+    assert!(html.contains("Convergence of the solve"));
+}

@@ -31,6 +31,35 @@ pub struct Versions {
     pub ipopt: String,
 }
 
+/// IPOPT's iterations, one entry per iteration in column form (for convergence plots).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct History {
+    /// Iteration number.
+    pub iter: Vec<usize>,
+    /// Objective.
+    pub objective: Vec<f64>,
+    /// Primal infeasibility (largest scaled constraint violation).
+    pub inf_pr: Vec<f64>,
+    /// Dual infeasibility.
+    pub inf_du: Vec<f64>,
+    /// Barrier parameter.
+    pub mu: Vec<f64>,
+    /// Whether the iteration was in the restoration phase.
+    pub restoration: Vec<bool>,
+}
+
+impl History {
+    /// Append one iteration.
+    pub fn push(&mut self, info: &ipopt::IterationInfo) {
+        self.iter.push(info.iter);
+        self.objective.push(info.objective);
+        self.inf_pr.push(info.inf_pr);
+        self.inf_du.push(info.inf_du);
+        self.mu.push(info.mu);
+        self.restoration.push(info.restoration);
+    }
+}
+
 /// A planned motion, converged or not.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Plan {
@@ -81,6 +110,9 @@ pub struct Plan {
     pub max_bound_violation: f64,
     /// The spec, echoed.
     pub spec: RawSpec,
+    /// The iterate history.
+    #[serde(default)]
+    pub history: History,
     /// IPOPT options set for this solve (name, value).
     #[serde(default)]
     pub options: Vec<(String, String)>,

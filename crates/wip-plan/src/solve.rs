@@ -4,7 +4,7 @@
 use crate::diagnose;
 use crate::error::PlanError;
 use crate::init;
-use crate::plan::{Multipliers, Plan, Versions, PLAN_FORMAT};
+use crate::plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 use crate::spec::{HessianKind, InitKind, ModelKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
@@ -191,8 +191,10 @@ pub fn solve(
         .time_limit
         .map(std::time::Duration::from_secs_f64);
     let mut timed_out = false;
+    let mut history = History::default();
     let mut progress = progress;
     let mut watch = |info: &IterationInfo| -> bool {
+        history.push(info);
         if limit.is_some_and(|l| started.elapsed() > l) {
             timed_out = true;
             return false;
@@ -288,6 +290,7 @@ pub fn solve(
         max_dynamics_residual,
         max_bound_violation,
         spec: spec.raw.clone(),
+        history,
         options: options
             .ipopt_options()
             .into_iter()

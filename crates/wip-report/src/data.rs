@@ -114,6 +114,21 @@ pub struct PlanData {
     pub max_bound_violation: Option<f64>,
     /// Software versions (`wip`, `ipopt`, ...), as text.
     pub versions: BTreeMap<String, String>,
+    /// IPOPT's iterate history, when the plan has one.
+    pub history: Option<PlanHistory>,
+}
+
+/// IPOPT's iterate history (columns of equal length).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlanHistory {
+    /// Iteration numbers.
+    pub iter: Vec<f64>,
+    /// Primal infeasibility per iteration.
+    pub inf_pr: Vec<f64>,
+    /// Dual infeasibility per iteration.
+    pub inf_du: Vec<f64>,
+    /// Barrier parameter per iteration.
+    pub mu: Vec<f64>,
 }
 
 /// Closed-loop metrics of a tracked run (every field optional).
@@ -497,7 +512,28 @@ impl PlanData {
                 ),
             ));
         }
+        let history = match f.obj.get("history") {
+            None | Some(Value::Null) => None,
+            Some(_) => {
+                let hf = f.object("history")?;
+                let h = PlanHistory {
+                    iter: hf.numbers("iter")?,
+                    inf_pr: hf.numbers("inf_pr")?,
+                    inf_du: hf.numbers("inf_du")?,
+                    mu: hf.numbers("mu")?,
+                };
+                let n = h.iter.len();
+                if h.inf_pr.len() != n || h.inf_du.len() != n || h.mu.len() != n {
+                    return Err(f.err(
+                        "history",
+                        format!("columns differ in length (iter has {n})"),
+                    ));
+                }
+                Some(h)
+            }
+        };
         Ok(PlanData {
+            history,
             status: f.string("status")?,
             converged: f.opt_bool("converged")?,
             message: f.opt_string("message")?,

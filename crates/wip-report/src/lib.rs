@@ -36,7 +36,7 @@ pub mod plot;
 mod report;
 mod xy;
 
-pub use data::{Bounds, PlanData, PlanParams, TrackData, TrackMetrics, Waypoint};
+pub use data::{Bounds, PlanData, PlanHistory, PlanParams, TrackData, TrackMetrics, Waypoint};
 pub use pendulum::{pendulum_report, PendulumRunData};
 pub use report::{plan_report, robot_scale};
 

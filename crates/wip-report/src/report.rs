@@ -297,6 +297,16 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         )),
     }
 
+    if let Some(h) = plan.history.as_ref().filter(|h| !h.iter.is_empty()) {
+        let p = LinePlot::new("Convergence of the solve", "IPOPT iteration", "(scaled)")
+            .size(PLOT_W, PLOT_H)
+            .log_y()
+            .series("primal infeasibility", &h.iter, &h.inf_pr)
+            .series("dual infeasibility", &h.iter, &h.inf_du)
+            .series("barrier μ", &h.iter, &h.mu);
+        figs.push(figure("fig-convergence", svg(p)?));
+    }
+
     // Tables.
     let solved = plan.converged.unwrap_or(plan.status == "solved");
     let status = format!(
