@@ -286,6 +286,44 @@ impl LinePlot {
         Ok(svg)
     }
 
+    /// The corner of the plot where the legend hides the fewest data points:
+    /// each corner box spans 40 % of the width and 35 % of the height.
+    fn legend_corner(
+        &self,
+        pieces: &[Vec<Vec<(f64, f64)>>],
+        xr: (f64, f64),
+        yr: (f64, f64),
+    ) -> SeriesLabelPosition {
+        let ty = |y: f64| {
+            if self.log_y {
+                y.max(f64::MIN_POSITIVE).log10()
+            } else {
+                y
+            }
+        };
+        let (y0, y1) = (ty(yr.0), ty(yr.1));
+        let (wx, wy) = (
+            (xr.1 - xr.0).max(f64::MIN_POSITIVE),
+            (y1 - y0).max(f64::MIN_POSITIVE),
+        );
+        let mut counts = [0usize; 4]; // upper right, upper left, lower right, lower left
+        for &(x, y) in pieces.iter().flatten().flatten() {
+            let (fx, fy) = ((x - xr.0) / wx, (ty(y) - y0) / wy);
+            let (right, left, upper, lower) = (fx > 0.6, fx < 0.4, fy > 0.65, fy < 0.35);
+            counts[0] += usize::from(right && upper);
+            counts[1] += usize::from(left && upper);
+            counts[2] += usize::from(right && lower);
+            counts[3] += usize::from(left && lower);
+        }
+        let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
+        match best {
+            1 => SeriesLabelPosition::UpperLeft,
+            2 => SeriesLabelPosition::LowerRight,
+            3 => SeriesLabelPosition::LowerLeft,
+            _ => SeriesLabelPosition::UpperRight,
+        }
+    }
+
     /// Axis ranges of the drawable data and bound lines, padded.
     fn ranges(&self, pieces: &[Vec<Vec<(f64, f64)>>]) -> ((f64, f64), (f64, f64)) {
         let mut xs = (f64::INFINITY, f64::NEG_INFINITY);
@@ -383,7 +421,7 @@ impl LinePlot {
         if !self.series.is_empty() || !self.hlines.is_empty() {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(self.legend_corner(pieces, (xr.start, xr.end), (yr.start, yr.end)))
                 .label_font(("sans-serif", 13))
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(160, 160, 160))
@@ -548,6 +586,23 @@ mod tests {
 
     fn count(hay: &str, needle: &str) -> usize {
         hay.matches(needle).count()
+    }
+
+    #[test]
+    fn the_legend_goes_to_the_emptiest_corner() {
+        let p = LinePlot::new("t", "x", "y");
+        // A rising line fills the lower left and the upper right.
+        let x: Vec<f64> = (0..=100).map(f64::from).collect();
+        let pieces = vec![vec![x.iter().map(|&v| (v, v)).collect::<Vec<_>>()]];
+        let corner = p.legend_corner(&pieces, (0.0, 100.0), (0.0, 100.0));
+        assert!(matches!(
+            corner,
+            SeriesLabelPosition::UpperLeft | SeriesLabelPosition::LowerRight
+        ));
+        // Data only in the upper right: any other corner.
+        let pieces = vec![vec![vec![(90.0, 90.0); 10]]];
+        let corner = p.legend_corner(&pieces, (0.0, 100.0), (0.0, 100.0));
+        assert!(!matches!(corner, SeriesLabelPosition::UpperRight));
     }
 
     #[test]
