@@ -150,3 +150,20 @@ fn every_shipped_example_parses() {
     }
     assert!(seen >= 5);
 }
+
+#[test]
+fn params_may_be_a_path_relative_to_the_spec() {
+    let dir = std::env::temp_dir().join(format!("wip-spec-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut p = serde_json::to_value(wip_model::Params::default()).unwrap();
+    p["mb"] = 0.5.into();
+    std::fs::write(dir.join("robot.json"), p.to_string()).unwrap();
+    let spec_path = dir.join("spec.json");
+    std::fs::write(&spec_path, edited(|v| v["params"] = "robot.json".into())).unwrap();
+    let spec = Spec::from_file(&spec_path).unwrap();
+    assert_eq!(spec.params.mb, 0.5);
+    // A missing file is named.
+    std::fs::write(&spec_path, edited(|v| v["params"] = "nowhere.json".into())).unwrap();
+    let e = Spec::from_file(&spec_path).unwrap_err().to_string();
+    assert!(e.contains("nowhere.json"), "{e}");
+}
