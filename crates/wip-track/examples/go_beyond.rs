@@ -61,6 +61,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }),
         ..w
     };
+    let ad = |t: f64| ObserverSettings {
+        adapt: true,
+        ..obs(t)
+    };
     let rr = |w: Weights, r: f64| Weights { r: [r, r], ..w };
     use ControllerKind::{Tvlqr as TV, TvlqrDob as DOB};
     let designs: Vec<(&str, ControllerKind, Weights, ObserverSettings)> = vec![
@@ -220,6 +224,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 gate: 1e9,
                 ..obs(0.5)
             },
+        ),
+        (
+            "adaptive mb, b: default weights",
+            DOB,
+            Weights::default(),
+            ad(0.5),
+        ),
+        (
+            "adaptive mb, b: tilt w, r 1e4 (no terminal)",
+            DOB,
+            rr(tilt_w, 1e4),
+            ad(0.5),
+        ),
+        (
+            "adaptive mb, b: tilt w, terminal 3e7, r 1e4",
+            DOB,
+            rr(tp(tilt_w, 3e7), 1e4),
+            ad(0.5),
+        ),
+        (
+            "adaptive mb, b: tilt w, terminal 3e7, r 1e4, max_bias 0.02",
+            DOB,
+            rr(tp(tilt_w, 3e7), 1e4),
+            ObserverSettings {
+                max_bias: 0.02,
+                ..ad(0.5)
+            },
+        ),
+        (
+            "adaptive mb, b: tilt w, terminal 3e7, r 1e5",
+            DOB,
+            rr(tp(tilt_w, 3e7), 1e5),
+            ad(0.5),
         ),
         (
             "**tvlqr-dob: DOB 0.5, tilt w, terminal 3e7, r 1e4 (shipped)**",

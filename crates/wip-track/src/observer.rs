@@ -19,7 +19,21 @@
 //! (a steady-state Kalman filter of a random-walk bias seen through white
 //! torque noise, with `T` setting the trade-off), and the command is
 //! `u = τ* − K δx − d̂`. The observer knows nothing of the plant but what it
-//! measures and commands.
+//! measures and commands. A step whose error no torque explains by more than
+//! `gate` (a push on the tilt) is skipped.
+//!
+//! With `adapt`, an iterated Kalman filter estimates `θ = (s_mb, s_b, d1, d2)`:
+//! factors on the plan's body mass and arm and the torque bias, from the same
+//! one-step prediction error, now predicted with the estimated robot
+//! (sensitivities to the factors by forward differences; measurement noise
+//! `σ² B_v B_vᵀ` from the assumed torque noise plus a small velocity floor;
+//! random walks on the bias, with the plain filter's bandwidth, and slowly on
+//! the factors; outliers by their normalised innovation are skipped). The
+//! command then also gets the offset `Δ` that makes the estimated robot's
+//! velocities after the step equal the plan's robot's under the command,
+//! `F_θ̂(x, u + Δ)_v ≈ F(x, u)_v` (least squares, Gauss–Newton): the
+//! TVLQR, designed on the plan's robot, then drives a plant that looks like
+//! that robot in the directions the wheels can reach.
 
 use crate::error::TrackError;
 use nalgebra::SMatrix;
@@ -29,6 +43,19 @@ use wip_model::Model;
 
 /// Default [`ObserverSettings::gate`] (rad/s).
 const GATE: f64 = 0.5;
+/// Prior standard deviation of the adapted factors on `mb` and `b`.
+const ADAPT_PRIOR: f64 = 0.3;
+/// Prior standard deviation of the torque bias (N m).
+const BIAS_PRIOR: f64 = 0.01;
+/// Random-walk standard deviation of the adapted factors per update.
+const FACTOR_WALK: f64 = 0.01;
+/// Largest normalised innovation `rᵀ S⁻¹ r` the adaptive filter accepts (3 degrees of freedom).
+const NIS_GATE: f64 = 16.0;
+/// Step of the finite-difference sensitivities to the factors.
+const SENSITIVITY_STEP: f64 = 1e-4;
+/// Velocity noise floor of the adaptive filter (rad/s): what no torque
+/// explains (unmodelled effects, rounding) is trusted to this level.
+const VELOCITY_FLOOR: f64 = 1e-2;
 /// Gauss–Newton iterations of [`Dob::innovation`] (the residual is tiny after 3).
 const GAUSS_NEWTON_ITERATIONS: usize = 3;
 
@@ -46,6 +73,13 @@ pub struct ObserverSettings {
     /// (rad/s, the norm over `vα, vφ1, vφ2`): a push on the tilt is not a torque
     /// bias, and folding it in kicks the estimate.
     pub gate: f64,
+    /// Also estimate the plant's body mass `mb` and arm `b` (as factors on the
+    /// plan's values) with a Kalman filter over `(s_mb, s_b, d1, d2)`, and make
+    /// the command act on the estimated robot as it would on the plan's
+    /// (see the module docs). Default false.
+    pub adapt: bool,
+    /// The torque noise σ the adaptive filter assumes (N m per wheel and step).
+    pub torque_sigma: f64,
 }
 
 impl Default for ObserverSettings {
@@ -55,6 +89,8 @@ impl Default for ObserverSettings {
             time_constant: 0.5,
             max_bias: 0.05,
             gate: GATE,
+            adapt: false,
+            torque_sigma: 0.005,
         }
     }
 }
@@ -74,6 +110,12 @@ impl ObserverSettings {
                 message: format!("{} must be finite and ≥ 0", self.max_bias),
             });
         }
+        if !(self.torque_sigma.is_finite() && self.torque_sigma > 0.0) {
+            return Err(TrackError::Scenario {
+                field: "observer.torque_sigma".into(),
+                message: format!("{} must be finite and > 0", self.torque_sigma),
+            });
+        }
         if !(self.gate.is_finite() && self.gate > 0.0) {
             return Err(TrackError::Scenario {
                 field: "observer.gate".into(),
@@ -88,6 +130,8 @@ impl ObserverSettings {
 #[derive(Debug, Clone)]
 pub struct Dob {
     model: Model,
+    /// The plan's feedforward torques (the adaptive correction acts on the total command).
+    feedforward: Vec<Control>,
     /// Time between two controller updates (s).
     pub dt: f64,
     /// Explicit steps of `dt / substeps` in one prediction (torque held).
@@ -113,12 +157,18 @@ pub struct DobState {
     pub previous: Option<(State, Control)>,
     /// The current bias estimate `d̂` (N m, per wheel).
     pub bias: Control,
+    /// The adaptive estimate: factors `(s_mb, s_b)` on the plan's `mb`, `b`
+    /// and the filter's 4×4 covariance over `(s_mb, s_b, d1, d2)` (`None`
+    /// until the first adaptive update).
+    pub adapted: Option<([f64; 2], [[f64; 4]; 4])>,
 }
 
 impl Dob {
-    /// An observer predicting with `model` (the plan's robot) over `dt` in `substeps` steps.
+    /// An observer predicting with `model` (the plan's robot) over `dt` in
+    /// `substeps` steps; `feedforward` are the plan's torques.
     pub fn new(
         model: Model,
+        feedforward: Vec<Control>,
         dt: f64,
         substeps: usize,
         settings: ObserverSettings,
@@ -132,6 +182,7 @@ impl Dob {
         }
         Ok(Dob {
             model,
+            feedforward,
             dt,
             substeps,
             settings,
@@ -148,7 +199,7 @@ impl Dob {
         let mut unexplained = f64::INFINITY;
         for _ in 0..GAUSS_NEWTON_ITERATIONS {
             let ud = [u[0] + d[0], u[1] + d[1]];
-            let (xs, bt) = self.predict(x, &ud)?;
+            let (xs, bt) = self.predict(&self.model, x, &ud)?;
             let bv = bt.fixed_view::<3, NU>(VALPHA, 0).into_owned();
             let r = nalgebra::Vector3::from_fn(|i, _| next[VALPHA + i] - xs[VALPHA + i]);
             let step = (bv.transpose() * bv).try_inverse()? * bv.transpose() * r;
@@ -161,22 +212,179 @@ impl Dob {
         })
     }
 
-    /// The prediction `F(x, u)` over `dt` and its torque Jacobian.
-    fn predict(&self, x: &State, u: &Control) -> Option<(State, SMatrix<f64, NX, NU>)> {
+    /// The prediction `F(x, u)` over `dt` with `model` and its torque Jacobian.
+    fn predict(
+        &self,
+        model: &Model,
+        x: &State,
+        u: &Control,
+    ) -> Option<(State, SMatrix<f64, NX, NU>)> {
         let hs = self.dt / self.substeps as f64;
         let mut xs = *x;
         let mut bt = SMatrix::<f64, NX, NU>::zeros();
         for _ in 0..self.substeps {
-            let (xn, a, b) = self.model.explicit_step_jacobians(hs, &xs, u).ok()?;
+            let (xn, a, b) = model.explicit_step_jacobians(hs, &xs, u).ok()?;
             bt = a * bt + b;
             xs = xn;
         }
         Some((xs, bt))
     }
 
+    /// The prediction over `dt` with `model`, without Jacobians.
+    fn predict_value(&self, model: &Model, x: &State, u: &Control) -> Option<State> {
+        let hs = self.dt / self.substeps as f64;
+        let mut xs = *x;
+        for _ in 0..self.substeps {
+            xs = model.explicit_step(hs, &xs, u).ok()?;
+        }
+        Some(xs)
+    }
+
+    /// The plan's robot with `mb`, `b` scaled by `s`.
+    fn scaled_model(&self, s: &[f64; 2]) -> Option<Model> {
+        let mut p = *self.model.params();
+        p.mb *= s[0];
+        p.b *= s[1];
+        Model::new(p).ok()
+    }
+
+    /// The torque to add at plan node `k` to the feedback `fb` (the command
+    /// is `τ*_k + fb`): minus the bias estimate and, when adapting, the offset
+    /// that makes the estimated robot's velocities after the step those the
+    /// plan's robot would have under the command (least squares, Gauss–Newton).
+    pub fn correction(&self, state: &DobState, k: usize, x: &State, fb: &Control) -> Control {
+        let mut c = [-state.bias[0], -state.bias[1]];
+        if let (true, Some((s, _))) = (self.settings.adapt, state.adapted) {
+            let ff = self.feedforward[k.min(self.feedforward.len() - 1)];
+            let u = [ff[0] + fb[0], ff[1] + fb[1]];
+            if let Some(delta) = self.matching_offset(&s, x, &u) {
+                let m = self.settings.max_bias;
+                c[0] += delta[0].clamp(-m, m);
+                c[1] += delta[1].clamp(-m, m);
+            }
+        }
+        c
+    }
+
+    fn matching_offset(&self, s: &[f64; 2], x: &State, u: &Control) -> Option<Control> {
+        let want = self.predict_value(&self.model, x, u)?;
+        let model = self.scaled_model(s)?;
+        let mut d = nalgebra::Vector2::<f64>::zeros();
+        for _ in 0..2 {
+            let ud = [u[0] + d[0], u[1] + d[1]];
+            let (xs, bt) = self.predict(&model, x, &ud)?;
+            let bv = bt.fixed_view::<3, NU>(VALPHA, 0).into_owned();
+            let r = nalgebra::Vector3::from_fn(|i, _| want[VALPHA + i] - xs[VALPHA + i]);
+            d += (bv.transpose() * bv).try_inverse()? * bv.transpose() * r;
+        }
+        d.iter().all(|v| v.is_finite()).then(|| [d[0], d[1]])
+    }
+
+    /// One iterated-Kalman update of `θ = (s_mb, s_b, d1, d2)` from the step
+    /// `(x, u) → next` (Gauss–Newton on the prior plus this step's velocity
+    /// error: the step is too nonlinear in the torque for a single linear update).
+    fn observe_adaptive(&self, state: &mut DobState, x: &State, u: &Control, next: &State) {
+        use nalgebra::{Matrix3, SMatrix, SVector};
+        let (s, cov) = state.adapted.unwrap_or((
+            [1.0, 1.0],
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| match (i == j, i < 2) {
+                    (true, true) => ADAPT_PRIOR * ADAPT_PRIOR,
+                    (true, false) => BIAS_PRIOR * BIAS_PRIOR,
+                    _ => 0.0,
+                })
+            }),
+        ));
+        let prior = SVector::<f64, 4>::new(s[0], s[1], state.bias[0], state.bias[1]);
+        let mut p = SMatrix::<f64, 4, 4>::from_fn(|i, j| cov[i][j]);
+        let sw = self.settings.torque_sigma;
+        // Random-walk bias with the plain filter's bandwidth; constant parameters.
+        let qd = (sw * self.dt / self.settings.time_constant).powi(2);
+        p[(2, 2)] += qd;
+        p[(3, 3)] += qd;
+        // A slow random walk on the factors too, so that one bad step cannot freeze them.
+        p[(0, 0)] += FACTOR_WALK * FACTOR_WALK;
+        p[(1, 1)] += FACTOR_WALK * FACTOR_WALK;
+        let mut theta = prior;
+        let mut p_new = p;
+        for it in 0..GAUSS_NEWTON_ITERATIONS {
+            let si = [theta[0], theta[1]];
+            let ud = [u[0] + theta[2], u[1] + theta[3]];
+            let Some((xs, phi)) = self.measurement_jacobian(&si, x, &ud) else {
+                return;
+            };
+            let bv = phi.fixed_view::<3, 2>(0, 2).into_owned();
+            let r = nalgebra::Vector3::from_fn(|i, _| next[VALPHA + i] - xs[VALPHA + i]);
+            if it == 0 {
+                // A push is not explained by any torque: skip it (as the plain filter does).
+                let Some(ls) = (bv.transpose() * bv).try_inverse() else {
+                    return;
+                };
+                if (r - bv * (ls * bv.transpose() * r)).norm() > self.settings.gate {
+                    state.adapted = Some((s, cov));
+                    return;
+                }
+            }
+            let rm = bv * bv.transpose() * (sw * sw)
+                + Matrix3::identity() * (VELOCITY_FLOOR * VELOCITY_FLOOR);
+            let Some(inv) = (phi * p * phi.transpose() + rm).try_inverse() else {
+                return;
+            };
+            // An outlier for the filter's own statistics: skip it.
+            if it == 0 && (r.transpose() * inv * r)[0] > NIS_GATE {
+                state.adapted = Some((s, cov));
+                return;
+            }
+            let gain = p * phi.transpose() * inv;
+            theta = prior + gain * (r - phi * (prior - theta));
+            p_new = (SMatrix::<f64, 4, 4>::identity() - gain * phi) * p;
+        }
+        let p = (p_new + p_new.transpose()) * 0.5;
+        if theta.iter().chain(p.iter()).any(|v| !v.is_finite()) {
+            return;
+        }
+        let m = self.settings.max_bias;
+        state.bias = [theta[2].clamp(-m, m), theta[3].clamp(-m, m)];
+        state.adapted = Some((
+            [theta[0].clamp(0.5, 2.0), theta[1].clamp(0.5, 2.0)],
+            std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)])),
+        ));
+    }
+
+    /// The prediction with factors `s` under `u` and the Jacobian of its
+    /// velocities with respect to `(s_mb, s_b, τ1, τ2)` (3×4; the factors by
+    /// forward differences).
+    fn measurement_jacobian(
+        &self,
+        s: &[f64; 2],
+        x: &State,
+        u: &Control,
+    ) -> Option<(State, SMatrix<f64, 3, 4>)> {
+        let model = self.scaled_model(s)?;
+        let (xs, bt) = self.predict(&model, x, u)?;
+        let mut phi = SMatrix::<f64, 3, 4>::zeros();
+        for i in 0..2 {
+            let mut sp = *s;
+            sp[i] += SENSITIVITY_STEP;
+            let xp = self.predict_value(&self.scaled_model(&sp)?, x, u)?;
+            for row in 0..3 {
+                phi[(row, i)] = (xp[VALPHA + row] - xs[VALPHA + row]) / SENSITIVITY_STEP;
+            }
+        }
+        phi.fixed_view_mut::<3, 2>(0, 2)
+            .copy_from(&bt.fixed_view::<3, NU>(VALPHA, 0));
+        Some((xs, phi))
+    }
+
     /// Fold the measurement `measured` into the estimate (using the previous
     /// measurement and command kept in `state`).
     pub fn observe(&self, state: &mut DobState, measured: &State) {
+        if self.settings.adapt {
+            if let Some((x, u)) = state.previous {
+                self.observe_adaptive(state, &x, &u, measured);
+            }
+            return;
+        }
         if let Some((x, u)) = state.previous {
             if let Some(inn) = self.innovation(&x, &u, measured) {
                 if inn.unexplained > self.settings.gate {
@@ -203,7 +411,14 @@ mod tests {
     fn a_constant_torque_bias_is_recovered_from_the_prediction_error() {
         // Independent route: the plant really receives u + d; the innovation must return d.
         let model = Model::new(Params::default()).unwrap();
-        let dob = Dob::new(model.clone(), 0.05, 1, ObserverSettings::default()).unwrap();
+        let dob = Dob::new(
+            model.clone(),
+            vec![[0.0; 2]],
+            0.05,
+            1,
+            ObserverSettings::default(),
+        )
+        .unwrap();
         let mut x = [0.0; NX];
         x[3] = 0.1;
         x[6] = -0.3;
@@ -226,6 +441,52 @@ mod tests {
             dob.observe(&mut st, &next);
         }
         assert!((st.bias[0] - e[0]).abs() < 1e-12 && (st.bias[1] - e[1]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_adaptive_filter_finds_the_plants_mass_and_arm() {
+        // Independent route: the "plant" is the explicit model with mb × 1.2 and
+        // b × 1.1; steps from scattered tilted, moving states under scattered
+        // torques (no noise) must lead the estimate to those factors.
+        let plan = Params::default();
+        let mut true_p = plan;
+        true_p.mb *= 1.2;
+        true_p.b *= 1.1;
+        let plant = Model::new(true_p).unwrap();
+        let settings = ObserverSettings {
+            adapt: true,
+            ..ObserverSettings::default()
+        };
+        let dob = Dob::new(Model::new(plan).unwrap(), vec![[0.0; 2]], 0.05, 1, settings).unwrap();
+        let mut st = DobState::default();
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            // A small LCG: deterministic and independent of the crate's RNG use.
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..200 {
+            let mut x = [0.0; NX];
+            x[3] = 0.3 * uniform();
+            x[6] = 1.0 * uniform();
+            x[7] = 20.0 * uniform();
+            x[8] = 20.0 * uniform();
+            let u = [0.03 * uniform(), 0.03 * uniform()];
+            // Some scattered states have no step (the tilt's quadratic has no root).
+            let Ok(next) = plant.explicit_step(0.05, &x, &u) else {
+                continue;
+            };
+            st.previous = Some((x, u));
+            dob.observe(&mut st, &next);
+        }
+        let (s, _) = st.adapted.unwrap();
+        assert!(
+            (s[0] - 1.2).abs() < 0.02 && (s[1] - 1.1).abs() < 0.02,
+            "{s:?}"
+        );
+        assert!(st.bias.iter().all(|b| b.abs() < 1e-3), "{:?}", st.bias);
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //!   "substeps": 1, "controller_rate": "plan", "design_substeps": 1,
 //!   "weights": {"q": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01], "r": [1, 1], "qi": [0, 0],
 //!               "final_phase": null, "terminal_pose": [0, 0, 0]},
-//!   "observer": {"time_constant": 0.5, "max_bias": 0.05},
+//!   "observer": {"time_constant": 0.5, "max_bias": 0.05, "gate": 0.5,
+//!                "adapt": false, "torque_sigma": 0.005},
 //!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0
 //! }
 //! ```

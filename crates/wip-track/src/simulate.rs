@@ -84,7 +84,13 @@ impl Controller {
                     ControllerRate::Plan => (reference.h, scenario.design_substeps),
                     ControllerRate::Plant => (reference.h / scenario.substeps as f64, 1),
                 };
-                let dob = Dob::new(Model::new(reference.params)?, dt, sub, scenario.observer)?;
+                let dob = Dob::new(
+                    Model::new(reference.params)?,
+                    reference.controls.clone(),
+                    dt,
+                    sub,
+                    scenario.observer,
+                )?;
                 Controller::TvlqrDob(tv, Box::new(dob))
             }
         })
@@ -104,14 +110,15 @@ impl Controller {
     /// The feedback torque (added to the feedforward) at plan node `k` for a
     /// measured state against the reference state, with the integrator state
     /// `zeta = (ζ_d, ζ_θ)` (see [`Controller::integrand`]) and, for
-    /// `tvlqr-dob`, the observer's bias estimate `bias` (cancelled).
+    /// `tvlqr-dob`, the observer's estimates `observer` (the bias is cancelled,
+    /// and with adaptation the command is matched to the estimated robot).
     pub fn feedback(
         &self,
         k: usize,
         measured: &State,
         desired: &State,
         zeta: &[f64; 2],
-        bias: &Control,
+        observer: &DobState,
     ) -> Control {
         let z = SVector::<f64, 2>::from(*zeta);
         match self {
@@ -128,9 +135,10 @@ impl Controller {
                 [u[0], u[1]]
             }
             Controller::Tvlqr(tv) => tvlqr_feedback(tv, k, measured, desired, &z),
-            Controller::TvlqrDob(tv, _) => {
+            Controller::TvlqrDob(tv, dob) => {
                 let u = tvlqr_feedback(tv, k, measured, desired, &z);
-                [u[0] - bias[0], u[1] - bias[1]]
+                let c = dob.correction(observer, k, measured, &u);
+                [u[0] + c[0], u[1] + c[1]]
             }
         }
     }
@@ -148,7 +156,7 @@ impl Controller {
         if let Controller::TvlqrDob(_, dob) = self {
             dob.observe(&mut state.observer, measured);
         }
-        let fb = self.feedback(k, measured, desired, &state.zeta, &state.observer.bias);
+        let fb = self.feedback(k, measured, desired, &state.zeta, &state.observer);
         let mut e = self.integrand(measured, desired);
         if let Controller::Tvlqr(tv) | Controller::TvlqrDob(tv, _) = self {
             if k < tv.integrate_from {

@@ -235,3 +235,25 @@ fn the_observer_design_still_holds_with_saturation_at_the_plans_bound() {
         "{s:?}"
     );
 }
+
+#[test]
+fn adapting_mass_and_arm_lowers_the_median_with_the_push_of_1_rad_s() {
+    // examples/scenarios/mismatch-push-noise-adaptive.json. Measured (20 seeds):
+    // worst 7.8e-3 m, median 2.7e-3 m against the plain observer's 8.7e-3 and
+    // 4.4e-3 m. Not the shipped default: with the 2 rad/s push it fell on
+    // 1–2 of 100 held-out seeds where the plain observer never did.
+    let mut sc = dob_scenario(1.0);
+    let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
+    let plain = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
+    sc.observer.adapt = true;
+    let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
+    let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
+    assert!(
+        s.n_fell == 0 && s.worst.final_position_error < 0.02,
+        "{s:?}"
+    );
+    assert!(
+        s.median.final_position_error < plain.median.final_position_error,
+        "{s:?} vs {plain:?}"
+    );
+}
