@@ -1,7 +1,12 @@
 //! The go-beyond study of issue 5 on the paper's task plan (the test fixture):
 //! plant mb × 1.2, b × 1.1, a push on vα at 1 s, torque noise σ = 0.005 N m,
-//! 20 seeds. Each line is one design; the README's table comes from here:
-//! `cargo run --release -p wip-track --example go_beyond [-- SEEDS]`.
+//! 20 seeds. Each row is one design; the README's table comes from here:
+//!
+//! ```text
+//! TABLE=1 cargo run --release -p wip-track --example go_beyond      # markdown table
+//! cargo run --release -p wip-track --example go_beyond -- 100 DOB   # 100 seeds, designs whose name contains "DOB"
+//! SEED=1000 PUSHES=1,2 cargo run ... --example go_beyond            # other seeds / pushes, with the worst run's end state
+//! ```
 use wip_track::lqr::FinalPhase;
 use wip_track::observer::ObserverSettings;
 use wip_track::{run_seeds, Controller, ControllerKind, Push, Reference, Scenario, Weights};
@@ -317,10 +322,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Ok(());
     }
     let pushes: Vec<f64> = std::env::var("PUSHES")
-        .map(|v| v.split(',').map(|x| x.parse().unwrap()).collect())
+        .ok()
+        .and_then(|v| v.split(',').map(|x| x.parse().ok()).collect())
         .unwrap_or(vec![1.0, 2.0]);
     let seed0: u64 = std::env::var("SEED")
-        .map(|v| v.parse().unwrap())
+        .ok()
+        .and_then(|v| v.parse().ok())
         .unwrap_or(0);
     for &push in &pushes {
         for (name, kind, w, obs) in &designs {
