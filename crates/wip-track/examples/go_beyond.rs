@@ -6,6 +6,7 @@
 //! TABLE=1 cargo run --release -p wip-track --example go_beyond      # markdown table
 //! cargo run --release -p wip-track --example go_beyond -- 100 DOB   # 100 seeds, designs whose name contains "DOB"
 //! SEED=1000 PUSHES=1,2 cargo run ... --example go_beyond            # other seeds / pushes, with the worst run's end state
+//! ORACLE=1 ...   # gains designed on the plant's own robot (a bound for re-designs; not a controller)
 //! ```
 use wip_track::lqr::FinalPhase;
 use wip_track::observer::ObserverSettings;
@@ -287,7 +288,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             seed,
             ..base.clone()
         };
-        let c = Controller::design(kind, &r, &sc)?;
+        // ORACLE (a bound, not a controller: it knows the plant) designs the
+        // gains on the plant's own robot, along the same plan.
+        let c = if std::env::var("ORACLE").is_ok_and(|v| v == "1") {
+            let mut oracle = r.clone();
+            oracle.params = sc.plant_params(&r.params)?;
+            Controller::design(kind, &oracle, &sc)?
+        } else {
+            Controller::design(kind, &r, &sc)?
+        };
         run_seeds(&r, &c, &sc, n)
     };
     if std::env::var("TABLE").is_ok() {
