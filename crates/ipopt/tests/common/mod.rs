@@ -4,11 +4,11 @@
 use ipopt::{BasicProblem, ConstrainedProblem};
 
 /// HS071's documented optimum (IPOPT's example output).
-pub const HS071_X: [f64; 4] = [1.0, 4.742_999_63, 3.821_149_98, 1.379_408_29];
+pub const HS071_X: [f64; 4] = ipopt::Hs071::X_STAR;
 /// HS071's optimal objective.
-pub const HS071_F: f64 = 17.014_017_14;
+pub const HS071_F: f64 = ipopt::Hs071::F_STAR;
 /// HS071's constraint multipliers (IPOPT's sign convention).
-pub const HS071_LAMBDA: [f64; 2] = [-0.552_293_66, 0.161_468_56];
+pub const HS071_LAMBDA: [f64; 2] = ipopt::Hs071::LAMBDA_STAR;
 
 /// A fault to inject into one callback of [`Hs071`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,7 +21,9 @@ pub enum Fault {
     ReturnFalse(&'static str),
 }
 
-/// min x1 x4 (x1 + x2 + x3) + x3  s.t.  x1 x2 x3 x4 >= 25,  Σ xi² = 40,  1 <= x <= 5.
+/// The crate's [`ipopt::Hs071`] (min x1 x4 (x1 + x2 + x3) + x3  s.t.
+/// x1 x2 x3 x4 >= 25,  Σ xi² = 40,  1 <= x <= 5) with faults, call counts,
+/// starts, multipliers and corrupted structures to inject.
 #[derive(Default)]
 pub struct Hs071 {
     pub fault: Option<Fault>,
@@ -70,16 +72,11 @@ impl BasicProblem for Hs071 {
         x.copy_from_slice(&self.start.unwrap_or([1.0, 5.0, 5.0, 1.0]));
         true
     }
-    fn objective(&mut self, x: &[f64], _new_x: bool, obj: &mut f64) -> bool {
-        *obj = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2];
-        self.hit("eval_f", 0, std::slice::from_mut(obj))
+    fn objective(&mut self, x: &[f64], new_x: bool, obj: &mut f64) -> bool {
+        ipopt::Hs071.objective(x, new_x, obj) && self.hit("eval_f", 0, std::slice::from_mut(obj))
     }
-    fn objective_grad(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
-        g[0] = x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]);
-        g[1] = x[0] * x[3];
-        g[2] = x[0] * x[3] + 1.0;
-        g[3] = x[0] * (x[0] + x[1] + x[2]);
-        self.hit("eval_grad_f", 1, g)
+    fn objective_grad(&mut self, x: &[f64], new_x: bool, g: &mut [f64]) -> bool {
+        ipopt::Hs071.objective_grad(x, new_x, g) && self.hit("eval_grad_f", 1, g)
     }
     fn initial_bound_multipliers(&self, z_l: &mut [f64], z_u: &mut [f64]) -> bool {
         match self.multipliers {
@@ -105,10 +102,8 @@ impl ConstrainedProblem for Hs071 {
         g_u.copy_from_slice(&[f64::INFINITY, 40.0]);
         true
     }
-    fn constraint(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
-        g[0] = x[0] * x[1] * x[2] * x[3];
-        g[1] = x.iter().map(|v| v * v).sum();
-        self.hit("eval_g", 2, g)
+    fn constraint(&mut self, x: &[f64], new_x: bool, g: &mut [f64]) -> bool {
+        ipopt::Hs071.constraint(x, new_x, g) && self.hit("eval_g", 2, g)
     }
     fn constraint_jacobian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
         for k in 0..8 {
@@ -120,15 +115,8 @@ impl ConstrainedProblem for Hs071 {
         }
         true
     }
-    fn constraint_jacobian_values(&mut self, x: &[f64], _new_x: bool, v: &mut [f64]) -> bool {
-        v[0] = x[1] * x[2] * x[3];
-        v[1] = x[0] * x[2] * x[3];
-        v[2] = x[0] * x[1] * x[3];
-        v[3] = x[0] * x[1] * x[2];
-        for k in 0..4 {
-            v[4 + k] = 2.0 * x[k];
-        }
-        self.hit("eval_jac_g", 3, v)
+    fn constraint_jacobian_values(&mut self, x: &[f64], new_x: bool, v: &mut [f64]) -> bool {
+        ipopt::Hs071.constraint_jacobian_values(x, new_x, v) && self.hit("eval_jac_g", 3, v)
     }
     fn num_hessian_non_zeros(&self) -> usize {
         10
@@ -143,26 +131,8 @@ impl ConstrainedProblem for Hs071 {
         }
         true
     }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        _new_x: bool,
-        s: f64,
-        l: &[f64],
-        v: &mut [f64],
-    ) -> bool {
-        // Order: (0,0) (1,0) (1,1) (2,0) (2,1) (2,2) (3,0) (3,1) (3,2) (3,3)
-        v[0] = s * 2.0 * x[3] + l[1] * 2.0;
-        v[1] = s * x[3] + l[0] * x[2] * x[3];
-        v[2] = l[1] * 2.0;
-        v[3] = s * x[3] + l[0] * x[1] * x[3];
-        v[4] = l[0] * x[0] * x[3];
-        v[5] = l[1] * 2.0;
-        v[6] = s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2];
-        v[7] = s * x[0] + l[0] * x[0] * x[2];
-        v[8] = s * x[0] + l[0] * x[0] * x[1];
-        v[9] = l[1] * 2.0;
-        self.hit("eval_h", 4, v)
+    fn hessian_values(&mut self, x: &[f64], new_x: bool, s: f64, l: &[f64], v: &mut [f64]) -> bool {
+        ipopt::Hs071.hessian_values(x, new_x, s, l, v) && self.hit("eval_h", 4, v)
     }
     fn initial_constraint_multipliers(&self, lambda: &mut [f64]) -> bool {
         match self.multipliers {
