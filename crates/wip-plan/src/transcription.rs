@@ -11,7 +11,7 @@ use crate::spec::{ModelKind, Spec};
 use std::collections::HashMap;
 use wip_model::batch::{BatchDynamics, Formulation};
 use wip_model::state::{ALPHA, NU, NX, THETA, VALPHA, VPHI1, VPHI2, X, Y};
-use wip_model::{Model, Params};
+use wip_model::Model;
 
 /// Variables per interior node: the state and the control.
 pub const NODE: usize = NX + NU;
@@ -120,7 +120,7 @@ impl Transcription {
             ModelKind::Implicit => Formulation::Implicit,
         };
         let dynamics = BatchDynamics::new(model.clone(), formulation, spec.h, n);
-        let row_scale = row_scales(spec.model, model.params(), n);
+        let row_scale = row_scales(spec.model, model, n);
         let (x_l, x_u) = variable_bounds(spec);
 
         // Merge the objective's diagonal τ entries into the dynamics Hessian pattern.
@@ -266,15 +266,13 @@ impl Transcription {
 
 /// Row scales: 1 for the kinematic rows and the explicit model, `1/Ω` and `1/γ(0)`
 /// for the implicit momentum rows (the diagonal of M at upright).
-pub(crate) fn row_scales(model: ModelKind, p: &Params, n: usize) -> Vec<f64> {
+pub(crate) fn row_scales(kind: ModelKind, model: &Model, n: usize) -> Vec<f64> {
     let mut per_step = [1.0; 9];
-    if model == ModelKind::Implicit {
-        let omega = p.mb * p.b * p.b + p.i_byy;
-        let i_theta0 = 2.0 * p.i_wzz + p.i_bzz + 2.0 * p.mw * p.dw * p.dw;
-        let gamma0 = p.rw * p.rw * ((p.mb + 2.0 * p.mw) + i_theta0 / (2.0 * p.dw * p.dw)) + p.i_wyy;
-        per_step[6] = 1.0 / omega;
-        per_step[7] = 1.0 / gamma0;
-        per_step[8] = 1.0 / gamma0;
+    if kind == ModelKind::Implicit {
+        let m = model.mass_matrix(0.0);
+        for j in 0..3 {
+            per_step[6 + j] = 1.0 / m[(j, j)];
+        }
     }
     (0..n).flat_map(|_| per_step).collect()
 }

@@ -71,8 +71,8 @@ pub fn convert_multipliers(
     if from == to {
         return Ok(lambda.to_vec());
     }
-    let s_from = row_scales(from, model.params(), n);
-    let s_to = row_scales(to, model.params(), n);
+    let s_from = row_scales(from, model, n);
+    let s_to = row_scales(to, model, n);
     // Multipliers of the unscaled rows.
     let mu: Vec<f64> = lambda.iter().zip(&s_from).map(|(l, s)| l * s).collect();
     let blocks = momentum_blocks(model, h, n, z).map_err(|e| e.to_string())?;
