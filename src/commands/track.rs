@@ -34,6 +34,9 @@ pub struct Args {
     /// Write the result (JSON `wip-track/1`; with --compare, the table as JSON).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Also write the run's time series as CSV (plant state, reference, torques, errors).
+    #[arg(long)]
+    csv: Option<PathBuf>,
     /// Also write every run's result (`wip-track/1`) as DIR/<scenario>-<controller>.json.
     #[arg(long, value_name = "DIR")]
     out_dir: Option<PathBuf>,
@@ -240,7 +243,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             sc.seed, s.n_fell, s.median.final_position_error, s.worst.final_position_error, s.worst_seed, s.worst.max_abs_alpha
         );
     }
-    if let Some(out) = &args.output {
+    if args.output.is_some() || args.csv.is_some() {
         let summary = (n > 1).then_some(&runs.summary);
         let doc = TrackResult::new(
             kind,
@@ -250,7 +253,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             &runs.worst,
             summary,
         );
-        write_atomic(out, serde_json::to_string(&doc)?.as_bytes())?;
+        if let Some(out) = &args.output {
+            write_atomic(out, serde_json::to_string(&doc)?.as_bytes())?;
+        }
+        if let Some(csv) = &args.csv {
+            write_atomic(csv, doc.to_csv().as_bytes())?;
+        }
     }
     if let Some(dir) = &args.out_dir {
         write_run(dir, kind, &name, &plan, sc, &runs)?;

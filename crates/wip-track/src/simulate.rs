@@ -440,6 +440,41 @@ pub struct TrackResult<'a> {
     pub seeds: Option<&'a SeedSummary>,
 }
 
+impl TrackResult<'_> {
+    /// The time series as CSV: one row per plant time with the plant state, the
+    /// reference state, the commanded torques (empty on the last row) and the errors.
+    pub fn to_csv(&self) -> String {
+        const NAMES: [&str; 9] = [
+            "x", "y", "theta", "alpha", "phi1", "phi2", "v_alpha", "v_phi1", "v_phi2",
+        ];
+        let mut out = String::from("t");
+        for n in NAMES {
+            out.push_str(&format!(",{n}"));
+        }
+        for n in NAMES {
+            out.push_str(&format!(",ref_{n}"));
+        }
+        out.push_str(",tau1,tau2,position_error,heading_error\n");
+        for (k, t) in self.t.iter().enumerate() {
+            out.push_str(&t.to_string());
+            for v in self.states[k]
+                .iter()
+                .chain(self.reference.get(k).into_iter().flatten())
+            {
+                out.push_str(&format!(",{v}"));
+            }
+            match self.controls.get(k) {
+                Some(u) => out.push_str(&format!(",{},{}", u[0], u[1])),
+                None => out.push_str(",,"),
+            }
+            let pe = self.position_error.get(k).copied().unwrap_or(f64::NAN);
+            let he = self.heading_error.get(k).copied().unwrap_or(f64::NAN);
+            out.push_str(&format!(",{pe},{he}\n"));
+        }
+        out
+    }
+}
+
 impl<'a> TrackResult<'a> {
     /// The result document of `run`.
     pub fn new(
