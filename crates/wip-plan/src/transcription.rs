@@ -106,7 +106,8 @@ pub struct Transcription {
     /// Position in the merged Hessian of each τ diagonal entry (objective term).
     tau_diag: Vec<usize>,
     scaled_lambda: Vec<f64>,
-    dyn_hess: Vec<f64>,
+    /// The dynamics' Hessian entries come first in the merged pattern.
+    dyn_hess_len: usize,
     /// The first failed evaluation, if any.
     pub failure: Option<EvalFailure>,
 }
@@ -160,7 +161,7 @@ impl Transcription {
             hess_cols,
             tau_diag,
             scaled_lambda: vec![0.0; m],
-            dyn_hess: vec![0.0; dyn_nnz],
+            dyn_hess_len: dyn_nnz,
             failure: None,
         }
     }
@@ -244,10 +245,10 @@ impl Transcription {
         {
             *s = l * r;
         }
+        let (dynamics, objective_only) = vals.split_at_mut(self.dyn_hess_len);
         self.dynamics
-            .hessian_values(z, &self.scaled_lambda, &mut self.dyn_hess)?;
-        vals[..self.dyn_hess.len()].copy_from_slice(&self.dyn_hess);
-        vals[self.dyn_hess.len()..].fill(0.0);
+            .hessian_values(z, &self.scaled_lambda, dynamics)?;
+        objective_only.fill(0.0);
         for &i in &self.tau_diag {
             vals[i] += obj_factor * self.h;
         }
