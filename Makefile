@@ -29,6 +29,7 @@ demo: setup
 test: setup
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
 	$(CARGO) test --workspace --release
 
 ## bench: criterion benchmarks and the solve-time table, saved under out/bench/

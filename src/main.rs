@@ -4,6 +4,9 @@
 //! `src/commands/<name>.rs`, parses its arguments with clap, calls the
 //! libraries, and writes its outputs atomically.
 
+// The doc comments of this crate are its --help text, written for the terminal.
+#![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
+
 mod commands;
 mod io;
 mod progress;

@@ -44,25 +44,25 @@ pub struct Args {
     /// variational integrator (10)), lie (Lie-group VI on SO(2)), or all.
     #[arg(long, default_value = "all")]
     method: String,
-    /// Time step h [s].
+    /// Time step h (s).
     #[arg(long = "h", default_value_t = 0.01, allow_negative_numbers = true)]
     h: f64,
-    /// Simulated duration T [s].
+    /// Simulated duration T (s).
     #[arg(long = "t", default_value_t = 10.0, allow_negative_numbers = true)]
     t: f64,
     /// Output folder.
     #[arg(long, default_value = "out/pendulum")]
     out: PathBuf,
-    /// Initial angle θ0 [rad] from the +x axis, released at rest (0: the paper's horizontal start q0 = (L, 0)).
+    /// Initial angle θ0 (rad) from the +x axis, released at rest (0: the paper's horizontal start q0 = (L, 0)).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     theta0: f64,
-    /// Bob mass m [kg].
+    /// Bob mass m (kg).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     m: f64,
-    /// Rod length L [m].
+    /// Rod length L (m).
     #[arg(long = "l", default_value_t = 1.0, allow_negative_numbers = true)]
     l: f64,
-    /// Gravitational acceleration g [m/s²].
+    /// Gravitational acceleration g (m/s²).
     #[arg(long, default_value_t = 9.81, allow_negative_numbers = true)]
     g: f64,
     /// Write every N-th step to the CSV files (the summary always covers every step).

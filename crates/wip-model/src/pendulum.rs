@@ -131,13 +131,13 @@ pub enum PendulumError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PendulumParams {
-    /// Bob mass `m` [kg].
+    /// Bob mass `m` (kg).
     pub m: f64,
-    /// Rod length `L` [m].
+    /// Rod length `L` (m).
     pub l: f64,
-    /// Gravitational acceleration `g` [m/s²], acting along `−e2`.
+    /// Gravitational acceleration `g` (m/s²), acting along `−e2`.
     pub g: f64,
-    /// Initial angle `θ0` [rad] from the `+x` axis (counter-clockwise); the
+    /// Initial angle `θ0` (rad) from the `+x` axis (counter-clockwise); the
     /// start is at rest at `L (cos θ0, sin θ0)`. `0` is the paper's `(L, 0)`,
     /// `−π/2 + ε` a small swing about the bottom.
     pub theta0: f64,
@@ -188,7 +188,7 @@ impl PendulumParams {
         self.m * self.g * self.q0()[1]
     }
 
-    /// Small-amplitude period `2π sqrt(L/g)` [s].
+    /// Small-amplitude period `2π sqrt(L/g)` (s).
     pub fn small_amplitude_period(&self) -> f64 {
         2.0 * std::f64::consts::PI * (self.l / self.g).sqrt()
     }
@@ -257,29 +257,29 @@ impl FromStr for Method {
 pub struct PendulumSummary {
     /// The scheme.
     pub method: Method,
-    /// Time step [s].
+    /// Time step (s).
     pub h: f64,
-    /// Requested duration [s].
+    /// Requested duration (s).
     pub t: f64,
     /// Steps taken (fewer than planned when the run diverged).
     pub steps: usize,
     /// Steps planned: `t / h` rounded (up unless `t / h` is an integer to 1e-9).
     pub planned_steps: usize,
-    /// The exact energy `m g e2ᵀ q0` [J] errors are measured from.
+    /// The exact energy `m g e2ᵀ q0` (J) errors are measured from.
     pub energy_reference: f64,
-    /// `max_k |E_k − E_ref|` over all finite steps [J].
+    /// `max_k |E_k − E_ref|` over all finite steps (J).
     pub max_abs_energy_error: f64,
-    /// `E − E_ref` at the last finite step [J].
+    /// `E − E_ref` at the last finite step (J).
     pub final_energy_error: f64,
     /// Least-squares slope of `E − E_ref` against `t` [J/s] (a secular drift; ≈ 0 for bounded oscillation).
     pub energy_drift_rate: f64,
-    /// `max_k | |q_k| − L |` [m].
+    /// `max_k | |q_k| − L |` (m).
     pub max_constraint_error: f64,
-    /// `| |q| − L |` at the last finite step [m].
+    /// `| |q| − L |` at the last finite step (m).
     pub final_constraint_error: f64,
     /// True when the state became non-finite, left `|q| ≤ 10 L`, or (Lie) had no real update.
     pub diverged: bool,
-    /// Time [s] of the first step that diverged.
+    /// Time (s) of the first step that diverged.
     pub diverged_at: Option<f64>,
     /// Why the run diverged, in words.
     pub divergence_reason: Option<String>,
@@ -290,13 +290,13 @@ pub struct PendulumSummary {
 /// A simulation: recorded samples and the summary.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PendulumRun {
-    /// Sample times [s], starting at 0.
+    /// Sample times (s), starting at 0.
     pub t: Vec<f64>,
-    /// Positions `q` [m].
+    /// Positions `q` (m).
     pub q: Vec<[f64; 2]>,
-    /// Energy `E` [J] (discrete energy for FEM/VI/Lie, continuous for RK4).
+    /// Energy `E` (J) (discrete energy for FEM/VI/Lie, continuous for RK4).
     pub energy: Vec<f64>,
-    /// Constraint error `| |q| − L |` [m].
+    /// Constraint error `| |q| − L |` (m).
     pub constraint_error: Vec<f64>,
     /// Figures over all steps (recorded or not).
     pub summary: PendulumSummary,

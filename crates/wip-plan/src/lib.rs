@@ -4,7 +4,7 @@
 //!
 //! The path through the crate follows the files:
 //! [`spec`] (what the user writes, validated) → [`init`] (initial guesses) →
-//! [`transcription`] (the NLP handed to IPOPT) → [`solve`] (options, the solve,
+//! [`transcription`] (the NLP handed to IPOPT) → [`solve`](mod@solve) (options, the solve,
 //! the [`plan::Plan`]) → [`diagnose`] (failures in the user's terms) and
 //! [`verify`] (the controls replayed through the explicit model).
 //!

@@ -84,7 +84,7 @@ pub struct Plan {
     pub model: String,
     /// "exact" or "lbfgs".
     pub hessian: String,
-    /// The initial guess used ("interpolate", "consistent", or "plan:<path>").
+    /// The initial guess used ("interpolate", "consistent", or `"plan:PATH"`).
     pub init: String,
     /// Time step (s).
     pub h: f64,

@@ -21,38 +21,38 @@ pub const NU: usize = 2;
 /// of the report when any of them is missing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanParams {
-    /// Wheel radius [m].
+    /// Wheel radius (m).
     pub rw: f64,
-    /// Half the distance between the wheels [m].
+    /// Half the distance between the wheels (m).
     pub dw: f64,
-    /// Axle to body centre of mass [m].
+    /// Axle to body centre of mass (m).
     pub b: f64,
-    /// Mass of one wheel [kg].
+    /// Mass of one wheel (kg).
     pub mw: Option<f64>,
-    /// Body mass [kg].
+    /// Body mass (kg).
     pub mb: Option<f64>,
-    /// Gravity [m/s²].
+    /// Gravity (m/s²).
     pub g: Option<f64>,
-    /// Wheel spin inertia `IWyy` [kg m²].
+    /// Wheel spin inertia `IWyy` (kg m²).
     pub i_wyy: Option<f64>,
-    /// Wheel yaw inertia `IWzz` [kg m²].
+    /// Wheel yaw inertia `IWzz` (kg m²).
     pub i_wzz: Option<f64>,
-    /// Body inertia `IBxx` [kg m²].
+    /// Body inertia `IBxx` (kg m²).
     pub i_bxx: Option<f64>,
-    /// Body inertia `IByy` [kg m²].
+    /// Body inertia `IByy` (kg m²).
     pub i_byy: Option<f64>,
-    /// Body inertia `IBzz` [kg m²].
+    /// Body inertia `IBzz` (kg m²).
     pub i_bzz: Option<f64>,
 }
 
 /// The plan's variable bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
-    /// Torque bound `|τ| ≤ tau_max` [N m].
+    /// Torque bound `|τ| ≤ tau_max` (N m).
     pub tau_max: f64,
-    /// Rate bound `|vα|, |vφ1|, |vφ2| ≤ v_max` [rad/s].
+    /// Rate bound `|vα|, |vφ1|, |vφ2| ≤ v_max` (rad/s).
     pub v_max: f64,
-    /// Tilt bound `|α| ≤ alpha_max` [rad].
+    /// Tilt bound `|α| ≤ alpha_max` (rad).
     pub alpha_max: f64,
 }
 
@@ -61,13 +61,13 @@ pub struct Bounds {
 pub struct Waypoint {
     /// Node index, when given.
     pub node: Option<usize>,
-    /// Time [s].
+    /// Time (s).
     pub t: f64,
-    /// Position x [m].
+    /// Position x (m).
     pub x: f64,
-    /// Position y [m].
+    /// Position y (m).
     pub y: f64,
-    /// Heading θ [rad].
+    /// Heading θ (rad).
     pub theta: f64,
 }
 
@@ -84,9 +84,9 @@ pub struct PlanData {
     pub objective: f64,
     /// IPOPT iterations.
     pub iterations: u64,
-    /// Wall time of the solve [s].
+    /// Wall time of the solve (s).
     pub solve_seconds: f64,
-    /// Time spent in the model's function evaluations [s].
+    /// Time spent in the model's function evaluations (s).
     pub function_seconds: f64,
     /// The dynamics formulation (`"explicit"` or `"implicit"`).
     pub model: String,
@@ -94,7 +94,7 @@ pub struct PlanData {
     pub hessian: Option<String>,
     /// Initial-guess mode, when given.
     pub init: Option<String>,
-    /// Time step [s].
+    /// Time step (s).
     pub h: f64,
     /// Robot parameters.
     pub params: PlanParams,
@@ -134,17 +134,17 @@ pub struct PlanHistory {
 /// Closed-loop metrics of a tracked run (every field optional).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TrackMetrics {
-    /// Largest position error [m].
+    /// Largest position error (m).
     pub max_position_error: Option<f64>,
-    /// Position error at the end [m].
+    /// Position error at the end (m).
     pub final_position_error: Option<f64>,
-    /// Heading error at the end [rad].
+    /// Heading error at the end (rad).
     pub final_heading_error: Option<f64>,
-    /// Largest |α| [rad].
+    /// Largest |α| (rad).
     pub max_abs_alpha: Option<f64>,
     /// Whether the robot fell.
     pub fell: Option<bool>,
-    /// When it fell [s].
+    /// When it fell (s).
     pub fell_at: Option<f64>,
     /// Control effort `Σ h |τ|²` or as defined by the tracker.
     pub control_effort: Option<f64>,
@@ -159,7 +159,7 @@ pub struct TrackData {
     pub scenario: Option<String>,
     /// Random seed of the disturbances, when given.
     pub seed: Option<u64>,
-    /// Control period [s], when given.
+    /// Control period (s), when given.
     pub h: Option<f64>,
     /// Plant times (M+1).
     pub t: Vec<f64>,
@@ -169,9 +169,9 @@ pub struct TrackData {
     pub reference: Option<Vec<[f64; NX]>>,
     /// Applied torques (M rows), possibly empty.
     pub controls: Vec<[f64; NU]>,
-    /// Position error per time [m]; computed from `reference` when absent.
+    /// Position error per time (m); computed from `reference` when absent.
     pub position_error: Vec<f64>,
-    /// Heading error per time [rad]; computed from `reference` when absent.
+    /// Heading error per time (rad); computed from `reference` when absent.
     pub heading_error: Vec<f64>,
     /// Summary metrics.
     pub metrics: TrackMetrics,

@@ -46,7 +46,7 @@ impl EnergyParams {
         all.iter().all(|x| x.is_finite()).then_some(e)
     }
 
-    /// Total energy [J] of a state `[x, y, θ, α, φ1, φ2, vα, vφ1, vφ2]`.
+    /// Total energy (J) of a state `[x, y, θ, α, φ1, φ2, vα, vφ1, vφ2]`.
     pub fn energy(&self, s: &[f64; NX]) -> f64 {
         let (alpha, va, v1, v2) = (s[3], s[6], s[7], s[8]);
         let (sa, ca) = alpha.sin_cos();

@@ -10,17 +10,17 @@ use crate::plot::LinePlot;
 pub struct PendulumRunData {
     /// Method name (`"FEM"`, `"RK4"`, `"VI"`, `"Lie"`, ...).
     pub method: String,
-    /// Time step [s].
+    /// Time step (s).
     pub h: f64,
-    /// Times [s].
+    /// Times (s).
     pub t: Vec<f64>,
-    /// Bob position x [m] per time.
+    /// Bob position x (m) per time.
     pub qx: Vec<f64>,
-    /// Bob position y [m] per time.
+    /// Bob position y (m) per time.
     pub qy: Vec<f64>,
-    /// Total energy [J] per time.
+    /// Total energy (J) per time.
     pub energy: Vec<f64>,
-    /// Constraint error (e.g. `| |q| − L |` [m]) per time; may be empty.
+    /// Constraint error (e.g. `| |q| − L |` (m)) per time; may be empty.
     pub constraint_error: Vec<f64>,
 }
 

@@ -1,13 +1,13 @@
 //! Line plots rendered to SVG.
 //!
 //! A small builder over plotters' SVG backend: a title, axis labels (put the
-//! unit in the label, e.g. `"t [s]"`), a grid, a legend, any number of line
+//! unit in the label, e.g. `"t (s)"`), a grid, a legend, any number of line
 //! or marker series and dashed horizontal bound lines.
 //!
 //! ```
 //! use wip_report::plot::LinePlot;
 //! let t = [0.0, 1.0, 2.0];
-//! let svg = LinePlot::new("Energy", "t [s]", "E [J]")
+//! let svg = LinePlot::new("Energy", "t (s)", "E (J)")
 //!     .series("VI", &t, &[0.0, 1e-12, -1e-12])
 //!     .hline(0.0, "exact")
 //!     .to_svg()

@@ -28,7 +28,7 @@ const XY_H: u32 = 520;
 
 /// How much larger than life the animation draws the robot: the nice number
 /// (1, 2, 3, 5 × 10^k, at least 1) closest below the factor that makes the
-/// robot's height (`rw + 2b`) a sixth of the scene's extent `extent` [m].
+/// robot's height (`rw + 2b`) a sixth of the scene's extent `extent` (m).
 pub fn robot_scale(rw: f64, b: f64, extent: f64) -> f64 {
     let height = rw + 2.0 * b;
     let target = extent / 6.0 / height;

@@ -10,9 +10,9 @@
 //! - [`observer`]: a disturbance observer (torque bias from the explicit
 //!   model's one-step prediction error) for `tvlqr-dob`.
 //! - [`guidance`]: distance and heading errors; the map between the two models.
-//! - [`reference`]: the plan to track (filled by the CLI from a plan file).
+//! - [`reference`](mod@reference): the plan to track (filled by the CLI from a plan file).
 //! - [`scenario`]: the scenario file (controller, plant, disturbances).
-//! - [`simulate`]: the closed loop, one run or many seeds; the result document.
+//! - [`simulate`](mod@simulate): the closed loop, one run or many seeds; the result document.
 //! - [`metrics`]: figures of merit and their summary over seeds.
 //!
 //! ```

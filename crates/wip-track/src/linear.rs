@@ -6,7 +6,7 @@
 //!
 //! State `(d, α, θ, ḋ, α̇, θ̇)`: distance travelled, tilt, heading and their
 //! rates. The paper prints `x = [x θ ψ ẋ θ̇ ψ̇]` in the notation of its
-//! reference [Ngu20], where θ is the *tilt* and ψ the *heading*: the positions
+//! reference \[Ngu20\], where θ is the *tilt* and ψ the *heading*: the positions
 //! in the vector are the same, only the letters differ (the paper's θ is our
 //! α, its ψ is our θ). Input `(τ1, τ2) = (τL, τR)` (wheel 1 is the left wheel).
 //!
