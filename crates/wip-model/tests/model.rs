@@ -448,3 +448,24 @@ fn bad_params_name_the_field() {
     };
     assert!(Model::new(p).is_ok());
 }
+
+/// MODEL.md's convention: wheel 1 is the left wheel, wheel 2 the right one, and
+/// θ grows when vφ2 > vφ1; both forward means +x at θ = 0.
+#[test]
+fn wheel_convention_right_wheel_faster_turns_left() {
+    let m = model();
+    let mut x: State = [0.0; NX];
+    x[VPHI1] = 1.0;
+    x[VPHI2] = 2.0;
+    let next = m.explicit_step(0.05, &x, &[0.0, 0.0]).unwrap();
+    assert!(next[THETA] > 0.0, "θ' = {}", next[THETA]);
+    assert!(next[X] > 0.0);
+    // From rest, more torque on the right wheel turns the robot left within a few steps.
+    let states = m.rollout(0.05, &[0.0; NX], &[[0.0, 0.002]; 5]).unwrap();
+    assert!(states[5][THETA] > 0.0, "θ = {}", states[5][THETA]);
+    // Equal rates: straight along the heading.
+    x[VPHI1] = 2.0;
+    let next = m.explicit_step(0.05, &x, &[0.0, 0.0]).unwrap();
+    assert_eq!(next[THETA], 0.0);
+    assert_eq!(next[Y], 0.0);
+}
