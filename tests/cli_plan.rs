@@ -14,6 +14,20 @@ fn example(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// A spec with a long horizon (6000 steps) from the paper's guess: a solve that
+/// runs for many seconds, for the interruption tests.
+fn long_spec(dir: &Path) -> PathBuf {
+    let spec = dir.join("long.json");
+    std::fs::write(
+        &spec,
+        r#"{"h": 0.01, "start": {"x": 0, "y": 0, "theta_deg": 0},
+            "waypoints": [{"t": 20, "x": 20, "y": 10, "theta_deg": 90}, {"t": 40, "x": 0, "y": 20, "theta_deg": 180}],
+            "goal": {"t": 60, "x": 0, "y": 0, "theta_deg": 360}, "init": "interpolate"}"#,
+    )
+    .unwrap();
+    spec
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wip-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -209,14 +223,7 @@ fn a_crash_between_write_and_rename_leaves_the_previous_output_intact() {
 fn ctrl_c_stops_the_solve_saves_the_last_iterate_and_exits_130() {
     let dir = scratch("sigint");
     // A long horizon, so that the solve is still running when the signal comes.
-    let spec = dir.join("long.json");
-    std::fs::write(
-        &spec,
-        r#"{"h": 0.01, "start": {"x": 0, "y": 0, "theta_deg": 0},
-            "waypoints": [{"t": 20, "x": 20, "y": 10, "theta_deg": 90}, {"t": 40, "x": 0, "y": 20, "theta_deg": 180}],
-            "goal": {"t": 60, "x": 0, "y": 0, "theta_deg": 360}, "init": "interpolate"}"#,
-    )
-    .unwrap();
+    let spec = long_spec(&dir);
     let plan = dir.join("plan.json");
     let mut child = wip()
         .arg("plan")
@@ -275,14 +282,7 @@ fn an_invalid_ipopt_option_is_named_with_its_spec_field() {
 #[test]
 fn a_time_limit_stops_a_long_solve_and_keeps_its_last_iterate() {
     let dir = scratch("timelimit");
-    let spec = dir.join("long.json");
-    std::fs::write(
-        &spec,
-        r#"{"h": 0.01, "start": {"x": 0, "y": 0, "theta_deg": 0},
-            "waypoints": [{"t": 20, "x": 20, "y": 10, "theta_deg": 90}, {"t": 40, "x": 0, "y": 20, "theta_deg": 180}],
-            "goal": {"t": 60, "x": 0, "y": 0, "theta_deg": 360}, "init": "interpolate"}"#,
-    )
-    .unwrap();
+    let spec = long_spec(&dir);
     let plan = dir.join("plan.json");
     let started = std::time::Instant::now();
     let out = wip()
