@@ -236,6 +236,27 @@ fn verify(
     Ok(())
 }
 
+/// The checks both Riccati solvers start with (shapes, stabilisability of
+/// `(A, B)`), and `R⁻¹`, or an error naming the solver.
+fn checked_r_inverse(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    time: Time,
+    solver: &'static str,
+    context: &str,
+) -> Result<DMatrix<f64>, TrackError> {
+    check_shapes(a, b, q, r)?;
+    check_stabilisable(a, b, time, context)?;
+    r.clone().try_inverse().ok_or_else(|| TrackError::Singular {
+        solver,
+        context: context.to_string(),
+        what: "R",
+        hint: "R must be positive definite".into(),
+    })
+}
+
 /// Solve the continuous algebraic Riccati equation through the matrix sign
 /// function of the Hamiltonian `H = [[A, −BR⁻¹Bᵀ], [−Q, −Aᵀ]]` (Newton
 /// iteration with determinant scaling). `P` spans the stable invariant
@@ -249,18 +270,8 @@ pub fn solve_care(
     context: &str,
 ) -> Result<RiccatiSolution, TrackError> {
     const SOLVER: &str = "CARE (matrix sign function)";
-    check_shapes(a, b, q, r)?;
-    check_stabilisable(a, b, Time::Continuous, context)?;
+    let rinv = checked_r_inverse(a, b, q, r, Time::Continuous, SOLVER, context)?;
     let n = a.nrows();
-    let rinv = r
-        .clone()
-        .try_inverse()
-        .ok_or_else(|| TrackError::Singular {
-            solver: SOLVER,
-            context: context.to_string(),
-            what: "R",
-            hint: "R must be positive definite".into(),
-        })?;
     let g = b * &rinv * b.transpose();
     let mut z = DMatrix::<f64>::zeros(2 * n, 2 * n);
     z.view_mut((0, 0), (n, n)).copy_from(a);
@@ -386,18 +397,8 @@ pub fn solve_dare(
     context: &str,
 ) -> Result<RiccatiSolution, TrackError> {
     const SOLVER: &str = "DARE (structured doubling)";
-    check_shapes(a, b, q, r)?;
-    check_stabilisable(a, b, Time::Discrete, context)?;
+    let rinv = checked_r_inverse(a, b, q, r, Time::Discrete, SOLVER, context)?;
     let n = a.nrows();
-    let rinv = r
-        .clone()
-        .try_inverse()
-        .ok_or_else(|| TrackError::Singular {
-            solver: SOLVER,
-            context: context.to_string(),
-            what: "R",
-            hint: "R must be positive definite".into(),
-        })?;
     let eye = DMatrix::<f64>::identity(n, n);
     let mut ak = a.clone();
     let mut gk = b * &rinv * b.transpose();
