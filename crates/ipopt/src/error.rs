@@ -27,6 +27,9 @@ pub enum SolveError {
         /// Why, as far as known.
         reason: &'static str,
     },
+    /// The built-in linear solver could not be made available to IPOPT.
+    #[error("the built-in linear solver is unavailable: {0} (choose MUMPS instead)")]
+    LinearSolverUnavailable(#[from] ipopt_kkt::InstallError),
     /// `CreateIpoptProblem` returned NULL although the sizes were validated.
     #[error("IPOPT could not create the problem (CreateIpoptProblem returned NULL)")]
     CreateFailed,

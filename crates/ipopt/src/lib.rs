@@ -18,8 +18,12 @@
 //! - **After**: the status ([`SolveStatus`], one variant per IPOPT 3.11 return
 //!   code, with [`SolveStatus::describe`] in plain words), the iterate and all
 //!   multipliers, owned.
-//! - **Threads**: solves are serialised by a global lock, because Debian's
-//!   sequential MUMPS is not thread-safe.
+//! - **Linear algebra**: IPOPT's KKT systems are solved by the built-in
+//!   `ipopt-kkt` solver ([`LinearSolver::Builtin`], the default), which IPOPT
+//!   loads through its Pardiso interface; MUMPS is one option away.
+//! - **Threads**: solves with the built-in solver run in parallel; solves
+//!   with MUMPS (or another solver) are serialised by a global lock, because
+//!   Debian's sequential MUMPS is not thread-safe.
 //!
 //! # Example: a small QP
 //!

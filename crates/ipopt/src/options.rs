@@ -44,13 +44,20 @@ impl MuStrategy {
     }
 }
 
-/// The sparse symmetric indefinite solver (IPOPT's `linear_solver`).
+/// The sparse symmetric indefinite solver for IPOPT's KKT systems (IPOPT's `linear_solver`).
 ///
-/// Debian's IPOPT ships MUMPS only; the others need the HSL, Pardiso or WSMP
-/// libraries and otherwise make the solve fail.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The default is [`LinearSolver::Builtin`]. Debian's IPOPT ships MUMPS; the
+/// HSL and WSMP solvers need their libraries and otherwise make the solve fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LinearSolver {
-    /// MUMPS, sequential (Debian's default).
+    /// This workspace's `ipopt-kkt` (supernodal LBLᵀ in Rust), loaded into
+    /// IPOPT through its Pardiso interface: exact inertia, linear cost in the
+    /// horizon of stage-wise problems, and thread-safe, so solves with it run
+    /// in parallel. IPOPT's option value is `pardiso`.
+    #[default]
+    Builtin,
+    /// MUMPS, sequential (Debian IPOPT's own default). Not thread-safe: solves
+    /// with it are serialised; its analysis cannot be interrupted.
     Mumps,
     /// HSL MA27.
     Ma27,
@@ -62,7 +69,9 @@ pub enum LinearSolver {
     Ma86,
     /// HSL MA97.
     Ma97,
-    /// Pardiso.
+    /// A Pardiso library (pardiso-project.org) found by the dynamic loader as
+    /// `libpardiso.so`. Once [`LinearSolver::Builtin`] has been used in a
+    /// process, IPOPT finds the built-in solver under that name instead.
     Pardiso,
     /// WSMP.
     Wsmp,
@@ -72,6 +81,7 @@ impl LinearSolver {
     /// IPOPT's value of the option `linear_solver`.
     pub fn ipopt_value(self) -> &'static str {
         match self {
+            LinearSolver::Builtin => "pardiso",
             LinearSolver::Mumps => "mumps",
             LinearSolver::Ma27 => "ma27",
             LinearSolver::Ma57 => "ma57",
@@ -81,6 +91,38 @@ impl LinearSolver {
             LinearSolver::Pardiso => "pardiso",
             LinearSolver::Wsmp => "wsmp",
         }
+    }
+
+    /// The name users write (`"builtin"`, `"mumps"`, ...): IPOPT's option
+    /// value except for the built-in solver.
+    pub fn name(self) -> &'static str {
+        match self {
+            LinearSolver::Builtin => "builtin",
+            other => other.ipopt_value(),
+        }
+    }
+
+    /// Every solver, in the order of [`LinearSolver::name`]'s documentation.
+    pub const ALL: [LinearSolver; 9] = [
+        LinearSolver::Builtin,
+        LinearSolver::Mumps,
+        LinearSolver::Ma27,
+        LinearSolver::Ma57,
+        LinearSolver::Ma77,
+        LinearSolver::Ma86,
+        LinearSolver::Ma97,
+        LinearSolver::Pardiso,
+        LinearSolver::Wsmp,
+    ];
+
+    /// The solver of this [`name`](Self::name), if any.
+    pub fn from_name(name: &str) -> Option<LinearSolver> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// Whether solves with it may run in parallel threads.
+    pub fn is_thread_safe(self) -> bool {
+        self == LinearSolver::Builtin
     }
 }
 
@@ -133,8 +175,8 @@ pub const WARM_START_PUSH: f64 = 1e-9;
 /// Solver options, built by chaining: `Options::new().tol(1e-9).max_iter(200)`.
 ///
 /// Defaults: `tol` 1e-8, `max_iter` 3000, `print_level` 0 with IPOPT's banner
-/// off (`sb yes`), exact Hessian, monotone mu, IPOPT's default linear solver
-/// (MUMPS on Debian), no warm start, no output file, no options file (IPOPT
+/// off (`sb yes`), exact Hessian, monotone mu, the built-in linear solver
+/// ([`LinearSolver::Builtin`]), no warm start, no output file, no options file (IPOPT
 /// would otherwise read `ipopt.opt` from the current folder, so that a stray
 /// file changes results), no raw options.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,7 +186,7 @@ pub struct Options {
     print_level: i32,
     hessian: HessianApproximation,
     mu_strategy: MuStrategy,
-    linear_solver: Option<LinearSolver>,
+    linear_solver: LinearSolver,
     warm_start: bool,
     output_file: Option<PathBuf>,
     option_file: Option<PathBuf>,
@@ -159,7 +201,7 @@ impl Default for Options {
             print_level: 0,
             hessian: HessianApproximation::Exact,
             mu_strategy: MuStrategy::Monotone,
-            linear_solver: None,
+            linear_solver: LinearSolver::Builtin,
             warm_start: false,
             output_file: None,
             option_file: None,
@@ -208,10 +250,15 @@ impl Options {
         self
     }
 
-    /// The linear solver (`linear_solver`; default: IPOPT's, MUMPS on Debian).
+    /// The linear solver (`linear_solver`; default [`LinearSolver::Builtin`]).
     pub fn linear_solver(mut self, s: LinearSolver) -> Self {
-        self.linear_solver = Some(s);
+        self.linear_solver = s;
         self
+    }
+
+    /// The linear solver setting.
+    pub fn linear_solver_choice(&self) -> LinearSolver {
+        self.linear_solver
     }
 
     /// Start from the problem's initial point *and* multipliers
@@ -247,10 +294,22 @@ impl Options {
     /// `.raw("acceptable_tol", 1e-6)`, `.raw("max_soc", 0)`, `.raw("nlp_scaling_method", "none")`.
     /// The value's Rust type picks IPOPT's option type: `&str`/`String`, `f64`, `i32`.
     /// `hessian_approximation` given here updates the typed setting, so that
-    /// the Hessian callbacks are skipped consistently.
+    /// the Hessian callbacks are skipped consistently; so does `linear_solver`
+    /// (so that MUMPS chosen here is still serialised).
     pub fn raw(mut self, name: impl Into<String>, value: impl Into<OptionValue>) -> Self {
         let name = name.into();
         let value = value.into();
+        if name == "linear_solver" {
+            if let OptionValue::Str(s) = &value {
+                if let Some(solver) = LinearSolver::ALL
+                    .into_iter()
+                    .filter(|l| *l != LinearSolver::Builtin)
+                    .find(|l| l.ipopt_value() == s)
+                {
+                    self.linear_solver = solver;
+                }
+            }
+        }
         if name == "hessian_approximation" {
             match &value {
                 OptionValue::Str(s) if s == "exact" => self.hessian = HessianApproximation::Exact,
@@ -302,9 +361,7 @@ impl Options {
         push("max_iter", OptionValue::Int(self.max_iter));
         push("hessian_approximation", self.hessian.ipopt_value().into());
         push("mu_strategy", self.mu_strategy.ipopt_value().into());
-        if let Some(s) = self.linear_solver {
-            push("linear_solver", s.ipopt_value().into());
-        }
+        push("linear_solver", self.linear_solver.ipopt_value().into());
         if self.warm_start {
             push("warm_start_init_point", "yes".into());
             for name in [

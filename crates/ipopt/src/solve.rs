@@ -13,8 +13,10 @@ use std::ptr::NonNull;
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Serialises solves: Debian's IPOPT uses sequential MUMPS, whose global state
-/// makes concurrent solves crash (seen as "PB allocation in DMUMPS_LOAD_INIT").
+/// Serialises solves with linear solvers that are not thread-safe: Debian's
+/// sequential MUMPS has global state that makes concurrent solves crash (seen
+/// as "PB allocation in DMUMPS_LOAD_INIT"). The built-in solver keeps its state
+/// per factorisation and runs without it.
 static IPOPT_LOCK: Mutex<()> = Mutex::new(());
 
 thread_local! {
@@ -108,8 +110,9 @@ impl ProblemHandle {
 /// are called before IPOPT starts, outside any FFI: a panic there propagates
 /// to the caller as usual.
 ///
-/// Solves from several threads run one after the other (IPOPT's MUMPS is not
-/// thread-safe).
+/// Solves with the built-in linear solver (the default) run in parallel when
+/// called from several threads; solves with any other linear solver run one
+/// after the other (MUMPS is not thread-safe).
 ///
 /// # Panics
 /// When called from inside one of its own callbacks (IPOPT is not reentrant);
@@ -127,10 +130,16 @@ pub fn solve<P: ConstrainedProblem>(
     let mut def = Definition::read(problem, exact_hessian)?;
     let as_index = |v: usize| v as ipopt_sys::Index; // in range: checked by Definition::read
 
+    let linear_solver = options.linear_solver_choice();
+    if linear_solver == crate::LinearSolver::Builtin {
+        ipopt_kkt::install()?;
+    }
     // No panic can happen while it is held (callbacks catch theirs), so poisoning is moot.
-    let _serial = IPOPT_LOCK
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    let _serial = (!linear_solver.is_thread_safe()).then(|| {
+        IPOPT_LOCK
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    });
     let _in_solve = InSolve::enter();
 
     // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the

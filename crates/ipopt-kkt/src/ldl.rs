@@ -1,0 +1,529 @@
+//! Sparse symmetric indefinite factorisation `P S A S Pᵀ = L B Lᵀ` with its
+//! inertia, on top of faer's supernodal Bunch–Kaufman LBLᵀ.
+//!
+//! - **Analysis** ([`KktSolver::analyse`]): checks the pattern, computes a
+//!   fill-reducing ordering (AMD) and the supernodal structure. Done once per
+//!   pattern; IPOPT's KKT pattern never changes during a solve.
+//! - **Factorisation** ([`KktSolver::factorize`]): scales the matrix
+//!   symmetrically (every row's largest entry becomes 1, which leaves the
+//!   inertia unchanged by Sylvester's law and makes one pivot tolerance fit all
+//!   rows), factorises with Bunch–Kaufman pivoting inside each supernode, and
+//!   counts positive, negative and zero eigenvalues from the 1×1 and 2×2 blocks
+//!   of `B`.
+//! - **Solve** ([`KktSolver::solve_in_place`]): forward/back substitution
+//!   plus a few steps of iterative refinement against the unscaled matrix.
+//!
+//! The pivoting is restricted to supernodes (no delayed pivots across them);
+//! a pivot that is zero to rounding is reported as a zero eigenvalue, never
+//! perturbed, so a caller that needs exact inertia (IPOPT) sees a singular
+//! matrix as singular.
+
+// Index loops over compressed columns read clearer than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
+use crate::KktError;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::lblt::factor::LbltParams;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side, Spec};
+
+/// A pivot (or eigenvalue of a 2×2 pivot block) of the scaled matrix whose
+/// magnitude is at most this is counted as zero. The scaled matrix has entries
+/// of magnitude ≤ 1 with a 1 in every row, so this sits a few hundred
+/// roundings above machine precision and well below the smallest
+/// regularisation IPOPT adds (δ ≥ 1e-8 · μ^¼ with μ ≥ 1e-11).
+pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-13;
+
+/// Iterative refinement stops once the backward error
+/// ‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞) is at most this.
+const REFINEMENT_TOLERANCE: f64 = 1e-15;
+
+/// At most this many refinement steps per right-hand side.
+const MAX_REFINEMENT_STEPS: usize = 3;
+
+/// How many eigenvalues of the factorised matrix are positive, negative and zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Inertia {
+    /// Positive eigenvalues.
+    pub positive: usize,
+    /// Negative eigenvalues.
+    pub negative: usize,
+    /// Eigenvalues that are zero to rounding (see [`ZERO_PIVOT_TOLERANCE`]).
+    pub zero: usize,
+}
+
+/// The pattern of a symmetric matrix of order `n` given by its lower triangle
+/// in compressed columns (equivalently: its upper triangle in compressed rows),
+/// 0-based, with strictly increasing row indices in each column.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LowerPattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl LowerPattern {
+    /// Checks and takes a pattern: `col_ptr` has `n + 1` non-decreasing
+    /// entries starting at 0, and column `j` lists rows in `j..n`, strictly
+    /// increasing. The diagonal may be absent (it is then zero).
+    pub fn new(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>) -> Result<Self, KktError> {
+        if col_ptr.len() != n + 1 {
+            return Err(KktError::Pattern(format!(
+                "{} column pointers for order {n} (expected {})",
+                col_ptr.len(),
+                n + 1
+            )));
+        }
+        if col_ptr[0] != 0 {
+            return Err(KktError::Pattern(format!(
+                "the first column pointer is {} (expected 0)",
+                col_ptr[0]
+            )));
+        }
+        if col_ptr[n] != row_idx.len() {
+            return Err(KktError::Pattern(format!(
+                "the last column pointer is {} but there are {} row indices",
+                col_ptr[n],
+                row_idx.len()
+            )));
+        }
+        for j in 0..n {
+            let (start, end) = (col_ptr[j], col_ptr[j + 1]);
+            if end < start {
+                return Err(KktError::Pattern(format!(
+                    "column pointers decrease at column {j} ({start} > {end})"
+                )));
+            }
+            let mut previous: Option<usize> = None;
+            for &i in &row_idx[start..end] {
+                if i < j || i >= n {
+                    return Err(KktError::Pattern(format!(
+                        "entry ({i}, {j}) is outside the lower triangle of order {n}"
+                    )));
+                }
+                if previous.is_some_and(|p| p >= i) {
+                    return Err(KktError::Pattern(format!(
+                        "row indices of column {j} are not strictly increasing at row {i}"
+                    )));
+                }
+                previous = Some(i);
+            }
+        }
+        Ok(LowerPattern {
+            n,
+            col_ptr,
+            row_idx,
+        })
+    }
+
+    /// The order of the matrix.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    /// The number of stored entries (lower triangle with diagonal).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    pub(crate) fn arrays(&self) -> (&[usize], &[usize]) {
+        (&self.col_ptr, &self.row_idx)
+    }
+
+    fn faer(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        // Checked by `new`, so this cannot fail.
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+    }
+
+    /// `y = A x` for the symmetric matrix with these lower-triangle `values`.
+    pub fn symmetric_matvec(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                let a = values[p];
+                y[i] += a * x[j];
+                if i != j {
+                    y[j] += a * x[i];
+                }
+            }
+        }
+    }
+
+    /// The largest magnitude in each row of the full symmetric matrix.
+    pub(crate) fn row_maxima(&self, values: &[f64]) -> Vec<f64> {
+        let mut max = vec![0.0f64; self.n];
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let (i, a) = (self.row_idx[p], values[p].abs());
+                max[i] = max[i].max(a);
+                max[j] = max[j].max(a);
+            }
+        }
+        max
+    }
+}
+
+/// The symbolic analysis of one pattern: ordering and supernodes. Reused for
+/// every matrix with that pattern.
+#[derive(Debug)]
+struct Analysis {
+    pattern: LowerPattern,
+    symbolic: SymbolicCholesky<usize>,
+    /// Offsets of each column's diagonal entry in the factor's values, with
+    /// the supernodes' column ranges (to read `B` back).
+    diagonal_offsets: Vec<usize>,
+    factor_scratch: StackReq,
+    solve_scratch: StackReq,
+}
+
+fn lblt_params() -> Spec<LbltParams, f64> {
+    Spec::default()
+}
+
+impl Analysis {
+    /// Orders the matrix (AMD) and computes its supernodal structure.
+    fn new(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
+        check_values(&pattern, values)?;
+        let order = crate::ordering::matched_amd(&pattern, values)?;
+        let mut inverse = vec![0usize; order.len()];
+        for (k, &i) in order.iter().enumerate() {
+            inverse[i] = k;
+        }
+        let params = CholeskySymbolicParams {
+            // Bunch–Kaufman pivoting lives in faer's supernodal kernel only;
+            // its simplicial kernel is an unpivoted LDLᵀ.
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.faer(),
+            Side::Lower,
+            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+                &order,
+                &inverse,
+                order.len(),
+            )),
+            params,
+        )
+        .map_err(|e| KktError::OutOfMemory(format!("symbolic analysis: {e:?}")))?;
+        let diagonal_offsets = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let mut offsets = Vec::with_capacity(pattern.n);
+                for k in 0..s.n_supernodes() {
+                    let begin = s.supernode_begin()[k];
+                    let end = s.supernode_end()[k];
+                    let ncols = end - begin;
+                    let nrows = ncols + s.supernode(k).pattern().len();
+                    let base = s.col_ptr_for_val()[k];
+                    offsets.extend((0..ncols).map(|jj| base + jj * nrows + jj));
+                }
+                offsets
+            }
+            SymbolicCholeskyRaw::Simplicial(_) => {
+                return Err(KktError::Internal(
+                    "faer chose a simplicial factorisation although supernodal was forced".into(),
+                ))
+            }
+        };
+        let factor_scratch =
+            symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(Par::Seq, lblt_params());
+        let solve_scratch = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        Ok(Analysis {
+            pattern,
+            symbolic,
+            diagonal_offsets,
+            factor_scratch,
+            solve_scratch,
+        })
+    }
+
+    /// Factorises the matrix with this pattern and lower-triangle `values`
+    /// (same order as the pattern's row indices) and counts its inertia.
+    ///
+    /// A non-finite value is an error; a singular matrix is not (its
+    /// [`Inertia::zero`] is positive, and solves with it are meaningless).
+    fn factorize(&self, values: &[f64]) -> Result<Numeric, KktError> {
+        let pattern = &self.pattern;
+        check_values(pattern, values)?;
+        let scale: Vec<f64> = pattern
+            .row_maxima(values)
+            .into_iter()
+            .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
+            .collect();
+        let mut scaled = values.to_vec();
+        for j in 0..pattern.n {
+            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                scaled[p] *= scale[pattern.row_idx[p]] * scale[j];
+            }
+        }
+
+        let n = pattern.n;
+        let mut l_values = vec![0.0; self.symbolic.len_val()];
+        let mut subdiag = vec![0.0; n];
+        let mut perm_fwd = vec![0usize; n];
+        let mut perm_inv = vec![0usize; n];
+        let mut mem = MemBuffer::try_new(self.factor_scratch)
+            .map_err(|_| KktError::OutOfMemory("numeric factorisation workspace".into()))?;
+        let a = SparseColMatRef::new(pattern.faer(), &scaled);
+        self.symbolic.factorize_numeric_intranode_lblt(
+            &mut l_values,
+            &mut subdiag,
+            &mut perm_fwd,
+            &mut perm_inv,
+            a,
+            Side::Lower,
+            Par::Seq,
+            MemStack::new(&mut mem),
+            lblt_params(),
+        );
+        let inertia = self.count_inertia(&l_values, &subdiag);
+        Ok(Numeric {
+            values: values.to_vec(),
+            scale,
+            l_values,
+            subdiag,
+            perm_fwd,
+            perm_inv,
+            inertia,
+        })
+    }
+
+    /// Counts the signs of `B`'s eigenvalues: 1×1 pivots directly, 2×2 blocks
+    /// `[[a, c], [c, b]]` from their closed-form eigenvalues.
+    fn count_inertia(&self, l_values: &[f64], subdiag: &[f64]) -> Inertia {
+        let mut inertia = Inertia::default();
+        let mut count = |lambda: f64| {
+            if lambda.is_nan() || lambda.abs() <= ZERO_PIVOT_TOLERANCE {
+                inertia.zero += 1; // also NaN: a zero pivot divided by itself
+            } else if lambda > 0.0 {
+                inertia.positive += 1;
+            } else {
+                inertia.negative += 1;
+            }
+        };
+        let diag = |j: usize| l_values[self.diagonal_offsets[j]];
+        let n = self.pattern.n;
+        let mut j = 0;
+        while j < n {
+            let c = subdiag[j];
+            if c == 0.0 || j + 1 == n {
+                count(diag(j));
+                j += 1;
+            } else {
+                let (a, b) = (diag(j), diag(j + 1));
+                let mean = 0.5 * (a + b);
+                let radius = (0.5 * (a - b)).hypot(c);
+                count(mean + radius);
+                count(mean - radius);
+                j += 2;
+            }
+        }
+        inertia
+    }
+}
+
+/// The values fit the pattern and are finite.
+fn check_values(pattern: &LowerPattern, values: &[f64]) -> Result<(), KktError> {
+    if values.len() != pattern.nnz() {
+        return Err(KktError::Values(format!(
+            "{} values for {} entries",
+            values.len(),
+            pattern.nnz()
+        )));
+    }
+    if let Some(p) = values.iter().position(|v| !v.is_finite()) {
+        let column = pattern.col_ptr.partition_point(|&c| c <= p) - 1;
+        return Err(KktError::Values(format!(
+            "entry ({}, {column}) is {}",
+            pattern.row_idx[p], values[p]
+        )));
+    }
+    Ok(())
+}
+
+/// A numeric factorisation of a matrix with the analysed pattern.
+#[derive(Debug)]
+struct Numeric {
+    values: Vec<f64>,
+    scale: Vec<f64>,
+    l_values: Vec<f64>,
+    subdiag: Vec<f64>,
+    perm_fwd: Vec<usize>,
+    perm_inv: Vec<usize>,
+    inertia: Inertia,
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SolveReport {
+    /// Refinement steps taken over all right-hand sides.
+    pub refinement_steps: usize,
+    /// The largest backward error left, ‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞).
+    pub backward_error: f64,
+}
+
+/// A sparse symmetric indefinite solver for one sparsity pattern: analyse
+/// once, then factorise and solve as often as the values change.
+#[derive(Debug)]
+pub struct KktSolver {
+    analysis: Analysis,
+    numeric: Option<Numeric>,
+}
+
+impl KktSolver {
+    /// Orders the pattern and computes its supernodal structure. `values`
+    /// (a matrix with this pattern, usually the first one to factorise) guide
+    /// the pairing of zero-diagonal rows with variables in the ordering.
+    pub fn analyse(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
+        Ok(KktSolver {
+            analysis: Analysis::new(pattern, values)?,
+            numeric: None,
+        })
+    }
+
+    /// The analysed pattern.
+    pub fn pattern(&self) -> &LowerPattern {
+        &self.analysis.pattern
+    }
+
+    /// The number of entries of the factor `L` (fill included).
+    pub fn factor_nnz(&self) -> usize {
+        self.analysis.symbolic.len_val()
+    }
+
+    /// Factorises the matrix with the analysed pattern and these
+    /// lower-triangle `values` (in the pattern's order) and returns its
+    /// inertia. A non-finite value is an error and leaves no factorisation; a
+    /// singular matrix is not an error: its [`Inertia::zero`] is positive and
+    /// solves with it are meaningless.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
+        self.numeric = None;
+        let numeric = self.analysis.factorize(values)?;
+        let inertia = numeric.inertia;
+        self.numeric = Some(numeric);
+        Ok(inertia)
+    }
+
+    /// The inertia of the last successful factorisation.
+    pub fn inertia(&self) -> Option<Inertia> {
+        self.numeric.as_ref().map(|n| n.inertia)
+    }
+
+    /// Solves `A x = b` for each of the `rhs.len() / n` right-hand sides
+    /// stored one after the other in `rhs`, overwriting them with the
+    /// solutions.
+    pub fn solve_in_place(&self, rhs: &mut [f64]) -> Result<SolveReport, KktError> {
+        let numeric = self
+            .numeric
+            .as_ref()
+            .ok_or_else(|| KktError::Order("solve before a successful factorisation".into()))?;
+        numeric.solve_in_place(&self.analysis, rhs)
+    }
+}
+
+impl Numeric {
+    fn solve_in_place(
+        &self,
+        analysis: &Analysis,
+        rhs: &mut [f64],
+    ) -> Result<SolveReport, KktError> {
+        let n = analysis.pattern.n;
+        if n == 0 {
+            return Ok(SolveReport::default());
+        }
+        if !rhs.len().is_multiple_of(n) {
+            return Err(KktError::Values(format!(
+                "{} right-hand-side entries is not a multiple of the order {n}",
+                rhs.len()
+            )));
+        }
+        if let Some(p) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(KktError::Values(format!(
+                "right-hand side {} entry {} is {}",
+                p / n,
+                p % n,
+                rhs[p]
+            )));
+        }
+        let mut mem = MemBuffer::try_new(analysis.solve_scratch)
+            .map_err(|_| KktError::OutOfMemory("solve workspace".into()))?;
+        let stack = MemStack::new(&mut mem);
+        let norm_a = self.max_entry();
+        let mut report = SolveReport::default();
+        let (mut x, mut residual, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for b in rhs.chunks_exact_mut(n) {
+            x.copy_from_slice(b);
+            self.solve_scaled(analysis, &mut x, stack);
+            let norm_b = norm_inf(b);
+            let mut backward = f64::INFINITY;
+            for step in 0..=MAX_REFINEMENT_STEPS {
+                analysis
+                    .pattern
+                    .symmetric_matvec(&self.values, &x, &mut product);
+                for i in 0..n {
+                    residual[i] = b[i] - product[i];
+                }
+                let denominator = norm_a * norm_inf(&x) + norm_b;
+                let error = if denominator > 0.0 {
+                    norm_inf(&residual) / denominator
+                } else {
+                    0.0
+                };
+                // Stop when accurate, or when refinement no longer helps.
+                if error <= REFINEMENT_TOLERANCE
+                    || error > 0.5 * backward
+                    || step == MAX_REFINEMENT_STEPS
+                {
+                    backward = backward.min(error);
+                    break;
+                }
+                backward = error;
+                self.solve_scaled(analysis, &mut residual, stack);
+                for i in 0..n {
+                    x[i] += residual[i];
+                }
+                report.refinement_steps += 1;
+            }
+            report.backward_error = report.backward_error.max(backward);
+            b.copy_from_slice(&x);
+        }
+        Ok(report)
+    }
+
+    /// `x ← A⁻¹ x` through the scaled factorisation: A⁻¹ = S (S A S)⁻¹ S.
+    fn solve_scaled(&self, analysis: &Analysis, x: &mut [f64], stack: &mut MemStack) {
+        for (xi, s) in x.iter_mut().zip(&self.scale) {
+            *xi *= s;
+        }
+        let factor = IntranodeLbltRef::new(
+            &analysis.symbolic,
+            &self.l_values,
+            &self.subdiag,
+            faer::perm::PermRef::new_checked(&self.perm_fwd, &self.perm_inv, x.len()),
+        );
+        let n = x.len();
+        factor.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(x, n, 1),
+            Par::Seq,
+            stack,
+        );
+        for (xi, s) in x.iter_mut().zip(&self.scale) {
+            *xi *= s;
+        }
+    }
+
+    fn max_entry(&self) -> f64 {
+        self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+}
+
+fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}

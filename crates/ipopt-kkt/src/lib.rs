@@ -1,0 +1,52 @@
+//! A sparse symmetric indefinite (KKT) solver for IPOPT, in Rust.
+//!
+//! IPOPT's search direction comes from a symmetric indefinite system
+//! `[W + Σ + δw I, Jᵀ; J, −δc I]`, whose inertia it needs exactly. This crate
+//! factorises such systems as `P S A S Pᵀ = L B Lᵀ` (fill-reducing AMD
+//! ordering, symmetric scaling, supernodal Bunch–Kaufman from
+//! [faer](https://docs.rs/faer)), reports the inertia, and solves with
+//! iterative refinement. It knows nothing about the problem it serves.
+//!
+//! Two ways in:
+//! - **From Rust**: a [`LowerPattern`], then [`KktSolver::analyse`],
+//!   [`KktSolver::factorize`] (which returns the [`Inertia`]) and
+//!   [`KktSolver::solve_in_place`].
+//! - **From IPOPT**: [`install`] makes Debian's IPOPT 3.11 find this solver
+//!   when its option `linear_solver` is `pardiso`. IPOPT's linear-solver
+//!   loader opens a library called `libpardiso.so` and calls its `pardisoinit`
+//!   and `pardiso` (the pardiso-project.org convention). `install` loads a
+//!   small embedded shim with that SONAME, whose entry points forward to
+//!   [`pardiso`] here, so nothing is installed on disk or set in the
+//!   environment. See [`pardiso`] for the phases and codes it implements.
+//!
+//! Every factorisation owns its state (IPOPT keeps it behind Pardiso's `pt`
+//! handle), so solves in different threads do not interfere. Panics never
+//! cross the C boundary: each entry point catches them and reports
+//! Pardiso's internal-error code.
+//!
+//! # Example
+//!
+//! ```
+//! use ipopt_kkt::{KktSolver, LowerPattern};
+//! // [[2, 1], [1, -3]]: one positive and one negative eigenvalue.
+//! let pattern = LowerPattern::new(2, vec![0, 2, 3], vec![0, 1, 1]).unwrap();
+//! let values = [2.0, 1.0, -3.0];
+//! let mut solver = KktSolver::analyse(pattern, &values).unwrap();
+//! let inertia = solver.factorize(&values).unwrap();
+//! assert_eq!((inertia.positive, inertia.negative, inertia.zero), (1, 1, 0));
+//! let mut b = [3.0, -2.0]; // A (1, 1) = (3, -2)
+//! solver.solve_in_place(&mut b).unwrap();
+//! assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] - 1.0).abs() < 1e-14);
+//! ```
+#![warn(missing_docs)]
+
+mod error;
+mod ldl;
+mod loader;
+mod ordering;
+pub mod pardiso;
+
+pub use error::{InstallError, KktError};
+pub use ldl::{Inertia, KktSolver, LowerPattern, SolveReport, ZERO_PIVOT_TOLERANCE};
+pub use loader::{install, is_installed};
+pub use pardiso::{thread_statistics, Statistics};

@@ -1,0 +1,147 @@
+//! A fill-reducing ordering that keeps each zero-diagonal row (a constraint
+//! of a KKT system) next to the variable it is matched with, so that the
+//! factorisation can take the pair as a 2×2 pivot.
+//!
+//! 1. Rows whose diagonal is zero relative to the row (after symmetric
+//!    scaling) are matched greedily with the unmatched neighbour of largest
+//!    scaled magnitude (the 2×2 block `[[a_vv, a_vr], [a_rv, 0]]` is then
+//!    well conditioned).
+//! 2. Each pair becomes one node of a compressed graph, which is ordered by
+//!    approximate minimum degree (faer's AMD).
+//! 3. The ordering is expanded with the variable of each pair first and its
+//!    row right after it.
+
+use crate::ldl::LowerPattern;
+use crate::KktError;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::amd;
+use faer::sparse::SymbolicSparseColMatRef;
+
+/// A diagonal at most this (relative to its scaled row) counts as zero.
+const ZERO_DIAGONAL: f64 = 1e-8;
+
+/// `perm[k]` is the original index eliminated `k`-th.
+pub(crate) fn matched_amd(pattern: &LowerPattern, values: &[f64]) -> Result<Vec<usize>, KktError> {
+    let n = pattern.order();
+    let (col_ptr, row_idx) = pattern.arrays();
+    // Full adjacency (both triangles, no diagonal) and scaled magnitudes.
+    let row_max = pattern.row_maxima(values);
+    let scale: Vec<f64> = row_max
+        .iter()
+        .map(|&m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
+        .collect();
+    let mut degree = vec![0usize; n];
+    let mut diagonal = vec![0.0f64; n];
+    for j in 0..n {
+        for p in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[p];
+            if i == j {
+                diagonal[j] = (values[p] * scale[j] * scale[j]).abs();
+            } else {
+                degree[i] += 1;
+                degree[j] += 1;
+            }
+        }
+    }
+    let mut adj_ptr = vec![0usize; n + 1];
+    for j in 0..n {
+        adj_ptr[j + 1] = adj_ptr[j] + degree[j];
+    }
+    let mut fill = adj_ptr.clone();
+    let mut adj = vec![(0usize, 0.0f64); adj_ptr[n]];
+    for j in 0..n {
+        for p in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[p];
+            if i != j {
+                let w = (values[p] * scale[i] * scale[j]).abs();
+                adj[fill[i]] = (j, w);
+                fill[i] += 1;
+                adj[fill[j]] = (i, w);
+                fill[j] += 1;
+            }
+        }
+    }
+
+    // 1. Greedy matching of zero-diagonal rows.
+    const NONE: usize = usize::MAX;
+    let mut mate = vec![NONE; n];
+    for r in 0..n {
+        if mate[r] != NONE || diagonal[r] > ZERO_DIAGONAL {
+            continue;
+        }
+        let mut best = (NONE, 0.0);
+        for &(v, w) in &adj[adj_ptr[r]..adj_ptr[r + 1]] {
+            if mate[v] == NONE && w > best.1 {
+                best = (v, w);
+            }
+        }
+        if best.0 != NONE {
+            mate[r] = best.0;
+            mate[best.0] = r;
+        }
+    }
+
+    // 2. Compressed graph: node id per original row.
+    let mut node = vec![NONE; n];
+    let mut members: Vec<[usize; 2]> = Vec::with_capacity(n);
+    for i in 0..n {
+        if node[i] != NONE {
+            continue;
+        }
+        let id = members.len();
+        node[i] = id;
+        if mate[i] != NONE {
+            node[mate[i]] = id;
+            // The row with the larger diagonal (the variable) goes first.
+            let (a, b) = if diagonal[i] >= diagonal[mate[i]] {
+                (i, mate[i])
+            } else {
+                (mate[i], i)
+            };
+            members.push([a, b]);
+        } else {
+            members.push([i, NONE]);
+        }
+    }
+    let nc = members.len();
+    let mut c_ptr = Vec::with_capacity(nc + 1);
+    let mut c_idx = Vec::new();
+    let mut mark = vec![NONE; nc];
+    c_ptr.push(0usize);
+    for (c, m) in members.iter().enumerate() {
+        let start = c_idx.len();
+        for &i in m.iter().filter(|&&i| i != NONE) {
+            for &(j, _) in &adj[adj_ptr[i]..adj_ptr[i + 1]] {
+                let cj = node[j];
+                if cj != c && mark[cj] != c {
+                    mark[cj] = c;
+                    c_idx.push(cj);
+                }
+            }
+        }
+        c_idx[start..].sort_unstable();
+        c_ptr.push(c_idx.len());
+    }
+    let graph = SymbolicSparseColMatRef::new_checked(nc, nc, &c_ptr, None, &c_idx);
+    let mut perm = vec![0usize; nc];
+    let mut perm_inv = vec![0usize; nc];
+    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(nc, c_idx.len()))
+        .map_err(|_| KktError::OutOfMemory("ordering workspace".into()))?;
+    amd::order(
+        &mut perm,
+        &mut perm_inv,
+        graph,
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| KktError::OutOfMemory(format!("ordering: {e:?}")))?;
+
+    // 3. Expand.
+    let mut order = Vec::with_capacity(n);
+    for &c in &perm {
+        for &i in members[c].iter().filter(|&&i| i != NONE) {
+            order.push(i);
+        }
+    }
+    Ok(order)
+}
