@@ -49,6 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         solve.as_secs_f64() * 1e3
     );
     println!("inertia {inertia:?}; solve {report:?}");
+    println!("{:?}", solver.statistics());
     let reps = 20;
     let start = Instant::now();
     for _ in 0..reps {

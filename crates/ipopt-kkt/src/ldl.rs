@@ -21,16 +21,14 @@
 // Index loops over compressed columns read clearer than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
+use crate::supernodal::{Factor, Structure};
 use crate::KktError;
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::lblt::factor::LbltParams;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, SymbolicCholesky,
-    SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side, Spec};
+use faer::sparse::SymbolicSparseColMatRef;
+use faer::Side;
 
 /// A pivot (or eigenvalue of a 2×2 pivot block) of the scaled matrix whose
 /// magnitude is at most this is counted as zero. The scaled matrix has entries
@@ -174,20 +172,15 @@ impl LowerPattern {
 #[derive(Debug)]
 struct Analysis {
     pattern: LowerPattern,
-    symbolic: SymbolicCholesky<usize>,
-    /// Offsets of each column's diagonal entry in the factor's values, with
-    /// the supernodes' column ranges (to read `B` back).
-    diagonal_offsets: Vec<usize>,
-    factor_scratch: StackReq,
-    solve_scratch: StackReq,
-}
-
-fn lblt_params() -> Spec<LbltParams, f64> {
-    Spec::default()
+    /// `order[k]` is the original row eliminated `k`-th.
+    order: Vec<usize>,
+    structure: Structure,
+    /// Where each entry of the input lands in the factor's values.
+    entry_offsets: Vec<usize>,
 }
 
 impl Analysis {
-    /// Orders the matrix (AMD) and computes its supernodal structure.
+    /// Orders the matrix and computes its supernodal structure.
     fn new(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
         check_values(&pattern, values)?;
         let order = crate::ordering::matched_amd(&pattern, values)?;
@@ -196,8 +189,6 @@ impl Analysis {
             inverse[i] = k;
         }
         let params = CholeskySymbolicParams {
-            // Bunch–Kaufman pivoting lives in faer's supernodal kernel only;
-            // its simplicial kernel is an unpivoted LDLᵀ.
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
@@ -212,42 +203,38 @@ impl Analysis {
             params,
         )
         .map_err(|e| KktError::OutOfMemory(format!("symbolic analysis: {e:?}")))?;
-        let diagonal_offsets = match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(s) => {
-                let mut offsets = Vec::with_capacity(pattern.n);
-                for k in 0..s.n_supernodes() {
-                    let begin = s.supernode_begin()[k];
-                    let end = s.supernode_end()[k];
-                    let ncols = end - begin;
-                    let nrows = ncols + s.supernode(k).pattern().len();
-                    let base = s.col_ptr_for_val()[k];
-                    offsets.extend((0..ncols).map(|jj| base + jj * nrows + jj));
-                }
-                offsets
-            }
-            SymbolicCholeskyRaw::Simplicial(_) => {
-                return Err(KktError::Internal(
-                    "faer chose a simplicial factorisation although supernodal was forced".into(),
-                ))
-            }
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+            return Err(KktError::Internal(
+                "faer chose a simplicial structure although supernodal was forced".into(),
+            ));
         };
-        let factor_scratch =
-            symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(Par::Seq, lblt_params());
-        let solve_scratch = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        // faer may refine the ordering (postorder); its permutation is the one in force.
+        let (order, inverse) = match symbolic.perm() {
+            Some(perm) => (perm.arrays().0.to_vec(), perm.arrays().1.to_vec()),
+            None => (order, inverse),
+        };
+        let structure = Structure::new(supernodal);
+        let super_of = structure.supernode_of_columns();
+        let mut entry_offsets = Vec::with_capacity(pattern.nnz());
+        for j in 0..pattern.n {
+            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let (pi, pj) = (inverse[pattern.row_idx[p]], inverse[j]);
+                let (row, col) = (pi.max(pj), pi.min(pj));
+                let offset = structure.offset(row, col, super_of[col]).ok_or_else(|| {
+                    KktError::Internal(format!("entry ({row}, {col}) is outside the factor"))
+                })?;
+                entry_offsets.push(offset);
+            }
+        }
         Ok(Analysis {
             pattern,
-            symbolic,
-            diagonal_offsets,
-            factor_scratch,
-            solve_scratch,
+            order,
+            structure,
+            entry_offsets,
         })
     }
 
-    /// Factorises the matrix with this pattern and lower-triangle `values`
-    /// (same order as the pattern's row indices) and counts its inertia.
-    ///
-    /// A non-finite value is an error; a singular matrix is not (its
-    /// [`Inertia::zero`] is positive, and solves with it are meaningless).
+    /// Factorises the matrix with this pattern and lower-triangle `values`.
     fn factorize(&self, values: &[f64]) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
         check_values(pattern, values)?;
@@ -256,75 +243,18 @@ impl Analysis {
             .into_iter()
             .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
             .collect();
-        let mut scaled = values.to_vec();
+        let mut initial = vec![0.0; self.structure.len_values()];
         for j in 0..pattern.n {
             for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                scaled[p] *= scale[pattern.row_idx[p]] * scale[j];
+                initial[self.entry_offsets[p]] += values[p] * scale[pattern.row_idx[p]] * scale[j];
             }
         }
-
-        let n = pattern.n;
-        let mut l_values = vec![0.0; self.symbolic.len_val()];
-        let mut subdiag = vec![0.0; n];
-        let mut perm_fwd = vec![0usize; n];
-        let mut perm_inv = vec![0usize; n];
-        let mut mem = MemBuffer::try_new(self.factor_scratch)
-            .map_err(|_| KktError::OutOfMemory("numeric factorisation workspace".into()))?;
-        let a = SparseColMatRef::new(pattern.faer(), &scaled);
-        self.symbolic.factorize_numeric_intranode_lblt(
-            &mut l_values,
-            &mut subdiag,
-            &mut perm_fwd,
-            &mut perm_inv,
-            a,
-            Side::Lower,
-            Par::Seq,
-            MemStack::new(&mut mem),
-            lblt_params(),
-        );
-        let inertia = self.count_inertia(&l_values, &subdiag);
+        let factor = self.structure.factorize(initial, ZERO_PIVOT_TOLERANCE);
         Ok(Numeric {
             values: values.to_vec(),
             scale,
-            l_values,
-            subdiag,
-            perm_fwd,
-            perm_inv,
-            inertia,
+            factor,
         })
-    }
-
-    /// Counts the signs of `B`'s eigenvalues: 1×1 pivots directly, 2×2 blocks
-    /// `[[a, c], [c, b]]` from their closed-form eigenvalues.
-    fn count_inertia(&self, l_values: &[f64], subdiag: &[f64]) -> Inertia {
-        let mut inertia = Inertia::default();
-        let mut count = |lambda: f64| {
-            if lambda.is_nan() || lambda.abs() <= ZERO_PIVOT_TOLERANCE {
-                inertia.zero += 1; // also NaN: a zero pivot divided by itself
-            } else if lambda > 0.0 {
-                inertia.positive += 1;
-            } else {
-                inertia.negative += 1;
-            }
-        };
-        let diag = |j: usize| l_values[self.diagonal_offsets[j]];
-        let n = self.pattern.n;
-        let mut j = 0;
-        while j < n {
-            let c = subdiag[j];
-            if c == 0.0 || j + 1 == n {
-                count(diag(j));
-                j += 1;
-            } else {
-                let (a, b) = (diag(j), diag(j + 1));
-                let mean = 0.5 * (a + b);
-                let radius = (0.5 * (a - b)).hypot(c);
-                count(mean + radius);
-                count(mean - radius);
-                j += 2;
-            }
-        }
-        inertia
     }
 }
 
@@ -352,11 +282,20 @@ fn check_values(pattern: &LowerPattern, values: &[f64]) -> Result<(), KktError> 
 struct Numeric {
     values: Vec<f64>,
     scale: Vec<f64>,
-    l_values: Vec<f64>,
-    subdiag: Vec<f64>,
-    perm_fwd: Vec<usize>,
-    perm_inv: Vec<usize>,
-    inertia: Inertia,
+    factor: Factor,
+}
+
+/// The shape of an analysis ([`KktSolver::statistics`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AnalysisStatistics {
+    /// Number of supernodes.
+    pub supernodes: usize,
+    /// Columns of the largest supernode.
+    pub largest_supernode: usize,
+    /// Stored entries of `L` (explicit zeros of merged supernodes included).
+    pub factor_nnz: usize,
+    /// Multiply-adds of one factorisation (approximately).
+    pub flops: f64,
 }
 
 /// What a solve did.
@@ -394,7 +333,7 @@ impl KktSolver {
 
     /// The number of entries of the factor `L` (fill included).
     pub fn factor_nnz(&self) -> usize {
-        self.analysis.symbolic.len_val()
+        self.analysis.structure.len_values()
     }
 
     /// Factorises the matrix with the analysed pattern and these
@@ -405,14 +344,31 @@ impl KktSolver {
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
         self.numeric = None;
         let numeric = self.analysis.factorize(values)?;
-        let inertia = numeric.inertia;
+        let inertia = numeric.factor.inertia;
         self.numeric = Some(numeric);
         Ok(inertia)
     }
 
+    /// The shape of the analysis: supernodes and the work of one factorisation.
+    pub fn statistics(&self) -> AnalysisStatistics {
+        let mut stats = AnalysisStatistics {
+            factor_nnz: self.factor_nnz(),
+            ..Default::default()
+        };
+        for (ncols, nrows) in self.analysis.structure.panel_shapes() {
+            stats.supernodes += 1;
+            stats.largest_supernode = stats.largest_supernode.max(ncols);
+            // Σ over the panel's columns of (rows below the pivot)²: the multiply-adds of LDLᵀ.
+            stats.flops += (0..ncols)
+                .map(|k| ((nrows - k) as f64).powi(2))
+                .sum::<f64>();
+        }
+        stats
+    }
+
     /// The inertia of the last successful factorisation.
     pub fn inertia(&self) -> Option<Inertia> {
-        self.numeric.as_ref().map(|n| n.inertia)
+        self.numeric.as_ref().map(|n| n.factor.inertia)
     }
 
     /// Solves `A x = b` for each of the `rhs.len() / n` right-hand sides
@@ -451,15 +407,13 @@ impl Numeric {
                 rhs[p]
             )));
         }
-        let mut mem = MemBuffer::try_new(analysis.solve_scratch)
-            .map_err(|_| KktError::OutOfMemory("solve workspace".into()))?;
-        let stack = MemStack::new(&mut mem);
+        let mut work = Workspace::new(n, analysis.structure.max_cols());
         let norm_a = self.max_entry();
         let mut report = SolveReport::default();
         let (mut x, mut residual, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for b in rhs.chunks_exact_mut(n) {
             x.copy_from_slice(b);
-            self.solve_scaled(analysis, &mut x, stack);
+            self.solve_scaled(analysis, &mut x, &mut work);
             let norm_b = norm_inf(b);
             let mut backward = f64::INFINITY;
             for step in 0..=MAX_REFINEMENT_STEPS {
@@ -484,7 +438,7 @@ impl Numeric {
                     break;
                 }
                 backward = error;
-                self.solve_scaled(analysis, &mut residual, stack);
+                self.solve_scaled(analysis, &mut residual, &mut work);
                 for i in 0..n {
                     x[i] += residual[i];
                 }
@@ -496,31 +450,36 @@ impl Numeric {
         Ok(report)
     }
 
-    /// `x ← A⁻¹ x` through the scaled factorisation: A⁻¹ = S (S A S)⁻¹ S.
-    fn solve_scaled(&self, analysis: &Analysis, x: &mut [f64], stack: &mut MemStack) {
-        for (xi, s) in x.iter_mut().zip(&self.scale) {
-            *xi *= s;
+    /// `x ← A⁻¹ x` through the scaled factorisation: A⁻¹ = S Pᵀ (P S A S Pᵀ)⁻¹ P S.
+    fn solve_scaled(&self, analysis: &Analysis, x: &mut [f64], work: &mut Workspace) {
+        for (k, &i) in analysis.order.iter().enumerate() {
+            work.permuted[k] = x[i] * self.scale[i];
         }
-        let factor = IntranodeLbltRef::new(
-            &analysis.symbolic,
-            &self.l_values,
-            &self.subdiag,
-            faer::perm::PermRef::new_checked(&self.perm_fwd, &self.perm_inv, x.len()),
-        );
-        let n = x.len();
-        factor.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(x, n, 1),
-            Par::Seq,
-            stack,
-        );
-        for (xi, s) in x.iter_mut().zip(&self.scale) {
-            *xi *= s;
+        analysis
+            .structure
+            .solve(&self.factor, &mut work.permuted, &mut work.block);
+        for (k, &i) in analysis.order.iter().enumerate() {
+            x[i] = work.permuted[k] * self.scale[i];
         }
     }
 
     fn max_entry(&self) -> f64 {
         self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+}
+
+/// Scratch vectors of one solve.
+struct Workspace {
+    permuted: Vec<f64>,
+    block: Vec<f64>,
+}
+
+impl Workspace {
+    fn new(n: usize, max_cols: usize) -> Self {
+        Workspace {
+            permuted: vec![0.0; n],
+            block: vec![0.0; max_cols],
+        }
     }
 }
 

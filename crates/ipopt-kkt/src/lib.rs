@@ -45,8 +45,11 @@ mod ldl;
 mod loader;
 mod ordering;
 pub mod pardiso;
+mod supernodal;
 
 pub use error::{InstallError, KktError};
-pub use ldl::{Inertia, KktSolver, LowerPattern, SolveReport, ZERO_PIVOT_TOLERANCE};
+pub use ldl::{
+    AnalysisStatistics, Inertia, KktSolver, LowerPattern, SolveReport, ZERO_PIVOT_TOLERANCE,
+};
 pub use loader::{install, is_installed};
 pub use pardiso::{thread_statistics, Statistics};

@@ -1,0 +1,497 @@
+//! The numeric kernel: left-looking supernodal LDLᵀ with Bunch–Kaufman 1×1
+//! and 2×2 pivots chosen inside each supernode, on faer's symbolic structure.
+//!
+//! Written by hand because faer's own supernodal Bunch–Kaufman spent about
+//! 2.2 ms on the paper task's KKT matrix (order 3184, 62 k entries in L), most
+//! of it per-supernode overhead, where this kernel's plain loops over small
+//! column-major panels need a fraction of that (see `make bench`).
+//!
+//! Storage: supernode `s` owns columns `begin[s]..end[s]` of the permuted
+//! matrix and a column-major panel of `ncols + pattern.len()` rows (its
+//! diagonal block, then the rows of its pattern below). After factorisation a
+//! panel holds `L` below the diagonal and `D`'s diagonal on it; `offdiag[k]`
+//! is the off-diagonal entry of a 2×2 block starting at column `k` (0 for a
+//! 1×1 pivot). Pivoting permutes columns inside a supernode only; `local[k]`
+//! is the column of the supernode's block (relative to `begin`) that ended up
+//! in position `k`.
+
+// Dense kernels index several arrays with the same counters.
+#![allow(clippy::needless_range_loop)]
+
+use crate::ldl::Inertia;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+
+/// Bunch–Kaufman's α = (1 + √17) / 8, which bounds element growth.
+const ALPHA: f64 = 0.640_388_203_202_208;
+
+/// The supernodal structure, copied out of faer's symbolic factorisation and
+/// extended with what the kernel needs.
+#[derive(Debug)]
+pub(crate) struct Structure {
+    n: usize,
+    begin: Vec<usize>,
+    end: Vec<usize>,
+    pattern_ptr: Vec<usize>,
+    pattern: Vec<usize>,
+    panel_ptr: Vec<usize>,
+    /// For supernode `s`, the descendants whose pattern reaches into its columns.
+    updates_ptr: Vec<usize>,
+    updates: Vec<usize>,
+    max_rows: usize,
+    max_cols: usize,
+}
+
+impl Structure {
+    pub(crate) fn new(s: &SymbolicSupernodalCholesky<usize>) -> Structure {
+        let n = s.nrows();
+        let ns = s.n_supernodes();
+        let begin = s.supernode_begin().to_vec();
+        let end = s.supernode_end().to_vec();
+        let mut pattern_ptr = Vec::with_capacity(ns + 1);
+        let mut pattern = Vec::new();
+        let mut panel_ptr = Vec::with_capacity(ns + 1);
+        pattern_ptr.push(0);
+        panel_ptr.push(0);
+        let (mut max_rows, mut max_cols) = (0, 0);
+        for k in 0..ns {
+            let p = s.supernode(k).pattern();
+            pattern.extend_from_slice(p);
+            pattern_ptr.push(pattern.len());
+            let ncols = end[k] - begin[k];
+            let nrows = ncols + p.len();
+            max_rows = max_rows.max(nrows);
+            max_cols = max_cols.max(ncols);
+            panel_ptr.push(panel_ptr[k] + nrows * ncols);
+        }
+        let mut super_of = vec![0usize; n];
+        for k in 0..ns {
+            super_of[begin[k]..end[k]].fill(k);
+        }
+        // Descendant lists: d updates every supernode that owns a row of its pattern.
+        let mut count = vec![0usize; ns + 1];
+        let mut targets: Vec<(usize, usize)> = Vec::new();
+        for d in 0..ns {
+            let mut last = usize::MAX;
+            for &row in &pattern[pattern_ptr[d]..pattern_ptr[d + 1]] {
+                let t = super_of[row];
+                if t != last {
+                    targets.push((t, d));
+                    count[t] += 1;
+                    last = t;
+                }
+            }
+        }
+        let mut updates_ptr = vec![0usize; ns + 1];
+        for t in 0..ns {
+            updates_ptr[t + 1] = updates_ptr[t] + count[t];
+        }
+        let mut fill = updates_ptr.clone();
+        let mut updates = vec![0usize; targets.len()];
+        for (t, d) in targets {
+            updates[fill[t]] = d;
+            fill[t] += 1;
+        }
+        Structure {
+            n,
+            begin,
+            end,
+            pattern_ptr,
+            pattern,
+            panel_ptr,
+            updates_ptr,
+            updates,
+            max_rows,
+            max_cols,
+        }
+    }
+
+    pub(crate) fn len_values(&self) -> usize {
+        *self.panel_ptr.last().unwrap_or(&0)
+    }
+
+    fn n_supernodes(&self) -> usize {
+        self.begin.len()
+    }
+
+    fn pattern_of(&self, s: usize) -> &[usize] {
+        &self.pattern[self.pattern_ptr[s]..self.pattern_ptr[s + 1]]
+    }
+
+    /// Where entry (row, col) of the permuted lower triangle (row ≥ col) lives
+    /// in the factor's values; `None` if outside the structure.
+    pub(crate) fn offset(&self, row: usize, col: usize, super_of_col: usize) -> Option<usize> {
+        let s = super_of_col;
+        let (b, e) = (self.begin[s], self.end[s]);
+        let ncols = e - b;
+        let pattern = self.pattern_of(s);
+        let nrows = ncols + pattern.len();
+        let local_row = if row < e {
+            row - b
+        } else {
+            ncols + pattern.binary_search(&row).ok()?
+        };
+        Some(self.panel_ptr[s] + (col - b) * nrows + local_row)
+    }
+
+    /// The supernode of every column.
+    pub(crate) fn supernode_of_columns(&self) -> Vec<usize> {
+        let mut super_of = vec![0usize; self.n];
+        for k in 0..self.n_supernodes() {
+            super_of[self.begin[k]..self.end[k]].fill(k);
+        }
+        super_of
+    }
+}
+
+/// The numbers of one factorisation.
+#[derive(Debug, Clone)]
+pub(crate) struct Factor {
+    values: Vec<f64>,
+    offdiag: Vec<f64>,
+    local: Vec<usize>,
+    pub(crate) inertia: Inertia,
+}
+
+/// Counts one eigenvalue into `inertia`.
+fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
+    if lambda.is_nan() || lambda.abs() <= zero_tolerance {
+        inertia.zero += 1;
+    } else if lambda > 0.0 {
+        inertia.positive += 1;
+    } else {
+        inertia.negative += 1;
+    }
+}
+
+/// Swaps positions `k < p` of a supernode's block in its column-major panel
+/// (lower triangle stored, `nrows` rows), rows below the block included.
+fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
+    let at = |i: usize, j: usize| j * nrows + i;
+    for j in 0..k {
+        a.swap(at(k, j), at(p, j));
+    }
+    a.swap(at(k, k), at(p, p));
+    for i in k + 1..p {
+        a.swap(at(i, k), at(p, i));
+    }
+    for i in p + 1..nrows {
+        a.swap(at(i, k), at(i, p));
+    }
+}
+
+/// Factorises one panel in place: Bunch–Kaufman on the `ncols × ncols` block,
+/// the rows below carried along. Returns the local permutation and fills
+/// `offdiag` (length `ncols`).
+fn factor_panel(
+    a: &mut [f64],
+    nrows: usize,
+    ncols: usize,
+    offdiag: &mut [f64],
+    local: &mut [usize],
+    inertia: &mut Inertia,
+    zero_tolerance: f64,
+) {
+    let at = |i: usize, j: usize| j * nrows + i;
+    for (k, l) in local.iter_mut().enumerate() {
+        *l = k;
+    }
+    offdiag.fill(0.0);
+    let mut k = 0;
+    while k < ncols {
+        let absakk = a[at(k, k)].abs();
+        let (mut imax, mut colmax) = (k, 0.0f64);
+        for i in k + 1..ncols {
+            let v = a[at(i, k)].abs();
+            if v > colmax {
+                (imax, colmax) = (i, v);
+            }
+        }
+        if absakk.max(colmax) <= zero_tolerance {
+            // A zero pivot: the matrix is singular. Keep going with L's column
+            // zeroed, so the count of the remaining pivots stays meaningful.
+            count(inertia, 0.0, zero_tolerance);
+            for i in k + 1..nrows {
+                a[at(i, k)] = 0.0;
+            }
+            k += 1;
+            continue;
+        }
+        let two_by_two;
+        if absakk >= ALPHA * colmax {
+            two_by_two = false;
+        } else {
+            let mut rowmax = 0.0f64;
+            for j in k..imax {
+                rowmax = rowmax.max(a[at(imax, j)].abs());
+            }
+            for i in imax + 1..ncols {
+                rowmax = rowmax.max(a[at(i, imax)].abs());
+            }
+            if absakk * rowmax >= ALPHA * colmax * colmax {
+                two_by_two = false;
+            } else if a[at(imax, imax)].abs() >= ALPHA * rowmax {
+                two_by_two = false;
+                swap_symmetric(a, nrows, k, imax);
+                local.swap(k, imax);
+            } else {
+                two_by_two = true;
+                if imax != k + 1 {
+                    swap_symmetric(a, nrows, k + 1, imax);
+                    local.swap(k + 1, imax);
+                }
+            }
+        }
+        if !two_by_two {
+            let d = a[at(k, k)];
+            count(inertia, d, zero_tolerance);
+            let inv = 1.0 / d;
+            // Trailing update of the panel's columns k+1.., then scale column k.
+            for j in k + 1..ncols {
+                let t = a[at(j, k)];
+                if t != 0.0 {
+                    let f = t * inv;
+                    let (left, right) = a.split_at_mut(at(0, j));
+                    let col_k = &left[at(0, k)..at(0, k) + nrows];
+                    let col_j = &mut right[..nrows];
+                    for i in j..nrows {
+                        col_j[i] -= col_k[i] * f;
+                    }
+                }
+            }
+            for i in k + 1..nrows {
+                a[at(i, k)] *= inv;
+            }
+            k += 1;
+        } else {
+            let (p, q, r) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
+            let mean = 0.5 * (p + r);
+            let radius = (0.5 * (p - r)).hypot(q);
+            count(inertia, mean + radius, zero_tolerance);
+            count(inertia, mean - radius, zero_tolerance);
+            let det = p * r - q * q;
+            let (i11, i12, i22) = (r / det, -q / det, p / det);
+            offdiag[k] = q;
+            a[at(k + 1, k)] = 0.0;
+            for j in k + 2..ncols {
+                let (w1, w2) = (a[at(j, k)], a[at(j, k + 1)]);
+                let (f1, f2) = (w1 * i11 + w2 * i12, w1 * i12 + w2 * i22);
+                if f1 != 0.0 || f2 != 0.0 {
+                    let (left, right) = a.split_at_mut(at(0, j));
+                    let col_k = &left[at(0, k)..at(0, k) + nrows];
+                    let col_k1 = &left[at(0, k + 1)..at(0, k + 1) + nrows];
+                    let col_j = &mut right[..nrows];
+                    for i in j..nrows {
+                        col_j[i] -= col_k[i] * f1 + col_k1[i] * f2;
+                    }
+                }
+            }
+            for i in k + 2..nrows {
+                let (w1, w2) = (a[at(i, k)], a[at(i, k + 1)]);
+                a[at(i, k)] = w1 * i11 + w2 * i12;
+                a[at(i, k + 1)] = w1 * i12 + w2 * i22;
+            }
+            k += 2;
+        }
+    }
+}
+
+impl Structure {
+    /// Factorises the permuted, scaled matrix whose lower-triangle entries
+    /// are scattered by `scatter(values)` into a zeroed factor.
+    pub(crate) fn factorize(&self, initial: Vec<f64>, zero_tolerance: f64) -> Factor {
+        let mut values = initial;
+        let n = self.n;
+        let mut offdiag = vec![0.0; n];
+        let mut local = vec![0usize; n];
+        let mut inertia = Inertia::default();
+        let mut to_local = vec![usize::MAX; n];
+        let mut w = vec![0.0; self.max_rows * self.max_cols];
+        let mut u = vec![0.0; self.max_rows];
+        for s in 0..self.n_supernodes() {
+            let (b, e) = (self.begin[s], self.end[s]);
+            let ncols = e - b;
+            let pattern = self.pattern_of(s);
+            let nrows = ncols + pattern.len();
+            for (idx, &row) in pattern.iter().enumerate() {
+                to_local[row] = ncols + idx;
+            }
+            let (done, rest) = values.split_at_mut(self.panel_ptr[s]);
+            let panel = &mut rest[..nrows * ncols];
+            for &d in &self.updates[self.updates_ptr[s]..self.updates_ptr[s + 1]] {
+                self.apply_update(d, s, done, &offdiag, panel, &to_local, &mut w, &mut u);
+            }
+            factor_panel(
+                panel,
+                nrows,
+                ncols,
+                &mut offdiag[b..e],
+                &mut local[b..e],
+                &mut inertia,
+                zero_tolerance,
+            );
+            for &row in pattern {
+                to_local[row] = usize::MAX;
+            }
+        }
+        Factor {
+            values,
+            offdiag,
+            local,
+            inertia,
+        }
+    }
+
+    /// Subtracts descendant `d`'s contribution `L_d D_d L_dᵀ` from supernode
+    /// `s`'s panel.
+    #[allow(clippy::too_many_arguments)]
+    fn apply_update(
+        &self,
+        d: usize,
+        s: usize,
+        done: &[f64],
+        offdiag: &[f64],
+        panel: &mut [f64],
+        to_local: &[usize],
+        w: &mut [f64],
+        u: &mut [f64],
+    ) {
+        let (b, e) = (self.begin[s], self.end[s]);
+        let nrows_s = (e - b) + (self.pattern_ptr[s + 1] - self.pattern_ptr[s]);
+        let (bd, ed) = (self.begin[d], self.end[d]);
+        let ncols_d = ed - bd;
+        let pattern_d = self.pattern_of(d);
+        let nrows_d = ncols_d + pattern_d.len();
+        let ld = &done[self.panel_ptr[d]..self.panel_ptr[d] + nrows_d * ncols_d];
+        let first = pattern_d.partition_point(|&r| r < b);
+        let mid = first + pattern_d[first..].partition_point(|&r| r < e);
+        let m = pattern_d.len() - first;
+        // W = L_d[rows first.., :] · D_d, column-major m × ncols_d.
+        let mut k = 0;
+        while k < ncols_d {
+            let col = |c: usize| &ld[c * nrows_d + ncols_d + first..c * nrows_d + nrows_d];
+            let dk = ld[k * nrows_d + k];
+            if offdiag[bd + k] == 0.0 {
+                let (src, dst) = (col(k), &mut w[k * m..(k + 1) * m]);
+                for i in 0..m {
+                    dst[i] = src[i] * dk;
+                }
+                k += 1;
+            } else {
+                let (q, r) = (offdiag[bd + k], ld[(k + 1) * nrows_d + k + 1]);
+                let (c0, c1) = (col(k), col(k + 1));
+                for i in 0..m {
+                    w[k * m + i] = c0[i] * dk + c1[i] * q;
+                    w[(k + 1) * m + i] = c0[i] * q + c1[i] * r;
+                }
+                k += 2;
+            }
+        }
+        // For each target column (a pattern row of d inside s's block):
+        // u = W[q.., :] · L_d[q, :]ᵀ, scattered into the panel.
+        for q in first..mid {
+            let target_col = pattern_d[q] - b;
+            let qq = q - first;
+            let len = m - qq;
+            u[..len].fill(0.0);
+            for k in 0..ncols_d {
+                let l_qk = ld[k * nrows_d + ncols_d + q];
+                if l_qk != 0.0 {
+                    let wk = &w[k * m + qq..k * m + m];
+                    for i in 0..len {
+                        u[i] += wk[i] * l_qk;
+                    }
+                }
+            }
+            let column = &mut panel[target_col * nrows_s..(target_col + 1) * nrows_s];
+            for (i, &row) in pattern_d[q..].iter().enumerate() {
+                let local_row = if row < e { row - b } else { to_local[row] };
+                column[local_row] -= u[i];
+            }
+        }
+    }
+
+    /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
+    pub(crate) fn solve(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) {
+        let ns = self.n_supernodes();
+        // Forward: L z = y.
+        for s in 0..ns {
+            let (b, e) = (self.begin[s], self.end[s]);
+            let ncols = e - b;
+            let pattern = self.pattern_of(s);
+            let nrows = ncols + pattern.len();
+            let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            let local = &f.local[b..e];
+            let zb = &mut z[..ncols];
+            for k in 0..ncols {
+                zb[k] = y[b + local[k]];
+            }
+            for k in 0..ncols {
+                let zk = zb[k];
+                if zk != 0.0 {
+                    let col = &panel[k * nrows..(k + 1) * nrows];
+                    for i in k + 1..ncols {
+                        zb[i] -= col[i] * zk;
+                    }
+                    for (idx, &row) in pattern.iter().enumerate() {
+                        y[row] -= col[ncols + idx] * zk;
+                    }
+                }
+            }
+            // D⁻¹, stored in local order.
+            let mut k = 0;
+            while k < ncols {
+                let dk = panel[k * nrows + k];
+                let q = f.offdiag[b + k];
+                if q == 0.0 {
+                    zb[k] = if dk != 0.0 { zb[k] / dk } else { 0.0 };
+                    k += 1;
+                } else {
+                    let r = panel[(k + 1) * nrows + k + 1];
+                    let det = dk * r - q * q;
+                    let (z0, z1) = (zb[k], zb[k + 1]);
+                    zb[k] = (r * z0 - q * z1) / det;
+                    zb[k + 1] = (dk * z1 - q * z0) / det;
+                    k += 2;
+                }
+            }
+            y[b..e].copy_from_slice(zb);
+        }
+        // Backward: Lᵀ x = z, undoing the local permutations.
+        for s in (0..ns).rev() {
+            let (b, e) = (self.begin[s], self.end[s]);
+            let ncols = e - b;
+            let pattern = self.pattern_of(s);
+            let nrows = ncols + pattern.len();
+            let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            let zb = &mut z[..ncols];
+            zb.copy_from_slice(&y[b..e]);
+            for k in (0..ncols).rev() {
+                let col = &panel[k * nrows..(k + 1) * nrows];
+                let mut acc = zb[k];
+                for (idx, &row) in pattern.iter().enumerate() {
+                    acc -= col[ncols + idx] * y[row];
+                }
+                for i in k + 1..ncols {
+                    acc -= col[i] * zb[i];
+                }
+                zb[k] = acc;
+            }
+            let local = &f.local[b..e];
+            for k in 0..ncols {
+                y[b + local[k]] = zb[k];
+            }
+        }
+    }
+
+    /// (columns, rows) of every supernode's panel.
+    pub(crate) fn panel_shapes(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.n_supernodes()).map(|s| {
+            let ncols = self.end[s] - self.begin[s];
+            (ncols, ncols + self.pattern_ptr[s + 1] - self.pattern_ptr[s])
+        })
+    }
+
+    pub(crate) fn max_cols(&self) -> usize {
+        self.max_cols
+    }
+}
