@@ -26,7 +26,7 @@ use crate::KktError;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
 };
-use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 use faer::sparse::SymbolicSparseColMatRef;
 use faer::Side;
 
@@ -177,43 +177,102 @@ struct Analysis {
     structure: Structure,
     /// Where each entry of the input lands in the factor's values.
     entry_offsets: Vec<usize>,
+    level: Amalgamation,
+}
+
+/// How much faer may merge supernodes (its `relax` thresholds). Pivots are
+/// searched inside a supernode only, so a zero pivot with nonzeros below it
+/// may disappear with larger supernodes; the solver then moves up a level
+/// for this pattern and keeps it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Amalgamation {
+    /// faer's defaults: fast, enough for IPOPT's KKT matrices with the matched ordering.
+    Default,
+    /// Merge children of up to 64 columns into their parents whatever the zeros.
+    Wide,
+    /// One dense supernode: full Bunch–Kaufman; only for small matrices.
+    Dense,
+}
+
+/// Matrices up to this order may fall back to one dense supernode.
+const DENSE_FALLBACK_ORDER: usize = 600;
+
+impl Amalgamation {
+    fn relax(self) -> &'static [(usize, f64)] {
+        match self {
+            Amalgamation::Default => &[(4, 1.0), (16, 0.8), (48, 0.1), (usize::MAX, 0.05)],
+            Amalgamation::Wide => &[(64, 1.0), (usize::MAX, 0.2)],
+            Amalgamation::Dense => &[],
+        }
+    }
+
+    fn next(self, n: usize) -> Option<Amalgamation> {
+        match self {
+            Amalgamation::Default => Some(Amalgamation::Wide),
+            Amalgamation::Wide if n <= DENSE_FALLBACK_ORDER => Some(Amalgamation::Dense),
+            _ => None,
+        }
+    }
+}
+
+/// The matched AMD ordering and faer's supernodal structure for it:
+/// `(order, inverse, structure)`.
+fn supernodal_structure(
+    pattern: &LowerPattern,
+    values: &[f64],
+    level: Amalgamation,
+) -> Result<(Vec<usize>, Vec<usize>, Structure), KktError> {
+    let order = crate::ordering::matched_amd(pattern, values)?;
+    let mut inverse = vec![0usize; order.len()];
+    for (k, &i) in order.iter().enumerate() {
+        inverse[i] = k;
+    }
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        supernodal_params: SymbolicSupernodalParams {
+            relax: Some(level.relax()),
+        },
+        ..Default::default()
+    };
+    let symbolic = factorize_symbolic_cholesky(
+        pattern.faer(),
+        Side::Lower,
+        SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+            &order,
+            &inverse,
+            order.len(),
+        )),
+        params,
+    )
+    .map_err(|e| KktError::OutOfMemory(format!("symbolic analysis: {e:?}")))?;
+    let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+        return Err(KktError::Internal(
+            "faer chose a simplicial structure although supernodal was forced".into(),
+        ));
+    };
+    let structure = Structure::new(supernodal);
+    // faer may refine the ordering (postorder); its permutation is the one in force.
+    Ok(match symbolic.perm() {
+        Some(perm) => (
+            perm.arrays().0.to_vec(),
+            perm.arrays().1.to_vec(),
+            structure,
+        ),
+        None => (order, inverse, structure),
+    })
 }
 
 impl Analysis {
-    /// Orders the matrix and computes its supernodal structure.
-    fn new(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
+    /// Orders the matrix and computes its supernodal structure, merging
+    /// supernodes more aggressively at higher `level`s (see [`Amalgamation`]).
+    fn new(pattern: LowerPattern, values: &[f64], level: Amalgamation) -> Result<Self, KktError> {
         check_values(&pattern, values)?;
-        let order = crate::ordering::matched_amd(&pattern, values)?;
-        let mut inverse = vec![0usize; order.len()];
-        for (k, &i) in order.iter().enumerate() {
-            inverse[i] = k;
-        }
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
+        let (order, inverse, structure) = if level == Amalgamation::Dense {
+            let identity: Vec<usize> = (0..pattern.n).collect();
+            (identity.clone(), identity, Structure::dense(pattern.n))
+        } else {
+            supernodal_structure(&pattern, values, level)?
         };
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.faer(),
-            Side::Lower,
-            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
-                &order,
-                &inverse,
-                order.len(),
-            )),
-            params,
-        )
-        .map_err(|e| KktError::OutOfMemory(format!("symbolic analysis: {e:?}")))?;
-        let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
-            return Err(KktError::Internal(
-                "faer chose a simplicial structure although supernodal was forced".into(),
-            ));
-        };
-        // faer may refine the ordering (postorder); its permutation is the one in force.
-        let (order, inverse) = match symbolic.perm() {
-            Some(perm) => (perm.arrays().0.to_vec(), perm.arrays().1.to_vec()),
-            None => (order, inverse),
-        };
-        let structure = Structure::new(supernodal);
         let super_of = structure.supernode_of_columns();
         let mut entry_offsets = Vec::with_capacity(pattern.nnz());
         for j in 0..pattern.n {
@@ -231,6 +290,7 @@ impl Analysis {
             order,
             structure,
             entry_offsets,
+            level,
         })
     }
 
@@ -321,7 +381,7 @@ impl KktSolver {
     /// the pairing of zero-diagonal rows with variables in the ordering.
     pub fn analyse(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
         Ok(KktSolver {
-            analysis: Analysis::new(pattern, values)?,
+            analysis: Analysis::new(pattern, values, Amalgamation::Default)?,
             numeric: None,
         })
     }
@@ -343,7 +403,14 @@ impl KktSolver {
     /// solves with it are meaningless.
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
         self.numeric = None;
-        let numeric = self.analysis.factorize(values)?;
+        let mut numeric = self.analysis.factorize(values)?;
+        while numeric.factor.unresolved_zero_pivots > 0 {
+            let Some(level) = self.analysis.level.next(self.analysis.pattern.n) else {
+                break;
+            };
+            self.analysis = Analysis::new(self.analysis.pattern.clone(), values, level)?;
+            numeric = self.analysis.factorize(values)?;
+        }
         let inertia = numeric.factor.inertia;
         self.numeric = Some(numeric);
         Ok(inertia)

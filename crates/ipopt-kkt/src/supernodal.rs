@@ -105,6 +105,23 @@ impl Structure {
         }
     }
 
+    /// One dense supernode holding the whole matrix: Bunch–Kaufman with
+    /// pivots searched among all remaining columns.
+    pub(crate) fn dense(n: usize) -> Structure {
+        Structure {
+            n,
+            begin: vec![0],
+            end: vec![n],
+            pattern_ptr: vec![0, 0],
+            pattern: Vec::new(),
+            panel_ptr: vec![0, n * n],
+            updates_ptr: vec![0, 0],
+            updates: Vec::new(),
+            max_rows: n,
+            max_cols: n,
+        }
+    }
+
     pub(crate) fn len_values(&self) -> usize {
         *self.panel_ptr.last().unwrap_or(&0)
     }
@@ -150,6 +167,8 @@ pub(crate) struct Factor {
     offdiag: Vec<f64>,
     local: Vec<usize>,
     pub(crate) inertia: Inertia,
+    /// Zero pivots with nonzeros below them: larger supernodes may avoid them.
+    pub(crate) unresolved_zero_pivots: usize,
 }
 
 /// Counts one eigenvalue into `inertia`.
@@ -180,8 +199,9 @@ fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
 }
 
 /// Factorises one panel in place: Bunch–Kaufman on the `ncols × ncols` block,
-/// the rows below carried along. Returns the local permutation and fills
-/// `offdiag` (length `ncols`).
+/// the rows below carried along. Fills the local permutation and `offdiag`
+/// (length `ncols`), counts the pivots' signs into `inertia` and the zero
+/// pivots that pivoting across supernodes might have avoided into `unresolved`.
 fn factor_panel(
     a: &mut [f64],
     nrows: usize,
@@ -189,6 +209,7 @@ fn factor_panel(
     offdiag: &mut [f64],
     local: &mut [usize],
     inertia: &mut Inertia,
+    unresolved: &mut usize,
     zero_tolerance: f64,
 ) {
     let at = |i: usize, j: usize| j * nrows + i;
@@ -207,9 +228,15 @@ fn factor_panel(
             }
         }
         if absakk.max(colmax) <= zero_tolerance {
-            // A zero pivot: the matrix is singular. Keep going with L's column
-            // zeroed, so the count of the remaining pivots stays meaningful.
+            // No usable pivot left in this supernode. If the column has
+            // nothing below the block either, the matrix is singular; if it
+            // has, a pivot from an ancestor might have worked: the caller
+            // retries with larger supernodes. Either way keep going with L's
+            // column zeroed, so the count of the remaining pivots stays meaningful.
             count(inertia, 0.0, zero_tolerance);
+            if (ncols..nrows).any(|i| a[at(i, k)].abs() > zero_tolerance) {
+                *unresolved += 1;
+            }
             for i in k + 1..nrows {
                 a[at(i, k)] = 0.0;
             }
@@ -304,6 +331,7 @@ impl Structure {
         let mut offdiag = vec![0.0; n];
         let mut local = vec![0usize; n];
         let mut inertia = Inertia::default();
+        let mut unresolved = 0;
         let mut to_local = vec![usize::MAX; n];
         let mut w = vec![0.0; self.max_rows * self.max_cols];
         let mut u = vec![0.0; self.max_rows];
@@ -327,6 +355,7 @@ impl Structure {
                 &mut offdiag[b..e],
                 &mut local[b..e],
                 &mut inertia,
+                &mut unresolved,
                 zero_tolerance,
             );
             for &row in pattern {
@@ -338,6 +367,7 @@ impl Structure {
             offdiag,
             local,
             inertia,
+            unresolved_zero_pivots: unresolved,
         }
     }
 

@@ -1,0 +1,324 @@
+//! The Pardiso entry points as IPOPT calls them (1-based upper CSR, phases
+//! 11/22/33/−1), including the faults: each returns Pardiso's error code and
+//! nothing panics or unwinds.
+
+use ipopt_kkt::pardiso::{self, error, iparm};
+use std::os::raw::{c_int, c_void};
+use std::ptr;
+
+/// One Pardiso "instance": the handle array and parameters, as IPOPT keeps them.
+struct Instance {
+    pt: [*mut c_void; 64],
+    iparm: [c_int; 64],
+    dparm: [f64; 64],
+}
+
+impl Instance {
+    fn new() -> Self {
+        let mut me = Instance {
+            // IPOPT passes uninitialised memory; pardisoinit must clear it.
+            pt: [0x1 as *mut c_void; 64],
+            iparm: [7; 64],
+            dparm: [7.0; 64],
+        };
+        let (mtype, solver, mut err) = (-2, 0, 99);
+        // SAFETY: arrays of 64 entries, as the contract asks.
+        unsafe {
+            pardiso::pardisoinit(
+                me.pt.as_mut_ptr().cast(),
+                &mtype,
+                &solver,
+                me.iparm.as_mut_ptr(),
+                me.dparm.as_mut_ptr(),
+                &mut err,
+            )
+        };
+        assert_eq!(err, error::NONE);
+        assert!(me.pt.iter().all(|p| p.is_null()), "pardisoinit clears pt");
+        assert_eq!(me.iparm[iparm::OVERWRITE_RHS], 1);
+        me
+    }
+
+    /// One `pardiso` call with matrix type −2; returns the error code.
+    fn call(&mut self, phase: c_int, n: c_int, m: &Csr, b: &mut [f64], nrhs: c_int) -> c_int {
+        self.call_typed(-2, phase, n, m, b, nrhs)
+    }
+
+    fn call_typed(
+        &mut self,
+        mtype: c_int,
+        phase: c_int,
+        n: c_int,
+        m: &Csr,
+        b: &mut [f64],
+        nrhs: c_int,
+    ) -> c_int {
+        let (maxfct, mnum, msglvl) = (1, 1, 0);
+        let mut x = vec![0.0; b.len()];
+        let mut err = 99;
+        // SAFETY: sizes as the contract asks (the tests that break them break
+        // only what the solver checks before reading).
+        unsafe {
+            pardiso::pardiso(
+                self.pt.as_mut_ptr(),
+                &maxfct,
+                &mnum,
+                &mtype,
+                &phase,
+                &n,
+                m.a.as_ptr(),
+                m.ia.as_ptr(),
+                m.ja.as_ptr(),
+                ptr::null(),
+                &nrhs,
+                self.iparm.as_mut_ptr(),
+                &msglvl,
+                b.as_mut_ptr(),
+                x.as_mut_ptr(),
+                &mut err,
+                self.dparm.as_mut_ptr(),
+            )
+        };
+        err
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        let m = Csr::empty();
+        assert_eq!(self.call(-1, 0, &m, &mut [], 0), error::NONE);
+        assert!(self.pt[0].is_null(), "phase -1 frees the handle");
+    }
+}
+
+/// A 1-based upper CSR matrix.
+struct Csr {
+    ia: Vec<c_int>,
+    ja: Vec<c_int>,
+    a: Vec<f64>,
+}
+
+impl Csr {
+    fn empty() -> Self {
+        Csr {
+            ia: vec![1],
+            ja: vec![],
+            a: vec![],
+        }
+    }
+
+    /// [[4, 1, 0], [1, 0, 2], [0, 2, -1]] (a small KKT-like matrix): upper rows.
+    fn small() -> Self {
+        Csr {
+            ia: vec![1, 3, 5, 6],
+            ja: vec![1, 2, 2, 3, 3],
+            a: vec![4.0, 1.0, 0.0, 2.0, -1.0],
+        }
+    }
+}
+
+fn small_times(x: [f64; 3]) -> [f64; 3] {
+    [4.0 * x[0] + x[1], x[0] + 2.0 * x[2], 2.0 * x[1] - x[2]]
+}
+
+#[test]
+fn phases_11_22_33_solve_and_report_the_inertia() {
+    let mut inst = Instance::new();
+    let m = Csr::small();
+    assert_eq!(inst.call(11, 3, &m, &mut [], 0), error::NONE);
+    assert_eq!(inst.call(22, 3, &m, &mut [], 0), error::NONE);
+    // Eigenvalues of [[4,1,0],[1,0,2],[0,2,-1]]: two positive... count by the determinant signs.
+    let (pos, neg) = (
+        inst.iparm[iparm::POSITIVE_EIGENVALUES],
+        inst.iparm[iparm::NEGATIVE_EIGENVALUES],
+    );
+    assert_eq!(pos + neg, 3);
+    // Leading minors 4, -1, det = 4(0·-1 - 4) - 1(-1 - 0) = -15: signs +, -, + => 2 positive, 1 negative.
+    assert_eq!((pos, neg), (2, 1));
+    assert_eq!(inst.iparm[iparm::PERTURBED_PIVOTS], 0);
+    // Two right-hand sides at once, overwritten by the solutions.
+    let (x1, x2) = ([1.0, 2.0, 3.0], [-1.0, 0.5, 0.25]);
+    let mut b: Vec<f64> = small_times(x1).into_iter().chain(small_times(x2)).collect();
+    assert_eq!(inst.call(33, 3, &m, &mut b, 2), error::NONE);
+    for (got, want) in b.iter().zip(x1.iter().chain(&x2)) {
+        assert!((got - want).abs() < 1e-13, "{b:?}");
+    }
+    // A combined phase re-factorises and solves.
+    let mut b = small_times(x1).to_vec();
+    assert_eq!(inst.call(23, 3, &m, &mut b, 1), error::NONE);
+    assert!((b[2] - 3.0).abs() < 1e-13);
+    let stats = pardiso::thread_statistics();
+    assert!(
+        stats.analyses >= 1 && stats.factorizations >= 2 && stats.solves >= 2,
+        "{stats:?}"
+    );
+}
+
+#[test]
+fn a_singular_matrix_is_error_minus_4_with_the_counts_filled() {
+    let mut inst = Instance::new();
+    // [[1, 1], [1, 1]]: eigenvalues 2 and 0.
+    let m = Csr {
+        ia: vec![1, 3, 4],
+        ja: vec![1, 2, 2],
+        a: vec![1.0, 1.0, 1.0],
+    };
+    assert_eq!(inst.call(11, 2, &m, &mut [], 0), error::NONE);
+    assert_eq!(inst.call(22, 2, &m, &mut [], 0), error::ZERO_PIVOT);
+    assert_eq!(inst.iparm[iparm::POSITIVE_EIGENVALUES], 1);
+    assert_eq!(inst.iparm[iparm::NEGATIVE_EIGENVALUES], 0);
+}
+
+#[test]
+fn faults_return_input_errors_without_panicking() {
+    let mut inst = Instance::new();
+    let good = Csr::small();
+    // A solve or factorisation before any analysis.
+    assert_eq!(inst.call(33, 3, &good, &mut [0.0; 3], 1), error::INPUT);
+    assert_eq!(inst.call(22, 3, &good, &mut [], 0), error::INPUT);
+    // Unknown phase, matrix type, negative order.
+    assert_eq!(inst.call(44, 3, &good, &mut [], 0), error::INPUT);
+    assert_eq!(inst.call_typed(11, 11, 3, &good, &mut [], 0), error::INPUT);
+    assert_eq!(inst.call(11, -3, &good, &mut [], 0), error::INPUT);
+    // Malformed patterns: not 1-based, decreasing, below the diagonal, unsorted.
+    let mut bad = Csr::small();
+    bad.ia[0] = 0;
+    assert_eq!(inst.call(11, 3, &bad, &mut [], 0), error::INPUT);
+    let mut bad = Csr::small();
+    bad.ia[2] = 2;
+    assert_eq!(inst.call(11, 3, &bad, &mut [], 0), error::INPUT);
+    let mut bad = Csr::small();
+    bad.ja[2] = 1; // row 2 holding column 1: the lower triangle
+    assert_eq!(inst.call(11, 3, &bad, &mut [], 0), error::INPUT);
+    let mut bad = Csr::small();
+    bad.ja.swap(0, 1);
+    assert_eq!(inst.call(11, 3, &bad, &mut [], 0), error::INPUT);
+    // NaN entries, at analysis and at factorisation.
+    let mut nan = Csr::small();
+    nan.a[3] = f64::NAN;
+    assert_eq!(inst.call(11, 3, &nan, &mut [], 0), error::INPUT);
+    assert_eq!(inst.call(11, 3, &good, &mut [], 0), error::NONE);
+    assert_eq!(inst.call(22, 3, &nan, &mut [], 0), error::INPUT);
+    // A different order than analysed.
+    assert_eq!(inst.call(22, 2, &good, &mut [], 0), error::INPUT);
+    // After the faults the instance still works.
+    assert_eq!(inst.call(22, 3, &good, &mut [], 0), error::NONE);
+    let mut b = small_times([1.0, 1.0, 1.0]).to_vec();
+    assert_eq!(inst.call(33, 3, &good, &mut b, 1), error::NONE);
+    assert!((b[0] - 1.0).abs() < 1e-13);
+    // Non-finite right-hand side.
+    let mut b = vec![f64::INFINITY, 0.0, 0.0];
+    assert_eq!(inst.call(33, 3, &good, &mut b, 1), error::INPUT);
+}
+
+#[test]
+fn null_pointers_are_input_errors() {
+    let (mtype, phase, n, one) = (-2, 11, 3, 1);
+    let mut err = 99;
+    // SAFETY: null where the solver must check before reading.
+    unsafe {
+        pardiso::pardiso(
+            ptr::null_mut(),
+            &one,
+            &one,
+            &mtype,
+            &phase,
+            &n,
+            ptr::null(),
+            ptr::null(),
+            ptr::null(),
+            ptr::null(),
+            &one,
+            ptr::null_mut(),
+            ptr::null(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            &mut err,
+            ptr::null_mut(),
+        )
+    };
+    assert_eq!(err, error::INPUT);
+    let mut inst = Instance::new();
+    let mut iparm = inst.iparm;
+    let mut err = 99;
+    // SAFETY: a valid pt and iparm, but no ia/ja/a for an analysis.
+    unsafe {
+        pardiso::pardiso(
+            inst.pt.as_mut_ptr(),
+            &one,
+            &one,
+            &mtype,
+            &phase,
+            &n,
+            ptr::null(),
+            ptr::null(),
+            ptr::null(),
+            ptr::null(),
+            &one,
+            iparm.as_mut_ptr(),
+            ptr::null(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            &mut err,
+            ptr::null_mut(),
+        )
+    };
+    assert_eq!(err, error::INPUT);
+    inst.iparm = iparm;
+}
+
+#[test]
+fn install_makes_the_shim_answer_to_libpardiso_so() {
+    ipopt_kkt::install().expect("the shim loads");
+    assert!(ipopt_kkt::is_installed());
+    // What IPOPT's loader will do: dlopen by name and look the entry points up.
+    // SAFETY: lookups of a loaded library's symbols only.
+    unsafe {
+        let handle = libc_dlopen(c"libpardiso.so");
+        assert!(
+            !handle.is_null(),
+            "libpardiso.so resolves to the loaded shim"
+        );
+        for symbol in [c"pardisoinit", c"pardiso", c"pardiso_ipopt_newinterface"] {
+            assert!(
+                !dlsym(handle, symbol.as_ptr()).is_null(),
+                "{symbol:?} exported"
+            );
+        }
+        // Call pardisoinit through the shim: it must reach this crate.
+        let init: unsafe extern "C" fn(
+            *mut c_void,
+            *const c_int,
+            *const c_int,
+            *mut c_int,
+            *mut f64,
+            *mut c_int,
+        ) = std::mem::transmute(dlsym(handle, c"pardisoinit".as_ptr()));
+        let mut pt = [0x1 as *mut c_void; 64];
+        let mut iparm = [5; 64];
+        let (mtype, solver, mut err) = (-2, 0, 99);
+        init(
+            pt.as_mut_ptr().cast(),
+            &mtype,
+            &solver,
+            iparm.as_mut_ptr(),
+            ptr::null_mut(),
+            &mut err,
+        );
+        assert_eq!(err, 0);
+        assert!(pt.iter().all(|p| p.is_null()));
+        assert_eq!(iparm[iparm::OVERWRITE_RHS], 1);
+    }
+    assert_eq!(ipopt_kkt::install(), Ok(()), "installing twice is harmless");
+}
+
+extern "C" {
+    fn dlopen(filename: *const std::os::raw::c_char, flag: c_int) -> *mut c_void;
+    fn dlsym(handle: *mut c_void, symbol: *const std::os::raw::c_char) -> *mut c_void;
+}
+
+unsafe fn libc_dlopen(name: &std::ffi::CStr) -> *mut c_void {
+    const RTLD_NOW: c_int = 2;
+    // SAFETY: a valid C string.
+    unsafe { dlopen(name.as_ptr(), RTLD_NOW) }
+}

@@ -1,0 +1,362 @@
+//! The solver against dense references (nalgebra's symmetric eigenvalue
+//! decomposition for the inertia, its LU for the solution) on random sparse
+//! symmetric indefinite matrices: general ones, and KKT matrices
+//! `[H + δI, Jᵀ; J, −εI]` like IPOPT's.
+
+use ipopt_kkt::{Inertia, KktSolver, LowerPattern};
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// A symmetric matrix as a dense matrix plus its lower-triangle pattern and values.
+struct Sample {
+    dense: DMatrix<f64>,
+    pattern: LowerPattern,
+    values: Vec<f64>,
+}
+
+fn from_dense(dense: DMatrix<f64>, keep_diagonal: bool) -> Sample {
+    let n = dense.nrows();
+    let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..n {
+        for i in j..n {
+            if dense[(i, j)] != 0.0 || (keep_diagonal && i == j) {
+                row_idx.push(i);
+                values.push(dense[(i, j)]);
+            }
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let pattern = LowerPattern::new(n, col_ptr, row_idx).unwrap();
+    Sample {
+        dense,
+        pattern,
+        values,
+    }
+}
+
+/// A random sparse symmetric matrix with about `per_row` off-diagonal entries per row.
+fn random_symmetric(rng: &mut StdRng, n: usize, per_row: usize) -> DMatrix<f64> {
+    let mut a = DMatrix::zeros(n, n);
+    for i in 0..n {
+        a[(i, i)] = rng.gen_range(-2.0..2.0);
+        for _ in 0..per_row / 2 {
+            let j = rng.gen_range(0..n);
+            if j != i {
+                let v = rng.gen_range(-1.0..1.0);
+                a[(i, j)] = v;
+                a[(j, i)] = v;
+            }
+        }
+    }
+    a
+}
+
+/// `[H + δI, Jᵀ; J, −εI]` with an indefinite sparse `H` (n × n), a random
+/// banded `J` (m × n, full row rank with probability one) and ε ≥ 0.
+fn random_kkt(rng: &mut StdRng, n: usize, m: usize, delta: f64, epsilon: f64) -> DMatrix<f64> {
+    let h = random_symmetric(rng, n, 3);
+    let mut k = DMatrix::zeros(n + m, n + m);
+    for i in 0..n {
+        for j in 0..n {
+            k[(i, j)] = h[(i, j)];
+        }
+        k[(i, i)] += delta;
+    }
+    for r in 0..m {
+        let first = r * (n - 3) / m.max(1);
+        for c in first..(first + 4).min(n) {
+            let v = rng.gen_range(-3.0..3.0);
+            k[(n + r, c)] = v;
+            k[(c, n + r)] = v;
+        }
+        k[(n + r, n + r)] = -epsilon;
+    }
+    k
+}
+
+/// The inertia from the eigenvalues; `None` when an eigenvalue is too close
+/// to zero for the count to be unambiguous.
+fn reference_inertia(a: &DMatrix<f64>) -> Option<Inertia> {
+    let eig = SymmetricEigen::new(a.clone());
+    let scale = eig.eigenvalues.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if eig.eigenvalues.iter().any(|v| v.abs() < 1e-8 * scale) {
+        return None;
+    }
+    Some(Inertia {
+        positive: eig.eigenvalues.iter().filter(|v| **v > 0.0).count(),
+        negative: eig.eigenvalues.iter().filter(|v| **v < 0.0).count(),
+        zero: 0,
+    })
+}
+
+/// Factorises, compares the inertia, solves two right-hand sides at once and
+/// compares with LU; returns whether the reference was unambiguous.
+fn check(sample: &Sample, rng: &mut StdRng, label: &str) -> bool {
+    let Some(expected) = reference_inertia(&sample.dense) else {
+        return false;
+    };
+    let n = sample.dense.nrows();
+    let mut solver = KktSolver::analyse(sample.pattern.clone(), &sample.values).unwrap();
+    let inertia = solver.factorize(&sample.values).unwrap();
+    assert_eq!(
+        inertia,
+        expected,
+        "{label}: inertia ({:?})",
+        solver.statistics()
+    );
+    let b: Vec<f64> = (0..2 * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let mut x = b.clone();
+    let report = solver.solve_in_place(&mut x).unwrap();
+    let lu = sample.dense.clone().lu();
+    for (c, chunk) in b.chunks(n).enumerate() {
+        let reference = lu.solve(&DVector::from_column_slice(chunk)).unwrap();
+        let got = DVector::from_column_slice(&x[c * n..(c + 1) * n]);
+        let error = (&got - &reference).amax() / reference.amax().max(1.0);
+        assert!(
+            error < 1e-8,
+            "{label}: rhs {c}: relative error {error:.2e} (report {report:?})"
+        );
+        let residual = (&sample.dense * &got - DVector::from_column_slice(chunk)).amax();
+        let denominator =
+            sample.dense.amax() * got.amax() + chunk.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            residual / denominator < 1e-13,
+            "{label}: rhs {c}: backward error {:.2e}",
+            residual / denominator
+        );
+    }
+    true
+}
+
+#[test]
+fn general_symmetric_indefinite_matrices_match_the_dense_reference() {
+    let mut rng = StdRng::seed_from_u64(1);
+    let mut checked = 0;
+    for trial in 0..60 {
+        let n = rng.gen_range(1..80);
+        let per_row = rng.gen_range(0..8);
+        let sample = from_dense(random_symmetric(&mut rng, n, per_row), true);
+        checked += usize::from(check(
+            &sample,
+            &mut rng,
+            &format!("general #{trial} (n = {n})"),
+        ));
+    }
+    assert!(
+        checked >= 50,
+        "only {checked} of 60 matrices had an unambiguous reference"
+    );
+}
+
+#[test]
+fn kkt_matrices_match_the_dense_reference() {
+    let mut rng = StdRng::seed_from_u64(2);
+    let mut checked = 0;
+    for trial in 0..60 {
+        let n = rng.gen_range(4..60);
+        let m = rng.gen_range(1..n);
+        let delta = [0.0, 1e-4, 1.0][trial % 3];
+        let epsilon = [0.0, 1e-8][trial % 2];
+        let sample = from_dense(random_kkt(&mut rng, n, m, delta, epsilon), true);
+        checked += usize::from(check(
+            &sample,
+            &mut rng,
+            &format!("kkt #{trial} (n = {n}, m = {m})"),
+        ));
+    }
+    assert!(
+        checked >= 50,
+        "only {checked} of 60 matrices had an unambiguous reference"
+    );
+}
+
+#[test]
+fn missing_diagonal_entries_count_as_zeros() {
+    // The saddle point [[1, 1], [1, 0]] given without its (1, 1) entry.
+    let pattern = LowerPattern::new(2, vec![0, 2, 2], vec![0, 1]).unwrap();
+    let mut solver = KktSolver::analyse(pattern, &[1.0, 1.0]).unwrap();
+    let inertia = solver.factorize(&[1.0, 1.0]).unwrap();
+    assert_eq!(
+        (inertia.positive, inertia.negative, inertia.zero),
+        (1, 1, 0)
+    );
+    let mut b = [2.0, 1.0]; // x = (1, 1)
+    solver.solve_in_place(&mut b).unwrap();
+    assert!(
+        (b[0] - 1.0).abs() < 1e-14 && (b[1] - 1.0).abs() < 1e-14,
+        "{b:?}"
+    );
+}
+
+#[test]
+fn singular_matrices_report_zero_eigenvalues() {
+    let mut rng = StdRng::seed_from_u64(3);
+    // A KKT matrix whose last constraint repeats the first: rank-deficient J.
+    let mut k = random_kkt(&mut rng, 12, 5, 1.0, 0.0);
+    let n = 12;
+    for c in 0..n {
+        k[(n + 4, c)] = k[(n, c)];
+        k[(c, n + 4)] = k[(c, n)];
+    }
+    let sample = from_dense(k, true);
+    let mut solver = KktSolver::analyse(sample.pattern.clone(), &sample.values).unwrap();
+    let inertia = solver.factorize(&sample.values).unwrap();
+    assert!(
+        inertia.zero >= 1,
+        "a repeated constraint row must be seen as singular: {inertia:?}"
+    );
+    assert_eq!(inertia.positive + inertia.negative + inertia.zero, 17);
+
+    // The zero matrix: every eigenvalue is zero.
+    let zero = from_dense(DMatrix::zeros(4, 4), true);
+    let mut solver = KktSolver::analyse(zero.pattern.clone(), &zero.values).unwrap();
+    assert_eq!(solver.factorize(&zero.values).unwrap().zero, 4);
+
+    // A zero Hessian block with fewer variables than constraints is singular.
+    let mut k = DMatrix::zeros(3, 3);
+    k[(2, 0)] = 1.0;
+    k[(0, 2)] = 1.0;
+    k[(2, 1)] = 2.0;
+    k[(1, 2)] = 2.0; // [[0, 0, 1], [0, 0, 2], [1, 2, 0]]: rank 2
+    let s = from_dense(k, true);
+    let mut solver = KktSolver::analyse(s.pattern.clone(), &s.values).unwrap();
+    let inertia = solver.factorize(&s.values).unwrap();
+    assert_eq!(
+        (inertia.positive, inertia.negative, inertia.zero),
+        (1, 1, 1)
+    );
+}
+
+#[test]
+fn refactorising_with_new_values_reuses_the_analysis() {
+    let mut rng = StdRng::seed_from_u64(4);
+    let first = from_dense(random_kkt(&mut rng, 30, 12, 1.0, 0.0), true);
+    let mut solver = KktSolver::analyse(first.pattern.clone(), &first.values).unwrap();
+    for trial in 0..10 {
+        // Same pattern, new numbers (as IPOPT changes Σ and δ between iterations).
+        let values: Vec<f64> = first
+            .values
+            .iter()
+            .map(|v| v * rng.gen_range(0.5..2.0))
+            .collect();
+        let mut dense = DMatrix::zeros(42, 42);
+        let mut p = 0;
+        for j in 0..42 {
+            for i in j..42 {
+                if first.dense[(i, j)] != 0.0 || i == j {
+                    dense[(i, j)] = values[p];
+                    dense[(j, i)] = values[p];
+                    p += 1;
+                }
+            }
+        }
+        assert_eq!(p, first.pattern.nnz());
+        let Some(expected) = reference_inertia(&dense) else {
+            continue;
+        };
+        assert_eq!(
+            solver.factorize(&values).unwrap(),
+            expected,
+            "refactorisation {trial}"
+        );
+        let b: Vec<f64> = (0..42).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let mut x = b.clone();
+        solver.solve_in_place(&mut x).unwrap();
+        let residual =
+            (&dense * DVector::from_column_slice(&x) - DVector::from_column_slice(&b)).amax();
+        assert!(
+            residual < 1e-10,
+            "refactorisation {trial}: residual {residual:.2e}"
+        );
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    assert!(
+        LowerPattern::new(2, vec![0, 1], vec![0]).is_err(),
+        "short column pointers"
+    );
+    assert!(
+        LowerPattern::new(2, vec![1, 1, 1], vec![0]).is_err(),
+        "first pointer not 0"
+    );
+    assert!(
+        LowerPattern::new(2, vec![0, 1, 1], vec![1, 0]).is_err(),
+        "count mismatch"
+    );
+    assert!(
+        LowerPattern::new(2, vec![0, 2, 1], vec![0, 1]).is_err(),
+        "decreasing pointers"
+    );
+    assert!(
+        LowerPattern::new(2, vec![0, 1, 2], vec![0, 0]).is_err(),
+        "above the diagonal"
+    );
+    assert!(
+        LowerPattern::new(2, vec![0, 2, 2], vec![1, 0]).is_err(),
+        "unsorted rows"
+    );
+    assert!(
+        LowerPattern::new(2, vec![0, 1, 2], vec![0, 2]).is_err(),
+        "row out of range"
+    );
+    let pattern = LowerPattern::new(2, vec![0, 2, 3], vec![0, 1, 1]).unwrap();
+    assert!(
+        KktSolver::analyse(pattern.clone(), &[1.0, 2.0]).is_err(),
+        "too few values"
+    );
+    let mut solver = KktSolver::analyse(pattern, &[1.0, 0.5, 1.0]).unwrap();
+    assert!(
+        solver.solve_in_place(&mut [1.0, 1.0]).is_err(),
+        "solve before factorisation"
+    );
+    assert!(
+        solver.factorize(&[1.0, f64::NAN, 1.0]).is_err(),
+        "NaN entry"
+    );
+    assert!(
+        solver.inertia().is_none(),
+        "a failed factorisation leaves none behind"
+    );
+    solver.factorize(&[1.0, 0.5, 1.0]).unwrap();
+    assert!(
+        solver.solve_in_place(&mut [1.0, 1.0, 1.0]).is_err(),
+        "rhs length not a multiple of n"
+    );
+    assert!(
+        solver.solve_in_place(&mut [1.0, f64::INFINITY]).is_err(),
+        "infinite rhs"
+    );
+}
+
+#[test]
+fn matrices_with_zero_diagonals_need_and_get_two_by_two_pivots() {
+    // Every diagonal entry zero: no 1×1 pivot is usable until fill arrives.
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut checked = 0;
+    for trial in 0..40 {
+        let n = rng.gen_range(2..50);
+        let mut a = random_symmetric(&mut rng, n, 4);
+        for i in 0..n {
+            a[(i, i)] = 0.0;
+        }
+        // A chain keeps the matrix irreducible, so most samples are nonsingular.
+        for i in 1..n {
+            let v = rng.gen_range(0.5..1.5);
+            a[(i, i - 1)] = v;
+            a[(i - 1, i)] = v;
+        }
+        let sample = from_dense(a, true);
+        checked += usize::from(check(
+            &sample,
+            &mut rng,
+            &format!("zero diagonal #{trial} (n = {n})"),
+        ));
+    }
+    assert!(
+        checked >= 20,
+        "only {checked} of 40 matrices had an unambiguous reference"
+    );
+}
