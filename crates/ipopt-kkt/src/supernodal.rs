@@ -171,6 +171,14 @@ pub(crate) struct Factor {
     pub(crate) unresolved_zero_pivots: usize,
 }
 
+/// What the pivots of a factorisation said.
+#[derive(Debug, Default)]
+struct PivotCounts {
+    inertia: Inertia,
+    /// Zero pivots with nonzeros below them in their panel.
+    unresolved: usize,
+}
+
 /// Counts one eigenvalue into `inertia`.
 fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
     if lambda.is_nan() || lambda.abs() <= zero_tolerance {
@@ -208,10 +216,13 @@ fn factor_panel(
     ncols: usize,
     offdiag: &mut [f64],
     local: &mut [usize],
-    inertia: &mut Inertia,
-    unresolved: &mut usize,
+    counts: &mut PivotCounts,
     zero_tolerance: f64,
 ) {
+    let PivotCounts {
+        inertia,
+        unresolved,
+    } = counts;
     let at = |i: usize, j: usize| j * nrows + i;
     for (k, l) in local.iter_mut().enumerate() {
         *l = k;
@@ -330,8 +341,7 @@ impl Structure {
         let n = self.n;
         let mut offdiag = vec![0.0; n];
         let mut local = vec![0usize; n];
-        let mut inertia = Inertia::default();
-        let mut unresolved = 0;
+        let mut counts = PivotCounts::default();
         let mut to_local = vec![usize::MAX; n];
         let mut w = vec![0.0; self.max_rows * self.max_cols];
         let mut u = vec![0.0; self.max_rows];
@@ -354,8 +364,7 @@ impl Structure {
                 ncols,
                 &mut offdiag[b..e],
                 &mut local[b..e],
-                &mut inertia,
-                &mut unresolved,
+                &mut counts,
                 zero_tolerance,
             );
             for &row in pattern {
@@ -366,8 +375,8 @@ impl Structure {
             values,
             offdiag,
             local,
-            inertia,
-            unresolved_zero_pivots: unresolved,
+            inertia: counts.inertia,
+            unresolved_zero_pivots: counts.unresolved,
         }
     }
 
