@@ -17,7 +17,7 @@ impl Instance {
     fn new() -> Self {
         let mut me = Instance {
             // IPOPT passes uninitialised memory; pardisoinit must clear it.
-            pt: [0x1 as *mut c_void; 64],
+            pt: [std::ptr::dangling_mut::<c_void>(); 64],
             iparm: [7; 64],
             dparm: [7.0; 64],
         };
@@ -294,7 +294,7 @@ fn install_makes_the_shim_answer_to_libpardiso_so() {
             *mut f64,
             *mut c_int,
         ) = std::mem::transmute(dlsym(handle, c"pardisoinit".as_ptr()));
-        let mut pt = [0x1 as *mut c_void; 64];
+        let mut pt = [std::ptr::dangling_mut::<c_void>(); 64];
         let mut iparm = [5; 64];
         let (mtype, solver, mut err) = (-2, 0, 99);
         init(
