@@ -98,38 +98,62 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
         &format!("version {} (linked at build time)", ipopt::ipopt_version()),
         "",
     );
-    for (solver, name) in [
-        (None, "IPOPT default linear solver"),
-        (Some(ipopt::LinearSolver::Mumps), "MUMPS linear solver"),
+    println!(
+        "linear solver: {} by default (ipopt-kkt through IPOPT's Pardiso interface); MUMPS with --linear-solver mumps",
+        ipopt::LinearSolver::default().name()
+    );
+    for (solver, name, fix) in [
+        (
+            ipopt::LinearSolver::Builtin,
+            "built-in linear solver",
+            "rebuild wip (cargo build --release); the solver is compiled into it",
+        ),
+        (
+            ipopt::LinearSolver::Mumps,
+            "MUMPS linear solver",
+            "apt-get install -y coinor-libipopt-dev (Debian's IPOPT ships MUMPS)",
+        ),
     ] {
-        let mut options = ipopt::Options::new().tol(1e-10);
-        if let Some(s) = solver {
-            options = options.linear_solver(s);
-        }
+        let options = ipopt::Options::new().tol(1e-10).linear_solver(solver);
+        let before = ipopt_kkt::thread_statistics();
         let r = ipopt::solve(&mut Probe, &options, None);
+        let used = ipopt_kkt::thread_statistics().factorizations - before.factorizations;
+        // The built-in solver must have done the factorisations, MUMPS none of ours.
+        let right_solver = (solver == ipopt::LinearSolver::Builtin) == (used > 0);
         let (ok, detail) = match &r {
             Ok(s)
                 if s.status.is_success()
                     && (s.x[0].abs() < 1e-8)
-                    && ((s.x[1] - 1.0).abs() < 1e-8) =>
+                    && ((s.x[1] - 1.0).abs() < 1e-8)
+                    && right_solver =>
             {
                 (
                     true,
-                    format!("solved a test QP in {} iterations", s.iterations),
+                    format!(
+                        "solved a test QP through IPOPT in {} iterations{}",
+                        s.iterations,
+                        if used > 0 {
+                            format!(" ({used} factorisations)")
+                        } else {
+                            String::new()
+                        }
+                    ),
                 )
             }
+            Ok(s) if !right_solver => (
+                false,
+                format!(
+                    "test QP: {} but the factorisations did not come from this solver",
+                    s.status.describe()
+                ),
+            ),
             Ok(s) => (
                 false,
                 format!("test QP ended with: {}", s.status.describe()),
             ),
             Err(e) => (false, format!("test QP failed: {e}")),
         };
-        all &= check(
-            name,
-            ok,
-            &detail,
-            "apt-get install -y coinor-libipopt-dev (Debian's IPOPT ships MUMPS)",
-        );
+        all &= check(name, ok, &detail, fix);
     }
     let chromium = command_version("chromium", "--version");
     // The browser is only needed by the report's rendering test.

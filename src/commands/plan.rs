@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use wip_plan::{HessianKind, InitKind, ModelKind, PlanSettings, Spec};
+use wip_plan::{HessianKind, InitKind, LinearSolverKind, ModelKind, PlanSettings, Spec};
 
 /// Exit code of a solve that ran but did not converge.
 pub const EXIT_NOT_CONVERGED: u8 = 1;
@@ -26,13 +26,23 @@ enum HessianArg {
     Lbfgs,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum LinearSolverArg {
+    /// The built-in KKT solver (fast, thread-safe, interruptible).
+    Builtin,
+    /// Debian's MUMPS (serialised; its analysis cannot be interrupted by
+    /// --time-limit or Ctrl-C).
+    Mumps,
+}
+
 /// Plan an optimal motion through the waypoints of a JSON spec.
 #[derive(clap::Args)]
 #[command(
     after_help = "Examples:\n  wip plan examples/paper-4-waypoints.json -o out/plan.json --csv out/plan.csv\n  \
 wip plan examples/paper-4-waypoints.json --model implicit --init interpolate\n  \
 wip plan examples/paper-4-waypoints.json --init out/plan.json   # warm start\n  \
-wip plan examples/paper-4-waypoints.json --check-derivatives\n\n\
+wip plan examples/paper-4-waypoints.json --check-derivatives\n  \
+wip plan examples/paper-4-waypoints.json --linear-solver mumps   # IPOPT's MUMPS instead of the built-in solver\n\n\
 Exit codes: 0 solved, 1 not converged (the last iterate is still written), 2 bad input, 130 interrupted."
 )]
 pub struct Args {
@@ -63,8 +73,12 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     print_level: i32,
     /// Stop the solve after this many seconds of wall-clock time (the last iterate is saved).
+    /// With `--linear-solver mumps` a long MUMPS analysis is not interrupted.
     #[arg(long)]
     time_limit: Option<f64>,
+    /// Linear solver of IPOPT's KKT systems (overrides the spec's solver.linear_solver).
+    #[arg(long, value_enum)]
+    linear_solver: Option<LinearSolverArg>,
     /// Overwrite an existing output even when the solve fails.
     #[arg(long)]
     force: bool,
@@ -89,6 +103,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }),
         print_level: Some(args.print_level),
         time_limit: args.time_limit,
+        linear_solver: args.linear_solver.map(|l| match l {
+            LinearSolverArg::Builtin => LinearSolverKind::Builtin,
+            LinearSolverArg::Mumps => LinearSolverKind::Mumps,
+        }),
     };
     if let Some(t) = args.time_limit {
         anyhow::ensure!(

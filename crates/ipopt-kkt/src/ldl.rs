@@ -129,7 +129,8 @@ impl LowerPattern {
         self.row_idx.len()
     }
 
-    pub(crate) fn arrays(&self) -> (&[usize], &[usize]) {
+    /// The column pointers and row indices.
+    pub fn arrays(&self) -> (&[usize], &[usize]) {
         (&self.col_ptr, &self.row_idx)
     }
 
@@ -373,6 +374,8 @@ pub struct SolveReport {
 pub struct KktSolver {
     analysis: Analysis,
     numeric: Option<Numeric>,
+    /// Whether wider supernodes were tried for this pattern already.
+    tried_wider: bool,
 }
 
 impl KktSolver {
@@ -383,6 +386,7 @@ impl KktSolver {
         Ok(KktSolver {
             analysis: Analysis::new(pattern, values, Amalgamation::Default)?,
             numeric: None,
+            tried_wider: false,
         })
     }
 
@@ -404,12 +408,22 @@ impl KktSolver {
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
         self.numeric = None;
         let mut numeric = self.analysis.factorize(values)?;
-        while numeric.factor.unresolved_zero_pivots > 0 {
-            let Some(level) = self.analysis.level.next(self.analysis.pattern.n) else {
-                break;
-            };
-            self.analysis = Analysis::new(self.analysis.pattern.clone(), values, level)?;
-            numeric = self.analysis.factorize(values)?;
+        // Zero pivots that larger supernodes might avoid: try the wider levels
+        // once per pattern, and keep the first that removes them (wider
+        // supernodes cost flops on every factorisation).
+        if numeric.factor.unresolved_zero_pivots > 0 && !self.tried_wider {
+            self.tried_wider = true;
+            let mut level = self.analysis.level;
+            while let Some(next) = level.next(self.analysis.pattern.n) {
+                level = next;
+                let wider = Analysis::new(self.analysis.pattern.clone(), values, level)?;
+                let retry = wider.factorize(values)?;
+                if retry.factor.unresolved_zero_pivots == 0 {
+                    self.analysis = wider;
+                    numeric = retry;
+                    break;
+                }
+            }
         }
         let inertia = numeric.factor.inertia;
         self.numeric = Some(numeric);

@@ -3,9 +3,10 @@
 //! factorisation can take the pair as a 2×2 pivot.
 //!
 //! 1. Rows whose diagonal is zero relative to the row (after symmetric
-//!    scaling) are matched greedily with the unmatched neighbour of largest
-//!    scaled magnitude (the 2×2 block `[[a_vv, a_vr], [a_rv, 0]]` is then
-//!    well conditioned).
+//!    scaling) are matched with an unmatched neighbour, the rows with the
+//!    fewest free neighbours first, each with its neighbour of largest scaled
+//!    magnitude (the 2×2 block `[[a_vv, a_vr], [a_rv, 0]]` is then well
+//!    conditioned).
 //! 2. Each pair becomes one node of a compressed graph, which is ordered by
 //!    approximate minimum degree (faer's AMD).
 //! 3. The ordering is expanded with the variable of each pair first and its
@@ -62,22 +63,60 @@ pub(crate) fn matched_amd(pattern: &LowerPattern, values: &[f64]) -> Result<Vec<
         }
     }
 
-    // 1. Greedy matching of zero-diagonal rows.
+    // 1. Match zero-diagonal rows, the most constrained first (Karp–Sipser's
+    //    idea: a row with a single free neighbour must take it), each with its
+    //    free neighbour of largest scaled magnitude.
     const NONE: usize = usize::MAX;
     let mut mate = vec![NONE; n];
-    for r in 0..n {
-        if mate[r] != NONE || diagonal[r] > ZERO_DIAGONAL {
+    let zero_diagonal: Vec<bool> = diagonal.iter().map(|&d| d <= ZERO_DIAGONAL).collect();
+    let mut free_neighbours: Vec<usize> = (0..n).map(|r| adj_ptr[r + 1] - adj_ptr[r]).collect();
+    // Bucket queue of unmatched zero-diagonal rows by their number of free neighbours.
+    let max_degree = free_neighbours.iter().copied().max().unwrap_or(0);
+    let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); max_degree + 1];
+    for r in (0..n).rev() {
+        if zero_diagonal[r] {
+            buckets[free_neighbours[r]].push(r);
+        }
+    }
+    let mut lowest = 0;
+    loop {
+        while lowest <= max_degree && buckets[lowest].is_empty() {
+            lowest += 1;
+        }
+        if lowest > max_degree {
+            break;
+        }
+        let r = buckets[lowest].pop().unwrap_or(NONE);
+        // Entries go stale when a count drops; the current count decides.
+        if mate[r] != NONE || free_neighbours[r] != lowest {
+            if mate[r] == NONE && free_neighbours[r] < lowest {
+                buckets[free_neighbours[r]].push(r);
+                lowest = free_neighbours[r];
+            }
             continue;
         }
-        let mut best = (NONE, 0.0);
+        let mut best = (NONE, -1.0);
         for &(v, w) in &adj[adj_ptr[r]..adj_ptr[r + 1]] {
             if mate[v] == NONE && w > best.1 {
                 best = (v, w);
             }
         }
-        if best.0 != NONE {
-            mate[r] = best.0;
-            mate[best.0] = r;
+        if best.0 == NONE {
+            continue; // no free neighbour left: stays single
+        }
+        let v = best.0;
+        mate[r] = v;
+        mate[v] = r;
+        for matched in [r, v] {
+            for &(u, _) in &adj[adj_ptr[matched]..adj_ptr[matched + 1]] {
+                if mate[u] == NONE && free_neighbours[u] > 0 {
+                    free_neighbours[u] -= 1;
+                    if zero_diagonal[u] {
+                        buckets[free_neighbours[u]].push(u);
+                        lowest = lowest.min(free_neighbours[u]);
+                    }
+                }
+            }
         }
     }
 

@@ -263,7 +263,13 @@ impl Call {
         if maxfct != 1 || mnum != 1 || !matches!(mtype, -2 | 2) {
             return Err(error::INPUT);
         }
-        let verbose = !self.msglvl.is_null() && unsafe { *self.msglvl } > 0;
+        // SAFETY: null or readable.
+        let msglvl = if self.msglvl.is_null() {
+            0
+        } else {
+            unsafe { *self.msglvl }
+        };
+        let verbose = msglvl > 0;
         match phase {
             -1 | 0 => {
                 // SAFETY: pt[0] is null or a Box<Handle> leaked by an earlier analysis.
@@ -309,7 +315,7 @@ impl Call {
         }
         if first <= 2 && last >= 2 {
             // SAFETY: a has as many entries as the analysed pattern (contract).
-            unsafe { self.factorize(handle, verbose)? };
+            unsafe { self.factorize(handle, msglvl)? };
         }
         if last == 3 {
             // SAFETY: b (and x) have n · nrhs entries (contract).
@@ -372,12 +378,16 @@ impl Call {
 
     /// # Safety
     /// `a` has as many entries as the analysed pattern.
-    unsafe fn factorize(&self, handle: &mut Handle, verbose: bool) -> Result<(), c_int> {
+    unsafe fn factorize(&self, handle: &mut Handle, msglvl: c_int) -> Result<(), c_int> {
+        let verbose = msglvl > 0;
         if self.a.is_null() {
             return Err(error::INPUT);
         }
         // SAFETY: nnz readable entries (contract).
         let values = unsafe { std::slice::from_raw_parts(self.a, handle.solver.pattern().nnz()) };
+        if msglvl >= 2 {
+            dump_matrix(handle.solver.pattern(), values);
+        }
         let start = Instant::now();
         let result = handle.solver.factorize(values);
         let elapsed = start.elapsed();
@@ -446,5 +456,36 @@ impl Call {
                 c_int::try_from(report.refinement_steps).unwrap_or(c_int::MAX);
         }
         Ok(())
+    }
+}
+
+/// With `msglvl ≥ 2` (IPOPT's option `pardiso_msglvl`), every matrix to
+/// factorise is written to `ipopt-kkt-<pid>-<count>.iajaa` in the working
+/// directory, in the format of IPOPT's own `IPOPT_WRITE_MAT` dumps (which
+/// `examples/kkt_dump.rs` reads), for offline diagnosis.
+fn dump_matrix(pattern: &LowerPattern, values: &[f64]) {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static COUNT: AtomicUsize = AtomicUsize::new(0);
+    let k = COUNT.fetch_add(1, Ordering::Relaxed);
+    let name = format!("ipopt-kkt-{}-{k:04}.iajaa", std::process::id());
+    let (col_ptr, row_idx) = pattern.arrays();
+    let mut text = format!("{}\n{}\n", pattern.order(), pattern.nnz());
+    for p in col_ptr {
+        text += &format!("{}\n", p + 1);
+    }
+    for i in row_idx {
+        text += &format!("{}\n", i + 1);
+    }
+    for v in values {
+        text += &format!("{v:32.24e}\n");
+    }
+    // The right-hand side is unknown at factorisation time: zeros.
+    for _ in 0..pattern.order() {
+        text += "0\n";
+    }
+    match std::fs::File::create(&name).and_then(|mut f| f.write_all(text.as_bytes())) {
+        Ok(()) => eprintln!("ipopt-kkt: matrix written to {name}"),
+        Err(e) => eprintln!("ipopt-kkt: could not write {name}: {e}"),
     }
 }

@@ -294,19 +294,18 @@ impl Options {
     /// `.raw("acceptable_tol", 1e-6)`, `.raw("max_soc", 0)`, `.raw("nlp_scaling_method", "none")`.
     /// The value's Rust type picks IPOPT's option type: `&str`/`String`, `f64`, `i32`.
     /// `hessian_approximation` given here updates the typed setting, so that
-    /// the Hessian callbacks are skipped consistently; so does `linear_solver`
-    /// (so that MUMPS chosen here is still serialised).
+    /// the Hessian callbacks are skipped consistently; `linear_solver` with a
+    /// [`LinearSolver::name`] (`"builtin"`, `"mumps"`, ...) sets the typed
+    /// choice instead (so that MUMPS chosen here is still serialised).
     pub fn raw(mut self, name: impl Into<String>, value: impl Into<OptionValue>) -> Self {
         let name = name.into();
         let value = value.into();
         if name == "linear_solver" {
+            // "builtin" is no IPOPT value: it only exists as the typed choice.
             if let OptionValue::Str(s) = &value {
-                if let Some(solver) = LinearSolver::ALL
-                    .into_iter()
-                    .filter(|l| *l != LinearSolver::Builtin)
-                    .find(|l| l.ipopt_value() == s)
-                {
+                if let Some(solver) = LinearSolver::from_name(s) {
                     self.linear_solver = solver;
+                    return self;
                 }
             }
         }
@@ -411,6 +410,33 @@ mod tests {
             "warm_start_mult_bound_push".to_string(),
             OptionValue::Num(WARM_START_PUSH)
         )));
+    }
+
+    #[test]
+    fn linear_solver_names_round_trip_and_raw_sets_the_typed_choice() {
+        for s in LinearSolver::ALL {
+            assert_eq!(LinearSolver::from_name(s.name()), Some(s));
+        }
+        assert_eq!(Options::new().linear_solver_choice(), LinearSolver::Builtin);
+        let o = Options::new().raw("linear_solver", "mumps");
+        assert_eq!(o.linear_solver_choice(), LinearSolver::Mumps);
+        let list = o.ipopt_options();
+        let solvers: Vec<_> = list.iter().filter(|(n, _)| n == "linear_solver").collect();
+        assert_eq!(
+            solvers,
+            [&(
+                "linear_solver".to_string(),
+                OptionValue::Str("mumps".into())
+            )]
+        );
+        let builtin = Options::new()
+            .raw("linear_solver", "builtin")
+            .ipopt_options();
+        assert!(builtin.contains(&(
+            "linear_solver".to_string(),
+            OptionValue::Str("pardiso".into())
+        )));
+        assert!(!LinearSolver::Mumps.is_thread_safe() && LinearSolver::Builtin.is_thread_safe());
     }
 
     #[test]

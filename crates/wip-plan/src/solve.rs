@@ -5,7 +5,7 @@ use crate::diagnose;
 use crate::error::PlanError;
 use crate::init;
 use crate::plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
-use crate::spec::{HessianKind, InitKind, ModelKind, Spec};
+use crate::spec::{HessianKind, InitKind, LinearSolverKind, ModelKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use wip_model::state::NX;
@@ -24,6 +24,8 @@ pub struct PlanSettings {
     pub print_level: Option<i32>,
     /// Wall-clock limit of the solve (s).
     pub time_limit: Option<f64>,
+    /// Linear solver of IPOPT's KKT systems.
+    pub linear_solver: Option<LinearSolverKind>,
 }
 
 impl PlanSettings {
@@ -40,6 +42,9 @@ impl PlanSettings {
         }
         if let Some(t) = self.time_limit {
             spec.solver.time_limit = Some(t);
+        }
+        if let Some(l) = self.linear_solver {
+            spec.solver.linear_solver = l;
         }
     }
 }
@@ -137,6 +142,7 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         .tol(spec.solver.tol)
         .max_iter(spec.solver.max_iter)
         .print_level(print_level)
+        .linear_solver(spec.solver.linear_solver.ipopt())
         .hessian_approximation(match spec.hessian {
             HessianKind::Exact => HessianApproximation::Exact,
             HessianKind::Lbfgs => HessianApproximation::LimitedMemory,
@@ -293,10 +299,15 @@ pub fn solve(
         max_bound_violation,
         spec: spec.raw.clone(),
         history,
+        // As IPOPT got them, except the linear solver by its user-facing name
+        // ("builtin" reaches IPOPT as its "pardiso" interface).
         options: options
             .ipopt_options()
             .into_iter()
-            .map(|(k, v)| (k, v.to_string()))
+            .map(|(k, v)| match k.as_str() {
+                "linear_solver" => (k, options.linear_solver_choice().name().to_string()),
+                _ => (k, v.to_string()),
+            })
             .collect(),
         versions: Versions {
             wip: env!("CARGO_PKG_VERSION").into(),

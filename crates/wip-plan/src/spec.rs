@@ -126,9 +126,39 @@ pub struct SolverSpec {
     /// `max_cpu_time` it also counts time spent waiting, e.g. in slow callbacks.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_limit: Option<f64>,
+    /// The linear solver of IPOPT's KKT systems (default `builtin`).
+    #[serde(default, skip_serializing_if = "LinearSolverKind::is_default")]
+    pub linear_solver: LinearSolverKind,
     /// Raw IPOPT options: name to string, integer or number.
     #[serde(default)]
     pub options: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Which linear solver IPOPT uses for its KKT systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearSolverKind {
+    /// The built-in `ipopt-kkt` solver: fast, linear in the horizon,
+    /// interruptible, and thread-safe.
+    #[default]
+    Builtin,
+    /// Debian's MUMPS: serialised across threads, and its analysis cannot be
+    /// interrupted by a time limit or Ctrl-C.
+    Mumps,
+}
+
+impl LinearSolverKind {
+    fn is_default(&self) -> bool {
+        *self == LinearSolverKind::Builtin
+    }
+
+    /// The `ipopt` crate's choice.
+    pub fn ipopt(self) -> ipopt::LinearSolver {
+        match self {
+            LinearSolverKind::Builtin => ipopt::LinearSolver::Builtin,
+            LinearSolverKind::Mumps => ipopt::LinearSolver::Mumps,
+        }
+    }
 }
 
 fn default_tol() -> f64 {
@@ -144,6 +174,7 @@ impl Default for SolverSpec {
             tol: default_tol(),
             max_iter: default_max_iter(),
             time_limit: None,
+            linear_solver: LinearSolverKind::Builtin,
             options: Default::default(),
         }
     }
