@@ -120,6 +120,17 @@ pub(crate) fn matched_amd(pattern: &LowerPattern, values: &[f64]) -> Result<Vec<
         }
     }
 
+    // Then augmenting paths for the zero-diagonal rows left single: a free
+    // row takes a neighbour whose mate finds another partner, and so on
+    // (cardinality before weight). Each search is bounded, so the cost
+    // stays linear for large matrices.
+    let mut visited = vec![usize::MAX; n];
+    for r in 0..n {
+        if zero_diagonal[r] && mate[r] == NONE {
+            augment(r, &adj_ptr, &adj, &mut mate, &mut visited);
+        }
+    }
+
     // 2. Compressed graph: node id per original row.
     let mut node = vec![NONE; n];
     let mut members: Vec<[usize; 2]> = Vec::with_capacity(n);
@@ -183,4 +194,54 @@ pub(crate) fn matched_amd(pattern: &LowerPattern, values: &[f64]) -> Result<Vec<
         }
     }
     Ok(order)
+}
+
+/// Nodes an augmenting-path search may visit.
+const AUGMENT_BUDGET: usize = 2_000;
+
+/// Looks for an alternating path from the single row `root` to a free row
+/// (depth first, each row visited once, at most [`AUGMENT_BUDGET`] rows) and
+/// flips it, so that `root` gets a mate and nobody loses one. A simple
+/// alternating path is a valid augmentation in any graph; without blossom
+/// shrinking some paths may be missed, which only leaves `root` single.
+fn augment(
+    root: usize,
+    adj_ptr: &[usize],
+    adj: &[(usize, f64)],
+    mate: &mut [usize],
+    visited: &mut [usize],
+) {
+    const NONE: usize = usize::MAX;
+    visited[root] = root;
+    // Stack of (row seeking a partner, next neighbour index to try, neighbour taken).
+    let mut stack: Vec<(usize, usize, usize)> = vec![(root, adj_ptr[root], NONE)];
+    let mut budget = AUGMENT_BUDGET;
+    while let Some(top) = stack.len().checked_sub(1) {
+        let (x, next, _) = stack[top];
+        if next == adj_ptr[x + 1] || budget == 0 {
+            stack.pop();
+            continue;
+        }
+        let v = adj[next].0;
+        stack[top].1 = next + 1;
+        if visited[v] == root {
+            continue;
+        }
+        visited[v] = root;
+        budget -= 1;
+        stack[top].2 = v;
+        if mate[v] == NONE {
+            // Flip the path: every seeker on the stack takes the neighbour it went through.
+            for &(seeker, _, through) in &stack {
+                mate[seeker] = through;
+                mate[through] = seeker;
+            }
+            return;
+        }
+        let m = mate[v];
+        if visited[m] != root {
+            visited[m] = root;
+            stack.push((m, adj_ptr[m], NONE));
+        }
+    }
 }
