@@ -37,9 +37,12 @@ use faer::Side;
 /// regularisation IPOPT adds (δ ≥ 1e-8 · μ^¼ with μ ≥ 1e-11).
 pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-13;
 
-/// Iterative refinement stops once the backward error
-/// ‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞) is at most this.
-const REFINEMENT_TOLERANCE: f64 = 1e-15;
+/// Iterative refinement runs until the backward error
+/// ‖b − A x‖∞ / (max|aᵢⱼ| ‖x‖∞ + ‖b‖∞) is at most this. IPOPT checks its own
+/// residuals against 1e-10 and refines the full system itself; refining ours
+/// to 1e-15 cost a refinement step on most solves at N = 2560 (77 of 79) for
+/// no change in the iterations.
+const REFINEMENT_TOLERANCE: f64 = 1e-11;
 
 /// At most this many refinement steps per right-hand side.
 const MAX_REFINEMENT_STEPS: usize = 3;

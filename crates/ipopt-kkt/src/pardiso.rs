@@ -272,6 +272,20 @@ impl Call {
         let verbose = msglvl > 0;
         match phase {
             -1 | 0 => {
+                if verbose && phase == -1 {
+                    let s = thread_statistics();
+                    eprintln!(
+                        "ipopt-kkt: this thread so far: {} analyses ({:.1} ms), {} factorisations ({:.1} ms), \
+                         {} solves ({:.1} ms, {} refinement steps)",
+                        s.analyses,
+                        s.analysis_time.as_secs_f64() * 1e3,
+                        s.factorizations,
+                        s.factorization_time.as_secs_f64() * 1e3,
+                        s.solves,
+                        s.solve_time.as_secs_f64() * 1e3,
+                        s.refinement_steps
+                    );
+                }
                 // SAFETY: pt[0] is null or a Box<Handle> leaked by an earlier analysis.
                 unsafe { self.release(phase == 0) };
                 return Ok(());

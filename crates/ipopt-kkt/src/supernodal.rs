@@ -34,6 +34,8 @@ pub(crate) struct Structure {
     pattern_ptr: Vec<usize>,
     pattern: Vec<usize>,
     panel_ptr: Vec<usize>,
+    /// Offsets of each supernode's `W = L_below · D` (pattern rows × columns).
+    w_ptr: Vec<usize>,
     /// For supernode `s`, the descendants whose pattern reaches into its columns.
     updates_ptr: Vec<usize>,
     updates: Vec<usize>,
@@ -50,8 +52,10 @@ impl Structure {
         let mut pattern_ptr = Vec::with_capacity(ns + 1);
         let mut pattern = Vec::new();
         let mut panel_ptr = Vec::with_capacity(ns + 1);
+        let mut w_ptr = Vec::with_capacity(ns + 1);
         pattern_ptr.push(0);
         panel_ptr.push(0);
+        w_ptr.push(0);
         let (mut max_rows, mut max_cols) = (0, 0);
         for k in 0..ns {
             let p = s.supernode(k).pattern();
@@ -62,6 +66,7 @@ impl Structure {
             max_rows = max_rows.max(nrows);
             max_cols = max_cols.max(ncols);
             panel_ptr.push(panel_ptr[k] + nrows * ncols);
+            w_ptr.push(w_ptr[k] + p.len() * ncols);
         }
         let mut super_of = vec![0usize; n];
         for k in 0..ns {
@@ -98,6 +103,7 @@ impl Structure {
             pattern_ptr,
             pattern,
             panel_ptr,
+            w_ptr,
             updates_ptr,
             updates,
             max_rows,
@@ -115,6 +121,7 @@ impl Structure {
             pattern_ptr: vec![0, 0],
             pattern: Vec::new(),
             panel_ptr: vec![0, n * n],
+            w_ptr: vec![0, 0],
             updates_ptr: vec![0, 0],
             updates: Vec::new(),
             max_rows: n,
@@ -203,6 +210,32 @@ fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
     }
     for i in p + 1..nrows {
         a.swap(at(i, k), at(i, p));
+    }
+}
+
+/// `W = L_below · D` of a factorised panel: its rows below the block times
+/// the block's 1×1 and 2×2 pivots, column-major (pattern rows × columns).
+fn scale_by_d(panel: &[f64], nrows: usize, ncols: usize, offdiag: &[f64], w: &mut [f64]) {
+    let m = nrows - ncols;
+    let col = |c: usize| &panel[c * nrows + ncols..(c + 1) * nrows];
+    let mut k = 0;
+    while k < ncols {
+        let dk = panel[k * nrows + k];
+        if offdiag[k] == 0.0 {
+            let (src, dst) = (col(k), &mut w[k * m..(k + 1) * m]);
+            for i in 0..m {
+                dst[i] = src[i] * dk;
+            }
+            k += 1;
+        } else {
+            let (q, r) = (offdiag[k], panel[(k + 1) * nrows + k + 1]);
+            let (c0, c1) = (col(k), col(k + 1));
+            for i in 0..m {
+                w[k * m + i] = c0[i] * dk + c1[i] * q;
+                w[(k + 1) * m + i] = c0[i] * q + c1[i] * r;
+            }
+            k += 2;
+        }
     }
 }
 
@@ -343,7 +376,7 @@ impl Structure {
         let mut local = vec![0usize; n];
         let mut counts = PivotCounts::default();
         let mut to_local = vec![usize::MAX; n];
-        let mut w = vec![0.0; self.max_rows * self.max_cols];
+        let mut w = vec![0.0; *self.w_ptr.last().unwrap_or(&0)];
         let mut u = vec![0.0; self.max_rows];
         for s in 0..self.n_supernodes() {
             let (b, e) = (self.begin[s], self.end[s]);
@@ -356,7 +389,7 @@ impl Structure {
             let (done, rest) = values.split_at_mut(self.panel_ptr[s]);
             let panel = &mut rest[..nrows * ncols];
             for &d in &self.updates[self.updates_ptr[s]..self.updates_ptr[s + 1]] {
-                self.apply_update(d, s, done, &offdiag, panel, &to_local, &mut w, &mut u);
+                self.apply_update(d, s, done, &w, panel, &to_local, &mut u);
             }
             factor_panel(
                 panel,
@@ -370,6 +403,8 @@ impl Structure {
             for &row in pattern {
                 to_local[row] = usize::MAX;
             }
+            let w_s = &mut w[self.w_ptr[s]..self.w_ptr[s + 1]];
+            scale_by_d(panel, nrows, ncols, &offdiag[b..e], w_s);
         }
         Factor {
             values,
@@ -381,17 +416,16 @@ impl Structure {
     }
 
     /// Subtracts descendant `d`'s contribution `L_d D_d L_dᵀ` from supernode
-    /// `s`'s panel.
+    /// `s`'s panel, with `W_d = L_d D_d` computed once when `d` was factorised.
     #[allow(clippy::too_many_arguments)]
     fn apply_update(
         &self,
         d: usize,
         s: usize,
         done: &[f64],
-        offdiag: &[f64],
+        w_all: &[f64],
         panel: &mut [f64],
         to_local: &[usize],
-        w: &mut [f64],
         u: &mut [f64],
     ) {
         let (b, e) = (self.begin[s], self.end[s]);
@@ -399,43 +433,22 @@ impl Structure {
         let (bd, ed) = (self.begin[d], self.end[d]);
         let ncols_d = ed - bd;
         let pattern_d = self.pattern_of(d);
-        let nrows_d = ncols_d + pattern_d.len();
+        let plen = pattern_d.len();
+        let nrows_d = ncols_d + plen;
         let ld = &done[self.panel_ptr[d]..self.panel_ptr[d] + nrows_d * ncols_d];
+        let w = &w_all[self.w_ptr[d]..self.w_ptr[d + 1]];
         let first = pattern_d.partition_point(|&r| r < b);
         let mid = first + pattern_d[first..].partition_point(|&r| r < e);
-        let m = pattern_d.len() - first;
-        // W = L_d[rows first.., :] · D_d, column-major m × ncols_d.
-        let mut k = 0;
-        while k < ncols_d {
-            let col = |c: usize| &ld[c * nrows_d + ncols_d + first..c * nrows_d + nrows_d];
-            let dk = ld[k * nrows_d + k];
-            if offdiag[bd + k] == 0.0 {
-                let (src, dst) = (col(k), &mut w[k * m..(k + 1) * m]);
-                for i in 0..m {
-                    dst[i] = src[i] * dk;
-                }
-                k += 1;
-            } else {
-                let (q, r) = (offdiag[bd + k], ld[(k + 1) * nrows_d + k + 1]);
-                let (c0, c1) = (col(k), col(k + 1));
-                for i in 0..m {
-                    w[k * m + i] = c0[i] * dk + c1[i] * q;
-                    w[(k + 1) * m + i] = c0[i] * q + c1[i] * r;
-                }
-                k += 2;
-            }
-        }
         // For each target column (a pattern row of d inside s's block):
         // u = W[q.., :] · L_d[q, :]ᵀ, scattered into the panel.
         for q in first..mid {
             let target_col = pattern_d[q] - b;
-            let qq = q - first;
-            let len = m - qq;
+            let len = plen - q;
             u[..len].fill(0.0);
             for k in 0..ncols_d {
                 let l_qk = ld[k * nrows_d + ncols_d + q];
                 if l_qk != 0.0 {
-                    let wk = &w[k * m + qq..k * m + m];
+                    let wk = &w[k * plen + q..(k + 1) * plen];
                     for i in 0..len {
                         u[i] += wk[i] * l_qk;
                     }

@@ -120,8 +120,9 @@ fn check(sample: &Sample, rng: &mut StdRng, label: &str) -> bool {
         let residual = (&sample.dense * &got - DVector::from_column_slice(chunk)).amax();
         let denominator =
             sample.dense.amax() * got.amax() + chunk.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // The solver refines until 1e-11 (IPOPT checks its own residuals against 1e-10).
         assert!(
-            residual / denominator < 1e-13,
+            residual / denominator <= 1e-11,
             "{label}: rhs {c}: backward error {:.2e}",
             residual / denominator
         );
