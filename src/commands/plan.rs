@@ -107,6 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             LinearSolverArg::Builtin => LinearSolverKind::Builtin,
             LinearSolverArg::Mumps => LinearSolverKind::Mumps,
         }),
+        interrupt: None,
     };
     if let Some(t) = args.time_limit {
         anyhow::ensure!(
@@ -161,6 +162,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         // A second handler registration fails harmlessly (tests call run twice).
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     }
+    let settings = PlanSettings {
+        interrupt: Some(interrupted.clone()),
+        ..settings
+    };
     let bar = crate::progress::spinner(args.quiet, "solving");
     let mut progress = |info: &ipopt::IterationInfo| {
         bar.set_message(format!(

@@ -15,6 +15,9 @@ pub enum KktError {
     /// A phase was called out of order (e.g. a solve before a factorisation).
     #[error("called out of order: {0}")]
     Order(String),
+    /// The predicate of [`crate::interruptible`] asked to stop.
+    #[error("interrupted")]
+    Interrupted,
     /// A bug in this crate or in faer (a caught panic).
     #[error("internal error: {0}")]
     Internal(String),

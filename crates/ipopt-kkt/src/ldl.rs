@@ -313,7 +313,7 @@ impl Analysis {
                 initial[self.entry_offsets[p]] += values[p] * scale[pattern.row_idx[p]] * scale[j];
             }
         }
-        let factor = self.structure.factorize(initial, ZERO_PIVOT_TOLERANCE);
+        let factor = self.structure.factorize(initial, ZERO_PIVOT_TOLERANCE)?;
         Ok(Numeric {
             values: values.to_vec(),
             scale,
@@ -497,7 +497,7 @@ impl Numeric {
         let (mut x, mut residual, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for b in rhs.chunks_exact_mut(n) {
             x.copy_from_slice(b);
-            self.solve_scaled(analysis, &mut x, &mut work);
+            self.solve_scaled(analysis, &mut x, &mut work)?;
             let norm_b = norm_inf(b);
             let mut backward = f64::INFINITY;
             for step in 0..=MAX_REFINEMENT_STEPS {
@@ -522,7 +522,7 @@ impl Numeric {
                     break;
                 }
                 backward = error;
-                self.solve_scaled(analysis, &mut residual, &mut work);
+                self.solve_scaled(analysis, &mut residual, &mut work)?;
                 for i in 0..n {
                     x[i] += residual[i];
                 }
@@ -535,16 +535,22 @@ impl Numeric {
     }
 
     /// `x ← A⁻¹ x` through the scaled factorisation: A⁻¹ = S Pᵀ (P S A S Pᵀ)⁻¹ P S.
-    fn solve_scaled(&self, analysis: &Analysis, x: &mut [f64], work: &mut Workspace) {
+    fn solve_scaled(
+        &self,
+        analysis: &Analysis,
+        x: &mut [f64],
+        work: &mut Workspace,
+    ) -> Result<(), KktError> {
         for (k, &i) in analysis.order.iter().enumerate() {
             work.permuted[k] = x[i] * self.scale[i];
         }
         analysis
             .structure
-            .solve(&self.factor, &mut work.permuted, &mut work.block);
+            .solve(&self.factor, &mut work.permuted, &mut work.block)?;
         for (k, &i) in analysis.order.iter().enumerate() {
             x[i] = work.permuted[k] * self.scale[i];
         }
+        Ok(())
     }
 
     fn max_entry(&self) -> f64 {

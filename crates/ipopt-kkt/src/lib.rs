@@ -41,6 +41,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod interrupt;
 mod ldl;
 mod loader;
 mod ordering;
@@ -48,6 +49,7 @@ pub mod pardiso;
 mod supernodal;
 
 pub use error::{InstallError, KktError};
+pub use interrupt::interruptible;
 pub use ldl::{
     AnalysisStatistics, Inertia, KktSolver, LowerPattern, SolveReport, ZERO_PIVOT_TOLERANCE,
 };

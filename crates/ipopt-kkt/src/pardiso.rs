@@ -240,7 +240,7 @@ fn kkt_code(e: &KktError) -> c_int {
     match e {
         KktError::Pattern(_) | KktError::Values(_) | KktError::Order(_) => error::INPUT,
         KktError::OutOfMemory(_) => error::MEMORY,
-        KktError::Internal(_) => error::INTERNAL,
+        KktError::Internal(_) | KktError::Interrupted => error::INTERNAL,
     }
 }
 

@@ -19,6 +19,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::ldl::Inertia;
+use crate::KktError;
+
+/// Supernodes between two polls of [`crate::interruptible`]'s predicate.
+const POLL_EVERY: usize = 64;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
 /// Bunch–Kaufman's α = (1 + √17) / 8, which bounds element growth.
@@ -369,7 +373,11 @@ fn factor_panel(
 impl Structure {
     /// Factorises the permuted, scaled matrix whose lower-triangle entries
     /// are scattered by `scatter(values)` into a zeroed factor.
-    pub(crate) fn factorize(&self, initial: Vec<f64>, zero_tolerance: f64) -> Factor {
+    pub(crate) fn factorize(
+        &self,
+        initial: Vec<f64>,
+        zero_tolerance: f64,
+    ) -> Result<Factor, KktError> {
         let mut values = initial;
         let n = self.n;
         let mut offdiag = vec![0.0; n];
@@ -379,6 +387,9 @@ impl Structure {
         let mut w = vec![0.0; *self.w_ptr.last().unwrap_or(&0)];
         let mut u = vec![0.0; self.max_rows];
         for s in 0..self.n_supernodes() {
+            if s % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+                return Err(KktError::Interrupted);
+            }
             let (b, e) = (self.begin[s], self.end[s]);
             let ncols = e - b;
             let pattern = self.pattern_of(s);
@@ -406,13 +417,13 @@ impl Structure {
             let w_s = &mut w[self.w_ptr[s]..self.w_ptr[s + 1]];
             scale_by_d(panel, nrows, ncols, &offdiag[b..e], w_s);
         }
-        Factor {
+        Ok(Factor {
             values,
             offdiag,
             local,
             inertia: counts.inertia,
             unresolved_zero_pivots: counts.unresolved,
-        }
+        })
     }
 
     /// Subtracts descendant `d`'s contribution `L_d D_d L_dᵀ` from supernode
@@ -463,10 +474,13 @@ impl Structure {
     }
 
     /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
-    pub(crate) fn solve(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) {
+    pub(crate) fn solve(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
         let ns = self.n_supernodes();
         // Forward: L z = y.
         for s in 0..ns {
+            if s % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+                return Err(KktError::Interrupted);
+            }
             let (b, e) = (self.begin[s], self.end[s]);
             let ncols = e - b;
             let pattern = self.pattern_of(s);
@@ -510,6 +524,9 @@ impl Structure {
         }
         // Backward: Lᵀ x = z, undoing the local permutations.
         for s in (0..ns).rev() {
+            if s % POLL_EVERY == 0 && crate::interrupt::should_stop() {
+                return Err(KktError::Interrupted);
+            }
             let (b, e) = (self.begin[s], self.end[s]);
             let ncols = e - b;
             let pattern = self.pattern_of(s);
@@ -533,6 +550,7 @@ impl Structure {
                 y[b + local[k]] = zb[k];
             }
         }
+        Ok(())
     }
 
     /// (columns, rows) of every supernode's panel.

@@ -361,3 +361,41 @@ fn matrices_with_zero_diagonals_need_and_get_two_by_two_pivots() {
         "only {checked} of 40 matrices had an unambiguous reference"
     );
 }
+
+#[test]
+fn interruptible_stops_factorisations_and_solves_without_losing_the_solver() {
+    // A long chain of 2×2 saddle blocks: hundreds of supernodes, so the
+    // factorisation polls the predicate several times.
+    let blocks = 2000;
+    let n = 2 * blocks;
+    let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..n {
+        row_idx.push(j);
+        values.push(if j % 2 == 0 { 2.0 } else { 0.0 });
+        if j + 1 < n {
+            row_idx.push(j + 1);
+            values.push(1.0);
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let pattern = LowerPattern::new(n, col_ptr, row_idx).unwrap();
+    let mut solver = KktSolver::analyse(pattern, &values).unwrap();
+    let calls = std::cell::Cell::new(0);
+    let stop = || {
+        calls.set(calls.get() + 1);
+        true
+    };
+    let result = ipopt_kkt::interruptible(&stop, || solver.factorize(&values));
+    assert_eq!(result, Err(ipopt_kkt::KktError::Interrupted));
+    assert_eq!(calls.get(), 1, "the first poll stops it");
+    // Outside `interruptible` nothing polls: the same solver works.
+    let inertia = solver.factorize(&values).unwrap();
+    assert_eq!(inertia.positive + inertia.negative, n);
+    let mut b = vec![1.0; n];
+    let never = || false;
+    ipopt_kkt::interruptible(&never, || solver.solve_in_place(&mut b)).unwrap();
+    let mut b2 = vec![1.0; n];
+    let always = || true;
+    let stopped = ipopt_kkt::interruptible(&always, || solver.solve_in_place(&mut b2));
+    assert_eq!(stopped, Err(ipopt_kkt::KktError::Interrupted));
+}

@@ -26,6 +26,10 @@ pub struct PlanSettings {
     pub time_limit: Option<f64>,
     /// Linear solver of IPOPT's KKT systems.
     pub linear_solver: Option<LinearSolverKind>,
+    /// Set from elsewhere (a Ctrl-C handler) to stop the solve. Checked at
+    /// every iteration and, with the built-in linear solver, inside the
+    /// factorisations too, so that a long horizon stops within milliseconds.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl PlanSettings {
@@ -198,18 +202,38 @@ pub fn solve(
         .solver
         .time_limit
         .map(std::time::Duration::from_secs_f64);
-    let mut timed_out = false;
+    let timed_out = std::cell::Cell::new(false);
+    let interrupted = std::cell::Cell::new(false);
+    let over_time = || {
+        let over = limit.is_some_and(|l| started.elapsed() > l);
+        timed_out.set(timed_out.get() || over);
+        over
+    };
+    let asked_to_stop = || {
+        let stop = settings
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst));
+        interrupted.set(interrupted.get() || stop);
+        stop
+    };
     let mut history = History::default();
     let mut progress = progress;
     let mut watch = |info: &IterationInfo| -> bool {
         history.push(info);
-        if limit.is_some_and(|l| started.elapsed() > l) {
-            timed_out = true;
+        if over_time() || asked_to_stop() {
             return false;
         }
         progress.as_mut().is_none_or(|p| p(info))
     };
-    let (solution, panic_message) = match ipopt::solve(&mut nlp, &options, Some(&mut watch)) {
+    // Inside the built-in solver's factorisations too: one iteration of a
+    // long horizon takes seconds.
+    let stop_now = || over_time() || asked_to_stop();
+    let outcome = ipopt::interruptible(&stop_now, || {
+        ipopt::solve(&mut nlp, &options, Some(&mut watch))
+    });
+    let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
+    let (solution, panic_message) = match outcome {
         Ok(s) => (s, None),
         Err(ipopt::SolveError::CallbackPanicked {
             callback,
@@ -270,6 +294,8 @@ pub fn solve(
                 "time limit of {} s reached",
                 spec.solver.time_limit.unwrap_or_default()
             )
+        } else if interrupted {
+            "interrupted".into()
         } else {
             status_words(&solution.status)
         },

@@ -1,0 +1,44 @@
+//! Interrupting a solve from inside the linear algebra.
+//!
+//! IPOPT checks for a stop only between iterations (its intermediate
+//! callback), and one iteration of a long horizon can take seconds. While a
+//! closure runs inside [`interruptible`], this crate's factorisations and
+//! solves on the same thread poll the given predicate every few milliseconds
+//! of work and, once it answers `true`, fail with Pardiso's internal-error
+//! code: IPOPT then ends the solve at once with an error in the step
+//! computation, keeping its last iterate. The caller knows why (it set the
+//! predicate) and reports it.
+
+use std::cell::RefCell;
+
+thread_local! {
+    static STOP: RefCell<Option<*const (dyn Fn() -> bool + 'static)>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with `should_stop` polled by the built-in linear solver on this
+/// thread (nested calls: the innermost predicate wins until it returns).
+pub fn interruptible<R>(should_stop: &dyn Fn() -> bool, f: impl FnOnce() -> R) -> R {
+    // SAFETY of the lifetime erasure: the pointer is removed (by the guard)
+    // before `should_stop`'s borrow ends, and only this thread reads it.
+    let erased: *const (dyn Fn() -> bool + '_) = should_stop;
+    #[allow(clippy::missing_transmute_annotations)]
+    let erased: *const (dyn Fn() -> bool + 'static) = unsafe { std::mem::transmute(erased) };
+    let previous = STOP.with(|s| s.replace(Some(erased)));
+    struct Restore(Option<*const (dyn Fn() -> bool + 'static)>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            STOP.with(|s| *s.borrow_mut() = self.0.take());
+        }
+    }
+    let _restore = Restore(previous);
+    f()
+}
+
+/// Whether the predicate installed by [`interruptible`] (if any) says stop.
+pub(crate) fn should_stop() -> bool {
+    STOP.with(|s| match *s.borrow() {
+        // SAFETY: installed by `interruptible`, whose frame is still live.
+        Some(p) => unsafe { (*p)() },
+        None => false,
+    })
+}
