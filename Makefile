@@ -39,6 +39,8 @@ bench: setup
 	@echo; echo "== Criterion medians"; python3 scripts/bench-table.py $(OUT)
 	@echo; echo "== Solve-time table of the paper's task (median of 5 solves each)"
 	$(CARGO) bench -p wip-plan --bench solve_table
+	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
+	$(CARGO) bench -p wip-plan --bench linear_solvers
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -1,0 +1,193 @@
+//! The built-in KKT solver against MUMPS on the paper's task, in one run so
+//! the ratios compare like with like on a shared machine:
+//!
+//! 1. default settings, both models, median of `WIP_BENCH_RUNS` (5) solves:
+//!    iterations, objective, ms per solve and per iteration;
+//! 2. the horizon sweep N = 160, 640, 2560, 10240 (h = 0.05 … 0.00078125):
+//!    ms per iteration, its growth per 4× N, the built-in solver's analysis
+//!    time; MUMPS up to `WIP_BENCH_MUMPS_MAX_N` (2560; its analysis alone takes
+//!    seconds beyond);
+//! 3. eight solves in two threads against the same eight one after the other.
+//!
+//! Printed and saved as JSON under `out/bench/linear_solvers.json`.
+//! Run with `cargo bench -p wip-plan --bench linear_solvers` (or `make bench`).
+
+use std::path::Path;
+use std::time::Instant;
+use wip_plan::{LinearSolverKind, ModelKind, Plan, PlanSettings, Spec};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn env_usize(name: &str, default: usize) -> usize {
+    std::env::var(name)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
+fn name(l: LinearSolverKind) -> &'static str {
+    match l {
+        LinearSolverKind::Builtin => "builtin",
+        LinearSolverKind::Mumps => "mumps",
+    }
+}
+
+fn solve(spec: &Spec, model: ModelKind, linear_solver: LinearSolverKind) -> (Plan, ipopt_kkt::Statistics) {
+    let settings = PlanSettings {
+        model: Some(model),
+        linear_solver: Some(linear_solver),
+        ..Default::default()
+    };
+    let before = ipopt_kkt::thread_statistics();
+    let plan = wip_plan::solve(spec, &settings, None).expect("the solve runs");
+    let after = ipopt_kkt::thread_statistics();
+    let delta = ipopt_kkt::Statistics {
+        analyses: after.analyses - before.analyses,
+        factorizations: after.factorizations - before.factorizations,
+        solves: after.solves - before.solves,
+        singular: after.singular - before.singular,
+        refinement_steps: after.refinement_steps - before.refinement_steps,
+        analysis_time: after.analysis_time - before.analysis_time,
+        factorization_time: after.factorization_time - before.factorization_time,
+        solve_time: after.solve_time - before.solve_time,
+    };
+    (plan, delta)
+}
+
+fn with_h(spec: &Spec, h: f64, root: &Path) -> Spec {
+    let mut raw = spec.raw.clone();
+    raw.h = h;
+    Spec::from_raw(raw, root).expect("the paper task at this step")
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let spec = Spec::from_file(&root.join("examples/paper-4-waypoints.json")).expect("paper spec");
+    let runs = env_usize("WIP_BENCH_RUNS", 5);
+    let mumps_max_n = env_usize("WIP_BENCH_MUMPS_MAX_N", 2560);
+    let mut json = serde_json::Map::new();
+
+    println!("== Paper task, default settings (median of {runs} solves)");
+    println!(
+        "{:<9} {:<8} {:>6} {:>17} {:>10} {:>12} {:>8} {:>8}",
+        "model", "linear", "iters", "objective", "ms/solve", "ms/iteration", "factors", "solves"
+    );
+    let mut table = Vec::new();
+    for model in [ModelKind::Explicit, ModelKind::Implicit] {
+        for linear in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
+            let mut times = Vec::new();
+            let mut last = None;
+            for _ in 0..runs {
+                let (plan, stats) = solve(&spec, model, linear);
+                times.push(plan.solve_seconds);
+                last = Some((plan, stats));
+            }
+            let (plan, stats) = last.expect("at least one run");
+            let t = median(times);
+            println!(
+                "{:<9} {:<8} {:>6} {:>17.10e} {:>10.1} {:>12.2} {:>8} {:>8}",
+                plan.model,
+                name(linear),
+                plan.iterations,
+                plan.objective,
+                1e3 * t,
+                1e3 * t / plan.iterations.max(1) as f64,
+                stats.factorizations,
+                stats.solves
+            );
+            table.push(serde_json::json!({
+                "model": plan.model, "linear_solver": name(linear), "iterations": plan.iterations,
+                "objective": plan.objective, "median_seconds": t, "status": plan.status,
+                "factorizations": stats.factorizations, "solves": stats.solves, "runs": runs,
+            }));
+        }
+    }
+    json.insert("paper_task".into(), table.into());
+
+    println!("\n== Horizon sweep (explicit model; one solve each; growth = this row's ms/iteration over the previous row's)");
+    println!(
+        "{:<8} {:>7} {:<8} {:>6} {:>12} {:>8} {:>12}",
+        "N", "h", "linear", "iters", "ms/iteration", "growth", "analysis ms"
+    );
+    let mut sweep = Vec::new();
+    for linear in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
+        let mut previous: Option<f64> = None;
+        for (n, h) in [(160, 0.05), (640, 0.0125), (2560, 0.003125), (10240, 0.00078125)] {
+            if linear == LinearSolverKind::Mumps && n > mumps_max_n {
+                continue;
+            }
+            let spec_n = with_h(&spec, h, &root);
+            let (plan, stats) = solve(&spec_n, ModelKind::Explicit, linear);
+            let per_iteration = plan.solve_seconds / plan.iterations.max(1) as f64;
+            let growth = previous.map(|p| per_iteration / p);
+            previous = Some(per_iteration);
+            println!(
+                "{:<8} {:>7} {:<8} {:>6} {:>12.2} {:>8} {:>12}",
+                n,
+                h,
+                name(linear),
+                plan.iterations,
+                1e3 * per_iteration,
+                growth.map(|g| format!("{g:.2}x")).unwrap_or_else(|| "-".into()),
+                if stats.analyses > 0 {
+                    format!("{:.1}", 1e3 * stats.analysis_time.as_secs_f64())
+                } else {
+                    "-".into()
+                }
+            );
+            sweep.push(serde_json::json!({
+                "n": n, "h": h, "linear_solver": name(linear), "iterations": plan.iterations,
+                "seconds_per_iteration": per_iteration, "growth": growth,
+                "analysis_seconds": stats.analysis_time.as_secs_f64(), "status": plan.status,
+            }));
+        }
+    }
+    json.insert("horizon_sweep".into(), sweep.into());
+
+    println!("\n== Eight solves (both models, four times): two threads against one after the other");
+    let jobs: Vec<ModelKind> = (0..8)
+        .map(|i| if i % 2 == 0 { ModelKind::Explicit } else { ModelKind::Implicit })
+        .collect();
+    let start = Instant::now();
+    for &m in &jobs {
+        solve(&spec, m, LinearSolverKind::Builtin);
+    }
+    let serial = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        for half in jobs.chunks(4) {
+            let spec = &spec;
+            scope.spawn(move || {
+                for &m in half {
+                    solve(spec, m, LinearSolverKind::Builtin);
+                }
+            });
+        }
+    });
+    let parallel = start.elapsed().as_secs_f64();
+    println!(
+        "serial {:.1} ms, two threads {:.1} ms: ratio {:.2} (target <= 0.6)",
+        1e3 * serial,
+        1e3 * parallel,
+        parallel / serial
+    );
+    json.insert(
+        "two_threads".into(),
+        serde_json::json!({"serial_seconds": serial, "parallel_seconds": parallel, "ratio": parallel / serial}),
+    );
+
+    let out = root.join("out/bench");
+    if std::fs::create_dir_all(&out).is_ok() {
+        let path = out.join("linear_solvers.json");
+        let _ = std::fs::write(&path, serde_json::to_string_pretty(&json).unwrap_or_default());
+        println!("saved {}", path.display());
+    }
+}
