@@ -187,7 +187,6 @@ fn the_plan_records_its_iterate_history_and_the_report_plots_it() {
         h.inf_pr.last().unwrap()
     );
     assert!(h.inf_pr[0] > 1e-3, "the initial guess is not feasible yet");
-    let data = wip_report::PlanData::from_json_str(&serde_json::to_string(e).unwrap()).unwrap();
-    let html = wip_report::plan_report(&data, &[]).unwrap();
+    let html = wip_report::plan_report(e, &[]).unwrap();
     assert!(html.contains("Convergence of the solve"));
 }

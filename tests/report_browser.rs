@@ -128,7 +128,7 @@ fn wip_report_errors_name_the_file_and_the_field() {
     ]);
     assert!(!ok);
     assert!(
-        stderr.contains("reading plan file") && stderr.contains("no-such-plan.json"),
+        stderr.contains("cannot read") && stderr.contains("no-such-plan.json"),
         "{stderr}"
     );
 
@@ -139,7 +139,8 @@ fn wip_report_errors_name_the_file_and_the_field() {
     let (ok, stderr) = wip(&["report", bad.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert!(!ok);
     assert!(
-        stderr.contains("bad-plan.json") && stderr.contains("`states[7]` has 2 numbers"),
+        stderr.contains("bad-plan.json: field `states[7]`, line 1, column")
+            && stderr.contains("invalid length 2"),
         "{stderr}"
     );
 
@@ -157,9 +158,7 @@ fn wip_report_errors_name_the_file_and_the_field() {
     ]);
     assert!(!ok);
     assert!(
-        stderr.contains("track result file")
-            && stderr.contains("track.json")
-            && stderr.contains("field `states` missing"),
+        stderr.contains("track.json: line 1, column") && stderr.contains("missing field"),
         "{stderr}"
     );
     assert!(!out.exists(), "no page is written on error");

@@ -3,7 +3,6 @@
 use crate::io::write_atomic;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use wip_plan::Plan;
 
 /// Replay a plan's controls open loop through the explicit model and report the drift.
 #[derive(clap::Args)]
@@ -26,7 +25,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "--threshold must be positive, got {}",
         args.threshold
     );
-    let plan = Plan::from_file(&args.plan)?;
+    let plan = wip_format::read_plan(&args.plan)?;
     let r = wip_plan::verify::replay(&plan, args.threshold)?;
     println!(
         "replay of {} ({} steps of h = {} s, {} model plan)",

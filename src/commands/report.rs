@@ -2,10 +2,10 @@
 //! of a plan and of closed-loop runs tracked over it.
 use crate::io::write_atomic;
 use anyhow::Context;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
-use wip_report::{plan_report, PlanData, TrackData};
+use wip_report::plan_report;
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -26,22 +26,16 @@ pub struct Args {
     pub output: PathBuf,
 }
 
-fn read(path: &Path, what: &str) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("reading {what} file {}", path.display()))
-}
-
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let spinner = indicatif::ProgressBar::new_spinner();
     spinner.enable_steady_tick(Duration::from_millis(120));
     spinner.set_message(format!("reading {}", args.plan.display()));
-    let plan = PlanData::from_json_str(&read(&args.plan, "plan")?)
-        .with_context(|| format!("plan file {}", args.plan.display()))?;
+    let plan = wip_format::read_plan(&args.plan)?;
     let mut tracks = Vec::with_capacity(args.tracks.len());
     for path in &args.tracks {
         spinner.set_message(format!("reading {}", path.display()));
-        let track = TrackData::from_json_str(&read(path, "track result")?)
-            .with_context(|| format!("track result file {}", path.display()))?;
+        let track = wip_format::read_track(path)?;
         tracks.push(track);
     }
     spinner.set_message("drawing the plots");

@@ -3,13 +3,11 @@
 
 use crate::io::write_atomic;
 use anyhow::{bail, Context};
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use wip_model::Params;
 use wip_track::metrics::Metrics;
 use wip_track::{
-    run_seeds, Controller, ControllerKind, Reference, Scenario, SeedRuns, TrackResult,
+    run_seeds, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
 };
 
 /// Track a plan in closed loop under a scenario's disturbances.
@@ -45,102 +43,20 @@ pub struct Args {
     compare: bool,
 }
 
-/// The fields of a plan file that tracking needs (others are ignored).
-#[derive(Deserialize)]
-struct PlanFile {
-    format: String,
-    h: f64,
-    n_steps: usize,
-    params: Params,
-    states: Vec<Vec<f64>>,
-    controls: Vec<Vec<f64>>,
-    #[serde(default)]
-    t: Option<Vec<f64>>,
-    #[serde(default)]
-    bounds: Option<PlanBounds>,
-    #[serde(default)]
-    converged: Option<bool>,
-}
-
-#[derive(Deserialize)]
-struct PlanBounds {
-    #[serde(default)]
-    tau_max: Option<f64>,
-}
-
 /// A plan read and checked: the reference and the planner's torque bound.
 struct LoadedPlan {
     reference: Reference,
-    tau_max: Option<f64>,
-    converged: Option<bool>,
+    tau_max: f64,
+    converged: bool,
 }
 
+/// Read a plan through the one plan reader (`wip_format`), then the reference from it.
 fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading the plan {}", path.display()))?;
-    let plan: PlanFile = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a plan file (wip-plan/1)", path.display()))?;
-    let at = path.display();
-    if plan.format != "wip-plan/1" {
-        bail!("{at}: format is {:?}, expected \"wip-plan/1\"", plan.format);
-    }
-    if !(plan.h.is_finite() && plan.h > 0.0) {
-        bail!("{at}: h = {} must be positive", plan.h);
-    }
-    if plan.states.len() != plan.n_steps + 1 {
-        bail!(
-            "{at}: {} states for n_steps = {}: expected N + 1 = {}",
-            plan.states.len(),
-            plan.n_steps,
-            plan.n_steps + 1
-        );
-    }
-    if plan.controls.len() != plan.n_steps {
-        bail!(
-            "{at}: {} controls for n_steps = {}: expected N = {}",
-            plan.controls.len(),
-            plan.n_steps,
-            plan.n_steps
-        );
-    }
-    if let Some(t) = &plan.t {
-        if t.len() != plan.n_steps + 1 {
-            bail!(
-                "{at}: t has {} entries, expected N + 1 = {}",
-                t.len(),
-                plan.n_steps + 1
-            );
-        }
-        if let Some(k) =
-            (0..t.len()).find(|&k| (t[k] - k as f64 * plan.h).abs() > 1e-9 * (1.0 + t[k].abs()))
-        {
-            bail!("{at}: t[{k}] = {} does not match k h = {} (the plan's grid must be uniform with step h)", t[k], k as f64 * plan.h);
-        }
-    }
-    let mut states = Vec::with_capacity(plan.states.len());
-    for (k, s) in plan.states.iter().enumerate() {
-        let row: [f64; 9] = s.as_slice().try_into().map_err(|_| {
-            anyhow::anyhow!("{at}: states[{k}] has {} numbers, expected 9", s.len())
-        })?;
-        states.push(row);
-    }
-    let mut controls = Vec::with_capacity(plan.controls.len());
-    for (k, u) in plan.controls.iter().enumerate() {
-        let row: [f64; 2] = u.as_slice().try_into().map_err(|_| {
-            anyhow::anyhow!("{at}: controls[{k}] has {} numbers, expected 2", u.len())
-        })?;
-        controls.push(row);
-    }
-    let reference = Reference {
-        h: plan.h,
-        states,
-        controls,
-        params: plan.params,
-    };
-    reference.validate().with_context(|| format!("{at}"))?;
+    let plan = wip_format::read_plan(path)?;
+    let reference = Reference::from_plan(&plan).with_context(|| format!("{}", path.display()))?;
     Ok(LoadedPlan {
         reference,
-        tau_max: plan.bounds.and_then(|b| b.tau_max),
+        tau_max: plan.bounds.tau_max,
         converged: plan.converged,
     })
 }
@@ -157,7 +73,7 @@ fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
         );
     }
     if sc.tau_max.is_none() {
-        sc.tau_max = plan.tau_max;
+        sc.tau_max = Some(plan.tau_max);
     }
     sc.check_against(plan.reference.duration())
         .with_context(|| format!("{} does not match the plan", path.display()))?;
@@ -190,7 +106,7 @@ fn run_one(
 /// Run `wip track`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let plan = load_plan(&args.plan)?;
-    if plan.converged == Some(false) {
+    if !plan.converged {
         eprintln!(
             "warning: {} did not converge; tracking it anyway",
             args.plan.display()
@@ -245,7 +161,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if args.output.is_some() || args.csv.is_some() {
         let summary = (n > 1).then_some(&runs.summary);
-        let doc = TrackResult::new(
+        let doc = track_document(
             kind,
             &name,
             plan.reference.h,
@@ -276,7 +192,7 @@ fn write_run(
     runs: &SeedRuns,
 ) -> anyhow::Result<()> {
     let summary = (runs.summary.n > 1).then_some(&runs.summary);
-    let doc = TrackResult::new(
+    let doc = track_document(
         kind,
         name,
         plan.reference.h,
@@ -359,20 +275,19 @@ mod tests {
     use super::*;
 
     fn plan_json(n: usize, states: usize, controls: usize, format: &str, t_shift: f64) -> String {
-        let h = 0.05;
-        let t: Vec<f64> = (0..=n)
-            .map(|k| k as f64 * h + if k == 1 { t_shift } else { 0.0 })
-            .collect();
-        serde_json::json!({
-            "format": format, "h": h, "n_steps": n,
-            "params": Params::default(),
-            "t": t,
-            "states": vec![vec![0.0; 9]; states],
-            "controls": vec![vec![0.0; 2]; controls],
-            "bounds": {"tau_max": 0.1},
-            "converged": true,
-        })
-        .to_string()
+        let mut plan: wip_format::Plan = wip_format::Plan::from_motion(
+            "test",
+            wip_model::Params::default(),
+            wip_format::Bounds::default(),
+            0.05,
+            vec![[0.0; 9]; states],
+            vec![[0.0; 2]; controls],
+        );
+        plan.n_steps = n;
+        plan.t = (0..=n).map(|k| k as f64 * 0.05).collect();
+        plan.t[1] += t_shift;
+        plan.format = format.into();
+        serde_json::to_string_pretty(&plan).unwrap()
     }
 
     fn load_str(text: &str) -> anyhow::Result<LoadedPlan> {
@@ -392,28 +307,26 @@ mod tests {
     fn a_good_plan_loads() {
         let p = load_str(&plan_json(4, 5, 4, "wip-plan/1", 0.0)).unwrap();
         assert_eq!(p.reference.n_steps(), 4);
-        assert_eq!(p.tau_max, Some(0.1));
+        assert_eq!(p.tau_max, 0.1);
     }
 
     #[test]
-    fn mismatched_plans_are_refused_with_the_reason() {
+    fn mismatched_plans_are_refused_with_the_field_and_the_reason() {
         let cases = [
-            (plan_json(4, 4, 4, "wip-plan/1", 0.0), "expected N + 1 = 5"),
-            (plan_json(4, 5, 3, "wip-plan/1", 0.0), "expected N = 4"),
+            (
+                plan_json(4, 4, 4, "wip-plan/1", 0.0),
+                "field `states`, line ",
+            ),
+            (plan_json(4, 5, 3, "wip-plan/1", 0.0), "n_steps = 4 needs 4"),
             (
                 plan_json(4, 5, 4, "wip-track/1", 0.0),
                 "expected \"wip-plan/1\"",
             ),
-            (plan_json(4, 5, 4, "wip-plan/1", 0.01), "t[1]"),
+            (plan_json(4, 5, 4, "wip-plan/1", 0.01), "field `t[1]`"),
         ];
         for (text, want) in cases {
             let e = format!("{:#}", load_str(&text).err().expect("must fail"));
             assert!(e.contains(want), "{want}: {e}");
         }
-        let mut v: serde_json::Value =
-            serde_json::from_str(&plan_json(2, 3, 2, "wip-plan/1", 0.0)).unwrap();
-        v["states"][1] = serde_json::json!([0.0, 1.0]);
-        let e = format!("{:#}", load_str(&v.to_string()).err().unwrap());
-        assert!(e.contains("states[1] has 2 numbers"), "{e}");
     }
 }

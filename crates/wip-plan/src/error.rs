@@ -90,11 +90,6 @@ pub enum PlanError {
     #[error("IPOPT: {0}")]
     Solver(String),
     /// A plan file cannot be read.
-    #[error("plan {path}: {message}")]
-    PlanFile {
-        /// The plan file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
+    #[error(transparent)]
+    PlanFile(#[from] wip_format::FormatError),
 }

@@ -4,7 +4,7 @@
 use crate::diagnose;
 use crate::error::PlanError;
 use crate::init;
-use crate::plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
+use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
 use crate::spec::{HessianKind, InitKind, ModelKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
@@ -76,7 +76,7 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
         InitKind::Interpolate => (init::interpolate(spec), None),
         InitKind::Consistent => (init::consistent(spec, &model), None),
         InitKind::Plan(path) => {
-            let plan = Plan::from_file(path)?;
+            let plan = wip_format::read_plan(path)?;
             let err = |message: String| PlanError::WarmStart {
                 path: path.clone(),
                 message,
@@ -87,8 +87,9 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
                     plan.n_steps, plan.h, spec.n_steps, spec.h
                 )));
             }
-            let z = plan.to_vector();
-            let m = &plan.multipliers;
+            let z = crate::plan::to_vector(&plan);
+            let empty = Multipliers::default();
+            let m = plan.multipliers.as_ref().unwrap_or(&empty);
             let from = match plan.model.as_str() {
                 "explicit" => ModelKind::Explicit,
                 "implicit" => ModelKind::Implicit,
@@ -196,7 +197,7 @@ pub fn solve(
     let mut history = History::default();
     let mut progress = progress;
     let mut watch = |info: &IterationInfo| -> bool {
-        history.push(info);
+        push_history(&mut history, info);
         if limit.is_some_and(|l| started.elapsed() > l) {
             timed_out = true;
             return false;
@@ -284,14 +285,14 @@ pub fn solve(
         states,
         controls,
         waypoints: spec.poses.clone(),
-        multipliers: Multipliers {
+        multipliers: Some(Multipliers {
             dynamics: solution.lambda.clone(),
             bound_lower: solution.z_l.clone(),
             bound_upper: solution.z_u.clone(),
-        },
+        }),
         max_dynamics_residual,
         max_bound_violation,
-        spec: spec.raw.clone(),
+        spec: Some(spec.raw.clone()),
         history,
         options: options
             .ipopt_options()

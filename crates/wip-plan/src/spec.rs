@@ -9,6 +9,7 @@
 use crate::error::SpecError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+pub use wip_format::{Bounds, NodePose};
 use wip_model::Params;
 
 /// Times that must land on the grid may miss it by this much (seconds).
@@ -89,29 +90,6 @@ pub enum InitKind {
     Plan(PathBuf),
 }
 
-/// Bounds of (20). All are variable bounds in the NLP.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Bounds {
-    /// `|τ_k|∞ ≤ tau_max` (N m).
-    pub tau_max: f64,
-    /// `|v_k^j| ≤ v_max` for the tilt and wheel rates (rad/s).
-    pub v_max: f64,
-    /// `|α_k| ≤ alpha_max` (rad).
-    pub alpha_max: f64,
-}
-
-impl Default for Bounds {
-    /// The bounds of the paper's task for the default robot (MODEL.md).
-    fn default() -> Self {
-        Bounds {
-            tau_max: 0.1,
-            v_max: 50.0,
-            alpha_max: 0.5,
-        }
-    }
-}
-
 /// Solver settings of a spec.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -180,21 +158,6 @@ pub struct RawSpec {
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverSpec,
-}
-
-/// A pose pinned at a node of the grid.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct NodePose {
-    /// Node index k (time k·h).
-    pub node: usize,
-    /// Time (s).
-    pub t: f64,
-    /// Position x (m).
-    pub x: f64,
-    /// Position y (m).
-    pub y: f64,
-    /// Heading (rad); `None` leaves it free (waypoints only).
-    pub theta: Option<f64>,
 }
 
 /// A validated spec: ready to be transcribed into an NLP.

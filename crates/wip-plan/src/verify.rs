@@ -2,8 +2,8 @@
 //! from its start state (the paper's fig. 11 experiment). The robot is open-loop
 //! unstable, so the replay drifts away from the plan; the report says how fast.
 
-use crate::plan::Plan;
 use serde::Serialize;
+use wip_format::Plan;
 use wip_model::state::State;
 use wip_model::state::{THETA, X, Y};
 use wip_model::Model;
@@ -32,7 +32,7 @@ pub struct Replay {
 }
 
 /// Replay a plan's controls through the explicit model with the plan's parameters.
-pub fn replay(plan: &Plan, threshold: f64) -> Result<Replay, wip_model::ModelError> {
+pub fn replay<S>(plan: &Plan<S>, threshold: f64) -> Result<Replay, wip_model::ModelError> {
     let model = Model::new(plan.params)?;
     let mut states = vec![plan.states[0]];
     let mut failure = None;

@@ -28,39 +28,20 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod data;
-pub mod energy;
 mod html;
 mod pendulum;
 pub mod plot;
 mod report;
 mod xy;
 
-pub use data::{Bounds, PlanData, PlanHistory, PlanParams, TrackData, TrackMetrics, Waypoint};
 pub use pendulum::{pendulum_report, PendulumRunData};
 pub use report::{plan_report, robot_scale};
+/// The documents the report reads (`wip-plan/1`, `wip-track/1`).
+pub use wip_format::{Plan, Track};
 
 /// Why a report could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
-    /// The input text is not JSON (or not a JSON object).
-    #[error("{what}: not valid JSON: {message}")]
-    Json {
-        /// Which input (`"plan"`, `"track result"`).
-        what: &'static str,
-        /// The parser's message, with line and column.
-        message: String,
-    },
-    /// A field is missing or malformed.
-    #[error("{what}: field `{field}` {message}")]
-    Field {
-        /// Which input (`"plan"`, `"track result"`).
-        what: &'static str,
-        /// The field's path, e.g. `states[12]` or `bounds.tau_max`.
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),

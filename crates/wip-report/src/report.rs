@@ -1,8 +1,6 @@
 //! The plan report: one self-contained HTML page for a plan and the
 //! closed-loop runs tracked over it.
 
-use crate::data::{PlanData, TrackData, NX};
-use crate::energy::EnergyParams;
 use crate::html::{
     decimate_indices, embed_json, esc, figure, grid_table, kv_table, num, opt_num, page, round5,
     LAYOUT_JS,
@@ -11,6 +9,8 @@ use crate::plot::LinePlot;
 use crate::xy;
 use crate::ReportError;
 use serde_json::json;
+use wip_format::{Plan, Track};
+use wip_model::state::NX;
 
 /// The animation: a 2-D canvas with its own perspective projection.
 const ANIM_JS: &str = include_str!("../assets/anim.js");
@@ -50,7 +50,7 @@ fn column(states: &[[f64; NX]], i: usize) -> Vec<f64> {
 }
 
 /// The bounding box `(xmin, xmax, ymin, ymax)` of the plan, tracks and waypoints.
-fn scene_box(plan: &PlanData, tracks: &[TrackData]) -> (f64, f64, f64, f64) {
+fn scene_box<S>(plan: &Plan<S>, tracks: &[Track]) -> (f64, f64, f64, f64) {
     let mut b = (
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -95,7 +95,7 @@ fn frames(t: &[f64], states: &[[f64; NX]]) -> serde_json::Value {
 /// time), the solve report and waypoint tables, the tracking metrics, and plots
 /// of the controls (±τmax), tilt (±αmax), rates (±ν), tracking errors and
 /// energy against time. Every series is drawn from the inputs as given.
-pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, ReportError> {
+pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, ReportError> {
     let t = &plan.t;
     let n = plan.controls.len();
     let t_end = t.last().copied().unwrap_or(0.0);
@@ -111,7 +111,11 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         .iter()
         .enumerate()
         .map(|(i, tr)| {
-            let name = tr.scenario.as_deref().unwrap_or("run");
+            let name = if tr.scenario.is_empty() {
+                "run"
+            } else {
+                &tr.scenario
+            };
             let name: String = if name.chars().count() > 14 {
                 name.chars().take(13).chain(['…']).collect()
             } else {
@@ -157,7 +161,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
                 color,
                 x: w.x,
                 y: w.y,
-                theta: w.theta,
+                theta: w.theta.unwrap_or(f64::NAN),
                 text: format!("{name} ({} s)", num_short(w.t)),
             }
         })
@@ -256,7 +260,11 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
             p = p.series(label, &tr.t, &column(&tr.states, 2));
         }
         let wt: Vec<f64> = plan.waypoints.iter().map(|w| w.t).collect();
-        let wth: Vec<f64> = plan.waypoints.iter().map(|w| w.theta).collect();
+        let wth: Vec<f64> = plan
+            .waypoints
+            .iter()
+            .map(|w| w.theta.unwrap_or(f64::NAN))
+            .collect();
         p.points("waypoint headings", &wt, &wth)
     };
     figs.push(figure("fig-heading", svg(heading)?));
@@ -278,9 +286,9 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         figs.push(figure("fig-heading-error", svg(head)?));
     }
 
-    let energy_params = EnergyParams::from_params(&plan.params);
-    match &energy_params {
-        Some(ep) => {
+    // The energy from the model itself (`wip_model::Model::energy`).
+    match wip_model::Model::new(plan.params) {
+        Ok(ep) => {
             let e: Vec<f64> = plan.states.iter().map(|s| ep.energy(s)).collect();
             let mut p = LinePlot::new("Total energy ½vᵀM(α)v + mb·b·g·cos α", "t [s]", "E [J]")
                 .size(PLOT_W, PLOT_H)
@@ -291,37 +299,41 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
             }
             figs.push(figure("fig-energy", svg(p)?));
         }
-        None => figs.push(figure(
+        Err(e) => figs.push(figure(
             "fig-energy",
-            Err("the plan's params lack mw, mb, g or an inertia (IWyy IWzz IBxx IByy IBzz), so the energy cannot be computed".into()),
+            Err(format!("the energy cannot be computed: {e}")),
         )),
     }
 
-    if let Some(h) = plan.history.as_ref().filter(|h| !h.iter.is_empty()) {
+    if !plan.history.iter.is_empty() {
+        let h = &plan.history;
+        let iter: Vec<f64> = h.iter.iter().map(|&i| i as f64).collect();
         let p = LinePlot::new("Convergence of the solve", "IPOPT iteration", "(scaled)")
             .size(PLOT_W, PLOT_H)
             .log_y()
-            .series("primal infeasibility", &h.iter, &h.inf_pr)
-            .series("dual infeasibility", &h.iter, &h.inf_du)
-            .series("barrier μ", &h.iter, &h.mu);
+            .series("primal infeasibility", &iter, &h.inf_pr)
+            .series("dual infeasibility", &iter, &h.inf_du)
+            .series("barrier μ", &iter, &h.mu);
         figs.push(figure("fig-convergence", svg(p)?));
     }
 
     // Tables.
-    let solved = plan.converged.unwrap_or(plan.status == "solved");
+    let solved = plan.converged;
     let status = format!(
         "<span class=\"badge {}\">{}</span>",
         if solved { "ok" } else { "bad" },
         esc(&plan.status)
     );
-    let versions = plan
-        .versions
+    // Sorted by name, as the page always listed them.
+    let v = &plan.versions;
+    let versions = [("ipopt", &v.ipopt), ("wip", &v.wip)]
         .iter()
+        .filter(|(_, v)| !v.is_empty())
         .map(|(k, v)| format!("{} {}", esc(k), esc(v)))
         .collect::<Vec<_>>()
         .join(", ");
     let mut rows: Vec<(&str, String)> = vec![("status", status)];
-    if let Some(m) = plan.message.as_ref().filter(|m| !m.trim().is_empty()) {
+    if let Some(m) = Some(&plan.message).filter(|m| !m.trim().is_empty()) {
         rows.push(("diagnosis", esc(m)));
     }
     rows.extend([
@@ -330,14 +342,17 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         ("in model functions [s]", num(plan.function_seconds)),
         ("objective Σ h/2 |τ|²", num(plan.objective)),
         ("max dynamics residual", num(plan.max_dynamics_residual)),
-        ("max bound violation", opt_num(plan.max_bound_violation)),
+        (
+            "max bound violation",
+            opt_num(Some(plan.max_bound_violation).filter(|v| !v.is_nan())),
+        ),
         ("model", esc(&plan.model)),
     ]);
-    if let Some(h) = &plan.hessian {
-        rows.push(("Hessian", esc(h)));
+    if !plan.hessian.is_empty() {
+        rows.push(("Hessian", esc(&plan.hessian)));
     }
-    if let Some(i) = &plan.init {
-        rows.push(("initial guess", esc(i)));
+    if !plan.init.is_empty() {
+        rows.push(("initial guess", esc(&plan.init)));
     }
     rows.extend([
         (
@@ -363,8 +378,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         .enumerate()
         .map(|(i, w)| {
             // The plan's pose at the waypoint's node (or the nearest time).
-            let k = w
-                .node
+            let k = Some(w.node)
                 .filter(|&k| k < plan.states.len())
                 .unwrap_or_else(|| nearest(t, w.t));
             let s = plan.states[k];
@@ -372,9 +386,9 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
                 i.to_string(),
                 num(w.t),
                 format!("({}, {})", num(w.x), num(w.y)),
-                format!("{:.1}", w.theta.to_degrees()),
+                format!("{:.1}", w.theta.unwrap_or(f64::NAN).to_degrees()),
                 num((s[0] - w.x).hypot(s[1] - w.y)),
-                format!("{:.2}", (s[2] - w.theta).to_degrees()),
+                format!("{:.2}", (s[2] - w.theta.unwrap_or(f64::NAN)).to_degrees()),
             ]
         })
         .collect();
@@ -397,21 +411,20 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         .map(|(tr, label)| {
             let m = &tr.metrics;
             let fell = match (m.fell, m.fell_at) {
-                (Some(true), Some(at)) => {
+                (true, Some(at)) => {
                     format!("<b class=\"bad-text\">yes, at {} s</b>", num(at))
                 }
-                (Some(true), None) => "<b class=\"bad-text\">yes</b>".into(),
-                (Some(false), _) => "no".into(),
-                (None, _) => "—".into(),
+                (true, None) => "<b class=\"bad-text\">yes</b>".into(),
+                (false, _) => "no".into(),
             };
             vec![
                 esc(label),
-                opt_num(m.max_position_error),
-                opt_num(m.final_position_error),
-                opt_num(m.final_heading_error.map(f64::to_degrees)),
-                opt_num(m.max_abs_alpha),
+                num(m.max_position_error),
+                num(m.final_position_error),
+                num(m.final_heading_error.to_degrees()),
+                num(m.max_abs_alpha),
                 fell,
-                opt_num(m.control_effort),
+                num(m.control_effort),
             ]
         })
         .collect();
@@ -442,7 +455,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
         "plan": { "label": "plan", "frames": frames(t, &plan.states) },
         "tracks": tracks.iter().zip(&labels).map(|(tr, label)| json!({
             "label": label,
-            "fell": tr.metrics.fell.unwrap_or(false),
+            "fell": tr.metrics.fell,
             "frames": frames(&tr.t, &tr.states),
         })).collect::<Vec<_>>(),
         "waypoints": plan.waypoints.iter().map(|w| json!({
@@ -512,7 +525,7 @@ pub fn plan_report(plan: &PlanData, tracks: &[TrackData]) -> Result<String, Repo
     Ok(page("WIP plan report", &body, &[ANIM_JS, LAYOUT_JS]))
 }
 
-fn status_text(plan: &PlanData) -> String {
+fn status_text<S>(plan: &Plan<S>) -> String {
     format!("status <b>{}</b>", esc(&plan.status))
 }
 
@@ -575,8 +588,8 @@ mod tests {
         }
         // No tracks: no tracking plots, a hint instead of the table.
         assert!(!html.contains("fig-position-error") && html.contains("No tracked runs given"));
-        // The params lack the masses: the energy plot says why it is absent.
-        assert!(html.contains("energy cannot be computed"));
+        // The energy is the model's.
+        assert!(html.contains("id=\"fig-energy\"") && !html.contains("energy cannot be computed"));
         // The embedded data parses back and holds both nodes.
         let start = html.find("id=\"wip-data\">").unwrap() + "id=\"wip-data\">".len();
         let end = start + html[start..].find("</script>").unwrap();
@@ -585,18 +598,25 @@ mod tests {
         assert_eq!(data["plan"]["frames"]["q"][1][0], 1.0);
     }
 
-    fn tiny_plan(t: Vec<f64>) -> PlanData {
-        let text = serde_json::json!({
-            "status": "solved", "objective": 1.0, "iterations": 3, "solve_seconds": 0.1,
-            "function_seconds": 0.01, "model": "explicit", "h": 1.0,
-            "params": { "rw": 0.03, "dw": 0.05, "b": 0.05 },
-            "bounds": { "tau_max": 0.1, "v_max": 50, "alpha_max": 0.5 },
-            "t": t, "states": [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]],
-            "controls": [[0.0, 0.0]],
-            "waypoints": [{ "t": 0.0, "x": 0.0, "y": 0.0, "theta": std::f64::consts::FRAC_PI_2 }],
-            "max_dynamics_residual": 0.0, "versions": {}
-        })
-        .to_string();
-        PlanData::from_json_str(&text).unwrap()
+    fn tiny_plan(t: Vec<f64>) -> Plan {
+        let mut states = vec![[0.0; NX]; 2];
+        states[1][0] = 1.0;
+        let mut plan = Plan::from_motion(
+            "solved",
+            wip_model::Params::default(),
+            wip_format::Bounds::default(),
+            1.0,
+            states,
+            vec![[0.0; 2]],
+        );
+        plan.t = t;
+        plan.waypoints = vec![wip_format::NodePose {
+            node: 0,
+            t: 0.0,
+            x: 0.0,
+            y: 0.0,
+            theta: Some(std::f64::consts::FRAC_PI_2),
+        }];
+        plan
     }
 }

@@ -13,20 +13,22 @@ mod image;
 
 use common::*;
 use image::Image;
-use wip_report::{plan_report, PlanData, TrackData};
+use wip_format::Document;
+use wip_report::{plan_report, Plan, Track};
 
 /// Window size of both browser runs (the same layout for the DOM and the screenshot).
 const WIN: (u32, u32) = (1300, 2700);
 
 fn build_report() -> String {
     let plan_json = synthetic_plan_json();
-    let plan = PlanData::from_json_str(&plan_json.to_string()).expect("synthetic plan loads");
+    let plan: Plan =
+        Plan::from_json_str(&plan_json.to_string(), "plan").expect("synthetic plan loads");
     let tracks = [
         synthetic_track_json(&plan_json, "push", false),
         synthetic_track_json(&plan_json, "slope", true),
     ]
     .iter()
-    .map(|j| TrackData::from_json_str(&j.to_string()).expect("synthetic track loads"))
+    .map(|j| Track::from_json_str(&j.to_string(), "track").expect("synthetic track loads"))
     .collect::<Vec<_>>();
     plan_report(&plan, &tracks).expect("report builds")
 }

@@ -14,13 +14,9 @@ use wip_track::{run_seeds, Controller, ControllerKind, Push, Reference, Scenario
 
 fn plan() -> Reference {
     let text = include_str!("../tests/data/paper-plan.json");
-    let v: serde_json::Value = serde_json::from_str(text).unwrap();
-    Reference {
-        h: v["h"].as_f64().unwrap(),
-        states: serde_json::from_value(v["states"].clone()).unwrap(),
-        controls: serde_json::from_value(v["controls"].clone()).unwrap(),
-        params: serde_json::from_value(v["params"].clone()).unwrap(),
-    }
+    let plan: wip_format::Plan =
+        wip_format::Document::from_json_str(text, "paper-plan.json").unwrap();
+    Reference::from_plan(&plan).unwrap()
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -8,14 +8,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| "synthetic-plan.json".into());
     let (h, n) = (0.05, 160);
     let r = synthetic_reference(wip_model::Params::default(), h, n)?;
-    let t: Vec<f64> = (0..=n).map(|k| k as f64 * h).collect();
-    let doc = serde_json::json!({
-        "format": "wip-plan/1", "status": "synthetic", "converged": true,
-        "message": "not a plan: the explicit model driven by the rest LQR towards a moving setpoint",
-        "model": "explicit", "h": h, "n_steps": n, "params": r.params,
-        "bounds": {"tau_max": 0.1, "v_max": 50, "alpha_max": 0.5},
-        "t": t, "states": r.states, "controls": r.controls,
-    });
+    let mut doc: wip_format::Plan = wip_format::Plan::from_motion(
+        "synthetic",
+        r.params,
+        wip_format::Bounds::default(),
+        h,
+        r.states,
+        r.controls,
+    );
+    doc.message =
+        "not a plan: the explicit model driven by the rest LQR towards a moving setpoint".into();
     if let Some(dir) = std::path::Path::new(&path).parent() {
         std::fs::create_dir_all(dir)?;
     }

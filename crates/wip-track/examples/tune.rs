@@ -4,16 +4,8 @@ use wip_track::scenario::Push;
 use wip_track::{run_seeds, Controller, ControllerKind, Reference, Scenario, Weights};
 
 fn load(path: &str) -> Result<Reference, Box<dyn std::error::Error>> {
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path)?)?;
-    let states: Vec<[f64; 9]> = serde_json::from_value(v["states"].clone())?;
-    let controls: Vec<[f64; 2]> = serde_json::from_value(v["controls"].clone())?;
-    let params = serde_json::from_value(v["params"].clone())?;
-    Ok(Reference {
-        h: v["h"].as_f64().unwrap(),
-        states,
-        controls,
-        params,
-    })
+    let plan = wip_format::read_plan(path.as_ref())?;
+    Ok(Reference::from_plan(&plan)?)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

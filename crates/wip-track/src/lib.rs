@@ -63,4 +63,6 @@ pub use lqr::Weights;
 pub use nalgebra;
 pub use reference::Reference;
 pub use scenario::{ControllerKind, ControllerRate, Push, Scenario};
-pub use simulate::{run_seeds, simulate, Controller, ControllerState, Run, SeedRuns, TrackResult};
+pub use simulate::{
+    run_seeds, simulate, track_document, Controller, ControllerState, Run, SeedRuns,
+};

@@ -1,42 +1,6 @@
 //! Figures of merit of a closed-loop run, and their summary over seeds.
 
-use serde::{Deserialize, Serialize};
-
-/// The metrics of one run (the track result's `metrics` object).
-///
-/// When the robot fell, the run stops there and the "final" values are those at the fall.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Metrics {
-    /// Largest distance between the plant's and the plan's position (m).
-    pub max_position_error: f64,
-    /// That distance at the end of the run (m).
-    pub final_position_error: f64,
-    /// `θ − θ_ref` at the end of the run (rad).
-    pub final_heading_error: f64,
-    /// Largest `|α|` (rad).
-    pub max_abs_alpha: f64,
-    /// `|α|` passed the bound or a plant step failed.
-    pub fell: bool,
-    /// When it fell (s), if it did.
-    pub fell_at: Option<f64>,
-    /// `Σ h_plant |τ|²` of the commanded torques (N² m² s).
-    pub control_effort: f64,
-}
-
-/// Median and worst metrics over several seeds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SeedSummary {
-    /// Number of runs.
-    pub n: usize,
-    /// How many fell.
-    pub n_fell: usize,
-    /// The seed of the worst run (fallen runs first, then the largest final position error).
-    pub worst_seed: u64,
-    /// Per-field medians (`fell`: more than half fell; `fell_at`: median over the fallen runs).
-    pub median: Metrics,
-    /// Per-field worst values (largest errors, `fell` if any fell, earliest fall).
-    pub worst: Metrics,
-}
+pub use wip_format::{Metrics, SeedSummary};
 
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {

@@ -1,5 +1,6 @@
 //! The reference to track: a planned motion (states, feedforward torques, the
-//! planner's step and robot), independent of the planner crate.
+//! planner's step and robot), built from the plan document of `wip-format`
+//! (independent of the planner crate).
 
 use crate::error::TrackError;
 use wip_model::state::{Control, State, NX, STATE_NAMES};
@@ -19,6 +20,18 @@ pub struct Reference {
 }
 
 impl Reference {
+    /// The reference of a plan document (its step, states, torques and robot), checked.
+    pub fn from_plan<S>(plan: &wip_format::Plan<S>) -> Result<Reference, TrackError> {
+        let r = Reference {
+            h: plan.h,
+            states: plan.states.clone(),
+            controls: plan.controls.clone(),
+            params: plan.params,
+        };
+        r.validate()?;
+        Ok(r)
+    }
+
     /// Check sizes, the step and that every number is finite; the error says where.
     pub fn validate(&self) -> Result<(), TrackError> {
         if !(self.h.is_finite() && self.h > 0.0) {

@@ -406,100 +406,30 @@ pub fn run_seeds(
     })
 }
 
-/// The track result file (`wip-track/1`, docs/CONTRACTS.md), plus the seed summary when several seeds ran.
-#[derive(Debug, Clone, Serialize)]
-pub struct TrackResult<'a> {
-    /// `"wip-track/1"`.
-    pub format: &'static str,
-    /// Controller name.
-    pub controller: &'static str,
-    /// Scenario name.
-    pub scenario: String,
-    /// The seed of the run whose series are given.
-    pub seed: u64,
-    /// The plan's step (s).
-    pub h: f64,
-    /// Plant steps per plan step.
-    pub plant_substeps: usize,
-    /// Plant times.
-    pub t: &'a [f64],
-    /// Plant states.
-    pub states: &'a [State],
-    /// Reference states at the same times.
-    pub reference: &'a [State],
-    /// Commanded torques.
-    pub controls: &'a [Control],
-    /// Position error series (m).
-    pub position_error: &'a [f64],
-    /// Heading error series (rad).
-    pub heading_error: &'a [f64],
-    /// Metrics of this run.
-    pub metrics: Metrics,
-    /// Median and worst over the seeds (absent for a single seed).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub seeds: Option<&'a SeedSummary>,
-}
-
-impl TrackResult<'_> {
-    /// The time series as CSV: one row per plant time with the plant state, the
-    /// reference state, the commanded torques (empty on the last row) and the errors.
-    pub fn to_csv(&self) -> String {
-        const NAMES: [&str; 9] = [
-            "x", "y", "theta", "alpha", "phi1", "phi2", "v_alpha", "v_phi1", "v_phi2",
-        ];
-        let mut out = String::from("t");
-        for n in NAMES {
-            out.push_str(&format!(",{n}"));
-        }
-        for n in NAMES {
-            out.push_str(&format!(",ref_{n}"));
-        }
-        out.push_str(",tau1,tau2,position_error,heading_error\n");
-        for (k, t) in self.t.iter().enumerate() {
-            out.push_str(&t.to_string());
-            for v in self.states[k]
-                .iter()
-                .chain(self.reference.get(k).into_iter().flatten())
-            {
-                out.push_str(&format!(",{v}"));
-            }
-            match self.controls.get(k) {
-                Some(u) => out.push_str(&format!(",{},{}", u[0], u[1])),
-                None => out.push_str(",,"),
-            }
-            let pe = self.position_error.get(k).copied().unwrap_or(f64::NAN);
-            let he = self.heading_error.get(k).copied().unwrap_or(f64::NAN);
-            out.push_str(&format!(",{pe},{he}\n"));
-        }
-        out
-    }
-}
-
-impl<'a> TrackResult<'a> {
-    /// The result document of `run`.
-    pub fn new(
-        controller: ControllerKind,
-        scenario: &str,
-        h: f64,
-        substeps: usize,
-        run: &'a Run,
-        seeds: Option<&'a SeedSummary>,
-    ) -> Self {
-        TrackResult {
-            format: "wip-track/1",
-            controller: controller.name(),
-            scenario: scenario.to_string(),
-            seed: run.seed,
-            h,
-            plant_substeps: substeps,
-            t: &run.t,
-            states: &run.states,
-            reference: &run.reference,
-            controls: &run.controls,
-            position_error: &run.position_error,
-            heading_error: &run.heading_error,
-            metrics: run.metrics,
-            seeds,
-        }
+/// The track result document (`wip-track/1`) of `run`: its series, its metrics
+/// and, when several seeds ran, their summary.
+pub fn track_document(
+    controller: ControllerKind,
+    scenario: &str,
+    h: f64,
+    substeps: usize,
+    run: &Run,
+    seeds: Option<&SeedSummary>,
+) -> wip_format::Track {
+    wip_format::Track {
+        format: wip_format::TRACK_FORMAT.into(),
+        controller: controller.name().into(),
+        scenario: scenario.to_string(),
+        seed: run.seed,
+        h,
+        plant_substeps: substeps,
+        t: run.t.clone(),
+        states: run.states.clone(),
+        reference: run.reference.clone(),
+        controls: run.controls.clone(),
+        position_error: run.position_error.clone(),
+        heading_error: run.heading_error.clone(),
+        metrics: run.metrics,
+        seeds: seeds.cloned(),
     }
 }

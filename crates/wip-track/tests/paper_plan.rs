@@ -12,16 +12,9 @@ fn plan() -> &'static Reference {
     static R: OnceLock<Reference> = OnceLock::new();
     R.get_or_init(|| {
         let text = include_str!("data/paper-plan.json");
-        let v: serde_json::Value = serde_json::from_str(text).unwrap();
-        assert_eq!(v["format"], "wip-plan/1");
-        let r = Reference {
-            h: v["h"].as_f64().unwrap(),
-            states: serde_json::from_value(v["states"].clone()).unwrap(),
-            controls: serde_json::from_value(v["controls"].clone()).unwrap(),
-            params: serde_json::from_value(v["params"].clone()).unwrap(),
-        };
-        r.validate().unwrap();
-        r
+        let plan: wip_format::Plan =
+            wip_format::Document::from_json_str(text, "paper-plan.json").unwrap();
+        Reference::from_plan(&plan).unwrap()
     })
 }
 

@@ -1,0 +1,49 @@
+//! The documents the WIP tools exchange, in one place: the plan
+//! (`wip-plan/1`, written by `wip plan`) and the track result (`wip-track/1`,
+//! written by `wip track`), their format tags, and one reader that every
+//! consumer shares, so that a broken file gets the same message everywhere:
+//! the file, the field path, the line and the column, and what is wrong.
+//!
+//! The formats are described in `docs/CONTRACTS.md`.
+//!
+//! ```
+//! use wip_format::{Bounds, Document, Plan};
+//! use wip_model::Params;
+//!
+//! let plan: Plan = Plan::from_motion("demo", Params::default(), Bounds::default(), 0.5,
+//!     vec![[0.0; 9]; 3], vec![[0.0; 2]; 2]);
+//! let text = serde_json::to_string_pretty(&plan).unwrap();
+//! let back = Plan::<serde_json::Value>::from_json_str(&text, "plan").unwrap();
+//! assert_eq!(back.n_steps, 2);
+//!
+//! // One state row too short: the error names the field, its line and column.
+//! let broken = text.replacen("0.0,\n      0.0\n    ]", "0.0\n    ]", 1);
+//! let e = Plan::<serde_json::Value>::from_json_str(&broken, "plan.json").unwrap_err();
+//! assert!(e.to_string().starts_with("plan.json: field `states[0]`, line "), "{e}");
+//! ```
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod error;
+mod locate;
+mod plan;
+mod read;
+mod track;
+
+pub use error::FormatError;
+pub use plan::{
+    Bounds, History, Multipliers, NodePose, Plan, Versions, GRID_TOLERANCE, PLAN_FORMAT,
+};
+pub use read::{Document, Problem};
+pub use track::{Metrics, SeedSummary, Track, TRACK_FORMAT};
+
+/// Read a plan file (the echoed spec kept as JSON): the reader of `wip replay`,
+/// `wip track`, `wip report` and warm starts.
+pub fn read_plan(path: &std::path::Path) -> Result<Plan, FormatError> {
+    Plan::from_file(path)
+}
+
+/// Read a track result file.
+pub fn read_track(path: &std::path::Path) -> Result<Track, FormatError> {
+    Track::from_file(path)
+}

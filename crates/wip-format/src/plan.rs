@@ -1,0 +1,318 @@
+//! The plan document `wip-plan/1`: what `wip plan` writes and every other
+//! command reads (docs/CONTRACTS.md).
+
+use crate::read::{check_finite_rows, nan_if_null, nan_if_null_vec, Document, Problem};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use wip_model::state::{Control, State, CONTROL_NAMES, STATE_NAMES};
+use wip_model::Params;
+
+/// The format tag of plan files.
+pub const PLAN_FORMAT: &str = "wip-plan/1";
+
+/// Times that must land on the grid `k h` may miss it by this much, relative to `1 + |t|`.
+pub const GRID_TOLERANCE: f64 = 1e-9;
+
+/// Bounds of the problem (20). All are variable bounds in the NLP.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// `|τ_k|∞ ≤ tau_max` (N m).
+    pub tau_max: f64,
+    /// `|v_k^j| ≤ v_max` for the tilt and wheel rates (rad/s).
+    pub v_max: f64,
+    /// `|α_k| ≤ alpha_max` (rad).
+    pub alpha_max: f64,
+}
+
+impl Default for Bounds {
+    /// The bounds of the paper's task for the default robot (MODEL.md).
+    fn default() -> Self {
+        Bounds {
+            tau_max: 0.1,
+            v_max: 50.0,
+            alpha_max: 0.5,
+        }
+    }
+}
+
+/// A pose pinned at a node of the grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NodePose {
+    /// Node index k (time k·h).
+    pub node: usize,
+    /// Time (s).
+    pub t: f64,
+    /// Position x (m).
+    pub x: f64,
+    /// Position y (m).
+    pub y: f64,
+    /// Heading (rad); `None` leaves it free (waypoints only).
+    pub theta: Option<f64>,
+}
+
+/// Multipliers of the solve, for warm starts and sensitivity.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct Multipliers {
+    /// One per dynamics row (of the scaled constraints IPOPT saw).
+    pub dynamics: Vec<f64>,
+    /// Lower-bound multipliers, one per variable.
+    pub bound_lower: Vec<f64>,
+    /// Upper-bound multipliers, one per variable.
+    pub bound_upper: Vec<f64>,
+}
+
+/// Tool and solver versions.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct Versions {
+    /// This tool's version.
+    pub wip: String,
+    /// IPOPT's version.
+    pub ipopt: String,
+}
+
+/// IPOPT's iterations, one entry per iteration in column form (for convergence plots).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct History {
+    /// Iteration number.
+    pub iter: Vec<usize>,
+    /// Objective.
+    #[serde(deserialize_with = "nan_if_null_vec")]
+    pub objective: Vec<f64>,
+    /// Primal infeasibility (largest scaled constraint violation).
+    #[serde(deserialize_with = "nan_if_null_vec")]
+    pub inf_pr: Vec<f64>,
+    /// Dual infeasibility.
+    #[serde(deserialize_with = "nan_if_null_vec")]
+    pub inf_du: Vec<f64>,
+    /// Barrier parameter.
+    #[serde(deserialize_with = "nan_if_null_vec")]
+    pub mu: Vec<f64>,
+    /// Whether the iteration was in the restoration phase.
+    pub restoration: Vec<bool>,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// A planned motion, converged or not (`wip-plan/1`).
+///
+/// Required: the motion (`h`, `n_steps`, `params`, `bounds`, `t`, `states`,
+/// `controls`) and the outcome (`status`, `converged`, `objective`, `model`,
+/// `max_dynamics_residual`); the rest of the solve's record may be absent
+/// (plans from other tools, trimmed fixtures).
+///
+/// `S` is the type of the echoed spec: the planner writes its own spec type;
+/// readers that do not look at it keep it as JSON (the default).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Plan<S = serde_json::Value> {
+    /// Always [`PLAN_FORMAT`].
+    pub format: String,
+    /// "solved", or IPOPT's status in words.
+    pub status: String,
+    /// True when IPOPT reported success.
+    pub converged: bool,
+    /// A plain-language diagnosis (empty when solved).
+    #[serde(default)]
+    pub message: String,
+    /// Objective (19) at the returned point.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub objective: f64,
+    /// IPOPT iterations (0 when absent).
+    #[serde(default)]
+    pub iterations: usize,
+    /// Wall time of the solve (s; NaN when absent).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub solve_seconds: f64,
+    /// Time spent evaluating the NLP functions (s; NaN when absent).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub function_seconds: f64,
+    /// "explicit" or "implicit".
+    pub model: String,
+    /// "exact" or "lbfgs" (empty when absent).
+    #[serde(default)]
+    pub hessian: String,
+    /// The initial guess used ("interpolate", "consistent", or `"plan:PATH"`; empty when absent).
+    #[serde(default)]
+    pub init: String,
+    /// Time step (s).
+    pub h: f64,
+    /// Number of steps N.
+    pub n_steps: usize,
+    /// Robot parameters.
+    pub params: Params,
+    /// Bounds.
+    pub bounds: Bounds,
+    /// Node times (N+1).
+    pub t: Vec<f64>,
+    /// States (N+1 rows of 9: x, y, θ, α, φ1, φ2, vα, vφ1, vφ2).
+    pub states: Vec<State>,
+    /// Controls (N rows of τ1, τ2).
+    pub controls: Vec<Control>,
+    /// Pinned poses: the start, the waypoints and the goal.
+    #[serde(default)]
+    pub waypoints: Vec<NodePose>,
+    /// Multipliers (absent in plans not made by a solve; warm starts then start cold).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multipliers: Option<Multipliers>,
+    /// Largest dynamics residual in model units (unscaled).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_dynamics_residual: f64,
+    /// Largest violation of a variable bound (NaN when absent).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub max_bound_violation: f64,
+    /// The spec, echoed.
+    #[serde(default = "Option::default", skip_serializing_if = "Option::is_none")]
+    pub spec: Option<S>,
+    /// The iterate history.
+    #[serde(default)]
+    pub history: History,
+    /// IPOPT options set for this solve (name, value).
+    #[serde(default)]
+    pub options: Vec<(String, String)>,
+    /// Versions.
+    #[serde(default)]
+    pub versions: Versions,
+}
+
+impl<S> Plan<S> {
+    /// A plan document for a motion that did not come from a solve (tests,
+    /// demos, other planners): `states` has one row more than `controls`, the
+    /// times are `k h`, the solve's fields are empty and `status` says `status`.
+    pub fn from_motion(
+        status: &str,
+        params: Params,
+        bounds: Bounds,
+        h: f64,
+        states: Vec<State>,
+        controls: Vec<Control>,
+    ) -> Plan<S> {
+        let n = controls.len();
+        Plan {
+            format: PLAN_FORMAT.into(),
+            status: status.into(),
+            converged: true,
+            message: String::new(),
+            objective: controls
+                .iter()
+                .map(|u| 0.5 * h * (u[0] * u[0] + u[1] * u[1]))
+                .sum(),
+            iterations: 0,
+            solve_seconds: 0.0,
+            function_seconds: 0.0,
+            model: "explicit".into(),
+            hessian: "exact".into(),
+            init: "none".into(),
+            h,
+            n_steps: n,
+            params,
+            bounds,
+            t: (0..=n).map(|k| k as f64 * h).collect(),
+            states,
+            controls,
+            waypoints: Vec::new(),
+            multipliers: None,
+            max_dynamics_residual: f64::NAN,
+            max_bound_violation: 0.0,
+            spec: None,
+            history: History::default(),
+            options: Vec::new(),
+            versions: Versions::default(),
+        }
+    }
+
+    /// Duration `N h` (s).
+    pub fn duration(&self) -> f64 {
+        self.n_steps as f64 * self.h
+    }
+
+    /// CSV: one row per node, `t, x, y, θ, α, φ1, φ2, vα, vφ1, vφ2, τ1, τ2` (no torques at the last node).
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from("t,x,y,theta,alpha,phi1,phi2,v_alpha,v_phi1,v_phi2,tau1,tau2\n");
+        for (k, s) in self.states.iter().enumerate() {
+            out.push_str(&format!("{}", self.t[k]));
+            for v in s {
+                out.push_str(&format!(",{v}"));
+            }
+            match self.controls.get(k) {
+                Some(u) => out.push_str(&format!(",{},{}\n", u[0], u[1])),
+                None => out.push_str(",,\n"),
+            }
+        }
+        out
+    }
+
+    /// Check the plan's consistency: format tag, step, lengths, the uniform
+    /// grid, finite states and controls, the robot's parameters, the history's columns.
+    pub fn check(&self) -> Result<(), Problem> {
+        if self.format != PLAN_FORMAT {
+            return Err(Problem::new(
+                "format",
+                format!("is {:?}, expected {PLAN_FORMAT:?}", self.format),
+            ));
+        }
+        if !(self.h.is_finite() && self.h > 0.0) {
+            return Err(Problem::new(
+                "h",
+                format!("must be a positive number of seconds, got {}", self.h),
+            ));
+        }
+        let n = self.n_steps;
+        if n == 0 {
+            return Err(Problem::new("n_steps", "must be at least 1"));
+        }
+        for (name, len, want) in [
+            ("states", self.states.len(), n + 1),
+            ("t", self.t.len(), n + 1),
+            ("controls", self.controls.len(), n),
+        ] {
+            if len != want {
+                return Err(Problem::new(
+                    name,
+                    format!("has {len} rows; n_steps = {n} needs {want}"),
+                ));
+            }
+        }
+        for (k, &t) in self.t.iter().enumerate() {
+            let grid = k as f64 * self.h;
+            let on_grid = (t - grid).abs() <= GRID_TOLERANCE * (1.0 + t.abs());
+            if !on_grid {
+                return Err(Problem::new(
+                    format!("t[{k}]"),
+                    format!("{t} is not k h = {grid} (the grid must be uniform with step h)"),
+                ));
+            }
+        }
+        check_finite_rows("states", &self.states, &STATE_NAMES)?;
+        check_finite_rows("controls", &self.controls, &CONTROL_NAMES)?;
+        self.params
+            .validate()
+            .map_err(|e| Problem::new("params", e.to_string()))?;
+        let h = &self.history;
+        let m = h.iter.len();
+        for (name, len) in [
+            ("objective", h.objective.len()),
+            ("inf_pr", h.inf_pr.len()),
+            ("inf_du", h.inf_du.len()),
+            ("mu", h.mu.len()),
+            ("restoration", h.restoration.len()),
+        ] {
+            if len != m {
+                return Err(Problem::new(
+                    format!("history.{name}"),
+                    format!("has {len} entries but history.iter has {m}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<S: DeserializeOwned> Document for Plan<S> {
+    const FORMAT: &'static str = PLAN_FORMAT;
+    const KIND: &'static str = "plan";
+    fn validate(&self) -> Result<(), Problem> {
+        self.check()
+    }
+}

@@ -1,0 +1,188 @@
+//! The track result document `wip-track/1`: what `wip track` writes and
+//! `wip report` reads (docs/CONTRACTS.md).
+
+use crate::read::{check_finite_rows, nan_if_null, nan_if_null_vec, Document, Problem};
+use serde::{Deserialize, Serialize};
+use wip_model::state::{Control, State, CONTROL_NAMES, STATE_NAMES};
+
+/// The format tag of track result files.
+pub const TRACK_FORMAT: &str = "wip-track/1";
+
+/// The metrics of one run (the track result's `metrics` object).
+///
+/// When the robot fell, the run stops there and the "final" values are those at the fall.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Largest distance between the plant's and the plan's position (m).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_position_error: f64,
+    /// That distance at the end of the run (m).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub final_position_error: f64,
+    /// `θ − θ_ref` at the end of the run (rad).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub final_heading_error: f64,
+    /// Largest `|α|` (rad).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_abs_alpha: f64,
+    /// `|α|` passed the bound or a plant step failed.
+    pub fell: bool,
+    /// When it fell (s), if it did.
+    pub fell_at: Option<f64>,
+    /// `Σ h_plant |τ|²` of the commanded torques (N² m² s).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub control_effort: f64,
+}
+
+/// Median and worst metrics over several seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedSummary {
+    /// Number of runs.
+    pub n: usize,
+    /// How many fell.
+    pub n_fell: usize,
+    /// The seed of the worst run (fallen runs first, then the largest final position error).
+    pub worst_seed: u64,
+    /// Per-field medians (`fell`: more than half fell; `fell_at`: median over the fallen runs).
+    pub median: Metrics,
+    /// Per-field worst values (largest errors, `fell` if any fell, earliest fall).
+    pub worst: Metrics,
+}
+
+/// A closed-loop run over a plan (`wip-track/1`), with the seed summary when several seeds ran.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Track {
+    /// Always [`TRACK_FORMAT`].
+    pub format: String,
+    /// Controller name.
+    pub controller: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// The seed of the run whose series are given.
+    pub seed: u64,
+    /// The plan's step (s).
+    pub h: f64,
+    /// Plant steps per plan step.
+    pub plant_substeps: usize,
+    /// Plant times (M+1, fewer when the robot fell).
+    pub t: Vec<f64>,
+    /// Plant states, one per time.
+    pub states: Vec<State>,
+    /// Reference (plan) states at the same times.
+    pub reference: Vec<State>,
+    /// Commanded torques (at most one per time).
+    pub controls: Vec<Control>,
+    /// Position error series (m).
+    #[serde(deserialize_with = "nan_if_null_vec")]
+    pub position_error: Vec<f64>,
+    /// Heading error series (rad).
+    #[serde(deserialize_with = "nan_if_null_vec")]
+    pub heading_error: Vec<f64>,
+    /// Metrics of this run.
+    pub metrics: Metrics,
+    /// Median and worst over the seeds (absent for a single seed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<SeedSummary>,
+}
+
+impl Track {
+    /// A short name for legends: `"scenario (controller, seed N)"`.
+    pub fn label(&self) -> String {
+        let head = if self.scenario.is_empty() {
+            "tracked run"
+        } else {
+            &self.scenario
+        };
+        format!("{head} ({}, seed {})", self.controller, self.seed)
+    }
+
+    /// The time series as CSV: one row per plant time with the plant state, the
+    /// reference state, the commanded torques (empty on the last row) and the errors.
+    pub fn to_csv(&self) -> String {
+        const NAMES: [&str; 9] = [
+            "x", "y", "theta", "alpha", "phi1", "phi2", "v_alpha", "v_phi1", "v_phi2",
+        ];
+        let mut out = String::from("t");
+        for n in NAMES {
+            out.push_str(&format!(",{n}"));
+        }
+        for n in NAMES {
+            out.push_str(&format!(",ref_{n}"));
+        }
+        out.push_str(",tau1,tau2,position_error,heading_error\n");
+        for (k, t) in self.t.iter().enumerate() {
+            out.push_str(&t.to_string());
+            for v in self.states[k]
+                .iter()
+                .chain(self.reference.get(k).into_iter().flatten())
+            {
+                out.push_str(&format!(",{v}"));
+            }
+            match self.controls.get(k) {
+                Some(u) => out.push_str(&format!(",{},{}", u[0], u[1])),
+                None => out.push_str(",,"),
+            }
+            let pe = self.position_error.get(k).copied().unwrap_or(f64::NAN);
+            let he = self.heading_error.get(k).copied().unwrap_or(f64::NAN);
+            out.push_str(&format!(",{pe},{he}\n"));
+        }
+        out
+    }
+}
+
+impl Document for Track {
+    const FORMAT: &'static str = TRACK_FORMAT;
+    const KIND: &'static str = "track result";
+
+    /// Format tag, at least two finite non-decreasing times, one state, reference
+    /// state and error per time, at most one torque per time, finite states.
+    fn validate(&self) -> Result<(), Problem> {
+        if self.format != TRACK_FORMAT {
+            return Err(Problem::new(
+                "format",
+                format!("is {:?}, expected {TRACK_FORMAT:?}", self.format),
+            ));
+        }
+        let m = self.t.len();
+        if m < 2 {
+            return Err(Problem::new(
+                "t",
+                format!("has {m} entries, need at least 2"),
+            ));
+        }
+        for (i, w) in self.t.windows(2).enumerate() {
+            if !(w[0].is_finite() && w[1].is_finite()) || w[1] < w[0] {
+                return Err(Problem::new(
+                    format!("t[{}]", i + 1),
+                    format!(
+                        "times must be finite and non-decreasing ({} then {})",
+                        w[0], w[1]
+                    ),
+                ));
+            }
+        }
+        for (name, len) in [
+            ("states", self.states.len()),
+            ("reference", self.reference.len()),
+            ("position_error", self.position_error.len()),
+            ("heading_error", self.heading_error.len()),
+        ] {
+            if len != m {
+                return Err(Problem::new(
+                    name,
+                    format!("has {len} entries but `t` has {m}"),
+                ));
+            }
+        }
+        if self.controls.len() > m {
+            return Err(Problem::new(
+                "controls",
+                format!("has {} rows, more than the {m} times", self.controls.len()),
+            ));
+        }
+        check_finite_rows("states", &self.states, &STATE_NAMES)?;
+        check_finite_rows("reference", &self.reference, &STATE_NAMES)?;
+        check_finite_rows("controls", &self.controls, &CONTROL_NAMES)?;
+        Ok(())
+    }
+}
