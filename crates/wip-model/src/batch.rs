@@ -2,9 +2,9 @@
 //! the planner's NLP (19)–(20): residuals, their Jacobian and the Hessian of
 //! `Σ λ_i c_i(z)`, each in a sparsity pattern fixed at construction.
 //!
-//! Variable layout `z`: node `k` (0..N−1) at offset `11k` holds
-//! `[state(9), control(2)]`; the final node `N` at `11N` holds a state only.
-//! `n_vars = 11N + 9`. Constraint rows `9k..9k+9` belong to step `k`:
+//! Variable layout `z`: that of [`Layout`] (node `k` holds
+//! `[state(9), control(2)]`, the final node a state only; constraint rows
+//! `9k..9k+9` belong to step `k`):
 //!
 //! - [`Formulation::Explicit`]: `X_{k+1} − F(X_k, u_k)` with `F` the explicit
 //!   step (13), (14), (16)–(18);
@@ -34,6 +34,7 @@ use crate::kernels::{
     group_direction, group_rates, momentum, momentum_gradient, momentum_next, velocity_gradient,
     velocity_jacobian, Consts,
 };
+use crate::layout::Layout;
 use crate::model::{explicit_next, implicit_rows};
 use crate::scalar::{Jet, Jet2};
 use crate::state::*;
@@ -49,11 +50,9 @@ pub enum Formulation {
     Implicit,
 }
 
-/// Variables per non-final node: state and control.
-const NZ: usize = NX + NU;
 /// Local column of the next node's state component `j` within a step's 20 columns.
 const fn next(j: usize) -> usize {
-    NZ + j
+    Layout::new(1).state(1, j)
 }
 
 /// Group block variables (node-local indices), ascending.
@@ -190,12 +189,13 @@ impl BatchDynamics {
     /// An invalid `h` (not positive and finite) is reported by every evaluation.
     pub fn new(model: Model, formulation: Formulation, h: f64, n_steps: usize) -> Self {
         let template = step_template(formulation);
+        let layout = Layout::new(n_steps);
         let mut jac_rows = Vec::with_capacity(template.len() * n_steps);
         let mut jac_cols = Vec::with_capacity(template.len() * n_steps);
         for k in 0..n_steps {
             for &(r, c) in &template {
-                jac_rows.push(NX * k + r);
-                jac_cols.push(NZ * k + c);
+                jac_rows.push(layout.row(k, r));
+                jac_cols.push(layout.state(k, c));
             }
         }
         let (mut hess_rows, mut hess_cols, mut nodes) = (Vec::new(), Vec::new(), Vec::new());
@@ -226,8 +226,8 @@ impl BatchDynamics {
                 pairs.iter().enumerate().map(|(n, &p)| (p, n)).collect();
             let offset = hess_rows.len();
             for &(i, j) in &pairs {
-                hess_rows.push(NZ * k + i);
-                hess_cols.push(NZ * k + j);
+                hess_rows.push(layout.state(k, i));
+                hess_cols.push(layout.state(k, j));
             }
             nodes.push(NodeHessian {
                 offset,
@@ -272,19 +272,19 @@ impl BatchDynamics {
         self.n
     }
 
+    /// The layout of `z`.
+    pub fn layout(&self) -> Layout {
+        Layout::new(self.n)
+    }
+
     /// Number of NLP variables, `11N + 9`.
     pub fn n_vars(&self) -> usize {
-        NZ * self.n + NX
+        self.layout().n_vars()
     }
 
     /// Number of dynamics constraint rows, `9N`.
     pub fn n_constraints(&self) -> usize {
-        NX * self.n
-    }
-
-    /// Offset in `z` of node `k`'s state (its control follows at `+9` for `k < N`).
-    pub fn node_offset(k: usize) -> usize {
-        NZ * k
+        self.layout().n_rows()
     }
 
     fn check(
@@ -318,12 +318,8 @@ impl BatchDynamics {
         // culprit is located only when there is one.
         if z.iter().fold(0.0, |a, &v| a + v * 0.0) != 0.0 {
             let i = z.iter().position(|v| !v.is_finite()).unwrap_or(0);
-            let (k, j) = (i / NZ, i % NZ);
-            let name = if j < NX {
-                STATE_NAMES[j]
-            } else {
-                CONTROL_NAMES[j - NX]
-            };
+            let var = self.layout().variable(i);
+            let (k, name) = (var.node(), var.name());
             return Err(StepError::NonFinite {
                 step: Some(k.min(self.n.saturating_sub(1))),
                 quantity: format!("z[{i}] (node {k} {name})"),
@@ -336,12 +332,9 @@ impl BatchDynamics {
     /// The node-k state and control, and node k+1's state.
     #[inline(always)]
     fn step_vars(z: &[f64], k: usize) -> (&[f64; NX], &[f64; NU], &[f64; NX]) {
-        let o = NZ * k;
-        (
-            z[o..o + NX].try_into().unwrap(),
-            z[o + NX..o + NZ].try_into().unwrap(),
-            z[o + NZ..o + NZ + NX].try_into().unwrap(),
-        )
+        // The layout's offsets do not depend on N.
+        let l = Layout::new(k + 1);
+        (l.state_of(z, k), l.control_of(z, k), l.state_of(z, k + 1))
     }
 
     /// All `9N` dynamics residuals at `z` into `out`.

@@ -7,6 +7,7 @@
 //! - [`batch::BatchDynamics`]: all dynamics residuals of an N-step trajectory,
 //!   their Jacobian and the Hessian of `Σ λ_k c_k` in fixed sparsity patterns,
 //!   for the planner's NLP.
+//! - [`layout::Layout`]: where node k's state and torque sit in the NLP vector.
 //! - [`pendulum`]: the pendulum study of the paper's section 3.
 //!
 //! ```
@@ -32,6 +33,7 @@ mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
 pub mod error;
 mod kernels;
+pub mod layout;
 mod model;
 pub mod params;
 pub mod pendulum;

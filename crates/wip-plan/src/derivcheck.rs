@@ -1,7 +1,7 @@
 //! `wip plan --check-derivatives`: the exact Jacobian and Hessian of the NLP
 //! compared with central finite differences at the initial point.
 
-use crate::transcription::{row_name, variable_name, Transcription};
+use crate::transcription::{row_name, Transcription};
 use serde::Serialize;
 
 /// The worst entry of one derivative check.
@@ -108,6 +108,7 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
         }
     }
     let model = nlp.model;
+    let layout = nlp.layout;
     let jacobian = worst(
         "constraint Jacobian",
         &j_exact,
@@ -115,11 +116,13 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
         &j_mask,
         n,
         |r, c| {
-            let (k, var) = variable_name(c);
+            let v = layout.variable(c);
+            let (k, i) = layout.row_step(r);
             format!(
-                "step {} row {} by {var} of node {k}",
-                r / 9,
-                row_name(model, r % 9)
+                "step {k} row {} by {} of node {}",
+                row_name(model, i),
+                v.name(),
+                v.node()
             )
         },
     );
@@ -154,7 +157,7 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
         let mut g = vec![0.0; n];
         for k in 0..nlp.n_steps {
             for j in 0..2 {
-                let i = crate::transcription::control_index(k, j);
+                let i = nlp.layout.control(k, j);
                 g[i] = nlp.h * z[i];
             }
         }
@@ -176,8 +179,8 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
         }
     }
     let hessian = worst("Lagrangian Hessian", &h_exact, &h_fd, &h_mask, n, |r, c| {
-        let (k1, v1) = variable_name(r);
-        let (k2, v2) = variable_name(c);
+        let (a, b) = (layout.variable(r), layout.variable(c));
+        let (k1, v1, k2, v2) = (a.node(), a.name(), b.node(), b.name());
         format!("({v1} of node {k1}, {v2} of node {k2})")
     });
     Ok(DerivativeCheck { jacobian, hessian })

@@ -103,7 +103,7 @@ pub fn explain(
         let mut worst: Vec<(usize, usize, f64)> = (0..nlp.n_steps)
             .map(|k| {
                 let (r, v) = (0..9)
-                    .map(|r| (r, residuals[9 * k + r].abs()))
+                    .map(|r| (r, residuals[nlp.layout.row(k, r)].abs()))
                     .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
                 (k, r, v)
             })
@@ -150,26 +150,36 @@ fn describe_callback_failure(cf: &ipopt::CallbackFailure, nlp: &Transcription) -
         ipopt::FailureKind::NonFinite { index, .. } => Some(index),
         ipopt::FailureKind::ReturnedFalse => None,
     };
+    let l = nlp.layout;
     let at = match (cf.callback, index) {
-        ("eval_g", Some(i)) => format!(" at step {}, row {}", i / 9, row_name(nlp.model, i % 9)),
+        ("eval_g", Some(i)) => {
+            let (k, r) = l.row_step(i);
+            format!(" at step {k}, row {}", row_name(nlp.model, r))
+        }
         ("eval_grad_f" | "eval_x", Some(i)) => {
-            let (k, name) = crate::transcription::variable_name(i);
-            format!(" at node {k}, variable {name}")
+            let v = l.variable(i);
+            format!(" at node {}, variable {}", v.node(), v.name())
         }
         ("eval_jac_g", Some(i)) => {
             let (rows, cols) = nlp.jacobian_pattern();
-            let (k, name) = crate::transcription::variable_name(cols[i]);
+            let (v, (k, r)) = (l.variable(cols[i]), l.row_step(rows[i]));
             format!(
-                " at step {}, row {}, derivative by {name} of node {k}",
-                rows[i] / 9,
-                row_name(nlp.model, rows[i] % 9)
+                " at step {k}, row {}, derivative by {} of node {}",
+                row_name(nlp.model, r),
+                v.name(),
+                v.node()
             )
         }
         ("eval_h", Some(i)) => {
             let (rows, cols) = nlp.hessian_pattern();
-            let (k1, n1) = crate::transcription::variable_name(rows[i]);
-            let (k2, n2) = crate::transcription::variable_name(cols[i]);
-            format!(" at the entry ({n1} of node {k1}, {n2} of node {k2})")
+            let (a, b) = (l.variable(rows[i]), l.variable(cols[i]));
+            format!(
+                " at the entry ({} of node {}, {} of node {})",
+                a.name(),
+                a.node(),
+                b.name(),
+                b.node()
+            )
         }
         _ => String::new(),
     };
@@ -210,7 +220,8 @@ mod tests {
         let nlp = nlp();
         let (rows, cols) = nlp.jacobian_pattern();
         let i = rows.iter().position(|&r| r == 9 * 5 + 7).unwrap();
-        let (node, var) = crate::transcription::variable_name(cols[i]);
+        let v = nlp.layout.variable(cols[i]);
+        let (node, var) = (v.node(), v.name());
         let msg = describe_callback_failure(&failure("eval_jac_g", i), &nlp);
         assert!(
             msg.contains("step 5") && msg.contains("vφ1 update"),

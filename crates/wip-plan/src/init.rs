@@ -10,7 +10,6 @@
 //!   only the tilt balance for the solver to find.
 
 use crate::spec::Spec;
-use crate::transcription::{control_index, state_index, NODE};
 use wip_model::state::State;
 use wip_model::state::{ALPHA, NX, PHI1, PHI2, THETA, VPHI1, VPHI2, X, Y};
 use wip_model::Model;
@@ -40,16 +39,16 @@ fn resolved_headings(spec: &Spec) -> Vec<f64> {
 
 /// The paper's guess: poses interpolated linearly between the pinned poses, other states and the controls zero.
 pub fn interpolate(spec: &Spec) -> Vec<f64> {
-    let n = spec.n_steps;
-    let mut z = vec![0.0; NODE * n + NX];
+    let l = spec.layout();
+    let mut z = vec![0.0; l.n_vars()];
     let th = resolved_headings(spec);
     for (i, pair) in spec.poses.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         for k in a.node..=b.node {
             let s = (k - a.node) as f64 / (b.node - a.node) as f64;
-            z[state_index(k, X)] = a.x + s * (b.x - a.x);
-            z[state_index(k, Y)] = a.y + s * (b.y - a.y);
-            z[state_index(k, THETA)] = th[i] + s * (th[i + 1] - th[i]);
+            z[l.state(k, X)] = a.x + s * (b.x - a.x);
+            z[l.state(k, Y)] = a.y + s * (b.y - a.y);
+            z[l.state(k, THETA)] = th[i] + s * (th[i + 1] - th[i]);
         }
     }
     z[..NX].copy_from_slice(&spec.start_state);
@@ -186,7 +185,8 @@ pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
     let p = model.params();
     let b = spec.bounds;
     let poses = smooth_poses(spec);
-    let mut z = vec![0.0; NODE * n + NX];
+    let l = spec.layout();
+    let mut z = vec![0.0; l.n_vars()];
     let mut states: Vec<State> = vec![[0.0; NX]; n + 1];
     for (k, s) in states.iter_mut().enumerate() {
         s[X] = poses[k][0];
@@ -222,7 +222,7 @@ pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
         let r = model.implicit_residual(h, &states[k], &[0.0, 0.0], &states[k + 1]);
         for j in 0..2 {
             let tau = r[7 + j] / h;
-            z[control_index(k, j)] = if tau.is_finite() {
+            z[l.control(k, j)] = if tau.is_finite() {
                 tau.clamp(-b.tau_max, b.tau_max)
             } else {
                 0.0
@@ -230,7 +230,7 @@ pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
         }
     }
     for (k, s) in states.iter().enumerate() {
-        z[state_index(k, 0)..state_index(k, 0) + NX].copy_from_slice(s);
+        z[l.state(k, 0)..l.state(k, 0) + NX].copy_from_slice(s);
     }
     z[..NX].copy_from_slice(&spec.start_state);
     z

@@ -16,14 +16,3 @@ pub(crate) fn push_history(history: &mut History, info: &ipopt::IterationInfo) {
     history.mu.push(info.mu);
     history.restoration.push(info.restoration);
 }
-
-/// A plan as a flat NLP vector (layout of `wip_model::batch`).
-pub fn to_vector<S>(plan: &wip_format::Plan<S>) -> Vec<f64> {
-    let mut z = Vec::with_capacity(11 * plan.n_steps + 9);
-    for k in 0..plan.n_steps {
-        z.extend_from_slice(&plan.states[k]);
-        z.extend_from_slice(&plan.controls[k]);
-    }
-    z.extend_from_slice(&plan.states[plan.n_steps]);
-    z
-}

@@ -8,7 +8,6 @@ use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMA
 use crate::spec::{HessianKind, InitKind, ModelKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
-use wip_model::state::NX;
 use wip_model::Model;
 
 /// Overrides of the spec's choices (from the command line).
@@ -87,7 +86,7 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
                     plan.n_steps, plan.h, spec.n_steps, spec.h
                 )));
             }
-            let z = crate::plan::to_vector(&plan);
+            let z = spec.layout().pack(&plan.states, &plan.controls);
             let empty = Multipliers::default();
             let m = plan.multipliers.as_ref().unwrap_or(&empty);
             let from = match plan.model.as_str() {
@@ -95,7 +94,7 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
                 "implicit" => ModelKind::Implicit,
                 other => return Err(err(format!("unknown model `{other}`"))),
             };
-            let complete = m.dynamics.len() == 9 * spec.n_steps
+            let complete = m.dynamics.len() == spec.layout().n_rows()
                 && m.bound_lower.len() == z.len()
                 && m.bound_upper.len() == z.len();
             let warm = if complete {
@@ -117,9 +116,11 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
         }
     };
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-        let (node, name) = crate::transcription::variable_name(i);
+        let v = spec.layout().variable(i);
         return Err(PlanError::InitialGuess(format!(
-            "{name} at node {node} is not finite"
+            "{} at node {} is not finite",
+            v.name(),
+            v.node()
         )));
     }
     let mut nlp = Transcription::new(spec, &model, x0);
@@ -235,14 +236,7 @@ pub fn solve(
     let converged = solution.status.is_success() && panic_message.is_none();
     let z = &solution.x;
     let n = spec.n_steps;
-    let states = (0..=n)
-        .map(|k| {
-            let mut s = [0.0; NX];
-            s.copy_from_slice(&z[11 * k..11 * k + NX]);
-            s
-        })
-        .collect();
-    let controls = (0..n).map(|k| [z[11 * k + 9], z[11 * k + 10]]).collect();
+    let (states, controls) = nlp.layout.unpack(z);
     let residuals = nlp
         .raw_residuals(z)
         .unwrap_or_else(|_| vec![f64::NAN; nlp.n_constraints()]);

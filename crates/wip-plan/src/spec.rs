@@ -402,6 +402,11 @@ impl Spec {
         })
     }
 
+    /// The layout of the NLP vector of this spec's horizon.
+    pub fn layout(&self) -> wip_model::layout::Layout {
+        wip_model::layout::Layout::new(self.n_steps)
+    }
+
     /// The pose's name in messages: "start", "waypoint 2 (t = 4 s)", "goal".
     pub fn pose_name(&self, index: usize) -> String {
         let p = &self.poses[index];

@@ -1,8 +1,8 @@
 //! The NLP (19)–(20): variables, bounds, objective and dynamics constraints,
 //! handed to IPOPT through the safe layer's [`ipopt::ConstrainedProblem`].
 //!
-//! Variables follow `wip_model::batch`'s layout: node k at offset 11k holds the
-//! state (9) and the control (2), the final node N holds a state only. Only the
+//! Variables follow [`Layout`]: node k holds the state (9) and the control
+//! (2), the final node N a state only. Only the
 //! dynamics are constraints (9 per step); the torque, rate and tilt bounds and
 //! the pinned start, waypoint and goal values are variable bounds (lb = ub
 //! where pinned), which IPOPT treats as fixed parameters.
@@ -10,36 +10,12 @@
 use crate::spec::{ModelKind, Spec};
 use std::collections::HashMap;
 use wip_model::batch::{BatchDynamics, Formulation};
-use wip_model::state::{ALPHA, NU, NX, THETA, VALPHA, VPHI1, VPHI2, X, Y};
+use wip_model::layout::Layout;
+use wip_model::state::{ALPHA, NU, THETA, VALPHA, VPHI1, VPHI2, X, Y};
 use wip_model::Model;
 
-/// Variables per interior node: the state and the control.
-pub const NODE: usize = NX + NU;
 /// IPOPT reads bounds beyond ±1e19 as infinite.
 pub const INF: f64 = 1e19;
-
-/// Names of the state components, in order.
-pub const STATE_NAMES: [&str; NX] = ["x", "y", "θ", "α", "φ1", "φ2", "vα", "vφ1", "vφ2"];
-
-/// Index of state component `j` at node `k`.
-pub fn state_index(k: usize, j: usize) -> usize {
-    NODE * k + j
-}
-
-/// Index of control component `j` (0 or 1) at node `k`.
-pub fn control_index(k: usize, j: usize) -> usize {
-    NODE * k + NX + j
-}
-
-/// Node and name of variable `i` ("x", …, "τ1", "τ2").
-pub fn variable_name(i: usize) -> (usize, &'static str) {
-    let (k, j) = (i / NODE, i % NODE);
-    match j {
-        j if j < NX => (k, STATE_NAMES[j]),
-        9 => (k, "τ1"),
-        _ => (k, "τ2"),
-    }
-}
 
 /// Names of the 9 dynamics rows of one step, for each formulation.
 pub fn row_name(model: ModelKind, r: usize) -> &'static str {
@@ -88,6 +64,8 @@ pub struct Transcription {
     pub h: f64,
     /// Which model the constraints use.
     pub model: ModelKind,
+    /// Where each variable sits in `z`.
+    pub layout: Layout,
     dynamics: BatchDynamics,
     /// Constant scale of each dynamics row (the implicit momentum rows are in
     /// units of angular momentum, about 1e-3 of the others; scaling them keeps
@@ -116,6 +94,7 @@ impl Transcription {
     /// Build the NLP of a validated spec, with `x0` as initial point.
     pub fn new(spec: &Spec, model: &Model, x0: Vec<f64>) -> Transcription {
         let n = spec.n_steps;
+        let layout = spec.layout();
         let formulation = match spec.model {
             ModelKind::Explicit => Formulation::Explicit,
             ModelKind::Implicit => Formulation::Implicit,
@@ -136,7 +115,7 @@ impl Transcription {
         let mut tau_diag = Vec::with_capacity(n * NU);
         for k in 0..n {
             for j in 0..NU {
-                let c = control_index(k, j);
+                let c = layout.control(k, j);
                 let idx = *at.entry((c, c)).or_insert_with(|| {
                     hess_rows.push(c);
                     hess_cols.push(c);
@@ -151,6 +130,7 @@ impl Transcription {
             n_steps: n,
             h: spec.h,
             model: spec.model,
+            layout,
             dynamics,
             row_scale,
             x_l,
@@ -181,7 +161,7 @@ impl Transcription {
         let mut s = 0.0;
         for k in 0..self.n_steps {
             for j in 0..NU {
-                let t = z[control_index(k, j)];
+                let t = z[self.layout.control(k, j)];
                 s += t * t;
             }
         }
@@ -282,21 +262,22 @@ pub(crate) fn row_scales(kind: ModelKind, model: &Model, n: usize) -> Vec<f64> {
 /// fixed, the waypoints' poses fixed, the goal's pose, tilt and rates fixed.
 fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
     let n = spec.n_steps;
-    let nv = NODE * n + NX;
+    let l = spec.layout();
+    let nv = l.n_vars();
     let b = spec.bounds;
     let mut lo = vec![-INF; nv];
     let mut hi = vec![INF; nv];
     for k in 0..=n {
-        lo[state_index(k, ALPHA)] = -b.alpha_max;
-        hi[state_index(k, ALPHA)] = b.alpha_max;
+        lo[l.state(k, ALPHA)] = -b.alpha_max;
+        hi[l.state(k, ALPHA)] = b.alpha_max;
         for j in [VALPHA, VPHI1, VPHI2] {
-            lo[state_index(k, j)] = -b.v_max;
-            hi[state_index(k, j)] = b.v_max;
+            lo[l.state(k, j)] = -b.v_max;
+            hi[l.state(k, j)] = b.v_max;
         }
         if k < n {
             for j in 0..NU {
-                lo[control_index(k, j)] = -b.tau_max;
-                hi[control_index(k, j)] = b.tau_max;
+                lo[l.control(k, j)] = -b.tau_max;
+                hi[l.control(k, j)] = b.tau_max;
             }
         }
     }
@@ -305,18 +286,18 @@ fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
         hi[i] = v;
     };
     for (j, &v) in spec.start_state.iter().enumerate() {
-        fix(state_index(0, j), v);
+        fix(l.state(0, j), v);
     }
     for p in &spec.poses[1..] {
-        fix(state_index(p.node, X), p.x);
-        fix(state_index(p.node, Y), p.y);
+        fix(l.state(p.node, X), p.x);
+        fix(l.state(p.node, Y), p.y);
         if let Some(th) = p.theta {
-            fix(state_index(p.node, THETA), th);
+            fix(l.state(p.node, THETA), th);
         }
     }
     // The goal: upright at rest; its wheel angles stay free (MODEL.md).
     for j in [ALPHA, VALPHA, VPHI1, VPHI2] {
-        fix(state_index(n, j), 0.0);
+        fix(l.state(n, j), 0.0);
     }
     (lo, hi)
 }
@@ -346,7 +327,7 @@ impl ipopt::BasicProblem for Transcription {
         grad.fill(0.0);
         for k in 0..self.n_steps {
             for j in 0..NU {
-                let i = control_index(k, j);
+                let i = self.layout.control(k, j);
                 grad[i] = self.h * x[i];
             }
         }

@@ -16,8 +16,9 @@
 //! other in a few iterations.
 
 use crate::spec::ModelKind;
-use crate::transcription::{row_scales, state_index};
+use crate::transcription::row_scales;
 use wip_model::batch::{BatchDynamics, Formulation};
+use wip_model::layout::Layout;
 use wip_model::state::{ALPHA, VALPHA};
 use wip_model::Model;
 
@@ -37,15 +38,16 @@ fn momentum_blocks(
     let mut vals = vec![0.0; rows.len()];
     batch.jacobian_values(z, &mut vals)?;
     let mut out = vec![([[0.0; 3]; 3], [0.0; 3]); n];
+    let l = Layout::new(n);
     for ((&r, &c), &v) in rows.iter().zip(cols).zip(&vals) {
-        let (k, i) = (r / 9, r % 9);
+        let (k, i) = l.row_step(r);
         if i < 6 {
             continue;
         }
-        if c == state_index(k + 1, ALPHA) {
+        if c == l.state(k + 1, ALPHA) {
             out[k].1[i - 6] += v;
-        } else if (state_index(k + 1, VALPHA)..state_index(k + 1, VALPHA) + 3).contains(&c) {
-            out[k].0[i - 6][c - state_index(k + 1, VALPHA)] += v;
+        } else if (l.state(k + 1, VALPHA)..l.state(k + 1, VALPHA) + 3).contains(&c) {
+            out[k].0[i - 6][c - l.state(k + 1, VALPHA)] += v;
         }
     }
     Ok(out)
@@ -77,8 +79,9 @@ pub fn convert_multipliers(
     let mu: Vec<f64> = lambda.iter().zip(&s_from).map(|(l, s)| l * s).collect();
     let blocks = momentum_blocks(model, h, n, z).map_err(|e| e.to_string())?;
     let mut out = mu.clone();
+    let l = Layout::new(n);
     for (k, (p, q)) in blocks.iter().enumerate() {
-        let base = 9 * k;
+        let base = l.row(k, 0);
         match (from, to) {
             (ModelKind::Implicit, ModelKind::Explicit) => {
                 let g = [mu[base + 6], mu[base + 7], mu[base + 8]];
