@@ -3,14 +3,14 @@
 
 use std::path::Path;
 use std::sync::OnceLock;
-use wip_plan::{InitKind, ModelKind, Plan, PlanSettings, Spec};
+use wip_plan::{Formulation, InitKind, Plan, PlanSettings, Spec};
 
 fn paper_spec() -> Spec {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-4-waypoints.json");
     Spec::from_file(&path).expect("the paper's spec parses")
 }
 
-fn solve_with(model: ModelKind, init: Option<InitKind>) -> Plan {
+fn solve_with(model: Formulation, init: Option<InitKind>) -> Plan {
     let settings = PlanSettings {
         model: Some(model),
         init,
@@ -23,8 +23,8 @@ fn solve_with(model: ModelKind, init: Option<InitKind>) -> Plan {
 fn solutions() -> &'static (Plan, Plan) {
     static CELL: OnceLock<(Plan, Plan)> = OnceLock::new();
     CELL.get_or_init(|| {
-        let explicit = solve_with(ModelKind::Explicit, None);
-        let implicit = solve_with(ModelKind::Implicit, None);
+        let explicit = solve_with(Formulation::Explicit, None);
+        let implicit = solve_with(Formulation::Implicit, None);
         eprintln!(
             "{:<10} {:>6} {:>9} {:>9} {:>14} {:>10}",
             "model", "iters", "solve s", "funcs s", "objective", "max res"
@@ -107,7 +107,7 @@ fn both_models_reach_the_same_optimum() {
 fn warm_starting_the_explicit_nlp_from_the_implicit_solution_converges_at_once() {
     let (e, i) = solutions();
     let path = temp_plan(i, "implicit.json");
-    let warm = solve_with(ModelKind::Explicit, Some(InitKind::Plan(path)));
+    let warm = solve_with(Formulation::Explicit, Some(InitKind::Plan(path)));
     assert!(warm.converged, "{}", warm.message);
     assert!(warm.iterations <= 10, "{} iterations", warm.iterations);
     let rel = (warm.objective - e.objective).abs() / e.objective;
@@ -123,7 +123,7 @@ fn warm_starting_the_explicit_nlp_from_the_implicit_solution_converges_at_once()
 fn resolving_a_spec_from_its_own_plan_takes_at_most_five_iterations() {
     let (e, _) = solutions();
     let path = temp_plan(e, "explicit.json");
-    let warm = solve_with(ModelKind::Explicit, Some(InitKind::Plan(path)));
+    let warm = solve_with(Formulation::Explicit, Some(InitKind::Plan(path)));
     assert!(warm.converged, "{}", warm.message);
     assert!(warm.iterations <= 5, "{} iterations", warm.iterations);
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use wip_plan::{HessianKind, InitKind, ModelKind, PlanSettings, Spec};
+use wip_plan::{Formulation, HessianKind, InitKind, PlanSettings, Spec};
 
 /// Exit code of a solve that ran but did not converge.
 pub const EXIT_NOT_CONVERGED: u8 = 1;
@@ -75,8 +75,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut spec = Spec::from_file(&args.spec)?;
     let settings = PlanSettings {
         model: args.model.map(|m| match m {
-            ModelArg::Explicit => ModelKind::Explicit,
-            ModelArg::Implicit => ModelKind::Implicit,
+            ModelArg::Explicit => Formulation::Explicit,
+            ModelArg::Implicit => Formulation::Implicit,
         }),
         hessian: args.hessian.map(|h| match h {
             HessianArg::Exact => HessianKind::Exact,
@@ -180,8 +180,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.spec.display(),
             plan.status,
             plan.model,
-            plan.hessian,
-            plan.init,
+            plan.hessian.map_or("?", HessianKind::name),
+            plan.init.as_ref().map_or("?".into(), InitKind::to_text),
             plan.objective,
             plan.iterations,
             plan.solve_seconds,

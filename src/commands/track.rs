@@ -65,15 +65,15 @@ fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading the scenario {}", path.display()))?;
     let mut sc = Scenario::from_json_str(&text).with_context(|| format!("{}", path.display()))?;
-    if sc.name.is_none() {
-        sc.name = Some(
+    if sc.run.name.is_none() {
+        sc.run.name = Some(
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".into()),
         );
     }
-    if sc.tau_max.is_none() {
-        sc.tau_max = Some(plan.tau_max);
+    if sc.plant.tau_max.is_none() {
+        sc.plant.tau_max = Some(plan.tau_max);
     }
     sc.check_against(plan.reference.duration())
         .with_context(|| format!("{} does not match the plan", path.display()))?;
@@ -139,12 +139,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let sc = &scenarios[0];
     let kind = match override_kind {
         Some(k) => k,
-        None => sc.controller_kind()?,
+        None => sc.design.controller,
     };
-    let n = args.seeds.unwrap_or(sc.seeds);
+    let n = args.seeds.unwrap_or(sc.run.seeds);
     let runs = run_one(&plan, sc, kind, n)?;
     bar.finish_and_clear();
-    let name = sc.name.clone().unwrap_or_default();
+    let name = sc.run.name.clone().unwrap_or_default();
     if n == 1 {
         println!(
             "{kind} on {name} (seed {}): {}",
@@ -156,7 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         println!(
             "{kind} on {name}, {n} seeds from {}: {} fell; final position error median {:.3e} m, worst {:.3e} m (seed {}); \
              max |α| worst {:.3} rad",
-            sc.seed, s.n_fell, s.median.final_position_error, s.worst.final_position_error, s.worst_seed, s.worst.max_abs_alpha
+            sc.run.seed, s.n_fell, s.median.final_position_error, s.worst.final_position_error, s.worst_seed, s.worst.max_abs_alpha
         );
     }
     if args.output.is_some() || args.csv.is_some() {
@@ -165,7 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             kind,
             &name,
             plan.reference.h,
-            sc.substeps,
+            sc.plant.substeps,
             &runs.worst,
             summary,
         );
@@ -196,7 +196,7 @@ fn write_run(
         kind,
         name,
         plan.reference.h,
-        sc.substeps,
+        sc.plant.substeps,
         &runs.worst,
         summary,
     );
@@ -208,7 +208,7 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
     let kinds = ControllerKind::ALL;
     let width = 30;
     print!("{:<40}", "scenario");
-    for k in kinds {
+    for &k in kinds {
         print!(" {:<width$}", k.name());
     }
     println!();
@@ -219,8 +219,8 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
     );
     let mut rows = Vec::new();
     for sc in scenarios {
-        let n = args.seeds.unwrap_or(sc.seeds);
-        let name = sc.name.clone().unwrap_or_default();
+        let n = args.seeds.unwrap_or(sc.run.seeds);
+        let name = sc.run.name.clone().unwrap_or_default();
         let label = if n > 1 {
             format!("{name} ({n} seeds)")
         } else {
@@ -228,7 +228,7 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
         };
         print!("{label:<40}");
         let mut cells = serde_json::Map::new();
-        for k in kinds {
+        for &k in kinds {
             let runs = run_one(plan, sc, k, n)?;
             if let Some(dir) = &args.out_dir {
                 write_run(dir, k, &name, plan, sc, &runs)?;

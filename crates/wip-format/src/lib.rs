@@ -24,18 +24,21 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod choices;
 mod error;
 mod locate;
 mod plan;
 mod read;
 mod track;
 
+pub use choices::{ControllerKind, HessianKind, InitKind, UnknownChoice};
 pub use error::FormatError;
 pub use plan::{
     Bounds, History, Multipliers, NodePose, Plan, Versions, GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
 pub use track::{Metrics, SeedSummary, Track, TRACK_FORMAT};
+pub use wip_model::batch::Formulation;
 
 /// Read a plan file (the echoed spec kept as JSON): the reader of `wip replay`,
 /// `wip track`, `wip report` and warm starts.

@@ -1,9 +1,11 @@
 //! The plan document `wip-plan/1`: what `wip plan` writes and every other
 //! command reads (docs/CONTRACTS.md).
 
+use crate::choices::{init_text, HessianKind, InitKind};
 use crate::read::{check_finite_rows, nan_if_null, nan_if_null_vec, Document, Problem};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use wip_model::batch::Formulation;
 use wip_model::state::{Control, State, CONTROL_NAMES, STATE_NAMES};
 use wip_model::Params;
 
@@ -128,14 +130,14 @@ pub struct Plan<S = serde_json::Value> {
     /// Time spent evaluating the NLP functions (s; NaN when absent).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub function_seconds: f64,
-    /// "explicit" or "implicit".
-    pub model: String,
-    /// "exact" or "lbfgs" (empty when absent).
-    #[serde(default)]
-    pub hessian: String,
-    /// The initial guess used ("interpolate", "consistent", or `"plan:PATH"`; empty when absent).
-    #[serde(default)]
-    pub init: String,
+    /// The model of the dynamics constraints.
+    pub model: Formulation,
+    /// How second derivatives were computed (absent in plans not made by a solve).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hessian: Option<HessianKind>,
+    /// The initial guess used (`"interpolate"`, `"consistent"`, `"plan:PATH"`).
+    #[serde(default, with = "init_text", skip_serializing_if = "Option::is_none")]
+    pub init: Option<InitKind>,
     /// Time step (s).
     pub h: f64,
     /// Number of steps N.
@@ -201,9 +203,9 @@ impl<S> Plan<S> {
             iterations: 0,
             solve_seconds: 0.0,
             function_seconds: 0.0,
-            model: "explicit".into(),
-            hessian: "exact".into(),
-            init: "none".into(),
+            model: Formulation::Explicit,
+            hessian: None,
+            init: None,
             h,
             n_steps: n,
             params,

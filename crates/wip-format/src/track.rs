@@ -1,6 +1,7 @@
 //! The track result document `wip-track/1`: what `wip track` writes and
 //! `wip report` reads (docs/CONTRACTS.md).
 
+use crate::choices::ControllerKind;
 use crate::read::{check_finite_rows, nan_if_null, nan_if_null_vec, Document, Problem};
 use serde::{Deserialize, Serialize};
 use wip_model::state::{Control, State, CONTROL_NAMES, STATE_NAMES};
@@ -54,8 +55,8 @@ pub struct SeedSummary {
 pub struct Track {
     /// Always [`TRACK_FORMAT`].
     pub format: String,
-    /// Controller name.
-    pub controller: String,
+    /// The controller.
+    pub controller: ControllerKind,
     /// Scenario name.
     pub scenario: String,
     /// The seed of the run whose series are given.

@@ -41,13 +41,34 @@ use crate::state::*;
 use crate::Model;
 use std::collections::HashMap;
 
-/// Which discretisation the dynamics constraints use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// Which discretisation the dynamics constraints use: the model of a spec
+/// and of a plan (`"explicit"`, `"implicit"`).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum Formulation {
     /// `X_{k+1} − F(X_k, u_k)`: the explicit step (16)–(18).
+    #[default]
     Explicit,
     /// The implicit residuals (13)–(15), linear in the next momentum's torque term.
     Implicit,
+}
+
+impl Formulation {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Explicit => "explicit",
+            Formulation::Implicit => "implicit",
+        }
+    }
+}
+
+impl std::fmt::Display for Formulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
 }
 
 /// Local column of the next node's state component `j` within a step's 20 columns.

@@ -40,6 +40,7 @@ pub mod pendulum;
 mod scalar;
 pub mod state;
 
+pub use batch::Formulation;
 pub use error::{ModelError, StepError};
 pub use model::Model;
 pub use params::Params;

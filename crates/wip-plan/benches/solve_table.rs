@@ -7,7 +7,7 @@
 //! `WIP_BENCH_RUNS` sets the number of solves per configuration (default 5).
 
 use std::path::Path;
-use wip_plan::{HessianKind, InitKind, ModelKind, PlanSettings, Spec};
+use wip_plan::{Formulation, HessianKind, InitKind, PlanSettings, Spec};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -32,7 +32,7 @@ fn main() {
         "{:<9} {:<6} {:<12} {:>6} {:>12} {:>10} {:>16} {:<10}",
         "model", "hess", "init", "iters", "median (s)", "funcs %", "objective", "status"
     );
-    for model in [ModelKind::Explicit, ModelKind::Implicit] {
+    for model in [Formulation::Explicit, Formulation::Implicit] {
         for hessian in [HessianKind::Exact, HessianKind::Lbfgs] {
             for init in [InitKind::Interpolate, InitKind::Consistent] {
                 let settings = PlanSettings {
@@ -55,9 +55,9 @@ fn main() {
                 let f = median(func);
                 println!(
                     "{:<9} {:<6} {:<12} {:>6} {:>12.4} {:>10.1} {:>16.8e} {:<10}",
-                    plan.model,
-                    plan.hessian,
-                    plan.init,
+                    model,
+                    hessian,
+                    init,
                     plan.iterations,
                     t,
                     100.0 * f,

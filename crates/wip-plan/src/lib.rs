@@ -31,4 +31,4 @@ pub mod warm;
 pub use error::{PlanError, SpecError};
 pub use plan::Plan;
 pub use solve::{solve, transcribe, PlanSettings};
-pub use spec::{HessianKind, InitKind, ModelKind, Spec};
+pub use spec::{Formulation, HessianKind, InitKind, Spec};

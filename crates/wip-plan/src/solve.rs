@@ -5,7 +5,7 @@ use crate::diagnose;
 use crate::error::PlanError;
 use crate::init;
 use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
-use crate::spec::{HessianKind, InitKind, ModelKind, Spec};
+use crate::spec::{Formulation, HessianKind, InitKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use wip_model::Model;
@@ -14,7 +14,7 @@ use wip_model::Model;
 #[derive(Debug, Clone, Default)]
 pub struct PlanSettings {
     /// Model of the dynamics constraints.
-    pub model: Option<ModelKind>,
+    pub model: Option<Formulation>,
     /// Second derivatives.
     pub hessian: Option<HessianKind>,
     /// Initial guess.
@@ -43,30 +43,6 @@ impl PlanSettings {
     }
 }
 
-/// The model's name in plans.
-pub fn model_name(m: ModelKind) -> &'static str {
-    match m {
-        ModelKind::Explicit => "explicit",
-        ModelKind::Implicit => "implicit",
-    }
-}
-
-/// The Hessian choice's name in plans.
-pub fn hessian_name(h: HessianKind) -> &'static str {
-    match h {
-        HessianKind::Exact => "exact",
-        HessianKind::Lbfgs => "lbfgs",
-    }
-}
-
-fn init_name(i: &InitKind) -> String {
-    match i {
-        InitKind::Interpolate => "interpolate".into(),
-        InitKind::Consistent => "consistent".into(),
-        InitKind::Plan(p) => format!("plan:{}", p.display()),
-    }
-}
-
 /// Build the NLP of a spec (initial guess included), without solving it.
 pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
     let model = Model::new(spec.params)
@@ -89,11 +65,7 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
             let z = spec.layout().pack(&plan.states, &plan.controls);
             let empty = Multipliers::default();
             let m = plan.multipliers.as_ref().unwrap_or(&empty);
-            let from = match plan.model.as_str() {
-                "explicit" => ModelKind::Explicit,
-                "implicit" => ModelKind::Implicit,
-                other => return Err(err(format!("unknown model `{other}`"))),
-            };
+            let from = plan.model;
             let complete = m.dynamics.len() == spec.layout().n_rows()
                 && m.bound_lower.len() == z.len()
                 && m.bound_upper.len() == z.len();
@@ -268,9 +240,9 @@ pub fn solve(
         iterations: solution.iterations,
         solve_seconds: solution.wall_time.as_secs_f64(),
         function_seconds: solution.function_time.as_secs_f64(),
-        model: model_name(spec.model).into(),
-        hessian: hessian_name(spec.hessian).into(),
-        init: init_name(&spec.init),
+        model: spec.model,
+        hessian: Some(spec.hessian),
+        init: Some(spec.init.clone()),
         h: spec.h,
         n_steps: n,
         params: spec.params,

@@ -9,7 +9,8 @@
 use crate::error::SpecError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-pub use wip_format::{Bounds, NodePose};
+pub use wip_format::{Bounds, HessianKind, InitKind, NodePose};
+pub use wip_model::Formulation;
 use wip_model::Params;
 
 /// Times that must land on the grid may miss it by this much (seconds).
@@ -52,42 +53,6 @@ pub enum ParamsSource {
     Path(PathBuf),
     /// The parameters inline.
     Inline(Params),
-}
-
-/// Which discrete model the dynamics constraints use.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelKind {
-    /// The explicit closed form (16)–(18): `X_{k+1} = F(X_k, τ_k)`.
-    #[default]
-    Explicit,
-    /// The implicit form (13)–(15).
-    Implicit,
-}
-
-/// How IPOPT gets second derivatives.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum HessianKind {
-    /// The exact sparse Hessian of the Lagrangian.
-    #[default]
-    Exact,
-    /// IPOPT's limited-memory quasi-Newton approximation.
-    Lbfgs,
-}
-
-/// The initial guess of the solve.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum InitKind {
-    /// The paper's: poses interpolated linearly between waypoints, everything else zero.
-    Interpolate,
-    /// A smooth path through the waypoints along their headings, with wheel rates and
-    /// torques from the model: a guess that almost satisfies the dynamics.
-    #[default]
-    Consistent,
-    /// Warm start from a saved plan (primal values and multipliers).
-    Plan(PathBuf),
 }
 
 /// Solver settings of a spec.
@@ -148,7 +113,7 @@ pub struct RawSpec {
     pub bounds: Bounds,
     /// Model of the dynamics constraints.
     #[serde(default)]
-    pub model: ModelKind,
+    pub model: Formulation,
     /// Second derivatives.
     #[serde(default)]
     pub hessian: HessianKind,
@@ -178,7 +143,7 @@ pub struct Spec {
     /// Bounds.
     pub bounds: Bounds,
     /// Model of the dynamics constraints.
-    pub model: ModelKind,
+    pub model: Formulation,
     /// Second derivatives.
     pub hessian: HessianKind,
     /// Initial guess (a plan path is resolved against the spec's folder).

@@ -7,7 +7,7 @@
 //! the pinned start, waypoint and goal values are variable bounds (lb = ub
 //! where pinned), which IPOPT treats as fixed parameters.
 
-use crate::spec::{ModelKind, Spec};
+use crate::spec::Spec;
 use std::collections::HashMap;
 use wip_model::batch::{BatchDynamics, Formulation};
 use wip_model::layout::Layout;
@@ -18,7 +18,7 @@ use wip_model::Model;
 pub const INF: f64 = 1e19;
 
 /// Names of the 9 dynamics rows of one step, for each formulation.
-pub fn row_name(model: ModelKind, r: usize) -> &'static str {
+pub fn row_name(model: Formulation, r: usize) -> &'static str {
     const EXPLICIT: [&str; 9] = [
         "x update",
         "y update",
@@ -42,8 +42,8 @@ pub fn row_name(model: ModelKind, r: usize) -> &'static str {
         "wheel-2 momentum (15)",
     ];
     match model {
-        ModelKind::Explicit => EXPLICIT[r % 9],
-        ModelKind::Implicit => IMPLICIT[r % 9],
+        Formulation::Explicit => EXPLICIT[r % 9],
+        Formulation::Implicit => IMPLICIT[r % 9],
     }
 }
 
@@ -63,7 +63,7 @@ pub struct Transcription {
     /// Time step.
     pub h: f64,
     /// Which model the constraints use.
-    pub model: ModelKind,
+    pub model: Formulation,
     /// Where each variable sits in `z`.
     pub layout: Layout,
     dynamics: BatchDynamics,
@@ -95,11 +95,7 @@ impl Transcription {
     pub fn new(spec: &Spec, model: &Model, x0: Vec<f64>) -> Transcription {
         let n = spec.n_steps;
         let layout = spec.layout();
-        let formulation = match spec.model {
-            ModelKind::Explicit => Formulation::Explicit,
-            ModelKind::Implicit => Formulation::Implicit,
-        };
-        let dynamics = BatchDynamics::new(model.clone(), formulation, spec.h, n);
+        let dynamics = BatchDynamics::new(model.clone(), spec.model, spec.h, n);
         let row_scale = row_scales(spec.model, model, n);
         let (x_l, x_u) = variable_bounds(spec);
 
@@ -247,9 +243,9 @@ impl Transcription {
 
 /// Row scales: 1 for the kinematic rows and the explicit model, `1/Ω` and `1/γ(0)`
 /// for the implicit momentum rows (the diagonal of M at upright).
-pub(crate) fn row_scales(kind: ModelKind, model: &Model, n: usize) -> Vec<f64> {
+pub(crate) fn row_scales(kind: Formulation, model: &Model, n: usize) -> Vec<f64> {
     let mut per_step = [1.0; 9];
-    if kind == ModelKind::Implicit {
+    if kind == Formulation::Implicit {
         let m = model.mass_matrix(0.0);
         for j in 0..3 {
             per_step[6 + j] = 1.0 / m[(j, j)];

@@ -15,7 +15,6 @@
 //! KKT conditions) agree. A plan solved with one model then warm-starts the
 //! other in a few iterations.
 
-use crate::spec::ModelKind;
 use crate::transcription::row_scales;
 use wip_model::batch::{BatchDynamics, Formulation};
 use wip_model::layout::Layout;
@@ -67,8 +66,8 @@ pub fn convert_multipliers(
     n: usize,
     z: &[f64],
     lambda: &[f64],
-    from: ModelKind,
-    to: ModelKind,
+    from: Formulation,
+    to: Formulation,
 ) -> Result<Vec<f64>, String> {
     if from == to {
         return Ok(lambda.to_vec());
@@ -83,14 +82,14 @@ pub fn convert_multipliers(
     for (k, (p, q)) in blocks.iter().enumerate() {
         let base = l.row(k, 0);
         match (from, to) {
-            (ModelKind::Implicit, ModelKind::Explicit) => {
+            (Formulation::Implicit, Formulation::Explicit) => {
                 let g = [mu[base + 6], mu[base + 7], mu[base + 8]];
                 for j in 0..3 {
                     out[base + 6 + j] = (0..3).map(|i| p[i][j] * g[i]).sum();
                 }
                 out[base + 3] = mu[base + 3] + (0..3).map(|i| q[i] * g[i]).sum::<f64>();
             }
-            (ModelKind::Explicit, ModelKind::Implicit) => {
+            (Formulation::Explicit, Formulation::Implicit) => {
                 let e = [mu[base + 6], mu[base + 7], mu[base + 8]];
                 let pt = [
                     [p[0][0], p[1][0], p[2][0]],

@@ -346,13 +346,13 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
             "max bound violation",
             opt_num(Some(plan.max_bound_violation).filter(|v| !v.is_nan())),
         ),
-        ("model", esc(&plan.model)),
+        ("model", esc(plan.model.name())),
     ]);
-    if !plan.hessian.is_empty() {
-        rows.push(("Hessian", esc(&plan.hessian)));
+    if let Some(h) = plan.hessian {
+        rows.push(("Hessian", esc(h.name())));
     }
-    if !plan.init.is_empty() {
-        rows.push(("initial guess", esc(&plan.init)));
+    if let Some(i) = &plan.init {
+        rows.push(("initial guess", esc(&i.to_text())));
     }
     rows.extend([
         (
@@ -481,7 +481,7 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
     let subtitle = format!(
         "{} · {} model · N = {n}, h = {} s, T = {} s · {} waypoint(s) · {} tracked run(s)",
         status_text(plan),
-        esc(&plan.model),
+        esc(plan.model.name()),
         num(plan.h),
         num(t_end),
         plan.waypoints.len(),

@@ -5,6 +5,7 @@ use std::hint::black_box;
 use wip_model::{Model, Params};
 use wip_track::lqr::{design_paper_lqr, design_rest_lqr, design_tvlqr};
 use wip_track::reference::synthetic_reference;
+use wip_track::Disturbances;
 use wip_track::{simulate, Controller, ControllerKind, Scenario, Weights};
 
 fn benches(c: &mut Criterion) {
@@ -14,7 +15,10 @@ fn benches(c: &mut Criterion) {
         b.iter(|| design_tvlqr(black_box(&reference), &w).unwrap())
     });
     let sc = Scenario {
-        torque_noise: 0.005,
+        disturbances: Disturbances {
+            torque_noise: 0.005,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let ctl = Controller::design(ControllerKind::Tvlqr, &reference, &sc).unwrap();

@@ -11,6 +11,7 @@
 use wip_track::lqr::FinalPhase;
 use wip_track::observer::ObserverSettings;
 use wip_track::{run_seeds, Controller, ControllerKind, Push, Reference, Scenario, Weights};
+use wip_track::{Design, Disturbances, Plant, RunSettings};
 
 fn plan() -> Reference {
     let text = include_str!("../tests/data/paper-plan.json");
@@ -31,8 +32,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .into_iter()
             .collect();
     let base = Scenario {
-        plant_scale: mismatch,
-        torque_noise: 0.005,
+        plant: Plant {
+            plant_scale: mismatch,
+            ..Default::default()
+        },
+        disturbances: Disturbances {
+            torque_noise: 0.005,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let final_w = Weights {
@@ -275,13 +282,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 seed: u64,
                 n: usize| {
         let sc = Scenario {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: push,
-            }],
-            weights: *w,
-            observer: *obs,
-            seed,
+            disturbances: Disturbances {
+                pushes: vec![Push {
+                    t: 1.0,
+                    d_valpha: push,
+                }],
+                ..base.clone().disturbances
+            },
+            design: Design {
+                weights: *w,
+                observer: *obs,
+                ..base.clone().design
+            },
+            run: RunSettings {
+                seed,
+                ..base.clone().run
+            },
             ..base.clone()
         };
         // ORACLE (a bound, not a controller: it knows the plant) designs the

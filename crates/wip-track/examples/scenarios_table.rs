@@ -4,6 +4,7 @@
 use wip_track::reference::synthetic_reference;
 use wip_track::scenario::Push;
 use wip_track::{run_seeds, Controller, ControllerKind, ControllerRate, Scenario};
+use wip_track::{Design, Disturbances, Plant};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let reference = synthetic_reference(wip_model::Params::default(), 0.05, 160)?;
@@ -23,10 +24,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "nominal",
             Scenario {
-                pushes: vec![Push {
-                    t: 0.0,
-                    d_valpha: 1e-6,
-                }],
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 0.0,
+                        d_valpha: 1e-6,
+                    }],
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             1,
@@ -34,10 +38,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "push",
             Scenario {
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 2.0,
-                }],
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 2.0,
+                    }],
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             1,
@@ -45,7 +52,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "noise",
             Scenario {
-                torque_noise: 0.005,
+                disturbances: Disturbances {
+                    torque_noise: 0.005,
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             20,
@@ -53,7 +63,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "mismatch",
             Scenario {
-                plant_scale: mismatch,
+                plant: Plant {
+                    plant_scale: mismatch,
+                    ..base.clone().plant
+                },
                 ..base.clone()
             },
             1,
@@ -61,14 +74,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "mismatch-push-noise",
             Scenario {
-                plant_scale: [("mb".to_string(), 1.2), ("b".to_string(), 1.1)]
-                    .into_iter()
-                    .collect(),
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 1.0,
-                }],
-                torque_noise: 0.005,
+                plant: Plant {
+                    plant_scale: [("mb".to_string(), 1.2), ("b".to_string(), 1.1)]
+                        .into_iter()
+                        .collect(),
+                    ..base.clone().plant
+                },
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 1.0,
+                    }],
+                    torque_noise: 0.005,
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             20,
@@ -76,11 +95,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "saturation",
             Scenario {
-                saturate: true,
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 2.0,
-                }],
+                plant: Plant {
+                    saturate: true,
+                    ..base.clone().plant
+                },
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 2.0,
+                    }],
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             1,
@@ -88,7 +113,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "substeps",
             Scenario {
-                substeps: 10,
+                plant: Plant {
+                    substeps: 10,
+                    ..base.clone().plant
+                },
                 ..base.clone()
             },
             1,
@@ -96,15 +124,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "substeps-plant-rate",
             Scenario {
-                substeps: 10,
-                controller_rate: ControllerRate::Plant,
+                plant: Plant {
+                    substeps: 10,
+                    ..base.clone().plant
+                },
+                design: Design {
+                    controller_rate: ControllerRate::Plant,
+                    ..base.clone().design
+                },
                 ..base.clone()
             },
             1,
         ),
     ];
     for (name, sc, seeds) in &scenarios {
-        for kind in ControllerKind::ALL {
+        for &kind in ControllerKind::ALL {
             let c = Controller::design(kind, &reference, sc)?;
             let r = run_seeds(&reference, &c, sc, *seeds)?;
             let w = &r.summary.worst;

@@ -2,6 +2,7 @@
 //! `FINAL_T=1.5 FINAL_QPOS=3 cargo run --release -p wip-track --example tune -- PLAN.json qpos qθ qα qvα qvφ r [qi_d qi_θ]`.
 use wip_track::scenario::Push;
 use wip_track::{run_seeds, Controller, ControllerKind, Reference, Scenario, Weights};
+use wip_track::{Design, Disturbances, Plant};
 
 fn load(path: &str) -> Result<Reference, Box<dyn std::error::Error>> {
     let plan = wip_format::read_plan(path.as_ref())?;
@@ -38,17 +39,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Weights::default()
     };
     let base = Scenario {
-        weights: w,
+        design: Design {
+            weights: w,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let scen = vec![
         (
             "push2",
             Scenario {
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 2.0,
-                }],
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 2.0,
+                    }],
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             1,
@@ -56,7 +63,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "noise",
             Scenario {
-                torque_noise: 0.005,
+                disturbances: Disturbances {
+                    torque_noise: 0.005,
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             20,
@@ -64,7 +74,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "mismatch",
             Scenario {
-                plant_scale: scale.clone(),
+                plant: Plant {
+                    plant_scale: scale.clone(),
+                    ..base.clone().plant
+                },
                 ..base.clone()
             },
             1,
@@ -72,12 +85,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "mpn",
             Scenario {
-                plant_scale: scale.clone(),
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 1.0,
-                }],
-                torque_noise: 0.005,
+                plant: Plant {
+                    plant_scale: scale.clone(),
+                    ..base.clone().plant
+                },
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 1.0,
+                    }],
+                    torque_noise: 0.005,
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             20,
@@ -85,12 +104,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "mpn2",
             Scenario {
-                plant_scale: scale.clone(),
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 2.0,
-                }],
-                torque_noise: 0.005,
+                plant: Plant {
+                    plant_scale: scale.clone(),
+                    ..base.clone().plant
+                },
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 2.0,
+                    }],
+                    torque_noise: 0.005,
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             20,
@@ -98,12 +123,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "sat-push2",
             Scenario {
-                saturate: true,
-                tau_max: Some(0.1),
-                pushes: vec![Push {
-                    t: 1.0,
-                    d_valpha: 2.0,
-                }],
+                plant: Plant {
+                    saturate: true,
+                    tau_max: Some(0.1),
+                    ..base.clone().plant
+                },
+                disturbances: Disturbances {
+                    pushes: vec![Push {
+                        t: 1.0,
+                        d_valpha: 2.0,
+                    }],
+                    ..base.clone().disturbances
+                },
                 ..base.clone()
             },
             1,

@@ -86,9 +86,6 @@ pub enum TrackError {
     /// The scenario file is not valid JSON for the scenario schema.
     #[error("scenario file: {0}")]
     ScenarioJson(#[from] serde_json::Error),
-    /// An unknown controller name.
-    #[error("unknown controller {0:?}: expected one of open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob")]
-    UnknownController(String),
     /// The model rejected its parameters.
     #[error("model: {0}")]
     Model(#[from] wip_model::ModelError),

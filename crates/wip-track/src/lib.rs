@@ -16,12 +16,12 @@
 //! - [`metrics`]: figures of merit and their summary over seeds.
 //!
 //! ```
-//! use wip_track::{reference::synthetic_reference, simulate, Controller, ControllerKind, Push, Scenario};
+//! use wip_track::{Disturbances, reference::synthetic_reference, simulate, Controller, ControllerKind, Push, Scenario};
 //!
 //! // A dynamically consistent 8 s reference (a stand-in for a plan).
 //! let reference = synthetic_reference(wip_model::Params::default(), 0.05, 160).unwrap();
 //! // Push the robot's tilt rate by 2 rad/s after one second.
-//! let scenario = Scenario { pushes: vec![Push { t: 1.0, d_valpha: 2.0 }], ..Scenario::default() };
+//! let scenario = Scenario { disturbances: Disturbances { pushes: vec![Push { t: 1.0, d_valpha: 2.0 }], ..Default::default() }, ..Scenario::default() };
 //! let tvlqr = Controller::design(ControllerKind::Tvlqr, &reference, &scenario).unwrap();
 //! let run = simulate(&reference, &tvlqr, &scenario, 0).unwrap();
 //! assert!(!run.metrics.fell && run.metrics.final_position_error < 0.01);
@@ -62,7 +62,9 @@ pub use lqr::Weights;
 /// The linear-algebra crate of the public API (matrices of gains and models).
 pub use nalgebra;
 pub use reference::Reference;
-pub use scenario::{ControllerKind, ControllerRate, Push, Scenario};
+pub use scenario::{
+    ControllerKind, ControllerRate, Design, Disturbances, Plant, Push, RunSettings, Scenario,
+};
 pub use simulate::{
     run_seeds, simulate, track_document, Controller, ControllerState, Run, SeedRuns,
 };

@@ -24,63 +24,9 @@ use crate::lqr::Weights;
 use crate::observer::ObserverSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::fmt;
-use std::str::FromStr;
 use wip_model::Params;
 
-/// Which feedback closes the loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ControllerKind {
-    /// The planned torques only (the paper's fig. 11).
-    OpenLoop,
-    /// The paper's continuous-time LQR on the linear model (21) with the guidance law.
-    PaperLqr,
-    /// The stationary discrete LQR of the variational model at upright rest, along the plan.
-    LqrRest,
-    /// The time-varying discrete LQR of the variational model along the plan.
-    Tvlqr,
-    /// [`ControllerKind::Tvlqr`] plus a disturbance observer whose torque-bias
-    /// estimate is cancelled in the feedforward (see [`crate::observer`]).
-    TvlqrDob,
-}
-
-impl ControllerKind {
-    /// All controllers, in the order of the comparison table.
-    pub const ALL: [ControllerKind; 5] = [
-        ControllerKind::OpenLoop,
-        ControllerKind::PaperLqr,
-        ControllerKind::LqrRest,
-        ControllerKind::Tvlqr,
-        ControllerKind::TvlqrDob,
-    ];
-
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::OpenLoop => "open-loop",
-            ControllerKind::PaperLqr => "paper-lqr",
-            ControllerKind::LqrRest => "lqr-rest",
-            ControllerKind::Tvlqr => "tvlqr",
-            ControllerKind::TvlqrDob => "tvlqr-dob",
-        }
-    }
-}
-
-impl fmt::Display for ControllerKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for ControllerKind {
-    type Err = TrackError;
-    fn from_str(s: &str) -> Result<Self, TrackError> {
-        ControllerKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| TrackError::UnknownController(s.to_string()))
-    }
-}
+pub use wip_format::ControllerKind;
 
 /// When the controller computes a new torque.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -104,9 +50,6 @@ pub struct Push {
     pub d_valpha: f64,
 }
 
-fn default_controller() -> String {
-    "tvlqr".into()
-}
 fn default_substeps() -> usize {
     1
 }
@@ -117,85 +60,230 @@ fn default_alpha_fall() -> f64 {
     0.5
 }
 
-/// A closed-loop scenario (see the module docs for the file format).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A closed-loop scenario: the plant, the disturbances, the controller's
+/// design and the run settings. The file is flat (see the module docs; each
+/// field belongs to one group, named as in the file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(from = "ScenarioFile", into = "ScenarioFile")]
 pub struct Scenario {
-    /// A name for reports (default: the file's stem, filled in by the CLI).
-    #[serde(default)]
-    pub name: Option<String>,
-    /// `open-loop` | `paper-lqr` | `lqr-rest` | `tvlqr` | `tvlqr-dob` (default `tvlqr`).
-    #[serde(default = "default_controller")]
-    pub controller: String,
+    /// The robot being driven.
+    pub plant: Plant,
+    /// What disturbs it.
+    pub disturbances: Disturbances,
+    /// How the feedback is designed and run.
+    pub design: Design,
+    /// Name, seeds and the fall criterion.
+    pub run: RunSettings,
+}
+
+/// The plant: the plan's robot scaled, its step and its actuators.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
     /// Plant parameter = plan parameter × factor, by MODEL.md name (default: none).
-    #[serde(default)]
     pub plant_scale: BTreeMap<String, f64>,
-    /// σ of the Gaussian torque disturbance added to each torque at every plant step (N m, default 0).
-    #[serde(default)]
-    pub torque_noise: f64,
-    /// σ of the Gaussian noise added to every component of the measured state (default 0).
-    #[serde(default)]
-    pub sensor_noise: f64,
-    /// Pushes on the tilt rate (default none).
-    #[serde(default)]
-    pub pushes: Vec<Push>,
+    /// Plant steps per plan step (default 1).
+    pub substeps: usize,
     /// Clamp the commanded torques to `±tau_max` (default false).
-    #[serde(default)]
     pub saturate: bool,
     /// Torque limit (N m; default: the plan's bound, else 0.1).
-    #[serde(default)]
     pub tau_max: Option<f64>,
-    /// Plant steps per plan step (default 1).
-    #[serde(default = "default_substeps")]
-    pub substeps: usize,
+}
+
+impl Default for Plant {
+    fn default() -> Self {
+        Plant {
+            plant_scale: BTreeMap::new(),
+            substeps: 1,
+            saturate: false,
+            tau_max: None,
+        }
+    }
+}
+
+/// Disturbances: random torques, sensor noise, pushes.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Disturbances {
+    /// σ of the Gaussian torque disturbance added to each torque at every plant step (N m, default 0).
+    pub torque_noise: f64,
+    /// σ of the Gaussian noise added to every component of the measured state (default 0).
+    pub sensor_noise: f64,
+    /// Pushes on the tilt rate (default none).
+    pub pushes: Vec<Push>,
+}
+
+/// The controller and its design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// Which feedback (default `tvlqr`).
+    pub controller: ControllerKind,
     /// `plan` (default) or `plant`.
-    #[serde(default)]
     pub controller_rate: ControllerRate,
     /// The discrete designs (`lqr-rest`, `tvlqr`) linearise this many explicit
     /// steps of `h / design_substeps` per plan step, torque held (default 1:
     /// the plan's own model). Set it to `substeps` to design for the finer plant.
-    #[serde(default = "default_substeps")]
     pub design_substeps: usize,
     /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`; default [`Weights::default`]).
-    #[serde(default)]
     pub weights: Weights,
     /// The disturbance observer of `tvlqr-dob` (default [`ObserverSettings::default`]).
-    #[serde(default)]
     pub observer: ObserverSettings,
-    /// First seed of the random disturbances (default 0).
-    #[serde(default)]
-    pub seed: u64,
-    /// Number of seeds to run (default 1).
-    #[serde(default = "default_seeds")]
-    pub seeds: usize,
-    /// The robot has fallen when `|α|` exceeds this (rad, default 0.5).
-    #[serde(default = "default_alpha_fall")]
-    pub alpha_fall: f64,
     /// Viscous damping `d_v` of the paper's linear model used by `paper-lqr` (default 0).
-    #[serde(default)]
     pub damping: f64,
 }
 
-impl Default for Scenario {
+impl Default for Design {
     fn default() -> Self {
-        Scenario {
-            name: None,
-            controller: default_controller(),
-            plant_scale: BTreeMap::new(),
-            torque_noise: 0.0,
-            sensor_noise: 0.0,
-            pushes: Vec::new(),
-            saturate: false,
-            tau_max: None,
-            substeps: 1,
+        Design {
+            controller: ControllerKind::default(),
             controller_rate: ControllerRate::Plan,
             design_substeps: 1,
             weights: Weights::default(),
             observer: ObserverSettings::default(),
+            damping: 0.0,
+        }
+    }
+}
+
+/// The run: its name, its seeds, when the robot counts as fallen.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSettings {
+    /// A name for reports (default: the file's stem, filled in by the CLI).
+    pub name: Option<String>,
+    /// First seed of the random disturbances (default 0).
+    pub seed: u64,
+    /// Number of seeds to run (default 1).
+    pub seeds: usize,
+    /// The robot has fallen when `|α|` exceeds this (rad, default 0.5).
+    pub alpha_fall: f64,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            name: None,
             seed: 0,
             seeds: 1,
             alpha_fall: 0.5,
-            damping: 0.0,
+        }
+    }
+}
+
+/// The scenario file as written: flat, every field optional (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    /// A name for reports (default: the file's stem, filled in by the CLI).
+    #[serde(default)]
+    name: Option<String>,
+    /// `open-loop` | `paper-lqr` | `lqr-rest` | `tvlqr` | `tvlqr-dob` (default `tvlqr`).
+    #[serde(default)]
+    controller: ControllerKind,
+    /// Plant parameter = plan parameter × factor, by MODEL.md name (default: none).
+    #[serde(default)]
+    plant_scale: BTreeMap<String, f64>,
+    /// σ of the Gaussian torque disturbance added to each torque at every plant step (N m, default 0).
+    #[serde(default)]
+    torque_noise: f64,
+    /// σ of the Gaussian noise added to every component of the measured state (default 0).
+    #[serde(default)]
+    sensor_noise: f64,
+    /// Pushes on the tilt rate (default none).
+    #[serde(default)]
+    pushes: Vec<Push>,
+    /// Clamp the commanded torques to `±tau_max` (default false).
+    #[serde(default)]
+    saturate: bool,
+    /// Torque limit (N m; default: the plan's bound, else 0.1).
+    #[serde(default)]
+    tau_max: Option<f64>,
+    /// Plant steps per plan step (default 1).
+    #[serde(default = "default_substeps")]
+    substeps: usize,
+    /// `plan` (default) or `plant`.
+    #[serde(default)]
+    controller_rate: ControllerRate,
+    /// The discrete designs (`lqr-rest`, `tvlqr`) linearise this many explicit
+    /// steps of `h / design_substeps` per plan step, torque held (default 1:
+    /// the plan's own model). Set it to `substeps` to design for the finer plant.
+    #[serde(default = "default_substeps")]
+    design_substeps: usize,
+    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`; default [`Weights::default`]).
+    #[serde(default)]
+    weights: Weights,
+    /// The disturbance observer of `tvlqr-dob` (default [`ObserverSettings::default`]).
+    #[serde(default)]
+    observer: ObserverSettings,
+    /// First seed of the random disturbances (default 0).
+    #[serde(default)]
+    seed: u64,
+    /// Number of seeds to run (default 1).
+    #[serde(default = "default_seeds")]
+    seeds: usize,
+    /// The robot has fallen when `|α|` exceeds this (rad, default 0.5).
+    #[serde(default = "default_alpha_fall")]
+    alpha_fall: f64,
+    /// Viscous damping `d_v` of the paper's linear model used by `paper-lqr` (default 0).
+    #[serde(default)]
+    damping: f64,
+}
+
+impl From<ScenarioFile> for Scenario {
+    fn from(f: ScenarioFile) -> Scenario {
+        Scenario {
+            plant: Plant {
+                plant_scale: f.plant_scale,
+                substeps: f.substeps,
+                saturate: f.saturate,
+                tau_max: f.tau_max,
+            },
+            disturbances: Disturbances {
+                torque_noise: f.torque_noise,
+                sensor_noise: f.sensor_noise,
+                pushes: f.pushes,
+            },
+            design: Design {
+                controller: f.controller,
+                controller_rate: f.controller_rate,
+                design_substeps: f.design_substeps,
+                weights: f.weights,
+                observer: f.observer,
+                damping: f.damping,
+            },
+            run: RunSettings {
+                name: f.name,
+                seed: f.seed,
+                seeds: f.seeds,
+                alpha_fall: f.alpha_fall,
+            },
+        }
+    }
+}
+
+impl From<Scenario> for ScenarioFile {
+    fn from(s: Scenario) -> ScenarioFile {
+        let Scenario {
+            plant: p,
+            disturbances: d,
+            design: c,
+            run: r,
+        } = s;
+        ScenarioFile {
+            name: r.name,
+            controller: c.controller,
+            plant_scale: p.plant_scale,
+            torque_noise: d.torque_noise,
+            sensor_noise: d.sensor_noise,
+            pushes: d.pushes,
+            saturate: p.saturate,
+            tau_max: p.tau_max,
+            substeps: p.substeps,
+            controller_rate: c.controller_rate,
+            design_substeps: c.design_substeps,
+            weights: c.weights,
+            observer: c.observer,
+            seed: r.seed,
+            seeds: r.seeds,
+            alpha_fall: r.alpha_fall,
+            damping: c.damping,
         }
     }
 }
@@ -211,28 +299,23 @@ impl Scenario {
     /// Parse a scenario from JSON and check it; errors name the field.
     pub fn from_json_str(s: &str) -> Result<Scenario, TrackError> {
         let de = &mut serde_json::Deserializer::from_str(s);
-        let sc: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            if path == "." {
-                TrackError::ScenarioJson(inner)
-            } else {
-                field_err(path, inner.to_string())
-            }
-        })?;
+        let sc: Scenario = serde_path_to_error::deserialize::<_, ScenarioFile>(de)
+            .map(Scenario::from)
+            .map_err(|e| {
+                let path = e.path().to_string();
+                let inner = e.into_inner();
+                if path == "." {
+                    TrackError::ScenarioJson(inner)
+                } else {
+                    field_err(path, inner.to_string())
+                }
+            })?;
         sc.validate()?;
         Ok(sc)
     }
 
-    /// The controller named in the file.
-    pub fn controller_kind(&self) -> Result<ControllerKind, TrackError> {
-        self.controller.parse()
-    }
-
     /// Check every field on its own (ranges, names); [`Scenario::check_against`] checks it against a plan.
     pub fn validate(&self) -> Result<(), TrackError> {
-        self.controller_kind()
-            .map_err(|e| field_err("controller", e.to_string()))?;
         let nonneg = |field: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
@@ -240,39 +323,39 @@ impl Scenario {
                 Err(field_err(field, format!("{v} must be finite and ≥ 0")))
             }
         };
-        nonneg("torque_noise", self.torque_noise)?;
-        nonneg("sensor_noise", self.sensor_noise)?;
-        nonneg("damping", self.damping)?;
-        if let Some(t) = self.tau_max {
+        nonneg("torque_noise", self.disturbances.torque_noise)?;
+        nonneg("sensor_noise", self.disturbances.sensor_noise)?;
+        nonneg("damping", self.design.damping)?;
+        if let Some(t) = self.plant.tau_max {
             if !(t.is_finite() && t > 0.0) {
                 return Err(field_err("tau_max", format!("{t} must be finite and > 0")));
             }
         }
-        if self.substeps == 0 || self.substeps > 10_000 {
+        if self.plant.substeps == 0 || self.plant.substeps > 10_000 {
             return Err(field_err(
                 "substeps",
-                format!("{} must be between 1 and 10000", self.substeps),
+                format!("{} must be between 1 and 10000", self.plant.substeps),
             ));
         }
-        if self.design_substeps == 0 || self.design_substeps > 1000 {
+        if self.design.design_substeps == 0 || self.design.design_substeps > 1000 {
             return Err(field_err(
                 "design_substeps",
-                format!("{} must be between 1 and 1000", self.design_substeps),
+                format!("{} must be between 1 and 1000", self.design.design_substeps),
             ));
         }
-        if self.seeds == 0 || self.seeds > 100_000 {
+        if self.run.seeds == 0 || self.run.seeds > 100_000 {
             return Err(field_err(
                 "seeds",
-                format!("{} must be between 1 and 100000", self.seeds),
+                format!("{} must be between 1 and 100000", self.run.seeds),
             ));
         }
-        if !(self.alpha_fall.is_finite() && self.alpha_fall > 0.0) {
+        if !(self.run.alpha_fall.is_finite() && self.run.alpha_fall > 0.0) {
             return Err(field_err(
                 "alpha_fall",
-                format!("{} must be finite and > 0", self.alpha_fall),
+                format!("{} must be finite and > 0", self.run.alpha_fall),
             ));
         }
-        for (i, p) in self.pushes.iter().enumerate() {
+        for (i, p) in self.disturbances.pushes.iter().enumerate() {
             if !(p.t.is_finite() && p.t >= 0.0) {
                 return Err(field_err(
                     format!("pushes[{i}].t"),
@@ -286,8 +369,8 @@ impl Scenario {
                 ));
             }
         }
-        self.weights.validate()?;
-        self.observer.validate()?;
+        self.design.weights.validate()?;
+        self.design.observer.validate()?;
         self.plant_params(&Params::default())?;
         Ok(())
     }
@@ -295,7 +378,7 @@ impl Scenario {
     /// The plant's parameters: the plan's, scaled per `plant_scale`.
     pub fn plant_params(&self, plan: &Params) -> Result<Params, TrackError> {
         let mut p = *plan;
-        for (name, &f) in &self.plant_scale {
+        for (name, &f) in &self.plant.plant_scale {
             if !(f.is_finite() && f > 0.0) {
                 return Err(field_err(
                     format!("plant_scale.{name}"),
@@ -328,7 +411,7 @@ impl Scenario {
 
     /// Check the scenario against a plan of duration `duration` (s): pushes must fall inside it.
     pub fn check_against(&self, duration: f64) -> Result<(), TrackError> {
-        for (i, p) in self.pushes.iter().enumerate() {
+        for (i, p) in self.disturbances.pushes.iter().enumerate() {
             if p.t > duration {
                 return Err(field_err(
                     format!("pushes[{i}].t"),
@@ -354,10 +437,10 @@ mod tests {
                "controller_rate":"plant","seed":3,"seeds":20,"alpha_fall":0.4}"#,
         )
         .unwrap();
-        assert_eq!(s.controller_kind().unwrap(), ControllerKind::PaperLqr);
+        assert_eq!(s.design.controller, ControllerKind::PaperLqr);
         let p = s.plant_params(&Params::default()).unwrap();
         assert!((p.mb - 1.2 * Params::default().mb).abs() < 1e-15);
-        assert_eq!(s.controller_rate, ControllerRate::Plant);
+        assert_eq!(s.design.controller_rate, ControllerRate::Plant);
     }
 
     #[test]
@@ -389,10 +472,13 @@ mod tests {
             assert!(e.contains(field), "{json}: {e}");
         }
         let s = Scenario {
-            pushes: vec![Push {
-                t: 9.0,
-                d_valpha: 1.0,
-            }],
+            disturbances: Disturbances {
+                pushes: vec![Push {
+                    t: 9.0,
+                    d_valpha: 1.0,
+                }],
+                ..Default::default()
+            },
             ..Scenario::default()
         };
         assert!(s

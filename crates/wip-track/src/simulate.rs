@@ -60,7 +60,7 @@ impl Controller {
         Ok(match kind {
             ControllerKind::OpenLoop => Controller::OpenLoop,
             ControllerKind::PaperLqr => {
-                let d = design_paper_lqr(&reference.params, scenario.damping)?;
+                let d = design_paper_lqr(&reference.params, scenario.design.damping)?;
                 Controller::PaperLqr {
                     k: SMatrix::from_fn(|i, j| d.k[(i, j)]),
                     params: reference.params,
@@ -69,27 +69,31 @@ impl Controller {
             ControllerKind::LqrRest => Controller::LqrRest(design_rest_lqr_on(
                 &Model::new(reference.params)?,
                 reference.h,
-                scenario.design_substeps,
-                &scenario.weights,
+                scenario.design.design_substeps,
+                &scenario.design.weights,
             )?),
             ControllerKind::Tvlqr => Controller::Tvlqr(design_tvlqr_on(
                 reference,
-                scenario.design_substeps,
-                &scenario.weights,
+                scenario.design.design_substeps,
+                &scenario.design.weights,
             )?),
             ControllerKind::TvlqrDob => {
-                let tv = design_tvlqr_on(reference, scenario.design_substeps, &scenario.weights)?;
+                let tv = design_tvlqr_on(
+                    reference,
+                    scenario.design.design_substeps,
+                    &scenario.design.weights,
+                )?;
                 // The observer predicts over the time between two updates with the plan's robot.
-                let (dt, sub) = match scenario.controller_rate {
-                    ControllerRate::Plan => (reference.h, scenario.design_substeps),
-                    ControllerRate::Plant => (reference.h / scenario.substeps as f64, 1),
+                let (dt, sub) = match scenario.design.controller_rate {
+                    ControllerRate::Plan => (reference.h, scenario.design.design_substeps),
+                    ControllerRate::Plant => (reference.h / scenario.plant.substeps as f64, 1),
                 };
                 let dob = Dob::new(
                     Model::new(reference.params)?,
                     reference.controls.clone(),
                     dt,
                     sub,
-                    scenario.observer,
+                    scenario.design.observer,
                 )?;
                 Controller::TvlqrDob(tv, Box::new(dob))
             }
@@ -249,15 +253,15 @@ pub fn simulate(
     scenario.validate()?;
     scenario.check_against(reference.duration())?;
     let plant = Model::new(scenario.plant_params(&reference.params)?)?;
-    let tau_max = scenario.tau_max.unwrap_or(0.1);
-    let sub = scenario.substeps;
+    let tau_max = scenario.plant.tau_max.unwrap_or(0.1);
+    let sub = scenario.plant.substeps;
     let hp = reference.h / sub as f64;
     let n = reference.n_steps();
     let m_steps = n * sub;
     // Separate streams so that one kind of noise does not shift the other.
     let mut rng_torque = StdRng::seed_from_u64(seed);
     let mut rng_sensor = StdRng::seed_from_u64(seed ^ 0x5eed_5e45_0123_4567);
-    let mut pushes: Vec<_> = scenario.pushes.clone();
+    let mut pushes: Vec<_> = scenario.disturbances.pushes.clone();
     pushes.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next_push = 0;
 
@@ -302,20 +306,20 @@ pub fn simulate(
         }
         let r = reference.state_between(k, i as f64 / sub as f64);
         record(&mut run, t, &x, &r);
-        if x[ALPHA].abs() > scenario.alpha_fall {
+        if x[ALPHA].abs() > scenario.run.alpha_fall {
             run.metrics.fell = true;
             run.metrics.fell_at = Some(t);
             break;
         }
-        let update = i == 0 || scenario.controller_rate == ControllerRate::Plant;
+        let update = i == 0 || scenario.design.controller_rate == ControllerRate::Plant;
         // Draw the sensor noise every substep whatever the rate, so runs at both rates share torque-noise draws.
         let noise: [f64; NX] = std::array::from_fn(|_| {
-            scenario.sensor_noise * rng_sensor.sample::<f64, _>(StandardNormal)
+            scenario.disturbances.sensor_noise * rng_sensor.sample::<f64, _>(StandardNormal)
         });
         if update {
             let measured: State = std::array::from_fn(|c| x[c] + noise[c]);
             // The integrators advance over the time to the next update.
-            let dt = if scenario.controller_rate == ControllerRate::Plant {
+            let dt = if scenario.design.controller_rate == ControllerRate::Plant {
                 hp
             } else {
                 reference.h
@@ -323,13 +327,13 @@ pub fn simulate(
             let fb = controller.update(k, &measured, &r, &mut cstate, dt);
             let ff = reference.controls[k];
             u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
-            if scenario.saturate {
+            if scenario.plant.saturate {
                 u_cmd = u_cmd.map(|v| v.clamp(-tau_max, tau_max));
             }
             controller.commanded(&mut cstate, &measured, &u_cmd);
         }
         let w: [f64; 2] = std::array::from_fn(|_| {
-            scenario.torque_noise * rng_torque.sample::<f64, _>(StandardNormal)
+            scenario.disturbances.torque_noise * rng_torque.sample::<f64, _>(StandardNormal)
         });
         let u_plant = [u_cmd[0] + w[0], u_cmd[1] + w[1]];
         run.controls.push(u_cmd);
@@ -345,7 +349,7 @@ pub fn simulate(
         if j + 1 == m_steps {
             let r = reference.states[n];
             record(&mut run, (j + 1) as f64 * hp, &x, &r);
-            if x[ALPHA].abs() > scenario.alpha_fall {
+            if x[ALPHA].abs() > scenario.run.alpha_fall {
                 run.metrics.fell = true;
                 run.metrics.fell_at = Some((j + 1) as f64 * hp);
             }
@@ -385,7 +389,7 @@ pub fn run_seeds(
         });
     }
     let seeds: Vec<u64> = (0..n as u64)
-        .map(|i| scenario.seed.wrapping_add(i))
+        .map(|i| scenario.run.seed.wrapping_add(i))
         .collect();
     let mut metrics = Vec::with_capacity(n);
     let mut runs = Vec::new();
@@ -418,7 +422,7 @@ pub fn track_document(
 ) -> wip_format::Track {
     wip_format::Track {
         format: wip_format::TRACK_FORMAT.into(),
-        controller: controller.name().into(),
+        controller,
         scenario: scenario.to_string(),
         seed: run.seed,
         h,

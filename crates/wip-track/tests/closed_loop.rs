@@ -12,6 +12,7 @@ use wip_track::{
     run_seeds, simulate, Controller, ControllerKind, ControllerRate, Push, Reference, Scenario,
     TrackError,
 };
+use wip_track::{Design, Disturbances, Plant};
 
 fn reference() -> &'static Reference {
     static R: OnceLock<Reference> = OnceLock::new();
@@ -26,7 +27,7 @@ fn mismatch() -> std::collections::BTreeMap<String, f64> {
 
 fn run(kind: ControllerKind, sc: &Scenario) -> wip_track::Run {
     let c = Controller::design(kind, reference(), sc).unwrap();
-    simulate(reference(), &c, sc, sc.seed).unwrap()
+    simulate(reference(), &c, sc, sc.run.seed).unwrap()
 }
 
 #[test]
@@ -52,10 +53,13 @@ fn the_reference_moves_and_ends_near_rest() {
 #[test]
 fn nominal_tvlqr_follows_and_open_loop_diverges_from_a_tiny_perturbation() {
     let sc = Scenario {
-        pushes: vec![Push {
-            t: 0.0,
-            d_valpha: 1e-6,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 0.0,
+                d_valpha: 1e-6,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let tv = run(ControllerKind::Tvlqr, &sc);
@@ -73,10 +77,13 @@ fn nominal_tvlqr_follows_and_open_loop_diverges_from_a_tiny_perturbation() {
 #[test]
 fn tvlqr_survives_a_push_of_2_rad_s() {
     let sc = Scenario {
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 2.0,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 2.0,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let r = run(ControllerKind::Tvlqr, &sc);
@@ -92,7 +99,10 @@ fn tvlqr_survives_a_push_of_2_rad_s() {
 #[test]
 fn torque_noise_over_20_seeds_is_reproducible_and_never_falls() {
     let sc = Scenario {
-        torque_noise: 0.005,
+        disturbances: Disturbances {
+            torque_noise: 0.005,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
@@ -115,7 +125,10 @@ fn torque_noise_over_20_seeds_is_reproducible_and_never_falls() {
 #[test]
 fn parameter_mismatch_stays_up() {
     let sc = Scenario {
-        plant_scale: mismatch(),
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let r = run(ControllerKind::Tvlqr, &sc);
@@ -132,12 +145,18 @@ fn parameter_mismatch_stays_up() {
 #[test]
 fn mismatch_push_and_noise_over_20_seeds() {
     let sc = Scenario {
-        plant_scale: mismatch(),
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 1.0,
-        }],
-        torque_noise: 0.005,
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 1.0,
+            }],
+            torque_noise: 0.005,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
@@ -153,12 +172,18 @@ fn mismatch_push_and_noise_over_20_seeds() {
 #[test]
 fn saturation_bounds_the_commanded_torque() {
     let sc = Scenario {
-        saturate: true,
-        tau_max: Some(0.02),
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 1.0,
-        }],
+        plant: Plant {
+            saturate: true,
+            tau_max: Some(0.02),
+            ..Default::default()
+        },
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 1.0,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let r = run(ControllerKind::Tvlqr, &sc);
@@ -166,7 +191,10 @@ fn saturation_bounds_the_commanded_torque() {
     let unsat = run(
         ControllerKind::Tvlqr,
         &Scenario {
-            saturate: false,
+            plant: Plant {
+                saturate: false,
+                ..sc.clone().plant
+            },
             ..sc.clone()
         },
     );
@@ -179,8 +207,14 @@ fn saturation_bounds_the_commanded_torque() {
 #[test]
 fn a_finer_plant_needs_the_controller_at_the_plant_rate() {
     let fast = Scenario {
-        substeps: 10,
-        controller_rate: ControllerRate::Plant,
+        plant: Plant {
+            substeps: 10,
+            ..Default::default()
+        },
+        design: Design {
+            controller_rate: ControllerRate::Plant,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let r = run(ControllerKind::Tvlqr, &fast);
@@ -212,10 +246,13 @@ fn lqr_rest_holds_a_rest_reference_against_a_push() {
     let p = Params::default();
     let rest_ref = Reference::from_rollout(p, 0.05, [0.0, 0.0, 0.7], vec![[0.0, 0.0]; 80]).unwrap();
     let sc = Scenario {
-        pushes: vec![Push {
-            t: 0.5,
-            d_valpha: 2.0,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 0.5,
+                d_valpha: 2.0,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let c = Controller::design(ControllerKind::LqrRest, &rest_ref, &sc).unwrap();
@@ -234,10 +271,13 @@ fn the_papers_gain_cannot_be_run_at_20_hz() {
     let d = design_paper_lqr(&Params::default(), 0.0).unwrap();
     assert!(!sampled_stability(&d.model, &d.k, 0.05).stable);
     let sc = Scenario {
-        pushes: vec![Push {
-            t: 0.0,
-            d_valpha: 1e-3,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 0.0,
+                d_valpha: 1e-3,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     assert!(run(ControllerKind::PaperLqr, &sc).metrics.fell);
@@ -248,10 +288,13 @@ fn bad_inputs_give_clear_errors() {
     let e = "pid".parse::<ControllerKind>().unwrap_err();
     assert!(e.to_string().contains("unknown controller \"pid\""), "{e}");
     let sc = Scenario {
-        pushes: vec![Push {
-            t: 100.0,
-            d_valpha: 1.0,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 100.0,
+                d_valpha: 1.0,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
@@ -269,11 +312,14 @@ fn bad_inputs_give_clear_errors() {
 #[test]
 fn integral_action_removes_most_of_the_mismatch_lag() {
     let plain = Scenario {
-        plant_scale: mismatch(),
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let mut with_i = plain.clone();
-    with_i.weights.qi = [1e5, 1e3];
+    with_i.design.weights.qi = [1e5, 1e3];
     let a = run(ControllerKind::Tvlqr, &plain);
     let b = run(ControllerKind::Tvlqr, &with_i);
     assert!(!a.metrics.fell && !b.metrics.fell);
@@ -285,7 +331,10 @@ fn integral_action_removes_most_of_the_mismatch_lag() {
     );
     // Nominal plant: the integrators see no error and change nothing.
     let nominal = Scenario {
-        weights: with_i.weights,
+        design: Design {
+            weights: with_i.design.weights,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     assert!(
@@ -300,26 +349,35 @@ fn integral_action_removes_most_of_the_mismatch_lag() {
 fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
     use wip_track::lqr::FinalPhase;
     let mut sc = Scenario {
-        plant_scale: mismatch(),
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 2.0,
-        }],
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 2.0,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
-    sc.weights.qi = [3e5, 3e3];
-    sc.weights.final_phase = Some(FinalPhase {
+    sc.design.weights.qi = [3e5, 3e3];
+    sc.design.weights.final_phase = Some(FinalPhase {
         duration: 1.5,
         position_scale: 3.0,
     });
-    let tv = design_tvlqr(reference(), &sc.weights).unwrap();
+    let tv = design_tvlqr(reference(), &sc.design.weights).unwrap();
     assert_eq!(tv.integrate_from, 160 - 30);
     let r = run(ControllerKind::Tvlqr, &sc);
     assert!(!r.metrics.fell, "{:?}", r.metrics);
     let plain = run(
         ControllerKind::Tvlqr,
         &Scenario {
-            weights: wip_track::Weights::default(),
+            design: Design {
+                weights: wip_track::Weights::default(),
+                ..sc.clone().design
+            },
             ..sc.clone()
         },
     );

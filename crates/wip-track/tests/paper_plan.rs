@@ -7,6 +7,7 @@ use wip_track::lqr::FinalPhase;
 use wip_track::{
     run_seeds, simulate, Controller, ControllerKind, ControllerRate, Push, Reference, Scenario,
 };
+use wip_track::{Design, Disturbances, Plant};
 
 fn plan() -> &'static Reference {
     static R: OnceLock<Reference> = OnceLock::new();
@@ -26,7 +27,7 @@ fn mismatch() -> std::collections::BTreeMap<String, f64> {
 
 fn one(kind: ControllerKind, sc: &Scenario) -> wip_track::Run {
     let c = Controller::design(kind, plan(), sc).unwrap();
-    simulate(plan(), &c, sc, sc.seed).unwrap()
+    simulate(plan(), &c, sc, sc.run.seed).unwrap()
 }
 
 #[test]
@@ -50,10 +51,13 @@ fn nominal_tvlqr_follows_to_a_micrometre_while_open_loop_falls() {
 #[test]
 fn push_of_2_rad_s_at_1_s() {
     let sc = Scenario {
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 2.0,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 2.0,
+            }],
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
@@ -63,7 +67,10 @@ fn push_of_2_rad_s_at_1_s() {
 #[test]
 fn torque_noise_20_seeds() {
     let sc = Scenario {
-        torque_noise: 0.005,
+        disturbances: Disturbances {
+            torque_noise: 0.005,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let c = Controller::design(ControllerKind::Tvlqr, plan(), &sc).unwrap();
@@ -77,7 +84,10 @@ fn torque_noise_20_seeds() {
 #[test]
 fn parameter_mismatch() {
     let sc = Scenario {
-        plant_scale: mismatch(),
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
@@ -87,12 +97,18 @@ fn parameter_mismatch() {
 #[test]
 fn mismatch_push_and_noise_20_seeds() {
     let sc = Scenario {
-        plant_scale: mismatch(),
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 1.0,
-        }],
-        torque_noise: 0.005,
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 1.0,
+            }],
+            torque_noise: 0.005,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let c = Controller::design(ControllerKind::Tvlqr, plan(), &sc).unwrap();
@@ -103,15 +119,18 @@ fn mismatch_push_and_noise_20_seeds() {
     );
     // The final-phase design halves the median and also survives a 2 rad/s push.
     let mut fin = Scenario {
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: 2.0,
-        }],
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: 2.0,
+            }],
+            ..sc.clone().disturbances
+        },
         ..sc.clone()
     };
-    fin.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
-    fin.weights.qi = [3e5, 3e3];
-    fin.weights.final_phase = Some(FinalPhase {
+    fin.design.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
+    fin.design.weights.qi = [3e5, 3e3];
+    fin.design.weights.final_phase = Some(FinalPhase {
         duration: 1.5,
         position_scale: 3.0,
     });
@@ -127,8 +146,14 @@ fn mismatch_push_and_noise_20_seeds() {
 #[test]
 fn a_finer_plant_with_the_controller_at_the_plant_rate() {
     let sc = Scenario {
-        substeps: 10,
-        controller_rate: ControllerRate::Plant,
+        plant: Plant {
+            substeps: 10,
+            ..Default::default()
+        },
+        design: Design {
+            controller_rate: ControllerRate::Plant,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
@@ -147,8 +172,14 @@ fn the_papers_gain_falls_at_the_plans_rate() {
 #[test]
 fn a_finer_plant_at_the_plans_rate_needs_gains_designed_for_it() {
     let sc = Scenario {
-        substeps: 10,
-        design_substeps: 10,
+        plant: Plant {
+            substeps: 10,
+            ..Default::default()
+        },
+        design: Design {
+            design_substeps: 10,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
@@ -159,21 +190,30 @@ fn a_finer_plant_at_the_plans_rate_needs_gains_designed_for_it() {
 /// pose and the disturbance observer (examples/scenarios/mismatch-push-noise-dob.json).
 fn dob_scenario(push: f64) -> Scenario {
     let mut sc = Scenario {
-        controller: "tvlqr-dob".into(),
-        plant_scale: mismatch(),
-        pushes: vec![Push {
-            t: 1.0,
-            d_valpha: push,
-        }],
-        torque_noise: 0.005,
+        plant: Plant {
+            plant_scale: mismatch(),
+            ..Default::default()
+        },
+        disturbances: Disturbances {
+            pushes: vec![Push {
+                t: 1.0,
+                d_valpha: push,
+            }],
+            torque_noise: 0.005,
+            ..Default::default()
+        },
+        design: Design {
+            controller: ControllerKind::TvlqrDob,
+            ..Default::default()
+        },
         ..Scenario::default()
     };
-    sc.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
+    sc.design.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
     // Torque weights large enough to matter (below ~1e3 the gains are those of
     // cheap control and ring at the Nyquist rate under the mismatch).
-    sc.weights.r = [1e4, 1e4];
-    sc.weights.terminal_pose = [3e7, 3e7, 3e6];
-    sc.observer.time_constant = 0.5;
+    sc.design.weights.r = [1e4, 1e4];
+    sc.design.weights.terminal_pose = [3e7, 3e7, 3e6];
+    sc.design.observer.time_constant = 0.5;
     sc
 }
 
@@ -208,7 +248,7 @@ fn the_observer_alone_helps_and_the_terminal_cost_alone_helps() {
         s.worst.final_position_error
     };
     let mut plain = sc.clone();
-    plain.weights.terminal_pose = [0.0; 3];
+    plain.design.weights.terminal_pose = [0.0; 3];
     let base = worst(ControllerKind::Tvlqr, &plain);
     assert!(worst(ControllerKind::TvlqrDob, &plain) < base);
     assert!(worst(ControllerKind::Tvlqr, &sc) < base);
@@ -219,8 +259,8 @@ fn the_observer_design_still_holds_with_saturation_at_the_plans_bound() {
     // tau_max 0.1 N m (the plan's bound; its torques peak at 0.041): measured
     // worst 8.7e-3 m, as without saturation. At 0.07 N m it starts to fall.
     let mut sc = dob_scenario(2.0);
-    sc.saturate = true;
-    sc.tau_max = Some(0.1);
+    sc.plant.saturate = true;
+    sc.plant.tau_max = Some(0.1);
     let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
     let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
     assert!(
@@ -238,7 +278,7 @@ fn adapting_mass_and_arm_lowers_the_median_with_the_push_of_1_rad_s() {
     let mut sc = dob_scenario(1.0);
     let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
     let plain = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
-    sc.observer.adapt = true;
+    sc.design.observer.adapt = true;
     let c = Controller::design(ControllerKind::TvlqrDob, plan(), &sc).unwrap();
     let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
     assert!(
