@@ -101,7 +101,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         settings.apply(&mut spec);
         let mut nlp = wip_plan::transcribe(&spec)?;
         let z = nlp.x0.clone();
-        let check = wip_plan::derivcheck::check(&mut nlp, &z)
+        let check = wip_plan::check_derivatives(&mut nlp, &z)
             .context("evaluating the model at the initial point")?;
         for w in [&check.jacobian, &check.hessian] {
             println!(

@@ -26,7 +26,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         args.threshold
     );
     let plan = wip_format::read_plan(&args.plan)?;
-    let r = wip_plan::verify::replay(&plan, args.threshold)?;
+    let r = wip_plan::replay(&plan, args.threshold)?;
     println!(
         "replay of {} ({} steps of h = {} s, {} model plan)",
         args.plan.display(),

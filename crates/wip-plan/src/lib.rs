@@ -1,12 +1,14 @@
-//! The constrained optimal control problem (19)–(20) of the paper: from a JSON
+//! The constrained optimal control problem (19)–(20) of the paper: from a
 //! waypoint spec to a verified, optimal plan, solved by IPOPT with either the
 //! explicit or the implicit variational model.
 //!
-//! The path through the crate follows the files:
-//! [`spec`] (what the user writes, validated) → [`init`] (initial guesses) →
-//! [`transcription`] (the NLP handed to IPOPT) → [`solve`](mod@solve) (options, the solve,
-//! the [`plan::Plan`]) → [`diagnose`] (failures in the user's terms) and
-//! [`verify`] (the controls replayed through the explicit model).
+//! Everything a user needs is re-exported here; the modules are internal. The
+//! path through the crate follows them: the spec (what the user writes, or
+//! builds with [`Spec::builder`], validated) → initial guesses → the
+//! transcription (the NLP handed to IPOPT, [`Transcription`]) → the solve
+//! ([`solve`], [`solve_from`] for a warm start from a plan in memory) → the
+//! [`Plan`] with a diagnosis in the user's terms when it failed, and
+//! [`replay`] (the controls replayed through the explicit model).
 //!
 //! ```no_run
 //! use wip_plan::{solve, PlanSettings, Spec};
@@ -15,20 +17,29 @@
 //! assert!(plan.converged, "{}", plan.message);
 //! println!("objective {} after {} iterations", plan.objective, plan.iterations);
 //! ```
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod derivcheck;
-pub mod diagnose;
-pub mod error;
-pub mod init;
-pub mod plan;
-pub mod solve;
-pub mod spec;
-pub mod transcription;
-pub mod verify;
-pub mod warm;
+mod builder;
+mod derivcheck;
+mod diagnose;
+mod error;
+mod init;
+mod plan;
+mod solve;
+mod spec;
+mod transcription;
+mod verify;
+mod warm;
 
+pub use builder::SpecBuilder;
+pub use derivcheck::{check as check_derivatives, DerivativeCheck, WorstEntry};
 pub use error::{PlanError, SpecError};
-pub use plan::Plan;
-pub use solve::{solve, transcribe, PlanSettings};
-pub use spec::{Formulation, HessianKind, InitKind, Spec};
+pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
+pub use solve::{solve, solve_from, transcribe, PlanSettings, IN_MEMORY};
+pub use spec::{
+    Bounds, Formulation, HessianKind, InitKind, NodePose, ParamsSource, RawPose, RawSpec,
+    SolverSpec, Spec, GRID_TOLERANCE, MAX_STEPS,
+};
+pub use transcription::{EvalFailure, Transcription};
+pub use verify::{replay, Replay};

@@ -8,6 +8,7 @@ use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMA
 use crate::spec::{Formulation, HessianKind, InitKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
+use std::path::Path;
 use wip_model::Model;
 
 /// Overrides of the spec's choices (from the command line).
@@ -43,48 +44,70 @@ impl PlanSettings {
     }
 }
 
+/// Warm-start values: the primal point and, when the plan has all of them,
+/// the bound multipliers and the dynamics multipliers mapped to the spec's model.
+type WarmStart = (Vec<f64>, Option<(Vec<f64>, Vec<f64>, Vec<f64>)>);
+
+/// The initial point and multipliers from a plan (read from `origin`, for messages).
+fn warm_from_plan<S>(
+    spec: &Spec,
+    model: &Model,
+    plan: &wip_format::Plan<S>,
+    origin: &Path,
+) -> Result<WarmStart, PlanError> {
+    let err = |message: String| PlanError::WarmStart {
+        path: origin.to_path_buf(),
+        message,
+    };
+    if plan.n_steps != spec.n_steps || (plan.h - spec.h).abs() > 1e-12 {
+        return Err(err(format!(
+            "the plan has N = {} steps of h = {} s, the spec N = {} steps of h = {} s",
+            plan.n_steps, plan.h, spec.n_steps, spec.h
+        )));
+    }
+    let layout = spec.layout();
+    let z = layout.pack(&plan.states, &plan.controls);
+    let Some(m) = plan.multipliers.as_ref().filter(|m| {
+        m.dynamics.len() == layout.n_rows()
+            && m.bound_lower.len() == z.len()
+            && m.bound_upper.len() == z.len()
+    }) else {
+        return Ok((z, None));
+    };
+    let lambda = crate::warm::convert_multipliers(
+        model,
+        spec.h,
+        spec.n_steps,
+        &z,
+        &m.dynamics,
+        plan.model,
+        spec.model,
+    )
+    .map_err(err)?;
+    Ok((
+        z,
+        Some((m.bound_lower.clone(), m.bound_upper.clone(), lambda)),
+    ))
+}
+
 /// Build the NLP of a spec (initial guess included), without solving it.
 pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
+    transcribe_from::<serde_json::Value>(spec, None)
+}
+
+/// [`transcribe`], warm-started from `warm` when given (instead of the spec's `init`).
+fn transcribe_from<S>(
+    spec: &Spec,
+    warm: Option<&wip_format::Plan<S>>,
+) -> Result<Transcription, PlanError> {
     let model = Model::new(spec.params)
         .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))?;
-    let (x0, warm) = match &spec.init {
-        InitKind::Interpolate => (init::interpolate(spec), None),
-        InitKind::Consistent => (init::consistent(spec, &model), None),
-        InitKind::Plan(path) => {
-            let plan = wip_format::read_plan(path)?;
-            let err = |message: String| PlanError::WarmStart {
-                path: path.clone(),
-                message,
-            };
-            if plan.n_steps != spec.n_steps || (plan.h - spec.h).abs() > 1e-12 {
-                return Err(err(format!(
-                    "the plan has N = {} steps of h = {} s, the spec N = {} steps of h = {} s",
-                    plan.n_steps, plan.h, spec.n_steps, spec.h
-                )));
-            }
-            let z = spec.layout().pack(&plan.states, &plan.controls);
-            let empty = Multipliers::default();
-            let m = plan.multipliers.as_ref().unwrap_or(&empty);
-            let from = plan.model;
-            let complete = m.dynamics.len() == spec.layout().n_rows()
-                && m.bound_lower.len() == z.len()
-                && m.bound_upper.len() == z.len();
-            let warm = if complete {
-                let lambda = crate::warm::convert_multipliers(
-                    &model,
-                    spec.h,
-                    spec.n_steps,
-                    &z,
-                    &m.dynamics,
-                    from,
-                    spec.model,
-                )
-                .map_err(err)?;
-                Some((m.bound_lower.clone(), m.bound_upper.clone(), lambda))
-            } else {
-                None
-            };
-            (z, warm)
+    let (x0, warm) = match (warm, &spec.init) {
+        (Some(plan), _) => warm_from_plan(spec, &model, plan, Path::new(IN_MEMORY))?,
+        (None, InitKind::Interpolate) => (init::interpolate(spec), None),
+        (None, InitKind::Consistent) => (init::consistent(spec, &model), None),
+        (None, InitKind::Plan(path)) => {
+            warm_from_plan(spec, &model, &wip_format::read_plan(path)?, path)?
         }
     };
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
@@ -104,6 +127,9 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
     nlp.warm = warm;
     Ok(nlp)
 }
+
+/// What a plan warm-started from memory records as its initial guess.
+pub const IN_MEMORY: &str = "(in memory)";
 
 /// IPOPT options for a spec.
 pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Options, PlanError> {
@@ -151,14 +177,39 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
 
 /// Solve a spec. Returns the plan whether or not IPOPT converged (see
 /// [`Plan::converged`]); errors are for problems that never reached a solve.
+/// `progress` sees every iteration and stops the solve by returning false.
 pub fn solve(
     spec: &Spec,
     settings: &PlanSettings,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Plan, PlanError> {
+    solve_impl::<serde_json::Value>(spec, settings, None, progress)
+}
+
+/// [`solve`] warm-started from a plan in memory (its states, controls and, when
+/// complete, multipliers; another model's multipliers are mapped), whatever
+/// the spec's `init` says. The plan records `init` as `plan:(in memory)`.
+pub fn solve_from<S>(
+    spec: &Spec,
+    settings: &PlanSettings,
+    warm: &wip_format::Plan<S>,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
+    solve_impl(spec, settings, Some(warm), progress)
+}
+
+fn solve_impl<S>(
+    spec: &Spec,
+    settings: &PlanSettings,
+    warm: Option<&wip_format::Plan<S>>,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
     let mut spec = spec.clone();
     settings.apply(&mut spec);
-    let mut nlp = transcribe(&spec)?;
+    if warm.is_some() {
+        spec.init = InitKind::Plan(IN_MEMORY.into());
+    }
+    let mut nlp = transcribe_from(&spec, warm)?;
     let options = solver_options(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?;
     // The wall-clock limit is checked once per iteration, around the caller's progress callback.
     let started = std::time::Instant::now();

@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 use wip_plan::{Formulation, InitKind, Plan, PlanSettings, Spec};
 
 fn paper_spec() -> Spec {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-4-waypoints.json");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/paper-4-waypoints.json");
     Spec::from_file(&path).expect("the paper's spec parses")
 }
 
@@ -157,7 +157,7 @@ fn moving_a_waypoint_by_10_cm_warm_starts_in_far_fewer_iterations_than_cold() {
 #[test]
 fn the_replayed_plan_matches_the_planned_states_over_the_first_half_second() {
     let (e, _) = solutions();
-    let r = wip_plan::verify::replay(e, 0.01).unwrap();
+    let r = wip_plan::replay(e, 0.01).unwrap();
     let nodes = (0.5 / e.h).round() as usize;
     for k in 0..=nodes {
         assert!(
@@ -175,7 +175,7 @@ fn the_replayed_plan_matches_the_planned_states_over_the_first_half_second() {
 }
 
 #[test]
-fn the_plan_records_its_iterate_history_and_the_report_plots_it() {
+fn the_plan_records_its_iterate_history() {
     let (e, _) = solutions();
     let h = &e.history;
     // Iteration 0 is the initial point.
@@ -187,6 +187,56 @@ fn the_plan_records_its_iterate_history_and_the_report_plots_it() {
         h.inf_pr.last().unwrap()
     );
     assert!(h.inf_pr[0] > 1e-3, "the initial guess is not feasible yet");
-    let html = wip_report::plan_report(e, &[]).unwrap();
-    assert!(html.contains("Convergence of the solve"));
+}
+
+#[test]
+fn warm_starts_from_plans_in_memory_need_no_file() {
+    let (e, i) = solutions();
+    // The spec says nothing of a warm start: solve_from overrides its init.
+    let same = wip_plan::solve_from(&paper_spec(), &PlanSettings::default(), e, None).unwrap();
+    assert!(same.converged, "{}", same.message);
+    assert!(same.iterations <= 5, "{} iterations", same.iterations);
+    assert_eq!(same.init, Some(InitKind::Plan(wip_plan::IN_MEMORY.into())));
+    // Across models: the implicit solution's multipliers are mapped.
+    let across = wip_plan::solve_from(&paper_spec(), &PlanSettings::default(), i, None).unwrap();
+    assert!(
+        across.converged && across.iterations <= 10,
+        "{}",
+        across.iterations
+    );
+    // A plan of another horizon is refused, naming the mismatch.
+    let short = Spec::builder(0.05)
+        .start(1.0, 1.0, 0.0)
+        .goal(2.0, 1.5, 1.0, 0.0)
+        .build()
+        .unwrap();
+    let err = wip_plan::solve_from(&short, &PlanSettings::default(), e, None).unwrap_err();
+    assert!(err.to_string().contains("N = 160 steps"), "{err}");
+}
+
+#[test]
+fn a_spec_built_in_code_equals_the_same_spec_read_from_json() {
+    let file = paper_spec();
+    let mut b = Spec::builder(file.h).start(
+        file.poses[0].x,
+        file.poses[0].y,
+        file.poses[0].theta.unwrap(),
+    );
+    for p in &file.poses[1..file.poses.len() - 1] {
+        b = b.waypoint(p.t, p.x, p.y, p.theta);
+    }
+    let g = file.poses.last().unwrap();
+    let built = b
+        .goal(g.t, g.x, g.y, g.theta.unwrap())
+        .bounds(file.bounds)
+        .solver(file.solver.clone())
+        .build()
+        .unwrap();
+    assert_eq!(built.poses, file.poses);
+    assert_eq!(built.start_state, file.start_state);
+    let (a, b) = (
+        wip_plan::solve(&built, &PlanSettings::default(), None).unwrap(),
+        &solutions().0,
+    );
+    assert_eq!(a.states, b.states, "the same problem gives the same plan");
 }
