@@ -6,6 +6,7 @@
 
 // The doc comments of this crate are its --help text, written for the terminal.
 #![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
+#![forbid(unsafe_code)]
 
 mod commands;
 mod io;

@@ -383,11 +383,6 @@ impl BatchDynamics {
         (&self.jac_rows, &self.jac_cols)
     }
 
-    /// Number of Jacobian entries per step.
-    pub fn jacobian_nnz_per_step(&self) -> usize {
-        self.template.len()
-    }
-
     /// Jacobian values at `z`, in the order of [`BatchDynamics::jacobian_structure`].
     pub fn jacobian_values(&self, z: &[f64], vals: &mut [f64]) -> Result<(), StepError> {
         self.check(z, Some(("vals", self.jac_rows.len(), vals.len())))?;

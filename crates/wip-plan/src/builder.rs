@@ -21,6 +21,11 @@ use wip_model::Params;
 ///     .unwrap();
 /// assert_eq!(spec.n_steps, 80);
 /// assert_eq!(spec.poses[1].node, 40);
+/// // Started tilted and moving:
+/// let moving = Spec::builder(0.05).start(0.0, 0.0, 0.0).start_motion(0.1, [0.0, 2.0, 2.0])
+///     .goal(2.0, 1.0, 0.0, 0.0).build().unwrap();
+/// assert_eq!(moving.start_state[3..4], [0.1]);
+/// assert_eq!(moving.start_state[6..], [0.0, 2.0, 2.0]);
 /// // The checks of spec files apply: a time off the grid is named.
 /// let e = Spec::builder(0.05).start(0.0, 0.0, 0.0).goal(1.03, 1.0, 0.0, 0.0).build();
 /// assert!(e.unwrap_err().to_string().contains("goal.t"));

@@ -7,12 +7,13 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum SpecError {
     /// The file could not be read.
-    #[error("cannot read {path}: {message}")]
+    #[error("cannot read {}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The system's message.
-        message: String,
+        /// The system's error.
+        #[source]
+        source: std::io::Error,
     },
     /// Malformed JSON, an unknown field or a value of the wrong type.
     #[error("{}line {line}, column {column}: {message}", if path.is_empty() { String::new() } else { format!("field `{path}`, ") })]
@@ -86,9 +87,9 @@ pub enum PlanError {
     /// The initial guess contains a non-finite number or the model fails on it.
     #[error("initial guess: {0}")]
     InitialGuess(String),
-    /// IPOPT refused the problem or an option.
+    /// IPOPT refused the problem or an option, or failed before a solution.
     #[error("IPOPT: {0}")]
-    Solver(String),
+    Solver(#[source] ipopt::SolveError),
     /// A plan file cannot be read.
     #[error(transparent)]
     PlanFile(#[from] wip_format::FormatError),

@@ -251,10 +251,10 @@ fn solve_impl<S>(
                     e.to_string(),
                 ))
             } else {
-                PlanError::Solver(e.to_string())
+                PlanError::Solver(e)
             });
         }
-        Err(e) => return Err(PlanError::Solver(e.to_string())),
+        Err(e) => return Err(PlanError::Solver(e)),
     };
     let converged = solution.status.is_success() && panic_message.is_none();
     let z = &solution.x;

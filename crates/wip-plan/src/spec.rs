@@ -156,9 +156,9 @@ impl Spec {
     /// Read and validate a spec file. Relative paths inside it (params, init plan)
     /// are taken relative to the spec's folder.
     pub fn from_file(path: &Path) -> Result<Spec, SpecError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SpecError::Io {
+        let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source,
         })?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Spec::from_json_str(&text, &base).map_err(|e| e.in_file(path))
@@ -177,9 +177,9 @@ impl Spec {
             Some(ParamsSource::Inline(p)) => *p,
             Some(ParamsSource::Path(p)) => {
                 let path = base.join(p);
-                let text = std::fs::read_to_string(&path).map_err(|e| SpecError::Io {
+                let text = std::fs::read_to_string(&path).map_err(|source| SpecError::Io {
                     path: path.clone(),
-                    message: e.to_string(),
+                    source,
                 })?;
                 Params::from_json_str(&text)
                     .map_err(|e| SpecError::field("params", e.to_string()))?

@@ -164,6 +164,11 @@ fn params_may_be_a_path_relative_to_the_spec() {
     assert_eq!(spec.params.mb, 0.5);
     // A missing file is named.
     std::fs::write(&spec_path, edited(|v| v["params"] = "nowhere.json".into())).unwrap();
-    let e = Spec::from_file(&spec_path).unwrap_err().to_string();
+    let err = Spec::from_file(&spec_path).unwrap_err();
+    let e = err.to_string();
     assert!(e.contains("nowhere.json"), "{e}");
+    // The system's error is kept as the source.
+    let source = std::error::Error::source(&err).expect("an I/O source");
+    let io = source.downcast_ref::<std::io::Error>().expect("io::Error");
+    assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
 }

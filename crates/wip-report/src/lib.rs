@@ -26,6 +26,7 @@
 //! let html = pendulum_report(&[run]);
 //! assert!(html.starts_with("<!DOCTYPE html>") && html.contains("VI"));
 //! ```
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod html;

@@ -75,6 +75,15 @@ pub enum TrackError {
     /// The reference (plan) is unusable.
     #[error("reference: {0}")]
     Reference(String),
+    /// A step of the reference cannot be taken by the model.
+    #[error("reference: {context}: {source}")]
+    ReferenceStep {
+        /// Which step of what.
+        context: String,
+        /// The model's error.
+        #[source]
+        source: wip_model::StepError,
+    },
     /// The scenario is unusable (names the field).
     #[error("scenario: {field}: {message}")]
     Scenario {

@@ -44,6 +44,7 @@
 //! relies on). `paper-lqr` therefore falls in every scenario; it is kept as the
 //! paper's baseline. The discrete designs on the variational model are what
 //! track.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod error;

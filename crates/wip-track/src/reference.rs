@@ -101,8 +101,9 @@ impl Reference {
         for k in 0..self.n_steps() {
             let next = model
                 .explicit_step(self.h, &self.states[k], &self.controls[k])
-                .map_err(|e| {
-                    TrackError::Reference(format!("the plan's step {k} cannot be taken: {e}"))
+                .map_err(|source| TrackError::ReferenceStep {
+                    context: format!("the plan's step {k} cannot be taken"),
+                    source,
                 })?;
             for (a, b) in next.iter().zip(&self.states[k + 1]) {
                 worst = worst.max((a - b).abs());
@@ -122,9 +123,13 @@ impl Reference {
         let model = Model::new(params)?;
         let mut x0 = [0.0; NX];
         x0[..3].copy_from_slice(&start);
-        let states = model.rollout(h, &x0, &controls).map_err(|e| {
-            TrackError::Reference(format!("rollout of the synthetic reference: {e}"))
-        })?;
+        let states =
+            model
+                .rollout(h, &x0, &controls)
+                .map_err(|source| TrackError::ReferenceStep {
+                    context: "rollout of the synthetic reference".into(),
+                    source,
+                })?;
         Ok(Reference {
             h,
             states,
@@ -175,7 +180,10 @@ pub fn synthetic_reference(params: Params, h: f64, n: usize) -> Result<Reference
         let u = [u[0].clamp(-0.08, 0.08), u[1].clamp(-0.08, 0.08)];
         x = model
             .explicit_step(h, &x, &u)
-            .map_err(|e| TrackError::Reference(format!("synthetic reference, step {k}: {e}")))?;
+            .map_err(|source| TrackError::ReferenceStep {
+                context: format!("synthetic reference, step {k}"),
+                source,
+            })?;
         states.push(x);
         controls.push(u);
     }
