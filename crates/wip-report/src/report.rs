@@ -96,373 +96,20 @@ fn frames(t: &[f64], states: &[[f64; NX]]) -> serde_json::Value {
 /// of the controls (±τmax), tilt (±αmax), rates (±ν), tracking errors and
 /// energy against time. Every series is drawn from the inputs as given.
 pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, ReportError> {
-    let t = &plan.t;
+    let ctx = Ctx::new(plan, tracks);
+    let fig_xy = xy_figure(&ctx);
+    let mut figs = Vec::new();
+    control_figures(&ctx, &mut figs)?;
+    state_figures(&ctx, &mut figs)?;
+    energy_figure(&ctx, &mut figs)?;
+    convergence_figure(&ctx, &mut figs)?;
+    let solve_table = solve_table(&ctx);
+    let wp_table = waypoint_table(&ctx);
+    let track_table = tracking_table(&ctx);
+    let (data, scale) = animation_data(&ctx);
+    let labels = &ctx.labels;
     let n = plan.controls.len();
-    let t_end = t.last().copied().unwrap_or(0.0);
-    let bounds = plan.bounds;
-    let labels: Vec<String> = tracks
-        .iter()
-        .enumerate()
-        .map(|(i, tr)| format!("#{} {}", i + 1, tr.label()))
-        .collect();
-    // Plot legends sit over the axes: keep their entries short ("#3 push");
-    // the tables and the XY legend carry the full names.
-    let short: Vec<String> = tracks
-        .iter()
-        .enumerate()
-        .map(|(i, tr)| {
-            let name = if tr.scenario.is_empty() {
-                "run"
-            } else {
-                &tr.scenario
-            };
-            let name: String = if name.chars().count() > 14 {
-                name.chars().take(13).chain(['…']).collect()
-            } else {
-                name.to_string()
-            };
-            format!("#{} {name}", i + 1)
-        })
-        .collect();
-
-    // XY path.
-    let bx = scene_box(plan, tracks);
-    let extent = (bx.1 - bx.0).max(bx.3 - bx.2).max(1e-3);
-    let mut paths = vec![xy::Path {
-        name: "plan".into(),
-        color: xy::palette(0),
-        pts: plan.states.iter().map(|s| (s[0], s[1])).collect(),
-        width: 2.5,
-        dashed: false,
-    }];
-    for (i, (tr, label)) in tracks.iter().zip(&labels).enumerate() {
-        paths.push(xy::Path {
-            name: label.clone(),
-            color: xy::palette(i + 1),
-            pts: tr.states.iter().map(|s| (s[0], s[1])).collect(),
-            width: 1.6,
-            dashed: false,
-        });
-    }
-    let nw = plan.waypoints.len();
-    let poses: Vec<xy::Pose> = plan
-        .waypoints
-        .iter()
-        .enumerate()
-        .map(|(i, w)| {
-            let (color, name) = if i == 0 {
-                (xy::START, "start".to_string())
-            } else if i + 1 == nw {
-                (xy::GOAL, "goal".to_string())
-            } else {
-                (xy::WAYPOINT, format!("wp {i}"))
-            };
-            xy::Pose {
-                color,
-                x: w.x,
-                y: w.y,
-                theta: w.theta.unwrap_or(f64::NAN),
-                text: format!("{name} ({} s)", num_short(w.t)),
-            }
-        })
-        .collect();
-    let fig_xy = figure(
-        "fig-xy",
-        Ok(xy::xy_svg("Path in the plane", &paths, &poses, XY_W, XY_H)),
-    );
-
-    // Time plots.
-    let tu = &t[..n];
-    let controls = LinePlot::new("Planned wheel torques", "t [s]", "τ [N m]")
-        .size(PLOT_W, PLOT_H)
-        .series(
-            "τ1 (left)",
-            tu,
-            &plan.controls.iter().map(|u| u[0]).collect::<Vec<_>>(),
-        )
-        .series(
-            "τ2 (right)",
-            tu,
-            &plan.controls.iter().map(|u| u[1]).collect::<Vec<_>>(),
-        )
-        .hline(bounds.tau_max, "+τmax")
-        .hline(-bounds.tau_max, "−τmax");
-    let mut figs = vec![figure("fig-controls", svg(controls)?)];
-
-    if tracks.iter().any(|tr| !tr.controls.is_empty()) {
-        // Both wheels of up to two runs; beyond that the larger |τ| of each run
-        // (what matters against the bound), so the legend stays readable.
-        let both = tracks.len() <= 2;
-        let title = if both {
-            "Applied torques (tracked runs)"
-        } else {
-            "Applied torques (tracked runs): max(|τ1|, |τ2|)"
-        };
-        let mut applied = LinePlot::new(title, "t [s]", "τ [N m]").size(PLOT_W, PLOT_H);
-        for (tr, label) in tracks.iter().zip(&short) {
-            let m = tr.controls.len().min(tr.t.len());
-            let tt = &tr.t[..m];
-            let u = &tr.controls[..m];
-            if both {
-                applied = applied
-                    .series(
-                        &format!("{label} τ1"),
-                        tt,
-                        &u.iter().map(|u| u[0]).collect::<Vec<_>>(),
-                    )
-                    .series(
-                        &format!("{label} τ2"),
-                        tt,
-                        &u.iter().map(|u| u[1]).collect::<Vec<_>>(),
-                    );
-            } else {
-                applied = applied.series(
-                    label,
-                    tt,
-                    &u.iter()
-                        .map(|u| u[0].abs().max(u[1].abs()))
-                        .collect::<Vec<_>>(),
-                );
-            }
-        }
-        applied = applied.hline(bounds.tau_max, "+τmax");
-        if both {
-            applied = applied.hline(-bounds.tau_max, "−τmax");
-        }
-        figs.push(figure("fig-applied", svg(applied)?));
-    }
-
-    let mut tilt = LinePlot::new("Tilt", "t [s]", "α [rad]")
-        .size(PLOT_W, PLOT_H)
-        .series("plan", t, &column(&plan.states, 3));
-    for (tr, label) in tracks.iter().zip(&short) {
-        tilt = tilt.series(label, &tr.t, &column(&tr.states, 3));
-    }
-    tilt = tilt
-        .hline(bounds.alpha_max, "+αmax")
-        .hline(-bounds.alpha_max, "−αmax");
-    figs.push(figure("fig-tilt", svg(tilt)?));
-
-    let rates = LinePlot::new("Planned tilt and wheel rates", "t [s]", "rate [rad/s]")
-        .size(PLOT_W, PLOT_H)
-        .series("vα", t, &column(&plan.states, 6))
-        .series("vφ1 (left)", t, &column(&plan.states, 7))
-        .series("vφ2 (right)", t, &column(&plan.states, 8))
-        .hline(bounds.v_max, "+ν")
-        .hline(-bounds.v_max, "−ν");
-    figs.push(figure("fig-rates", svg(rates)?));
-
-    let heading = {
-        let mut p = LinePlot::new("Heading", "t [s]", "θ [rad]")
-            .size(PLOT_W, PLOT_H)
-            .series("plan", t, &column(&plan.states, 2));
-        for (tr, label) in tracks.iter().zip(&short) {
-            p = p.series(label, &tr.t, &column(&tr.states, 2));
-        }
-        let wt: Vec<f64> = plan.waypoints.iter().map(|w| w.t).collect();
-        let wth: Vec<f64> = plan
-            .waypoints
-            .iter()
-            .map(|w| w.theta.unwrap_or(f64::NAN))
-            .collect();
-        p.points("waypoint headings", &wt, &wth)
-    };
-    figs.push(figure("fig-heading", svg(heading)?));
-
-    if !tracks.is_empty() {
-        let mut pos = LinePlot::new("Tracking: position error", "t [s]", "|Δ(x, y)| [m]")
-            .size(PLOT_W, PLOT_H);
-        let mut head =
-            LinePlot::new("Tracking: heading error", "t [s]", "Δθ [rad]").size(PLOT_W, PLOT_H);
-        for (tr, label) in tracks.iter().zip(&short) {
-            if !tr.position_error.is_empty() {
-                pos = pos.series(label, &tr.t, &tr.position_error);
-            }
-            if !tr.heading_error.is_empty() {
-                head = head.series(label, &tr.t, &tr.heading_error);
-            }
-        }
-        figs.push(figure("fig-position-error", svg(pos)?));
-        figs.push(figure("fig-heading-error", svg(head)?));
-    }
-
-    // The energy from the model itself (`wip_model::Model::energy`).
-    match wip_model::Model::new(plan.params) {
-        Ok(ep) => {
-            let e: Vec<f64> = plan.states.iter().map(|s| ep.energy(s)).collect();
-            let mut p = LinePlot::new("Total energy ½vᵀM(α)v + mb·b·g·cos α", "t [s]", "E [J]")
-                .size(PLOT_W, PLOT_H)
-                .series("plan", t, &e);
-            for (tr, label) in tracks.iter().zip(&short) {
-                let e: Vec<f64> = tr.states.iter().map(|s| ep.energy(s)).collect();
-                p = p.series(label, &tr.t, &e);
-            }
-            figs.push(figure("fig-energy", svg(p)?));
-        }
-        Err(e) => figs.push(figure(
-            "fig-energy",
-            Err(format!("the energy cannot be computed: {e}")),
-        )),
-    }
-
-    if !plan.history.iter.is_empty() {
-        let h = &plan.history;
-        let iter: Vec<f64> = h.iter.iter().map(|&i| i as f64).collect();
-        let p = LinePlot::new("Convergence of the solve", "IPOPT iteration", "(scaled)")
-            .size(PLOT_W, PLOT_H)
-            .log_y()
-            .series("primal infeasibility", &iter, &h.inf_pr)
-            .series("dual infeasibility", &iter, &h.inf_du)
-            .series("barrier μ", &iter, &h.mu);
-        figs.push(figure("fig-convergence", svg(p)?));
-    }
-
-    // Tables.
-    let solved = plan.converged;
-    let status = format!(
-        "<span class=\"badge {}\">{}</span>",
-        if solved { "ok" } else { "bad" },
-        esc(&plan.status)
-    );
-    // Sorted by name, as the page always listed them.
-    let v = &plan.versions;
-    let versions = [("ipopt", &v.ipopt), ("wip", &v.wip)]
-        .iter()
-        .filter(|(_, v)| !v.is_empty())
-        .map(|(k, v)| format!("{} {}", esc(k), esc(v)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut rows: Vec<(&str, String)> = vec![("status", status)];
-    if let Some(m) = Some(&plan.message).filter(|m| !m.trim().is_empty()) {
-        rows.push(("diagnosis", esc(m)));
-    }
-    rows.extend([
-        ("iterations", plan.iterations.to_string()),
-        ("solve time [s]", num(plan.solve_seconds)),
-        ("in model functions [s]", num(plan.function_seconds)),
-        ("objective Σ h/2 |τ|²", num(plan.objective)),
-        ("max dynamics residual", num(plan.max_dynamics_residual)),
-        (
-            "max bound violation",
-            opt_num(Some(plan.max_bound_violation).filter(|v| !v.is_nan())),
-        ),
-        ("model", esc(plan.model.name())),
-    ]);
-    if let Some(h) = plan.hessian {
-        rows.push(("Hessian", esc(h.name())));
-    }
-    if let Some(i) = &plan.init {
-        rows.push(("initial guess", esc(&i.to_text())));
-    }
-    rows.extend([
-        (
-            "steps",
-            format!("N = {n}, h = {} s, T = {} s", num(plan.h), num(t_end)),
-        ),
-        (
-            "bounds",
-            format!(
-                "τmax = {} N m, ν = {} rad/s, αmax = {} rad",
-                num(bounds.tau_max),
-                num(bounds.v_max),
-                num(bounds.alpha_max)
-            ),
-        ),
-        ("versions", versions),
-    ]);
-    let solve_table = kv_table("solve-table", &rows);
-
-    let wp_rows: Vec<Vec<String>> = plan
-        .waypoints
-        .iter()
-        .enumerate()
-        .map(|(i, w)| {
-            // The plan's pose at the waypoint's node (or the nearest time).
-            let k = Some(w.node)
-                .filter(|&k| k < plan.states.len())
-                .unwrap_or_else(|| nearest(t, w.t));
-            let s = plan.states[k];
-            vec![
-                i.to_string(),
-                num(w.t),
-                format!("({}, {})", num(w.x), num(w.y)),
-                format!("{:.1}", w.theta.unwrap_or(f64::NAN).to_degrees()),
-                num((s[0] - w.x).hypot(s[1] - w.y)),
-                format!("{:.2}", (s[2] - w.theta.unwrap_or(f64::NAN)).to_degrees()),
-            ]
-        })
-        .collect();
-    let wp_table = grid_table(
-        "waypoint-table",
-        &[
-            "#",
-            "t [s]",
-            "(x, y) [m]",
-            "θ [°]",
-            "plan's distance [m]",
-            "plan's Δθ [°]",
-        ],
-        &wp_rows,
-    );
-
-    let track_rows: Vec<Vec<String>> = tracks
-        .iter()
-        .zip(&labels)
-        .map(|(tr, label)| {
-            let m = &tr.metrics;
-            let fell = match (m.fell, m.fell_at) {
-                (true, Some(at)) => {
-                    format!("<b class=\"bad-text\">yes, at {} s</b>", num(at))
-                }
-                (true, None) => "<b class=\"bad-text\">yes</b>".into(),
-                (false, _) => "no".into(),
-            };
-            vec![
-                esc(label),
-                num(m.max_position_error),
-                num(m.final_position_error),
-                num(m.final_heading_error.to_degrees()),
-                num(m.max_abs_alpha),
-                fell,
-                num(m.control_effort),
-            ]
-        })
-        .collect();
-    let track_table = if tracks.is_empty() {
-        "<p class=\"note\">No tracked runs given (<code>wip report PLAN.json --track RESULT.json</code> adds them).</p>".to_string()
-    } else {
-        grid_table(
-            "tracking-table",
-            &[
-                "run",
-                "max position error [m]",
-                "final position error [m]",
-                "final heading error [°]",
-                "max |α| [rad]",
-                "fell",
-                "control effort",
-            ],
-            &track_rows,
-        )
-    };
-
-    // Animation data.
-    let scale = robot_scale(plan.params.rw, plan.params.b, extent);
-    let data = json!({
-        "scale": scale,
-        "robot": { "rw": plan.params.rw, "dw": plan.params.dw, "b": plan.params.b },
-        "box": [bx.0, bx.1, bx.2, bx.3],
-        "plan": { "label": "plan", "frames": frames(t, &plan.states) },
-        "tracks": tracks.iter().zip(&labels).map(|(tr, label)| json!({
-            "label": label,
-            "fell": tr.metrics.fell,
-            "frames": frames(&tr.t, &tr.states),
-        })).collect::<Vec<_>>(),
-        "waypoints": plan.waypoints.iter().map(|w| json!({
-            "t": w.t, "x": w.x, "y": w.y, "theta": w.theta
-        })).collect::<Vec<_>>(),
-    });
-
+    let t_end = plan.t.last().copied().unwrap_or(0.0);
     let track_select = if tracks.is_empty() {
         String::new()
     } else {
@@ -523,6 +170,450 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
         data = embed_json(&data),
     );
     Ok(page("WIP plan report", &body, &[ANIM_JS, LAYOUT_JS]))
+}
+
+/// What every section of the plan page reads: the inputs and the runs' names.
+struct Ctx<'a, S> {
+    plan: &'a Plan<S>,
+    tracks: &'a [Track],
+    /// Full run names (`#1 push (tvlqr, seed 0)`) for the tables and the XY legend.
+    labels: Vec<String>,
+    /// Short names (`#1 push`) for the legends of the time plots, which sit over the axes.
+    short: Vec<String>,
+}
+
+impl<'a, S> Ctx<'a, S> {
+    fn new(plan: &'a Plan<S>, tracks: &'a [Track]) -> Self {
+        let labels = tracks
+            .iter()
+            .enumerate()
+            .map(|(i, tr)| format!("#{} {}", i + 1, tr.label()))
+            .collect();
+        let short = tracks
+            .iter()
+            .enumerate()
+            .map(|(i, tr)| {
+                let name = if tr.scenario.is_empty() {
+                    "run"
+                } else {
+                    &tr.scenario
+                };
+                let name: String = if name.chars().count() > 14 {
+                    name.chars().take(13).chain(['…']).collect()
+                } else {
+                    name.to_string()
+                };
+                format!("#{} {name}", i + 1)
+            })
+            .collect();
+        Ctx {
+            plan,
+            tracks,
+            labels,
+            short,
+        }
+    }
+}
+
+/// The XY path: the plan, the tracked paths, the pinned poses with their headings.
+fn xy_figure<S>(ctx: &Ctx<S>) -> String {
+    let plan = ctx.plan;
+    let tracks = ctx.tracks;
+    let labels = &ctx.labels;
+    // XY path.
+    let mut paths = vec![xy::Path {
+        name: "plan".into(),
+        color: xy::palette(0),
+        pts: plan.states.iter().map(|s| (s[0], s[1])).collect(),
+        width: 2.5,
+        dashed: false,
+    }];
+    for (i, (tr, label)) in tracks.iter().zip(labels).enumerate() {
+        paths.push(xy::Path {
+            name: label.clone(),
+            color: xy::palette(i + 1),
+            pts: tr.states.iter().map(|s| (s[0], s[1])).collect(),
+            width: 1.6,
+            dashed: false,
+        });
+    }
+    let nw = plan.waypoints.len();
+    let poses: Vec<xy::Pose> = plan
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let (color, name) = if i == 0 {
+                (xy::START, "start".to_string())
+            } else if i + 1 == nw {
+                (xy::GOAL, "goal".to_string())
+            } else {
+                (xy::WAYPOINT, format!("wp {i}"))
+            };
+            xy::Pose {
+                color,
+                x: w.x,
+                y: w.y,
+                theta: w.theta.unwrap_or(f64::NAN),
+                text: format!("{name} ({} s)", num_short(w.t)),
+            }
+        })
+        .collect();
+    figure(
+        "fig-xy",
+        Ok(xy::xy_svg("Path in the plane", &paths, &poses, XY_W, XY_H)),
+    )
+}
+
+/// The planned torques and, with tracked runs, the applied ones.
+fn control_figures<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
+    let n = ctx.plan.controls.len();
+    let plan = ctx.plan;
+    let tracks = ctx.tracks;
+    let short = &ctx.short;
+    let t = &plan.t;
+    let bounds = plan.bounds;
+    // Time plots.
+    let tu = &t[..n];
+    let controls = LinePlot::new("Planned wheel torques", "t [s]", "τ [N m]")
+        .size(PLOT_W, PLOT_H)
+        .series(
+            "τ1 (left)",
+            tu,
+            &plan.controls.iter().map(|u| u[0]).collect::<Vec<_>>(),
+        )
+        .series(
+            "τ2 (right)",
+            tu,
+            &plan.controls.iter().map(|u| u[1]).collect::<Vec<_>>(),
+        )
+        .hline(bounds.tau_max, "+τmax")
+        .hline(-bounds.tau_max, "−τmax");
+    figs.push(figure("fig-controls", svg(controls)?));
+
+    if tracks.iter().any(|tr| !tr.controls.is_empty()) {
+        // Both wheels of up to two runs; beyond that the larger |τ| of each run
+        // (what matters against the bound), so the legend stays readable.
+        let both = tracks.len() <= 2;
+        let title = if both {
+            "Applied torques (tracked runs)"
+        } else {
+            "Applied torques (tracked runs): max(|τ1|, |τ2|)"
+        };
+        let mut applied = LinePlot::new(title, "t [s]", "τ [N m]").size(PLOT_W, PLOT_H);
+        for (tr, label) in tracks.iter().zip(short) {
+            let m = tr.controls.len().min(tr.t.len());
+            let tt = &tr.t[..m];
+            let u = &tr.controls[..m];
+            if both {
+                applied = applied
+                    .series(
+                        &format!("{label} τ1"),
+                        tt,
+                        &u.iter().map(|u| u[0]).collect::<Vec<_>>(),
+                    )
+                    .series(
+                        &format!("{label} τ2"),
+                        tt,
+                        &u.iter().map(|u| u[1]).collect::<Vec<_>>(),
+                    );
+            } else {
+                applied = applied.series(
+                    label,
+                    tt,
+                    &u.iter()
+                        .map(|u| u[0].abs().max(u[1].abs()))
+                        .collect::<Vec<_>>(),
+                );
+            }
+        }
+        applied = applied.hline(bounds.tau_max, "+τmax");
+        if both {
+            applied = applied.hline(-bounds.tau_max, "−τmax");
+        }
+        figs.push(figure("fig-applied", svg(applied)?));
+    }
+    Ok(())
+}
+
+/// Tilt, rates and heading of the plan and the runs; the tracking errors.
+fn state_figures<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
+    let plan = ctx.plan;
+    let tracks = ctx.tracks;
+    let short = &ctx.short;
+    let t = &plan.t;
+    let bounds = plan.bounds;
+    let mut tilt = LinePlot::new("Tilt", "t [s]", "α [rad]")
+        .size(PLOT_W, PLOT_H)
+        .series("plan", t, &column(&plan.states, 3));
+    for (tr, label) in tracks.iter().zip(short) {
+        tilt = tilt.series(label, &tr.t, &column(&tr.states, 3));
+    }
+    tilt = tilt
+        .hline(bounds.alpha_max, "+αmax")
+        .hline(-bounds.alpha_max, "−αmax");
+    figs.push(figure("fig-tilt", svg(tilt)?));
+
+    let rates = LinePlot::new("Planned tilt and wheel rates", "t [s]", "rate [rad/s]")
+        .size(PLOT_W, PLOT_H)
+        .series("vα", t, &column(&plan.states, 6))
+        .series("vφ1 (left)", t, &column(&plan.states, 7))
+        .series("vφ2 (right)", t, &column(&plan.states, 8))
+        .hline(bounds.v_max, "+ν")
+        .hline(-bounds.v_max, "−ν");
+    figs.push(figure("fig-rates", svg(rates)?));
+
+    let heading = {
+        let mut p = LinePlot::new("Heading", "t [s]", "θ [rad]")
+            .size(PLOT_W, PLOT_H)
+            .series("plan", t, &column(&plan.states, 2));
+        for (tr, label) in tracks.iter().zip(short) {
+            p = p.series(label, &tr.t, &column(&tr.states, 2));
+        }
+        let wt: Vec<f64> = plan.waypoints.iter().map(|w| w.t).collect();
+        let wth: Vec<f64> = plan
+            .waypoints
+            .iter()
+            .map(|w| w.theta.unwrap_or(f64::NAN))
+            .collect();
+        p.points("waypoint headings", &wt, &wth)
+    };
+    figs.push(figure("fig-heading", svg(heading)?));
+
+    if !tracks.is_empty() {
+        let mut pos = LinePlot::new("Tracking: position error", "t [s]", "|Δ(x, y)| [m]")
+            .size(PLOT_W, PLOT_H);
+        let mut head =
+            LinePlot::new("Tracking: heading error", "t [s]", "Δθ [rad]").size(PLOT_W, PLOT_H);
+        for (tr, label) in tracks.iter().zip(short) {
+            if !tr.position_error.is_empty() {
+                pos = pos.series(label, &tr.t, &tr.position_error);
+            }
+            if !tr.heading_error.is_empty() {
+                head = head.series(label, &tr.t, &tr.heading_error);
+            }
+        }
+        figs.push(figure("fig-position-error", svg(pos)?));
+        figs.push(figure("fig-heading-error", svg(head)?));
+    }
+    Ok(())
+}
+
+/// The total energy (from `wip_model::Model::energy`) of the plan and the runs.
+fn energy_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
+    let plan = ctx.plan;
+    let tracks = ctx.tracks;
+    let short = &ctx.short;
+    let t = &plan.t;
+    // The energy from the model itself (`wip_model::Model::energy`).
+    match wip_model::Model::new(plan.params) {
+        Ok(ep) => {
+            let e: Vec<f64> = plan.states.iter().map(|s| ep.energy(s)).collect();
+            let mut p = LinePlot::new("Total energy ½vᵀM(α)v + mb·b·g·cos α", "t [s]", "E [J]")
+                .size(PLOT_W, PLOT_H)
+                .series("plan", t, &e);
+            for (tr, label) in tracks.iter().zip(short) {
+                let e: Vec<f64> = tr.states.iter().map(|s| ep.energy(s)).collect();
+                p = p.series(label, &tr.t, &e);
+            }
+            figs.push(figure("fig-energy", svg(p)?));
+        }
+        Err(e) => figs.push(figure(
+            "fig-energy",
+            Err(format!("the energy cannot be computed: {e}")),
+        )),
+    }
+    Ok(())
+}
+
+/// IPOPT's convergence, when the plan has its iterate history.
+fn convergence_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
+    let plan = ctx.plan;
+    if !plan.history.iter.is_empty() {
+        let h = &plan.history;
+        let iter: Vec<f64> = h.iter.iter().map(|&i| i as f64).collect();
+        let p = LinePlot::new("Convergence of the solve", "IPOPT iteration", "(scaled)")
+            .size(PLOT_W, PLOT_H)
+            .log_y()
+            .series("primal infeasibility", &iter, &h.inf_pr)
+            .series("dual infeasibility", &iter, &h.inf_du)
+            .series("barrier μ", &iter, &h.mu);
+        figs.push(figure("fig-convergence", svg(p)?));
+    }
+    Ok(())
+}
+
+/// The solve report: status, diagnosis, iterations, times, residuals, model, bounds, versions.
+fn solve_table<S>(ctx: &Ctx<S>) -> String {
+    let plan = ctx.plan;
+    let n = plan.controls.len();
+    let t_end = plan.t.last().copied().unwrap_or(0.0);
+    let bounds = plan.bounds;
+    // Tables.
+    let solved = plan.converged;
+    let status = format!(
+        "<span class=\"badge {}\">{}</span>",
+        if solved { "ok" } else { "bad" },
+        esc(&plan.status)
+    );
+    // Sorted by name, as the page always listed them.
+    let v = &plan.versions;
+    let versions = [("ipopt", &v.ipopt), ("wip", &v.wip)]
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(k, v)| format!("{} {}", esc(k), esc(v)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut rows: Vec<(&str, String)> = vec![("status", status)];
+    if let Some(m) = Some(&plan.message).filter(|m| !m.trim().is_empty()) {
+        rows.push(("diagnosis", esc(m)));
+    }
+    rows.extend([
+        ("iterations", plan.iterations.to_string()),
+        ("solve time [s]", num(plan.solve_seconds)),
+        ("in model functions [s]", num(plan.function_seconds)),
+        ("objective Σ h/2 |τ|²", num(plan.objective)),
+        ("max dynamics residual", num(plan.max_dynamics_residual)),
+        (
+            "max bound violation",
+            opt_num(Some(plan.max_bound_violation).filter(|v| !v.is_nan())),
+        ),
+        ("model", esc(plan.model.name())),
+    ]);
+    if let Some(h) = plan.hessian {
+        rows.push(("Hessian", esc(h.name())));
+    }
+    if let Some(i) = &plan.init {
+        rows.push(("initial guess", esc(&i.to_text())));
+    }
+    rows.extend([
+        (
+            "steps",
+            format!("N = {n}, h = {} s, T = {} s", num(plan.h), num(t_end)),
+        ),
+        (
+            "bounds",
+            format!(
+                "τmax = {} N m, ν = {} rad/s, αmax = {} rad",
+                num(bounds.tau_max),
+                num(bounds.v_max),
+                num(bounds.alpha_max)
+            ),
+        ),
+        ("versions", versions),
+    ]);
+    kv_table("solve-table", &rows)
+}
+
+/// The pinned poses and how far the plan's pose is from each.
+fn waypoint_table<S>(ctx: &Ctx<S>) -> String {
+    let plan = ctx.plan;
+    let t = &plan.t;
+    let wp_rows: Vec<Vec<String>> = plan
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            // The plan's pose at the waypoint's node (or the nearest time).
+            let k = Some(w.node)
+                .filter(|&k| k < plan.states.len())
+                .unwrap_or_else(|| nearest(t, w.t));
+            let s = plan.states[k];
+            vec![
+                i.to_string(),
+                num(w.t),
+                format!("({}, {})", num(w.x), num(w.y)),
+                format!("{:.1}", w.theta.unwrap_or(f64::NAN).to_degrees()),
+                num((s[0] - w.x).hypot(s[1] - w.y)),
+                format!("{:.2}", (s[2] - w.theta.unwrap_or(f64::NAN)).to_degrees()),
+            ]
+        })
+        .collect();
+    grid_table(
+        "waypoint-table",
+        &[
+            "#",
+            "t [s]",
+            "(x, y) [m]",
+            "θ [°]",
+            "plan's distance [m]",
+            "plan's Δθ [°]",
+        ],
+        &wp_rows,
+    )
+}
+
+/// The tracked runs' metrics (or a hint on how to add runs).
+fn tracking_table<S>(ctx: &Ctx<S>) -> String {
+    let tracks = ctx.tracks;
+    let labels = &ctx.labels;
+    let track_rows: Vec<Vec<String>> = tracks
+        .iter()
+        .zip(labels)
+        .map(|(tr, label)| {
+            let m = &tr.metrics;
+            let fell = match (m.fell, m.fell_at) {
+                (true, Some(at)) => {
+                    format!("<b class=\"bad-text\">yes, at {} s</b>", num(at))
+                }
+                (true, None) => "<b class=\"bad-text\">yes</b>".into(),
+                (false, _) => "no".into(),
+            };
+            vec![
+                esc(label),
+                num(m.max_position_error),
+                num(m.final_position_error),
+                num(m.final_heading_error.to_degrees()),
+                num(m.max_abs_alpha),
+                fell,
+                num(m.control_effort),
+            ]
+        })
+        .collect();
+    if tracks.is_empty() {
+        "<p class=\"note\">No tracked runs given (<code>wip report PLAN.json --track RESULT.json</code> adds them).</p>".to_string()
+    } else {
+        grid_table(
+            "tracking-table",
+            &[
+                "run",
+                "max position error [m]",
+                "final position error [m]",
+                "final heading error [°]",
+                "max |α| [rad]",
+                "fell",
+                "control effort",
+            ],
+            &track_rows,
+        )
+    }
+}
+
+/// The animation's data (robot, scene box, frames, waypoints) and the robot's drawing scale.
+fn animation_data<S>(ctx: &Ctx<S>) -> (serde_json::Value, f64) {
+    let plan = ctx.plan;
+    let tracks = ctx.tracks;
+    let labels = &ctx.labels;
+    let t = &plan.t;
+    // Animation data.
+    let bx = scene_box(plan, tracks);
+    let extent = (bx.1 - bx.0).max(bx.3 - bx.2).max(1e-3);
+    let scale = robot_scale(plan.params.rw, plan.params.b, extent);
+    let data = json!({
+        "scale": scale,
+        "robot": { "rw": plan.params.rw, "dw": plan.params.dw, "b": plan.params.b },
+        "box": [bx.0, bx.1, bx.2, bx.3],
+        "plan": { "label": "plan", "frames": frames(t, &plan.states) },
+        "tracks": tracks.iter().zip(labels).map(|(tr, label)| json!({
+            "label": label,
+            "fell": tr.metrics.fell,
+            "frames": frames(&tr.t, &tr.states),
+        })).collect::<Vec<_>>(),
+        "waypoints": plan.waypoints.iter().map(|w| json!({
+            "t": w.t, "x": w.x, "y": w.y, "theta": w.theta
+        })).collect::<Vec<_>>(),
+    });
+    (data, scale)
 }
 
 fn status_text<S>(plan: &Plan<S>) -> String {
