@@ -1,9 +1,11 @@
-//! Prints the measured figures of the pendulum study (run with `--ignored --nocapture`).
+//! The measured figures of the pendulum study (README, "Pendulum study", and
+//! the table in `crates/wip-model/src/pendulum.rs`): energy and constraint
+//! errors of each method over h ∈ {1, 0.1, 0.01, 0.001}, long runs, the
+//! small-amplitude period and RK4's order.
+//! `cargo run --release -p wip-research --bin pendulum_table`.
 use wip_model::pendulum::{simulate, Method, PendulumParams};
 
-#[test]
-#[ignore = "prints a table of measured figures; not a check"]
-fn print_table() {
+fn main() {
     let p = PendulumParams::default();
     let mut cases = vec![];
     for &h in &[1.0, 0.1, 0.01, 0.001] {
