@@ -249,11 +249,8 @@ fn ctrl_c_stops_the_solve_saves_the_last_iterate_and_exits_130() {
     let p: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     assert_eq!(p["converged"], false);
-    assert!(
-        p["status"].as_str().unwrap().contains("stop"),
-        "{}",
-        p["status"]
-    );
+    // Plain words, not IPOPT's "stopped on request of the progress callback".
+    assert_eq!(p["status"], "interrupted", "{}", p["status"]);
 }
 
 #[test]

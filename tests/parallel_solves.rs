@@ -3,14 +3,14 @@
 
 use std::path::Path;
 use std::sync::{Arc, Barrier};
-use wip_plan::{ModelKind, Plan, PlanSettings, Spec};
+use wip_plan::{Formulation, Plan, PlanSettings, Spec};
 
 fn paper_spec() -> Spec {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-4-waypoints.json");
     Spec::from_file(&path).expect("the paper's spec parses")
 }
 
-fn solve(model: ModelKind) -> Plan {
+fn solve(model: Formulation) -> Plan {
     let settings = PlanSettings {
         model: Some(model),
         ..Default::default()
@@ -20,7 +20,7 @@ fn solve(model: ModelKind) -> Plan {
 
 #[test]
 fn the_paper_task_solves_in_two_threads_at_once() {
-    let reference = [solve(ModelKind::Explicit), solve(ModelKind::Implicit)];
+    let reference = [solve(Formulation::Explicit), solve(Formulation::Implicit)];
     for r in &reference {
         assert!(r.converged, "serial reference: {}", r.message);
     }
@@ -28,7 +28,7 @@ fn the_paper_task_solves_in_two_threads_at_once() {
     // factorisations overlap.
     for round in 0..3 {
         let barrier = Arc::new(Barrier::new(2));
-        let handles: Vec<_> = [ModelKind::Explicit, ModelKind::Implicit]
+        let handles: Vec<_> = [Formulation::Explicit, Formulation::Implicit]
             .into_iter()
             .map(|model| {
                 let barrier = Arc::clone(&barrier);

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use wip_plan::{HessianKind, InitKind, LinearSolverKind, ModelKind, PlanSettings, Spec};
+use wip_plan::{Formulation, HessianKind, InitKind, LinearSolverKind, PlanSettings, Spec};
 
 /// Exit code of a solve that ran but did not converge.
 pub const EXIT_NOT_CONVERGED: u8 = 1;
@@ -89,8 +89,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut spec = Spec::from_file(&args.spec)?;
     let settings = PlanSettings {
         model: args.model.map(|m| match m {
-            ModelArg::Explicit => ModelKind::Explicit,
-            ModelArg::Implicit => ModelKind::Implicit,
+            ModelArg::Explicit => Formulation::Explicit,
+            ModelArg::Implicit => Formulation::Implicit,
         }),
         hessian: args.hessian.map(|h| match h {
             HessianArg::Exact => HessianKind::Exact,
@@ -120,7 +120,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         settings.apply(&mut spec);
         let mut nlp = wip_plan::transcribe(&spec)?;
         let z = nlp.x0.clone();
-        let check = wip_plan::derivcheck::check(&mut nlp, &z)
+        let check = wip_plan::check_derivatives(&mut nlp, &z)
             .context("evaluating the model at the initial point")?;
         for w in [&check.jacobian, &check.hessian] {
             println!(
@@ -203,8 +203,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.spec.display(),
             plan.status,
             plan.model,
-            plan.hessian,
-            plan.init,
+            plan.hessian.map_or("?", HessianKind::name),
+            plan.init.as_ref().map_or("?".into(), InitKind::to_text),
             plan.objective,
             plan.iterations,
             plan.solve_seconds,

@@ -7,6 +7,7 @@
 //! - [`batch::BatchDynamics`]: all dynamics residuals of an N-step trajectory,
 //!   their Jacobian and the Hessian of `Σ λ_k c_k` in fixed sparsity patterns,
 //!   for the planner's NLP.
+//! - [`layout::Layout`]: where node k's state and torque sit in the NLP vector.
 //! - [`pendulum`]: the pendulum study of the paper's section 3.
 //!
 //! ```
@@ -23,6 +24,7 @@
 //! let r = model.implicit_residual(0.05, &states[3], &[1e-3, 1e-3], &states[4]);
 //! assert!(r.iter().all(|ri| ri.abs() < 1e-12));
 //! ```
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // Greek local names follow the paper (ρ, μ, ψ, ...), next to Latin ones like `p`.
 #![allow(confusable_idents)]
@@ -32,12 +34,14 @@ mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
 pub mod error;
 mod kernels;
+pub mod layout;
 mod model;
 pub mod params;
 pub mod pendulum;
 mod scalar;
 pub mod state;
 
+pub use batch::Formulation;
 pub use error::{ModelError, StepError};
 pub use model::Model;
 pub use params::Params;

@@ -14,7 +14,7 @@
 
 use std::path::Path;
 use std::time::Instant;
-use wip_plan::{LinearSolverKind, ModelKind, Plan, PlanSettings, Spec};
+use wip_plan::{Formulation, LinearSolverKind, Plan, PlanSettings, Spec};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -40,7 +40,11 @@ fn name(l: LinearSolverKind) -> &'static str {
     }
 }
 
-fn solve(spec: &Spec, model: ModelKind, linear_solver: LinearSolverKind) -> (Plan, ipopt_kkt::Statistics) {
+fn solve(
+    spec: &Spec,
+    model: Formulation,
+    linear_solver: LinearSolverKind,
+) -> (Plan, ipopt_kkt::Statistics) {
     let settings = PlanSettings {
         model: Some(model),
         linear_solver: Some(linear_solver),
@@ -81,7 +85,7 @@ fn main() {
         "model", "linear", "iters", "objective", "ms/solve", "ms/iteration", "factors", "solves"
     );
     let mut table = Vec::new();
-    for model in [ModelKind::Explicit, ModelKind::Implicit] {
+    for model in [Formulation::Explicit, Formulation::Implicit] {
         for linear in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
             let mut times = Vec::new();
             let mut last = None;
@@ -120,12 +124,17 @@ fn main() {
     let mut sweep = Vec::new();
     for linear in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
         let mut previous: Option<f64> = None;
-        for (n, h) in [(160, 0.05), (640, 0.0125), (2560, 0.003125), (10240, 0.00078125)] {
+        for (n, h) in [
+            (160, 0.05),
+            (640, 0.0125),
+            (2560, 0.003125),
+            (10240, 0.00078125),
+        ] {
             if linear == LinearSolverKind::Mumps && n > mumps_max_n {
                 continue;
             }
             let spec_n = with_h(&spec, h, &root);
-            let (plan, stats) = solve(&spec_n, ModelKind::Explicit, linear);
+            let (plan, stats) = solve(&spec_n, Formulation::Explicit, linear);
             let per_iteration = plan.solve_seconds / plan.iterations.max(1) as f64;
             let growth = previous.map(|p| per_iteration / p);
             previous = Some(per_iteration);
@@ -136,7 +145,9 @@ fn main() {
                 name(linear),
                 plan.iterations,
                 1e3 * per_iteration,
-                growth.map(|g| format!("{g:.2}x")).unwrap_or_else(|| "-".into()),
+                growth
+                    .map(|g| format!("{g:.2}x"))
+                    .unwrap_or_else(|| "-".into()),
                 if stats.analyses > 0 {
                     format!("{:.1}", 1e3 * stats.analysis_time.as_secs_f64())
                 } else {
@@ -152,9 +163,17 @@ fn main() {
     }
     json.insert("horizon_sweep".into(), sweep.into());
 
-    println!("\n== Eight solves (both models, four times): two threads against one after the other");
-    let jobs: Vec<ModelKind> = (0..8)
-        .map(|i| if i % 2 == 0 { ModelKind::Explicit } else { ModelKind::Implicit })
+    println!(
+        "\n== Eight solves (both models, four times): two threads against one after the other"
+    );
+    let jobs: Vec<Formulation> = (0..8)
+        .map(|i| {
+            if i % 2 == 0 {
+                Formulation::Explicit
+            } else {
+                Formulation::Implicit
+            }
+        })
         .collect();
     let start = Instant::now();
     for &m in &jobs {
@@ -187,7 +206,10 @@ fn main() {
     let out = root.join("out/bench");
     if std::fs::create_dir_all(&out).is_ok() {
         let path = out.join("linear_solvers.json");
-        let _ = std::fs::write(&path, serde_json::to_string_pretty(&json).unwrap_or_default());
+        let _ = std::fs::write(
+            &path,
+            serde_json::to_string_pretty(&json).unwrap_or_default(),
+        );
         println!("saved {}", path.display());
     }
 }

@@ -4,18 +4,18 @@
 use crate::diagnose;
 use crate::error::PlanError;
 use crate::init;
-use crate::plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
-use crate::spec::{HessianKind, InitKind, LinearSolverKind, ModelKind, Spec};
+use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
+use crate::spec::{Formulation, HessianKind, InitKind, LinearSolverKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
-use wip_model::state::NX;
+use std::path::Path;
 use wip_model::Model;
 
 /// Overrides of the spec's choices (from the command line).
 #[derive(Debug, Clone, Default)]
 pub struct PlanSettings {
     /// Model of the dynamics constraints.
-    pub model: Option<ModelKind>,
+    pub model: Option<Formulation>,
     /// Second derivatives.
     pub hessian: Option<HessianKind>,
     /// Initial guess.
@@ -53,81 +53,78 @@ impl PlanSettings {
     }
 }
 
-/// The model's name in plans.
-pub fn model_name(m: ModelKind) -> &'static str {
-    match m {
-        ModelKind::Explicit => "explicit",
-        ModelKind::Implicit => "implicit",
-    }
-}
+/// Warm-start values: the primal point and, when the plan has all of them,
+/// the bound multipliers and the dynamics multipliers mapped to the spec's model.
+type WarmStart = (Vec<f64>, Option<(Vec<f64>, Vec<f64>, Vec<f64>)>);
 
-/// The Hessian choice's name in plans.
-pub fn hessian_name(h: HessianKind) -> &'static str {
-    match h {
-        HessianKind::Exact => "exact",
-        HessianKind::Lbfgs => "lbfgs",
+/// The initial point and multipliers from a plan (read from `origin`, for messages).
+fn warm_from_plan<S>(
+    spec: &Spec,
+    model: &Model,
+    plan: &wip_format::Plan<S>,
+    origin: &Path,
+) -> Result<WarmStart, PlanError> {
+    let err = |message: String| PlanError::WarmStart {
+        path: origin.to_path_buf(),
+        message,
+    };
+    if plan.n_steps != spec.n_steps || (plan.h - spec.h).abs() > 1e-12 {
+        return Err(err(format!(
+            "the plan has N = {} steps of h = {} s, the spec N = {} steps of h = {} s",
+            plan.n_steps, plan.h, spec.n_steps, spec.h
+        )));
     }
-}
-
-fn init_name(i: &InitKind) -> String {
-    match i {
-        InitKind::Interpolate => "interpolate".into(),
-        InitKind::Consistent => "consistent".into(),
-        InitKind::Plan(p) => format!("plan:{}", p.display()),
-    }
+    let layout = spec.layout();
+    let z = layout.pack(&plan.states, &plan.controls);
+    let Some(m) = plan.multipliers.as_ref().filter(|m| {
+        m.dynamics.len() == layout.n_rows()
+            && m.bound_lower.len() == z.len()
+            && m.bound_upper.len() == z.len()
+    }) else {
+        return Ok((z, None));
+    };
+    let lambda = crate::warm::convert_multipliers(
+        model,
+        spec.h,
+        spec.n_steps,
+        &z,
+        &m.dynamics,
+        plan.model,
+        spec.model,
+    )
+    .map_err(err)?;
+    Ok((
+        z,
+        Some((m.bound_lower.clone(), m.bound_upper.clone(), lambda)),
+    ))
 }
 
 /// Build the NLP of a spec (initial guess included), without solving it.
 pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
+    transcribe_from::<serde_json::Value>(spec, None)
+}
+
+/// [`transcribe`], warm-started from `warm` when given (instead of the spec's `init`).
+fn transcribe_from<S>(
+    spec: &Spec,
+    warm: Option<&wip_format::Plan<S>>,
+) -> Result<Transcription, PlanError> {
     let model = Model::new(spec.params)
         .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))?;
-    let (x0, warm) = match &spec.init {
-        InitKind::Interpolate => (init::interpolate(spec), None),
-        InitKind::Consistent => (init::consistent(spec, &model), None),
-        InitKind::Plan(path) => {
-            let plan = Plan::from_file(path)?;
-            let err = |message: String| PlanError::WarmStart {
-                path: path.clone(),
-                message,
-            };
-            if plan.n_steps != spec.n_steps || (plan.h - spec.h).abs() > 1e-12 {
-                return Err(err(format!(
-                    "the plan has N = {} steps of h = {} s, the spec N = {} steps of h = {} s",
-                    plan.n_steps, plan.h, spec.n_steps, spec.h
-                )));
-            }
-            let z = plan.to_vector();
-            let m = &plan.multipliers;
-            let from = match plan.model.as_str() {
-                "explicit" => ModelKind::Explicit,
-                "implicit" => ModelKind::Implicit,
-                other => return Err(err(format!("unknown model `{other}`"))),
-            };
-            let complete = m.dynamics.len() == 9 * spec.n_steps
-                && m.bound_lower.len() == z.len()
-                && m.bound_upper.len() == z.len();
-            let warm = if complete {
-                let lambda = crate::warm::convert_multipliers(
-                    &model,
-                    spec.h,
-                    spec.n_steps,
-                    &z,
-                    &m.dynamics,
-                    from,
-                    spec.model,
-                )
-                .map_err(err)?;
-                Some((m.bound_lower.clone(), m.bound_upper.clone(), lambda))
-            } else {
-                None
-            };
-            (z, warm)
+    let (x0, warm) = match (warm, &spec.init) {
+        (Some(plan), _) => warm_from_plan(spec, &model, plan, Path::new(IN_MEMORY))?,
+        (None, InitKind::Interpolate) => (init::interpolate(spec), None),
+        (None, InitKind::Consistent) => (init::consistent(spec, &model), None),
+        (None, InitKind::Plan(path)) => {
+            warm_from_plan(spec, &model, &wip_format::read_plan(path)?, path)?
         }
     };
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-        let (node, name) = crate::transcription::variable_name(i);
+        let v = spec.layout().variable(i);
         return Err(PlanError::InitialGuess(format!(
-            "{name} at node {node} is not finite"
+            "{} at node {} is not finite",
+            v.name(),
+            v.node()
         )));
     }
     let mut nlp = Transcription::new(spec, &model, x0);
@@ -139,6 +136,9 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
     nlp.warm = warm;
     Ok(nlp)
 }
+
+/// What a plan warm-started from memory records as its initial guess.
+pub const IN_MEMORY: &str = "(in memory)";
 
 /// IPOPT options for a spec.
 pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Options, PlanError> {
@@ -187,14 +187,39 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
 
 /// Solve a spec. Returns the plan whether or not IPOPT converged (see
 /// [`Plan::converged`]); errors are for problems that never reached a solve.
+/// `progress` sees every iteration and stops the solve by returning false.
 pub fn solve(
     spec: &Spec,
     settings: &PlanSettings,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Plan, PlanError> {
+    solve_impl::<serde_json::Value>(spec, settings, None, progress)
+}
+
+/// [`solve`] warm-started from a plan in memory (its states, controls and, when
+/// complete, multipliers; another model's multipliers are mapped), whatever
+/// the spec's `init` says. The plan records `init` as `plan:(in memory)`.
+pub fn solve_from<S>(
+    spec: &Spec,
+    settings: &PlanSettings,
+    warm: &wip_format::Plan<S>,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
+    solve_impl(spec, settings, Some(warm), progress)
+}
+
+fn solve_impl<S>(
+    spec: &Spec,
+    settings: &PlanSettings,
+    warm: Option<&wip_format::Plan<S>>,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
     let mut spec = spec.clone();
     settings.apply(&mut spec);
-    let mut nlp = transcribe(&spec)?;
+    if warm.is_some() {
+        spec.init = InitKind::Plan(IN_MEMORY.into());
+    }
+    let mut nlp = transcribe_from(&spec, warm)?;
     let options = solver_options(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?;
     // The wall-clock limit is checked once per iteration, around the caller's progress callback.
     let started = std::time::Instant::now();
@@ -220,7 +245,7 @@ pub fn solve(
     let mut history = History::default();
     let mut progress = progress;
     let mut watch = |info: &IterationInfo| -> bool {
-        history.push(info);
+        push_history(&mut history, info);
         if over_time() || asked_to_stop() {
             return false;
         }
@@ -256,22 +281,15 @@ pub fn solve(
                     e.to_string(),
                 ))
             } else {
-                PlanError::Solver(e.to_string())
+                PlanError::Solver(e)
             });
         }
-        Err(e) => return Err(PlanError::Solver(e.to_string())),
+        Err(e) => return Err(PlanError::Solver(e)),
     };
     let converged = solution.status.is_success() && panic_message.is_none();
     let z = &solution.x;
     let n = spec.n_steps;
-    let states = (0..=n)
-        .map(|k| {
-            let mut s = [0.0; NX];
-            s.copy_from_slice(&z[11 * k..11 * k + NX]);
-            s
-        })
-        .collect();
-    let controls = (0..n).map(|k| [z[11 * k + 9], z[11 * k + 10]]).collect();
+    let (states, controls) = nlp.layout.unpack(z);
     let residuals = nlp
         .raw_residuals(z)
         .unwrap_or_else(|_| vec![f64::NAN; nlp.n_constraints()]);
@@ -305,9 +323,9 @@ pub fn solve(
         iterations: solution.iterations,
         solve_seconds: solution.wall_time.as_secs_f64(),
         function_seconds: solution.function_time.as_secs_f64(),
-        model: model_name(spec.model).into(),
-        hessian: hessian_name(spec.hessian).into(),
-        init: init_name(&spec.init),
+        model: spec.model,
+        hessian: Some(spec.hessian),
+        init: Some(spec.init.clone()),
         h: spec.h,
         n_steps: n,
         params: spec.params,
@@ -316,14 +334,14 @@ pub fn solve(
         states,
         controls,
         waypoints: spec.poses.clone(),
-        multipliers: Multipliers {
+        multipliers: Some(Multipliers {
             dynamics: solution.lambda.clone(),
             bound_lower: solution.z_l.clone(),
             bound_upper: solution.z_u.clone(),
-        },
+        }),
         max_dynamics_residual,
         max_bound_violation,
-        spec: spec.raw.clone(),
+        spec: Some(spec.raw.clone()),
         history,
         // As IPOPT got them, except the linear solver by its user-facing name
         // ("builtin" reaches IPOPT as its "pardiso" interface).

@@ -9,6 +9,8 @@
 use crate::error::SpecError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+pub use wip_format::{Bounds, HessianKind, InitKind, NodePose};
+pub use wip_model::Formulation;
 use wip_model::Params;
 
 /// Times that must land on the grid may miss it by this much (seconds).
@@ -51,65 +53,6 @@ pub enum ParamsSource {
     Path(PathBuf),
     /// The parameters inline.
     Inline(Params),
-}
-
-/// Which discrete model the dynamics constraints use.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelKind {
-    /// The explicit closed form (16)–(18): `X_{k+1} = F(X_k, τ_k)`.
-    #[default]
-    Explicit,
-    /// The implicit form (13)–(15).
-    Implicit,
-}
-
-/// How IPOPT gets second derivatives.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum HessianKind {
-    /// The exact sparse Hessian of the Lagrangian.
-    #[default]
-    Exact,
-    /// IPOPT's limited-memory quasi-Newton approximation.
-    Lbfgs,
-}
-
-/// The initial guess of the solve.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum InitKind {
-    /// The paper's: poses interpolated linearly between waypoints, everything else zero.
-    Interpolate,
-    /// A smooth path through the waypoints along their headings, with wheel rates and
-    /// torques from the model: a guess that almost satisfies the dynamics.
-    #[default]
-    Consistent,
-    /// Warm start from a saved plan (primal values and multipliers).
-    Plan(PathBuf),
-}
-
-/// Bounds of (20). All are variable bounds in the NLP.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Bounds {
-    /// `|τ_k|∞ ≤ tau_max` (N m).
-    pub tau_max: f64,
-    /// `|v_k^j| ≤ v_max` for the tilt and wheel rates (rad/s).
-    pub v_max: f64,
-    /// `|α_k| ≤ alpha_max` (rad).
-    pub alpha_max: f64,
-}
-
-impl Default for Bounds {
-    /// The bounds of the paper's task for the default robot (MODEL.md).
-    fn default() -> Self {
-        Bounds {
-            tau_max: 0.1,
-            v_max: 50.0,
-            alpha_max: 0.5,
-        }
-    }
 }
 
 /// Solver settings of a spec.
@@ -201,7 +144,7 @@ pub struct RawSpec {
     pub bounds: Bounds,
     /// Model of the dynamics constraints.
     #[serde(default)]
-    pub model: ModelKind,
+    pub model: Formulation,
     /// Second derivatives.
     #[serde(default)]
     pub hessian: HessianKind,
@@ -211,21 +154,6 @@ pub struct RawSpec {
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverSpec,
-}
-
-/// A pose pinned at a node of the grid.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct NodePose {
-    /// Node index k (time k·h).
-    pub node: usize,
-    /// Time (s).
-    pub t: f64,
-    /// Position x (m).
-    pub x: f64,
-    /// Position y (m).
-    pub y: f64,
-    /// Heading (rad); `None` leaves it free (waypoints only).
-    pub theta: Option<f64>,
 }
 
 /// A validated spec: ready to be transcribed into an NLP.
@@ -246,7 +174,7 @@ pub struct Spec {
     /// Bounds.
     pub bounds: Bounds,
     /// Model of the dynamics constraints.
-    pub model: ModelKind,
+    pub model: Formulation,
     /// Second derivatives.
     pub hessian: HessianKind,
     /// Initial guess (a plan path is resolved against the spec's folder).
@@ -259,9 +187,9 @@ impl Spec {
     /// Read and validate a spec file. Relative paths inside it (params, init plan)
     /// are taken relative to the spec's folder.
     pub fn from_file(path: &Path) -> Result<Spec, SpecError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SpecError::Io {
+        let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source,
         })?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Spec::from_json_str(&text, &base).map_err(|e| e.in_file(path))
@@ -280,9 +208,9 @@ impl Spec {
             Some(ParamsSource::Inline(p)) => *p,
             Some(ParamsSource::Path(p)) => {
                 let path = base.join(p);
-                let text = std::fs::read_to_string(&path).map_err(|e| SpecError::Io {
+                let text = std::fs::read_to_string(&path).map_err(|source| SpecError::Io {
                     path: path.clone(),
-                    message: e.to_string(),
+                    source,
                 })?;
                 Params::from_json_str(&text)
                     .map_err(|e| SpecError::field("params", e.to_string()))?
@@ -468,6 +396,11 @@ impl Spec {
             solver: raw.solver.clone(),
             raw,
         })
+    }
+
+    /// The layout of the NLP vector of this spec's horizon.
+    pub fn layout(&self) -> wip_model::layout::Layout {
+        wip_model::layout::Layout::new(self.n_steps)
     }
 
     /// The pose's name in messages: "start", "waypoint 2 (t = 4 s)", "goal".

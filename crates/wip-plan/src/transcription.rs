@@ -1,48 +1,24 @@
 //! The NLP (19)–(20): variables, bounds, objective and dynamics constraints,
 //! handed to IPOPT through the safe layer's [`ipopt::ConstrainedProblem`].
 //!
-//! Variables follow `wip_model::batch`'s layout: node k at offset 11k holds the
-//! state (9) and the control (2), the final node N holds a state only. Only the
+//! Variables follow [`Layout`]: node k holds the state (9) and the control
+//! (2), the final node N a state only. Only the
 //! dynamics are constraints (9 per step); the torque, rate and tilt bounds and
 //! the pinned start, waypoint and goal values are variable bounds (lb = ub
 //! where pinned), which IPOPT treats as fixed parameters.
 
-use crate::spec::{ModelKind, Spec};
+use crate::spec::Spec;
 use std::collections::HashMap;
 use wip_model::batch::{BatchDynamics, Formulation};
-use wip_model::state::{ALPHA, NU, NX, THETA, VALPHA, VPHI1, VPHI2, X, Y};
+use wip_model::layout::Layout;
+use wip_model::state::{ALPHA, NU, THETA, VALPHA, VPHI1, VPHI2, X, Y};
 use wip_model::Model;
 
-/// Variables per interior node: the state and the control.
-pub const NODE: usize = NX + NU;
 /// IPOPT reads bounds beyond ±1e19 as infinite.
 pub const INF: f64 = 1e19;
 
-/// Names of the state components, in order.
-pub const STATE_NAMES: [&str; NX] = ["x", "y", "θ", "α", "φ1", "φ2", "vα", "vφ1", "vφ2"];
-
-/// Index of state component `j` at node `k`.
-pub fn state_index(k: usize, j: usize) -> usize {
-    NODE * k + j
-}
-
-/// Index of control component `j` (0 or 1) at node `k`.
-pub fn control_index(k: usize, j: usize) -> usize {
-    NODE * k + NX + j
-}
-
-/// Node and name of variable `i` ("x", …, "τ1", "τ2").
-pub fn variable_name(i: usize) -> (usize, &'static str) {
-    let (k, j) = (i / NODE, i % NODE);
-    match j {
-        j if j < NX => (k, STATE_NAMES[j]),
-        9 => (k, "τ1"),
-        _ => (k, "τ2"),
-    }
-}
-
 /// Names of the 9 dynamics rows of one step, for each formulation.
-pub fn row_name(model: ModelKind, r: usize) -> &'static str {
+pub fn row_name(model: Formulation, r: usize) -> &'static str {
     const EXPLICIT: [&str; 9] = [
         "x update",
         "y update",
@@ -66,8 +42,8 @@ pub fn row_name(model: ModelKind, r: usize) -> &'static str {
         "wheel-2 momentum (15)",
     ];
     match model {
-        ModelKind::Explicit => EXPLICIT[r % 9],
-        ModelKind::Implicit => IMPLICIT[r % 9],
+        Formulation::Explicit => EXPLICIT[r % 9],
+        Formulation::Implicit => IMPLICIT[r % 9],
     }
 }
 
@@ -87,7 +63,9 @@ pub struct Transcription {
     /// Time step.
     pub h: f64,
     /// Which model the constraints use.
-    pub model: ModelKind,
+    pub model: Formulation,
+    /// Where each variable sits in `z`.
+    pub layout: Layout,
     dynamics: BatchDynamics,
     /// Constant scale of each dynamics row (the implicit momentum rows are in
     /// units of angular momentum, about 1e-3 of the others; scaling them keeps
@@ -116,11 +94,8 @@ impl Transcription {
     /// Build the NLP of a validated spec, with `x0` as initial point.
     pub fn new(spec: &Spec, model: &Model, x0: Vec<f64>) -> Transcription {
         let n = spec.n_steps;
-        let formulation = match spec.model {
-            ModelKind::Explicit => Formulation::Explicit,
-            ModelKind::Implicit => Formulation::Implicit,
-        };
-        let dynamics = BatchDynamics::new(model.clone(), formulation, spec.h, n);
+        let layout = spec.layout();
+        let dynamics = BatchDynamics::new(model.clone(), spec.model, spec.h, n);
         let row_scale = row_scales(spec.model, model, n);
         let (x_l, x_u) = variable_bounds(spec);
 
@@ -136,7 +111,7 @@ impl Transcription {
         let mut tau_diag = Vec::with_capacity(n * NU);
         for k in 0..n {
             for j in 0..NU {
-                let c = control_index(k, j);
+                let c = layout.control(k, j);
                 let idx = *at.entry((c, c)).or_insert_with(|| {
                     hess_rows.push(c);
                     hess_cols.push(c);
@@ -151,6 +126,7 @@ impl Transcription {
             n_steps: n,
             h: spec.h,
             model: spec.model,
+            layout,
             dynamics,
             row_scale,
             x_l,
@@ -181,7 +157,7 @@ impl Transcription {
         let mut s = 0.0;
         for k in 0..self.n_steps {
             for j in 0..NU {
-                let t = z[control_index(k, j)];
+                let t = z[self.layout.control(k, j)];
                 s += t * t;
             }
         }
@@ -267,9 +243,9 @@ impl Transcription {
 
 /// Row scales: 1 for the kinematic rows and the explicit model, `1/Ω` and `1/γ(0)`
 /// for the implicit momentum rows (the diagonal of M at upright).
-pub(crate) fn row_scales(kind: ModelKind, model: &Model, n: usize) -> Vec<f64> {
+pub(crate) fn row_scales(kind: Formulation, model: &Model, n: usize) -> Vec<f64> {
     let mut per_step = [1.0; 9];
-    if kind == ModelKind::Implicit {
+    if kind == Formulation::Implicit {
         let m = model.mass_matrix(0.0);
         for j in 0..3 {
             per_step[6 + j] = 1.0 / m[(j, j)];
@@ -282,21 +258,22 @@ pub(crate) fn row_scales(kind: ModelKind, model: &Model, n: usize) -> Vec<f64> {
 /// fixed, the waypoints' poses fixed, the goal's pose, tilt and rates fixed.
 fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
     let n = spec.n_steps;
-    let nv = NODE * n + NX;
+    let l = spec.layout();
+    let nv = l.n_vars();
     let b = spec.bounds;
     let mut lo = vec![-INF; nv];
     let mut hi = vec![INF; nv];
     for k in 0..=n {
-        lo[state_index(k, ALPHA)] = -b.alpha_max;
-        hi[state_index(k, ALPHA)] = b.alpha_max;
+        lo[l.state(k, ALPHA)] = -b.alpha_max;
+        hi[l.state(k, ALPHA)] = b.alpha_max;
         for j in [VALPHA, VPHI1, VPHI2] {
-            lo[state_index(k, j)] = -b.v_max;
-            hi[state_index(k, j)] = b.v_max;
+            lo[l.state(k, j)] = -b.v_max;
+            hi[l.state(k, j)] = b.v_max;
         }
         if k < n {
             for j in 0..NU {
-                lo[control_index(k, j)] = -b.tau_max;
-                hi[control_index(k, j)] = b.tau_max;
+                lo[l.control(k, j)] = -b.tau_max;
+                hi[l.control(k, j)] = b.tau_max;
             }
         }
     }
@@ -305,18 +282,18 @@ fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
         hi[i] = v;
     };
     for (j, &v) in spec.start_state.iter().enumerate() {
-        fix(state_index(0, j), v);
+        fix(l.state(0, j), v);
     }
     for p in &spec.poses[1..] {
-        fix(state_index(p.node, X), p.x);
-        fix(state_index(p.node, Y), p.y);
+        fix(l.state(p.node, X), p.x);
+        fix(l.state(p.node, Y), p.y);
         if let Some(th) = p.theta {
-            fix(state_index(p.node, THETA), th);
+            fix(l.state(p.node, THETA), th);
         }
     }
     // The goal: upright at rest; its wheel angles stay free (MODEL.md).
     for j in [ALPHA, VALPHA, VPHI1, VPHI2] {
-        fix(state_index(n, j), 0.0);
+        fix(l.state(n, j), 0.0);
     }
     (lo, hi)
 }
@@ -346,7 +323,7 @@ impl ipopt::BasicProblem for Transcription {
         grad.fill(0.0);
         for k in 0..self.n_steps {
             for j in 0..NU {
-                let i = control_index(k, j);
+                let i = self.layout.control(k, j);
                 grad[i] = self.h * x[i];
             }
         }

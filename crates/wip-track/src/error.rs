@@ -75,6 +75,15 @@ pub enum TrackError {
     /// The reference (plan) is unusable.
     #[error("reference: {0}")]
     Reference(String),
+    /// A step of the reference cannot be taken by the model.
+    #[error("reference: {context}: {source}")]
+    ReferenceStep {
+        /// Which step of what.
+        context: String,
+        /// The model's error.
+        #[source]
+        source: wip_model::StepError,
+    },
     /// The scenario is unusable (names the field).
     #[error("scenario: {field}: {message}")]
     Scenario {
@@ -86,9 +95,6 @@ pub enum TrackError {
     /// The scenario file is not valid JSON for the scenario schema.
     #[error("scenario file: {0}")]
     ScenarioJson(#[from] serde_json::Error),
-    /// An unknown controller name.
-    #[error("unknown controller {0:?}: expected one of open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob")]
-    UnknownController(String),
     /// The model rejected its parameters.
     #[error("model: {0}")]
     Model(#[from] wip_model::ModelError),
