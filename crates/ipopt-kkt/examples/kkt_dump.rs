@@ -4,14 +4,16 @@
 //! and prints the inertia, the timing and the residual; with `--dense` also
 //! the inertia from a dense eigenvalue decomposition (nalgebra) to compare.
 //!
-//! `cargo run --release -p ipopt-kkt --example kkt_dump -- FILE [--dense]`
+//! `cargo run --release -p ipopt-kkt --example kkt_dump -- FILE [--dense] [--reps N]`
 
 use ipopt_kkt::{KktSolver, LowerPattern};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().ok_or("usage: kkt_dump FILE [--dense]")?;
+    let path = args
+        .first()
+        .ok_or("usage: kkt_dump FILE [--dense] [--reps N]")?;
     let text = std::fs::read_to_string(path)?;
     let mut tokens = text.split_whitespace();
     let mut next = || tokens.next().ok_or("file ends early");
@@ -50,7 +52,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("inertia {inertia:?}; solve {report:?}");
     println!("{:?}", solver.statistics());
-    let reps = 20;
+    let reps: usize = args
+        .iter()
+        .position(|a| a == "--reps")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(20);
     let start = Instant::now();
     for _ in 0..reps {
         solver.factorize(&a)?;

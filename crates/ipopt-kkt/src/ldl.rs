@@ -491,7 +491,7 @@ impl Numeric {
                 rhs[p]
             )));
         }
-        let mut work = Workspace::new(n, analysis.structure.max_cols());
+        let mut work = Workspace::new(n, analysis.structure.max_rows());
         let norm_a = self.max_entry();
         let mut report = SolveReport::default();
         let (mut x, mut residual, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -565,10 +565,10 @@ struct Workspace {
 }
 
 impl Workspace {
-    fn new(n: usize, max_cols: usize) -> Self {
+    fn new(n: usize, max_rows: usize) -> Self {
         Workspace {
             permuted: vec![0.0; n],
-            block: vec![0.0; max_cols],
+            block: vec![0.0; max_rows],
         }
     }
 }

@@ -44,7 +44,6 @@ pub(crate) struct Structure {
     updates_ptr: Vec<usize>,
     updates: Vec<usize>,
     max_rows: usize,
-    max_cols: usize,
 }
 
 impl Structure {
@@ -60,7 +59,7 @@ impl Structure {
         pattern_ptr.push(0);
         panel_ptr.push(0);
         w_ptr.push(0);
-        let (mut max_rows, mut max_cols) = (0, 0);
+        let mut max_rows = 0;
         for k in 0..ns {
             let p = s.supernode(k).pattern();
             pattern.extend_from_slice(p);
@@ -68,7 +67,6 @@ impl Structure {
             let ncols = end[k] - begin[k];
             let nrows = ncols + p.len();
             max_rows = max_rows.max(nrows);
-            max_cols = max_cols.max(ncols);
             panel_ptr.push(panel_ptr[k] + nrows * ncols);
             w_ptr.push(w_ptr[k] + p.len() * ncols);
         }
@@ -111,7 +109,6 @@ impl Structure {
             updates_ptr,
             updates,
             max_rows,
-            max_cols,
         }
     }
 
@@ -129,7 +126,6 @@ impl Structure {
             updates_ptr: vec![0, 0],
             updates: Vec::new(),
             max_rows: n,
-            max_cols: n,
         }
     }
 
@@ -203,6 +199,7 @@ fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
 
 /// Swaps positions `k < p` of a supernode's block in its column-major panel
 /// (lower triangle stored, `nrows` rows), rows below the block included.
+#[inline(always)]
 fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
     let at = |i: usize, j: usize| j * nrows + i;
     for j in 0..k {
@@ -219,6 +216,7 @@ fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
 
 /// `W = L_below · D` of a factorised panel: its rows below the block times
 /// the block's 1×1 and 2×2 pivots, column-major (pattern rows × columns).
+#[inline(always)]
 fn scale_by_d(panel: &[f64], nrows: usize, ncols: usize, offdiag: &[f64], w: &mut [f64]) {
     let m = nrows - ncols;
     let col = |c: usize| &panel[c * nrows + ncols..(c + 1) * nrows];
@@ -247,6 +245,7 @@ fn scale_by_d(panel: &[f64], nrows: usize, ncols: usize, offdiag: &[f64], w: &mu
 /// the rows below carried along. Fills the local permutation and `offdiag`
 /// (length `ncols`), counts the pivots' signs into `inertia` and the zero
 /// pivots that pivoting across supernodes might have avoided into `unresolved`.
+#[inline(always)]
 fn factor_panel(
     a: &mut [f64],
     nrows: usize,
@@ -340,7 +339,8 @@ fn factor_panel(
         } else {
             let (p, q, r) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
             let mean = 0.5 * (p + r);
-            let radius = (0.5 * (p - r)).hypot(q);
+            // No overflow to fear in the scaled matrix: a plain square root, not hypot.
+            let radius = (0.25 * (p - r) * (p - r) + q * q).sqrt();
             count(inertia, mean + radius, zero_tolerance);
             count(inertia, mean - radius, zero_tolerance);
             let det = p * r - q * q;
@@ -373,7 +373,35 @@ fn factor_panel(
 impl Structure {
     /// Factorises the permuted, scaled matrix whose lower-triangle entries
     /// are scattered by `scatter(values)` into a zeroed factor.
+    /// Factorises with the widest vector instructions this processor has:
+    /// the same code compiled twice, for AVX2 with FMA and for the x86-64
+    /// baseline (SSE2), chosen at run time.
     pub(crate) fn factorize(
+        &self,
+        initial: Vec<f64>,
+        zero_tolerance: f64,
+    ) -> Result<Factor, KktError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports the features the function is compiled for.
+            return unsafe { self.factorize_avx2(initial, zero_tolerance) };
+        }
+        self.factorize_generic(initial, zero_tolerance)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn factorize_avx2(
+        &self,
+        initial: Vec<f64>,
+        zero_tolerance: f64,
+    ) -> Result<Factor, KktError> {
+        self.factorize_generic(initial, zero_tolerance)
+    }
+
+    #[inline(always)]
+    fn factorize_generic(
         &self,
         initial: Vec<f64>,
         zero_tolerance: f64,
@@ -429,6 +457,7 @@ impl Structure {
     /// Subtracts descendant `d`'s contribution `L_d D_d L_dᵀ` from supernode
     /// `s`'s panel, with `W_d = L_d D_d` computed once when `d` was factorised.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn apply_update(
         &self,
         d: usize,
@@ -455,15 +484,28 @@ impl Structure {
         for q in first..mid {
             let target_col = pattern_d[q] - b;
             let len = plen - q;
-            u[..len].fill(0.0);
+            // u = Σ_k W[q.., k] · L_d[q, k]; the first term assigns (no memset
+            // per column: that was a sixth of the instructions).
+            let u = &mut u[..len];
+            let mut started = false;
             for k in 0..ncols_d {
                 let l_qk = ld[k * nrows_d + ncols_d + q];
                 if l_qk != 0.0 {
                     let wk = &w[k * plen + q..(k + 1) * plen];
-                    for i in 0..len {
-                        u[i] += wk[i] * l_qk;
+                    if started {
+                        for i in 0..len {
+                            u[i] += wk[i] * l_qk;
+                        }
+                    } else {
+                        for i in 0..len {
+                            u[i] = wk[i] * l_qk;
+                        }
+                        started = true;
                     }
                 }
+            }
+            if !started {
+                continue;
             }
             let column = &mut panel[target_col * nrows_s..(target_col + 1) * nrows_s];
             for (i, &row) in pattern_d[q..].iter().enumerate() {
@@ -475,6 +517,23 @@ impl Structure {
 
     /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
     pub(crate) fn solve(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports the features the function is compiled for.
+            return unsafe { self.solve_avx2(f, y, z) };
+        }
+        self.solve_generic(f, y, z)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn solve_avx2(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
+        self.solve_generic(f, y, z)
+    }
+
+    #[inline(always)]
+    fn solve_generic(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
         let ns = self.n_supernodes();
         // Forward: L z = y.
         for s in 0..ns {
@@ -491,18 +550,34 @@ impl Structure {
             for k in 0..ncols {
                 zb[k] = y[b + local[k]];
             }
+            // The block's triangle, then the rows below at once: t = L21 z,
+            // accumulated contiguously and scattered once.
             for k in 0..ncols {
                 let zk = zb[k];
                 if zk != 0.0 {
-                    let col = &panel[k * nrows..(k + 1) * nrows];
+                    let col = &panel[k * nrows..k * nrows + ncols];
                     for i in k + 1..ncols {
                         zb[i] -= col[i] * zk;
                     }
-                    for (idx, &row) in pattern.iter().enumerate() {
-                        y[row] -= col[ncols + idx] * zk;
+                }
+            }
+            let plen = pattern.len();
+            let t = &mut z[ncols..ncols + plen];
+            t.fill(0.0);
+            for k in 0..ncols {
+                let zk = z[k];
+                if zk != 0.0 {
+                    let below = &panel[k * nrows + ncols..(k + 1) * nrows];
+                    let t = &mut z[ncols..ncols + plen];
+                    for i in 0..plen {
+                        t[i] += below[i] * zk;
                     }
                 }
             }
+            for (idx, &row) in pattern.iter().enumerate() {
+                y[row] -= z[ncols + idx];
+            }
+            let zb = &mut z[..ncols];
             // D⁻¹, stored in local order.
             let mut k = 0;
             while k < ncols {
@@ -532,14 +607,26 @@ impl Structure {
             let pattern = self.pattern_of(s);
             let nrows = ncols + pattern.len();
             let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
-            let zb = &mut z[..ncols];
-            zb.copy_from_slice(&y[b..e]);
-            for k in (0..ncols).rev() {
-                let col = &panel[k * nrows..(k + 1) * nrows];
-                let mut acc = zb[k];
-                for (idx, &row) in pattern.iter().enumerate() {
-                    acc -= col[ncols + idx] * y[row];
+            // Gather the rows below once, then zb -= L21ᵀ g column by column
+            // (contiguous dot products), then the block's triangle.
+            let plen = pattern.len();
+            for (idx, &row) in pattern.iter().enumerate() {
+                z[ncols + idx] = y[row];
+            }
+            z[..ncols].copy_from_slice(&y[b..e]);
+            for k in 0..ncols {
+                let below = &panel[k * nrows + ncols..(k + 1) * nrows];
+                let g = &z[ncols..ncols + plen];
+                let mut acc = 0.0;
+                for i in 0..plen {
+                    acc += below[i] * g[i];
                 }
+                z[k] -= acc;
+            }
+            let zb = &mut z[..ncols];
+            for k in (0..ncols).rev() {
+                let col = &panel[k * nrows..k * nrows + ncols];
+                let mut acc = zb[k];
                 for i in k + 1..ncols {
                     acc -= col[i] * zb[i];
                 }
@@ -561,7 +648,8 @@ impl Structure {
         })
     }
 
-    pub(crate) fn max_cols(&self) -> usize {
-        self.max_cols
+    /// Rows of the tallest panel (the solve's scratch length).
+    pub(crate) fn max_rows(&self) -> usize {
+        self.max_rows
     }
 }
