@@ -65,6 +65,6 @@ fuzz: setup
 	    -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=4096 -max_len=8192 || exit 1; \
 	done
 
-## valgrind: the safe IPOPT layer's tests under valgrind's memcheck (errors fail the run)
+## valgrind: the IPOPT bindings, the built-in KKT solver and the safe layer under valgrind memcheck (errors fail the run)
 valgrind: setup
-	bash scripts/valgrind-tests.sh ipopt-sys ipopt
+	bash scripts/valgrind-tests.sh ipopt-sys ipopt-kkt ipopt
