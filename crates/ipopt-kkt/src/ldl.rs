@@ -299,7 +299,9 @@ impl Analysis {
     }
 
     /// Factorises the matrix with this pattern and lower-triangle `values`.
-    fn factorize(&self, values: &[f64]) -> Result<Numeric, KktError> {
+    /// Factorises `values`, reusing `buffers` (a previous factorisation's
+    /// storage and the W scratch), which saves fresh pages on every call.
+    fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
         check_values(pattern, values)?;
         let scale: Vec<f64> = pattern
@@ -307,13 +309,17 @@ impl Analysis {
             .into_iter()
             .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
             .collect();
-        let mut initial = vec![0.0; self.structure.len_values()];
+        let mut initial = std::mem::take(&mut buffers.factor);
+        initial.clear();
+        initial.resize(self.structure.len_values(), 0.0);
         for j in 0..pattern.n {
             for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
                 initial[self.entry_offsets[p]] += values[p] * scale[pattern.row_idx[p]] * scale[j];
             }
         }
-        let factor = self.structure.factorize(initial, ZERO_PIVOT_TOLERANCE)?;
+        let factor = self
+            .structure
+            .factorize(initial, &mut buffers.w, ZERO_PIVOT_TOLERANCE)?;
         Ok(Numeric {
             values: values.to_vec(),
             scale,
@@ -377,6 +383,7 @@ pub struct SolveReport {
 pub struct KktSolver {
     analysis: Analysis,
     numeric: Option<Numeric>,
+    buffers: Buffers,
     /// Whether wider supernodes were tried for this pattern already.
     tried_wider: bool,
 }
@@ -389,6 +396,7 @@ impl KktSolver {
         Ok(KktSolver {
             analysis: Analysis::new(pattern, values, Amalgamation::Default)?,
             numeric: None,
+            buffers: Buffers::default(),
             tried_wider: false,
         })
     }
@@ -409,8 +417,10 @@ impl KktSolver {
     /// singular matrix is not an error: its [`Inertia::zero`] is positive and
     /// solves with it are meaningless.
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
-        self.numeric = None;
-        let mut numeric = self.analysis.factorize(values)?;
+        if let Some(old) = self.numeric.take() {
+            self.buffers.factor = old.factor.into_values();
+        }
+        let mut numeric = self.analysis.factorize(values, &mut self.buffers)?;
         // Zero pivots that larger supernodes might avoid: try the wider levels
         // once per pattern, and keep the first that removes them (wider
         // supernodes cost flops on every factorisation).
@@ -420,7 +430,7 @@ impl KktSolver {
             while let Some(next) = level.next(self.analysis.pattern.n) {
                 level = next;
                 let wider = Analysis::new(self.analysis.pattern.clone(), values, level)?;
-                let retry = wider.factorize(values)?;
+                let retry = wider.factorize(values, &mut Buffers::default())?;
                 if retry.factor.unresolved_zero_pivots == 0 {
                     self.analysis = wider;
                     numeric = retry;
@@ -556,6 +566,15 @@ impl Numeric {
     fn max_entry(&self) -> f64 {
         self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
     }
+}
+
+/// Storage kept between factorisations.
+#[derive(Debug, Default)]
+struct Buffers {
+    /// The last factor's values (refilled by the next factorisation).
+    factor: Vec<f64>,
+    /// `W = L·D` of every supernode.
+    w: Vec<f64>,
 }
 
 /// Scratch vectors of one solve.

@@ -186,6 +186,13 @@ struct PivotCounts {
     unresolved: usize,
 }
 
+impl Factor {
+    /// The factor's storage, for reuse by the next factorisation.
+    pub(crate) fn into_values(self) -> Vec<f64> {
+        self.values
+    }
+}
+
 /// Counts one eigenvalue into `inertia`.
 fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
     if lambda.is_nan() || lambda.abs() <= zero_tolerance {
@@ -371,23 +378,23 @@ fn factor_panel(
 }
 
 impl Structure {
-    /// Factorises the permuted, scaled matrix whose lower-triangle entries
-    /// are scattered by `scatter(values)` into a zeroed factor.
-    /// Factorises with the widest vector instructions this processor has:
-    /// the same code compiled twice, for AVX2 with FMA and for the x86-64
-    /// baseline (SSE2), chosen at run time.
+    /// Factorises the permuted, scaled matrix given as its panels with the
+    /// matrix's entries scattered in (`initial`), using `w` as the `W = L·D`
+    /// scratch. Runs the same code compiled for AVX2 with FMA where the
+    /// processor has them, else for the x86-64 baseline (SSE2).
     pub(crate) fn factorize(
         &self,
         initial: Vec<f64>,
+        w: &mut Vec<f64>,
         zero_tolerance: f64,
     ) -> Result<Factor, KktError> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the processor supports the features the function is compiled for.
-            return unsafe { self.factorize_avx2(initial, zero_tolerance) };
+            return unsafe { self.factorize_avx2(initial, w, zero_tolerance) };
         }
-        self.factorize_generic(initial, zero_tolerance)
+        self.factorize_generic(initial, w, zero_tolerance)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -395,15 +402,17 @@ impl Structure {
     unsafe fn factorize_avx2(
         &self,
         initial: Vec<f64>,
+        w: &mut Vec<f64>,
         zero_tolerance: f64,
     ) -> Result<Factor, KktError> {
-        self.factorize_generic(initial, zero_tolerance)
+        self.factorize_generic(initial, w, zero_tolerance)
     }
 
     #[inline(always)]
     fn factorize_generic(
         &self,
         initial: Vec<f64>,
+        w: &mut Vec<f64>,
         zero_tolerance: f64,
     ) -> Result<Factor, KktError> {
         let mut values = initial;
@@ -412,7 +421,9 @@ impl Structure {
         let mut local = vec![0usize; n];
         let mut counts = PivotCounts::default();
         let mut to_local = vec![usize::MAX; n];
-        let mut w = vec![0.0; *self.w_ptr.last().unwrap_or(&0)];
+        // Every W_s is written before it is read: no zeroing, and the
+        // caller's buffer is reused across factorisations.
+        w.resize(*self.w_ptr.last().unwrap_or(&0), 0.0);
         let mut u = vec![0.0; self.max_rows];
         for s in 0..self.n_supernodes() {
             if s % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
@@ -428,7 +439,7 @@ impl Structure {
             let (done, rest) = values.split_at_mut(self.panel_ptr[s]);
             let panel = &mut rest[..nrows * ncols];
             for &d in &self.updates[self.updates_ptr[s]..self.updates_ptr[s + 1]] {
-                self.apply_update(d, s, done, &w, panel, &to_local, &mut u);
+                self.apply_update(d, s, done, w, panel, &to_local, &mut u);
             }
             factor_panel(
                 panel,
