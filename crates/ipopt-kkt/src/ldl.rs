@@ -573,7 +573,7 @@ impl Numeric {
 struct Buffers {
     /// The last factor's values (refilled by the next factorisation).
     factor: Vec<f64>,
-    /// `W = L·D` of every supernode.
+    /// The multifrontal stack of update matrices.
     w: Vec<f64>,
 }
 

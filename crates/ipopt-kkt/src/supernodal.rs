@@ -1,10 +1,13 @@
-//! The numeric kernel: left-looking supernodal LDLᵀ with Bunch–Kaufman 1×1
-//! and 2×2 pivots chosen inside each supernode, on faer's symbolic structure.
+//! The numeric kernel: multifrontal LDLᵀ with Bunch–Kaufman 1×1 and 2×2
+//! pivots chosen inside each supernode, on faer's symbolic structure.
 //!
 //! Written by hand because faer's own supernodal Bunch–Kaufman spent about
 //! 2.2 ms on the paper task's KKT matrix (order 3184, 62 k entries in L), most
-//! of it per-supernode overhead, where this kernel's plain loops over small
-//! column-major panels need a fraction of that (see `make bench`).
+//! of it per-supernode overhead, where plain loops over small column-major
+//! panels need 0.5 ms. A left-looking variant of this kernel executed the
+//! same number of instructions (144 M against 146 M for 20 factorisations,
+//! callgrind); the multifrontal one is kept because it needs no `L·D` copy of
+//! the whole factor and its fronts are where delayed pivots will go.
 //!
 //! Storage: supernode `s` owns columns `begin[s]..end[s]` of the permuted
 //! matrix and a column-major panel of `ncols + pattern.len()` rows (its
@@ -20,10 +23,10 @@
 
 use crate::ldl::Inertia;
 use crate::KktError;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
 /// Supernodes between two polls of [`crate::interruptible`]'s predicate.
 const POLL_EVERY: usize = 64;
-use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
 /// Bunch–Kaufman's α = (1 + √17) / 8, which bounds element growth.
 const ALPHA: f64 = 0.640_388_203_202_208;
@@ -38,11 +41,13 @@ pub(crate) struct Structure {
     pattern_ptr: Vec<usize>,
     pattern: Vec<usize>,
     panel_ptr: Vec<usize>,
-    /// Offsets of each supernode's `W = L_below · D` (pattern rows × columns).
-    w_ptr: Vec<usize>,
-    /// For supernode `s`, the descendants whose pattern reaches into its columns.
-    updates_ptr: Vec<usize>,
-    updates: Vec<usize>,
+    /// Multifrontal data: for each supernode, where its pattern rows sit in
+    /// its parent's front (block rows first, then the parent's pattern), the
+    /// children's lists, and a postorder to process the tree with a stack.
+    relative: Vec<usize>,
+    children_ptr: Vec<usize>,
+    children: Vec<usize>,
+    postorder: Vec<usize>,
     max_rows: usize,
 }
 
@@ -55,10 +60,8 @@ impl Structure {
         let mut pattern_ptr = Vec::with_capacity(ns + 1);
         let mut pattern = Vec::new();
         let mut panel_ptr = Vec::with_capacity(ns + 1);
-        let mut w_ptr = Vec::with_capacity(ns + 1);
         pattern_ptr.push(0);
         panel_ptr.push(0);
-        w_ptr.push(0);
         let mut max_rows = 0;
         for k in 0..ns {
             let p = s.supernode(k).pattern();
@@ -68,36 +71,13 @@ impl Structure {
             let nrows = ncols + p.len();
             max_rows = max_rows.max(nrows);
             panel_ptr.push(panel_ptr[k] + nrows * ncols);
-            w_ptr.push(w_ptr[k] + p.len() * ncols);
         }
         let mut super_of = vec![0usize; n];
         for k in 0..ns {
             super_of[begin[k]..end[k]].fill(k);
         }
-        // Descendant lists: d updates every supernode that owns a row of its pattern.
-        let mut count = vec![0usize; ns + 1];
-        let mut targets: Vec<(usize, usize)> = Vec::new();
-        for d in 0..ns {
-            let mut last = usize::MAX;
-            for &row in &pattern[pattern_ptr[d]..pattern_ptr[d + 1]] {
-                let t = super_of[row];
-                if t != last {
-                    targets.push((t, d));
-                    count[t] += 1;
-                    last = t;
-                }
-            }
-        }
-        let mut updates_ptr = vec![0usize; ns + 1];
-        for t in 0..ns {
-            updates_ptr[t + 1] = updates_ptr[t] + count[t];
-        }
-        let mut fill = updates_ptr.clone();
-        let mut updates = vec![0usize; targets.len()];
-        for (t, d) in targets {
-            updates[fill[t]] = d;
-            fill[t] += 1;
-        }
+        let (relative, children_ptr, children, postorder) =
+            tree(&begin, &end, &pattern_ptr, &pattern, &super_of);
         Structure {
             n,
             begin,
@@ -105,9 +85,10 @@ impl Structure {
             pattern_ptr,
             pattern,
             panel_ptr,
-            w_ptr,
-            updates_ptr,
-            updates,
+            relative,
+            children_ptr,
+            children,
+            postorder,
             max_rows,
         }
     }
@@ -122,9 +103,10 @@ impl Structure {
             pattern_ptr: vec![0, 0],
             pattern: Vec::new(),
             panel_ptr: vec![0, n * n],
-            w_ptr: vec![0, 0],
-            updates_ptr: vec![0, 0],
-            updates: Vec::new(),
+            relative: Vec::new(),
+            children_ptr: vec![0, 0],
+            children: Vec::new(),
+            postorder: vec![0],
             max_rows: n,
         }
     }
@@ -165,6 +147,75 @@ impl Structure {
         }
         super_of
     }
+}
+
+/// The supernodal elimination tree: each pattern row's position in the
+/// parent's front, the children of each supernode, and a postorder.
+fn tree(
+    begin: &[usize],
+    end: &[usize],
+    pattern_ptr: &[usize],
+    pattern: &[usize],
+    super_of: &[usize],
+) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>) {
+    let ns = begin.len();
+    let mut parent = vec![usize::MAX; ns];
+    let mut relative = vec![0usize; pattern.len()];
+    for s in 0..ns {
+        let p_s = &pattern[pattern_ptr[s]..pattern_ptr[s + 1]];
+        let Some(&first) = p_s.first() else { continue };
+        let p = super_of[first];
+        parent[s] = p;
+        let p_pattern = &pattern[pattern_ptr[p]..pattern_ptr[p + 1]];
+        let ncols_p = end[p] - begin[p];
+        // Both lists are sorted: one merge finds every position.
+        let mut at = 0;
+        for (i, &row) in p_s.iter().enumerate() {
+            relative[pattern_ptr[s] + i] = if row < end[p] {
+                row - begin[p]
+            } else {
+                while p_pattern[at] < row {
+                    at += 1;
+                }
+                ncols_p + at
+            };
+        }
+    }
+    let mut count = vec![0usize; ns + 1];
+    for &p in &parent {
+        if p != usize::MAX {
+            count[p] += 1;
+        }
+    }
+    let mut children_ptr = vec![0usize; ns + 1];
+    for s in 0..ns {
+        children_ptr[s + 1] = children_ptr[s] + count[s];
+    }
+    let mut fill = children_ptr.clone();
+    let mut children = vec![0usize; children_ptr[ns]];
+    for (s, &p) in parent.iter().enumerate() {
+        if p != usize::MAX {
+            children[fill[p]] = s;
+            fill[p] += 1;
+        }
+    }
+    // Postorder by an explicit stack (children in increasing order).
+    let mut postorder = Vec::with_capacity(ns);
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in (0..ns).filter(|&s| parent[s] == usize::MAX) {
+        stack.push((root, children_ptr[root]));
+        while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+            if *next < children_ptr[node + 1] {
+                let child = children[*next];
+                *next += 1;
+                stack.push((child, children_ptr[child]));
+            } else {
+                postorder.push(node);
+                stack.pop();
+            }
+        }
+    }
+    (relative, children_ptr, children, postorder)
 }
 
 /// The numbers of one factorisation.
@@ -379,8 +430,8 @@ fn factor_panel(
 
 impl Structure {
     /// Factorises the permuted, scaled matrix given as its panels with the
-    /// matrix's entries scattered in (`initial`), using `w` as the `W = L·D`
-    /// scratch. Runs the same code compiled for AVX2 with FMA where the
+    /// matrix's entries scattered in (`initial`), using `w` as the stack of
+    /// update matrices (kept by the caller between factorisations). Runs the same code compiled for AVX2 with FMA where the
     /// processor has them, else for the x86-64 baseline (SSE2).
     pub(crate) fn factorize(
         &self,
@@ -408,6 +459,11 @@ impl Structure {
         self.factorize_generic(initial, w, zero_tolerance)
     }
 
+    /// The multifrontal variant: each supernode's front gets its children's
+    /// update matrices (extend-add through precomputed relative positions),
+    /// factorises its block columns, and leaves `F22 − W L21ᵀ` on a stack
+    /// for its parent. Same panels, pivots and result layout as the
+    /// left-looking kernel.
     #[inline(always)]
     fn factorize_generic(
         &self,
@@ -420,26 +476,49 @@ impl Structure {
         let mut offdiag = vec![0.0; n];
         let mut local = vec![0usize; n];
         let mut counts = PivotCounts::default();
-        let mut to_local = vec![usize::MAX; n];
-        // Every W_s is written before it is read: no zeroing, and the
-        // caller's buffer is reused across factorisations.
-        w.resize(*self.w_ptr.last().unwrap_or(&0), 0.0);
-        let mut u = vec![0.0; self.max_rows];
-        for s in 0..self.n_supernodes() {
-            if s % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+        // Update matrices of the supernodes whose parent is not done yet,
+        // each plen × plen column-major (lower part used), pushed in postorder.
+        let mut stack: Vec<f64> = std::mem::take(w);
+        stack.clear();
+        let mut stack_offsets: Vec<usize> = Vec::new();
+        let mut front22: Vec<f64> = Vec::new();
+        let mut wbuf: Vec<f64> = Vec::new();
+        for (step, &s) in self.postorder.iter().enumerate() {
+            if step % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+                *w = stack;
                 return Err(KktError::Interrupted);
             }
             let (b, e) = (self.begin[s], self.end[s]);
             let ncols = e - b;
-            let pattern = self.pattern_of(s);
-            let nrows = ncols + pattern.len();
-            for (idx, &row) in pattern.iter().enumerate() {
-                to_local[row] = ncols + idx;
-            }
-            let (done, rest) = values.split_at_mut(self.panel_ptr[s]);
-            let panel = &mut rest[..nrows * ncols];
-            for &d in &self.updates[self.updates_ptr[s]..self.updates_ptr[s + 1]] {
-                self.apply_update(d, s, done, w, panel, &to_local, &mut u);
+            let plen = self.pattern_ptr[s + 1] - self.pattern_ptr[s];
+            let nrows = ncols + plen;
+            front22.clear();
+            front22.resize(plen * plen, 0.0);
+            let panel = &mut values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            // Extend-add the children's update matrices (the last ones pushed).
+            let kids = &self.children[self.children_ptr[s]..self.children_ptr[s + 1]];
+            for &c in kids.iter().rev() {
+                let offset = stack_offsets.pop().unwrap_or(0);
+                let pc = self.pattern_ptr[c + 1] - self.pattern_ptr[c];
+                let rel = &self.relative[self.pattern_ptr[c]..self.pattern_ptr[c + 1]];
+                let update = &stack[offset..offset + pc * pc];
+                for j in 0..pc {
+                    let tj = rel[j];
+                    let col = &update[j * pc..(j + 1) * pc];
+                    if tj < ncols {
+                        let target = &mut panel[tj * nrows..(tj + 1) * nrows];
+                        for i in j..pc {
+                            target[rel[i]] += col[i];
+                        }
+                    } else {
+                        let tj = tj - ncols;
+                        let target = &mut front22[tj * plen..(tj + 1) * plen];
+                        for i in j..pc {
+                            target[rel[i] - ncols] += col[i];
+                        }
+                    }
+                }
+                stack.truncate(offset);
             }
             factor_panel(
                 panel,
@@ -450,12 +529,29 @@ impl Structure {
                 &mut counts,
                 zero_tolerance,
             );
-            for &row in pattern {
-                to_local[row] = usize::MAX;
+            if plen == 0 {
+                continue;
             }
-            let w_s = &mut w[self.w_ptr[s]..self.w_ptr[s + 1]];
-            scale_by_d(panel, nrows, ncols, &offdiag[b..e], w_s);
+            // F22 −= W L21ᵀ with W = L21 D: the update matrix for the parent.
+            wbuf.clear();
+            wbuf.resize(plen * ncols, 0.0);
+            scale_by_d(panel, nrows, ncols, &offdiag[b..e], &mut wbuf);
+            for j in 0..plen {
+                let target = &mut front22[j * plen..(j + 1) * plen];
+                for k in 0..ncols {
+                    let l_jk = panel[k * nrows + ncols + j];
+                    if l_jk != 0.0 {
+                        let wk = &wbuf[k * plen..(k + 1) * plen];
+                        for i in j..plen {
+                            target[i] -= wk[i] * l_jk;
+                        }
+                    }
+                }
+            }
+            stack_offsets.push(stack.len());
+            stack.extend_from_slice(&front22);
         }
+        *w = stack;
         Ok(Factor {
             values,
             offdiag,
@@ -463,67 +559,6 @@ impl Structure {
             inertia: counts.inertia,
             unresolved_zero_pivots: counts.unresolved,
         })
-    }
-
-    /// Subtracts descendant `d`'s contribution `L_d D_d L_dᵀ` from supernode
-    /// `s`'s panel, with `W_d = L_d D_d` computed once when `d` was factorised.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn apply_update(
-        &self,
-        d: usize,
-        s: usize,
-        done: &[f64],
-        w_all: &[f64],
-        panel: &mut [f64],
-        to_local: &[usize],
-        u: &mut [f64],
-    ) {
-        let (b, e) = (self.begin[s], self.end[s]);
-        let nrows_s = (e - b) + (self.pattern_ptr[s + 1] - self.pattern_ptr[s]);
-        let (bd, ed) = (self.begin[d], self.end[d]);
-        let ncols_d = ed - bd;
-        let pattern_d = self.pattern_of(d);
-        let plen = pattern_d.len();
-        let nrows_d = ncols_d + plen;
-        let ld = &done[self.panel_ptr[d]..self.panel_ptr[d] + nrows_d * ncols_d];
-        let w = &w_all[self.w_ptr[d]..self.w_ptr[d + 1]];
-        let first = pattern_d.partition_point(|&r| r < b);
-        let mid = first + pattern_d[first..].partition_point(|&r| r < e);
-        // For each target column (a pattern row of d inside s's block):
-        // u = W[q.., :] · L_d[q, :]ᵀ, scattered into the panel.
-        for q in first..mid {
-            let target_col = pattern_d[q] - b;
-            let len = plen - q;
-            // u = Σ_k W[q.., k] · L_d[q, k]; the first term assigns (no memset
-            // per column: that was a sixth of the instructions).
-            let u = &mut u[..len];
-            let mut started = false;
-            for k in 0..ncols_d {
-                let l_qk = ld[k * nrows_d + ncols_d + q];
-                if l_qk != 0.0 {
-                    let wk = &w[k * plen + q..(k + 1) * plen];
-                    if started {
-                        for i in 0..len {
-                            u[i] += wk[i] * l_qk;
-                        }
-                    } else {
-                        for i in 0..len {
-                            u[i] = wk[i] * l_qk;
-                        }
-                        started = true;
-                    }
-                }
-            }
-            if !started {
-                continue;
-            }
-            let column = &mut panel[target_col * nrows_s..(target_col + 1) * nrows_s];
-            for (i, &row) in pattern_d[q..].iter().enumerate() {
-                let local_row = if row < e { row - b } else { to_local[row] };
-                column[local_row] -= u[i];
-            }
-        }
     }
 
     /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
