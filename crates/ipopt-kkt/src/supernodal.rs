@@ -478,10 +478,12 @@ impl Structure {
         let mut counts = PivotCounts::default();
         // Update matrices of the supernodes whose parent is not done yet,
         // each plen × plen column-major (lower part used), pushed in postorder.
+        // The buffer keeps its length between factorisations (nothing is
+        // zeroed: every entry is written before it is read); `top` is the
+        // stack's end.
         let mut stack: Vec<f64> = std::mem::take(w);
-        stack.clear();
+        let mut top = 0usize;
         let mut stack_offsets: Vec<usize> = Vec::new();
-        let mut front22: Vec<f64> = Vec::new();
         let mut wbuf: Vec<f64> = Vec::new();
         for (step, &s) in self.postorder.iter().enumerate() {
             if step % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
@@ -492,33 +494,22 @@ impl Structure {
             let ncols = e - b;
             let plen = self.pattern_ptr[s + 1] - self.pattern_ptr[s];
             let nrows = ncols + plen;
-            front22.clear();
-            front22.resize(plen * plen, 0.0);
             let panel = &mut values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
-            // Extend-add the children's update matrices (the last ones pushed).
+            // The children's update matrices are the last ones on the stack;
+            // their columns inside this block go into the panel now, the rest
+            // into this front's own update matrix after the block is factorised.
             let kids = &self.children[self.children_ptr[s]..self.children_ptr[s + 1]];
-            for &c in kids.iter().rev() {
-                let offset = stack_offsets.pop().unwrap_or(0);
-                let pc = self.pattern_ptr[c + 1] - self.pattern_ptr[c];
-                let rel = &self.relative[self.pattern_ptr[c]..self.pattern_ptr[c + 1]];
+            let base = stack_offsets.len() - kids.len();
+            for (&c, &offset) in kids.iter().zip(&stack_offsets[base..]) {
+                let (rel, pc) = self.relative_of(c);
                 let update = &stack[offset..offset + pc * pc];
-                for j in 0..pc {
-                    let tj = rel[j];
+                for j in 0..rel.partition_point(|&t| t < ncols) {
                     let col = &update[j * pc..(j + 1) * pc];
-                    if tj < ncols {
-                        let target = &mut panel[tj * nrows..(tj + 1) * nrows];
-                        for i in j..pc {
-                            target[rel[i]] += col[i];
-                        }
-                    } else {
-                        let tj = tj - ncols;
-                        let target = &mut front22[tj * plen..(tj + 1) * plen];
-                        for i in j..pc {
-                            target[rel[i] - ncols] += col[i];
-                        }
+                    let target = &mut panel[rel[j] * nrows..(rel[j] + 1) * nrows];
+                    for i in j..pc {
+                        target[rel[i]] += col[i];
                     }
                 }
-                stack.truncate(offset);
             }
             factor_panel(
                 panel,
@@ -529,27 +520,63 @@ impl Structure {
                 &mut counts,
                 zero_tolerance,
             );
+            let children_start = stack_offsets.get(base).copied().unwrap_or(top);
             if plen == 0 {
+                top = children_start;
+                stack_offsets.truncate(base);
                 continue;
             }
-            // F22 −= W L21ᵀ with W = L21 D: the update matrix for the parent.
-            wbuf.clear();
-            wbuf.resize(plen * ncols, 0.0);
-            scale_by_d(panel, nrows, ncols, &offdiag[b..e], &mut wbuf);
-            for j in 0..plen {
-                let target = &mut front22[j * plen..(j + 1) * plen];
-                for k in 0..ncols {
-                    let l_jk = panel[k * nrows + ncols + j];
-                    if l_jk != 0.0 {
-                        let wk = &wbuf[k * plen..(k + 1) * plen];
-                        for i in j..plen {
-                            target[i] -= wk[i] * l_jk;
+            // This front's update matrix U = −W L21ᵀ (W = L21 D), written by
+            // assignment above the children's (no zeroing), lower part only.
+            // scale_by_d writes every entry it uses: grow, never zero.
+            if wbuf.len() < plen * ncols {
+                wbuf.resize(plen * ncols, 0.0);
+            }
+            let wbuf = &mut wbuf[..plen * ncols];
+            scale_by_d(panel, nrows, ncols, &offdiag[b..e], wbuf);
+            let u_start = top;
+            if stack.len() < u_start + plen * plen {
+                stack.resize(u_start + plen * plen, 0.0);
+            }
+            {
+                let (below, u) = stack.split_at_mut(u_start);
+                for j in 0..plen {
+                    let target = &mut u[j * plen..(j + 1) * plen];
+                    let l_j0 = panel[ncols + j];
+                    let w0 = &wbuf[..plen];
+                    for i in j..plen {
+                        target[i] = -w0[i] * l_j0;
+                    }
+                    for k in 1..ncols {
+                        let l_jk = panel[k * nrows + ncols + j];
+                        if l_jk != 0.0 {
+                            let wk = &wbuf[k * plen..(k + 1) * plen];
+                            for i in j..plen {
+                                target[i] -= wk[i] * l_jk;
+                            }
+                        }
+                    }
+                }
+                for (&c, &offset) in kids.iter().zip(&stack_offsets[base..]) {
+                    let (rel, pc) = self.relative_of(c);
+                    let update = &below[offset..offset + pc * pc];
+                    for j in rel.partition_point(|&t| t < ncols)..pc {
+                        let col = &update[j * pc..(j + 1) * pc];
+                        let tj = rel[j] - ncols;
+                        let target = &mut u[tj * plen..(tj + 1) * plen];
+                        for i in j..pc {
+                            target[rel[i] - ncols] += col[i];
                         }
                     }
                 }
             }
-            stack_offsets.push(stack.len());
-            stack.extend_from_slice(&front22);
+            // Pop the children: move U down to where the first child started.
+            if children_start < u_start {
+                stack.copy_within(u_start..u_start + plen * plen, children_start);
+            }
+            top = children_start + plen * plen;
+            stack_offsets.truncate(base);
+            stack_offsets.push(children_start);
         }
         *w = stack;
         Ok(Factor {
@@ -684,6 +711,12 @@ impl Structure {
             }
         }
         Ok(())
+    }
+
+    /// Where supernode `c`'s pattern rows sit in its parent's front, and how many.
+    fn relative_of(&self, c: usize) -> (&[usize], usize) {
+        let rel = &self.relative[self.pattern_ptr[c]..self.pattern_ptr[c + 1]];
+        (rel, rel.len())
     }
 
     /// (columns, rows) of every supernode's panel.
