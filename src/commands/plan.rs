@@ -98,39 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
 
     if args.check_derivatives {
-        settings.apply(&mut spec);
-        let mut nlp = wip_plan::transcribe(&spec)?;
-        let z = nlp.x0.clone();
-        let check = wip_plan::check_derivatives(&mut nlp, &z)
-            .context("evaluating the model at the initial point")?;
-        for w in [&check.jacobian, &check.hessian] {
-            println!(
-                "{:<20} worst relative error {:.2e} at {} (exact {:.6e}, finite difference {:.6e}){}",
-                w.what,
-                w.error,
-                w.location,
-                w.exact,
-                w.finite_difference,
-                if w.outside_pattern { "; NON-ZERO ENTRIES OUTSIDE THE PATTERN" } else { "" }
-            );
-        }
-        let ok = check.jacobian.error < 1e-5
-            && check.hessian.error < 1e-4
-            && !check.jacobian.outside_pattern
-            && !check.hessian.outside_pattern;
-        println!(
-            "{}",
-            if ok {
-                "derivatives OK"
-            } else {
-                "derivatives DISAGREE"
-            }
-        );
-        return Ok(if ok {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::from(EXIT_NOT_CONVERGED)
-        });
+        return check_derivatives(&mut spec, &settings);
     }
 
     let output = args
@@ -197,6 +165,48 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         eprintln!("interrupted: the last iterate is saved, marked as not converged");
         ExitCode::from(EXIT_INTERRUPTED)
     } else if plan.converged {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_NOT_CONVERGED)
+    })
+}
+
+/// `--check-derivatives`: compare the exact derivatives with finite
+/// differences at the initial point; exit 1 when they disagree.
+fn check_derivatives(spec: &mut Spec, settings: &PlanSettings) -> anyhow::Result<ExitCode> {
+    settings.apply(spec);
+    let mut nlp = wip_plan::transcribe(spec)?;
+    let z = nlp.x0.clone();
+    let check = wip_plan::check_derivatives(&mut nlp, &z)
+        .context("evaluating the model at the initial point")?;
+    for w in [&check.jacobian, &check.hessian] {
+        println!(
+            "{:<20} worst relative error {:.2e} at {} (exact {:.6e}, finite difference {:.6e}){}",
+            w.what,
+            w.error,
+            w.location,
+            w.exact,
+            w.finite_difference,
+            if w.outside_pattern {
+                "; NON-ZERO ENTRIES OUTSIDE THE PATTERN"
+            } else {
+                ""
+            }
+        );
+    }
+    let ok = check.jacobian.error < 1e-5
+        && check.hessian.error < 1e-4
+        && !check.jacobian.outside_pattern
+        && !check.hessian.outside_pattern;
+    println!(
+        "{}",
+        if ok {
+            "derivatives OK"
+        } else {
+            "derivatives DISAGREE"
+        }
+    );
+    Ok(if ok {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(EXIT_NOT_CONVERGED)

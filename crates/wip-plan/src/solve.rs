@@ -240,39 +240,13 @@ fn solve_impl<S>(
                 "internal error: callback {callback} panicked: {message}"
             )),
         ),
-        Err(e @ ipopt::SolveError::InvalidOption { .. }) => {
-            let ipopt::SolveError::InvalidOption { name, .. } = &e else {
-                unreachable!()
-            };
-            // Name the spec's field when the option came from the spec.
-            return Err(if spec.solver.options.contains_key(name) {
-                PlanError::Spec(crate::SpecError::field(
-                    format!("solver.options.{name}"),
-                    e.to_string(),
-                ))
-            } else {
-                PlanError::Solver(e)
-            });
-        }
-        Err(e) => return Err(PlanError::Solver(e)),
+        Err(e) => return Err(solver_error(&spec, e)),
     };
     let converged = solution.status.is_success() && panic_message.is_none();
     let z = &solution.x;
     let n = spec.n_steps;
     let (states, controls) = nlp.layout.unpack(z);
-    let residuals = nlp
-        .raw_residuals(z)
-        .unwrap_or_else(|_| vec![f64::NAN; nlp.n_constraints()]);
-    let max_dynamics_residual =
-        residuals.iter().fold(
-            0.0f64,
-            |m, r| if r.is_nan() { f64::NAN } else { m.max(r.abs()) },
-        );
-    let max_bound_violation = z
-        .iter()
-        .zip(nlp.x_l.iter().zip(&nlp.x_u))
-        .map(|(v, (l, u))| (l - v).max(v - u).max(0.0))
-        .fold(0.0, f64::max);
+    let (residuals, max_dynamics_residual, max_bound_violation) = violations(&nlp, z);
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
@@ -329,6 +303,38 @@ fn solve_impl<S>(
         plan.message = msg;
     }
     Ok(plan)
+}
+
+/// An error of the solver, naming the spec's field when an invalid option came from the spec.
+fn solver_error(spec: &Spec, e: ipopt::SolveError) -> PlanError {
+    match &e {
+        ipopt::SolveError::InvalidOption { name, .. } if spec.solver.options.contains_key(name) => {
+            PlanError::Spec(crate::SpecError::field(
+                format!("solver.options.{name}"),
+                e.to_string(),
+            ))
+        }
+        _ => PlanError::Solver(e),
+    }
+}
+
+/// The unscaled dynamics residuals at `z`, the largest (NaN if any is) and the
+/// largest violation of a variable bound.
+fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
+    let residuals = nlp
+        .raw_residuals(z)
+        .unwrap_or_else(|_| vec![f64::NAN; nlp.n_constraints()]);
+    let max_dynamics_residual =
+        residuals.iter().fold(
+            0.0f64,
+            |m, r| if r.is_nan() { f64::NAN } else { m.max(r.abs()) },
+        );
+    let max_bound_violation = z
+        .iter()
+        .zip(nlp.x_l.iter().zip(&nlp.x_u))
+        .map(|(v, (l, u))| (l - v).max(v - u).max(0.0))
+        .fold(0.0, f64::max);
+    (residuals, max_dynamics_residual, max_bound_violation)
 }
 
 /// IPOPT's status in plain words.

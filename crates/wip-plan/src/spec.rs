@@ -212,140 +212,11 @@ impl Spec {
             ));
         }
 
-        let start_theta = heading(&raw.start, "start")?.ok_or_else(|| {
-            SpecError::field(
-                "start",
-                "give the heading as `theta` (rad) or `theta_deg` (degrees)",
-            )
-        })?;
-        check_finite_pose(&raw.start, "start")?;
-        if raw.start.t.is_some_and(|t| t != 0.0) {
-            return Err(SpecError::field(
-                "start.t",
-                "the start is at t = 0; leave `t` out",
-            ));
-        }
-        let goal_t = raw
-            .goal
-            .t
-            .ok_or_else(|| SpecError::field("goal.t", "the goal needs its time `t` (s)"))?;
-        let goal_theta = heading(&raw.goal, "goal")?.ok_or_else(|| {
-            SpecError::field(
-                "goal",
-                "give the heading as `theta` (rad) or `theta_deg` (degrees)",
-            )
-        })?;
-        check_finite_pose(&raw.goal, "goal")?;
-        if raw.goal.alpha.is_some() || raw.goal.v.is_some() {
-            return Err(SpecError::field(
-                "goal",
-                "the goal is upright at rest: `alpha` and `v` are not allowed there",
-            ));
-        }
-        let n_steps = node_of(goal_t, h, "goal.t")?;
-        if n_steps == 0 {
-            return Err(SpecError::field(
-                "goal.t",
-                format!("must be after the start (t > 0), got {goal_t}"),
-            ));
-        }
-        if n_steps > MAX_STEPS {
-            return Err(SpecError::field(
-                "goal.t",
-                format!(
-                    "{n_steps} steps of h = {h} s is more than the {MAX_STEPS} this tool accepts"
-                ),
-            ));
-        }
-
-        let alpha0 = raw.start.alpha.unwrap_or(0.0);
-        let v0 = raw.start.v.unwrap_or([0.0; 3]);
+        let start_theta = start_heading(&raw.start)?;
+        let (goal_t, goal_theta, n_steps) = goal_and_horizon(&raw.goal, h)?;
         let b = raw.bounds;
-        if alpha0.abs() > b.alpha_max {
-            return Err(SpecError::field(
-                "start.alpha",
-                format!(
-                    "|α| = {} already exceeds bounds.alpha_max = {}",
-                    alpha0.abs(),
-                    b.alpha_max
-                ),
-            ));
-        }
-        for (j, vj) in v0.iter().enumerate() {
-            if vj.abs() > b.v_max {
-                return Err(SpecError::field(
-                    format!("start.v[{j}]"),
-                    format!(
-                        "|v| = {} already exceeds bounds.v_max = {}",
-                        vj.abs(),
-                        b.v_max
-                    ),
-                ));
-            }
-        }
-        let start_state = [
-            raw.start.x,
-            raw.start.y,
-            start_theta,
-            alpha0,
-            0.0,
-            0.0,
-            v0[0],
-            v0[1],
-            v0[2],
-        ];
-
-        let mut poses = vec![NodePose {
-            node: 0,
-            t: 0.0,
-            x: raw.start.x,
-            y: raw.start.y,
-            theta: Some(start_theta),
-        }];
-        for (i, w) in raw.waypoints.iter().enumerate() {
-            let name = format!("waypoints[{i}]");
-            check_finite_pose(w, &name)?;
-            if w.alpha.is_some() || w.v.is_some() {
-                return Err(SpecError::field(
-                    &name,
-                    "waypoints pin the pose only: `alpha` and `v` are not allowed",
-                ));
-            }
-            let t = w.t.ok_or_else(|| {
-                SpecError::field(format!("{name}.t"), "every waypoint needs its time `t` (s)")
-            })?;
-            let node = node_of(t, h, &format!("{name}.t"))?;
-            let prev = poses.last().expect("start is first");
-            if node <= prev.node {
-                return Err(SpecError::field(
-                    format!("{name}.t"),
-                    format!(
-                        "t = {t} s must be later than the previous pose's t = {} s",
-                        prev.t
-                    ),
-                ));
-            }
-            if node >= n_steps {
-                return Err(SpecError::field(
-                    format!("{name}.t"),
-                    format!("t = {t} s is not before the goal's t = {goal_t} s"),
-                ));
-            }
-            poses.push(NodePose {
-                node,
-                t: node as f64 * h,
-                x: w.x,
-                y: w.y,
-                theta: heading(w, &name)?,
-            });
-        }
-        poses.push(NodePose {
-            node: n_steps,
-            t: n_steps as f64 * h,
-            x: raw.goal.x,
-            y: raw.goal.y,
-            theta: Some(goal_theta),
-        });
+        let start_state = start_state(&raw.start, start_theta, &b)?;
+        let poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
         check_reachable(&params, &b, &poses)?;
 
         let init = match &raw.init {
@@ -383,6 +254,161 @@ impl Spec {
             format!("waypoint {index} (t = {} s)", p.t)
         }
     }
+}
+
+/// The start's heading, after checking that it is finite and at t = 0.
+fn start_heading(start: &RawPose) -> Result<f64, SpecError> {
+    let start_theta = heading(start, "start")?.ok_or_else(|| {
+        SpecError::field(
+            "start",
+            "give the heading as `theta` (rad) or `theta_deg` (degrees)",
+        )
+    })?;
+    check_finite_pose(start, "start")?;
+    if start.t.is_some_and(|t| t != 0.0) {
+        return Err(SpecError::field(
+            "start.t",
+            "the start is at t = 0; leave `t` out",
+        ));
+    }
+    Ok(start_theta)
+}
+
+/// The goal's time and heading, and the number of steps N it sets.
+fn goal_and_horizon(goal: &RawPose, h: f64) -> Result<(f64, f64, usize), SpecError> {
+    let goal_t = goal
+        .t
+        .ok_or_else(|| SpecError::field("goal.t", "the goal needs its time `t` (s)"))?;
+    let goal_theta = heading(goal, "goal")?.ok_or_else(|| {
+        SpecError::field(
+            "goal",
+            "give the heading as `theta` (rad) or `theta_deg` (degrees)",
+        )
+    })?;
+    check_finite_pose(goal, "goal")?;
+    if goal.alpha.is_some() || goal.v.is_some() {
+        return Err(SpecError::field(
+            "goal",
+            "the goal is upright at rest: `alpha` and `v` are not allowed there",
+        ));
+    }
+    let n_steps = node_of(goal_t, h, "goal.t")?;
+    if n_steps == 0 {
+        return Err(SpecError::field(
+            "goal.t",
+            format!("must be after the start (t > 0), got {goal_t}"),
+        ));
+    }
+    if n_steps > MAX_STEPS {
+        return Err(SpecError::field(
+            "goal.t",
+            format!("{n_steps} steps of h = {h} s is more than the {MAX_STEPS} this tool accepts"),
+        ));
+    }
+    Ok((goal_t, goal_theta, n_steps))
+}
+
+/// The start state: the start pose, its tilt and rates (checked against the bounds), wheel angles zero.
+fn start_state(start: &RawPose, start_theta: f64, b: &Bounds) -> Result<[f64; 9], SpecError> {
+    let alpha0 = start.alpha.unwrap_or(0.0);
+    let v0 = start.v.unwrap_or([0.0; 3]);
+    if alpha0.abs() > b.alpha_max {
+        return Err(SpecError::field(
+            "start.alpha",
+            format!(
+                "|α| = {} already exceeds bounds.alpha_max = {}",
+                alpha0.abs(),
+                b.alpha_max
+            ),
+        ));
+    }
+    for (j, vj) in v0.iter().enumerate() {
+        if vj.abs() > b.v_max {
+            return Err(SpecError::field(
+                format!("start.v[{j}]"),
+                format!(
+                    "|v| = {} already exceeds bounds.v_max = {}",
+                    vj.abs(),
+                    b.v_max
+                ),
+            ));
+        }
+    }
+    let start_state = [
+        start.x,
+        start.y,
+        start_theta,
+        alpha0,
+        0.0,
+        0.0,
+        v0[0],
+        v0[1],
+        v0[2],
+    ];
+    Ok(start_state)
+}
+
+/// Every pinned pose in time order: the start, the waypoints (on the grid,
+/// strictly increasing, before the goal) and the goal.
+fn pinned_poses(
+    raw: &RawSpec,
+    start_theta: f64,
+    (goal_t, goal_theta): (f64, f64),
+    n_steps: usize,
+) -> Result<Vec<NodePose>, SpecError> {
+    let h = raw.h;
+    let mut poses = vec![NodePose {
+        node: 0,
+        t: 0.0,
+        x: raw.start.x,
+        y: raw.start.y,
+        theta: Some(start_theta),
+    }];
+    for (i, w) in raw.waypoints.iter().enumerate() {
+        let name = format!("waypoints[{i}]");
+        check_finite_pose(w, &name)?;
+        if w.alpha.is_some() || w.v.is_some() {
+            return Err(SpecError::field(
+                &name,
+                "waypoints pin the pose only: `alpha` and `v` are not allowed",
+            ));
+        }
+        let t = w.t.ok_or_else(|| {
+            SpecError::field(format!("{name}.t"), "every waypoint needs its time `t` (s)")
+        })?;
+        let node = node_of(t, h, &format!("{name}.t"))?;
+        let prev = poses.last().expect("start is first");
+        if node <= prev.node {
+            return Err(SpecError::field(
+                format!("{name}.t"),
+                format!(
+                    "t = {t} s must be later than the previous pose's t = {} s",
+                    prev.t
+                ),
+            ));
+        }
+        if node >= n_steps {
+            return Err(SpecError::field(
+                format!("{name}.t"),
+                format!("t = {t} s is not before the goal's t = {goal_t} s"),
+            ));
+        }
+        poses.push(NodePose {
+            node,
+            t: node as f64 * h,
+            x: w.x,
+            y: w.y,
+            theta: heading(w, &name)?,
+        });
+    }
+    poses.push(NodePose {
+        node: n_steps,
+        t: n_steps as f64 * h,
+        x: raw.goal.x,
+        y: raw.goal.y,
+        theta: Some(goal_theta),
+    });
+    Ok(poses)
 }
 
 /// Parse JSON into a [`RawSpec`], naming the field path of any error and the line and column.
