@@ -33,7 +33,6 @@ mod html;
 mod pendulum;
 pub mod plot;
 mod report;
-mod xy;
 
 pub use pendulum::{pendulum_report, PendulumRunData};
 pub use report::{plan_report, robot_scale};

@@ -1,8 +1,10 @@
-//! Line plots rendered to SVG.
+//! Line plots rendered to SVG: the report's one plotting engine.
 //!
 //! A small builder over plotters' SVG backend: a title, axis labels (put the
-//! unit in the label, e.g. `"t (s)"`), a grid, a legend, any number of line
-//! or marker series and dashed horizontal bound lines.
+//! unit in the label, e.g. `"t (s)"`), a grid, a legend (in the emptiest
+//! corner, or in rows below the axes), any number of line or marker series,
+//! dashed horizontal bound lines, and marked poses (a dot, a heading arrow
+//! and a label each) for the XY path, which uses equal axes.
 //!
 //! ```
 //! use wip_report::plot::LinePlot;
@@ -97,6 +99,29 @@ struct Series {
     kind: Kind,
     x: Vec<f64>,
     y: Vec<f64>,
+    /// Line width (px).
+    width: u32,
+}
+
+/// A pose marked on a plot: a dot at `(x, y)`, an arrow of fixed pixel length
+/// along the heading `theta` (rad; none when it is NaN), and a label beside it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pose {
+    /// Position x (data units).
+    pub x: f64,
+    /// Position y (data units).
+    pub y: f64,
+    /// Heading (rad), counter-clockwise from +x.
+    pub theta: f64,
+    /// Text beside the dot.
+    pub label: String,
+}
+
+#[derive(Debug, Clone)]
+struct PoseGroup {
+    name: String,
+    color: RGBColor,
+    poses: Vec<Pose>,
 }
 
 #[derive(Debug, Clone)]
@@ -118,6 +143,8 @@ pub struct LinePlot {
     width: u32,
     height: u32,
     max_points: usize,
+    pose_groups: Vec<PoseGroup>,
+    legend_below: bool,
 }
 
 /// Pixel layout constants (margins and label areas) shared by layout maths.
@@ -139,6 +166,8 @@ impl LinePlot {
             width: 800,
             height: 480,
             max_points: 4000,
+            pose_groups: Vec::new(),
+            legend_below: false,
         }
     }
 
@@ -150,6 +179,7 @@ impl LinePlot {
             kind: Kind::Line,
             x: x.to_vec(),
             y: y.to_vec(),
+            width: 2,
         });
         self
     }
@@ -161,6 +191,7 @@ impl LinePlot {
             kind: Kind::Points,
             x: x.to_vec(),
             y: y.to_vec(),
+            width: 2,
         });
         self
     }
@@ -171,6 +202,31 @@ impl LinePlot {
             y,
             label: label.to_string(),
         });
+        self
+    }
+
+    /// The line width (px, default 2) of the series added last.
+    pub fn line_width(mut self, px: u32) -> Self {
+        if let Some(s) = self.series.last_mut() {
+            s.width = px.max(1);
+        }
+        self
+    }
+
+    /// Mark poses (dot, heading arrow, label) in `color`, listed in the legend as `name`.
+    pub fn poses(mut self, name: &str, color: RGBColor, poses: Vec<Pose>) -> Self {
+        self.pose_groups.push(PoseGroup {
+            name: name.to_string(),
+            color,
+            poses,
+        });
+        self
+    }
+
+    /// Put the legend in rows below the axes (the picture grows downwards)
+    /// instead of over them, so that it never hides data.
+    pub fn legend_below(mut self) -> Self {
+        self.legend_below = true;
         self
     }
 
@@ -247,14 +303,29 @@ impl LinePlot {
         let (x_range, y_range) = self.ranges(&pieces);
         let mut svg = String::new();
         {
-            let root =
-                SVGBackend::with_string(&mut svg, (self.width, self.height)).into_drawing_area();
+            let rows = if self.legend_below {
+                self.legend_rows()
+            } else {
+                Vec::new()
+            };
+            let legend_h = if rows.is_empty() {
+                0
+            } else {
+                rows.len() as u32 * LEGEND_ROW + 8
+            };
+            let root = SVGBackend::with_string(&mut svg, (self.width, self.height + legend_h))
+                .into_drawing_area();
             let render = |e: &dyn std::fmt::Display| PlotError::Render {
                 plot: self.title.clone(),
                 message: e.to_string(),
             };
             root.fill(&WHITE).map_err(|e| render(&e))?;
-            let area = root
+            let (top, bottom) = root.split_vertically(self.height);
+            if !rows.is_empty() {
+                self.draw_legend_below(&bottom, &rows)
+                    .map_err(|e| render(&e))?;
+            }
+            let area = top
                 .titled(&self.title, ("sans-serif", 20))
                 .map_err(|e| render(&e))?;
             let (x_range, y_range) = if self.equal_aspect {
@@ -328,6 +399,20 @@ impl LinePlot {
     fn ranges(&self, pieces: &[Vec<Vec<(f64, f64)>>]) -> ((f64, f64), (f64, f64)) {
         let mut xs = (f64::INFINITY, f64::NEG_INFINITY);
         let mut ys = (f64::INFINITY, f64::NEG_INFINITY);
+        let marks = self.pose_groups.iter().flat_map(|g| &g.poses);
+        let mut any_mark = false;
+        for p in marks.filter(|p| self.usable(p.x, p.y)) {
+            xs = (xs.0.min(p.x), xs.1.max(p.x));
+            ys = (ys.0.min(p.y), ys.1.max(p.y));
+            any_mark = true;
+        }
+        if any_mark && !self.log_y {
+            // Room for the heading arrows of poses on the edge of the data.
+            let span = (xs.1 - xs.0).max(ys.1 - ys.0);
+            let room = 0.07 * span;
+            xs = (xs.0 - room, xs.1 + room);
+            ys = (ys.0 - room, ys.1 + room);
+        }
         for &(x, y) in pieces.iter().flatten().flatten() {
             xs = (xs.0.min(x), xs.1.max(x));
             ys = (ys.0.min(y), ys.1.max(y));
@@ -376,7 +461,7 @@ impl LinePlot {
             let color = PALETTE[i % PALETTE.len()];
             match s.kind {
                 Kind::Line => {
-                    let style = color.stroke_width(2);
+                    let style = color.stroke_width(s.width);
                     // The first segment carries the legend entry (an empty series gets
                     // an empty one so that it is still listed).
                     let first = segs.first().cloned().unwrap_or_default();
@@ -418,7 +503,10 @@ impl LinePlot {
                 .label(h.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], style));
         }
-        if !self.series.is_empty() || !self.hlines.is_empty() {
+        self.draw_poses(&mut chart)?;
+        if !self.legend_below
+            && (!self.series.is_empty() || !self.hlines.is_empty() || !self.pose_groups.is_empty())
+        {
             chart
                 .configure_series_labels()
                 .position(self.legend_corner(pieces, (xr.start, xr.end), (yr.start, yr.end)))
@@ -426,6 +514,175 @@ impl LinePlot {
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(160, 160, 160))
                 .draw()?;
+        }
+        Ok(())
+    }
+}
+
+/// Height of a legend row below the axes (px).
+const LEGEND_ROW: u32 = 20;
+/// Length of a pose's heading arrow (px).
+const ARROW: f64 = 30.0;
+
+/// What a legend entry shows beside its name.
+#[derive(Debug, Clone, Copy)]
+enum Swatch {
+    Line(RGBColor, u32),
+    Marker(RGBColor),
+    Dashed,
+    Arrow(RGBColor),
+}
+
+/// A pose's heading arrow (shaft end and the two barbs), relative to its dot, in pixels.
+fn arrow(theta: f64, len: f64) -> ((i32, i32), [(i32, i32); 3]) {
+    let (sn, cs) = theta.sin_cos();
+    let tip = (len * cs, -len * sn);
+    let barb = |turn: f64| {
+        let a = theta + std::f64::consts::PI + turn;
+        (
+            (tip.0 + 9.0 * a.cos()) as i32,
+            (tip.1 - 9.0 * a.sin()) as i32,
+        )
+    };
+    let t = (tip.0 as i32, tip.1 as i32);
+    (t, [t, barb(0.45), barb(-0.45)])
+}
+
+impl LinePlot {
+    /// The legend's entries in order: series, bound lines, pose groups.
+    fn legend_entries(&self) -> Vec<(String, Swatch)> {
+        let mut out: Vec<(String, Swatch)> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let c = PALETTE[i % PALETTE.len()];
+                let sw = match s.kind {
+                    Kind::Line => Swatch::Line(c, s.width),
+                    Kind::Points => Swatch::Marker(c),
+                };
+                (s.name.clone(), sw)
+            })
+            .collect();
+        out.extend(
+            self.hlines
+                .iter()
+                .map(|h| (h.label.clone(), Swatch::Dashed)),
+        );
+        out.extend(
+            self.pose_groups
+                .iter()
+                .map(|g| (g.name.clone(), Swatch::Arrow(g.color))),
+        );
+        out
+    }
+
+    /// The legend below the axes in rows that fit the width: (x offset, entry) per row.
+    fn legend_rows(&self) -> Vec<Vec<(i32, String, Swatch)>> {
+        let mut rows: Vec<Vec<(i32, String, Swatch)>> = Vec::new();
+        let mut cursor = 0.0;
+        for (name, sw) in self.legend_entries() {
+            let w = 34.0 + 7.0 * name.chars().count() as f64 + 16.0;
+            if rows.is_empty() || (cursor + w > self.width as f64 - 20.0 && cursor > 0.0) {
+                rows.push(Vec::new());
+                cursor = 0.0;
+            }
+            rows.last_mut()
+                .expect("a row")
+                .push((cursor as i32, name, sw));
+            cursor += w;
+        }
+        rows
+    }
+
+    fn draw_legend_below(
+        &self,
+        area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+        rows: &[Vec<(i32, String, Swatch)>],
+    ) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
+        let font = ("sans-serif", 13).into_font().color(&RGBColor(34, 34, 34));
+        for (ri, row) in rows.iter().enumerate() {
+            let y = 6 + ri as i32 * LEGEND_ROW as i32;
+            for (x0, name, sw) in row {
+                let x = 12 + x0;
+                match *sw {
+                    Swatch::Line(c, w) => area.draw(&PathElement::new(
+                        vec![(x, y), (x + 28, y)],
+                        c.stroke_width(w),
+                    ))?,
+                    Swatch::Marker(c) => area.draw(&Circle::new((x + 14, y), 3, c.filled()))?,
+                    Swatch::Dashed => area.draw(&plotters::element::DashedPathElement::new(
+                        vec![(x, y), (x + 28, y)],
+                        6,
+                        4,
+                        HLINE_COLOR.stroke_width(1),
+                    ))?,
+                    Swatch::Arrow(c) => {
+                        let (tip, head) = arrow(0.0, 24.0);
+                        area.draw(
+                            &(EmptyElement::at((x + 4, y))
+                                + Circle::new((0, 0), 4, c.filled())
+                                + PathElement::new(vec![(0, 0), tip], c.stroke_width(2))
+                                + Polygon::new(head.to_vec(), c.filled())),
+                        )?
+                    }
+                }
+                area.draw(&Text::new(name.clone(), (x + 34, y - 7), font.clone()))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The pose groups: dot, heading arrow and label of each pose; a label is
+    /// moved left of its dot at the right edge and stacked below an earlier
+    /// one at the same spot (start = goal is common).
+    fn draw_poses<'a, 'b: 'a, Y>(
+        &self,
+        chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+    ) -> Result<(), DrawingAreaErrorKind<<SVGBackend<'b> as DrawingBackend>::ErrorType>>
+    where
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let mut placed: Vec<(i32, i32)> = Vec::new();
+        for g in &self.pose_groups {
+            let c = g.color;
+            let mut marks = Vec::new();
+            for p in g.poses.iter().filter(|p| self.usable(p.x, p.y)) {
+                let at = chart.backend_coord(&(p.x, p.y));
+                let text_w = (6.8 * p.label.chars().count() as f64) as i32;
+                let right = at.0 + 7 + text_w > self.width as i32 - 4;
+                let mut dy = 16;
+                let lx = at.0 + if right { -7 - text_w } else { 7 };
+                while placed
+                    .iter()
+                    .any(|&(x, y)| (x - lx).abs() < 60 && (y - (at.1 + dy)).abs() < 13)
+                {
+                    dy += 14;
+                }
+                placed.push((lx, at.1 + dy));
+                let (tip, head) = if p.theta.is_finite() {
+                    arrow(p.theta, ARROW)
+                } else {
+                    ((0, 0), [(0, 0); 3])
+                };
+                marks.push(
+                    EmptyElement::at((p.x, p.y))
+                        + PathElement::new(vec![(0, 0), tip], c.stroke_width(2))
+                        + Polygon::new(head.to_vec(), c.filled())
+                        + Circle::new((0, 0), 4, c.filled())
+                        + Text::new(
+                            p.label.clone(),
+                            (lx - at.0, dy - 11),
+                            ("sans-serif", 12).into_font().color(&c),
+                        ),
+                );
+            }
+            let drawn = chart.draw_series(marks)?;
+            if !self.legend_below {
+                drawn.label(g.name.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            }
         }
         Ok(())
     }
@@ -725,6 +982,45 @@ mod tests {
         let f = tick_formatter(1e-15, 1.0, true);
         assert_eq!(f(&1e-12), "1e-12");
         assert_eq!(f(&0.01), "0.01");
+    }
+
+    #[test]
+    fn poses_get_a_dot_an_arrow_and_a_label_and_the_legend_can_go_below() {
+        let pose = |x: f64, theta: f64, label: &str| Pose {
+            x,
+            y: 0.5,
+            theta,
+            label: label.into(),
+        };
+        let base = LinePlot::new("Path", "x [m]", "y [m]")
+            .size(400, 300)
+            .equal_aspect()
+            .series("plan", &[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0])
+            .line_width(3)
+            .poses(
+                "waypoint, heading",
+                RGBColor(1, 2, 3),
+                vec![pose(0.0, 0.0, "start <0 s>"), pose(2.0, f64::NAN, "free")],
+            );
+        let over = base.clone().to_svg().unwrap();
+        let below = base.legend_below().to_svg().unwrap();
+        for svg in [&over, &below] {
+            assert!(
+                svg.contains("start &lt;0 s&gt;") && svg.contains("\nfree\n"),
+                "{svg}"
+            );
+            assert!(svg.contains("\nwaypoint, heading\n") && svg.contains("\nplan\n"));
+            assert!(!svg.contains("NaN"));
+            // The pose's colour is used (dots, arrows, labels).
+            assert!(count(svg, "#010203") >= 3);
+        }
+        // The legend rows below the axes make the picture taller.
+        assert!(over.contains("height=\"300\""));
+        assert!(below.contains("height=\"328\""), "{below}");
+        assert!(
+            count(&below, "stroke-width=\"3\"") >= 2,
+            "the wide line and its swatch"
+        );
     }
 
     #[test]

@@ -5,9 +5,9 @@ use crate::html::{
     decimate_indices, embed_json, esc, figure, grid_table, kv_table, num, opt_num, page, round5,
     LAYOUT_JS,
 };
-use crate::plot::LinePlot;
-use crate::xy;
+use crate::plot::{LinePlot, Pose};
 use crate::ReportError;
+use plotters::style::RGBColor;
 use serde_json::json;
 use wip_format::{Plan, Track};
 use wip_model::state::NX;
@@ -22,6 +22,10 @@ const MAX_PLOT_POINTS: usize = 1500;
 /// Size of the time plots [px].
 const PLOT_W: u32 = 600;
 const PLOT_H: u32 = 330;
+/// Colours of the pinned poses, shared with the 3-D view (assets/anim.js).
+const START: RGBColor = RGBColor(0x2f, 0x85, 0x5a);
+const GOAL: RGBColor = RGBColor(0xc5, 0x30, 0x30);
+const WAYPOINT: RGBColor = RGBColor(0x6b, 0x46, 0xc1);
 /// Size of the XY plot's axes area [px] (its legend goes below).
 const XY_W: u32 = 460;
 const XY_H: u32 = 520;
@@ -97,7 +101,7 @@ fn frames(t: &[f64], states: &[[f64; NX]]) -> serde_json::Value {
 /// energy against time. Every series is drawn from the inputs as given.
 pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, ReportError> {
     let ctx = Ctx::new(plan, tracks);
-    let fig_xy = xy_figure(&ctx);
+    let fig_xy = xy_figure(&ctx)?;
     let mut figs = Vec::new();
     control_figures(&ctx, &mut figs)?;
     state_figures(&ctx, &mut figs)?;
@@ -216,53 +220,44 @@ impl<'a, S> Ctx<'a, S> {
 }
 
 /// The XY path: the plan, the tracked paths, the pinned poses with their headings.
-fn xy_figure<S>(ctx: &Ctx<S>) -> String {
+fn xy_figure<S>(ctx: &Ctx<S>) -> Result<String, ReportError> {
     let plan = ctx.plan;
-    let tracks = ctx.tracks;
-    let labels = &ctx.labels;
-    // XY path.
-    let mut paths = vec![xy::Path {
-        name: "plan".into(),
-        color: xy::palette(0),
-        pts: plan.states.iter().map(|s| (s[0], s[1])).collect(),
-        width: 2.5,
-        dashed: false,
-    }];
-    for (i, (tr, label)) in tracks.iter().zip(labels).enumerate() {
-        paths.push(xy::Path {
-            name: label.clone(),
-            color: xy::palette(i + 1),
-            pts: tr.states.iter().map(|s| (s[0], s[1])).collect(),
-            width: 1.6,
-            dashed: false,
-        });
+    let xs = |states: &[[f64; NX]]| column(states, 0);
+    let ys = |states: &[[f64; NX]]| column(states, 1);
+    let mut p = LinePlot::new("Path in the plane", "x [m]", "y [m]")
+        .size(XY_W, XY_H)
+        .equal_aspect()
+        .legend_below()
+        // Paths are not thinned: a min/max subsequence would cut their corners.
+        .max_points(usize::MAX)
+        .series("plan", &xs(&plan.states), &ys(&plan.states))
+        .line_width(3);
+    for (tr, label) in ctx.tracks.iter().zip(&ctx.labels) {
+        p = p
+            .series(label, &xs(&tr.states), &ys(&tr.states))
+            .line_width(2);
     }
     let nw = plan.waypoints.len();
-    let poses: Vec<xy::Pose> = plan
-        .waypoints
-        .iter()
-        .enumerate()
-        .map(|(i, w)| {
-            let (color, name) = if i == 0 {
-                (xy::START, "start".to_string())
-            } else if i + 1 == nw {
-                (xy::GOAL, "goal".to_string())
-            } else {
-                (xy::WAYPOINT, format!("wp {i}"))
-            };
-            xy::Pose {
-                color,
-                x: w.x,
-                y: w.y,
-                theta: w.theta.unwrap_or(f64::NAN),
-                text: format!("{name} ({} s)", num_short(w.t)),
-            }
-        })
-        .collect();
-    figure(
-        "fig-xy",
-        Ok(xy::xy_svg("Path in the plane", &paths, &poses, XY_W, XY_H)),
-    )
+    let mut groups: [Vec<Pose>; 3] = Default::default(); // waypoints, start, goal
+    for (i, w) in plan.waypoints.iter().enumerate() {
+        let (group, name) = match i {
+            0 => (1, "start".to_string()),
+            i if i + 1 == nw => (2, "goal".to_string()),
+            i => (0, format!("wp {i}")),
+        };
+        groups[group].push(Pose {
+            x: w.x,
+            y: w.y,
+            theta: w.theta.unwrap_or(f64::NAN),
+            label: format!("{name} ({} s)", num_short(w.t)),
+        });
+    }
+    let [wps, start, goal] = groups;
+    let p = p
+        .poses("waypoint, heading", WAYPOINT, wps)
+        .poses("start", START, start)
+        .poses("goal", GOAL, goal);
+    Ok(figure("fig-xy", Ok(p.to_svg()?)))
 }
 
 /// The planned torques and, with tracked runs, the applied ones.
