@@ -28,6 +28,17 @@ fn long_spec(dir: &Path) -> PathBuf {
     spec
 }
 
+/// `wip plan examples/NAME --quiet -o OUT`, to add arguments to.
+fn plan_example(name: &str, out: &Path) -> Command {
+    let mut cmd = wip();
+    cmd.arg("plan")
+        .arg(example(name))
+        .arg("--quiet")
+        .arg("-o")
+        .arg(out);
+    cmd
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wip-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -80,14 +91,7 @@ fn a_solve_writes_plan_and_csv_and_replay_reports_the_drift() {
     let dir = scratch("ok");
     let plan = dir.join("plan.json");
     let csv = dir.join("plan.csv");
-    let out = wip()
-        .args([
-            "plan",
-            example("straight-run.json").to_str().unwrap(),
-            "--quiet",
-            "-o",
-        ])
-        .arg(&plan)
+    let out = plan_example("straight-run.json", &plan)
         .arg("--csv")
         .arg(&csv)
         .output()
@@ -97,15 +101,12 @@ fn a_solve_writes_plan_and_csv_and_replay_reports_the_drift() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let p: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
-    assert_eq!(p["status"], "solved");
-    assert_eq!(p["format"], "wip-plan/1");
-    let n = p["n_steps"].as_u64().unwrap() as usize;
-    assert_eq!(p["states"].as_array().unwrap().len(), n + 1);
-    assert_eq!(p["controls"].as_array().unwrap().len(), n);
-    assert_eq!(p["states"][0].as_array().unwrap().len(), 9);
-    assert!(p["versions"]["ipopt"].as_str().unwrap().starts_with("3."));
+    // The one plan reader checks the format, the lengths and the grid.
+    let p = wip_format::read_plan(&plan).unwrap();
+    assert_eq!(p.status, "solved");
+    assert!(p.converged && p.multipliers.is_some() && p.spec.is_some());
+    let n = p.n_steps;
+    assert!(p.versions.ipopt.starts_with("3."), "{}", p.versions.ipopt);
     assert_eq!(
         std::fs::read_to_string(&csv).unwrap().lines().count(),
         n + 2
@@ -129,14 +130,7 @@ fn a_failed_solve_saves_its_last_iterate_marked_and_keeps_the_previous_plan() {
     let dir = scratch("fail");
     let plan = dir.join("plan.json");
     std::fs::write(&plan, "previous good plan").unwrap();
-    let out = wip()
-        .args([
-            "plan",
-            example("infeasible-tight-torque.json").to_str().unwrap(),
-            "--quiet",
-            "-o",
-        ])
-        .arg(&plan)
+    let out = plan_example("infeasible-tight-torque.json", &plan)
         .output()
         .unwrap();
     assert_eq!(
@@ -187,30 +181,16 @@ fn a_crash_between_write_and_rename_leaves_the_previous_output_intact() {
     let dir = scratch("crash");
     let plan = dir.join("plan.json");
     std::fs::write(&plan, "previous plan").unwrap();
-    let out = wip()
-        .args([
-            "plan",
-            example("straight-run.json").to_str().unwrap(),
-            "--quiet",
-            "--force",
-            "-o",
-        ])
-        .arg(&plan)
+    let out = plan_example("straight-run.json", &plan)
+        .arg("--force")
         .env("WIP_TEST_CRASH_BEFORE_RENAME", "1")
         .output()
         .unwrap();
     assert!(!out.status.success(), "the process was killed mid-write");
     assert_eq!(std::fs::read_to_string(&plan).unwrap(), "previous plan");
     // Without the fault the same command replaces it.
-    let out = wip()
-        .args([
-            "plan",
-            example("straight-run.json").to_str().unwrap(),
-            "--quiet",
-            "--force",
-            "-o",
-        ])
-        .arg(&plan)
+    let out = plan_example("straight-run.json", &plan)
+        .arg("--force")
         .output()
         .unwrap();
     assert!(out.status.success());

@@ -8,21 +8,17 @@ use wip_model::state::{ALPHA, THETA};
 use wip_model::{Model, Params};
 use wip_track::lqr::{design_paper_lqr, design_rest_lqr, design_tvlqr, sampled_stability};
 use wip_track::reference::synthetic_reference;
-use wip_track::{
-    run_seeds, simulate, Controller, ControllerKind, ControllerRate, Push, Reference, Scenario,
-    TrackError,
-};
-use wip_track::{Design, Disturbances, Plant};
+use wip_track::{run_seeds, simulate, Controller, ControllerKind, Reference, Scenario, TrackError};
+use wip_track::{Design, Plant};
+
+/// A scenario written as in a scenario file (JSON; every other field at its default).
+fn scenario(json: &str) -> Scenario {
+    Scenario::from_json_str(json).expect("a valid scenario")
+}
 
 fn reference() -> &'static Reference {
     static R: OnceLock<Reference> = OnceLock::new();
     R.get_or_init(|| synthetic_reference(Params::default(), 0.05, 160).unwrap())
-}
-
-fn mismatch() -> std::collections::BTreeMap<String, f64> {
-    [("mb".to_string(), 1.2), ("b".to_string(), 1.1)]
-        .into_iter()
-        .collect()
 }
 
 fn run(kind: ControllerKind, sc: &Scenario) -> wip_track::Run {
@@ -52,16 +48,7 @@ fn the_reference_moves_and_ends_near_rest() {
 
 #[test]
 fn nominal_tvlqr_follows_and_open_loop_diverges_from_a_tiny_perturbation() {
-    let sc = Scenario {
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 0.0,
-                d_valpha: 1e-6,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"pushes": [{"t": 0.0, "d_valpha": 1e-6}]}"#);
     let tv = run(ControllerKind::Tvlqr, &sc);
     assert!(!tv.metrics.fell);
     assert!(tv.metrics.max_position_error <= 1e-6, "{:?}", tv.metrics);
@@ -76,16 +63,7 @@ fn nominal_tvlqr_follows_and_open_loop_diverges_from_a_tiny_perturbation() {
 
 #[test]
 fn tvlqr_survives_a_push_of_2_rad_s() {
-    let sc = Scenario {
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: 2.0,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"pushes": [{"t": 1.0, "d_valpha": 2.0}]}"#);
     let r = run(ControllerKind::Tvlqr, &sc);
     assert!(!r.metrics.fell, "{:?}", r.metrics);
     assert!(r.metrics.final_position_error <= 0.01, "{:?}", r.metrics);
@@ -98,13 +76,7 @@ fn tvlqr_survives_a_push_of_2_rad_s() {
 
 #[test]
 fn torque_noise_over_20_seeds_is_reproducible_and_never_falls() {
-    let sc = Scenario {
-        disturbances: Disturbances {
-            torque_noise: 0.005,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"torque_noise": 0.005}"#);
     let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
     let runs = run_seeds(reference(), &c, &sc, 20).unwrap();
     assert_eq!(runs.summary.n_fell, 0);
@@ -124,13 +96,7 @@ fn torque_noise_over_20_seeds_is_reproducible_and_never_falls() {
 
 #[test]
 fn parameter_mismatch_stays_up() {
-    let sc = Scenario {
-        plant: Plant {
-            plant_scale: mismatch(),
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"plant_scale": {"mb": 1.2, "b": 1.1}}"#);
     let r = run(ControllerKind::Tvlqr, &sc);
     assert!(
         !r.metrics.fell && r.metrics.final_position_error <= 0.05,
@@ -144,21 +110,9 @@ fn parameter_mismatch_stays_up() {
 
 #[test]
 fn mismatch_push_and_noise_over_20_seeds() {
-    let sc = Scenario {
-        plant: Plant {
-            plant_scale: mismatch(),
-            ..Default::default()
-        },
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: 1.0,
-            }],
-            torque_noise: 0.005,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(
+        r#"{"plant_scale": {"mb": 1.2, "b": 1.1}, "pushes": [{"t": 1.0, "d_valpha": 1.0}], "torque_noise": 0.005}"#,
+    );
     let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
     let runs = run_seeds(reference(), &c, &sc, 20).unwrap();
     assert_eq!(runs.summary.n_fell, 0);
@@ -171,21 +125,8 @@ fn mismatch_push_and_noise_over_20_seeds() {
 
 #[test]
 fn saturation_bounds_the_commanded_torque() {
-    let sc = Scenario {
-        plant: Plant {
-            saturate: true,
-            tau_max: Some(0.02),
-            ..Default::default()
-        },
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: 1.0,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc =
+        scenario(r#"{"saturate": true, "tau_max": 0.02, "pushes": [{"t": 1.0, "d_valpha": 1.0}]}"#);
     let r = run(ControllerKind::Tvlqr, &sc);
     assert!(r.controls.iter().flatten().all(|u| u.abs() <= 0.02 + 1e-15));
     let unsat = run(
@@ -206,17 +147,7 @@ fn saturation_bounds_the_commanded_torque() {
 
 #[test]
 fn a_finer_plant_needs_the_controller_at_the_plant_rate() {
-    let fast = Scenario {
-        plant: Plant {
-            substeps: 10,
-            ..Default::default()
-        },
-        design: Design {
-            controller_rate: ControllerRate::Plant,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let fast = scenario(r#"{"substeps": 10, "controller_rate": "plant"}"#);
     let r = run(ControllerKind::Tvlqr, &fast);
     assert!(!r.metrics.fell, "{:?}", r.metrics);
     assert_eq!(r.t.len(), 1601);
@@ -245,16 +176,7 @@ fn tvlqr_gain_at_the_rest_end_converges_to_the_stationary_gain() {
 fn lqr_rest_holds_a_rest_reference_against_a_push() {
     let p = Params::default();
     let rest_ref = Reference::from_rollout(p, 0.05, [0.0, 0.0, 0.7], vec![[0.0, 0.0]; 80]).unwrap();
-    let sc = Scenario {
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 0.5,
-                d_valpha: 2.0,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"pushes": [{"t": 0.5, "d_valpha": 2.0}]}"#);
     let c = Controller::design(ControllerKind::LqrRest, &rest_ref, &sc).unwrap();
     let r = simulate(&rest_ref, &c, &sc, 0).unwrap();
     assert!(
@@ -270,16 +192,7 @@ fn the_papers_gain_cannot_be_run_at_20_hz() {
     // The analysis (ZOH loop unstable at 0.05 s) and the simulation agree.
     let d = design_paper_lqr(&Params::default(), 0.0).unwrap();
     assert!(!sampled_stability(&d.model, &d.k, 0.05).stable);
-    let sc = Scenario {
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 0.0,
-                d_valpha: 1e-3,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"pushes": [{"t": 0.0, "d_valpha": 1e-3}]}"#);
     assert!(run(ControllerKind::PaperLqr, &sc).metrics.fell);
 }
 
@@ -287,16 +200,7 @@ fn the_papers_gain_cannot_be_run_at_20_hz() {
 fn bad_inputs_give_clear_errors() {
     let e = "pid".parse::<ControllerKind>().unwrap_err();
     assert!(e.to_string().contains("unknown controller \"pid\""), "{e}");
-    let sc = Scenario {
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 100.0,
-                d_valpha: 1.0,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"pushes": [{"t": 100.0, "d_valpha": 1.0}]}"#);
     let c = Controller::design(ControllerKind::Tvlqr, reference(), &sc).unwrap();
     let e = simulate(reference(), &c, &sc, 0).unwrap_err();
     assert!(
@@ -311,13 +215,7 @@ fn bad_inputs_give_clear_errors() {
 
 #[test]
 fn integral_action_removes_most_of_the_mismatch_lag() {
-    let plain = Scenario {
-        plant: Plant {
-            plant_scale: mismatch(),
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let plain = scenario(r#"{"plant_scale": {"mb": 1.2, "b": 1.1}}"#);
     let mut with_i = plain.clone();
     with_i.design.weights.qi = [1e5, 1e3];
     let a = run(ControllerKind::Tvlqr, &plain);
@@ -348,20 +246,9 @@ fn integral_action_removes_most_of_the_mismatch_lag() {
 #[test]
 fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
     use wip_track::lqr::FinalPhase;
-    let mut sc = Scenario {
-        plant: Plant {
-            plant_scale: mismatch(),
-            ..Default::default()
-        },
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: 2.0,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let mut sc = scenario(
+        r#"{"plant_scale": {"mb": 1.2, "b": 1.1}, "pushes": [{"t": 1.0, "d_valpha": 2.0}]}"#,
+    );
     sc.design.weights.qi = [3e5, 3e3];
     sc.design.weights.final_phase = Some(FinalPhase {
         duration: 1.5,

@@ -4,10 +4,13 @@
 
 use std::sync::OnceLock;
 use wip_track::lqr::FinalPhase;
-use wip_track::{
-    run_seeds, simulate, Controller, ControllerKind, ControllerRate, Push, Reference, Scenario,
-};
+use wip_track::{run_seeds, simulate, Controller, ControllerKind, Push, Reference, Scenario};
 use wip_track::{Design, Disturbances, Plant};
+
+/// A scenario written as in a scenario file (JSON; every other field at its default).
+fn scenario(json: &str) -> Scenario {
+    Scenario::from_json_str(json).expect("a valid scenario")
+}
 
 fn plan() -> &'static Reference {
     static R: OnceLock<Reference> = OnceLock::new();
@@ -50,29 +53,14 @@ fn nominal_tvlqr_follows_to_a_micrometre_while_open_loop_falls() {
 
 #[test]
 fn push_of_2_rad_s_at_1_s() {
-    let sc = Scenario {
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: 2.0,
-            }],
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"pushes": [{"t": 1.0, "d_valpha": 2.0}]}"#);
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
     assert!(!m.fell && m.final_position_error <= 0.01, "{m:?}");
 }
 
 #[test]
 fn torque_noise_20_seeds() {
-    let sc = Scenario {
-        disturbances: Disturbances {
-            torque_noise: 0.005,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"torque_noise": 0.005}"#);
     let c = Controller::design(ControllerKind::Tvlqr, plan(), &sc).unwrap();
     let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
     assert!(
@@ -83,34 +71,16 @@ fn torque_noise_20_seeds() {
 
 #[test]
 fn parameter_mismatch() {
-    let sc = Scenario {
-        plant: Plant {
-            plant_scale: mismatch(),
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"plant_scale": {"mb": 1.2, "b": 1.1}}"#);
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
     assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
 }
 
 #[test]
 fn mismatch_push_and_noise_20_seeds() {
-    let sc = Scenario {
-        plant: Plant {
-            plant_scale: mismatch(),
-            ..Default::default()
-        },
-        disturbances: Disturbances {
-            pushes: vec![Push {
-                t: 1.0,
-                d_valpha: 1.0,
-            }],
-            torque_noise: 0.005,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(
+        r#"{"plant_scale": {"mb": 1.2, "b": 1.1}, "pushes": [{"t": 1.0, "d_valpha": 1.0}], "torque_noise": 0.005}"#,
+    );
     let c = Controller::design(ControllerKind::Tvlqr, plan(), &sc).unwrap();
     let s = run_seeds(plan(), &c, &sc, 20).unwrap().summary;
     assert!(
@@ -145,17 +115,7 @@ fn mismatch_push_and_noise_20_seeds() {
 
 #[test]
 fn a_finer_plant_with_the_controller_at_the_plant_rate() {
-    let sc = Scenario {
-        plant: Plant {
-            substeps: 10,
-            ..Default::default()
-        },
-        design: Design {
-            controller_rate: ControllerRate::Plant,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"substeps": 10, "controller_rate": "plant"}"#);
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
     assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
 }
@@ -171,17 +131,7 @@ fn the_papers_gain_falls_at_the_plans_rate() {
 
 #[test]
 fn a_finer_plant_at_the_plans_rate_needs_gains_designed_for_it() {
-    let sc = Scenario {
-        plant: Plant {
-            substeps: 10,
-            ..Default::default()
-        },
-        design: Design {
-            design_substeps: 10,
-            ..Default::default()
-        },
-        ..Scenario::default()
-    };
+    let sc = scenario(r#"{"substeps": 10, "design_substeps": 10}"#);
     let m = one(ControllerKind::Tvlqr, &sc).metrics;
     assert!(!m.fell && m.final_position_error <= 0.05, "{m:?}");
 }
