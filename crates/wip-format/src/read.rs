@@ -76,8 +76,9 @@ fn invalid(
     FormatError::Invalid {
         origin: origin.to_string(),
         field,
-        line,
-        column,
+        // serde_json says column 0 (and line 0) at the very start of the text.
+        line: line.max(1),
+        column: column.max(1),
         message,
     }
 }
