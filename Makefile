@@ -39,6 +39,8 @@ bench: setup
 	@echo; echo "== Criterion medians"; python3 scripts/bench-table.py $(OUT)
 	@echo; echo "== Solve-time table of the paper's task (median of 5 solves each)"
 	$(CARGO) bench -p wip-plan --bench solve_table
+	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
+	$(CARGO) bench -p wip-plan --bench linear_solvers
 
 lint:
 	$(CARGO) fmt --all -- --check
@@ -63,6 +65,6 @@ fuzz: setup
 	    -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=4096 -max_len=8192 || exit 1; \
 	done
 
-## valgrind: the safe IPOPT layer's tests under valgrind's memcheck (errors fail the run)
+## valgrind: the IPOPT bindings, the built-in KKT solver and the safe layer under valgrind memcheck (errors fail the run)
 valgrind: setup
-	bash scripts/valgrind-tests.sh ipopt-sys ipopt
+	bash scripts/valgrind-tests.sh ipopt-sys ipopt-kkt ipopt

@@ -38,8 +38,8 @@ pub use error::{PlanError, SpecError};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{solve, solve_from, transcribe, PlanSettings, IN_MEMORY};
 pub use spec::{
-    Bounds, Formulation, HessianKind, InitKind, NodePose, ParamsSource, RawPose, RawSpec,
-    SolverSpec, Spec, GRID_TOLERANCE, MAX_STEPS,
+    Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ParamsSource, RawPose,
+    RawSpec, SolverSpec, Spec, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};

@@ -5,7 +5,7 @@ use crate::diagnose;
 use crate::error::PlanError;
 use crate::init;
 use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
-use crate::spec::{Formulation, HessianKind, InitKind, Spec};
+use crate::spec::{Formulation, HessianKind, InitKind, LinearSolverKind, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use std::path::Path;
@@ -24,6 +24,12 @@ pub struct PlanSettings {
     pub print_level: Option<i32>,
     /// Wall-clock limit of the solve (s).
     pub time_limit: Option<f64>,
+    /// Linear solver of IPOPT's KKT systems.
+    pub linear_solver: Option<LinearSolverKind>,
+    /// Set from elsewhere (a Ctrl-C handler) to stop the solve. Checked at
+    /// every iteration and, with the built-in linear solver, inside the
+    /// factorisations too, so that a long horizon stops within milliseconds.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl PlanSettings {
@@ -40,6 +46,9 @@ impl PlanSettings {
         }
         if let Some(t) = self.time_limit {
             spec.solver.time_limit = Some(t);
+        }
+        if let Some(l) = self.linear_solver {
+            spec.solver.linear_solver = l;
         }
     }
 }
@@ -137,6 +146,7 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         .tol(spec.solver.tol)
         .max_iter(spec.solver.max_iter)
         .print_level(print_level)
+        .linear_solver(spec.solver.linear_solver.ipopt())
         .hessian_approximation(match spec.hessian {
             HessianKind::Exact => HessianApproximation::Exact,
             HessianKind::Lbfgs => HessianApproximation::LimitedMemory,
@@ -217,18 +227,38 @@ fn solve_impl<S>(
         .solver
         .time_limit
         .map(std::time::Duration::from_secs_f64);
-    let mut timed_out = false;
+    let timed_out = std::cell::Cell::new(false);
+    let interrupted = std::cell::Cell::new(false);
+    let over_time = || {
+        let over = limit.is_some_and(|l| started.elapsed() > l);
+        timed_out.set(timed_out.get() || over);
+        over
+    };
+    let asked_to_stop = || {
+        let stop = settings
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst));
+        interrupted.set(interrupted.get() || stop);
+        stop
+    };
     let mut history = History::default();
     let mut progress = progress;
     let mut watch = |info: &IterationInfo| -> bool {
         push_history(&mut history, info);
-        if limit.is_some_and(|l| started.elapsed() > l) {
-            timed_out = true;
+        if over_time() || asked_to_stop() {
             return false;
         }
         progress.as_mut().is_none_or(|p| p(info))
     };
-    let (solution, panic_message) = match ipopt::solve(&mut nlp, &options, Some(&mut watch)) {
+    // Inside the built-in solver's factorisations too: one iteration of a
+    // long horizon takes seconds.
+    let stop_now = || over_time() || asked_to_stop();
+    let outcome = ipopt::interruptible(&stop_now, || {
+        ipopt::solve(&mut nlp, &options, Some(&mut watch))
+    });
+    let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
+    let (solution, panic_message) = match outcome {
         Ok(s) => (s, None),
         Err(ipopt::SolveError::CallbackPanicked {
             callback,
@@ -256,6 +286,8 @@ fn solve_impl<S>(
                 "time limit of {} s reached",
                 spec.solver.time_limit.unwrap_or_default()
             )
+        } else if interrupted {
+            "interrupted".into()
         } else {
             status_words(&solution.status)
         },
@@ -285,10 +317,15 @@ fn solve_impl<S>(
         max_bound_violation,
         spec: Some(spec.raw.clone()),
         history,
+        // As IPOPT got them, except the linear solver by its user-facing name
+        // ("builtin" reaches IPOPT as its "pardiso" interface).
         options: options
             .ipopt_options()
             .into_iter()
-            .map(|(k, v)| (k, v.to_string()))
+            .map(|(k, v)| match k.as_str() {
+                "linear_solver" => (k, options.linear_solver_choice().name().to_string()),
+                _ => (k, v.to_string()),
+            })
             .collect(),
         versions: Versions {
             wip: env!("CARGO_PKG_VERSION").into(),

@@ -1,0 +1,597 @@
+//! Sparse symmetric indefinite factorisation `P S A S Pᵀ = L B Lᵀ` with its
+//! inertia, on top of faer's supernodal Bunch–Kaufman LBLᵀ.
+//!
+//! - **Analysis** ([`KktSolver::analyse`]): checks the pattern, computes a
+//!   fill-reducing ordering (AMD) and the supernodal structure. Done once per
+//!   pattern; IPOPT's KKT pattern never changes during a solve.
+//! - **Factorisation** ([`KktSolver::factorize`]): scales the matrix
+//!   symmetrically (every row's largest entry becomes 1, which leaves the
+//!   inertia unchanged by Sylvester's law and makes one pivot tolerance fit all
+//!   rows), factorises with Bunch–Kaufman pivoting inside each supernode, and
+//!   counts positive, negative and zero eigenvalues from the 1×1 and 2×2 blocks
+//!   of `B`.
+//! - **Solve** ([`KktSolver::solve_in_place`]): forward/back substitution
+//!   plus a few steps of iterative refinement against the unscaled matrix.
+//!
+//! The pivoting is restricted to supernodes (no delayed pivots across them);
+//! a pivot that is zero to rounding is reported as a zero eigenvalue, never
+//! perturbed, so a caller that needs exact inertia (IPOPT) sees a singular
+//! matrix as singular.
+
+// Index loops over compressed columns read clearer than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
+use crate::supernodal::{Factor, Structure};
+use crate::KktError;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
+use faer::sparse::SymbolicSparseColMatRef;
+use faer::Side;
+
+/// A pivot (or eigenvalue of a 2×2 pivot block) of the scaled matrix whose
+/// magnitude is at most this is counted as zero. The scaled matrix has entries
+/// of magnitude ≤ 1 with a 1 in every row, so this sits a few hundred
+/// roundings above machine precision and well below the smallest
+/// regularisation IPOPT adds (δ ≥ 1e-8 · μ^¼ with μ ≥ 1e-11).
+pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-13;
+
+/// Iterative refinement runs until the backward error
+/// ‖b − A x‖∞ / (max|aᵢⱼ| ‖x‖∞ + ‖b‖∞) is at most this. IPOPT checks its own
+/// residuals against 1e-10 and refines the full system itself; refining ours
+/// to 1e-15 cost a refinement step on most solves at N = 2560 (77 of 79) for
+/// no change in the iterations.
+const REFINEMENT_TOLERANCE: f64 = 1e-11;
+
+/// At most this many refinement steps per right-hand side.
+const MAX_REFINEMENT_STEPS: usize = 3;
+
+/// How many eigenvalues of the factorised matrix are positive, negative and zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Inertia {
+    /// Positive eigenvalues.
+    pub positive: usize,
+    /// Negative eigenvalues.
+    pub negative: usize,
+    /// Eigenvalues that are zero to rounding (see [`ZERO_PIVOT_TOLERANCE`]).
+    pub zero: usize,
+}
+
+/// The pattern of a symmetric matrix of order `n` given by its lower triangle
+/// in compressed columns (equivalently: its upper triangle in compressed rows),
+/// 0-based, with strictly increasing row indices in each column.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LowerPattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl LowerPattern {
+    /// Checks and takes a pattern: `col_ptr` has `n + 1` non-decreasing
+    /// entries starting at 0, and column `j` lists rows in `j..n`, strictly
+    /// increasing. The diagonal may be absent (it is then zero).
+    pub fn new(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>) -> Result<Self, KktError> {
+        if col_ptr.len() != n + 1 {
+            return Err(KktError::Pattern(format!(
+                "{} column pointers for order {n} (expected {})",
+                col_ptr.len(),
+                n + 1
+            )));
+        }
+        if col_ptr[0] != 0 {
+            return Err(KktError::Pattern(format!(
+                "the first column pointer is {} (expected 0)",
+                col_ptr[0]
+            )));
+        }
+        if col_ptr[n] != row_idx.len() {
+            return Err(KktError::Pattern(format!(
+                "the last column pointer is {} but there are {} row indices",
+                col_ptr[n],
+                row_idx.len()
+            )));
+        }
+        for j in 0..n {
+            let (start, end) = (col_ptr[j], col_ptr[j + 1]);
+            if end < start {
+                return Err(KktError::Pattern(format!(
+                    "column pointers decrease at column {j} ({start} > {end})"
+                )));
+            }
+            let mut previous: Option<usize> = None;
+            for &i in &row_idx[start..end] {
+                if i < j || i >= n {
+                    return Err(KktError::Pattern(format!(
+                        "entry ({i}, {j}) is outside the lower triangle of order {n}"
+                    )));
+                }
+                if previous.is_some_and(|p| p >= i) {
+                    return Err(KktError::Pattern(format!(
+                        "row indices of column {j} are not strictly increasing at row {i}"
+                    )));
+                }
+                previous = Some(i);
+            }
+        }
+        Ok(LowerPattern {
+            n,
+            col_ptr,
+            row_idx,
+        })
+    }
+
+    /// The order of the matrix.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    /// The number of stored entries (lower triangle with diagonal).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// The column pointers and row indices.
+    pub fn arrays(&self) -> (&[usize], &[usize]) {
+        (&self.col_ptr, &self.row_idx)
+    }
+
+    fn faer(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        // Checked by `new`, so this cannot fail.
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+    }
+
+    /// `y = A x` for the symmetric matrix with these lower-triangle `values`.
+    pub fn symmetric_matvec(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                let a = values[p];
+                y[i] += a * x[j];
+                if i != j {
+                    y[j] += a * x[i];
+                }
+            }
+        }
+    }
+
+    /// The largest magnitude in each row of the full symmetric matrix.
+    pub(crate) fn row_maxima(&self, values: &[f64]) -> Vec<f64> {
+        let mut max = vec![0.0f64; self.n];
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let (i, a) = (self.row_idx[p], values[p].abs());
+                max[i] = max[i].max(a);
+                max[j] = max[j].max(a);
+            }
+        }
+        max
+    }
+}
+
+/// The symbolic analysis of one pattern: ordering and supernodes. Reused for
+/// every matrix with that pattern.
+#[derive(Debug)]
+struct Analysis {
+    pattern: LowerPattern,
+    /// `order[k]` is the original row eliminated `k`-th.
+    order: Vec<usize>,
+    structure: Structure,
+    /// Where each entry of the input lands in the factor's values.
+    entry_offsets: Vec<usize>,
+    level: Amalgamation,
+}
+
+/// How much faer may merge supernodes (its `relax` thresholds). Pivots are
+/// searched inside a supernode only, so a zero pivot with nonzeros below it
+/// may disappear with larger supernodes; the solver then moves up a level
+/// for this pattern and keeps it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Amalgamation {
+    /// faer's defaults: fast, enough for IPOPT's KKT matrices with the matched ordering.
+    Default,
+    /// Merge children of up to 64 columns into their parents whatever the zeros.
+    Wide,
+    /// One dense supernode: full Bunch–Kaufman; only for small matrices.
+    Dense,
+}
+
+/// Matrices up to this order may fall back to one dense supernode.
+const DENSE_FALLBACK_ORDER: usize = 600;
+
+impl Amalgamation {
+    fn relax(self) -> &'static [(usize, f64)] {
+        match self {
+            Amalgamation::Default => &[(4, 1.0), (16, 0.8), (48, 0.1), (usize::MAX, 0.05)],
+            Amalgamation::Wide => &[(64, 1.0), (usize::MAX, 0.2)],
+            Amalgamation::Dense => &[],
+        }
+    }
+
+    fn next(self, n: usize) -> Option<Amalgamation> {
+        match self {
+            Amalgamation::Default => Some(Amalgamation::Wide),
+            Amalgamation::Wide if n <= DENSE_FALLBACK_ORDER => Some(Amalgamation::Dense),
+            _ => None,
+        }
+    }
+}
+
+/// The matched AMD ordering and faer's supernodal structure for it:
+/// `(order, inverse, structure)`.
+fn supernodal_structure(
+    pattern: &LowerPattern,
+    values: &[f64],
+    level: Amalgamation,
+) -> Result<(Vec<usize>, Vec<usize>, Structure), KktError> {
+    let order = crate::ordering::matched_amd(pattern, values)?;
+    let mut inverse = vec![0usize; order.len()];
+    for (k, &i) in order.iter().enumerate() {
+        inverse[i] = k;
+    }
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        supernodal_params: SymbolicSupernodalParams {
+            relax: Some(level.relax()),
+        },
+        ..Default::default()
+    };
+    let symbolic = factorize_symbolic_cholesky(
+        pattern.faer(),
+        Side::Lower,
+        SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+            &order,
+            &inverse,
+            order.len(),
+        )),
+        params,
+    )
+    .map_err(|e| KktError::OutOfMemory(format!("symbolic analysis: {e:?}")))?;
+    let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+        return Err(KktError::Internal(
+            "faer chose a simplicial structure although supernodal was forced".into(),
+        ));
+    };
+    let structure = Structure::new(supernodal);
+    // faer may refine the ordering (postorder); its permutation is the one in force.
+    Ok(match symbolic.perm() {
+        Some(perm) => (
+            perm.arrays().0.to_vec(),
+            perm.arrays().1.to_vec(),
+            structure,
+        ),
+        None => (order, inverse, structure),
+    })
+}
+
+impl Analysis {
+    /// Orders the matrix and computes its supernodal structure, merging
+    /// supernodes more aggressively at higher `level`s (see [`Amalgamation`]).
+    fn new(pattern: LowerPattern, values: &[f64], level: Amalgamation) -> Result<Self, KktError> {
+        check_values(&pattern, values)?;
+        let (order, inverse, structure) = if level == Amalgamation::Dense {
+            let identity: Vec<usize> = (0..pattern.n).collect();
+            (identity.clone(), identity, Structure::dense(pattern.n))
+        } else {
+            supernodal_structure(&pattern, values, level)?
+        };
+        let super_of = structure.supernode_of_columns();
+        let mut entry_offsets = Vec::with_capacity(pattern.nnz());
+        for j in 0..pattern.n {
+            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let (pi, pj) = (inverse[pattern.row_idx[p]], inverse[j]);
+                let (row, col) = (pi.max(pj), pi.min(pj));
+                let offset = structure.offset(row, col, super_of[col]).ok_or_else(|| {
+                    KktError::Internal(format!("entry ({row}, {col}) is outside the factor"))
+                })?;
+                entry_offsets.push(offset);
+            }
+        }
+        Ok(Analysis {
+            pattern,
+            order,
+            structure,
+            entry_offsets,
+            level,
+        })
+    }
+
+    /// Factorises the matrix with this pattern and lower-triangle `values`.
+    /// Factorises `values`, reusing `buffers` (a previous factorisation's
+    /// storage and the W scratch), which saves fresh pages on every call.
+    fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
+        let pattern = &self.pattern;
+        check_values(pattern, values)?;
+        let scale: Vec<f64> = pattern
+            .row_maxima(values)
+            .into_iter()
+            .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
+            .collect();
+        let mut initial = std::mem::take(&mut buffers.factor);
+        initial.clear();
+        initial.resize(self.structure.len_values(), 0.0);
+        for j in 0..pattern.n {
+            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                initial[self.entry_offsets[p]] += values[p] * scale[pattern.row_idx[p]] * scale[j];
+            }
+        }
+        let factor = self
+            .structure
+            .factorize(initial, &mut buffers.w, ZERO_PIVOT_TOLERANCE)?;
+        Ok(Numeric {
+            values: values.to_vec(),
+            scale,
+            factor,
+        })
+    }
+}
+
+/// The values fit the pattern and are finite.
+fn check_values(pattern: &LowerPattern, values: &[f64]) -> Result<(), KktError> {
+    if values.len() != pattern.nnz() {
+        return Err(KktError::Values(format!(
+            "{} values for {} entries",
+            values.len(),
+            pattern.nnz()
+        )));
+    }
+    if let Some(p) = values.iter().position(|v| !v.is_finite()) {
+        let column = pattern.col_ptr.partition_point(|&c| c <= p) - 1;
+        return Err(KktError::Values(format!(
+            "entry ({}, {column}) is {}",
+            pattern.row_idx[p], values[p]
+        )));
+    }
+    Ok(())
+}
+
+/// A numeric factorisation of a matrix with the analysed pattern.
+#[derive(Debug)]
+struct Numeric {
+    values: Vec<f64>,
+    scale: Vec<f64>,
+    factor: Factor,
+}
+
+/// The shape of an analysis ([`KktSolver::statistics`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AnalysisStatistics {
+    /// Number of supernodes.
+    pub supernodes: usize,
+    /// Columns of the largest supernode.
+    pub largest_supernode: usize,
+    /// Stored entries of `L` (explicit zeros of merged supernodes included).
+    pub factor_nnz: usize,
+    /// Multiply-adds of one factorisation (approximately).
+    pub flops: f64,
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SolveReport {
+    /// Refinement steps taken over all right-hand sides.
+    pub refinement_steps: usize,
+    /// The largest backward error left, ‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞).
+    pub backward_error: f64,
+}
+
+/// A sparse symmetric indefinite solver for one sparsity pattern: analyse
+/// once, then factorise and solve as often as the values change.
+#[derive(Debug)]
+pub struct KktSolver {
+    analysis: Analysis,
+    numeric: Option<Numeric>,
+    buffers: Buffers,
+    /// Whether wider supernodes were tried for this pattern already.
+    tried_wider: bool,
+}
+
+impl KktSolver {
+    /// Orders the pattern and computes its supernodal structure. `values`
+    /// (a matrix with this pattern, usually the first one to factorise) guide
+    /// the pairing of zero-diagonal rows with variables in the ordering.
+    pub fn analyse(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
+        Ok(KktSolver {
+            analysis: Analysis::new(pattern, values, Amalgamation::Default)?,
+            numeric: None,
+            buffers: Buffers::default(),
+            tried_wider: false,
+        })
+    }
+
+    /// The analysed pattern.
+    pub fn pattern(&self) -> &LowerPattern {
+        &self.analysis.pattern
+    }
+
+    /// The number of entries of the factor `L` (fill included).
+    pub fn factor_nnz(&self) -> usize {
+        self.analysis.structure.len_values()
+    }
+
+    /// Factorises the matrix with the analysed pattern and these
+    /// lower-triangle `values` (in the pattern's order) and returns its
+    /// inertia. A non-finite value is an error and leaves no factorisation; a
+    /// singular matrix is not an error: its [`Inertia::zero`] is positive and
+    /// solves with it are meaningless.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
+        if let Some(old) = self.numeric.take() {
+            self.buffers.factor = old.factor.into_values();
+        }
+        let mut numeric = self.analysis.factorize(values, &mut self.buffers)?;
+        // Zero pivots that larger supernodes might avoid: try the wider levels
+        // once per pattern, and keep the first that removes them (wider
+        // supernodes cost flops on every factorisation).
+        if numeric.factor.unresolved_zero_pivots > 0 && !self.tried_wider {
+            self.tried_wider = true;
+            let mut level = self.analysis.level;
+            while let Some(next) = level.next(self.analysis.pattern.n) {
+                level = next;
+                let wider = Analysis::new(self.analysis.pattern.clone(), values, level)?;
+                let retry = wider.factorize(values, &mut Buffers::default())?;
+                if retry.factor.unresolved_zero_pivots == 0 {
+                    self.analysis = wider;
+                    numeric = retry;
+                    break;
+                }
+            }
+        }
+        let inertia = numeric.factor.inertia;
+        self.numeric = Some(numeric);
+        Ok(inertia)
+    }
+
+    /// The shape of the analysis: supernodes and the work of one factorisation.
+    pub fn statistics(&self) -> AnalysisStatistics {
+        let mut stats = AnalysisStatistics {
+            factor_nnz: self.factor_nnz(),
+            ..Default::default()
+        };
+        for (ncols, nrows) in self.analysis.structure.panel_shapes() {
+            stats.supernodes += 1;
+            stats.largest_supernode = stats.largest_supernode.max(ncols);
+            // Σ over the panel's columns of (rows below the pivot)²: the multiply-adds of LDLᵀ.
+            stats.flops += (0..ncols)
+                .map(|k| ((nrows - k) as f64).powi(2))
+                .sum::<f64>();
+        }
+        stats
+    }
+
+    /// The inertia of the last successful factorisation.
+    pub fn inertia(&self) -> Option<Inertia> {
+        self.numeric.as_ref().map(|n| n.factor.inertia)
+    }
+
+    /// Solves `A x = b` for each of the `rhs.len() / n` right-hand sides
+    /// stored one after the other in `rhs`, overwriting them with the
+    /// solutions.
+    pub fn solve_in_place(&self, rhs: &mut [f64]) -> Result<SolveReport, KktError> {
+        let numeric = self
+            .numeric
+            .as_ref()
+            .ok_or_else(|| KktError::Order("solve before a successful factorisation".into()))?;
+        numeric.solve_in_place(&self.analysis, rhs)
+    }
+}
+
+impl Numeric {
+    fn solve_in_place(
+        &self,
+        analysis: &Analysis,
+        rhs: &mut [f64],
+    ) -> Result<SolveReport, KktError> {
+        let n = analysis.pattern.n;
+        if n == 0 {
+            return Ok(SolveReport::default());
+        }
+        if !rhs.len().is_multiple_of(n) {
+            return Err(KktError::Values(format!(
+                "{} right-hand-side entries is not a multiple of the order {n}",
+                rhs.len()
+            )));
+        }
+        if let Some(p) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(KktError::Values(format!(
+                "right-hand side {} entry {} is {}",
+                p / n,
+                p % n,
+                rhs[p]
+            )));
+        }
+        let mut work = Workspace::new(n, analysis.structure.max_rows());
+        let norm_a = self.max_entry();
+        let mut report = SolveReport::default();
+        let (mut x, mut residual, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for b in rhs.chunks_exact_mut(n) {
+            x.copy_from_slice(b);
+            self.solve_scaled(analysis, &mut x, &mut work)?;
+            let norm_b = norm_inf(b);
+            let mut backward = f64::INFINITY;
+            for step in 0..=MAX_REFINEMENT_STEPS {
+                analysis
+                    .pattern
+                    .symmetric_matvec(&self.values, &x, &mut product);
+                for i in 0..n {
+                    residual[i] = b[i] - product[i];
+                }
+                let denominator = norm_a * norm_inf(&x) + norm_b;
+                let error = if denominator > 0.0 {
+                    norm_inf(&residual) / denominator
+                } else {
+                    0.0
+                };
+                // Stop when accurate, or when refinement no longer helps.
+                if error <= REFINEMENT_TOLERANCE
+                    || error > 0.5 * backward
+                    || step == MAX_REFINEMENT_STEPS
+                {
+                    backward = backward.min(error);
+                    break;
+                }
+                backward = error;
+                self.solve_scaled(analysis, &mut residual, &mut work)?;
+                for i in 0..n {
+                    x[i] += residual[i];
+                }
+                report.refinement_steps += 1;
+            }
+            report.backward_error = report.backward_error.max(backward);
+            b.copy_from_slice(&x);
+        }
+        Ok(report)
+    }
+
+    /// `x ← A⁻¹ x` through the scaled factorisation: A⁻¹ = S Pᵀ (P S A S Pᵀ)⁻¹ P S.
+    fn solve_scaled(
+        &self,
+        analysis: &Analysis,
+        x: &mut [f64],
+        work: &mut Workspace,
+    ) -> Result<(), KktError> {
+        for (k, &i) in analysis.order.iter().enumerate() {
+            work.permuted[k] = x[i] * self.scale[i];
+        }
+        analysis
+            .structure
+            .solve(&self.factor, &mut work.permuted, &mut work.block)?;
+        for (k, &i) in analysis.order.iter().enumerate() {
+            x[i] = work.permuted[k] * self.scale[i];
+        }
+        Ok(())
+    }
+
+    fn max_entry(&self) -> f64 {
+        self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+}
+
+/// Storage kept between factorisations.
+#[derive(Debug, Default)]
+struct Buffers {
+    /// The last factor's values (refilled by the next factorisation).
+    factor: Vec<f64>,
+    /// The multifrontal stack of update matrices.
+    w: Vec<f64>,
+}
+
+/// Scratch vectors of one solve.
+struct Workspace {
+    permuted: Vec<f64>,
+    block: Vec<f64>,
+}
+
+impl Workspace {
+    fn new(n: usize, max_rows: usize) -> Self {
+        Workspace {
+            permuted: vec![0.0; n],
+            block: vec![0.0; max_rows],
+        }
+    }
+}
+
+fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}

@@ -1,0 +1,734 @@
+//! The numeric kernel: multifrontal LDLᵀ with Bunch–Kaufman 1×1 and 2×2
+//! pivots chosen inside each supernode, on faer's symbolic structure.
+//!
+//! Written by hand because faer's own supernodal Bunch–Kaufman spent about
+//! 2.2 ms on the paper task's KKT matrix (order 3184, 62 k entries in L), most
+//! of it per-supernode overhead, where plain loops over small column-major
+//! panels need 0.5 ms. A left-looking variant of this kernel executed the
+//! same number of instructions (144 M against 146 M for 20 factorisations,
+//! callgrind); the multifrontal one is kept because it needs no `L·D` copy of
+//! the whole factor and its fronts are where delayed pivots will go.
+//!
+//! Storage: supernode `s` owns columns `begin[s]..end[s]` of the permuted
+//! matrix and a column-major panel of `ncols + pattern.len()` rows (its
+//! diagonal block, then the rows of its pattern below). After factorisation a
+//! panel holds `L` below the diagonal and `D`'s diagonal on it; `offdiag[k]`
+//! is the off-diagonal entry of a 2×2 block starting at column `k` (0 for a
+//! 1×1 pivot). Pivoting permutes columns inside a supernode only; `local[k]`
+//! is the column of the supernode's block (relative to `begin`) that ended up
+//! in position `k`.
+
+// Dense kernels index several arrays with the same counters.
+#![allow(clippy::needless_range_loop)]
+
+use crate::ldl::Inertia;
+use crate::KktError;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+
+/// Supernodes between two polls of [`crate::interruptible`]'s predicate.
+const POLL_EVERY: usize = 64;
+
+/// Bunch–Kaufman's α = (1 + √17) / 8, which bounds element growth.
+const ALPHA: f64 = 0.640_388_203_202_208;
+
+/// The supernodal structure, copied out of faer's symbolic factorisation and
+/// extended with what the kernel needs.
+#[derive(Debug)]
+pub(crate) struct Structure {
+    n: usize,
+    begin: Vec<usize>,
+    end: Vec<usize>,
+    pattern_ptr: Vec<usize>,
+    pattern: Vec<usize>,
+    panel_ptr: Vec<usize>,
+    /// Multifrontal data: for each supernode, where its pattern rows sit in
+    /// its parent's front (block rows first, then the parent's pattern), the
+    /// children's lists, and a postorder to process the tree with a stack.
+    relative: Vec<usize>,
+    children_ptr: Vec<usize>,
+    children: Vec<usize>,
+    postorder: Vec<usize>,
+    max_rows: usize,
+}
+
+impl Structure {
+    pub(crate) fn new(s: &SymbolicSupernodalCholesky<usize>) -> Structure {
+        let n = s.nrows();
+        let ns = s.n_supernodes();
+        let begin = s.supernode_begin().to_vec();
+        let end = s.supernode_end().to_vec();
+        let mut pattern_ptr = Vec::with_capacity(ns + 1);
+        let mut pattern = Vec::new();
+        let mut panel_ptr = Vec::with_capacity(ns + 1);
+        pattern_ptr.push(0);
+        panel_ptr.push(0);
+        let mut max_rows = 0;
+        for k in 0..ns {
+            let p = s.supernode(k).pattern();
+            pattern.extend_from_slice(p);
+            pattern_ptr.push(pattern.len());
+            let ncols = end[k] - begin[k];
+            let nrows = ncols + p.len();
+            max_rows = max_rows.max(nrows);
+            panel_ptr.push(panel_ptr[k] + nrows * ncols);
+        }
+        let mut super_of = vec![0usize; n];
+        for k in 0..ns {
+            super_of[begin[k]..end[k]].fill(k);
+        }
+        let (relative, children_ptr, children, postorder) =
+            tree(&begin, &end, &pattern_ptr, &pattern, &super_of);
+        Structure {
+            n,
+            begin,
+            end,
+            pattern_ptr,
+            pattern,
+            panel_ptr,
+            relative,
+            children_ptr,
+            children,
+            postorder,
+            max_rows,
+        }
+    }
+
+    /// One dense supernode holding the whole matrix: Bunch–Kaufman with
+    /// pivots searched among all remaining columns.
+    pub(crate) fn dense(n: usize) -> Structure {
+        Structure {
+            n,
+            begin: vec![0],
+            end: vec![n],
+            pattern_ptr: vec![0, 0],
+            pattern: Vec::new(),
+            panel_ptr: vec![0, n * n],
+            relative: Vec::new(),
+            children_ptr: vec![0, 0],
+            children: Vec::new(),
+            postorder: vec![0],
+            max_rows: n,
+        }
+    }
+
+    pub(crate) fn len_values(&self) -> usize {
+        *self.panel_ptr.last().unwrap_or(&0)
+    }
+
+    fn n_supernodes(&self) -> usize {
+        self.begin.len()
+    }
+
+    fn pattern_of(&self, s: usize) -> &[usize] {
+        &self.pattern[self.pattern_ptr[s]..self.pattern_ptr[s + 1]]
+    }
+
+    /// Where entry (row, col) of the permuted lower triangle (row ≥ col) lives
+    /// in the factor's values; `None` if outside the structure.
+    pub(crate) fn offset(&self, row: usize, col: usize, super_of_col: usize) -> Option<usize> {
+        let s = super_of_col;
+        let (b, e) = (self.begin[s], self.end[s]);
+        let ncols = e - b;
+        let pattern = self.pattern_of(s);
+        let nrows = ncols + pattern.len();
+        let local_row = if row < e {
+            row - b
+        } else {
+            ncols + pattern.binary_search(&row).ok()?
+        };
+        Some(self.panel_ptr[s] + (col - b) * nrows + local_row)
+    }
+
+    /// The supernode of every column.
+    pub(crate) fn supernode_of_columns(&self) -> Vec<usize> {
+        let mut super_of = vec![0usize; self.n];
+        for k in 0..self.n_supernodes() {
+            super_of[self.begin[k]..self.end[k]].fill(k);
+        }
+        super_of
+    }
+}
+
+/// The supernodal elimination tree: each pattern row's position in the
+/// parent's front, the children of each supernode, and a postorder.
+fn tree(
+    begin: &[usize],
+    end: &[usize],
+    pattern_ptr: &[usize],
+    pattern: &[usize],
+    super_of: &[usize],
+) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>) {
+    let ns = begin.len();
+    let mut parent = vec![usize::MAX; ns];
+    let mut relative = vec![0usize; pattern.len()];
+    for s in 0..ns {
+        let p_s = &pattern[pattern_ptr[s]..pattern_ptr[s + 1]];
+        let Some(&first) = p_s.first() else { continue };
+        let p = super_of[first];
+        parent[s] = p;
+        let p_pattern = &pattern[pattern_ptr[p]..pattern_ptr[p + 1]];
+        let ncols_p = end[p] - begin[p];
+        // Both lists are sorted: one merge finds every position.
+        let mut at = 0;
+        for (i, &row) in p_s.iter().enumerate() {
+            relative[pattern_ptr[s] + i] = if row < end[p] {
+                row - begin[p]
+            } else {
+                while p_pattern[at] < row {
+                    at += 1;
+                }
+                ncols_p + at
+            };
+        }
+    }
+    let mut count = vec![0usize; ns + 1];
+    for &p in &parent {
+        if p != usize::MAX {
+            count[p] += 1;
+        }
+    }
+    let mut children_ptr = vec![0usize; ns + 1];
+    for s in 0..ns {
+        children_ptr[s + 1] = children_ptr[s] + count[s];
+    }
+    let mut fill = children_ptr.clone();
+    let mut children = vec![0usize; children_ptr[ns]];
+    for (s, &p) in parent.iter().enumerate() {
+        if p != usize::MAX {
+            children[fill[p]] = s;
+            fill[p] += 1;
+        }
+    }
+    // Postorder by an explicit stack (children in increasing order).
+    let mut postorder = Vec::with_capacity(ns);
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in (0..ns).filter(|&s| parent[s] == usize::MAX) {
+        stack.push((root, children_ptr[root]));
+        while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+            if *next < children_ptr[node + 1] {
+                let child = children[*next];
+                *next += 1;
+                stack.push((child, children_ptr[child]));
+            } else {
+                postorder.push(node);
+                stack.pop();
+            }
+        }
+    }
+    (relative, children_ptr, children, postorder)
+}
+
+/// The numbers of one factorisation.
+#[derive(Debug, Clone)]
+pub(crate) struct Factor {
+    values: Vec<f64>,
+    offdiag: Vec<f64>,
+    local: Vec<usize>,
+    pub(crate) inertia: Inertia,
+    /// Zero pivots with nonzeros below them: larger supernodes may avoid them.
+    pub(crate) unresolved_zero_pivots: usize,
+}
+
+/// What the pivots of a factorisation said.
+#[derive(Debug, Default)]
+struct PivotCounts {
+    inertia: Inertia,
+    /// Zero pivots with nonzeros below them in their panel.
+    unresolved: usize,
+}
+
+impl Factor {
+    /// The factor's storage, for reuse by the next factorisation.
+    pub(crate) fn into_values(self) -> Vec<f64> {
+        self.values
+    }
+}
+
+/// Counts one eigenvalue into `inertia`.
+fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
+    if lambda.is_nan() || lambda.abs() <= zero_tolerance {
+        inertia.zero += 1;
+    } else if lambda > 0.0 {
+        inertia.positive += 1;
+    } else {
+        inertia.negative += 1;
+    }
+}
+
+/// Swaps positions `k < p` of a supernode's block in its column-major panel
+/// (lower triangle stored, `nrows` rows), rows below the block included.
+#[inline(always)]
+fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
+    let at = |i: usize, j: usize| j * nrows + i;
+    for j in 0..k {
+        a.swap(at(k, j), at(p, j));
+    }
+    a.swap(at(k, k), at(p, p));
+    for i in k + 1..p {
+        a.swap(at(i, k), at(p, i));
+    }
+    for i in p + 1..nrows {
+        a.swap(at(i, k), at(i, p));
+    }
+}
+
+/// `W = L_below · D` of a factorised panel: its rows below the block times
+/// the block's 1×1 and 2×2 pivots, column-major (pattern rows × columns).
+#[inline(always)]
+fn scale_by_d(panel: &[f64], nrows: usize, ncols: usize, offdiag: &[f64], w: &mut [f64]) {
+    let m = nrows - ncols;
+    let col = |c: usize| &panel[c * nrows + ncols..(c + 1) * nrows];
+    let mut k = 0;
+    while k < ncols {
+        let dk = panel[k * nrows + k];
+        if offdiag[k] == 0.0 {
+            let (src, dst) = (col(k), &mut w[k * m..(k + 1) * m]);
+            for i in 0..m {
+                dst[i] = src[i] * dk;
+            }
+            k += 1;
+        } else {
+            let (q, r) = (offdiag[k], panel[(k + 1) * nrows + k + 1]);
+            let (c0, c1) = (col(k), col(k + 1));
+            for i in 0..m {
+                w[k * m + i] = c0[i] * dk + c1[i] * q;
+                w[(k + 1) * m + i] = c0[i] * q + c1[i] * r;
+            }
+            k += 2;
+        }
+    }
+}
+
+/// Factorises one panel in place: Bunch–Kaufman on the `ncols × ncols` block,
+/// the rows below carried along. Fills the local permutation and `offdiag`
+/// (length `ncols`), counts the pivots' signs into `inertia` and the zero
+/// pivots that pivoting across supernodes might have avoided into `unresolved`.
+#[inline(always)]
+fn factor_panel(
+    a: &mut [f64],
+    nrows: usize,
+    ncols: usize,
+    offdiag: &mut [f64],
+    local: &mut [usize],
+    counts: &mut PivotCounts,
+    zero_tolerance: f64,
+) {
+    let PivotCounts {
+        inertia,
+        unresolved,
+    } = counts;
+    let at = |i: usize, j: usize| j * nrows + i;
+    for (k, l) in local.iter_mut().enumerate() {
+        *l = k;
+    }
+    offdiag.fill(0.0);
+    let mut k = 0;
+    while k < ncols {
+        let absakk = a[at(k, k)].abs();
+        let (mut imax, mut colmax) = (k, 0.0f64);
+        for i in k + 1..ncols {
+            let v = a[at(i, k)].abs();
+            if v > colmax {
+                (imax, colmax) = (i, v);
+            }
+        }
+        if absakk.max(colmax) <= zero_tolerance {
+            // No usable pivot left in this supernode. If the column has
+            // nothing below the block either, the matrix is singular; if it
+            // has, a pivot from an ancestor might have worked: the caller
+            // retries with larger supernodes. Either way keep going with L's
+            // column zeroed, so the count of the remaining pivots stays meaningful.
+            count(inertia, 0.0, zero_tolerance);
+            if (ncols..nrows).any(|i| a[at(i, k)].abs() > zero_tolerance) {
+                *unresolved += 1;
+            }
+            for i in k + 1..nrows {
+                a[at(i, k)] = 0.0;
+            }
+            k += 1;
+            continue;
+        }
+        let two_by_two;
+        if absakk >= ALPHA * colmax {
+            two_by_two = false;
+        } else {
+            let mut rowmax = 0.0f64;
+            for j in k..imax {
+                rowmax = rowmax.max(a[at(imax, j)].abs());
+            }
+            for i in imax + 1..ncols {
+                rowmax = rowmax.max(a[at(i, imax)].abs());
+            }
+            if absakk * rowmax >= ALPHA * colmax * colmax {
+                two_by_two = false;
+            } else if a[at(imax, imax)].abs() >= ALPHA * rowmax {
+                two_by_two = false;
+                swap_symmetric(a, nrows, k, imax);
+                local.swap(k, imax);
+            } else {
+                two_by_two = true;
+                if imax != k + 1 {
+                    swap_symmetric(a, nrows, k + 1, imax);
+                    local.swap(k + 1, imax);
+                }
+            }
+        }
+        if !two_by_two {
+            let d = a[at(k, k)];
+            count(inertia, d, zero_tolerance);
+            let inv = 1.0 / d;
+            // Trailing update of the panel's columns k+1.., then scale column k.
+            for j in k + 1..ncols {
+                let t = a[at(j, k)];
+                if t != 0.0 {
+                    let f = t * inv;
+                    let (left, right) = a.split_at_mut(at(0, j));
+                    let col_k = &left[at(0, k)..at(0, k) + nrows];
+                    let col_j = &mut right[..nrows];
+                    for i in j..nrows {
+                        col_j[i] -= col_k[i] * f;
+                    }
+                }
+            }
+            for i in k + 1..nrows {
+                a[at(i, k)] *= inv;
+            }
+            k += 1;
+        } else {
+            let (p, q, r) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
+            let mean = 0.5 * (p + r);
+            // No overflow to fear in the scaled matrix: a plain square root, not hypot.
+            let radius = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+            count(inertia, mean + radius, zero_tolerance);
+            count(inertia, mean - radius, zero_tolerance);
+            let det = p * r - q * q;
+            let (i11, i12, i22) = (r / det, -q / det, p / det);
+            offdiag[k] = q;
+            a[at(k + 1, k)] = 0.0;
+            for j in k + 2..ncols {
+                let (w1, w2) = (a[at(j, k)], a[at(j, k + 1)]);
+                let (f1, f2) = (w1 * i11 + w2 * i12, w1 * i12 + w2 * i22);
+                if f1 != 0.0 || f2 != 0.0 {
+                    let (left, right) = a.split_at_mut(at(0, j));
+                    let col_k = &left[at(0, k)..at(0, k) + nrows];
+                    let col_k1 = &left[at(0, k + 1)..at(0, k + 1) + nrows];
+                    let col_j = &mut right[..nrows];
+                    for i in j..nrows {
+                        col_j[i] -= col_k[i] * f1 + col_k1[i] * f2;
+                    }
+                }
+            }
+            for i in k + 2..nrows {
+                let (w1, w2) = (a[at(i, k)], a[at(i, k + 1)]);
+                a[at(i, k)] = w1 * i11 + w2 * i12;
+                a[at(i, k + 1)] = w1 * i12 + w2 * i22;
+            }
+            k += 2;
+        }
+    }
+}
+
+impl Structure {
+    /// Factorises the permuted, scaled matrix given as its panels with the
+    /// matrix's entries scattered in (`initial`), using `w` as the stack of
+    /// update matrices (kept by the caller between factorisations). Runs the same code compiled for AVX2 with FMA where the
+    /// processor has them, else for the x86-64 baseline (SSE2).
+    pub(crate) fn factorize(
+        &self,
+        initial: Vec<f64>,
+        w: &mut Vec<f64>,
+        zero_tolerance: f64,
+    ) -> Result<Factor, KktError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports the features the function is compiled for.
+            return unsafe { self.factorize_avx2(initial, w, zero_tolerance) };
+        }
+        self.factorize_generic(initial, w, zero_tolerance)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn factorize_avx2(
+        &self,
+        initial: Vec<f64>,
+        w: &mut Vec<f64>,
+        zero_tolerance: f64,
+    ) -> Result<Factor, KktError> {
+        self.factorize_generic(initial, w, zero_tolerance)
+    }
+
+    /// The multifrontal variant: each supernode's front gets its children's
+    /// update matrices (extend-add through precomputed relative positions),
+    /// factorises its block columns, and leaves `F22 − W L21ᵀ` on a stack
+    /// for its parent. Same panels, pivots and result layout as the
+    /// left-looking kernel.
+    #[inline(always)]
+    fn factorize_generic(
+        &self,
+        initial: Vec<f64>,
+        w: &mut Vec<f64>,
+        zero_tolerance: f64,
+    ) -> Result<Factor, KktError> {
+        let mut values = initial;
+        let n = self.n;
+        let mut offdiag = vec![0.0; n];
+        let mut local = vec![0usize; n];
+        let mut counts = PivotCounts::default();
+        // Update matrices of the supernodes whose parent is not done yet,
+        // each plen × plen column-major (lower part used), pushed in postorder.
+        // The buffer keeps its length between factorisations (nothing is
+        // zeroed: every entry is written before it is read); `top` is the
+        // stack's end.
+        let mut stack: Vec<f64> = std::mem::take(w);
+        let mut top = 0usize;
+        let mut stack_offsets: Vec<usize> = Vec::new();
+        let mut wbuf: Vec<f64> = Vec::new();
+        for (step, &s) in self.postorder.iter().enumerate() {
+            if step % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+                *w = stack;
+                return Err(KktError::Interrupted);
+            }
+            let (b, e) = (self.begin[s], self.end[s]);
+            let ncols = e - b;
+            let plen = self.pattern_ptr[s + 1] - self.pattern_ptr[s];
+            let nrows = ncols + plen;
+            let panel = &mut values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            // The children's update matrices are the last ones on the stack;
+            // their columns inside this block go into the panel now, the rest
+            // into this front's own update matrix after the block is factorised.
+            let kids = &self.children[self.children_ptr[s]..self.children_ptr[s + 1]];
+            let base = stack_offsets.len() - kids.len();
+            for (&c, &offset) in kids.iter().zip(&stack_offsets[base..]) {
+                let (rel, pc) = self.relative_of(c);
+                let update = &stack[offset..offset + pc * pc];
+                for j in 0..rel.partition_point(|&t| t < ncols) {
+                    let col = &update[j * pc..(j + 1) * pc];
+                    let target = &mut panel[rel[j] * nrows..(rel[j] + 1) * nrows];
+                    for i in j..pc {
+                        target[rel[i]] += col[i];
+                    }
+                }
+            }
+            factor_panel(
+                panel,
+                nrows,
+                ncols,
+                &mut offdiag[b..e],
+                &mut local[b..e],
+                &mut counts,
+                zero_tolerance,
+            );
+            let children_start = stack_offsets.get(base).copied().unwrap_or(top);
+            if plen == 0 {
+                top = children_start;
+                stack_offsets.truncate(base);
+                continue;
+            }
+            // This front's update matrix U = −W L21ᵀ (W = L21 D), written by
+            // assignment above the children's (no zeroing), lower part only.
+            // scale_by_d writes every entry it uses: grow, never zero.
+            if wbuf.len() < plen * ncols {
+                wbuf.resize(plen * ncols, 0.0);
+            }
+            let wbuf = &mut wbuf[..plen * ncols];
+            scale_by_d(panel, nrows, ncols, &offdiag[b..e], wbuf);
+            let u_start = top;
+            if stack.len() < u_start + plen * plen {
+                stack.resize(u_start + plen * plen, 0.0);
+            }
+            {
+                let (below, u) = stack.split_at_mut(u_start);
+                for j in 0..plen {
+                    let target = &mut u[j * plen..(j + 1) * plen];
+                    let l_j0 = panel[ncols + j];
+                    let w0 = &wbuf[..plen];
+                    for i in j..plen {
+                        target[i] = -w0[i] * l_j0;
+                    }
+                    for k in 1..ncols {
+                        let l_jk = panel[k * nrows + ncols + j];
+                        if l_jk != 0.0 {
+                            let wk = &wbuf[k * plen..(k + 1) * plen];
+                            for i in j..plen {
+                                target[i] -= wk[i] * l_jk;
+                            }
+                        }
+                    }
+                }
+                for (&c, &offset) in kids.iter().zip(&stack_offsets[base..]) {
+                    let (rel, pc) = self.relative_of(c);
+                    let update = &below[offset..offset + pc * pc];
+                    for j in rel.partition_point(|&t| t < ncols)..pc {
+                        let col = &update[j * pc..(j + 1) * pc];
+                        let tj = rel[j] - ncols;
+                        let target = &mut u[tj * plen..(tj + 1) * plen];
+                        for i in j..pc {
+                            target[rel[i] - ncols] += col[i];
+                        }
+                    }
+                }
+            }
+            // Pop the children: move U down to where the first child started.
+            if children_start < u_start {
+                stack.copy_within(u_start..u_start + plen * plen, children_start);
+            }
+            top = children_start + plen * plen;
+            stack_offsets.truncate(base);
+            stack_offsets.push(children_start);
+        }
+        *w = stack;
+        Ok(Factor {
+            values,
+            offdiag,
+            local,
+            inertia: counts.inertia,
+            unresolved_zero_pivots: counts.unresolved,
+        })
+    }
+
+    /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
+    pub(crate) fn solve(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports the features the function is compiled for.
+            return unsafe { self.solve_avx2(f, y, z) };
+        }
+        self.solve_generic(f, y, z)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn solve_avx2(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
+        self.solve_generic(f, y, z)
+    }
+
+    #[inline(always)]
+    fn solve_generic(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
+        let ns = self.n_supernodes();
+        // Forward: L z = y.
+        for s in 0..ns {
+            if s % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+                return Err(KktError::Interrupted);
+            }
+            let (b, e) = (self.begin[s], self.end[s]);
+            let ncols = e - b;
+            let pattern = self.pattern_of(s);
+            let nrows = ncols + pattern.len();
+            let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            let local = &f.local[b..e];
+            let zb = &mut z[..ncols];
+            for k in 0..ncols {
+                zb[k] = y[b + local[k]];
+            }
+            // The block's triangle, then the rows below at once: t = L21 z,
+            // accumulated contiguously and scattered once.
+            for k in 0..ncols {
+                let zk = zb[k];
+                if zk != 0.0 {
+                    let col = &panel[k * nrows..k * nrows + ncols];
+                    for i in k + 1..ncols {
+                        zb[i] -= col[i] * zk;
+                    }
+                }
+            }
+            let plen = pattern.len();
+            let t = &mut z[ncols..ncols + plen];
+            t.fill(0.0);
+            for k in 0..ncols {
+                let zk = z[k];
+                if zk != 0.0 {
+                    let below = &panel[k * nrows + ncols..(k + 1) * nrows];
+                    let t = &mut z[ncols..ncols + plen];
+                    for i in 0..plen {
+                        t[i] += below[i] * zk;
+                    }
+                }
+            }
+            for (idx, &row) in pattern.iter().enumerate() {
+                y[row] -= z[ncols + idx];
+            }
+            let zb = &mut z[..ncols];
+            // D⁻¹, stored in local order.
+            let mut k = 0;
+            while k < ncols {
+                let dk = panel[k * nrows + k];
+                let q = f.offdiag[b + k];
+                if q == 0.0 {
+                    zb[k] = if dk != 0.0 { zb[k] / dk } else { 0.0 };
+                    k += 1;
+                } else {
+                    let r = panel[(k + 1) * nrows + k + 1];
+                    let det = dk * r - q * q;
+                    let (z0, z1) = (zb[k], zb[k + 1]);
+                    zb[k] = (r * z0 - q * z1) / det;
+                    zb[k + 1] = (dk * z1 - q * z0) / det;
+                    k += 2;
+                }
+            }
+            y[b..e].copy_from_slice(zb);
+        }
+        // Backward: Lᵀ x = z, undoing the local permutations.
+        for s in (0..ns).rev() {
+            if s % POLL_EVERY == 0 && crate::interrupt::should_stop() {
+                return Err(KktError::Interrupted);
+            }
+            let (b, e) = (self.begin[s], self.end[s]);
+            let ncols = e - b;
+            let pattern = self.pattern_of(s);
+            let nrows = ncols + pattern.len();
+            let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            // Gather the rows below once, then zb -= L21ᵀ g column by column
+            // (contiguous dot products), then the block's triangle.
+            let plen = pattern.len();
+            for (idx, &row) in pattern.iter().enumerate() {
+                z[ncols + idx] = y[row];
+            }
+            z[..ncols].copy_from_slice(&y[b..e]);
+            for k in 0..ncols {
+                let below = &panel[k * nrows + ncols..(k + 1) * nrows];
+                let g = &z[ncols..ncols + plen];
+                let mut acc = 0.0;
+                for i in 0..plen {
+                    acc += below[i] * g[i];
+                }
+                z[k] -= acc;
+            }
+            let zb = &mut z[..ncols];
+            for k in (0..ncols).rev() {
+                let col = &panel[k * nrows..k * nrows + ncols];
+                let mut acc = zb[k];
+                for i in k + 1..ncols {
+                    acc -= col[i] * zb[i];
+                }
+                zb[k] = acc;
+            }
+            let local = &f.local[b..e];
+            for k in 0..ncols {
+                y[b + local[k]] = zb[k];
+            }
+        }
+        Ok(())
+    }
+
+    /// Where supernode `c`'s pattern rows sit in its parent's front, and how many.
+    fn relative_of(&self, c: usize) -> (&[usize], usize) {
+        let rel = &self.relative[self.pattern_ptr[c]..self.pattern_ptr[c + 1]];
+        (rel, rel.len())
+    }
+
+    /// (columns, rows) of every supernode's panel.
+    pub(crate) fn panel_shapes(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.n_supernodes()).map(|s| {
+            let ncols = self.end[s] - self.begin[s];
+            (ncols, ncols + self.pattern_ptr[s + 1] - self.pattern_ptr[s])
+        })
+    }
+
+    /// Rows of the tallest panel (the solve's scratch length).
+    pub(crate) fn max_rows(&self) -> usize {
+        self.max_rows
+    }
+}
