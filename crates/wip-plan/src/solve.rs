@@ -281,15 +281,8 @@ fn solve_impl<S>(
         format: PLAN_FORMAT.into(),
         status: if converged {
             "solved".into()
-        } else if timed_out {
-            format!(
-                "time limit of {} s reached",
-                spec.solver.time_limit.unwrap_or_default()
-            )
-        } else if interrupted {
-            "interrupted".into()
         } else {
-            status_words(&solution.status)
+            stop_reason(&spec, timed_out, interrupted, &solution.status)
         },
         converged,
         message: String::new(),
@@ -317,16 +310,7 @@ fn solve_impl<S>(
         max_bound_violation,
         spec: Some(spec.raw.clone()),
         history,
-        // As IPOPT got them, except the linear solver by its user-facing name
-        // ("builtin" reaches IPOPT as its "pardiso" interface).
-        options: options
-            .ipopt_options()
-            .into_iter()
-            .map(|(k, v)| match k.as_str() {
-                "linear_solver" => (k, options.linear_solver_choice().name().to_string()),
-                _ => (k, v.to_string()),
-            })
-            .collect(),
+        options: recorded_options(&options),
         versions: Versions {
             wip: env!("CARGO_PKG_VERSION").into(),
             ipopt: ipopt::ipopt_version().into(),
@@ -340,6 +324,38 @@ fn solve_impl<S>(
         plan.message = msg;
     }
     Ok(plan)
+}
+
+/// Why an unconverged solve stopped, in words: the time limit, an interrupt, or IPOPT's status.
+fn stop_reason(
+    spec: &Spec,
+    timed_out: bool,
+    interrupted: bool,
+    status: &ipopt::SolveStatus,
+) -> String {
+    if timed_out {
+        format!(
+            "time limit of {} s reached",
+            spec.solver.time_limit.unwrap_or_default()
+        )
+    } else if interrupted {
+        "interrupted".into()
+    } else {
+        status_words(status)
+    }
+}
+
+/// The options recorded in the plan: as IPOPT got them, except the linear
+/// solver by its user-facing name ("builtin" reaches IPOPT as its "pardiso" interface).
+fn recorded_options(options: &Options) -> Vec<(String, String)> {
+    options
+        .ipopt_options()
+        .into_iter()
+        .map(|(k, v)| match k.as_str() {
+            "linear_solver" => (k, options.linear_solver_choice().name().to_string()),
+            _ => (k, v.to_string()),
+        })
+        .collect()
 }
 
 /// An error of the solver, naming the spec's field when an invalid option came from the spec.
