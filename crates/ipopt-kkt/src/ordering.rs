@@ -21,161 +21,201 @@ use faer::sparse::SymbolicSparseColMatRef;
 /// A diagonal at most this (relative to its scaled row) counts as zero.
 const ZERO_DIAGONAL: f64 = 1e-8;
 
+const NONE: usize = usize::MAX;
+
 /// `perm[k]` is the original index eliminated `k`-th.
 pub(crate) fn matched_amd(pattern: &LowerPattern, values: &[f64]) -> Result<Vec<usize>, KktError> {
-    let n = pattern.order();
-    let (col_ptr, row_idx) = pattern.arrays();
-    // Full adjacency (both triangles, no diagonal) and scaled magnitudes.
-    let row_max = pattern.row_maxima(values);
-    let scale: Vec<f64> = row_max
+    let graph = Graph::new(pattern, values);
+    let mate = graph.match_zero_diagonals();
+    let (members, compressed_ptr, compressed_idx) = graph.compress(&mate);
+    let perm = minimum_degree(members.len(), &compressed_ptr, &compressed_idx)?;
+    // 3. Expand: each pair's variable first, its row right after it.
+    Ok(perm
         .iter()
-        .map(|&m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
-        .collect();
-    let mut degree = vec![0usize; n];
-    let mut diagonal = vec![0.0f64; n];
-    for j in 0..n {
-        for p in col_ptr[j]..col_ptr[j + 1] {
-            let i = row_idx[p];
-            if i == j {
-                diagonal[j] = (values[p] * scale[j] * scale[j]).abs();
-            } else {
-                degree[i] += 1;
-                degree[j] += 1;
+        .flat_map(|&c| members[c].into_iter().filter(|&i| i != NONE))
+        .collect())
+}
+
+/// The symmetric adjacency (both triangles, no diagonal) with scaled
+/// magnitudes, and each row's scaled diagonal.
+struct Graph {
+    n: usize,
+    adj_ptr: Vec<usize>,
+    adj: Vec<(usize, f64)>,
+    diagonal: Vec<f64>,
+}
+
+impl Graph {
+    fn new(pattern: &LowerPattern, values: &[f64]) -> Graph {
+        let n = pattern.order();
+        let (col_ptr, row_idx) = pattern.arrays();
+        let scale: Vec<f64> = pattern
+            .row_maxima(values)
+            .iter()
+            .map(|&m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
+            .collect();
+        let mut degree = vec![0usize; n];
+        let mut diagonal = vec![0.0f64; n];
+        for j in 0..n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let i = row_idx[p];
+                if i == j {
+                    diagonal[j] = (values[p] * scale[j] * scale[j]).abs();
+                } else {
+                    degree[i] += 1;
+                    degree[j] += 1;
+                }
             }
         }
-    }
-    let mut adj_ptr = vec![0usize; n + 1];
-    for j in 0..n {
-        adj_ptr[j + 1] = adj_ptr[j] + degree[j];
-    }
-    let mut fill = adj_ptr.clone();
-    let mut adj = vec![(0usize, 0.0f64); adj_ptr[n]];
-    for j in 0..n {
-        for p in col_ptr[j]..col_ptr[j + 1] {
-            let i = row_idx[p];
-            if i != j {
-                let w = (values[p] * scale[i] * scale[j]).abs();
-                adj[fill[i]] = (j, w);
-                fill[i] += 1;
-                adj[fill[j]] = (i, w);
-                fill[j] += 1;
+        let mut adj_ptr = vec![0usize; n + 1];
+        for j in 0..n {
+            adj_ptr[j + 1] = adj_ptr[j] + degree[j];
+        }
+        let mut fill = adj_ptr.clone();
+        let mut adj = vec![(0usize, 0.0f64); adj_ptr[n]];
+        for j in 0..n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let i = row_idx[p];
+                if i != j {
+                    let w = (values[p] * scale[i] * scale[j]).abs();
+                    adj[fill[i]] = (j, w);
+                    fill[i] += 1;
+                    adj[fill[j]] = (i, w);
+                    fill[j] += 1;
+                }
             }
+        }
+        Graph {
+            n,
+            adj_ptr,
+            adj,
+            diagonal,
         }
     }
 
-    // 1. Match zero-diagonal rows, the most constrained first (Karp–Sipser's
-    //    idea: a row with a single free neighbour must take it), each with its
-    //    free neighbour of largest scaled magnitude.
-    const NONE: usize = usize::MAX;
-    let mut mate = vec![NONE; n];
-    let zero_diagonal: Vec<bool> = diagonal.iter().map(|&d| d <= ZERO_DIAGONAL).collect();
-    let mut free_neighbours: Vec<usize> = (0..n).map(|r| adj_ptr[r + 1] - adj_ptr[r]).collect();
-    // Bucket queue of unmatched zero-diagonal rows by their number of free neighbours.
-    let max_degree = free_neighbours.iter().copied().max().unwrap_or(0);
-    let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); max_degree + 1];
-    for r in (0..n).rev() {
-        if zero_diagonal[r] {
-            buckets[free_neighbours[r]].push(r);
-        }
+    fn neighbours(&self, i: usize) -> &[(usize, f64)] {
+        &self.adj[self.adj_ptr[i]..self.adj_ptr[i + 1]]
     }
-    let mut lowest = 0;
-    loop {
-        while lowest <= max_degree && buckets[lowest].is_empty() {
-            lowest += 1;
+
+    /// 1. Matches zero-diagonal rows, the most constrained first (Karp–Sipser's
+    ///    idea: a row with a single free neighbour must take it), each with
+    ///    its free neighbour of largest scaled magnitude; then augmenting
+    ///    paths for those left single. `mate[i]` is `i`'s partner or `NONE`.
+    fn match_zero_diagonals(&self) -> Vec<usize> {
+        let n = self.n;
+        let mut mate = vec![NONE; n];
+        let zero_diagonal: Vec<bool> = self.diagonal.iter().map(|&d| d <= ZERO_DIAGONAL).collect();
+        let mut free: Vec<usize> = (0..n).map(|r| self.neighbours(r).len()).collect();
+        // Bucket queue of unmatched zero-diagonal rows by their number of free neighbours.
+        let max_degree = free.iter().copied().max().unwrap_or(0);
+        let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); max_degree + 1];
+        for r in (0..n).rev().filter(|&r| zero_diagonal[r]) {
+            buckets[free[r]].push(r);
         }
-        if lowest > max_degree {
-            break;
-        }
-        let r = buckets[lowest].pop().unwrap_or(NONE);
-        // Entries go stale when a count drops; the current count decides.
-        if mate[r] != NONE || free_neighbours[r] != lowest {
-            if mate[r] == NONE && free_neighbours[r] < lowest {
-                buckets[free_neighbours[r]].push(r);
-                lowest = free_neighbours[r];
+        let mut lowest = 0;
+        loop {
+            while lowest <= max_degree && buckets[lowest].is_empty() {
+                lowest += 1;
             }
-            continue;
-        }
-        let mut best = (NONE, -1.0);
-        for &(v, w) in &adj[adj_ptr[r]..adj_ptr[r + 1]] {
-            if mate[v] == NONE && w > best.1 {
-                best = (v, w);
+            let Some(r) = buckets.get_mut(lowest).and_then(Vec::pop) else {
+                break;
+            };
+            // Entries go stale when a count drops; the current count decides.
+            if mate[r] != NONE || free[r] != lowest {
+                if mate[r] == NONE && free[r] < lowest {
+                    buckets[free[r]].push(r);
+                    lowest = free[r];
+                }
+                continue;
             }
-        }
-        if best.0 == NONE {
-            continue; // no free neighbour left: stays single
-        }
-        let v = best.0;
-        mate[r] = v;
-        mate[v] = r;
-        for matched in [r, v] {
-            for &(u, _) in &adj[adj_ptr[matched]..adj_ptr[matched + 1]] {
-                if mate[u] == NONE && free_neighbours[u] > 0 {
-                    free_neighbours[u] -= 1;
-                    if zero_diagonal[u] {
-                        buckets[free_neighbours[u]].push(u);
-                        lowest = lowest.min(free_neighbours[u]);
+            let best = self
+                .neighbours(r)
+                .iter()
+                .filter(|&&(v, _)| mate[v] == NONE)
+                .fold((NONE, -1.0), |b, &(v, w)| if w > b.1 { (v, w) } else { b });
+            if best.0 == NONE {
+                continue; // no free neighbour left: stays single
+            }
+            let v = best.0;
+            mate[r] = v;
+            mate[v] = r;
+            for matched in [r, v] {
+                for &(u, _) in self.neighbours(matched) {
+                    if mate[u] == NONE && free[u] > 0 {
+                        free[u] -= 1;
+                        if zero_diagonal[u] {
+                            buckets[free[u]].push(u);
+                            lowest = lowest.min(free[u]);
+                        }
                     }
                 }
             }
         }
-    }
-
-    // Then augmenting paths for the zero-diagonal rows left single: a free
-    // row takes a neighbour whose mate finds another partner, and so on
-    // (cardinality before weight). Each search is bounded, so the cost
-    // stays linear for large matrices.
-    let mut visited = vec![usize::MAX; n];
-    for r in 0..n {
-        if zero_diagonal[r] && mate[r] == NONE {
-            augment(r, &adj_ptr, &adj, &mut mate, &mut visited);
-        }
-    }
-
-    // 2. Compressed graph: node id per original row.
-    let mut node = vec![NONE; n];
-    let mut members: Vec<[usize; 2]> = Vec::with_capacity(n);
-    for i in 0..n {
-        if node[i] != NONE {
-            continue;
-        }
-        let id = members.len();
-        node[i] = id;
-        if mate[i] != NONE {
-            node[mate[i]] = id;
-            // The row with the larger diagonal (the variable) goes first.
-            let (a, b) = if diagonal[i] >= diagonal[mate[i]] {
-                (i, mate[i])
-            } else {
-                (mate[i], i)
-            };
-            members.push([a, b]);
-        } else {
-            members.push([i, NONE]);
-        }
-    }
-    let nc = members.len();
-    let mut c_ptr = Vec::with_capacity(nc + 1);
-    let mut c_idx = Vec::new();
-    let mut mark = vec![NONE; nc];
-    c_ptr.push(0usize);
-    for (c, m) in members.iter().enumerate() {
-        let start = c_idx.len();
-        for &i in m.iter().filter(|&&i| i != NONE) {
-            for &(j, _) in &adj[adj_ptr[i]..adj_ptr[i + 1]] {
-                let cj = node[j];
-                if cj != c && mark[cj] != c {
-                    mark[cj] = c;
-                    c_idx.push(cj);
-                }
+        // Augmenting paths (cardinality before weight), each search bounded
+        // so that the cost stays linear for large matrices.
+        let mut visited = vec![NONE; n];
+        for r in 0..n {
+            if zero_diagonal[r] && mate[r] == NONE {
+                augment(r, &self.adj_ptr, &self.adj, &mut mate, &mut visited);
             }
         }
-        c_idx[start..].sort_unstable();
-        c_ptr.push(c_idx.len());
+        mate
     }
-    let graph = SymbolicSparseColMatRef::new_checked(nc, nc, &c_ptr, None, &c_idx);
-    let mut perm = vec![0usize; nc];
-    let mut perm_inv = vec![0usize; nc];
-    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(nc, c_idx.len()))
+
+    /// 2. The compressed graph: one node per pair (the row with the larger
+    ///    diagonal, the variable, first) or single row, as sorted adjacency
+    ///    lists `(members, ptr, idx)`.
+    fn compress(&self, mate: &[usize]) -> (Vec<[usize; 2]>, Vec<usize>, Vec<usize>) {
+        let n = self.n;
+        let mut node = vec![NONE; n];
+        let mut members: Vec<[usize; 2]> = Vec::with_capacity(n);
+        for i in 0..n {
+            if node[i] != NONE {
+                continue;
+            }
+            node[i] = members.len();
+            let m = mate[i];
+            if m == NONE {
+                members.push([i, NONE]);
+            } else {
+                node[m] = members.len();
+                members.push(if self.diagonal[i] >= self.diagonal[m] {
+                    [i, m]
+                } else {
+                    [m, i]
+                });
+            }
+        }
+        let nc = members.len();
+        let mut ptr = Vec::with_capacity(nc + 1);
+        let mut idx = Vec::new();
+        let mut mark = vec![NONE; nc];
+        ptr.push(0usize);
+        for (c, m) in members.iter().enumerate() {
+            let start = idx.len();
+            for &i in m.iter().filter(|&&i| i != NONE) {
+                for &(j, _) in self.neighbours(i) {
+                    let cj = node[j];
+                    if cj != c && mark[cj] != c {
+                        mark[cj] = c;
+                        idx.push(cj);
+                    }
+                }
+            }
+            idx[start..].sort_unstable();
+            ptr.push(idx.len());
+        }
+        (members, ptr, idx)
+    }
+}
+
+/// faer's approximate minimum degree ordering of a graph given by sorted
+/// adjacency lists.
+fn minimum_degree(n: usize, ptr: &[usize], idx: &[usize]) -> Result<Vec<usize>, KktError> {
+    let graph = SymbolicSparseColMatRef::new_checked(n, n, ptr, None, idx);
+    let mut perm = vec![0usize; n];
+    let mut perm_inv = vec![0usize; n];
+    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, idx.len()))
         .map_err(|_| KktError::OutOfMemory("ordering workspace".into()))?;
     amd::order(
         &mut perm,
@@ -185,15 +225,7 @@ pub(crate) fn matched_amd(pattern: &LowerPattern, values: &[f64]) -> Result<Vec<
         MemStack::new(&mut mem),
     )
     .map_err(|e| KktError::OutOfMemory(format!("ordering: {e:?}")))?;
-
-    // 3. Expand.
-    let mut order = Vec::with_capacity(n);
-    for &c in &perm {
-        for &i in members[c].iter().filter(|&&i| i != NONE) {
-            order.push(i);
-        }
-    }
-    Ok(order)
+    Ok(perm)
 }
 
 /// Nodes an augmenting-path search may visit.
@@ -211,7 +243,6 @@ fn augment(
     mate: &mut [usize],
     visited: &mut [usize],
 ) {
-    const NONE: usize = usize::MAX;
     visited[root] = root;
     // Stack of (row seeking a partner, next neighbour index to try, neighbour taken).
     let mut stack: Vec<(usize, usize, usize)> = vec![(root, adj_ptr[root], NONE)];

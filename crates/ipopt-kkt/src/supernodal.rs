@@ -272,6 +272,30 @@ fn swap_symmetric(a: &mut [f64], nrows: usize, k: usize, p: usize) {
     }
 }
 
+/// `u = −W L21ᵀ` (lower part), the update matrix of a factorised panel, by
+/// assignment: `W = L21 D` is `plen × ncols`, `u` is `plen × plen`.
+#[inline(always)]
+fn minus_w_lt(panel: &[f64], nrows: usize, ncols: usize, w: &[f64], u: &mut [f64]) {
+    let plen = nrows - ncols;
+    for j in 0..plen {
+        let target = &mut u[j * plen..(j + 1) * plen];
+        let l_j0 = panel[ncols + j];
+        let w0 = &w[..plen];
+        for i in j..plen {
+            target[i] = -w0[i] * l_j0;
+        }
+        for k in 1..ncols {
+            let l_jk = panel[k * nrows + ncols + j];
+            if l_jk != 0.0 {
+                let wk = &w[k * plen..(k + 1) * plen];
+                for i in j..plen {
+                    target[i] -= wk[i] * l_jk;
+                }
+            }
+        }
+    }
+}
+
 /// `W = L_below · D` of a factorised panel: its rows below the block times
 /// the block's 1×1 and 2×2 pivots, column-major (pattern rows × columns).
 #[inline(always)]
@@ -303,6 +327,103 @@ fn scale_by_d(panel: &[f64], nrows: usize, ncols: usize, offdiag: &[f64], w: &mu
 /// the rows below carried along. Fills the local permutation and `offdiag`
 /// (length `ncols`), counts the pivots' signs into `inertia` and the zero
 /// pivots that pivoting across supernodes might have avoided into `unresolved`.
+/// Bunch–Kaufman's choice at column `k` of a panel's block (candidates
+/// inside the block only).
+enum Pivot {
+    /// Nothing usable is left in this column of the block.
+    None,
+    /// A 1×1 pivot, after swapping `k` with the given position.
+    One(Option<usize>),
+    /// A 2×2 pivot of `k` and `k + 1`, after swapping `k + 1` with the given position.
+    Two(Option<usize>),
+}
+
+#[inline(always)]
+fn choose_pivot(a: &[f64], nrows: usize, ncols: usize, k: usize, zero_tolerance: f64) -> Pivot {
+    let at = |i: usize, j: usize| j * nrows + i;
+    let absakk = a[at(k, k)].abs();
+    let (mut imax, mut colmax) = (k, 0.0f64);
+    for i in k + 1..ncols {
+        let v = a[at(i, k)].abs();
+        if v > colmax {
+            (imax, colmax) = (i, v);
+        }
+    }
+    if absakk.max(colmax) <= zero_tolerance {
+        return Pivot::None;
+    }
+    if absakk >= ALPHA * colmax {
+        return Pivot::One(None);
+    }
+    let mut rowmax = 0.0f64;
+    for j in k..imax {
+        rowmax = rowmax.max(a[at(imax, j)].abs());
+    }
+    for i in imax + 1..ncols {
+        rowmax = rowmax.max(a[at(i, imax)].abs());
+    }
+    if absakk * rowmax >= ALPHA * colmax * colmax {
+        Pivot::One(None)
+    } else if a[at(imax, imax)].abs() >= ALPHA * rowmax {
+        Pivot::One(Some(imax))
+    } else {
+        Pivot::Two((imax != k + 1).then_some(imax))
+    }
+}
+
+/// Eliminates the 1×1 pivot at `k`: trailing update of the panel's columns
+/// `k+1..ncols` (rows below the block carried along), then `L`'s column.
+#[inline(always)]
+fn eliminate_one(a: &mut [f64], nrows: usize, ncols: usize, k: usize) {
+    let at = |i: usize, j: usize| j * nrows + i;
+    let inv = 1.0 / a[at(k, k)];
+    for j in k + 1..ncols {
+        let t = a[at(j, k)];
+        if t != 0.0 {
+            let f = t * inv;
+            let (left, right) = a.split_at_mut(at(0, j));
+            let col_k = &left[at(0, k)..at(0, k) + nrows];
+            let col_j = &mut right[..nrows];
+            for i in j..nrows {
+                col_j[i] -= col_k[i] * f;
+            }
+        }
+    }
+    for i in k + 1..nrows {
+        a[at(i, k)] *= inv;
+    }
+}
+
+/// Eliminates the 2×2 pivot at `k, k+1` (its off-diagonal goes to `offdiag`,
+/// `L`'s entry inside the block becomes 0).
+#[inline(always)]
+fn eliminate_two(a: &mut [f64], nrows: usize, ncols: usize, k: usize, offdiag: &mut f64) {
+    let at = |i: usize, j: usize| j * nrows + i;
+    let (p, q, r) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
+    let det = p * r - q * q;
+    let (i11, i12, i22) = (r / det, -q / det, p / det);
+    *offdiag = q;
+    a[at(k + 1, k)] = 0.0;
+    for j in k + 2..ncols {
+        let (w1, w2) = (a[at(j, k)], a[at(j, k + 1)]);
+        let (f1, f2) = (w1 * i11 + w2 * i12, w1 * i12 + w2 * i22);
+        if f1 != 0.0 || f2 != 0.0 {
+            let (left, right) = a.split_at_mut(at(0, j));
+            let col_k = &left[at(0, k)..at(0, k) + nrows];
+            let col_k1 = &left[at(0, k + 1)..at(0, k + 1) + nrows];
+            let col_j = &mut right[..nrows];
+            for i in j..nrows {
+                col_j[i] -= col_k[i] * f1 + col_k1[i] * f2;
+            }
+        }
+    }
+    for i in k + 2..nrows {
+        let (w1, w2) = (a[at(i, k)], a[at(i, k + 1)]);
+        a[at(i, k)] = w1 * i11 + w2 * i12;
+        a[at(i, k + 1)] = w1 * i12 + w2 * i22;
+    }
+}
+
 #[inline(always)]
 fn factor_panel(
     a: &mut [f64],
@@ -313,10 +434,6 @@ fn factor_panel(
     counts: &mut PivotCounts,
     zero_tolerance: f64,
 ) {
-    let PivotCounts {
-        inertia,
-        unresolved,
-    } = counts;
     let at = |i: usize, j: usize| j * nrows + i;
     for (k, l) in local.iter_mut().enumerate() {
         *l = k;
@@ -324,106 +441,45 @@ fn factor_panel(
     offdiag.fill(0.0);
     let mut k = 0;
     while k < ncols {
-        let absakk = a[at(k, k)].abs();
-        let (mut imax, mut colmax) = (k, 0.0f64);
-        for i in k + 1..ncols {
-            let v = a[at(i, k)].abs();
-            if v > colmax {
-                (imax, colmax) = (i, v);
-            }
-        }
-        if absakk.max(colmax) <= zero_tolerance {
-            // No usable pivot left in this supernode. If the column has
-            // nothing below the block either, the matrix is singular; if it
-            // has, a pivot from an ancestor might have worked: the caller
-            // retries with larger supernodes. Either way keep going with L's
-            // column zeroed, so the count of the remaining pivots stays meaningful.
-            count(inertia, 0.0, zero_tolerance);
-            if (ncols..nrows).any(|i| a[at(i, k)].abs() > zero_tolerance) {
-                *unresolved += 1;
-            }
-            for i in k + 1..nrows {
-                a[at(i, k)] = 0.0;
-            }
-            k += 1;
-            continue;
-        }
-        let two_by_two;
-        if absakk >= ALPHA * colmax {
-            two_by_two = false;
-        } else {
-            let mut rowmax = 0.0f64;
-            for j in k..imax {
-                rowmax = rowmax.max(a[at(imax, j)].abs());
-            }
-            for i in imax + 1..ncols {
-                rowmax = rowmax.max(a[at(i, imax)].abs());
-            }
-            if absakk * rowmax >= ALPHA * colmax * colmax {
-                two_by_two = false;
-            } else if a[at(imax, imax)].abs() >= ALPHA * rowmax {
-                two_by_two = false;
-                swap_symmetric(a, nrows, k, imax);
-                local.swap(k, imax);
-            } else {
-                two_by_two = true;
-                if imax != k + 1 {
-                    swap_symmetric(a, nrows, k + 1, imax);
-                    local.swap(k + 1, imax);
+        match choose_pivot(a, nrows, ncols, k, zero_tolerance) {
+            Pivot::None => {
+                // No usable pivot left in this supernode. If the column has
+                // nothing below the block either, the matrix is singular; if
+                // it has, a pivot from an ancestor might have worked: the
+                // caller retries with larger supernodes. Either way keep going
+                // with L's column zeroed, so the count of the remaining pivots
+                // stays meaningful.
+                count(&mut counts.inertia, 0.0, zero_tolerance);
+                if (ncols..nrows).any(|i| a[at(i, k)].abs() > zero_tolerance) {
+                    counts.unresolved += 1;
                 }
-            }
-        }
-        if !two_by_two {
-            let d = a[at(k, k)];
-            count(inertia, d, zero_tolerance);
-            let inv = 1.0 / d;
-            // Trailing update of the panel's columns k+1.., then scale column k.
-            for j in k + 1..ncols {
-                let t = a[at(j, k)];
-                if t != 0.0 {
-                    let f = t * inv;
-                    let (left, right) = a.split_at_mut(at(0, j));
-                    let col_k = &left[at(0, k)..at(0, k) + nrows];
-                    let col_j = &mut right[..nrows];
-                    for i in j..nrows {
-                        col_j[i] -= col_k[i] * f;
-                    }
+                for i in k + 1..nrows {
+                    a[at(i, k)] = 0.0;
                 }
+                k += 1;
             }
-            for i in k + 1..nrows {
-                a[at(i, k)] *= inv;
-            }
-            k += 1;
-        } else {
-            let (p, q, r) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
-            let mean = 0.5 * (p + r);
-            // No overflow to fear in the scaled matrix: a plain square root, not hypot.
-            let radius = (0.25 * (p - r) * (p - r) + q * q).sqrt();
-            count(inertia, mean + radius, zero_tolerance);
-            count(inertia, mean - radius, zero_tolerance);
-            let det = p * r - q * q;
-            let (i11, i12, i22) = (r / det, -q / det, p / det);
-            offdiag[k] = q;
-            a[at(k + 1, k)] = 0.0;
-            for j in k + 2..ncols {
-                let (w1, w2) = (a[at(j, k)], a[at(j, k + 1)]);
-                let (f1, f2) = (w1 * i11 + w2 * i12, w1 * i12 + w2 * i22);
-                if f1 != 0.0 || f2 != 0.0 {
-                    let (left, right) = a.split_at_mut(at(0, j));
-                    let col_k = &left[at(0, k)..at(0, k) + nrows];
-                    let col_k1 = &left[at(0, k + 1)..at(0, k + 1) + nrows];
-                    let col_j = &mut right[..nrows];
-                    for i in j..nrows {
-                        col_j[i] -= col_k[i] * f1 + col_k1[i] * f2;
-                    }
+            Pivot::One(swap) => {
+                if let Some(p) = swap {
+                    swap_symmetric(a, nrows, k, p);
+                    local.swap(k, p);
                 }
+                count(&mut counts.inertia, a[at(k, k)], zero_tolerance);
+                eliminate_one(a, nrows, ncols, k);
+                k += 1;
             }
-            for i in k + 2..nrows {
-                let (w1, w2) = (a[at(i, k)], a[at(i, k + 1)]);
-                a[at(i, k)] = w1 * i11 + w2 * i12;
-                a[at(i, k + 1)] = w1 * i12 + w2 * i22;
+            Pivot::Two(swap) => {
+                if let Some(p) = swap {
+                    swap_symmetric(a, nrows, k + 1, p);
+                    local.swap(k + 1, p);
+                }
+                let (p, q, r) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
+                // No overflow to fear in the scaled matrix: a plain square root, not hypot.
+                let (mean, radius) = (0.5 * (p + r), (0.25 * (p - r) * (p - r) + q * q).sqrt());
+                count(&mut counts.inertia, mean + radius, zero_tolerance);
+                count(&mut counts.inertia, mean - radius, zero_tolerance);
+                eliminate_two(a, nrows, ncols, k, &mut offdiag[k]);
+                k += 2;
             }
-            k += 2;
         }
     }
 }
@@ -431,8 +487,9 @@ fn factor_panel(
 impl Structure {
     /// Factorises the permuted, scaled matrix given as its panels with the
     /// matrix's entries scattered in (`initial`), using `w` as the stack of
-    /// update matrices (kept by the caller between factorisations). Runs the same code compiled for AVX2 with FMA where the
-    /// processor has them, else for the x86-64 baseline (SSE2).
+    /// update matrices (kept by the caller between factorisations). Runs the
+    /// same code compiled for AVX2 with FMA where the processor has them,
+    /// else for the x86-64 baseline (SSE2).
     pub(crate) fn factorize(
         &self,
         initial: Vec<f64>,
@@ -500,17 +557,11 @@ impl Structure {
             // into this front's own update matrix after the block is factorised.
             let kids = &self.children[self.children_ptr[s]..self.children_ptr[s + 1]];
             let base = stack_offsets.len() - kids.len();
-            for (&c, &offset) in kids.iter().zip(&stack_offsets[base..]) {
-                let (rel, pc) = self.relative_of(c);
-                let update = &stack[offset..offset + pc * pc];
-                for j in 0..rel.partition_point(|&t| t < ncols) {
-                    let col = &update[j * pc..(j + 1) * pc];
-                    let target = &mut panel[rel[j] * nrows..(rel[j] + 1) * nrows];
-                    for i in j..pc {
-                        target[rel[i]] += col[i];
-                    }
-                }
-            }
+            let children = kids
+                .iter()
+                .copied()
+                .zip(stack_offsets[base..].iter().copied());
+            self.extend_add(children.clone(), &stack, 0..ncols, panel, nrows);
             factor_panel(
                 panel,
                 nrows,
@@ -540,35 +591,9 @@ impl Structure {
             }
             {
                 let (below, u) = stack.split_at_mut(u_start);
-                for j in 0..plen {
-                    let target = &mut u[j * plen..(j + 1) * plen];
-                    let l_j0 = panel[ncols + j];
-                    let w0 = &wbuf[..plen];
-                    for i in j..plen {
-                        target[i] = -w0[i] * l_j0;
-                    }
-                    for k in 1..ncols {
-                        let l_jk = panel[k * nrows + ncols + j];
-                        if l_jk != 0.0 {
-                            let wk = &wbuf[k * plen..(k + 1) * plen];
-                            for i in j..plen {
-                                target[i] -= wk[i] * l_jk;
-                            }
-                        }
-                    }
-                }
-                for (&c, &offset) in kids.iter().zip(&stack_offsets[base..]) {
-                    let (rel, pc) = self.relative_of(c);
-                    let update = &below[offset..offset + pc * pc];
-                    for j in rel.partition_point(|&t| t < ncols)..pc {
-                        let col = &update[j * pc..(j + 1) * pc];
-                        let tj = rel[j] - ncols;
-                        let target = &mut u[tj * plen..(tj + 1) * plen];
-                        for i in j..pc {
-                            target[rel[i] - ncols] += col[i];
-                        }
-                    }
-                }
+                let u = &mut u[..plen * plen];
+                minus_w_lt(panel, nrows, ncols, wbuf, u);
+                self.extend_add(children, below, ncols..nrows, u, plen);
             }
             // Pop the children: move U down to where the first child started.
             if children_start < u_start {
@@ -711,6 +736,36 @@ impl Structure {
             }
         }
         Ok(())
+    }
+
+    /// Adds the children's update matrices (`(child, offset on the stack)`)
+    /// to the part of this front whose columns are in `columns` (front
+    /// positions), held in `target` column-major with leading dimension `ld`
+    /// and its first column at front position `columns.start`.
+    #[inline(always)]
+    fn extend_add(
+        &self,
+        children: impl Iterator<Item = (usize, usize)>,
+        stack: &[f64],
+        columns: std::ops::Range<usize>,
+        target: &mut [f64],
+        ld: usize,
+    ) {
+        let shift = columns.start;
+        for (c, offset) in children {
+            let (rel, pc) = self.relative_of(c);
+            let update = &stack[offset..offset + pc * pc];
+            let first = rel.partition_point(|&t| t < columns.start);
+            let last = rel.partition_point(|&t| t < columns.end);
+            for j in first..last {
+                let col = &update[j * pc..(j + 1) * pc];
+                let tj = rel[j] - shift;
+                let column = &mut target[tj * ld..(tj + 1) * ld];
+                for i in j..pc {
+                    column[rel[i] - shift] += col[i];
+                }
+            }
+        }
     }
 
     /// Where supernode `c`'s pattern rows sit in its parent's front, and how many.

@@ -92,6 +92,70 @@ impl ProblemHandle {
     }
 }
 
+/// Creates the IPOPT problem for `P` from its checked definition.
+fn create_problem<P: ConstrainedProblem>(
+    def: &mut Definition,
+) -> Result<ProblemHandle, SolveError> {
+    // In range: checked by Definition::read.
+    let as_index = |v: usize| v as ipopt_sys::Index;
+    // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the
+    // callbacks are the generic functions of `callbacks` for this P.
+    let raw = unsafe {
+        ipopt_sys::CreateIpoptProblem(
+            as_index(def.n),
+            def.x_l.as_mut_ptr(),
+            def.x_u.as_mut_ptr(),
+            as_index(def.m),
+            def.g_l.as_mut_ptr(),
+            def.g_u.as_mut_ptr(),
+            as_index(def.jac_rows.len()),
+            as_index(def.hess_rows.len()),
+            0, // C-style (zero-based) indices
+            Some(callbacks::eval_f::<P>),
+            Some(callbacks::eval_g::<P>),
+            Some(callbacks::eval_grad_f::<P>),
+            Some(callbacks::eval_jac_g::<P>),
+            Some(callbacks::eval_h::<P>),
+        )
+    };
+    Ok(ProblemHandle(
+        NonNull::new(raw).ok_or(SolveError::CreateFailed)?,
+    ))
+}
+
+impl ProblemHandle {
+    /// Sets every option and opens the output file, if any.
+    fn configure(&self, options: &Options) -> Result<(), SolveError> {
+        for (name, value) in options.ipopt_options() {
+            self.set(&name, &value)?;
+        }
+        if let Some(path) = options.output_path() {
+            let shown = path.display().to_string();
+            let invalid = |reason| SolveError::InvalidOption {
+                name: "output_file".into(),
+                value: shown.clone(),
+                reason,
+            };
+            let c_path = path
+                .to_str()
+                .and_then(|s| CString::new(s).ok())
+                .ok_or_else(|| invalid("the path is not UTF-8 or contains a NUL byte"))?;
+            // SAFETY: live problem; IPOPT copies the name.
+            let ok = unsafe {
+                ipopt_sys::OpenIpoptOutputFile(
+                    self.raw(),
+                    c_path.as_ptr().cast_mut(),
+                    OUTPUT_FILE_PRINT_LEVEL,
+                )
+            };
+            if ok == 0 {
+                return Err(invalid("IPOPT could not open the file"));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Solves `problem` with IPOPT.
 ///
 /// `intermediate` is called once per iteration with the iteration's
@@ -128,7 +192,6 @@ pub fn solve<P: ConstrainedProblem>(
     }
     let exact_hessian = options.hessian() == HessianApproximation::Exact;
     let mut def = Definition::read(problem, exact_hessian)?;
-    let as_index = |v: usize| v as ipopt_sys::Index; // in range: checked by Definition::read
 
     let linear_solver = options.linear_solver_choice();
     if linear_solver == crate::LinearSolver::Builtin {
@@ -142,54 +205,8 @@ pub fn solve<P: ConstrainedProblem>(
     });
     let _in_solve = InSolve::enter();
 
-    // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the
-    // callbacks are the generic functions of `callbacks` for this P.
-    let raw = unsafe {
-        ipopt_sys::CreateIpoptProblem(
-            as_index(def.n),
-            def.x_l.as_mut_ptr(),
-            def.x_u.as_mut_ptr(),
-            as_index(def.m),
-            def.g_l.as_mut_ptr(),
-            def.g_u.as_mut_ptr(),
-            as_index(def.jac_rows.len()),
-            as_index(def.hess_rows.len()),
-            0, // C-style (zero-based) indices
-            Some(callbacks::eval_f::<P>),
-            Some(callbacks::eval_g::<P>),
-            Some(callbacks::eval_grad_f::<P>),
-            Some(callbacks::eval_jac_g::<P>),
-            Some(callbacks::eval_h::<P>),
-        )
-    };
-    let handle = ProblemHandle(NonNull::new(raw).ok_or(SolveError::CreateFailed)?);
-
-    for (name, value) in options.ipopt_options() {
-        handle.set(&name, &value)?;
-    }
-    if let Some(path) = options.output_path() {
-        let shown = path.display().to_string();
-        let invalid = |reason| SolveError::InvalidOption {
-            name: "output_file".into(),
-            value: shown.clone(),
-            reason,
-        };
-        let c_path = path
-            .to_str()
-            .and_then(|s| CString::new(s).ok())
-            .ok_or_else(|| invalid("the path is not UTF-8 or contains a NUL byte"))?;
-        // SAFETY: live problem; IPOPT copies the name.
-        let ok = unsafe {
-            ipopt_sys::OpenIpoptOutputFile(
-                handle.raw(),
-                c_path.as_ptr().cast_mut(),
-                OUTPUT_FILE_PRINT_LEVEL,
-            )
-        };
-        if ok == 0 {
-            return Err(invalid("IPOPT could not open the file"));
-        }
-    }
+    let handle = create_problem::<P>(&mut def)?;
+    handle.configure(options)?;
     // Always installed: it counts iterations and stops the solve after a panic.
     // SAFETY: live problem.
     unsafe { ipopt_sys::SetIntermediateCallback(handle.raw(), Some(callbacks::intermediate::<P>)) };

@@ -72,13 +72,8 @@ fn with_h(spec: &Spec, h: f64, root: &Path) -> Spec {
     Spec::from_raw(raw, root).expect("the paper task at this step")
 }
 
-fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let spec = Spec::from_file(&root.join("examples/paper-4-waypoints.json")).expect("paper spec");
-    let runs = env_usize("WIP_BENCH_RUNS", 5);
-    let mumps_max_n = env_usize("WIP_BENCH_MUMPS_MAX_N", 2560);
-    let mut json = serde_json::Map::new();
-
+/// Table 1: the paper task with default settings, both models, both solvers.
+fn paper_task(spec: &Spec, runs: usize) -> serde_json::Value {
     println!("== Paper task, default settings (median of {runs} solves)");
     println!(
         "{:<9} {:<8} {:>6} {:>17} {:>10} {:>12} {:>8} {:>8}",
@@ -90,7 +85,7 @@ fn main() {
             let mut times = Vec::new();
             let mut last = None;
             for _ in 0..runs {
-                let (plan, stats) = solve(&spec, model, linear);
+                let (plan, stats) = solve(spec, model, linear);
                 times.push(plan.solve_seconds);
                 last = Some((plan, stats));
             }
@@ -114,8 +109,11 @@ fn main() {
             }));
         }
     }
-    json.insert("paper_task".into(), table.into());
+    table.into()
+}
 
+/// Table 2: per-iteration time over the horizon sweep.
+fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Value {
     println!("\n== Horizon sweep (explicit model; one solve each; growth = this row's ms/iteration over the previous row's)");
     println!(
         "{:<8} {:>7} {:<8} {:>6} {:>12} {:>8} {:>12}",
@@ -133,7 +131,7 @@ fn main() {
             if linear == LinearSolverKind::Mumps && n > mumps_max_n {
                 continue;
             }
-            let spec_n = with_h(&spec, h, &root);
+            let spec_n = with_h(spec, h, root);
             let (plan, stats) = solve(&spec_n, Formulation::Explicit, linear);
             let per_iteration = plan.solve_seconds / plan.iterations.max(1) as f64;
             let growth = previous.map(|p| per_iteration / p);
@@ -161,8 +159,11 @@ fn main() {
             }));
         }
     }
-    json.insert("horizon_sweep".into(), sweep.into());
+    sweep.into()
+}
 
+/// Table 3: eight solves in two threads against one after the other.
+fn two_threads(spec: &Spec) -> serde_json::Value {
     println!(
         "\n== Eight solves (both models, four times): two threads against one after the other"
     );
@@ -177,13 +178,12 @@ fn main() {
         .collect();
     let start = Instant::now();
     for &m in &jobs {
-        solve(&spec, m, LinearSolverKind::Builtin);
+        solve(spec, m, LinearSolverKind::Builtin);
     }
     let serial = start.elapsed().as_secs_f64();
     let start = Instant::now();
     std::thread::scope(|scope| {
         for half in jobs.chunks(4) {
-            let spec = &spec;
             scope.spawn(move || {
                 for &m in half {
                     solve(spec, m, LinearSolverKind::Builtin);
@@ -198,11 +198,21 @@ fn main() {
         1e3 * parallel,
         parallel / serial
     );
-    json.insert(
-        "two_threads".into(),
-        serde_json::json!({"serial_seconds": serial, "parallel_seconds": parallel, "ratio": parallel / serial}),
-    );
+    serde_json::json!({"serial_seconds": serial, "parallel_seconds": parallel, "ratio": parallel / serial})
+}
 
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let spec = Spec::from_file(&root.join("examples/paper-4-waypoints.json")).expect("paper spec");
+    let runs = env_usize("WIP_BENCH_RUNS", 5);
+    let mumps_max_n = env_usize("WIP_BENCH_MUMPS_MAX_N", 2560);
+    let mut json = serde_json::Map::new();
+    json.insert("paper_task".into(), paper_task(&spec, runs));
+    json.insert(
+        "horizon_sweep".into(),
+        horizon_sweep(&spec, &root, mumps_max_n),
+    );
+    json.insert("two_threads".into(), two_threads(&spec));
     let out = root.join("out/bench");
     if std::fs::create_dir_all(&out).is_ok() {
         let path = out.join("linear_solvers.json");
