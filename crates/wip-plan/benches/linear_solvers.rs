@@ -12,33 +12,12 @@
 //! Printed and saved as JSON under `out/bench/linear_solvers.json`.
 //! Run with `cargo bench -p wip-plan --bench linear_solvers` (or `make bench`).
 
+mod common;
+
+use common::{env_usize, linear_name as name, median};
 use std::path::Path;
 use std::time::Instant;
 use wip_plan::{Formulation, LinearSolverKind, Plan, PlanSettings, Spec};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-fn env_usize(name: &str, default: usize) -> usize {
-    std::env::var(name)
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
-}
-
-fn name(l: LinearSolverKind) -> &'static str {
-    match l {
-        LinearSolverKind::Builtin => "builtin",
-        LinearSolverKind::Mumps => "mumps",
-    }
-}
 
 fn solve(
     spec: &Spec,
@@ -202,8 +181,8 @@ fn two_threads(spec: &Spec) -> serde_json::Value {
 }
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let spec = Spec::from_file(&root.join("examples/paper-4-waypoints.json")).expect("paper spec");
+    let root = common::root();
+    let spec = common::paper_spec();
     let runs = env_usize("WIP_BENCH_RUNS", 5);
     let mumps_max_n = env_usize("WIP_BENCH_MUMPS_MAX_N", 2560);
     let mut json = serde_json::Map::new();
@@ -213,13 +192,5 @@ fn main() {
         horizon_sweep(&spec, &root, mumps_max_n),
     );
     json.insert("two_threads".into(), two_threads(&spec));
-    let out = root.join("out/bench");
-    if std::fs::create_dir_all(&out).is_ok() {
-        let path = out.join("linear_solvers.json");
-        let _ = std::fs::write(
-            &path,
-            serde_json::to_string_pretty(&json).unwrap_or_default(),
-        );
-        println!("saved {}", path.display());
-    }
+    common::save("linear_solvers", &json.into());
 }
