@@ -31,11 +31,16 @@ use faer::sparse::SymbolicSparseColMatRef;
 use faer::Side;
 
 /// A pivot (or eigenvalue of a 2×2 pivot block) of the scaled matrix whose
-/// magnitude is at most this is counted as zero. The scaled matrix has entries
-/// of magnitude ≤ 1 with a 1 in every row, so this sits a few hundred
-/// roundings above machine precision and well below the smallest
-/// regularisation IPOPT adds (δ ≥ 1e-8 · μ^¼ with μ ≥ 1e-11).
-pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-13;
+/// magnitude is at most this is counted as zero, and the matrix reported
+/// singular. The scaled matrix has entries of magnitude ≤ 1 with a 1 in
+/// every row; like MUMPS in IPOPT, only (nearly) exact zeros count: a pivot
+/// of rounding size (1e-16) keeps its sign, and a wrong sign shows up as
+/// wrong inertia, which IPOPT corrects. Measured on 16 runs (4 example specs
+/// × 2 models × 2 initial guesses): with 1e-18 or 3e-16 the iterations are
+/// MUMPS's on 15 of them; with 1e-13, IPOPT saw singular matrices MUMPS did
+/// not and took 392 iterations instead of 167 on the paper task from the
+/// interpolated guess, and the implicit model reached another local optimum.
+pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-18;
 
 /// Iterative refinement runs until the backward error
 /// ‖b − A x‖∞ / (max|aᵢⱼ| ‖x‖∞ + ‖b‖∞) is at most this. IPOPT checks its own

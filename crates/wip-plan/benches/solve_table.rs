@@ -62,7 +62,11 @@ fn row(
         "{:<9} {:<6} {:<12} {:<8} {:>6} {:>12.4} {:>10.1} {:>16.8e} {:<10}",
         plan.model,
         settings.hessian.map(|h| h.to_string()).unwrap_or_default(),
-        settings.init.as_ref().map(|i| i.to_string()).unwrap_or_default(),
+        settings
+            .init
+            .as_ref()
+            .map(|i| i.to_string())
+            .unwrap_or_default(),
         linear_name(linear),
         plan.iterations,
         t,
