@@ -36,10 +36,11 @@ use faer::Side;
 /// every row; like MUMPS in IPOPT, only (nearly) exact zeros count: a pivot
 /// of rounding size (1e-16) keeps its sign, and a wrong sign shows up as
 /// wrong inertia, which IPOPT corrects. Measured on 16 runs (4 example specs
-/// × 2 models × 2 initial guesses): with 1e-18 or 3e-16 the iterations are
-/// MUMPS's on 15 of them; with 1e-13, IPOPT saw singular matrices MUMPS did
-/// not and took 392 iterations instead of 167 on the paper task from the
-/// interpolated guess, and the implicit model reached another local optimum.
+/// × 2 models × 2 initial guesses): with 1e-18, 14 take MUMPS's iterations to
+/// the same optimum, the paper task (implicit, interpolated guess) takes 133
+/// against 157, and the slalom (implicit, interpolated) reaches another local
+/// optimum; with 1e-13, IPOPT saw singular matrices MUMPS did not and took 392
+/// iterations instead of 167 on the paper task from the interpolated guess.
 pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-18;
 
 /// Iterative refinement runs until the backward error
