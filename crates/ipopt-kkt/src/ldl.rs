@@ -32,16 +32,21 @@ use faer::Side;
 
 /// A pivot (or eigenvalue of a 2×2 pivot block) of the scaled matrix whose
 /// magnitude is at most this is counted as zero, and the matrix reported
-/// singular. The scaled matrix has entries of magnitude ≤ 1 with a 1 in
-/// every row; like MUMPS in IPOPT, only (nearly) exact zeros count: a pivot
-/// of rounding size (1e-16) keeps its sign, and a wrong sign shows up as
-/// wrong inertia, which IPOPT corrects. Measured on 16 runs (4 example specs
-/// × 2 models × 2 initial guesses): with 1e-18, 14 take MUMPS's iterations to
-/// the same optimum, the paper task (implicit, interpolated guess) takes 133
-/// against 157, and the slalom (implicit, interpolated) reaches another local
-/// optimum; with 1e-13, IPOPT saw singular matrices MUMPS did not and took 392
-/// iterations instead of 167 on the paper task from the interpolated guess.
-pub const ZERO_PIVOT_TOLERANCE: f64 = 1e-18;
+/// singular. The scaled matrix has entries of magnitude ≤ 1 with a 1 in every
+/// row, so this is about two roundings of a unit entry: only cancellation to
+/// rounding counts. Chosen by measurement against MUMPS (16 runs: 4 example
+/// specs × 2 models × 2 initial guesses, and the `ipopt` crate's infeasible
+/// problem), where the outcome is sensitive to it:
+/// - 5e-16: 13 runs take MUMPS's iterations to its optimum; the paper task
+///   from the interpolated guess takes 349 and 212 iterations (MUMPS 167 and
+///   157) to the same optimum; the infeasible problem is detected.
+/// - 3e-16 or less: the infeasible problem is no longer detected (IPOPT
+///   iterates to max_iter on its rank-deficient restoration matrices).
+/// - 1e-15 or more: singular matrices that MUMPS factorises appear, and the
+///   paper task (implicit, interpolated) reaches another local optimum.
+/// The slalom (implicit, interpolated) reaches another local optimum with
+/// every value tried.
+pub const ZERO_PIVOT_TOLERANCE: f64 = 5e-16;
 
 /// Iterative refinement runs until the backward error
 /// ‖b − A x‖∞ / (max|aᵢⱼ| ‖x‖∞ + ‖b‖∞) is at most this. IPOPT checks its own
