@@ -44,6 +44,7 @@ use faer::Side;
 ///   iterates to max_iter on its rank-deficient restoration matrices).
 /// - 1e-15 or more: singular matrices that MUMPS factorises appear, and the
 ///   paper task (implicit, interpolated) reaches another local optimum.
+///
 /// The slalom (implicit, interpolated) reaches another local optimum with
 /// every value tried.
 pub const ZERO_PIVOT_TOLERANCE: f64 = 5e-16;
