@@ -25,6 +25,36 @@ use crate::ldl::Inertia;
 use crate::KktError;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
+/// A method that runs its `generic` body compiled for AVX2 with FMA where the
+/// processor has them (chosen at run time), else for the x86-64 baseline.
+/// The body is `#[inline(always)]`, so each entry point gets its own copy.
+macro_rules! simd_dispatch {
+    (
+        $(#[$doc:meta])*
+        $vis:vis fn $name:ident => $avx2:ident / $generic:ident(
+            $($arg:ident: $ty:ty),* $(,)?
+        ) -> $ret:ty
+    ) => {
+        $(#[$doc])*
+        $vis fn $name(&self, $($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the processor supports the features `$avx2` is compiled for.
+                return unsafe { self.$avx2($($arg),*) };
+            }
+            self.$generic($($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn $avx2(&self, $($arg: $ty),*) -> $ret {
+            self.$generic($($arg),*)
+        }
+    };
+}
+
 /// Supernodes between two polls of [`crate::interruptible`]'s predicate.
 const POLL_EVERY: usize = 64;
 
@@ -485,42 +515,17 @@ fn factor_panel(
 }
 
 impl Structure {
-    /// Factorises the permuted, scaled matrix given as its panels with the
-    /// matrix's entries scattered in (`initial`), using `w` as the stack of
-    /// update matrices (kept by the caller between factorisations). Runs the
-    /// same code compiled for AVX2 with FMA where the processor has them,
-    /// else for the x86-64 baseline (SSE2).
-    pub(crate) fn factorize(
-        &self,
-        initial: Vec<f64>,
-        w: &mut Vec<f64>,
-        zero_tolerance: f64,
-    ) -> Result<Factor, KktError> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the processor supports the features the function is compiled for.
-            return unsafe { self.factorize_avx2(initial, w, zero_tolerance) };
-        }
-        self.factorize_generic(initial, w, zero_tolerance)
+    simd_dispatch! {
+        /// Factorises the permuted, scaled matrix given as its panels with the
+        /// matrix's entries scattered in (`initial`), using `w` as the stack of
+        /// update matrices (kept by the caller between factorisations).
+        pub(crate) fn factorize => factorize_avx2 / factorize_generic(
+            initial: Vec<f64>,
+            w: &mut Vec<f64>,
+            zero_tolerance: f64,
+        ) -> Result<Factor, KktError>
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn factorize_avx2(
-        &self,
-        initial: Vec<f64>,
-        w: &mut Vec<f64>,
-        zero_tolerance: f64,
-    ) -> Result<Factor, KktError> {
-        self.factorize_generic(initial, w, zero_tolerance)
-    }
-
-    /// The multifrontal variant: each supernode's front gets its children's
-    /// update matrices (extend-add through precomputed relative positions),
-    /// factorises its block columns, and leaves `F22 − W L21ᵀ` on a stack
-    /// for its parent. Same panels, pivots and result layout as the
-    /// left-looking kernel.
     #[inline(always)]
     fn factorize_generic(
         &self,
@@ -613,21 +618,13 @@ impl Structure {
         })
     }
 
-    /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
-    pub(crate) fn solve(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the processor supports the features the function is compiled for.
-            return unsafe { self.solve_avx2(f, y, z) };
-        }
-        self.solve_generic(f, y, z)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn solve_avx2(&self, f: &Factor, y: &mut [f64], z: &mut [f64]) -> Result<(), KktError> {
-        self.solve_generic(f, y, z)
+    simd_dispatch! {
+        /// Solves `L D Lᵀ y = y` in place (permuted, scaled coordinates).
+        pub(crate) fn solve => solve_avx2 / solve_generic(
+            f: &Factor,
+            y: &mut [f64],
+            z: &mut [f64],
+        ) -> Result<(), KktError>
     }
 
     #[inline(always)]

@@ -213,57 +213,46 @@ fn faults_return_input_errors_without_panicking() {
 
 #[test]
 fn null_pointers_are_input_errors() {
-    let (mtype, phase, n, one) = (-2, 11, 3, 1);
-    let mut err = 99;
-    // SAFETY: null where the solver must check before reading.
-    unsafe {
-        pardiso::pardiso(
-            ptr::null_mut(),
-            &one,
-            &one,
-            &mtype,
-            &phase,
-            &n,
-            ptr::null(),
-            ptr::null(),
-            ptr::null(),
-            ptr::null(),
-            &one,
-            ptr::null_mut(),
-            ptr::null(),
-            ptr::null_mut(),
-            ptr::null_mut(),
-            &mut err,
-            ptr::null_mut(),
-        )
-    };
-    assert_eq!(err, error::INPUT);
+    /// An analysis call with no matrix arrays, the given handle and iparm.
+    fn analysis_without_matrix(pt: *mut *mut c_void, iparm: *mut c_int) -> c_int {
+        let (mtype, phase, n, one) = (-2, 11, 3, 1);
+        let mut err = 99;
+        // SAFETY: null where the solver must check before reading.
+        unsafe {
+            pardiso::pardiso(
+                pt,
+                &one,
+                &one,
+                &mtype,
+                &phase,
+                &n,
+                ptr::null(),
+                ptr::null(),
+                ptr::null(),
+                ptr::null(),
+                &one,
+                iparm,
+                ptr::null(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                &mut err,
+                ptr::null_mut(),
+            )
+        };
+        err
+    }
+    assert_eq!(
+        analysis_without_matrix(ptr::null_mut(), ptr::null_mut()),
+        error::INPUT,
+        "no handle, no iparm"
+    );
     let mut inst = Instance::new();
     let mut iparm = inst.iparm;
-    let mut err = 99;
-    // SAFETY: a valid pt and iparm, but no ia/ja/a for an analysis.
-    unsafe {
-        pardiso::pardiso(
-            inst.pt.as_mut_ptr(),
-            &one,
-            &one,
-            &mtype,
-            &phase,
-            &n,
-            ptr::null(),
-            ptr::null(),
-            ptr::null(),
-            ptr::null(),
-            &one,
-            iparm.as_mut_ptr(),
-            ptr::null(),
-            ptr::null_mut(),
-            ptr::null_mut(),
-            &mut err,
-            ptr::null_mut(),
-        )
-    };
-    assert_eq!(err, error::INPUT);
+    assert_eq!(
+        analysis_without_matrix(inst.pt.as_mut_ptr(), iparm.as_mut_ptr()),
+        error::INPUT,
+        "a handle but no ia/ja/a"
+    );
     inst.iparm = iparm;
 }
 
