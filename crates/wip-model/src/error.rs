@@ -17,7 +17,44 @@ pub enum ModelError {
     },
     /// The parameter JSON could not be parsed (syntax, unknown or missing field, wrong type).
     #[error("parameter JSON: {0}")]
-    Json(String),
+    Json(#[source] JsonError),
+}
+
+/// The parser's error, shared so that [`ModelError`] stays `Clone` and
+/// `PartialEq` (compared by message) while keeping the `serde_json::Error`
+/// as its source.
+#[derive(Debug, Clone)]
+pub struct JsonError(std::sync::Arc<serde_json::Error>);
+
+impl JsonError {
+    /// The parser's error.
+    pub fn inner(&self) -> &serde_json::Error {
+        &self.0
+    }
+}
+
+impl From<serde_json::Error> for JsonError {
+    fn from(e: serde_json::Error) -> Self {
+        JsonError(std::sync::Arc::new(e))
+    }
+}
+
+impl PartialEq for JsonError {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl fmt::Display for JsonError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for JsonError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&*self.0)
+    }
 }
 
 /// Where a step failed: `Some(k)` for step `k` of a rollout or batch, `None` for a single step.

@@ -42,6 +42,6 @@ mod scalar;
 pub mod state;
 
 pub use batch::Formulation;
-pub use error::{ModelError, StepError};
+pub use error::{JsonError, ModelError, StepError};
 pub use model::Model;
 pub use params::Params;

@@ -105,7 +105,7 @@ impl Params {
 
     /// Parse parameters from JSON (MODEL.md's field names) and validate them.
     pub fn from_json_str(s: &str) -> Result<Params, ModelError> {
-        let p: Params = serde_json::from_str(s).map_err(|e| ModelError::Json(e.to_string()))?;
+        let p: Params = serde_json::from_str(s).map_err(|e| ModelError::Json(e.into()))?;
         p.validate()?;
         Ok(p)
     }

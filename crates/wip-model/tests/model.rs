@@ -440,6 +440,14 @@ fn bad_params_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("IByy"), "{e}");
+    // The parser's error stays reachable as the source.
+    let err = Params::from_json_str("{ not json").unwrap_err();
+    let source = std::error::Error::source(&err).expect("a JSON error has a source");
+    let parser = std::error::Error::source(source).expect("the parser's own error");
+    assert!(
+        parser.downcast_ref::<serde_json::Error>().is_some(),
+        "{parser:?}"
+    );
     // Zero inertias other than IWyy are admissible.
     let p = Params {
         i_bzz: 0.0,
