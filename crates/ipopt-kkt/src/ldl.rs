@@ -169,8 +169,17 @@ impl LowerPattern {
         }
     }
 
+    /// The symmetric scaling `S` that makes every row's largest entry of
+    /// `S A S` equal to 1: `s_i = 1/√(max_j |a_ij|)` (1 for an empty row).
+    pub(crate) fn symmetric_scaling(&self, values: &[f64]) -> Vec<f64> {
+        self.row_maxima(values)
+            .into_iter()
+            .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
+            .collect()
+    }
+
     /// The largest magnitude in each row of the full symmetric matrix.
-    pub(crate) fn row_maxima(&self, values: &[f64]) -> Vec<f64> {
+    fn row_maxima(&self, values: &[f64]) -> Vec<f64> {
         let mut max = vec![0.0f64; self.n];
         for j in 0..self.n {
             for p in self.col_ptr[j]..self.col_ptr[j + 1] {
@@ -316,11 +325,7 @@ impl Analysis {
     fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
         check_values(pattern, values)?;
-        let scale: Vec<f64> = pattern
-            .row_maxima(values)
-            .into_iter()
-            .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
-            .collect();
+        let scale = pattern.symmetric_scaling(values);
         let mut initial = std::mem::take(&mut buffers.factor);
         initial.clear();
         initial.resize(self.structure.len_values(), 0.0);
@@ -334,6 +339,7 @@ impl Analysis {
             .factorize(initial, &mut buffers.w, ZERO_PIVOT_TOLERANCE)?;
         Ok(Numeric {
             values: values.to_vec(),
+            max_entry: values.iter().fold(0.0, |m, v| m.max(v.abs())),
             scale,
             factor,
         })
@@ -363,6 +369,8 @@ fn check_values(pattern: &LowerPattern, values: &[f64]) -> Result<(), KktError> 
 #[derive(Debug)]
 struct Numeric {
     values: Vec<f64>,
+    /// max |aᵢⱼ|, for the backward error of every solve.
+    max_entry: f64,
     scale: Vec<f64>,
     factor: Factor,
 }
@@ -514,7 +522,7 @@ impl Numeric {
             )));
         }
         let mut work = Workspace::new(n, analysis.structure.max_rows());
-        let norm_a = self.max_entry();
+        let norm_a = self.max_entry;
         let mut report = SolveReport::default();
         let (mut x, mut residual, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for b in rhs.chunks_exact_mut(n) {
@@ -573,10 +581,6 @@ impl Numeric {
             x[i] = work.permuted[k] * self.scale[i];
         }
         Ok(())
-    }
-
-    fn max_entry(&self) -> f64 {
-        self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
     }
 }
 

@@ -49,11 +49,7 @@ impl Graph {
     fn new(pattern: &LowerPattern, values: &[f64]) -> Graph {
         let n = pattern.order();
         let (col_ptr, row_idx) = pattern.arrays();
-        let scale: Vec<f64> = pattern
-            .row_maxima(values)
-            .iter()
-            .map(|&m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
-            .collect();
+        let scale = pattern.symmetric_scaling(values);
         let mut degree = vec![0usize; n];
         let mut diagonal = vec![0.0f64; n];
         for j in 0..n {

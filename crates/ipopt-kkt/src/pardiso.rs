@@ -286,8 +286,12 @@ impl Call {
                         s.refinement_steps
                     );
                 }
-                // SAFETY: pt[0] is null or a Box<Handle> leaked by an earlier analysis.
-                unsafe { self.release(phase == 0) };
+                // Phase 0 (release the numeric factor) keeps it: the next
+                // phase 2 reuses its storage.
+                if phase == -1 {
+                    // SAFETY: pt[0] is null or a Box<Handle> leaked by an earlier analysis.
+                    unsafe { self.release() };
+                }
                 return Ok(());
             }
             11 | 12 | 13 | 22 | 23 | 33 => {}
@@ -318,7 +322,7 @@ impl Call {
             }
             // SAFETY: as in `release`; then pt[0] owns the new handle.
             unsafe {
-                self.release(false);
+                self.release();
                 *self.pt = Box::into_raw(Box::new(Handle { solver })).cast();
             }
         }
@@ -338,15 +342,11 @@ impl Call {
         Ok(())
     }
 
-    /// Frees the handle behind `pt[0]` (all of it, or with `numeric_only` just nothing:
-    /// the factor is rebuilt by the next phase 2 anyway).
+    /// Frees the handle behind `pt[0]`, if any.
     ///
     /// # Safety
     /// `pt[0]` is null or a `Box<Handle>` from [`Call::run`].
-    unsafe fn release(&self, numeric_only: bool) {
-        if numeric_only {
-            return;
-        }
+    unsafe fn release(&self) {
         // SAFETY: by contract pt[0] is null or ours; it is nulled so it is freed once.
         unsafe {
             let raw = self.pt.read().cast::<Handle>();

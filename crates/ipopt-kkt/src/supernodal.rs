@@ -102,10 +102,7 @@ impl Structure {
             max_rows = max_rows.max(nrows);
             panel_ptr.push(panel_ptr[k] + nrows * ncols);
         }
-        let mut super_of = vec![0usize; n];
-        for k in 0..ns {
-            super_of[begin[k]..end[k]].fill(k);
-        }
+        let super_of = supernode_of(n, &begin, &end);
         let (relative, children_ptr, children, postorder) =
             tree(&begin, &end, &pattern_ptr, &pattern, &super_of);
         Structure {
@@ -157,26 +154,28 @@ impl Structure {
     /// in the factor's values; `None` if outside the structure.
     pub(crate) fn offset(&self, row: usize, col: usize, super_of_col: usize) -> Option<usize> {
         let s = super_of_col;
-        let (b, e) = (self.begin[s], self.end[s]);
-        let ncols = e - b;
-        let pattern = self.pattern_of(s);
-        let nrows = ncols + pattern.len();
-        let local_row = if row < e {
-            row - b
+        let p = self.panel(s);
+        let local_row = if row < p.end {
+            row - p.begin
         } else {
-            ncols + pattern.binary_search(&row).ok()?
+            p.ncols + self.pattern_of(s).binary_search(&row).ok()?
         };
-        Some(self.panel_ptr[s] + (col - b) * nrows + local_row)
+        Some(p.values.start + (col - p.begin) * p.nrows + local_row)
     }
 
     /// The supernode of every column.
     pub(crate) fn supernode_of_columns(&self) -> Vec<usize> {
-        let mut super_of = vec![0usize; self.n];
-        for k in 0..self.n_supernodes() {
-            super_of[self.begin[k]..self.end[k]].fill(k);
-        }
-        super_of
+        supernode_of(self.n, &self.begin, &self.end)
     }
+}
+
+/// `super_of[j]` is the supernode that owns column `j`.
+fn supernode_of(n: usize, begin: &[usize], end: &[usize]) -> Vec<usize> {
+    let mut super_of = vec![0usize; n];
+    for (k, (&b, &e)) in begin.iter().zip(end).enumerate() {
+        super_of[b..e].fill(k);
+    }
+    super_of
 }
 
 /// The supernodal elimination tree: each pattern row's position in the
@@ -246,6 +245,15 @@ fn tree(
         }
     }
     (relative, children_ptr, children, postorder)
+}
+
+/// A supernode's place in the factor (see [`Structure::panel`]).
+struct Panel {
+    begin: usize,
+    end: usize,
+    ncols: usize,
+    nrows: usize,
+    values: std::ops::Range<usize>,
 }
 
 /// The numbers of one factorisation.
@@ -552,11 +560,15 @@ impl Structure {
                 *w = stack;
                 return Err(KktError::Interrupted);
             }
-            let (b, e) = (self.begin[s], self.end[s]);
-            let ncols = e - b;
-            let plen = self.pattern_ptr[s + 1] - self.pattern_ptr[s];
-            let nrows = ncols + plen;
-            let panel = &mut values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            let Panel {
+                begin: b,
+                end: e,
+                ncols,
+                nrows,
+                values: range,
+            } = self.panel(s);
+            let plen = nrows - ncols;
+            let panel = &mut values[range];
             // The children's update matrices are the last ones on the stack;
             // their columns inside this block go into the panel now, the rest
             // into this front's own update matrix after the block is factorised.
@@ -635,11 +647,15 @@ impl Structure {
             if s % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
                 return Err(KktError::Interrupted);
             }
-            let (b, e) = (self.begin[s], self.end[s]);
-            let ncols = e - b;
+            let Panel {
+                begin: b,
+                end: e,
+                ncols,
+                nrows,
+                values: range,
+            } = self.panel(s);
             let pattern = self.pattern_of(s);
-            let nrows = ncols + pattern.len();
-            let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            let panel = &f.values[range];
             let local = &f.local[b..e];
             let zb = &mut z[..ncols];
             for k in 0..ncols {
@@ -697,11 +713,15 @@ impl Structure {
             if s % POLL_EVERY == 0 && crate::interrupt::should_stop() {
                 return Err(KktError::Interrupted);
             }
-            let (b, e) = (self.begin[s], self.end[s]);
-            let ncols = e - b;
+            let Panel {
+                begin: b,
+                end: e,
+                ncols,
+                nrows,
+                values: range,
+            } = self.panel(s);
             let pattern = self.pattern_of(s);
-            let nrows = ncols + pattern.len();
-            let panel = &f.values[self.panel_ptr[s]..self.panel_ptr[s] + nrows * ncols];
+            let panel = &f.values[range];
             // Gather the rows below once, then zb -= L21ᵀ g column by column
             // (contiguous dot products), then the block's triangle.
             let plen = pattern.len();
@@ -765,6 +785,23 @@ impl Structure {
         }
     }
 
+    /// Supernode `s`'s geometry: its first and one-past-last column, its
+    /// block's width, its panel's rows, and its values' range in the factor.
+    #[inline(always)]
+    fn panel(&self, s: usize) -> Panel {
+        let (begin, end) = (self.begin[s], self.end[s]);
+        let ncols = end - begin;
+        let nrows = ncols + self.pattern_ptr[s + 1] - self.pattern_ptr[s];
+        let start = self.panel_ptr[s];
+        Panel {
+            begin,
+            end,
+            ncols,
+            nrows,
+            values: start..start + nrows * ncols,
+        }
+    }
+
     /// Where supernode `c`'s pattern rows sit in its parent's front, and how many.
     fn relative_of(&self, c: usize) -> (&[usize], usize) {
         let rel = &self.relative[self.pattern_ptr[c]..self.pattern_ptr[c + 1]];
@@ -774,8 +811,8 @@ impl Structure {
     /// (columns, rows) of every supernode's panel.
     pub(crate) fn panel_shapes(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         (0..self.n_supernodes()).map(|s| {
-            let ncols = self.end[s] - self.begin[s];
-            (ncols, ncols + self.pattern_ptr[s + 1] - self.pattern_ptr[s])
+            let p = self.panel(s);
+            (p.ncols, p.nrows)
         })
     }
 
