@@ -182,8 +182,14 @@ pub struct Plan<S = serde_json::Value> {
     /// The initial guess used (`"interpolate"`, `"consistent"`, `"plan:PATH"`).
     #[serde(default, with = "init_text", skip_serializing_if = "Option::is_none")]
     pub init: Option<InitKind>,
-    /// Time step (s).
+    /// Time step (s): the true one, `time_scale` times the spec's `h` when
+    /// the final time was free.
     pub h: f64,
+    /// The time scale the solve chose when the spec's final time was free
+    /// (`timing.free`): every time of the spec, and its step, multiplied by it.
+    /// Absent when the timing was fixed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_scale: Option<f64>,
     /// Number of steps N.
     pub n_steps: usize,
     /// Robot parameters.
@@ -293,6 +299,7 @@ impl<S> Plan<S> {
             waypoints: Vec::new(),
             obstacles: Vec::new(),
             robot_radius: None,
+            time_scale: None,
             multipliers: None,
             max_dynamics_residual: f64::NAN,
             max_bound_violation: 0.0,
@@ -339,6 +346,14 @@ impl<S> Plan<S> {
                 "h",
                 format!("must be a positive number of seconds, got {}", self.h),
             ));
+        }
+        if let Some(s) = self.time_scale {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Problem::new(
+                    "time_scale",
+                    format!("must be a positive number, got {s}"),
+                ));
+            }
         }
         let n = self.n_steps;
         if n == 0 {

@@ -39,6 +39,8 @@ use crate::model::{explicit_next, implicit_rows};
 use crate::scalar::{Jet, Jet2};
 use crate::state::*;
 use crate::Model;
+use nalgebra::Const;
+use num_dual::{Derivative, Dual2_64, Dual64, HyperDualVec64};
 use std::collections::HashMap;
 
 /// Which discretisation the dynamics constraints use: the model of a spec
@@ -196,15 +198,122 @@ pub struct BatchDynamics {
     formulation: Formulation,
     h: f64,
     n: usize,
+    /// Whether `z` ends with a time scale `s` (step length `s·h`).
+    scaled: bool,
     template: Vec<(usize, usize)>,
     jac_rows: Vec<usize>,
     jac_cols: Vec<usize>,
     hess_rows: Vec<usize>,
     hess_cols: Vec<usize>,
     nodes: Vec<NodeHessian>,
+    /// With a time scale: per step, the positions of `(s, z_j)` for the
+    /// step's [`scale_vars`] in the Hessian values (the last segment).
+    scale_cross: Vec<[usize; SCALE_VARS_MAX]>,
+    /// With a time scale: the position of `(s, s)`.
+    scale_diag: usize,
+}
+
+/// Most variables of one step whose derivative depends on the step length.
+const SCALE_VARS_MAX: usize = 10;
+
+/// The step-local columns (0..11 node k, 11..20 node k+1) whose second
+/// derivative with the step length `h` can be non-zero: the variables `h`
+/// multiplies. Explicit: the group update (θ, vφ), the shape update (vα, vφ)
+/// and the velocity update (α, vα, vφ, τ). Implicit: the group and shape
+/// updates, the torque term `h τ`, and the next momentum's `h C(α', v')`.
+fn scale_vars(f: Formulation) -> &'static [usize] {
+    const EXPLICIT: [usize; 7] = [THETA, ALPHA, VALPHA, VPHI1, VPHI2, NX, NX + 1];
+    const IMPLICIT: [usize; 10] = [
+        THETA,
+        VALPHA,
+        VPHI1,
+        VPHI2,
+        NX,
+        NX + 1,
+        next(ALPHA),
+        next(VALPHA),
+        next(VPHI1),
+        next(VPHI2),
+    ];
+    match f {
+        Formulation::Explicit => &EXPLICIT,
+        Formulation::Implicit => &IMPLICIT,
+    }
+}
+
+/// The 9 residual rows of one step at step length `h`, any scalar types.
+#[inline(always)]
+fn step_rows<T, H>(
+    c: &Consts,
+    f: Formulation,
+    h: H,
+    x: &[T; NX],
+    u: &[T; NU],
+    xn: &[T; NX],
+) -> Result<[T; NX], StepError>
+where
+    T: crate::scalar::Real + std::ops::Mul<H, Output = T>,
+    H: crate::scalar::Real,
+{
+    Ok(match f {
+        Formulation::Explicit => {
+            let next = explicit_next(c, h, x, u)?;
+            std::array::from_fn(|i| xn[i] - next[i])
+        }
+        Formulation::Implicit => implicit_rows(c, h, x, u, xn),
+    })
 }
 
 impl BatchDynamics {
+    /// [`BatchDynamics::new`] with one more variable after the final state:
+    /// a time scale `s`, so that every step has length `s·h` (free final
+    /// time). The patterns gain the column of `s` (every row depends on the
+    /// step length) and the Hessian entries `(s, z_j)` and `(s, s)`.
+    pub fn with_time_scale(model: Model, formulation: Formulation, h: f64, n_steps: usize) -> Self {
+        let mut b = BatchDynamics::new(model, formulation, h, n_steps);
+        b.scaled = true;
+        let layout = Layout::new(n_steps);
+        let s = layout.n_vars();
+        // Jacobian: each step's 9 entries in column s follow its template entries.
+        let per = b.template.len();
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        for k in 0..n_steps {
+            rows.extend_from_slice(&b.jac_rows[per * k..per * (k + 1)]);
+            cols.extend_from_slice(&b.jac_cols[per * k..per * (k + 1)]);
+            rows.extend((0..NX).map(|r| layout.row(k, r)));
+            cols.extend([s; NX]);
+        }
+        (b.jac_rows, b.jac_cols) = (rows, cols);
+        // Hessian: row s, after every node segment, columns ascending, (s, s) last.
+        let vars = scale_vars(formulation);
+        let mut columns: Vec<usize> = (0..n_steps)
+            .flat_map(|k| vars.iter().map(move |&c| layout.state(k, c)))
+            .collect();
+        columns.sort_unstable();
+        columns.dedup();
+        let offset = b.hess_rows.len();
+        let at: HashMap<usize, usize> = columns
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| (c, offset + i))
+            .collect();
+        b.hess_rows
+            .extend(std::iter::repeat_n(s, columns.len() + 1));
+        b.hess_cols.extend(&columns);
+        b.hess_cols.push(s);
+        b.scale_diag = b.hess_rows.len() - 1;
+        b.scale_cross = (0..n_steps)
+            .map(|k| {
+                let mut p = [usize::MAX; SCALE_VARS_MAX];
+                for (p, &c) in p.iter_mut().zip(vars) {
+                    *p = at[&layout.state(k, c)];
+                }
+                p
+            })
+            .collect();
+        b
+    }
+
     /// Set up the evaluation of `n_steps` steps of size `h`; computes both sparsity patterns once.
     ///
     /// An invalid `h` (not positive and finite) is reported by every evaluation.
@@ -270,6 +379,9 @@ impl BatchDynamics {
             hess_rows,
             hess_cols,
             nodes,
+            scaled: false,
+            scale_cross: Vec::new(),
+            scale_diag: usize::MAX,
         }
     }
 
@@ -283,9 +395,22 @@ impl BatchDynamics {
         self.formulation
     }
 
-    /// Step size h (s).
+    /// Step size h (s): with a time scale, the nominal step (each step lasts `s·h`).
     pub fn h(&self) -> f64 {
         self.h
+    }
+
+    /// The index of the time scale `s` in `z`, when there is one.
+    pub fn time_scale_index(&self) -> Option<usize> {
+        self.scaled.then(|| self.layout().n_vars())
+    }
+
+    /// The length of every step at `z`: `h`, or `s·h` with a time scale.
+    pub fn step_length(&self, z: &[f64]) -> f64 {
+        match self.time_scale_index() {
+            Some(i) => self.h * z[i],
+            None => self.h,
+        }
     }
 
     /// Number of steps N.
@@ -298,9 +423,9 @@ impl BatchDynamics {
         Layout::new(self.n)
     }
 
-    /// Number of NLP variables, `11N + 9`.
+    /// Number of NLP variables, `11N + 9` (plus one with a time scale).
     pub fn n_vars(&self) -> usize {
-        self.layout().n_vars()
+        self.layout().n_vars() + usize::from(self.scaled)
     }
 
     /// Number of dynamics constraint rows, `9N`.
@@ -329,16 +454,17 @@ impl BatchDynamics {
                 });
             }
         }
-        if !(self.h > 0.0 && self.h.is_finite()) {
-            return Err(StepError::InvalidStepSize {
-                step: None,
-                h: self.h,
-            });
-        }
         // One vectorisable pass (v·0 is NaN exactly for non-finite v); the
         // culprit is located only when there is one.
         if z.iter().fold(0.0, |a, &v| a + v * 0.0) != 0.0 {
             let i = z.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            if Some(i) == self.time_scale_index() {
+                return Err(StepError::NonFinite {
+                    step: None,
+                    quantity: format!("z[{i}] (time scale)"),
+                    value: z[i],
+                });
+            }
             let var = self.layout().variable(i);
             let (k, name) = (var.node(), var.name());
             return Err(StepError::NonFinite {
@@ -346,6 +472,10 @@ impl BatchDynamics {
                 quantity: format!("z[{i}] (node {k} {name})"),
                 value: z[i],
             });
+        }
+        let h = self.step_length(z);
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(StepError::InvalidStepSize { step: None, h });
         }
         Ok(())
     }
@@ -361,16 +491,10 @@ impl BatchDynamics {
     /// All `9N` dynamics residuals at `z` into `out`.
     pub fn residuals(&self, z: &[f64], out: &mut [f64]) -> Result<(), StepError> {
         self.check(z, Some(("out", self.n_constraints(), out.len())))?;
-        let c = &self.model.c;
+        let (c, h) = (&self.model.c, self.step_length(z));
         for (k, row) in out.chunks_exact_mut(NX).enumerate() {
             let (x, u, xn) = Self::step_vars(z, k);
-            let r = match self.formulation {
-                Formulation::Explicit => {
-                    let f = explicit_next(c, self.h, x, u).map_err(|e| e.at_step(k))?;
-                    std::array::from_fn(|i| xn[i] - f[i])
-                }
-                Formulation::Implicit => implicit_rows(c, self.h, x, u, xn),
-            };
+            let r = step_rows(c, self.formulation, h, x, u, xn).map_err(|e| e.at_step(k))?;
             row.copy_from_slice(&r);
         }
         Ok(())
@@ -416,9 +540,10 @@ impl BatchDynamics {
         vals: &mut [f64],
         mut out: Option<&mut [f64]>,
     ) -> Result<(), StepError> {
-        let (c, h) = (&self.model.c, self.h);
+        let (c, h) = (&self.model.c, self.step_length(z));
         let per = self.template.len();
-        for (k, v) in vals.chunks_exact_mut(per).enumerate() {
+        let chunk = per + if self.scaled { NX } else { 0 };
+        for (k, v) in vals.chunks_exact_mut(chunk).enumerate() {
             let (x, u, xn) = Self::step_vars(z, k);
             let (mut n, g) = group_jacobian(c, h, x, v);
             let mut r = [0.0; NX];
@@ -460,6 +585,20 @@ impl BatchDynamics {
                 }
             }
             debug_assert_eq!(n, per);
+            if self.scaled {
+                // ∂r/∂s = h ∂r/∂h at h = s·h_nominal: one pass in dual numbers along h.
+                let (xd, ud, xnd) = (
+                    x.map(Dual64::from),
+                    u.map(Dual64::from),
+                    xn.map(Dual64::from),
+                );
+                let hd = Dual64::new(h, 1.0);
+                let rd =
+                    step_rows(c, self.formulation, hd, &xd, &ud, &xnd).map_err(|e| e.at_step(k))?;
+                for (dst, r) in v[per..].iter_mut().zip(&rd) {
+                    *dst = r.eps * self.h;
+                }
+            }
             if let Some(out) = out.as_deref_mut() {
                 r[X] = xn[X] - x[X] - g[0];
                 r[Y] = xn[Y] - x[Y] - g[1];
@@ -508,7 +647,7 @@ impl BatchDynamics {
                 value: lambda[i],
             });
         }
-        let (c, h) = (&self.model.c, self.h);
+        let (c, h) = (&self.model.c, self.step_length(z));
         vals.fill(0.0);
         for k in 0..self.n {
             let (x, u, xn) = Self::step_vars(z, k);
@@ -541,7 +680,75 @@ impl BatchDynamics {
                     add_packed(seg1, nn.mom.as_ref().unwrap(), &pack(&g1));
                 }
             }
+            if self.scaled {
+                self.add_scale_hessian(k, h, z, l, vals)?;
+            }
         }
+        Ok(())
+    }
+
+    /// Add step k's entries `(s, z_j)` and `(s, s)` of `Σ λ_i ∇² c_i` (time scale `s`).
+    ///
+    /// Forward over forward: a hyper-dual number along `h` (ε1) and the
+    /// step's [`scale_vars`] (ε2) gives `∂²(λᵀr)/∂h∂z_j`; a second-order dual
+    /// along `h` alone gives `∂²(λᵀr)/∂h²`. The chain rule through `h = s·h0`
+    /// multiplies them by `h0` and `h0²`.
+    fn add_scale_hessian(
+        &self,
+        k: usize,
+        h: f64,
+        z: &[f64],
+        l: &[f64; NX],
+        vals: &mut [f64],
+    ) -> Result<(), StepError> {
+        type Cross = HyperDualVec64<Const<1>, Const<SCALE_VARS_MAX>>;
+        let c = &self.model.c;
+        let (x, u, xn) = Self::step_vars(z, k);
+        let vars = scale_vars(self.formulation);
+        let mut local: [Cross; 2 * NX + NU] = std::array::from_fn(|i| {
+            let v = if i < NX {
+                x[i]
+            } else if i < NX + NU {
+                u[i - NX]
+            } else {
+                xn[i - NX - NU]
+            };
+            Cross::from_re(v)
+        });
+        for (j, &col) in vars.iter().enumerate() {
+            local[col].eps2 =
+                Derivative::some(nalgebra::SMatrix::<f64, 1, SCALE_VARS_MAX>::from_fn(
+                    |_, i| f64::from(u8::from(i == j)),
+                ));
+        }
+        let mut hd = Cross::from_re(h);
+        hd.eps1 = Derivative::some(nalgebra::SMatrix::<f64, 1, 1>::new(1.0));
+        let split = |a: &[Cross]| -> [Cross; NX] { std::array::from_fn(|i| a[i]) };
+        let (xd, ud, xnd) = (
+            split(&local[..NX]),
+            [local[NX], local[NX + 1]],
+            split(&local[NX + NU..]),
+        );
+        let r = step_rows(c, self.formulation, hd, &xd, &ud, &xnd).map_err(|e| e.at_step(k))?;
+        let weighted = r
+            .iter()
+            .zip(l)
+            .fold(Cross::from_re(0.0), |a, (r, &w)| a + *r * w);
+        let cross = weighted
+            .eps1eps2
+            .unwrap_generic(Const::<1>, Const::<SCALE_VARS_MAX>);
+        for (j, &pos) in self.scale_cross[k][..vars.len()].iter().enumerate() {
+            vals[pos] += self.h * cross[(0, j)];
+        }
+        let (xd, ud, xnd) = (
+            x.map(Dual2_64::from),
+            u.map(Dual2_64::from),
+            xn.map(Dual2_64::from),
+        );
+        let hd = Dual2_64::new(h, 1.0, 0.0);
+        let r = step_rows(c, self.formulation, hd, &xd, &ud, &xnd).map_err(|e| e.at_step(k))?;
+        let hh: f64 = r.iter().zip(l).map(|(r, &w)| r.v2 * w).sum();
+        vals[self.scale_diag] += self.h * self.h * hh;
         Ok(())
     }
 }

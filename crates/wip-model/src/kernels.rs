@@ -9,6 +9,7 @@
 use crate::error::StepError;
 use crate::params::Params;
 use crate::scalar::Real;
+use std::ops::Mul;
 
 /// Constants derived once from validated [`Params`] (MODEL.md "Derived quantities").
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,7 +132,11 @@ pub(crate) fn s_c<T: Real>(w: T) -> (T, T) {
 /// Only θ, vφ1, vφ2 enter nonlinearly; x and y enter with unit slope, so the
 /// kernel returns the increments `(x' − x, y' − y, θ' − θ)`.
 #[inline(always)]
-pub(crate) fn group_increment<T: Real>(c: &Consts, h: f64, θ: T, vφ1: T, vφ2: T) -> [T; 3] {
+pub(crate) fn group_increment<T, H>(c: &Consts, h: H, θ: T, vφ1: T, vφ2: T) -> [T; 3]
+where
+    T: Real + Mul<H, Output = T>,
+    H: Real,
+{
     let (a, b) = group_rates(c, h);
     let u = (vφ1 + vφ2) * a;
     let w = (vφ1 - vφ2) * b;
@@ -141,7 +146,7 @@ pub(crate) fn group_increment<T: Real>(c: &Consts, h: f64, θ: T, vφ1: T, vφ2:
 
 /// `(a, b)` with `u = a (vφ1 + vφ2)` and `w = b (vφ1 − vφ2)`: `a = h rw`, `b = −h rw/dw`.
 #[inline(always)]
-pub(crate) fn group_rates(c: &Consts, h: f64) -> (f64, f64) {
+pub(crate) fn group_rates<H: Real>(c: &Consts, h: H) -> (H, H) {
     (h * c.rw, -h * c.rw_dw)
 }
 
@@ -219,11 +224,11 @@ struct VelocityForward<T> {
 /// Forward pass of eqs. (16)–(18): every intermediate, for the value and the adjoint.
 #[allow(non_snake_case)] // Φ is the paper's name
 #[inline(always)]
-fn velocity_forward<T: Real>(
-    c: &Consts,
-    h: f64,
-    p: &[T; 6],
-) -> Result<VelocityForward<T>, StepError> {
+fn velocity_forward<T, H>(c: &Consts, h: H, p: &[T; 6]) -> Result<VelocityForward<T>, StepError>
+where
+    T: Real + Mul<H, Output = T>,
+    H: Real,
+{
     let [α, vα, vφ1, vφ2, τ1, τ2] = *p;
     let α1 = α + vα * h; // α'
     let (sin0, cos0) = α.sin_cos();
@@ -241,7 +246,7 @@ fn velocity_forward<T: Real>(
     let η = ψ0 * vα * (2.0 / c.delta) + σv + (τ1 + τ2) * (h / c.delta);
     let z = vα * c.omega + ψ0 * σv;
     let c0 = sin1 * cos1 * d * d * (2.0 * c.c_r) + sin1 * c.mbbg; // c_r sin 2α' D² + mb b g sin α'
-    let λ = ψ1 * Φ1 * (2.0 * h / c.delta);
+    let λ = ψ1 * Φ1 * (h * (2.0 / c.delta));
     let ρ = ψ1 * ψ1 * (-2.0 / c.delta) + Φ1 * η * h + c.omega;
     let μ = z + c0 * h - ψ1 * η;
     let disc = ρ * ρ - λ * μ * 4.0;
@@ -287,11 +292,11 @@ fn velocity_forward<T: Real>(
 /// returns `[vα', vφ1', vφ2']`, or an error when `ρ² − 4λμ < 0` or
 /// `ρ + sqrt(ρ² − 4λμ) = 0`.
 #[inline(always)]
-pub(crate) fn velocity_update<T: Real>(
-    c: &Consts,
-    h: f64,
-    p: &[T; 6],
-) -> Result<[T; 3], StepError> {
+pub(crate) fn velocity_update<T, H>(c: &Consts, h: H, p: &[T; 6]) -> Result<[T; 3], StepError>
+where
+    T: Real + Mul<H, Output = T>,
+    H: Real,
+{
     let f = velocity_forward(c, h, p)?;
     Ok([f.vα1, (f.σ1 + f.d) * 0.5, (f.σ1 - f.d) * 0.5])
 }
@@ -421,7 +426,11 @@ pub(crate) fn momentum<T: Real>(c: &Consts, q: &[T; 4]) -> [T; 3] {
 /// `M(α') v' − h C(α', v')` of eq. (15), inputs `[α', vα', vφ1', vφ2']`, with
 /// `C(α, v) = (c_r sin 2α (vφ1 − vφ2)² − mb b rw sin α · vα (vφ1 + vφ2) + mb b g sin α, 0, 0)`.
 #[inline(always)]
-pub(crate) fn momentum_next<T: Real>(c: &Consts, h: f64, q: &[T; 4]) -> [T; 3] {
+pub(crate) fn momentum_next<T, H>(c: &Consts, h: H, q: &[T; 4]) -> [T; 3]
+where
+    T: Real + Mul<H, Output = T>,
+    H: Real,
+{
     let [α, vα, vφ1, vφ2] = *q;
     let (sin, cos) = α.sin_cos();
     let ψ = cos * c.mbbrw;

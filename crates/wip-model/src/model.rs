@@ -6,6 +6,7 @@ use crate::params::Params;
 use crate::scalar::{Jet, Real};
 use crate::state::*;
 use nalgebra::{Matrix3, SMatrix, Vector3};
+use std::ops::Mul;
 
 /// Validated parameters plus the constants derived from them once (Ω, δ, c_r, ...).
 ///
@@ -58,12 +59,16 @@ fn check_output(x: &State) -> Result<(), StepError> {
 
 /// `F(X, u)`: the explicit step (13), (14), (16)–(18), for any scalar type.
 #[inline(always)]
-pub(crate) fn explicit_next<T: Real>(
+pub(crate) fn explicit_next<T, H>(
     c: &Consts,
-    h: f64,
+    h: H,
     x: &[T; NX],
     u: &[T; NU],
-) -> Result<[T; NX], StepError> {
+) -> Result<[T; NX], StepError>
+where
+    T: Real + Mul<H, Output = T>,
+    H: Real,
+{
     let g = group_increment(c, h, x[THETA], x[VPHI1], x[VPHI2]);
     let v = velocity_update(c, h, &[x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2], u[0], u[1]])?;
     Ok([
@@ -188,13 +193,17 @@ impl Model {
 
 /// The implicit rows of one step, any scalar type.
 #[inline(always)]
-pub(crate) fn implicit_rows<T: Real>(
+pub(crate) fn implicit_rows<T, H>(
     c: &Consts,
-    h: f64,
+    h: H,
     x: &[T; NX],
     u: &[T; NU],
     xn: &[T; NX],
-) -> [T; NX] {
+) -> [T; NX]
+where
+    T: Real + Mul<H, Output = T>,
+    H: Real,
+{
     let g = group_increment(c, h, x[THETA], x[VPHI1], x[VPHI2]);
     let m0 = momentum(c, &[x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
     let m1 = momentum_next(c, h, &[xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);

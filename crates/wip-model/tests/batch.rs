@@ -19,6 +19,14 @@ fn model() -> Model {
     Model::new(Params::default()).unwrap()
 }
 
+/// The batch with the step length fixed, and with it scaled by a variable time scale.
+fn variants(m: &Model, f: Formulation, h: f64, n: usize) -> [BatchDynamics; 2] {
+    [
+        BatchDynamics::new(m.clone(), f, h, n),
+        BatchDynamics::with_time_scale(m.clone(), f, h, n),
+    ]
+}
+
 /// A random NLP point (states need not be consistent) where every explicit
 /// step has a real root, and random multipliers.
 fn random_point(b: &BatchDynamics, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
@@ -33,6 +41,9 @@ fn random_point(b: &BatchDynamics, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
             if k < b.n_steps() {
                 z.extend_from_slice(&random_control(r));
             }
+        }
+        if b.time_scale_index().is_some() {
+            z.push(r.gen_range(0.7..1.3));
         }
         let mut out = vec![0.0; b.n_constraints()];
         if b.residuals(&z, &mut out).is_ok() {
@@ -76,8 +87,10 @@ fn jacobian_matches_finite_differences_and_pattern_is_complete() {
     let m = model();
     let mut r = rng(11);
     for f in BOTH {
-        for h in [0.01, 0.05, 0.1] {
-            let b = BatchDynamics::new(m.clone(), f, h, 3);
+        for (h, b) in [0.01, 0.05, 0.1]
+            .into_iter()
+            .flat_map(|h| variants(&m, f, h, 3).map(|b| (h, b)))
+        {
             let (rows, cols) = b.jacobian_structure();
             let pattern: HashSet<(usize, usize)> =
                 rows.iter().copied().zip(cols.iter().copied()).collect();
@@ -141,8 +154,10 @@ fn hessian_matches_finite_differences_and_pattern_is_complete() {
     let m = model();
     let mut r = rng(12);
     for f in BOTH {
-        for h in [0.01, 0.05, 0.1] {
-            let b = BatchDynamics::new(m.clone(), f, h, 3);
+        for (h, b) in [0.01, 0.05, 0.1]
+            .into_iter()
+            .flat_map(|h| variants(&m, f, h, 3).map(|b| (h, b)))
+        {
             let (hr, hc) = b.hessian_structure();
             assert!(
                 hr.iter().zip(hc).all(|(i, j)| i >= j),
@@ -292,8 +307,8 @@ fn patterns_hold_no_structural_zeros() {
     // Every pattern entry is non-zero at a generic point: the patterns are minimal.
     let m = model();
     let mut r = rng(14);
-    for f in BOTH {
-        let b = BatchDynamics::new(m.clone(), f, 0.05, 4);
+    for b in BOTH.into_iter().flat_map(|f| variants(&m, f, 0.05, 4)) {
+        let f = b.formulation();
         let (z, lambda) = random_point(&b, &mut r);
         let mut jv = vec![0.0; b.jacobian_structure().0.len()];
         b.jacobian_values(&z, &mut jv).unwrap();
@@ -329,8 +344,8 @@ fn patterns_hold_no_structural_zeros() {
 fn combined_residuals_and_jacobian_agree_with_separate_calls() {
     let m = model();
     let mut r = rng(15);
-    for f in BOTH {
-        let b = BatchDynamics::new(m.clone(), f, 0.05, 6);
+    for b in BOTH.into_iter().flat_map(|f| variants(&m, f, 0.05, 6)) {
+        let f = b.formulation();
         let (z, _) = random_point(&b, &mut r);
         let nnz = b.jacobian_structure().0.len();
         let (mut out, mut vals) = (vec![0.0; b.n_constraints()], vec![0.0; nnz]);
@@ -347,5 +362,35 @@ fn combined_residuals_and_jacobian_agree_with_separate_calls() {
                 "{f:?}: {a} vs {c}"
             );
         }
+    }
+}
+
+#[test]
+fn a_time_scale_stretches_every_step() {
+    // Residuals at scale s equal the fixed-step residuals at step s·h, and the
+    // scale's column holds the derivative along it (FD-checked above; here its meaning).
+    let m = model();
+    let mut r = rng(16);
+    for f in BOTH {
+        let [fixed, scaled] = variants(&m, f, 0.05, 4);
+        assert_eq!(scaled.n_vars(), fixed.n_vars() + 1);
+        assert_eq!(scaled.time_scale_index(), Some(fixed.n_vars()));
+        let (mut z, _) = random_point(&scaled, &mut r);
+        let s = z[fixed.n_vars()];
+        let stretched = BatchDynamics::new(m.clone(), f, 0.05 * s, 4);
+        assert_eq!(scaled.step_length(&z), 0.05 * s);
+        let (mut a, mut b) = (vec![0.0; 36], vec![0.0; 36]);
+        scaled.residuals(&z, &mut a).unwrap();
+        stretched.residuals(&z[..fixed.n_vars()], &mut b).unwrap();
+        assert_eq!(a, b, "{f:?}");
+        // A non-positive scale is an invalid step length, named as such.
+        *z.last_mut().unwrap() = 0.0;
+        assert!(matches!(
+            scaled.residuals(&z, &mut a),
+            Err(StepError::InvalidStepSize { .. })
+        ));
+        *z.last_mut().unwrap() = f64::NAN;
+        let e = scaled.residuals(&z, &mut a).unwrap_err();
+        assert!(e.to_string().contains("time scale"), "{e}");
     }
 }

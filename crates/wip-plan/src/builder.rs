@@ -63,6 +63,8 @@ impl Spec {
                 bounds: Bounds::default(),
                 obstacles: Vec::new(),
                 robot_radius: None,
+                timing: None,
+                objective: None,
                 model: Formulation::default(),
                 hessian: HessianKind::default(),
                 init: InitKind::default(),
@@ -127,6 +129,22 @@ impl SpecBuilder {
     /// The robot's footprint radius for the clearance (m; default `dw + rw`).
     pub fn robot_radius(mut self, radius: f64) -> Self {
         self.raw.robot_radius = Some(radius);
+        self
+    }
+
+    /// A free final time: one time scale in `[min_scale, max_scale]` stretches every step.
+    pub fn free_time(mut self, min_scale: f64, max_scale: f64) -> Self {
+        self.raw.timing = Some(crate::spec::Timing {
+            free: true,
+            min_scale,
+            max_scale,
+        });
+        self
+    }
+
+    /// The objective's weights of torque effort and final time.
+    pub fn objective(mut self, effort: f64, time: f64) -> Self {
+        self.raw.objective = Some(crate::spec::ObjectiveWeights { effort, time });
         self
     }
 

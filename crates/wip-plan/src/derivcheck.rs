@@ -107,23 +107,13 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
             j_fd[r * n + c] = (gp[r] - gm[r]) / (2.0 * step);
         }
     }
-    let layout = nlp.layout;
-    let labels = &*nlp;
     let jacobian = worst(
         "constraint Jacobian",
         &j_exact,
         &j_fd,
         &j_mask,
         n,
-        |r, c| {
-            let v = layout.variable(c);
-            format!(
-                "{} by {} of node {}",
-                labels.row_label(r),
-                v.name(),
-                v.node()
-            )
-        },
+        |r, c| format!("{} by {}", nlp.row_label(r), nlp.variable_name(c)),
     );
 
     // Hessian of the Lagrangian with deterministic pseudo-random multipliers.
@@ -154,12 +144,7 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
      -> Result<Vec<f64>, wip_model::StepError> {
         nlp.jacobian(z, jv)?;
         let mut g = vec![0.0; n];
-        for k in 0..nlp.n_steps {
-            for j in 0..2 {
-                let i = nlp.layout.control(k, j);
-                g[i] = nlp.h * z[i];
-            }
-        }
+        nlp.objective_gradient(z, &mut g);
         for ((&r, &c), &v) in jr.iter().zip(&jc).zip(jv.iter()) {
             g[c] += lambda[r] * v;
         }
@@ -178,9 +163,7 @@ pub fn check(nlp: &mut Transcription, z: &[f64]) -> Result<DerivativeCheck, wip_
         }
     }
     let hessian = worst("Lagrangian Hessian", &h_exact, &h_fd, &h_mask, n, |r, c| {
-        let (a, b) = (layout.variable(r), layout.variable(c));
-        let (k1, v1, k2, v2) = (a.node(), a.name(), b.node(), b.name());
-        format!("({v1} of node {k1}, {v2} of node {k2})")
+        format!("({}, {})", nlp.variable_name(r), nlp.variable_name(c))
     });
     Ok(DerivativeCheck { jacobian, hessian })
 }

@@ -124,7 +124,7 @@ pub fn explain(
                 let _ = writeln!(
                     out,
                     "  step {k} (t = {:.3} s, near {}): {} off by {v:.2e}",
-                    k as f64 * spec.h,
+                    k as f64 * plan.h,
                     nearest_pose(spec, k),
                     row_name(spec.model, r)
                 );
@@ -227,32 +227,23 @@ fn describe_callback_failure(cf: &ipopt::CallbackFailure, nlp: &Transcription) -
         ipopt::FailureKind::NonFinite { index, .. } => Some(index),
         ipopt::FailureKind::ReturnedFalse => None,
     };
-    let l = nlp.layout;
     let at = match (cf.callback, index) {
         ("eval_g", Some(i)) => format!(" at {}", nlp.row_label(i)),
-        ("eval_grad_f" | "eval_x", Some(i)) => {
-            let v = l.variable(i);
-            format!(" at node {}, variable {}", v.node(), v.name())
-        }
+        ("eval_grad_f" | "eval_x", Some(i)) => format!(" at {}", nlp.variable_name(i)),
         ("eval_jac_g", Some(i)) => {
             let (rows, cols) = nlp.jacobian_pattern();
-            let v = l.variable(cols[i]);
             format!(
-                " at {}, derivative by {} of node {}",
+                " at {}, derivative by {}",
                 nlp.row_label(rows[i]),
-                v.name(),
-                v.node()
+                nlp.variable_name(cols[i])
             )
         }
         ("eval_h", Some(i)) => {
             let (rows, cols) = nlp.hessian_pattern();
-            let (a, b) = (l.variable(rows[i]), l.variable(cols[i]));
             format!(
-                " at the entry ({} of node {}, {} of node {})",
-                a.name(),
-                a.node(),
-                b.name(),
-                b.node()
+                " at the entry ({}, {})",
+                nlp.variable_name(rows[i]),
+                nlp.variable_name(cols[i])
             )
         }
         _ => String::new(),

@@ -47,8 +47,9 @@ pub use spec::{
     MAX_TIME_LIMIT, REFUSED_OPTIONS,
 };
 pub use spec::{
-    Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, Obstacle, ParamsSource,
-    RawMotion, RawPose, RawSpec, SolverSpec, Spec, GRID_TOLERANCE, MAX_STEPS,
+    Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,
+    Obstacle, ParamsSource, RawMotion, RawPose, RawSpec, SolverSpec, Spec, Timing, GRID_TOLERANCE,
+    MAX_STEPS,
 };
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};

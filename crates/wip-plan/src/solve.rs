@@ -141,24 +141,43 @@ fn warm_from_plan<S>(
         path: origin.to_path_buf(),
         message,
     };
-    if plan.n_steps != spec.n_steps || (plan.h - spec.h).abs() > 1e-12 {
+    // With a free final time the plan's step may be any s·h with s in the
+    // spec's range; with a fixed one it must be the spec's h.
+    let scale = plan.h / spec.h;
+    let (lo, hi) = spec.time_scale.unwrap_or((1.0, 1.0));
+    let fits = scale >= lo * (1.0 - 1e-12) && scale <= hi * (1.0 + 1e-12);
+    if plan.n_steps != spec.n_steps || !fits {
+        let steps = match spec.time_scale {
+            Some((lo, hi)) => format!("steps of s·h with h = {} s and s in [{lo}, {hi}]", spec.h),
+            None => format!("steps of h = {} s", spec.h),
+        };
         return Err(err(format!(
-            "the plan has N = {} steps of h = {} s, the spec N = {} steps of h = {} s",
-            plan.n_steps, plan.h, spec.n_steps, spec.h
+            "the plan has N = {} steps of h = {} s, the spec N = {} {steps}",
+            plan.n_steps, plan.h, spec.n_steps
         )));
     }
     let layout = spec.layout();
-    let z = layout.pack(&plan.states, &plan.controls);
+    let mut z = layout.pack(&plan.states, &plan.controls);
+    if spec.time_scale.is_some() {
+        z.push(scale.clamp(lo, hi));
+    }
     let Some(m) = plan.multipliers.as_ref().filter(|m| {
         m.dynamics.len() == layout.n_rows()
-            && m.bound_lower.len() == z.len()
-            && m.bound_upper.len() == z.len()
+            && m.bound_lower.len() == m.bound_upper.len()
+            && m.bound_lower.len().abs_diff(z.len()) <= 1
     }) else {
         return Ok((z, None));
     };
+    // A plan of the other timing has one bound multiplier more or fewer
+    // (the time scale's): start it at zero, or drop it.
+    let resized = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.resize(z.len(), 0.0);
+        v
+    };
     let mut lambda = crate::warm::convert_multipliers(
         model,
-        spec.h,
+        plan.h,
         spec.n_steps,
         &z,
         &m.dynamics,
@@ -169,16 +188,18 @@ fn warm_from_plan<S>(
     // The distance rows' multipliers when the plan had the same rows (same
     // obstacles and tolerances), else zero.
     let distance_rows = crate::distance::DistanceRows::new(spec).n_rows();
-    let same_rows = plan.obstacles == spec.obstacles && plan.waypoints == spec.poses;
+    let same_poses = plan.waypoints.len() == spec.poses.len()
+        && plan.waypoints.iter().zip(&spec.poses).all(|(a, b)| {
+            (a.node, a.x, a.y, a.theta, a.tolerance) == (b.node, b.x, b.y, b.theta, b.tolerance)
+        });
+    let same_rows = plan.obstacles == spec.obstacles && same_poses;
     if m.distance.len() == distance_rows && same_rows {
         lambda.extend_from_slice(&m.distance);
     } else {
         lambda.resize(lambda.len() + distance_rows, 0.0);
     }
-    Ok((
-        z,
-        Some((m.bound_lower.clone(), m.bound_upper.clone(), lambda)),
-    ))
+    let (z_l, z_u) = (resized(&m.bound_lower), resized(&m.bound_upper));
+    Ok((z, Some((z_l, z_u, lambda))))
 }
 
 /// Build the NLP of a spec (initial guess included), without solving it.
@@ -197,8 +218,8 @@ fn transcribe_from<S>(
         .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))?;
     let (x0, warm) = match (warm, &spec.init) {
         (Some(plan), _) => warm_from_plan(spec, &model, plan, Path::new(IN_MEMORY))?,
-        (None, InitKind::Interpolate) => (init::interpolate(spec), None),
-        (None, InitKind::Consistent) => (init::consistent(spec, &model), None),
+        (None, InitKind::Interpolate) => (init::interpolate(&initial_timing(spec)), None),
+        (None, InitKind::Consistent) => (init::consistent(&initial_timing(spec), &model), None),
         (None, InitKind::Plan(path)) => {
             warm_from_plan(spec, &model, &wip_format::read_plan(path)?, path)?
         }
@@ -230,6 +251,20 @@ fn transcribe_from<S>(
     Ok(nlp)
 }
 
+/// The spec whose fixed timing a guess is built for: the spec itself, or
+/// with a free final time, its step stretched by the time scale the solve
+/// starts from (1 when the range allows it).
+fn initial_timing(spec: &Spec) -> std::borrow::Cow<'_, Spec> {
+    match spec.time_scale {
+        Some((lo, hi)) if !(lo..=hi).contains(&1.0) => {
+            let mut s = spec.clone();
+            s.h *= 1.0_f64.clamp(lo, hi);
+            std::borrow::Cow::Owned(s)
+        }
+        _ => std::borrow::Cow::Borrowed(spec),
+    }
+}
+
 /// What a plan warm-started from memory records as its initial guess.
 pub const IN_MEMORY: &str = "(in memory)";
 
@@ -247,6 +282,12 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         // Adaptive μ: 17 iterations on the paper task against 30 (explicit) and 21
         // (implicit) with IPOPT's default monotone strategy.
         .mu_strategy(MuStrategy::Adaptive)
+        // IPOPT relaxes bounds by 1e-8 relative and projects its answer back
+        // onto them at the end, which breaks the dynamics of a plan whose rate
+        // bound is active (v_max = 50 rad/s: residuals of 1.5e-6 instead of
+        // 2e-11 on examples/min-time.json). Unrelaxed bounds keep plans exact;
+        // the paper task takes the same 17 iterations either way.
+        .raw("bound_relax_factor", 0.0)
         .raw("nlp_lower_bound_inf", -INF)
         .raw("nlp_upper_bound_inf", INF);
     if warm {
@@ -415,6 +456,8 @@ fn solve_impl<S>(
     let n = spec.n_steps;
     let (states, controls) = nlp.layout.unpack(z);
     let (residuals, max_dynamics_residual, max_bound_violation) = violations(&nlp, z);
+    // The true step: `s·h` with a free final time.
+    let step = nlp.step_length(z);
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
@@ -431,14 +474,26 @@ fn solve_impl<S>(
         model: spec.model,
         hessian: Some(spec.hessian),
         init: Some(spec.init.clone()),
-        h: spec.h,
+        h: step,
+        time_scale: spec.time_scale.map(|_| nlp.time_scale(z)),
         n_steps: n,
         params: spec.params,
         bounds: spec.bounds,
-        t: (0..=n).map(|k| k as f64 * spec.h).collect(),
+        t: (0..=n).map(|k| k as f64 * step).collect(),
         states,
         controls,
-        waypoints: spec.poses.clone(),
+        waypoints: spec
+            .poses
+            .iter()
+            .map(|p| crate::NodePose {
+                t: if spec.time_scale.is_some() {
+                    p.node as f64 * step
+                } else {
+                    p.t
+                },
+                ..*p
+            })
+            .collect(),
         obstacles: spec.obstacles.clone(),
         robot_radius: (!spec.obstacles.is_empty()).then_some(spec.robot_radius),
         multipliers: Some(Multipliers {

@@ -406,6 +406,12 @@ pub struct RawSpec {
     /// `dw + rw`, the wheels' half track plus a wheel radius).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot_radius: Option<f64>,
+    /// Whether the final time is free (fixed by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<Timing>,
+    /// The objective's weights (default: effort 1, time 0, the paper's (19)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<ObjectiveWeights>,
     /// Model of the dynamics constraints.
     #[serde(default)]
     pub model: Formulation,
@@ -418,6 +424,56 @@ pub struct RawSpec {
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverSpec,
+}
+
+/// The spec's `timing`: with `free`, one time scale `s` in
+/// `[min_scale, max_scale]` is a decision variable; every time of the spec
+/// (waypoints, goal) is multiplied by it and every step lasts `s·h`, with the
+/// number of steps fixed.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Whether the time scale is a decision variable (default false).
+    #[serde(default)]
+    pub free: bool,
+    /// Smallest time scale (default 0.25).
+    #[serde(default = "default_min_scale")]
+    pub min_scale: f64,
+    /// Largest time scale (default 4).
+    #[serde(default = "default_max_scale")]
+    pub max_scale: f64,
+}
+
+fn default_min_scale() -> f64 {
+    0.25
+}
+fn default_max_scale() -> f64 {
+    4.0
+}
+
+/// The spec's `objective`: `effort · Σ (s h)/2 |τ_k|² + time · s N h`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveWeights {
+    /// Weight of the torque effort (default 1).
+    #[serde(default = "one")]
+    pub effort: f64,
+    /// Weight of the final time (default 0; needs `timing.free`).
+    #[serde(default)]
+    pub time: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for ObjectiveWeights {
+    fn default() -> Self {
+        ObjectiveWeights {
+            effort: 1.0,
+            time: 0.0,
+        }
+    }
 }
 
 /// A validated spec: ready to be transcribed into an NLP.
@@ -447,6 +503,11 @@ pub struct Spec {
     pub obstacles: Vec<Obstacle>,
     /// The robot's footprint radius the clearance counts with (m).
     pub robot_radius: f64,
+    /// The time scale's bounds `[min_scale, max_scale]` when the final time
+    /// is free (`timing.free`), else `None`.
+    pub time_scale: Option<(f64, f64)>,
+    /// The objective's weights.
+    pub objective: ObjectiveWeights,
     /// Model of the dynamics constraints.
     pub model: Formulation,
     /// Second derivatives.
@@ -515,7 +576,15 @@ impl Spec {
         let start_state = start_state(&raw.start, start_theta, &b, &params)?;
         let poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
         let pinned_rates = pinned_rates(&raw, &poses, &params, &b)?;
-        check_reachable(&params, &b, &poses, h)?;
+        let time_scale = check_timing(raw.timing.as_ref())?;
+        let objective = check_objective(raw.objective.unwrap_or_default(), time_scale)?;
+        // With a free final time the steps may stretch to `max_scale · h`.
+        check_reachable(
+            &params,
+            &b,
+            &poses,
+            h * time_scale.map_or(1.0, |(_, hi)| hi),
+        )?;
         let robot_radius = raw.robot_radius.unwrap_or(params.dw + params.rw);
         check_obstacles(&raw.obstacles, robot_radius, &poses, raw.waypoints.len())?;
 
@@ -534,6 +603,8 @@ impl Spec {
             bounds: b,
             obstacles: raw.obstacles.clone(),
             robot_radius,
+            time_scale,
+            objective,
             model: raw.model,
             hessian: raw.hessian,
             init,
@@ -860,6 +931,66 @@ fn pinned_rates(
         out.push((node, rates));
     }
     Ok(out)
+}
+
+/// The time scale's bounds when the final time is free: `0 < min_scale ≤ max_scale`, finite.
+fn check_timing(timing: Option<&Timing>) -> Result<Option<(f64, f64)>, SpecError> {
+    let Some(t) = timing else { return Ok(None) };
+    for (name, v) in [("min_scale", t.min_scale), ("max_scale", t.max_scale)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SpecError::field(
+                format!("timing.{name}"),
+                format!("must be a positive number, got {}", short(v)),
+            ));
+        }
+        // Beyond these, steps of s·h stop being a sensible discretisation.
+        if !(1e-3..=1e3).contains(&v) {
+            return Err(SpecError::field(
+                format!("timing.{name}"),
+                format!("must lie in [0.001, 1000], got {}", short(v)),
+            ));
+        }
+    }
+    if t.min_scale > t.max_scale {
+        return Err(SpecError::field(
+            "timing",
+            format!(
+                "min_scale {} is larger than max_scale {}",
+                short(t.min_scale),
+                short(t.max_scale)
+            ),
+        ));
+    }
+    Ok(t.free.then_some((t.min_scale, t.max_scale)))
+}
+
+/// The objective's weights are finite, non-negative, not both zero, and a
+/// time weight comes with a free final time.
+fn check_objective(
+    w: ObjectiveWeights,
+    time_scale: Option<(f64, f64)>,
+) -> Result<ObjectiveWeights, SpecError> {
+    for (name, v) in [("effort", w.effort), ("time", w.time)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(SpecError::field(
+                format!("objective.{name}"),
+                format!("must be a non-negative number, got {}", short(v)),
+            ));
+        }
+    }
+    if w.effort == 0.0 && w.time == 0.0 {
+        return Err(SpecError::field(
+            "objective",
+            "has no positive weight: give `effort`, `time` or both",
+        ));
+    }
+    if w.time > 0.0 && time_scale.is_none() {
+        return Err(SpecError::field(
+            "objective.time",
+            "weights the final time, which is fixed: add \"timing\": {\"free\": true}",
+        ));
+    }
+    Ok(w)
 }
 
 /// The obstacles are finite discs, the robot radius a length, and no pinned

@@ -8,6 +8,12 @@
 //! [`crate::distance`]). The torque, rate and tilt bounds, the pinned start,
 //! waypoint and goal values and the heading tolerances are variable bounds
 //! (lb = ub where pinned), which IPOPT treats as fixed parameters.
+//!
+//! With a free final time (`timing.free`) one more variable follows the final
+//! state: the time scale `s`, bounded by `[min_scale, max_scale]`; every step
+//! lasts `s·h` (the dynamics' derivatives along it are exact, see
+//! [`BatchDynamics::with_time_scale`]). The objective is
+//! `effort · Σ (s h)/2 |τ_k|² + time · s N h`.
 
 use crate::distance::DistanceRows;
 use crate::spec::Spec;
@@ -63,8 +69,10 @@ pub struct EvalFailure {
 pub struct Transcription {
     /// Number of steps N.
     pub n_steps: usize,
-    /// Time step.
+    /// Time step (the nominal one with a free final time: each step lasts `s·h`).
     pub h: f64,
+    /// The objective's weights.
+    pub objective: crate::spec::ObjectiveWeights,
     /// Which model the constraints use.
     pub model: Formulation,
     /// Where each variable sits in `z`.
@@ -94,6 +102,8 @@ pub struct Transcription {
     hess_cols: Vec<usize>,
     /// Position in the merged Hessian of each τ diagonal entry (objective term).
     tau_diag: Vec<usize>,
+    /// With a time scale: the position of each `(s, τ)` entry (objective term).
+    tau_scale: Vec<usize>,
     scaled_lambda: Vec<f64>,
     /// The dynamics' Hessian entries come first in the merged pattern.
     dyn_hess_len: usize,
@@ -120,7 +130,17 @@ impl Transcription {
     ) -> Option<Transcription> {
         let n = spec.n_steps;
         let layout = spec.layout();
-        let dynamics = BatchDynamics::new(model.clone(), spec.model, spec.h, n);
+        let dynamics = match spec.time_scale {
+            Some(_) => BatchDynamics::with_time_scale(model.clone(), spec.model, spec.h, n),
+            None => BatchDynamics::new(model.clone(), spec.model, spec.h, n),
+        };
+        let mut x0 = x0;
+        if let Some((lo, hi)) = spec.time_scale {
+            // A guess for the states alone starts at the nominal timing.
+            if x0.len() == layout.n_vars() {
+                x0.push(1.0_f64.clamp(lo, hi));
+            }
+        }
         if stop() {
             return None;
         }
@@ -144,27 +164,28 @@ impl Transcription {
         if stop() {
             return None;
         }
+        let mut entry = |r: usize, c: usize| {
+            *at.entry((r, c)).or_insert_with(|| {
+                hess_rows.push(r);
+                hess_cols.push(c);
+                hess_rows.len() - 1
+            })
+        };
         let mut tau_diag = Vec::with_capacity(n * NU);
+        let mut tau_scale = Vec::new();
         for k in 0..n {
             for j in 0..NU {
                 let c = layout.control(k, j);
-                let idx = *at.entry((c, c)).or_insert_with(|| {
-                    hess_rows.push(c);
-                    hess_cols.push(c);
-                    hess_rows.len() - 1
-                });
-                tau_diag.push(idx);
+                tau_diag.push(entry(c, c));
+                if let Some(s) = dynamics.time_scale_index() {
+                    tau_scale.push(entry(s, c)); // ∂²/∂s∂τ of the effort
+                }
             }
         }
         let distance = DistanceRows::new(spec);
         let mut distance_hess = Vec::new();
         for (r, a, b, coefficient) in distance.hessian_terms() {
-            let idx = *at.entry((a, b)).or_insert_with(|| {
-                hess_rows.push(a);
-                hess_cols.push(b);
-                hess_rows.len() - 1
-            });
-            distance_hess.push((idx, r, coefficient));
+            distance_hess.push((entry(a, b), r, coefficient));
         }
         let m = dynamics.n_constraints();
         let (jr, jc) = dynamics.jacobian_structure();
@@ -176,6 +197,7 @@ impl Transcription {
         Some(Transcription {
             n_steps: n,
             h: spec.h,
+            objective: spec.objective,
             model: spec.model,
             layout,
             dynamics,
@@ -191,6 +213,7 @@ impl Transcription {
             hess_rows,
             hess_cols,
             tau_diag,
+            tau_scale,
             scaled_lambda: vec![0.0; m],
             dyn_hess_len: dyn_nnz,
             failure: None,
@@ -201,6 +224,30 @@ impl Transcription {
     /// Number of variables.
     pub fn n_vars(&self) -> usize {
         self.dynamics.n_vars()
+    }
+
+    /// The index of the time scale `s` in `z` (free final time only).
+    pub fn time_scale_index(&self) -> Option<usize> {
+        self.dynamics.time_scale_index()
+    }
+
+    /// The time scale at `z` (1 when the final time is fixed).
+    pub fn time_scale(&self, z: &[f64]) -> f64 {
+        self.time_scale_index().map_or(1.0, |i| z[i])
+    }
+
+    /// The length of every step at `z`: `h`, or `s·h` with a free final time.
+    pub fn step_length(&self, z: &[f64]) -> f64 {
+        self.dynamics.step_length(z)
+    }
+
+    /// Variable `i` in words: `vφ1 of node 7`, or `the time scale`.
+    pub fn variable_name(&self, i: usize) -> String {
+        if Some(i) == self.time_scale_index() {
+            return "the time scale".into();
+        }
+        let v = self.layout.variable(i);
+        format!("{} of node {}", v.name(), v.node())
     }
 
     /// Number of constraints: the dynamics rows, then the distance rows.
@@ -236,8 +283,8 @@ impl Transcription {
         }
     }
 
-    /// The objective (19): `Σ h/2 |τ_k|²`.
-    pub fn objective_value(&self, z: &[f64]) -> f64 {
+    /// `Σ_k |τ_k|²`.
+    fn torque_squares(&self, z: &[f64]) -> f64 {
         let mut s = 0.0;
         for k in 0..self.n_steps {
             for j in 0..NU {
@@ -245,7 +292,34 @@ impl Transcription {
                 s += t * t;
             }
         }
-        0.5 * self.h * s
+        s
+    }
+
+    /// The objective: `effort · Σ (s h)/2 |τ_k|² + time · s N h`; the
+    /// paper's (19), `Σ h/2 |τ_k|²`, by default.
+    pub fn objective_value(&self, z: &[f64]) -> f64 {
+        let w = self.objective;
+        let mut f = w.effort * (0.5 * self.step_length(z) * self.torque_squares(z));
+        if w.time != 0.0 {
+            f += w.time * self.n_steps as f64 * self.step_length(z);
+        }
+        f
+    }
+
+    /// The objective's gradient at `z` into `grad` (every entry written).
+    pub fn objective_gradient(&self, z: &[f64], grad: &mut [f64]) {
+        grad.fill(0.0);
+        let (w, h) = (self.objective, self.step_length(z));
+        for k in 0..self.n_steps {
+            for j in 0..NU {
+                let i = self.layout.control(k, j);
+                grad[i] = w.effort * h * z[i];
+            }
+        }
+        if let Some(s) = self.time_scale_index() {
+            grad[s] = w.effort * 0.5 * self.h * self.torque_squares(z)
+                + w.time * self.n_steps as f64 * self.h;
+        }
     }
 
     /// The constraint values at `z`: the scaled dynamics residuals, then the
@@ -315,8 +389,15 @@ impl Transcription {
         self.dynamics
             .hessian_values(z, &self.scaled_lambda, dynamics)?;
         objective_only.fill(0.0);
+        let effort = obj_factor * self.objective.effort;
+        let h = self.step_length(z);
         for &i in &self.tau_diag {
-            vals[i] += obj_factor * self.h;
+            vals[i] += effort * h;
+        }
+        // ∂²/∂s∂τ_i of effort · s h/2 |τ|²; the time term is linear in s.
+        for (k, &i) in self.tau_scale.iter().enumerate() {
+            let c = self.layout.control(k / NU, k % NU);
+            vals[i] += effort * self.h * z[c];
         }
         for &(i, r, coefficient) in &self.distance_hess {
             vals[i] += lambda[m + r] * coefficient;
@@ -399,6 +480,10 @@ fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
         bound(l.state(node, VPHI1), r1, r1);
         bound(l.state(node, VPHI2), r2, r2);
     }
+    if let Some((min, max)) = spec.time_scale {
+        lo.push(min);
+        hi.push(max);
+    }
     (lo, hi)
 }
 
@@ -428,14 +513,8 @@ impl ipopt::BasicProblem for Transcription {
         obj.is_finite()
     }
     fn objective_grad(&mut self, x: &[f64], _new_x: bool, grad: &mut [f64]) -> bool {
-        grad.fill(0.0);
-        for k in 0..self.n_steps {
-            for j in 0..NU {
-                let i = self.layout.control(k, j);
-                grad[i] = self.h * x[i];
-            }
-        }
-        true
+        self.objective_gradient(x, grad);
+        grad.iter().all(|g| g.is_finite())
     }
     fn initial_bound_multipliers(&self, z_l: &mut [f64], z_u: &mut [f64]) -> bool {
         match &self.warm {
