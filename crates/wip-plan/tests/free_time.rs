@@ -182,7 +182,8 @@ fn a_free_time_plan_warm_starts_its_spec() {
 #[test]
 fn timing_and_objective_errors_name_the_field() {
     let base = example("min-time.json").raw;
-    let cases: [(&str, fn(&mut wip_plan::RawSpec)); 5] = [
+    type Edit = fn(&mut wip_plan::RawSpec);
+    let cases: [(&str, Edit); 5] = [
         ("timing.min_scale", |r| {
             r.timing.as_mut().unwrap().min_scale = 0.0
         }),
