@@ -54,6 +54,19 @@ PY
 "$WIP" report "$OUT/plan-tolerances.json" -q -o "$OUT/report-tolerances.html"
 
 echo
+echo "== Minimum time (examples/min-time.json: effort 1e-3, time 1, free final time)"
+"$WIP" plan examples/min-time.json --quiet -o "$OUT/plan-min-time.json"
+python3 - "$OUT/plan-min-time.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+tau = p["bounds"]["tau_max"]
+active = sum(1 for u in p["controls"] if max(abs(u[0]), abs(u[1])) >= tau * (1 - 1e-6))
+print(f"  {p['status']}: final time {p['t'][-1]:.4f} s instead of 8 s (time scale {p['time_scale']:.4f}), "
+      f"torque bound active on {active} of {p['n_steps']} steps; {p['iterations']} iterations")
+PY
+"$WIP" report "$OUT/plan-min-time.json" -q -o "$OUT/report-min-time.html"
+
+echo
 echo "== Replaying the explicit plan's controls open loop (fig. 11)"
 "$WIP" replay "$OUT/plan-explicit.json" -o "$OUT/replay.json" | tail -3
 

@@ -279,6 +279,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
             plan.max_dynamics_residual
         );
+        if let Some(scale) = plan.time_scale {
+            eprintln!(
+                "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",
+                plan.duration(),
+                plan.h
+            );
+        }
         eprintln!("plan written to {}", target.display());
     }
     if !plan.converged {

@@ -691,7 +691,8 @@ fn solve_table<S>(ctx: &Ctx<S>) -> String {
         ("iterations", plan.iterations.to_string()),
         ("solve time [s]", num(plan.solve_seconds)),
         ("in model functions [s]", num(plan.function_seconds)),
-        ("objective Σ h/2 |τ|²", num(plan.objective)),
+        // The spec's weights decide the objective: (19) by default.
+        ("objective", num(plan.objective)),
         (
             "max dynamics residual",
             opt_num(Some(plan.max_dynamics_residual).filter(|v| !v.is_nan())),
@@ -720,6 +721,17 @@ fn solve_table<S>(ctx: &Ctx<S>) -> String {
     }
     if let Some(i) = &plan.init {
         rows.push(("initial guess", esc(&i.to_text())));
+    }
+    if let Some(scale) = plan.time_scale {
+        rows.push((
+            "time scale",
+            format!(
+                "s = {} (free final time): every time of the spec × s, T = {} s instead of {} s",
+                num(scale),
+                num(t_end),
+                num(t_end / scale)
+            ),
+        ));
     }
     rows.extend([
         (
@@ -1110,6 +1122,15 @@ mod tests {
         assert!(
             html.contains("\"obstacles\":[{"),
             "the 3D view gets the obstacles"
+        );
+        // A free final time shows its scale.
+        assert!(!table.contains("time scale"));
+        plan.time_scale = Some(0.5);
+        let html = plan_report(&plan, &[]).unwrap();
+        let table = &html[html.find("id=\"solve-table\"").unwrap()..];
+        assert!(
+            table.contains("s = 0.5000 (free final time)"),
+            "time scale row"
         );
         // A waypoint's tolerance is listed with it.
         plan.waypoints[0].tolerance = Some(wip_format::Tolerance {
