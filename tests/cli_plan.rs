@@ -268,3 +268,59 @@ fn a_time_limit_stops_a_long_solve_and_keeps_its_last_iterate() {
     assert_eq!(p["converged"], false);
     assert_eq!(p["status"], "time limit of 0.5 s reached");
 }
+
+#[test]
+fn a_minimum_time_plan_reports_its_time_scale_and_is_tracked_on_its_true_grid() {
+    let dir = scratch("min-time");
+    let plan = dir.join("plan.json");
+    let out = wip()
+        .args(["plan"])
+        .arg(example("min-time.json"))
+        .arg("-o")
+        .arg(&plan)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let p = wip_format::read_plan(&plan).unwrap();
+    let s = p.time_scale.expect("time_scale recorded");
+    assert!(
+        stderr.contains(&format!("time scale {s:.6}")),
+        "the summary names the time scale: {stderr}"
+    );
+    // The plan's grid is the true one: tracking it on a nominal plant stays on it.
+    let track = dir.join("track.json");
+    let out = wip()
+        .arg("track")
+        .arg(&plan)
+        .arg("--scenario")
+        .arg(example("scenarios/nominal.json"))
+        .arg("-o")
+        .arg(&track)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t = wip_format::read_track(&track).unwrap();
+    let end = *t.t.last().unwrap();
+    assert!((end - p.duration()).abs() < 1e-9, "track ends at {end}");
+    assert!(t.metrics.final_position_error < 1e-6, "{:?}", t.metrics);
+    let report = dir.join("report.html");
+    let out = wip()
+        .arg("report")
+        .arg(&plan)
+        .arg("-q")
+        .arg("-o")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let html = std::fs::read_to_string(&report).unwrap();
+    assert!(
+        html.contains("free final time"),
+        "the report shows the time scale"
+    );
+}
