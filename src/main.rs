@@ -45,6 +45,8 @@ enum Command {
     Track(commands::track::Args),
     /// Write a self-contained HTML report (plots and 3D animation) of a plan and tracked runs.
     Report(commands::report::Args),
+    /// Run many plan and track jobs (a manifest) on every core or as a job array; merge their results.
+    Batch(commands::batch::Args),
     /// Check that IPOPT, its linear solver and everything else the project needs are present and working.
     Doctor(commands::doctor::Args),
 }
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         Command::Lqr(args) => commands::lqr::run(args),
         Command::Track(args) => commands::track::run(args),
         Command::Report(args) => commands::report::run(args),
+        Command::Batch(args) => commands::batch::run(args),
         Command::Doctor(args) => commands::doctor::run(args),
     };
     match result {

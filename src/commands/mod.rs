@@ -1,4 +1,5 @@
 //! One module per subcommand.
+pub mod batch;
 pub mod doctor;
 pub mod hs071;
 pub mod lqr;

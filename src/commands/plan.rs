@@ -27,12 +27,22 @@ enum HessianArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum LinearSolverArg {
+pub(crate) enum LinearSolverArg {
     /// The built-in KKT solver (fast, thread-safe, interruptible).
     Builtin,
     /// Debian's MUMPS (serialised; its analysis cannot be interrupted by
     /// --time-limit or Ctrl-C).
     Mumps,
+}
+
+impl LinearSolverArg {
+    /// The planner's choice.
+    pub(crate) fn kind(self) -> LinearSolverKind {
+        match self {
+            LinearSolverArg::Builtin => LinearSolverKind::Builtin,
+            LinearSolverArg::Mumps => LinearSolverKind::Mumps,
+        }
+    }
 }
 
 /// Plan an optimal motion through the waypoints of a JSON spec.
@@ -109,10 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }),
         print_level: Some(args.print_level),
         time_limit: args.time_limit,
-        linear_solver: args.linear_solver.map(|l| match l {
-            LinearSolverArg::Builtin => LinearSolverKind::Builtin,
-            LinearSolverArg::Mumps => LinearSolverKind::Mumps,
-        }),
+        linear_solver: args.linear_solver.map(LinearSolverArg::kind),
         interrupt: None,
         last_iterate: None,
         ipopt_log: None,

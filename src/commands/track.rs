@@ -56,14 +56,14 @@ pub struct Args {
 pub const EXIT_FELL: u8 = 3;
 
 /// A plan read and checked: the reference and the planner's torque bound.
-struct LoadedPlan {
-    reference: Reference,
-    tau_max: f64,
-    converged: bool,
+pub(crate) struct LoadedPlan {
+    pub(crate) reference: Reference,
+    pub(crate) tau_max: f64,
+    pub(crate) converged: bool,
 }
 
 /// Read a plan through the one plan reader (`wip_format`), then the reference from it.
-fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
+pub(crate) fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
     let plan = wip_format::read_plan(path)?;
     let reference = Reference::from_plan(&plan).with_context(|| format!("{}", path.display()))?;
     Ok(LoadedPlan {
@@ -73,7 +73,7 @@ fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
     })
 }
 
-fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
+pub(crate) fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
     let text = wip_format::read_text(path)
         .with_context(|| format!("reading the scenario {}", path.display()))?;
     let mut sc = Scenario::from_json_str(&text).with_context(|| format!("{}", path.display()))?;

@@ -4,6 +4,9 @@
 //! consumer shares, so that a broken file gets the same message everywhere:
 //! the file, the field path, the line and the column, and what is wrong.
 //!
+//! The batch documents (`wip batch`'s manifest, job records and summary) are in
+//! [`batch`].
+//!
 //! The formats are described in `docs/CONTRACTS.md`.
 //!
 //! ```
@@ -24,6 +27,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod batch;
 mod choices;
 mod error;
 pub mod input;

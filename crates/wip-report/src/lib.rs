@@ -6,6 +6,8 @@
 //!   projection, no libraries), the solve report and the tracking metrics.
 //! - [`pendulum_report`]: the pendulum study's page (energy, coordinates,
 //!   phase portraits and constraint errors of each method and step size).
+//! - [`batch_report`]: the page of a merged batch (`wip batch merge`): the
+//!   final errors' histogram, falls per scenario, the solve-time CDF, every job.
 //!
 //! Pages need no network: the plots are inline SVG, the script and style are
 //! inline, and the data of the animation is embedded as JSON in a
@@ -29,11 +31,13 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod batch;
 mod html;
 mod pendulum;
 pub mod plot;
 mod report;
 
+pub use batch::{batch_report, BatchDistributions, LogHistogram, ScenarioFalls};
 pub use pendulum::{pendulum_report, PendulumRunData};
 pub use report::{plan_report, robot_scale};
 /// The documents the report reads (`wip-plan/1`, `wip-track/1`).
