@@ -459,6 +459,9 @@ fn valid_record(dir: &Path, job: &Job, fingerprint: &str) -> Option<JobRecord> {
 
 // ---------------------------------------------------------------- running
 
+/// A track job's plan solved from its spec, once (or why it could not be).
+type PlanCell = Arc<OnceLock<Result<Arc<LoadedPlan>, String>>>;
+
 /// What every worker thread shares.
 struct Ctx {
     manifest: Manifest,
@@ -470,7 +473,7 @@ struct Ctx {
     worker: bool,
     interrupted: Arc<AtomicBool>,
     /// The plans of the track jobs' specs, solved once per process (by canonical spec text).
-    plans: Mutex<HashMap<String, Arc<OnceLock<Result<Arc<LoadedPlan>, String>>>>>,
+    plans: Mutex<HashMap<String, PlanCell>>,
     quiet: bool,
     retry_failed: bool,
 }
