@@ -456,3 +456,36 @@ fn a_sweep_expands_its_grid_into_a_manifest_that_runs() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_shipped_batch_examples_run() {
+    let dir = scratch("batch-examples");
+    let small = root().join("examples/batch/small.jsonl");
+    let out = batch(&[
+        small.as_os_str(),
+        os("--out-dir"),
+        dir.join("small").as_os_str(),
+        os("-q"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let m = dir.join("sweep.jsonl");
+    let out = batch(&[
+        os("--sweep"),
+        root().join("examples/batch/sweep.json").as_os_str(),
+        os("-o"),
+        m.as_os_str(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = batch(&[
+        m.as_os_str(),
+        os("--out-dir"),
+        dir.join("sweep").as_os_str(),
+        os("-q"),
+    ]);
+    assert!(
+        out.status.success(),
+        "every job of the sweep converges: {}",
+        stderr(&out)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1040,6 +1040,14 @@ fn run_seed_chunk(
         Ok(p) => p,
         Err(e) => return failed(ctx, job, started, e.clone()),
     };
+    if metrics.len() != p.n || metrics.iter().any(Option::is_none) {
+        return failed(
+            ctx,
+            job,
+            started,
+            "the scenario's number of seeds changed while the batch ran; run it again".into(),
+        );
+    }
     let metrics: Vec<Metrics> = metrics.into_iter().flatten().collect();
     let seeds: Vec<u64> = (0..p.n as u64)
         .map(|i| p.first_seed.wrapping_add(i))
