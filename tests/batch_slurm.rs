@@ -81,6 +81,31 @@ impl Cluster {
         c
     }
 
+    /// Run a job that does nothing: the cluster can run jobs (within 60 s).
+    fn probe(&self, dir: &Path) -> Result<(), String> {
+        let marker = dir.join("probe.done");
+        let out = self
+            .command("sbatch")
+            .args(["--parsable", "--output=/dev/null", "--wrap"])
+            .arg(format!("touch {}", marker.display()))
+            .output()
+            .map_err(|e| format!("sbatch does not run: {e}"))?;
+        if !out.status.success() {
+            return Err(format!(
+                "sbatch refused a probe job: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ));
+        }
+        let started = Instant::now();
+        while !marker.is_file() {
+            if started.elapsed() > Duration::from_secs(60) {
+                return Err("a probe job did not run within 60 s".into());
+            }
+            std::thread::sleep(Duration::from_millis(300));
+        }
+        Ok(())
+    }
+
     /// Start slurmctld and slurmd on localhost with a configuration in `dir`,
     /// ports of their own; wait until the node is idle.
     fn start(dir: &Path) -> Result<Cluster, String> {
@@ -173,7 +198,7 @@ impl Cluster {
                 .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
                 .unwrap_or_default();
             if state.starts_with("idle") || state.starts_with("mix") {
-                return Ok(cluster);
+                return cluster.probe(dir).map(|()| cluster);
             }
             if started.elapsed() > Duration::from_secs(45) {
                 return Err(format!(
