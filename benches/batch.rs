@@ -163,7 +163,28 @@ fn main() {
     assert!(summary.status.success());
     let csv = std::fs::read_to_string(dir.join("p2/summary.csv")).unwrap();
     let converged = csv.lines().filter(|l| l.contains(",plan,ok,")).count();
+    // The jobs' own times (the records of the serial run): the best a
+    // two-thread schedule can do is max(sum / 2, longest job).
+    let mut job_seconds: Vec<f64> = std::fs::read_dir(dir.join("p1"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".job.json"))
+        .map(|e| {
+            let r: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(e.path()).unwrap()).unwrap();
+            r["wall_seconds"].as_f64().unwrap_or(f64::NAN)
+        })
+        .collect();
+    job_seconds.sort_by(f64::total_cmp);
+    let sum: f64 = job_seconds.iter().sum();
+    let longest = job_seconds.last().copied().unwrap_or(0.0);
     println!("== 40 plan jobs (examples, waypoints moved; {converged} converged)");
+    println!(
+        "jobs' own times: {sum:.2} s in all, longest {longest:.2} s: two threads can at best \
+         take {:.2} s (ratio {:.2})",
+        (sum / 2.0).max(longest),
+        t1 / (sum / 2.0).max(longest)
+    );
     println!("--jobs 1: {t1:.2} s ({:.1} jobs/s)", 40.0 / t1);
     println!("--jobs 2: {t2:.2} s ({:.1} jobs/s)", 40.0 / t2);
     println!("throughput ratio: {:.2} (target ≥ 1.7)", t1 / t2);
@@ -190,6 +211,7 @@ fn main() {
     );
     let json = serde_json::json!({
         "plan_jobs": 40, "plan_converged": converged,
+        "plan_job_seconds_sum": sum, "plan_job_seconds_longest": longest,
         "plan_seconds_jobs1": t1, "plan_seconds_jobs2": t2, "plan_throughput_ratio": t1 / t2,
         "track_runs_small": n_small, "track_seconds_small": ts, "track_peak_kib_small": ms,
         "track_runs": n_big, "track_seconds": tb, "track_peak_kib": mb,

@@ -279,6 +279,13 @@ fn run_as_processes(manifest: &Path, out: &Path) -> String {
     merge(manifest, out)
 }
 
+/// A line on the real standard error, past the test harness's capture, so
+/// that a normal `cargo test` shows whether Slurm ran.
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
 #[test]
 fn a_slurm_job_array_merges_to_the_result_of_a_local_run() {
     let dir = scratch("slurm");
@@ -308,13 +315,16 @@ fn a_slurm_job_array_merges_to_the_result_of_a_local_run() {
     let sharded = dir.join("sharded");
     let summary = match Cluster::start(&dir.join("slurm")) {
         Ok(cluster) => {
-            eprintln!("slurm: a single-node cluster is up; submitting a {K}-task job array");
+            say(&format!(
+                "batch_slurm: a single-node Slurm is up; submitting a {K}-task job array"
+            ));
             run_on_slurm(&cluster, &dir, &manifest, &sharded)
         }
         Err(why) => {
-            eprintln!(
-                "SLURM NOT USED: {why}. Running the same {K} shards as {K} local processes instead."
-            );
+            say(&format!(
+                "batch_slurm: SLURM NOT USED: {why}. Running the same {K} shards as {K} local \
+                 processes instead."
+            ));
             run_as_processes(&manifest, &sharded)
         }
     };
