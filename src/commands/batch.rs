@@ -520,6 +520,8 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
     let mut skipped = 0usize;
     let mut units = Vec::new();
     let mut pending = 0usize;
+    let mut plan_units = Vec::new();
+    let mut spec_texts = HashMap::new();
     let selected: Vec<&Job> = ctx
         .manifest
         .jobs
@@ -537,7 +539,10 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
         }
         pending += 1;
         match &job.spec {
-            ManifestJob::Plan { .. } => units.push(Unit::Plan(job.index)),
+            ManifestJob::Plan { .. } => plan_units.push((
+                plan_cost(&ctx.manifest.base, job, &mut spec_texts),
+                Unit::Plan(job.index),
+            )),
             ManifestJob::Track { .. } => {
                 // The seeds are known once the scenario is read: read it here
                 // (cheap) so that the chunks can be made; a bad scenario makes
@@ -567,6 +572,14 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
             }
         }
     }
+    // Longest first, the fine-grained seed chunks last: the threads end
+    // together (the order changes no result, each job's output is its own).
+    plan_units.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let units: Vec<Unit> = plan_units
+        .into_iter()
+        .map(|(_, u)| u)
+        .chain(units)
+        .collect();
     let bar = crate::progress::counter(ctx.quiet, selected.len() as u64, "jobs");
     bar.set_position(skipped as u64);
     bar.reset_eta();
@@ -648,6 +661,44 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// A rough cost of a plan job for the schedule: its nodes times one plus its
+/// distance rows per node (obstacles, waypoint tolerances), from the spec's
+/// JSON with the overrides (each spec file read once); 0 when it cannot be read.
+fn plan_cost(
+    base: &Path,
+    job: &Job,
+    texts: &mut HashMap<PathBuf, Option<serde_json::Value>>,
+) -> f64 {
+    let ManifestJob::Plan {
+        spec, overrides, ..
+    } = &job.spec
+    else {
+        return 0.0;
+    };
+    let path = base.join(spec);
+    let Some(mut v) = texts
+        .entry(path.clone())
+        .or_insert_with(|| {
+            wip_format::read_text(&path)
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+        })
+        .clone()
+    else {
+        return 0.0;
+    };
+    for (k, o) in overrides.iter().flatten() {
+        merge_json(&mut v[k.as_str()], o);
+    }
+    let h = v["h"].as_f64().filter(|h| *h > 0.0).unwrap_or(1.0);
+    let nodes = (v["goal"]["t"].as_f64().unwrap_or(0.0) / h).clamp(0.0, 1e7);
+    let obstacles = v["obstacles"].as_array().map_or(0, Vec::len);
+    let tolerances = v["waypoints"].as_array().map_or(0, |w| {
+        w.iter().filter(|p| p.get("tolerance").is_some()).count()
+    });
+    nodes * (1 + obstacles + tolerances) as f64
 }
 
 /// The number of seeds a track job runs (its `seeds`, else the scenario's).
