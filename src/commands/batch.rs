@@ -175,6 +175,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 ctx.manifest.jobs.len()
             )
         })?;
+        if job.spec.kind() != JobKind::Plan {
+            bail!("--run-job {index}: that is a track job; worker processes run plan jobs");
+        }
         let record = run_plan_job(&ctx, job, false);
         return Ok(match record {
             Some(_) => ExitCode::SUCCESS,
@@ -226,6 +229,8 @@ struct Job {
     canonical: String,
     /// What it asks for.
     spec: ManifestJob,
+    /// Its fingerprint, from its inputs as they were when the manifest was read.
+    fingerprint: String,
 }
 
 impl Job {
@@ -384,6 +389,7 @@ impl Manifest {
                 line,
                 canonical: value.to_string(),
                 spec,
+                fingerprint: String::new(),
             });
         }
         if jobs.is_empty() {
@@ -391,6 +397,10 @@ impl Manifest {
                 "{}: holds no jobs (one JSON object a line; docs/CONTRACTS.md)",
                 path.display()
             );
+        }
+        let mut files = HashMap::new();
+        for job in &mut jobs {
+            job.fingerprint = fingerprint(job, &base, &mut files);
         }
         Ok(Manifest { base, jobs })
     }
@@ -425,16 +435,22 @@ impl Fnv {
 }
 
 /// The fingerprint of a job: this program's version, the job's line and the
-/// bytes of its input files (a file that cannot be read counts as missing).
-fn fingerprint(job: &Job, base: &Path) -> String {
+/// bytes of its input files (a file that cannot be read counts as missing),
+/// each file hashed once per manifest (`files`).
+fn fingerprint(job: &Job, base: &Path, files: &mut HashMap<PathBuf, String>) -> String {
     let mut h = Fnv::new();
     h.bytes(env!("CARGO_PKG_VERSION").as_bytes());
     h.bytes(job.canonical.as_bytes());
     for p in job.inputs(base) {
-        match wip_format::read_text(&p) {
-            Ok(t) => h.bytes(t.as_bytes()),
-            Err(_) => h.bytes(b"\0missing"),
-        }
+        let file = files.entry(p.clone()).or_insert_with(|| {
+            let mut f = Fnv::new();
+            match wip_format::read_text(&p) {
+                Ok(t) => f.bytes(t.as_bytes()),
+                Err(_) => f.bytes(b"\0missing"),
+            }
+            f.hex()
+        });
+        h.bytes(file.as_bytes());
     }
     h.hex()
 }
@@ -529,8 +545,7 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
         .filter(|j| shard.is_none_or(|(i, k)| j.index % k == i))
         .collect();
     for job in &selected {
-        let fp = fingerprint(job, &ctx.manifest.base);
-        if let Some(r) = valid_record(&ctx.dir, job, &fp) {
+        if let Some(r) = valid_record(&ctx.dir, job, &job.fingerprint) {
             if !(ctx.retry_failed && r.status == JobStatus::Failed) {
                 counts.add(r.status);
                 skipped += 1;
@@ -745,7 +760,7 @@ fn commit(
     Some(record)
 }
 
-fn new_record(ctx: &Ctx, job: &Job, started: Instant) -> JobRecord {
+fn new_record(job: &Job, started: Instant) -> JobRecord {
     JobRecord {
         format: JOB_FORMAT.into(),
         job: job.spec.output().into(),
@@ -753,7 +768,7 @@ fn new_record(ctx: &Ctx, job: &Job, started: Instant) -> JobRecord {
         kind: job.spec.kind(),
         status: JobStatus::Ok,
         reason: None,
-        fingerprint: fingerprint(job, &ctx.manifest.base),
+        fingerprint: job.fingerprint.clone(),
         output: None,
         wall_seconds: started.elapsed().as_secs_f64(),
         plan: None,
@@ -762,7 +777,7 @@ fn new_record(ctx: &Ctx, job: &Job, started: Instant) -> JobRecord {
 }
 
 fn failed(ctx: &Ctx, job: &Job, started: Instant, reason: String) -> Option<JobRecord> {
-    let mut r = new_record(ctx, job, started);
+    let mut r = new_record(job, started);
     r.status = JobStatus::Failed;
     r.reason = Some(reason);
     commit(ctx, job, r, None)
@@ -857,7 +872,7 @@ fn run_plan_job(ctx: &Ctx, job: &Job, spawn: bool) -> Option<JobRecord> {
         Ok(p) => p,
         Err(e) => return failed(ctx, job, started, e.to_string()),
     };
-    let mut r = new_record(ctx, job, started);
+    let mut r = new_record(job, started);
     if !plan.converged {
         r.status = JobStatus::NotConverged;
         r.reason = Some(plan.message.clone());
@@ -918,8 +933,7 @@ fn run_in_worker(ctx: &Ctx, job: &Job, started: Instant) -> Option<JobRecord> {
     if ctx.interrupted.load(Ordering::SeqCst) {
         return None;
     }
-    let fp = fingerprint(job, &ctx.manifest.base);
-    match valid_record(&ctx.dir, job, &fp) {
+    match valid_record(&ctx.dir, job, &job.fingerprint) {
         Some(r) if out.status.success() => Some(r),
         _ => {
             let err = String::from_utf8_lossy(&out.stderr);
@@ -1135,7 +1149,7 @@ fn run_seed_chunk(
         Ok(s) => s.into_bytes(),
         Err(e) => return failed(ctx, job, started, format!("writing the result: {e}")),
     };
-    let mut r = new_record(ctx, job, started);
+    let mut r = new_record(job, started);
     r.output = Some(job.output_file());
     r.track = Some(TrackFigures {
         scenario: name,
@@ -1176,9 +1190,8 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let mut solve_seconds = Vec::new();
     let (mut runs, mut runs_fell) = (0, 0);
     for job in &manifest.jobs {
-        let fp = fingerprint(job, &manifest.base);
         // One record at a time: the runs' errors go into the histogram's fixed bins.
-        let row = match valid_record(&dir, job, &fp) {
+        let row = match valid_record(&dir, job, &job.fingerprint) {
             Some(r) => {
                 if let Some(t) = &r.track {
                     for &e in &t.final_position_errors {
