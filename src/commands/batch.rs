@@ -1185,7 +1185,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let times = !args.without_times;
     let mut counts = StatusCounts::default();
     let mut rows = Vec::with_capacity(manifest.jobs.len());
-    let mut final_errors = wip_report::LogHistogram::new(-8, 2, 8);
+    let mut final_errors = wip_report::LogHistogram::new(-14, 2, 8);
     let mut falls: Vec<wip_report::ScenarioFalls> = Vec::new();
     let mut solve_seconds = Vec::new();
     let (mut runs, mut runs_fell) = (0, 0);

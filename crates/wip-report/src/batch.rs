@@ -115,18 +115,7 @@ fn histogram_figure(h: &LogHistogram) -> String {
         }
     }
     let p = LinePlot::new(
-        &format!(
-            "Final position errors of {} run(s){}",
-            h.total(),
-            if h.below + h.above + h.not_finite > 0 {
-                format!(
-                    " ({} below 1e{}, {} above, {} NaN)",
-                    h.below, h.lo_exp, h.above, h.not_finite
-                )
-            } else {
-                String::new()
-            }
-        ),
+        &format!("Final position error, {} runs", h.total()),
         "log10 final position error (m)",
         "runs",
     )
@@ -196,6 +185,18 @@ pub fn batch_report(summary: &BatchSummary, dist: &BatchDistributions) -> String
             ("missing", c.missing.to_string()),
             ("closed-loop runs", summary.runs.to_string()),
             ("runs that fell", summary.runs_fell.to_string()),
+            (
+                "final errors off the histogram",
+                format!(
+                    "{} below 1e{} m, {} above 1e{} m, {} NaN",
+                    dist.final_errors.below,
+                    dist.final_errors.lo_exp,
+                    dist.final_errors.above,
+                    dist.final_errors.lo_exp
+                        + (dist.final_errors.counts.len() / dist.final_errors.per_decade) as i32,
+                    dist.final_errors.not_finite
+                ),
+            ),
         ],
     );
     let mut figs = Vec::new();
