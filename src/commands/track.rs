@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wip_track::metrics::Metrics;
 use wip_track::{
-    run_seeds, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
+    run_seeds_parallel, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
 };
 
 /// Track a plan in closed loop under a scenario's disturbances.
@@ -112,7 +112,15 @@ fn run_one(
 ) -> anyhow::Result<SeedRuns> {
     let controller = Controller::design(kind, &plan.reference, sc)
         .with_context(|| format!("designing {kind}"))?;
-    Ok(run_seeds(&plan.reference, &controller, sc, seeds)?)
+    // The seeds run on every core; the result is the serial one's, bit for bit.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    Ok(run_seeds_parallel(
+        &plan.reference,
+        &controller,
+        sc,
+        seeds,
+        threads,
+    )?)
 }
 
 /// Run `wip track`.

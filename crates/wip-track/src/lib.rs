@@ -68,5 +68,6 @@ pub use scenario::{
     MAX_SEEDS,
 };
 pub use simulate::{
-    run_seeds, simulate, track_document, Controller, ControllerState, Run, SeedRuns,
+    run_seeds, run_seeds_parallel, simulate, track_document, Controller, ControllerState, Run,
+    SeedRuns,
 };

@@ -413,11 +413,68 @@ pub fn run_seeds(
             worst = Some(r);
         }
     }
-    let summary = summarise(&seeds, &metrics).expect("n ≥ 1 runs");
-    let mut worst = worst.expect("n ≥ 1 runs");
-    if worst.seed != summary.worst_seed {
-        worst = simulate(reference, controller, scenario, summary.worst_seed)?;
+    finish_seeds(reference, controller, scenario, &seeds, metrics, worst)
+}
+
+/// [`run_seeds`] on up to `threads` threads: the seeds are split into
+/// contiguous chunks whose metrics are gathered in seed order, so the result
+/// is [`run_seeds`]'s, bit for bit (the runs are deterministic), and so is the
+/// error of a failed run (the first in seed order). Memory: one [`Metrics`]
+/// per seed, as [`run_seeds`].
+pub fn run_seeds_parallel(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    n: usize,
+    threads: usize,
+) -> Result<SeedRuns, TrackError> {
+    // One thread, one seed, or a count run_seeds refuses: run_seeds itself.
+    if threads <= 1 || n < 2 || n > MAX_SEEDS {
+        return run_seeds(reference, controller, scenario, n);
     }
+    let seeds: Vec<u64> = (0..n as u64)
+        .map(|i| scenario.run.seed.wrapping_add(i))
+        .collect();
+    let chunk = n.div_ceil(threads);
+    let parts: Vec<Result<Vec<Metrics>, TrackError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = seeds
+            .chunks(chunk)
+            .map(|part| {
+                scope.spawn(move || {
+                    part.iter()
+                        .map(|&s| simulate(reference, controller, scenario, s).map(|r| r.metrics))
+                        .collect()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    let mut metrics = Vec::with_capacity(n);
+    for part in parts {
+        metrics.extend(part?);
+    }
+    finish_seeds(reference, controller, scenario, &seeds, metrics, None)
+}
+
+/// The summary, the worst run and the median run of runs over `seeds`
+/// (`worst`: the worst run already in hand, if any).
+fn finish_seeds(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    seeds: &[u64],
+    metrics: Vec<Metrics>,
+    worst: Option<Run>,
+) -> Result<SeedRuns, TrackError> {
+    let n = seeds.len();
+    let summary = summarise(seeds, &metrics).expect("n ≥ 1 runs");
+    let worst = match worst {
+        Some(w) if w.seed == summary.worst_seed => w,
+        _ => simulate(reference, controller, scenario, summary.worst_seed)?,
+    };
     let median_seed = {
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| {

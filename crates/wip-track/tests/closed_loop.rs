@@ -317,3 +317,20 @@ fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
         "{e}"
     );
 }
+
+// Issue 16: the seeds of one scenario in parallel give the serial result, bit for bit.
+#[test]
+fn seeds_in_parallel_give_the_serial_runs() {
+    let sc = scenario(r#"{"torque_noise": 0.01, "sensor_noise": 0.001, "seed": 5}"#);
+    let c = Controller::design(ControllerKind::TvlqrDob, reference(), &sc).unwrap();
+    let serial = run_seeds(reference(), &c, &sc, 37).unwrap();
+    for threads in [2, 3, 64] {
+        let parallel = wip_track::run_seeds_parallel(reference(), &c, &sc, 37, threads).unwrap();
+        assert_eq!(parallel.metrics, serial.metrics, "{threads} threads");
+        assert_eq!(parallel.summary, serial.summary);
+        assert_eq!(parallel.worst.states, serial.worst.states);
+        assert_eq!(parallel.median.seed, serial.median.seed);
+    }
+    // The refusals are run_seeds's.
+    assert!(wip_track::run_seeds_parallel(reference(), &c, &sc, 0, 2).is_err());
+}
