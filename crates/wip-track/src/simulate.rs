@@ -429,7 +429,7 @@ pub fn run_seeds_parallel(
     threads: usize,
 ) -> Result<SeedRuns, TrackError> {
     // One thread, one seed, or a count run_seeds refuses: run_seeds itself.
-    if threads <= 1 || n < 2 || n > MAX_SEEDS {
+    if threads <= 1 || !(2..=MAX_SEEDS).contains(&n) {
         return run_seeds(reference, controller, scenario, n);
     }
     let seeds: Vec<u64> = (0..n as u64)
