@@ -105,13 +105,25 @@ fn track_manifest(dir: &Path, seeds: usize, name: &str) -> (PathBuf, usize) {
     (m, scenarios.len() * seeds)
 }
 
-/// Run a batch into a fresh folder: (wall seconds, peak memory in KiB when /usr/bin/time is there).
-fn run(manifest: &Path, out: &Path, jobs: usize) -> (f64, Option<u64>) {
+/// What one batch took.
+#[derive(Clone, Copy)]
+struct Took {
+    /// Wall-clock seconds.
+    wall: f64,
+    /// Peak memory (KiB), when /usr/bin/time is there.
+    kib: Option<u64>,
+    /// CPU seconds (user + system), when /usr/bin/time is there: the cores it
+    /// got on a shared machine are `cpu / wall`.
+    cpu: Option<f64>,
+}
+
+/// Run a batch into a fresh folder.
+fn run(manifest: &Path, out: &Path, jobs: usize) -> Took {
     let _ = std::fs::remove_dir_all(out);
     let time = Path::new("/usr/bin/time");
     let mut cmd = if time.is_file() {
         let mut c = Command::new(time);
-        c.args(["-f", "%M"]).arg(env!("CARGO_BIN_EXE_wip"));
+        c.args(["-f", "%M %U %S"]).arg(env!("CARGO_BIN_EXE_wip"));
         c
     } else {
         Command::new(env!("CARGO_BIN_EXE_wip"))
@@ -127,8 +139,33 @@ fn run(manifest: &Path, out: &Path, jobs: usize) -> (f64, Option<u64>) {
     let err = String::from_utf8_lossy(&o.stderr);
     // 1: a job did not converge (recorded); the throughput still counts.
     assert!(matches!(o.status.code(), Some(0 | 1)), "{err}");
-    let kib = err.lines().last().and_then(|l| l.trim().parse().ok());
-    (seconds, kib)
+    let last: Vec<&str> = err
+        .lines()
+        .last()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    let kib = last.first().and_then(|v| v.parse().ok());
+    let cpu = match (
+        last.get(1).and_then(|v| v.parse::<f64>().ok()),
+        last.get(2).and_then(|v| v.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(s)) => Some(u + s),
+        _ => None,
+    };
+    Took {
+        wall: seconds,
+        kib,
+        cpu,
+    }
+}
+
+/// The median wall time of `runs` batches and the cores the median one got.
+fn timed(runs: usize, manifest: &Path, out: &Path, jobs: usize) -> (f64, Option<f64>) {
+    let mut took: Vec<Took> = (0..runs).map(|_| run(manifest, out, jobs)).collect();
+    took.sort_by(|a, b| a.wall.total_cmp(&b.wall));
+    let m = took[took.len() / 2];
+    (m.wall, m.cpu.map(|c| c / m.wall))
 }
 
 fn main() {
@@ -141,16 +178,8 @@ fn main() {
     std::fs::create_dir_all(&dir).unwrap();
 
     let plans = plan_manifest(&dir);
-    let t1 = median(
-        (0..runs)
-            .map(|_| run(&plans, &dir.join("p1"), 1).0)
-            .collect(),
-    );
-    let t2 = median(
-        (0..runs)
-            .map(|_| run(&plans, &dir.join("p2"), 2).0)
-            .collect(),
-    );
+    let (t1, c1) = timed(runs, &plans, &dir.join("p1"), 1);
+    let (t2, c2) = timed(runs, &plans, &dir.join("p2"), 2);
     let summary = Command::new(env!("CARGO_BIN_EXE_wip"))
         .arg("batch")
         .arg("merge")
@@ -185,20 +214,27 @@ fn main() {
         (sum / 2.0).max(longest),
         t1 / (sum / 2.0).max(longest)
     );
-    println!("--jobs 1: {t1:.2} s ({:.1} jobs/s)", 40.0 / t1);
-    println!("--jobs 2: {t2:.2} s ({:.1} jobs/s)", 40.0 / t2);
+    let cores = |c: Option<f64>| c.map_or("?".into(), |c| format!("{c:.2}"));
+    println!(
+        "--jobs 1: {t1:.2} s ({:.1} jobs/s; {} cores used on average)",
+        40.0 / t1,
+        cores(c1)
+    );
+    println!(
+        "--jobs 2: {t2:.2} s ({:.1} jobs/s; {} cores used on average)",
+        40.0 / t2,
+        cores(c2)
+    );
     println!("throughput ratio: {:.2} (target ≥ 1.7)", t1 / t2);
 
     let (small, n_small) = track_manifest(&dir, 56, "runs-1e3.jsonl");
     let (big, n_big) = track_manifest(&dir, 556, "runs-1e4.jsonl");
-    let small_runs: Vec<(f64, Option<u64>)> =
-        (0..runs).map(|_| run(&small, &dir.join("r3"), 2)).collect();
-    let big_runs: Vec<(f64, Option<u64>)> =
-        (0..runs).map(|_| run(&big, &dir.join("r4"), 2)).collect();
-    let ts = median(small_runs.iter().map(|r| r.0).collect());
-    let tb = median(big_runs.iter().map(|r| r.0).collect());
-    let ms = small_runs.iter().filter_map(|r| r.1).max();
-    let mb = big_runs.iter().filter_map(|r| r.1).max();
+    let small_runs: Vec<Took> = (0..runs).map(|_| run(&small, &dir.join("r3"), 2)).collect();
+    let big_runs: Vec<Took> = (0..runs).map(|_| run(&big, &dir.join("r4"), 2)).collect();
+    let ts = median(small_runs.iter().map(|r| r.wall).collect());
+    let tb = median(big_runs.iter().map(|r| r.wall).collect());
+    let ms = small_runs.iter().filter_map(|r| r.kib).max();
+    let mb = big_runs.iter().filter_map(|r| r.kib).max();
     println!("== closed-loop runs, tvlqr-dob, every shipped scenario × seeds, --jobs 2");
     println!(
         "{n_small} runs: {ts:.2} s, peak memory {}",
@@ -212,6 +248,7 @@ fn main() {
     let json = serde_json::json!({
         "plan_jobs": 40, "plan_converged": converged,
         "plan_job_seconds_sum": sum, "plan_job_seconds_longest": longest,
+        "plan_cores_jobs1": c1, "plan_cores_jobs2": c2,
         "plan_seconds_jobs1": t1, "plan_seconds_jobs2": t2, "plan_throughput_ratio": t1 / t2,
         "track_runs_small": n_small, "track_seconds_small": ts, "track_peak_kib_small": ms,
         "track_runs": n_big, "track_seconds": tb, "track_peak_kib": mb,
