@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wip_track::metrics::Metrics;
 use wip_track::{
-    run_seeds, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
+    run_seeds_parallel, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
 };
 
 /// Track a plan in closed loop under a scenario's disturbances.
@@ -56,14 +56,14 @@ pub struct Args {
 pub const EXIT_FELL: u8 = 3;
 
 /// A plan read and checked: the reference and the planner's torque bound.
-struct LoadedPlan {
-    reference: Reference,
-    tau_max: f64,
-    converged: bool,
+pub(crate) struct LoadedPlan {
+    pub(crate) reference: Reference,
+    pub(crate) tau_max: f64,
+    pub(crate) converged: bool,
 }
 
 /// Read a plan through the one plan reader (`wip_format`), then the reference from it.
-fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
+pub(crate) fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
     let plan = wip_format::read_plan(path)?;
     let reference = Reference::from_plan(&plan).with_context(|| format!("{}", path.display()))?;
     Ok(LoadedPlan {
@@ -73,7 +73,7 @@ fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
     })
 }
 
-fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
+pub(crate) fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
     let text = wip_format::read_text(path)
         .with_context(|| format!("reading the scenario {}", path.display()))?;
     let mut sc = Scenario::from_json_str(&text).with_context(|| format!("{}", path.display()))?;
@@ -112,7 +112,15 @@ fn run_one(
 ) -> anyhow::Result<SeedRuns> {
     let controller = Controller::design(kind, &plan.reference, sc)
         .with_context(|| format!("designing {kind}"))?;
-    Ok(run_seeds(&plan.reference, &controller, sc, seeds)?)
+    // The seeds run on every core; the result is the serial one's, bit for bit.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    Ok(run_seeds_parallel(
+        &plan.reference,
+        &controller,
+        sc,
+        seeds,
+        threads,
+    )?)
 }
 
 /// Run `wip track`.
