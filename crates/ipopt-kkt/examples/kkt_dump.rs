@@ -58,23 +58,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|i| args.get(i + 1))
         .and_then(|r| r.parse().ok())
         .unwrap_or(20);
-    let start = Instant::now();
-    for _ in 0..reps {
+    // Medians of the single runs, in this thread's CPU time: on a shared
+    // machine means and wall-clock times wander.
+    let median = |mut t: Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2] * 1e3
+    };
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps.max(1) {
+        let start = cpu_time();
         solver.factorize(&a)?;
+        times.push(cpu_time() - start);
     }
-    println!(
-        "factorisation, mean of {reps}: {:.3} ms",
-        start.elapsed().as_secs_f64() * 1e3 / reps as f64
-    );
-    let start = Instant::now();
-    for _ in 0..reps {
+    println!("factorisation, median of {reps}: {:.3} ms", median(times));
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps.max(1) {
         x.copy_from_slice(&rhs);
+        let start = cpu_time();
         solver.solve_in_place(&mut x)?;
+        times.push(cpu_time() - start);
     }
-    println!(
-        "solve, mean of {reps}: {:.3} ms",
-        start.elapsed().as_secs_f64() * 1e3 / reps as f64
-    );
+    println!("solve, median of {reps}: {:.3} ms", median(times));
 
     if args.iter().any(|a| a == "--dense") {
         let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
@@ -99,4 +103,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("dense: {pos} positive, {neg} negative, {} near zero; smallest |λ| {min_abs:.3e}, largest {max:.3e}", n - pos - neg);
     }
     Ok(())
+}
+
+/// This thread's CPU time in seconds.
+fn cpu_time() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid, writable timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
 }

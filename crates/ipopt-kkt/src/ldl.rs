@@ -168,23 +168,35 @@ impl LowerPattern {
     /// The symmetric scaling `S` that makes every row's largest entry of
     /// `S A S` equal to 1: `s_i = 1/√(max_j |a_ij|)` (1 for an empty row).
     pub(crate) fn symmetric_scaling(&self, values: &[f64]) -> Vec<f64> {
-        self.row_maxima(values)
-            .into_iter()
-            .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
-            .collect()
+        let mut scale = Vec::new();
+        self.symmetric_scaling_into(values, &mut scale);
+        scale
     }
 
-    /// The largest magnitude in each row of the full symmetric matrix.
-    fn row_maxima(&self, values: &[f64]) -> Vec<f64> {
-        let mut max = vec![0.0f64; self.n];
+    /// [`LowerPattern::symmetric_scaling`] into `scale`'s storage.
+    fn symmetric_scaling_into(&self, values: &[f64], scale: &mut Vec<f64>) {
+        self.row_maxima(values, scale);
+        for m in scale.iter_mut() {
+            *m = if *m > 0.0 { 1.0 / m.sqrt() } else { 1.0 };
+        }
+    }
+
+    /// The largest magnitude in each row of the full symmetric matrix, into `max`.
+    fn row_maxima(&self, values: &[f64], max: &mut Vec<f64>) {
+        max.clear();
+        max.resize(self.n, 0.0);
         for j in 0..self.n {
             for p in self.col_ptr[j]..self.col_ptr[j + 1] {
                 let (i, a) = (self.row_idx[p], values[p].abs());
-                max[i] = max[i].max(a);
-                max[j] = max[j].max(a);
+                // Plain compares: `f64::max`'s NaN handling costs more (values are finite here).
+                if a > max[i] {
+                    max[i] = a;
+                }
+                if a > max[j] {
+                    max[j] = a;
+                }
             }
         }
-        max
     }
 }
 
@@ -281,7 +293,8 @@ impl Analysis {
     fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
         check_values(pattern, values)?;
-        let scale = pattern.symmetric_scaling(values);
+        let mut scale = std::mem::take(&mut buffers.scale);
+        pattern.symmetric_scaling_into(values, &mut scale);
         buffers.scaled.resize(values.len(), 0.0);
         for j in 0..pattern.n {
             for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
@@ -294,9 +307,12 @@ impl Analysis {
             &mut buffers.w,
             ZERO_PIVOT_TOLERANCE,
         )?;
+        let mut copy = std::mem::take(&mut buffers.values);
+        copy.clear();
+        copy.extend_from_slice(values);
         Ok(Numeric {
-            values: values.to_vec(),
-            max_entry: values.iter().fold(0.0, |m, v| m.max(v.abs())),
+            values: copy,
+            max_entry: norm_inf(values),
             scale,
             factor,
         })
@@ -392,7 +408,9 @@ impl KktSolver {
     /// solves with it are meaningless.
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
         if let Some(old) = self.numeric.take() {
-            self.buffers.factor = old.factor.into_values();
+            self.buffers.factor = old.factor;
+            self.buffers.values = old.values;
+            self.buffers.scale = old.scale;
         }
         let numeric = self.analysis.factorize(values, &mut self.buffers)?;
         let inertia = numeric.factor.inertia;
@@ -536,8 +554,11 @@ impl Numeric {
 /// Storage kept between factorisations.
 #[derive(Debug, Default)]
 struct Buffers {
-    /// The last factor's values (refilled by the next factorisation).
-    factor: Vec<f64>,
+    /// The last factor (refilled by the next factorisation), and the last
+    /// matrix's values and scaling.
+    factor: Factor,
+    values: Vec<f64>,
+    scale: Vec<f64>,
     /// The input entries scaled, in the pattern's order.
     scaled: Vec<f64>,
     /// The multifrontal stack of update matrices.
@@ -566,5 +587,5 @@ impl Workspace {
 }
 
 fn norm_inf(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+    crate::supernodal::abs_max(v)
 }

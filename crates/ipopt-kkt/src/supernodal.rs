@@ -505,11 +505,6 @@ pub(crate) struct Factor {
 }
 
 impl Factor {
-    /// The factor's storage, for reuse by the next factorisation.
-    pub(crate) fn into_values(self) -> Vec<f64> {
-        self.values
-    }
-
     /// Rows of the tallest front (the solve's scratch length).
     pub(crate) fn max_rows(&self) -> usize {
         self.max_rows
@@ -643,6 +638,36 @@ fn minus_w_lt<A: Arith>(
     }
 }
 
+/// The largest magnitude in `v` (0 if empty; NaNs are skipped). Four
+/// independent maxima, which the compiler turns into one vector register:
+/// a single running `f64::max` was a serial chain of NaN-aware compares
+/// that cost more than the eliminations it guards.
+#[inline(always)]
+pub(crate) fn abs_max(v: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..4 {
+            let x = c[l].abs();
+            m[l] = if x > m[l] { x } else { m[l] };
+        }
+    }
+    for (l, &x) in rest.iter().enumerate() {
+        let x = x.abs();
+        m[l] = if x > m[l] { x } else { m[l] };
+    }
+    let (a, b) = (
+        if m[0] > m[1] { m[0] } else { m[1] },
+        if m[2] > m[3] { m[2] } else { m[3] },
+    );
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Bunch–Kaufman's choice at column `k` of a front's fully summed block
 /// (candidates among the block's columns `k..active` only).
 enum Pivot {
@@ -671,12 +696,12 @@ fn choose_pivot(a: &[f64], nrows: usize, active: usize, k: usize, zero_tolerance
     if absakk >= ALPHA * colmax {
         return Pivot::One(None);
     }
-    let mut rowmax = 0.0f64;
+    let mut rowmax = abs_max(&a[at(imax + 1, imax)..at(active, imax)]);
     for j in k..imax {
-        rowmax = rowmax.max(a[at(imax, j)].abs());
-    }
-    for i in imax + 1..active {
-        rowmax = rowmax.max(a[at(i, imax)].abs());
+        let v = a[at(imax, j)].abs();
+        if v > rowmax {
+            rowmax = v;
+        }
     }
     if absakk * rowmax >= ALPHA * colmax * colmax {
         Pivot::One(None)
@@ -772,7 +797,7 @@ fn factor_front(
             Pivot::None => {
                 // Only the rows below the front's fully summed block can
                 // offer a pivot later (in the parent's front).
-                if nc < nrows && (nc..nrows).any(|i| a[at(i, k)].abs() > zero_tolerance) {
+                if nc < nrows && abs_max(&a[at(nc, k)..at(nrows, k)]) > zero_tolerance {
                     active -= 1;
                     if k != active {
                         swap_symmetric(a, nrows, k, active);
@@ -822,11 +847,7 @@ fn factor_front(
 #[inline(always)]
 fn stable_enough(a: &[f64], nrows: usize, active: usize, k: usize, choice: &Pivot) -> bool {
     let at = |i: usize, j: usize| j * nrows + i;
-    let outside_max = |col: usize| {
-        a[at(active, col)..at(nrows, col)]
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()))
-    };
+    let outside_max = |col: usize| abs_max(&a[at(active, col)..at(nrows, col)]);
     match *choice {
         Pivot::None => true,
         Pivot::One(swap) => {
@@ -867,7 +888,7 @@ impl Structure {
         /// `storage` (a previous factor's, reused), using `w` as the stack of
         /// update matrices (kept by the caller between factorisations).
         pub(crate) fn factorize => factorize_avx2 / factorize_generic(
-            storage: Vec<f64>,
+            storage: Factor,
             scaled: &[f64],
             w: &mut Vec<f64>,
             zero_tolerance: f64,
@@ -877,18 +898,23 @@ impl Structure {
     #[inline(always)]
     fn factorize_generic<A: Arith>(
         &self,
-        storage: Vec<f64>,
+        storage: Factor,
         scaled: &[f64],
         w: &mut Vec<f64>,
         zero_tolerance: f64,
     ) -> Result<Factor, KktError> {
-        let mut f = Factor {
-            values: storage,
-            fronts: vec![FrontInfo::default(); self.n_supernodes()],
-            rows: Vec::with_capacity(self.pattern.len() + self.n),
-            offdiag: vec![0.0; self.n],
-            ..Default::default()
-        };
+        // Every array of the previous factor is reused: fresh pages for them
+        // cost milliseconds per factorisation at large orders.
+        let mut f = storage;
+        f.fronts.clear();
+        f.fronts.resize(self.n_supernodes(), FrontInfo::default());
+        f.rows.clear();
+        f.rows.reserve(self.pattern.len() + self.n);
+        f.offdiag.clear();
+        f.offdiag.resize(self.n, 0.0);
+        f.max_rows = 0;
+        f.inertia = Inertia::default();
+        f.delayed = 0;
         // Fronts are laid out one after the other in postorder; each is
         // zeroed as it is appended (cache-hot, and a huge factorisation
         // touches its memory as it goes, so it can be interrupted early).
@@ -909,12 +935,7 @@ impl Structure {
                 *w = stack;
                 return Err(KktError::Interrupted);
             }
-            let Panel {
-                begin: b,
-                end: e,
-                ncols,
-                ..
-            } = self.panel(s);
+            let ncols = self.panel(s).ncols;
             let pattern = self.pattern_of(s);
             let plen = pattern.len();
             // The children's contributions are the last ones pending.
@@ -926,31 +947,20 @@ impl Structure {
             let nc = delayed_in + ncols;
             let nrows = nc + plen;
             f.max_rows = f.max_rows.max(nrows);
-            cols.clear();
-            for c in kids {
-                cols.extend_from_slice(&delayed_cols[c.delayed_start..c.delayed_start + c.delayed]);
-            }
-            cols.extend(b..e);
             let start = f.values.len();
             f.values.resize(start + nrows * nc, 0.0);
             let front = &mut f.values[start..];
-            let entries = self.assembly_ptr[s]..self.assembly_ptr[s + 1];
-            let sources = &self.assembly_source[entries.clone()];
-            if delayed_in == 0 {
-                for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
-                    front[t] += scaled[p];
-                }
-            } else {
-                for (&p, &(c, r)) in sources.iter().zip(&self.assembly_target[entries]) {
-                    front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p];
-                }
-            }
-            let mut delayed_before = 0;
-            for c in kids {
-                let position = self.front_positions(c, delayed_before, delayed_in, &mut position);
-                delayed_before += c.delayed;
-                add_columns(&stack[c.offset..], c.q, position, 0..nc, front, nrows, 0);
-            }
+            self.assemble_front(
+                s,
+                kids,
+                &delayed_cols,
+                &stack,
+                scaled,
+                front,
+                nrows,
+                &mut cols,
+                &mut position,
+            );
             od.clear();
             od.resize(nc, 0.0);
             let k_elim = factor_front(
@@ -1057,6 +1067,51 @@ impl Structure {
             )));
         }
         Ok(f)
+    }
+
+    /// Assembles supernode `s`'s front (zeroed, `nrows` rows): the input
+    /// entries `scaled`, then the update matrices of its children `kids`
+    /// (on `stack`); `cols` becomes the front's column indices (the
+    /// children's delayed columns, then `s`'s own).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn assemble_front(
+        &self,
+        s: usize,
+        kids: &[Contribution],
+        delayed_cols: &[usize],
+        stack: &[f64],
+        scaled: &[f64],
+        front: &mut [f64],
+        nrows: usize,
+        cols: &mut Vec<usize>,
+        position: &mut Vec<usize>,
+    ) {
+        let Panel { begin, end, .. } = self.panel(s);
+        cols.clear();
+        for c in kids {
+            cols.extend_from_slice(&delayed_cols[c.delayed_start..c.delayed_start + c.delayed]);
+        }
+        let delayed_in = cols.len();
+        cols.extend(begin..end);
+        let nc = cols.len();
+        let entries = self.assembly_ptr[s]..self.assembly_ptr[s + 1];
+        let sources = &self.assembly_source[entries.clone()];
+        if delayed_in == 0 {
+            for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
+                front[t] += scaled[p];
+            }
+        } else {
+            for (&p, &(c, r)) in sources.iter().zip(&self.assembly_target[entries]) {
+                front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p];
+            }
+        }
+        let mut delayed_before = 0;
+        for c in kids {
+            let position = self.front_positions(c, delayed_before, delayed_in, position);
+            delayed_before += c.delayed;
+            add_columns(&stack[c.offset..], c.q, position, 0..nc, front, nrows, 0);
+        }
     }
 
     /// Where the rows of child contribution `c` go in its parent's front:
