@@ -259,17 +259,7 @@ fn supernodal_structure(
             mate != crate::ordering::NONE && inverse[mate] == k + 1
         })
         .collect();
-    let (structure, new_position) = Structure::new(supernodal, &joined_with_next);
-    // Amalgamation renumbers the columns.
-    let mut renumbered = vec![0usize; order.len()];
-    for (k, &i) in order.iter().enumerate() {
-        renumbered[new_position[k]] = i;
-    }
-    let order = renumbered;
-    let mut inverse = inverse;
-    for (k, &i) in order.iter().enumerate() {
-        inverse[i] = k;
-    }
+    let structure = Structure::new(supernodal, &joined_with_next);
     Ok((order, inverse, structure))
 }
 

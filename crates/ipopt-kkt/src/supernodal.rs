@@ -250,14 +250,10 @@ impl Structure {
     /// `joined_with_next[k]` says that columns `k` and `k + 1` must be in the
     /// same supernode (a matched pair of the ordering, a 2×2 pivot that
     /// pivoting inside supernodes could not form if they were apart).
-    ///
-    /// Then amalgamates small supernodes with their parents (see
-    /// [`amalgamate`]), which renumbers columns: the second value is the new
-    /// position of each column.
     pub(crate) fn new(
         s: &SymbolicSupernodalCholesky<usize>,
         joined_with_next: &[bool],
-    ) -> (Structure, Vec<usize>) {
+    ) -> Structure {
         let n = s.nrows();
         let mut begin = Vec::new();
         let mut end: Vec<usize> = Vec::new();
@@ -290,11 +286,7 @@ impl Structure {
                 patterns.push(p.to_vec());
             }
         }
-        let (begin, end, patterns, new_position) = amalgamate(n, begin, end, patterns);
-        (
-            Structure::from_supernodes(n, begin, end, patterns),
-            new_position,
-        )
+        Structure::from_supernodes(n, begin, end, patterns)
     }
 
     /// The structure of the supernodes `begin[k]..end[k]` whose rows below
@@ -394,122 +386,6 @@ impl Structure {
         self.assembly_offset = offset;
         Ok(())
     }
-}
-
-/// When a child supernode is merged into its parent (relaxed amalgamation):
-/// `(columns, share)` pairs, tried in order: the merged supernode has at
-/// most `columns` columns and explicit zeros make at most `share` of its
-/// stored entries.
-fn relax_rules() -> Vec<(usize, f64)> {
-    if let Some(v) = std::env::var_os("KKT_RELAX") {
-        let v: Vec<f64> = v
-            .to_str()
-            .unwrap_or("")
-            .split(',')
-            .filter_map(|x| x.parse().ok())
-            .collect();
-        return v.chunks(2).map(|c| (c[0] as usize, c[1])).collect();
-    }
-    RELAX_RULES.to_vec()
-}
-
-const RELAX_RULES: &[(usize, f64)] = &[(4, 1.0), (16, 0.8), (48, 0.1), (usize::MAX, 0.05)];
-
-/// Relaxed amalgamation (as CHOLMOD and MA57 do): merges a supernode into its
-/// parent when the merged supernode stays small or the explicit zeros it
-/// adds stay few ([`RELAX_RULES`]), so that fronts are wider and fewer and
-/// the dense kernels, not the per-front bookkeeping, take the time. A child
-/// `c` merged into `p` keeps its columns whole (a matched pair stays
-/// together) and puts them before `p`'s; the merged supernode's rows below
-/// are `p`'s (a child's rows below lie in its parent's columns and rows
-/// below), so the tree above does not change. Any child of the parent,
-/// not only the one numbered just before it, may be merged: columns are
-/// renumbered so that every supernode's columns are contiguous again, in an
-/// order where each supernode comes after its descendants.
-///
-/// Returns the new supernodes (begin, end, patterns) and the new position
-/// of each column.
-fn amalgamate(
-    n: usize,
-    begin: Vec<usize>,
-    end: Vec<usize>,
-    patterns: Vec<Vec<usize>>,
-) -> (Vec<usize>, Vec<usize>, Vec<Vec<usize>>, Vec<usize>) {
-    const NONE: usize = usize::MAX;
-    let ns = begin.len();
-    let rules = relax_rules();
-    let super_of = supernode_of(n, &begin, &end);
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
-    for s in 0..ns {
-        if let Some(&first) = patterns[s].first() {
-            children[super_of[first]].push(s);
-        }
-    }
-    let mut ncols: Vec<usize> = (0..ns).map(|s| end[s] - begin[s]).collect();
-    let plen: Vec<usize> = patterns.iter().map(Vec::len).collect();
-    let mut zeros = vec![0usize; ns];
-    // Members of each supernode in column order, as a linked list (head,
-    // next) so that prepending a merged child's list is O(1).
-    let mut head: Vec<usize> = (0..ns).collect();
-    let tail: Vec<usize> = (0..ns).collect();
-    let mut next = vec![NONE; ns];
-    let mut merged = vec![false; ns];
-    // Children have smaller indices than their parents.
-    for p in 0..ns {
-        let mut candidates = std::mem::take(&mut children[p]);
-        loop {
-            // The candidate whose merge adds the fewest zeros, if allowed.
-            let mut best: Option<(usize, usize, usize)> = None;
-            for (i, &c) in candidates.iter().enumerate() {
-                let new_zeros = ncols[c] * (ncols[p] + plen[p] - plen[c]);
-                if best.is_none_or(|(_, _, z)| new_zeros < z) {
-                    best = Some((i, c, new_zeros));
-                }
-            }
-            let Some((i, c, new_zeros)) = best else { break };
-            let total = ncols[c] + ncols[p];
-            let all_zeros = zeros[c] + zeros[p] + new_zeros;
-            let stored = total * (total + 1) / 2 + total * plen[p];
-            let allowed = rules
-                .iter()
-                .any(|&(cols, share)| total <= cols && all_zeros as f64 <= share * stored as f64);
-            if !allowed {
-                break;
-            }
-            candidates.swap_remove(i);
-            merged[c] = true;
-            ncols[p] = total;
-            zeros[p] = all_zeros;
-            next[tail[c]] = head[p];
-            head[p] = head[c];
-            candidates.append(&mut children[c]);
-        }
-        children[p] = candidates;
-    }
-    if !merged.iter().any(|&m| m) {
-        return (begin, end, patterns, (0..n).collect());
-    }
-    let mut new_position = vec![0usize; n];
-    let (mut new_begin, mut new_end, mut new_patterns) = (Vec::new(), Vec::new(), Vec::new());
-    let mut at = 0;
-    for s in (0..ns).filter(|&s| !merged[s]) {
-        new_begin.push(at);
-        let mut m = head[s];
-        while m != NONE {
-            for col in begin[m]..end[m] {
-                new_position[col] = at;
-                at += 1;
-            }
-            m = next[m];
-        }
-        new_end.push(at);
-    }
-    for s in (0..ns).filter(|&s| !merged[s]) {
-        let mut p: Vec<usize> = patterns[s].iter().map(|&r| new_position[r]).collect();
-        p.sort_unstable();
-        new_patterns.push(p);
-    }
-    (new_begin, new_end, new_patterns, new_position)
 }
 
 /// `super_of[j]` is the supernode that owns column `j`.
