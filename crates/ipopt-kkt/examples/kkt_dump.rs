@@ -34,8 +34,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let pattern = LowerPattern::new(n, ia.clone(), ja.clone())?;
     let start = Instant::now();
+    let cpu = cpu_time();
     let mut solver = KktSolver::analyse(pattern, &a)?;
     let analysis = start.elapsed();
+    let analysis_cpu = cpu_time() - cpu;
     let start = Instant::now();
     let inertia = solver.factorize(&a)?;
     let factor = start.elapsed();
@@ -50,6 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         factor.as_secs_f64() * 1e3,
         solve.as_secs_f64() * 1e3
     );
+    println!("analysis CPU time {:.3} ms", analysis_cpu * 1e3);
     println!("inertia {inertia:?}; solve {report:?}");
     println!("{:?}", solver.statistics());
     let reps: usize = args

@@ -154,14 +154,21 @@ impl LowerPattern {
     pub fn symmetric_matvec(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         for j in 0..self.n {
-            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[p];
-                let a = values[p];
-                y[i] += a * x[j];
-                if i != j {
-                    y[j] += a * x[i];
-                }
+            let (mut start, end) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            let xj = x[j];
+            // Rows increase from the diagonal, which comes first if stored;
+            // column j's dot product accumulates in a register (no branch
+            // per entry, no store to y[j] per entry: 25 % of a solve was here).
+            let mut dot = 0.0;
+            if start < end && self.row_idx[start] == j {
+                dot = values[start] * xj;
+                start += 1;
             }
+            for (&i, &a) in self.row_idx[start..end].iter().zip(&values[start..end]) {
+                y[i] += a * xj;
+                dot += a * x[i];
+            }
+            y[j] += dot;
         }
     }
 
@@ -268,18 +275,7 @@ impl Analysis {
     fn new(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
         check_values(&pattern, values)?;
         let (order, inverse, mut structure) = supernodal_structure(&pattern, values)?;
-        let entries: Vec<(usize, usize)> = (0..pattern.n)
-            .flat_map(|j| {
-                let inverse = &inverse;
-                pattern.row_idx[pattern.col_ptr[j]..pattern.col_ptr[j + 1]]
-                    .iter()
-                    .map(move |&i| {
-                        let (pi, pj) = (inverse[i], inverse[j]);
-                        (pi.max(pj), pi.min(pj))
-                    })
-            })
-            .collect();
-        structure.assemble_from(&entries)?;
+        structure.assemble_from(&pattern.col_ptr, &pattern.row_idx, &inverse)?;
         Ok(Analysis {
             pattern,
             order,

@@ -236,12 +236,10 @@ pub(crate) struct Structure {
     children_ptr: Vec<usize>,
     postorder: Vec<usize>,
     /// Per supernode (`assembly_ptr`), which input entries (`assembly_source`)
-    /// go where in its front (`assembly_target`: column and row among the
-    /// supernode's own columns and pattern rows); see [`Structure::assemble_from`].
+    /// go where in its front (`assembly_offset`: the offset in its panel
+    /// without delayed columns, column-major); see [`Structure::assemble_from`].
     assembly_ptr: Vec<usize>,
     assembly_source: Vec<usize>,
-    assembly_target: Vec<(usize, usize)>,
-    /// The same targets as offsets in the front when nothing was delayed into it.
     assembly_offset: Vec<usize>,
 }
 
@@ -326,7 +324,6 @@ impl Structure {
             postorder,
             assembly_ptr: vec![0; ns + 1],
             assembly_source: Vec::new(),
-            assembly_target: Vec::new(),
             assembly_offset: Vec::new(),
         }
     }
@@ -343,46 +340,76 @@ impl Structure {
         &self.pattern[self.pattern_ptr[s]..self.pattern_ptr[s + 1]]
     }
 
-    /// Records where each input entry goes: `entries[p]` is the (row, col)
-    /// position (row ≥ col) of entry `p` in the permuted lower triangle.
-    /// The kernel then assembles each panel right before factorising it,
-    /// while the panel is in cache.
-    pub(crate) fn assemble_from(&mut self, entries: &[(usize, usize)]) -> Result<(), KktError> {
+    /// Records where each input entry goes: entry `p` of the lower
+    /// triangle in compressed columns (`col_ptr`, `row_idx`) lands at
+    /// permuted position (`inverse[row]`, `inverse[col]`), swapped into the
+    /// lower triangle. The kernel then assembles each panel right before
+    /// factorising it, while the panel is in cache.
+    ///
+    /// The entries are bucketed by supernode (counting sort), then each
+    /// supernode's rows are looked up in a dense position map, not by binary
+    /// search in its pattern (a fifth of the analysis at N = 10240).
+    pub(crate) fn assemble_from(
+        &mut self,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        inverse: &[usize],
+    ) -> Result<(), KktError> {
         let super_of = supernode_of(self.n, &self.begin, &self.end);
         let ns = self.n_supernodes();
+        let permuted = |j: usize, p: usize| {
+            let (pi, pj) = (inverse[row_idx[p]], inverse[j]);
+            (pi.max(pj), pi.min(pj))
+        };
         let mut ptr = vec![0usize; ns + 1];
-        for &(_, col) in entries {
-            ptr[super_of[col] + 1] += 1;
+        for j in 0..self.n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                ptr[super_of[permuted(j, p).1] + 1] += 1;
+            }
         }
         for s in 0..ns {
             ptr[s + 1] += ptr[s];
         }
         let mut fill = ptr.clone();
-        let mut source = vec![0usize; entries.len()];
-        let mut target = vec![(0usize, 0usize); entries.len()];
-        let mut offset = vec![0usize; entries.len()];
-        for (p, &(row, col)) in entries.iter().enumerate() {
-            let s = super_of[col];
+        let len = ptr[ns];
+        let mut source = vec![0usize; len];
+        // The permuted (row, column) of each bucketed entry, until its offset replaces it.
+        let mut offset = vec![0usize; len];
+        let mut row_of = vec![0usize; len];
+        for j in 0..self.n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let (row, col) = permuted(j, p);
+                let s = super_of[col];
+                source[fill[s]] = p;
+                offset[fill[s]] = col;
+                row_of[fill[s]] = row;
+                fill[s] += 1;
+            }
+        }
+        // position[row] = the row's place in the panel of supernode owner[row].
+        let (mut position, mut owner) = (vec![0usize; self.n], vec![usize::MAX; self.n]);
+        for s in 0..ns {
             let panel = self.panel(s);
-            let local_row = if row < panel.end {
-                Some(row - panel.begin)
-            } else {
-                self.pattern_of(s)
-                    .binary_search(&row)
-                    .ok()
-                    .map(|i| panel.ncols + i)
-            };
-            let local_row = local_row.ok_or_else(|| {
-                KktError::Internal(format!("entry ({row}, {col}) is outside the factor"))
-            })?;
-            source[fill[s]] = p;
-            target[fill[s]] = (col - panel.begin, local_row);
-            offset[fill[s]] = (col - panel.begin) * panel.nrows + local_row;
-            fill[s] += 1;
+            for (i, &r) in self.pattern_of(s).iter().enumerate() {
+                position[r] = panel.ncols + i;
+                owner[r] = s;
+            }
+            for q in ptr[s]..ptr[s + 1] {
+                let (row, col) = (row_of[q], offset[q]);
+                let local_row = if row < panel.end {
+                    row - panel.begin
+                } else if owner[row] == s {
+                    position[row]
+                } else {
+                    return Err(KktError::Internal(format!(
+                        "entry ({row}, {col}) is outside the factor"
+                    )));
+                };
+                offset[q] = (col - panel.begin) * panel.nrows + local_row;
+            }
         }
         self.assembly_ptr = ptr;
         self.assembly_source = source;
-        self.assembly_target = target;
         self.assembly_offset = offset;
         Ok(())
     }
@@ -1102,7 +1129,10 @@ impl Structure {
                 front[t] += scaled[p];
             }
         } else {
-            for (&p, &(c, r)) in sources.iter().zip(&self.assembly_target[entries]) {
+            // Rare: the static offsets shift by the delayed columns.
+            let static_rows = nrows - delayed_in;
+            for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
+                let (c, r) = (t / static_rows, t % static_rows);
                 front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p];
             }
         }
