@@ -288,13 +288,47 @@ impl Analysis {
     /// storage and the W scratch), which saves fresh pages on every call.
     fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
-        check_values(pattern, values)?;
+        let (n, col_ptr, row_idx) = (pattern.n, &pattern.col_ptr, &pattern.row_idx);
+        if values.len() != pattern.nnz() {
+            // The error message.
+            check_values(pattern, values)?;
+        }
+        // Two passes over the entries, not five (check, row maxima, norm,
+        // scaled copy, copy): at large orders each pass streams megabytes.
+        // 1. Row maxima, and whether every entry is finite (NaN fails too).
         let mut scale = std::mem::take(&mut buffers.scale);
-        pattern.symmetric_scaling_into(values, &mut scale);
+        scale.clear();
+        scale.resize(n, 0.0);
+        let mut finite = true;
+        for j in 0..n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let (i, a) = (row_idx[p], values[p].abs());
+                finite &= a < f64::INFINITY;
+                if a > scale[i] {
+                    scale[i] = a;
+                }
+                if a > scale[j] {
+                    scale[j] = a;
+                }
+            }
+        }
+        if !finite {
+            check_values(pattern, values)?;
+        }
+        let max_entry = norm_inf(&scale);
+        for m in scale.iter_mut() {
+            *m = if *m > 0.0 { 1.0 / m.sqrt() } else { 1.0 };
+        }
+        // 2. The scaled entries for the kernel, and the entries for the solves' residuals.
         buffers.scaled.resize(values.len(), 0.0);
-        for j in 0..pattern.n {
-            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                buffers.scaled[p] = values[p] * scale[pattern.row_idx[p]] * scale[j];
+        let mut copy = std::mem::take(&mut buffers.values);
+        copy.resize(values.len(), 0.0);
+        for j in 0..n {
+            let sj = scale[j];
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let v = values[p];
+                copy[p] = v;
+                buffers.scaled[p] = v * scale[row_idx[p]] * sj;
             }
         }
         let factor = self.structure.factorize(
@@ -303,12 +337,9 @@ impl Analysis {
             &mut buffers.w,
             ZERO_PIVOT_TOLERANCE,
         )?;
-        let mut copy = std::mem::take(&mut buffers.values);
-        copy.clear();
-        copy.extend_from_slice(values);
         Ok(Numeric {
             values: copy,
-            max_entry: norm_inf(values),
+            max_entry,
             scale,
             factor,
         })
