@@ -233,6 +233,8 @@ pub(crate) struct Structure {
     /// many children each has (`children_ptr`), and a postorder to process
     /// the tree with a stack.
     relative: Vec<usize>,
+    /// Per supernode, how many of its pattern rows are its parent's columns.
+    split: Vec<usize>,
     children_ptr: Vec<usize>,
     postorder: Vec<usize>,
     /// Per supernode (`assembly_ptr`), which input entries (`assembly_source`)
@@ -312,6 +314,13 @@ impl Structure {
         let super_of = supernode_of(n, &begin, &end);
         let (relative, children_ptr, _children, postorder) =
             tree(&begin, &end, &pattern_ptr, &pattern, &super_of);
+        let split = (0..ns)
+            .map(|k| {
+                let p = &pattern[pattern_ptr[k]..pattern_ptr[k + 1]];
+                p.first()
+                    .map_or(0, |&first| p.partition_point(|&r| r < end[super_of[first]]))
+            })
+            .collect();
         Structure {
             n,
             begin,
@@ -320,6 +329,7 @@ impl Structure {
             pattern,
             panel_ptr,
             relative,
+            split,
             children_ptr,
             postorder,
             assembly_ptr: vec![0; ns + 1],
@@ -717,7 +727,9 @@ fn choose_pivot(a: &[f64], nrows: usize, active: usize, k: usize, zero_tolerance
             (imax, colmax) = (i, v);
         }
     }
-    if absakk.max(colmax) <= zero_tolerance {
+    // As `absakk.max(colmax) <= zero_tolerance` (a NaN `absakk` defers to
+    // `colmax`, which is never NaN), without `f64::max`'s NaN handling.
+    if (absakk <= zero_tolerance || absakk.is_nan()) && colmax <= zero_tolerance {
         return Pivot::None;
     }
     if absakk >= ALPHA * colmax {
@@ -1060,11 +1072,12 @@ impl Structure {
                     let position =
                         self.front_positions(c, delayed_before, delayed_in, &mut position);
                     delayed_before += c.delayed;
+                    let split = self.split(c, delayed_in, nc, position);
                     add_columns(
                         &below[c.offset..],
                         c.q,
                         position,
-                        nc..nrows,
+                        split..position.len(),
                         u,
                         q,
                         nc - delayed_out,
@@ -1140,7 +1153,20 @@ impl Structure {
         for c in kids {
             let position = self.front_positions(c, delayed_before, delayed_in, position);
             delayed_before += c.delayed;
-            add_columns(&stack[c.offset..], c.q, position, 0..nc, front, nrows, 0);
+            let split = self.split(c, delayed_in, nc, position);
+            add_columns(&stack[c.offset..], c.q, position, 0..split, front, nrows, 0);
+        }
+    }
+
+    /// How many rows of child contribution `c` land among its parent's `nc`
+    /// fully summed columns (`position` from [`Structure::front_positions`]):
+    /// static without delayed columns, else counted.
+    #[inline(always)]
+    fn split(&self, c: &Contribution, delayed_in: usize, nc: usize, position: &[usize]) -> usize {
+        if delayed_in == 0 {
+            self.split[c.child]
+        } else {
+            position.partition_point(|&t| t < nc)
         }
     }
 
@@ -1309,23 +1335,23 @@ impl Structure {
     }
 }
 
-/// Adds the columns of a child's update matrix (`q × q`, lower part, at the
-/// start of `src`) that land in front positions `columns` to `target`
-/// (column-major, leading dimension `ld`, front position `shift` at index
-/// 0); `position[i]` is where the child's row `i` goes (increasing).
+/// Adds the columns `js` of a child's update matrix (`q × q`, lower part, at
+/// the start of `src`) to `target` (column-major, leading dimension `ld`,
+/// front position `shift` at index 0); `position[i]` is where the child's
+/// row `i` goes (increasing). The caller splits the columns at
+/// [`Structure::split`] (those landing among the front's fully summed
+/// columns, then the rest), which saves four binary searches per child.
 #[inline(always)]
 fn add_columns(
     src: &[f64],
     q: usize,
     position: &[usize],
-    columns: std::ops::Range<usize>,
+    js: std::ops::Range<usize>,
     target: &mut [f64],
     ld: usize,
     shift: usize,
 ) {
-    let first = position.partition_point(|&t| t < columns.start);
-    let last = position.partition_point(|&t| t < columns.end);
-    for j in first..last {
+    for j in js {
         let col = &src[j * q..(j + 1) * q];
         let tj = position[j] - shift;
         let column = &mut target[tj * ld..(tj + 1) * ld];
