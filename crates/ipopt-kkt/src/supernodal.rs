@@ -1283,12 +1283,7 @@ impl Structure {
                 *zi = y[r];
             }
             for j in 0..k {
-                let below = &front[j * m + k..(j + 1) * m];
-                let mut acc = 0.0;
-                for (&l, &gi) in below.iter().zip(g.iter()) {
-                    acc = A::madd(l, gi, acc);
-                }
-                zb[j] -= acc;
+                zb[j] -= dot::<A>(&front[j * m + k..(j + 1) * m], g);
             }
             for j in (0..k).rev() {
                 let col = &front[j * m..j * m + k];
@@ -1333,6 +1328,26 @@ impl Structure {
             (p.ncols, p.nrows)
         })
     }
+}
+
+/// `Σ a[i] b[i]` over the shorter of the two, in four independent sums:
+/// one running sum was a chain of dependent multiply-adds, a fifth of the
+/// solve's samples (the back substitution's dot products).
+#[inline(always)]
+fn dot<A: Arith>(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] = A::madd(x[l], y[l], acc[l]);
+        }
+    }
+    let mut tail = 0.0;
+    for (&x, &y) in ra.iter().zip(rb) {
+        tail = A::madd(x, y, tail);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Adds the columns `js` of a child's update matrix (`q × q`, lower part, at
