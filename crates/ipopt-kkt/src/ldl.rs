@@ -192,17 +192,20 @@ impl LowerPattern {
     fn row_maxima(&self, values: &[f64], max: &mut Vec<f64>) {
         max.clear();
         max.resize(self.n, 0.0);
+        // Selects, as in the factorisation's scaling (values are finite here).
         for j in 0..self.n {
+            let mut column_max = max[j];
             for p in self.col_ptr[j]..self.col_ptr[j + 1] {
                 let (i, a) = (self.row_idx[p], values[p].abs());
-                // Plain compares: `f64::max`'s NaN handling costs more (values are finite here).
-                if a > max[i] {
-                    max[i] = a;
-                }
-                if a > max[j] {
-                    max[j] = a;
-                }
+                let m = max[i];
+                max[i] = if a > m { a } else { m };
+                column_max = if a > column_max { a } else { column_max };
             }
+            max[j] = if max[j] > column_max {
+                max[j]
+            } else {
+                column_max
+            };
         }
     }
 }
@@ -301,16 +304,23 @@ impl Analysis {
         scale.resize(n, 0.0);
         let mut finite = true;
         for j in 0..n {
+            // Selects, not branches (whether an entry raises a maximum is
+            // data, not a pattern the predictor learns); column j's own
+            // maximum in a register.
+            let mut column_max = scale[j];
             for p in col_ptr[j]..col_ptr[j + 1] {
                 let (i, a) = (row_idx[p], values[p].abs());
                 finite &= a < f64::INFINITY;
-                if a > scale[i] {
-                    scale[i] = a;
-                }
-                if a > scale[j] {
-                    scale[j] = a;
-                }
+                let m = scale[i];
+                scale[i] = if a > m { a } else { m };
+                column_max = if a > column_max { a } else { column_max };
             }
+            // Column j's entries include its diagonal (row j), written above.
+            scale[j] = if scale[j] > column_max {
+                scale[j]
+            } else {
+                column_max
+            };
         }
         if !finite {
             check_values(pattern, values)?;
