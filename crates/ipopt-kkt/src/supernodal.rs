@@ -549,14 +549,16 @@ impl Factor {
 }
 
 /// Counts one eigenvalue into `inertia`.
+/// Without branches: the sign of each pivot is data, and a mispredicted
+/// branch per pivot cost more than the counting.
+#[inline(always)]
 fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
-    if lambda.is_nan() || lambda.abs() <= zero_tolerance {
-        inertia.zero += 1;
-    } else if lambda > 0.0 {
-        inertia.positive += 1;
-    } else {
-        inertia.negative += 1;
-    }
+    // A NaN fails both comparisons and counts as zero.
+    let positive = usize::from(lambda > zero_tolerance);
+    let negative = usize::from(lambda < -zero_tolerance);
+    inertia.positive += positive;
+    inertia.negative += negative;
+    inertia.zero += 1 - positive - negative;
 }
 
 /// Swaps positions `k < p` of a front's fully summed block in its
