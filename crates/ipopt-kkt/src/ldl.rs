@@ -154,37 +154,59 @@ impl LowerPattern {
     pub fn symmetric_matvec(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         for j in 0..self.n {
-            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[p];
-                let a = values[p];
-                y[i] += a * x[j];
-                if i != j {
-                    y[j] += a * x[i];
-                }
+            let (mut start, end) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            let xj = x[j];
+            // Rows increase from the diagonal, which comes first if stored;
+            // column j's dot product accumulates in a register (no branch
+            // per entry, no store to y[j] per entry: 25 % of a solve was here).
+            let mut dot = 0.0;
+            if start < end && self.row_idx[start] == j {
+                dot = values[start] * xj;
+                start += 1;
             }
+            for (&i, &a) in self.row_idx[start..end].iter().zip(&values[start..end]) {
+                y[i] += a * xj;
+                dot += a * x[i];
+            }
+            y[j] += dot;
         }
     }
 
     /// The symmetric scaling `S` that makes every row's largest entry of
     /// `S A S` equal to 1: `s_i = 1/√(max_j |a_ij|)` (1 for an empty row).
     pub(crate) fn symmetric_scaling(&self, values: &[f64]) -> Vec<f64> {
-        self.row_maxima(values)
-            .into_iter()
-            .map(|m| if m > 0.0 { 1.0 / m.sqrt() } else { 1.0 })
-            .collect()
+        let mut scale = Vec::new();
+        self.symmetric_scaling_into(values, &mut scale);
+        scale
     }
 
-    /// The largest magnitude in each row of the full symmetric matrix.
-    fn row_maxima(&self, values: &[f64]) -> Vec<f64> {
-        let mut max = vec![0.0f64; self.n];
+    /// [`LowerPattern::symmetric_scaling`] into `scale`'s storage.
+    fn symmetric_scaling_into(&self, values: &[f64], scale: &mut Vec<f64>) {
+        self.row_maxima(values, scale);
+        for m in scale.iter_mut() {
+            *m = if *m > 0.0 { 1.0 / m.sqrt() } else { 1.0 };
+        }
+    }
+
+    /// The largest magnitude in each row of the full symmetric matrix, into `max`.
+    fn row_maxima(&self, values: &[f64], max: &mut Vec<f64>) {
+        max.clear();
+        max.resize(self.n, 0.0);
+        // Selects, as in the factorisation's scaling (values are finite here).
         for j in 0..self.n {
+            let mut column_max = max[j];
             for p in self.col_ptr[j]..self.col_ptr[j + 1] {
                 let (i, a) = (self.row_idx[p], values[p].abs());
-                max[i] = max[i].max(a);
-                max[j] = max[j].max(a);
+                let m = max[i];
+                max[i] = if a > m { a } else { m };
+                column_max = if a > column_max { a } else { column_max };
             }
+            max[j] = if max[j] > column_max {
+                max[j]
+            } else {
+                column_max
+            };
         }
-        max
     }
 }
 
@@ -256,18 +278,7 @@ impl Analysis {
     fn new(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
         check_values(&pattern, values)?;
         let (order, inverse, mut structure) = supernodal_structure(&pattern, values)?;
-        let entries: Vec<(usize, usize)> = (0..pattern.n)
-            .flat_map(|j| {
-                let inverse = &inverse;
-                pattern.row_idx[pattern.col_ptr[j]..pattern.col_ptr[j + 1]]
-                    .iter()
-                    .map(move |&i| {
-                        let (pi, pj) = (inverse[i], inverse[j]);
-                        (pi.max(pj), pi.min(pj))
-                    })
-            })
-            .collect();
-        structure.assemble_from(&entries)?;
+        structure.assemble_from(&pattern.col_ptr, &pattern.row_idx, &inverse)?;
         Ok(Analysis {
             pattern,
             order,
@@ -280,12 +291,54 @@ impl Analysis {
     /// storage and the W scratch), which saves fresh pages on every call.
     fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
-        check_values(pattern, values)?;
-        let scale = pattern.symmetric_scaling(values);
+        let (n, col_ptr, row_idx) = (pattern.n, &pattern.col_ptr, &pattern.row_idx);
+        if values.len() != pattern.nnz() {
+            // The error message.
+            check_values(pattern, values)?;
+        }
+        // Two passes over the entries, not five (check, row maxima, norm,
+        // scaled copy, copy): at large orders each pass streams megabytes.
+        // 1. Row maxima, and whether every entry is finite (NaN fails too).
+        let mut scale = std::mem::take(&mut buffers.scale);
+        scale.clear();
+        scale.resize(n, 0.0);
+        let mut finite = true;
+        for j in 0..n {
+            // Selects, not branches (whether an entry raises a maximum is
+            // data, not a pattern the predictor learns); column j's own
+            // maximum in a register.
+            let mut column_max = scale[j];
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let (i, a) = (row_idx[p], values[p].abs());
+                finite &= a < f64::INFINITY;
+                let m = scale[i];
+                scale[i] = if a > m { a } else { m };
+                column_max = if a > column_max { a } else { column_max };
+            }
+            // Column j's entries include its diagonal (row j), written above.
+            scale[j] = if scale[j] > column_max {
+                scale[j]
+            } else {
+                column_max
+            };
+        }
+        if !finite {
+            check_values(pattern, values)?;
+        }
+        let max_entry = norm_inf(&scale);
+        for m in scale.iter_mut() {
+            *m = if *m > 0.0 { 1.0 / m.sqrt() } else { 1.0 };
+        }
+        // 2. The scaled entries for the kernel, and the entries for the solves' residuals.
         buffers.scaled.resize(values.len(), 0.0);
-        for j in 0..pattern.n {
-            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                buffers.scaled[p] = values[p] * scale[pattern.row_idx[p]] * scale[j];
+        let mut copy = std::mem::take(&mut buffers.values);
+        copy.resize(values.len(), 0.0);
+        for j in 0..n {
+            let sj = scale[j];
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let v = values[p];
+                copy[p] = v;
+                buffers.scaled[p] = v * scale[row_idx[p]] * sj;
             }
         }
         let factor = self.structure.factorize(
@@ -295,8 +348,8 @@ impl Analysis {
             ZERO_PIVOT_TOLERANCE,
         )?;
         Ok(Numeric {
-            values: values.to_vec(),
-            max_entry: values.iter().fold(0.0, |m, v| m.max(v.abs())),
+            values: copy,
+            max_entry,
             scale,
             factor,
         })
@@ -392,7 +445,9 @@ impl KktSolver {
     /// solves with it are meaningless.
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
         if let Some(old) = self.numeric.take() {
-            self.buffers.factor = old.factor.into_values();
+            self.buffers.factor = old.factor;
+            self.buffers.values = old.values;
+            self.buffers.scale = old.scale;
         }
         let numeric = self.analysis.factorize(values, &mut self.buffers)?;
         let inertia = numeric.factor.inertia;
@@ -536,8 +591,11 @@ impl Numeric {
 /// Storage kept between factorisations.
 #[derive(Debug, Default)]
 struct Buffers {
-    /// The last factor's values (refilled by the next factorisation).
-    factor: Vec<f64>,
+    /// The last factor (refilled by the next factorisation), and the last
+    /// matrix's values and scaling.
+    factor: Factor,
+    values: Vec<f64>,
+    scale: Vec<f64>,
     /// The input entries scaled, in the pattern's order.
     scaled: Vec<f64>,
     /// The multifrontal stack of update matrices.
@@ -566,5 +624,5 @@ impl Workspace {
 }
 
 fn norm_inf(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+    crate::supernodal::abs_max(v)
 }

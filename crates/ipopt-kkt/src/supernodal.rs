@@ -233,15 +233,15 @@ pub(crate) struct Structure {
     /// many children each has (`children_ptr`), and a postorder to process
     /// the tree with a stack.
     relative: Vec<usize>,
+    /// Per supernode, how many of its pattern rows are its parent's columns.
+    split: Vec<usize>,
     children_ptr: Vec<usize>,
     postorder: Vec<usize>,
     /// Per supernode (`assembly_ptr`), which input entries (`assembly_source`)
-    /// go where in its front (`assembly_target`: column and row among the
-    /// supernode's own columns and pattern rows); see [`Structure::assemble_from`].
+    /// go where in its front (`assembly_offset`: the offset in its panel
+    /// without delayed columns, column-major); see [`Structure::assemble_from`].
     assembly_ptr: Vec<usize>,
     assembly_source: Vec<usize>,
-    assembly_target: Vec<(usize, usize)>,
-    /// The same targets as offsets in the front when nothing was delayed into it.
     assembly_offset: Vec<usize>,
 }
 
@@ -314,6 +314,13 @@ impl Structure {
         let super_of = supernode_of(n, &begin, &end);
         let (relative, children_ptr, _children, postorder) =
             tree(&begin, &end, &pattern_ptr, &pattern, &super_of);
+        let split = (0..ns)
+            .map(|k| {
+                let p = &pattern[pattern_ptr[k]..pattern_ptr[k + 1]];
+                p.first()
+                    .map_or(0, |&first| p.partition_point(|&r| r < end[super_of[first]]))
+            })
+            .collect();
         Structure {
             n,
             begin,
@@ -322,11 +329,11 @@ impl Structure {
             pattern,
             panel_ptr,
             relative,
+            split,
             children_ptr,
             postorder,
             assembly_ptr: vec![0; ns + 1],
             assembly_source: Vec::new(),
-            assembly_target: Vec::new(),
             assembly_offset: Vec::new(),
         }
     }
@@ -343,46 +350,76 @@ impl Structure {
         &self.pattern[self.pattern_ptr[s]..self.pattern_ptr[s + 1]]
     }
 
-    /// Records where each input entry goes: `entries[p]` is the (row, col)
-    /// position (row ≥ col) of entry `p` in the permuted lower triangle.
-    /// The kernel then assembles each panel right before factorising it,
-    /// while the panel is in cache.
-    pub(crate) fn assemble_from(&mut self, entries: &[(usize, usize)]) -> Result<(), KktError> {
+    /// Records where each input entry goes: entry `p` of the lower
+    /// triangle in compressed columns (`col_ptr`, `row_idx`) lands at
+    /// permuted position (`inverse[row]`, `inverse[col]`), swapped into the
+    /// lower triangle. The kernel then assembles each panel right before
+    /// factorising it, while the panel is in cache.
+    ///
+    /// The entries are bucketed by supernode (counting sort), then each
+    /// supernode's rows are looked up in a dense position map, not by binary
+    /// search in its pattern (a fifth of the analysis at N = 10240).
+    pub(crate) fn assemble_from(
+        &mut self,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        inverse: &[usize],
+    ) -> Result<(), KktError> {
         let super_of = supernode_of(self.n, &self.begin, &self.end);
         let ns = self.n_supernodes();
+        let permuted = |j: usize, p: usize| {
+            let (pi, pj) = (inverse[row_idx[p]], inverse[j]);
+            (pi.max(pj), pi.min(pj))
+        };
         let mut ptr = vec![0usize; ns + 1];
-        for &(_, col) in entries {
-            ptr[super_of[col] + 1] += 1;
+        for j in 0..self.n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                ptr[super_of[permuted(j, p).1] + 1] += 1;
+            }
         }
         for s in 0..ns {
             ptr[s + 1] += ptr[s];
         }
         let mut fill = ptr.clone();
-        let mut source = vec![0usize; entries.len()];
-        let mut target = vec![(0usize, 0usize); entries.len()];
-        let mut offset = vec![0usize; entries.len()];
-        for (p, &(row, col)) in entries.iter().enumerate() {
-            let s = super_of[col];
+        let len = ptr[ns];
+        let mut source = vec![0usize; len];
+        // The permuted (row, column) of each bucketed entry, until its offset replaces it.
+        let mut offset = vec![0usize; len];
+        let mut row_of = vec![0usize; len];
+        for j in 0..self.n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let (row, col) = permuted(j, p);
+                let s = super_of[col];
+                source[fill[s]] = p;
+                offset[fill[s]] = col;
+                row_of[fill[s]] = row;
+                fill[s] += 1;
+            }
+        }
+        // position[row] = the row's place in the panel of supernode owner[row].
+        let (mut position, mut owner) = (vec![0usize; self.n], vec![usize::MAX; self.n]);
+        for s in 0..ns {
             let panel = self.panel(s);
-            let local_row = if row < panel.end {
-                Some(row - panel.begin)
-            } else {
-                self.pattern_of(s)
-                    .binary_search(&row)
-                    .ok()
-                    .map(|i| panel.ncols + i)
-            };
-            let local_row = local_row.ok_or_else(|| {
-                KktError::Internal(format!("entry ({row}, {col}) is outside the factor"))
-            })?;
-            source[fill[s]] = p;
-            target[fill[s]] = (col - panel.begin, local_row);
-            offset[fill[s]] = (col - panel.begin) * panel.nrows + local_row;
-            fill[s] += 1;
+            for (i, &r) in self.pattern_of(s).iter().enumerate() {
+                position[r] = panel.ncols + i;
+                owner[r] = s;
+            }
+            for q in ptr[s]..ptr[s + 1] {
+                let (row, col) = (row_of[q], offset[q]);
+                let local_row = if row < panel.end {
+                    row - panel.begin
+                } else if owner[row] == s {
+                    position[row]
+                } else {
+                    return Err(KktError::Internal(format!(
+                        "entry ({row}, {col}) is outside the factor"
+                    )));
+                };
+                offset[q] = (col - panel.begin) * panel.nrows + local_row;
+            }
         }
         self.assembly_ptr = ptr;
         self.assembly_source = source;
-        self.assembly_target = target;
         self.assembly_offset = offset;
         Ok(())
     }
@@ -505,11 +542,6 @@ pub(crate) struct Factor {
 }
 
 impl Factor {
-    /// The factor's storage, for reuse by the next factorisation.
-    pub(crate) fn into_values(self) -> Vec<f64> {
-        self.values
-    }
-
     /// Rows of the tallest front (the solve's scratch length).
     pub(crate) fn max_rows(&self) -> usize {
         self.max_rows
@@ -517,14 +549,16 @@ impl Factor {
 }
 
 /// Counts one eigenvalue into `inertia`.
+/// Without branches: the sign of each pivot is data, and a mispredicted
+/// branch per pivot cost more than the counting.
+#[inline(always)]
 fn count(inertia: &mut Inertia, lambda: f64, zero_tolerance: f64) {
-    if lambda.is_nan() || lambda.abs() <= zero_tolerance {
-        inertia.zero += 1;
-    } else if lambda > 0.0 {
-        inertia.positive += 1;
-    } else {
-        inertia.negative += 1;
-    }
+    // A NaN fails both comparisons and counts as zero.
+    let positive = usize::from(lambda > zero_tolerance);
+    let negative = usize::from(lambda < -zero_tolerance);
+    inertia.positive += positive;
+    inertia.negative += negative;
+    inertia.zero += 1 - positive - negative;
 }
 
 /// Swaps positions `k < p` of a front's fully summed block in its
@@ -643,6 +677,36 @@ fn minus_w_lt<A: Arith>(
     }
 }
 
+/// The largest magnitude in `v` (0 if empty; NaNs are skipped). Four
+/// independent maxima, which the compiler turns into one vector register:
+/// a single running `f64::max` was a serial chain of NaN-aware compares
+/// that cost more than the eliminations it guards.
+#[inline(always)]
+pub(crate) fn abs_max(v: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..4 {
+            let x = c[l].abs();
+            m[l] = if x > m[l] { x } else { m[l] };
+        }
+    }
+    for (l, &x) in rest.iter().enumerate() {
+        let x = x.abs();
+        m[l] = if x > m[l] { x } else { m[l] };
+    }
+    let (a, b) = (
+        if m[0] > m[1] { m[0] } else { m[1] },
+        if m[2] > m[3] { m[2] } else { m[3] },
+    );
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Bunch–Kaufman's choice at column `k` of a front's fully summed block
 /// (candidates among the block's columns `k..active` only).
 enum Pivot {
@@ -665,18 +729,20 @@ fn choose_pivot(a: &[f64], nrows: usize, active: usize, k: usize, zero_tolerance
             (imax, colmax) = (i, v);
         }
     }
-    if absakk.max(colmax) <= zero_tolerance {
+    // As `absakk.max(colmax) <= zero_tolerance` (a NaN `absakk` defers to
+    // `colmax`, which is never NaN), without `f64::max`'s NaN handling.
+    if (absakk <= zero_tolerance || absakk.is_nan()) && colmax <= zero_tolerance {
         return Pivot::None;
     }
     if absakk >= ALPHA * colmax {
         return Pivot::One(None);
     }
-    let mut rowmax = 0.0f64;
+    let mut rowmax = abs_max(&a[at(imax + 1, imax)..at(active, imax)]);
     for j in k..imax {
-        rowmax = rowmax.max(a[at(imax, j)].abs());
-    }
-    for i in imax + 1..active {
-        rowmax = rowmax.max(a[at(i, imax)].abs());
+        let v = a[at(imax, j)].abs();
+        if v > rowmax {
+            rowmax = v;
+        }
     }
     if absakk * rowmax >= ALPHA * colmax * colmax {
         Pivot::One(None)
@@ -772,7 +838,7 @@ fn factor_front(
             Pivot::None => {
                 // Only the rows below the front's fully summed block can
                 // offer a pivot later (in the parent's front).
-                if nc < nrows && (nc..nrows).any(|i| a[at(i, k)].abs() > zero_tolerance) {
+                if nc < nrows && abs_max(&a[at(nc, k)..at(nrows, k)]) > zero_tolerance {
                     active -= 1;
                     if k != active {
                         swap_symmetric(a, nrows, k, active);
@@ -822,11 +888,7 @@ fn factor_front(
 #[inline(always)]
 fn stable_enough(a: &[f64], nrows: usize, active: usize, k: usize, choice: &Pivot) -> bool {
     let at = |i: usize, j: usize| j * nrows + i;
-    let outside_max = |col: usize| {
-        a[at(active, col)..at(nrows, col)]
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()))
-    };
+    let outside_max = |col: usize| abs_max(&a[at(active, col)..at(nrows, col)]);
     match *choice {
         Pivot::None => true,
         Pivot::One(swap) => {
@@ -867,7 +929,7 @@ impl Structure {
         /// `storage` (a previous factor's, reused), using `w` as the stack of
         /// update matrices (kept by the caller between factorisations).
         pub(crate) fn factorize => factorize_avx2 / factorize_generic(
-            storage: Vec<f64>,
+            storage: Factor,
             scaled: &[f64],
             w: &mut Vec<f64>,
             zero_tolerance: f64,
@@ -877,18 +939,23 @@ impl Structure {
     #[inline(always)]
     fn factorize_generic<A: Arith>(
         &self,
-        storage: Vec<f64>,
+        storage: Factor,
         scaled: &[f64],
         w: &mut Vec<f64>,
         zero_tolerance: f64,
     ) -> Result<Factor, KktError> {
-        let mut f = Factor {
-            values: storage,
-            fronts: vec![FrontInfo::default(); self.n_supernodes()],
-            rows: Vec::with_capacity(self.pattern.len() + self.n),
-            offdiag: vec![0.0; self.n],
-            ..Default::default()
-        };
+        // Every array of the previous factor is reused: fresh pages for them
+        // cost milliseconds per factorisation at large orders.
+        let mut f = storage;
+        f.fronts.clear();
+        f.fronts.resize(self.n_supernodes(), FrontInfo::default());
+        f.rows.clear();
+        f.rows.reserve(self.pattern.len() + self.n);
+        f.offdiag.clear();
+        f.offdiag.resize(self.n, 0.0);
+        f.max_rows = 0;
+        f.inertia = Inertia::default();
+        f.delayed = 0;
         // Fronts are laid out one after the other in postorder; each is
         // zeroed as it is appended (cache-hot, and a huge factorisation
         // touches its memory as it goes, so it can be interrupted early).
@@ -909,12 +976,7 @@ impl Structure {
                 *w = stack;
                 return Err(KktError::Interrupted);
             }
-            let Panel {
-                begin: b,
-                end: e,
-                ncols,
-                ..
-            } = self.panel(s);
+            let ncols = self.panel(s).ncols;
             let pattern = self.pattern_of(s);
             let plen = pattern.len();
             // The children's contributions are the last ones pending.
@@ -926,31 +988,20 @@ impl Structure {
             let nc = delayed_in + ncols;
             let nrows = nc + plen;
             f.max_rows = f.max_rows.max(nrows);
-            cols.clear();
-            for c in kids {
-                cols.extend_from_slice(&delayed_cols[c.delayed_start..c.delayed_start + c.delayed]);
-            }
-            cols.extend(b..e);
             let start = f.values.len();
             f.values.resize(start + nrows * nc, 0.0);
             let front = &mut f.values[start..];
-            let entries = self.assembly_ptr[s]..self.assembly_ptr[s + 1];
-            let sources = &self.assembly_source[entries.clone()];
-            if delayed_in == 0 {
-                for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
-                    front[t] += scaled[p];
-                }
-            } else {
-                for (&p, &(c, r)) in sources.iter().zip(&self.assembly_target[entries]) {
-                    front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p];
-                }
-            }
-            let mut delayed_before = 0;
-            for c in kids {
-                let position = self.front_positions(c, delayed_before, delayed_in, &mut position);
-                delayed_before += c.delayed;
-                add_columns(&stack[c.offset..], c.q, position, 0..nc, front, nrows, 0);
-            }
+            self.assemble_front(
+                s,
+                kids,
+                &delayed_cols,
+                &stack,
+                scaled,
+                front,
+                nrows,
+                &mut cols,
+                &mut position,
+            );
             od.clear();
             od.resize(nc, 0.0);
             let k_elim = factor_front(
@@ -1023,11 +1074,12 @@ impl Structure {
                     let position =
                         self.front_positions(c, delayed_before, delayed_in, &mut position);
                     delayed_before += c.delayed;
+                    let split = self.split(c, delayed_in, nc, position);
                     add_columns(
                         &below[c.offset..],
                         c.q,
                         position,
-                        nc..nrows,
+                        split..position.len(),
                         u,
                         q,
                         nc - delayed_out,
@@ -1057,6 +1109,67 @@ impl Structure {
             )));
         }
         Ok(f)
+    }
+
+    /// Assembles supernode `s`'s front (zeroed, `nrows` rows): the input
+    /// entries `scaled`, then the update matrices of its children `kids`
+    /// (on `stack`); `cols` becomes the front's column indices (the
+    /// children's delayed columns, then `s`'s own).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn assemble_front(
+        &self,
+        s: usize,
+        kids: &[Contribution],
+        delayed_cols: &[usize],
+        stack: &[f64],
+        scaled: &[f64],
+        front: &mut [f64],
+        nrows: usize,
+        cols: &mut Vec<usize>,
+        position: &mut Vec<usize>,
+    ) {
+        let Panel { begin, end, .. } = self.panel(s);
+        cols.clear();
+        for c in kids {
+            cols.extend_from_slice(&delayed_cols[c.delayed_start..c.delayed_start + c.delayed]);
+        }
+        let delayed_in = cols.len();
+        cols.extend(begin..end);
+        let nc = cols.len();
+        let entries = self.assembly_ptr[s]..self.assembly_ptr[s + 1];
+        let sources = &self.assembly_source[entries.clone()];
+        if delayed_in == 0 {
+            for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
+                front[t] += scaled[p];
+            }
+        } else {
+            // Rare: the static offsets shift by the delayed columns.
+            let static_rows = nrows - delayed_in;
+            for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
+                let (c, r) = (t / static_rows, t % static_rows);
+                front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p];
+            }
+        }
+        let mut delayed_before = 0;
+        for c in kids {
+            let position = self.front_positions(c, delayed_before, delayed_in, position);
+            delayed_before += c.delayed;
+            let split = self.split(c, delayed_in, nc, position);
+            add_columns(&stack[c.offset..], c.q, position, 0..split, front, nrows, 0);
+        }
+    }
+
+    /// How many rows of child contribution `c` land among its parent's `nc`
+    /// fully summed columns (`position` from [`Structure::front_positions`]):
+    /// static without delayed columns, else counted.
+    #[inline(always)]
+    fn split(&self, c: &Contribution, delayed_in: usize, nc: usize, position: &[usize]) -> usize {
+        if delayed_in == 0 {
+            self.split[c.child]
+        } else {
+            position.partition_point(|&t| t < nc)
+        }
     }
 
     /// Where the rows of child contribution `c` go in its parent's front:
@@ -1172,12 +1285,7 @@ impl Structure {
                 *zi = y[r];
             }
             for j in 0..k {
-                let below = &front[j * m + k..(j + 1) * m];
-                let mut acc = 0.0;
-                for (&l, &gi) in below.iter().zip(g.iter()) {
-                    acc = A::madd(l, gi, acc);
-                }
-                zb[j] -= acc;
+                zb[j] -= dot::<A>(&front[j * m + k..(j + 1) * m], g);
             }
             for j in (0..k).rev() {
                 let col = &front[j * m..j * m + k];
@@ -1224,23 +1332,43 @@ impl Structure {
     }
 }
 
-/// Adds the columns of a child's update matrix (`q × q`, lower part, at the
-/// start of `src`) that land in front positions `columns` to `target`
-/// (column-major, leading dimension `ld`, front position `shift` at index
-/// 0); `position[i]` is where the child's row `i` goes (increasing).
+/// `Σ a[i] b[i]` over the shorter of the two, in four independent sums:
+/// one running sum was a chain of dependent multiply-adds, a fifth of the
+/// solve's samples (the back substitution's dot products).
+#[inline(always)]
+fn dot<A: Arith>(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] = A::madd(x[l], y[l], acc[l]);
+        }
+    }
+    let mut tail = 0.0;
+    for (&x, &y) in ra.iter().zip(rb) {
+        tail = A::madd(x, y, tail);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// Adds the columns `js` of a child's update matrix (`q × q`, lower part, at
+/// the start of `src`) to `target` (column-major, leading dimension `ld`,
+/// front position `shift` at index 0); `position[i]` is where the child's
+/// row `i` goes (increasing). The caller splits the columns at
+/// [`Structure::split`] (those landing among the front's fully summed
+/// columns, then the rest), which saves four binary searches per child.
 #[inline(always)]
 fn add_columns(
     src: &[f64],
     q: usize,
     position: &[usize],
-    columns: std::ops::Range<usize>,
+    js: std::ops::Range<usize>,
     target: &mut [f64],
     ld: usize,
     shift: usize,
 ) {
-    let first = position.partition_point(|&t| t < columns.start);
-    let last = position.partition_point(|&t| t < columns.end);
-    for j in first..last {
+    for j in js {
         let col = &src[j * q..(j + 1) * q];
         let tj = position[j] - shift;
         let column = &mut target[tj * ld..(tj + 1) * ld];
