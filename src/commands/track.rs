@@ -25,7 +25,7 @@ pub struct Args {
     /// Scenario file (JSON); repeat it with --compare.
     #[arg(long = "scenario", required = true)]
     scenarios: Vec<PathBuf>,
-    /// Override the scenario's controller: open-loop, paper-lqr, lqr-rest, tvlqr or tvlqr-dob.
+    /// Override the scenario's controller: open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob or nmpc.
     #[arg(long)]
     controller: Option<String>,
     /// Override the scenario's number of seeds, 1 to 100000 (median and worst are reported).
@@ -40,7 +40,7 @@ pub struct Args {
     /// Also write every run's result (`wip-track/1`) as DIR/<scenario>-<controller>.json.
     #[arg(long, value_name = "DIR")]
     out_dir: Option<PathBuf>,
-    /// Run open-loop, paper-lqr, lqr-rest, tvlqr and tvlqr-dob on every scenario and print one table.
+    /// Run open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob and nmpc on every scenario and print one table.
     #[arg(long)]
     compare: bool,
     /// Exit with code 3 when the robot fell in any run (any seed; with
@@ -170,7 +170,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut outputs = Outputs::new();
     if args.output.is_some() || args.csv.is_some() {
         let summary = (n > 1).then_some(&runs.summary);
-        let doc = track_document(
+        let mut doc = track_document(
             kind,
             &name,
             plan.reference.h,
@@ -178,6 +178,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             &runs.worst,
             summary,
         );
+        doc.timing = runs.timing.clone();
         if let Some(out) = &args.output {
             outputs.stage(out, serde_json::to_string(&doc)?.as_bytes())?;
         }
@@ -218,7 +219,28 @@ fn print_summary(
             sc.run.seed, s.n_fell, s.median.final_position_error, s.worst.final_position_error, s.worst_seed, s.worst.max_abs_alpha
         )?;
     }
+    if let Some(t) = &runs.timing {
+        outln!("{}", describe_timing(t))?;
+    }
     Ok(())
+}
+
+/// The step solves of an nmpc run in one line.
+fn describe_timing(t: &wip_format::Timing) -> String {
+    let s = &t.step_solve_seconds;
+    format!(
+        "step solve median {:.2} ms, p99 {:.2} ms, max {:.2} ms (period {:.1} ms); iterations median {}, max {}; \
+         {} deadline misses, {} fallback steps of {}",
+        1e3 * s.median,
+        1e3 * s.p99,
+        1e3 * s.max,
+        1e3 * t.control_period,
+        t.step_iterations.median,
+        t.step_iterations.max,
+        t.deadline_misses,
+        t.fallback_steps,
+        t.steps
+    )
 }
 
 /// The file `--out-dir` gets for a run: `DIR/<scenario>-<controller>.json`,
@@ -301,7 +323,7 @@ fn stage_run(
     runs: &SeedRuns,
 ) -> anyhow::Result<()> {
     let summary = (runs.summary.n > 1).then_some(&runs.summary);
-    let doc = track_document(
+    let mut doc = track_document(
         kind,
         name,
         plan.reference.h,
@@ -309,6 +331,7 @@ fn stage_run(
         &runs.worst,
         summary,
     );
+    doc.timing = runs.timing.clone();
     outputs.stage(
         &run_file(dir, name, kind),
         serde_json::to_string(&doc)?.as_bytes(),
@@ -337,6 +360,7 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
         format!(" {:<width$}", "final err / max err (m)").repeat(kinds.len())
     );
     let mut rows = Vec::new();
+    let mut timings = Vec::new();
     let mut outputs = Outputs::new();
     for sc in scenarios {
         let n = args.seeds.unwrap_or(sc.run.seeds);
@@ -379,12 +403,23 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
                 )
             };
             say!(" {cell:<width$}");
-            cells.insert(k.name().to_string(), serde_json::to_value(s)?);
+            let mut cell = serde_json::to_value(s)?;
+            if let (Some(t), Some(obj)) = (&runs.timing, cell.as_object_mut()) {
+                obj.insert("timing".into(), serde_json::to_value(t)?);
+                timings.push(format!("  {label}: {}", describe_timing(t)));
+            }
+            cells.insert(k.name().to_string(), cell);
         }
         sayln!();
         rows.push(serde_json::json!({ "scenario": name, "seeds": n, "controllers": cells }));
     }
     sayln!("(several seeds: worst final error (median) / worst max error; errors are distances to the plan's position)");
+    if !timings.is_empty() {
+        sayln!("nmpc step solves:");
+        for t in &timings {
+            sayln!("{t}");
+        }
+    }
     if let Some(out) = &args.output {
         let doc = serde_json::json!({ "format": "wip-track-compare/1", "h": plan.reference.h, "rows": rows });
         outputs.stage(out, serde_json::to_string_pretty(&doc)?.as_bytes())?;

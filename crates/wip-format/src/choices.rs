@@ -83,11 +83,14 @@ pub enum ControllerKind {
     /// `Tvlqr` plus a disturbance observer whose torque-bias estimate is
     /// cancelled in the feedforward (`wip_track::observer`).
     TvlqrDob,
+    /// Nonlinear MPC: at every control step a finite-horizon problem on the
+    /// variational model from the measured state (`wip_track::nmpc`).
+    Nmpc,
 }
 
 named_choice!(ControllerKind, "controller",
     OpenLoop => "open-loop", PaperLqr => "paper-lqr", LqrRest => "lqr-rest",
-    Tvlqr => "tvlqr", TvlqrDob => "tvlqr-dob");
+    Tvlqr => "tvlqr", TvlqrDob => "tvlqr-dob", Nmpc => "nmpc");
 
 /// The initial guess of a solve.
 ///
@@ -176,7 +179,7 @@ mod tests {
         let e = "lqr".parse::<ControllerKind>().unwrap_err().to_string();
         assert_eq!(
             e,
-            "unknown controller \"lqr\": expected one of open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob"
+            "unknown controller \"lqr\": expected one of open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob, nmpc"
         );
         for i in [
             InitKind::Interpolate,

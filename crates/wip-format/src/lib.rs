@@ -42,7 +42,9 @@ pub use plan::{
     PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
-pub use track::{Metrics, SeedSummary, Track, TRACK_FORMAT};
+pub use track::{
+    Histogram, Metrics, SeedSummary, SolveSeconds, StepIterations, Timing, Track, TRACK_FORMAT,
+};
 pub use wip_model::batch::Formulation;
 
 /// Read a plan file (the echoed spec kept as JSON): the reader of `wip replay`,

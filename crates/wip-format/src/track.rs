@@ -85,6 +85,130 @@ pub struct Track {
     /// Median and worst over the seeds (absent for a single seed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seeds: Option<SeedSummary>,
+    /// The solve times of an `nmpc` run, over all its steps and seeds
+    /// (absent for the other controllers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<Timing>,
+}
+
+/// The step solves of an `nmpc` run (the track result's `timing` object),
+/// aggregated over every control step of every seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Wall-clock time of one step's solve (s).
+    pub step_solve_seconds: SolveSeconds,
+    /// IPOPT iterations of one step's solve.
+    pub step_iterations: StepIterations,
+    /// Steps whose solve took longer than the control period.
+    pub deadline_misses: usize,
+    /// Steps whose solve did not converge within its budget (the torque came
+    /// from the shifted previous solution or from `tvlqr`).
+    pub fallback_steps: usize,
+    /// Number of steps solved (all seeds).
+    pub steps: usize,
+    /// The control period (s): the deadline of a step.
+    pub control_period: f64,
+    /// The step solve times binned: `counts[i]` solves took between
+    /// `edges[i]` and `edges[i + 1]` seconds (the last bin includes its right edge).
+    pub histogram: Histogram,
+}
+
+/// Median, 99th percentile and largest step solve time (s); the
+/// percentiles are nearest-rank (an actual step's time).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolveSeconds {
+    /// Median (nearest rank: the lower middle value for an even count).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub median: f64,
+    /// 99th percentile (nearest rank).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub p99: f64,
+    /// Largest.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max: f64,
+}
+
+/// Median and largest iteration count of a step's solve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepIterations {
+    /// Median (nearest rank).
+    pub median: usize,
+    /// Largest.
+    pub max: usize,
+}
+
+/// A histogram: `edges.len() == counts.len() + 1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Histogram {
+    /// Bin edges (s), increasing.
+    pub edges: Vec<f64>,
+    /// Solves per bin.
+    pub counts: Vec<usize>,
+}
+
+/// The entry of rank `ceil(q n)` (1-based) of sorted values: `q = 0.5` the
+/// median (lower middle), `q = 0.99` the 99th percentile. `None` when empty.
+fn nearest_rank<T: Copy>(sorted: &[T], q: f64) -> Option<T> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1])
+}
+
+impl Timing {
+    /// The timing of step solves that took `seconds` and `iterations` (one
+    /// entry per step), with the misses and fallbacks counted, at control
+    /// period `period`; the histogram has `bins` bins from 0 to the larger
+    /// of the slowest solve and twice the period. `None` without steps.
+    pub fn from_steps(
+        seconds: &[f64],
+        iterations: &[usize],
+        deadline_misses: usize,
+        fallback_steps: usize,
+        period: f64,
+        bins: usize,
+    ) -> Option<Timing> {
+        let mut s: Vec<f64> = seconds.to_vec();
+        s.sort_by(f64::total_cmp);
+        let mut it = iterations.to_vec();
+        it.sort_unstable();
+        let max = *s.last()?;
+        let bins = bins.max(1);
+        let top = max.max(2.0 * period);
+        let top = if top.is_finite() && top > 0.0 {
+            top
+        } else {
+            1.0
+        };
+        let edges: Vec<f64> = (0..=bins).map(|i| top * i as f64 / bins as f64).collect();
+        let mut counts = vec![0; bins];
+        for &v in &s {
+            let b = ((v / top) * bins as f64).floor();
+            let b = if b.is_finite() {
+                (b.max(0.0) as usize).min(bins - 1)
+            } else {
+                bins - 1
+            };
+            counts[b] += 1;
+        }
+        Some(Timing {
+            step_solve_seconds: SolveSeconds {
+                median: nearest_rank(&s, 0.5)?,
+                p99: nearest_rank(&s, 0.99)?,
+                max,
+            },
+            step_iterations: StepIterations {
+                median: nearest_rank(&it, 0.5).unwrap_or(0),
+                max: it.last().copied().unwrap_or(0),
+            },
+            deadline_misses,
+            fallback_steps,
+            steps: s.len(),
+            control_period: period,
+            histogram: Histogram { edges, counts },
+        })
+    }
 }
 
 impl Track {
@@ -201,6 +325,28 @@ impl Document for Track {
         check_finite_rows("states", &self.states, &STATE_NAMES)?;
         check_finite_rows("reference", &self.reference, &STATE_NAMES)?;
         check_finite_rows("controls", &self.controls, &CONTROL_NAMES)?;
+        if let Some(t) = &self.timing {
+            let h = &t.histogram;
+            if h.edges.len() != h.counts.len() + 1 {
+                return Err(Problem::new(
+                    "timing.histogram",
+                    format!(
+                        "{} edges for {} bins: expected one edge more than bins",
+                        h.edges.len(),
+                        h.counts.len()
+                    ),
+                ));
+            }
+            if !(t.control_period.is_finite() && t.control_period > 0.0) {
+                return Err(Problem::new(
+                    "timing.control_period",
+                    format!(
+                        "must be a positive number of seconds, got {}",
+                        t.control_period
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }

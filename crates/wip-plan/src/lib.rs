@@ -8,7 +8,9 @@
 //! transcription (the NLP handed to IPOPT, [`Transcription`]) → the solve
 //! ([`solve`], [`solve_from`] for a warm start from a plan in memory) → the
 //! [`Plan`] with a diagnosis in the user's terms when it failed, and
-//! [`replay`] (the controls replayed through the explicit model).
+//! [`replay`] (the controls replayed through the explicit model). The
+//! receding-horizon problem of nonlinear MPC ([`Horizon`]) is the same
+//! transcription with a tracking objective and the start fixed to a measurement.
 //!
 //! ```no_run
 //! use wip_plan::{solve, PlanSettings, Spec};
@@ -25,6 +27,7 @@ mod derivcheck;
 mod diagnose;
 mod distance;
 mod error;
+mod horizon;
 mod init;
 mod plan;
 mod solve;
@@ -37,6 +40,7 @@ pub use builder::SpecBuilder;
 pub use derivcheck::{check as check_derivatives, DerivativeCheck, WorstEntry};
 pub use distance::{DistanceRow, DistanceRows, PathPoint, RowKind};
 pub use error::{PlanError, SpecError};
+pub use horizon::{Horizon, HorizonSolve, HorizonSpec, StepBudget};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
     solve, solve_from, solver_options, solver_setup, transcribe, LastIterate, PlanSettings,

@@ -102,6 +102,9 @@ pub struct Transcription {
     /// Where the last point the objective was evaluated at is kept, when
     /// asked for: after IPOPT accepts a step, its new iterate.
     pub(crate) last_point: Option<std::sync::Arc<std::sync::Mutex<Vec<f64>>>>,
+    /// A tracking objective replacing (19), for the receding-horizon problem
+    /// of [`crate::horizon`]; `None` for a plan.
+    pub(crate) tracking: Option<crate::horizon::Tracking>,
 }
 
 impl Transcription {
@@ -195,6 +198,7 @@ impl Transcription {
             dyn_hess_len: dyn_nnz,
             failure: None,
             last_point: None,
+            tracking: None,
         })
     }
 
@@ -238,6 +242,9 @@ impl Transcription {
 
     /// The objective (19): `Σ h/2 |τ_k|²`.
     pub fn objective_value(&self, z: &[f64]) -> f64 {
+        if let Some(t) = &self.tracking {
+            return t.value(z);
+        }
         let mut s = 0.0;
         for k in 0..self.n_steps {
             for j in 0..NU {
@@ -315,13 +322,39 @@ impl Transcription {
         self.dynamics
             .hessian_values(z, &self.scaled_lambda, dynamics)?;
         objective_only.fill(0.0);
-        for &i in &self.tau_diag {
-            vals[i] += obj_factor * self.h;
+        match &self.tracking {
+            Some(t) => t.add_hessian(obj_factor, vals),
+            None => {
+                for &i in &self.tau_diag {
+                    vals[i] += obj_factor * self.h;
+                }
+            }
         }
         for &(i, r, coefficient) in &self.distance_hess {
             vals[i] += lambda[m + r] * coefficient;
         }
         Ok(())
+    }
+
+    /// The merged Hessian position of the diagonal entry of each variable in
+    /// `vars`, appending the entries the pattern lacks (they come after all
+    /// others, in the objective-only part of the values).
+    pub(crate) fn diagonal_positions(&mut self, vars: &[usize]) -> Vec<usize> {
+        let mut at: HashMap<usize, usize> = HashMap::new();
+        for (i, (&r, &c)) in self.hess_rows.iter().zip(&self.hess_cols).enumerate() {
+            if r == c {
+                at.entry(r).or_insert(i);
+            }
+        }
+        vars.iter()
+            .map(|&v| {
+                *at.entry(v).or_insert_with(|| {
+                    self.hess_rows.push(v);
+                    self.hess_cols.push(v);
+                    self.hess_rows.len() - 1
+                })
+            })
+            .collect()
     }
 
     fn fail(&mut self, function: &'static str, e: &wip_model::StepError) {
@@ -429,6 +462,10 @@ impl ipopt::BasicProblem for Transcription {
     }
     fn objective_grad(&mut self, x: &[f64], _new_x: bool, grad: &mut [f64]) -> bool {
         grad.fill(0.0);
+        if let Some(t) = &self.tracking {
+            t.gradient(x, grad);
+            return true;
+        }
         for k in 0..self.n_steps {
             for j in 0..NU {
                 let i = self.layout.control(k, j);

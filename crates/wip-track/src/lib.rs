@@ -14,6 +14,8 @@
 //! - [`scenario`]: the scenario file (controller, plant, disturbances).
 //! - [`simulate`](mod@simulate): the closed loop, one run or many seeds; the result document.
 //! - [`metrics`]: figures of merit and their summary over seeds.
+//! - [`nmpc`]: nonlinear MPC on the variational model, re-planning at every
+//!   control step with the planner's NLP (`wip_plan::Horizon`).
 //!
 //! ```
 //! use wip_track::{Disturbances, reference::synthetic_reference, simulate, Controller, ControllerKind, Push, Scenario};
@@ -52,6 +54,7 @@ pub mod guidance;
 pub mod linear;
 pub mod lqr;
 pub mod metrics;
+pub mod nmpc;
 pub mod observer;
 pub mod reference;
 pub mod riccati;
@@ -62,7 +65,8 @@ pub use error::TrackError;
 pub use lqr::Weights;
 /// The linear-algebra crate of the public API (matrices of gains and models).
 pub use nalgebra;
-pub use reference::Reference;
+pub use nmpc::{Delay, NmpcSettings};
+pub use reference::{PlanLimits, Reference};
 pub use scenario::{
     ControllerKind, ControllerRate, Design, Disturbances, Plant, Push, RunSettings, Scenario,
     MAX_SEEDS,

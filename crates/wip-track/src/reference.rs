@@ -17,6 +17,22 @@ pub struct Reference {
     pub controls: Vec<Control>,
     /// The robot the plan was made for (the controllers are designed on it).
     pub params: Params,
+    /// What the plan was constrained by (from a plan document; `None` for a
+    /// synthetic reference): the re-planning controller `nmpc` keeps to it.
+    pub limits: Option<PlanLimits>,
+}
+
+/// The bounds, obstacles and model of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanLimits {
+    /// The torque, rate and tilt bounds.
+    pub bounds: wip_format::Bounds,
+    /// The discs the plan keeps out of.
+    pub obstacles: Vec<wip_format::Obstacle>,
+    /// The robot's footprint radius of the clearance, when the plan has obstacles.
+    pub robot_radius: Option<f64>,
+    /// The model the plan was solved with.
+    pub model: wip_model::Formulation,
 }
 
 impl Reference {
@@ -27,6 +43,12 @@ impl Reference {
             states: plan.states.clone(),
             controls: plan.controls.clone(),
             params: plan.params,
+            limits: Some(PlanLimits {
+                bounds: plan.bounds,
+                obstacles: plan.obstacles.clone(),
+                robot_radius: plan.robot_radius,
+                model: plan.model,
+            }),
         };
         r.validate()?;
         Ok(r)
@@ -135,6 +157,7 @@ impl Reference {
             states,
             controls,
             params,
+            limits: None,
         })
     }
 }
@@ -192,5 +215,6 @@ pub fn synthetic_reference(params: Params, h: f64, n: usize) -> Result<Reference
         states,
         controls,
         params,
+        limits: None,
     })
 }

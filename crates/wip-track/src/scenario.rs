@@ -12,7 +12,8 @@
 //!               "final_phase": null, "terminal_pose": [0, 0, 0]},
 //!   "observer": {"time_constant": 0.5, "max_bias": 0.05, "gate": 0.5,
 //!                "adapt": false, "torque_sigma": 0.005},
-//!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0
+//!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0,
+//!   "nmpc": {"horizon": 2.0, "delay": "none", "budget": {"iterations": 10}}
 //! }
 //! ```
 //!
@@ -21,6 +22,7 @@
 
 use crate::error::TrackError;
 use crate::lqr::Weights;
+use crate::nmpc::NmpcSettings;
 use crate::observer::ObserverSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -132,6 +134,8 @@ pub struct Design {
     pub observer: ObserverSettings,
     /// Viscous damping `d_v` of the paper's linear model used by `paper-lqr` (default 0).
     pub damping: f64,
+    /// The settings of `nmpc` (default [`NmpcSettings::default`]).
+    pub nmpc: NmpcSettings,
 }
 
 impl Default for Design {
@@ -143,6 +147,7 @@ impl Default for Design {
             weights: Weights::default(),
             observer: ObserverSettings::default(),
             damping: 0.0,
+            nmpc: NmpcSettings::default(),
         }
     }
 }
@@ -228,6 +233,9 @@ struct ScenarioFile {
     /// Viscous damping `d_v` of the paper's linear model used by `paper-lqr` (default 0).
     #[serde(default)]
     damping: f64,
+    /// The settings of `nmpc` (default [`NmpcSettings::default`]).
+    #[serde(default)]
+    nmpc: NmpcSettings,
 }
 
 impl From<ScenarioFile> for Scenario {
@@ -251,6 +259,7 @@ impl From<ScenarioFile> for Scenario {
                 weights: f.weights,
                 observer: f.observer,
                 damping: f.damping,
+                nmpc: f.nmpc,
             },
             run: RunSettings {
                 name: f.name,
@@ -288,6 +297,7 @@ impl From<Scenario> for ScenarioFile {
             seeds: r.seeds,
             alpha_fall: r.alpha_fall,
             damping: c.damping,
+            nmpc: c.nmpc,
         }
     }
 }
@@ -392,6 +402,7 @@ impl Scenario {
         }
         self.design.weights.validate()?;
         self.design.observer.validate()?;
+        self.design.nmpc.validate()?;
         self.plant_params(&Params::default())?;
         Ok(())
     }
@@ -501,6 +512,24 @@ mod tests {
                 "observer.time_constant",
             ),
             (r#"{"observer":{"gain":1}}"#, "gain"),
+            (r#"{"nmpc":{"horizon":-1}}"#, "nmpc.horizon"),
+            (r#"{"nmpc":{"delay":"two-steps"}}"#, "nmpc.delay"),
+            (
+                r#"{"nmpc":{"weights":{"q":[1,1,1,1,0,0,1,1,-1]}}}"#,
+                "nmpc.weights.q[8]",
+            ),
+            (r#"{"nmpc":{"weights":{"r":[1,0]}}}"#, "nmpc.weights.r[1]"),
+            (
+                r#"{"nmpc":{"budget":{"iterations":0}}}"#,
+                "nmpc.budget.iterations",
+            ),
+            (
+                r#"{"nmpc":{"budget":{"seconds":0}}}"#,
+                "nmpc.budget.seconds",
+            ),
+            (r#"{"nmpc":{"model":"symplectic"}}"#, "nmpc.model"),
+            (r#"{"nmpc":{"linear_solver":"ma27"}}"#, "nmpc.linear_solver"),
+            (r#"{"nmpc":{"horizn":1}}"#, "horizn"),
             (
                 r#"{"weights":{"terminal_pose":[1,-1,0]}}"#,
                 "weights.terminal_pose[1]",

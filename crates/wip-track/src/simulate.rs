@@ -8,6 +8,7 @@ use crate::lqr::{
     design_paper_lqr, design_rest_lqr_on, design_tvlqr_on, Gain, IntegralGain, RestLqr, Tvlqr,
 };
 use crate::metrics::{summarise, Metrics, SeedSummary};
+use crate::nmpc::{NmpcDesign, NmpcRunner, StepTimes};
 use crate::observer::{Dob, DobState};
 use crate::reference::Reference;
 use crate::scenario::{ControllerKind, ControllerRate, Scenario, MAX_SEEDS};
@@ -37,6 +38,8 @@ pub enum Controller {
     Tvlqr(Tvlqr),
     /// The time-varying gains plus a disturbance observer whose bias estimate is cancelled.
     TvlqrDob(Tvlqr, Box<Dob>),
+    /// Nonlinear MPC (its state lives in the closed loop: [`NmpcRunner`]).
+    Nmpc(Box<NmpcDesign>),
 }
 
 /// What a controller remembers between updates.
@@ -97,6 +100,9 @@ impl Controller {
                 )?;
                 Controller::TvlqrDob(tv, Box::new(dob))
             }
+            ControllerKind::Nmpc => {
+                Controller::Nmpc(Box::new(NmpcDesign::new(reference, scenario)?))
+            }
         })
     }
 
@@ -108,6 +114,7 @@ impl Controller {
             Controller::LqrRest(_) => ControllerKind::LqrRest,
             Controller::Tvlqr(_) => ControllerKind::Tvlqr,
             Controller::TvlqrDob(..) => ControllerKind::TvlqrDob,
+            Controller::Nmpc(_) => ControllerKind::Nmpc,
         }
     }
 
@@ -116,6 +123,8 @@ impl Controller {
     /// `zeta = (ζ_d, ζ_θ)` (see [`Controller::integrand`]) and, for
     /// `tvlqr-dob`, the observer's estimates `observer` (the bias is cancelled,
     /// and with adaptation the command is matched to the estimated robot).
+    /// For `nmpc`, which re-plans in the closed loop ([`NmpcRunner`]), this
+    /// is its last fallback's: `tvlqr`.
     pub fn feedback(
         &self,
         k: usize,
@@ -144,6 +153,7 @@ impl Controller {
                 let c = dob.correction(observer, k, measured, &u);
                 [u[0] + c[0], u[1] + c[1]]
             }
+            Controller::Nmpc(d) => tvlqr_feedback(&d.fallback, k, measured, desired, &z),
         }
     }
 
@@ -195,7 +205,7 @@ impl Controller {
     }
 }
 
-fn tvlqr_feedback(
+pub(crate) fn tvlqr_feedback(
     tv: &Tvlqr,
     k: usize,
     measured: &State,
@@ -232,6 +242,8 @@ pub struct Run {
     pub heading_error: Vec<f64>,
     /// The figures of merit.
     pub metrics: Metrics,
+    /// The step solves of `nmpc` (`None` for the other controllers).
+    pub timing: Option<StepTimes>,
 }
 
 /// Simulate the closed loop once with disturbance seed `seed`.
@@ -284,6 +296,11 @@ pub fn simulate(
             fell_at: None,
             control_effort: 0.0,
         },
+        timing: None,
+    };
+    let mut nmpc = match controller {
+        Controller::Nmpc(d) => Some(NmpcRunner::new(d)?),
+        _ => None,
     };
     let record = |run: &mut Run, t: f64, x: &State, r: &State| {
         let pe = ((x[X] - r[X]).powi(2) + (x[Y] - r[Y]).powi(2)).sqrt();
@@ -324,9 +341,18 @@ pub fn simulate(
             } else {
                 reference.h
             };
-            let fb = controller.update(k, &measured, &r, &mut cstate, dt);
-            let ff = reference.controls[k];
-            u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
+            if let Some(runner) = nmpc.as_mut() {
+                let c = if scenario.design.controller_rate == ControllerRate::Plant {
+                    j
+                } else {
+                    k
+                };
+                u_cmd = runner.step(c, &measured, reference);
+            } else {
+                let fb = controller.update(k, &measured, &r, &mut cstate, dt);
+                let ff = reference.controls[k];
+                u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
+            }
             if scenario.plant.saturate {
                 u_cmd = u_cmd.map(|v| v.clamp(-tau_max, tau_max));
             }
@@ -361,6 +387,7 @@ pub fn simulate(
         run.metrics.final_position_error = *pe;
         run.metrics.final_heading_error = *he;
     }
+    run.timing = nmpc.map(|r| r.times);
     Ok(run)
 }
 
@@ -377,6 +404,56 @@ pub struct SeedRuns {
     /// The run whose final position error is the median (the lower of the
     /// two middle ones for an even number of seeds), in full.
     pub median: Run,
+    /// The step solves of `nmpc` over every seed (`None` for the other controllers).
+    pub timing: Option<wip_format::Timing>,
+}
+
+/// The threads the seeds of a run are spread over: `nmpc`'s `threads` (0:
+/// one per core) when its linear solver is thread-safe, else one.
+fn seed_threads(controller: &Controller, n: usize) -> usize {
+    match controller {
+        Controller::Nmpc(d) if d.settings.linear_solver.ipopt().is_thread_safe() => {
+            let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+            let t = if d.settings.threads == 0 {
+                cores
+            } else {
+                d.settings.threads
+            };
+            t.clamp(1, n.max(1))
+        }
+        _ => 1,
+    }
+}
+
+/// What one thread of [`run_seeds`] brings back: per seed (by index) its
+/// metrics and step times, and its worst run.
+type ThreadRuns = (
+    Vec<(usize, Metrics, Option<StepTimes>)>,
+    Option<(usize, Run)>,
+);
+
+/// Simulate the seeds `indices` of `seeds`, keeping the worst run (the last
+/// of equally bad ones).
+fn simulate_some(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    seeds: &[u64],
+    indices: impl Iterator<Item = usize>,
+) -> Result<ThreadRuns, TrackError> {
+    let mut out = Vec::new();
+    let mut worst: Option<(usize, Run)> = None;
+    for i in indices {
+        let r = simulate(reference, controller, scenario, seeds[i])?;
+        out.push((i, r.metrics, r.timing.clone()));
+        let replace = worst.as_ref().is_none_or(|(_, w)| {
+            crate::metrics::compare_badness(&r.metrics, &w.metrics) != std::cmp::Ordering::Less
+        });
+        if replace {
+            worst = Some((i, r));
+        }
+    }
+    Ok((out, worst))
 }
 
 /// Run `n` seeds starting at the scenario's `seed`, at most [`MAX_SEEDS`].
@@ -400,21 +477,69 @@ pub fn run_seeds(
     let seeds: Vec<u64> = (0..n as u64)
         .map(|i| scenario.run.seed.wrapping_add(i))
         .collect();
-    let mut metrics = Vec::with_capacity(n);
-    let mut worst: Option<Run> = None;
-    for &s in &seeds {
-        let r = simulate(reference, controller, scenario, s)?;
-        metrics.push(r.metrics);
-        // The last of equally bad runs, as `summarise` picks it.
-        let replace = worst.as_ref().is_none_or(|w| {
-            crate::metrics::compare_badness(&r.metrics, &w.metrics) != std::cmp::Ordering::Less
-        });
-        if replace {
-            worst = Some(r);
+    let threads = seed_threads(controller, n);
+    // Thread t runs the seeds t, t + T, t + 2T, ...: each run is the same
+    // whatever thread runs it, so the result is that of a serial run.
+    let parts: Vec<Result<ThreadRuns, TrackError>> = if threads == 1 {
+        vec![simulate_some(reference, controller, scenario, &seeds, 0..n)]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let seeds = &seeds;
+                    scope.spawn(move || {
+                        simulate_some(
+                            reference,
+                            controller,
+                            scenario,
+                            seeds,
+                            (t..n).step_by(threads),
+                        )
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(TrackError::Reference(
+                            "internal error: a simulation thread panicked".into(),
+                        ))
+                    })
+                })
+                .collect()
+        })
+    };
+    let mut per_seed: Vec<Option<(Metrics, Option<StepTimes>)>> = vec![None; n];
+    let mut worst: Option<(usize, Run)> = None;
+    for part in parts {
+        let (runs, w) = part?;
+        for (i, m, t) in runs {
+            per_seed[i] = Some((m, t));
+        }
+        if let Some((i, r)) = w {
+            // The last (by seed) of equally bad runs, as `summarise` picks it.
+            let replace =
+                worst.as_ref().is_none_or(|(j, w)| {
+                    match crate::metrics::compare_badness(&r.metrics, &w.metrics) {
+                        std::cmp::Ordering::Greater => true,
+                        std::cmp::Ordering::Equal => i > *j,
+                        std::cmp::Ordering::Less => false,
+                    }
+                });
+            if replace {
+                worst = Some((i, r));
+            }
         }
     }
+    let per_seed: Vec<(Metrics, Option<StepTimes>)> = per_seed
+        .into_iter()
+        .map(|p| p.expect("every seed ran"))
+        .collect();
+    let metrics: Vec<Metrics> = per_seed.iter().map(|p| p.0).collect();
+    let timing = StepTimes::summary(per_seed.iter().filter_map(|p| p.1.as_ref()));
     let summary = summarise(&seeds, &metrics).expect("n ≥ 1 runs");
-    let mut worst = worst.expect("n ≥ 1 runs");
+    let mut worst = worst.expect("n ≥ 1 runs").1;
     if worst.seed != summary.worst_seed {
         worst = simulate(reference, controller, scenario, summary.worst_seed)?;
     }
@@ -437,6 +562,7 @@ pub fn run_seeds(
         metrics,
         worst,
         median,
+        timing,
     })
 }
 
@@ -465,5 +591,6 @@ pub fn track_document(
         heading_error: run.heading_error.clone(),
         metrics: run.metrics,
         seeds: seeds.cloned(),
+        timing: run.timing.as_ref().and_then(|t| StepTimes::summary([t])),
     }
 }

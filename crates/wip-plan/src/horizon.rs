@@ -1,0 +1,639 @@
+//! The receding-horizon problem of nonlinear MPC, on the planner's own NLP.
+//!
+//! [`Horizon`] is the transcription of [`crate::Transcription`] (the same
+//! batch model of `wip-model`, either formulation, the same exact first and
+//! second derivatives, the same obstacle rows) with three changes, all made
+//! through the transcription's public bounds and its tracking hook:
+//!
+//! - the start is fixed to the measured state (no waypoint, no pinned goal);
+//! - the objective is a weighted tracking cost instead of (19):
+//!   `Σ_{j=1..N} h/2 |x_j − r_j|²_Q + Σ_{j<N} h/2 |u_j − u*_j|²_R + ½ |x_N − r_N|²_{Q_N}`,
+//!   with the reference `(r, u*)` given at every solve (the caller holds the
+//!   plan's goal after the plan's end);
+//! - the plan's bounds (`τ`, `|α|`, the rates) are hard bounds at every node.
+//!
+//! Every solve after the first is warm-started, primal and dual, from the
+//! previous solution shifted by one step (the new last node is the explicit
+//! model's step from the old one with the last torque held), so that a solve
+//! from a measurement close to the prediction takes one to three iterations.
+//! A solve stops at its budget (iterations, wall time) and says so; what to do
+//! then is the caller's (the tracker falls back).
+//!
+//! ```
+//! use wip_plan::{Bounds, Formulation, Horizon, HorizonSpec, StepBudget};
+//! let spec = HorizonSpec::new(wip_model::Params::default(), 0.05, 20);
+//! let mut mpc = Horizon::new(spec).unwrap();
+//! // Hold the origin from a state tilted by 0.05 rad.
+//! let mut x0 = [0.0; 9];
+//! x0[3] = 0.05;
+//! let rest = vec![[0.0; 9]; 21];
+//! let first = mpc.solve(&x0, &rest, &vec![[0.0; 2]; 20], StepBudget::default());
+//! assert!(first.converged, "{}", first.status);
+//! // The next solve, from the predicted state, is warm and takes few iterations.
+//! let next = mpc.solve(&first.states[1], &rest, &vec![[0.0; 2]; 20], StepBudget::default());
+//! assert!(next.converged && next.warm && next.iterations <= 3, "{next:?}");
+//! ```
+
+use crate::error::{PlanError, SpecError};
+use crate::spec::{Bounds, Formulation, LinearSolverKind, Obstacle, Spec};
+use crate::transcription::{Transcription, INF};
+use ipopt::{IterationInfo, MuStrategy, Options};
+use std::time::Instant;
+use wip_model::layout::Layout;
+use wip_model::state::{Control, State, ALPHA, NU, NX, VALPHA, VPHI1, VPHI2};
+use wip_model::{Model, Params};
+
+/// The tracking objective `Σ w_i/2 (z_i − r_i)²` over the weighted variables.
+#[derive(Debug, Clone)]
+pub(crate) struct Tracking {
+    /// Variable index of each term.
+    vars: Vec<usize>,
+    /// Its weight.
+    weights: Vec<f64>,
+    /// Its target.
+    target: Vec<f64>,
+    /// Its position in the merged Hessian.
+    hess: Vec<usize>,
+}
+
+impl Tracking {
+    pub(crate) fn value(&self, z: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for ((&i, w), r) in self.vars.iter().zip(&self.weights).zip(&self.target) {
+            let d = z[i] - r;
+            s += w * d * d;
+        }
+        0.5 * s
+    }
+
+    pub(crate) fn gradient(&self, z: &[f64], grad: &mut [f64]) {
+        for ((&i, w), r) in self.vars.iter().zip(&self.weights).zip(&self.target) {
+            grad[i] += w * (z[i] - r);
+        }
+    }
+
+    pub(crate) fn add_hessian(&self, obj_factor: f64, vals: &mut [f64]) {
+        for (&p, w) in self.hess.iter().zip(&self.weights) {
+            vals[p] += obj_factor * w;
+        }
+    }
+}
+
+/// What a horizon problem is made of: the robot, the step and length, the
+/// model, the plan's bounds and obstacles, the weights and the solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HorizonSpec {
+    /// The robot of the model (the plan's).
+    pub params: Params,
+    /// Step of the horizon (s): the control period.
+    pub h: f64,
+    /// Number of steps N of the horizon.
+    pub n_steps: usize,
+    /// Model of the dynamics rows.
+    pub model: Formulation,
+    /// Hard bounds at every node.
+    pub bounds: Bounds,
+    /// Discs the robot keeps out of (the plan's), at every node and midpoint.
+    pub obstacles: Vec<Obstacle>,
+    /// Footprint radius of the clearance (m; default `dw + rw`).
+    pub robot_radius: Option<f64>,
+    /// State weights per second, `[x, y, θ, α, φ1, φ2, vα, vφ1, vφ2]`.
+    pub q: [f64; NX],
+    /// Torque weights per second.
+    pub r: [f64; NU],
+    /// Terminal state weights (on node N, on top of `q`).
+    pub q_terminal: [f64; NX],
+    /// Linear solver of IPOPT's KKT systems.
+    pub linear_solver: LinearSolverKind,
+    /// IPOPT's `tol`.
+    pub tol: f64,
+    /// IPOPT's `mu_init` of the warm-started solves.
+    pub mu_init: f64,
+}
+
+impl HorizonSpec {
+    /// `n_steps` steps of `h` for `params`, explicit model, the paper's
+    /// bounds, no obstacle, unit weights, the built-in linear solver.
+    pub fn new(params: Params, h: f64, n_steps: usize) -> HorizonSpec {
+        HorizonSpec {
+            params,
+            h,
+            n_steps,
+            model: Formulation::Explicit,
+            bounds: Bounds::default(),
+            obstacles: Vec::new(),
+            robot_radius: None,
+            q: [1.0; NX],
+            r: [1.0; NU],
+            q_terminal: [1.0; NX],
+            linear_solver: LinearSolverKind::Builtin,
+            tol: 1e-8,
+            mu_init: 1e-6,
+        }
+    }
+
+    fn check(&self) -> Result<(), SpecError> {
+        if !(self.h.is_finite() && self.h > 0.0) {
+            return Err(SpecError::field("h", format!("{} must be > 0", self.h)));
+        }
+        if self.n_steps == 0 || self.n_steps > crate::MAX_STEPS {
+            return Err(SpecError::field(
+                "horizon",
+                format!(
+                    "{} steps: must be between 1 and {}",
+                    self.n_steps,
+                    crate::MAX_STEPS
+                ),
+            ));
+        }
+        let weights = [
+            ("weights.q", &self.q[..]),
+            ("weights.r", &self.r[..]),
+            ("weights.terminal", &self.q_terminal[..]),
+        ];
+        for (name, w) in weights {
+            if let Some(i) = w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(SpecError::field(
+                    format!("{name}[{i}]"),
+                    format!("{} must be finite and ≥ 0", w[i]),
+                ));
+            }
+        }
+        if let Some(i) = self.r.iter().position(|v| *v <= 0.0) {
+            return Err(SpecError::field(
+                format!("weights.r[{i}]"),
+                "must be > 0 (a torque weight of 0 leaves the problem singular)",
+            ));
+        }
+        for (name, v) in [("tol", self.tol), ("mu_init", self.mu_init)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SpecError::field(name, format!("{v} must be > 0")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How much one solve may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepBudget {
+    /// Iteration limit (IPOPT's `max_iter`).
+    pub iterations: usize,
+    /// Wall-clock limit (s), checked at every iteration; `None`: none.
+    pub seconds: Option<f64>,
+}
+
+impl Default for StepBudget {
+    /// 20 iterations, no time limit.
+    fn default() -> Self {
+        StepBudget {
+            iterations: 20,
+            seconds: None,
+        }
+    }
+}
+
+/// The outcome of one horizon solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HorizonSolve {
+    /// IPOPT converged (to `tol`, or to its acceptable level) within the budget.
+    pub converged: bool,
+    /// How it ended, in words.
+    pub status: String,
+    /// IPOPT's iterations.
+    pub iterations: usize,
+    /// Wall-clock time of the solve (s), IPOPT's set-up included.
+    pub seconds: f64,
+    /// It was warm-started from the previous solution.
+    pub warm: bool,
+    /// The planned states `x_0 .. x_N` (the last iterate when not converged).
+    pub states: Vec<State>,
+    /// The planned torques `u_0 .. u_{N−1}`.
+    pub controls: Vec<Control>,
+}
+
+/// A primal-dual point of the horizon NLP.
+#[derive(Debug, Clone)]
+struct Point {
+    z: Vec<f64>,
+    z_l: Vec<f64>,
+    z_u: Vec<f64>,
+    lambda: Vec<f64>,
+}
+
+/// The receding-horizon problem, kept between solves (its structures are
+/// built once).
+pub struct Horizon {
+    nlp: Transcription,
+    spec: HorizonSpec,
+    model: Model,
+    layout: Layout,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// The previous solution shifted by one step, for the next solve.
+    warm: Option<Point>,
+}
+
+impl std::fmt::Debug for Horizon {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Horizon")
+            .field("spec", &self.spec)
+            .field("warm", &self.warm.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Horizon {
+    /// Build the horizon NLP (checked: errors name the setting).
+    pub fn new(spec: HorizonSpec) -> Result<Horizon, PlanError> {
+        spec.check()?;
+        let model = Model::new(spec.params)
+            .map_err(|e| PlanError::Spec(SpecError::field("params", e.to_string())))?;
+        let n = spec.n_steps;
+        // A plan spec of the horizon's length: its start and goal pins are
+        // replaced below, its obstacles set after the checks (a measured
+        // start may sit anywhere).
+        let mut s = Spec::builder(spec.h)
+            .params(spec.params)
+            .start(0.0, 0.0, 0.0)
+            .goal(n as f64 * spec.h, 0.0, 0.0, 0.0)
+            .bounds(spec.bounds)
+            .model(spec.model)
+            .build()?;
+        s.n_steps = n;
+        s.obstacles = spec.obstacles.clone();
+        if let Some(r) = spec.robot_radius {
+            s.robot_radius = r;
+        }
+        let layout = s.layout();
+        let mut nlp = Transcription::new(&s, &model, vec![0.0; layout.n_vars()]);
+        let (lo, hi) = hard_bounds(&layout, &spec.bounds);
+        let (mut vars, mut weights) = (Vec::new(), Vec::new());
+        for j in 1..=n {
+            for c in 0..NX {
+                let w = spec.h * spec.q[c] + if j == n { spec.q_terminal[c] } else { 0.0 };
+                if w > 0.0 {
+                    vars.push(layout.state(j, c));
+                    weights.push(w);
+                }
+            }
+        }
+        for j in 0..n {
+            for c in 0..NU {
+                vars.push(layout.control(j, c));
+                weights.push(spec.h * spec.r[c]);
+            }
+        }
+        let hess = nlp.diagonal_positions(&vars);
+        nlp.tracking = Some(Tracking {
+            target: vec![0.0; vars.len()],
+            vars,
+            weights,
+            hess,
+        });
+        Ok(Horizon {
+            nlp,
+            spec,
+            model,
+            layout,
+            lo,
+            hi,
+            warm: None,
+        })
+    }
+
+    /// The settings it was built with.
+    pub fn spec(&self) -> &HorizonSpec {
+        &self.spec
+    }
+
+    /// The NLP (its sizes, patterns and evaluations).
+    pub fn transcription(&self) -> &Transcription {
+        &self.nlp
+    }
+
+    /// Forget the previous solution: the next solve starts cold from the reference.
+    pub fn reset(&mut self) {
+        self.warm = None;
+    }
+
+    /// Whether the next solve is warm-started.
+    pub fn is_warm(&self) -> bool {
+        self.warm.is_some()
+    }
+
+    /// Solve from the measured state `x0` along the reference `states`
+    /// (`N + 1`) and `controls` (`N`), within `budget`. On convergence the
+    /// solution, shifted, warm-starts the next solve; otherwise the previous
+    /// warm start is shifted once more. Never panics on bad numbers: a
+    /// reference of the wrong length or a non-finite state is a failed solve.
+    pub fn solve(
+        &mut self,
+        x0: &State,
+        states: &[State],
+        controls: &[Control],
+        budget: StepBudget,
+    ) -> HorizonSolve {
+        let started = Instant::now();
+        let n = self.spec.n_steps;
+        let fail = |status: String, warm: bool| HorizonSolve {
+            converged: false,
+            status,
+            iterations: 0,
+            seconds: started.elapsed().as_secs_f64(),
+            warm,
+            states: Vec::new(),
+            controls: Vec::new(),
+        };
+        if states.len() != n + 1 || controls.len() != n {
+            return fail(
+                format!(
+                    "the reference has {} states and {} torques, the horizon needs {} and {n}",
+                    states.len(),
+                    controls.len(),
+                    n + 1
+                ),
+                false,
+            );
+        }
+        if x0
+            .iter()
+            .chain(states.iter().flatten())
+            .chain(controls.iter().flatten())
+            .any(|v| !v.is_finite())
+        {
+            return fail(
+                "the measured state or the reference is not finite".into(),
+                false,
+            );
+        }
+        let l = self.layout;
+        // The reference.
+        if let Some(t) = self.nlp.tracking.as_mut() {
+            for (slot, &i) in t.target.iter_mut().zip(&t.vars) {
+                *slot = match l.variable(i) {
+                    wip_model::layout::Variable::State { node, component } => {
+                        states[node][component]
+                    }
+                    wip_model::layout::Variable::Control { node, component } => {
+                        controls[node][component]
+                    }
+                };
+            }
+        }
+        // The bounds: the plan's, the start fixed to the measurement.
+        self.nlp.x_l.copy_from_slice(&self.lo);
+        self.nlp.x_u.copy_from_slice(&self.hi);
+        for (c, &v) in x0.iter().enumerate() {
+            self.nlp.x_l[l.state(0, c)] = v;
+            self.nlp.x_u[l.state(0, c)] = v;
+        }
+        // The initial point.
+        let warm = self.warm.take();
+        let is_warm = warm.is_some();
+        let mut z = match &warm {
+            Some(p) => p.z.clone(),
+            None => l.pack(states, controls),
+        };
+        z[..NX].copy_from_slice(x0);
+        for (i, v) in z.iter_mut().enumerate() {
+            *v = v.clamp(self.nlp.x_l[i], self.nlp.x_u[i]);
+        }
+        self.nlp.x0 = z;
+        self.nlp.warm = warm
+            .as_ref()
+            .map(|p| (p.z_l.clone(), p.z_u.clone(), p.lambda.clone()));
+        let mut options = Options::new()
+            .tol(self.spec.tol)
+            .max_iter(budget.iterations)
+            .print_level(0)
+            .linear_solver(self.spec.linear_solver.ipopt())
+            .mu_strategy(MuStrategy::Monotone)
+            .raw("nlp_lower_bound_inf", -INF)
+            .raw("nlp_upper_bound_inf", INF);
+        if is_warm {
+            options = options.warm_start(true).raw("mu_init", self.spec.mu_init);
+        }
+        let limit = budget.seconds;
+        let over = || limit.is_some_and(|s| started.elapsed().as_secs_f64() > s);
+        let mut watch = |_: &IterationInfo| !over();
+        let outcome = ipopt::interruptible(&over, || {
+            ipopt::solve(&mut self.nlp, &options, Some(&mut watch))
+        });
+        let seconds = started.elapsed().as_secs_f64();
+        let solution = match outcome {
+            Ok(s) => s,
+            Err(e) => {
+                self.warm = warm.map(|p| self.shift(&p));
+                let mut f = fail(format!("the solver failed: {e}"), is_warm);
+                f.seconds = seconds;
+                return f;
+            }
+        };
+        let converged = solution.status.is_success();
+        let status = if converged {
+            "solved".to_string()
+        } else if solution.status == ipopt::SolveStatus::UserRequestedStop && over() {
+            format!("time budget of {} s reached", limit.unwrap_or_default())
+        } else {
+            crate::solve::status_words(&solution.status)
+        };
+        let (st, co) = l.unpack(&solution.x);
+        self.warm = if converged {
+            Some(self.shift(&Point {
+                z: solution.x,
+                z_l: solution.z_l,
+                z_u: solution.z_u,
+                lambda: solution.lambda,
+            }))
+        } else {
+            warm.map(|p| self.shift(&p))
+        };
+        HorizonSolve {
+            converged,
+            status,
+            iterations: solution.iterations,
+            seconds,
+            warm: is_warm,
+            states: st,
+            controls: co,
+        }
+    }
+
+    /// A point shifted by one step: node j takes node j + 1, the new last
+    /// node is the explicit step from the old one with the last torque held;
+    /// the multipliers follow their rows and variables (the last ones repeated).
+    fn shift(&self, p: &Point) -> Point {
+        let n = self.spec.n_steps;
+        let l = self.layout;
+        let stride = l.state(1, 0) - l.state(0, 0);
+        let shift_vars = |v: &[f64]| -> Vec<f64> {
+            let mut out = v.to_vec();
+            // Nodes 0..N−1 hold state and control: move them down one node.
+            out.copy_within(stride..n * stride, 0);
+            // The last control stays (node N − 1's, copied from the old one);
+            // the final state: old final state, replaced for z below.
+            out[(n - 1) * stride..(n - 1) * stride + NX]
+                .copy_from_slice(&v[l.state(n, 0)..l.state(n, 0) + NX]);
+            out[(n - 1) * stride + NX..n * stride]
+                .copy_from_slice(&v[l.control(n - 1, 0)..l.control(n - 1, 0) + NU]);
+            out
+        };
+        let mut z = shift_vars(&p.z);
+        let last: State = std::array::from_fn(|c| p.z[l.state(n, c)]);
+        let u: Control = std::array::from_fn(|c| p.z[l.control(n - 1, c)]);
+        let next = self
+            .model
+            .explicit_step(self.spec.h, &last, &u)
+            .ok()
+            .filter(|x| x.iter().all(|v| v.is_finite()))
+            .unwrap_or(last);
+        z[l.state(n, 0)..l.state(n, 0) + NX].copy_from_slice(&next);
+        let z_l = shift_vars(&p.z_l);
+        let z_u = shift_vars(&p.z_u);
+        let mut lambda = p.lambda.clone();
+        let m = self.nlp.n_dynamics_rows();
+        // Dynamics rows: 9 per step.
+        lambda.copy_within(NX..m, 0);
+        // Distance rows: per obstacle, N + 1 nodes then N midpoints.
+        for o in 0..self.spec.obstacles.len() {
+            let base = m + o * (2 * n + 1);
+            lambda.copy_within(base + 1..base + n + 1, base);
+            lambda.copy_within(base + n + 2..base + 2 * n + 1, base + n + 1);
+        }
+        Point {
+            z,
+            z_l,
+            z_u,
+            lambda,
+        }
+    }
+}
+
+/// The plan's bounds at every node, nothing pinned.
+fn hard_bounds(l: &Layout, b: &Bounds) -> (Vec<f64>, Vec<f64>) {
+    let n = l.n_steps();
+    let mut lo = vec![-INF; l.n_vars()];
+    let mut hi = vec![INF; l.n_vars()];
+    for k in 0..=n {
+        lo[l.state(k, ALPHA)] = -b.alpha_max;
+        hi[l.state(k, ALPHA)] = b.alpha_max;
+        for j in [VALPHA, VPHI1, VPHI2] {
+            lo[l.state(k, j)] = -b.v_max;
+            hi[l.state(k, j)] = b.v_max;
+        }
+        if k < n {
+            for j in 0..NU {
+                lo[l.control(k, j)] = -b.tau_max;
+                hi[l.control(k, j)] = b.tau_max;
+            }
+        }
+    }
+    (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rest(n: usize) -> (Vec<State>, Vec<Control>) {
+        (vec![[0.0; NX]; n + 1], vec![[0.0; NU]; n])
+    }
+
+    #[test]
+    fn the_solution_satisfies_the_explicit_model_and_the_bounds() {
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, 30);
+        spec.q = [10.0, 10.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        let mut h = Horizon::new(spec).unwrap();
+        let mut x0 = [0.0; NX];
+        x0[ALPHA] = 0.2;
+        x0[VALPHA] = 1.0;
+        let (s, c) = rest(30);
+        let out = h.solve(&x0, &s, &c, StepBudget::default());
+        assert!(out.converged, "{}", out.status);
+        assert_eq!(out.states[0], x0);
+        let model = Model::new(Params::default()).unwrap();
+        // Independent check: every step is the explicit step of its torque,
+        // and the torques replayed from x0 give the states (the tilt is
+        // unstable: errors grow e-fold in a few steps, so over the first 10).
+        for k in 0..30 {
+            let next = model
+                .explicit_step(0.05, &out.states[k], &out.controls[k])
+                .unwrap();
+            for (p, q) in next.iter().zip(&out.states[k + 1]) {
+                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
+            }
+        }
+        let replay = model.rollout(0.05, &x0, &out.controls[..10]).unwrap();
+        for (a, b) in replay.iter().zip(&out.states) {
+            for (p, q) in a.iter().zip(b) {
+                assert!((p - q).abs() < 1e-6, "{p} vs {q}");
+            }
+        }
+        let tau = Bounds::default().tau_max;
+        assert!(out.controls.iter().flatten().all(|t| t.abs() <= tau + 1e-7));
+    }
+
+    #[test]
+    fn a_warm_solve_from_the_prediction_takes_few_iterations() {
+        let spec = HorizonSpec::new(Params::default(), 0.05, 40);
+        let mut h = Horizon::new(spec).unwrap();
+        let mut x0 = [0.0; NX];
+        x0[VALPHA] = 0.5;
+        let (s, c) = rest(40);
+        let first = h.solve(&x0, &s, &c, StepBudget::default());
+        assert!(first.converged && !first.warm);
+        let mut x = first.states[1];
+        for _ in 0..5 {
+            let next = h.solve(&x, &s, &c, StepBudget::default());
+            assert!(next.converged && next.warm, "{}", next.status);
+            assert!(next.iterations <= 3, "{} iterations", next.iterations);
+            x = next.states[1];
+        }
+    }
+
+    #[test]
+    fn a_budget_of_one_iteration_is_reported_not_converged() {
+        let spec = HorizonSpec::new(Params::default(), 0.05, 40);
+        let mut h = Horizon::new(spec).unwrap();
+        let mut x0 = [0.0; NX];
+        x0[ALPHA] = 0.3;
+        let (s, c) = rest(40);
+        let out = h.solve(
+            &x0,
+            &s,
+            &c,
+            StepBudget {
+                iterations: 1,
+                seconds: None,
+            },
+        );
+        assert!(!out.converged, "{out:?}");
+        let bad = h.solve(&x0, &s[..3], &c, StepBudget::default());
+        assert!(!bad.converged && bad.status.contains("reference"));
+        let mut nan = x0;
+        nan[0] = f64::NAN;
+        assert!(!h.solve(&nan, &s, &c, StepBudget::default()).converged);
+    }
+
+    #[test]
+    fn bad_settings_name_the_field() {
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, 0);
+        assert!(Horizon::new(spec.clone())
+            .unwrap_err()
+            .to_string()
+            .contains("horizon"));
+        spec.n_steps = 10;
+        spec.q[3] = -1.0;
+        assert!(Horizon::new(spec.clone())
+            .unwrap_err()
+            .to_string()
+            .contains("weights.q[3]"));
+        spec.q[3] = 1.0;
+        spec.r[1] = 0.0;
+        assert!(Horizon::new(spec)
+            .unwrap_err()
+            .to_string()
+            .contains("weights.r[1]"));
+    }
+}

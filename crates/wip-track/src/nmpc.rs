@@ -1,0 +1,454 @@
+//! Nonlinear MPC on the variational model (`"controller": "nmpc"`).
+//!
+//! At every control step the controller solves a finite-horizon problem
+//! from the measured state, applies the first torque and shifts. The
+//! problem is the planner's own NLP ([`wip_plan::Horizon`]: the same batch
+//! model, either formulation, the same exact derivatives, the plan's bounds
+//! and obstacles) with a tracking objective: the weighted state and torque
+//! deviation from the plan over the horizon and a terminal weight, the plan's
+//! final state held after its end. Each solve is warm-started from the
+//! previous solution shifted (primal and dual), within a budget of
+//! iterations and wall time; a solve that does not converge in it falls back
+//! to the previous solution, shifted (for at most `fallback_hold` steps),
+//! then to `tvlqr`. Fallbacks and deadline misses are counted, never fatal.
+//!
+//! With `"delay": "one-step"` the torque applied during a step is the one
+//! computed from the previous measurement, as on a real controller where the
+//! solve takes up to one period: the solve starts from the state predicted one
+//! period ahead (the explicit model with the plan's robot and the torque being
+//! applied) and its first torque is applied at the next step.
+//!
+//! The settings are the scenario's `"nmpc"` object (every field optional):
+//!
+//! ```json
+//! {"nmpc": {"horizon": 2.0, "model": "explicit", "delay": "none",
+//!           "weights": {"q": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01],
+//!                       "r": [1, 1], "terminal": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01]},
+//!           "budget": {"iterations": 10, "seconds": null},
+//!           "linear_solver": "builtin", "tol": 1e-8, "mu_init": 1e-6,
+//!           "fallback_hold": 5, "threads": 0}}
+//! ```
+
+use crate::error::TrackError;
+use crate::lqr::{design_tvlqr_on, Tvlqr};
+use crate::reference::Reference;
+use crate::scenario::{ControllerRate, Scenario};
+use serde::{Deserialize, Serialize};
+use wip_format::num::short;
+use wip_model::state::{Control, State, NU, NX};
+use wip_model::{Formulation, Model};
+use wip_plan::{Horizon, HorizonSpec, LinearSolverKind, StepBudget};
+
+/// When the computed torque is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Delay {
+    /// At once: the solve is taken to be instantaneous.
+    #[default]
+    None,
+    /// One control period later (computed from the previous measurement).
+    OneStep,
+}
+
+/// Weights of the tracking objective, per second of horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NmpcWeights {
+    /// State weights `[x, y, θ, α, φ1, φ2, vα, vφ1, vφ2]` (≥ 0).
+    pub q: [f64; NX],
+    /// Torque weights `[τ1, τ2]` (> 0).
+    pub r: [f64; NU],
+    /// Terminal state weights on the horizon's last node, on top of `q` (≥ 0).
+    pub terminal: [f64; NX],
+}
+
+impl Default for NmpcWeights {
+    /// Those of `tvlqr` (the same ratios of state to torque weights), the terminal weight
+    /// one second of the stage weight.
+    fn default() -> Self {
+        let q = [1e4, 1e4, 1e3, 1e3, 0.0, 0.0, 10.0, 1e-2, 1e-2];
+        NmpcWeights {
+            q,
+            r: [1.0, 1.0],
+            terminal: q,
+        }
+    }
+}
+
+/// How much one step's solve may take.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NmpcBudget {
+    /// IPOPT iterations (≥ 1).
+    pub iterations: usize,
+    /// Wall-clock seconds (> 0); `null` (the default): the control period.
+    pub seconds: Option<f64>,
+}
+
+impl Default for NmpcBudget {
+    fn default() -> Self {
+        NmpcBudget {
+            iterations: 10,
+            seconds: None,
+        }
+    }
+}
+
+/// The settings of `nmpc` (the scenario's `"nmpc"` object).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NmpcSettings {
+    /// Length of the horizon (s; rounded to whole control periods).
+    pub horizon: f64,
+    /// Weights of the tracking objective.
+    pub weights: NmpcWeights,
+    /// The model of the horizon problem (default explicit).
+    pub model: Formulation,
+    /// The budget of one step's solve.
+    pub budget: NmpcBudget,
+    /// `none` or `one-step`.
+    pub delay: Delay,
+    /// IPOPT's linear solver: `builtin` or `mumps`.
+    pub linear_solver: LinearSolverKind,
+    /// IPOPT's `tol`.
+    pub tol: f64,
+    /// IPOPT's `mu_init` of the warm-started solves.
+    pub mu_init: f64,
+    /// Steps the previous solution is followed after failed solves before `tvlqr` takes over.
+    pub fallback_hold: usize,
+    /// Threads the seeds of a run are spread over (0: one per core); with
+    /// MUMPS the solves are serialised whatever this says.
+    pub threads: usize,
+}
+
+impl Default for NmpcSettings {
+    fn default() -> Self {
+        NmpcSettings {
+            horizon: 2.0,
+            weights: NmpcWeights::default(),
+            model: Formulation::Explicit,
+            budget: NmpcBudget::default(),
+            delay: Delay::None,
+            linear_solver: LinearSolverKind::Builtin,
+            tol: 1e-8,
+            mu_init: 1e-6,
+            fallback_hold: 5,
+            threads: 0,
+        }
+    }
+}
+
+fn field_err(field: impl Into<String>, message: impl Into<String>) -> TrackError {
+    TrackError::Scenario {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+impl NmpcSettings {
+    /// Check every field; errors name it (`nmpc.weights.q[3]`).
+    pub fn validate(&self) -> Result<(), TrackError> {
+        if !(self.horizon.is_finite() && self.horizon > 0.0 && self.horizon <= 1000.0) {
+            return Err(field_err(
+                "nmpc.horizon",
+                format!("{} must be > 0 and at most 1000 s", short(self.horizon)),
+            ));
+        }
+        let w = &self.weights;
+        for (name, v) in [
+            ("q", &w.q[..]),
+            ("r", &w.r[..]),
+            ("terminal", &w.terminal[..]),
+        ] {
+            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+                return Err(field_err(
+                    format!("nmpc.weights.{name}[{i}]"),
+                    format!("{} must be finite and ≥ 0", short(v[i])),
+                ));
+            }
+        }
+        if let Some(i) = w.r.iter().position(|x| *x <= 0.0) {
+            return Err(field_err(
+                format!("nmpc.weights.r[{i}]"),
+                "must be > 0 (a torque weight of 0 leaves the problem singular)",
+            ));
+        }
+        if self.budget.iterations == 0 || self.budget.iterations > 10_000 {
+            return Err(field_err(
+                "nmpc.budget.iterations",
+                format!("{} must be between 1 and 10000", self.budget.iterations),
+            ));
+        }
+        if let Some(s) = self.budget.seconds {
+            if !(s.is_finite() && s > 0.0 && s <= 3600.0) {
+                return Err(field_err(
+                    "nmpc.budget.seconds",
+                    format!("{} must be > 0 and at most 3600", short(s)),
+                ));
+            }
+        }
+        for (name, v) in [("nmpc.tol", self.tol), ("nmpc.mu_init", self.mu_init)] {
+            if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                return Err(field_err(name, format!("{} must be in (0, 1)", short(v))));
+            }
+        }
+        if self.threads > 1024 {
+            return Err(field_err(
+                "nmpc.threads",
+                format!("{} must be at most 1024", self.threads),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A designed `nmpc`: the horizon problem's settings for the run's control
+/// period, and the `tvlqr` fallback.
+#[derive(Debug, Clone)]
+pub struct NmpcDesign {
+    /// The scenario's settings.
+    pub settings: NmpcSettings,
+    /// The horizon problem (built afresh for every run).
+    pub horizon: HorizonSpec,
+    /// The control period (s): the plan's step, or the plant's at `controller_rate: "plant"`.
+    pub period: f64,
+    /// Control steps per plan step.
+    pub per_plan_step: usize,
+    /// The last fallback.
+    pub fallback: Tvlqr,
+}
+
+/// The largest number of steps of a horizon.
+pub const MAX_HORIZON_STEPS: usize = 20_000;
+
+impl NmpcDesign {
+    /// Design for `reference` under `scenario` (the plan's robot, bounds and
+    /// obstacles; the scenario's torque limit too when it saturates).
+    pub fn new(reference: &Reference, scenario: &Scenario) -> Result<NmpcDesign, TrackError> {
+        let s = scenario.design.nmpc;
+        s.validate()?;
+        let per_plan_step = match scenario.design.controller_rate {
+            ControllerRate::Plan => 1,
+            ControllerRate::Plant => scenario.plant.substeps,
+        };
+        let period = reference.h / per_plan_step as f64;
+        let steps = (s.horizon / period).round().max(1.0);
+        if steps > MAX_HORIZON_STEPS as f64 {
+            return Err(field_err(
+                "nmpc.horizon",
+                format!(
+                    "{} s is {steps} control periods of {} s: at most {MAX_HORIZON_STEPS}",
+                    short(s.horizon),
+                    short(period)
+                ),
+            ));
+        }
+        let limits = reference.limits.clone();
+        let mut bounds = limits.as_ref().map(|l| l.bounds).unwrap_or_default();
+        if scenario.plant.saturate {
+            if let Some(t) = scenario.plant.tau_max {
+                bounds.tau_max = bounds.tau_max.min(t);
+            }
+        }
+        let mut horizon = HorizonSpec::new(reference.params, period, steps as usize);
+        horizon.model = s.model;
+        horizon.bounds = bounds;
+        if let Some(l) = &limits {
+            horizon.obstacles = l.obstacles.clone();
+            horizon.robot_radius = l.robot_radius;
+        }
+        horizon.q = s.weights.q;
+        horizon.r = s.weights.r;
+        horizon.q_terminal = s.weights.terminal;
+        horizon.linear_solver = s.linear_solver;
+        horizon.tol = s.tol;
+        horizon.mu_init = s.mu_init;
+        let fallback = design_tvlqr_on(
+            reference,
+            scenario.design.design_substeps,
+            &scenario.design.weights,
+        )?;
+        Ok(NmpcDesign {
+            settings: s,
+            horizon,
+            period,
+            per_plan_step,
+            fallback,
+        })
+    }
+
+    /// The budget of one step: the settings', the wall time defaulting to the period.
+    pub fn budget(&self) -> StepBudget {
+        StepBudget {
+            iterations: self.settings.budget.iterations,
+            seconds: Some(self.settings.budget.seconds.unwrap_or(self.period)),
+        }
+    }
+}
+
+/// The solves of one run, step by step.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct StepTimes {
+    /// Wall-clock time of each step's solve (s).
+    pub seconds: Vec<f64>,
+    /// IPOPT iterations of each step's solve.
+    pub iterations: Vec<usize>,
+    /// Steps whose solve took longer than the control period.
+    pub deadline_misses: usize,
+    /// Steps whose solve did not converge in budget.
+    pub fallback_steps: usize,
+    /// Of those, the steps `tvlqr` computed.
+    pub tvlqr_steps: usize,
+    /// The control period (s).
+    pub period: f64,
+}
+
+/// Bins of the step-time histogram of the track result.
+pub const HISTOGRAM_BINS: usize = 40;
+
+impl StepTimes {
+    /// The `timing` object of the track result, over these runs' steps.
+    pub fn summary<'t>(
+        runs: impl IntoIterator<Item = &'t StepTimes>,
+    ) -> Option<wip_format::Timing> {
+        let (mut seconds, mut iterations) = (Vec::new(), Vec::new());
+        let (mut misses, mut fallbacks, mut period) = (0, 0, f64::NAN);
+        for t in runs {
+            seconds.extend_from_slice(&t.seconds);
+            iterations.extend_from_slice(&t.iterations);
+            misses += t.deadline_misses;
+            fallbacks += t.fallback_steps;
+            period = t.period;
+        }
+        wip_format::Timing::from_steps(
+            &seconds,
+            &iterations,
+            misses,
+            fallbacks,
+            period,
+            HISTOGRAM_BINS,
+        )
+    }
+}
+
+/// `nmpc` running in one closed loop: the horizon problem and its memory.
+#[derive(Debug)]
+pub struct NmpcRunner<'a> {
+    design: &'a NmpcDesign,
+    horizon: Horizon,
+    model: Model,
+    /// The last converged solution's torques and the index of the next one to apply.
+    held: Option<(Vec<Control>, usize)>,
+    /// With a one-step delay: the torque computed at the previous step.
+    pending: Option<Control>,
+    states: Vec<State>,
+    controls: Vec<Control>,
+    /// What the solves took.
+    pub times: StepTimes,
+}
+
+impl<'a> NmpcRunner<'a> {
+    /// A runner for one closed loop (the horizon NLP is built here).
+    pub fn new(design: &'a NmpcDesign) -> Result<NmpcRunner<'a>, TrackError> {
+        let horizon = Horizon::new(design.horizon.clone()).map_err(|e| match e {
+            wip_plan::PlanError::Spec(wip_plan::SpecError::Field { field, message, .. }) => {
+                field_err(format!("nmpc ({field})"), message)
+            }
+            e => field_err("nmpc", e.to_string()),
+        })?;
+        let n = design.horizon.n_steps;
+        Ok(NmpcRunner {
+            design,
+            horizon,
+            model: Model::new(design.horizon.params)?,
+            held: None,
+            pending: None,
+            states: vec![[0.0; NX]; n + 1],
+            controls: vec![[0.0; NU]; n],
+            times: StepTimes {
+                period: design.period,
+                ..StepTimes::default()
+            },
+        })
+    }
+
+    /// The feedforward at control step `c` (zero after the plan's end).
+    fn feedforward(&self, reference: &Reference, c: usize) -> Control {
+        let k = c / self.design.per_plan_step;
+        reference.controls.get(k).copied().unwrap_or([0.0; NU])
+    }
+
+    /// The reference at control step `c`: the plan interpolated between its
+    /// nodes, its final state held after its end.
+    fn reference_state(&self, reference: &Reference, c: usize) -> State {
+        let sub = self.design.per_plan_step;
+        reference.state_between(c / sub, (c % sub) as f64 / sub as f64)
+    }
+
+    /// The torque to apply from control step `c` (time `c · period`) on, for the measured state.
+    pub fn step(&mut self, c: usize, measured: &State, reference: &Reference) -> Control {
+        let (x, c0) = match self.design.settings.delay {
+            Delay::None => (*measured, c),
+            Delay::OneStep => {
+                let now = self
+                    .pending
+                    .unwrap_or_else(|| self.feedforward(reference, c));
+                let predicted = self
+                    .model
+                    .explicit_step(self.design.period, measured, &now)
+                    .ok()
+                    .filter(|x| x.iter().all(|v| v.is_finite()))
+                    .unwrap_or(*measured);
+                (predicted, c + 1)
+            }
+        };
+        let n = self.design.horizon.n_steps;
+        for j in 0..=n {
+            self.states[j] = self.reference_state(reference, c0 + j);
+            if j < n {
+                self.controls[j] = self.feedforward(reference, c0 + j);
+            }
+        }
+        let out = self
+            .horizon
+            .solve(&x, &self.states, &self.controls, self.design.budget());
+        self.times.seconds.push(out.seconds);
+        self.times.iterations.push(out.iterations);
+        if out.seconds > self.design.period {
+            self.times.deadline_misses += 1;
+        }
+        let u = if out.converged {
+            let u = out.controls[0];
+            self.held = Some((out.controls, 1));
+            u
+        } else {
+            self.times.fallback_steps += 1;
+            let hold = self.design.settings.fallback_hold;
+            match self.held.as_mut() {
+                Some((cs, i)) if *i < cs.len() && *i <= hold => {
+                    *i += 1;
+                    cs[*i - 1]
+                }
+                _ => {
+                    self.times.tvlqr_steps += 1;
+                    let tv = &self.design.fallback;
+                    let k = c0 / self.design.per_plan_step;
+                    let r = self.reference_state(reference, c0);
+                    let fb = crate::simulate::tvlqr_feedback(tv, k, &x, &r, &Default::default());
+                    let ff = self.feedforward(reference, c0);
+                    [ff[0] + fb[0], ff[1] + fb[1]]
+                }
+            }
+        };
+        match self.design.settings.delay {
+            Delay::None => u,
+            Delay::OneStep => {
+                let now = self
+                    .pending
+                    .unwrap_or_else(|| self.feedforward(reference, c));
+                self.pending = Some(u);
+                now
+            }
+        }
+    }
+}
