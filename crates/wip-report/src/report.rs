@@ -122,6 +122,7 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
     state_figures(&ctx, &mut figs)?;
     energy_figure(&ctx, &mut figs)?;
     convergence_figure(&ctx, &mut figs)?;
+    timing_figure(&ctx, &mut figs)?;
     let solve_table = solve_table(&ctx);
     let wp_table = waypoint_table(&ctx);
     let track_table = tracking_table(&ctx);
@@ -639,6 +640,62 @@ fn energy_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportEr
             Err(format!("the energy cannot be computed: {e}")),
         )),
     }
+    Ok(())
+}
+
+/// The step solve times of the `nmpc` runs: a histogram per run (its
+/// counts as a step line over the bins, in ms) against the control period.
+fn timing_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
+    let timed: Vec<(usize, &wip_format::Timing)> = ctx
+        .tracks
+        .iter()
+        .enumerate()
+        .filter_map(|(i, t)| t.timing.as_ref().map(|timing| (i, timing)))
+        .collect();
+    if timed.is_empty() {
+        return Ok(());
+    }
+    let mut p = time_plot(
+        "nmpc: step solve times against the control period",
+        "solve time of one step (ms)",
+        "steps",
+    );
+    let mut top = 1.0f64;
+    for &(i, t) in &timed {
+        let h = &t.histogram;
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for (b, &c) in h.counts.iter().enumerate() {
+            let (a, e) = (1e3 * h.edges[b], 1e3 * h.edges[b + 1]);
+            x.extend([a, e]);
+            y.extend([c as f64, c as f64]);
+            top = top.max(c as f64);
+        }
+        let s = &t.step_solve_seconds;
+        let name = format!(
+            "{}: median {:.2} ms, p99 {:.2} ms, max {:.2} ms, {} misses, {} fallbacks",
+            ctx.labels[i],
+            1e3 * s.median,
+            1e3 * s.p99,
+            1e3 * s.max,
+            t.deadline_misses,
+            t.fallback_steps
+        );
+        p = p.series(&name, &x, &y).color(run_color(i));
+    }
+    let periods: Vec<f64> = timed.iter().map(|(_, t)| 1e3 * t.control_period).collect();
+    for (j, period) in periods.iter().enumerate() {
+        if periods[..j].iter().any(|q| (q - period).abs() < 1e-12) {
+            continue;
+        }
+        p = plan_series(
+            p,
+            &format!("control period {period:.1} ms (the deadline)"),
+            &[*period, *period],
+            &[0.0, top],
+        )
+        .dashed();
+    }
+    figs.push(figure("fig-step-times", svg(p)?));
     Ok(())
 }
 

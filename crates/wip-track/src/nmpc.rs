@@ -9,8 +9,10 @@
 //! final state held after its end. Each solve is warm-started from the
 //! previous solution shifted (primal and dual), within a budget of
 //! iterations and wall time; a solve that does not converge in it falls back
-//! to the previous solution, shifted (for at most `fallback_hold` steps),
-//! then to `tvlqr`. Fallbacks and deadline misses are counted, never fatal.
+//! to the previous solution, shifted, with `tvlqr`'s feedback on the
+//! deviation from its predicted state (for at most `fallback_hold` steps),
+//! then to `tvlqr` along the plan; the next solve goes on from the stopped
+//! one's iterate. Fallbacks and deadline misses are counted, never fatal.
 //!
 //! With `"delay": "one-step"` the torque applied during a step is the one
 //! computed from the previous measurement, as on a real controller where the
@@ -22,15 +24,16 @@
 //!
 //! ```json
 //! {"nmpc": {"horizon": 2.0, "model": "explicit", "delay": "none",
-//!           "weights": {"q": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01],
-//!                       "r": [1, 1], "terminal": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01]},
+//!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
+//!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1]},
 //!           "budget": {"iterations": 10, "seconds": null},
 //!           "linear_solver": "builtin", "tol": 1e-8, "mu_init": 1e-6,
-//!           "fallback_hold": 5, "threads": 0}}
+//!           "fallback_hold": 5, "observer": {"time_constant": 0.1}, "threads": 0}}
 //! ```
 
 use crate::error::TrackError;
 use crate::lqr::{design_tvlqr_on, Tvlqr};
+use crate::observer::{Dob, DobState, ObserverSettings};
 use crate::reference::Reference;
 use crate::scenario::{ControllerRate, Scenario};
 use serde::{Deserialize, Serialize};
@@ -63,14 +66,16 @@ pub struct NmpcWeights {
 }
 
 impl Default for NmpcWeights {
-    /// Those of `tvlqr` (the same ratios of state to torque weights), the terminal weight
-    /// one second of the stage weight.
+    /// Chosen by measurement on the paper's plan (crates/wip-track/README.md):
+    /// `q = (3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1)`, `r = (1, 1)`, terminal ten
+    /// seconds of the position and heading weights. Higher position weights
+    /// cut the final error under mismatch further but make the robot fall
+    /// after a push under mismatch and torque noise; lower tilt weights too.
     fn default() -> Self {
-        let q = [1e4, 1e4, 1e3, 1e3, 0.0, 0.0, 10.0, 1e-2, 1e-2];
         NmpcWeights {
-            q,
+            q: [3e4, 3e4, 3e3, 1e4, 0.0, 0.0, 100.0, 1.0, 1.0],
             r: [1.0, 1.0],
-            terminal: q,
+            terminal: [3e5, 3e5, 3e4, 1e4, 0.0, 0.0, 100.0, 1.0, 1.0],
         }
     }
 }
@@ -116,6 +121,12 @@ pub struct NmpcSettings {
     pub mu_init: f64,
     /// Steps the previous solution is followed after failed solves before `tvlqr` takes over.
     pub fallback_hold: usize,
+    /// Offset-free tracking: the disturbance observer of `tvlqr-dob` (its
+    /// settings, the same fields as the scenario's `observer`) estimates the
+    /// torque the plant receives on top of the command, and the horizon
+    /// problem predicts with it; `null`: none. Default: the observer's
+    /// defaults with a time constant of 0.1 s.
+    pub observer: Option<ObserverSettings>,
     /// Threads the seeds of a run are spread over (0: one per core); with
     /// MUMPS the solves are serialised whatever this says.
     pub threads: usize,
@@ -133,6 +144,10 @@ impl Default for NmpcSettings {
             tol: 1e-8,
             mu_init: 1e-6,
             fallback_hold: 5,
+            observer: Some(ObserverSettings {
+                time_constant: 0.1,
+                ..ObserverSettings::default()
+            }),
             threads: 0,
         }
     }
@@ -192,6 +207,14 @@ impl NmpcSettings {
                 return Err(field_err(name, format!("{} must be in (0, 1)", short(v))));
             }
         }
+        if let Some(o) = &self.observer {
+            o.validate().map_err(|e| match e {
+                TrackError::Scenario { field, message } => {
+                    field_err(format!("nmpc.{field}"), message)
+                }
+                e => e,
+            })?;
+        }
         if self.threads > 1024 {
             return Err(field_err(
                 "nmpc.threads",
@@ -216,10 +239,12 @@ pub struct NmpcDesign {
     pub per_plan_step: usize,
     /// The last fallback.
     pub fallback: Tvlqr,
+    /// The disturbance observer, with `observer` on.
+    pub observer: Option<Dob>,
 }
 
 /// The largest number of steps of a horizon.
-pub const MAX_HORIZON_STEPS: usize = 20_000;
+pub const MAX_HORIZON_STEPS: usize = 10_000;
 
 impl NmpcDesign {
     /// Design for `reference` under `scenario` (the plan's robot, bounds and
@@ -268,7 +293,18 @@ impl NmpcDesign {
             scenario.design.design_substeps,
             &scenario.design.weights,
         )?;
+        let observer = match s.observer {
+            Some(o) => Some(Dob::new(
+                Model::new(reference.params)?,
+                reference.controls.clone(),
+                period,
+                1,
+                o,
+            )?),
+            None => None,
+        };
         Ok(NmpcDesign {
+            observer,
             settings: s,
             horizon,
             period,
@@ -337,10 +373,12 @@ pub struct NmpcRunner<'a> {
     design: &'a NmpcDesign,
     horizon: Horizon,
     model: Model,
-    /// The last converged solution's torques and the index of the next one to apply.
-    held: Option<(Vec<Control>, usize)>,
+    /// The last converged solution (states, torques) and the index of the next torque to apply.
+    held: Option<(Vec<State>, Vec<Control>, usize)>,
     /// With a one-step delay: the torque computed at the previous step.
     pending: Option<Control>,
+    /// The observer's memory.
+    observed: DobState,
     states: Vec<State>,
     controls: Vec<Control>,
     /// What the solves took.
@@ -363,6 +401,7 @@ impl<'a> NmpcRunner<'a> {
             model: Model::new(design.horizon.params)?,
             held: None,
             pending: None,
+            observed: DobState::default(),
             states: vec![[0.0; NX]; n + 1],
             controls: vec![[0.0; NU]; n],
             times: StepTimes {
@@ -387,6 +426,22 @@ impl<'a> NmpcRunner<'a> {
 
     /// The torque to apply from control step `c` (time `c · period`) on, for the measured state.
     pub fn step(&mut self, c: usize, measured: &State, reference: &Reference) -> Control {
+        let u = self.step_inner(c, measured, reference);
+        if self.design.observer.is_some() {
+            // The command sent now: what the plant receives until the next step.
+            self.observed.previous = Some((*measured, u));
+        }
+        u
+    }
+
+    fn step_inner(&mut self, c: usize, measured: &State, reference: &Reference) -> Control {
+        let bias = match &self.design.observer {
+            Some(dob) => {
+                dob.observe(&mut self.observed, measured);
+                self.observed.bias
+            }
+            None => [0.0; NU],
+        };
         let (x, c0) = match self.design.settings.delay {
             Delay::None => (*measured, c),
             Delay::OneStep => {
@@ -395,7 +450,11 @@ impl<'a> NmpcRunner<'a> {
                     .unwrap_or_else(|| self.feedforward(reference, c));
                 let predicted = self
                     .model
-                    .explicit_step(self.design.period, measured, &now)
+                    .explicit_step(
+                        self.design.period,
+                        measured,
+                        &[now[0] + bias[0], now[1] + bias[1]],
+                    )
                     .ok()
                     .filter(|x| x.iter().all(|v| v.is_finite()))
                     .unwrap_or(*measured);
@@ -409,34 +468,55 @@ impl<'a> NmpcRunner<'a> {
                 self.controls[j] = self.feedforward(reference, c0 + j);
             }
         }
-        let out = self
-            .horizon
-            .solve(&x, &self.states, &self.controls, self.design.budget());
+        let out = self.horizon.solve_with_offset(
+            &x,
+            &self.states,
+            &self.controls,
+            bias,
+            self.design.budget(),
+        );
         self.times.seconds.push(out.seconds);
         self.times.iterations.push(out.iterations);
         if out.seconds > self.design.period {
             self.times.deadline_misses += 1;
         }
+        let tau_max = self.design.horizon.bounds.tau_max;
         let u = if out.converged {
-            let u = out.controls[0];
-            self.held = Some((out.controls, 1));
+            let u = [out.controls[0][0] - bias[0], out.controls[0][1] - bias[1]];
+            self.held = Some((out.states, out.controls, 1));
             u
         } else {
             self.times.fallback_steps += 1;
             let hold = self.design.settings.fallback_hold;
+            let k = c0 / self.design.per_plan_step;
             match self.held.as_mut() {
-                Some((cs, i)) if *i < cs.len() && *i <= hold => {
+                Some((xs, us, i)) if *i < us.len() && *i <= hold => {
+                    // The previous solution, shifted, with the tvlqr
+                    // feedback on the deviation from its predicted state.
                     *i += 1;
-                    cs[*i - 1]
+                    let (xp, up) = (xs[*i - 1], us[*i - 1]);
+                    let fb = crate::simulate::tvlqr_feedback(
+                        &self.design.fallback,
+                        k,
+                        &x,
+                        &xp,
+                        &Default::default(),
+                    );
+                    [
+                        (up[0] + fb[0]).clamp(-tau_max, tau_max),
+                        (up[1] + fb[1]).clamp(-tau_max, tau_max),
+                    ]
                 }
                 _ => {
                     self.times.tvlqr_steps += 1;
                     let tv = &self.design.fallback;
-                    let k = c0 / self.design.per_plan_step;
                     let r = self.reference_state(reference, c0);
                     let fb = crate::simulate::tvlqr_feedback(tv, k, &x, &r, &Default::default());
                     let ff = self.feedforward(reference, c0);
-                    [ff[0] + fb[0], ff[1] + fb[1]]
+                    [
+                        (ff[0] + fb[0]).clamp(-tau_max, tau_max),
+                        (ff[1] + fb[1]).clamp(-tau_max, tau_max),
+                    ]
                 }
             }
         };

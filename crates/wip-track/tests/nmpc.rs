@@ -1,0 +1,206 @@
+//! `nmpc` in closed loop on the paper's task plan (the fixture of
+//! `paper_plan.rs`): the plan reproduced on a nominal plant, pushes and
+//! mismatch, the budget and its fallbacks, the one-step delay, the plant
+//! rate, and seeds on threads giving the serial result. The wall-time budget
+//! is lifted (`"seconds": 10`) where a result is compared exactly, so that
+//! a loaded machine cannot change it.
+
+use std::sync::OnceLock;
+use wip_model::Model;
+use wip_track::{run_seeds, simulate, Controller, ControllerKind, Reference, Scenario};
+
+fn scenario(json: &str) -> Scenario {
+    Scenario::from_json_str(json).expect("a valid scenario")
+}
+
+fn plan() -> &'static Reference {
+    static R: OnceLock<Reference> = OnceLock::new();
+    R.get_or_init(|| {
+        let text = include_str!("data/paper-plan.json");
+        let plan: wip_format::Plan =
+            wip_format::Document::from_json_str(text, "paper-plan.json").unwrap();
+        Reference::from_plan(&plan).unwrap()
+    })
+}
+
+fn run(sc: &Scenario) -> wip_track::Run {
+    let c = Controller::design(ControllerKind::Nmpc, plan(), sc).unwrap();
+    simulate(plan(), &c, sc, sc.run.seed).unwrap()
+}
+
+#[test]
+fn on_the_nominal_plant_nmpc_reproduces_the_plan() {
+    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"budget": {"seconds": 10}}}"#);
+    let r = run(&sc);
+    assert!(!r.metrics.fell);
+    assert!(
+        r.metrics.final_position_error <= 1e-6,
+        "final error {}",
+        r.metrics.final_position_error
+    );
+    // The applied torques are the plan's (an independent reference: the planner's own solve).
+    for (k, (u, p)) in r.controls.iter().zip(&plan().controls).enumerate() {
+        for j in 0..2 {
+            assert!((u[j] - p[j]).abs() < 1e-5, "step {k}: {u:?} vs {p:?}");
+        }
+    }
+    let t = r.timing.as_ref().expect("nmpc records its solves");
+    assert_eq!(t.seconds.len(), plan().n_steps());
+    assert_eq!(t.fallback_steps, 0);
+    // Warm: a step from the prediction takes few iterations.
+    let mut it = t.iterations.clone();
+    it.sort_unstable();
+    assert!(
+        it[it.len() / 2] <= 3,
+        "median iterations {}",
+        it[it.len() / 2]
+    );
+}
+
+#[test]
+fn the_recorded_run_is_the_applied_torques_replayed_through_the_plant() {
+    let sc = scenario(
+        r#"{"controller": "nmpc", "plant_scale": {"mb": 1.2, "b": 1.1},
+            "pushes": [{"t": 1.0, "d_valpha": 2.0}], "nmpc": {"budget": {"seconds": 10}}}"#,
+    );
+    let r = run(&sc);
+    assert!(!r.metrics.fell);
+    let plant = Model::new(sc.plant_params(&plan().params).unwrap()).unwrap();
+    // Replay step by step (the push is added to vα at t = 1 s, step 20).
+    let mut x = r.states[0];
+    for (k, u) in r.controls.iter().enumerate() {
+        if k == 20 {
+            x[6] += 2.0;
+        }
+        for (a, b) in x.iter().zip(&r.states[k]) {
+            assert!((a - b).abs() < 1e-12, "step {k}");
+        }
+        x = plant.explicit_step(plan().h, &x, u).unwrap();
+    }
+    let tau = plan().limits.as_ref().unwrap().bounds.tau_max;
+    assert!(r.controls.iter().flatten().all(|u| u.abs() <= tau + 1e-7));
+}
+
+#[test]
+fn a_push_and_a_mismatch_are_rejected() {
+    let push = run(&scenario(
+        r#"{"controller": "nmpc", "pushes": [{"t": 1.0, "d_valpha": 2.0}]}"#,
+    ));
+    assert!(!push.metrics.fell);
+    assert!(
+        push.metrics.final_position_error <= 1e-3,
+        "{}",
+        push.metrics.final_position_error
+    );
+    let mismatch = run(&scenario(
+        r#"{"controller": "nmpc", "plant_scale": {"mb": 1.2, "b": 1.1}}"#,
+    ));
+    assert!(!mismatch.metrics.fell);
+    assert!(
+        mismatch.metrics.final_position_error <= 5e-3,
+        "{}",
+        mismatch.metrics.final_position_error
+    );
+}
+
+#[test]
+fn a_budget_too_small_falls_back_counts_and_never_crashes() {
+    // One iteration cannot follow a push: the steps after it fall back.
+    let sc = scenario(
+        r#"{"controller": "nmpc", "pushes": [{"t": 1.0, "d_valpha": 1.0}],
+            "nmpc": {"budget": {"iterations": 1, "seconds": 10}}}"#,
+    );
+    let r = run(&sc);
+    let t = r.timing.as_ref().unwrap();
+    assert!(t.fallback_steps > 0, "{t:?}");
+    assert_eq!(t.seconds.len(), t.iterations.len());
+    // A wall-time budget nothing fits in: every step falls back, to tvlqr
+    // after the hold; still a run, counted.
+    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"budget": {"seconds": 1e-9}}}"#);
+    let r = run(&sc);
+    let t = r.timing.as_ref().unwrap();
+    assert_eq!(t.fallback_steps, plan().n_steps());
+    assert!(t.tvlqr_steps > 0);
+    // Nominal, tvlqr tracks the plan: the fallback holds the robot up.
+    assert!(!r.metrics.fell);
+}
+
+#[test]
+fn with_a_one_step_delay_and_at_the_plant_rate_it_tracks() {
+    let delayed = run(&scenario(
+        r#"{"controller": "nmpc", "pushes": [{"t": 1.0, "d_valpha": 1.0}],
+            "nmpc": {"delay": "one-step"}}"#,
+    ));
+    assert!(!delayed.metrics.fell);
+    assert!(
+        delayed.metrics.final_position_error < 1e-2,
+        "{}",
+        delayed.metrics.final_position_error
+    );
+    let fast = run(&scenario(
+        r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant",
+            "nmpc": {"horizon": 0.5}}"#,
+    ));
+    assert!(!fast.metrics.fell);
+    assert!(
+        fast.metrics.final_position_error < 1e-3,
+        "{}",
+        fast.metrics.final_position_error
+    );
+    // One solve per plant step.
+    assert_eq!(
+        fast.timing.as_ref().unwrap().seconds.len(),
+        5 * plan().n_steps()
+    );
+}
+
+#[test]
+fn seeds_on_threads_give_the_serial_result() {
+    let json = |threads: usize| {
+        format!(
+            r#"{{"controller": "nmpc", "torque_noise": 0.003, "seeds": 4,
+                "nmpc": {{"horizon": 1.0, "threads": {threads}, "budget": {{"seconds": 10}}}}}}"#
+        )
+    };
+    let serial = scenario(&json(1));
+    let parallel = scenario(&json(3));
+    let c = Controller::design(ControllerKind::Nmpc, plan(), &serial).unwrap();
+    let a = run_seeds(plan(), &c, &serial, 4).unwrap();
+    let c = Controller::design(ControllerKind::Nmpc, plan(), &parallel).unwrap();
+    let b = run_seeds(plan(), &c, &parallel, 4).unwrap();
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.summary, b.summary);
+    assert_eq!(a.worst.states, b.worst.states);
+    let (ta, tb) = (a.timing.unwrap(), b.timing.unwrap());
+    assert_eq!(ta.steps, 4 * plan().n_steps());
+    assert_eq!(ta.steps, tb.steps);
+    assert_eq!(ta.step_iterations, tb.step_iterations);
+    assert_eq!(ta.fallback_steps, tb.fallback_steps);
+    assert_eq!(
+        ta.histogram.counts.iter().sum::<usize>(),
+        ta.steps,
+        "every step is binned"
+    );
+}
+
+#[test]
+fn bad_nmpc_settings_name_the_field() {
+    for (json, field) in [
+        (r#"{"nmpc": {"horizon": 0}}"#, "nmpc.horizon"),
+        (r#"{"nmpc": {"tol": 2}}"#, "nmpc.tol"),
+        (
+            r#"{"nmpc": {"observer": {"time_constant": -1}}}"#,
+            "nmpc.observer.time_constant",
+        ),
+        (r#"{"nmpc": {"threads": 100000}}"#, "nmpc.threads"),
+    ] {
+        let e = Scenario::from_json_str(json).unwrap_err().to_string();
+        assert!(e.contains(field), "{json}: {e}");
+    }
+    // A horizon longer than the design allows is refused at design time.
+    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"horizon": 1000}}"#);
+    let e = Controller::design(ControllerKind::Nmpc, plan(), &sc)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nmpc.horizon"), "{e}");
+}
