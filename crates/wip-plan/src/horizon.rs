@@ -690,6 +690,47 @@ mod tests {
     }
 
     #[test]
+    fn the_plans_obstacles_are_kept_out_of() {
+        let n = 40;
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, n);
+        spec.q = [100.0, 100.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        spec.obstacles = vec![Obstacle {
+            x: 0.5,
+            y: 0.05,
+            radius: 0.1,
+        }];
+        spec.robot_radius = Some(0.05);
+        let mut h = Horizon::new(spec).unwrap();
+        // The reference runs straight through the disc.
+        let states: Vec<State> = (0..=n)
+            .map(|j| {
+                let mut x = [0.0; NX];
+                x[0] = j as f64 / n as f64;
+                x
+            })
+            .collect();
+        let controls = vec![[0.0; NU]; n];
+        let out = h.solve(
+            &[0.0; NX],
+            &states,
+            &controls,
+            StepBudget {
+                iterations: 500,
+                seconds: None,
+            },
+        );
+        assert!(out.converged, "{}", out.status);
+        let clearance = out
+            .states
+            .iter()
+            .map(|x| ((x[0] - 0.5).powi(2) + (x[1] - 0.05).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        assert!(clearance >= 0.15 - 1e-6, "clearance {clearance}");
+        // It did go past the disc's centre line.
+        assert!(out.states[n][0] > 0.6, "{:?}", out.states[n]);
+    }
+
+    #[test]
     fn bad_settings_name_the_field() {
         let mut spec = HorizonSpec::new(Params::default(), 0.05, 0);
         assert!(Horizon::new(spec.clone())

@@ -27,7 +27,7 @@
 //!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
 //!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1]},
 //!           "budget": {"iterations": 10, "seconds": null},
-//!           "linear_solver": "builtin", "tol": 1e-8, "mu_init": 1e-6,
+//!           "linear_solver": "builtin", "tol": 1e-6, "mu_init": 1e-8,
 //!           "fallback_hold": 5, "observer": {"time_constant": 0.1}, "threads": 0}}
 //! ```
 
@@ -115,9 +115,10 @@ pub struct NmpcSettings {
     pub delay: Delay,
     /// IPOPT's linear solver: `builtin` or `mumps`.
     pub linear_solver: LinearSolverKind,
-    /// IPOPT's `tol`.
+    /// IPOPT's `tol` (default 1e-6: on the paper's plan 2 iterations a
+    /// step against 3 at 1e-8, the nominal final error 2e-12 m either way).
     pub tol: f64,
-    /// IPOPT's `mu_init` of the warm-started solves.
+    /// IPOPT's `mu_init` of the warm-started solves (default 1e-8).
     pub mu_init: f64,
     /// Steps the previous solution is followed after failed solves before `tvlqr` takes over.
     pub fallback_hold: usize,
@@ -141,8 +142,8 @@ impl Default for NmpcSettings {
             budget: NmpcBudget::default(),
             delay: Delay::None,
             linear_solver: LinearSolverKind::Builtin,
-            tol: 1e-8,
-            mu_init: 1e-6,
+            tol: 1e-6,
+            mu_init: 1e-8,
             fallback_hold: 5,
             observer: Some(ObserverSettings {
                 time_constant: 0.1,

@@ -1,0 +1,72 @@
+//! One warm `nmpc` step (the horizon problem solved from a measurement near
+//! the previous solution's prediction) at horizons of 20, 40, 100 and 200
+//! steps of 0.05 s, along the paper's plan, with each linear solver.
+//!
+//! Each iteration is one step of a closed loop on the nominal plan: the
+//! measured state is the plan's, perturbed by ±0.01 rad/s on the tilt rate
+//! (alternating), so that every solve has work to do; the warm start is the
+//! previous step's solution, shifted. At the plan's end the loop starts over
+//! (one cold solve in 160, done outside the timing).
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::hint::black_box;
+use wip_plan::{Horizon, HorizonSpec, LinearSolverKind, StepBudget};
+use wip_track::nmpc::NmpcSettings;
+use wip_track::Reference;
+
+fn plan() -> Reference {
+    let text = include_str!("../tests/data/paper-plan.json");
+    let plan: wip_format::Plan =
+        wip_format::Document::from_json_str(text, "paper-plan.json").unwrap();
+    Reference::from_plan(&plan).unwrap()
+}
+
+fn window(r: &Reference, k: usize, n: usize) -> (Vec<[f64; 9]>, Vec<[f64; 2]>) {
+    let states = (0..=n).map(|j| r.state_between(k + j, 0.0)).collect();
+    let controls = (0..n)
+        .map(|j| r.controls.get(k + j).copied().unwrap_or([0.0; 2]))
+        .collect();
+    (states, controls)
+}
+
+fn benches(c: &mut Criterion) {
+    let r = plan();
+    let settings = NmpcSettings::default();
+    let mut group = c.benchmark_group("nmpc warm step");
+    group.sample_size(30);
+    for solver in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
+        for n in [20usize, 40, 100, 200] {
+            let mut spec = HorizonSpec::new(r.params, r.h, n);
+            spec.bounds = r.limits.as_ref().unwrap().bounds;
+            spec.q = settings.weights.q;
+            spec.r = settings.weights.r;
+            spec.q_terminal = settings.weights.terminal;
+            spec.linear_solver = solver;
+            let mut h = Horizon::new(spec).unwrap();
+            let budget = StepBudget {
+                iterations: settings.budget.iterations,
+                seconds: None,
+            };
+            let mut k = 0usize;
+            let (s, u) = window(&r, 0, n);
+            h.solve(&r.states[0], &s, &u, budget);
+            let name = format!("{solver:?}").to_lowercase();
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |b, &n| {
+                b.iter(|| {
+                    k += 1;
+                    if k >= r.n_steps() {
+                        k = 0;
+                        h.reset();
+                    }
+                    let mut x = r.states[k];
+                    x[6] += if k.is_multiple_of(2) { 0.01 } else { -0.01 };
+                    let (s, u) = window(&r, k, n);
+                    black_box(h.solve(&x, &s, &u, budget))
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(nmpc, benches);
+criterion_main!(nmpc);

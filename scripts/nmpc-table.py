@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""The nmpc benchmark table of crates/wip-track/README.md: every target
+scenario tracked with nmpc at its default settings on the paper's plan
+(`crates/wip-track/tests/data/paper-plan.json`), with both linear solvers
+for the timing rows. Usage: scripts/nmpc-table.py [WIP_BINARY] [threads].
+
+Seeds run on `threads` threads (default 1, so that the solve times are those
+of one core; the results are the same with more)."""
+import json, os, subprocess, sys, tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "target/release/wip")
+THREADS = int(sys.argv[2]) if len(sys.argv) > 2 else 1
+PLAN = os.path.join(ROOT, "crates/wip-track/tests/data/paper-plan.json")
+SC = os.path.join(ROOT, "examples/scenarios")
+MPN = {"plant_scale": {"mb": 1.2, "b": 1.1}, "pushes": [{"t": 1.0, "d_valpha": 2.0}],
+       "torque_noise": 0.005, "seeds": 20}
+ROWS = [
+    ("nominal", {}, {}),
+    ("push 2 rad/s at 1 s", {"pushes": [{"t": 1.0, "d_valpha": 2.0}]}, {}),
+    ("mismatch mb×1.2, b×1.1", {"plant_scale": {"mb": 1.2, "b": 1.1}}, {}),
+    ("mismatch-push2-noise (20)", "mismatch-push2-noise.json", {}),
+    ("mismatch-push2-noise, MUMPS (20)", "mismatch-push2-noise.json", {"linear_solver": "mumps"}),
+    ("mismatch-push2-noise, delay one-step (20)", "mismatch-push2-noise-delay.json", {}),
+    ("untuned: nmpc-inertia-push-back (20)", "nmpc-inertia-push-back.json", {}),
+    ("untuned: nmpc-two-pushes-late (20)", "nmpc-two-pushes-late.json", {}),
+    ("untuned: nmpc-sensor-noise-mismatch (20)", "nmpc-sensor-noise-mismatch.json", {}),
+    ("untuned: nmpc-saturation-mismatch-push (20)", "nmpc-saturation-mismatch-push.json", {}),
+    ("100 Hz plant rate, 1 s horizon: push", {"pushes": [{"t": 1.0, "d_valpha": 2.0}], "substeps": 5,
+        "controller_rate": "plant"}, {"horizon": 1.0}),
+    ("100 Hz plant rate, 1 s horizon: push, MUMPS", {"pushes": [{"t": 1.0, "d_valpha": 2.0}], "substeps": 5,
+        "controller_rate": "plant"}, {"horizon": 1.0, "linear_solver": "mumps"}),
+    ("100 Hz plant rate, 1 s horizon: mismatch-push2-noise (20)", dict(MPN, substeps=5, controller_rate="plant"),
+        {"horizon": 1.0}),
+]
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="nmpc-table-")
+    print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | period ms | iterations median / max | deadline misses | fallback steps |")
+    print("|---|---|---|---|---|---|---|---|")
+    for i, (label, sc, nmpc) in enumerate(ROWS):
+        if isinstance(sc, str):
+            sc = json.load(open(os.path.join(SC, sc)))
+        sc = dict(sc)
+        sc["controller"] = "nmpc"
+        sc["name"] = f"row{i}"
+        n = dict(sc.get("nmpc", {}))
+        n.update(nmpc)
+        n["threads"] = THREADS
+        sc["nmpc"] = n
+        p = os.path.join(tmp, f"row{i}.json")
+        o = os.path.join(tmp, f"row{i}-out.json")
+        json.dump(sc, open(p, "w"))
+        r = subprocess.run([BIN, "track", PLAN, "--scenario", p, "-o", o, "-q"], capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"| {label} | error: {r.stderr.strip()[:200]} |")
+            continue
+        d = json.load(open(o))
+        s = d.get("seeds") or {"n_fell": int(d["metrics"]["fell"]), "n": 1,
+                               "worst": d["metrics"], "median": d["metrics"]}
+        t = d["timing"]
+        ss = t["step_solve_seconds"]
+        med = "" if s["n"] == 1 else f" ({s['median']['final_position_error']:.1e})"
+        print(f"| {label} | {s['n_fell']}/{s['n']} | {s['worst']['final_position_error']:.1e}{med} | "
+              f"{1e3*ss['median']:.2f} / {1e3*ss['p99']:.2f} / {1e3*ss['max']:.2f} | {1e3*t['control_period']:.0f} | "
+              f"{t['step_iterations']['median']} / {t['step_iterations']['max']} | {t['deadline_misses']} | "
+              f"{t['fallback_steps']} of {t['steps']} |", flush=True)
+
+main()
