@@ -350,3 +350,29 @@ impl Document for Track {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timing_percentiles_are_nearest_rank_and_every_step_is_binned() {
+        // 1..=200 ms: the median is the 100th value, p99 the 198th.
+        let seconds: Vec<f64> = (1..=200).rev().map(|i| i as f64 * 1e-3).collect();
+        let iterations: Vec<usize> = (0..200).map(|i| 1 + i % 4).collect();
+        let t = Timing::from_steps(&seconds, &iterations, 3, 2, 0.05, 10).unwrap();
+        assert_eq!(t.step_solve_seconds.median, 0.1);
+        assert_eq!(t.step_solve_seconds.p99, 0.198);
+        assert_eq!(t.step_solve_seconds.max, 0.2);
+        assert_eq!(t.step_iterations.median, 2);
+        assert_eq!(t.step_iterations.max, 4);
+        assert_eq!((t.deadline_misses, t.fallback_steps, t.steps), (3, 2, 200));
+        assert_eq!(t.histogram.edges.len(), 11);
+        assert_eq!(t.histogram.counts.iter().sum::<usize>(), 200);
+        // The range covers twice the period when every solve is faster.
+        let fast = Timing::from_steps(&[1e-3], &[1], 0, 0, 0.05, 4).unwrap();
+        assert_eq!(*fast.histogram.edges.last().unwrap(), 0.1);
+        assert_eq!(fast.histogram.counts, [1, 0, 0, 0]);
+        assert!(Timing::from_steps(&[], &[], 0, 0, 0.05, 4).is_none());
+    }
+}
