@@ -731,6 +731,72 @@ mod tests {
     }
 
     #[test]
+    fn the_tracking_objective_s_derivatives_match_finite_differences() {
+        use ipopt::BasicProblem;
+        let n = 5;
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, n);
+        spec.q = [3.0, 5.0, 7.0, 11.0, 0.0, 0.0, 13.0, 0.5, 0.25];
+        spec.q_terminal = [100.0, 1.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0, 4.0];
+        spec.r = [2.0, 0.5];
+        let mut h = Horizon::new(spec).unwrap();
+        let states: Vec<State> = (0..=n)
+            .map(|j| std::array::from_fn(|c| 0.01 * (j * NX + c) as f64))
+            .collect();
+        let controls: Vec<Control> = (0..n).map(|j| [0.01 * j as f64, -0.02]).collect();
+        // Sets the targets (the solve itself does not matter here).
+        h.solve(&[0.0; NX], &states, &controls, StepBudget::default());
+        let nlp = &mut h.nlp;
+        let nv = nlp.n_vars();
+        let z: Vec<f64> = (0..nv).map(|i| (i as f64 * 0.37).sin() * 0.01).collect();
+        let mut g = vec![0.0; nv];
+        assert!(nlp.objective_grad(&z, true, &mut g));
+        let mut zp = z.clone();
+        for i in 0..nv {
+            let e = 1e-6;
+            zp[i] = z[i] + e;
+            let fp = nlp.objective_value(&zp);
+            zp[i] = z[i] - e;
+            let fm = nlp.objective_value(&zp);
+            zp[i] = z[i];
+            let fd = (fp - fm) / (2.0 * e);
+            assert!(
+                (fd - g[i]).abs() < 1e-6 * (1.0 + g[i].abs()),
+                "gradient {i}: {fd} vs {}",
+                g[i]
+            );
+        }
+        // With zero multipliers the Hessian is the objective's: diagonal, the weights.
+        let m = nlp.n_constraints();
+        let (hr, hc) = {
+            let (r, c) = nlp.hessian_pattern();
+            (r.to_vec(), c.to_vec())
+        };
+        let mut hv = vec![0.0; hr.len()];
+        nlp.hessian(&z, 1.0, &vec![0.0; m], &mut hv).unwrap();
+        let mut diag = vec![0.0; nv];
+        for ((&r, &c), v) in hr.iter().zip(&hc).zip(&hv) {
+            if r == c {
+                diag[r] += v;
+            } else {
+                assert_eq!(*v, 0.0, "off-diagonal ({r}, {c})");
+            }
+        }
+        for i in 0..nv {
+            let e = 1e-6;
+            zp[i] = z[i] + e;
+            let mut gp = vec![0.0; nv];
+            nlp.objective_grad(&zp, true, &mut gp);
+            zp[i] = z[i];
+            let fd = (gp[i] - g[i]) / e;
+            assert!(
+                (fd - diag[i]).abs() < 1e-5 * (1.0 + diag[i]),
+                "Hessian {i}: {fd} vs {}",
+                diag[i]
+            );
+        }
+    }
+
+    #[test]
     fn bad_settings_name_the_field() {
         let mut spec = HorizonSpec::new(Params::default(), 0.05, 0);
         assert!(Horizon::new(spec.clone())
