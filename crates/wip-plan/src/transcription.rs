@@ -112,6 +112,9 @@ pub struct Transcription {
     /// Where the last point the objective was evaluated at is kept, when
     /// asked for: after IPOPT accepts a step, its new iterate.
     pub(crate) last_point: Option<std::sync::Arc<std::sync::Mutex<Vec<f64>>>>,
+    /// A tracking objective replacing (19), for the receding-horizon problem
+    /// of [`crate::horizon`]; `None` for a plan.
+    pub(crate) tracking: Option<crate::horizon::Tracking>,
 }
 
 impl Transcription {
@@ -218,6 +221,7 @@ impl Transcription {
             dyn_hess_len: dyn_nnz,
             failure: None,
             last_point: None,
+            tracking: None,
         })
     }
 
@@ -298,6 +302,9 @@ impl Transcription {
     /// The objective: `effort · Σ (s h)/2 |τ_k|² + time · s N h`; the
     /// paper's (19), `Σ h/2 |τ_k|²`, by default.
     pub fn objective_value(&self, z: &[f64]) -> f64 {
+        if let Some(t) = &self.tracking {
+            return t.value(z);
+        }
         let w = self.objective;
         let mut f = w.effort * (0.5 * self.step_length(z) * self.torque_squares(z));
         if w.time != 0.0 {
@@ -309,6 +316,10 @@ impl Transcription {
     /// The objective's gradient at `z` into `grad` (every entry written).
     pub fn objective_gradient(&self, z: &[f64], grad: &mut [f64]) {
         grad.fill(0.0);
+        if let Some(t) = &self.tracking {
+            t.gradient(z, grad);
+            return;
+        }
         let (w, h) = (self.objective, self.step_length(z));
         for k in 0..self.n_steps {
             for j in 0..NU {
@@ -389,20 +400,46 @@ impl Transcription {
         self.dynamics
             .hessian_values(z, &self.scaled_lambda, dynamics)?;
         objective_only.fill(0.0);
-        let effort = obj_factor * self.objective.effort;
-        let h = self.step_length(z);
-        for &i in &self.tau_diag {
-            vals[i] += effort * h;
-        }
-        // ∂²/∂s∂τ_i of effort · s h/2 |τ|²; the time term is linear in s.
-        for (k, &i) in self.tau_scale.iter().enumerate() {
-            let c = self.layout.control(k / NU, k % NU);
-            vals[i] += effort * self.h * z[c];
+        match &self.tracking {
+            Some(t) => t.add_hessian(obj_factor, vals),
+            None => {
+                let effort = obj_factor * self.objective.effort;
+                let h = self.step_length(z);
+                for &i in &self.tau_diag {
+                    vals[i] += effort * h;
+                }
+                // ∂²/∂s∂τ_i of effort · s h/2 |τ|²; the time term is linear in s.
+                for (k, &i) in self.tau_scale.iter().enumerate() {
+                    let c = self.layout.control(k / NU, k % NU);
+                    vals[i] += effort * self.h * z[c];
+                }
+            }
         }
         for &(i, r, coefficient) in &self.distance_hess {
             vals[i] += lambda[m + r] * coefficient;
         }
         Ok(())
+    }
+
+    /// The merged Hessian position of the diagonal entry of each variable in
+    /// `vars`, appending the entries the pattern lacks (they come after all
+    /// others, in the objective-only part of the values).
+    pub(crate) fn diagonal_positions(&mut self, vars: &[usize]) -> Vec<usize> {
+        let mut at: HashMap<usize, usize> = HashMap::new();
+        for (i, (&r, &c)) in self.hess_rows.iter().zip(&self.hess_cols).enumerate() {
+            if r == c {
+                at.entry(r).or_insert(i);
+            }
+        }
+        vars.iter()
+            .map(|&v| {
+                *at.entry(v).or_insert_with(|| {
+                    self.hess_rows.push(v);
+                    self.hess_cols.push(v);
+                    self.hess_rows.len() - 1
+                })
+            })
+            .collect()
     }
 
     fn fail(&mut self, function: &'static str, e: &wip_model::StepError) {

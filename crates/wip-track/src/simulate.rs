@@ -8,6 +8,7 @@ use crate::lqr::{
     design_paper_lqr, design_rest_lqr_on, design_tvlqr_on, Gain, IntegralGain, RestLqr, Tvlqr,
 };
 use crate::metrics::{summarise, Metrics, SeedSummary};
+use crate::nmpc::{NmpcDesign, NmpcRunner, StepTimes};
 use crate::observer::{Dob, DobState};
 use crate::reference::Reference;
 use crate::scenario::{ControllerKind, ControllerRate, Scenario, MAX_SEEDS};
@@ -37,6 +38,8 @@ pub enum Controller {
     Tvlqr(Tvlqr),
     /// The time-varying gains plus a disturbance observer whose bias estimate is cancelled.
     TvlqrDob(Tvlqr, Box<Dob>),
+    /// Nonlinear MPC (its state lives in the closed loop: [`NmpcRunner`]).
+    Nmpc(Box<NmpcDesign>),
 }
 
 /// What a controller remembers between updates.
@@ -97,6 +100,9 @@ impl Controller {
                 )?;
                 Controller::TvlqrDob(tv, Box::new(dob))
             }
+            ControllerKind::Nmpc => {
+                Controller::Nmpc(Box::new(NmpcDesign::new(reference, scenario)?))
+            }
         })
     }
 
@@ -108,6 +114,7 @@ impl Controller {
             Controller::LqrRest(_) => ControllerKind::LqrRest,
             Controller::Tvlqr(_) => ControllerKind::Tvlqr,
             Controller::TvlqrDob(..) => ControllerKind::TvlqrDob,
+            Controller::Nmpc(_) => ControllerKind::Nmpc,
         }
     }
 
@@ -116,6 +123,8 @@ impl Controller {
     /// `zeta = (ζ_d, ζ_θ)` (see [`Controller::integrand`]) and, for
     /// `tvlqr-dob`, the observer's estimates `observer` (the bias is cancelled,
     /// and with adaptation the command is matched to the estimated robot).
+    /// For `nmpc`, which re-plans in the closed loop ([`NmpcRunner`]), this
+    /// is its last fallback's: `tvlqr`.
     pub fn feedback(
         &self,
         k: usize,
@@ -144,6 +153,7 @@ impl Controller {
                 let c = dob.correction(observer, k, measured, &u);
                 [u[0] + c[0], u[1] + c[1]]
             }
+            Controller::Nmpc(d) => tvlqr_feedback(&d.fallback, k, measured, desired, &z),
         }
     }
 
@@ -195,7 +205,7 @@ impl Controller {
     }
 }
 
-fn tvlqr_feedback(
+pub(crate) fn tvlqr_feedback(
     tv: &Tvlqr,
     k: usize,
     measured: &State,
@@ -232,6 +242,8 @@ pub struct Run {
     pub heading_error: Vec<f64>,
     /// The figures of merit.
     pub metrics: Metrics,
+    /// The step solves of `nmpc` (`None` for the other controllers).
+    pub timing: Option<StepTimes>,
 }
 
 /// Simulate the closed loop once with disturbance seed `seed`.
@@ -284,6 +296,11 @@ pub fn simulate(
             fell_at: None,
             control_effort: 0.0,
         },
+        timing: None,
+    };
+    let mut nmpc = match controller {
+        Controller::Nmpc(d) => Some(NmpcRunner::new(d)?),
+        _ => None,
     };
     let record = |run: &mut Run, t: f64, x: &State, r: &State| {
         let pe = ((x[X] - r[X]).powi(2) + (x[Y] - r[Y]).powi(2)).sqrt();
@@ -324,9 +341,18 @@ pub fn simulate(
             } else {
                 reference.h
             };
-            let fb = controller.update(k, &measured, &r, &mut cstate, dt);
-            let ff = reference.controls[k];
-            u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
+            if let Some(runner) = nmpc.as_mut() {
+                let c = if scenario.design.controller_rate == ControllerRate::Plant {
+                    j
+                } else {
+                    k
+                };
+                u_cmd = runner.step(c, &measured, reference);
+            } else {
+                let fb = controller.update(k, &measured, &r, &mut cstate, dt);
+                let ff = reference.controls[k];
+                u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
+            }
             if scenario.plant.saturate {
                 u_cmd = u_cmd.map(|v| v.clamp(-tau_max, tau_max));
             }
@@ -361,6 +387,7 @@ pub fn simulate(
         run.metrics.final_position_error = *pe;
         run.metrics.final_heading_error = *he;
     }
+    run.timing = nmpc.map(|r| r.times);
     Ok(run)
 }
 
@@ -377,19 +404,90 @@ pub struct SeedRuns {
     /// The run whose final position error is the median (the lower of the
     /// two middle ones for an even number of seeds), in full.
     pub median: Run,
+    /// The step solves of `nmpc` over every seed (`None` for the other controllers).
+    pub timing: Option<wip_format::Timing>,
 }
 
-/// Run `n` seeds starting at the scenario's `seed`, at most [`MAX_SEEDS`].
-///
-/// The runs are streamed: only their metrics, the worst run so far and, at
-/// the end, the median run (simulated again from its seed: the runs are
-/// deterministic) are kept, so memory does not grow with `n` beyond one
-/// [`Metrics`] per seed.
+/// The threads the seeds of a run are spread over, `requested` at most the
+/// seeds: for `nmpc` its own `threads` setting (0: one per core) when its
+/// linear solver is thread-safe, and one with MUMPS (serialised anyway); for
+/// the other controllers `requested`.
+fn seed_threads(controller: &Controller, requested: usize, n: usize) -> usize {
+    let t = match controller {
+        Controller::Nmpc(d) if d.settings.linear_solver.ipopt().is_thread_safe() => {
+            if d.settings.threads == 0 {
+                std::thread::available_parallelism().map_or(1, |c| c.get())
+            } else {
+                d.settings.threads
+            }
+        }
+        Controller::Nmpc(_) => 1,
+        _ => requested,
+    };
+    t.clamp(1, n.max(1))
+}
+
+/// What one thread of [`run_seeds_parallel`] brings back: per seed (by
+/// index) its metrics and step times, and its worst run; or the first
+/// failure of its seeds, with the seed's index.
+type ThreadRuns = Result<
+    (
+        Vec<(usize, Metrics, Option<StepTimes>)>,
+        Option<(usize, Run)>,
+    ),
+    (usize, TrackError),
+>;
+
+/// Simulate the seeds `indices` of `seeds`, keeping the worst run (the last
+/// of equally bad ones).
+fn simulate_some(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    seeds: &[u64],
+    indices: impl Iterator<Item = usize>,
+) -> ThreadRuns {
+    let mut out = Vec::new();
+    let mut worst: Option<(usize, Run)> = None;
+    for i in indices {
+        let r = simulate(reference, controller, scenario, seeds[i]).map_err(|e| (i, e))?;
+        out.push((i, r.metrics, r.timing.clone()));
+        let replace = worst.as_ref().is_none_or(|(_, w)| {
+            crate::metrics::compare_badness(&r.metrics, &w.metrics) != std::cmp::Ordering::Less
+        });
+        if replace {
+            worst = Some((i, r));
+        }
+    }
+    Ok((out, worst))
+}
+
+/// Run `n` seeds starting at the scenario's `seed`, at most [`MAX_SEEDS`]:
+/// [`run_seeds_parallel`] on one thread (`nmpc` on the threads its settings ask for).
 pub fn run_seeds(
     reference: &Reference,
     controller: &Controller,
     scenario: &Scenario,
     n: usize,
+) -> Result<SeedRuns, TrackError> {
+    run_seeds_parallel(reference, controller, scenario, n, 1)
+}
+
+/// Run `n` seeds starting at the scenario's `seed`, at most [`MAX_SEEDS`],
+/// on up to `threads` threads (`nmpc`: see its `threads` setting).
+///
+/// Thread t runs the seeds t, t + T, t + 2T, ...: every run is deterministic
+/// whatever thread runs it, so the result is a serial run's, bit for bit, and
+/// so is the error of a failed run (the first in seed order). The runs are
+/// streamed: only their metrics, the worst run so far and, at the end, the
+/// median run (simulated again from its seed) are kept, so memory does not
+/// grow with `n` beyond one [`Metrics`] per seed.
+pub fn run_seeds_parallel(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    n: usize,
+    threads: usize,
 ) -> Result<SeedRuns, TrackError> {
     if n == 0 || n > MAX_SEEDS {
         return Err(TrackError::Scenario {
@@ -400,63 +498,75 @@ pub fn run_seeds(
     let seeds: Vec<u64> = (0..n as u64)
         .map(|i| scenario.run.seed.wrapping_add(i))
         .collect();
-    let mut metrics = Vec::with_capacity(n);
-    let mut worst: Option<Run> = None;
-    for &s in &seeds {
-        let r = simulate(reference, controller, scenario, s)?;
-        metrics.push(r.metrics);
-        // The last of equally bad runs, as `summarise` picks it.
-        let replace = worst.as_ref().is_none_or(|w| {
-            crate::metrics::compare_badness(&r.metrics, &w.metrics) != std::cmp::Ordering::Less
-        });
-        if replace {
-            worst = Some(r);
+    let threads = seed_threads(controller, threads, n);
+    let parts: Vec<ThreadRuns> = if threads == 1 {
+        vec![simulate_some(reference, controller, scenario, &seeds, 0..n)]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let seeds = &seeds;
+                    scope.spawn(move || {
+                        simulate_some(
+                            reference,
+                            controller,
+                            scenario,
+                            seeds,
+                            (t..n).step_by(threads),
+                        )
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        })
+    };
+    let mut per_seed: Vec<Option<(Metrics, Option<StepTimes>)>> = vec![None; n];
+    let mut worst: Option<(usize, Run)> = None;
+    let mut failure: Option<(usize, TrackError)> = None;
+    for part in parts {
+        let (runs, w) = match part {
+            Ok(p) => p,
+            Err((i, e)) => {
+                if failure.as_ref().is_none_or(|(j, _)| i < *j) {
+                    failure = Some((i, e));
+                }
+                continue;
+            }
+        };
+        for (i, m, t) in runs {
+            per_seed[i] = Some((m, t));
+        }
+        if let Some((i, r)) = w {
+            // The last (by seed) of equally bad runs, as `summarise` picks it.
+            let replace =
+                worst.as_ref().is_none_or(|(j, w)| {
+                    match crate::metrics::compare_badness(&r.metrics, &w.metrics) {
+                        std::cmp::Ordering::Greater => true,
+                        std::cmp::Ordering::Equal => i > *j,
+                        std::cmp::Ordering::Less => false,
+                    }
+                });
+            if replace {
+                worst = Some((i, r));
+            }
         }
     }
-    finish_seeds(reference, controller, scenario, &seeds, metrics, worst)
-}
-
-/// [`run_seeds`] on up to `threads` threads: the seeds are split into
-/// contiguous chunks whose metrics are gathered in seed order, so the result
-/// is [`run_seeds`]'s, bit for bit (the runs are deterministic), and so is the
-/// error of a failed run (the first in seed order). Memory: one [`Metrics`]
-/// per seed, as [`run_seeds`].
-pub fn run_seeds_parallel(
-    reference: &Reference,
-    controller: &Controller,
-    scenario: &Scenario,
-    n: usize,
-    threads: usize,
-) -> Result<SeedRuns, TrackError> {
-    // One thread, one seed, or a count run_seeds refuses: run_seeds itself.
-    if threads <= 1 || !(2..=MAX_SEEDS).contains(&n) {
-        return run_seeds(reference, controller, scenario, n);
+    if let Some((_, e)) = failure {
+        return Err(e);
     }
-    let seeds: Vec<u64> = (0..n as u64)
-        .map(|i| scenario.run.seed.wrapping_add(i))
+    let per_seed: Vec<(Metrics, Option<StepTimes>)> = per_seed
+        .into_iter()
+        .map(|p| p.expect("every seed ran"))
         .collect();
-    let chunk = n.div_ceil(threads);
-    let parts: Vec<Result<Vec<Metrics>, TrackError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = seeds
-            .chunks(chunk)
-            .map(|part| {
-                scope.spawn(move || {
-                    part.iter()
-                        .map(|&s| simulate(reference, controller, scenario, s).map(|r| r.metrics))
-                        .collect()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect()
-    });
-    let mut metrics = Vec::with_capacity(n);
-    for part in parts {
-        metrics.extend(part?);
-    }
-    finish_seeds(reference, controller, scenario, &seeds, metrics, None)
+    let metrics: Vec<Metrics> = per_seed.iter().map(|p| p.0).collect();
+    let timing = StepTimes::summary(per_seed.iter().filter_map(|p| p.1.as_ref()));
+    let worst = worst.map(|w| w.1);
+    finish_seeds(
+        reference, controller, scenario, &seeds, metrics, worst, timing,
+    )
 }
 
 /// The summary, the worst run and the median run of runs over `seeds`
@@ -468,6 +578,7 @@ fn finish_seeds(
     seeds: &[u64],
     metrics: Vec<Metrics>,
     worst: Option<Run>,
+    timing: Option<wip_format::Timing>,
 ) -> Result<SeedRuns, TrackError> {
     let n = seeds.len();
     let summary = summarise(seeds, &metrics).expect("n ≥ 1 runs");
@@ -494,6 +605,7 @@ fn finish_seeds(
         metrics,
         worst,
         median,
+        timing,
     })
 }
 
@@ -522,5 +634,6 @@ pub fn track_document(
         heading_error: run.heading_error.clone(),
         metrics: run.metrics,
         seeds: seeds.cloned(),
+        timing: run.timing.as_ref().and_then(|t| StepTimes::summary([t])),
     }
 }
