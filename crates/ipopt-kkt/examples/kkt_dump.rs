@@ -4,7 +4,12 @@
 //! and prints the inertia, the timing and the residual; with `--dense` also
 //! the inertia from a dense eigenvalue decomposition (nalgebra) to compare.
 //!
-//! `cargo run --release -p ipopt-kkt --example kkt_dump -- FILE [--dense] [--reps N]`
+//! With `--analyse FIRST` the analysis (ordering, matching, supernodes) is
+//! done on the matrix in `FIRST` and `FILE` is factorised with it, as IPOPT
+//! does (it analyses its first matrix only): the matching depends on the
+//! values it sees, e.g. on the slacks' diagonals.
+//!
+//! `cargo run --release -p ipopt-kkt --example kkt_dump -- FILE [--analyse FIRST] [--dense] [--reps N]`
 
 use ipopt_kkt::{KktSolver, LowerPattern};
 use std::time::Instant;
@@ -13,29 +18,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let path = args
         .first()
-        .ok_or("usage: kkt_dump FILE [--dense] [--reps N]")?;
-    let text = std::fs::read_to_string(path)?;
-    let mut tokens = text.split_whitespace();
-    let mut next = || tokens.next().ok_or("file ends early");
-    let n: usize = next()?.parse()?;
-    let nnz: usize = next()?.parse()?;
-    let ia: Vec<usize> = (0..=n)
-        .map(|_| Ok(next()?.parse::<usize>()? - 1))
-        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
-    let ja: Vec<usize> = (0..nnz)
-        .map(|_| Ok(next()?.parse::<usize>()? - 1))
-        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
-    let a: Vec<f64> = (0..nnz)
-        .map(|_| Ok(next()?.parse::<f64>()?))
-        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
-    let rhs: Vec<f64> = (0..n)
-        .map(|_| Ok(next()?.parse::<f64>()?))
-        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+        .ok_or("usage: kkt_dump FILE [--analyse FIRST] [--dense] [--reps N]")?;
+    let (n, ia, ja, a, rhs) = read(path)?;
+    let analysed = match args.iter().position(|a| a == "--analyse") {
+        Some(i) => {
+            let first = args.get(i + 1).ok_or("--analyse needs a file")?;
+            let (n0, ia0, ja0, a0, _) = read(first)?;
+            if n0 != n || ia0 != ia || ja0 != ja {
+                return Err(format!("{first} has another pattern than {path}").into());
+            }
+            a0
+        }
+        None => a.clone(),
+    };
+    let nnz = ja.len();
 
     let pattern = LowerPattern::new(n, ia.clone(), ja.clone())?;
     let start = Instant::now();
     let cpu = cpu_time();
-    let mut solver = KktSolver::analyse(pattern, &a)?;
+    let mut solver = KktSolver::analyse(pattern, &analysed)?;
     let analysis = start.elapsed();
     let analysis_cpu = cpu_time() - cpu;
     let start = Instant::now();
@@ -53,7 +54,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         solve.as_secs_f64() * 1e3
     );
     println!("analysis CPU time {:.3} ms", analysis_cpu * 1e3);
-    println!("inertia {inertia:?}; solve {report:?}");
+    println!(
+        "inertia {inertia:?}, {} delayed pivots; solve {report:?}",
+        solver.delayed_pivots()
+    );
     println!("{:?}", solver.statistics());
     let reps: usize = args
         .iter()
@@ -106,6 +110,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("dense: {pos} positive, {neg} negative, {} near zero; smallest |λ| {min_abs:.3e}, largest {max:.3e}", n - pos - neg);
     }
     Ok(())
+}
+
+/// The matrix file: 1-based upper CSR (order, entries, row pointers, column
+/// indices, values) and the right-hand side, as 0-based `(n, ia, ja, a, rhs)`.
+type Dump = (usize, Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>);
+
+fn read(path: &str) -> Result<Dump, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut tokens = text.split_whitespace();
+    let mut next = || tokens.next().ok_or("file ends early");
+    let n: usize = next()?.parse()?;
+    let nnz: usize = next()?.parse()?;
+    let ia: Vec<usize> = (0..=n)
+        .map(|_| Ok(next()?.parse::<usize>()? - 1))
+        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+    let ja: Vec<usize> = (0..nnz)
+        .map(|_| Ok(next()?.parse::<usize>()? - 1))
+        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+    let a: Vec<f64> = (0..nnz)
+        .map(|_| Ok(next()?.parse::<f64>()?))
+        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+    let rhs: Vec<f64> = (0..n)
+        .map(|_| Ok(next()?.parse::<f64>()?))
+        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+    Ok((n, ia, ja, a, rhs))
 }
 
 /// This thread's CPU time in seconds.
