@@ -3,7 +3,9 @@
 //! factorisation can take the pair as a 2×2 pivot.
 //!
 //! 1. Rows whose diagonal is zero relative to the row (after symmetric
-//!    scaling) are matched with an unmatched neighbour, the rows with the
+//!    scaling) are matched first with a neighbour that has no other
+//!    neighbour (IPOPT's slacks, whose diagonal the analysed matrix does not
+//!    predict), then with an unmatched neighbour, the rows with the
 //!    fewest free neighbours first, each with its neighbour of largest scaled
 //!    magnitude (the 2×2 block `[[a_vv, a_vr], [a_rv, 0]]` is then well
 //!    conditioned).
@@ -113,11 +115,44 @@ impl Graph {
         let n = self.n;
         let mut mate = vec![NONE; n];
         let zero_diagonal: Vec<bool> = self.diagonal.iter().map(|&d| d <= ZERO_DIAGONAL).collect();
-        let mut free: Vec<usize> = (0..n).map(|r| self.neighbours(r).len()).collect();
+        // 0. A zero-diagonal row takes a neighbour that has no other
+        //    neighbour (a leaf of the graph), whatever the leaf's diagonal.
+        //    In IPOPT's augmented system these are the inequalities'
+        //    multipliers y_d and their slacks s, `[[Σ_s, −1], [−1, −δ_d]]`:
+        //    the analysis sees the first matrix only, where Σ_s = z/s is
+        //    about 1, but Σ_s falls to 1e-12 and below for an inactive
+        //    inequality, and an unmatched slack then fails the threshold
+        //    test as a 1×1 pivot and is delayed up the tree (about 700
+        //    delays per factorisation on 5 obstacles, 1605 inequalities).
+        //    The leaf adds no edge to the compressed graph, so the pair
+        //    costs no fill; matched with an `x` instead, y_d left its slack
+        //    without a partner.
+        for r in (0..n).filter(|&r| zero_diagonal[r]) {
+            let leaf = self
+                .neighbours(r)
+                .iter()
+                .filter(|&&(v, _)| mate[v] == NONE && self.neighbours(v).len() == 1)
+                .fold((NONE, -1.0), |b, &(v, w)| if w > b.1 { (v, w) } else { b });
+            if mate[r] == NONE && leaf.0 != NONE {
+                mate[r] = leaf.0;
+                mate[leaf.0] = r;
+            }
+        }
+        let mut free: Vec<usize> = (0..n)
+            .map(|r| {
+                self.neighbours(r)
+                    .iter()
+                    .filter(|&&(u, _)| mate[u] == NONE)
+                    .count()
+            })
+            .collect();
         // Bucket queue of unmatched zero-diagonal rows by their number of free neighbours.
         let max_degree = free.iter().copied().max().unwrap_or(0);
         let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); max_degree + 1];
-        for r in (0..n).rev().filter(|&r| zero_diagonal[r]) {
+        for r in (0..n)
+            .rev()
+            .filter(|&r| zero_diagonal[r] && mate[r] == NONE)
+        {
             buckets[free[r]].push(r);
         }
         let mut lowest = 0;

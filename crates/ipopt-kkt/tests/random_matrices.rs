@@ -490,6 +490,83 @@ fn an_ordering_from_the_first_kkt_matrix_serves_the_later_ones() {
     }
 }
 
+/// [`optimal_control_kkt`] with inequalities in IPOPT's augmented form
+/// (variables, slacks, equality rows, inequality rows): per stage one
+/// inequality row `y_d` with the gradient of a squared distance on the
+/// stage's first two states (entries of 2 to 4 in magnitude), its slack `s`
+/// with `Σ_s` on the diagonal and −1 to `y_d`, and `−δ_d = 0` on `y_d`'s
+/// diagonal.
+fn inequality_kkt(
+    rng: &mut StdRng,
+    stages: usize,
+    nx: usize,
+    nu: usize,
+    sigma: f64,
+) -> DMatrix<f64> {
+    let base = optimal_control_kkt(rng, stages, nx, nu, &|_| 1.0);
+    let (nz, n_base) = (nx + nu, base.nrows());
+    let n_var = (stages + 1) * nz;
+    let m = stages + 1;
+    let n = n_base + 2 * m;
+    // Base rows keep their order, the slacks go after the variables.
+    let place = |i: usize| if i < n_var { i } else { i + m };
+    let mut k = DMatrix::zeros(n, n);
+    for i in 0..n_base {
+        for j in 0..n_base {
+            k[(place(i), place(j))] = base[(i, j)];
+        }
+    }
+    for d in 0..m {
+        let (slack, row) = (n_var + d, n_base + m + d);
+        k[(slack, slack)] = sigma;
+        k[(slack, row)] = -1.0;
+        k[(row, slack)] = -1.0;
+        for c in 0..2 {
+            let v = rng.gen_range(2.0..4.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+            k[(row, d * nz + c)] = v;
+            k[(d * nz + c, row)] = v;
+        }
+    }
+    k
+}
+
+/// IPOPT analyses its first matrix, where an inequality's `Σ_s = z/s` is
+/// about 1; for an inactive inequality it falls to 1e-12 and below later.
+/// The ordering must pair each slack with its inequality row even so: a
+/// slack left single is a 1×1 pivot of 1e-12 against its −1 and fails the
+/// threshold test, and was delayed to the parent front (about 700 delays
+/// per factorisation on the paper task with 5 obstacles).
+#[test]
+fn slacks_are_paired_with_their_rows_whatever_their_first_diagonal() {
+    let mut rng = StdRng::seed_from_u64(11);
+    for trial in 0..6 {
+        let (stages, nx, nu) = (30 + 10 * trial, 4 + trial % 3, 1 + trial % 2);
+        let mut pair_rng = StdRng::seed_from_u64(100 + trial as u64);
+        let first = from_dense(inequality_kkt(&mut pair_rng, stages, nx, nu, 1.0), true);
+        let mut pair_rng = StdRng::seed_from_u64(100 + trial as u64);
+        let sigma = 10f64.powf(-rng.gen_range(11.0..14.0));
+        let later = from_dense(inequality_kkt(&mut pair_rng, stages, nx, nu, sigma), true);
+        assert_eq!(first.pattern, later.pattern, "trial {trial}: same pattern");
+        let mut solver = KktSolver::analyse(first.pattern.clone(), &first.values).unwrap();
+        solver.factorize(&first.values).unwrap();
+        let expected = reference_inertia(&later.dense).expect("an unambiguous inertia");
+        let inertia = solver.factorize(&later.values).unwrap();
+        assert_eq!(inertia, expected, "trial {trial}: inertia");
+        assert_eq!(
+            solver.delayed_pivots(),
+            0,
+            "trial {trial} ({stages} stages, nx {nx}, nu {nu}, Σ_s {sigma:.1e}): pivots delayed"
+        );
+        let n = later.dense.nrows();
+        let b: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let mut x = b.clone();
+        solver.solve_in_place(&mut x).unwrap();
+        let residual =
+            (&later.dense * DVector::from_column_slice(&x) - DVector::from_column_slice(&b)).amax();
+        assert!(residual < 1e-9, "trial {trial}: residual {residual:.2e}");
+    }
+}
+
 /// The kernels have AVX2+FMA versions and baseline ones, chosen at run time:
 /// this runs every other test of this file again in a child process with
 /// the baseline versions forced (`IPOPT_KKT_NO_SIMD`), so both are checked
