@@ -277,7 +277,7 @@ impl Horizon {
         }
         let layout = s.layout();
         let mut nlp = Transcription::new(&s, &model, vec![0.0; layout.n_vars()]);
-        let (lo, hi) = hard_bounds(&layout, &spec.bounds);
+        let (lo, hi) = crate::transcription::hard_bounds(&layout, &spec.bounds);
         let (mut vars, mut weights) = (Vec::new(), Vec::new());
         for j in 1..=n {
             for c in 0..NX {
@@ -581,28 +581,6 @@ impl Horizon {
             lambda,
         }
     }
-}
-
-/// The plan's bounds at every node, nothing pinned.
-fn hard_bounds(l: &Layout, b: &Bounds) -> (Vec<f64>, Vec<f64>) {
-    let n = l.n_steps();
-    let mut lo = vec![-INF; l.n_vars()];
-    let mut hi = vec![INF; l.n_vars()];
-    for k in 0..=n {
-        lo[l.state(k, ALPHA)] = -b.alpha_max;
-        hi[l.state(k, ALPHA)] = b.alpha_max;
-        for j in [VALPHA, VPHI1, VPHI2] {
-            lo[l.state(k, j)] = -b.v_max;
-            hi[l.state(k, j)] = b.v_max;
-        }
-        if k < n {
-            for j in 0..NU {
-                lo[l.control(k, j)] = -b.tau_max;
-                hi[l.control(k, j)] = b.tau_max;
-            }
-        }
-    }
-    (lo, hi)
 }
 
 #[cfg(test)]

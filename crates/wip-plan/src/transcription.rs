@@ -465,15 +465,11 @@ pub(crate) fn row_scales(kind: Formulation, model: &Model, n: usize) -> Vec<f64>
     (0..n).flat_map(|_| per_step).collect()
 }
 
-/// Bounds of every variable: rate, tilt and torque bounds everywhere, the start
-/// fixed, the waypoints' poses fixed, the goal's pose, tilt and rates fixed.
-fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
-    let n = spec.n_steps;
-    let l = spec.layout();
-    let nv = l.n_vars();
-    let b = spec.bounds;
-    let mut lo = vec![-INF; nv];
-    let mut hi = vec![INF; nv];
+/// The tilt, rate and torque bounds at every node, nothing pinned.
+pub(crate) fn hard_bounds(l: &Layout, b: &crate::spec::Bounds) -> (Vec<f64>, Vec<f64>) {
+    let n = l.n_steps();
+    let mut lo = vec![-INF; l.n_vars()];
+    let mut hi = vec![INF; l.n_vars()];
     for k in 0..=n {
         lo[l.state(k, ALPHA)] = -b.alpha_max;
         hi[l.state(k, ALPHA)] = b.alpha_max;
@@ -488,6 +484,15 @@ fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
             }
         }
     }
+    (lo, hi)
+}
+
+/// Bounds of every variable: rate, tilt and torque bounds everywhere, the start
+/// fixed, the waypoints' poses fixed, the goal's pose, tilt and rates fixed.
+fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
+    let n = spec.n_steps;
+    let l = spec.layout();
+    let (mut lo, mut hi) = hard_bounds(&l, &spec.bounds);
     let mut bound = |i: usize, l: f64, h: f64| {
         lo[i] = l;
         hi[i] = h;
