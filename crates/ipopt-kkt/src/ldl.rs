@@ -213,8 +213,8 @@ impl LowerPattern {
 /// The symbolic analysis of one pattern: ordering and supernodes. Reused for
 /// every matrix with that pattern.
 #[derive(Debug)]
-struct Analysis {
-    pattern: LowerPattern,
+pub(crate) struct Analysis {
+    pub(crate) pattern: LowerPattern,
     /// `order[k]` is the original row eliminated `k`-th.
     order: Vec<usize>,
     structure: Structure,
@@ -411,7 +411,9 @@ pub struct SolveReport {
 /// once, then factorise and solve as often as the values change.
 #[derive(Debug)]
 pub struct KktSolver {
-    analysis: Analysis,
+    /// Shared, never changed after the analysis: a reused analysis serves
+    /// several solvers (see [`crate::reusing_analyses`]).
+    analysis: std::sync::Arc<Analysis>,
     numeric: Option<Numeric>,
     buffers: Buffers,
 }
@@ -421,11 +423,24 @@ impl KktSolver {
     /// (a matrix with this pattern, usually the first one to factorise) guide
     /// the pairing of zero-diagonal rows with variables in the ordering.
     pub fn analyse(pattern: LowerPattern, values: &[f64]) -> Result<Self, KktError> {
-        Ok(KktSolver {
-            analysis: Analysis::new(pattern, values)?,
+        Ok(KktSolver::from_analysis(std::sync::Arc::new(
+            Analysis::new(pattern, values)?,
+        )))
+    }
+
+    /// A solver on an existing analysis (of the same pattern), with no
+    /// factorisation yet.
+    pub(crate) fn from_analysis(analysis: std::sync::Arc<Analysis>) -> Self {
+        KktSolver {
+            analysis,
             numeric: None,
             buffers: Buffers::default(),
-        })
+        }
+    }
+
+    /// The analysis, to share with another solver of the same pattern.
+    pub(crate) fn analysis(&self) -> std::sync::Arc<Analysis> {
+        self.analysis.clone()
     }
 
     /// The analysed pattern.

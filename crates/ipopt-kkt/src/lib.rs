@@ -54,4 +54,4 @@ pub use ldl::{
     AnalysisStatistics, Inertia, KktSolver, LowerPattern, SolveReport, ZERO_PIVOT_TOLERANCE,
 };
 pub use loader::{install, is_installed};
-pub use pardiso::{thread_statistics, Statistics};
+pub use pardiso::{reusing_analyses, thread_statistics, Statistics};

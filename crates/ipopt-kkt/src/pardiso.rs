@@ -17,7 +17,7 @@
 //! [`error::INTERNAL`]; no unwinding reaches the C caller.
 
 use crate::{KktError, KktSolver, LowerPattern};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::os::raw::{c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -81,6 +81,64 @@ pub struct Statistics {
 
 thread_local! {
     static STATISTICS: Cell<Statistics> = Cell::new(Statistics::default());
+}
+
+thread_local! {
+    /// The analyses kept by [`reusing_analyses`] on this thread (`None`
+    /// outside it), most recent last.
+    static REUSE: RefCell<Option<Vec<std::sync::Arc<crate::ldl::Analysis>>>> =
+        const { RefCell::new(None) };
+}
+
+/// Analyses kept per scope: a closed loop's horizon problems have one or two patterns.
+const KEPT_ANALYSES: usize = 4;
+
+/// Run `f` with the analyses of this thread's solves kept and reused: a
+/// phase 11 whose pattern equals one analysed earlier in the scope takes that
+/// analysis (ordering and supernodes) instead of analysing again.
+///
+/// For a sequence of solves of one problem shape, such as the horizon
+/// problems of a receding-horizon controller (one IPOPT solve per control
+/// step). The results stay a function of the sequence alone, since the
+/// analysis reused is that of the scope's first matrix with the pattern
+/// (the pairing of zero-diagonal rows uses its values): the same on any
+/// thread, and for any other scopes running at the same time. Scopes nest;
+/// the inner one starts empty.
+pub fn reusing_analyses<R>(f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<Vec<std::sync::Arc<crate::ldl::Analysis>>>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let outer = self.0.take();
+            REUSE.with(|r| *r.borrow_mut() = outer);
+        }
+    }
+    let _restore = Restore(REUSE.with(|r| r.borrow_mut().replace(Vec::new())));
+    f()
+}
+
+/// A solver on an analysis of `pattern` kept by the current scope, if any.
+fn reused_analysis(pattern: &LowerPattern) -> Option<KktSolver> {
+    REUSE.with(|r| {
+        let kept = r.borrow();
+        let found = kept
+            .as_ref()?
+            .iter()
+            .rev()
+            .find(|a| a.pattern == *pattern)?;
+        Some(KktSolver::from_analysis(found.clone()))
+    })
+}
+
+/// Keep `solver`'s analysis in the current scope, if there is one.
+fn keep_analysis(solver: &KktSolver) {
+    REUSE.with(|r| {
+        if let Some(kept) = r.borrow_mut().as_mut() {
+            if kept.len() == KEPT_ANALYSES {
+                kept.remove(0);
+            }
+            kept.push(solver.analysis());
+        }
+    });
 }
 
 /// This thread's [`Statistics`] since the last [`reset_thread_statistics`].
@@ -309,14 +367,21 @@ impl Call {
             // SAFETY: a has as many entries as the pattern (contract).
             let values = unsafe { std::slice::from_raw_parts(self.a, pattern.nnz()) };
             let start = Instant::now();
-            let values = values.to_vec();
-            let solver =
-                crate::interrupt::abandonable(move || KktSolver::analyse(pattern, &values))
-                    .map_err(|e| kkt_code(&e))?;
-            record(|s| {
-                s.analyses += 1;
-                s.analysis_time += start.elapsed();
-            });
+            let solver = match reused_analysis(&pattern) {
+                Some(solver) => solver,
+                None => {
+                    let values = values.to_vec();
+                    let solver =
+                        crate::interrupt::abandonable(move || KktSolver::analyse(pattern, &values))
+                            .map_err(|e| kkt_code(&e))?;
+                    keep_analysis(&solver);
+                    record(|s| {
+                        s.analyses += 1;
+                        s.analysis_time += start.elapsed();
+                    });
+                    solver
+                }
+            };
             if verbose {
                 eprintln!(
                     "ipopt-kkt: analysis of order {n}, {} entries in L",

@@ -107,7 +107,7 @@ mod status;
 
 pub use error::{DefinitionError, SolveError};
 pub use hs071::Hs071;
-pub use ipopt_kkt::interruptible;
+pub use ipopt_kkt::{interruptible, reusing_analyses};
 pub use options::{
     HessianApproximation, LinearSolver, MuStrategy, OptionValue, Options, OUTPUT_FILE_PRINT_LEVEL,
     WARM_START_PUSH,

@@ -151,3 +151,33 @@ fn a_degenerate_lp_with_a_zero_hessian_ends_as_with_mumps() {
         builtin.objective
     );
 }
+
+#[test]
+fn a_reuse_scope_analyses_each_pattern_once_and_solves_alike() {
+    let analyses = || ipopt_kkt::thread_statistics().analyses;
+    let options = Options::new().tol(1e-10);
+    let before = analyses();
+    let fresh = ipopt::solve(&mut Hs071, &options, None).expect("HS071 runs");
+    let each = analyses() - before;
+    assert!(each >= 1, "a solve outside a scope analyses");
+    let (first, second, inside) = ipopt::reusing_analyses(|| {
+        let before = analyses();
+        let a = ipopt::solve(&mut Hs071, &options, None).expect("HS071 runs");
+        let b = ipopt::solve(&mut Hs071, &options, None).expect("HS071 runs");
+        (a, b, analyses() - before)
+    });
+    assert_eq!(
+        inside, each,
+        "the second solve reused the first one's analysis"
+    );
+    // The same sequence of matrices, the same ordering: the same answers, bit for bit.
+    for s in [&first, &second] {
+        assert_optimal(s, "in a scope");
+        assert_eq!(s.x, fresh.x);
+        assert_eq!(s.iterations, fresh.iterations);
+    }
+    // Outside the scope again, every solve analyses.
+    let before = analyses();
+    ipopt::solve(&mut Hs071, &options, None).expect("HS071 runs");
+    assert_eq!(analyses() - before, each);
+}

@@ -583,6 +583,15 @@ impl Horizon {
     }
 }
 
+/// Run the horizon solves of one closed loop inside `f`: the built-in linear
+/// solver then analyses each KKT pattern once for the whole loop instead of
+/// once per control step ([`ipopt::reusing_analyses`]). The loop's results
+/// depend on its own sequence of solves only, so they are the same on any
+/// thread and with other loops running at the same time.
+pub fn one_closed_loop<R>(f: impl FnOnce() -> R) -> R {
+    ipopt::reusing_analyses(f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -261,6 +261,17 @@ pub fn simulate(
     scenario: &Scenario,
     seed: u64,
 ) -> Result<Run, TrackError> {
+    // nmpc's horizon solves share one KKT analysis per pattern over the run.
+    wip_plan::one_closed_loop(|| simulate_run(reference, controller, scenario, seed))
+}
+
+/// [`simulate`]'s closed loop.
+fn simulate_run(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    seed: u64,
+) -> Result<Run, TrackError> {
     reference.validate()?;
     scenario.validate()?;
     scenario.check_against(reference.duration())?;
