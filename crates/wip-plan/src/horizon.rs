@@ -477,7 +477,19 @@ impl Horizon {
         }
         let limit = budget.seconds;
         let over = || limit.is_some_and(|s| started.elapsed().as_secs_f64() > s);
-        let mut watch = |_: &IterationInfo| !over();
+        // Stop before the budget, not after it: when one more iteration as
+        // long as the last one would end past it (the first "iteration" is
+        // the set-up, so the guess errs on the safe side).
+        let mut previous = started;
+        let budget_spent = std::cell::Cell::new(false);
+        let mut watch = |_: &IterationInfo| {
+            let now = Instant::now();
+            let last = now - previous;
+            previous = now;
+            let spent = limit.is_some_and(|s| (now - started + last).as_secs_f64() > s);
+            budget_spent.set(spent);
+            !spent
+        };
         let outcome = ipopt::interruptible(&over, || {
             ipopt::solve(&mut self.nlp, &options, Some(&mut watch))
         });
@@ -494,7 +506,9 @@ impl Horizon {
         let converged = solution.status.is_success();
         let status = if converged {
             "solved".to_string()
-        } else if solution.status == ipopt::SolveStatus::UserRequestedStop && over() {
+        } else if solution.status == ipopt::SolveStatus::UserRequestedStop
+            && (budget_spent.get() || over())
+        {
             format!("time budget of {} s reached", limit.unwrap_or_default())
         } else {
             crate::solve::status_words(&solution.status)
