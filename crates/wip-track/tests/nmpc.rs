@@ -5,23 +5,11 @@
 //! is lifted (`"seconds": 10`) where a result is compared exactly, so that
 //! a loaded machine cannot change it.
 
-use std::sync::OnceLock;
 use wip_model::Model;
-use wip_track::{run_seeds, simulate, Controller, ControllerKind, Reference, Scenario};
+use wip_track::{run_seeds, simulate, Controller, ControllerKind, Scenario};
 
-fn scenario(json: &str) -> Scenario {
-    Scenario::from_json_str(json).expect("a valid scenario")
-}
-
-fn plan() -> &'static Reference {
-    static R: OnceLock<Reference> = OnceLock::new();
-    R.get_or_init(|| {
-        let text = include_str!("data/paper-plan.json");
-        let plan: wip_format::Plan =
-            wip_format::Document::from_json_str(text, "paper-plan.json").unwrap();
-        Reference::from_plan(&plan).unwrap()
-    })
-}
+mod common;
+use common::{plan, scenario};
 
 fn run(sc: &Scenario) -> wip_track::Run {
     let c = Controller::design(ControllerKind::Nmpc, plan(), sc).unwrap();

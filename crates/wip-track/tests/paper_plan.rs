@@ -2,25 +2,12 @@
 //! `wip plan examples/paper-4-waypoints.json`, explicit model, h = 0.05 s,
 //! N = 160; its tilt reaches 0.30 rad and its wheel rates 43 rad/s).
 
-use std::sync::OnceLock;
 use wip_track::lqr::FinalPhase;
-use wip_track::{run_seeds, simulate, Controller, ControllerKind, Push, Reference, Scenario};
+use wip_track::{run_seeds, simulate, Controller, ControllerKind, Push, Scenario};
 use wip_track::{Design, Disturbances, Plant};
 
-/// A scenario written as in a scenario file (JSON; every other field at its default).
-fn scenario(json: &str) -> Scenario {
-    Scenario::from_json_str(json).expect("a valid scenario")
-}
-
-fn plan() -> &'static Reference {
-    static R: OnceLock<Reference> = OnceLock::new();
-    R.get_or_init(|| {
-        let text = include_str!("data/paper-plan.json");
-        let plan: wip_format::Plan =
-            wip_format::Document::from_json_str(text, "paper-plan.json").unwrap();
-        Reference::from_plan(&plan).unwrap()
-    })
-}
+mod common;
+use common::{plan, scenario};
 
 fn mismatch() -> std::collections::BTreeMap<String, f64> {
     [("mb".to_string(), 1.2), ("b".to_string(), 1.1)]
