@@ -38,12 +38,12 @@ fuzz_target!(|data: &[u8]| {
     let mut b: Vec<f64> = (0..n).map(|i| (i as f64 + 1.0).sin()).collect();
     let rhs = b.clone();
     let report = solver.solve_in_place(&mut b).expect("solve of a finite right-hand side");
-    if inertia.zero == 0 && report.backward_error <= 1e-11 {
+    if inertia.zero == 0 && report.backward_error.is_some_and(|e| e <= 1e-11) {
         let mut ax = vec![0.0; n];
         pattern.symmetric_matvec(&values, &b, &mut ax);
         let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs())) * b.iter().fold(0.0f64, |m, v| m.max(v.abs()))
             + rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let residual = ax.iter().zip(&rhs).fold(0.0f64, |m, (a, r)| m.max((a - r).abs()));
-        assert!(!(residual > 1e-9 * scale), "reported backward error {:e} but residual {residual:e} (scale {scale:e})", report.backward_error);
+        assert!(!(residual > 1e-9 * scale), "reported backward error {:e} but residual {residual:e} (scale {scale:e})", report.backward_error.unwrap_or(f64::NAN));
     }
 });

@@ -20,7 +20,7 @@ fn main() -> Result<(), ipopt_kkt::KktError> {
     let report = solver.solve_in_place(&mut rhs)?;
     println!(
         "step {rhs:.6?}, backward error {:.1e}",
-        report.backward_error
+        report.backward_error.unwrap_or(f64::NAN)
     );
     println!("{:?}", solver.statistics());
 

@@ -403,8 +403,25 @@ pub struct AnalysisStatistics {
 pub struct SolveReport {
     /// Refinement steps taken over all right-hand sides.
     pub refinement_steps: usize,
-    /// The largest backward error left, ‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞).
-    pub backward_error: f64,
+    /// The largest backward error left, ‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞)
+    /// (`None` after a solve with [`Refinement::None`], which computes no residual).
+    pub backward_error: Option<f64>,
+}
+
+/// How a solve checks its answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Refinement {
+    /// Computes the residual and refines while the backward error is above
+    /// 1e-11 and falls (at most 3 steps): the answer comes with its backward error.
+    #[default]
+    ToBackwardError,
+    /// One pass through the factor, no residual: for a caller that checks
+    /// and refines the residual itself, as IPOPT does on its full system.
+    /// The factorisation is threshold-pivoted (every pivot passes the test
+    /// against its column or is delayed), so it is backward stable; the
+    /// residual check cost 20 % of a solve at N = 10240 (2.4 of 11.4 ms)
+    /// and found nothing to refine on the paper task.
+    None,
 }
 
 /// A sparse symmetric indefinite solver for one sparsity pattern: analyse
@@ -504,11 +521,20 @@ impl KktSolver {
     /// stored one after the other in `rhs`, overwriting them with the
     /// solutions.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<SolveReport, KktError> {
+        self.solve_in_place_with(rhs, Refinement::ToBackwardError)
+    }
+
+    /// [`KktSolver::solve_in_place`] with the given [`Refinement`].
+    pub fn solve_in_place_with(
+        &mut self,
+        rhs: &mut [f64],
+        refinement: Refinement,
+    ) -> Result<SolveReport, KktError> {
         let numeric = self
             .numeric
             .as_ref()
             .ok_or_else(|| KktError::Order("solve before a successful factorisation".into()))?;
-        numeric.solve_in_place(&self.analysis, rhs, &mut self.buffers.solve)
+        numeric.solve_in_place(&self.analysis, rhs, refinement, &mut self.buffers.solve)
     }
 }
 
@@ -517,6 +543,7 @@ impl Numeric {
         &self,
         analysis: &Analysis,
         rhs: &mut [f64],
+        refinement: Refinement,
         work: &mut Workspace,
     ) -> Result<SolveReport, KktError> {
         let n = analysis.pattern.n;
@@ -540,6 +567,12 @@ impl Numeric {
         work.resize(n, self.factor.max_rows());
         let norm_a = self.max_entry;
         let mut report = SolveReport::default();
+        if refinement == Refinement::None {
+            for b in rhs.chunks_exact_mut(n) {
+                self.solve_scaled(analysis, b, work)?;
+            }
+            return Ok(report);
+        }
         for b in rhs.chunks_exact_mut(n) {
             let mut x = std::mem::take(&mut work.x);
             let mut residual = std::mem::take(&mut work.residual);
@@ -575,7 +608,7 @@ impl Numeric {
                 }
                 report.refinement_steps += 1;
             }
-            report.backward_error = report.backward_error.max(backward);
+            report.backward_error = Some(report.backward_error.unwrap_or(0.0).max(backward));
             b.copy_from_slice(&x);
             work.x = x;
             work.residual = residual;

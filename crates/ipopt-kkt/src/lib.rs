@@ -51,7 +51,8 @@ mod supernodal;
 pub use error::{InstallError, KktError};
 pub use interrupt::interruptible;
 pub use ldl::{
-    AnalysisStatistics, Inertia, KktSolver, LowerPattern, SolveReport, ZERO_PIVOT_TOLERANCE,
+    AnalysisStatistics, Inertia, KktSolver, LowerPattern, Refinement, SolveReport,
+    ZERO_PIVOT_TOLERANCE,
 };
 pub use loader::{install, is_installed};
 pub use pardiso::{reusing_analyses, thread_statistics, Statistics};

@@ -16,7 +16,7 @@
 //! [`Statistics`]. Every entry point catches panics and reports
 //! [`error::INTERNAL`]; no unwinding reaches the C caller.
 
-use crate::{KktError, KktSolver, LowerPattern};
+use crate::{KktError, KktSolver, LowerPattern, Refinement};
 use std::cell::{Cell, RefCell};
 use std::os::raw::{c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -521,13 +521,15 @@ impl Call {
         // SAFETY: b has n · nrhs entries (contract).
         let b = unsafe { std::slice::from_raw_parts_mut(self.b, len) };
         let start = Instant::now();
+        // IPOPT computes the residual of its full system after every solve
+        // and refines it (`residual_ratio_max`): no second check here.
         let result = if overwrite {
-            handle.solver.solve_in_place(b)
+            handle.solver.solve_in_place_with(b, Refinement::None)
         } else {
             // SAFETY: x has n · nrhs entries (contract) and does not overlap b.
             let x = unsafe { std::slice::from_raw_parts_mut(self.x, len) };
             x.copy_from_slice(b);
-            handle.solver.solve_in_place(x)
+            handle.solver.solve_in_place_with(x, Refinement::None)
         };
         let elapsed = start.elapsed();
         let report = result.map_err(|e| kkt_code(&e))?;

@@ -1218,6 +1218,7 @@ impl Structure {
             }
             let fr = f.fronts[s];
             let (m, k) = (fr.nrows, fr.eliminated);
+            prefetch(&f.values, fr.start + PREFETCH_DISTANCE, m * k);
             let rows = &f.rows[fr.rows_start..fr.rows_start + m];
             let front = &f.values[fr.start..fr.start + m * k];
             let (zb, t) = z[..m].split_at_mut(k);
@@ -1275,6 +1276,9 @@ impl Structure {
             }
             let fr = f.fronts[s];
             let (m, k) = (fr.nrows, fr.eliminated);
+            if let Some(behind) = fr.start.checked_sub(PREFETCH_DISTANCE) {
+                prefetch(&f.values, behind, m * k);
+            }
             let rows = &f.rows[fr.rows_start..fr.rows_start + m];
             let front = &f.values[fr.start..fr.start + m * k];
             let (zb, g) = z[..m].split_at_mut(k);
@@ -1329,6 +1333,30 @@ impl Structure {
             let p = self.panel(s);
             (p.ncols, p.nrows)
         })
+    }
+}
+
+/// How far (in entries) the solve fetches the factor ahead of the front it
+/// works on: the fronts lie one after the other in postorder, the forward
+/// pass walks them up and the backward pass down. At N = 10240 (31 MB of
+/// factor) the two passes took 3.5 + 5.3 ms without it and 3.1 + 4.0 ms with
+/// 2048 entries (512: 3.4 + 4.4; 8192: 3.2 + 4.1); at N ≤ 2560 no change.
+const PREFETCH_DISTANCE: usize = 2048;
+
+/// Asks the processor to fetch `v[start..start + len]` (clipped to `v`) into
+/// its caches: one hint per cache line of 8 entries.
+#[inline(always)]
+fn prefetch(v: &[f64], start: usize, len: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for at in (start..(start + len).min(v.len())).step_by(8) {
+        // SAFETY: `at` is in bounds; a prefetch is a hint that reads nothing
+        // the program sees and never faults.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch(
+                v.as_ptr().add(at).cast::<i8>(),
+                std::arch::x86_64::_MM_HINT_T0,
+            )
+        };
     }
 }
 

@@ -3,7 +3,7 @@
 //! symmetric indefinite matrices: general ones, and KKT matrices
 //! `[H + δI, Jᵀ; J, −εI]` like IPOPT's.
 
-use ipopt_kkt::{Inertia, KktSolver, LowerPattern};
+use ipopt_kkt::{Inertia, KktSolver, LowerPattern, Refinement};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -124,6 +124,26 @@ fn check(sample: &Sample, rng: &mut StdRng, label: &str) -> bool {
         assert!(
             residual / denominator <= 1e-11,
             "{label}: rhs {c}: backward error {:.2e}",
+            residual / denominator
+        );
+    }
+    // Without refinement (as IPOPT calls it: it refines its full system
+    // itself, against 1e-10): one pass through the threshold-pivoted factor
+    // already meets the refined solve's bound on every matrix here (the
+    // worst, kkt #31 with 51 constraints on 56 variables, 2.5e-13).
+    let mut y = b.clone();
+    let report = solver
+        .solve_in_place_with(&mut y, Refinement::None)
+        .unwrap();
+    assert_eq!(report.backward_error, None, "{label}: no residual computed");
+    for (c, chunk) in b.chunks(n).enumerate() {
+        let got = DVector::from_column_slice(&y[c * n..(c + 1) * n]);
+        let residual = (&sample.dense * &got - DVector::from_column_slice(chunk)).amax();
+        let denominator =
+            sample.dense.amax() * got.amax() + chunk.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            residual / denominator <= 1e-11,
+            "{label}: rhs {c}: unrefined backward error {:.2e}",
             residual / denominator
         );
     }
