@@ -51,27 +51,52 @@ fn with_h(spec: &Spec, h: f64, root: &Path) -> Spec {
     Spec::from_raw(raw, root).expect("the paper task at this step")
 }
 
+/// Seconds the built-in solver spent in analysis, factorisations and solves.
+fn linear_algebra_seconds(stats: &ipopt_kkt::Statistics) -> f64 {
+    (stats.analysis_time + stats.factorization_time + stats.solve_time).as_secs_f64()
+}
+
+/// `x` in milliseconds with `digits` decimals, or "-" for MUMPS (whose time
+/// inside the solve this bench cannot see).
+fn ms_or_dash(x: Option<f64>, digits: usize) -> String {
+    x.map_or_else(|| "-".into(), |v| format!("{:.digits$}", 1e3 * v))
+}
+
 /// Table 1: the paper task with default settings, both models, both solvers.
+/// For the built-in solver the time splits into its own (analysis,
+/// factorisations, solves) and the rest (IPOPT's own work and the model's
+/// evaluations): the rest is what no linear solver can remove.
 fn paper_task(spec: &Spec, runs: usize) -> serde_json::Value {
     println!("== Paper task, default settings (median of {runs} solves)");
     println!(
-        "{:<9} {:<8} {:>6} {:>17} {:>10} {:>12} {:>8} {:>8}",
-        "model", "linear", "iters", "objective", "ms/solve", "ms/iteration", "factors", "solves"
+        "{:<9} {:<8} {:>6} {:>17} {:>10} {:>12} {:>8} {:>8} {:>11} {:>9}",
+        "model",
+        "linear",
+        "iters",
+        "objective",
+        "ms/solve",
+        "ms/iteration",
+        "factors",
+        "solves",
+        "linear ms",
+        "rest ms"
     );
     let mut table = Vec::new();
     for model in [Formulation::Explicit, Formulation::Implicit] {
         for linear in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
-            let mut times = Vec::new();
+            let (mut times, mut linear_times) = (Vec::new(), Vec::new());
             let mut last = None;
             for _ in 0..runs {
                 let (plan, stats) = solve(spec, model, linear);
                 times.push(plan.solve_seconds);
+                linear_times.push(linear_algebra_seconds(&stats));
                 last = Some((plan, stats));
             }
             let (plan, stats) = last.expect("at least one run");
             let t = median(times);
+            let la = (linear == LinearSolverKind::Builtin).then(|| median(linear_times));
             println!(
-                "{:<9} {:<8} {:>6} {:>17.10e} {:>10.1} {:>12.2} {:>8} {:>8}",
+                "{:<9} {:<8} {:>6} {:>17.10e} {:>10.1} {:>12.2} {:>8} {:>8} {:>11} {:>9}",
                 plan.model,
                 name(linear),
                 plan.iterations,
@@ -79,24 +104,39 @@ fn paper_task(spec: &Spec, runs: usize) -> serde_json::Value {
                 1e3 * t,
                 1e3 * t / plan.iterations.max(1) as f64,
                 stats.factorizations,
-                stats.solves
+                stats.solves,
+                ms_or_dash(la, 1),
+                ms_or_dash(la.map(|la| t - la), 1),
             );
             table.push(serde_json::json!({
                 "model": plan.model, "linear_solver": name(linear), "iterations": plan.iterations,
                 "objective": plan.objective, "median_seconds": t, "status": plan.status,
                 "factorizations": stats.factorizations, "solves": stats.solves, "runs": runs,
+                "linear_solver_seconds": la, "rest_seconds": la.map(|la| t - la),
             }));
         }
     }
     table.into()
 }
 
-/// Table 2: per-iteration time over the horizon sweep.
+/// Table 2: per-iteration time over the horizon sweep, and for the built-in
+/// solver the time of one factorisation and of one solve, whose growth is
+/// the linear solver's alone (the iterations' mix of factorisations and
+/// solves changes with N).
 fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Value {
     println!("\n== Horizon sweep (explicit model; one solve each; growth = this row's ms/iteration over the previous row's)");
     println!(
-        "{:<8} {:>7} {:<8} {:>6} {:>12} {:>8} {:>12}",
-        "N", "h", "linear", "iters", "ms/iteration", "growth", "analysis ms"
+        "{:<8} {:>7} {:<8} {:>6} {:>12} {:>8} {:>12} {:>10} {:>9} {:>12}",
+        "N",
+        "h",
+        "linear",
+        "iters",
+        "ms/iteration",
+        "growth",
+        "rest ms/it",
+        "ms/factor",
+        "ms/solve",
+        "analysis ms"
     );
     let mut sweep = Vec::new();
     for linear in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
@@ -112,11 +152,19 @@ fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Va
             }
             let spec_n = with_h(spec, h, root);
             let (plan, stats) = solve(&spec_n, Formulation::Explicit, linear);
-            let per_iteration = plan.solve_seconds / plan.iterations.max(1) as f64;
+            let iterations = plan.iterations.max(1) as f64;
+            let per_iteration = plan.solve_seconds / iterations;
             let growth = previous.map(|p| per_iteration / p);
             previous = Some(per_iteration);
+            let builtin = linear == LinearSolverKind::Builtin;
+            let rest =
+                builtin.then(|| (plan.solve_seconds - linear_algebra_seconds(&stats)) / iterations);
+            let per_factor = (builtin && stats.factorizations > 0)
+                .then(|| stats.factorization_time.as_secs_f64() / stats.factorizations as f64);
+            let per_solve = (builtin && stats.solves > 0)
+                .then(|| stats.solve_time.as_secs_f64() / stats.solves as f64);
             println!(
-                "{:<8} {:>7} {:<8} {:>6} {:>12.2} {:>8} {:>12}",
+                "{:<8} {:>7} {:<8} {:>6} {:>12.2} {:>8} {:>12} {:>10} {:>9} {:>12}",
                 n,
                 h,
                 name(linear),
@@ -125,6 +173,9 @@ fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Va
                 growth
                     .map(|g| format!("{g:.2}x"))
                     .unwrap_or_else(|| "-".into()),
+                ms_or_dash(rest, 2),
+                ms_or_dash(per_factor, 3),
+                ms_or_dash(per_solve, 3),
                 if stats.analyses > 0 {
                     format!("{:.1}", 1e3 * stats.analysis_time.as_secs_f64())
                 } else {
@@ -134,6 +185,9 @@ fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Va
             sweep.push(serde_json::json!({
                 "n": n, "h": h, "linear_solver": name(linear), "iterations": plan.iterations,
                 "seconds_per_iteration": per_iteration, "growth": growth,
+                "rest_seconds_per_iteration": rest, "seconds_per_factorization": per_factor,
+                "seconds_per_solve": per_solve, "factorizations": stats.factorizations,
+                "solves": stats.solves,
                 "analysis_seconds": stats.analysis_time.as_secs_f64(), "status": plan.status,
             }));
         }
