@@ -2,7 +2,8 @@
 """The nmpc benchmark table of crates/wip-track/README.md: every target
 scenario tracked with nmpc at its default settings on the paper's plan
 (`crates/wip-track/tests/data/paper-plan.json`), with both linear solvers
-for the timing rows. Usage: scripts/nmpc-table.py [WIP_BINARY] [threads].
+for the timing rows. Usage: scripts/nmpc-table.py [WIP_BINARY] [threads] [FILTER]
+(FILTER: only the rows whose label contains it, e.g. "100 Hz").
 
 Seeds run on `threads` threads (default 1, so that the solve times are those
 of one core; the results are the same with more)."""
@@ -11,6 +12,7 @@ import json, os, subprocess, sys, tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "target/release/wip")
 THREADS = int(sys.argv[2]) if len(sys.argv) > 2 else 1
+FILTER = sys.argv[3] if len(sys.argv) > 3 else ""
 PLAN = os.path.join(ROOT, "crates/wip-track/tests/data/paper-plan.json")
 SC = os.path.join(ROOT, "examples/scenarios")
 MPN = {"plant_scale": {"mb": 1.2, "b": 1.1}, "pushes": [{"t": 1.0, "d_valpha": 2.0}],
@@ -32,6 +34,14 @@ ROWS = [
         "controller_rate": "plant"}, {"horizon": 1.0, "linear_solver": "mumps"}),
     ("100 Hz plant rate, 1 s horizon: mismatch-push2-noise (20)", dict(MPN, substeps=5, controller_rate="plant"),
         {"horizon": 1.0}),
+    ("100 Hz plant rate, 1 s horizon: mismatch-push2-noise, delay one-step (20)",
+        dict(MPN, substeps=5, controller_rate="plant"), {"horizon": 1.0, "delay": "one-step"}),
+] + [
+    (f"100 Hz plant rate, 1 s horizon: untuned {name} (20)",
+        dict(json.load(open(os.path.join(SC, f"{name}.json"))), substeps=5, controller_rate="plant"),
+        {"horizon": 1.0})
+    for name in ["nmpc-inertia-push-back", "nmpc-two-pushes-late", "nmpc-sensor-noise-mismatch",
+                 "nmpc-saturation-mismatch-push"]
 ]
 
 def main():
@@ -39,6 +49,8 @@ def main():
     print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | period ms | iterations median / max | deadline misses | fallback steps |")
     print("|---|---|---|---|---|---|---|---|")
     for i, (label, sc, nmpc) in enumerate(ROWS):
+        if FILTER not in label:
+            continue
         if isinstance(sc, str):
             sc = json.load(open(os.path.join(SC, sc)))
         sc = dict(sc)
