@@ -45,14 +45,6 @@ use wip_model::layout::Layout;
 use wip_model::state::{Control, State, ALPHA, NU, NX, VALPHA, VPHI1, VPHI2};
 use wip_model::{Model, Params};
 
-/// A measurement further than this from the warm start's first state
-/// (largest component difference, in state units: m, rad, rad/s) starts the
-/// solve at the barrier parameter [`MU_INIT_FAR`] instead of `mu_init`.
-pub const FAR_FROM_PREDICTION: f64 = 0.05;
-
-/// IPOPT's `mu_init` of a solve from a measurement far from the prediction.
-pub const MU_INIT_FAR: f64 = 0.1;
-
 /// The tracking objective `Σ w_i/2 (z_i − r_i)²` over the weighted variables.
 #[derive(Debug, Clone)]
 pub(crate) struct Tracking {
@@ -437,12 +429,6 @@ impl Horizon {
         // The initial point.
         let warm = self.warm.take();
         let is_warm = warm.is_some();
-        let deviation = warm.as_ref().map_or(0.0, |p| {
-            x0.iter()
-                .zip(&p.z[..NX])
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-        });
         let mut z = match &warm {
             Some(p) => p.z.clone(),
             None => l.pack(states, controls),
@@ -464,16 +450,15 @@ impl Horizon {
             .raw("nlp_lower_bound_inf", -INF)
             .raw("nlp_upper_bound_inf", INF);
         if is_warm {
-            // A measurement far from the prediction (a push) moves the
-            // solution far: a start with a larger barrier parameter gets
-            // there in fewer iterations than one at the converged point's.
-            // (A 2 rad/s push on the paper's plan: 19 iterations against 28.)
-            let mu = if deviation > FAR_FROM_PREDICTION {
-                MU_INIT_FAR
-            } else {
-                self.spec.mu_init
-            };
-            options = options.warm_start(true).raw("mu_init", mu);
+            // Every warm solve starts at the converged point's small barrier
+            // parameter, a push or not. A larger one (0.1) for measurements
+            // more than 0.05 away from the prediction once saved iterations
+            // after a push, but under torque noise nearly every measurement
+            // is that far: at 100 Hz on mismatch + push 2 + noise it made a
+            // step 5.25 iterations on average instead of 2.24 (p99 7.3 ms
+            // instead of 3.6 ms, the same final error), and after the push
+            // itself it now takes 9 iterations against 7 without it.
+            options = options.warm_start(true).raw("mu_init", self.spec.mu_init);
         }
         let limit = budget.seconds;
         let over = || limit.is_some_and(|s| started.elapsed().as_secs_f64() > s);
@@ -662,6 +647,31 @@ mod tests {
             let next = h.solve(&x, &s, &c, StepBudget::default());
             assert!(next.converged && next.warm, "{}", next.status);
             assert!(next.iterations <= 3, "{} iterations", next.iterations);
+            x = next.states[1];
+        }
+    }
+
+    #[test]
+    fn measurements_off_the_prediction_as_under_noise_still_take_few_iterations() {
+        // Each measurement 0.1 rad/s off the predicted tilt rate, alternating
+        // in sign, as torque noise makes it: the warm start stays good.
+        let spec = HorizonSpec::new(Params::default(), 0.05, 40);
+        let mut h = Horizon::new(spec).unwrap();
+        let (s, c) = rest(40);
+        let mut x = [0.0; NX];
+        x[VALPHA] = 0.5;
+        let first = h.solve(&x, &s, &c, StepBudget::default());
+        assert!(first.converged);
+        x = first.states[1];
+        for k in 0..6 {
+            x[VALPHA] += if k % 2 == 0 { 0.1 } else { -0.1 };
+            let next = h.solve(&x, &s, &c, StepBudget::default());
+            assert!(next.converged && next.warm, "{}", next.status);
+            assert!(
+                next.iterations <= 3,
+                "step {k}: {} iterations",
+                next.iterations
+            );
             x = next.states[1];
         }
     }
