@@ -4,9 +4,10 @@ CARGO ?= cargo
 OUT ?= out
 
 # Debian packages the project needs: IPOPT (with MUMPS), libclang for bindgen,
-# pkg-config to find IPOPT, Chromium for the report's rendering test, Slurm
-# (controller and node daemon) for the job-array test of `wip batch`.
-DEB_PACKAGES := coinor-libipopt-dev libclang-dev pkg-config chromium slurm-wlm
+# g++ for ipopt-sys's small C++ session shim, pkg-config to find IPOPT,
+# Chromium for the report's rendering test, Slurm (controller and node
+# daemon) for the job-array test of `wip batch`.
+DEB_PACKAGES := coinor-libipopt-dev libclang-dev g++ pkg-config chromium slurm-wlm
 
 .PHONY: setup demo test bench lint fmt clean
 

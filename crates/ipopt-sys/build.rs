@@ -1,4 +1,6 @@
-//! Finds Debian's IPOPT 3.11 and generates bindings of `IpStdCInterface.h`.
+//! Finds Debian's IPOPT 3.11, compiles the session shim (`shim/`: one
+//! IPOPT application kept across solves, see its header) and generates
+//! bindings of `IpStdCInterface.h` and the shim's header.
 //!
 //! Every way of finding IPOPT is tried in turn; when all fail, the build
 //! stops with one message that lists each attempt's error and names the
@@ -29,6 +31,8 @@ struct Found {
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=shim/ipopt_session.h");
+    println!("cargo:rerun-if-changed=shim/ipopt_session.cpp");
     for var in [
         "IPOPT_INCLUDE_DIR",
         "IPOPT_LIB_DIR",
@@ -64,6 +68,10 @@ fn main() {
         }
     }
 
+    if let Err(e) = compile_shim(&found) {
+        attempts.push(format!("compiling shim/ipopt_session.cpp (needs g++): {e}"));
+        fail(&attempts);
+    }
     for dir in &found.lib_dirs {
         println!("cargo:rustc-link-search=native={}", dir.display());
     }
@@ -172,6 +180,28 @@ fn version_tuple(v: &str) -> Vec<u32> {
     v.split('.').map(|p| p.parse().unwrap_or(0)).collect()
 }
 
+/// Compiles the session shim against IPOPT's C++ headers (linked
+/// statically, with libstdc++). A C++ exception never leaves it.
+fn compile_shim(found: &Found) -> Result<(), String> {
+    let mut build = cc::Build::new();
+    build
+        .cpp(true)
+        .file("shim/ipopt_session.cpp")
+        .include("shim")
+        .flag_if_supported("-std=c++11")
+        .cargo_warnings(true);
+    // IPOPT's headers as system headers: their unused parameters are not ours to warn about.
+    for dir in &found.include_dirs {
+        build.flag(format!("-isystem{}", dir.display()));
+    }
+    for (name, value) in &found.defines {
+        build.define(name, value.as_deref());
+    }
+    build
+        .try_compile("ipopt_session")
+        .map_err(|e| e.to_string())
+}
+
 fn generate_bindings(found: &Found) -> Result<(), String> {
     let header = found
         .include_dirs
@@ -181,7 +211,10 @@ fn generate_bindings(found: &Found) -> Result<(), String> {
         .ok_or_else(|| "IpStdCInterface.h not found".to_string())?;
     println!("cargo:rerun-if-changed={}", header.display());
 
-    let mut builder = bindgen::Builder::default().header(header.to_string_lossy());
+    // The shim's header includes IpStdCInterface.h.
+    let mut builder = bindgen::Builder::default()
+        .header("shim/ipopt_session.h")
+        .clang_arg("-Ishim");
     for dir in &found.include_dirs {
         builder = builder.clang_arg(format!("-I{}", dir.display()));
     }
@@ -201,6 +234,14 @@ fn generate_bindings(found: &Found) -> Result<(), String> {
         "SetIpoptProblemScaling",
         "SetIntermediateCallback",
         "IpoptSolve",
+        "CreateIpoptSession",
+        "FreeIpoptSession",
+        "ClearIpoptSessionOptions",
+        "AddIpoptSessionStrOption",
+        "AddIpoptSessionNumOption",
+        "AddIpoptSessionIntOption",
+        "OpenIpoptSessionOutputFile",
+        "IpoptSessionSolve",
     ] {
         builder = builder.allowlist_function(f);
     }
@@ -212,6 +253,8 @@ fn generate_bindings(found: &Found) -> Result<(), String> {
         "Eval_H_CB",
         "Intermediate_CB",
         "IpoptProblem",
+        "IpoptSession",
+        "IpoptSessionProblem",
         "UserDataPtr",
         "Number",
         "Index",

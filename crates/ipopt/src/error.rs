@@ -30,8 +30,8 @@ pub enum SolveError {
     /// The built-in linear solver could not be made available to IPOPT.
     #[error("the built-in linear solver is unavailable: {0} (choose MUMPS instead)")]
     LinearSolverUnavailable(#[from] ipopt_kkt::InstallError),
-    /// `CreateIpoptProblem` returned NULL although the sizes were validated.
-    #[error("IPOPT could not create the problem (CreateIpoptProblem returned NULL)")]
+    /// IPOPT could not set up its application (`CreateIpoptSession` returned NULL).
+    #[error("IPOPT could not set up its application (CreateIpoptSession returned NULL)")]
     CreateFailed,
     /// A callback panicked; the panic was caught at the FFI boundary and the solve stopped.
     #[error("the {callback} callback panicked: {message}")]

@@ -114,7 +114,7 @@ pub use options::{
 };
 pub use problem::{BasicProblem, ConstrainedProblem};
 pub use solution::{CallbackFailure, FailureKind, IterationInfo, Solution};
-pub use solve::solve;
+pub use solve::{solve, Session};
 pub use status::SolveStatus;
 
 /// The IPOPT version this crate was built against (from pkg-config), e.g. `"3.11.9"`.

@@ -1,4 +1,5 @@
-//! One solve: validate, create the IPOPT problem, set the options, run, collect.
+//! Solves: validate, set the options, run, collect; a [`Session`] keeps
+//! IPOPT's application and structures across solves.
 
 use crate::callbacks::{self, Intermediate, State};
 use crate::definition::Definition;
@@ -41,18 +42,26 @@ impl Drop for InSolve {
     }
 }
 
-/// Owns an `IpoptProblem`; frees it exactly once.
-struct ProblemHandle(NonNull<ipopt_sys::IpoptProblemInfo>);
+/// Owns an `IpoptSession`; frees it exactly once.
+struct SessionHandle(NonNull<ipopt_sys::IpoptSessionInfo>);
 
-impl Drop for ProblemHandle {
+impl Drop for SessionHandle {
     fn drop(&mut self) {
-        // SAFETY: the pointer came from CreateIpoptProblem and is freed only here.
-        unsafe { ipopt_sys::FreeIpoptProblem(self.0.as_ptr()) }
+        // SAFETY: the pointer came from CreateIpoptSession and is freed only here.
+        unsafe { ipopt_sys::FreeIpoptSession(self.0.as_ptr()) }
     }
 }
 
-impl ProblemHandle {
-    fn raw(&self) -> ipopt_sys::IpoptProblem {
+impl SessionHandle {
+    fn new() -> Result<SessionHandle, SolveError> {
+        // SAFETY: no arguments; NULL on failure.
+        let raw = unsafe { ipopt_sys::CreateIpoptSession() };
+        Ok(SessionHandle(
+            NonNull::new(raw).ok_or(SolveError::CreateFailed)?,
+        ))
+    }
+
+    fn raw(&self) -> ipopt_sys::IpoptSession {
         self.0.as_ptr()
     }
 
@@ -64,23 +73,19 @@ impl ProblemHandle {
             reason,
         };
         let key = CString::new(name).map_err(|_| invalid("the name contains a NUL byte"))?;
-        // SAFETY: the problem is live; IPOPT copies the strings and does not write to them.
+        // SAFETY: the session is live; IPOPT copies the strings and does not write to them.
         let ok = unsafe {
             match value {
                 OptionValue::Str(s) => {
                     let val = CString::new(s.as_str())
                         .map_err(|_| invalid("the value contains a NUL byte"))?;
-                    ipopt_sys::AddIpoptStrOption(
-                        self.raw(),
-                        key.as_ptr().cast_mut(),
-                        val.as_ptr().cast_mut(),
-                    )
+                    ipopt_sys::AddIpoptSessionStrOption(self.raw(), key.as_ptr(), val.as_ptr())
                 }
                 OptionValue::Num(v) => {
-                    ipopt_sys::AddIpoptNumOption(self.raw(), key.as_ptr().cast_mut(), *v)
+                    ipopt_sys::AddIpoptSessionNumOption(self.raw(), key.as_ptr(), *v)
                 }
                 OptionValue::Int(v) => {
-                    ipopt_sys::AddIpoptIntOption(self.raw(), key.as_ptr().cast_mut(), *v)
+                    ipopt_sys::AddIpoptSessionIntOption(self.raw(), key.as_ptr(), *v)
                 }
             }
         };
@@ -90,42 +95,11 @@ impl ProblemHandle {
             Err(invalid("unknown name, wrong type or value out of range"))
         }
     }
-}
 
-/// Creates the IPOPT problem for `P` from its checked definition.
-fn create_problem<P: ConstrainedProblem>(
-    def: &mut Definition,
-) -> Result<ProblemHandle, SolveError> {
-    // In range: checked by Definition::read.
-    let as_index = |v: usize| v as ipopt_sys::Index;
-    // SAFETY: the bound arrays have lengths n and m (copied by IPOPT); the
-    // callbacks are the generic functions of `callbacks` for this P.
-    let raw = unsafe {
-        ipopt_sys::CreateIpoptProblem(
-            as_index(def.n),
-            def.x_l.as_mut_ptr(),
-            def.x_u.as_mut_ptr(),
-            as_index(def.m),
-            def.g_l.as_mut_ptr(),
-            def.g_u.as_mut_ptr(),
-            as_index(def.jac_rows.len()),
-            as_index(def.hess_rows.len()),
-            0, // C-style (zero-based) indices
-            Some(callbacks::eval_f::<P>),
-            Some(callbacks::eval_g::<P>),
-            Some(callbacks::eval_grad_f::<P>),
-            Some(callbacks::eval_jac_g::<P>),
-            Some(callbacks::eval_h::<P>),
-        )
-    };
-    Ok(ProblemHandle(
-        NonNull::new(raw).ok_or(SolveError::CreateFailed)?,
-    ))
-}
-
-impl ProblemHandle {
-    /// Sets every option and opens the output file, if any.
+    /// Replaces every option by `options` and opens the output file, if any.
     fn configure(&self, options: &Options) -> Result<(), SolveError> {
+        // SAFETY: live session.
+        unsafe { ipopt_sys::ClearIpoptSessionOptions(self.raw()) };
         for (name, value) in options.ipopt_options() {
             self.set(&name, &value)?;
         }
@@ -140,11 +114,11 @@ impl ProblemHandle {
                 .to_str()
                 .and_then(|s| CString::new(s).ok())
                 .ok_or_else(|| invalid("the path is not UTF-8 or contains a NUL byte"))?;
-            // SAFETY: live problem; IPOPT copies the name.
+            // SAFETY: live session; IPOPT copies the name.
             let ok = unsafe {
-                ipopt_sys::OpenIpoptOutputFile(
+                ipopt_sys::OpenIpoptSessionOutputFile(
                     self.raw(),
-                    c_path.as_ptr().cast_mut(),
+                    c_path.as_ptr(),
                     OUTPUT_FILE_PRINT_LEVEL,
                 )
             };
@@ -153,6 +127,262 @@ impl ProblemHandle {
             }
         }
         Ok(())
+    }
+}
+
+/// Options IPOPT reads again on every re-optimisation (in the strategies'
+/// `InitializeImpl`, IPOPT 3.11.9): a solve that changes only these keeps
+/// the previous solve's structures. Every other option (the linear solver,
+/// the barrier strategy, the warm start's initializer, ...) is read when
+/// IPOPT builds its algorithm, so a change there sets the solve up afresh.
+const RE_READ_OPTIONS: &[&str] = &["max_iter", "mu_init", "max_cpu_time"];
+
+/// What a solve must share with the previous one to re-optimise it:
+/// sizes, sparsity patterns, which bounds are finite or fixed (IPOPT keeps
+/// its spaces of bounded variables and constraints), and the options that
+/// shape the algorithm.
+#[derive(PartialEq)]
+struct Shape {
+    n: usize,
+    m: usize,
+    jac: (Vec<i32>, Vec<i32>),
+    hess: (Vec<i32>, Vec<i32>),
+    variable_bounds: Vec<u8>,
+    constraint_bounds: Vec<u8>,
+    options: Vec<(String, OptionValue)>,
+    output_file: Option<std::path::PathBuf>,
+}
+
+/// The kind of a bound pair as IPOPT classifies it: bit 0 a lower bound
+/// (above `lower_inf`), bit 1 an upper bound (below `upper_inf`), bit 2 the
+/// two equal (a fixed variable, an equality).
+fn bound_kind(lower: f64, upper: f64, (lower_inf, upper_inf): (f64, f64)) -> u8 {
+    u8::from(lower > lower_inf) | u8::from(upper < upper_inf) << 1 | u8::from(lower == upper) << 2
+}
+
+/// IPOPT's `nlp_lower_bound_inf` and `nlp_upper_bound_inf` under `options`.
+fn bound_infinities(options: &[(String, OptionValue)]) -> (f64, f64) {
+    let value = |name: &str, default: f64| {
+        options
+            .iter()
+            .rev()
+            .find_map(|(n, v)| match v {
+                OptionValue::Num(x) if n == name => Some(*x),
+                _ => None,
+            })
+            .unwrap_or(default)
+    };
+    (
+        value("nlp_lower_bound_inf", -1e19),
+        value("nlp_upper_bound_inf", 1e19),
+    )
+}
+
+impl Shape {
+    fn of(def: &Definition, options: &Options) -> Shape {
+        let all = options.ipopt_options();
+        let infinities = bound_infinities(&all);
+        let kinds = |l: &[f64], u: &[f64]| {
+            l.iter()
+                .zip(u)
+                .map(|(&a, &b)| bound_kind(a, b, infinities))
+                .collect()
+        };
+        Shape {
+            n: def.n,
+            m: def.m,
+            jac: (def.jac_rows.clone(), def.jac_cols.clone()),
+            hess: (def.hess_rows.clone(), def.hess_cols.clone()),
+            variable_bounds: kinds(&def.x_l, &def.x_u),
+            constraint_bounds: kinds(&def.g_l, &def.g_u),
+            options: all
+                .into_iter()
+                .filter(|(name, _)| !RE_READ_OPTIONS.contains(&name.as_str()))
+                .collect(),
+            output_file: options.output_path().map(|p| p.to_path_buf()),
+        }
+    }
+}
+
+/// One IPOPT application kept across solves, for problems solved again and
+/// again with new data (a receding horizon, a parameter sweep).
+///
+/// IPOPT's C interface builds a new application, its options registry and
+/// every internal structure for each solve. A session keeps them: a solve
+/// with the previous solve's sizes, sparsity patterns, kinds of bounds and
+/// options (only `max_iter`, `mu_init` and `max_cpu_time` may change) is
+/// re-optimised with IPOPT's `warm_start_same_structure`, keeping the
+/// problem's spaces, the KKT matrix's conversion to compressed rows and the
+/// linear solver's analysis; the bound values, the starting point and the
+/// multipliers are the new problem's. Any other solve is set up afresh, as
+/// [`solve`] does. The results are IPOPT's either way.
+///
+/// A session is used by one thread at a time (`&mut self`); it may move
+/// between threads.
+pub struct Session {
+    handle: SessionHandle,
+    previous: Option<Shape>,
+    reused: bool,
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session")
+            .field("reused_last_structure", &self.reused)
+            .finish_non_exhaustive()
+    }
+}
+
+// SAFETY: IPOPT's objects have no thread affinity (no thread-local state in
+// IPOPT 3.11; the built-in linear solver keeps its state in the handle IPOPT
+// passes it), and `&mut self` keeps a session to one thread at a time.
+unsafe impl Send for Session {}
+
+impl Session {
+    /// A new session (IPOPT's application with its options registered).
+    pub fn new() -> Result<Session, SolveError> {
+        Ok(Session {
+            handle: SessionHandle::new()?,
+            previous: None,
+            reused: false,
+        })
+    }
+
+    /// Whether the last solve re-optimised the previous solve's structures.
+    pub fn reused_last_structure(&self) -> bool {
+        self.reused
+    }
+
+    /// Solves `problem` as [`solve`] does (same checks, same errors, same
+    /// callbacks), re-optimising when the problem's shape and options allow
+    /// (see [`Session`]).
+    pub fn solve<P: ConstrainedProblem>(
+        &mut self,
+        problem: &mut P,
+        options: &Options,
+        intermediate: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+    ) -> Result<Solution, SolveError> {
+        if IN_SOLVE.with(|f| f.get()) {
+            panic!("ipopt::solve called from inside an IPOPT callback: IPOPT is not reentrant");
+        }
+        let exact_hessian = options.hessian() == HessianApproximation::Exact;
+        let mut def = Definition::read(problem, exact_hessian)?;
+
+        let linear_solver = options.linear_solver_choice();
+        if linear_solver == crate::LinearSolver::Builtin {
+            ipopt_kkt::install()?;
+        }
+        // No panic can happen while it is held (callbacks catch theirs), so poisoning is moot.
+        let _serial = (!linear_solver.is_thread_safe()).then(|| {
+            IPOPT_LOCK
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+        });
+        let _in_solve = InSolve::enter();
+
+        let shape = Shape::of(&def, options);
+        let same = self.previous.as_ref() == Some(&shape);
+        // Until this solve ends well, the next one starts afresh.
+        self.previous = None;
+        self.reused = false;
+        self.handle.configure(options)?;
+
+        let (n, m) = (def.n, def.m);
+        // In range: checked by Definition::read.
+        let as_index = |v: usize| v as ipopt_sys::Index;
+        let raw_problem = ipopt_sys::IpoptSessionProblem {
+            n: as_index(n),
+            m: as_index(m),
+            x_l: def.x_l.as_ptr(),
+            x_u: def.x_u.as_ptr(),
+            g_l: def.g_l.as_ptr(),
+            g_u: def.g_u.as_ptr(),
+            nele_jac: as_index(def.jac_rows.len()),
+            nele_hess: as_index(def.hess_rows.len()),
+            eval_f: Some(callbacks::eval_f::<P>),
+            eval_g: Some(callbacks::eval_g::<P>),
+            eval_grad_f: Some(callbacks::eval_grad_f::<P>),
+            eval_jac_g: Some(callbacks::eval_jac_g::<P>),
+            eval_h: Some(callbacks::eval_h::<P>),
+            // Always installed: it counts iterations and stops the solve after a panic.
+            intermediate: Some(callbacks::intermediate::<P>),
+        };
+        let mut x = std::mem::take(&mut def.x0);
+        let mut g = vec![0.0; m];
+        let mut objective = f64::NAN;
+        let mut lambda = std::mem::take(&mut def.lambda);
+        let mut z_l = std::mem::take(&mut def.z_l);
+        let mut z_u = std::mem::take(&mut def.z_u);
+        let mut state = State {
+            problem,
+            intermediate: intermediate.map(|f| f as Intermediate<'_>),
+            n,
+            m,
+            jac_rows: std::mem::take(&mut def.jac_rows),
+            jac_cols: std::mem::take(&mut def.jac_cols),
+            hess_rows: std::mem::take(&mut def.hess_rows),
+            hess_cols: std::mem::take(&mut def.hess_cols),
+            exact_hessian,
+            function_time: Default::default(),
+            iterations: 0,
+            failure: None,
+            failures: 0,
+            panic: None,
+        };
+
+        let start = Instant::now();
+        // SAFETY: the bound arrays (in `def`) have lengths n and m and live
+        // through the call; x, z_l, z_u have length n, g and lambda length m;
+        // `state` outlives the call and is only touched by the callbacks
+        // during it.
+        let code = unsafe {
+            ipopt_sys::IpoptSessionSolve(
+                self.handle.raw(),
+                &raw_problem,
+                ipopt_sys::Bool::from(same),
+                x.as_mut_ptr(),
+                g.as_mut_ptr(),
+                &mut objective,
+                lambda.as_mut_ptr(),
+                z_l.as_mut_ptr(),
+                z_u.as_mut_ptr(),
+                (&mut state as *mut State<'_, P>).cast(),
+            )
+        };
+        let wall_time = start.elapsed();
+        // A run of the algorithm (a code above -10) leaves structures the
+        // next solve of this shape can reuse; a panic in a callback does not
+        // count (its solve stopped at an arbitrary point).
+        if code > -10 && state.panic.is_none() {
+            self.previous = Some(shape);
+            self.reused = same;
+        }
+
+        let failed_callback = state.failure.map(|mut f| {
+            f.occurrences = state.failures;
+            f
+        });
+        let solution = Solution {
+            status: SolveStatus::from_code(code),
+            x,
+            z_l,
+            z_u,
+            lambda,
+            g,
+            objective,
+            iterations: state.iterations,
+            wall_time,
+            function_time: state.function_time,
+            failed_callback,
+        };
+        match state.panic {
+            Some((callback, message)) => Err(SolveError::CallbackPanicked {
+                callback,
+                message,
+                solution: Box::new(solution),
+            }),
+            None => Ok(solution),
+        }
     }
 }
 
@@ -187,95 +417,5 @@ pub fn solve<P: ConstrainedProblem>(
     options: &Options,
     intermediate: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Solution, SolveError> {
-    if IN_SOLVE.with(|f| f.get()) {
-        panic!("ipopt::solve called from inside an IPOPT callback: IPOPT is not reentrant");
-    }
-    let exact_hessian = options.hessian() == HessianApproximation::Exact;
-    let mut def = Definition::read(problem, exact_hessian)?;
-
-    let linear_solver = options.linear_solver_choice();
-    if linear_solver == crate::LinearSolver::Builtin {
-        ipopt_kkt::install()?;
-    }
-    // No panic can happen while it is held (callbacks catch theirs), so poisoning is moot.
-    let _serial = (!linear_solver.is_thread_safe()).then(|| {
-        IPOPT_LOCK
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-    });
-    let _in_solve = InSolve::enter();
-
-    let handle = create_problem::<P>(&mut def)?;
-    handle.configure(options)?;
-    // Always installed: it counts iterations and stops the solve after a panic.
-    // SAFETY: live problem.
-    unsafe { ipopt_sys::SetIntermediateCallback(handle.raw(), Some(callbacks::intermediate::<P>)) };
-
-    let (n, m) = (def.n, def.m);
-    let mut x = std::mem::take(&mut def.x0);
-    let mut g = vec![0.0; m];
-    let mut objective = f64::NAN;
-    let mut lambda = std::mem::take(&mut def.lambda);
-    let mut z_l = std::mem::take(&mut def.z_l);
-    let mut z_u = std::mem::take(&mut def.z_u);
-    let mut state = State {
-        problem,
-        intermediate: intermediate.map(|f| f as Intermediate<'_>),
-        n,
-        m,
-        jac_rows: std::mem::take(&mut def.jac_rows),
-        jac_cols: std::mem::take(&mut def.jac_cols),
-        hess_rows: std::mem::take(&mut def.hess_rows),
-        hess_cols: std::mem::take(&mut def.hess_cols),
-        exact_hessian,
-        function_time: Default::default(),
-        iterations: 0,
-        failure: None,
-        failures: 0,
-        panic: None,
-    };
-
-    let start = Instant::now();
-    // SAFETY: x, z_l, z_u have length n, g and lambda length m; `state` outlives
-    // the call and is only touched by the callbacks during it.
-    let code = unsafe {
-        ipopt_sys::IpoptSolve(
-            handle.raw(),
-            x.as_mut_ptr(),
-            g.as_mut_ptr(),
-            &mut objective,
-            lambda.as_mut_ptr(),
-            z_l.as_mut_ptr(),
-            z_u.as_mut_ptr(),
-            (&mut state as *mut State<'_, P>).cast(),
-        )
-    };
-    let wall_time = start.elapsed();
-    drop(handle);
-
-    let failed_callback = state.failure.map(|mut f| {
-        f.occurrences = state.failures;
-        f
-    });
-    let solution = Solution {
-        status: SolveStatus::from_code(code),
-        x,
-        z_l,
-        z_u,
-        lambda,
-        g,
-        objective,
-        iterations: state.iterations,
-        wall_time,
-        function_time: state.function_time,
-        failed_callback,
-    };
-    match state.panic {
-        Some((callback, message)) => Err(SolveError::CallbackPanicked {
-            callback,
-            message,
-            solution: Box::new(solution),
-        }),
-        None => Ok(solution),
-    }
+    Session::new()?.solve(problem, options, intermediate)
 }

@@ -234,6 +234,10 @@ pub struct Horizon {
     hi: Vec<f64>,
     /// The previous solution shifted by one step, for the next solve.
     warm: Option<Point>,
+    /// IPOPT's application and structures, kept between solves: a solve
+    /// of the same shape as the previous one re-optimises it (about a
+    /// quarter of a 100 Hz step was IPOPT setting the problem up again).
+    session: Option<ipopt::Session>,
 }
 
 impl std::fmt::Debug for Horizon {
@@ -301,6 +305,7 @@ impl Horizon {
             lo,
             hi,
             warm: None,
+            session: None,
         })
     }
 
@@ -475,8 +480,16 @@ impl Horizon {
             budget_spent.set(spent);
             !spent
         };
-        let outcome = ipopt::interruptible(&over, || {
-            ipopt::solve(&mut self.nlp, &options, Some(&mut watch))
+        let session = match self.session.take() {
+            Some(session) => Ok(session),
+            None => ipopt::Session::new(),
+        };
+        let outcome = session.and_then(|mut session| {
+            let outcome = ipopt::interruptible(&over, || {
+                session.solve(&mut self.nlp, &options, Some(&mut watch))
+            });
+            self.session = Some(session);
+            outcome
         });
         let seconds = started.elapsed().as_secs_f64();
         let solution = match outcome {

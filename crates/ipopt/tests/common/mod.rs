@@ -38,6 +38,10 @@ pub struct Hs071 {
     pub hessian_upper: bool,
     /// Upper bound of x2 below its lower bound.
     pub inverted_bounds: bool,
+    /// The upper bound of every variable (5 when `None`).
+    pub upper: Option<f64>,
+    /// No upper bound on x4.
+    pub x4_unbounded: bool,
 }
 
 impl Hs071 {
@@ -62,7 +66,10 @@ impl BasicProblem for Hs071 {
     }
     fn bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) -> bool {
         x_l.fill(1.0);
-        x_u.fill(5.0);
+        x_u.fill(self.upper.unwrap_or(5.0));
+        if self.x4_unbounded {
+            x_u[3] = f64::INFINITY;
+        }
         if self.inverted_bounds {
             x_u[2] = 0.5;
         }
