@@ -252,3 +252,81 @@ fn hs071_through_the_raw_c_interface() {
         assert!(r.abs() < 1e-7, "stationarity residual {i}: {r}");
     }
 }
+
+#[test]
+fn hs071_through_the_session_shim_twice_and_a_bad_problem_refused() {
+    let (x_l, x_u) = ([1.0; 4], [5.0; 4]);
+    let (g_l, g_u) = ([25.0, 40.0], [2.0e19, 40.0]);
+    let problem = IpoptSessionProblem {
+        n: 4,
+        m: 2,
+        x_l: x_l.as_ptr(),
+        x_u: x_u.as_ptr(),
+        g_l: g_l.as_ptr(),
+        g_u: g_u.as_ptr(),
+        nele_jac: 8,
+        nele_hess: 10,
+        eval_f: Some(eval_f),
+        eval_g: Some(eval_g),
+        eval_grad_f: Some(eval_grad_f),
+        eval_jac_g: Some(eval_jac_g),
+        eval_h: Some(eval_h),
+        intermediate: None,
+    };
+    unsafe {
+        let session = CreateIpoptSession();
+        assert!(!session.is_null(), "CreateIpoptSession returned NULL");
+        for same_structure in [0, 1] {
+            ClearIpoptSessionOptions(session);
+            let (sb, yes, pl, tol) = (cstr("sb"), cstr("yes"), cstr("print_level"), cstr("tol"));
+            assert_eq!(
+                AddIpoptSessionStrOption(session, sb.as_ptr(), yes.as_ptr()),
+                1
+            );
+            assert_eq!(AddIpoptSessionIntOption(session, pl.as_ptr(), 0), 1);
+            assert_eq!(AddIpoptSessionNumOption(session, tol.as_ptr(), 1e-9), 1);
+            let bad = cstr("no_such_option");
+            assert_eq!(AddIpoptSessionNumOption(session, bad.as_ptr(), 1.0), 0);
+            let mut x = [1.0, 5.0, 5.0, 1.0];
+            let (mut g, mut obj) = ([0.0; 2], 0.0);
+            let (mut lambda, mut z_l, mut z_u) = ([0.0; 2], [0.0; 4], [0.0; 4]);
+            let status = IpoptSessionSolve(
+                session,
+                &problem,
+                same_structure,
+                x.as_mut_ptr(),
+                g.as_mut_ptr(),
+                &mut obj,
+                lambda.as_mut_ptr(),
+                z_l.as_mut_ptr(),
+                z_u.as_mut_ptr(),
+                std::ptr::null_mut(),
+            );
+            assert_eq!(
+                status, Solve_Succeeded,
+                "solve with same_structure {same_structure}"
+            );
+            assert!((obj - F_STAR).abs() < 1e-6, "objective {obj}");
+            for i in 0..4 {
+                assert!((x[i] - X_STAR[i]).abs() < 1e-6, "x[{i}] = {}", x[i]);
+                assert!((lambda[i % 2] - LAMBDA_STAR[i % 2]).abs() < 1e-6);
+            }
+        }
+        // No starting point: refused, not a crash.
+        let (mut g, mut obj) = ([0.0; 2], 0.0);
+        let status = IpoptSessionSolve(
+            session,
+            &problem,
+            0,
+            std::ptr::null_mut(),
+            g.as_mut_ptr(),
+            &mut obj,
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+        );
+        assert_eq!(status, Invalid_Problem_Definition);
+        FreeIpoptSession(session);
+    }
+}

@@ -24,6 +24,12 @@
 //! - **Threads**: solves with the built-in solver run in parallel; solves
 //!   with MUMPS (or another solver) are serialised by a global lock, because
 //!   Debian's sequential MUMPS is not thread-safe.
+//! - **Solving again**: a [`Session`] keeps IPOPT's application and, for a
+//!   problem of the previous solve's shape (sizes, patterns, kinds of
+//!   bounds, options), its internal structures, so that a receding-horizon
+//!   loop does not pay IPOPT's set-up at every step. [`solve`] is a session
+//!   of one solve. IPOPT is driven through `ipopt-sys`'s small C++ session
+//!   shim rather than the C interface, which rebuilds everything per solve.
 //!
 //! # Example: a small QP
 //!
