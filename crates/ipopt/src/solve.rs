@@ -215,7 +215,12 @@ impl Shape {
 /// problem's spaces, the KKT matrix's conversion to compressed rows and the
 /// linear solver's analysis; the bound values, the starting point and the
 /// multipliers are the new problem's. Any other solve is set up afresh, as
-/// [`solve`] does. The results are IPOPT's either way.
+/// [`solve`] does. The results are a fresh solve's, with one exception:
+/// IPOPT determines its NLP scaling (`nlp_scaling_method`, gradient-based
+/// by default) when it sets a problem up, so a re-optimised solve keeps the
+/// scaling of the solve that set it up. Where that matters, scale the
+/// problem yourself and set `nlp_scaling_method` to `none` (as `wip-plan`'s
+/// receding horizon does).
 ///
 /// A session is used by one thread at a time (`&mut self`); it may move
 /// between threads.

@@ -329,6 +329,13 @@ impl Horizon {
         self.warm.is_some()
     }
 
+    /// Drops IPOPT's session: the next solve sets IPOPT up afresh (tests
+    /// compare the two).
+    #[cfg(test)]
+    fn forget_session(&mut self) {
+        self.session = None;
+    }
+
     /// Solve from the measured state `x0` along the reference `states`
     /// (`N + 1`) and `controls` (`N`), within `budget`. The solution, shifted,
     /// warm-starts the next solve, and so does the last iterate of a solve
@@ -452,6 +459,14 @@ impl Horizon {
             .print_level(0)
             .linear_solver(self.spec.linear_solver.ipopt())
             .mu_strategy(MuStrategy::Monotone)
+            // IPOPT fixes its gradient-based scaling when it sets a problem
+            // up, and the session re-optimises later steps with the scaling
+            // of the first warm step: on mismatch + push 2 + noise the
+            // steps after the push then hit the iteration budget and one
+            // seed of 20 fell. Unscaled, a re-optimised step gives the
+            // results of a fresh one (the test below), and the table's
+            // results are those of the scaled fresh solves before.
+            .raw("nlp_scaling_method", "none")
             .raw("nlp_lower_bound_inf", -INF)
             .raw("nlp_upper_bound_inf", INF);
         if is_warm {
@@ -686,6 +701,54 @@ mod tests {
                 next.iterations
             );
             x = next.states[1];
+        }
+    }
+
+    #[test]
+    fn reoptimised_steps_give_the_results_of_fresh_solves() {
+        // One horizon keeps IPOPT's session, the other sets IPOPT up afresh
+        // at every step.
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, 30);
+        spec.q = [3e4, 3e4, 3e3, 1e4, 0.0, 0.0, 100.0, 1.0, 1.0];
+        let (mut kept, mut fresh) = (
+            Horizon::new(spec.clone()).unwrap(),
+            Horizon::new(spec).unwrap(),
+        );
+        let (s, c) = rest(30);
+        let budget = StepBudget {
+            iterations: 200,
+            seconds: None,
+        };
+        // The first two measurements (the cold solve and the first warm
+        // one, which sets up what later warm solves reuse) leaning and
+        // rolling fast, the later ones near rest.
+        let mut x = [0.0; NX];
+        (x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]) = (0.3, 1.0, 30.0, 25.0);
+        for k in 0..10 {
+            if k > 1 {
+                x = [0.0; NX];
+                x[VALPHA] = if k % 2 == 0 { 0.02 } else { -0.02 };
+            }
+            fresh.forget_session();
+            let a = kept.solve(&x, &s, &c, budget);
+            let b = fresh.solve(&x, &s, &c, budget);
+            assert!(
+                a.converged && b.converged,
+                "step {k}: {} / {}",
+                a.status,
+                b.status
+            );
+            assert_eq!(a.iterations, b.iterations, "step {k}: iterations");
+            for (j, (p, q)) in a.controls.iter().zip(&b.controls).enumerate() {
+                for i in 0..NU {
+                    assert!(
+                        (p[i] - q[i]).abs() <= 1e-9 * (1.0 + q[i].abs()),
+                        "step {k}, torque {j}.{i}: {} against {}",
+                        p[i],
+                        q[i]
+                    );
+                }
+            }
         }
     }
 
