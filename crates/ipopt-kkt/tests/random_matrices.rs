@@ -92,6 +92,12 @@ fn reference_inertia(a: &DMatrix<f64>) -> Option<Inertia> {
 
 /// Factorises, compares the inertia, solves two right-hand sides at once and
 /// compares with LU; returns whether the reference was unambiguous.
+/// ‖b − A x‖∞ / (max|aᵢⱼ| ‖x‖∞ + ‖b‖∞).
+fn backward_error(a: &DMatrix<f64>, x: &DVector<f64>, b: &[f64]) -> f64 {
+    let residual = (a * x - DVector::from_column_slice(b)).amax();
+    residual / (a.amax() * x.amax() + b.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+}
+
 fn check(sample: &Sample, rng: &mut StdRng, label: &str) -> bool {
     let Some(expected) = reference_inertia(&sample.dense) else {
         return false;
@@ -117,14 +123,11 @@ fn check(sample: &Sample, rng: &mut StdRng, label: &str) -> bool {
             error < 1e-8,
             "{label}: rhs {c}: relative error {error:.2e} (report {report:?})"
         );
-        let residual = (&sample.dense * &got - DVector::from_column_slice(chunk)).amax();
-        let denominator =
-            sample.dense.amax() * got.amax() + chunk.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         // The solver refines until 1e-11 (IPOPT checks its own residuals against 1e-10).
+        let error = backward_error(&sample.dense, &got, chunk);
         assert!(
-            residual / denominator <= 1e-11,
-            "{label}: rhs {c}: backward error {:.2e}",
-            residual / denominator
+            error <= 1e-11,
+            "{label}: rhs {c}: backward error {error:.2e}"
         );
     }
     // Without refinement (as IPOPT calls it: it refines its full system
@@ -138,13 +141,10 @@ fn check(sample: &Sample, rng: &mut StdRng, label: &str) -> bool {
     assert_eq!(report.backward_error, None, "{label}: no residual computed");
     for (c, chunk) in b.chunks(n).enumerate() {
         let got = DVector::from_column_slice(&y[c * n..(c + 1) * n]);
-        let residual = (&sample.dense * &got - DVector::from_column_slice(chunk)).amax();
-        let denominator =
-            sample.dense.amax() * got.amax() + chunk.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let error = backward_error(&sample.dense, &got, chunk);
         assert!(
-            residual / denominator <= 1e-11,
-            "{label}: rhs {c}: unrefined backward error {:.2e}",
-            residual / denominator
+            error <= 1e-11,
+            "{label}: rhs {c}: unrefined backward error {error:.2e}"
         );
     }
     true

@@ -15,6 +15,14 @@ fn fresh(p: &mut Hs071, o: &Options) -> Solution {
     ipopt::solve(p, o, None).expect("the one-shot solve runs")
 }
 
+/// HS071 without an upper bound on x4.
+fn x4_unbounded() -> Hs071 {
+    Hs071 {
+        x4_unbounded: true,
+        ..Default::default()
+    }
+}
+
 fn assert_same(a: &Solution, b: &Solution, label: &str) {
     assert_eq!(a.status, b.status, "{label}: status");
     for (i, (x, y)) in a.x.iter().zip(&b.x).enumerate() {
@@ -78,39 +86,16 @@ fn another_kind_of_bound_or_option_sets_the_solve_up_afresh() {
     session.solve(&mut Hs071::default(), &o, None).unwrap();
 
     // An upper bound that disappears changes IPOPT's spaces.
-    let mut open = Hs071 {
-        x4_unbounded: true,
-        ..Default::default()
-    };
+    let mut open = x4_unbounded();
     let s = session.solve(&mut open, &o, None).unwrap();
     assert!(!session.reused_last_structure(), "another kind of bound");
-    assert_same(
-        &s,
-        &fresh(
-            &mut Hs071 {
-                x4_unbounded: true,
-                ..Default::default()
-            },
-            &o,
-        ),
-        "x4 unbounded",
-    );
+    assert_same(&s, &fresh(&mut x4_unbounded(), &o), "x4 unbounded");
 
     // The linear solver is chosen when IPOPT builds its algorithm.
     let mumps = o.clone().linear_solver(LinearSolver::Mumps);
     let s = session.solve(&mut open, &mumps, None).unwrap();
     assert!(!session.reused_last_structure(), "another linear solver");
-    assert_same(
-        &s,
-        &fresh(
-            &mut Hs071 {
-                x4_unbounded: true,
-                ..Default::default()
-            },
-            &mumps,
-        ),
-        "with MUMPS",
-    );
+    assert_same(&s, &fresh(&mut x4_unbounded(), &mumps), "with MUMPS");
     // And with it unchanged, reused again.
     session.solve(&mut open, &mumps, None).unwrap();
     assert!(session.reused_last_structure());
