@@ -224,6 +224,23 @@ impl Shape {
 ///
 /// A session is used by one thread at a time (`&mut self`); it may move
 /// between threads.
+///
+/// # Example: the same problem with moving data
+///
+/// ```
+/// use ipopt::{Hs071, Options, Session};
+///
+/// let mut session = Session::new()?;
+/// let options = Options::new();
+/// for _ in 0..3 {
+///     let solution = session.solve(&mut Hs071, &options, None)?;
+///     assert!(solution.status.is_success());
+///     assert!((solution.objective - Hs071::F_STAR).abs() < 1e-6);
+/// }
+/// // The second and third solves re-optimised the first one's structures.
+/// assert!(session.reused_last_structure());
+/// # Ok::<(), ipopt::SolveError>(())
+/// ```
 pub struct Session {
     handle: SessionHandle,
     previous: Option<Shape>,
