@@ -329,47 +329,6 @@ impl Horizon {
         self.warm.is_some()
     }
 
-    /// Rolls the warm start out from the measurement `x0`: node 0 becomes
-    /// `x0` and each next state the explicit step from the previous one
-    /// with the warm start's torque plus `feedback(j, x_j, warm x_j)` (a
-    /// stabilising gain on the deviation from the warm trajectory). After
-    /// a push the shifted solution is far from the measured state, and a
-    /// start that keeps the dynamics takes fewer iterations than one that
-    /// breaks them at the first node. No warm start: nothing to do.
-    pub fn roll_out_warm_start(
-        &mut self,
-        x0: &State,
-        feedback: impl Fn(usize, &State, &State) -> Control,
-    ) {
-        let Some(p) = self.warm.as_mut() else { return };
-        let (l, n, h) = (self.layout, self.spec.n_steps, self.spec.h);
-        let (warm_states, _) = l.unpack(&p.z);
-        let mut x = *x0;
-        for j in 0..n {
-            p.z[l.state(j, 0)..l.state(j, 0) + NX].copy_from_slice(&x);
-            let fb = feedback(j, &x, &warm_states[j]);
-            let u: Control = std::array::from_fn(|c| {
-                let i = l.control(j, c);
-                (p.z[i] + fb[c]).clamp(self.lo[i], self.hi[i])
-            });
-            match self.model.explicit_step(h, &x, &u) {
-                Ok(next) if next.iter().all(|v| v.is_finite()) => {
-                    p.z[l.control(j, 0)..l.control(j, 0) + NU].copy_from_slice(&u);
-                    x = next;
-                }
-                // A step the model cannot take: keep the rest as it was.
-                _ => return,
-            }
-        }
-        p.z[l.state(n, 0)..l.state(n, 0) + NX].copy_from_slice(&x);
-    }
-
-    /// The warm start's states and torques (tests look at them).
-    #[cfg(test)]
-    fn warm_trajectory(&self) -> Option<(Vec<State>, Vec<Control>)> {
-        self.warm.as_ref().map(|p| self.layout.unpack(&p.z))
-    }
-
     /// Drops IPOPT's session: the next solve sets IPOPT up afresh (tests
     /// compare the two).
     #[cfg(test)]
@@ -791,42 +750,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn a_rolled_out_warm_start_keeps_the_explicit_dynamics_from_the_measurement() {
-        let spec = HorizonSpec::new(Params::default(), 0.05, 10);
-        let bounds = spec.bounds;
-        let mut h = Horizon::new(spec).unwrap();
-        let (s, c) = rest(10);
-        let first = h.solve(&[0.0; NX], &s, &c, StepBudget::default());
-        assert!(first.converged);
-        // A push and a small gain on the deviation (nmpc passes tvlqr's;
-        // over half a second the open-loop robot stays in the model's range).
-        let mut pushed = first.states[1];
-        pushed[VALPHA] += 0.1;
-        h.roll_out_warm_start(&pushed, |_, x, w| {
-            let u = -1e-4 * (x[VALPHA] - w[VALPHA]);
-            [u, u]
-        });
-        let (states, controls) = h.warm_trajectory().unwrap();
-        assert_eq!(states[0], pushed);
-        let model = Model::new(Params::default()).unwrap();
-        for j in 0..10 {
-            assert!(controls[j].iter().all(|u| u.abs() <= bounds.tau_max));
-            let next = model.explicit_step(0.05, &states[j], &controls[j]).unwrap();
-            for i in 0..NX {
-                assert!(
-                    (next[i] - states[j + 1][i]).abs() <= 1e-12 * (1.0 + next[i].abs()),
-                    "node {}: component {i}: {} against {}",
-                    j + 1,
-                    next[i],
-                    states[j + 1][i]
-                );
-            }
-        }
-        let next = h.solve(&pushed, &s, &c, StepBudget::default());
-        assert!(next.converged, "{}", next.status);
     }
 
     #[test]

@@ -7,8 +7,7 @@
 //! and obstacles) with a tracking objective: the weighted state and torque
 //! deviation from the plan over the horizon and a terminal weight, the plan's
 //! final state held after its end. Each solve is warm-started from the
-//! previous solution shifted (primal and dual) and rolled out from the
-//! measured state with `tvlqr`'s gains, within a budget of
+//! previous solution shifted (primal and dual), within a budget of
 //! iterations and wall time; a solve that does not converge in it falls back
 //! to the previous solution, shifted, with `tvlqr`'s feedback on the
 //! deviation from its predicted state (for at most `fallback_hold` steps),
@@ -470,14 +469,6 @@ impl<'a> NmpcRunner<'a> {
                 self.controls[j] = self.feedforward(reference, c0 + j);
             }
         }
-        // The warm start rolled out from the measurement with tvlqr's gains
-        // on the deviation from it: after a 2 rad/s push the longest step
-        // took 6–7 iterations instead of 10, and the p99 of a 20 Hz step on
-        // mismatch + push 2 + noise fell from 6.5 to 2.6 ms, errors unchanged.
-        let (fallback, sub) = (&self.design.fallback, self.design.per_plan_step);
-        self.horizon.roll_out_warm_start(&x, |j, xj, xw| {
-            crate::simulate::tvlqr_feedback(fallback, (c0 + j) / sub, xj, xw, &Default::default())
-        });
         let out = self.horizon.solve_with_offset(
             &x,
             &self.states,
