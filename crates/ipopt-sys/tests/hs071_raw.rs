@@ -12,6 +12,10 @@ use std::ffi::CString;
 use std::os::raw::c_char;
 use std::slice;
 
+/// These tests solve with IPOPT's default linear solver, Debian's MUMPS,
+/// which is not thread-safe: two solves at once in this process hung.
+static MUMPS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 const X_STAR: [f64; 4] = [1.0, 4.742_999_63, 3.821_149_98, 1.379_408_29];
 const F_STAR: f64 = 17.014_017_14;
 /// IPOPT's sign convention: grad f + J^T lambda - z_L + z_U = 0.
@@ -146,6 +150,7 @@ fn cstr(s: &str) -> CString {
 
 #[test]
 fn hs071_through_the_raw_c_interface() {
+    let _one_at_a_time = MUMPS.lock().unwrap_or_else(|e| e.into_inner());
     let mut x_l = [1.0; 4];
     let mut x_u = [5.0; 4];
     let mut g_l = [25.0, 40.0];
@@ -255,6 +260,7 @@ fn hs071_through_the_raw_c_interface() {
 
 #[test]
 fn hs071_through_the_session_shim_twice_and_a_bad_problem_refused() {
+    let _one_at_a_time = MUMPS.lock().unwrap_or_else(|e| e.into_inner());
     let (x_l, x_u) = ([1.0; 4], [5.0; 4]);
     let (g_l, g_u) = ([25.0, 40.0], [2.0e19, 40.0]);
     let problem = IpoptSessionProblem {

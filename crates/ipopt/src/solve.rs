@@ -242,9 +242,26 @@ impl Shape {
 /// # Ok::<(), ipopt::SolveError>(())
 /// ```
 pub struct Session {
-    handle: SessionHandle,
+    /// Always `Some` but in `drop`.
+    handle: Option<SessionHandle>,
     previous: Option<Shape>,
     reused: bool,
+    /// A solve used a linear solver that is not thread-safe (MUMPS): the
+    /// application holds its instance, which is freed under the lock too.
+    serial: bool,
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        // Freeing IPOPT's application frees its MUMPS instance, a MUMPS
+        // call that must not run beside another thread's MUMPS solve.
+        let _serial = self.serial.then(|| {
+            IPOPT_LOCK
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+        });
+        drop(self.handle.take());
+    }
 }
 
 impl std::fmt::Debug for Session {
@@ -264,9 +281,10 @@ impl Session {
     /// A new session (IPOPT's application with its options registered).
     pub fn new() -> Result<Session, SolveError> {
         Ok(Session {
-            handle: SessionHandle::new()?,
+            handle: Some(SessionHandle::new()?),
             previous: None,
             reused: false,
+            serial: false,
         })
     }
 
@@ -296,18 +314,20 @@ impl Session {
         }
         // No panic can happen while it is held (callbacks catch theirs), so poisoning is moot.
         let _serial = (!linear_solver.is_thread_safe()).then(|| {
+            self.serial = true;
             IPOPT_LOCK
                 .lock()
                 .unwrap_or_else(|poisoned| poisoned.into_inner())
         });
         let _in_solve = InSolve::enter();
+        let handle = self.handle.as_ref().ok_or(SolveError::CreateFailed)?;
 
         let shape = Shape::of(&def, options);
         let same = self.previous.as_ref() == Some(&shape);
         // Until this solve ends well, the next one starts afresh.
         self.previous = None;
         self.reused = false;
-        self.handle.configure(options)?;
+        handle.configure(options)?;
 
         let (n, m) = (def.n, def.m);
         // In range: checked by Definition::read.
@@ -359,7 +379,7 @@ impl Session {
         // during it.
         let code = unsafe {
             ipopt_sys::IpoptSessionSolve(
-                self.handle.raw(),
+                handle.raw(),
                 &raw_problem,
                 ipopt_sys::Bool::from(same),
                 x.as_mut_ptr(),
