@@ -495,16 +495,14 @@ impl Horizon {
             budget_spent.set(spent);
             !spent
         };
-        let session = match self.session.take() {
+        let session = match &mut self.session {
             Some(session) => Ok(session),
-            None => ipopt::Session::new(),
+            slot @ None => ipopt::Session::new().map(|s| slot.insert(s)),
         };
-        let outcome = session.and_then(|mut session| {
-            let outcome = ipopt::interruptible(&over, || {
+        let outcome = session.and_then(|session| {
+            ipopt::interruptible(&over, || {
                 session.solve(&mut self.nlp, &options, Some(&mut watch))
-            });
-            self.session = Some(session);
-            outcome
+            })
         });
         let seconds = started.elapsed().as_secs_f64();
         let solution = match outcome {
