@@ -483,15 +483,18 @@ impl Horizon {
         let limit = budget.seconds;
         let over = || limit.is_some_and(|s| started.elapsed().as_secs_f64() > s);
         // Stop before the budget, not after it: when one more iteration as
-        // long as the last one would end past it (the first "iteration" is
-        // the set-up, so the guess errs on the safe side).
+        // long as the longest so far would end past it (the first
+        // "iteration" is the set-up, so the guess errs on the safe side).
+        // Guessing with the last one instead, iterations after a push ran
+        // up to 0.7 ms past a 10 ms budget: their lengths vary by 2×.
         let mut previous = started;
+        let mut longest = std::time::Duration::ZERO;
         let budget_spent = std::cell::Cell::new(false);
         let mut watch = |_: &IterationInfo| {
             let now = Instant::now();
-            let last = now - previous;
+            longest = longest.max(now - previous);
             previous = now;
-            let spent = limit.is_some_and(|s| (now - started + last).as_secs_f64() > s);
+            let spent = limit.is_some_and(|s| (now - started + longest).as_secs_f64() > s);
             budget_spent.set(spent);
             !spent
         };

@@ -26,7 +26,7 @@
 //! {"nmpc": {"horizon": 2.0, "model": "explicit", "delay": "none",
 //!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
 //!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1]},
-//!           "budget": {"iterations": 10, "seconds": null},
+//!           "budget": {"iterations": 25, "seconds": null},
 //!           "linear_solver": "builtin", "tol": 1e-6, "mu_init": 1e-8,
 //!           "fallback_hold": 5, "observer": {"time_constant": 0.1}, "threads": 0}}
 //! ```
@@ -84,16 +84,18 @@ impl Default for NmpcWeights {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NmpcBudget {
-    /// IPOPT iterations (≥ 1).
+    /// IPOPT iterations (≥ 1; default 25). The wall time is the budget that
+    /// binds at 100 Hz; at 20 Hz on mismatch + push 2 + noise 25 iterations
+    /// left 4 of 3200 steps unconverged against 28 with 10, the same errors.
     pub iterations: usize,
-    /// Wall-clock seconds (> 0); `null` (the default): the control period.
+    /// Wall-clock seconds (> 0); `null` (the default): [`BUDGET_SHARE`] of the control period.
     pub seconds: Option<f64>,
 }
 
 impl Default for NmpcBudget {
     fn default() -> Self {
         NmpcBudget {
-            iterations: 10,
+            iterations: 25,
             seconds: None,
         }
     }
@@ -244,6 +246,13 @@ pub struct NmpcDesign {
     pub observer: Option<Dob>,
 }
 
+/// The share of the control period a step's solve may take by default. The
+/// rest is for what a step does after its solve (the fallback, the command)
+/// and for a solve stopped mid-iteration, which returns up to 0.4 ms after
+/// its limit: with the whole period, 10 ms at 100 Hz, such solves were
+/// deadline misses.
+pub const BUDGET_SHARE: f64 = 0.9;
+
 /// The largest number of steps of a horizon.
 pub const MAX_HORIZON_STEPS: usize = 10_000;
 
@@ -314,11 +323,17 @@ impl NmpcDesign {
         })
     }
 
-    /// The budget of one step: the settings', the wall time defaulting to the period.
+    /// The budget of one step: the settings', the wall time defaulting to
+    /// [`BUDGET_SHARE`] of the period.
     pub fn budget(&self) -> StepBudget {
         StepBudget {
             iterations: self.settings.budget.iterations,
-            seconds: Some(self.settings.budget.seconds.unwrap_or(self.period)),
+            seconds: Some(
+                self.settings
+                    .budget
+                    .seconds
+                    .unwrap_or(BUDGET_SHARE * self.period),
+            ),
         }
     }
 }

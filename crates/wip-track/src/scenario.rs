@@ -13,7 +13,7 @@
 //!   "observer": {"time_constant": 0.5, "max_bias": 0.05, "gate": 0.5,
 //!                "adapt": false, "torque_sigma": 0.005},
 //!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0,
-//!   "nmpc": {"horizon": 2.0, "delay": "none", "budget": {"iterations": 10}}
+//!   "nmpc": {"horizon": 2.0, "delay": "none", "budget": {"iterations": 25}}
 //! }
 //! ```
 //!
