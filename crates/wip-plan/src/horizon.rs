@@ -483,17 +483,21 @@ impl Horizon {
         let limit = budget.seconds;
         let over = || limit.is_some_and(|s| started.elapsed().as_secs_f64() > s);
         // Stop before the budget, not after it: when one more iteration as
-        // long as the longest so far would end past it (the first
-        // "iteration" is the set-up, so the guess errs on the safe side).
-        // Guessing with the last one instead, iterations after a push ran
-        // up to 0.7 ms past a 10 ms budget: their lengths vary by 2×.
-        let mut previous = started;
+        // long as the longest so far would end past it. Guessing with the
+        // last one instead, iterations after a push ran up to 0.7 ms past a
+        // 10 ms budget: their lengths vary by 2×. The time to IPOPT's
+        // iteration 0 is its set-up, not an iteration (with MUMPS at 100 Hz
+        // it is half the budget): it does not count, and a solve whose
+        // first iteration would overrun is stopped by `over` mid-iteration.
+        let mut previous: Option<Instant> = None;
         let mut longest = std::time::Duration::ZERO;
         let budget_spent = std::cell::Cell::new(false);
         let mut watch = |_: &IterationInfo| {
             let now = Instant::now();
-            longest = longest.max(now - previous);
-            previous = now;
+            if let Some(p) = previous {
+                longest = longest.max(now - p);
+            }
+            previous = Some(now);
             let spent = limit.is_some_and(|s| (now - started + longest).as_secs_f64() > s);
             budget_spent.set(spent);
             !spent
