@@ -414,9 +414,9 @@ mod tests {
         let refinement = |o: Options| {
             o.ipopt_options()
                 .into_iter()
-                .filter(|(n, _)| n == "min_refinement_steps")
+                .rev()
+                .find(|(n, _)| n == "min_refinement_steps")
                 .map(|(_, v)| v)
-                .last()
         };
         assert_eq!(refinement(Options::new()), Some(OptionValue::Int(0)));
         assert_eq!(
