@@ -192,3 +192,31 @@ fn bad_nmpc_settings_name_the_field() {
         .to_string();
     assert!(e.contains("nmpc.horizon"), "{e}");
 }
+
+#[test]
+fn the_default_wall_budget_leaves_a_tenth_of_the_period_and_an_explicit_one_is_kept() {
+    let budget = |json: &str| {
+        let sc = scenario(json);
+        match Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap() {
+            Controller::Nmpc(d) => (d.budget(), d.period),
+            _ => unreachable!("nmpc designs an nmpc controller"),
+        }
+    };
+    let (b, period) = budget(r#"{"controller": "nmpc"}"#);
+    assert_eq!(period, plan().h);
+    let seconds = b.seconds.unwrap();
+    assert!(
+        (seconds - 0.9 * period).abs() < 1e-15,
+        "{seconds} s for a period of {period} s"
+    );
+    assert_eq!(b.iterations, 25);
+    // At the plant rate the period is the plant's step.
+    let (b, period) = budget(
+        r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant", "nmpc": {"horizon": 1.0}}"#,
+    );
+    assert!((period - plan().h / 5.0).abs() < 1e-15);
+    assert!((b.seconds.unwrap() - 0.9 * period).abs() < 1e-15);
+    let (b, _) =
+        budget(r#"{"controller": "nmpc", "nmpc": {"budget": {"iterations": 3, "seconds": 0.5}}}"#);
+    assert_eq!((b.iterations, b.seconds), (3, Some(0.5)));
+}
