@@ -13,7 +13,11 @@ for line in sys.stdin:
 for b in $bins; do
   echo "valgrind: $b"
   # One test thread: valgrind serialises threads anyway, and the output stays readable.
-  valgrind --quiet --error-exitcode=99 --leak-check=no "$b" --test-threads=1 -q
+  # Fair scheduling: with valgrind's default lock a thread waking from a
+  # timed wait can starve behind a busy one, and the tests that stop a
+  # worker from a polling thread (ipopt-kkt's analysis) then see the
+  # worker finish first.
+  valgrind --quiet --fair-sched=yes --error-exitcode=99 --leak-check=no "$b" --test-threads=1 -q
 done
 echo "valgrind: no memory errors in $crate's tests"
 done
