@@ -212,6 +212,13 @@ pub struct HorizonSolve {
     pub states: Vec<State>,
     /// The planned torques `u_0 .. u_{N−1}`.
     pub controls: Vec<Control>,
+    /// The largest constraint violation of `states` and `controls` (the
+    /// dynamics rows' residual, the distance rows' shortfall), evaluated
+    /// afresh: rounding for a converged solve, +∞ when IPOPT returned no
+    /// iterate of its own (a failure before its first iteration). A solve
+    /// stopped by its budget with a small violation is an approximate
+    /// solution a controller may apply (the real-time iteration).
+    pub infeasibility: f64,
 }
 
 /// A primal-dual point of the horizon NLP.
@@ -375,6 +382,7 @@ impl Horizon {
             warm,
             states: Vec::new(),
             controls: Vec::new(),
+            infeasibility: f64::INFINITY,
         };
         if states.len() != n + 1 || controls.len() != n {
             return fail(
@@ -532,6 +540,11 @@ impl Horizon {
             crate::solve::status_words(&solution.status)
         };
         let (st, co) = l.unpack(&solution.x);
+        let infeasibility = if converged || solution.iterations > 0 {
+            self.violation(&solution.x)
+        } else {
+            f64::INFINITY
+        };
         // An iterate stopped by the budget is where the next solve goes on
         // from (the real-time iteration idea: the solve continues over the
         // steps); an iterate with non-finite numbers is dropped.
@@ -562,7 +575,32 @@ impl Horizon {
             warm: is_warm,
             states: st,
             controls: co,
+            infeasibility,
         }
+    }
+
+    /// The largest violation of the constraint bounds at `z` (+∞ when the
+    /// constraints cannot be evaluated there).
+    fn violation(&mut self, z: &[f64]) -> f64 {
+        use ipopt::{BasicProblem, ConstrainedProblem};
+        let m = self.nlp.num_constraints();
+        let (mut g, mut g_l, mut g_u) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+        if z.len() != self.nlp.num_variables()
+            || !self.nlp.constraint(z, true, &mut g)
+            || !self.nlp.constraint_bounds(&mut g_l, &mut g_u)
+        {
+            return f64::INFINITY;
+        }
+        g.iter()
+            .zip(g_l.iter().zip(&g_u))
+            .map(|(&v, (&lo, &hi))| {
+                if v.is_finite() {
+                    (lo - v).max(v - hi).max(0.0)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(0.0, f64::max)
     }
 
     /// A point shifted by one step: node j takes node j + 1, the new last
@@ -774,7 +812,30 @@ mod tests {
             },
         );
         assert!(!out.converged, "{out:?}");
+        // Its reported violation is that of the returned iterate: the
+        // explicit step's residual node by node (an independent route).
+        let model = Model::new(Params::default()).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 0..40 {
+            let next = model
+                .explicit_step(0.05, &out.states[k], &out.controls[k])
+                .unwrap();
+            for (got, want) in out.states[k + 1].iter().zip(&next) {
+                worst = worst.max((got - want).abs());
+            }
+        }
+        assert!(
+            out.infeasibility > 0.0 && (out.infeasibility - worst).abs() <= 1e-12 * (1.0 + worst),
+            "{} against {worst}",
+            out.infeasibility
+        );
+        let solved = h.solve(&x0, &s, &c, StepBudget::default());
+        assert!(
+            solved.converged && solved.infeasibility <= 1e-8,
+            "{solved:?}"
+        );
         let bad = h.solve(&x0, &s[..3], &c, StepBudget::default());
+        assert!(bad.infeasibility.is_infinite());
         assert!(!bad.converged && bad.status.contains("reference"));
         let mut nan = x0;
         nan[0] = f64::NAN;

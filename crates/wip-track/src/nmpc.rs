@@ -8,8 +8,10 @@
 //! deviation from the plan over the horizon and a terminal weight, the plan's
 //! final state held after its end. Each solve is warm-started from the
 //! previous solution shifted (primal and dual), within a budget of
-//! iterations and wall time; a solve that does not converge in it falls back
-//! to the previous solution, shifted, with `tvlqr`'s feedback on the
+//! iterations and wall time. A solve that does not converge in it applies
+//! its last iterate when that keeps the dynamics to
+//! [`APPROXIMATE_INFEASIBILITY`] (the real-time iteration); otherwise it
+//! falls back to the previous solution, shifted, with `tvlqr`'s feedback on the
 //! deviation from its predicted state (for at most `fallback_hold` steps),
 //! then to `tvlqr` along the plan; the next solve goes on from the stopped
 //! one's iterate. Fallbacks and deadline misses are counted, never fatal.
@@ -253,6 +255,17 @@ pub struct NmpcDesign {
 /// deadline misses.
 pub const BUDGET_SHARE: f64 = 0.9;
 
+/// The largest constraint violation (dynamics residual, in the states'
+/// units) of a budget-stopped solve's iterate that a step applies as an
+/// approximate solution. Measured at 100 Hz (1 s horizon, 16000 steps
+/// each): two late pushes left 349 steps unconverged instead of 739 and
+/// saturation 198 instead of 364, the final errors the same or smaller;
+/// the 20 Hz rows are unchanged. Before, such a step applied the last
+/// converged solution with tvlqr's feedback while the next solve went on
+/// from the iterate: the plant and the warm start parted, and the next
+/// solve started 1.5–2 rad/s off its prediction.
+pub const APPROXIMATE_INFEASIBILITY: f64 = 1e-2;
+
 /// The largest number of steps of a horizon.
 pub const MAX_HORIZON_STEPS: usize = 10_000;
 
@@ -349,6 +362,9 @@ pub struct StepTimes {
     pub deadline_misses: usize,
     /// Steps whose solve did not converge in budget.
     pub fallback_steps: usize,
+    /// Of those, the steps that applied the stopped solve's iterate (its
+    /// constraint violation at most [`APPROXIMATE_INFEASIBILITY`]).
+    pub approximate_steps: usize,
     /// Of those, the steps `tvlqr` computed.
     pub tvlqr_steps: usize,
     /// The control period (s).
@@ -497,12 +513,22 @@ impl<'a> NmpcRunner<'a> {
             self.times.deadline_misses += 1;
         }
         let tau_max = self.design.horizon.bounds.tau_max;
-        let u = if out.converged {
+        // A solve stopped by its budget whose iterate (nearly) keeps the
+        // dynamics is an approximate solution: applying its first torque
+        // keeps the next solve, which goes on from that iterate, consistent
+        // with what the plant did (the real-time iteration).
+        let approximate = !out.converged
+            && !out.controls.is_empty()
+            && out.infeasibility <= APPROXIMATE_INFEASIBILITY;
+        if !out.converged {
+            self.times.fallback_steps += 1;
+        }
+        let u = if out.converged || approximate {
+            self.times.approximate_steps += usize::from(approximate);
             let u = [out.controls[0][0] - bias[0], out.controls[0][1] - bias[1]];
             self.held = Some((out.states, out.controls, 1));
             u
         } else {
-            self.times.fallback_steps += 1;
             let hold = self.design.settings.fallback_hold;
             let k = c0 / self.design.per_plan_step;
             match self.held.as_mut() {

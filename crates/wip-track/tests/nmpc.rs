@@ -102,6 +102,13 @@ fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     let t = r.timing.as_ref().unwrap();
     assert!(t.fallback_steps > 0, "{t:?}");
     assert_eq!(t.seconds.len(), t.iterations.len());
+    // Stopped iterates that keep the dynamics are applied (the real-time
+    // iteration), the others fall back; both are steps out of budget.
+    assert!(
+        t.approximate_steps > 0 && t.approximate_steps <= t.fallback_steps,
+        "{t:?}"
+    );
+    assert!(!r.metrics.fell);
     // A wall-time budget nothing fits in: every step falls back, to tvlqr
     // after the hold; still a run, counted.
     let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"budget": {"seconds": 1e-9}}}"#);
