@@ -214,7 +214,7 @@ pub struct HorizonSolve {
     pub controls: Vec<Control>,
     /// The largest constraint violation of `states` and `controls` (the
     /// dynamics rows' residual, the distance rows' shortfall), evaluated
-    /// afresh: rounding for a converged solve, +∞ when IPOPT returned no
+    /// afresh: within IPOPT's tolerance for a converged solve, +∞ when IPOPT returned no
     /// iterate of its own (a failure before its first iteration). A solve
     /// stopped by its budget with a small violation is an approximate
     /// solution a controller may apply (the real-time iteration).

@@ -258,9 +258,9 @@ pub const BUDGET_SHARE: f64 = 0.9;
 /// The largest constraint violation (dynamics residual, in the states'
 /// units) of a budget-stopped solve's iterate that a step applies as an
 /// approximate solution. Measured at 100 Hz (1 s horizon, 16000 steps
-/// each): two late pushes left 349 steps unconverged instead of 739 and
-/// saturation 198 instead of 364, the final errors the same or smaller;
-/// the 20 Hz rows are unchanged. Before, such a step applied the last
+/// each): two late pushes left 346 steps unconverged instead of 728 and
+/// saturation 183 instead of 341, the final errors the same or smaller;
+/// the 20 Hz rows are unchanged (crates/wip-track/README.md). Before, such a step applied the last
 /// converged solution with tvlqr's feedback while the next solve went on
 /// from the iterate: the plant and the warm start parted, and the next
 /// solve started 1.5–2 rad/s off its prediction.
