@@ -212,13 +212,17 @@ pub struct HorizonSolve {
     pub states: Vec<State>,
     /// The planned torques `u_0 .. u_{N−1}`.
     pub controls: Vec<Control>,
-    /// The largest constraint violation of `states` and `controls` (the
-    /// dynamics rows' residual, the distance rows' shortfall), evaluated
-    /// afresh: within IPOPT's tolerance for a converged solve, +∞ when IPOPT returned no
-    /// iterate of its own (a failure before its first iteration). A solve
-    /// stopped by its budget with a small violation is an approximate
-    /// solution a controller may apply (the real-time iteration).
+    /// The largest dynamics residual of `states` and `controls` (in the
+    /// states' units), evaluated afresh: within IPOPT's tolerance for a
+    /// converged solve, +∞ when IPOPT returned no iterate of its own (a
+    /// failure before its first iteration). A solve stopped by its budget
+    /// with a small residual is an approximate solution a controller may
+    /// apply (the real-time iteration).
     pub infeasibility: f64,
+    /// How far `states` come inside the obstacles' clearance at most (m;
+    /// 0 when they keep out, and without obstacles), +∞ like
+    /// `infeasibility`.
+    pub clearance_shortfall: f64,
 }
 
 /// A primal-dual point of the horizon NLP.
@@ -383,6 +387,7 @@ impl Horizon {
             states: Vec::new(),
             controls: Vec::new(),
             infeasibility: f64::INFINITY,
+            clearance_shortfall: f64::INFINITY,
         };
         if states.len() != n + 1 || controls.len() != n {
             return fail(
@@ -540,10 +545,10 @@ impl Horizon {
             crate::solve::status_words(&solution.status)
         };
         let (st, co) = l.unpack(&solution.x);
-        let infeasibility = if converged || solution.iterations > 0 {
-            self.violation(&solution.x)
+        let (infeasibility, clearance_shortfall) = if converged || solution.iterations > 0 {
+            self.violations(&solution.x)
         } else {
-            f64::INFINITY
+            (f64::INFINITY, f64::INFINITY)
         };
         // An iterate stopped by the budget is where the next solve goes on
         // from (the real-time iteration idea: the solve continues over the
@@ -576,12 +581,14 @@ impl Horizon {
             states: st,
             controls: co,
             infeasibility,
+            clearance_shortfall,
         }
     }
 
-    /// The largest violation of the constraint bounds at `z` (+∞ when the
-    /// constraints cannot be evaluated there).
-    fn violation(&mut self, z: &[f64]) -> f64 {
+    /// The largest violations of the constraint bounds at `z`: of the
+    /// dynamics rows and of the distance rows (+∞ when the constraints
+    /// cannot be evaluated there).
+    fn violations(&mut self, z: &[f64]) -> (f64, f64) {
         use ipopt::{BasicProblem, ConstrainedProblem};
         let m = self.nlp.num_constraints();
         let (mut g, mut g_l, mut g_u) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
@@ -589,18 +596,25 @@ impl Horizon {
             || !self.nlp.constraint(z, true, &mut g)
             || !self.nlp.constraint_bounds(&mut g_l, &mut g_u)
         {
-            return f64::INFINITY;
+            return (f64::INFINITY, f64::INFINITY);
         }
-        g.iter()
-            .zip(g_l.iter().zip(&g_u))
-            .map(|(&v, (&lo, &hi))| {
-                if v.is_finite() {
-                    (lo - v).max(v - hi).max(0.0)
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .fold(0.0, f64::max)
+        // The distance rows bound squared distances: their shortfall is
+        // compared in metres, `√bound − √g`.
+        let worst = |range: std::ops::Range<usize>, metres: bool| {
+            let f = |v: f64| if metres { v.max(0.0).sqrt() } else { v };
+            range
+                .map(|i| {
+                    let v = g[i];
+                    if v.is_finite() {
+                        (f(g_l[i]) - f(v)).max(f(v) - f(g_u[i])).max(0.0)
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(0.0, f64::max)
+        };
+        let dynamics = self.nlp.n_dynamics_rows();
+        (worst(0..dynamics, false), worst(dynamics..m, true))
     }
 
     /// A point shifted by one step: node j takes node j + 1, the new last
@@ -879,8 +893,43 @@ mod tests {
             .map(|x| ((x[0] - 0.5).powi(2) + (x[1] - 0.05).powi(2)).sqrt())
             .fold(f64::INFINITY, f64::min);
         assert!(clearance >= 0.15 - 1e-6, "clearance {clearance}");
+        assert!(
+            out.clearance_shortfall <= 1e-6,
+            "{}",
+            out.clearance_shortfall
+        );
         // It did go past the disc's centre line.
         assert!(out.states[n][0] > 0.6, "{:?}", out.states[n]);
+        // Cold and stopped after one iteration, the iterate cuts into the
+        // disc: the reported shortfall is the deepest one over the nodes and
+        // midpoints, computed here from the positions alone.
+        h.reset();
+        let stopped = h.solve(
+            &[0.0; NX],
+            &states,
+            &controls,
+            StepBudget {
+                iterations: 1,
+                seconds: None,
+            },
+        );
+        assert!(!stopped.converged);
+        let p = |x: &State| [x[0], x[1]];
+        let mut deepest: f64 = 0.0;
+        for w in stopped.states.windows(2) {
+            let (a, b) = (p(&w[0]), p(&w[1]));
+            let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            for q in [a, mid, b] {
+                let d = ((q[0] - 0.5).powi(2) + (q[1] - 0.05).powi(2)).sqrt();
+                deepest = deepest.max(0.15 - d);
+            }
+        }
+        assert!(deepest > 1e-3, "the stopped iterate keeps out: {deepest}");
+        assert!(
+            (stopped.clearance_shortfall - deepest).abs() <= 1e-9,
+            "{} against {deepest}",
+            stopped.clearance_shortfall
+        );
     }
 
     #[test]

@@ -266,6 +266,11 @@ pub const BUDGET_SHARE: f64 = 0.9;
 /// solve started 1.5–2 rad/s off its prediction.
 pub const APPROXIMATE_INFEASIBILITY: f64 = 1e-2;
 
+/// How far (m) a budget-stopped solve's planned states may come inside an
+/// obstacle's clearance for the step to apply it: the planner's own
+/// clearance tolerance. An iterate closer than that falls back instead.
+pub const APPROXIMATE_CLEARANCE_SHORTFALL: f64 = 1e-6;
+
 /// The largest number of steps of a horizon.
 pub const MAX_HORIZON_STEPS: usize = 10_000;
 
@@ -363,7 +368,8 @@ pub struct StepTimes {
     /// Steps whose solve did not converge in budget.
     pub fallback_steps: usize,
     /// Of those, the steps that applied the stopped solve's iterate (its
-    /// constraint violation at most [`APPROXIMATE_INFEASIBILITY`]).
+    /// dynamics residual at most [`APPROXIMATE_INFEASIBILITY`], its
+    /// clearance shortfall at most [`APPROXIMATE_CLEARANCE_SHORTFALL`]).
     pub approximate_steps: usize,
     /// Of those, the steps `tvlqr` computed.
     pub tvlqr_steps: usize,
@@ -519,7 +525,8 @@ impl<'a> NmpcRunner<'a> {
         // with what the plant did (the real-time iteration).
         let approximate = !out.converged
             && !out.controls.is_empty()
-            && out.infeasibility <= APPROXIMATE_INFEASIBILITY;
+            && out.infeasibility <= APPROXIMATE_INFEASIBILITY
+            && out.clearance_shortfall <= APPROXIMATE_CLEARANCE_SHORTFALL;
         if !out.converged {
             self.times.fallback_steps += 1;
         }
