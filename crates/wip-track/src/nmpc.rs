@@ -10,7 +10,8 @@
 //! previous solution shifted (primal and dual), within a budget of
 //! iterations and wall time. A solve that does not converge in it applies
 //! its last iterate when that keeps the dynamics to
-//! [`APPROXIMATE_INFEASIBILITY`] (the real-time iteration); otherwise it
+//! [`APPROXIMATE_INFEASIBILITY`] and the obstacles' clearance to
+//! [`APPROXIMATE_CLEARANCE_SHORTFALL`] (the real-time iteration); otherwise it
 //! falls back to the previous solution, shifted, with `tvlqr`'s feedback on the
 //! deviation from its predicted state (for at most `fallback_hold` steps),
 //! then to `tvlqr` along the plan; the next solve goes on from the stopped
