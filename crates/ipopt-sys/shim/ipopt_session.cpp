@@ -129,18 +129,31 @@ struct IpoptSessionInfo {
   std::set<std::string> output_files;
 };
 
+namespace {
+
+// `body()`, or `on_exception` when it throws: no C++ exception may leave a
+// function of the C interface.
+template <class R, class F>
+R NoThrow(R on_exception, F body) {
+  try {
+    return body();
+  } catch (...) {
+    return on_exception;
+  }
+}
+
+}  // namespace
+
 extern "C" {
 
 IpoptSession CreateIpoptSession(void) {
-  try {
+  return NoThrow<IpoptSession>(nullptr, [] {
     IpoptSession s = new IpoptSessionInfo;
     s->app = new IpoptApplication();
     s->app->RethrowNonIpoptException(false);
     s->tnlp = new SessionTnlp();
     return s;
-  } catch (...) {
-    return nullptr;
-  }
+  });
 }
 
 void FreeIpoptSession(IpoptSession session) {
@@ -158,39 +171,25 @@ void ClearIpoptSessionOptions(IpoptSession session) {
 }
 
 Bool AddIpoptSessionStrOption(IpoptSession session, const char* name, const char* value) {
-  try {
-    return session->app->Options()->SetStringValue(name, value) ? 1 : 0;
-  } catch (...) {
-    return 0;
-  }
+  return NoThrow<Bool>(0, [&] { return session->app->Options()->SetStringValue(name, value) ? 1 : 0; });
 }
 
 Bool AddIpoptSessionNumOption(IpoptSession session, const char* name, Number value) {
-  try {
-    return session->app->Options()->SetNumericValue(name, value) ? 1 : 0;
-  } catch (...) {
-    return 0;
-  }
+  return NoThrow<Bool>(0, [&] { return session->app->Options()->SetNumericValue(name, value) ? 1 : 0; });
 }
 
 Bool AddIpoptSessionIntOption(IpoptSession session, const char* name, Int value) {
-  try {
-    return session->app->Options()->SetIntegerValue(name, value) ? 1 : 0;
-  } catch (...) {
-    return 0;
-  }
+  return NoThrow<Bool>(0, [&] { return session->app->Options()->SetIntegerValue(name, value) ? 1 : 0; });
 }
 
 Bool OpenIpoptSessionOutputFile(IpoptSession session, const char* file_name, Int print_level) {
-  try {
+  return NoThrow<Bool>(0, [&]() -> Bool {
     std::string name(file_name);
     if (session->output_files.count(name) > 0) return 1;
     if (!session->app->OpenOutputFile(name, static_cast<Ipopt::EJournalLevel>(print_level))) return 0;
     session->output_files.insert(name);
     return 1;
-  } catch (...) {
-    return 0;
-  }
+  });
 }
 
 int IpoptSessionSolve(IpoptSession session, const IpoptSessionProblem* problem,

@@ -148,6 +148,64 @@ fn cstr(s: &str) -> CString {
     CString::new(s).expect("no NUL in option names")
 }
 
+/// The solution IPOPT returned is HS071's: objective, point, constraint
+/// values, multipliers, and the Lagrangian's stationarity from the analytic
+/// gradient and Jacobian.
+fn assert_hs071_optimum(
+    obj: f64,
+    x: &[f64; 4],
+    g: &[f64; 2],
+    lambda: &[f64; 2],
+    z_l: &[f64; 4],
+    z_u: &[f64; 4],
+) {
+    assert!((obj - F_STAR).abs() < 1e-6, "objective {obj}");
+    for i in 0..4 {
+        assert!((x[i] - X_STAR[i]).abs() < 1e-6, "x[{i}] = {}", x[i]);
+    }
+    // IPOPT relaxes bounds by 1e-8 relative (bound_relax_factor).
+    assert!(
+        (g[0] - 25.0).abs() < 1e-6 && (g[1] - 40.0).abs() < 1e-6,
+        "g = {g:?}"
+    );
+    for i in 0..2 {
+        assert!(
+            (lambda[i] - LAMBDA_STAR[i]).abs() < 1e-6,
+            "lambda[{i}] = {}",
+            lambda[i]
+        );
+    }
+    assert!((z_l[0] - Z_L0_STAR).abs() < 1e-5, "z_L[0] = {}", z_l[0]);
+    // Bounds inactive at the optimum: their multipliers vanish.
+    for i in 1..4 {
+        assert!(z_l[i].abs() < 1e-6, "z_L[{i}] = {}", z_l[i]);
+    }
+    for (i, z) in z_u.iter().enumerate() {
+        assert!(z.abs() < 1e-6, "z_U[{i}] = {z}");
+    }
+
+    // Stationarity of the Lagrangian, from the analytic gradient and Jacobian.
+    let grad = [
+        x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]),
+        x[0] * x[3],
+        x[0] * x[3] + 1.0,
+        x[0] * (x[0] + x[1] + x[2]),
+    ];
+    let jac = [
+        [
+            x[1] * x[2] * x[3],
+            x[0] * x[2] * x[3],
+            x[0] * x[1] * x[3],
+            x[0] * x[1] * x[2],
+        ],
+        [2.0 * x[0], 2.0 * x[1], 2.0 * x[2], 2.0 * x[3]],
+    ];
+    for i in 0..4 {
+        let r = grad[i] + jac[0][i] * lambda[0] + jac[1][i] * lambda[1] - z_l[i] + z_u[i];
+        assert!(r.abs() < 1e-7, "stationarity residual {i}: {r}");
+    }
+}
+
 #[test]
 fn hs071_through_the_raw_c_interface() {
     let _one_at_a_time = MUMPS.lock().unwrap_or_else(|e| e.into_inner());
@@ -211,51 +269,7 @@ fn hs071_through_the_raw_c_interface() {
     };
 
     assert_eq!(status, Solve_Succeeded);
-    assert!((obj - F_STAR).abs() < 1e-6, "objective {obj}");
-    for i in 0..4 {
-        assert!((x[i] - X_STAR[i]).abs() < 1e-6, "x[{i}] = {}", x[i]);
-    }
-    // IPOPT relaxes bounds by 1e-8 relative (bound_relax_factor).
-    assert!(
-        (g[0] - 25.0).abs() < 1e-6 && (g[1] - 40.0).abs() < 1e-6,
-        "g = {g:?}"
-    );
-    for i in 0..2 {
-        assert!(
-            (lambda[i] - LAMBDA_STAR[i]).abs() < 1e-6,
-            "lambda[{i}] = {}",
-            lambda[i]
-        );
-    }
-    assert!((z_l[0] - Z_L0_STAR).abs() < 1e-5, "z_L[0] = {}", z_l[0]);
-    // Bounds inactive at the optimum: their multipliers vanish.
-    for i in 1..4 {
-        assert!(z_l[i].abs() < 1e-6, "z_L[{i}] = {}", z_l[i]);
-    }
-    for (i, z) in z_u.iter().enumerate() {
-        assert!(z.abs() < 1e-6, "z_U[{i}] = {z}");
-    }
-
-    // Stationarity of the Lagrangian, from the analytic gradient and Jacobian.
-    let grad = [
-        x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]),
-        x[0] * x[3],
-        x[0] * x[3] + 1.0,
-        x[0] * (x[0] + x[1] + x[2]),
-    ];
-    let jac = [
-        [
-            x[1] * x[2] * x[3],
-            x[0] * x[2] * x[3],
-            x[0] * x[1] * x[3],
-            x[0] * x[1] * x[2],
-        ],
-        [2.0 * x[0], 2.0 * x[1], 2.0 * x[2], 2.0 * x[3]],
-    ];
-    for i in 0..4 {
-        let r = grad[i] + jac[0][i] * lambda[0] + jac[1][i] * lambda[1] - z_l[i] + z_u[i];
-        assert!(r.abs() < 1e-7, "stationarity residual {i}: {r}");
-    }
+    assert_hs071_optimum(obj, &x, &g, &lambda, &z_l, &z_u);
 }
 
 #[test]
@@ -312,11 +326,7 @@ fn hs071_through_the_session_shim_twice_and_a_bad_problem_refused() {
                 status, Solve_Succeeded,
                 "solve with same_structure {same_structure}"
             );
-            assert!((obj - F_STAR).abs() < 1e-6, "objective {obj}");
-            for i in 0..4 {
-                assert!((x[i] - X_STAR[i]).abs() < 1e-6, "x[{i}] = {}", x[i]);
-                assert!((lambda[i % 2] - LAMBDA_STAR[i % 2]).abs() < 1e-6);
-            }
+            assert_hs071_optimum(obj, &x, &g, &lambda, &z_l, &z_u);
         }
         // No starting point: refused, not a crash.
         let (mut g, mut obj) = ([0.0; 2], 0.0);

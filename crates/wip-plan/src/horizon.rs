@@ -243,6 +243,10 @@ pub struct Horizon {
     layout: Layout,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// The constraint rows' bounds (fixed: the dynamics rows' zeros, the
+    /// distance rows' squared clearances).
+    g_l: Vec<f64>,
+    g_u: Vec<f64>,
     /// The previous solution shifted by one step, for the next solve.
     warm: Option<Point>,
     /// IPOPT's application and structures, kept between solves: a solve
@@ -308,6 +312,9 @@ impl Horizon {
             weights,
             hess,
         });
+        let m = ipopt::ConstrainedProblem::num_constraints(&nlp);
+        let (mut g_l, mut g_u) = (vec![0.0; m], vec![0.0; m]);
+        ipopt::ConstrainedProblem::constraint_bounds(&nlp, &mut g_l, &mut g_u);
         Ok(Horizon {
             nlp,
             spec,
@@ -315,6 +322,8 @@ impl Horizon {
             layout,
             lo,
             hi,
+            g_l,
+            g_u,
             warm: None,
             session: None,
         })
@@ -545,8 +554,19 @@ impl Horizon {
             crate::solve::status_words(&solution.status)
         };
         let (st, co) = l.unpack(&solution.x);
-        let (infeasibility, clearance_shortfall) = if converged || solution.iterations > 0 {
-            self.violations(&solution.x)
+        // A converged solve's constraint values are IPOPT's own at its
+        // point; a stopped one's are evaluated afresh (IPOPT's may be of
+        // another point), and one stopped before its first iteration has
+        // no iterate of its own.
+        let (infeasibility, clearance_shortfall) = if converged {
+            self.violations(&solution.g)
+        } else if solution.iterations > 0 {
+            let mut g = vec![0.0; solution.g.len()];
+            if ipopt::ConstrainedProblem::constraint(&mut self.nlp, &solution.x, true, &mut g) {
+                self.violations(&g)
+            } else {
+                (f64::INFINITY, f64::INFINITY)
+            }
         } else {
             (f64::INFINITY, f64::INFINITY)
         };
@@ -585,17 +605,12 @@ impl Horizon {
         }
     }
 
-    /// The largest violations of the constraint bounds at `z`: of the
-    /// dynamics rows and of the distance rows (+∞ when the constraints
-    /// cannot be evaluated there).
-    fn violations(&mut self, z: &[f64]) -> (f64, f64) {
-        use ipopt::{BasicProblem, ConstrainedProblem};
-        let m = self.nlp.num_constraints();
-        let (mut g, mut g_l, mut g_u) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
-        if z.len() != self.nlp.num_variables()
-            || !self.nlp.constraint(z, true, &mut g)
-            || !self.nlp.constraint_bounds(&mut g_l, &mut g_u)
-        {
+    /// The largest violations of the constraint bounds by the constraint
+    /// values `g`: of the dynamics rows and of the distance rows (+∞ for a
+    /// non-finite value or a wrong length).
+    fn violations(&self, g: &[f64]) -> (f64, f64) {
+        let m = self.g_l.len();
+        if g.len() != m {
             return (f64::INFINITY, f64::INFINITY);
         }
         // The distance rows bound squared distances: their shortfall is
@@ -606,7 +621,7 @@ impl Horizon {
                 .map(|i| {
                     let v = g[i];
                     if v.is_finite() {
-                        (f(g_l[i]) - f(v)).max(f(v) - f(g_u[i])).max(0.0)
+                        (f(self.g_l[i]) - f(v)).max(f(v) - f(self.g_u[i])).max(0.0)
                     } else {
                         f64::INFINITY
                     }
