@@ -352,16 +352,16 @@ fn check_writable(option: &str, path: &Path) -> anyhow::Result<()> {
         return Err(fail("is not a file path".into()));
     }
     let dir = existing_ancestor(path).map_err(|e| fail(format!("cannot be written: {e}")))?;
-    let probe = dir.join(format!(".wip-write-check.{}", std::process::id()));
-    match std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&probe)
-    {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
+    // A random name, as the temporaries have: threads of one process (tests,
+    // parallel seeds) check the same folder at once without colliding.
+    let probe = tempfile::Builder::new()
+        .prefix(&format!("{TEMP_PREFIX}{}.", std::process::id()))
+        .suffix(TEMP_SUFFIX)
+        .rand_bytes(8)
+        .tempfile_in(&dir);
+    match probe {
+        // Dropping the probe removes it.
+        Ok(_) => Ok(()),
         Err(e) => Err(fail(format!(
             "cannot be written: the folder {} does not accept new files ({e})",
             dir.display()
@@ -574,6 +574,37 @@ mod tests {
         assert!(e.to_string().contains("is a folder"), "{e}");
         let e = check_outputs(&[], &[("--csv", &spec.join("x.csv"))]).unwrap_err();
         assert!(e.to_string().contains("spec.json is not a folder"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn threads_of_one_process_check_one_folder_at_once() {
+        // The check probes the folder with a file of its own; two threads once
+        // collided on a name made of the process id alone (seen in CI).
+        let dir = scratch("concurrent-check");
+        let outputs: Vec<PathBuf> = (0..8)
+            .map(|i| dir.join(format!("sub{i}/out.json")))
+            .collect();
+        std::thread::scope(|s| {
+            let checks: Vec<_> = outputs
+                .iter()
+                .map(|out| {
+                    s.spawn(move || {
+                        (0..200)
+                            .map(|_| check_outputs(&[], &[("-o", out)]).map_err(|e| e.to_string()))
+                            .collect::<Result<Vec<()>, String>>()
+                    })
+                })
+                .collect();
+            for c in checks {
+                c.join().unwrap().unwrap();
+            }
+        });
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            0,
+            "no probe stays"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
