@@ -390,6 +390,13 @@ impl BatchDynamics {
         &self.model
     }
 
+    /// Evaluate with another robot from now on. The patterns depend on the
+    /// formulation and the horizon only, so they stay valid (an estimator
+    /// updating the robot between receding-horizon solves).
+    pub fn set_model(&mut self, model: Model) {
+        self.model = model;
+    }
+
     /// The formulation of the constraints.
     pub fn formulation(&self) -> Formulation {
         self.formulation

@@ -334,6 +334,25 @@ impl Horizon {
         &self.spec
     }
 
+    /// Predict with the robot `params` from the next solve on (an estimate
+    /// of the plant, updated between solves). The NLP, IPOPT's session and
+    /// the warm start are kept: only the dynamics' values change. The
+    /// error names the parameter a robot cannot have.
+    pub fn set_params(&mut self, params: Params) -> Result<(), PlanError> {
+        if params == *self.model.params() {
+            return Ok(());
+        }
+        self.model = Model::new(params)
+            .map_err(|e| PlanError::Spec(SpecError::field("params", e.to_string())))?;
+        self.nlp.set_model(&self.model);
+        Ok(())
+    }
+
+    /// The robot the next solve predicts with.
+    pub fn params(&self) -> &Params {
+        self.model.params()
+    }
+
     /// The NLP (its sizes, patterns and evaluations).
     pub fn transcription(&self) -> &Transcription {
         &self.nlp
@@ -697,6 +716,56 @@ mod tests {
 
     fn rest(n: usize) -> (Vec<State>, Vec<Control>) {
         (vec![[0.0; NX]; n + 1], vec![[0.0; NU]; n])
+    }
+
+    #[test]
+    fn after_set_params_the_solution_follows_the_new_robot() {
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, 20);
+        spec.q = [10.0, 10.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        let mut h = Horizon::new(spec).unwrap();
+        let mut x0 = [0.0; NX];
+        x0[ALPHA] = 0.2;
+        let (s, c) = rest(20);
+        // A warm solve first: the new robot must take effect on a kept session.
+        assert!(h.solve(&x0, &s, &c, StepBudget::default()).converged);
+        let heavy = Params {
+            mb: 1.2 * Params::default().mb,
+            b: 1.1 * Params::default().b,
+            ..Params::default()
+        };
+        h.set_params(heavy).unwrap();
+        assert_eq!(*h.params(), heavy);
+        let out = h.solve(&x0, &s, &c, StepBudget::default());
+        assert!(out.converged, "{}", out.status);
+        // Independent route: the explicit steps of both robots.
+        let (new, old) = (
+            Model::new(heavy).unwrap(),
+            Model::new(Params::default()).unwrap(),
+        );
+        let mut off_old: f64 = 0.0;
+        for k in 0..20 {
+            let next = new
+                .explicit_step(0.05, &out.states[k], &out.controls[k])
+                .unwrap();
+            for (p, q) in next.iter().zip(&out.states[k + 1]) {
+                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
+            }
+            let was = old
+                .explicit_step(0.05, &out.states[k], &out.controls[k])
+                .unwrap();
+            off_old = was
+                .iter()
+                .zip(&out.states[k + 1])
+                .fold(off_old, |m, (p, q)| m.max((p - q).abs()));
+        }
+        assert!(
+            off_old > 1e-3,
+            "the old robot's steps fit too well: {off_old}"
+        );
+        let bad = Params { mb: -1.0, ..heavy };
+        let e = h.set_params(bad).unwrap_err().to_string();
+        assert!(e.contains("params"), "{e}");
+        assert_eq!(*h.params(), heavy, "a refused robot leaves the last one");
     }
 
     #[test]

@@ -352,6 +352,14 @@ impl Transcription {
         Ok(out)
     }
 
+    /// Evaluate the dynamics with another robot from now on (the receding
+    /// horizon's estimated plant). The patterns stay; so do the rows' scales,
+    /// those of the robot it was built with, so that multipliers kept from
+    /// an earlier solve still fit the rows.
+    pub fn set_model(&mut self, model: &Model) {
+        self.dynamics.set_model(model.clone());
+    }
+
     /// The scale applied to each dynamics row.
     pub fn row_scale(&self) -> &[f64] {
         &self.row_scale
