@@ -20,8 +20,9 @@
 //! With `"delay": "one-step"` the torque applied during a step is the one
 //! computed from the previous measurement, as on a real controller where the
 //! solve takes up to one period: the solve starts from the state predicted one
-//! period ahead (the explicit model with the plan's robot and the torque being
-//! applied) and its first torque is applied at the next step.
+//! period ahead (the explicit model with the plan's robot, or the adaptive
+//! observer's estimate of the plant, and the torque being applied) and its
+//! first torque is applied at the next step.
 //!
 //! The settings are the scenario's `"nmpc"` object (every field optional):
 //!
@@ -130,8 +131,11 @@ pub struct NmpcSettings {
     /// Offset-free tracking: the disturbance observer of `tvlqr-dob` (its
     /// settings, the same fields as the scenario's `observer`) estimates the
     /// torque the plant receives on top of the command, and the horizon
-    /// problem predicts with it; `null`: none. Default: the observer's
-    /// defaults with a time constant of 0.1 s.
+    /// problem predicts with it; with `adapt` it also estimates factors on
+    /// `mb` and `b`, and the horizon and the delay's prediction use that
+    /// robot (not the default: it helps where the mismatch is in `mb` and
+    /// `b` and hurts where it is not, crates/wip-track/README.md); `null`:
+    /// none. Default: the observer's defaults with a time constant of 0.1 s.
     pub observer: Option<ObserverSettings>,
     /// Threads the seeds of a run are spread over (0: one per core); with
     /// MUMPS the solves are serialised whatever this says.
@@ -258,14 +262,23 @@ pub const BUDGET_SHARE: f64 = 0.9;
 
 /// The largest constraint violation (dynamics residual, in the states'
 /// units) of a budget-stopped solve's iterate that a step applies as an
-/// approximate solution. Measured at 100 Hz (1 s horizon, 16000 steps
-/// each): two late pushes left 346 steps unconverged instead of 728 and
-/// saturation 183 instead of 341, the final errors the same or smaller;
-/// the 20 Hz rows are unchanged (crates/wip-track/README.md). Before, such a step applied the last
-/// converged solution with tvlqr's feedback while the next solve went on
-/// from the iterate: the plant and the warm start parted, and the next
-/// solve started 1.5–2 rad/s off its prediction.
-pub const APPROXIMATE_INFEASIBILITY: f64 = 1e-2;
+/// approximate solution. Its torques keep to their bounds whatever the
+/// residual (interior-point iterates stay inside them); what the residual
+/// measures is how far its prediction is from a trajectory of the model.
+/// Measured at 100 Hz (1 s horizon, 16000 steps each): with 1e-2 instead of
+/// none, two late pushes left 346 steps unconverged instead of 728 and
+/// saturation 183 instead of 341, the final errors the same or smaller.
+/// 0.2 instead of 1e-2 (2026-12-20): at 20 Hz a push of 2 rad/s under a
+/// one-step delay on the nominal plant is caught (its solve needs about 110
+/// iterations; the 25-iteration iterates of the three steps after the push
+/// have residuals of 0.08–0.17, and tvlqr's fallback falls from there) and
+/// saturation falls back on 0 of 3200 steps instead of 4; every final
+/// error of the table in crates/wip-track/README.md is unchanged at 20 and
+/// 100 Hz. Before 1e-2, such a step applied the last converged solution
+/// with tvlqr's feedback while the next solve went on from the iterate: the
+/// plant and the warm start parted, and the next solve started 1.5–2 rad/s
+/// off its prediction.
+pub const APPROXIMATE_INFEASIBILITY: f64 = 0.2;
 
 /// How far (m) a budget-stopped solve's planned states may come inside an
 /// obstacle's clearance for the step to apply it: the planner's own
@@ -477,6 +490,16 @@ impl<'a> NmpcRunner<'a> {
         let bias = match &self.design.observer {
             Some(dob) => {
                 dob.observe(&mut self.observed, measured);
+                if let Some(p) = dob.estimated_params(&self.observed) {
+                    // The adaptive observer's robot: the horizon and the
+                    // delay's prediction use it (the factors are clamped
+                    // to [0.5, 2], so the robot is always a valid one).
+                    if self.horizon.set_params(p).is_ok() {
+                        if let Ok(m) = Model::new(p) {
+                            self.model = m;
+                        }
+                    }
+                }
                 self.observed.bias
             }
             None => [0.0; NU],

@@ -248,6 +248,16 @@ impl Dob {
         Model::new(p).ok()
     }
 
+    /// With `adapt`, the robot as estimated so far: the plan's with `mb`
+    /// and `b` scaled by the filter's factors (`None` before its first
+    /// update, or without `adapt`). `nmpc` predicts with it.
+    pub fn estimated_params(&self, state: &DobState) -> Option<wip_model::Params> {
+        match (self.settings.adapt, state.adapted) {
+            (true, Some((s, _))) => self.scaled_model(&s).map(|m| *m.params()),
+            _ => None,
+        }
+    }
+
     /// The torque to add at plan node `k` to the feedback `fb` (the command
     /// is `τ*_k + fb`): minus the bias estimate and, when adapting, the offset
     /// that makes the estimated robot's velocities after the step those the

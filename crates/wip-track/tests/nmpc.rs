@@ -92,6 +92,30 @@ fn a_push_and_a_mismatch_are_rejected() {
 }
 
 #[test]
+fn with_adapt_the_horizon_predicts_with_the_estimated_robot() {
+    // The adaptive observer estimates factors on mb and b; the horizon and
+    // the delay's prediction then use that robot. Before, nmpc read only the
+    // observer's torque bias and the factors changed nothing. Measured: 1.8e-3
+    // → 8.1e-4 m without delay, 1.2e-2 → 5.1e-3 m with it.
+    for delay in ["none", "one-step"] {
+        let error = |observer: &str| {
+            let r = run(&scenario(&format!(
+                r#"{{"controller": "nmpc", "plant_scale": {{"mb": 1.2, "b": 1.1}},
+                    "nmpc": {{"delay": "{delay}", "budget": {{"seconds": 10}}, "observer": {observer}}}}}"#
+            )));
+            assert!(!r.metrics.fell, "{delay}, {observer}");
+            r.metrics.final_position_error
+        };
+        let plain = error(r#"{"time_constant": 0.1}"#);
+        let adapted = error(r#"{"time_constant": 0.1, "adapt": true}"#);
+        assert!(
+            adapted < 0.6 * plain,
+            "delay {delay}: adapted {adapted} m against {plain} m with the torque bias alone"
+        );
+    }
+}
+
+#[test]
 fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     // One iteration cannot follow a push: the steps after it fall back.
     let sc = scenario(
@@ -118,6 +142,26 @@ fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     assert!(t.tvlqr_steps > 0);
     // Nominal, tvlqr tracks the plan: the fallback holds the robot up.
     assert!(!r.metrics.fell);
+}
+
+#[test]
+fn with_a_one_step_delay_a_push_of_2_is_caught_by_the_stopped_iterates() {
+    // The first solve after the push needs about 110 iterations; within 25
+    // the iterates of the next steps keep the dynamics only to 0.08–0.17,
+    // and tvlqr's fallback falls from there. Applying them (the real-time
+    // iteration) keeps the robot up until a solve converges again.
+    let r = run(&scenario(
+        r#"{"controller": "nmpc", "pushes": [{"t": 1.0, "d_valpha": 2.0}],
+            "nmpc": {"delay": "one-step", "budget": {"seconds": 10}}}"#,
+    ));
+    let t = r.timing.as_ref().unwrap();
+    assert!(!r.metrics.fell, "{t:?}");
+    assert!(t.approximate_steps > 0, "{t:?}");
+    assert!(
+        r.metrics.final_position_error < 1e-6,
+        "{}",
+        r.metrics.final_position_error
+    );
 }
 
 #[test]
