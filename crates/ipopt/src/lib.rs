@@ -24,6 +24,11 @@
 //! - **Threads**: solves with the built-in solver run in parallel; solves
 //!   with MUMPS (or another solver) are serialised by a global lock, because
 //!   Debian's sequential MUMPS is not thread-safe.
+//! - **CPU clock**: during a solve, IPOPT's CPU times (its timing
+//!   statistics, `max_cpu_time`) are those of the solving thread, not the
+//!   whole process: the crate defines the `getrusage` that libipopt calls
+//!   (`cpu_time.rs`, with the measurement: 7 % of the paper task's solve
+//!   time was this clock).
 //! - **Solving again**: a [`Session`] keeps IPOPT's application and, for a
 //!   problem of the previous solve's shape (sizes, patterns, kinds of
 //!   bounds, options), its internal structures, so that a receding-horizon
@@ -102,6 +107,7 @@
 #![warn(missing_docs)]
 
 mod callbacks;
+mod cpu_time;
 mod definition;
 mod error;
 mod hs071;

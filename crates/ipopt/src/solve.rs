@@ -320,6 +320,7 @@ impl Session {
                 .unwrap_or_else(|poisoned| poisoned.into_inner())
         });
         let _in_solve = InSolve::enter();
+        let _thread_clock = crate::cpu_time::ThreadClock::enter();
         let handle = self.handle.as_ref().ok_or(SolveError::CreateFailed)?;
 
         let shape = Shape::of(&def, options);

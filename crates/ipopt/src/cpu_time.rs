@@ -1,0 +1,139 @@
+//! IPOPT's CPU clock, answered per thread during a solve.
+//!
+//! IPOPT 3.11.9 times its parts with `getrusage(RUSAGE_SELF)`, four calls per
+//! timed task and no option to turn them off (3.12 added one): 5702 calls in
+//! the paper task's 17-iteration solve, about 650 ns each on this machine
+//! (a system call that sums every thread of the process under a lock), so
+//! 3.7 ms of a 30 ms solve. This module defines `getrusage` in the program,
+//! which the dynamic linker binds libipopt's calls to (the executable comes
+//! first in the symbol lookup). On a thread inside a solve it answers
+//! `RUSAGE_SELF` with `RUSAGE_THREAD`: that thread's usage, about 300 ns.
+//! That is also the right clock for IPOPT's `max_cpu_time` and timing
+//! statistics when solves run in parallel threads: the process's usage
+//! counts the other solves too. Every other call, and every call outside a
+//! solve, is passed to the kernel unchanged.
+
+use std::cell::Cell;
+use std::os::raw::c_int;
+
+thread_local! {
+    /// Set while this thread runs IPOPT.
+    static PER_THREAD: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Answers `RUSAGE_SELF` with this thread's usage until dropped.
+pub(crate) struct ThreadClock {
+    was: bool,
+}
+
+impl ThreadClock {
+    pub(crate) fn enter() -> ThreadClock {
+        // Keeps the interposer linked into every program that solves (the
+        // linker would otherwise drop an unreferenced object).
+        std::hint::black_box(getrusage as unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int);
+        ThreadClock {
+            was: PER_THREAD.with(|f| f.replace(true)),
+        }
+    }
+}
+
+impl Drop for ThreadClock {
+    fn drop(&mut self) {
+        PER_THREAD.with(|f| f.set(self.was));
+    }
+}
+
+/// The C library's `getrusage`, as IPOPT calls it (see the module docs).
+///
+/// # Safety
+///
+/// As for `getrusage(2)`: `usage` must point to writable memory for one
+/// `struct rusage`; the kernel checks it and returns `EFAULT` otherwise.
+#[no_mangle]
+pub unsafe extern "C" fn getrusage(who: c_int, usage: *mut libc::rusage) -> c_int {
+    // `try_with`: a thread-local is gone while its thread exits; answer as
+    // the kernel would then.
+    let per_thread = PER_THREAD.try_with(|f| f.get()).unwrap_or(false);
+    let who = if per_thread && who == libc::RUSAGE_SELF {
+        libc::RUSAGE_THREAD
+    } else {
+        who
+    };
+    // SAFETY: the system call checks `usage` itself (EFAULT), as the C library does.
+    let r = unsafe { libc::syscall(libc::SYS_getrusage, who, usage) };
+    if r < 0 {
+        // `syscall` has set errno, as getrusage would.
+        -1
+    } else {
+        0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn user_seconds(who: c_int) -> f64 {
+        let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: a valid rusage to write into.
+        assert_eq!(unsafe { getrusage(who, u.as_mut_ptr()) }, 0);
+        // SAFETY: written by the kernel on success.
+        let u = unsafe { u.assume_init() };
+        u.ru_utime.tv_sec as f64 + 1e-6 * u.ru_utime.tv_usec as f64
+    }
+
+    fn spin(seconds: f64) {
+        let t = std::time::Instant::now();
+        let mut x = 0u64;
+        while t.elapsed().as_secs_f64() < seconds {
+            x = std::hint::black_box(x.wrapping_add(1));
+        }
+    }
+
+    #[test]
+    fn the_program_s_getrusage_is_this_one() {
+        // What libipopt's calls bind to: the first definition in the lookup order.
+        // SAFETY: a NUL-terminated name; RTLD_DEFAULT searches the global scope.
+        let found = unsafe { libc::dlsym(libc::RTLD_DEFAULT, c"getrusage".as_ptr()) };
+        let ours = getrusage as unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int;
+        assert_eq!(found as usize, ours as usize);
+    }
+
+    #[test]
+    fn inside_a_solve_the_process_clock_is_the_thread_clock() {
+        // Another thread burns CPU: the process clock sees it, this thread's does not.
+        let busy = std::thread::spawn(|| spin(0.3));
+        let (p0, t0) = (
+            user_seconds(libc::RUSAGE_SELF),
+            user_seconds(libc::RUSAGE_THREAD),
+        );
+        let (self_inside, thread_inside) = {
+            let _clock = ThreadClock::enter();
+            let start = (
+                user_seconds(libc::RUSAGE_SELF),
+                user_seconds(libc::RUSAGE_THREAD),
+            );
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            let end = (
+                user_seconds(libc::RUSAGE_SELF),
+                user_seconds(libc::RUSAGE_THREAD),
+            );
+            (end.0 - start.0, end.1 - start.1)
+        };
+        busy.join().unwrap();
+        let p1 = user_seconds(libc::RUSAGE_SELF);
+        // This thread slept: inside, RUSAGE_SELF was its own clock (≈ 0),
+        // outside it is the process's again (the other thread's 0.3 s).
+        assert!(self_inside < 0.05, "RUSAGE_SELF inside {self_inside} s");
+        assert!((self_inside - thread_inside).abs() < 0.02);
+        assert!(p1 - p0 > 0.1, "process clock {p0} → {p1}");
+        assert!(user_seconds(libc::RUSAGE_THREAD) - t0 < 0.05);
+        // Bad arguments fail as the kernel says.
+        // SAFETY: a null pointer: the kernel answers EFAULT, nothing is written.
+        assert_eq!(
+            unsafe { getrusage(libc::RUSAGE_SELF, std::ptr::null_mut()) },
+            -1
+        );
+        assert_eq!(unsafe { getrusage(12345, std::ptr::null_mut()) }, -1);
+    }
+}

@@ -1,0 +1,33 @@
+//! The program answers IPOPT's CPU-clock calls (`getrusage`, see
+//! `crates/ipopt/src/cpu_time.rs`): the dynamic linker must bind libipopt's
+//! references to the `wip` binary's definition, not to the C library's.
+
+mod common;
+
+#[test]
+fn libipopt_s_getrusage_binds_to_the_program() {
+    // glibc's loader reports every binding with LD_DEBUG=bindings; BIND_NOW
+    // resolves them all at start-up, so `--version` is enough.
+    let out = common::wip()
+        .arg("--version")
+        .env("LD_BIND_NOW", "1")
+        .env("LD_DEBUG", "bindings")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let log = String::from_utf8_lossy(&out.stderr);
+    let line = log
+        .lines()
+        .find(|l| l.contains("libipopt") && l.contains("`getrusage'"))
+        .unwrap_or_else(|| {
+            panic!(
+                "no binding of libipopt's getrusage in:\n{}",
+                &log[..log.len().min(2000)]
+            )
+        });
+    let target = line.split(" to ").nth(1).unwrap_or_default();
+    assert!(
+        target.contains("wip") && !target.contains("libc"),
+        "libipopt's getrusage binds to {target}"
+    );
+}
