@@ -10,15 +10,26 @@
 //! `RUSAGE_SELF` with `RUSAGE_THREAD`: that thread's usage, about 300 ns.
 //! That is also the right clock for IPOPT's `max_cpu_time` and timing
 //! statistics when solves run in parallel threads: the process's usage
-//! counts the other solves too. Every other call, and every call outside a
-//! solve, is passed to the kernel unchanged.
+//! counts the other solves too. IPOPT reads the clock twice in a row (user,
+//! then system time) at each start and end of a task, so a call within
+//! [`REUSE_WITHIN`] of the last measurement gets that measurement again: half
+//! the calls then cost a monotonic-clock read (about 25 ns) instead. Every
+//! other call, and every call outside a solve, is passed to the kernel
+//! unchanged.
 
 use std::cell::Cell;
 use std::os::raw::c_int;
+use std::time::{Duration, Instant};
+
+/// How old a measurement may be to answer a call again: the resolution of
+/// `struct rusage` (1 µs) and of the scheduler's accounting are of this order.
+pub(crate) const REUSE_WITHIN: Duration = Duration::from_micros(2);
 
 thread_local! {
     /// Set while this thread runs IPOPT.
     static PER_THREAD: Cell<bool> = const { Cell::new(false) };
+    /// This thread's last measurement inside a solve, and when it was taken.
+    static LAST: Cell<Option<(Instant, libc::rusage)>> = const { Cell::new(None) };
 }
 
 /// Answers `RUSAGE_SELF` with this thread's usage until dropped.
@@ -54,12 +65,35 @@ pub unsafe extern "C" fn getrusage(who: c_int, usage: *mut libc::rusage) -> c_in
     // `try_with`: a thread-local is gone while its thread exits; answer as
     // the kernel would then.
     let per_thread = PER_THREAD.try_with(|f| f.get()).unwrap_or(false);
-    let who = if per_thread && who == libc::RUSAGE_SELF {
-        libc::RUSAGE_THREAD
-    } else {
-        who
-    };
-    // SAFETY: the system call checks `usage` itself (EFAULT), as the C library does.
+    if !(per_thread && who == libc::RUSAGE_SELF) {
+        return unsafe { kernel_getrusage(who, usage) };
+    }
+    let now = Instant::now();
+    if !usage.is_null() {
+        if let Ok(Some((taken, last))) = LAST.try_with(|l| l.get()) {
+            if now.duration_since(taken) < REUSE_WITHIN {
+                // SAFETY: non-null, and the caller provides room for one rusage.
+                unsafe { usage.write(last) };
+                return 0;
+            }
+        }
+    }
+    let r = unsafe { kernel_getrusage(libc::RUSAGE_THREAD, usage) };
+    if r == 0 {
+        // SAFETY: the kernel has just filled it.
+        let measured = unsafe { usage.read() };
+        let _ = LAST.try_with(|l| l.set(Some((now, measured))));
+    }
+    r
+}
+
+/// The system call itself (what the C library's `getrusage` does).
+///
+/// # Safety
+///
+/// As for `getrusage(2)`; the kernel checks `usage` (EFAULT).
+unsafe fn kernel_getrusage(who: c_int, usage: *mut libc::rusage) -> c_int {
+    // SAFETY: the system call checks `usage` itself, as the C library does.
     let r = unsafe { libc::syscall(libc::SYS_getrusage, who, usage) };
     if r < 0 {
         // `syscall` has set errno, as getrusage would.
@@ -128,6 +162,34 @@ mod tests {
         assert!((self_inside - thread_inside).abs() < 0.02);
         assert!(p1 - p0 > 0.1, "process clock {p0} → {p1}");
         assert!(user_seconds(libc::RUSAGE_THREAD) - t0 < 0.05);
+        // Two calls in a row inside a solve: the second is (usually) the
+        // first's answer; after the reuse window, a new measurement.
+        {
+            let _clock = ThreadClock::enter();
+            let mut u = [std::mem::MaybeUninit::<libc::rusage>::zeroed(); 2];
+            // SAFETY: valid rusages to write into.
+            unsafe {
+                assert_eq!(getrusage(libc::RUSAGE_SELF, u[0].as_mut_ptr()), 0);
+                assert_eq!(getrusage(libc::RUSAGE_SELF, u[1].as_mut_ptr()), 0);
+            }
+            // SAFETY: both written above.
+            let (a, b) = unsafe { (u[0].assume_init(), u[1].assume_init()) };
+            let micros = |t: libc::timeval| t.tv_sec as f64 * 1e6 + t.tv_usec as f64;
+            let step =
+                micros(b.ru_utime) + micros(b.ru_stime) - micros(a.ru_utime) - micros(a.ru_stime);
+            // Usually the same answer (reused); never backwards, never far.
+            assert!(
+                (0.0..100.0).contains(&step),
+                "{step} µs between two calls in a row"
+            );
+            let before = user_seconds(libc::RUSAGE_SELF);
+            spin(0.02);
+            let after = user_seconds(libc::RUSAGE_SELF);
+            assert!(
+                after - before > 0.01,
+                "a fresh measurement after spinning: {before} → {after}"
+            );
+        }
         // Bad arguments fail as the kernel says.
         // SAFETY: a null pointer: the kernel answers EFAULT, nothing is written.
         assert_eq!(

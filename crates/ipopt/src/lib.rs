@@ -27,8 +27,8 @@
 //! - **CPU clock**: during a solve, IPOPT's CPU times (its timing
 //!   statistics, `max_cpu_time`) are those of the solving thread, not the
 //!   whole process: the crate defines the `getrusage` that libipopt calls
-//!   (`cpu_time.rs`, with the measurement: 7 % of the paper task's solve
-//!   time was this clock).
+//!   (`cpu_time.rs`, with the measurement: 9 % of the paper task's solve
+//!   time and 13 % of a warm nmpc step was this clock).
 //! - **Solving again**: a [`Session`] keeps IPOPT's application and, for a
 //!   problem of the previous solve's shape (sizes, patterns, kinds of
 //!   bounds, options), its internal structures, so that a receding-horizon
