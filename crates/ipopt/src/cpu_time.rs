@@ -116,11 +116,16 @@ mod tests {
         u.ru_utime.tv_sec as f64 + 1e-6 * u.ru_utime.tv_usec as f64
     }
 
-    fn spin(seconds: f64) {
-        let t = std::time::Instant::now();
+    /// Burns this thread's own CPU time until it has used `seconds` more
+    /// (by the kernel's thread clock, so that a slow or shared machine, or
+    /// valgrind, changes how long it takes, not how much it uses).
+    fn burn(seconds: f64) {
+        let start = user_seconds(libc::RUSAGE_THREAD);
         let mut x = 0u64;
-        while t.elapsed().as_secs_f64() < seconds {
-            x = std::hint::black_box(x.wrapping_add(1));
+        while user_seconds(libc::RUSAGE_THREAD) - start < seconds {
+            for _ in 0..10_000 {
+                x = std::hint::black_box(x.wrapping_add(1));
+            }
         }
     }
 
@@ -135,33 +140,26 @@ mod tests {
 
     #[test]
     fn inside_a_solve_the_process_clock_is_the_thread_clock() {
-        // Another thread burns CPU: the process clock sees it, this thread's does not.
-        let busy = std::thread::spawn(|| spin(0.3));
-        let (p0, t0) = (
-            user_seconds(libc::RUSAGE_SELF),
-            user_seconds(libc::RUSAGE_THREAD),
-        );
+        // Another thread burns 50 ms of CPU while this one waits for it: the
+        // process clock sees them, this thread's does not.
+        let p0 = user_seconds(libc::RUSAGE_SELF);
         let (self_inside, thread_inside) = {
             let _clock = ThreadClock::enter();
             let start = (
                 user_seconds(libc::RUSAGE_SELF),
                 user_seconds(libc::RUSAGE_THREAD),
             );
-            std::thread::sleep(std::time::Duration::from_millis(200));
+            std::thread::spawn(|| burn(0.05)).join().unwrap();
             let end = (
                 user_seconds(libc::RUSAGE_SELF),
                 user_seconds(libc::RUSAGE_THREAD),
             );
             (end.0 - start.0, end.1 - start.1)
         };
-        busy.join().unwrap();
         let p1 = user_seconds(libc::RUSAGE_SELF);
-        // This thread slept: inside, RUSAGE_SELF was its own clock (≈ 0),
-        // outside it is the process's again (the other thread's 0.3 s).
-        assert!(self_inside < 0.05, "RUSAGE_SELF inside {self_inside} s");
-        assert!((self_inside - thread_inside).abs() < 0.02);
-        assert!(p1 - p0 > 0.1, "process clock {p0} → {p1}");
-        assert!(user_seconds(libc::RUSAGE_THREAD) - t0 < 0.05);
+        assert!(self_inside < 0.04, "RUSAGE_SELF inside {self_inside} s");
+        assert!((self_inside - thread_inside).abs() < 0.01);
+        assert!(p1 - p0 >= 0.05, "process clock {p0} → {p1}");
         // Two calls in a row inside a solve: the second is (usually) the
         // first's answer; after the reuse window, a new measurement.
         {
@@ -177,25 +175,23 @@ mod tests {
             let micros = |t: libc::timeval| t.tv_sec as f64 * 1e6 + t.tv_usec as f64;
             let step =
                 micros(b.ru_utime) + micros(b.ru_stime) - micros(a.ru_utime) - micros(a.ru_stime);
-            // Usually the same answer (reused); never backwards, never far.
+            // Usually the same answer (reused); never backwards (valgrind is slow).
             assert!(
-                (0.0..100.0).contains(&step),
+                (0.0..10_000.0).contains(&step),
                 "{step} µs between two calls in a row"
             );
             let before = user_seconds(libc::RUSAGE_SELF);
-            spin(0.02);
+            burn(0.005);
             let after = user_seconds(libc::RUSAGE_SELF);
             assert!(
-                after - before > 0.01,
+                after - before >= 0.005,
                 "a fresh measurement after spinning: {before} → {after}"
             );
         }
-        // Bad arguments fail as the kernel says.
-        // SAFETY: a null pointer: the kernel answers EFAULT, nothing is written.
-        assert_eq!(
-            unsafe { getrusage(libc::RUSAGE_SELF, std::ptr::null_mut()) },
-            -1
-        );
-        assert_eq!(unsafe { getrusage(12345, std::ptr::null_mut()) }, -1);
+        // A bad `who` fails as the kernel says (a valid pointer: valgrind
+        // reports a null one as an error even where the kernel refuses it).
+        let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: a valid rusage; the kernel answers EINVAL.
+        assert_eq!(unsafe { getrusage(12345, u.as_mut_ptr()) }, -1);
     }
 }
