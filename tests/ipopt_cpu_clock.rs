@@ -31,3 +31,13 @@ fn libipopt_s_getrusage_binds_to_the_program() {
         "libipopt's getrusage binds to {target}"
     );
 }
+
+#[test]
+fn wip_doctor_says_which_cpu_clock_ipopt_reads() {
+    let out = common::wip().arg("doctor").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("IPOPT's CPU clock: the solving thread's"),
+        "{text}"
+    );
+}

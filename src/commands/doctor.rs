@@ -158,6 +158,16 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
         };
         all &= check(name, ok, &detail, fix);
     }
+    // Not needed to solve, only to solve faster: IPOPT's timing statistics
+    // read this clock thousands of times a solve.
+    outln!(
+        "IPOPT's CPU clock: {}",
+        if ipopt::cpu_clock_is_per_thread() {
+            "the solving thread's (getrusage answered by wip, crates/ipopt/src/cpu_time.rs)"
+        } else {
+            "the whole process's (libipopt's getrusage is the C library's: slower, and max_cpu_time counts every thread)"
+        }
+    )?;
     let chromium = command_version("chromium", "--version");
     // The browser is only needed by the report's rendering test.
     check(

@@ -54,6 +54,17 @@ impl Drop for ThreadClock {
     }
 }
 
+/// Whether IPOPT's clock calls reach this module: the first `getrusage` in
+/// the program's symbol lookup, which libipopt's reference binds to, is
+/// ours. When not (a program that loads libipopt some other way), IPOPT
+/// still works, with the process clock and its cost.
+pub fn cpu_clock_is_per_thread() -> bool {
+    // SAFETY: a NUL-terminated name; RTLD_DEFAULT searches the global scope.
+    let found = unsafe { libc::dlsym(libc::RTLD_DEFAULT, c"getrusage".as_ptr()) };
+    let ours = getrusage as unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int;
+    found as usize == ours as usize
+}
+
 /// The C library's `getrusage`, as IPOPT calls it (see the module docs).
 ///
 /// # Safety
@@ -132,10 +143,7 @@ mod tests {
     #[test]
     fn the_program_s_getrusage_is_this_one() {
         // What libipopt's calls bind to: the first definition in the lookup order.
-        // SAFETY: a NUL-terminated name; RTLD_DEFAULT searches the global scope.
-        let found = unsafe { libc::dlsym(libc::RTLD_DEFAULT, c"getrusage".as_ptr()) };
-        let ours = getrusage as unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int;
-        assert_eq!(found as usize, ours as usize);
+        assert!(cpu_clock_is_per_thread());
     }
 
     #[test]
