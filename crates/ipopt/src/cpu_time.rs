@@ -118,22 +118,27 @@ unsafe fn kernel_getrusage(who: c_int, usage: *mut libc::rusage) -> c_int {
 mod tests {
     use super::*;
 
-    fn user_seconds(who: c_int) -> f64 {
+    /// User plus system time. Not user time alone: when a thread exits, the
+    /// kernel re-splits its total between the two for the process's account,
+    /// so only the sum is the same on both sides (a user-time check failed
+    /// with 47.8 ms seen of a thread's 50 ms).
+    fn cpu_seconds(who: c_int) -> f64 {
         let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
         // SAFETY: a valid rusage to write into.
         assert_eq!(unsafe { getrusage(who, u.as_mut_ptr()) }, 0);
         // SAFETY: written by the kernel on success.
         let u = unsafe { u.assume_init() };
-        u.ru_utime.tv_sec as f64 + 1e-6 * u.ru_utime.tv_usec as f64
+        let seconds = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
+        seconds(u.ru_utime) + seconds(u.ru_stime)
     }
 
     /// Burns this thread's own CPU time until it has used `seconds` more
     /// (by the kernel's thread clock, so that a slow or shared machine, or
     /// valgrind, changes how long it takes, not how much it uses).
     fn burn(seconds: f64) {
-        let start = user_seconds(libc::RUSAGE_THREAD);
+        let start = cpu_seconds(libc::RUSAGE_THREAD);
         let mut x = 0u64;
-        while user_seconds(libc::RUSAGE_THREAD) - start < seconds {
+        while cpu_seconds(libc::RUSAGE_THREAD) - start < seconds {
             for _ in 0..10_000 {
                 x = std::hint::black_box(x.wrapping_add(1));
             }
@@ -150,21 +155,21 @@ mod tests {
     fn inside_a_solve_the_process_clock_is_the_thread_clock() {
         // Another thread burns 50 ms of CPU while this one waits for it: the
         // process clock sees them, this thread's does not.
-        let p0 = user_seconds(libc::RUSAGE_SELF);
+        let p0 = cpu_seconds(libc::RUSAGE_SELF);
         let (self_inside, thread_inside) = {
             let _clock = ThreadClock::enter();
             let start = (
-                user_seconds(libc::RUSAGE_SELF),
-                user_seconds(libc::RUSAGE_THREAD),
+                cpu_seconds(libc::RUSAGE_SELF),
+                cpu_seconds(libc::RUSAGE_THREAD),
             );
             std::thread::spawn(|| burn(0.05)).join().unwrap();
             let end = (
-                user_seconds(libc::RUSAGE_SELF),
-                user_seconds(libc::RUSAGE_THREAD),
+                cpu_seconds(libc::RUSAGE_SELF),
+                cpu_seconds(libc::RUSAGE_THREAD),
             );
             (end.0 - start.0, end.1 - start.1)
         };
-        let p1 = user_seconds(libc::RUSAGE_SELF);
+        let p1 = cpu_seconds(libc::RUSAGE_SELF);
         assert!(self_inside < 0.04, "RUSAGE_SELF inside {self_inside} s");
         assert!((self_inside - thread_inside).abs() < 0.01);
         assert!(p1 - p0 >= 0.05, "process clock {p0} → {p1}");
@@ -188,9 +193,9 @@ mod tests {
                 (0.0..10_000.0).contains(&step),
                 "{step} µs between two calls in a row"
             );
-            let before = user_seconds(libc::RUSAGE_SELF);
+            let before = cpu_seconds(libc::RUSAGE_SELF);
             burn(0.005);
-            let after = user_seconds(libc::RUSAGE_SELF);
+            let after = cpu_seconds(libc::RUSAGE_SELF);
             assert!(
                 after - before >= 0.005,
                 "a fresh measurement after spinning: {before} → {after}"
