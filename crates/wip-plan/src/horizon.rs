@@ -348,9 +348,10 @@ impl Horizon {
         Ok(())
     }
 
-    /// The robot the next solve predicts with.
-    pub fn params(&self) -> &Params {
-        self.model.params()
+    /// The model the next solve predicts with (the plan's robot, or the
+    /// last one [`Horizon::set_params`] gave).
+    pub fn model(&self) -> &Model {
+        &self.model
     }
 
     /// The NLP (its sizes, patterns and evaluations).
@@ -734,7 +735,7 @@ mod tests {
             ..Params::default()
         };
         h.set_params(heavy).unwrap();
-        assert_eq!(*h.params(), heavy);
+        assert_eq!(*h.model().params(), heavy);
         let out = h.solve(&x0, &s, &c, StepBudget::default());
         assert!(out.converged, "{}", out.status);
         // Independent route: the explicit steps of both robots.
@@ -765,7 +766,11 @@ mod tests {
         let bad = Params { mb: -1.0, ..heavy };
         let e = h.set_params(bad).unwrap_err().to_string();
         assert!(e.contains("params"), "{e}");
-        assert_eq!(*h.params(), heavy, "a refused robot leaves the last one");
+        assert_eq!(
+            *h.model().params(),
+            heavy,
+            "a refused robot leaves the last one"
+        );
     }
 
     #[test]

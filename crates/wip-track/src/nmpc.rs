@@ -423,8 +423,8 @@ impl StepTimes {
 #[derive(Debug)]
 pub struct NmpcRunner<'a> {
     design: &'a NmpcDesign,
+    /// The horizon problem; its model also predicts over the one-step delay.
     horizon: Horizon,
-    model: Model,
     /// The last converged solution (states, torques) and the index of the next torque to apply.
     held: Option<(Vec<State>, Vec<Control>, usize)>,
     /// With a one-step delay: the torque computed at the previous step.
@@ -450,7 +450,6 @@ impl<'a> NmpcRunner<'a> {
         Ok(NmpcRunner {
             design,
             horizon,
-            model: Model::new(design.horizon.params)?,
             held: None,
             pending: None,
             observed: DobState::default(),
@@ -492,13 +491,10 @@ impl<'a> NmpcRunner<'a> {
                 dob.observe(&mut self.observed, measured);
                 if let Some(p) = dob.estimated_params(&self.observed) {
                     // The adaptive observer's robot: the horizon and the
-                    // delay's prediction use it (the factors are clamped
-                    // to [0.5, 2], so the robot is always a valid one).
-                    if self.horizon.set_params(p).is_ok() {
-                        if let Ok(m) = Model::new(p) {
-                            self.model = m;
-                        }
-                    }
+                    // delay's prediction use it. Its factors are clamped to
+                    // [0.5, 2], so it is a valid robot; were it refused, the
+                    // last one stays.
+                    let _ = self.horizon.set_params(p);
                 }
                 self.observed.bias
             }
@@ -511,7 +507,8 @@ impl<'a> NmpcRunner<'a> {
                     .pending
                     .unwrap_or_else(|| self.feedforward(reference, c));
                 let predicted = self
-                    .model
+                    .horizon
+                    .model()
                     .explicit_step(
                         self.design.period,
                         measured,
