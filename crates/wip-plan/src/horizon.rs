@@ -105,6 +105,10 @@ pub struct HorizonSpec {
     pub r: [f64; NU],
     /// Terminal state weights (on node N, on top of `q`).
     pub q_terminal: [f64; NX],
+    /// Arrival weights: on the states of the one node that
+    /// [`Horizon::set_arrival`] names (the reference's end, say, so that the
+    /// robot arrives on time), on top of `q`; none by default.
+    pub q_arrival: [f64; NX],
     /// Linear solver of IPOPT's KKT systems.
     pub linear_solver: LinearSolverKind,
     /// IPOPT's `tol`.
@@ -128,6 +132,7 @@ impl HorizonSpec {
             q: [1.0; NX],
             r: [1.0; NU],
             q_terminal: [1.0; NX],
+            q_arrival: [0.0; NX],
             linear_solver: LinearSolverKind::Builtin,
             tol: 1e-8,
             mu_init: 1e-6,
@@ -152,6 +157,7 @@ impl HorizonSpec {
             ("weights.q", &self.q[..]),
             ("weights.r", &self.r[..]),
             ("weights.terminal", &self.q_terminal[..]),
+            ("weights.arrival", &self.q_arrival[..]),
         ];
         for (name, w) in weights {
             if let Some(i) = w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
@@ -247,6 +253,10 @@ pub struct Horizon {
     /// distance rows' squared clearances).
     g_l: Vec<f64>,
     g_u: Vec<f64>,
+    /// The tracking terms' weights without the arrival weights.
+    base_weights: Vec<f64>,
+    /// The node that carries the arrival weights, if any.
+    arrival: Option<usize>,
     /// The previous solution shifted by one step, for the next solve.
     warm: Option<Point>,
     /// IPOPT's application and structures, kept between solves: a solve
@@ -293,7 +303,10 @@ impl Horizon {
         for j in 1..=n {
             for c in 0..NX {
                 let w = spec.h * spec.q[c] + if j == n { spec.q_terminal[c] } else { 0.0 };
-                if w > 0.0 {
+                // A component with an arrival weight is a term at every
+                // node (weight 0 where the arrival is not), so that the
+                // arrival can move without changing the Hessian's pattern.
+                if w > 0.0 || spec.q_arrival[c] > 0.0 {
                     vars.push(layout.state(j, c));
                     weights.push(w);
                 }
@@ -306,6 +319,7 @@ impl Horizon {
             }
         }
         let hess = nlp.diagonal_positions(&vars);
+        let base_weights = weights.clone();
         nlp.tracking = Some(Tracking {
             target: vec![0.0; vars.len()],
             vars,
@@ -324,6 +338,8 @@ impl Horizon {
             hi,
             g_l,
             g_u,
+            base_weights,
+            arrival: None,
             warm: None,
             session: None,
         })
@@ -346,6 +362,35 @@ impl Horizon {
             .map_err(|e| PlanError::Spec(SpecError::field("params", e.to_string())))?;
         self.nlp.set_model(&self.model);
         Ok(())
+    }
+
+    /// Put the arrival weights (`HorizonSpec::q_arrival`) on the states of
+    /// node `node` (1..=N) from the next solve on, or on no node (`None`,
+    /// and any node outside 1..=N). Only the objective's values change.
+    pub fn set_arrival(&mut self, node: Option<usize>) {
+        let node = node.filter(|j| (1..=self.spec.n_steps).contains(j));
+        if node == self.arrival {
+            return;
+        }
+        self.arrival = node;
+        let Some(t) = self.nlp.tracking.as_mut() else {
+            return;
+        };
+        for ((w, &base), &i) in t.weights.iter_mut().zip(&self.base_weights).zip(&t.vars) {
+            *w = base;
+            if let wip_model::layout::Variable::State { node: j, component } =
+                self.layout.variable(i)
+            {
+                if Some(j) == node {
+                    *w += self.spec.q_arrival[component];
+                }
+            }
+        }
+    }
+
+    /// The node that carries the arrival weights ([`Horizon::set_arrival`]).
+    pub fn arrival(&self) -> Option<usize> {
+        self.arrival
     }
 
     /// The model the next solve predicts with (the plan's robot, or the
@@ -714,6 +759,7 @@ pub fn one_closed_loop<R>(f: impl FnOnce() -> R) -> R {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use wip_model::state::{X, Y};
 
     fn rest(n: usize) -> (Vec<State>, Vec<Control>) {
         (vec![[0.0; NX]; n + 1], vec![[0.0; NU]; n])
@@ -771,6 +817,55 @@ mod tests {
             heavy,
             "a refused robot leaves the last one"
         );
+    }
+
+    #[test]
+    fn arrival_weights_pull_their_node_onto_the_reference() {
+        // The robot starts 0.1 m behind a reference at rest: by node 15 the
+        // tracking weights alone leave it some way off, the arrival weights
+        // on node 15 bring it (nearly) there, and the steps stay the
+        // explicit model's.
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, 20);
+        spec.q = [10.0, 10.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        spec.q_arrival = [1e4, 1e4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut h = Horizon::new(spec).unwrap();
+        let mut x0 = [0.0; NX];
+        x0[X] = -0.1;
+        let budget = StepBudget {
+            iterations: 500,
+            seconds: None,
+        };
+        let (s, c) = rest(20);
+        let off_at = |out: &HorizonSolve, j: usize| out.states[j][X].hypot(out.states[j][Y]);
+        let plain = h.solve(&x0, &s, &c, budget);
+        assert!(plain.converged, "{}", plain.status);
+        h.set_arrival(Some(15));
+        assert_eq!(h.arrival(), Some(15));
+        let pulled = h.solve(&x0, &s, &c, budget);
+        assert!(pulled.converged, "{}", pulled.status);
+        assert!(
+            off_at(&pulled, 15) < 0.1 * off_at(&plain, 15),
+            "node 15: {} m with arrival weights, {} m without",
+            off_at(&pulled, 15),
+            off_at(&plain, 15)
+        );
+        let model = Model::new(Params::default()).unwrap();
+        for k in 0..20 {
+            let next = model
+                .explicit_step(0.05, &pulled.states[k], &pulled.controls[k])
+                .unwrap();
+            for (p, q) in next.iter().zip(&pulled.states[k + 1]) {
+                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
+            }
+        }
+        // Outside 1..=N there is no node to weigh; the weights come off.
+        for j in [Some(0), Some(21), None] {
+            h.set_arrival(j);
+            assert_eq!(h.arrival(), None);
+        }
+        h.reset();
+        let again = h.solve(&x0, &s, &c, budget);
+        assert!((off_at(&again, 15) - off_at(&plain, 15)).abs() < 1e-6);
     }
 
     #[test]
