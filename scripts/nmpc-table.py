@@ -4,6 +4,8 @@ scenario tracked with nmpc at its default settings on the paper's plan
 (`crates/wip-track/tests/data/paper-plan.json`), with both linear solvers
 for the timing rows. Usage: scripts/nmpc-table.py [WIP_BINARY] [threads] [FILTER]
 (FILTER: only the rows whose label contains it, e.g. "100 Hz").
+NMPC_EXTRA='{"weights": {...}}' overrides nmpc settings in every row (to
+compare other settings against the defaults).
 
 Seeds run on `threads` threads (default 1, so that the solve times are those
 of one core; the results are the same with more)."""
@@ -13,6 +15,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "target/release/wip")
 THREADS = int(sys.argv[2]) if len(sys.argv) > 2 else 1
 FILTER = sys.argv[3] if len(sys.argv) > 3 else ""
+EXTRA = json.loads(os.environ.get("NMPC_EXTRA", "{}"))
 PLAN = os.path.join(ROOT, "crates/wip-track/tests/data/paper-plan.json")
 SC = os.path.join(ROOT, "examples/scenarios")
 MPN = {"plant_scale": {"mb": 1.2, "b": 1.1}, "pushes": [{"t": 1.0, "d_valpha": 2.0}],
@@ -58,6 +61,7 @@ def main():
         sc["name"] = f"row{i}"
         n = dict(sc.get("nmpc", {}))
         n.update(nmpc)
+        n.update(EXTRA)
         n["threads"] = THREADS
         sc["nmpc"] = n
         p = os.path.join(tmp, f"row{i}.json")

@@ -40,6 +40,7 @@ fn benches(c: &mut Criterion) {
             spec.q = settings.weights.q;
             spec.r = settings.weights.r;
             spec.q_terminal = settings.weights.terminal;
+            spec.q_arrival = settings.weights.arrival;
             spec.linear_solver = solver;
             let mut h = Horizon::new(spec).unwrap();
             let budget = StepBudget {

@@ -5,8 +5,10 @@
 //! problem is the planner's own NLP ([`wip_plan::Horizon`]: the same batch
 //! model, either formulation, the same exact derivatives, the plan's bounds
 //! and obstacles) with a tracking objective: the weighted state and torque
-//! deviation from the plan over the horizon and a terminal weight, the plan's
-//! final state held after its end. Each solve is warm-started from the
+//! deviation from the plan over the horizon, a terminal weight, and an
+//! arrival weight on the plan's final node while the horizon reaches it (so
+//! that the robot is on the goal at the plan's final time), the plan's final
+//! state held after its end. Each solve is warm-started from the
 //! previous solution shifted (primal and dual), within a budget of
 //! iterations and wall time. A solve that does not converge in it applies
 //! its last iterate when that keeps the dynamics to
@@ -29,7 +31,8 @@
 //! ```json
 //! {"nmpc": {"horizon": 2.0, "model": "explicit", "delay": "none",
 //!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
-//!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1]},
+//!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1],
+//!                       "arrival": [1e7, 1e7, 1e6, 0, 0, 0, 0, 0, 0]},
 //!           "budget": {"iterations": 25, "seconds": null},
 //!           "linear_solver": "builtin", "tol": 1e-6, "mu_init": 1e-8,
 //!           "fallback_hold": 5, "observer": {"time_constant": 0.1}, "threads": 0}}
@@ -67,6 +70,10 @@ pub struct NmpcWeights {
     pub r: [f64; NU],
     /// Terminal state weights on the horizon's last node, on top of `q` (≥ 0).
     pub terminal: [f64; NX],
+    /// Arrival weights on the plan's final node while it lies within the
+    /// horizon, on top of `q` (≥ 0): they pull the robot onto the goal at
+    /// the plan's final time, as tvlqr's `terminal_pose` does.
+    pub arrival: [f64; NX],
 }
 
 impl Default for NmpcWeights {
@@ -75,11 +82,17 @@ impl Default for NmpcWeights {
     /// seconds of the position and heading weights. Higher position weights
     /// cut the final error under mismatch further but make the robot fall
     /// after a push under mismatch and torque noise; lower tilt weights too.
+    /// Arrival `(1e7, 1e7, 1e6, 0, …)` on the plan's final node: under
+    /// mismatch + push 2 + noise at 20 Hz the worst final error of 20 seeds
+    /// goes from 3.7e-2 to 5.7e-3 m (1e6 on the position: 9.0e-3 m), and
+    /// every other scenario of the table ends as near or nearer, but sensor
+    /// noise (3.6e-3 → 6.3e-3 m: the pull acts on noisy measurements).
     fn default() -> Self {
         NmpcWeights {
             q: [3e4, 3e4, 3e3, 1e4, 0.0, 0.0, 100.0, 1.0, 1.0],
             r: [1.0, 1.0],
             terminal: [3e5, 3e5, 3e4, 1e4, 0.0, 0.0, 100.0, 1.0, 1.0],
+            arrival: [1e7, 1e7, 1e6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         }
     }
 }
@@ -184,6 +197,7 @@ impl NmpcSettings {
             ("q", &w.q[..]),
             ("r", &w.r[..]),
             ("terminal", &w.terminal[..]),
+            ("arrival", &w.arrival[..]),
         ] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
                 return Err(field_err(
@@ -327,6 +341,7 @@ impl NmpcDesign {
         horizon.q = s.weights.q;
         horizon.r = s.weights.r;
         horizon.q_terminal = s.weights.terminal;
+        horizon.q_arrival = s.weights.arrival;
         horizon.linear_solver = s.linear_solver;
         horizon.tol = s.tol;
         horizon.mu_init = s.mu_init;
@@ -527,6 +542,9 @@ impl<'a> NmpcRunner<'a> {
                 self.controls[j] = self.feedforward(reference, c0 + j);
             }
         }
+        // The plan's final node, while the horizon reaches it.
+        let plan_end = reference.n_steps() * self.design.per_plan_step;
+        self.horizon.set_arrival(plan_end.checked_sub(c0));
         let out = self.horizon.solve_with_offset(
             &x,
             &self.states,

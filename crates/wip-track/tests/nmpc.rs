@@ -92,6 +92,33 @@ fn a_push_and_a_mismatch_are_rejected() {
 }
 
 #[test]
+fn the_arrival_weights_bring_the_robot_onto_the_goal_at_the_plans_end() {
+    // Torque noise leaves the robot centimetres off the goal at the plan's
+    // end when only the tracking weights pull; the default arrival weights
+    // on the plan's final node pull it there. Measured on mismatch + push 2
+    // + noise, 20 seeds: 3.7e-2 → 5.7e-3 m worst (crates/wip-track/README.md).
+    let worst = |arrival: &str| {
+        let sc = scenario(&format!(
+            r#"{{"controller": "nmpc", "plant_scale": {{"mb": 1.2, "b": 1.1}},
+                "pushes": [{{"t": 1.0, "d_valpha": 2.0}}], "torque_noise": 0.005, "seeds": 4,
+                "nmpc": {{"budget": {{"seconds": 10}}{arrival}}}}}"#
+        ));
+        let c = Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap();
+        let r = run_seeds(plan(), &c, &sc, 4).unwrap();
+        let s = r.summary;
+        assert_eq!(s.n_fell, 0, "{arrival}");
+        s.worst.final_position_error
+    };
+    let pulled = worst("");
+    let plain = worst(r#", "weights": {"arrival": [0, 0, 0, 0, 0, 0, 0, 0, 0]}"#);
+    assert!(pulled <= 1e-2, "worst final error {pulled} m");
+    assert!(
+        pulled < 0.5 * plain,
+        "with arrival weights {pulled} m, without {plain} m"
+    );
+}
+
+#[test]
 fn with_adapt_the_horizon_predicts_with_the_estimated_robot() {
     // The adaptive observer estimates factors on mb and b; the horizon and
     // the delay's prediction then use that robot. Before, nmpc read only the
