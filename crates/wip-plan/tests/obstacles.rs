@@ -126,6 +126,9 @@ fn five_obstacles_across_the_paper_task_are_avoided_with_either_model() {
         check_plan(&spec, &plan, &format!("obstacles-5 {model}"));
         // The detour costs effort: more than the paper task's optimum.
         assert!(plan.objective > 2.5324e-3, "objective {}", plan.objective);
+        // Issue 14's bound (31 and 34 iterations since the bent guess is
+        // smoothed and steered along its bends; 36 and 33 before).
+        assert!(plan.iterations <= 40, "{} iterations", plan.iterations);
     }
 }
 
@@ -135,6 +138,17 @@ fn ten_obstacles_are_avoided_at_every_node_and_midpoint() {
     assert!(spec.obstacles.len() >= 10);
     let plan = solve(&spec, Formulation::Implicit);
     check_plan(&spec, &plan, "obstacles-10 implicit");
+    // From the smoothed guess both models find the same detour; from the
+    // kinked one the explicit model took 78 iterations to a worse local
+    // optimum (3.396e-3 against 2.753e-3).
+    let explicit = solve(&spec, Formulation::Explicit);
+    check_plan(&spec, &explicit, "obstacles-10 explicit");
+    assert!(
+        (explicit.objective - plan.objective).abs() <= 1e-8 * plan.objective,
+        "explicit {:.10e}, implicit {:.10e}",
+        explicit.objective,
+        plan.objective
+    );
 }
 
 #[test]
