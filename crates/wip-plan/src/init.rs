@@ -233,7 +233,10 @@ fn smooth_bends(path: &mut [(f64, f64)], pinned: &[usize], rows: &DistanceRows) 
 /// slide sideways, and the guess breaks the kinematic rows. Each moved
 /// node and its neighbours within two nodes (not pinned) turn to the bent
 /// path's tangent (central difference), the branch and the direction of
-/// travel nearest their old heading.
+/// travel nearest their old heading. After [`smooth_bends`] nearly every
+/// node has moved a little, so in practice every node but the pinned ones
+/// turns, and on the unbent stretches that changes its heading little (it
+/// already followed the path).
 fn steer_along_bends(poses: &mut [[f64; 3]], moved: &[bool], pinned: &[usize]) {
     const REACH: usize = 2;
     let n = poses.len();
