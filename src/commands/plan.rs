@@ -286,6 +286,20 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
             plan.max_dynamics_residual
         );
+        if let Some(s) = plan.screening {
+            eprintln!(
+                "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",
+                s.rows_solved,
+                s.rows_all,
+                s.rounds,
+                if s.rounds == 1 { "" } else { "s" },
+                if plan.converged {
+                    "; the plan satisfies all of them"
+                } else {
+                    ""
+                }
+            );
+        }
         if let Some(scale) = plan.time_scale {
             eprintln!(
                 "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",

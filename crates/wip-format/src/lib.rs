@@ -42,8 +42,8 @@ pub use error::FormatError;
 pub use input::{read_text, MAX_INPUT_BYTES};
 pub use locate::locate;
 pub use plan::{
-    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Tolerance, Versions, GRID_TOLERANCE,
-    PLAN_FORMAT,
+    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, Tolerance, Versions,
+    GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
 pub use track::{

@@ -108,6 +108,20 @@ pub struct Multipliers {
     pub distance: Vec<f64>,
 }
 
+/// How the obstacle rows were screened: the solve had the rows near the
+/// initial path; every row was checked at the answer, and while some were
+/// violated the solve was repeated from the same initial point with the rows
+/// near the answer added.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub struct Screening {
+    /// Distance rows IPOPT had in the last solve.
+    pub rows_solved: usize,
+    /// Distance rows of the spec (every one is satisfied by the plan).
+    pub rows_all: usize,
+    /// Solves in all (1 when the first already satisfied every row).
+    pub rounds: usize,
+}
+
 /// Tool and solver versions.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 pub struct Versions {
@@ -214,6 +228,9 @@ pub struct Plan<S = serde_json::Value> {
     /// Multipliers (absent in plans not made by a solve; warm starts then start cold).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub multipliers: Option<Multipliers>,
+    /// The screening of the obstacle rows (absent when the solve had them all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screening: Option<Screening>,
     /// Largest dynamics residual in model units (unscaled).
     #[serde(deserialize_with = "nan_if_null")]
     pub max_dynamics_residual: f64,
@@ -301,6 +318,7 @@ impl<S> Plan<S> {
             robot_radius: None,
             time_scale: None,
             multipliers: None,
+            screening: None,
             max_dynamics_residual: f64::NAN,
             max_bound_violation: 0.0,
             spec: None,

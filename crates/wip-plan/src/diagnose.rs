@@ -131,7 +131,8 @@ pub fn explain(
             }
         }
     }
-    let obstacles = obstacle_lines(nlp, &solution.x);
+    // All the spec's rows: a screened solve had only some of them.
+    let obstacles = obstacle_lines(&crate::distance::DistanceRows::new(spec), &solution.x);
     if !obstacles.is_empty() {
         let _ = writeln!(out, "Obstacles and tolerances:");
         for line in obstacles {
@@ -152,12 +153,11 @@ pub fn explain(
     out.trim_end().to_string()
 }
 
-/// DistanceRows of the path at `z` in the user's terms: one line per obstacle
-/// that it enters (by how much, on which nodes; a step's midpoint counts for
-/// its first node) or touches (within 1e-6 m).
-pub fn obstacle_lines(nlp: &Transcription, z: &[f64]) -> Vec<String> {
+/// The distance rows `c` at the path `z` in the user's terms: one line per
+/// obstacle that it enters (by how much, on which nodes; a step's midpoint
+/// counts for its first node) or touches (within 1e-6 m).
+pub fn obstacle_lines(c: &crate::distance::DistanceRows, z: &[f64]) -> Vec<String> {
     use crate::distance::RowKind;
-    let c = &nlp.distance;
     let mut lines = Vec::new();
     // The rows of one obstacle or tolerance are consecutive.
     let mut first = 0;
@@ -312,7 +312,10 @@ mod tests {
             .unwrap();
         let nlp = crate::transcribe(&spec).unwrap();
         let mut z = nlp.x0.clone();
-        assert!(obstacle_lines(&nlp, &z).is_empty(), "the guess is clear");
+        assert!(
+            obstacle_lines(&nlp.distance, &z).is_empty(),
+            "the guess is clear"
+        );
         let (x, y) = (
             nlp.layout.state(30, wip_model::state::X),
             nlp.layout.state(30, wip_model::state::Y),
@@ -325,7 +328,7 @@ mod tests {
         z[nlp.layout.state(50, wip_model::state::Y)] = -0.5 + reach;
         z[nlp.layout.state(49, wip_model::state::Y)] = 1.0;
         z[nlp.layout.state(51, wip_model::state::Y)] = 1.0;
-        let lines = obstacle_lines(&nlp, &z);
+        let lines = obstacle_lines(&nlp.distance, &z);
         assert_eq!(lines.len(), 2, "{lines:?}");
         assert!(
             lines[0].contains("enters obstacles[0]") && lines[0].ends_with("on nodes 30"),

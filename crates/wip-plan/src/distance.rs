@@ -11,6 +11,14 @@
 //! derivatives. Rows come per obstacle (the N + 1 nodes, then the N
 //! midpoints), then one per waypoint with a position tolerance
 //! (docs/CONTRACTS.md, plan multipliers).
+//!
+//! A solve may use a subset of them ([`DistanceRows::near`]): most clearance
+//! rows sit far from their disc and never bind, yet each adds a row and a
+//! slack to every KKT system IPOPT factorises. The planner solves with the
+//! rows near the initial path, checks every row at the answer and, while some
+//! is violated, solves again with the rows near the answer added
+//! (`crate::solve`); multipliers are reported for all rows
+//! ([`DistanceRows::expand`]), zero for the rows left out.
 
 use crate::spec::{Obstacle, Spec};
 use crate::transcription::INF;
@@ -24,6 +32,10 @@ pub struct DistanceRows {
     robot_radius: f64,
     layout: Layout,
     rows: Vec<DistanceRow>,
+    /// Each row's index among all the spec's rows.
+    index: Vec<usize>,
+    /// Number of all the spec's rows.
+    n_all: usize,
 }
 
 /// What a distance row keeps: out of an obstacle, or near a waypoint.
@@ -108,12 +120,73 @@ impl DistanceRows {
                 });
             }
         }
+        let n_all = rows.len();
         DistanceRows {
             obstacles: spec.obstacles.clone(),
             robot_radius: spec.robot_radius,
             layout: spec.layout(),
             rows,
+            index: (0..n_all).collect(),
+            n_all,
         }
+    }
+
+    /// The rows of `spec` that a solve starting at `z` is likely to need:
+    /// every tolerance row, every row `keep` names (indices among all the
+    /// spec's rows), and each obstacle row whose point at `z` lies within
+    /// `margin` times the inflated radius of the disc's edge (inside it
+    /// included). `keep` may be shorter than the rows (the rest not named).
+    pub fn near(spec: &Spec, z: &[f64], margin: f64, keep: &[bool]) -> DistanceRows {
+        let mut all = DistanceRows::new(spec);
+        let wanted: Vec<bool> = (0..all.n_rows())
+            .map(|r| {
+                let row = &all.rows[r];
+                keep.get(r).copied().unwrap_or(false)
+                    || match row.kind {
+                        RowKind::Tolerance(_) => true,
+                        RowKind::Obstacle(_) => all.distance(z, r) < margin * row.lower.sqrt(),
+                    }
+            })
+            .collect();
+        let mut at = 0;
+        all.rows.retain(|_| {
+            at += 1;
+            wanted[at - 1]
+        });
+        all.index = (0..all.n_all).filter(|&r| wanted[r]).collect();
+        all
+    }
+
+    /// Number of all the spec's rows (those left out included).
+    pub fn n_all_rows(&self) -> usize {
+        self.n_all
+    }
+
+    /// For each of all the spec's rows, whether it is one of these.
+    pub fn membership(&self) -> Vec<bool> {
+        let mut v = vec![false; self.n_all];
+        for &r in &self.index {
+            v[r] = true;
+        }
+        v
+    }
+
+    /// Values of these rows (multipliers) spread over all the spec's rows,
+    /// zero on the rows left out.
+    pub fn expand(&self, values: &[f64]) -> Vec<f64> {
+        let mut all = vec![0.0; self.n_all];
+        for (&r, &v) in self.index.iter().zip(values) {
+            all[r] = v;
+        }
+        all
+    }
+
+    /// Values over all the spec's rows restricted to these rows.
+    pub fn restrict(&self, all: &[f64]) -> Vec<f64> {
+        self.index
+            .iter()
+            .map(|&r| all.get(r).copied().unwrap_or(0.0))
+            .collect()
     }
 
     /// The obstacles.

@@ -44,7 +44,7 @@ pub use horizon::{one_closed_loop, Horizon, HorizonSolve, HorizonSpec, StepBudge
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
     solve, solve_from, solver_options, solver_setup, transcribe, LastIterate, PlanSettings,
-    SolverSetup, IN_MEMORY,
+    SolverSetup, IN_MEMORY, SCREEN_MARGIN,
 };
 pub use spec::{
     check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,

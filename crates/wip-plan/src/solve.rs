@@ -2,6 +2,7 @@
 //! and the plan with its diagnosis.
 
 use crate::diagnose;
+use crate::distance::DistanceRows;
 use crate::error::PlanError;
 use crate::init;
 use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
@@ -202,20 +203,47 @@ fn warm_from_plan<S>(
     Ok((z, Some((z_l, z_u, lambda))))
 }
 
-/// Build the NLP of a spec (initial guess included), without solving it.
+/// Build the NLP of a spec (initial guess included, all its distance rows),
+/// without solving it.
 pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
-    transcribe_from::<serde_json::Value>(spec, None, &|| Ok(()))
+    transcribe_from::<serde_json::Value>(spec, None, &|| Ok(()), None)
+}
+
+/// How near its disc's edge an obstacle row's point must be, in units of the
+/// inflated radius, for a screened solve to include the row (see
+/// [`DistanceRows::near`]). On obstacles-5, obstacles-10 and twelve variants
+/// of them with the discs moved at random (both models, 28 solves), 1.5
+/// never needed a second solve, reached the same optima as all the rows in
+/// 645 iterations against 691, and took 0.56× their time (1.25: two second
+/// solves; 0.75: all of them).
+pub const SCREEN_MARGIN: f64 = 1.5;
+
+/// After this many screened solves that each found rows violated, the next
+/// solve has all the rows.
+const MAX_SCREENED_ROUNDS: usize = 3;
+
+/// A row left out of a screened solve counts as violated when the answer is
+/// more than this far inside its disc (m).
+const SCREEN_VIOLATION: f64 = 1e-9;
+
+/// The model of a spec's parameters.
+fn model_of(spec: &Spec) -> Result<Model, PlanError> {
+    Model::new(spec.params)
+        .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))
 }
 
 /// [`transcribe`], warm-started from `warm` when given (instead of the spec's
-/// `init`); `stopped` is asked between the set-up's steps and its error returned.
+/// `init`); `stopped` is asked between the set-up's steps and its error
+/// returned. With `screen`, the obstacle rows are those near the initial
+/// point within that margin ([`DistanceRows::near`]) and those with a
+/// multiplier in the warm start; else all of them.
 fn transcribe_from<S>(
     spec: &Spec,
     warm: Option<&wip_format::Plan<S>>,
     stopped: &dyn Fn() -> Result<(), PlanError>,
+    screen: Option<f64>,
 ) -> Result<Transcription, PlanError> {
-    let model = Model::new(spec.params)
-        .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))?;
+    let model = model_of(spec)?;
     let (x0, warm) = match (warm, &spec.init) {
         (Some(plan), _) => warm_from_plan(spec, &model, plan, Path::new(IN_MEMORY))?,
         (None, InitKind::Interpolate) => (init::interpolate(&initial_timing(spec)), None),
@@ -233,7 +261,26 @@ fn transcribe_from<S>(
         )));
     }
     stopped()?;
-    let Some(mut nlp) = Transcription::new_stoppable(spec, &model, x0, &|| stopped().is_err())
+    let dynamics_rows = spec.layout().n_rows();
+    let distance = match screen {
+        Some(margin) => {
+            // A row with a multiplier in the warm start was active there.
+            let active: Vec<bool> = warm
+                .as_ref()
+                .map(|(_, _, l)| l[dynamics_rows..].iter().map(|v| *v != 0.0).collect())
+                .unwrap_or_default();
+            DistanceRows::near(spec, &x0, margin, &active)
+        }
+        None => DistanceRows::new(spec),
+    };
+    let warm = warm.map(|(z_l, z_u, mut lambda)| {
+        let rows = distance.restrict(&lambda[dynamics_rows..]);
+        lambda.truncate(dynamics_rows);
+        lambda.extend(rows);
+        (z_l, z_u, lambda)
+    });
+    let Some(mut nlp) =
+        Transcription::new_stoppable(spec, &model, x0, distance, &|| stopped().is_err())
     else {
         // Asked to stop (the flag cannot be cleared: say it was an interrupt if it was).
         return Err(stopped().err().unwrap_or(PlanError::Stopped {
@@ -244,9 +291,7 @@ fn transcribe_from<S>(
     };
     // Start inside the bounds: IPOPT would move the point anyway, and a guess
     // outside them is a sign of trouble worth fixing here.
-    for i in 0..nlp.x0.len() {
-        nlp.x0[i] = nlp.x0[i].clamp(nlp.x_l[i], nlp.x_u[i]);
-    }
+    nlp.clamp_start();
     nlp.warm = warm;
     Ok(nlp)
 }
@@ -378,18 +423,22 @@ fn solve_impl<S>(
         Ok(())
     };
     stopped_before_start(&spec)?;
-    let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec))?;
+    let screen =
+        (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
+    let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), screen)?;
     stopped_before_start(&spec)?;
     let mut options =
         solver_setup(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?.options;
     if let Some(log) = &settings.ipopt_log {
         options = options.output_file(log);
     }
+    // The first solve's options are the plan's: a screened solve repeats
+    // from them deterministically.
+    let recorded = recorded_options(&options);
     let last_iterate = settings.last_iterate.clone();
     let evaluated = last_iterate
         .as_ref()
         .map(|_| std::sync::Arc::new(std::sync::Mutex::new(Vec::new())));
-    nlp.last_point = evaluated.clone();
     // The wall-clock limit is checked at every iteration, around the caller's
     // progress callback, and inside the built-in solver's analysis and factorisations.
     let timed_out = std::cell::Cell::new(false);
@@ -409,8 +458,14 @@ fn solve_impl<S>(
     };
     let mut history = History::default();
     let mut progress = progress;
+    // Iterations of earlier screened solves, so that the history counts on.
+    let iterations_before = std::cell::Cell::new(0);
     let mut watch = |info: &IterationInfo| -> bool {
-        push_history(&mut history, info);
+        let info = IterationInfo {
+            iter: info.iter + iterations_before.get(),
+            ..*info
+        };
+        push_history(&mut history, &info);
         if let (Some(last), Some(Ok(z))) = (&last_iterate, evaluated.as_ref().map(|e| e.lock())) {
             if !z.is_empty() {
                 last.set(info.iter, &z);
@@ -419,29 +474,77 @@ fn solve_impl<S>(
         if over_time() || asked_to_stop() {
             return false;
         }
-        progress.as_mut().is_none_or(|p| p(info))
+        progress.as_mut().is_none_or(|p| p(&info))
     };
     // Inside the built-in solver's factorisations too: one iteration of a
     // long horizon takes seconds.
     let stop_now = || over_time() || asked_to_stop();
-    let outcome = ipopt::interruptible(&stop_now, || {
-        ipopt::solve(&mut nlp, &options, Some(&mut watch))
-    });
-    let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
-    let (solution, panic_message) = match outcome {
-        Ok(s) => (s, None),
-        Err(ipopt::SolveError::CallbackPanicked {
-            callback,
-            message,
-            solution,
-        }) => (
-            *solution,
-            Some(format!(
-                "internal error: callback {callback} panicked: {message}"
-            )),
-        ),
-        Err(e) => return Err(solver_error(&spec, e)),
+    let all_rows = DistanceRows::new(&spec);
+    // Where every screened solve starts.
+    let start = (nlp.x0.clone(), nlp.warm.clone(), nlp.distance.clone());
+    let (mut wall, mut function, mut rounds) = (0.0, 0.0, 0);
+    let (solution, panic_message, rows_missed) = loop {
+        nlp.last_point = evaluated.clone();
+        let outcome = ipopt::interruptible(&stop_now, || {
+            ipopt::solve(&mut nlp, &options, Some(&mut watch))
+        });
+        rounds += 1;
+        let (solution, panic_message) = match outcome {
+            Ok(s) => (s, None),
+            Err(ipopt::SolveError::CallbackPanicked {
+                callback,
+                message,
+                solution,
+            }) => (
+                *solution,
+                Some(format!(
+                    "internal error: callback {callback} panicked: {message}"
+                )),
+            ),
+            Err(e) => return Err(solver_error(&spec, e)),
+        };
+        wall += solution.wall_time.as_secs_f64();
+        function += solution.function_time.as_secs_f64();
+        iterations_before.set(iterations_before.get() + solution.iterations);
+        let solved = solution.status.is_success() && panic_message.is_none();
+        if screen.is_none() || !solved {
+            break (solution, panic_message, 0);
+        }
+        // The rows the solve had hold to IPOPT's tolerance; check the others.
+        let had = nlp.distance.membership();
+        let missed = (0..all_rows.n_rows())
+            .filter(|&r| !had[r] && all_rows.distance(&solution.x, r) < -SCREEN_VIOLATION)
+            .count();
+        if missed == 0 {
+            break (solution, panic_message, 0);
+        }
+        // Again from the same start, with the rows near this answer added
+        // (or all of them): the answer lies inside a disc, a poor point to
+        // start from (from there the explicit model took 254 iterations to a
+        // worse optimum on a path the waypoint pulls through a disc).
+        let keep = if rounds >= MAX_SCREENED_ROUNDS {
+            vec![true; all_rows.n_rows()]
+        } else {
+            had
+        };
+        let distance = DistanceRows::near(&spec, &solution.x, SCREEN_MARGIN, &keep);
+        let (x0, warm, first_rows) = &start;
+        let m = nlp.n_dynamics_rows();
+        let warm = warm.as_ref().map(|(z_l, z_u, l)| {
+            let mut lambda = l[..m].to_vec();
+            lambda.extend(distance.restrict(&first_rows.expand(&l[m..])));
+            (z_l.clone(), z_u.clone(), lambda)
+        });
+        let model = model_of(&spec)?;
+        let Some(next) =
+            Transcription::new_stoppable(&spec, &model, x0.clone(), distance, &stop_now)
+        else {
+            break (solution, panic_message, missed);
+        };
+        nlp = next;
+        nlp.warm = warm;
     };
+    let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
     if solution.status == ipopt::SolveStatus::InvalidOption && solution.iterations == 0 {
         // IPOPT took an option's value but could not use it (a linear solver
         // that is not installed): bad input, not a failed solve.
@@ -451,7 +554,8 @@ fn solve_impl<S>(
              its own message is above): check `solver.options`",
         )));
     }
-    let converged = solution.status.is_success() && panic_message.is_none();
+    // A screened solve stopped between its rounds has rows it did not satisfy.
+    let converged = solution.status.is_success() && panic_message.is_none() && rows_missed == 0;
     let z = &solution.x;
     let n = spec.n_steps;
     let (states, controls) = nlp.layout.unpack(z);
@@ -468,9 +572,9 @@ fn solve_impl<S>(
         converged,
         message: String::new(),
         objective: nlp.objective_value(z),
-        iterations: solution.iterations,
-        solve_seconds: solution.wall_time.as_secs_f64(),
-        function_seconds: solution.function_time.as_secs_f64(),
+        iterations: iterations_before.get(),
+        solve_seconds: wall,
+        function_seconds: function,
         model: spec.model,
         hessian: Some(spec.hessian),
         init: Some(spec.init.clone()),
@@ -500,13 +604,20 @@ fn solve_impl<S>(
             dynamics: solution.lambda[..nlp.n_dynamics_rows()].to_vec(),
             bound_lower: solution.z_l.clone(),
             bound_upper: solution.z_u.clone(),
-            distance: solution.lambda[nlp.n_dynamics_rows()..].to_vec(),
+            distance: nlp
+                .distance
+                .expand(&solution.lambda[nlp.n_dynamics_rows()..]),
+        }),
+        screening: screen.map(|_| wip_format::Screening {
+            rows_solved: nlp.distance.n_rows(),
+            rows_all: all_rows.n_rows(),
+            rounds,
         }),
         max_dynamics_residual,
         max_bound_violation,
         spec: Some(spec.raw.clone()),
         history,
-        options: recorded_options(&options),
+        options: recorded,
         versions: Versions {
             wip: env!("CARGO_PKG_VERSION").into(),
             ipopt: ipopt::ipopt_version().into(),

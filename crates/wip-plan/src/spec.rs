@@ -327,6 +327,12 @@ pub struct SolverSpec {
     /// The linear solver of IPOPT's KKT systems (default `builtin`).
     #[serde(default, skip_serializing_if = "LinearSolverKind::is_default")]
     pub linear_solver: LinearSolverKind,
+    /// Solve with the obstacle rows near the path only, check every row at
+    /// the answer and solve again with the violated ones added (default
+    /// `true`; the answer satisfies every row either way). `false` gives
+    /// IPOPT all of them at once.
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub screen_obstacles: bool,
     /// Raw IPOPT options: name to string, integer or number. A name may be
     /// given once; the options of [`REFUSED_OPTIONS`] are refused.
     #[serde(default, deserialize_with = "unique_options")]
@@ -363,6 +369,12 @@ impl LinearSolverKind {
 fn default_tol() -> f64 {
     1e-8
 }
+fn yes() -> bool {
+    true
+}
+fn is_yes(b: &bool) -> bool {
+    *b
+}
 fn default_max_iter() -> usize {
     500
 }
@@ -374,6 +386,7 @@ impl Default for SolverSpec {
             max_iter: default_max_iter(),
             time_limit: None,
             linear_solver: LinearSolverKind::Builtin,
+            screen_obstacles: true,
             options: Default::default(),
         }
     }

@@ -118,17 +118,21 @@ pub struct Transcription {
 }
 
 impl Transcription {
-    /// Build the NLP of a validated spec, with `x0` as initial point.
+    /// Build the NLP of a validated spec, with `x0` as initial point and all
+    /// its distance rows.
     pub fn new(spec: &Spec, model: &Model, x0: Vec<f64>) -> Transcription {
-        Transcription::new_stoppable(spec, model, x0, &|| false).expect("never asked to stop")
+        Transcription::new_stoppable(spec, model, x0, DistanceRows::new(spec), &|| false)
+            .expect("never asked to stop")
     }
 
-    /// [`Transcription::new`], asking `stop` between its steps (a long
-    /// horizon takes seconds to set up); `None` when it said to stop.
+    /// [`Transcription::new`] with the distance rows given (all of the
+    /// spec's or some, [`DistanceRows::near`]), asking `stop` between its
+    /// steps (a long horizon takes seconds to set up); `None` when it said to stop.
     pub(crate) fn new_stoppable(
         spec: &Spec,
         model: &Model,
         x0: Vec<f64>,
+        distance: DistanceRows,
         stop: &dyn Fn() -> bool,
     ) -> Option<Transcription> {
         let n = spec.n_steps;
@@ -185,7 +189,6 @@ impl Transcription {
                 }
             }
         }
-        let distance = DistanceRows::new(spec);
         let mut distance_hess = Vec::new();
         for (r, a, b, coefficient) in distance.hessian_terms() {
             distance_hess.push((entry(a, b), r, coefficient));
@@ -223,6 +226,13 @@ impl Transcription {
             last_point: None,
             tracking: None,
         })
+    }
+
+    /// Moves the initial point inside the variable bounds.
+    pub(crate) fn clamp_start(&mut self) {
+        for i in 0..self.x0.len() {
+            self.x0[i] = self.x0[i].clamp(self.x_l[i], self.x_u[i]);
+        }
     }
 
     /// Number of variables.
@@ -677,19 +687,31 @@ mod tests {
         let model = Model::new(spec.params).unwrap();
         let x0 = vec![0.0; spec.layout().n_vars()];
         let asked = Cell::new(0);
-        let nlp = Transcription::new_stoppable(&spec, &model, x0.clone(), &|| {
-            asked.set(asked.get() + 1);
-            false
-        });
+        let nlp = Transcription::new_stoppable(
+            &spec,
+            &model,
+            x0.clone(),
+            DistanceRows::new(&spec),
+            &|| {
+                asked.set(asked.get() + 1);
+                false
+            },
+        );
         assert!(nlp.is_some());
         let steps = asked.get();
         assert!(steps >= 3, "asked {steps} times");
         for stop_at in 1..=steps {
             let asked = Cell::new(0);
-            let nlp = Transcription::new_stoppable(&spec, &model, x0.clone(), &|| {
-                asked.set(asked.get() + 1);
-                asked.get() >= stop_at
-            });
+            let nlp = Transcription::new_stoppable(
+                &spec,
+                &model,
+                x0.clone(),
+                DistanceRows::new(&spec),
+                &|| {
+                    asked.set(asked.get() + 1);
+                    asked.get() >= stop_at
+                },
+            );
             assert!(nlp.is_none(), "told to stop at question {stop_at}");
             assert_eq!(asked.get(), stop_at, "no question after the stop");
         }

@@ -85,11 +85,18 @@ fn check_plan(spec: &Spec, plan: &Plan, label: &str) {
     }
     for p in &spec.poses {
         let x = s[p.node];
-        assert!(
-            (x[0] - p.x).abs() < 1e-8 && (x[1] - p.y).abs() < 1e-8,
-            "{label}: pose at node {}",
-            p.node
-        );
+        match p.tolerance.and_then(|t| t.position) {
+            Some(d) => assert!(
+                (x[0] - p.x).hypot(x[1] - p.y) <= d + 1e-8,
+                "{label}: pose at node {} farther than its tolerance",
+                p.node
+            ),
+            None => assert!(
+                (x[0] - p.x).abs() < 1e-8 && (x[1] - p.y).abs() < 1e-8,
+                "{label}: pose at node {}",
+                p.node
+            ),
+        }
     }
     let model = Model::new(spec.params).unwrap();
     let mut worst_step = 0.0f64;
@@ -218,4 +225,82 @@ fn a_warm_start_from_the_plan_reuses_its_distance_multipliers() {
         again.iterations
     );
     assert!((again.objective - plan.objective).abs() < 1e-9 * plan.objective);
+}
+
+/// The spec with the screening of the obstacle rows switched off: IPOPT gets
+/// every row at once.
+fn all_rows(spec: &Spec) -> Spec {
+    let mut spec = spec.clone();
+    spec.solver.screen_obstacles = false;
+    spec
+}
+
+#[test]
+fn a_screened_solve_reaches_the_optimum_of_all_rows_with_a_fraction_of_them() {
+    let spec = example("obstacles-5.json");
+    let n_rows = 5 * (2 * spec.n_steps + 1);
+    for model in [Formulation::Explicit, Formulation::Implicit] {
+        let label = format!("obstacles-5 {model}");
+        let screened = solve(&spec, model);
+        let full = solve(&all_rows(&spec), model);
+        check_plan(&spec, &screened, &label);
+        let s = screened.screening.expect("the solve was screened");
+        assert_eq!(full.screening, None, "all rows: no screening recorded");
+        eprintln!(
+            "{label}: {} of {} rows, {} solve(s), {} iterations (all rows: {})",
+            s.rows_solved, s.rows_all, s.rounds, screened.iterations, full.iterations
+        );
+        assert_eq!(s.rows_all, n_rows);
+        assert!(s.rows_solved * 4 < n_rows, "{label}: {s:?}");
+        assert!(
+            (screened.objective - full.objective).abs() <= 1e-7 * full.objective,
+            "{label}: screened {:.10e}, all rows {:.10e}",
+            screened.objective,
+            full.objective
+        );
+        // Multipliers for every row, zero on those IPOPT did not have; the
+        // rows that bind are among those it had (they match all rows' solve).
+        let (m, mf) = (
+            screened.multipliers.as_ref().unwrap(),
+            full.multipliers.as_ref().unwrap(),
+        );
+        assert_eq!(m.distance.len(), n_rows);
+        let zero = m.distance.iter().filter(|l| **l == 0.0).count();
+        assert_eq!(zero, n_rows - s.rows_solved, "{label}");
+        for (r, (a, b)) in m.distance.iter().zip(&mf.distance).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-3 * b.abs().max(1e-6),
+                "{label}: row {r}: multiplier {a:.3e} screened, {b:.3e} with all rows"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_path_pulled_through_a_disc_its_guess_avoids_is_solved_again_with_that_discs_rows() {
+    // The guess bends up through the loose waypoint, far from the disc;
+    // without its rows the optimum runs straight through it.
+    let spec = Spec::from_json_str(
+        r#"{"h": 0.05,
+            "start": {"x": 0, "y": 0, "theta": 0},
+            "waypoints": [{"t": 2, "x": 2, "y": 1.5, "tolerance": {"position": 2.0}}],
+            "goal": {"t": 4, "x": 4, "y": 0, "theta": 0},
+            "obstacles": [{"x": 2, "y": 0, "radius": 0.2}]}"#,
+        Path::new("."),
+    )
+    .unwrap();
+    let nlp = wip_plan::transcribe(&spec).unwrap();
+    let near_at_start = wip_plan::DistanceRows::near(&spec, &nlp.x0, wip_plan::SCREEN_MARGIN, &[]);
+    assert!(
+        (0..near_at_start.n_rows()).all(|r| near_at_start.distance(&nlp.x0, r) > 0.0),
+        "the guess clears the disc"
+    );
+    for model in [Formulation::Explicit, Formulation::Implicit] {
+        let label = format!("pulled through {model}");
+        let plan = solve(&spec, model);
+        let s = plan.screening.expect("screened");
+        assert!(s.rounds >= 2, "{label}: {s:?}");
+        assert!(s.rows_solved > near_at_start.n_rows(), "{label}: {s:?}");
+        check_plan(&spec, &plan, &label);
+    }
 }
