@@ -43,8 +43,8 @@ pub use error::{PlanError, SpecError};
 pub use horizon::{one_closed_loop, Horizon, HorizonSolve, HorizonSpec, StepBudget};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
-    solve, solve_from, solver_options, solver_setup, transcribe, LastIterate, PlanSettings,
-    SolverSetup, IN_MEMORY, SCREEN_MARGIN,
+    objective_scale, solve, solve_from, solver_options, solver_setup, transcribe, LastIterate,
+    PlanSettings, SolverSetup, IN_MEMORY, MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
 };
 pub use spec::{
     check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,

@@ -226,6 +226,32 @@ const MAX_SCREENED_ROUNDS: usize = 3;
 /// more than this far inside its disc (m).
 const SCREEN_VIOLATION: f64 = 1e-9;
 
+/// What [`objective_scale`] brings the objective at the initial point to.
+pub const OBJECTIVE_TARGET: f64 = 5.0;
+
+/// The largest factor [`objective_scale`] scales an objective by.
+pub const MAX_OBJECTIVE_SCALE: f64 = 1e4;
+
+/// IPOPT's `obj_scaling_factor` for an objective worth `f0` at the initial
+/// point: `OBJECTIVE_TARGET / |f0|` within `[1, MAX_OBJECTIVE_SCALE]`
+/// (`None` for a non-finite or zero `f0`: a guess without torques says
+/// nothing about the scale). Objectives are only scaled up: the effort of a
+/// robot this size is about 1e-3, and unscaled, IPOPT's dual infeasibility
+/// met `tol` while the objective was still far from its optimum, and its
+/// adaptive barrier parameter fell to its floor early (IPOPT's own
+/// gradient-based scaling only ever scales down). Measured on 80 solves
+/// (ten random variants each of obstacles-5, obstacles-10, tolerances and
+/// the paper task, both models): 3370 iterations, the longest 293, and one
+/// failure unscaled; 1718, the longest 87, and none with the target 5
+/// (tried before the screening margin was final: 3 gave 2189 iterations,
+/// 10 gave 2841 and two failures, the same for 4, 6 and 7 within 15 %).
+/// An infeasible problem takes longer to be called so: 363 iterations
+/// instead of 155 on examples/infeasible-tight-torque.json.
+pub fn objective_scale(f0: f64) -> Option<f64> {
+    (f0.is_finite() && f0 != 0.0)
+        .then(|| (OBJECTIVE_TARGET / f0.abs()).clamp(1.0, MAX_OBJECTIVE_SCALE))
+}
+
 /// The model of a spec's parameters.
 fn model_of(spec: &Spec) -> Result<Model, PlanError> {
     Model::new(spec.params)
@@ -431,6 +457,11 @@ fn solve_impl<S>(
         solver_setup(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?.options;
     if let Some(log) = &settings.ipopt_log {
         options = options.output_file(log);
+    }
+    if !spec.solver.options.contains_key("obj_scaling_factor") {
+        if let Some(scale) = objective_scale(nlp.objective_value(&nlp.x0)) {
+            options = options.raw("obj_scaling_factor", scale);
+        }
     }
     // The first solve's options are the plan's: a screened solve repeats
     // from them deterministically.

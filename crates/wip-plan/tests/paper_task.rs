@@ -240,3 +240,58 @@ fn a_spec_built_in_code_equals_the_same_spec_read_from_json() {
     );
     assert_eq!(a.states, b.states, "the same problem gives the same plan");
 }
+
+#[test]
+fn the_objective_scaling_changes_the_iterations_not_the_optimum() {
+    let (explicit, _) = solutions();
+    // IPOPT's iteration 0 is the guess moved slightly into the bounds.
+    let f0 = explicit.history.objective[0];
+    let scale = explicit
+        .options
+        .iter()
+        .find(|(k, _)| k == "obj_scaling_factor")
+        .map(|(_, v)| v.parse::<f64>().unwrap())
+        .expect("the plan records the factor");
+    assert!(
+        (scale * f0 / wip_plan::OBJECTIVE_TARGET - 1.0).abs() < 1e-2,
+        "scale {scale}, f0 {f0}"
+    );
+    // The same solve as IPOPT sees it without the factor.
+    let mut spec = paper_spec();
+    spec.solver
+        .options
+        .insert("obj_scaling_factor".into(), serde_json::json!(1.0));
+    let unscaled = wip_plan::solve(&spec, &PlanSettings::default(), None).unwrap();
+    assert!(unscaled.converged, "{}", unscaled.message);
+    eprintln!(
+        "scaled by {scale:.1}: {} iterations; unscaled: {}",
+        explicit.iterations, unscaled.iterations
+    );
+    assert!(
+        (unscaled.objective - explicit.objective).abs() <= 1e-9 * explicit.objective,
+        "scaled {:.12e}, unscaled {:.12e}",
+        explicit.objective,
+        unscaled.objective
+    );
+    let worst = explicit
+        .states
+        .iter()
+        .zip(&unscaled.states)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-5, "states differ by {worst:.2e}");
+    assert!(
+        explicit.iterations < unscaled.iterations,
+        "scaled {} iterations, unscaled {}",
+        explicit.iterations,
+        unscaled.iterations
+    );
+    // Objectives of 5 or more, zero and non-finite ones are left alone.
+    assert_eq!(wip_plan::objective_scale(8.0), Some(1.0));
+    assert_eq!(wip_plan::objective_scale(0.0), None);
+    assert_eq!(wip_plan::objective_scale(f64::NAN), None);
+    assert_eq!(
+        wip_plan::objective_scale(1e-12),
+        Some(wip_plan::MAX_OBJECTIVE_SCALE)
+    );
+}
