@@ -2,7 +2,8 @@
 //! the ratios compare like with like on a shared machine:
 //!
 //! 1. default settings, both models, median of `WIP_BENCH_RUNS` (5) solves:
-//!    iterations, objective, ms per solve and per iteration;
+//!    iterations, objective, ms per solve and per iteration; the same for
+//!    examples/obstacles-5.json;
 //! 2. the horizon sweep N = 160, 640, 2560, 10240 (h = 0.05 … 0.00078125):
 //!    ms per iteration, its growth per 4× N, the built-in solver's analysis
 //!    time; MUMPS up to `WIP_BENCH_MUMPS_MAX_N` (2560; its analysis alone takes
@@ -62,12 +63,13 @@ fn ms_or_dash(x: Option<f64>, digits: usize) -> String {
     x.map_or_else(|| "-".into(), |v| format!("{:.digits$}", 1e3 * v))
 }
 
-/// Table 1: the paper task with default settings, both models, both solvers.
+/// Table 1: a task (the paper's, then obstacles-5) with default settings,
+/// both models, both solvers.
 /// For the built-in solver the time splits into its own (analysis,
 /// factorisations, solves) and the rest (IPOPT's own work and the model's
 /// evaluations): the rest is what no linear solver can remove.
-fn paper_task(spec: &Spec, runs: usize) -> serde_json::Value {
-    println!("== Paper task, default settings (median of {runs} solves)");
+fn task_table(label: &str, spec: &Spec, runs: usize) -> serde_json::Value {
+    println!("\n== {label}, default settings (median of {runs} solves)");
     println!(
         "{:<9} {:<8} {:>6} {:>17} {:>10} {:>12} {:>8} {:>8} {:>11} {:>9}",
         "model",
@@ -240,7 +242,12 @@ fn main() {
     let runs = env_usize("WIP_BENCH_RUNS", 5);
     let mumps_max_n = env_usize("WIP_BENCH_MUMPS_MAX_N", 2560);
     let mut json = serde_json::Map::new();
-    json.insert("paper_task".into(), paper_task(&spec, runs));
+    json.insert("paper_task".into(), task_table("Paper task", &spec, runs));
+    let obstacles = Spec::from_file(&root.join("examples/obstacles-5.json")).expect("obstacles-5");
+    json.insert(
+        "obstacles_5".into(),
+        task_table("Obstacles-5", &obstacles, runs),
+    );
     json.insert(
         "horizon_sweep".into(),
         horizon_sweep(&spec, &root, mumps_max_n),
