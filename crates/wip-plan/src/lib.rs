@@ -47,8 +47,8 @@ pub use solve::{
     PlanSettings, SolverSetup, IN_MEMORY, MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
 };
 pub use spec::{
-    check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,
-    MAX_TIME_LIMIT, REFUSED_OPTIONS,
+    check_solver_options, check_time_limit, ipopt_number, IPOPT_INTEGER_OPTIONS,
+    LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING, MAX_TIME_LIMIT, REFUSED_OPTIONS,
 };
 pub use spec::{
     Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,

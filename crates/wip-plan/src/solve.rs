@@ -369,18 +369,15 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
     for (name, value) in &spec.solver.options {
         o = match value {
             serde_json::Value::String(s) => o.raw(name.as_str(), s.as_str()),
-            serde_json::Value::Number(n) if n.is_i64() => {
-                match i32::try_from(n.as_i64().unwrap_or(i64::MAX)) {
-                    Ok(i) => o.raw(name.as_str(), i),
-                    Err(_) => {
-                        return Err(PlanError::Spec(crate::SpecError::field(
-                            format!("solver.options.{name}"),
-                            format!("integer {n} is out of range"),
-                        )))
-                    }
+            serde_json::Value::Number(n) => match crate::spec::ipopt_number(name, n) {
+                Ok(v) => o.raw(name.as_str(), v),
+                Err(m) => {
+                    return Err(PlanError::Spec(crate::SpecError::field(
+                        format!("solver.options.{name}"),
+                        m,
+                    )))
                 }
-            }
-            serde_json::Value::Number(n) => o.raw(name.as_str(), n.as_f64().unwrap_or(f64::NAN)),
+            },
             other => {
                 return Err(PlanError::Spec(crate::SpecError::field(
                     format!("solver.options.{name}"),

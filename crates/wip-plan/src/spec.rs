@@ -58,6 +58,92 @@ pub const REFUSED_OPTIONS: &[(&str, &str)] = &[
 /// The linear solvers `solver.options.linear_solver` may name (the ones installed).
 pub const LINEAR_SOLVER_NAMES: &[&str] = &["builtin", "mumps"];
 
+/// IPOPT 3.11.9's integer options (sorted; from its source, tag
+/// `releases/3.11.9`: every `Add…IntegerOption`). A number in
+/// `solver.options` reaches IPOPT as an integer for these and as a real
+/// number for any other name, so that `"obj_scaling_factor": 100` and
+/// `"max_iter": 500.0` both mean what they say.
+pub const IPOPT_INTEGER_OPTIONS: &[&str] = &[
+    "accept_after_max_steps",
+    "acceptable_iter",
+    "adaptive_mu_kkterror_red_iters",
+    "debug_print_level",
+    "derivative_test_first_index",
+    "file_print_level",
+    "filter_reset_trigger",
+    "inexact_desired_pd_residual_iter",
+    "inexact_normal_max_iter",
+    "inexact_regularization_ls_count_trigger",
+    "limited_memory_max_history",
+    "limited_memory_max_skipping",
+    "ma57_block_size",
+    "ma57_node_amalgamation",
+    "ma57_pivot_order",
+    "ma57_small_pivot_flag",
+    "ma77_buffer_lpage",
+    "ma77_buffer_npage",
+    "ma77_file_size",
+    "ma77_maxstore",
+    "ma77_nemin",
+    "ma77_print_level",
+    "ma86_nemin",
+    "ma86_print_level",
+    "ma97_nemin",
+    "ma97_print_level",
+    "max_filter_resets",
+    "max_iter",
+    "max_refinement_steps",
+    "max_resto_iter",
+    "max_soc",
+    "max_soft_resto_iters",
+    "min_refinement_steps",
+    "mumps_mem_percent",
+    "mumps_permuting_scaling",
+    "mumps_pivot_order",
+    "mumps_scaling",
+    "num_linear_variables",
+    "pardiso_iter_coarse_size",
+    "pardiso_iter_max_levels",
+    "pardiso_iter_max_row_fill",
+    "pardiso_max_droptol_corrections",
+    "pardiso_max_iter",
+    "pardiso_max_iterative_refinement_steps",
+    "pardiso_msglvl",
+    "pardiso_out_of_core_power",
+    "print_frequency_iter",
+    "print_level",
+    "quality_function_max_section_steps",
+    "watchdog_shortened_iter_trigger",
+    "watchdog_trial_iter_max",
+    "wsmp_max_iter",
+    "wsmp_num_threads",
+    "wsmp_ordering_option",
+    "wsmp_ordering_option2",
+    "wsmp_scaling",
+    "wsmp_write_matrix_iteration",
+];
+
+/// The value IPOPT gets for the number `n` given as option `name`: an
+/// integer for [`IPOPT_INTEGER_OPTIONS`] (refused unless whole and within 32
+/// bits), else a real number.
+pub fn ipopt_number(name: &str, n: &serde_json::Number) -> Result<ipopt::OptionValue, String> {
+    if IPOPT_INTEGER_OPTIONS.binary_search(&name).is_ok() {
+        let whole = n.as_i64().or_else(|| {
+            n.as_f64()
+                .filter(|v| v.fract() == 0.0 && v.abs() < 1e18)
+                .map(|v| v as i64)
+        });
+        match whole {
+            Some(i) => i32::try_from(i)
+                .map(ipopt::OptionValue::Int)
+                .map_err(|_| format!("integer {n} is out of range (IPOPT's integers are 32-bit)")),
+            None => Err(format!("IPOPT's `{name}` is an integer option: got {n}")),
+        }
+    } else {
+        Ok(ipopt::OptionValue::Num(n.as_f64().unwrap_or(f64::NAN)))
+    }
+}
+
 /// Check the raw IPOPT options of a spec: none of [`REFUSED_OPTIONS`], a
 /// linear solver that is installed, strings or numbers only.
 pub fn check_solver_options(
@@ -76,15 +162,10 @@ pub fn check_solver_options(
             }
         }
         match value {
-            serde_json::Value::Number(n)
-                if n.as_i64().is_some_and(|i| i32::try_from(i).is_err()) =>
-            {
-                return Err(SpecError::field(
-                    field,
-                    format!("integer {n} is out of range (IPOPT's integers are 32-bit)"),
-                ))
+            serde_json::Value::Number(n) => {
+                ipopt_number(name, n).map_err(|m| SpecError::field(field.clone(), m))?;
             }
-            serde_json::Value::String(_) | serde_json::Value::Number(_) => {}
+            serde_json::Value::String(_) => {}
             other => {
                 return Err(SpecError::field(
                     field,

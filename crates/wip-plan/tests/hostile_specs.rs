@@ -204,3 +204,51 @@ fn item8_the_last_iterate_is_shared_during_the_solve() {
     assert_eq!(iteration, plan.iterations);
     assert_eq!(z.len(), spec.layout().n_vars());
 }
+
+// A number reaches IPOPT with the option's own type: `"obj_scaling_factor":
+// 100` was refused as an integer for a real option, `"max_iter": 500.0` as a
+// real number for an integer one.
+#[test]
+fn numbers_reach_ipopt_with_the_options_own_type() {
+    let solved = |options: serde_json::Value| {
+        let text = edited(|v| v["solver"] = serde_json::json!({ "options": options }));
+        let spec = Spec::from_json_str(&text, Path::new(".")).unwrap();
+        wip_plan::solve(&spec, &PlanSettings::default(), None).unwrap()
+    };
+    let plan = solved(serde_json::json!({ "obj_scaling_factor": 100, "max_iter": 40.0 }));
+    assert!(plan.converged, "{}", plan.message);
+    let recorded = |name: &str| {
+        plan.options
+            .iter()
+            .rev()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.clone())
+    };
+    assert_eq!(recorded("obj_scaling_factor").as_deref(), Some("1e2"));
+    assert_eq!(recorded("max_iter").as_deref(), Some("40"));
+    // A limit of 3 iterations given as 3.0 stops the solve there.
+    let stopped = solved(serde_json::json!({ "max_iter": 3.0 }));
+    assert!(
+        !stopped.converged && stopped.iterations == 3,
+        "{}",
+        stopped.status
+    );
+    for (value, want) in [
+        (serde_json::json!(2.5), "integer option"),
+        (serde_json::json!(4294967296_i64), "32-bit"),
+    ] {
+        let e = err(&edited(|v| {
+            v["solver"] = serde_json::json!({ "options": { "max_iter": value } })
+        }));
+        assert!(
+            e.contains("solver.options.max_iter") && e.contains(want),
+            "{e}"
+        );
+    }
+    // Any number for a real option, large or whole.
+    let text = edited(|v| {
+        v["solver"] =
+            serde_json::json!({ "options": { "acceptable_obj_change_tol": 4294967296_i64 } })
+    });
+    assert!(Spec::from_json_str(&text, Path::new(".")).is_ok());
+}
