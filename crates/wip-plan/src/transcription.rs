@@ -686,32 +686,23 @@ mod tests {
         .unwrap();
         let model = Model::new(spec.params).unwrap();
         let x0 = vec![0.0; spec.layout().n_vars()];
+        let build = |stop: &dyn Fn() -> bool| {
+            Transcription::new_stoppable(&spec, &model, x0.clone(), DistanceRows::new(&spec), stop)
+        };
         let asked = Cell::new(0);
-        let nlp = Transcription::new_stoppable(
-            &spec,
-            &model,
-            x0.clone(),
-            DistanceRows::new(&spec),
-            &|| {
-                asked.set(asked.get() + 1);
-                false
-            },
-        );
+        let nlp = build(&|| {
+            asked.set(asked.get() + 1);
+            false
+        });
         assert!(nlp.is_some());
         let steps = asked.get();
         assert!(steps >= 3, "asked {steps} times");
         for stop_at in 1..=steps {
             let asked = Cell::new(0);
-            let nlp = Transcription::new_stoppable(
-                &spec,
-                &model,
-                x0.clone(),
-                DistanceRows::new(&spec),
-                &|| {
-                    asked.set(asked.get() + 1);
-                    asked.get() >= stop_at
-                },
-            );
+            let nlp = build(&|| {
+                asked.set(asked.get() + 1);
+                asked.get() >= stop_at
+            });
             assert!(nlp.is_none(), "told to stop at question {stop_at}");
             assert_eq!(asked.get(), stop_at, "no question after the stop");
         }
