@@ -248,7 +248,7 @@ pub const MAX_OBJECTIVE_SCALE: f64 = 1e4;
 /// An infeasible problem takes longer to be called so: 363 iterations
 /// instead of 155 on examples/infeasible-tight-torque.json. Used with the
 /// exact Hessian only: with L-BFGS the paper task took 148 iterations
-/// instead of 87 (to 2.53245400e-3 instead of 2.53245425e-3).
+/// instead of 74 (to 2.53245400e-3 instead of 2.53245546e-3).
 pub fn objective_scale(f0: f64) -> Option<f64> {
     (f0.is_finite() && f0 != 0.0)
         .then(|| (OBJECTIVE_TARGET / f0.abs()).clamp(1.0, MAX_OBJECTIVE_SCALE))
@@ -458,7 +458,7 @@ fn solve_impl<S>(
         options = options.output_file(log);
     }
     // With L-BFGS the scaling costs iterations for accuracy (paper task:
-    // 87 -> 148 iterations, objective 2.53245425e-3 -> 2.53245400e-3).
+    // 148 iterations to 2.53245400e-3 against 74 to 2.53245546e-3).
     if spec.hessian == HessianKind::Exact && !spec.solver.options.contains_key("obj_scaling_factor")
     {
         if let Some(scale) = objective_scale(nlp.objective_value(&nlp.x0)) {
