@@ -761,11 +761,18 @@ fn solve_table<S>(ctx: &Ctx<S>) -> String {
         ("model", esc(plan.model.name())),
     ]);
     if let Some((c, j, k)) = plan.min_clearance() {
+        // Which rows IPOPT had, when the solve screened them.
+        let screened = plan.screening.map_or(String::new(), |s| {
+            format!(
+                "; IPOPT had {} of the {} clearance rows (those near the path), in {} solve(s)",
+                s.rows_solved, s.rows_all, s.rounds
+            )
+        });
         rows.push((
             "obstacles",
             format!(
                 "{} discs, robot radius {} m; smallest clearance {} m (obstacles[{j}], node {k}); \
-                 active on {} nodes or midpoints",
+                 active on {} nodes or midpoints{screened}",
                 plan.obstacles.len(),
                 num(plan.robot_radius.unwrap_or(0.0)),
                 num(c),
@@ -1179,6 +1186,20 @@ mod tests {
         assert!(
             html.contains("\"obstacles\":[{"),
             "the 3D view gets the obstacles"
+        );
+        assert!(!table.contains("clearance rows"), "no screening recorded");
+        plan.screening = Some(wip_format::Screening {
+            rows_solved: 12,
+            rows_all: 321,
+            rounds: 2,
+        });
+        let html = plan_report(&plan, &[]).unwrap();
+        let table = &html[html.find("id=\"solve-table\"").unwrap()..];
+        assert!(
+            table.contains(
+                "IPOPT had 12 of the 321 clearance rows (those near the path), in 2 solve(s)"
+            ),
+            "screening in the solve table"
         );
         // A free final time shows its scale.
         assert!(!table.contains("time scale"));
