@@ -215,8 +215,15 @@ fn ctrl_c_stops_the_solve_saves_the_last_iterate_and_exits_130() {
     let p: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     assert_eq!(p["converged"], false);
-    // Plain words, not IPOPT's "stopped on request of the progress callback".
+    // Plain words, not IPOPT's "stopped on request of the progress callback",
+    // in the status and in the diagnosis.
     assert_eq!(p["status"], "interrupted", "{}", p["status"]);
+    let message = p["message"].as_str().unwrap_or_default();
+    assert!(
+        message.starts_with("IPOPT stopped after") && message.contains(": interrupted."),
+        "{message}"
+    );
+    assert!(!message.contains("callback"), "{message}");
 }
 
 #[test]

@@ -83,11 +83,13 @@ pub fn explain(
     solution: &ipopt::Solution,
 ) -> String {
     let mut out = String::new();
+    // The plan's status says it in plain words ("time limit of 2 s reached",
+    // "interrupted", or IPOPT's status described); its iterations count
+    // every solve of a screened plan.
     let _ = writeln!(
         out,
         "IPOPT stopped after {} iterations: {}.",
-        solution.iterations,
-        solution.status.describe()
+        plan.iterations, plan.status
     );
     if let Some(f) = &nlp.failure {
         let _ = writeln!(
