@@ -148,11 +148,11 @@ impl DistanceRows {
                     }
             })
             .collect();
-        let mut at = 0;
-        all.rows.retain(|_| {
-            at += 1;
-            wanted[at - 1]
-        });
+        all.rows = std::mem::take(&mut all.rows)
+            .into_iter()
+            .zip(&wanted)
+            .filter_map(|(row, &w)| w.then_some(row))
+            .collect();
         all.index = (0..all.n_all).filter(|&r| wanted[r]).collect();
         all
     }
