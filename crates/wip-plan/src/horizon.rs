@@ -765,6 +765,19 @@ mod tests {
         (vec![[0.0; NX]; n + 1], vec![[0.0; NU]; n])
     }
 
+    /// Independent check of a solve: each of its first `steps` steps is the
+    /// explicit step of `model` (h = 0.05) with its torque, to 1e-8.
+    fn assert_explicit_steps(model: &Model, out: &HorizonSolve, steps: usize) {
+        for k in 0..steps {
+            let next = model
+                .explicit_step(0.05, &out.states[k], &out.controls[k])
+                .unwrap();
+            for (p, q) in next.iter().zip(&out.states[k + 1]) {
+                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
+            }
+        }
+    }
+
     #[test]
     fn after_set_params_the_solution_follows_the_new_robot() {
         let mut spec = HorizonSpec::new(Params::default(), 0.05, 20);
@@ -789,14 +802,9 @@ mod tests {
             Model::new(heavy).unwrap(),
             Model::new(Params::default()).unwrap(),
         );
+        assert_explicit_steps(&new, &out, 20);
         let mut off_old: f64 = 0.0;
         for k in 0..20 {
-            let next = new
-                .explicit_step(0.05, &out.states[k], &out.controls[k])
-                .unwrap();
-            for (p, q) in next.iter().zip(&out.states[k + 1]) {
-                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
-            }
             let was = old
                 .explicit_step(0.05, &out.states[k], &out.controls[k])
                 .unwrap();
@@ -849,15 +857,7 @@ mod tests {
             off_at(&pulled, 15),
             off_at(&plain, 15)
         );
-        let model = Model::new(Params::default()).unwrap();
-        for k in 0..20 {
-            let next = model
-                .explicit_step(0.05, &pulled.states[k], &pulled.controls[k])
-                .unwrap();
-            for (p, q) in next.iter().zip(&pulled.states[k + 1]) {
-                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
-            }
-        }
+        assert_explicit_steps(&Model::new(Params::default()).unwrap(), &pulled, 20);
         // Outside 1..=N there is no node to weigh; the weights come off.
         for j in [Some(0), Some(21), None] {
             h.set_arrival(j);
@@ -884,14 +884,7 @@ mod tests {
         // Independent check: every step is the explicit step of its torque,
         // and the torques replayed from x0 give the states (the tilt is
         // unstable: errors grow e-fold in a few steps, so over the first 10).
-        for k in 0..30 {
-            let next = model
-                .explicit_step(0.05, &out.states[k], &out.controls[k])
-                .unwrap();
-            for (p, q) in next.iter().zip(&out.states[k + 1]) {
-                assert!((p - q).abs() < 1e-8, "step {k}: {p} vs {q}");
-            }
-        }
+        assert_explicit_steps(&model, &out, 30);
         let replay = model.rollout(0.05, &x0, &out.controls[..10]).unwrap();
         for (a, b) in replay.iter().zip(&out.states) {
             for (p, q) in a.iter().zip(b) {
