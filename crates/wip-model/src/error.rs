@@ -6,7 +6,7 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// A parameter is out of its admissible range.
-    #[error("parameter `{field}` = {value} is invalid: it must be {requirement}")]
+    #[error("parameter `{field}` = {} is invalid: it must be {requirement}", Compact(*.value))]
     InvalidParam {
         /// JSON name of the parameter (e.g. `IWyy`).
         field: &'static str,
@@ -18,6 +18,21 @@ pub enum ModelError {
     /// The parameter JSON could not be parsed (syntax, unknown or missing field, wrong type).
     #[error("parameter JSON: {0}")]
     Json(#[source] JsonError),
+}
+
+/// A number in a message: plain within 1e-4..1e6, else in exponent form
+/// (`1e300`, not three hundred digits).
+struct Compact(f64);
+
+impl fmt::Display for Compact {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e6).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
 }
 
 /// The parser's error, shared so that [`ModelError`] stays `Clone` and

@@ -44,4 +44,4 @@ pub mod state;
 pub use batch::Formulation;
 pub use error::{JsonError, ModelError, StepError};
 pub use model::Model;
-pub use params::{ParamOverrides, Params};
+pub use params::{ParamOverrides, Params, MAX_PARAM};

@@ -175,11 +175,18 @@ impl Default for Params {
     }
 }
 
+/// Largest magnitude of a parameter (SI units: m, kg, kg m², m/s²). A
+/// Segway-like robot's are far below; beyond it the dynamics overflow (a
+/// body mass of 1e300 kg made the first evaluation infinite) instead of
+/// being refused with the parameter's name.
+pub const MAX_PARAM: f64 = 1e6;
+
 impl Params {
     /// Check MODEL.md's admissibility conditions; the error names the first bad field.
     ///
-    /// All finite; `mb, mw, rw, dw, b > 0`; `g ≥ 0`; inertias `≥ 0` with `IWyy > 0`
-    /// (so that ξ(α) = rw² Iθ(α)/dw² + IWyy is invertible).
+    /// All finite and at most [`MAX_PARAM`] in magnitude; `mb, mw, rw, dw, b > 0`;
+    /// `g ≥ 0`; inertias `≥ 0` with `IWyy > 0` (so that ξ(α) = rw² Iθ(α)/dw² +
+    /// IWyy is invertible).
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |field, value, requirement| {
             Err(ModelError::InvalidParam {
@@ -191,6 +198,9 @@ impl Params {
         for (field, value) in self.fields() {
             if !value.is_finite() {
                 return bad(field, value, "finite");
+            }
+            if value.abs() > MAX_PARAM {
+                return bad(field, value, "at most 1e6 in SI units");
             }
         }
         for (field, value) in [

@@ -52,8 +52,8 @@ pub use spec::{
 };
 pub use spec::{
     Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,
-    Obstacle, ParamsSource, RawMotion, RawPose, RawSpec, SolverSpec, Spec, Timing, GRID_TOLERANCE,
-    MAX_STEPS,
+    Obstacle, ParamsSource, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Spec, Timing,
+    GRID_TOLERANCE, MAX_STEPS,
 };
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};

@@ -286,12 +286,38 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
     let Some(t) = w.tolerance else {
         return Ok(None);
     };
-    for (field, v) in [("position", t.position), ("heading_deg", t.heading_deg)] {
+    if t.position.is_none() && t.heading_deg.is_none() {
+        return Err(SpecError::field(
+            format!("{name}.tolerance"),
+            "gives neither `position` nor `heading_deg`: give one or both, or leave `tolerance` out to pin the waypoint",
+        ));
+    }
+    // A position tolerance is a distance in the plane; a heading tolerance
+    // of 180° or more allows every heading (leave the heading out instead).
+    for (field, v, largest, unit) in [
+        ("position", t.position, MAX_COORDINATE, "m"),
+        ("heading_deg", t.heading_deg, 180.0, "°"),
+    ] {
         if let Some(v) = v {
             if !(v.is_finite() && v > 0.0) {
                 return Err(SpecError::field(
                     format!("{name}.tolerance.{field}"),
                     format!("must be a positive number, got {}", short(v)),
+                ));
+            }
+            if v >= largest {
+                return Err(SpecError::field(
+                    format!("{name}.tolerance.{field}"),
+                    format!(
+                        "{} {unit} must be below {} {unit}{}",
+                        short(v),
+                        short(largest),
+                        if field == "heading_deg" {
+                            ": it would allow every heading; leave `theta`/`theta_deg` out to free the heading"
+                        } else {
+                            ""
+                        }
+                    ),
                 ));
             }
         }
@@ -1095,11 +1121,12 @@ fn check_obstacles(
     poses: &[NodePose],
     n_waypoints: usize,
 ) -> Result<(), SpecError> {
-    if !(robot_radius.is_finite() && robot_radius >= 0.0) {
+    if !(robot_radius.is_finite() && (0.0..=MAX_COORDINATE).contains(&robot_radius)) {
         return Err(SpecError::field(
             "robot_radius",
             format!(
-                "must be a non-negative number of metres, got {}",
+                "must be a non-negative number of metres up to {}, got {}",
+                short(MAX_COORDINATE),
                 short(robot_radius)
             ),
         ));
@@ -1110,6 +1137,18 @@ fn check_obstacles(
                 return Err(SpecError::field(
                     format!("obstacles[{j}].{name}"),
                     format!("must be a finite number, got {}", short(v)),
+                ));
+            }
+            // The clearance rows bound squared distances: a disc beyond
+            // the poses' range overflowed them to infinity.
+            if v.abs() > MAX_COORDINATE {
+                return Err(SpecError::field(
+                    format!("obstacles[{j}].{name}"),
+                    format!(
+                        "{} m is outside the range this tool accepts, |{name}| ≤ {} m",
+                        short(v),
+                        short(MAX_COORDINATE)
+                    ),
                 ));
             }
         }

@@ -177,6 +177,26 @@ fn a_pose_inside_an_obstacle_is_refused_naming_both() {
     raw.obstacles[0].radius = -1.0;
     let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
     assert!(e.contains("obstacles[0].radius"), "{e}");
+    // Discs beyond the poses' range: their squared clearances overflowed
+    // to infinity (IPOPT then refused the problem without naming the disc).
+    for (field, value) in [("x", 1e200), ("y", -2e6), ("radius", 1e300)] {
+        let mut raw = spec.raw.clone();
+        let o = &mut raw.obstacles[1];
+        *match field {
+            "x" => &mut o.x,
+            "y" => &mut o.y,
+            _ => &mut o.radius,
+        } = value;
+        let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("obstacles[1].{field}")) && e.contains("1e6 m"),
+            "{e}"
+        );
+    }
+    let mut raw = spec.raw.clone();
+    raw.robot_radius = Some(1e7);
+    let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
+    assert!(e.contains("robot_radius"), "{e}");
 }
 
 #[test]

@@ -64,10 +64,38 @@ fn tolerances_are_refused_where_they_mean_nothing() {
     raw.waypoints[1].theta_deg = None;
     let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
     assert!(e.contains("waypoints[1].tolerance.heading_deg"), "{e}");
-    let mut raw = base;
+    let mut raw = base.clone();
     raw.waypoints[2].tolerance.as_mut().unwrap().position = Some(-0.1);
     let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
     assert!(e.contains("waypoints[2].tolerance.position"), "{e}");
+    // An empty tolerance, one that allows every heading, one beyond the plane.
+    let mut raw = base.clone();
+    raw.waypoints[0].tolerance = Some(wip_plan::RawTolerance {
+        position: None,
+        heading_deg: None,
+    });
+    let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
+    assert!(
+        e.contains("waypoints[0].tolerance") && e.contains("neither"),
+        "{e}"
+    );
+    let mut raw = base.clone();
+    raw.waypoints[1].tolerance.as_mut().unwrap().heading_deg = Some(180.0);
+    let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
+    assert!(
+        e.contains("waypoints[1].tolerance.heading_deg") && e.contains("every heading"),
+        "{e}"
+    );
+    let mut raw = base.clone();
+    raw.waypoints[1].tolerance.as_mut().unwrap().heading_deg = Some(179.0);
+    Spec::from_raw(raw, Path::new("")).unwrap();
+    let mut raw = base;
+    raw.waypoints[2].tolerance.as_mut().unwrap().position = Some(1e300);
+    let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
+    assert!(
+        e.contains("waypoints[2].tolerance.position") && e.contains("1e6 m"),
+        "{e}"
+    );
 }
 
 #[test]
