@@ -110,8 +110,12 @@ fn run_one(
     kind: ControllerKind,
     seeds: usize,
 ) -> anyhow::Result<SeedRuns> {
-    let controller = Controller::design(kind, &plan.reference, sc)
-        .with_context(|| format!("designing {kind}"))?;
+    let controller = Controller::design(kind, &plan.reference, sc).with_context(|| {
+        format!(
+            "designing {kind} for scenario `{}`",
+            sc.run.name.as_deref().unwrap_or("scenario")
+        )
+    })?;
     // The seeds run on every core; the result is the serial one's, bit for bit.
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     Ok(run_seeds_parallel(

@@ -313,7 +313,19 @@ impl NmpcDesign {
             ControllerRate::Plant => scenario.plant.substeps,
         };
         let period = reference.h / per_plan_step as f64;
-        let steps = (s.horizon / period).round().max(1.0);
+        let steps = (s.horizon / period).round();
+        if steps < 1.0 {
+            // A horizon in milliseconds written as seconds, say: it was
+            // silently one step long.
+            return Err(field_err(
+                "nmpc.horizon",
+                format!(
+                    "{} s is shorter than one control period of {} s",
+                    short(s.horizon),
+                    short(period)
+                ),
+            ));
+        }
         if steps > MAX_HORIZON_STEPS as f64 {
             return Err(field_err(
                 "nmpc.horizon",

@@ -269,6 +269,17 @@ fn bad_nmpc_settings_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("nmpc.horizon"), "{e}");
+    // One shorter than a control period (0.05 s here) was one step long.
+    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"horizon": 0.02}}"#);
+    let e = Controller::design(ControllerKind::Nmpc, plan(), &sc)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nmpc.horizon") && e.contains("shorter than one control period"),
+        "{e}"
+    );
+    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"horizon": 0.03}}"#);
+    assert!(Controller::design(ControllerKind::Nmpc, plan(), &sc).is_ok());
 }
 
 #[test]
