@@ -416,6 +416,58 @@ fn bad_manifests_name_the_file_the_line_and_the_field() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `overrides` reach every top-level spec field: each field of every
+/// shipped example spec is in the list (`timing` and `objective` were not
+/// when free final time came), and a plan job made a minimum-time problem
+/// by its overrides alone solves one.
+#[test]
+fn every_spec_field_can_be_overridden_and_a_min_time_override_runs() {
+    let mut fields = std::collections::BTreeSet::new();
+    for entry in std::fs::read_dir(root().join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            fields.extend(v.as_object().unwrap().keys().cloned());
+        }
+    }
+    assert!(fields.contains("timing") && fields.contains("obstacles"));
+    for f in &fields {
+        assert!(
+            wip_format::batch::OVERRIDE_FIELDS.contains(&f.as_str()),
+            "spec field `{f}` cannot be overridden"
+        );
+    }
+    let dir = scratch("batch-min-time");
+    let spec = example("paper-4-waypoints.json");
+    let job = serde_json::json!({
+        "kind": "plan", "output": "min-time", "spec": spec,
+        "overrides": {
+            "timing": {"free": true, "min_scale": 0.25, "max_scale": 4},
+            "objective": {"effort": 1e-3, "time": 1},
+            "solver": {"max_iter": 500}
+        }
+    });
+    let m = manifest(&dir, "m.jsonl", &[job]);
+    let out_dir = dir.join("out");
+    let out = batch(&[
+        m.as_os_str(),
+        os("--out-dir"),
+        out_dir.as_os_str(),
+        os("-q"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("min-time.plan.json")).unwrap())
+            .unwrap();
+    let scale = plan["time_scale"].as_f64().expect("a free final time");
+    assert!(
+        scale < 1.0,
+        "minimum time shortens the paper task: s = {scale}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_sweep_expands_its_grid_into_a_manifest_that_runs() {
     let dir = scratch("batch-sweep");

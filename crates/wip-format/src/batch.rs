@@ -15,7 +15,8 @@ use std::path::PathBuf;
 pub const JOB_FORMAT: &str = "wip-batch-job/1";
 /// The format tag of a merged summary.
 pub const SUMMARY_FORMAT: &str = "wip-batch-summary/1";
-/// The top-level spec fields a plan job's `overrides` may replace.
+/// The top-level spec fields a plan job's `overrides` may replace: all of
+/// them (a test checks every field of the shipped example specs is here).
 pub const OVERRIDE_FIELDS: &[&str] = &[
     "params",
     "bounds",
@@ -28,6 +29,8 @@ pub const OVERRIDE_FIELDS: &[&str] = &[
     "goal",
     "obstacles",
     "robot_radius",
+    "timing",
+    "objective",
     "solver",
 ];
 /// Longest output name of a job (bytes).
