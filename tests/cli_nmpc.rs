@@ -96,6 +96,56 @@ fn compare_shows_the_nmpc_column_and_its_step_solves() {
     assert!(v["rows"][0]["controllers"]["tvlqr"].get("timing").is_none());
 }
 
+/// `--compare --controller a,b` compares those controllers only (it was
+/// ignored: all six ran); a list without `--compare`, a repeat or an unknown
+/// name is bad input.
+#[test]
+fn compare_runs_the_controllers_listed() {
+    let dir = scratch("nmpc-compare-some");
+    let out = dir.join("compare.json");
+    let runs = dir.join("runs");
+    let nominal = root().join("examples/scenarios/nominal.json");
+    let run = wip()
+        .args(["track".as_ref(), plan().as_os_str(), "--compare".as_ref()])
+        .args(["--controller", "tvlqr,nmpc", "--scenario"])
+        .arg(&nominal)
+        .arg("-o")
+        .arg(&out)
+        .arg("--out-dir")
+        .arg(&runs)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", common::stderr(&run));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let cells = v["rows"][0]["controllers"].as_object().unwrap();
+    let mut names: Vec<&str> = cells.keys().map(String::as_str).collect();
+    names.sort_unstable();
+    assert_eq!(names, ["nmpc", "tvlqr"]);
+    let mut files: Vec<String> = std::fs::read_dir(&runs)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["nominal-nmpc.json", "nominal-tvlqr.json"]);
+    for (args, says) in [
+        (vec!["--controller", "tvlqr,nmpc"], "need --compare"),
+        (
+            vec!["--compare", "--controller", "tvlqr,tvlqr"],
+            "named twice",
+        ),
+        (vec!["--compare", "--controller", "tvlqr,bogus"], "bogus"),
+    ] {
+        let bad = wip()
+            .args(["track".as_ref(), plan().as_os_str(), "--scenario".as_ref()])
+            .arg(&nominal)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_bad_input(&bad, &["--controller", says]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_nmpc_settings_are_named() {
     let dir = scratch("nmpc-bad");

@@ -16,6 +16,7 @@ use wip_track::{
     after_help = "Examples:\n  wip track out/plan.json --scenario examples/scenarios/push.json -o out/track-push.json\n  \
                         wip track out/plan.json --scenario examples/scenarios/noise.json --seeds 20\n  \
                         wip track out/plan.json --compare --scenario examples/scenarios/nominal.json --scenario examples/scenarios/push.json\n  \
+                        wip track out/plan.json --compare --controller tvlqr,nmpc --scenario examples/scenarios/push.json\n  \
                         wip track out/plan.json --scenario examples/scenarios/push.json --fail-on-fall -q || echo \"fell\"\n\n\
 Exit codes: 0 done, 2 bad input, 3 with --fail-on-fall when a run fell."
 )]
@@ -26,6 +27,7 @@ pub struct Args {
     #[arg(long = "scenario", required = true)]
     scenarios: Vec<PathBuf>,
     /// Override the scenario's controller: open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob or nmpc.
+    /// With --compare, a comma-separated list: the controllers to compare, in that order.
     #[arg(long)]
     controller: Option<String>,
     /// Override the scenario's number of seeds, 1 to 100000 (median and worst are reported).
@@ -40,7 +42,7 @@ pub struct Args {
     /// Also write every run's result (`wip-track/1`) as DIR/<scenario>-<controller>.json.
     #[arg(long, value_name = "DIR")]
     out_dir: Option<PathBuf>,
-    /// Run open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob and nmpc on every scenario and print one table.
+    /// Run open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob and nmpc (or the --controller list) on every scenario and print one table.
     #[arg(long)]
     compare: bool,
     /// Exit with code 3 when the robot fell in any run (any seed; with
@@ -136,11 +138,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.plan.display()
         );
     }
-    let override_kind = args
-        .controller
-        .as_deref()
-        .map(str::parse::<ControllerKind>)
-        .transpose()?;
+    let chosen = chosen_controllers(args.controller.as_deref(), args.compare)?;
+    let override_kind = (!args.compare).then(|| chosen.first().copied()).flatten();
     if let Some(n) = args.seeds {
         if n == 0 || n > wip_track::MAX_SEEDS {
             bail!(
@@ -159,10 +158,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             scenarios.len()
         );
     }
-    check_track_outputs(&args, &scenarios, override_kind)?;
+    let compared: &[ControllerKind] = if chosen.is_empty() {
+        ControllerKind::ALL
+    } else {
+        &chosen
+    };
+    check_track_outputs(&args, &scenarios, override_kind, compared)?;
     let bar = crate::progress::spinner(args.quiet, "simulating the closed loop");
     if args.compare {
-        let result = compare(&plan, &scenarios, &args);
+        let result = compare(&plan, &scenarios, &args, compared);
         bar.finish_and_clear();
         return result;
     }
@@ -294,6 +298,7 @@ fn check_track_outputs(
     args: &Args,
     scenarios: &[Scenario],
     override_kind: Option<ControllerKind>,
+    compared: &[ControllerKind],
 ) -> anyhow::Result<()> {
     let mut inputs: Vec<(&str, &Path)> = vec![("the plan", &args.plan)];
     inputs.extend(
@@ -306,7 +311,7 @@ fn check_track_outputs(
         for sc in scenarios {
             let name = sc.run.name.clone().unwrap_or_default();
             let kinds: Vec<ControllerKind> = if args.compare {
-                ControllerKind::ALL.to_vec()
+                compared.to_vec()
             } else {
                 vec![override_kind.unwrap_or(sc.design.controller)]
             };
@@ -350,7 +355,34 @@ fn stage_run(
     )
 }
 
-fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Result<ExitCode> {
+/// The controllers `--controller` names: one, or with `--compare` a
+/// comma-separated list without repeats (empty: none given).
+fn chosen_controllers(list: Option<&str>, compare: bool) -> anyhow::Result<Vec<ControllerKind>> {
+    let Some(list) = list else {
+        return Ok(Vec::new());
+    };
+    let mut kinds = Vec::new();
+    for name in list.split(',').map(str::trim) {
+        let kind: ControllerKind = name
+            .parse()
+            .map_err(|e| anyhow::anyhow!("--controller {list}: {e}"))?;
+        if kinds.contains(&kind) {
+            bail!("--controller {list}: {name} is named twice");
+        }
+        kinds.push(kind);
+    }
+    if kinds.len() > 1 && !compare {
+        bail!("--controller {list}: several controllers need --compare");
+    }
+    Ok(kinds)
+}
+
+fn compare(
+    plan: &LoadedPlan,
+    scenarios: &[Scenario],
+    args: &Args,
+    kinds: &[ControllerKind],
+) -> anyhow::Result<ExitCode> {
     let show = !args.quiet;
     macro_rules! say {
         ($($a:tt)*) => { if show { out!($($a)*)?; } };
@@ -359,7 +391,6 @@ fn compare(plan: &LoadedPlan, scenarios: &[Scenario], args: &Args) -> anyhow::Re
         ($($a:tt)*) => { if show { outln!($($a)*)?; } };
     }
     let mut fell = false;
-    let kinds = ControllerKind::ALL;
     let width = 30;
     say!("{:<40}", "scenario");
     for &k in kinds {
