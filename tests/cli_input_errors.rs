@@ -3,7 +3,7 @@
 //! Partial `params` and `bounds` are overrides of the documented defaults.
 
 mod common;
-use common::{scratch, wip};
+use common::{assert_bad_input, root, scratch, wip};
 
 use std::path::Path;
 use std::process::Output;
@@ -225,4 +225,37 @@ fn partial_bounds_take_the_documented_defaults() {
         "typo.json",
         &["field `bounds.tau`, line", "`tau_max`"],
     );
+}
+
+/// Output options that a mode would not write are refused, not dropped:
+/// `track --compare --csv` wrote no CSV and `plan --check-derivatives -o`
+/// no plan, both with exit code 0.
+#[test]
+fn output_options_a_mode_would_ignore_are_refused() {
+    let dir = scratch("ignored-outputs");
+    let plan = root().join("crates/wip-track/tests/data/paper-plan.json");
+    let csv = dir.join("compare.csv");
+    let out = wip()
+        .arg("track")
+        .arg(&plan)
+        .args(["--compare", "--controller", "tvlqr", "--scenario"])
+        .arg(root().join("examples/scenarios/nominal.json"))
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_bad_input(&out, &["--compare", "--csv"]);
+    assert!(!csv.exists());
+    let written = dir.join("plan.json");
+    let out = wip()
+        .arg("plan")
+        .arg(root().join("examples/paper-4-waypoints.json"))
+        .arg("--check-derivatives")
+        .arg("-o")
+        .arg(&written)
+        .output()
+        .unwrap();
+    assert_bad_input(&out, &["--check-derivatives", "--output"]);
+    assert!(!written.exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -73,8 +73,9 @@ pub struct Args {
     /// Initial guess: `interpolate`, `consistent`, or the path of a plan to warm-start from.
     #[arg(long)]
     init: Option<String>,
-    /// Compare the exact derivatives with finite differences at the initial point, then exit.
-    #[arg(long)]
+    /// Compare the exact derivatives with finite differences at the initial point, then exit
+    /// (nothing is solved or written, so it takes no output options).
+    #[arg(long, conflicts_with_all = ["output", "csv", "ipopt_log", "force"])]
     check_derivatives: bool,
     /// No progress output.
     #[arg(short, long)]

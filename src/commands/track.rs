@@ -37,7 +37,8 @@ pub struct Args {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Also write the run's time series as CSV (plant state, reference, torques, errors).
-    #[arg(long)]
+    /// One run's: not with --compare (its --out-dir keeps every run's series).
+    #[arg(long, conflicts_with = "compare")]
     csv: Option<PathBuf>,
     /// Also write every run's result (`wip-track/1`) as DIR/<scenario>-<controller>.json.
     #[arg(long, value_name = "DIR")]
