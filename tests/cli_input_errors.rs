@@ -227,11 +227,12 @@ fn partial_bounds_take_the_documented_defaults() {
     );
 }
 
-/// Output options that a mode would not write are refused, not dropped:
-/// `track --compare --csv` wrote no CSV and `plan --check-derivatives -o`
-/// no plan, both with exit code 0.
+/// Options that a mode would not use are refused, not dropped: `track
+/// --compare --csv` wrote no CSV and `plan --check-derivatives -o` no plan,
+/// and `lqr --rest --damping` designed without the damping, all with exit
+/// code 0.
 #[test]
-fn output_options_a_mode_would_ignore_are_refused() {
+fn options_a_mode_would_ignore_are_refused() {
     let dir = scratch("ignored-outputs");
     let plan = root().join("crates/wip-track/tests/data/paper-plan.json");
     let csv = dir.join("compare.csv");
@@ -257,5 +258,10 @@ fn output_options_a_mode_would_ignore_are_refused() {
         .unwrap();
     assert_bad_input(&out, &["--check-derivatives", "--output"]);
     assert!(!written.exists());
+    let out = wip()
+        .args(["lqr", "--rest", "--damping", "0.5"])
+        .output()
+        .unwrap();
+    assert_bad_input(&out, &["--rest", "--damping"]);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -31,8 +31,8 @@ pub struct Args {
     /// Robot parameters (JSON with MODEL.md's names); default: MODEL.md's robot.
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Viscous damping d_v between body and wheels in the linear model (N m s/rad).
-    #[arg(long, default_value_t = 0.0)]
+    /// Viscous damping d_v between body and wheels in the linear model (N m s/rad; --paper only).
+    #[arg(long, default_value_t = 0.0, conflicts_with = "rest")]
     damping: f64,
     /// Control period at which the gain's sampled-data stability is checked (s).
     #[arg(long, default_value_t = 0.05)]
