@@ -265,3 +265,28 @@ fn options_a_mode_would_ignore_are_refused() {
     assert_bad_input(&out, &["--rest", "--damping"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `wip pendulum`'s numbers are checked before anything runs: a step
+/// longer than the duration (it ran one step past `--t` and reported 0
+/// steps), a zero step, a zero stride, a negative length.
+#[test]
+fn pendulum_settings_are_checked_before_the_runs() {
+    let dir = scratch("pendulum-bad");
+    for (args, says) in [
+        (vec!["--h", "5", "--t", "1"], "not one step fits"),
+        (vec!["--h", "0"], "--h 0"),
+        (vec!["--every", "0"], "--every"),
+        (vec!["--l", "-1"], "parameter l"),
+    ] {
+        let out = wip()
+            .arg("pendulum")
+            .args(&args)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        assert_bad_input(&out, &[says]);
+    }
+    assert!(!dir.join("out").exists(), "nothing is written");
+    let _ = std::fs::remove_dir_all(&dir);
+}

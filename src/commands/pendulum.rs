@@ -27,6 +27,7 @@ use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use wip_format::num::short;
 use wip_model::pendulum::{simulate_strided, Method, PendulumParams, PendulumRun, PendulumSummary};
 use wip_report::plot::LinePlot;
 use wip_report::PendulumRunData;
@@ -95,6 +96,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.t
         );
     }
+    if args.h > args.t {
+        // It ran one step past the duration and reported 0 steps.
+        anyhow::bail!(
+            "--h {} is longer than the duration --t {}: not one step fits",
+            short(args.h),
+            short(args.t)
+        );
+    }
     if args.every == 0 {
         anyhow::bail!("--every must be at least 1");
     }
@@ -140,11 +149,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     outln!(
         "pendulum: m = {} kg, L = {} m, g = {} m/s², θ0 = {} rad, exact energy {} J",
-        params.m,
-        params.l,
-        params.g,
-        params.theta0,
-        params.energy_reference()
+        short(params.m),
+        short(params.l),
+        short(params.g),
+        short(params.theta0),
+        short(params.energy_reference())
     )?;
     print_table(&summaries)?;
 
