@@ -49,4 +49,14 @@ pub enum ReportError {
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
+    /// A tracked run followed another plan than the report's.
+    #[error("track {index} ({label}) was tracked on another plan: {reason}")]
+    OtherPlan {
+        /// Its position among the tracks (1-based, as in the report).
+        index: usize,
+        /// Its scenario, controller and seed.
+        label: String,
+        /// Where its reference leaves this plan.
+        reason: String,
+    },
 }

@@ -115,6 +115,13 @@ fn frames(t: &[f64], states: &[[f64; NX]]) -> serde_json::Value {
 /// of the controls (±τmax), tilt (±αmax), rates (±ν), tracking errors and
 /// energy against time. Every series is drawn from the inputs as given.
 pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, ReportError> {
+    for (i, track) in tracks.iter().enumerate() {
+        check_same_plan(plan, track).map_err(|reason| ReportError::OtherPlan {
+            index: i + 1,
+            label: track.label(),
+            reason,
+        })?;
+    }
     let ctx = Ctx::new(plan, tracks);
     let fig_xy = xy_figure(&ctx)?;
     let mut figs = Vec::new();
@@ -196,6 +203,47 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
 }
 
 /// What every section of the plan page reads: the inputs and the runs' names.
+/// Whether `track` followed `plan`: the same step, and its reference at
+/// every plan node it reached is the plan's position there (a run of another
+/// plan was drawn over this one's path without a word).
+fn check_same_plan<S>(plan: &Plan<S>, track: &Track) -> Result<(), String> {
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
+    if !same(track.h, plan.h) {
+        return Err(format!(
+            "its plan step is {} s, this plan's {} s",
+            short(track.h),
+            short(plan.h)
+        ));
+    }
+    let sub = track.plant_substeps.max(1);
+    let nodes = plan.states.len();
+    if track.reference.len() > (nodes.saturating_sub(1)) * sub + 1 {
+        return Err(format!(
+            "its reference has {} samples, more than this plan's {} steps of {} substeps",
+            track.reference.len(),
+            nodes.saturating_sub(1),
+            sub
+        ));
+    }
+    for (k, state) in plan.states.iter().enumerate() {
+        let Some(r) = track.reference.get(k * sub) else {
+            break;
+        };
+        use wip_model::state::{X, Y};
+        if !(same(r[X], state[X]) && same(r[Y], state[Y])) {
+            return Err(format!(
+                "at t = {} s its reference is at ({}, {}), this plan at ({}, {})",
+                short(k as f64 * plan.h),
+                short(r[X]),
+                short(r[Y]),
+                short(state[X]),
+                short(state[Y])
+            ));
+        }
+    }
+    Ok(())
+}
+
 struct Ctx<'a, S> {
     plan: &'a Plan<S>,
     tracks: &'a [Track],
@@ -1134,6 +1182,64 @@ mod tests {
         assert!(fig(&html, "fig-heading-error").contains("Δθ [°]"));
         assert!(html.contains("final heading error [°]"));
         assert!(html.contains("control effort Σ h|τ|² [N² m² s]"));
+    }
+
+    /// A run tracked on another plan (its reference elsewhere, another
+    /// step, longer) is refused with its number and what differs: it was
+    /// drawn over this plan's path without a word.
+    #[test]
+    fn a_run_of_another_plan_is_refused() {
+        let mut path = vec![[0.0; NX]; 3];
+        path[1][0] = 1.0;
+        path[2][0] = 2.0;
+        let mut plan: Plan = Plan::from_motion(
+            "solved",
+            wip_model::Params::default(),
+            wip_format::Bounds::default(),
+            1.0,
+            path.clone(),
+            vec![[0.0; 2]; 2],
+        );
+        plan.t = vec![0.0, 1.0, 2.0];
+        let run = |h: f64, reference: Vec<[f64; NX]>| -> Track {
+            let n = reference.len();
+            let track: Track = serde_json::from_value(json!({
+                "format": "wip-track/1", "controller": "tvlqr", "scenario": "push", "seed": 0,
+                "h": h, "plant_substeps": 1, "t": (0..n).map(|k| k as f64 * h).collect::<Vec<_>>(),
+                "states": reference, "reference": reference,
+                "controls": vec![[0.0, 0.0]; n - 1], "position_error": vec![0.0; n],
+                "heading_error": vec![0.0; n],
+                "metrics": { "max_position_error": 0.0, "final_position_error": 0.0,
+                    "final_heading_error": 0.0, "max_abs_alpha": 0.0, "fell": false,
+                    "fell_at": null, "control_effort": 0.0 }
+            }))
+            .unwrap();
+            wip_format::Document::validate(&track).unwrap();
+            track
+        };
+        let mut elsewhere = path[1];
+        elsewhere[1] = 0.5;
+        // Its own plan's run, and one that fell after the second node, are fine.
+        plan_report(&plan, &[run(1.0, path.clone())]).unwrap();
+        plan_report(&plan, &[run(1.0, path[..2].to_vec())]).unwrap();
+        let mut longer = path.clone();
+        longer.push(path[2]);
+        for (track, says) in [
+            (
+                run(1.0, vec![path[0], elsewhere]),
+                "at t = 1 s its reference is at (1, 0.5), this plan at (1, 0)",
+            ),
+            (run(0.5, path.clone()), "its plan step is 0.5 s"),
+            (run(1.0, longer), "more than this plan's 2 steps"),
+        ] {
+            let e = plan_report(&plan, &[run(1.0, path.clone()), track])
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("track 2 (") && e.contains("another plan") && e.contains(says),
+                "{e}"
+            );
+        }
     }
 
     fn tiny_plan(t: Vec<f64>) -> Plan {
