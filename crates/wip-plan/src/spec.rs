@@ -294,9 +294,15 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
     }
     // A position tolerance is a distance in the plane; a heading tolerance
     // of 180° or more allows every heading (leave the heading out instead).
-    for (field, v, largest, unit) in [
-        ("position", t.position, MAX_COORDINATE, "m"),
-        ("heading_deg", t.heading_deg, 180.0, "°"),
+    for (field, v, largest, unit, hint) in [
+        ("position", t.position, MAX_COORDINATE, "m", ""),
+        (
+            "heading_deg",
+            t.heading_deg,
+            180.0,
+            "°",
+            ": it would allow every heading; leave `theta`/`theta_deg` out to free the heading",
+        ),
     ] {
         if let Some(v) = v {
             if !(v.is_finite() && v > 0.0) {
@@ -309,14 +315,9 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
                 return Err(SpecError::field(
                     format!("{name}.tolerance.{field}"),
                     format!(
-                        "{} {unit} must be below {} {unit}{}",
+                        "{} {unit} must be below {} {unit}{hint}",
                         short(v),
-                        short(largest),
-                        if field == "heading_deg" {
-                            ": it would allow every heading; leave `theta`/`theta_deg` out to free the heading"
-                        } else {
-                            ""
-                        }
+                        short(largest)
                     ),
                 ));
             }
@@ -1141,16 +1142,7 @@ fn check_obstacles(
             }
             // The clearance rows bound squared distances: a disc beyond
             // the poses' range overflowed them to infinity.
-            if v.abs() > MAX_COORDINATE {
-                return Err(SpecError::field(
-                    format!("obstacles[{j}].{name}"),
-                    format!(
-                        "{} m is outside the range this tool accepts, |{name}| ≤ {} m",
-                        short(v),
-                        short(MAX_COORDINATE)
-                    ),
-                ));
-            }
+            check_coordinate(&format!("obstacles[{j}]"), name, v)?;
         }
         if o.radius <= 0.0 {
             return Err(SpecError::field(
@@ -1245,6 +1237,21 @@ fn heading(p: &RawPose, name: &str) -> Result<Option<f64>, SpecError> {
     }
 }
 
+/// A length or coordinate `owner.field` (m) within ±[`MAX_COORDINATE`].
+fn check_coordinate(owner: &str, field: &str, v: f64) -> Result<(), SpecError> {
+    if v.abs() > MAX_COORDINATE {
+        return Err(SpecError::field(
+            format!("{owner}.{field}"),
+            format!(
+                "{} m is outside the range this tool accepts, |{field}| ≤ {} m",
+                short(v),
+                short(MAX_COORDINATE)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn check_finite_pose(p: &RawPose, name: &str) -> Result<(), SpecError> {
     let mut values = vec![
         ("x", Some(p.x)),
@@ -1269,16 +1276,7 @@ fn check_finite_pose(p: &RawPose, name: &str) -> Result<(), SpecError> {
         }
     }
     for (field, v) in [("x", p.x), ("y", p.y)] {
-        if v.abs() > MAX_COORDINATE {
-            return Err(SpecError::field(
-                format!("{name}.{field}"),
-                format!(
-                    "{} m is outside the range this tool accepts, |{field}| ≤ {} m",
-                    short(v),
-                    short(MAX_COORDINATE)
-                ),
-            ));
-        }
+        check_coordinate(name, field, v)?;
     }
     let theta = [
         ("theta", p.theta.unwrap_or(0.0)),

@@ -11,7 +11,7 @@ use plotters::style::RGBColor;
 use serde_json::json;
 use wip_format::num::short;
 use wip_format::{Plan, Track};
-use wip_model::state::NX;
+use wip_model::state::{NX, X, Y};
 
 /// The animation: a 2-D canvas with its own perspective projection.
 const ANIM_JS: &str = include_str!("../assets/anim.js");
@@ -202,7 +202,6 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
     Ok(page("WIP plan report", &body, &[ANIM_JS, LAYOUT_JS]))
 }
 
-/// What every section of the plan page reads: the inputs and the runs' names.
 /// Whether `track` followed `plan`: the same step, and its reference at
 /// every plan node it reached is the plan's position there (a run of another
 /// plan was drawn over this one's path without a word).
@@ -216,20 +215,17 @@ fn check_same_plan<S>(plan: &Plan<S>, track: &Track) -> Result<(), String> {
         ));
     }
     let sub = track.plant_substeps.max(1);
-    let nodes = plan.states.len();
-    if track.reference.len() > (nodes.saturating_sub(1)) * sub + 1 {
+    let steps = plan.states.len().saturating_sub(1);
+    if track.reference.len() > steps * sub + 1 {
         return Err(format!(
-            "its reference has {} samples, more than this plan's {} steps of {} substeps",
+            "its reference has {} samples, more than this plan's {steps} steps of {sub} substeps",
             track.reference.len(),
-            nodes.saturating_sub(1),
-            sub
         ));
     }
     for (k, state) in plan.states.iter().enumerate() {
         let Some(r) = track.reference.get(k * sub) else {
             break;
         };
-        use wip_model::state::{X, Y};
         if !(same(r[X], state[X]) && same(r[Y], state[Y])) {
             return Err(format!(
                 "at t = {} s its reference is at ({}, {}), this plan at ({}, {})",
@@ -244,6 +240,7 @@ fn check_same_plan<S>(plan: &Plan<S>, track: &Track) -> Result<(), String> {
     Ok(())
 }
 
+/// What every section of the plan page reads: the inputs and the runs' names.
 struct Ctx<'a, S> {
     plan: &'a Plan<S>,
     tracks: &'a [Track],
