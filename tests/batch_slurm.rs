@@ -45,7 +45,8 @@ fn merge(manifest: &Path, dir: &Path) -> String {
         .args(["--without-times", "-q"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    // 1: the manifest's job that fails by design is in the summary.
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     std::fs::read_to_string(dir.join("summary.csv")).unwrap()
 }
 

@@ -194,6 +194,51 @@ fn done_jobs_are_skipped_changed_inputs_rerun_and_failures_recorded() {
     assert_eq!(record.status, wip_format::batch::JobStatus::Failed);
     assert!(record.reason.unwrap().contains("must be a positive number"));
     assert!(out_dir.join("paper.plan.json").is_file());
+    // The merge writes the summary and says in its exit code that a job failed,
+    // or has no record (a task of a job array that died), or none of that.
+    let merge = |m: &Path| {
+        batch(&[
+            os("merge"),
+            m.as_os_str(),
+            os("--out-dir"),
+            out_dir.as_os_str(),
+        ])
+    };
+    let merged = merge(&m);
+    assert_eq!(merged.status.code(), Some(1), "{}", stderr(&merged));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["counts"]["failed"], 1, "{summary}");
+    let good = manifest(
+        &dir,
+        "good.jsonl",
+        &[json!({"kind": "plan", "output": "paper",
+        "spec": example("paper-4-waypoints.json")})],
+    );
+    let merged = merge(&good);
+    assert_eq!(merged.status.code(), Some(0), "{}", stderr(&merged));
+    let unrun = manifest(
+        &dir,
+        "unrun.jsonl",
+        &[
+            json!({"kind": "plan", "output": "paper", "spec": example("paper-4-waypoints.json")}),
+            json!({"kind": "plan", "output": "never-ran", "spec": example("straight-run.json")}),
+        ],
+    );
+    let merged = batch(&[
+        os("merge"),
+        unrun.as_os_str(),
+        os("--out-dir"),
+        out_dir.as_os_str(),
+        os("-q"),
+    ]);
+    assert_eq!(merged.status.code(), Some(1), "{}", stderr(&merged));
+    assert!(
+        stderr(&merged).contains("1 of 2 job(s) not ok"),
+        "{}",
+        stderr(&merged)
+    );
     // Everything is done: nothing runs again.
     let second = run();
     assert!(

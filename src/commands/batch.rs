@@ -94,6 +94,10 @@ enum BatchCommand {
 
 /// Gather the records of a batch into summary.csv, summary.json and report.html.
 #[derive(clap::Args)]
+#[command(
+    after_help = "Exit codes: 0 every job ok, 1 a job failed, did not converge or has no record yet \
+(the summary is written all the same), 2 bad input."
+)]
 struct MergeArgs {
     /// The manifest of the batch.
     manifest: PathBuf,
@@ -1258,6 +1262,19 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
             json.display(),
             html.display()
         );
+    }
+    // A merge run after a job array (Slurm's afterany) is how a cluster user
+    // learns that a task died or a job failed: say it in the exit code too.
+    let not_ok = counts.not_converged + counts.failed + counts.missing;
+    if not_ok > 0 {
+        if args.quiet {
+            eprintln!(
+                "{not_ok} of {} job(s) not ok (see {})",
+                summary.rows.len(),
+                csv.display()
+            );
+        }
+        return Ok(ExitCode::from(EXIT_JOB_FAILED));
     }
     Ok(ExitCode::SUCCESS)
 }
