@@ -551,6 +551,45 @@ fn a_sweep_expands_its_grid_into_a_manifest_that_runs() {
         &out,
         &["bad.json", "jobs[0].overrides.h", "list of alternatives"],
     );
+    // Grids too large to count in 64 bits: 32^12 × 16 = 2^64 jobs, which a
+    // wrapping product counts as none (an empty manifest, exit 0).
+    let axis = |n: usize| serde_json::json!(vec![0; n]);
+    let fields = &wip_format::batch::OVERRIDE_FIELDS[..13];
+    let overrides: serde_json::Map<String, serde_json::Value> = fields
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (f.to_string(), axis(if i == 12 { 16 } else { 32 })))
+        .collect();
+    let sweep = |name: &str, v: serde_json::Value| {
+        let path = dir.join(name);
+        std::fs::write(&path, v.to_string()).unwrap();
+        batch(&[os("--sweep"), path.as_os_str()])
+    };
+    let out = sweep(
+        "wraps.json",
+        serde_json::json!({"jobs": [{"kind": "plan", "spec": ["a.json"],
+        "overrides": overrides}]}),
+    );
+    assert_bad_input(
+        &out,
+        &[
+            "wraps.json",
+            "more than 10000000 jobs",
+            "jobs[0]",
+            "1.84e19",
+        ],
+    );
+    // No jobs at all, and a placeholder the entry does not have.
+    assert_bad_input(
+        &sweep("none.json", serde_json::json!({"jobs": []})),
+        &["none.json", "lists no jobs"],
+    );
+    let out = sweep(
+        "typo.json",
+        serde_json::json!({"jobs": [{"kind": "plan", "spec": ["a.json"],
+        "output": "{spec}-{modle}", "overrides": {"model": ["explicit"]}}]}),
+    );
+    assert_bad_input(&out, &["typo.json", "jobs[0].output", "{modle}", "{model}"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

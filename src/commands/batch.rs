@@ -1426,14 +1426,60 @@ fn expand_sweep(path: &Path, output: Option<&Path>) -> anyhow::Result<ExitCode> 
             }
         }
     }
-    let total: usize = grids
-        .iter()
-        .map(|(_, _, axes)| axes.iter().map(|a| a.1.len()).product::<usize>())
-        .sum();
+    // Every placeholder of a template must name something of its grid: a
+    // misspelt one would otherwise surface as a '{' in the first job's name.
+    for (e, (kind, template, axes)) in grids.iter().enumerate() {
+        // A track job without a controller axis is named after its scenario's.
+        let controller = (*kind == "track").then_some("controller");
+        let known: Vec<&str> = ["n", "i"]
+            .into_iter()
+            .chain(controller)
+            .chain(
+                axes.iter()
+                    .map(|a| a.0.strip_prefix("overrides.").unwrap_or(&a.0)),
+            )
+            .collect();
+        let mut rest = template.as_str();
+        while let Some(open) = rest.find('{') {
+            let Some(close) = rest[open..].find('}') else {
+                break;
+            };
+            let name = &rest[open + 1..open + close];
+            if !known.contains(&name) {
+                return Err(err(
+                    e,
+                    "output",
+                    &format!(
+                        "the template {template:?} has the placeholder {{{name}}}, which is none of this entry's: {}",
+                        known.iter().map(|k| format!("{{{k}}}")).collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
+            rest = &rest[open + close + 1..];
+        }
+    }
+    // Counted without overflow: fifteen axes of 20 alternatives are 3e19
+    // jobs, which a wrapping product would turn into a handful (or none).
     const MAX_JOBS: usize = 10_000_000;
-    if total > MAX_JOBS {
+    let mut total = 0usize;
+    for (e, (_, _, axes)) in grids.iter().enumerate() {
+        let count = axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.1.len()))
+            .and_then(|n| n.checked_add(total))
+            .filter(|&n| n <= MAX_JOBS);
+        total = count.ok_or_else(|| {
+            let product: f64 = axes.iter().map(|a| a.1.len() as f64).product();
+            anyhow::anyhow!(
+                "{}: the sweep holds more than {MAX_JOBS} jobs, the most it may (`jobs[{e}]`'s grid alone: {}, the product of its axes' lengths)",
+                path.display(),
+                short_count(product)
+            )
+        })?;
+    }
+    if total == 0 {
         bail!(
-            "{}: the grids hold {total} jobs, more than {MAX_JOBS}",
+            "{}: field `jobs`: lists no jobs (a sweep is {{\"jobs\": [ENTRY, …]}}, docs/CONTRACTS.md)",
             path.display()
         );
     }
@@ -1524,6 +1570,15 @@ fn expand_sweep(path: &Path, output: Option<&Path>) -> anyhow::Result<ExitCode> 
         None => crate::io::outln!("{}", out.trim_end())?,
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A job count for a message: exact while an integer prints short, else like 5.05e20.
+fn short_count(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.2e}")
+    }
 }
 
 /// A value as part of an output name: letters, digits, `-`, `_`, `.`; anything else `_`.
