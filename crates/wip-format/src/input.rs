@@ -45,13 +45,38 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
     if meta.len() > MAX_INPUT_BYTES {
         return Err(too_big(meta.len()));
     }
-    let mut text = String::with_capacity(meta.len() as usize);
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
     // Bounded even if the file grows while it is read.
-    file.take(MAX_INPUT_BYTES + 1).read_to_string(&mut text)?;
-    if text.len() as u64 > MAX_INPUT_BYTES {
-        return Err(too_big(text.len() as u64));
+    file.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_big(bytes.len() as u64));
     }
-    Ok(text)
+    utf8_text(bytes).map_err(invalid)
+}
+
+/// The file's bytes as text: UTF-8, a leading byte-order mark dropped (some
+/// Windows editors write one; JSON parsers may ignore it, RFC 8259 § 8.1, and
+/// serde_json's "expected value at line 1, column 1" named nothing visible).
+/// UTF-16 and bytes that are not UTF-8 are refused, saying where.
+fn utf8_text(mut bytes: Vec<u8>) -> Result<String, String> {
+    if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+        return Err(
+            "it is UTF-16 text (it starts with a UTF-16 byte-order mark): save it as UTF-8".into(),
+        );
+    }
+    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+        let column = 1 + before.iter().rev().take_while(|&&b| b != b'\n').count();
+        format!(
+            "it is not UTF-8 text: byte {at} (line {line}, column {column}) is 0x{:02X}; inputs are UTF-8 JSON",
+            e.as_bytes()[at]
+        )
+    })
 }
 
 #[cfg(test)]
@@ -82,6 +107,22 @@ mod tests {
         let small = dir.join("small.json");
         std::fs::write(&small, "{}").unwrap();
         assert_eq!(read_text(&small).unwrap(), "{}");
+        // A UTF-8 byte-order mark is dropped; UTF-16 and other bytes are refused, saying where.
+        let marked = dir.join("bom.json");
+        std::fs::write(&marked, b"\xEF\xBB\xBF{\"h\": 0.05}").unwrap();
+        assert_eq!(read_text(&marked).unwrap(), "{\"h\": 0.05}");
+        std::fs::write(&marked, b"\xFF\xFE{\x00}\x00").unwrap();
+        let e = read_text(&marked).unwrap_err().to_string();
+        assert!(
+            e.contains("UTF-16") && e.contains("save it as UTF-8"),
+            "{e}"
+        );
+        std::fs::write(&marked, b"{\n  \"name\": \"caf\xE9\"}").unwrap();
+        let e = read_text(&marked).unwrap_err().to_string();
+        assert!(
+            e.contains("not UTF-8") && e.contains("line 2, column 15") && e.contains("0xE9"),
+            "{e}"
+        );
         // A sparse file over the limit: refused from its size, nothing read.
         let big = dir.join("big.json");
         std::fs::File::create(&big)
