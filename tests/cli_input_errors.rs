@@ -227,6 +227,48 @@ fn partial_bounds_take_the_documented_defaults() {
     );
 }
 
+/// A spec saved with a UTF-8 byte-order mark plans; one saved as UTF-16, or
+/// with a Latin-1 byte, is refused saying so (serde_json alone said "expected
+/// value at line 1, column 1" for all three).
+#[test]
+fn encodings_a_windows_editor_writes() {
+    let dir = scratch("encodings");
+    let text = format!(r#"{{"h": 0.05, {START_GOAL}}}"#);
+    let (out, err) = plan(&dir, "bom.json", &format!("\u{feff}{text}"));
+    assert!(out.status.success(), "{err}");
+    let utf16: Vec<u8> = [0xFF, 0xFE]
+        .into_iter()
+        .chain(text.encode_utf16().flat_map(|u| u.to_le_bytes()))
+        .collect();
+    std::fs::write(dir.join("utf16.json"), utf16).unwrap();
+    let out = wip()
+        .arg("plan")
+        .arg(dir.join("utf16.json"))
+        .arg("-o")
+        .arg(dir.join("utf16.plan.json"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_said_once(&out, &err, "utf16.json", &["UTF-16", "save it as UTF-8"]);
+    let latin1 = format!(r#"{{"h": 0.05, "name": "caf"#).into_bytes();
+    let latin1: Vec<u8> = latin1.into_iter().chain([0xE9, b'"', b'}']).collect();
+    std::fs::write(dir.join("latin1.json"), latin1).unwrap();
+    let out = wip()
+        .arg("plan")
+        .arg(dir.join("latin1.json"))
+        .arg("-o")
+        .arg(dir.join("latin1.plan.json"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_said_once(
+        &out,
+        &err,
+        "latin1.json",
+        &["not UTF-8", "line 1, column 25", "0xE9"],
+    );
+}
+
 /// Options that a mode would not use are refused, not dropped: `track
 /// --compare --csv` wrote no CSV and `plan --check-derivatives -o` no plan,
 /// and `lqr --rest --damping` designed without the damping, all with exit

@@ -61,7 +61,8 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
 fn utf8_text(mut bytes: Vec<u8>) -> Result<String, String> {
     if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
         return Err(
-            "it is UTF-16 text (it starts with a UTF-16 byte-order mark): save it as UTF-8".into(),
+            "it is UTF-16 text (it starts with that encoding's byte-order mark): save it as UTF-8"
+                .into(),
         );
     }
     if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
