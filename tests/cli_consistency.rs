@@ -102,6 +102,27 @@ fn unwritable_outputs_are_refused_before_any_work_and_named() {
         err.contains("--out-dir") && err.contains("a-file is not a folder"),
         "{err}"
     );
+    // Two compared scenarios of one name: their --out-dir files would be one.
+    let twin = dir.join("twin.json");
+    std::fs::copy(scenario("push"), &twin).unwrap();
+    let out = wip()
+        .args(["track", "--compare", "--controller", "tvlqr"])
+        .arg(paper_plan())
+        .arg("--scenario")
+        .arg(scenario("push"))
+        .arg("--scenario")
+        .arg(&twin)
+        .arg("--out-dir")
+        .arg(dir.join("runs"))
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("twin.json") && err.contains("both named \"push\""),
+        "{err}"
+    );
+    assert!(!dir.join("runs").exists(), "nothing is run or written");
     // report -o under a file; replay -o under a file.
     for args in [
         vec!["report".into(), paper_plan().into_os_string()],

@@ -309,8 +309,19 @@ fn check_track_outputs(
     );
     let mut run_files = Vec::new();
     if let Some(dir) = &args.out_dir {
-        for sc in scenarios {
+        for (i, sc) in scenarios.iter().enumerate() {
             let name = sc.run.name.clone().unwrap_or_default();
+            // Two scenarios of one name would write one file of --out-dir twice.
+            let part = file_name_part(&name);
+            if let Some(j) = scenarios[..i].iter().position(|other| {
+                file_name_part(other.run.name.as_deref().unwrap_or_default()) == part
+            }) {
+                bail!(
+                    "--scenario {} and {} are both named {part:?} in --out-dir's file names: their runs would be the same files; give one of them another `name`",
+                    args.scenarios[j].display(),
+                    args.scenarios[i].display()
+                );
+            }
             let kinds: Vec<ControllerKind> = if args.compare {
                 compared.to_vec()
             } else {
