@@ -446,6 +446,7 @@ impl LinePlot {
             } else {
                 (x_range, y_range)
             };
+            let (x_range, y_range) = (plottable(x_range, false), plottable(y_range, self.log_y));
             let mut builder = ChartBuilder::on(&area);
             builder
                 .margin(MARGIN)
@@ -1064,6 +1065,51 @@ fn pad_log((lo, hi): (f64, f64)) -> (f64, f64) {
     }
 }
 
+/// The largest magnitude of an axis end: the span of `±LIMIT` is still finite.
+const AXIS_LIMIT: f64 = 1e300;
+
+/// An axis range plotters can put ticks on. Its tick search loops forever on
+/// an infinite span (data of ±1e308), on a span below the ends' rounding
+/// (1e6 + 1e-12) and on NaN; such ranges come only from hostile or broken
+/// files, so they are clamped to `±AXIS_LIMIT` and widened to a span of at
+/// least 1e-9 of their magnitude (log axes: to positive ends and a ratio of
+/// at least 1 + 1e-9) instead.
+fn plottable((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
+    let (lo, hi) = if log {
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo > 0.0 && hi >= lo {
+            (lo, hi)
+        } else {
+            (1e-16, 1.0)
+        };
+        let (lo, hi) = (
+            lo.clamp(1.0 / AXIS_LIMIT, AXIS_LIMIT),
+            hi.clamp(1.0 / AXIS_LIMIT, AXIS_LIMIT),
+        );
+        if hi / lo < 1.0 + 1e-9 {
+            (lo / 10.0, hi * 10.0)
+        } else {
+            (lo, hi)
+        }
+    } else {
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {
+            (
+                lo.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+                hi.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+            )
+        } else {
+            (0.0, 1.0)
+        };
+        let least = 1e-9 * lo.abs().max(hi.abs()).max(1e-290);
+        if hi - lo < least {
+            let mid = 0.5 * lo + 0.5 * hi;
+            (mid - least, mid + least)
+        } else {
+            (lo, hi)
+        }
+    };
+    (lo, hi)
+}
+
 /// Widen one of the ranges so that both axes have the same units per pixel
 /// on a plotting area of `pw` x `ph` pixels.
 fn equalize(x: (f64, f64), y: (f64, f64), pw: f64, ph: f64) -> ((f64, f64), (f64, f64)) {
@@ -1086,6 +1132,56 @@ mod tests {
 
     fn count(hay: &str, needle: &str) -> usize {
         hay.matches(needle).count()
+    }
+
+    /// Data whose axis ranges sent plotters' tick search into an endless
+    /// loop (a tampered track file made `wip report` hang): spans that
+    /// overflow, spans below the ends' rounding, both on linear, log and
+    /// equal-aspect axes. Each plot renders, on ranges with a finite span
+    /// of at least 1e-9 of their magnitude.
+    #[test]
+    fn ranges_plotters_cannot_tick_are_made_plottable() {
+        let cases: [(&str, Vec<f64>); 4] = [
+            ("overflowing span", vec![-1e308, 0.0, 1e308]),
+            ("below rounding", vec![1e6, 1e6 + 1e-12, 1e6]),
+            ("tiny and huge", vec![1e-320, 1e308]),
+            ("one huge value", vec![f64::MAX, f64::MAX]),
+        ];
+        for (what, y) in cases {
+            let x: Vec<f64> = (0..y.len()).map(|i| i as f64).collect();
+            for plot in [
+                LinePlot::new(what, "x", "y").series("s", &x, &y),
+                LinePlot::new(what, "x", "y").series("s", &x, &y).log_y(),
+                LinePlot::new(what, "x", "y")
+                    .series("s", &y, &y)
+                    .equal_aspect(),
+            ] {
+                assert!(plot.to_svg().is_ok(), "{what}");
+            }
+        }
+        for (range, log) in [
+            ((-1e308, 1e308), false),
+            ((f64::MAX, f64::MAX), false),
+            ((1e6, 1e6 + 1e-12), false),
+            ((0.0, 0.0), false),
+            ((f64::NAN, 1.0), false),
+            ((1e-320, 1e308), true),
+            ((3.0, 3.0), true),
+            ((-1.0, 1.0), true),
+        ] {
+            let (lo, hi) = plottable(range, log);
+            assert!(
+                lo.is_finite() && hi.is_finite() && (hi - lo).is_finite(),
+                "{range:?}"
+            );
+            assert!(
+                hi - lo >= 1e-9 * lo.abs().max(hi.abs()),
+                "{range:?}: {lo} {hi}"
+            );
+            if log {
+                assert!(lo > 0.0 && hi / lo >= 1.0 + 1e-9, "{range:?}: {lo} {hi}");
+            }
+        }
     }
 
     #[test]
