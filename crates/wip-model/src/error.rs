@@ -92,7 +92,7 @@ impl fmt::Display for StepIndex {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StepError {
     /// The quadratic `λ vα'² − ρ vα' + μ = 0` of the explicit step (16)–(18) has no real root.
-    #[error("{}no real solution for vα': discriminant ρ² − 4λμ = {discriminant:e} < 0 (ρ = {rho:e}, λ = {lambda:e}, μ = {mu:e})", StepIndex(*.step))]
+    #[error("{}no real solution for vα': discriminant ρ² − 4λμ = {discriminant:.4e} < 0 (ρ = {rho:.4e}, λ = {lambda:.4e}, μ = {mu:.4e})", StepIndex(*.step))]
     NoRealRoot {
         /// Step index, if part of a sequence.
         step: Option<usize>,
@@ -106,7 +106,7 @@ pub enum StepError {
         mu: f64,
     },
     /// A denominator of the explicit step vanished.
-    #[error("{}denominator {quantity} = {value:e} is zero: the explicit step has no solution", StepIndex(*.step))]
+    #[error("{}denominator {quantity} = {value:.4e} is zero: the explicit step has no solution", StepIndex(*.step))]
     ZeroDenominator {
         /// Step index, if part of a sequence.
         step: Option<usize>,
