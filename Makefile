@@ -57,14 +57,14 @@ clean:
 
 ## fuzz: run each fuzz target for FUZZ_SECONDS (cargo-fuzz on the stable toolchain via RUSTC_BOOTSTRAP)
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS := spec scenario plan_file kkt
+FUZZ_TARGETS := spec scenario plan_file kkt plot
 fuzz: setup
 	@command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
 	@for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(OUT)/fuzz/$$t; \
 	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
 	  RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run -O $$t $(OUT)/fuzz/$$t fuzz/corpus/$$t -- \
-	    -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=4096 -max_len=8192 || exit 1; \
+	    -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=4096 -max_len=8192 || exit 1; \
 	done
 
 ## valgrind: the IPOPT bindings, the built-in KKT solver and the safe layer under valgrind memcheck (errors fail the run)

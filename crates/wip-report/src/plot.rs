@@ -1088,7 +1088,9 @@ fn plottable((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
         if hi / lo < 1.0 + 1e-9 {
             (lo / 10.0, hi * 10.0)
         } else {
-            (lo, hi)
+            // Its count of decades must stay finite too (plotters loops
+            // over them): at most 300, the upper ones kept.
+            (lo.max(hi / AXIS_LIMIT), hi)
         }
     } else {
         let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {
@@ -1141,11 +1143,14 @@ mod tests {
     /// of at least 1e-9 of their magnitude.
     #[test]
     fn ranges_plotters_cannot_tick_are_made_plottable() {
-        let cases: [(&str, Vec<f64>); 4] = [
+        let cases: [(&str, Vec<f64>); 5] = [
             ("overflowing span", vec![-1e308, 0.0, 1e308]),
             ("below rounding", vec![1e6, 1e6 + 1e-12, 1e6]),
             ("tiny and huge", vec![1e-320, 1e308]),
             ("one huge value", vec![f64::MAX, f64::MAX]),
+            // Found by the `plot` fuzz target: 1e-299 to 0.9 on a log axis,
+            // whose ends were within ±1e300 but their ratio overflowed.
+            ("six hundred decades", vec![1e-299, 0.9, 1e299]),
         ];
         for (what, y) in cases {
             let x: Vec<f64> = (0..y.len()).map(|i| i as f64).collect();
@@ -1166,6 +1171,7 @@ mod tests {
             ((0.0, 0.0), false),
             ((f64::NAN, 1.0), false),
             ((1e-320, 1e308), true),
+            ((1e-299, 1e299), true),
             ((3.0, 3.0), true),
             ((-1.0, 1.0), true),
         ] {
@@ -1180,6 +1186,7 @@ mod tests {
             );
             if log {
                 assert!(lo > 0.0 && hi / lo >= 1.0 + 1e-9, "{range:?}: {lo} {hi}");
+                assert!((hi / lo).is_finite(), "{range:?}: {lo} {hi}");
             }
         }
     }
