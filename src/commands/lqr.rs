@@ -7,6 +7,7 @@ use anyhow::Context;
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use wip_format::num::short;
 use wip_model::{Model, Params};
 use wip_track::linear::{finite_difference_model, LINEAR_STATE_NAMES};
 use wip_track::lqr::{
@@ -31,16 +32,22 @@ pub struct Args {
     /// Robot parameters (JSON with MODEL.md's names); default: MODEL.md's robot.
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Viscous damping d_v between body and wheels in the linear model (N m s/rad; --paper only).
+    /// Viscous damping d_v between body and wheels in the linear model (N m s/rad, 0 to 1e6; --paper only).
     #[arg(long, default_value_t = 0.0, conflicts_with = "rest")]
     damping: f64,
-    /// Control period at which the gain's sampled-data stability is checked (s).
+    /// Control period at which the gain's sampled-data stability is checked (s, 1e-6 to 10).
     #[arg(long, default_value_t = 0.05)]
     h: f64,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
 }
+
+/// The shortest control period `--h` takes (s): the sampled-data check
+/// bisects down to 1e-7 s.
+const MIN_PERIOD: f64 = 1e-6;
+/// The longest control period `--h` takes (s).
+const MAX_PERIOD: f64 = 10.0;
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())
@@ -66,10 +73,18 @@ fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
 /// Run `wip lqr`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.paper || args.rest, "say which design: --paper (the paper's continuous LQR) or --rest (discrete, variational model)");
+    // A control period, not any positive number: 1e300 s overflowed the
+    // sampled-data check, 1e-300 s printed three hundred digits.
     anyhow::ensure!(
-        args.h.is_finite() && args.h > 0.0,
-        "--h must be positive, got {}",
-        args.h
+        (MIN_PERIOD..=MAX_PERIOD).contains(&args.h),
+        "--h {}: the control period must be between {MIN_PERIOD:e} and {MAX_PERIOD} s",
+        short(args.h)
+    );
+    anyhow::ensure!(
+        (0.0..=wip_model::MAX_PARAM).contains(&args.damping),
+        "--damping {}: must be between 0 and {:e} N m s/rad",
+        short(args.damping),
+        wip_model::MAX_PARAM
     );
     let params = match &args.params {
         Some(p) => {
@@ -117,7 +132,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     outln!(
         "The paper's LQR on the linear model (21), d_v = {}",
-        args.damping
+        short(args.damping)
     )?;
     outln!("state (d, α, θ, ḋ, α̇, θ̇), input (τ1, τ2) = (left, right), u = −K x")?;
     outln!("A =\n{:.6}B =\n{:.6}K =\n{:.6}", d.model.a, d.model.b, d.k)?;
@@ -133,7 +148,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     )?;
     outln!(
         "sampled at h = {} s (ZOH): spectral radius {:.4} → {}",
-        args.h,
+        short(args.h),
         sampled.spectral_radius,
         if sampled.stable { "stable" } else { "UNSTABLE" }
     )?;
@@ -146,7 +161,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }?;
     outln!(
         "on the variational model at h = {} s: spectral radius {rho_var:.4} → {}",
-        args.h,
+        short(args.h),
         if rho_var < 1.0 { "stable" } else { "UNSTABLE" }
     )?;
     Ok(ExitCode::SUCCESS)
@@ -171,7 +186,7 @@ fn run_rest(params: &Params, args: &Args) -> anyhow::Result<ExitCode> {
     } else {
         outln!(
             "Discrete LQR of the variational model at rest, h = {} s",
-            args.h
+            short(args.h)
         )?;
         outln!(
             "state (d, θ, α, vα, vφ1, vφ2), u = −K z\nK =\n{:.6}",

@@ -17,7 +17,7 @@ pub enum TrackError {
     },
     /// A mode that must be stabilised cannot be reached by the input.
     #[error(
-        "({context}) is not stabilisable: the mode with eigenvalue {re:.6} {sign} {im_abs:.6}i \
+        "{context} is not stabilisable: the mode with eigenvalue {re:.6} {sign} {im_abs:.6}i \
          ({criterion}) is not controllable (PBH test, relative singular value {sigma:.2e}); {hint}"
     )]
     NotStabilisable {
@@ -98,6 +98,15 @@ pub enum TrackError {
     /// The model rejected its parameters.
     #[error("model: {0}")]
     Model(#[from] wip_model::ModelError),
+    /// A design's eigenvalues could not be computed (a non-finite matrix
+    /// entry, or the QR iteration did not converge).
+    #[error("{context}: the eigenvalues of {what} could not be computed (a non-finite entry, or no convergence)")]
+    Eigenvalues {
+        /// Which design this is.
+        context: String,
+        /// Which matrix.
+        what: &'static str,
+    },
     /// A model step failed while designing a controller (linearising along the reference).
     #[error("linearising the variational model at node {node}: {source}")]
     Linearise {

@@ -49,7 +49,7 @@
 //! belongs (it disagrees with its own m33 and b61). The tests check all of them
 //! against a finite-difference linearisation of the equations above.
 
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix, DVector, Schur};
 use wip_model::Params;
 
 /// Index of `d` in the linear state.
@@ -216,17 +216,48 @@ pub fn discretise_zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f6
     )
 }
 
-/// Spectral radius of a square matrix (largest eigenvalue modulus).
+/// QR sweeps [`eigenvalues`] allows: convergence takes a few per eigenvalue.
+const MAX_QR_ITERATIONS: usize = 10_000;
+
+/// The eigenvalues of a square matrix, or `None` when an entry is not finite
+/// or the QR iteration does not converge. nalgebra's `complex_eigenvalues`
+/// iterates without a limit and never returns on such a matrix: `wip lqr
+/// --h 1e300` hung on the overflowed matrix exponential.
+pub fn eigenvalues(m: &DMatrix<f64>) -> Option<DVector<Complex<f64>>> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    Schur::try_new(m.clone(), f64::EPSILON, MAX_QR_ITERATIONS).map(|s| s.complex_eigenvalues())
+}
+
+/// Spectral radius of a square matrix (largest eigenvalue modulus); infinite
+/// when its eigenvalues cannot be computed (see [`eigenvalues`]), so that
+/// such a loop counts as unstable.
 pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
-    m.complex_eigenvalues()
-        .iter()
-        .map(|l| l.norm())
-        .fold(0.0, f64::max)
+    eigenvalues(m).map_or(f64::INFINITY, |e| {
+        e.iter().map(|l| l.norm()).fold(0.0, f64::max)
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn eigenvalues_of_non_finite_matrices_are_none_not_a_hang() {
+        let mut m = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]);
+        let mut e: Vec<f64> = eigenvalues(&m).unwrap().iter().map(|l| l.re).collect();
+        e.sort_by(f64::total_cmp);
+        assert!(
+            (e[0] + 2.0).abs() < 1e-12 && (e[1] + 1.0).abs() < 1e-12,
+            "{e:?}"
+        );
+        for bad in [f64::NAN, f64::INFINITY] {
+            m[(0, 1)] = bad;
+            assert!(eigenvalues(&m).is_none());
+            assert_eq!(spectral_radius(&m), f64::INFINITY);
+        }
+    }
 
     fn rel_close(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> bool {
         a.iter()

@@ -71,7 +71,14 @@ pub fn design_paper_lqr(params: &Params, damping: f64) -> Result<PaperLqr, Track
         "the paper's linear model (21)",
     )?;
     let closed = &model.a - &model.b * &sol.k;
-    let eigenvalues = closed.complex_eigenvalues().iter().cloned().collect();
+    let eigenvalues = crate::linear::eigenvalues(&closed)
+        .ok_or_else(|| TrackError::Eigenvalues {
+            context: "the paper's linear model (21)".into(),
+            what: "the closed loop A − B K",
+        })?
+        .iter()
+        .cloned()
+        .collect();
     Ok(PaperLqr {
         model,
         damping,
@@ -107,8 +114,11 @@ pub fn sampled_stability(model: &LinearModel, k: &DMatrix<f64>, h: f64) -> Sampl
     }
 }
 
-/// The largest control period at which the sampled loop is still stable
-/// (bisection between `h_lo` (stable) and `h_hi`), or `None` if `h_lo` is not stable.
+/// The largest control period at which the sampled loop is still stable:
+/// bisection between `h_lo` (stable) and `h_hi`, which is doubled first
+/// while the loop is stable there (up to 2^40 times `h_hi`: a loop stable at
+/// every period returns that); `None` if `h_lo` is not stable. (Returning a
+/// stable `h_hi` itself said 3e-4 s for the paper's gain, stable to 3.16e-4 s.)
 pub fn largest_stable_period(
     model: &LinearModel,
     k: &DMatrix<f64>,
@@ -118,8 +128,14 @@ pub fn largest_stable_period(
     if !sampled_stability(model, k, h_lo).stable {
         return None;
     }
-    if sampled_stability(model, k, h_hi).stable {
-        return Some(h_hi);
+    let mut doublings = 0;
+    while sampled_stability(model, k, h_hi).stable {
+        if doublings == 40 {
+            return Some(h_hi);
+        }
+        h_lo = h_hi;
+        h_hi *= 2.0;
+        doublings += 1;
     }
     for _ in 0..60 {
         let mid = 0.5 * (h_lo + h_hi);
@@ -631,6 +647,25 @@ mod tests {
         // Symmetric torques for the symmetric modes, antisymmetric for the heading.
         assert!((d.k[(0, 0)] - d.k[(1, 0)]).abs() < 1e-8 * d.k[(0, 0)].abs());
         assert!((d.k[(0, 2)] + d.k[(1, 2)]).abs() < 1e-8 * d.k[(0, 2)].abs().max(1.0));
+    }
+
+    #[test]
+    fn the_largest_stable_period_does_not_depend_on_where_the_search_starts() {
+        // From an unstable period (0.05 s) bisection finds the boundary; from
+        // a stable one (1e-4 s) the search must go up to it, not stop there.
+        let d = design_paper_lqr(&Params::default(), 0.0).unwrap();
+        let from_above = largest_stable_period(&d.model, &d.k, 1e-7, 0.05).unwrap();
+        let from_below = largest_stable_period(&d.model, &d.k, 1e-7, 1e-4).unwrap();
+        assert!(
+            (from_above - from_below).abs() < 1e-9 * from_above,
+            "{from_above} {from_below}"
+        );
+        assert!(sampled_stability(&d.model, &d.k, from_above).stable);
+        assert!(!sampled_stability(&d.model, &d.k, from_above * (1.0 + 1e-6)).stable);
+        // An overflowing period is unstable, not a hang in the eigenvalue
+        // iteration (nalgebra's own never returns on a non-finite matrix).
+        let huge = sampled_stability(&d.model, &d.k, 1e300);
+        assert!(!huge.stable && huge.spectral_radius == f64::INFINITY);
     }
 
     #[test]

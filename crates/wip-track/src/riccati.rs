@@ -90,7 +90,12 @@ pub fn check_stabilisable(
 ) -> Result<(), TrackError> {
     let n = a.nrows();
     let m = b.ncols();
-    let eig = a.complex_eigenvalues();
+    let Some(eig) = crate::linear::eigenvalues(a) else {
+        return Err(TrackError::Eigenvalues {
+            context: context.to_string(),
+            what: "A",
+        });
+    };
     let scale = a.norm() + b.norm();
     for lambda in eig.iter() {
         let needs = match time {
@@ -219,7 +224,12 @@ fn verify(
             "P is not positive semi-definite (eigenvalue {pmin:.3e})"
         )));
     }
-    for l in closed_loop.complex_eigenvalues().iter() {
+    let Some(closed_eigenvalues) = crate::linear::eigenvalues(closed_loop) else {
+        return Err(bad(
+            "the closed loop's eigenvalues could not be computed".into()
+        ));
+    };
+    for l in closed_eigenvalues.iter() {
         let unstable = match time {
             Time::Continuous => l.re >= 0.0,
             Time::Discrete => l.norm() >= 1.0,
