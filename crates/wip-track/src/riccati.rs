@@ -90,6 +90,13 @@ pub fn check_stabilisable(
 ) -> Result<(), TrackError> {
     let n = a.nrows();
     let m = b.ncols();
+    // The PBH test's SVD, like the eigenvalues, never returns on a non-finite matrix.
+    if b.iter().any(|v| !v.is_finite()) {
+        return Err(TrackError::Eigenvalues {
+            context: context.to_string(),
+            what: "[A − λI, B] (B has a non-finite entry)",
+        });
+    }
     let Some(eig) = crate::linear::eigenvalues(a) else {
         return Err(TrackError::Eigenvalues {
             context: context.to_string(),
