@@ -148,6 +148,11 @@ pub fn largest_stable_period(
     Some(h_lo)
 }
 
+/// The largest weight of a discrete design's cost.
+pub const MAX_WEIGHT: f64 = 1e12;
+/// The smallest torque weight of a discrete design's cost.
+pub const MIN_TORQUE_WEIGHT: f64 = 1e-12;
+
 /// Diagonal weights of a discrete design on the variational model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -201,63 +206,62 @@ impl Default for Weights {
 }
 
 impl Weights {
-    /// Check signs and the zero φ weights; the error names the entry.
+    /// Check signs, magnitudes and the zero φ weights; the error names the entry.
     pub fn validate(&self) -> Result<(), TrackError> {
         use wip_model::state::STATE_NAMES;
-        for (i, &v) in self.q.iter().enumerate() {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TrackError::Scenario {
-                    field: format!("weights.q[{i}] ({})", STATE_NAMES[i]),
-                    message: format!("{v} must be finite and ≥ 0"),
-                });
+        let err = |field: String, message: String| TrackError::Scenario { field, message };
+        // Nonnegative (or, for torques, positive) and within 1e-12..1e12 of
+        // each other's scale: q = 1e300 overflowed the Riccati iteration,
+        // which then blamed an uncontrollable mode.
+        let check = |field: String, v: f64, positive: bool| {
+            let low = if positive { MIN_TORQUE_WEIGHT } else { 0.0 };
+            if v.is_finite() && (low..=MAX_WEIGHT).contains(&v) {
+                Ok(())
+            } else {
+                let range = if positive {
+                    format!("between {MIN_TORQUE_WEIGHT:e} and {MAX_WEIGHT:e}")
+                } else {
+                    format!("between 0 and {MAX_WEIGHT:e}")
+                };
+                Err(err(
+                    field,
+                    format!("{} must be {range}", wip_format::num::short(v)),
+                ))
             }
+        };
+        for (i, &v) in self.q.iter().enumerate() {
+            check(format!("weights.q[{i}] ({})", STATE_NAMES[i]), v, false)?;
         }
         for i in [PHI1, PHI2] {
             if self.q[i] != 0.0 {
-                return Err(TrackError::Scenario {
-                    field: format!("weights.q[{i}] ({})", STATE_NAMES[i]),
-                    message: "must be 0: the wheel angles affect nothing and cannot be stabilised"
-                        .into(),
-                });
+                return Err(err(
+                    format!("weights.q[{i}] ({})", STATE_NAMES[i]),
+                    "must be 0: the wheel angles affect nothing and cannot be stabilised".into(),
+                ));
             }
         }
         if let Some(f) = &self.final_phase {
             if !(f.duration.is_finite() && f.duration > 0.0) {
-                return Err(TrackError::Scenario {
-                    field: "weights.final_phase.duration".into(),
-                    message: format!("{} must be finite and > 0", f.duration),
-                });
+                return Err(err(
+                    "weights.final_phase.duration".into(),
+                    format!("{} must be finite and > 0", f.duration),
+                ));
             }
             if !(f.position_scale.is_finite() && f.position_scale > 0.0) {
-                return Err(TrackError::Scenario {
-                    field: "weights.final_phase.position_scale".into(),
-                    message: format!("{} must be finite and > 0", f.position_scale),
-                });
+                return Err(err(
+                    "weights.final_phase.position_scale".into(),
+                    format!("{} must be finite and > 0", f.position_scale),
+                ));
             }
         }
         for (i, &v) in self.terminal_pose.iter().enumerate() {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TrackError::Scenario {
-                    field: format!("weights.terminal_pose[{i}]"),
-                    message: format!("{v} must be finite and ≥ 0"),
-                });
-            }
+            check(format!("weights.terminal_pose[{i}]"), v, false)?;
         }
         for (i, &v) in self.qi.iter().enumerate() {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TrackError::Scenario {
-                    field: format!("weights.qi[{i}]"),
-                    message: format!("{v} must be finite and ≥ 0"),
-                });
-            }
+            check(format!("weights.qi[{i}]"), v, false)?;
         }
         for (i, &v) in self.r.iter().enumerate() {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(TrackError::Scenario {
-                    field: format!("weights.r[{i}]"),
-                    message: format!("{v} must be finite and > 0"),
-                });
-            }
+            check(format!("weights.r[{i}]"), v, true)?;
         }
         Ok(())
     }

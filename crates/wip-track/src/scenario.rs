@@ -354,6 +354,16 @@ impl Scenario {
         nonneg("torque_noise", self.disturbances.torque_noise)?;
         nonneg("sensor_noise", self.disturbances.sensor_noise)?;
         nonneg("damping", self.design.damping)?;
+        if self.design.damping > wip_model::MAX_PARAM {
+            return Err(field_err(
+                "damping",
+                format!(
+                    "{} must be at most {:e} N m s/rad",
+                    short(self.design.damping),
+                    wip_model::MAX_PARAM
+                ),
+            ));
+        }
         if let Some(t) = self.plant.tau_max {
             if !(t.is_finite() && t > 0.0) {
                 return Err(field_err(
@@ -507,6 +517,17 @@ mod tests {
             (r#"{"design_substeps":0}"#, "design_substeps"),
             (r#"{"weights":{"q":[1,2,3],"r":[1,1]}}"#, "weights.q"),
             (r#"{"controller_rate":"fast"}"#, "controller_rate"),
+            // Weights that overflow the Riccati iteration, a damping of 1e300.
+            (
+                r#"{"weights":{"q":[1e300,1,1,1,0,0,1,1,1]}}"#,
+                "weights.q[0] (x): 1e300 must be between 0 and 1e12",
+            ),
+            (
+                r#"{"weights":{"r":[1,1e-300]}}"#,
+                "weights.r[1]: 1e-300 must be between 1e-12 and 1e12",
+            ),
+            (r#"{"weights":{"qi":[1e13,0]}}"#, "weights.qi[0]"),
+            (r#"{"damping":1e300}"#, "damping: 1e300 must be at most 1e6"),
             (
                 r#"{"observer":{"time_constant":-1}}"#,
                 "observer.time_constant",
