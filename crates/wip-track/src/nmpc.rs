@@ -39,7 +39,7 @@
 //! ```
 
 use crate::error::TrackError;
-use crate::lqr::{design_tvlqr_on, Tvlqr};
+use crate::lqr::{design_tvlqr_on, Tvlqr, MAX_WEIGHT, MIN_TORQUE_WEIGHT};
 use crate::observer::{Dob, DobState, ObserverSettings};
 use crate::reference::Reference;
 use crate::scenario::{ControllerRate, Scenario};
@@ -199,17 +199,25 @@ impl NmpcSettings {
             ("terminal", &w.terminal[..]),
             ("arrival", &w.arrival[..]),
         ] {
-            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+            // At most MAX_WEIGHT, as for the LQR designs: q = 1e300 made
+            // every solve of a run fail (IPOPT's objective overflowed).
+            if let Some(i) = v
+                .iter()
+                .position(|x| !(x.is_finite() && (0.0..=MAX_WEIGHT).contains(x)))
+            {
                 return Err(field_err(
                     format!("nmpc.weights.{name}[{i}]"),
-                    format!("{} must be finite and ≥ 0", short(v[i])),
+                    format!("{} must be between 0 and {MAX_WEIGHT:e}", short(v[i])),
                 ));
             }
         }
-        if let Some(i) = w.r.iter().position(|x| *x <= 0.0) {
+        if let Some(i) = w.r.iter().position(|x| *x < MIN_TORQUE_WEIGHT) {
             return Err(field_err(
                 format!("nmpc.weights.r[{i}]"),
-                "must be > 0 (a torque weight of 0 leaves the problem singular)",
+                format!(
+                    "{} must be at least {MIN_TORQUE_WEIGHT:e} (a torque weight of 0 leaves the problem singular)",
+                    short(w.r[i])
+                ),
             ));
         }
         if self.budget.iterations == 0 || self.budget.iterations > 10_000 {

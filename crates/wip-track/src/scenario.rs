@@ -529,6 +529,14 @@ mod tests {
             (r#"{"weights":{"qi":[1e13,0]}}"#, "weights.qi[0]"),
             (r#"{"damping":1e300}"#, "damping: 1e300 must be at most 1e6"),
             (
+                r#"{"nmpc":{"weights":{"q":[1e300,1,1,1,0,0,1,1,1]}}}"#,
+                "nmpc.weights.q[0]: 1e300 must be between 0 and 1e12",
+            ),
+            (
+                r#"{"nmpc":{"weights":{"r":[1e-300,1]}}}"#,
+                "nmpc.weights.r[0]: 1e-300 must be at least 1e-12",
+            ),
+            (
                 r#"{"observer":{"time_constant":-1}}"#,
                 "observer.time_constant",
             ),
