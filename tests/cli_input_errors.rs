@@ -250,8 +250,8 @@ fn encodings_a_windows_editor_writes() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_said_once(&out, &err, "utf16.json", &["UTF-16", "save it as UTF-8"]);
-    let latin1 = format!(r#"{{"h": 0.05, "name": "caf"#).into_bytes();
-    let latin1: Vec<u8> = latin1.into_iter().chain([0xE9, b'"', b'}']).collect();
+    let latin1: Vec<u8> =
+        br#"{"h": 0.05, "name": "caf"#.iter().copied().chain([0xE9, b'"', b'}']).collect();
     std::fs::write(dir.join("latin1.json"), latin1).unwrap();
     let out = wip()
         .arg("plan")
