@@ -81,7 +81,7 @@ pub struct Args {
     #[arg(short, long)]
     quiet: bool,
     /// IPOPT's own output level (0–12; 5 is IPOPT's usual iteration table).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(i32).range(0..=12))]
     print_level: i32,
     /// Stop the solve after this many seconds of wall-clock time, counted from
     /// the start of the set-up (the last iterate is saved; at most 1e6 s).
