@@ -352,6 +352,19 @@ fn item6_file_options_and_uninstalled_solvers_are_bad_input_before_solving() {
             r#"{"tol": 1e-3, "tol": 1e-9}"#.to_string(),
             "duplicate option `tol`",
         ),
+        // Checked against IPOPT's registry, which then prints nothing of its own.
+        (
+            r#"{"print_level": 13}"#.to_string(),
+            "`print_level` = 13 (out of its range)",
+        ),
+        (
+            r#"{"mu_strategy": "fast"}"#.to_string(),
+            "(not one of its values)",
+        ),
+        (
+            r#"{"no_such_option": 1}"#.to_string(),
+            "(IPOPT has no option of that name)",
+        ),
     ];
     for (i, (options, want)) in cases.iter().enumerate() {
         let spec = dir.join(format!("spec{i}.json"));
@@ -373,6 +386,11 @@ fn item6_file_options_and_uninstalled_solvers_are_bad_input_before_solving() {
             .output()
             .unwrap();
         assert_bad_input(&out, &[&format!("spec{i}.json"), want]);
+        assert!(
+            out.stdout.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
         assert!(!plan.exists(), "nothing solved, nothing written");
     }
     assert!(!leak.exists(), "IPOPT wrote no file of its own");

@@ -266,6 +266,7 @@ fn generate_bindings(found: &Found) -> Result<(), String> {
     let builder = builder
         .allowlist_type("ApplicationReturnStatus")
         .allowlist_type("AlgorithmMode")
+        .allowlist_var("IPOPT_SESSION_OPTION_.*")
         // Plain `i32` constants: matched against in the safe layer.
         .default_enum_style(bindgen::EnumVariation::Consts)
         .prepend_enum_name(false)

@@ -248,6 +248,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 EXIT_NOT_CONVERGED
             }));
         }
+        // A spec field only IPOPT could judge (an option's value): named with its file, as the spec's other errors.
+        Err(e @ wip_plan::PlanError::Spec(_)) => {
+            bar.finish_and_clear();
+            anyhow::bail!("{}: {e}", args.spec.display())
+        }
         Err(e) => return Err(e.into()),
     };
     bar.finish_and_clear();

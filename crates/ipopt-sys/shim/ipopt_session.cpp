@@ -2,6 +2,7 @@
 #include "ipopt_session.h"
 
 #include "IpIpoptApplication.hpp"
+#include "IpRegOptions.hpp"
 #include "IpTNLP.hpp"
 
 #include <cstring>
@@ -142,6 +143,20 @@ R NoThrow(R on_exception, F body) {
   }
 }
 
+// Checks an option against IPOPT's registry before it is set: IPOPT's own
+// setters print their complaint, and the option's whole description, to
+// the console before the caller can say anything. Returns 1 when the
+// setting is valid, else the IPOPT_SESSION_OPTION_* code of the reason.
+template <class Valid>
+Int CheckOption(IpoptSession session, const char* name, Ipopt::RegisteredOptionType type,
+                Valid valid) {
+  SmartPtr<const Ipopt::RegisteredOption> option = session->app->RegOptions()->GetOption(name);
+  if (Ipopt::IsNull(option)) return IPOPT_SESSION_OPTION_UNKNOWN;
+  if (option->Type() != type) return IPOPT_SESSION_OPTION_WRONG_TYPE;
+  if (!valid(*option)) return IPOPT_SESSION_OPTION_INVALID_VALUE;
+  return 1;
+}
+
 }  // namespace
 
 extern "C" {
@@ -170,16 +185,34 @@ void ClearIpoptSessionOptions(IpoptSession session) {
   }
 }
 
-Bool AddIpoptSessionStrOption(IpoptSession session, const char* name, const char* value) {
-  return NoThrow<Bool>(0, [&] { return session->app->Options()->SetStringValue(name, value) ? 1 : 0; });
+Int AddIpoptSessionStrOption(IpoptSession session, const char* name, const char* value) {
+  return NoThrow<Int>(0, [&]() -> Int {
+    Int checked = CheckOption(session, name, Ipopt::OT_String, [&](const Ipopt::RegisteredOption& o) {
+      return o.IsValidStringSetting(value);
+    });
+    if (checked != 1) return checked;
+    return session->app->Options()->SetStringValue(name, value) ? 1 : 0;
+  });
 }
 
-Bool AddIpoptSessionNumOption(IpoptSession session, const char* name, Number value) {
-  return NoThrow<Bool>(0, [&] { return session->app->Options()->SetNumericValue(name, value) ? 1 : 0; });
+Int AddIpoptSessionNumOption(IpoptSession session, const char* name, Number value) {
+  return NoThrow<Int>(0, [&]() -> Int {
+    Int checked = CheckOption(session, name, Ipopt::OT_Number, [&](const Ipopt::RegisteredOption& o) {
+      return o.IsValidNumberSetting(value);
+    });
+    if (checked != 1) return checked;
+    return session->app->Options()->SetNumericValue(name, value) ? 1 : 0;
+  });
 }
 
-Bool AddIpoptSessionIntOption(IpoptSession session, const char* name, Int value) {
-  return NoThrow<Bool>(0, [&] { return session->app->Options()->SetIntegerValue(name, value) ? 1 : 0; });
+Int AddIpoptSessionIntOption(IpoptSession session, const char* name, Int value) {
+  return NoThrow<Int>(0, [&]() -> Int {
+    Int checked = CheckOption(session, name, Ipopt::OT_Integer, [&](const Ipopt::RegisteredOption& o) {
+      return o.IsValidIntegerSetting(value);
+    });
+    if (checked != 1) return checked;
+    return session->app->Options()->SetIntegerValue(name, value) ? 1 : 0;
+  });
 }
 
 Bool OpenIpoptSessionOutputFile(IpoptSession session, const char* file_name, Int print_level) {

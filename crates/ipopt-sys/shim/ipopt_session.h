@@ -50,10 +50,17 @@ void FreeIpoptSession(IpoptSession session);
 /* Forgets every option set so far (the next solve starts from IPOPT's defaults). */
 void ClearIpoptSessionOptions(IpoptSession session);
 
-/* Sets one option; 1 on success, 0 for an unknown name or a bad value. */
-Bool AddIpoptSessionStrOption(IpoptSession session, const char* name, const char* value);
-Bool AddIpoptSessionNumOption(IpoptSession session, const char* name, Number value);
-Bool AddIpoptSessionIntOption(IpoptSession session, const char* name, Int value);
+/* Why an option was not set (checked against IPOPT's registry first, so
+ * that IPOPT prints nothing about it). */
+#define IPOPT_SESSION_OPTION_UNKNOWN (-1)       /* no option of that name */
+#define IPOPT_SESSION_OPTION_WRONG_TYPE (-2)    /* it takes another type */
+#define IPOPT_SESSION_OPTION_INVALID_VALUE (-3) /* out of its range, or not one of its values */
+
+/* Sets one option; 1 on success, one of the codes above, or 0 when IPOPT
+ * refused it for another reason. */
+Int AddIpoptSessionStrOption(IpoptSession session, const char* name, const char* value);
+Int AddIpoptSessionNumOption(IpoptSession session, const char* name, Number value);
+Int AddIpoptSessionIntOption(IpoptSession session, const char* name, Int value);
 
 /* Opens a file that receives IPOPT's output at `print_level`; 1 on success. */
 Bool OpenIpoptSessionOutputFile(IpoptSession session, const char* file_name, Int print_level);

@@ -15,9 +15,10 @@ pub enum SolveError {
     },
     /// IPOPT rejected an option (unknown name, wrong type or out-of-range value).
     ///
-    /// IPOPT itself also prints a short explanation to stdout: its C interface
-    /// sets up the console output before options take effect, so this one
-    /// message cannot be silenced.
+    /// The session checks an option against IPOPT's registry before setting
+    /// it, so IPOPT prints nothing of its own about it (its setters print
+    /// their complaint and the option's description to stdout); `reason`
+    /// says which check failed.
     #[error("IPOPT rejected option `{name}` = {value} ({reason})")]
     InvalidOption {
         /// The option's name.

@@ -89,10 +89,21 @@ impl SessionHandle {
                 }
             }
         };
-        if ok != 0 {
-            Ok(())
-        } else {
-            Err(invalid("unknown name, wrong type or value out of range"))
+        match ok {
+            1 => Ok(()),
+            ipopt_sys::IPOPT_SESSION_OPTION_UNKNOWN => {
+                Err(invalid("IPOPT has no option of that name"))
+            }
+            ipopt_sys::IPOPT_SESSION_OPTION_WRONG_TYPE => Err(invalid(match value {
+                OptionValue::Str(_) => "it does not take a text",
+                OptionValue::Num(_) => "it does not take a number",
+                OptionValue::Int(_) => "it does not take an integer",
+            })),
+            ipopt_sys::IPOPT_SESSION_OPTION_INVALID_VALUE => Err(invalid(match value {
+                OptionValue::Str(_) => "not one of its values",
+                _ => "out of its range",
+            })),
+            _ => Err(invalid("unknown name, wrong type or value out of range")),
         }
     }
 

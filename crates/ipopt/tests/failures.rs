@@ -148,9 +148,14 @@ fn an_unknown_option_name_is_reported_by_name() {
     let opts = Options::new().raw("not_an_ipopt_option", 1);
     let mut p = Hs071::default();
     match ipopt::solve(&mut p, &opts, None) {
-        Err(SolveError::InvalidOption { name, value, .. }) => {
+        Err(SolveError::InvalidOption {
+            name,
+            value,
+            reason,
+        }) => {
             assert_eq!(name, "not_an_ipopt_option");
             assert_eq!(value, "1");
+            assert_eq!(reason, "IPOPT has no option of that name");
         }
         other => panic!("expected InvalidOption, got {other:?}"),
     }
@@ -168,6 +173,46 @@ fn an_out_of_range_typed_option_is_reported_by_name() {
         "{err:?}"
     );
     assert!(err.to_string().contains("`tol`"), "{err}");
+    assert!(err.to_string().contains("= -1 (out of its range)"), "{err}");
+}
+
+/// Each reason is told apart (the session checks IPOPT's registry before
+/// setting an option, so IPOPT prints nothing of its own about it).
+#[test]
+fn a_wrongly_typed_or_valued_option_says_which() {
+    let reason = |opts: Options| match ipopt::solve(&mut Hs071::default(), &opts, None) {
+        Err(SolveError::InvalidOption { reason, .. }) => reason,
+        other => panic!("expected InvalidOption, got {other:?}"),
+    };
+    assert_eq!(
+        reason(Options::new().raw("max_iter", "100")),
+        "it does not take a text"
+    );
+    assert_eq!(
+        reason(Options::new().raw("mu_strategy", 3.0)),
+        "it does not take a number"
+    );
+    assert_eq!(
+        reason(Options::new().raw("tol", 3)),
+        "it does not take an integer"
+    );
+    assert_eq!(
+        reason(Options::new().raw("mu_strategy", "fast")),
+        "not one of its values"
+    );
+    assert_eq!(
+        reason(Options::new().raw("print_level", 13)),
+        "out of its range"
+    );
+    // The valid settings of each kind still pass.
+    let ok = Options::new()
+        .raw("max_iter", 50)
+        .raw("mu_strategy", "adaptive")
+        .raw("tol", 1e-7);
+    assert!(ipopt::solve(&mut Hs071::default(), &ok, None)
+        .unwrap()
+        .status
+        .is_success());
 }
 
 fn definition_error(p: &mut Hs071, opts: &Options) -> DefinitionError {
