@@ -306,7 +306,19 @@ fn hs071_through_the_session_shim_twice_and_a_bad_problem_refused() {
             assert_eq!(AddIpoptSessionIntOption(session, pl.as_ptr(), 0), 1);
             assert_eq!(AddIpoptSessionNumOption(session, tol.as_ptr(), 1e-9), 1);
             let bad = cstr("no_such_option");
-            assert_eq!(AddIpoptSessionNumOption(session, bad.as_ptr(), 1.0), 0);
+            assert_eq!(
+                AddIpoptSessionNumOption(session, bad.as_ptr(), 1.0),
+                IPOPT_SESSION_OPTION_UNKNOWN
+            );
+            // Each refusal has its code, decided before IPOPT could print.
+            assert_eq!(
+                AddIpoptSessionStrOption(session, tol.as_ptr(), yes.as_ptr()),
+                IPOPT_SESSION_OPTION_WRONG_TYPE
+            );
+            assert_eq!(
+                AddIpoptSessionIntOption(session, pl.as_ptr(), 13),
+                IPOPT_SESSION_OPTION_INVALID_VALUE
+            );
             let mut x = [1.0, 5.0, 5.0, 1.0];
             let (mut g, mut obj) = ([0.0; 2], 0.0);
             let (mut lambda, mut z_l, mut z_u) = ([0.0; 2], [0.0; 4], [0.0; 4]);
