@@ -572,12 +572,7 @@ fn a_sweep_expands_its_grid_into_a_manifest_that_runs() {
     );
     assert_bad_input(
         &out,
-        &[
-            "wraps.json",
-            "more than 10000000 jobs",
-            "jobs[0]",
-            "1.84e19",
-        ],
+        &["wraps.json", "more than 1000000 jobs", "jobs[0]", "1.84e19"],
     );
     // No jobs at all, and a placeholder the entry does not have.
     assert_bad_input(

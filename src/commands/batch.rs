@@ -1460,7 +1460,10 @@ fn expand_sweep(path: &Path, output: Option<&Path>) -> anyhow::Result<ExitCode> 
     }
     // Counted without overflow: fifteen axes of 20 alternatives are 3e19
     // jobs, which a wrapping product would turn into a handful (or none).
-    const MAX_JOBS: usize = 10_000_000;
+    // A manifest is an input file (at most 256 MiB, `wip_format::MAX_INPUT_BYTES`)
+    // and a job line takes 100–300 bytes, so a million is about what one can
+    // hold; ten million lines were a 1.6 GB manifest built in memory.
+    const MAX_JOBS: usize = 1_000_000;
     let mut total = 0usize;
     for (e, (_, _, axes)) in grids.iter().enumerate() {
         let count = axes

@@ -37,7 +37,7 @@ mod pendulum;
 pub mod plot;
 mod report;
 
-pub use batch::{batch_report, BatchDistributions, LogHistogram, ScenarioFalls};
+pub use batch::{batch_report, BatchDistributions, LogHistogram, ScenarioFalls, MAX_PAGE_ROWS};
 pub use pendulum::{pendulum_report, PendulumRunData};
 pub use report::{plan_report, robot_scale};
 /// The documents the report reads (`wip-plan/1`, `wip-track/1`).
