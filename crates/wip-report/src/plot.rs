@@ -1065,7 +1065,7 @@ fn pad_log((lo, hi): (f64, f64)) -> (f64, f64) {
     }
 }
 
-/// The largest magnitude of an axis end: the span of `±LIMIT` is still finite.
+/// The largest magnitude of an axis end: the span of `±AXIS_LIMIT` is still finite.
 const AXIS_LIMIT: f64 = 1e300;
 
 /// An axis range plotters can put ticks on. Its tick search loops forever on
@@ -1075,7 +1075,7 @@ const AXIS_LIMIT: f64 = 1e300;
 /// least 1e-9 of their magnitude (log axes: to positive ends and a ratio of
 /// at least 1 + 1e-9) instead.
 fn plottable((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
-    let (lo, hi) = if log {
+    if log {
         let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo > 0.0 && hi >= lo {
             (lo, hi)
         } else {
@@ -1108,8 +1108,7 @@ fn plottable((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
         } else {
             (lo, hi)
         }
-    };
-    (lo, hi)
+    }
 }
 
 /// Widen one of the ranges so that both axes have the same units per pixel
