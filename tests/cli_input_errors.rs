@@ -240,27 +240,24 @@ fn encodings_a_windows_editor_writes() {
         .into_iter()
         .chain(text.encode_utf16().flat_map(|u| u.to_le_bytes()))
         .collect();
-    std::fs::write(dir.join("utf16.json"), utf16).unwrap();
-    let out = wip()
-        .arg("plan")
-        .arg(dir.join("utf16.json"))
-        .arg("-o")
-        .arg(dir.join("utf16.plan.json"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    // A file of these bytes, planned: its output and its standard error.
+    let plan_bytes = |name: &str, bytes: Vec<u8>| {
+        std::fs::write(dir.join(name), bytes).unwrap();
+        let out = wip()
+            .arg("plan")
+            .arg(dir.join(name))
+            .arg("-o")
+            .arg(dir.join(format!("{name}.plan.json")))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out, err)
+    };
+    let (out, err) = plan_bytes("utf16.json", utf16);
     assert_said_once(&out, &err, "utf16.json", &["UTF-16", "save it as UTF-8"]);
     let latin1: Vec<u8> =
         br#"{"h": 0.05, "name": "caf"#.iter().copied().chain([0xE9, b'"', b'}']).collect();
-    std::fs::write(dir.join("latin1.json"), latin1).unwrap();
-    let out = wip()
-        .arg("plan")
-        .arg(dir.join("latin1.json"))
-        .arg("-o")
-        .arg(dir.join("latin1.plan.json"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let (out, err) = plan_bytes("latin1.json", latin1);
     assert_said_once(
         &out,
         &err,

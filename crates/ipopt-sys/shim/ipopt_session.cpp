@@ -157,6 +157,18 @@ Int CheckOption(IpoptSession session, const char* name, Ipopt::RegisteredOptionT
   return 1;
 }
 
+// Sets an option with `set` once CheckOption accepted it; 0 when IPOPT still
+// refuses it (or throws).
+template <class Valid, class Set>
+Int SetChecked(IpoptSession session, const char* name, Ipopt::RegisteredOptionType type,
+               Valid valid, Set set) {
+  return NoThrow<Int>(0, [&]() -> Int {
+    Int checked = CheckOption(session, name, type, valid);
+    if (checked != 1) return checked;
+    return set(*session->app->Options()) ? 1 : 0;
+  });
+}
+
 }  // namespace
 
 extern "C" {
@@ -186,33 +198,24 @@ void ClearIpoptSessionOptions(IpoptSession session) {
 }
 
 Int AddIpoptSessionStrOption(IpoptSession session, const char* name, const char* value) {
-  return NoThrow<Int>(0, [&]() -> Int {
-    Int checked = CheckOption(session, name, Ipopt::OT_String, [&](const Ipopt::RegisteredOption& o) {
-      return o.IsValidStringSetting(value);
-    });
-    if (checked != 1) return checked;
-    return session->app->Options()->SetStringValue(name, value) ? 1 : 0;
-  });
+  return SetChecked(
+      session, name, Ipopt::OT_String,
+      [&](const Ipopt::RegisteredOption& o) { return o.IsValidStringSetting(value); },
+      [&](Ipopt::OptionsList& l) { return l.SetStringValue(name, value); });
 }
 
 Int AddIpoptSessionNumOption(IpoptSession session, const char* name, Number value) {
-  return NoThrow<Int>(0, [&]() -> Int {
-    Int checked = CheckOption(session, name, Ipopt::OT_Number, [&](const Ipopt::RegisteredOption& o) {
-      return o.IsValidNumberSetting(value);
-    });
-    if (checked != 1) return checked;
-    return session->app->Options()->SetNumericValue(name, value) ? 1 : 0;
-  });
+  return SetChecked(
+      session, name, Ipopt::OT_Number,
+      [&](const Ipopt::RegisteredOption& o) { return o.IsValidNumberSetting(value); },
+      [&](Ipopt::OptionsList& l) { return l.SetNumericValue(name, value); });
 }
 
 Int AddIpoptSessionIntOption(IpoptSession session, const char* name, Int value) {
-  return NoThrow<Int>(0, [&]() -> Int {
-    Int checked = CheckOption(session, name, Ipopt::OT_Integer, [&](const Ipopt::RegisteredOption& o) {
-      return o.IsValidIntegerSetting(value);
-    });
-    if (checked != 1) return checked;
-    return session->app->Options()->SetIntegerValue(name, value) ? 1 : 0;
-  });
+  return SetChecked(
+      session, name, Ipopt::OT_Integer,
+      [&](const Ipopt::RegisteredOption& o) { return o.IsValidIntegerSetting(value); },
+      [&](Ipopt::OptionsList& l) { return l.SetIntegerValue(name, value); });
 }
 
 Bool OpenIpoptSessionOutputFile(IpoptSession session, const char* file_name, Int print_level) {
