@@ -11,7 +11,7 @@ use std::process::Output;
 const START_GOAL: &str =
     r#""start": {"x": 0, "y": 0, "theta": 0}, "goal": {"t": 3, "x": 1, "y": 0, "theta": 0}"#;
 
-fn plan(dir: &Path, name: &str, text: &str) -> (Output, String) {
+fn plan(dir: &Path, name: &str, text: impl AsRef<[u8]>) -> (Output, String) {
     let spec = dir.join(name);
     std::fs::write(&spec, text).unwrap();
     let out = wip()
@@ -234,30 +234,17 @@ fn partial_bounds_take_the_documented_defaults() {
 fn encodings_a_windows_editor_writes() {
     let dir = scratch("encodings");
     let text = format!(r#"{{"h": 0.05, {START_GOAL}}}"#);
-    let (out, err) = plan(&dir, "bom.json", &format!("\u{feff}{text}"));
+    let (out, err) = plan(&dir, "bom.json", format!("\u{feff}{text}"));
     assert!(out.status.success(), "{err}");
     let utf16: Vec<u8> = [0xFF, 0xFE]
         .into_iter()
         .chain(text.encode_utf16().flat_map(|u| u.to_le_bytes()))
         .collect();
-    // A file of these bytes, planned: its output and its standard error.
-    let plan_bytes = |name: &str, bytes: Vec<u8>| {
-        std::fs::write(dir.join(name), bytes).unwrap();
-        let out = wip()
-            .arg("plan")
-            .arg(dir.join(name))
-            .arg("-o")
-            .arg(dir.join(format!("{name}.plan.json")))
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr).into_owned();
-        (out, err)
-    };
-    let (out, err) = plan_bytes("utf16.json", utf16);
+    let (out, err) = plan(&dir, "utf16.json", utf16);
     assert_said_once(&out, &err, "utf16.json", &["UTF-16", "save it as UTF-8"]);
     let latin1: Vec<u8> =
         br#"{"h": 0.05, "name": "caf"#.iter().copied().chain([0xE9, b'"', b'}']).collect();
-    let (out, err) = plan_bytes("latin1.json", latin1);
+    let (out, err) = plan(&dir, "latin1.json", latin1);
     assert_said_once(
         &out,
         &err,
