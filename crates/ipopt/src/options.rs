@@ -141,8 +141,6 @@ impl fmt::Display for OptionValue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             OptionValue::Str(s) => f.write_str(s),
-            // Plain where that is short (`3`, `0.5`), else `1e-8`, `1e300`.
-            OptionValue::Num(v) if *v == 0.0 || (1e-4..1e15).contains(&v.abs()) => write!(f, "{v}"),
             OptionValue::Num(v) => write!(f, "{v:e}"),
             OptionValue::Int(v) => write!(f, "{v}"),
         }

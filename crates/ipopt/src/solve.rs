@@ -69,7 +69,13 @@ impl SessionHandle {
     fn set(&self, name: &str, value: &OptionValue) -> Result<(), SolveError> {
         let invalid = |reason| SolveError::InvalidOption {
             name: name.to_string(),
-            value: value.to_string(),
+            // For a message: plain where that is short (`3`, not `3e0`).
+            value: match value {
+                OptionValue::Num(v) if *v == 0.0 || (1e-4..1e15).contains(&v.abs()) => {
+                    v.to_string()
+                }
+                v => v.to_string(),
+            },
             reason,
         };
         let key = CString::new(name).map_err(|_| invalid("the name contains a NUL byte"))?;
