@@ -514,6 +514,23 @@ pub fn riccati_step(
 mod tests {
     use super::*;
 
+    /// A non-finite `A` or `B` is an error, not a hang in nalgebra's
+    /// eigenvalue or SVD iteration (neither returns on such a matrix).
+    #[test]
+    fn the_pbh_test_refuses_non_finite_matrices() {
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 2.0, 0.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        assert!(check_stabilisable(&a, &b, Time::Continuous, "ok").is_ok());
+        let mut bad_b = b.clone();
+        bad_b[(1, 0)] = f64::NAN;
+        let e = check_stabilisable(&a, &bad_b, Time::Continuous, "nan b").unwrap_err();
+        assert!(matches!(e, TrackError::Eigenvalues { .. }), "{e}");
+        let mut bad_a = a.clone();
+        bad_a[(0, 1)] = f64::INFINITY;
+        let e = check_stabilisable(&bad_a, &b, Time::Discrete, "inf a").unwrap_err();
+        assert!(e.to_string().contains("inf a: the eigenvalues of A"), "{e}");
+    }
+
     fn double_integrator() -> (DMatrix<f64>, DMatrix<f64>) {
         (
             DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]),
