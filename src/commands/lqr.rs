@@ -11,8 +11,8 @@ use wip_format::num::short;
 use wip_model::{Model, Params};
 use wip_track::linear::{finite_difference_model, LINEAR_STATE_NAMES};
 use wip_track::lqr::{
-    design_paper_lqr, design_rest_lqr, largest_stable_period, paper_gain_on_variational,
-    sampled_stability, PAPER_Q,
+    check_damping, design_paper_lqr, design_rest_lqr, largest_stable_period,
+    paper_gain_on_variational, sampled_stability, PAPER_Q,
 };
 use wip_track::nalgebra::DMatrix;
 use wip_track::Weights;
@@ -80,12 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "--h {}: the control period must be between {MIN_PERIOD:e} and {MAX_PERIOD} s",
         short(args.h)
     );
-    anyhow::ensure!(
-        (0.0..=wip_model::MAX_PARAM).contains(&args.damping),
-        "--damping {}: must be between 0 and {:e} N m s/rad",
-        short(args.damping),
-        wip_model::MAX_PARAM
-    );
+    check_damping(args.damping).map_err(|m| anyhow::anyhow!("--damping: {m}"))?;
     let params = match &args.params {
         Some(p) => {
             let text =

@@ -53,12 +53,10 @@ pub struct PaperLqr {
 /// Design the paper's LQR (section 6.2) for a robot: `K = R⁻¹BᵀP`, `Q` = [`PAPER_Q`], `R = I`.
 pub fn design_paper_lqr(params: &Params, damping: f64) -> Result<PaperLqr, TrackError> {
     params.validate()?;
-    if !(damping.is_finite() && damping >= 0.0) {
-        return Err(TrackError::Scenario {
-            field: "damping".into(),
-            message: format!("{damping} must be finite and ≥ 0"),
-        });
-    }
+    check_damping(damping).map_err(|message| TrackError::Scenario {
+        field: "damping".into(),
+        message,
+    })?;
     let model = paper_linear_model(params, damping);
     let q = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&PAPER_Q));
     let r = DMatrix::identity(2, 2);
@@ -146,6 +144,23 @@ pub fn largest_stable_period(
         }
     }
     Some(h_lo)
+}
+
+/// Whether `d` is a usable viscous damping `d_v` (N m s/rad): finite, ≥ 0 and
+/// at most `wip_model::MAX_PARAM` (1e300 overflowed the design); the message
+/// says why not. Scenarios and `wip lqr` check it up front, naming their field.
+pub fn check_damping(d: f64) -> Result<(), String> {
+    let d_text = wip_format::num::short(d);
+    if !(d.is_finite() && d >= 0.0) {
+        Err(format!("{d_text} must be finite and ≥ 0"))
+    } else if d > wip_model::MAX_PARAM {
+        Err(format!(
+            "{d_text} must be at most {:e} N m s/rad",
+            wip_model::MAX_PARAM
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// The largest weight of a discrete design's cost.

@@ -353,17 +353,7 @@ impl Scenario {
         };
         nonneg("torque_noise", self.disturbances.torque_noise)?;
         nonneg("sensor_noise", self.disturbances.sensor_noise)?;
-        nonneg("damping", self.design.damping)?;
-        if self.design.damping > wip_model::MAX_PARAM {
-            return Err(field_err(
-                "damping",
-                format!(
-                    "{} must be at most {:e} N m s/rad",
-                    short(self.design.damping),
-                    wip_model::MAX_PARAM
-                ),
-            ));
-        }
+        crate::lqr::check_damping(self.design.damping).map_err(|m| field_err("damping", m))?;
         if let Some(t) = self.plant.tau_max {
             if !(t.is_finite() && t > 0.0) {
                 return Err(field_err(
