@@ -461,6 +461,52 @@ fn bad_manifests_name_the_file_the_line_and_the_field() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A shard reads every line but checks and fingerprints only its own jobs
+/// (a task of a job array no longer holds a million jobs): another shard's
+/// missing input is that shard's error, while a repeated `output` or a line
+/// that is not JSON is every shard's.
+#[test]
+fn a_shard_checks_its_own_jobs_and_every_line_s_output() {
+    let dir = scratch("batch-shard-checks");
+    let spec = example("paper-4-waypoints.json");
+    let spec = spec.to_string_lossy();
+    let good = format!(r#"{{"kind": "plan", "output": "a", "spec": "{spec}"}}"#);
+    let missing = r#"{"kind": "plan", "output": "b", "spec": "nowhere.json"}"#;
+    let m = dir.join("m.jsonl");
+    std::fs::write(&m, format!("{good}\n{missing}\n")).unwrap();
+    let out_dir = dir.join("out");
+    let run = |m: &Path, shard: &str| {
+        batch(&[
+            m.as_os_str(),
+            os("--shard"),
+            os(shard),
+            os("--out-dir"),
+            out_dir.as_os_str(),
+            os("-q"),
+        ])
+    };
+    let first = run(&m, "0/2");
+    assert!(first.status.success(), "{}", stderr(&first));
+    assert!(out_dir.join("a.plan.json").is_file());
+    assert!(!out_dir.join("b.job.json").exists());
+    assert_bad_input(
+        &run(&m, "1/2"),
+        &[m.to_str().unwrap(), "line 2", "field `spec`", "nowhere.json"],
+    );
+    let twice = dir.join("twice.jsonl");
+    std::fs::write(&twice, format!("{good}\n{good}\n")).unwrap();
+    let not_json = dir.join("not-json.jsonl");
+    std::fs::write(&not_json, format!("{good}\n{{\"kind\": \"plan\",\n")).unwrap();
+    for shard in ["0/2", "1/2"] {
+        assert_bad_input(
+            &run(&twice, shard),
+            &["line 2", "field `output`", "also the output of line 1"],
+        );
+        assert_bad_input(&run(&not_json, shard), &["line 2, column", "EOF"]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `overrides` reach every top-level spec field: each field of every
 /// shipped example spec is in the list (`timing` and `objective` were not
 /// when free final time came), and a plan job made a minimum-time problem

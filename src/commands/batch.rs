@@ -132,7 +132,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let Some(manifest_path) = args.manifest.clone() else {
         bail!("give a manifest (or --sweep FILE)");
     };
-    let manifest = Manifest::load(&manifest_path)?;
+    let shard = match &args.shard {
+        Some(s) => Some(parse_shard(s)?),
+        None => None,
+    };
+    let selection = match (args.run_job, shard) {
+        (Some(index), _) => Selection::One(index),
+        (None, Some((i, k))) => Selection::Shard(i, k),
+        (None, None) => Selection::All,
+    };
+    let manifest = Manifest::load(&manifest_path, selection)?;
     let dir = args
         .out_dir
         .clone()
@@ -141,10 +150,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Some(0) => bail!("--jobs 0: give at least 1"),
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let shard = match &args.shard {
-        Some(s) => Some(parse_shard(s)?),
-        None => None,
     };
     check_outputs(
         &[("the manifest", &manifest_path)],
@@ -173,10 +178,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         });
     }
     if let Some(index) = args.run_job {
-        let job = ctx.manifest.jobs.get(index).with_context(|| {
+        let job = ctx.manifest.job(index).with_context(|| {
             format!(
                 "--run-job {index}: the manifest has {} jobs",
-                ctx.manifest.jobs.len()
+                ctx.manifest.total
             )
         })?;
         if job.spec.kind() != JobKind::Plan {
@@ -216,11 +221,45 @@ fn default_dir(manifest: &Path) -> PathBuf {
 
 // ---------------------------------------------------------------- manifest
 
-/// A manifest read and checked: every job, its line and its canonical text.
+/// A manifest read and checked: the jobs this process runs (or merges).
 struct Manifest {
     /// The folder its paths are relative to.
     base: PathBuf,
+    /// The selected jobs, in manifest order.
     jobs: Vec<Job>,
+    /// How many jobs the whole manifest holds.
+    total: usize,
+}
+
+/// Which jobs of a manifest a process keeps. Every line is read, so that
+/// every process refuses a line that is not JSON or repeats another line's
+/// `output`; the other checks (fields, input files) and the fingerprint are
+/// made for the kept jobs only. A shard of a million-job manifest used to
+/// check and hold every job: 2 GB and 12 s per task of a Slurm array.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Selection {
+    All,
+    /// `--shard I/K`: the jobs whose index is I modulo K.
+    Shard(usize, usize),
+    /// `--run-job INDEX` (a worker process).
+    One(usize),
+}
+
+impl Selection {
+    fn keeps(self, index: usize) -> bool {
+        match self {
+            Selection::All => true,
+            Selection::Shard(i, k) => index % k == i,
+            Selection::One(j) => index == j,
+        }
+    }
+}
+
+/// The one field of a job line that the jobs a process does not keep are read for.
+#[derive(serde::Deserialize)]
+struct OutputOnly<'a> {
+    #[serde(borrow)]
+    output: std::borrow::Cow<'a, str>,
 }
 
 /// One job of the manifest.
@@ -229,8 +268,6 @@ struct Job {
     index: usize,
     /// Its line in the manifest (1-based).
     line: usize,
-    /// The line as canonical JSON (sorted keys, no spaces): part of its fingerprint.
-    canonical: String,
     /// What it asks for.
     spec: ManifestJob,
     /// Its fingerprint, from its inputs as they were when the manifest was read.
@@ -272,19 +309,43 @@ impl Job {
 
 impl Manifest {
     /// Read and check a manifest: every line a job, every output name usable
-    /// and unique, every input file present. Errors name the file, the line and the field.
-    fn load(path: &Path) -> anyhow::Result<Manifest> {
+    /// and unique, every input file of the `selection`'s jobs present.
+    /// Errors name the file, the line and the field.
+    fn load(path: &Path, selection: Selection) -> anyhow::Result<Manifest> {
         let text = wip_format::read_text(path)
             .with_context(|| format!("reading the manifest {}", path.display()))?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let at = |line: usize| format!("{}: line {line}", path.display());
         let mut jobs = Vec::new();
+        let mut total = 0usize;
         let mut names: HashMap<String, usize> = HashMap::new();
+        // Input files hashed once per manifest, for the fingerprints.
+        let mut files = HashMap::new();
         for (i, raw) in text.lines().enumerate() {
             let line = i + 1;
             let trimmed = raw.trim();
             if trimmed.is_empty() {
                 continue;
+            }
+            let index = total;
+            total += 1;
+            let keep = selection.keeps(index);
+            if !keep {
+                // A line that does not read this way gets the full checks
+                // below, for their error message.
+                if let Ok(o) = serde_json::from_str::<OutputOnly>(trimmed) {
+                    if check_output_name(&o.output).is_ok() {
+                        if let Some(first) = names.get(o.output.as_ref()) {
+                            bail!(
+                                "{}: field `output`: {:?} is also the output of line {first}: give every job its own",
+                                at(line),
+                                o.output
+                            );
+                        }
+                        names.insert(o.output.into_owned(), line);
+                        continue;
+                    }
+                }
             }
             let value: serde_json::Value = serde_json::from_str(trimmed).map_err(|e| {
                 anyhow::anyhow!("{}, column {}: {}", at(line), e.column(), bare(&e))
@@ -388,25 +449,33 @@ impl Manifest {
                     }
                 }
             }
-            jobs.push(Job {
-                index: jobs.len(),
-                line,
-                canonical: value.to_string(),
-                spec,
-                fingerprint: String::new(),
-            });
+            if keep {
+                let mut job = Job {
+                    index,
+                    line,
+                    spec,
+                    fingerprint: String::new(),
+                };
+                // The line as canonical JSON (sorted keys, no spaces).
+                job.fingerprint = fingerprint(&job, &value.to_string(), &base, &mut files);
+                jobs.push(job);
+            }
         }
-        if jobs.is_empty() {
+        if total == 0 {
             bail!(
                 "{}: holds no jobs (one JSON object a line; docs/CONTRACTS.md)",
                 path.display()
             );
         }
-        let mut files = HashMap::new();
-        for job in &mut jobs {
-            job.fingerprint = fingerprint(job, &base, &mut files);
-        }
-        Ok(Manifest { base, jobs })
+        Ok(Manifest { base, jobs, total })
+    }
+
+    /// The kept job of manifest index `index`.
+    fn job(&self, index: usize) -> Option<&Job> {
+        self.jobs
+            .binary_search_by_key(&index, |j| j.index)
+            .ok()
+            .map(|slot| &self.jobs[slot])
     }
 }
 
@@ -438,13 +507,18 @@ impl Fnv {
     }
 }
 
-/// The fingerprint of a job: this program's version, the job's line and the
-/// bytes of its input files (a file that cannot be read counts as missing),
-/// each file hashed once per manifest (`files`).
-fn fingerprint(job: &Job, base: &Path, files: &mut HashMap<PathBuf, String>) -> String {
+/// The fingerprint of a job: this program's version, the job's line as
+/// canonical JSON and the bytes of its input files (a file that cannot be
+/// read counts as missing), each file hashed once per manifest (`files`).
+fn fingerprint(
+    job: &Job,
+    canonical: &str,
+    base: &Path,
+    files: &mut HashMap<PathBuf, String>,
+) -> String {
     let mut h = Fnv::new();
     h.bytes(env!("CARGO_PKG_VERSION").as_bytes());
-    h.bytes(job.canonical.as_bytes());
+    h.bytes(canonical.as_bytes());
     for p in job.inputs(base) {
         let file = files.entry(p.clone()).or_insert_with(|| {
             let mut f = Fnv::new();
@@ -498,7 +572,8 @@ struct Ctx {
     retry_failed: bool,
 }
 
-/// One piece of work: a plan job, or a range of a track job's seeds.
+/// One piece of work: a plan job, or a range of a track job's seeds; a job
+/// is named by its place in [`Manifest::jobs`].
 enum Unit {
     Plan(usize),
     Seeds {
@@ -542,13 +617,10 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
     let mut pending = 0usize;
     let mut plan_units = Vec::new();
     let mut spec_texts = HashMap::new();
-    let selected: Vec<&Job> = ctx
-        .manifest
-        .jobs
-        .iter()
-        .filter(|j| shard.is_none_or(|(i, k)| j.index % k == i))
-        .collect();
-    for job in &selected {
+    // The manifest holds this shard's jobs only; a unit names its job by
+    // its place among them.
+    let selected = &ctx.manifest.jobs;
+    for (slot, job) in selected.iter().enumerate() {
         if let Some(r) = valid_record(&ctx.dir, job, &job.fingerprint) {
             if !(ctx.retry_failed && r.status == JobStatus::Failed) {
                 counts.add(r.status);
@@ -560,7 +632,7 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
         match &job.spec {
             ManifestJob::Plan { .. } => plan_units.push((
                 plan_cost(&ctx.manifest.base, job, &mut spec_texts),
-                Unit::Plan(job.index),
+                Unit::Plan(slot),
             )),
             ManifestJob::Track { .. } => {
                 // The seeds are known once the scenario is read: read it here
@@ -583,7 +655,7 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
                 });
                 for seeds in ranges {
                     units.push(Unit::Seeds {
-                        job: job.index,
+                        job: slot,
                         state: state.clone(),
                         seeds,
                     });
@@ -623,11 +695,11 @@ fn run_batch(ctx: Arc<Ctx>, shard: Option<(usize, usize)>) -> anyhow::Result<Exi
                     let mut d = done.lock().unwrap_or_else(|e| e.into_inner());
                     d.0.add(r.status);
                     if r.status != JobStatus::Ok {
-                        let job = &ctx.manifest.jobs[r.index];
+                        let line = ctx.manifest.job(r.index).map_or(0, |j| j.line);
                         d.1.push(format!(
                             "{}: line {}: job {}: {}: {}",
                             ctx.manifest_path.display(),
-                            job.line,
+                            line,
                             r.job,
                             r.status.name(),
                             r.reason
@@ -1171,7 +1243,7 @@ fn run_seed_chunk(
 // ---------------------------------------------------------------- merge
 
 fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    let manifest = Manifest::load(&args.manifest)?;
+    let manifest = Manifest::load(&args.manifest, Selection::All)?;
     let dir = args
         .out_dir
         .clone()
