@@ -49,7 +49,7 @@ ROWS = [
 
 def main():
     tmp = tempfile.mkdtemp(prefix="nmpc-table-")
-    print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | period ms | iterations median / max | deadline misses | fallback steps |")
+    print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | period ms | iterations median / max | deadline misses | fallback steps (of them stopped iterates applied) |")
     print("|---|---|---|---|---|---|---|---|")
     for i, (label, sc, nmpc) in enumerate(ROWS):
         if FILTER not in label:
@@ -80,6 +80,6 @@ def main():
         print(f"| {label} | {s['n_fell']}/{s['n']} | {s['worst']['final_position_error']:.1e}{med} | "
               f"{1e3*ss['median']:.2f} / {1e3*ss['p99']:.2f} / {1e3*ss['max']:.2f} | {1e3*t['control_period']:.0f} | "
               f"{t['step_iterations']['median']} / {t['step_iterations']['max']} | {t['deadline_misses']} | "
-              f"{t['fallback_steps']} of {t['steps']} |", flush=True)
+              f"{t['fallback_steps']} of {t['steps']} ({t.get('approximate_steps', 0)}) |", flush=True)
 
 main()

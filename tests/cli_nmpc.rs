@@ -41,7 +41,8 @@ fn an_nmpc_track_result_has_its_timing_and_the_report_shows_it() {
     assert!(median <= p99 && p99 <= max);
     assert!(t["step_iterations"]["median"].as_u64().unwrap() >= 1);
     assert!(t["deadline_misses"].as_u64().is_some());
-    assert!(t["fallback_steps"].as_u64().is_some());
+    let fallbacks = t["fallback_steps"].as_u64().unwrap();
+    assert!(t["approximate_steps"].as_u64().unwrap() <= fallbacks);
     // Over both seeds: 160 steps each.
     assert_eq!(t["steps"].as_u64(), Some(320));
     let doc = wip_format::read_track(&out).unwrap();

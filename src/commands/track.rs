@@ -247,7 +247,7 @@ fn describe_timing(t: &wip_format::Timing) -> String {
     let s = &t.step_solve_seconds;
     format!(
         "step solve median {:.2} ms, p99 {:.2} ms, max {:.2} ms (period {:.1} ms); iterations median {}, max {}; \
-         {} deadline misses, {} fallback steps of {}",
+         {} deadline misses, {} fallback steps of {} ({} applied the stopped solve's iterate)",
         1e3 * s.median,
         1e3 * s.p99,
         1e3 * s.max,
@@ -256,7 +256,8 @@ fn describe_timing(t: &wip_format::Timing) -> String {
         t.step_iterations.max,
         t.deadline_misses,
         t.fallback_steps,
-        t.steps
+        t.steps,
+        t.approximate_steps
     )
 }
 

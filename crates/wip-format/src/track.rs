@@ -101,9 +101,14 @@ pub struct Timing {
     pub step_iterations: StepIterations,
     /// Steps whose solve took longer than the control period.
     pub deadline_misses: usize,
-    /// Steps whose solve did not converge within its budget (the torque came
-    /// from the shifted previous solution or from `tvlqr`).
+    /// Steps whose solve did not converge within its budget.
     pub fallback_steps: usize,
+    /// Of those, the steps that applied the stopped solve's last iterate (it
+    /// kept the dynamics closely enough: the real-time iteration); the
+    /// others followed the shifted previous solution or `tvlqr`. Absent
+    /// (0) in files written before 2026-12-21.
+    #[serde(default)]
+    pub approximate_steps: usize,
     /// Number of steps solved (all seeds).
     pub steps: usize,
     /// The control period (s): the deadline of a step.
@@ -158,14 +163,14 @@ fn nearest_rank<T: Copy>(sorted: &[T], q: f64) -> Option<T> {
 
 impl Timing {
     /// The timing of step solves that took `seconds` and `iterations` (one
-    /// entry per step), with the misses and fallbacks counted, at control
-    /// period `period`; the histogram has `bins` bins from 0 to the larger
-    /// of the slowest solve and twice the period. `None` without steps.
+    /// entry per step), with the misses, fallbacks and approximate steps
+    /// counted, at control period `period`; the histogram has `bins` bins
+    /// from 0 to the larger of the slowest solve and twice the period.
+    /// `None` without steps.
     pub fn from_steps(
         seconds: &[f64],
         iterations: &[usize],
-        deadline_misses: usize,
-        fallback_steps: usize,
+        (deadline_misses, fallback_steps, approximate_steps): (usize, usize, usize),
         period: f64,
         bins: usize,
     ) -> Option<Timing> {
@@ -204,6 +209,7 @@ impl Timing {
             },
             deadline_misses,
             fallback_steps,
+            approximate_steps,
             steps: s.len(),
             control_period: period,
             histogram: Histogram { edges, counts },
@@ -360,19 +366,27 @@ mod tests {
         // 1..=200 ms: the median is the 100th value, p99 the 198th.
         let seconds: Vec<f64> = (1..=200).rev().map(|i| i as f64 * 1e-3).collect();
         let iterations: Vec<usize> = (0..200).map(|i| 1 + i % 4).collect();
-        let t = Timing::from_steps(&seconds, &iterations, 3, 2, 0.05, 10).unwrap();
+        let t = Timing::from_steps(&seconds, &iterations, (3, 2, 1), 0.05, 10).unwrap();
         assert_eq!(t.step_solve_seconds.median, 0.1);
         assert_eq!(t.step_solve_seconds.p99, 0.198);
         assert_eq!(t.step_solve_seconds.max, 0.2);
         assert_eq!(t.step_iterations.median, 2);
         assert_eq!(t.step_iterations.max, 4);
-        assert_eq!((t.deadline_misses, t.fallback_steps, t.steps), (3, 2, 200));
+        assert_eq!(
+            (
+                t.deadline_misses,
+                t.fallback_steps,
+                t.approximate_steps,
+                t.steps
+            ),
+            (3, 2, 1, 200)
+        );
         assert_eq!(t.histogram.edges.len(), 11);
         assert_eq!(t.histogram.counts.iter().sum::<usize>(), 200);
         // The range covers twice the period when every solve is faster.
-        let fast = Timing::from_steps(&[1e-3], &[1], 0, 0, 0.05, 4).unwrap();
+        let fast = Timing::from_steps(&[1e-3], &[1], (0, 0, 0), 0.05, 4).unwrap();
         assert_eq!(*fast.histogram.edges.last().unwrap(), 0.1);
         assert_eq!(fast.histogram.counts, [1, 0, 0, 0]);
-        assert!(Timing::from_steps(&[], &[], 0, 0, 0.05, 4).is_none());
+        assert!(Timing::from_steps(&[], &[], (0, 0, 0), 0.05, 4).is_none());
     }
 }

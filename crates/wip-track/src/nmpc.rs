@@ -275,12 +275,17 @@ pub struct NmpcDesign {
     pub observer: Option<Dob>,
 }
 
-/// The share of the control period a step's solve may take by default. The
-/// rest is for what a step does after its solve (the fallback, the command)
-/// and for a solve stopped mid-iteration, which returns up to 0.4 ms after
-/// its limit: with the whole period, 10 ms at 100 Hz, such solves were
-/// deadline misses.
-pub const BUDGET_SHARE: f64 = 0.9;
+/// The share of the control period a step's solve may take by default: so
+/// little that a solve stopped mid-iteration (it returns up to about 1 ms
+/// after its limit on a slow day) still leaves half the period to the rest
+/// of a real control loop (estimation, the command, the plant's I/O) and to
+/// jitter. It was 0.9 until 2026-12-21. The nmpc table of
+/// crates/wip-track/README.md on that day's slow machine: every final
+/// error as with 0.9 to two digits (the 100 Hz sensor-noise row 4.2e-3 →
+/// 3.8e-3 m), the 100 Hz step p99 from 5.4–8.2 ms to 3.6–4.6 ms (with 0.45
+/// 4.1–5.0 ms), the 20 Hz rows unchanged: the budget binds only after
+/// pushes there.
+pub const BUDGET_SHARE: f64 = 0.4;
 
 /// The largest constraint violation (dynamics residual, in the states'
 /// units) of a budget-stopped solve's iterate that a step applies as an
@@ -435,22 +440,16 @@ impl StepTimes {
         runs: impl IntoIterator<Item = &'t StepTimes>,
     ) -> Option<wip_format::Timing> {
         let (mut seconds, mut iterations) = (Vec::new(), Vec::new());
-        let (mut misses, mut fallbacks, mut period) = (0, 0, f64::NAN);
+        let (mut counts, mut period) = ((0, 0, 0), f64::NAN);
         for t in runs {
             seconds.extend_from_slice(&t.seconds);
             iterations.extend_from_slice(&t.iterations);
-            misses += t.deadline_misses;
-            fallbacks += t.fallback_steps;
+            counts.0 += t.deadline_misses;
+            counts.1 += t.fallback_steps;
+            counts.2 += t.approximate_steps;
             period = t.period;
         }
-        wip_format::Timing::from_steps(
-            &seconds,
-            &iterations,
-            misses,
-            fallbacks,
-            period,
-            HISTOGRAM_BINS,
-        )
+        wip_format::Timing::from_steps(&seconds, &iterations, counts, period, HISTOGRAM_BINS)
     }
 }
 

@@ -283,7 +283,7 @@ fn bad_nmpc_settings_name_the_field() {
 }
 
 #[test]
-fn the_default_wall_budget_leaves_a_tenth_of_the_period_and_an_explicit_one_is_kept() {
+fn the_default_wall_budget_leaves_half_the_period_and_an_explicit_one_is_kept() {
     let budget = |json: &str| {
         let sc = scenario(json);
         match Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap() {
@@ -295,7 +295,7 @@ fn the_default_wall_budget_leaves_a_tenth_of_the_period_and_an_explicit_one_is_k
     assert_eq!(period, plan().h);
     let seconds = b.seconds.unwrap();
     assert!(
-        (seconds - 0.9 * period).abs() < 1e-15,
+        (seconds - 0.4 * period).abs() < 1e-15,
         "{seconds} s for a period of {period} s"
     );
     assert_eq!(b.iterations, 25);
@@ -304,7 +304,7 @@ fn the_default_wall_budget_leaves_a_tenth_of_the_period_and_an_explicit_one_is_k
         r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant", "nmpc": {"horizon": 1.0}}"#,
     );
     assert!((period - plan().h / 5.0).abs() < 1e-15);
-    assert!((b.seconds.unwrap() - 0.9 * period).abs() < 1e-15);
+    assert!((b.seconds.unwrap() - 0.4 * period).abs() < 1e-15);
     let (b, _) =
         budget(r#"{"controller": "nmpc", "nmpc": {"budget": {"iterations": 3, "seconds": 0.5}}}"#);
     assert_eq!((b.iterations, b.seconds), (3, Some(0.5)));
