@@ -491,7 +491,12 @@ fn a_shard_checks_its_own_jobs_and_every_line_s_output() {
     assert!(!out_dir.join("b.job.json").exists());
     assert_bad_input(
         &run(&m, "1/2"),
-        &[m.to_str().unwrap(), "line 2", "field `spec`", "nowhere.json"],
+        &[
+            m.to_str().unwrap(),
+            "line 2",
+            "field `spec`",
+            "nowhere.json",
+        ],
     );
     let twice = dir.join("twice.jsonl");
     std::fs::write(&twice, format!("{good}\n{good}\n")).unwrap();
