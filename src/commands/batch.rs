@@ -312,11 +312,24 @@ impl Manifest {
     /// and unique, every input file of the `selection`'s jobs present.
     /// Errors name the file, the line and the field.
     fn load(path: &Path, selection: Selection) -> anyhow::Result<Manifest> {
+        let mut jobs = Vec::new();
+        let (base, total) = Manifest::visit(path, selection, |job| jobs.push(job))?;
+        Ok(Manifest { base, jobs, total })
+    }
+
+    /// [`Manifest::load`] without keeping the jobs: each kept job goes to
+    /// `each` as soon as it is read and checked (a merge of a million jobs
+    /// holds none of them). Returns the folder the paths are relative to
+    /// and the number of jobs.
+    fn visit(
+        path: &Path,
+        selection: Selection,
+        mut each: impl FnMut(Job),
+    ) -> anyhow::Result<(PathBuf, usize)> {
         let text = wip_format::read_text(path)
             .with_context(|| format!("reading the manifest {}", path.display()))?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let at = |line: usize| format!("{}: line {line}", path.display());
-        let mut jobs = Vec::new();
         let mut total = 0usize;
         let mut names: HashMap<String, usize> = HashMap::new();
         // Input files hashed once per manifest, for the fingerprints.
@@ -458,7 +471,7 @@ impl Manifest {
                 };
                 // The line as canonical JSON (sorted keys, no spaces).
                 job.fingerprint = fingerprint(&job, &value.to_string(), &base, &mut files);
-                jobs.push(job);
+                each(job);
             }
         }
         if total == 0 {
@@ -467,7 +480,7 @@ impl Manifest {
                 path.display()
             );
         }
-        Ok(Manifest { base, jobs, total })
+        Ok((base, total))
     }
 
     /// The kept job of manifest index `index`.
@@ -1243,7 +1256,6 @@ fn run_seed_chunk(
 // ---------------------------------------------------------------- merge
 
 fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    let manifest = Manifest::load(&args.manifest, Selection::All)?;
     let dir = args
         .out_dir
         .clone()
@@ -1260,14 +1272,15 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     )?;
     let times = !args.without_times;
     let mut counts = StatusCounts::default();
-    let mut rows = Vec::with_capacity(manifest.jobs.len());
+    let mut rows = Vec::new();
     let mut final_errors = wip_report::LogHistogram::new(-14, 2, 8);
     let mut falls: Vec<wip_report::ScenarioFalls> = Vec::new();
     let mut solve_seconds = Vec::new();
     let (mut runs, mut runs_fell) = (0, 0);
-    for job in &manifest.jobs {
-        // One record at a time: the runs' errors go into the histogram's fixed bins.
-        let row = match valid_record(&dir, job, &job.fingerprint) {
+    // One job and one record at a time, as the manifest is read: the runs'
+    // errors go into the histogram's fixed bins, and no job is kept.
+    Manifest::visit(&args.manifest, Selection::All, |job| {
+        let row = match valid_record(&dir, &job, &job.fingerprint) {
             Some(r) => {
                 if let Some(t) = &r.track {
                     for &e in &t.final_position_errors {
@@ -1296,7 +1309,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         };
         counts.add(row.status);
         rows.push(row);
-    }
+    })?;
     let summary = BatchSummary {
         format: SUMMARY_FORMAT.into(),
         manifest: args
