@@ -311,10 +311,13 @@ impl DistanceRows {
                 for o in &self.obstacles {
                     let reach = o.radius + self.robot_radius;
                     let (dx, dy) = (path[k].0 - o.x, path[k].1 - o.y);
-                    let d = dx.hypot(dy);
-                    if d >= reach {
+                    // Squares first: most nodes are far from most discs, and
+                    // this runs 60 times per initial guess (`init::smooth_bends`).
+                    let d2 = dx * dx + dy * dy;
+                    if d2 >= reach * reach {
                         continue;
                     }
+                    let d = d2.sqrt();
                     let (ux, uy) = if d > 1e-9 * reach {
                         (dx / d, dy / d)
                     } else {
