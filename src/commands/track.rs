@@ -247,7 +247,7 @@ fn describe_timing(t: &wip_format::Timing) -> String {
     let s = &t.step_solve_seconds;
     format!(
         "step solve median {:.2} ms, p99 {:.2} ms, max {:.2} ms (period {:.1} ms); iterations median {}, max {}; \
-         {} deadline misses, {} fallback steps of {} ({} applied the stopped solve's iterate)",
+         {} deadline misses; {} of {} steps not converged in budget ({} applied the iterate reached, {} fell back)",
         1e3 * s.median,
         1e3 * s.p99,
         1e3 * s.max,
@@ -257,7 +257,8 @@ fn describe_timing(t: &wip_format::Timing) -> String {
         t.deadline_misses,
         t.fallback_steps,
         t.steps,
-        t.approximate_steps
+        t.approximate_steps,
+        t.fallback_steps.saturating_sub(t.approximate_steps)
     )
 }
 

@@ -717,14 +717,14 @@ fn timing_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportEr
         }
         let s = &t.step_solve_seconds;
         let name = format!(
-            "{}: median {:.2} ms, p99 {:.2} ms, max {:.2} ms, {} misses, {} fallbacks ({} iterates)",
+            "{}: median {:.2} ms, p99 {:.2} ms, max {:.2} ms, {} misses, {} out of budget ({} fell back)",
             ctx.labels[i],
             1e3 * s.median,
             1e3 * s.p99,
             1e3 * s.max,
             t.deadline_misses,
             t.fallback_steps,
-            t.approximate_steps
+            t.fallback_steps.saturating_sub(t.approximate_steps)
         );
         p = p.series(&name, &x, &y).color(run_color(i));
     }
