@@ -8,8 +8,10 @@
 //!    in ±τmax, 40 steps of 50 ms, the 3000 states of least `|α| + w |vα|`
 //!    kept after each step), with and without the plan's bound on the
 //!    wheel rates;
-//! 2. the horizon problem of `nmpc` (2 s) solved by IPOPT with up to 3000
-//!    iterations from the plan, and from the beam's trajectory.
+//! 2. the simplest feedback, a saturated PD on the tilt
+//!    (`τ = clamp(0.2 α + 0.02 vα, ±τmax)` on both wheels);
+//! 3. the horizon problem of `nmpc` (2 s) solved by IPOPT with up to 3000
+//!    iterations from the plan, and from the catches found.
 //!
 //! `cargo run --release -p wip-track --example delayed_push_catch`
 use wip_model::state::{Control, State, ALPHA, VALPHA, VPHI1, VPHI2};
@@ -59,8 +61,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
 
+    // The saturated PD: its rollout on the plant.
+    let mut x = start;
+    let (mut pd_torques, mut pd_alpha, mut pd_wheels) = (Vec::new(), 0.0f64, 0.0f64);
+    for _ in 0..STEPS {
+        let t = (0.2 * x[ALPHA] + 0.02 * x[VALPHA]).clamp(-bounds.tau_max, bounds.tau_max);
+        x = plant.explicit_step(h, &x, &[t, t])?;
+        pd_torques.push(t);
+        pd_alpha = pd_alpha.max(x[ALPHA].abs());
+        pd_wheels = pd_wheels.max(x[VPHI1].abs().max(x[VPHI2].abs()));
+    }
+    println!(
+        "saturated PD: max |α| {pd_alpha:.3} rad; at the end α {:.3} rad, vα {:.3} rad/s; fastest wheel {pd_wheels:.1} rad/s",
+        x[ALPHA], x[VALPHA]
+    );
+
     // The horizon problem from the plan (as nmpc starts it), and from the
-    // beam's catch, with the rate bound and without (1e3 rad/s).
+    // catches, with the rate bound, a little above it and without (1e3 rad/s).
     let plan_states: Vec<State> = (0..=STEPS)
         .map(|j| reference.states[(k0 + 1 + j).min(reference.n_steps())])
         .collect();
@@ -73,19 +90,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .unwrap_or([0.0; 2])
         })
         .collect();
-    let mut guesses = vec![("the plan", plan_states, plan_controls)];
-    if let Some(torques) = caught {
+    let rollout = |torques: &[f64]| -> Result<(Vec<State>, Vec<Control>), wip_model::StepError> {
         let mut x = start;
         let mut states = vec![x];
-        for t in &torques {
+        for t in torques {
             x = plant.explicit_step(h, &x, &[*t, *t])?;
             states.push(x);
         }
-        let controls = torques.iter().map(|&t| [t, t]).collect();
+        Ok((states, torques.iter().map(|&t| [t, t]).collect()))
+    };
+    let mut guesses = vec![("the plan", plan_states, plan_controls)];
+    let (states, controls) = rollout(&pd_torques)?;
+    guesses.push(("the PD's catch", states, controls));
+    if let Some(torques) = caught {
+        let (states, controls) = rollout(&torques)?;
         guesses.push(("the beam's catch", states, controls));
     }
     for (name, states, controls) in &guesses {
-        for v_max in [bounds.v_max, 1e3] {
+        for v_max in [bounds.v_max, 1.1 * bounds.v_max, 1e3] {
             let mut spec = HorizonSpec::new(params, h, STEPS);
             spec.bounds = bounds;
             spec.bounds.v_max = v_max;
@@ -101,7 +123,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 },
             );
             println!(
-                "horizon from {name}, wheel rates ≤ {v_max}: {} ({} iterations, dynamics residual {:.1e})",
+                "horizon from {name}, wheel rates ≤ {v_max:.0}: {} ({} iterations, dynamics residual {:.1e})",
                 out.status, out.iterations, out.infeasibility
             );
         }
