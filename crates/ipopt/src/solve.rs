@@ -412,8 +412,11 @@ impl Session {
         let wall_time = start.elapsed();
         // A run of the algorithm (a code above -10) leaves structures the
         // next solve of this shape can reuse; a panic in a callback does not
-        // count (its solve stopped at an arbitrary point).
-        if code > -10 && state.panic.is_none() {
+        // count (its solve stopped at an arbitrary point), nor a solve that
+        // ended at iteration 0: it factorised nothing, and IPOPT 3.11 then
+        // refuses to re-optimise (INVALID_WARMSTART, "augmented system is
+        // not initialized").
+        if code > -10 && state.panic.is_none() && state.iterations > 0 {
             self.previous = Some(shape);
             self.reused = same;
         }

@@ -150,3 +150,38 @@ fn bad_options_in_a_session_are_errors_and_the_session_stays_usable() {
     let s = session.solve(&mut Hs071::default(), &o, None).unwrap();
     assert_same(&s, &fresh(&mut Hs071::default(), &o), "after the error");
 }
+
+/// A solve that converges at IPOPT's iteration 0 (warm-started at the
+/// optimum) factorises nothing, and IPOPT 3.11 then has no augmented system
+/// to re-optimise: the next solve of that shape stopped on IPOPT's
+/// INVALID_WARMSTART exception ("StdAugSystemSolver called with
+/// warm_start_same_structure, but augmented system is not initialized").
+/// Found in nmpc, whose first step, prepared before the loop, converged at
+/// once. The next solve is set up afresh instead.
+#[test]
+fn a_solve_converged_at_iteration_0_leaves_no_structure_to_reuse() {
+    let mut session = Session::new().unwrap();
+    let o = options();
+    let first = session.solve(&mut Hs071::default(), &o, None).unwrap();
+    let at_optimum = || Hs071 {
+        start: Some(first.x.clone().try_into().unwrap()),
+        multipliers: Some((
+            first.z_l.clone().try_into().unwrap(),
+            first.z_u.clone().try_into().unwrap(),
+            first.lambda.clone().try_into().unwrap(),
+        )),
+        ..Default::default()
+    };
+    // A loose tolerance: the pushed-in warm start passes it at once.
+    let warm = o.clone().tol(1e-2).warm_start(true).raw("mu_init", 1e-12);
+    let immediate = session.solve(&mut at_optimum(), &warm, None).unwrap();
+    assert!(immediate.status.is_success(), "{:?}", immediate.status);
+    assert_eq!(immediate.iterations, 0, "converged at iteration 0");
+    for _ in 0..2 {
+        let next = session.solve(&mut at_optimum(), &warm, None).unwrap();
+        assert!(next.status.is_success(), "{:?}", next.status);
+        assert!((next.objective - first.objective).abs() <= 1e-3 * first.objective);
+    }
+    let moved = session.solve(&mut Hs071::default(), &o, None).unwrap();
+    assert_same(&moved, &first, "a cold solve after them");
+}
