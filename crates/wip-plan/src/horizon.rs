@@ -259,6 +259,8 @@ pub struct Horizon {
     arrival: Option<usize>,
     /// The previous solution shifted by one step, for the next solve.
     warm: Option<Point>,
+    /// Whether the solve under way keeps its solution unshifted (see [`Horizon::prepare`]).
+    same_instant_next: bool,
     /// IPOPT's application and structures, kept between solves: a solve
     /// of the same shape as the previous one re-optimises it (about a
     /// quarter of a 100 Hz step was IPOPT setting the problem up again).
@@ -341,6 +343,7 @@ impl Horizon {
             base_weights,
             arrival: None,
             warm: None,
+            same_instant_next: false,
             session: None,
         })
     }
@@ -435,6 +438,25 @@ impl Horizon {
         budget: StepBudget,
     ) -> HorizonSolve {
         self.solve_with_offset(x0, states, controls, [0.0; NU], budget)
+    }
+
+    /// A solve whose solution warm-starts the next solve at the same
+    /// instant, not one step later: a controller's initialisation before
+    /// its loop starts, so that its first step is warm and IPOPT's set-up
+    /// (and the KKT analysis) are done by then. Otherwise as
+    /// [`Horizon::solve_with_offset`].
+    pub fn prepare(
+        &mut self,
+        x0: &State,
+        states: &[State],
+        controls: &[Control],
+        offset: Control,
+        budget: StepBudget,
+    ) -> HorizonSolve {
+        self.same_instant_next = true;
+        let out = self.solve_with_offset(x0, states, controls, offset, budget);
+        self.same_instant_next = false;
+        out
     }
 
     /// [`Horizon::solve`] for a robot that receives `offset` on top of every
@@ -648,12 +670,17 @@ impl Horizon {
                     .chain(&solution.lambda)
                     .all(|v| v.is_finite()));
         self.warm = if usable {
-            Some(self.shift(&Point {
+            let point = Point {
                 z: solution.x,
                 z_l: solution.z_l,
                 z_u: solution.z_u,
                 lambda: solution.lambda,
-            }))
+            };
+            Some(if self.same_instant_next {
+                point
+            } else {
+                self.shift(&point)
+            })
         } else {
             warm.map(|p| self.shift(&p))
         };
@@ -911,6 +938,41 @@ mod tests {
             assert!(next.iterations <= 3, "{} iterations", next.iterations);
             x = next.states[1];
         }
+    }
+
+    #[test]
+    fn a_prepared_solve_warm_starts_a_solve_of_the_same_instant() {
+        let spec = HorizonSpec::new(Params::default(), 0.05, 40);
+        let mut x0 = [0.0; NX];
+        x0[VALPHA] = 0.5;
+        let (s, c) = rest(40);
+        let mut h = Horizon::new(spec.clone()).unwrap();
+        let prepared = h.prepare(&x0, &s, &c, [0.0; NU], StepBudget::default());
+        assert!(prepared.converged && !prepared.warm, "{}", prepared.status);
+        assert!(h.is_warm());
+        // The same instant again: warm, from the prepared solution unshifted
+        // (a shifted start would be one step off and take iterations).
+        let same = h.solve(&x0, &s, &c, StepBudget::default());
+        assert!(same.converged && same.warm, "{}", same.status);
+        assert!(same.iterations <= 1, "{} iterations", same.iterations);
+        let cold = Horizon::new(spec)
+            .unwrap()
+            .solve(&x0, &s, &c, StepBudget::default());
+        for (a, b) in same.controls.iter().zip(&cold.controls) {
+            for j in 0..NU {
+                assert!(
+                    (a[j] - b[j]).abs() < 1e-5,
+                    "{a:?} against a cold solve's {b:?}"
+                );
+            }
+        }
+        // And the solve after it goes on one step later, as usual.
+        let next = h.solve(&same.states[1], &s, &c, StepBudget::default());
+        assert!(
+            next.converged && next.warm && next.iterations <= 3,
+            "{}",
+            next.status
+        );
     }
 
     #[test]

@@ -509,6 +509,53 @@ impl<'a> NmpcRunner<'a> {
         reference.state_between(c / sub, (c % sub) as f64 / sub as f64)
     }
 
+    /// The horizon's reference from control step `c0` on, and the plan's
+    /// final node while the horizon reaches it.
+    fn follow(&mut self, reference: &Reference, c0: usize) {
+        let n = self.design.horizon.n_steps;
+        for j in 0..=n {
+            self.states[j] = self.reference_state(reference, c0 + j);
+            if j < n {
+                self.controls[j] = self.feedforward(reference, c0 + j);
+            }
+        }
+        let plan_end = reference.n_steps() * self.design.per_plan_step;
+        self.horizon.set_arrival(plan_end.checked_sub(c0));
+    }
+
+    /// The controller's initialisation before its loop starts, as on a
+    /// robot: the first step's horizon problem solved from the plan's
+    /// initial state (the step budget's iterations, no wall-clock limit),
+    /// so that the first step is warm and IPOPT's set-up and the KKT
+    /// analysis are done by then. Not a step of the loop: not timed.
+    /// Without it the first step at 100 Hz spent its budget on the set-up
+    /// and fell back to tvlqr.
+    pub fn prepare(&mut self, reference: &Reference) {
+        let x0 = reference.states[0];
+        let (x, c0) = match self.design.settings.delay {
+            Delay::None => (x0, 0),
+            Delay::OneStep => {
+                let now = self.feedforward(reference, 0);
+                let predicted = self
+                    .horizon
+                    .model()
+                    .explicit_step(self.design.period, &x0, &now)
+                    .ok()
+                    .filter(|x| x.iter().all(|v| v.is_finite()))
+                    .unwrap_or(x0);
+                (predicted, 1)
+            }
+        };
+        self.follow(reference, c0);
+        let budget = StepBudget {
+            iterations: self.design.settings.budget.iterations,
+            seconds: None,
+        };
+        let _ = self
+            .horizon
+            .prepare(&x, &self.states, &self.controls, [0.0; NU], budget);
+    }
+
     /// The torque to apply from control step `c` (time `c · period`) on, for the measured state.
     pub fn step(&mut self, c: usize, measured: &State, reference: &Reference) -> Control {
         let u = self.step_inner(c, measured, reference);
@@ -554,16 +601,7 @@ impl<'a> NmpcRunner<'a> {
                 (predicted, c + 1)
             }
         };
-        let n = self.design.horizon.n_steps;
-        for j in 0..=n {
-            self.states[j] = self.reference_state(reference, c0 + j);
-            if j < n {
-                self.controls[j] = self.feedforward(reference, c0 + j);
-            }
-        }
-        // The plan's final node, while the horizon reaches it.
-        let plan_end = reference.n_steps() * self.design.per_plan_step;
-        self.horizon.set_arrival(plan_end.checked_sub(c0));
+        self.follow(reference, c0);
         let out = self.horizon.solve_with_offset(
             &x,
             &self.states,

@@ -310,7 +310,11 @@ fn simulate_run(
         timing: None,
     };
     let mut nmpc = match controller {
-        Controller::Nmpc(d) => Some(NmpcRunner::new(d)?),
+        Controller::Nmpc(d) => {
+            let mut runner = NmpcRunner::new(d)?;
+            runner.prepare(reference);
+            Some(runner)
+        }
         _ => None,
     };
     let record = |run: &mut Run, t: f64, x: &State, r: &State| {

@@ -35,6 +35,13 @@ fn on_the_nominal_plant_nmpc_reproduces_the_plan() {
     let t = r.timing.as_ref().expect("nmpc records its solves");
     assert_eq!(t.seconds.len(), plan().n_steps());
     assert_eq!(t.fallback_steps, 0);
+    // The first step too is warm: its problem was solved before the loop
+    // (`NmpcRunner::prepare`; cold, it took 5 iterations and IPOPT's set-up).
+    assert!(
+        t.iterations[0] <= 1,
+        "first step: {} iterations",
+        t.iterations[0]
+    );
     // Warm: a step from the prediction takes few iterations.
     let mut it = t.iterations.clone();
     it.sort_unstable();
