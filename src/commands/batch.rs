@@ -348,14 +348,7 @@ impl Manifest {
                 // below, for their error message.
                 if let Ok(o) = serde_json::from_str::<OutputOnly>(trimmed) {
                     if check_output_name(&o.output).is_ok() {
-                        if let Some(first) = names.get(o.output.as_ref()) {
-                            bail!(
-                                "{}: field `output`: {:?} is also the output of line {first}: give every job its own",
-                                at(line),
-                                o.output
-                            );
-                        }
-                        names.insert(o.output.into_owned(), line);
+                        claim_output(&mut names, &o.output, line, &at(line))?;
                         continue;
                     }
                 }
@@ -382,15 +375,7 @@ impl Manifest {
                 anyhow::anyhow!("{}: field `{field}`: {message}", at(line))
             };
             check_output_name(spec.output()).map_err(|m| field_err("output", m))?;
-            if let Some(first) = names.insert(spec.output().to_string(), line) {
-                return Err(field_err(
-                    "output",
-                    format!(
-                        "{:?} is also the output of line {first}: give every job its own",
-                        spec.output()
-                    ),
-                ));
-            }
+            claim_output(&mut names, spec.output(), line, &at(line))?;
             let check_file = |field: &str, p: &Path| -> anyhow::Result<()> {
                 let full = base.join(p);
                 match std::fs::metadata(&full) {
@@ -489,6 +474,26 @@ impl Manifest {
             .binary_search_by_key(&index, |j| j.index)
             .ok()
             .map(|slot| &self.jobs[slot])
+    }
+}
+
+/// Records `name` as the output of `line` (`at` names the file and line);
+/// an error naming the first line when another job already has it.
+fn claim_output(
+    names: &mut HashMap<String, usize>,
+    name: &str,
+    line: usize,
+    at: &str,
+) -> anyhow::Result<()> {
+    match names.entry(name.to_string()) {
+        std::collections::hash_map::Entry::Occupied(first) => bail!(
+            "{at}: field `output`: {name:?} is also the output of line {}: give every job its own",
+            first.get()
+        ),
+        std::collections::hash_map::Entry::Vacant(slot) => {
+            slot.insert(line);
+            Ok(())
+        }
     }
 }
 

@@ -259,8 +259,6 @@ pub struct Horizon {
     arrival: Option<usize>,
     /// The previous solution shifted by one step, for the next solve.
     warm: Option<Point>,
-    /// Whether the solve under way keeps its solution unshifted (see [`Horizon::prepare`]).
-    same_instant_next: bool,
     /// IPOPT's application and structures, kept between solves: a solve
     /// of the same shape as the previous one re-optimises it (about a
     /// quarter of a 100 Hz step was IPOPT setting the problem up again).
@@ -343,7 +341,6 @@ impl Horizon {
             base_weights,
             arrival: None,
             warm: None,
-            same_instant_next: false,
             session: None,
         })
     }
@@ -453,10 +450,7 @@ impl Horizon {
         offset: Control,
         budget: StepBudget,
     ) -> HorizonSolve {
-        self.same_instant_next = true;
-        let out = self.solve_with_offset(x0, states, controls, offset, budget);
-        self.same_instant_next = false;
-        out
+        self.solve_and_keep(x0, states, controls, offset, budget, false)
     }
 
     /// [`Horizon::solve`] for a robot that receives `offset` on top of every
@@ -471,6 +465,20 @@ impl Horizon {
         controls: &[Control],
         offset: Control,
         budget: StepBudget,
+    ) -> HorizonSolve {
+        self.solve_and_keep(x0, states, controls, offset, budget, true)
+    }
+
+    /// [`Horizon::solve_with_offset`], keeping the solution for the next
+    /// solve shifted by one step (`shift`) or as it is ([`Horizon::prepare`]).
+    fn solve_and_keep(
+        &mut self,
+        x0: &State,
+        states: &[State],
+        controls: &[Control],
+        offset: Control,
+        budget: StepBudget,
+        shift: bool,
     ) -> HorizonSolve {
         let started = Instant::now();
         let n = self.spec.n_steps;
@@ -676,11 +684,7 @@ impl Horizon {
                 z_u: solution.z_u,
                 lambda: solution.lambda,
             };
-            Some(if self.same_instant_next {
-                point
-            } else {
-                self.shift(&point)
-            })
+            Some(if shift { self.shift(&point) } else { point })
         } else {
             warm.map(|p| self.shift(&p))
         };
