@@ -49,8 +49,8 @@ ROWS = [
 
 def main():
     tmp = tempfile.mkdtemp(prefix="nmpc-table-")
-    print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | period ms | iterations median / max | deadline misses | fallback steps (of them stopped iterates applied) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | CPU p99 ms | period ms | iterations median / max | deadline misses (waiting for a core) | fallback steps (of them stopped iterates applied) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for i, (label, sc, nmpc) in enumerate(ROWS):
         if FILTER not in label:
             continue
@@ -76,10 +76,12 @@ def main():
                                "worst": d["metrics"], "median": d["metrics"]}
         t = d["timing"]
         ss = t["step_solve_seconds"]
+        cpu = f"{1e3*t['step_cpu_seconds']['p99']:.2f}" if "step_cpu_seconds" in t else ""
         med = "" if s["n"] == 1 else f" ({s['median']['final_position_error']:.1e})"
         print(f"| {label} | {s['n_fell']}/{s['n']} | {s['worst']['final_position_error']:.1e}{med} | "
-              f"{1e3*ss['median']:.2f} / {1e3*ss['p99']:.2f} / {1e3*ss['max']:.2f} | {1e3*t['control_period']:.0f} | "
-              f"{t['step_iterations']['median']} / {t['step_iterations']['max']} | {t['deadline_misses']} | "
+              f"{1e3*ss['median']:.2f} / {1e3*ss['p99']:.2f} / {1e3*ss['max']:.2f} | {cpu} | {1e3*t['control_period']:.0f} | "
+              f"{t['step_iterations']['median']} / {t['step_iterations']['max']} | "
+              f"{t['deadline_misses']} ({t.get('deadline_misses_waiting', 0)}) | "
               f"{t['fallback_steps']} of {t['steps']} ({t.get('approximate_steps', 0)}) |", flush=True)
 
 main()

@@ -40,7 +40,11 @@ fn an_nmpc_track_result_has_its_timing_and_the_report_shows_it() {
     let max = t["step_solve_seconds"]["max"].as_f64().unwrap();
     assert!(median <= p99 && p99 <= max);
     assert!(t["step_iterations"]["median"].as_u64().unwrap() >= 1);
-    assert!(t["deadline_misses"].as_u64().is_some());
+    let misses = t["deadline_misses"].as_u64().unwrap();
+    assert!(t["deadline_misses_waiting"].as_u64().unwrap() <= misses);
+    let cpu = &t["step_cpu_seconds"];
+    assert!(cpu["median"].as_f64().unwrap() > 0.0);
+    assert!(cpu["max"].as_f64().unwrap() <= max + 1e-5, "{cpu}");
     let fallbacks = t["fallback_steps"].as_u64().unwrap();
     assert!(t["approximate_steps"].as_u64().unwrap() <= fallbacks);
     // Over both seeds: 160 steps each.

@@ -245,21 +245,35 @@ fn print_summary(
 /// The step solves of an nmpc run in one line.
 fn describe_timing(t: &wip_format::Timing) -> String {
     let s = &t.step_solve_seconds;
+    let cpu = t
+        .step_cpu_seconds
+        .map(|c| format!(" (CPU time p99 {:.2} ms)", 1e3 * c.p99))
+        .unwrap_or_default();
     format!(
-        "step solve median {:.2} ms, p99 {:.2} ms, max {:.2} ms (period {:.1} ms); iterations median {}, max {}; \
-         {} deadline misses; {} of {} steps not converged in budget ({} applied the iterate reached, {} fell back)",
+        "step solve median {:.2} ms, p99 {:.2} ms, max {:.2} ms{cpu} (period {:.1} ms); iterations median {}, max {}; \
+         {}; {} of {} steps not converged in budget ({} applied the iterate reached, {} fell back)",
         1e3 * s.median,
         1e3 * s.p99,
         1e3 * s.max,
         1e3 * t.control_period,
         t.step_iterations.median,
         t.step_iterations.max,
-        t.deadline_misses,
+        describe_misses(t),
         t.fallback_steps,
         t.steps,
         t.approximate_steps,
         t.fallback_steps.saturating_sub(t.approximate_steps)
     )
+}
+
+/// "N deadline misses", saying how many of them waited for a core.
+fn describe_misses(t: &wip_format::Timing) -> String {
+    match (t.deadline_misses, t.deadline_misses_waiting) {
+        (n, 0) => format!("{n} deadline misses"),
+        (n, w) => format!(
+            "{n} deadline misses ({w} of them waiting for a core: their CPU time was within the period)"
+        ),
+    }
 }
 
 /// The file `--out-dir` gets for a run: `DIR/<scenario>-<controller>.json`,

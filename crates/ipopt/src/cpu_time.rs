@@ -98,6 +98,22 @@ pub unsafe extern "C" fn getrusage(who: c_int, usage: *mut libc::rusage) -> c_in
     r
 }
 
+/// CPU time (s) the calling thread has used so far, by the kernel's
+/// per-thread clock: against the wall time of a stretch of work it tells
+/// computing from waiting (a thread the scheduler did not run).
+pub fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid timespec to write into; the clock exists on Linux.
+    let r = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    if r != 0 {
+        return f64::NAN;
+    }
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}
+
 /// The system call itself (what the C library's `getrusage` does).
 ///
 /// # Safety
@@ -143,6 +159,28 @@ mod tests {
                 x = std::hint::black_box(x.wrapping_add(1));
             }
         }
+    }
+
+    #[test]
+    fn the_thread_cpu_clock_counts_work_not_waiting() {
+        let t0 = thread_cpu_seconds();
+        std::thread::sleep(Duration::from_millis(50));
+        let slept = thread_cpu_seconds() - t0;
+        assert!(
+            (0.0..0.02).contains(&slept),
+            "{slept} s of CPU in a 50 ms sleep"
+        );
+        // Against the kernel's own rusage account of this thread.
+        let (r0, t1) = (cpu_seconds(libc::RUSAGE_THREAD), thread_cpu_seconds());
+        burn(0.03);
+        let (r1, t2) = (cpu_seconds(libc::RUSAGE_THREAD), thread_cpu_seconds());
+        assert!(t2 - t1 >= 0.029, "{} s of CPU burning 30 ms", t2 - t1);
+        assert!(
+            ((t2 - t1) - (r1 - r0)).abs() < 0.005,
+            "clock {} s, rusage {} s",
+            t2 - t1,
+            r1 - r0
+        );
     }
 
     #[test]

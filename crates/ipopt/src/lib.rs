@@ -117,7 +117,7 @@ mod solution;
 mod solve;
 mod status;
 
-pub use cpu_time::cpu_clock_is_per_thread;
+pub use cpu_time::{cpu_clock_is_per_thread, thread_cpu_seconds};
 pub use error::{DefinitionError, SolveError};
 pub use hs071::Hs071;
 pub use ipopt_kkt::{interruptible, reusing_analyses};

@@ -47,7 +47,8 @@ pub use plan::{
 };
 pub use read::{Document, Problem};
 pub use track::{
-    Histogram, Metrics, SeedSummary, SolveSeconds, StepIterations, Timing, Track, TRACK_FORMAT,
+    Histogram, Metrics, SeedSummary, SolveSeconds, StepCounts, StepIterations, Timing, Track,
+    TRACK_FORMAT,
 };
 pub use wip_model::batch::Formulation;
 

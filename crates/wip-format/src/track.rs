@@ -101,6 +101,17 @@ pub struct Timing {
     pub step_iterations: StepIterations,
     /// Steps whose solve took longer than the control period.
     pub deadline_misses: usize,
+    /// Of those, the steps whose solve used no more CPU time than the
+    /// control period: the solving thread waited for a core (the machine was
+    /// busy), the solver itself was in time. Absent (0) in files written
+    /// before 2026-12-21.
+    #[serde(default)]
+    pub deadline_misses_waiting: usize,
+    /// CPU time the solving thread spent in one step's solve (s): the
+    /// solver's own cost, without the time it waited for a core. Absent in
+    /// files written before 2026-12-21.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_cpu_seconds: Option<SolveSeconds>,
     /// Steps whose solve did not converge within its budget.
     pub fallback_steps: usize,
     /// Of those, the steps that applied the stopped solve's last iterate (it
@@ -116,6 +127,43 @@ pub struct Timing {
     /// The step solve times binned: `counts[i]` solves took between
     /// `edges[i]` and `edges[i + 1]` seconds (the last bin includes its right edge).
     pub histogram: Histogram,
+}
+
+/// How the step solves of one or more runs ended, counted: with the times,
+/// the input of [`Timing::from_steps`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepCounts {
+    /// Steps whose solve took longer than the control period.
+    pub deadline_misses: usize,
+    /// Of those, the steps whose solve's CPU time stayed within the period.
+    pub deadline_misses_waiting: usize,
+    /// Steps whose solve did not converge within its budget.
+    pub fallback_steps: usize,
+    /// Of those, the steps that applied the stopped solve's iterate.
+    pub approximate_steps: usize,
+}
+
+impl StepCounts {
+    /// Counts one step whose solve took `seconds` of wall-clock and
+    /// `cpu_seconds` of its thread's CPU time, at control period `period`.
+    pub fn count_solve_time(&mut self, seconds: f64, cpu_seconds: f64, period: f64) {
+        if seconds > period {
+            self.deadline_misses += 1;
+            // NaN (no thread clock) is not counted as waiting.
+            if cpu_seconds <= period {
+                self.deadline_misses_waiting += 1;
+            }
+        }
+    }
+}
+
+impl std::ops::AddAssign for StepCounts {
+    fn add_assign(&mut self, o: StepCounts) {
+        self.deadline_misses += o.deadline_misses;
+        self.deadline_misses_waiting += o.deadline_misses_waiting;
+        self.fallback_steps += o.fallback_steps;
+        self.approximate_steps += o.approximate_steps;
+    }
 }
 
 /// Median, 99th percentile and largest step solve time (s); the
@@ -161,16 +209,28 @@ fn nearest_rank<T: Copy>(sorted: &[T], q: f64) -> Option<T> {
     Some(sorted[rank - 1])
 }
 
+/// Median, p99 and largest of `values` (any order); `None` when empty.
+fn percentiles(values: &[f64]) -> Option<SolveSeconds> {
+    let mut s: Vec<f64> = values.to_vec();
+    s.sort_by(f64::total_cmp);
+    Some(SolveSeconds {
+        median: nearest_rank(&s, 0.5)?,
+        p99: nearest_rank(&s, 0.99)?,
+        max: *s.last()?,
+    })
+}
+
 impl Timing {
-    /// The timing of step solves that took `seconds` and `iterations` (one
-    /// entry per step), with the misses, fallbacks and approximate steps
-    /// counted, at control period `period`; the histogram has `bins` bins
-    /// from 0 to the larger of the slowest solve and twice the period.
-    /// `None` without steps.
+    /// The timing of step solves that took `seconds` of wall-clock,
+    /// `cpu_seconds` of their thread's CPU time (empty when not measured)
+    /// and `iterations` (one entry per step), with the steps' `counts`, at
+    /// control period `period`; the histogram has `bins` bins from 0 to the
+    /// larger of the slowest solve and twice the period. `None` without steps.
     pub fn from_steps(
         seconds: &[f64],
+        cpu_seconds: &[f64],
         iterations: &[usize],
-        (deadline_misses, fallback_steps, approximate_steps): (usize, usize, usize),
+        counts: StepCounts,
         period: f64,
         bins: usize,
     ) -> Option<Timing> {
@@ -187,7 +247,7 @@ impl Timing {
             1.0
         };
         let edges: Vec<f64> = (0..=bins).map(|i| top * i as f64 / bins as f64).collect();
-        let mut counts = vec![0; bins];
+        let mut binned = vec![0; bins];
         for &v in &s {
             let b = ((v / top) * bins as f64).floor();
             let b = if b.is_finite() {
@@ -195,24 +255,25 @@ impl Timing {
             } else {
                 bins - 1
             };
-            counts[b] += 1;
+            binned[b] += 1;
         }
         Some(Timing {
-            step_solve_seconds: SolveSeconds {
-                median: nearest_rank(&s, 0.5)?,
-                p99: nearest_rank(&s, 0.99)?,
-                max,
-            },
+            step_solve_seconds: percentiles(&s)?,
             step_iterations: StepIterations {
                 median: nearest_rank(&it, 0.5).unwrap_or(0),
                 max: it.last().copied().unwrap_or(0),
             },
-            deadline_misses,
-            fallback_steps,
-            approximate_steps,
+            deadline_misses: counts.deadline_misses,
+            deadline_misses_waiting: counts.deadline_misses_waiting,
+            step_cpu_seconds: percentiles(cpu_seconds),
+            fallback_steps: counts.fallback_steps,
+            approximate_steps: counts.approximate_steps,
             steps: s.len(),
             control_period: period,
-            histogram: Histogram { edges, counts },
+            histogram: Histogram {
+                edges,
+                counts: binned,
+            },
         })
     }
 }
@@ -366,27 +427,67 @@ mod tests {
         // 1..=200 ms: the median is the 100th value, p99 the 198th.
         let seconds: Vec<f64> = (1..=200).rev().map(|i| i as f64 * 1e-3).collect();
         let iterations: Vec<usize> = (0..200).map(|i| 1 + i % 4).collect();
-        let t = Timing::from_steps(&seconds, &iterations, (3, 2, 1), 0.05, 10).unwrap();
+        let cpu: Vec<f64> = seconds.iter().map(|s| 0.5 * s).collect();
+        let counts = StepCounts {
+            deadline_misses: 3,
+            deadline_misses_waiting: 2,
+            fallback_steps: 2,
+            approximate_steps: 1,
+        };
+        let t = Timing::from_steps(&seconds, &cpu, &iterations, counts, 0.05, 10).unwrap();
         assert_eq!(t.step_solve_seconds.median, 0.1);
         assert_eq!(t.step_solve_seconds.p99, 0.198);
         assert_eq!(t.step_solve_seconds.max, 0.2);
         assert_eq!(t.step_iterations.median, 2);
         assert_eq!(t.step_iterations.max, 4);
+        assert_eq!(t.step_cpu_seconds.unwrap().p99, 0.099);
         assert_eq!(
             (
                 t.deadline_misses,
+                t.deadline_misses_waiting,
                 t.fallback_steps,
                 t.approximate_steps,
                 t.steps
             ),
-            (3, 2, 1, 200)
+            (3, 2, 2, 1, 200)
         );
         assert_eq!(t.histogram.edges.len(), 11);
         assert_eq!(t.histogram.counts.iter().sum::<usize>(), 200);
         // The range covers twice the period when every solve is faster.
-        let fast = Timing::from_steps(&[1e-3], &[1], (0, 0, 0), 0.05, 4).unwrap();
+        let none = StepCounts::default();
+        let fast = Timing::from_steps(&[1e-3], &[], &[1], none, 0.05, 4).unwrap();
         assert_eq!(*fast.histogram.edges.last().unwrap(), 0.1);
         assert_eq!(fast.histogram.counts, [1, 0, 0, 0]);
-        assert!(Timing::from_steps(&[], &[], (0, 0, 0), 0.05, 4).is_none());
+        assert_eq!(fast.step_cpu_seconds, None);
+        assert!(Timing::from_steps(&[], &[], &[], none, 0.05, 4).is_none());
+    }
+
+    #[test]
+    fn a_miss_counts_as_waiting_only_when_the_solve_s_cpu_time_was_in_time() {
+        let mut c = StepCounts::default();
+        c.count_solve_time(0.004, 0.004, 0.01); // in time
+        c.count_solve_time(0.012, 0.003, 0.01); // waited for a core
+        c.count_solve_time(0.012, 0.011, 0.01); // the solver was slow
+        c.count_solve_time(0.012, f64::NAN, 0.01); // no thread clock
+        assert_eq!((c.deadline_misses, c.deadline_misses_waiting), (3, 1));
+        let mut sum = c;
+        sum += c;
+        assert_eq!((sum.deadline_misses, sum.deadline_misses_waiting), (6, 2));
+    }
+
+    /// A track written before `deadline_misses_waiting` and
+    /// `step_cpu_seconds` existed still reads.
+    #[test]
+    fn timing_without_the_cpu_fields_reads_as_unmeasured() {
+        let t = Timing::from_steps(&[1e-3], &[1e-3], &[1], StepCounts::default(), 0.05, 4).unwrap();
+        let mut v = serde_json::to_value(&t).unwrap();
+        let o = v.as_object_mut().unwrap();
+        assert!(o.remove("step_cpu_seconds").is_some());
+        assert!(o.remove("deadline_misses_waiting").is_some());
+        let back: Timing = serde_json::from_value(v).unwrap();
+        assert_eq!(
+            (back.step_cpu_seconds, back.deadline_misses_waiting),
+            (None, 0)
+        );
     }
 }

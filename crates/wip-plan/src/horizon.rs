@@ -212,6 +212,9 @@ pub struct HorizonSolve {
     pub iterations: usize,
     /// Wall-clock time of the solve (s), IPOPT's set-up included.
     pub seconds: f64,
+    /// CPU time the solving thread used in it (s): `seconds` less the time
+    /// the thread waited for a core.
+    pub cpu_seconds: f64,
     /// It was warm-started from the previous solution.
     pub warm: bool,
     /// The planned states `x_0 .. x_N` (the last iterate when not converged).
@@ -481,12 +484,14 @@ impl Horizon {
         shift: bool,
     ) -> HorizonSolve {
         let started = Instant::now();
+        let cpu_started = ipopt::thread_cpu_seconds();
         let n = self.spec.n_steps;
         let fail = |status: String, warm: bool| HorizonSolve {
             converged: false,
             status,
             iterations: 0,
             seconds: started.elapsed().as_secs_f64(),
+            cpu_seconds: ipopt::thread_cpu_seconds() - cpu_started,
             warm,
             states: Vec::new(),
             controls: Vec::new(),
@@ -629,12 +634,13 @@ impl Horizon {
             })
         });
         let seconds = started.elapsed().as_secs_f64();
+        let cpu_seconds = ipopt::thread_cpu_seconds() - cpu_started;
         let solution = match outcome {
             Ok(s) => s,
             Err(e) => {
                 self.warm = warm.map(|p| self.shift(&p));
                 let mut f = fail(format!("the solver failed: {e}"), is_warm);
-                f.seconds = seconds;
+                (f.seconds, f.cpu_seconds) = (seconds, cpu_seconds);
                 return f;
             }
         };
@@ -693,6 +699,7 @@ impl Horizon {
             status,
             iterations: solution.iterations,
             seconds,
+            cpu_seconds,
             warm: is_warm,
             states: st,
             controls: co,

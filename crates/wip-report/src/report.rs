@@ -717,12 +717,13 @@ fn timing_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportEr
         }
         let s = &t.step_solve_seconds;
         let name = format!(
-            "{}: median {:.2} ms, p99 {:.2} ms, max {:.2} ms, {} misses, {} out of budget ({} fell back)",
+            "{}: median {:.2} ms, p99 {:.2} ms, max {:.2} ms, {} misses ({} waiting for a core), {} out of budget ({} fell back)",
             ctx.labels[i],
             1e3 * s.median,
             1e3 * s.p99,
             1e3 * s.max,
             t.deadline_misses,
+            t.deadline_misses_waiting,
             t.fallback_steps,
             t.fallback_steps.saturating_sub(t.approximate_steps)
         );

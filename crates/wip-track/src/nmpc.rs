@@ -415,17 +415,17 @@ impl NmpcDesign {
 pub struct StepTimes {
     /// Wall-clock time of each step's solve (s).
     pub seconds: Vec<f64>,
+    /// CPU time the solving thread used in each step's solve (s).
+    pub cpu_seconds: Vec<f64>,
     /// IPOPT iterations of each step's solve.
     pub iterations: Vec<usize>,
-    /// Steps whose solve took longer than the control period.
-    pub deadline_misses: usize,
-    /// Steps whose solve did not converge in budget.
-    pub fallback_steps: usize,
-    /// Of those, the steps that applied the stopped solve's iterate (its
-    /// dynamics residual at most [`APPROXIMATE_INFEASIBILITY`], its
-    /// clearance shortfall at most [`APPROXIMATE_CLEARANCE_SHORTFALL`]).
-    pub approximate_steps: usize,
-    /// Of those, the steps `tvlqr` computed.
+    /// Deadline misses (of them, those that waited for a core), steps not
+    /// converged in budget, and of those the steps that applied the stopped
+    /// solve's iterate (its dynamics residual at most
+    /// [`APPROXIMATE_INFEASIBILITY`], its clearance shortfall at most
+    /// [`APPROXIMATE_CLEARANCE_SHORTFALL`]).
+    pub counts: wip_format::StepCounts,
+    /// Of the steps not converged in budget, those `tvlqr` computed.
     pub tvlqr_steps: usize,
     /// The control period (s).
     pub period: f64,
@@ -439,17 +439,16 @@ impl StepTimes {
     pub fn summary<'t>(
         runs: impl IntoIterator<Item = &'t StepTimes>,
     ) -> Option<wip_format::Timing> {
-        let (mut seconds, mut iterations) = (Vec::new(), Vec::new());
-        let (mut counts, mut period) = ((0, 0, 0), f64::NAN);
+        let (mut seconds, mut cpu, mut iterations) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut counts, mut period) = (wip_format::StepCounts::default(), f64::NAN);
         for t in runs {
             seconds.extend_from_slice(&t.seconds);
+            cpu.extend_from_slice(&t.cpu_seconds);
             iterations.extend_from_slice(&t.iterations);
-            counts.0 += t.deadline_misses;
-            counts.1 += t.fallback_steps;
-            counts.2 += t.approximate_steps;
+            counts += t.counts;
             period = t.period;
         }
-        wip_format::Timing::from_steps(&seconds, &iterations, counts, period, HISTOGRAM_BINS)
+        wip_format::Timing::from_steps(&seconds, &cpu, &iterations, counts, period, HISTOGRAM_BINS)
     }
 }
 
@@ -610,10 +609,11 @@ impl<'a> NmpcRunner<'a> {
             self.design.budget(),
         );
         self.times.seconds.push(out.seconds);
+        self.times.cpu_seconds.push(out.cpu_seconds);
         self.times.iterations.push(out.iterations);
-        if out.seconds > self.design.period {
-            self.times.deadline_misses += 1;
-        }
+        self.times
+            .counts
+            .count_solve_time(out.seconds, out.cpu_seconds, self.design.period);
         let tau_max = self.design.horizon.bounds.tau_max;
         // A solve stopped by its budget whose iterate (nearly) keeps the
         // dynamics is an approximate solution: applying its first torque
@@ -624,10 +624,10 @@ impl<'a> NmpcRunner<'a> {
             && out.infeasibility <= APPROXIMATE_INFEASIBILITY
             && out.clearance_shortfall <= APPROXIMATE_CLEARANCE_SHORTFALL;
         if !out.converged {
-            self.times.fallback_steps += 1;
+            self.times.counts.fallback_steps += 1;
         }
         let u = if out.converged || approximate {
-            self.times.approximate_steps += usize::from(approximate);
+            self.times.counts.approximate_steps += usize::from(approximate);
             let u = [out.controls[0][0] - bias[0], out.controls[0][1] - bias[1]];
             self.held = Some((out.states, out.controls, 1));
             u

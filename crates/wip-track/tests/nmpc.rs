@@ -34,7 +34,16 @@ fn on_the_nominal_plant_nmpc_reproduces_the_plan() {
     }
     let t = r.timing.as_ref().expect("nmpc records its solves");
     assert_eq!(t.seconds.len(), plan().n_steps());
-    assert_eq!(t.fallback_steps, 0);
+    assert_eq!(t.counts.fallback_steps, 0);
+    // The thread's CPU time of each solve: positive, and never more than its
+    // wall-clock time (the kernel's clock ticks at least as finely as 1 µs).
+    assert_eq!(t.cpu_seconds.len(), t.seconds.len());
+    for (k, (cpu, wall)) in t.cpu_seconds.iter().zip(&t.seconds).enumerate() {
+        assert!(
+            *cpu > 0.0 && *cpu <= wall + 1e-5,
+            "step {k}: CPU {cpu} s, wall {wall} s"
+        );
+    }
     // The first step too is warm: its problem was solved before the loop
     // (`NmpcRunner::prepare`; cold, it took 5 iterations and IPOPT's set-up).
     assert!(
@@ -158,12 +167,12 @@ fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     );
     let r = run(&sc);
     let t = r.timing.as_ref().unwrap();
-    assert!(t.fallback_steps > 0, "{t:?}");
+    assert!(t.counts.fallback_steps > 0, "{t:?}");
     assert_eq!(t.seconds.len(), t.iterations.len());
     // Stopped iterates that keep the dynamics are applied (the real-time
     // iteration), the others fall back; both are steps out of budget.
     assert!(
-        t.approximate_steps > 0 && t.approximate_steps <= t.fallback_steps,
+        t.counts.approximate_steps > 0 && t.counts.approximate_steps <= t.counts.fallback_steps,
         "{t:?}"
     );
     assert!(!r.metrics.fell);
@@ -172,7 +181,7 @@ fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"budget": {"seconds": 1e-9}}}"#);
     let r = run(&sc);
     let t = r.timing.as_ref().unwrap();
-    assert_eq!(t.fallback_steps, plan().n_steps());
+    assert_eq!(t.counts.fallback_steps, plan().n_steps());
     assert!(t.tvlqr_steps > 0);
     // Nominal, tvlqr tracks the plan: the fallback holds the robot up.
     assert!(!r.metrics.fell);
@@ -190,7 +199,7 @@ fn with_a_one_step_delay_a_push_of_2_is_caught_by_the_stopped_iterates() {
     ));
     let t = r.timing.as_ref().unwrap();
     assert!(!r.metrics.fell, "{t:?}");
-    assert!(t.approximate_steps > 0, "{t:?}");
+    assert!(t.counts.approximate_steps > 0, "{t:?}");
     assert!(
         r.metrics.final_position_error < 1e-6,
         "{}",
