@@ -189,6 +189,12 @@ pub struct StepBudget {
     pub iterations: usize,
     /// Wall-clock limit (s), checked at every iteration; `None`: none.
     pub seconds: Option<f64>,
+    /// How long (s) a solve that has not completed its first iteration when
+    /// `seconds` runs out may go on: it has no iterate to apply yet, and one
+    /// iteration is worth more than a fallback as long as it ends before the
+    /// controller's deadline. `None` (or less than `seconds`): stopped at
+    /// `seconds` like any other.
+    pub first_iteration_deadline: Option<f64>,
 }
 
 impl Default for StepBudget {
@@ -197,6 +203,7 @@ impl Default for StepBudget {
         StepBudget {
             iterations: 20,
             seconds: None,
+            first_iteration_deadline: None,
         }
     }
 }
@@ -603,7 +610,15 @@ impl Horizon {
             options = options.warm_start(true).raw("mu_init", self.spec.mu_init);
         }
         let limit = budget.seconds;
-        let over = || limit.is_some_and(|s| started.elapsed().as_secs_f64() > s);
+        // Until its first iteration is done a solve may go on to the
+        // deadline (it has nothing to apply before); from then on it is
+        // stopped at the budget, mid-iteration if need be.
+        let first_done = std::cell::Cell::new(false);
+        let hard_limit = limit.map(|s| s.max(budget.first_iteration_deadline.unwrap_or(s)));
+        let over = || {
+            let cap = if first_done.get() { limit } else { hard_limit };
+            cap.is_some_and(|s| started.elapsed().as_secs_f64() > s)
+        };
         // Stop before the budget, not after it: when one more iteration as
         // long as the longest so far would end past it. Guessing with the
         // last one instead, iterations after a push ran up to 0.7 ms past a
@@ -614,13 +629,16 @@ impl Horizon {
         let mut previous: Option<Instant> = None;
         let mut longest = std::time::Duration::ZERO;
         let budget_spent = std::cell::Cell::new(false);
-        let mut watch = |_: &IterationInfo| {
+        let mut watch = |info: &IterationInfo| {
+            first_done.set(info.iter >= 1);
             let now = Instant::now();
             if let Some(p) = previous {
                 longest = longest.max(now - p);
             }
             previous = Some(now);
-            let spent = limit.is_some_and(|s| (now - started + longest).as_secs_f64() > s);
+            // Before the first iteration, only the deadline stops it.
+            let cap = if info.iter == 0 { hard_limit } else { limit };
+            let spent = cap.is_some_and(|s| (now - started + longest).as_secs_f64() > s);
             budget_spent.set(spent);
             !spent
         };
@@ -880,6 +898,7 @@ mod tests {
         let budget = StepBudget {
             iterations: 500,
             seconds: None,
+            first_iteration_deadline: None,
         };
         let (s, c) = rest(20);
         let off_at = |out: &HorizonSolve, j: usize| out.states[j][X].hypot(out.states[j][Y]);
@@ -1025,6 +1044,7 @@ mod tests {
         let budget = StepBudget {
             iterations: 200,
             seconds: None,
+            first_iteration_deadline: None,
         };
         // The first two measurements (the cold solve and the first warm
         // one, which sets up what later warm solves reuse) leaning and
@@ -1073,6 +1093,7 @@ mod tests {
             StepBudget {
                 iterations: 1,
                 seconds: None,
+                first_iteration_deadline: None,
             },
         );
         assert!(!out.converged, "{out:?}");
@@ -1106,6 +1127,41 @@ mod tests {
         assert!(!h.solve(&nan, &s, &c, StepBudget::default()).converged);
     }
 
+    /// A solve whose time budget runs out before its first iteration is done
+    /// goes on to `first_iteration_deadline`, and stops after that iteration;
+    /// without one it is stopped with nothing to apply.
+    #[test]
+    fn a_first_iteration_may_finish_past_the_budget_up_to_its_deadline() {
+        let solve = |deadline: Option<f64>| {
+            let mut h = Horizon::new(HorizonSpec::new(Params::default(), 0.05, 40)).unwrap();
+            let mut x0 = [0.0; NX];
+            x0[ALPHA] = 0.3;
+            let (s, c) = rest(40);
+            h.solve(
+                &x0,
+                &s,
+                &c,
+                StepBudget {
+                    iterations: 50,
+                    // Spent before IPOPT's first factorisation.
+                    seconds: Some(1e-9),
+                    first_iteration_deadline: deadline,
+                },
+            )
+        };
+        let stopped = solve(None);
+        assert_eq!(stopped.iterations, 0, "{stopped:?}");
+        assert!(stopped.status.contains("time budget"), "{}", stopped.status);
+        let one = solve(Some(60.0));
+        assert!(!one.converged);
+        assert_eq!(one.iterations, 1, "{}", one.status);
+        assert!(one.status.contains("time budget"), "{}", one.status);
+        assert!(
+            one.infeasibility.is_finite() && one.controls.len() == 40,
+            "{one:?}"
+        );
+    }
+
     #[test]
     fn the_plans_obstacles_are_kept_out_of() {
         let n = 40;
@@ -1134,6 +1190,7 @@ mod tests {
             StepBudget {
                 iterations: 500,
                 seconds: None,
+                first_iteration_deadline: None,
             },
         );
         assert!(out.converged, "{}", out.status);
@@ -1161,6 +1218,7 @@ mod tests {
             StepBudget {
                 iterations: 1,
                 seconds: None,
+                first_iteration_deadline: None,
             },
         );
         assert!(!stopped.converged);

@@ -46,6 +46,7 @@ fn benches(c: &mut Criterion) {
             let budget = StepBudget {
                 iterations: settings.budget.iterations,
                 seconds: None,
+                first_iteration_deadline: None,
             };
             let mut k = 0usize;
             let (s, u) = window(&r, 0, n);

@@ -120,6 +120,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 StepBudget {
                     iterations: 3000,
                     seconds: None,
+                    first_iteration_deadline: None,
                 },
             );
             println!(

@@ -105,7 +105,10 @@ pub struct NmpcBudget {
     /// binds at 100 Hz; at 20 Hz on mismatch + push 2 + noise 25 iterations
     /// left 4 of 3200 steps unconverged against 28 with 10, the same errors.
     pub iterations: usize,
-    /// Wall-clock seconds (> 0); `null` (the default): [`BUDGET_SHARE`] of the control period.
+    /// Wall-clock seconds (> 0), a hard limit; `null` (the default):
+    /// [`BUDGET_SHARE`] of the control period, and a solve whose first
+    /// iteration is not done by then may finish it up to
+    /// [`FIRST_ITERATION_SHARE`] of the period.
     pub seconds: Option<f64>,
 }
 
@@ -287,6 +290,21 @@ pub struct NmpcDesign {
 /// pushes there.
 pub const BUDGET_SHARE: f64 = 0.4;
 
+/// The share of the control period a step's solve may take when its first
+/// iteration is not done at the budget ([`StepBudget::first_iteration_deadline`]):
+/// without an iterate the step falls back, and one iteration that ends
+/// before the deadline is the better torque. Measured on 2026-12-21, 100 Hz
+/// mismatch + push 2 + noise (20 seeds, 2 threads) with a busy loop on one
+/// of the two cores, two runs each, alternating: 1499 and 1372 of 16000
+/// steps fell back (no usable iterate) with the budget alone, 71 and 46
+/// with this; final errors 2.0e-4 and 1.9e-4 m worst against 1.7e-4 m
+/// both; deadline misses 65 and 10 against 13 and 5, every one waiting for
+/// a core. With 0.9 (38 and 39 fallbacks in two such runs) a solve
+/// interrupted there took up to 10.4 ms without load (2 misses of the
+/// solver's own in the 100 Hz delay row): the interrupted iteration has
+/// to unwind, and a quarter of the period leaves room for that.
+pub const FIRST_ITERATION_SHARE: f64 = 0.75;
+
 /// The largest constraint violation (dynamics residual, in the states'
 /// units) of a budget-stopped solve's iterate that a step applies as an
 /// approximate solution. Its torques keep to their bounds whatever the
@@ -398,14 +416,19 @@ impl NmpcDesign {
     /// The budget of one step: the settings', the wall time defaulting to
     /// [`BUDGET_SHARE`] of the period.
     pub fn budget(&self) -> StepBudget {
+        // An explicit wall time is a hard limit; the default one lets a
+        // first iteration finish.
+        let (seconds, first_iteration_deadline) = match self.settings.budget.seconds {
+            Some(s) => (s, None),
+            None => (
+                BUDGET_SHARE * self.period,
+                Some(FIRST_ITERATION_SHARE * self.period),
+            ),
+        };
         StepBudget {
             iterations: self.settings.budget.iterations,
-            seconds: Some(
-                self.settings
-                    .budget
-                    .seconds
-                    .unwrap_or(BUDGET_SHARE * self.period),
-            ),
+            seconds: Some(seconds),
+            first_iteration_deadline,
         }
     }
 }
@@ -549,6 +572,7 @@ impl<'a> NmpcRunner<'a> {
         let budget = StepBudget {
             iterations: self.design.settings.budget.iterations,
             seconds: None,
+            first_iteration_deadline: None,
         };
         let _ = self
             .horizon

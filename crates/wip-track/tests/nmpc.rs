@@ -315,6 +315,9 @@ fn the_default_wall_budget_leaves_half_the_period_and_an_explicit_one_is_kept() 
         "{seconds} s for a period of {period} s"
     );
     assert_eq!(b.iterations, 25);
+    // A first iteration may finish up to 75 % of the period.
+    let deadline = b.first_iteration_deadline.unwrap();
+    assert!((deadline - 0.75 * period).abs() < 1e-15, "{deadline} s");
     // At the plant rate the period is the plant's step.
     let (b, period) = budget(
         r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant", "nmpc": {"horizon": 1.0}}"#,
@@ -324,4 +327,6 @@ fn the_default_wall_budget_leaves_half_the_period_and_an_explicit_one_is_kept() 
     let (b, _) =
         budget(r#"{"controller": "nmpc", "nmpc": {"budget": {"iterations": 3, "seconds": 0.5}}}"#);
     assert_eq!((b.iterations, b.seconds), (3, Some(0.5)));
+    // An explicit wall time is a hard limit, for the first iteration too.
+    assert_eq!(b.first_iteration_deadline, None);
 }
