@@ -8,7 +8,8 @@ NMPC_EXTRA='{"weights": {...}}' overrides nmpc settings in every row (to
 compare other settings against the defaults).
 
 Seeds run on `threads` threads (default 1, so that the solve times are those
-of one core; the results are the same with more)."""
+of one core, as one controller on a robot; the results are the same with
+more as long as no solve reaches its wall-time budget)."""
 import json, os, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
