@@ -44,7 +44,8 @@ fn an_nmpc_track_result_has_its_timing_and_the_report_shows_it() {
     assert!(t["deadline_misses_waiting"].as_u64().unwrap() <= misses);
     let cpu = &t["step_cpu_seconds"];
     assert!(cpu["median"].as_f64().unwrap() > 0.0);
-    assert!(cpu["max"].as_f64().unwrap() <= max + 1e-5, "{cpu}");
+    // Not more than the wall time but for the two clocks' disagreement.
+    assert!(cpu["max"].as_f64().unwrap() <= 1.05 * max + 2e-4, "{cpu}");
     let fallbacks = t["fallback_steps"].as_u64().unwrap();
     assert!(t["approximate_steps"].as_u64().unwrap() <= fallbacks);
     // Over both seeds: 160 steps each.

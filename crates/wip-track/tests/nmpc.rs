@@ -35,12 +35,13 @@ fn on_the_nominal_plant_nmpc_reproduces_the_plan() {
     let t = r.timing.as_ref().expect("nmpc records its solves");
     assert_eq!(t.seconds.len(), plan().n_steps());
     assert_eq!(t.counts.fallback_steps, 0);
-    // The thread's CPU time of each solve: positive, and never more than its
-    // wall-clock time (the kernel's clock ticks at least as finely as 1 µs).
+    // The thread's CPU time of each solve: positive, and not more than its
+    // wall-clock time but for the two clocks' disagreement (the scheduler's
+    // per-CPU clock against the monotonic one: 30 µs was seen in a VM).
     assert_eq!(t.cpu_seconds.len(), t.seconds.len());
     for (k, (cpu, wall)) in t.cpu_seconds.iter().zip(&t.seconds).enumerate() {
         assert!(
-            *cpu > 0.0 && *cpu <= wall + 1e-5,
+            *cpu > 0.0 && *cpu <= 1.05 * wall + 2e-4,
             "step {k}: CPU {cpu} s, wall {wall} s"
         );
     }
