@@ -268,10 +268,14 @@ fn describe_timing(t: &wip_format::Timing) -> String {
 
 /// "N deadline misses", saying how many of them waited for a core.
 fn describe_misses(t: &wip_format::Timing) -> String {
-    match (t.deadline_misses, t.deadline_misses_waiting) {
-        (n, 0) => format!("{n} deadline misses"),
-        (n, w) => format!(
-            "{n} deadline misses ({w} of them waiting for a core: their CPU time was within the period)"
+    let misses = match t.deadline_misses {
+        1 => "1 deadline miss".to_string(),
+        n => format!("{n} deadline misses"),
+    };
+    match t.deadline_misses_waiting {
+        0 => misses,
+        w => format!(
+            "{misses} ({w} of them waiting for a core: their CPU time was within the period)"
         ),
     }
 }
@@ -534,6 +538,23 @@ mod tests {
         let r = load_plan(&path);
         let _ = std::fs::remove_file(&path);
         r
+    }
+
+    #[test]
+    fn misses_are_counted_in_words_with_those_that_waited() {
+        let counts = |misses, waiting| wip_format::StepCounts {
+            deadline_misses: misses,
+            deadline_misses_waiting: waiting,
+            ..Default::default()
+        };
+        let timing = |c| wip_format::Timing::from_steps(&[1e-3], &[], &[1], c, 0.05, 4).unwrap();
+        assert_eq!(describe_misses(&timing(counts(0, 0))), "0 deadline misses");
+        assert_eq!(describe_misses(&timing(counts(1, 0))), "1 deadline miss");
+        let two = describe_misses(&timing(counts(2, 1)));
+        assert!(
+            two.starts_with("2 deadline misses (1 of them waiting for a core"),
+            "{two}"
+        );
     }
 
     #[test]
