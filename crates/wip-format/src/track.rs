@@ -209,14 +209,12 @@ fn nearest_rank<T: Copy>(sorted: &[T], q: f64) -> Option<T> {
     Some(sorted[rank - 1])
 }
 
-/// Median, p99 and largest of `values` (any order); `None` when empty.
-fn percentiles(values: &[f64]) -> Option<SolveSeconds> {
-    let mut s: Vec<f64> = values.to_vec();
-    s.sort_by(f64::total_cmp);
+/// Median, p99 and largest of `sorted` (increasing); `None` when empty.
+fn percentiles(sorted: &[f64]) -> Option<SolveSeconds> {
     Some(SolveSeconds {
-        median: nearest_rank(&s, 0.5)?,
-        p99: nearest_rank(&s, 0.99)?,
-        max: *s.last()?,
+        median: nearest_rank(sorted, 0.5)?,
+        p99: nearest_rank(sorted, 0.99)?,
+        max: *sorted.last()?,
     })
 }
 
@@ -265,7 +263,11 @@ impl Timing {
             },
             deadline_misses: counts.deadline_misses,
             deadline_misses_waiting: counts.deadline_misses_waiting,
-            step_cpu_seconds: percentiles(cpu_seconds),
+            step_cpu_seconds: {
+                let mut cpu = cpu_seconds.to_vec();
+                cpu.sort_by(f64::total_cmp);
+                percentiles(&cpu)
+            },
             fallback_steps: counts.fallback_steps,
             approximate_steps: counts.approximate_steps,
             steps: s.len(),

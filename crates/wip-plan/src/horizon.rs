@@ -615,10 +615,8 @@ impl Horizon {
         // stopped at the budget, mid-iteration if need be.
         let first_done = std::cell::Cell::new(false);
         let hard_limit = limit.map(|s| s.max(budget.first_iteration_deadline.unwrap_or(s)));
-        let over = || {
-            let cap = if first_done.get() { limit } else { hard_limit };
-            cap.is_some_and(|s| started.elapsed().as_secs_f64() > s)
-        };
+        let cap = || if first_done.get() { limit } else { hard_limit };
+        let over = || cap().is_some_and(|s| started.elapsed().as_secs_f64() > s);
         // Stop before the budget, not after it: when one more iteration as
         // long as the longest so far would end past it. Guessing with the
         // last one instead, iterations after a push ran up to 0.7 ms past a
@@ -636,9 +634,7 @@ impl Horizon {
                 longest = longest.max(now - p);
             }
             previous = Some(now);
-            // Before the first iteration, only the deadline stops it.
-            let cap = if info.iter == 0 { hard_limit } else { limit };
-            let spent = cap.is_some_and(|s| (now - started + longest).as_secs_f64() > s);
+            let spent = cap().is_some_and(|s| (now - started + longest).as_secs_f64() > s);
             budget_spent.set(spent);
             !spent
         };

@@ -558,14 +558,7 @@ impl<'a> NmpcRunner<'a> {
             Delay::None => (x0, 0),
             Delay::OneStep => {
                 let now = self.feedforward(reference, 0);
-                let predicted = self
-                    .horizon
-                    .model()
-                    .explicit_step(self.design.period, &x0, &now)
-                    .ok()
-                    .filter(|x| x.iter().all(|v| v.is_finite()))
-                    .unwrap_or(x0);
-                (predicted, 1)
+                (self.predict_one_period(&x0, &now), 1)
             }
         };
         self.follow(reference, c0);
@@ -577,6 +570,18 @@ impl<'a> NmpcRunner<'a> {
         let _ = self
             .horizon
             .prepare(&x, &self.states, &self.controls, [0.0; NU], budget);
+    }
+
+    /// The state one control period after `x` under `torque`, by the
+    /// horizon's model (the one-step delay's prediction); `x` itself where
+    /// the explicit model has no step from it.
+    fn predict_one_period(&self, x: &State, torque: &Control) -> State {
+        self.horizon
+            .model()
+            .explicit_step(self.design.period, x, torque)
+            .ok()
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+            .unwrap_or(*x)
     }
 
     /// The torque to apply from control step `c` (time `c · period`) on, for the measured state.
@@ -610,18 +615,8 @@ impl<'a> NmpcRunner<'a> {
                 let now = self
                     .pending
                     .unwrap_or_else(|| self.feedforward(reference, c));
-                let predicted = self
-                    .horizon
-                    .model()
-                    .explicit_step(
-                        self.design.period,
-                        measured,
-                        &[now[0] + bias[0], now[1] + bias[1]],
-                    )
-                    .ok()
-                    .filter(|x| x.iter().all(|v| v.is_finite()))
-                    .unwrap_or(*measured);
-                (predicted, c + 1)
+                let received = [now[0] + bias[0], now[1] + bias[1]];
+                (self.predict_one_period(measured, &received), c + 1)
             }
         };
         self.follow(reference, c0);
