@@ -89,8 +89,15 @@ pub struct HorizonSpec {
     pub params: Params,
     /// Step of the horizon (s): the control period.
     pub h: f64,
-    /// Number of steps N of the horizon.
+    /// Number of steps N of the horizon (control periods).
     pub n_steps: usize,
+    /// Model steps per control period (≥ 1), each torque held over them:
+    /// the horizon predicts with steps of `h / substeps`, as a plant that
+    /// steps finer than it is controlled moves. One coarse variational step
+    /// is a poor prediction of several fine ones: from rest, a step of
+    /// 0.05 s under a torque changes only the velocities, five of 0.01 s
+    /// also tilt the body by 0.1 rad. Default 1.
+    pub substeps: usize,
     /// Model of the dynamics rows.
     pub model: Formulation,
     /// Hard bounds at every node.
@@ -125,6 +132,7 @@ impl HorizonSpec {
             params,
             h,
             n_steps,
+            substeps: 1,
             model: Formulation::Explicit,
             bounds: Bounds::default(),
             obstacles: Vec::new(),
@@ -148,6 +156,17 @@ impl HorizonSpec {
                 "horizon",
                 format!(
                     "{} steps: must be between 1 and {}",
+                    self.n_steps,
+                    crate::MAX_STEPS
+                ),
+            ));
+        }
+        if self.substeps == 0 || self.n_steps.saturating_mul(self.substeps) > crate::MAX_STEPS {
+            return Err(SpecError::field(
+                "substeps",
+                format!(
+                    "{} model steps per control period over {} periods: must be at least 1 and at most {} model steps in all",
+                    self.substeps,
                     self.n_steps,
                     crate::MAX_STEPS
                 ),
@@ -224,9 +243,11 @@ pub struct HorizonSolve {
     pub cpu_seconds: f64,
     /// It was warm-started from the previous solution.
     pub warm: bool,
-    /// The planned states `x_0 .. x_N` (the last iterate when not converged).
+    /// The planned states at every model node, `x_0 .. x_{N·substeps}`
+    /// (the last iterate when not converged): control period `i` starts at
+    /// `states[i · substeps]`.
     pub states: Vec<State>,
-    /// The planned torques `u_0 .. u_{N−1}`.
+    /// The planned torques of the control periods, `u_0 .. u_{N−1}`.
     pub controls: Vec<Control>,
     /// The largest dynamics residual of `states` and `controls` (in the
     /// states' units), evaluated afresh: within IPOPT's tolerance for a
@@ -290,14 +311,15 @@ impl Horizon {
         spec.check()?;
         let model = Model::new(spec.params)
             .map_err(|e| PlanError::Spec(SpecError::field("params", e.to_string())))?;
-        let n = spec.n_steps;
+        // The NLP's steps are the model steps.
+        let (n, h) = (spec.n_steps * spec.substeps, spec.h / spec.substeps as f64);
         // A plan spec of the horizon's length: its start and goal pins are
         // replaced below, its obstacles set after the checks (a measured
         // start may sit anywhere).
-        let mut s = Spec::builder(spec.h)
+        let mut s = Spec::builder(h)
             .params(spec.params)
             .start(0.0, 0.0, 0.0)
-            .goal(n as f64 * spec.h, 0.0, 0.0, 0.0)
+            .goal(n as f64 * h, 0.0, 0.0, 0.0)
             .bounds(spec.bounds)
             .model(spec.model)
             .build()?;
@@ -308,11 +330,14 @@ impl Horizon {
         }
         let layout = s.layout();
         let mut nlp = Transcription::new(&s, &model, vec![0.0; layout.n_vars()]);
+        if spec.substeps > 1 {
+            nlp.hold_torques(spec.substeps);
+        }
         let (lo, hi) = crate::transcription::hard_bounds(&layout, &spec.bounds);
         let (mut vars, mut weights) = (Vec::new(), Vec::new());
         for j in 1..=n {
             for c in 0..NX {
-                let w = spec.h * spec.q[c] + if j == n { spec.q_terminal[c] } else { 0.0 };
+                let w = h * spec.q[c] + if j == n { spec.q_terminal[c] } else { 0.0 };
                 // A component with an arrival weight is a term at every
                 // node (weight 0 where the arrival is not), so that the
                 // arrival can move without changing the Hessian's pattern.
@@ -325,7 +350,7 @@ impl Horizon {
         for j in 0..n {
             for c in 0..NU {
                 vars.push(layout.control(j, c));
-                weights.push(spec.h * spec.r[c]);
+                weights.push(h * spec.r[c]);
             }
         }
         let hess = nlp.diagonal_positions(&vars);
@@ -360,6 +385,12 @@ impl Horizon {
         &self.spec
     }
 
+    /// The number of model steps, `N · substeps`: a reference gives a state
+    /// at each of their `N · substeps + 1` nodes.
+    pub fn model_steps(&self) -> usize {
+        self.spec.n_steps * self.spec.substeps
+    }
+
     /// Predict with the robot `params` from the next solve on (an estimate
     /// of the plant, updated between solves). The NLP, IPOPT's session and
     /// the warm start are kept: only the dynamics' values change. The
@@ -375,10 +406,11 @@ impl Horizon {
     }
 
     /// Put the arrival weights (`HorizonSpec::q_arrival`) on the states of
-    /// node `node` (1..=N) from the next solve on, or on no node (`None`,
-    /// and any node outside 1..=N). Only the objective's values change.
+    /// model node `node` (1..=N·substeps) from the next solve on, or on no
+    /// node (`None`, and any node outside that range). Only the objective's
+    /// values change.
     pub fn set_arrival(&mut self, node: Option<usize>) {
-        let node = node.filter(|j| (1..=self.spec.n_steps).contains(j));
+        let node = node.filter(|j| (1..=self.model_steps()).contains(j));
         if node == self.arrival {
             return;
         }
@@ -431,8 +463,9 @@ impl Horizon {
         self.session = None;
     }
 
-    /// Solve from the measured state `x0` along the reference `states`
-    /// (`N + 1`) and `controls` (`N`), within `budget`. The solution, shifted,
+    /// Solve from the measured state `x0` along the reference `states` (at
+    /// every model node: `N · substeps + 1`) and `controls` (one per control
+    /// period: `N`), within `budget`. The solution, shifted,
     /// warm-starts the next solve, and so does the last iterate of a solve
     /// stopped by its budget (the next solve goes on from it); after a
     /// failure with nothing usable the previous warm start is shifted once more. Never panics on bad numbers: a
@@ -492,7 +525,8 @@ impl Horizon {
     ) -> HorizonSolve {
         let started = Instant::now();
         let cpu_started = ipopt::thread_cpu_seconds();
-        let n = self.spec.n_steps;
+        let (periods, sub) = (self.spec.n_steps, self.spec.substeps);
+        let n = self.model_steps();
         let fail = |status: String, warm: bool| HorizonSolve {
             converged: false,
             status,
@@ -505,10 +539,10 @@ impl Horizon {
             infeasibility: f64::INFINITY,
             clearance_shortfall: f64::INFINITY,
         };
-        if states.len() != n + 1 || controls.len() != n {
+        if states.len() != n + 1 || controls.len() != periods {
             return fail(
                 format!(
-                    "the reference has {} states and {} torques, the horizon needs {} and {n}",
+                    "the reference has {} states and {} torques, the horizon needs {} and {periods}",
                     states.len(),
                     controls.len(),
                     n + 1
@@ -537,7 +571,7 @@ impl Horizon {
                         states[node][component]
                     }
                     wip_model::layout::Variable::Control { node, component } => {
-                        controls[node][component]
+                        controls[node / sub][component]
                     }
                 };
             }
@@ -572,7 +606,10 @@ impl Horizon {
         let is_warm = warm.is_some();
         let mut z = match &warm {
             Some(p) => p.z.clone(),
-            None => l.pack(states, controls),
+            None => {
+                let held: Vec<Control> = (0..n).map(|k| controls[k / sub]).collect();
+                l.pack(states, &held)
+            }
         };
         z[..NX].copy_from_slice(x0);
         for (i, v) in z.iter_mut().enumerate() {
@@ -669,6 +706,8 @@ impl Horizon {
             crate::solve::status_words(&solution.status)
         };
         let (st, co) = l.unpack(&solution.x);
+        // One torque per control period (the hold rows keep the others equal to it).
+        let co: Vec<Control> = co.into_iter().step_by(sub).collect();
         // A converged solve's constraint values are IPOPT's own at its
         // point; a stopped one's are evaluated afresh (IPOPT's may be of
         // another point), and one stopped before its first iteration has
@@ -723,8 +762,8 @@ impl Horizon {
     }
 
     /// The largest violations of the constraint bounds by the constraint
-    /// values `g`: of the dynamics rows and of the distance rows (+∞ for a
-    /// non-finite value or a wrong length).
+    /// values `g`: of the dynamics and hold rows, and of the distance rows
+    /// (+∞ for a non-finite value or a wrong length).
     fn violations(&self, g: &[f64]) -> (f64, f64) {
         let m = self.g_l.len();
         if g.len() != m {
@@ -746,50 +785,62 @@ impl Horizon {
                 .fold(0.0, f64::max)
         };
         let dynamics = self.nlp.n_dynamics_rows();
-        (worst(0..dynamics, false), worst(dynamics..m, true))
+        let holds = m - self.nlp.n_hold_rows();
+        (
+            worst(0..dynamics, false).max(worst(holds..m, false)),
+            worst(dynamics..holds, true),
+        )
     }
 
-    /// A point shifted by one step: node j takes node j + 1, the new last
-    /// node is the explicit step from the old one with the last torque held;
-    /// the multipliers follow their rows and variables (the last ones repeated).
+    /// A point shifted by one control period of `m = substeps` model
+    /// steps: node j takes node j + m, the new last m nodes are the explicit
+    /// steps from the old final state with the last torque held; the
+    /// multipliers follow their rows and variables (the last ones repeated).
     fn shift(&self, p: &Point) -> Point {
-        let n = self.spec.n_steps;
+        let (n, m) = (self.model_steps(), self.spec.substeps);
         let l = self.layout;
         let stride = l.state(1, 0) - l.state(0, 0);
+        let final_state = l.state(n, 0)..l.state(n, 0) + NX;
+        let last_control = l.control(n - 1, 0)..l.control(n - 1, 0) + NU;
         let shift_vars = |v: &[f64]| -> Vec<f64> {
             let mut out = v.to_vec();
-            // Nodes 0..N−1 hold state and control: move them down one node.
-            out.copy_within(stride..n * stride, 0);
-            // The last control stays (node N − 1's, copied from the old one);
-            // the final state: old final state, replaced for z below.
-            out[(n - 1) * stride..(n - 1) * stride + NX]
-                .copy_from_slice(&v[l.state(n, 0)..l.state(n, 0) + NX]);
-            out[(n - 1) * stride + NX..n * stride]
-                .copy_from_slice(&v[l.control(n - 1, 0)..l.control(n - 1, 0) + NU]);
+            // Nodes 0..N−1 hold state and control: move them down m nodes.
+            out.copy_within(m * stride..n * stride, 0);
+            // The new last m nodes: the old final state (replaced for z
+            // below) and the last torque held.
+            for k in n - m..n {
+                out[k * stride..k * stride + NX].copy_from_slice(&v[final_state.clone()]);
+                out[k * stride + NX..(k + 1) * stride].copy_from_slice(&v[last_control.clone()]);
+            }
             out
         };
         let mut z = shift_vars(&p.z);
-        let last: State = std::array::from_fn(|c| p.z[l.state(n, c)]);
         let u: Control = std::array::from_fn(|c| p.z[l.control(n - 1, c)]);
-        let next = self
-            .model
-            .explicit_step(self.spec.h, &last, &u)
-            .ok()
-            .filter(|x| x.iter().all(|v| v.is_finite()))
-            .unwrap_or(last);
-        z[l.state(n, 0)..l.state(n, 0) + NX].copy_from_slice(&next);
+        let mut x: State = std::array::from_fn(|c| p.z[l.state(n, c)]);
+        for k in n - m + 1..=n {
+            x = self
+                .model
+                .explicit_step(self.spec.h / m as f64, &x, &u)
+                .ok()
+                .filter(|x| x.iter().all(|v| v.is_finite()))
+                .unwrap_or(x);
+            z[l.state(k, 0)..l.state(k, 0) + NX].copy_from_slice(&x);
+        }
         let z_l = shift_vars(&p.z_l);
         let z_u = shift_vars(&p.z_u);
         let mut lambda = p.lambda.clone();
-        let m = self.nlp.n_dynamics_rows();
+        let dynamics = self.nlp.n_dynamics_rows();
         // Dynamics rows: 9 per step.
-        lambda.copy_within(NX..m, 0);
+        lambda.copy_within(NX * m..dynamics, 0);
         // Distance rows: per obstacle, N + 1 nodes then N midpoints.
         for o in 0..self.spec.obstacles.len() {
-            let base = m + o * (2 * n + 1);
-            lambda.copy_within(base + 1..base + n + 1, base);
-            lambda.copy_within(base + n + 2..base + 2 * n + 1, base + n + 1);
+            let base = dynamics + o * (2 * n + 1);
+            lambda.copy_within(base + m..base + n + 1, base);
+            lambda.copy_within(base + n + 1 + m..base + 2 * n + 1, base + n + 1);
         }
+        // Hold rows: NU per model step inside a period, m − 1 of them a period.
+        let holds = lambda.len() - self.nlp.n_hold_rows();
+        lambda.copy_within(holds + NU * (m - 1).., holds);
         Point {
             z,
             z_l,
@@ -1302,6 +1353,93 @@ mod tests {
         }
     }
 
+    /// A horizon of `n` periods of 0.05 s in `m` model steps each, from a tilted state.
+    fn held(n: usize, m: usize) -> (Horizon, State, Vec<State>, Vec<Control>) {
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, n);
+        spec.substeps = m;
+        spec.q = [10.0, 10.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        let mut x0 = [0.0; NX];
+        x0[ALPHA] = 0.2;
+        let (s, _) = rest(n * m);
+        (Horizon::new(spec).unwrap(), x0, s, vec![[0.0; NU]; n])
+    }
+
+    #[test]
+    fn a_torque_held_over_substeps_moves_the_states_by_the_fine_model() {
+        // 40 periods: on a short horizon from this tilt, the end of the
+        // horizon moves the solution from step to step (10 periods: 5 warm
+        // iterations whatever the substeps).
+        let (n, m) = (40, 5);
+        let (mut h, x0, s, c) = held(n, m);
+        assert_eq!(h.model_steps(), 200);
+        assert_eq!(h.transcription().n_hold_rows(), n * (m - 1) * NU);
+        let out = h.solve(&x0, &s, &c, StepBudget::default());
+        assert!(out.converged, "{}", out.status);
+        assert_eq!((out.states.len(), out.controls.len()), (n * m + 1, n));
+        // Independent route: every model step is the explicit step of 0.01 s
+        // with its period's torque.
+        let model = Model::new(Params::default()).unwrap();
+        for k in 0..n * m {
+            let next = model
+                .explicit_step(0.01, &out.states[k], &out.controls[k / m])
+                .unwrap();
+            for (p, q) in next.iter().zip(&out.states[k + 1]) {
+                assert!((p - q).abs() < 1e-8, "model step {k}: {p} vs {q}");
+            }
+        }
+        // The torque moves: a held torque that stayed 0 would prove nothing.
+        assert!(
+            out.controls[0].iter().any(|t| t.abs() > 1e-3),
+            "{:?}",
+            out.controls[0]
+        );
+        // The hold rows' label names the torque and the steps.
+        let first_hold = h.transcription().n_constraints() - h.transcription().n_hold_rows();
+        let label = h.transcription().row_label(first_hold);
+        assert!(label.contains("step 1 held from step 0"), "{label}");
+        // The next period's solve, warm from the shifted solution and the
+        // prediction, takes few iterations.
+        let next = h.solve(&out.states[m], &s, &c, StepBudget::default());
+        assert!(
+            next.converged && next.warm && next.iterations <= 3,
+            "{next:?}"
+        );
+        // A reference of the periods' length, not the model steps', is refused.
+        let (short, _) = rest(n);
+        let bad = h.solve(&x0, &short, &c, StepBudget::default());
+        assert!(
+            !bad.converged && bad.status.contains("201"),
+            "{}",
+            bad.status
+        );
+    }
+
+    #[test]
+    fn the_hold_and_clearance_rows_derivatives_match_finite_differences() {
+        let (n, m) = (4, 3);
+        let mut spec = HorizonSpec::new(Params::default(), 0.05, n);
+        spec.substeps = m;
+        spec.obstacles = vec![Obstacle {
+            x: 0.3,
+            y: 0.1,
+            radius: 0.05,
+        }];
+        let mut h = Horizon::new(spec).unwrap();
+        let nv = h.nlp.n_vars();
+        let z: Vec<f64> = (0..nv).map(|i| (i as f64 * 0.37).sin() * 0.05).collect();
+        let check = crate::derivcheck::check(&mut h.nlp, &z).unwrap();
+        for w in [&check.jacobian, &check.hessian] {
+            assert!(w.error < 1e-6 && !w.outside_pattern, "{w:?}");
+        }
+        // The hold rows are the differences of neighbouring torques.
+        let mut g = vec![0.0; h.nlp.n_constraints()];
+        h.nlp.residuals(&z, &mut g).unwrap();
+        let first_hold = g.len() - h.nlp.n_hold_rows();
+        let l = h.layout;
+        assert_eq!(g[first_hold], z[l.control(1, 0)] - z[l.control(0, 0)]);
+        assert_eq!(h.nlp.n_hold_rows(), n * (m - 1) * NU);
+    }
+
     #[test]
     fn bad_settings_name_the_field() {
         let mut spec = HorizonSpec::new(Params::default(), 0.05, 0);
@@ -1317,9 +1455,15 @@ mod tests {
             .contains("weights.q[3]"));
         spec.q[3] = 1.0;
         spec.r[1] = 0.0;
-        assert!(Horizon::new(spec)
+        assert!(Horizon::new(spec.clone())
             .unwrap_err()
             .to_string()
             .contains("weights.r[1]"));
+        spec.r[1] = 1.0;
+        spec.substeps = 0;
+        assert!(Horizon::new(spec)
+            .unwrap_err()
+            .to_string()
+            .contains("substeps"));
     }
 }

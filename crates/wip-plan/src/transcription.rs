@@ -5,7 +5,9 @@
 //! (2), the final node N a state only. The constraints are the dynamics (9
 //! equality rows per step), then the distance rows (inequalities: the
 //! obstacles' clearance and the waypoints' position tolerances, see
-//! [`crate::distance`]). The torque, rate and tilt bounds, the pinned start,
+//! [`crate::distance`]), then the hold rows of the receding-horizon problem
+//! (`τ_k = τ_{k−1}` where a torque is held over several model steps, see
+//! [`crate::horizon`]; none in a plan). The torque, rate and tilt bounds, the pinned start,
 //! waypoint and goal values and the heading tolerances are variable bounds
 //! (lb = ub where pinned), which IPOPT treats as fixed parameters.
 //!
@@ -80,7 +82,9 @@ pub struct Transcription {
     dynamics: BatchDynamics,
     /// The distance rows (obstacles, tolerances), after the dynamics rows.
     pub distance: DistanceRows,
-    /// The constraint Jacobian's pattern: the dynamics', then the distance rows'.
+    /// The hold rows' variables: row `i` is `z[a] − z[b] = 0` for `holds[i] = (a, b)`.
+    holds: Vec<(usize, usize)>,
+    /// The constraint Jacobian's pattern: the dynamics', the distance rows', the hold rows'.
     jac_rows: Vec<usize>,
     jac_cols: Vec<usize>,
     /// Merged Hessian position of each distance-row second-derivative term,
@@ -208,6 +212,7 @@ impl Transcription {
             layout,
             dynamics,
             distance,
+            holds: Vec::new(),
             jac_rows,
             jac_cols,
             distance_hess,
@@ -264,9 +269,31 @@ impl Transcription {
         format!("{} of node {}", v.name(), v.node())
     }
 
-    /// Number of constraints: the dynamics rows, then the distance rows.
+    /// Number of constraints: the dynamics rows, the distance rows, the hold rows.
     pub fn n_constraints(&self) -> usize {
-        self.n_dynamics_rows() + self.distance.n_rows()
+        self.n_dynamics_rows() + self.distance.n_rows() + self.holds.len()
+    }
+
+    /// Hold each torque over groups of `steps` consecutive steps (a control
+    /// period of `steps` model steps, the receding horizon's): one linear row
+    /// `τ_k − τ_{k−1} = 0` per torque and step that does not start a group,
+    /// after all other rows, in the order of the steps.
+    pub(crate) fn hold_torques(&mut self, steps: usize) {
+        let first = self.n_constraints();
+        for k in (1..self.n_steps).filter(|k| k % steps != 0) {
+            for j in 0..NU {
+                let r = first + self.holds.len();
+                let (a, b) = (self.layout.control(k, j), self.layout.control(k - 1, j));
+                self.holds.push((a, b));
+                self.jac_rows.extend([r, r]);
+                self.jac_cols.extend([a, b]);
+            }
+        }
+    }
+
+    /// Number of hold rows (the last constraints).
+    pub fn n_hold_rows(&self) -> usize {
+        self.holds.len()
     }
 
     /// Number of dynamics rows (the first constraints).
@@ -278,9 +305,19 @@ impl Transcription {
     /// `clearance from obstacles[1] at node 7`.
     pub fn row_label(&self, r: usize) -> String {
         let m = self.n_dynamics_rows();
+        let holds = m + self.distance.n_rows();
         if r < m {
             let (k, i) = self.layout.row_step(r);
             format!("step {k} row {}", row_name(self.model, i))
+        } else if r >= holds {
+            let (a, _) = self.holds[r - holds];
+            let v = self.layout.variable(a);
+            format!(
+                "{} of step {} held from step {}",
+                v.name(),
+                v.node(),
+                v.node() - 1
+            )
         } else {
             let row = self.distance.row(r - m);
             match row.kind {
@@ -343,15 +380,19 @@ impl Transcription {
         }
     }
 
-    /// The constraint values at `z`: the scaled dynamics residuals, then the
-    /// distance rows' squared distances.
+    /// The constraint values at `z`: the scaled dynamics residuals, the
+    /// distance rows' squared distances, the hold rows' torque differences.
     pub fn residuals(&self, z: &[f64], out: &mut [f64]) -> Result<(), wip_model::StepError> {
-        let (dynamics, distance) = out.split_at_mut(self.n_dynamics_rows());
+        let (dynamics, rest) = out.split_at_mut(self.n_dynamics_rows());
+        let (distance, holds) = rest.split_at_mut(self.distance.n_rows());
         self.dynamics.residuals(z, dynamics)?;
         for (o, s) in dynamics.iter_mut().zip(&self.row_scale) {
             *o *= s;
         }
         self.distance.values(z, distance);
+        for (o, &(a, b)) in holds.iter_mut().zip(&self.holds) {
+            *o = z[a] - z[b];
+        }
         Ok(())
     }
 
@@ -380,7 +421,7 @@ impl Transcription {
         (&self.hess_rows, &self.hess_cols)
     }
 
-    /// The constraint Jacobian pattern (dynamics rows, then clearance rows).
+    /// The constraint Jacobian pattern (dynamics rows, distance rows, hold rows).
     pub fn jacobian_pattern(&self) -> (&[usize], &[usize]) {
         (&self.jac_rows, &self.jac_cols)
     }
@@ -388,12 +429,16 @@ impl Transcription {
     /// Jacobian values (the dynamics rows scaled).
     pub fn jacobian(&self, z: &[f64], vals: &mut [f64]) -> Result<(), wip_model::StepError> {
         let dyn_nnz = self.dynamics.jacobian_structure().0.len();
-        let (dynamics, distance) = vals.split_at_mut(dyn_nnz);
+        let (dynamics, rest) = vals.split_at_mut(dyn_nnz);
+        let (distance, holds) = rest.split_at_mut(rest.len() - 2 * self.holds.len());
         self.dynamics.jacobian_values(z, dynamics)?;
         for (v, &r) in dynamics.iter_mut().zip(&self.jac_rows) {
             *v *= self.row_scale[r];
         }
         self.distance.jacobian_values(z, distance);
+        for pair in holds.chunks_exact_mut(2) {
+            pair.copy_from_slice(&[1.0, -1.0]);
+        }
         Ok(())
     }
 
@@ -603,6 +648,9 @@ impl ipopt::ConstrainedProblem for Transcription {
             g_l[m + r] = row.lower;
             g_u[m + r] = row.upper;
         }
+        let holds = m + self.distance.n_rows();
+        g_l[holds..].fill(0.0);
+        g_u[holds..].fill(0.0);
         true
     }
     fn constraint(&mut self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {

@@ -29,7 +29,7 @@
 //! The settings are the scenario's `"nmpc"` object (every field optional):
 //!
 //! ```json
-//! {"nmpc": {"horizon": 2.0, "model": "explicit", "delay": "none",
+//! {"nmpc": {"horizon": 2.0, "substeps": null, "model": "explicit", "delay": "none",
 //!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
 //!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1],
 //!                       "arrival": [1e7, 1e7, 1e6, 0, 0, 0, 0, 0, 0]},
@@ -127,6 +127,13 @@ impl Default for NmpcBudget {
 pub struct NmpcSettings {
     /// Length of the horizon (s; rounded to whole control periods).
     pub horizon: f64,
+    /// Model steps per control period of the horizon problem, the torque
+    /// held over them (1 to 1000); `null` (the default): the plant's step,
+    /// `substeps` of them at the plan's rate and one at the plant's. With
+    /// one step of the control period on a plant that steps finer, the
+    /// prediction is that of a coarser robot: at the plan's rate on
+    /// `substeps: 10` the robot fell (crates/wip-track/README.md).
+    pub substeps: Option<usize>,
     /// Weights of the tracking objective.
     pub weights: NmpcWeights,
     /// The model of the horizon problem (default explicit).
@@ -162,6 +169,7 @@ impl Default for NmpcSettings {
     fn default() -> Self {
         NmpcSettings {
             horizon: 2.0,
+            substeps: None,
             weights: NmpcWeights::default(),
             model: Formulation::Explicit,
             budget: NmpcBudget::default(),
@@ -222,6 +230,14 @@ impl NmpcSettings {
                     short(w.r[i])
                 ),
             ));
+        }
+        if let Some(m) = self.substeps {
+            if !(1..=1000).contains(&m) {
+                return Err(field_err(
+                    "nmpc.substeps",
+                    format!("{m} must be between 1 and 1000"),
+                ));
+            }
         }
         if self.budget.iterations == 0 || self.budget.iterations > 10_000 {
             return Err(field_err(
@@ -344,6 +360,9 @@ impl NmpcDesign {
             ControllerRate::Plant => scenario.plant.substeps,
         };
         let period = reference.h / per_plan_step as f64;
+        let substeps = s
+            .substeps
+            .unwrap_or((scenario.plant.substeps / per_plan_step).max(1));
         let steps = (s.horizon / period).round();
         if steps < 1.0 {
             // A horizon in milliseconds written as seconds, say: it was
@@ -357,11 +376,11 @@ impl NmpcDesign {
                 ),
             ));
         }
-        if steps > MAX_HORIZON_STEPS as f64 {
+        if steps * substeps as f64 > MAX_HORIZON_STEPS as f64 {
             return Err(field_err(
                 "nmpc.horizon",
                 format!(
-                    "{} s is {steps} control periods of {} s: at most {MAX_HORIZON_STEPS}",
+                    "{} s is {steps} control periods of {} s in {substeps} model steps each: at most {MAX_HORIZON_STEPS} model steps",
                     short(s.horizon),
                     short(period)
                 ),
@@ -375,6 +394,7 @@ impl NmpcDesign {
             }
         }
         let mut horizon = HorizonSpec::new(reference.params, period, steps as usize);
+        horizon.substeps = substeps;
         horizon.model = s.model;
         horizon.bounds = bounds;
         if let Some(l) = &limits {
@@ -398,7 +418,7 @@ impl NmpcDesign {
                 Model::new(reference.params)?,
                 reference.controls.clone(),
                 period,
-                1,
+                substeps,
                 o,
             )?),
             None => None,
@@ -502,14 +522,14 @@ impl<'a> NmpcRunner<'a> {
             }
             e => field_err("nmpc", e.to_string()),
         })?;
-        let n = design.horizon.n_steps;
+        let (n, m) = (design.horizon.n_steps, design.horizon.substeps);
         Ok(NmpcRunner {
             design,
             horizon,
             held: None,
             pending: None,
             observed: DobState::default(),
-            states: vec![[0.0; NX]; n + 1],
+            states: vec![[0.0; NX]; n * m + 1],
             controls: vec![[0.0; NU]; n],
             times: StepTimes {
                 period: design.period,
@@ -527,22 +547,28 @@ impl<'a> NmpcRunner<'a> {
     /// The reference at control step `c`: the plan interpolated between its
     /// nodes, its final state held after its end.
     fn reference_state(&self, reference: &Reference, c: usize) -> State {
-        let sub = self.design.per_plan_step;
-        reference.state_between(c / sub, (c % sub) as f64 / sub as f64)
+        self.reference_at_model_node(reference, c * self.design.horizon.substeps)
+    }
+
+    /// The reference at model node `f` (the horizon's nodes, `substeps` a
+    /// control period from the loop's start on).
+    fn reference_at_model_node(&self, reference: &Reference, f: usize) -> State {
+        let sub = self.design.per_plan_step * self.design.horizon.substeps;
+        reference.state_between(f / sub, (f % sub) as f64 / sub as f64)
     }
 
     /// The horizon's reference from control step `c0` on, and the plan's
     /// final node while the horizon reaches it.
     fn follow(&mut self, reference: &Reference, c0: usize) {
-        let n = self.design.horizon.n_steps;
-        for j in 0..=n {
-            self.states[j] = self.reference_state(reference, c0 + j);
-            if j < n {
-                self.controls[j] = self.feedforward(reference, c0 + j);
-            }
+        let (n, m) = (self.design.horizon.n_steps, self.design.horizon.substeps);
+        for j in 0..=n * m {
+            self.states[j] = self.reference_at_model_node(reference, c0 * m + j);
         }
-        let plan_end = reference.n_steps() * self.design.per_plan_step;
-        self.horizon.set_arrival(plan_end.checked_sub(c0));
+        for j in 0..n {
+            self.controls[j] = self.feedforward(reference, c0 + j);
+        }
+        let plan_end = reference.n_steps() * self.design.per_plan_step * m;
+        self.horizon.set_arrival(plan_end.checked_sub(c0 * m));
     }
 
     /// The controller's initialisation before its loop starts, as on a
@@ -573,15 +599,22 @@ impl<'a> NmpcRunner<'a> {
     }
 
     /// The state one control period after `x` under `torque`, by the
-    /// horizon's model (the one-step delay's prediction); `x` itself where
-    /// the explicit model has no step from it.
+    /// horizon's model and its steps (the one-step delay's prediction); `x`
+    /// itself where the explicit model has no step from it.
     fn predict_one_period(&self, x: &State, torque: &Control) -> State {
-        self.horizon
-            .model()
-            .explicit_step(self.design.period, x, torque)
-            .ok()
-            .filter(|p| p.iter().all(|v| v.is_finite()))
-            .unwrap_or(*x)
+        let m = self.design.horizon.substeps;
+        let mut p = *x;
+        for _ in 0..m {
+            match self
+                .horizon
+                .model()
+                .explicit_step(self.design.period / m as f64, &p, torque)
+            {
+                Ok(next) if next.iter().all(|v| v.is_finite()) => p = next,
+                _ => return *x,
+            }
+        }
+        p
     }
 
     /// The torque to apply from control step `c` (time `c · period`) on, for the measured state.
@@ -658,7 +691,7 @@ impl<'a> NmpcRunner<'a> {
                     // The previous solution, shifted, with the tvlqr
                     // feedback on the deviation from its predicted state.
                     *i += 1;
-                    let (xp, up) = (xs[*i - 1], us[*i - 1]);
+                    let (xp, up) = (xs[(*i - 1) * self.design.horizon.substeps], us[*i - 1]);
                     let fb = crate::simulate::tvlqr_feedback(
                         &self.design.fallback,
                         k,

@@ -267,6 +267,37 @@ fn seeds_on_threads_give_the_serial_result() {
 }
 
 #[test]
+fn at_the_plans_rate_on_a_finer_plant_the_horizon_steps_with_the_plant() {
+    // Five plant steps of 0.01 s per control period of 0.05 s: by default
+    // the horizon predicts with the plant's steps (the torque held over
+    // them) and the robot ends on the goal; with one model step per period
+    // it predicts a coarser robot and ends centimetres off (at 10 plant
+    // steps a period it fell).
+    let finer = |nmpc: &str| {
+        run(&scenario(&format!(
+            r#"{{"controller": "nmpc", "substeps": 5, "controller_rate": "plan",
+                "nmpc": {{"budget": {{"seconds": 10}}{nmpc}}}}}"#
+        )))
+    };
+    let plant_steps = finer("");
+    assert!(!plant_steps.metrics.fell);
+    assert!(
+        plant_steps.metrics.final_position_error <= 1e-6,
+        "{}",
+        plant_steps.metrics.final_position_error
+    );
+    let t = plant_steps.timing.as_ref().unwrap();
+    assert_eq!(t.seconds.len(), plan().n_steps(), "one solve per period");
+    assert_eq!(t.counts.fallback_steps, 0);
+    let coarse = finer(r#", "substeps": 1"#);
+    assert!(
+        coarse.metrics.fell || coarse.metrics.final_position_error > 1e-3,
+        "one model step per period: {}",
+        coarse.metrics.final_position_error
+    );
+}
+
+#[test]
 fn bad_nmpc_settings_name_the_field() {
     for (json, field) in [
         (r#"{"nmpc": {"horizon": 0}}"#, "nmpc.horizon"),
@@ -276,6 +307,7 @@ fn bad_nmpc_settings_name_the_field() {
             "nmpc.observer.time_constant",
         ),
         (r#"{"nmpc": {"threads": 100000}}"#, "nmpc.threads"),
+        (r#"{"nmpc": {"substeps": 0}}"#, "nmpc.substeps"),
     ] {
         let e = Scenario::from_json_str(json).unwrap_err().to_string();
         assert!(e.contains(field), "{json}: {e}");
