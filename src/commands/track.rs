@@ -238,8 +238,27 @@ fn print_summary(
     }
     if let Some(t) = &runs.timing {
         outln!("{}", describe_timing(t))?;
+        if let Some(hint) = fallback_hint(t) {
+            outln!("hint: {hint}")?;
+        }
     }
     Ok(())
+}
+
+/// What to change when most of a run's steps fell back (their solve neither
+/// converged nor reached a usable iterate in budget): the run is then
+/// mostly tvlqr's, and its result says little about nmpc.
+fn fallback_hint(t: &wip_format::Timing) -> Option<String> {
+    let fell_back = t.fallback_steps.saturating_sub(t.approximate_steps);
+    (2 * fell_back > t.steps).then(|| {
+        format!(
+            "{fell_back} of {} steps fell back: the horizon problem does not fit in one step's budget \
+             ({:.1} ms by default, 40 % of the period). Make it smaller (a shorter nmpc.horizon, fewer \
+             nmpc.substeps) or control at a lower rate",
+            t.steps,
+            0.4e3 * t.control_period
+        )
+    })
 }
 
 /// The step solves of an nmpc run in one line.
@@ -482,6 +501,9 @@ fn compare(
             if let (Some(t), Some(obj)) = (&runs.timing, cell.as_object_mut()) {
                 obj.insert("timing".into(), serde_json::to_value(t)?);
                 timings.push(format!("  {label}: {}", describe_timing(t)));
+                if let Some(hint) = fallback_hint(t) {
+                    timings.push(format!("    hint: {hint}"));
+                }
             }
             cells.insert(k.name().to_string(), cell);
         }
@@ -555,6 +577,30 @@ mod tests {
             two.starts_with("2 deadline misses (1 of them waiting for a core"),
             "{two}"
         );
+    }
+
+    #[test]
+    fn a_run_that_mostly_fell_back_gets_a_hint_and_others_none() {
+        let timing = |fallback_steps, approximate_steps| {
+            let counts = wip_format::StepCounts {
+                fallback_steps,
+                approximate_steps,
+                ..Default::default()
+            };
+            wip_format::Timing::from_steps(&[1e-3; 10], &[], &[1; 10], counts, 0.005, 4).unwrap()
+        };
+        let hint = fallback_hint(&timing(9, 2)).expect("7 of 10 fell back");
+        assert!(
+            hint.starts_with("7 of 10 steps fell back") && hint.contains("nmpc.horizon"),
+            "{hint}"
+        );
+        assert!(
+            hint.contains("2.0 ms"),
+            "the default budget of 5 ms: {hint}"
+        );
+        // Steps that applied the iterate reached did not fall back.
+        assert_eq!(fallback_hint(&timing(10, 6)), None);
+        assert_eq!(fallback_hint(&timing(5, 0)), None);
     }
 
     #[test]
