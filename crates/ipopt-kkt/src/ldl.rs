@@ -460,6 +460,23 @@ impl KktSolver {
         self.analysis.clone()
     }
 
+    /// Whether this solver works on `analysis` (the same one, not an equal one).
+    pub(crate) fn is_on(&self, analysis: &std::sync::Arc<Analysis>) -> bool {
+        std::sync::Arc::ptr_eq(&self.analysis, analysis)
+    }
+
+    /// This solver with no factorisation, its storage kept for the next one
+    /// (a solver of a later solve with the same analysis: fresh pages for
+    /// the factor cost a share of every warm receding-horizon step).
+    pub(crate) fn recycled(mut self) -> KktSolver {
+        if let Some(old) = self.numeric.take() {
+            self.buffers.factor = old.factor;
+            self.buffers.values = old.values;
+            self.buffers.scale = old.scale;
+        }
+        self
+    }
+
     /// The analysed pattern.
     pub fn pattern(&self) -> &LowerPattern {
         &self.analysis.pattern

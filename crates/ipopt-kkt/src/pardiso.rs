@@ -83,11 +83,19 @@ thread_local! {
     static STATISTICS: Cell<Statistics> = Cell::new(Statistics::default());
 }
 
+/// What a [`reusing_analyses`] scope keeps.
+#[derive(Default)]
+struct Kept {
+    /// The analyses of the scope's patterns, most recent last.
+    analyses: Vec<std::sync::Arc<crate::ldl::Analysis>>,
+    /// Solvers released in the scope, without a factorisation: their
+    /// storage serves the next solver on the same analysis.
+    spares: Vec<KktSolver>,
+}
+
 thread_local! {
-    /// The analyses kept by [`reusing_analyses`] on this thread (`None`
-    /// outside it), most recent last.
-    static REUSE: RefCell<Option<Vec<std::sync::Arc<crate::ldl::Analysis>>>> =
-        const { RefCell::new(None) };
+    /// What [`reusing_analyses`] keeps on this thread (`None` outside it).
+    static REUSE: RefCell<Option<Kept>> = const { RefCell::new(None) };
 }
 
 /// Analyses kept per scope: a closed loop's horizon problems have one or two patterns.
@@ -105,27 +113,33 @@ const KEPT_ANALYSES: usize = 4;
 /// thread, and for any other scopes running at the same time. Scopes nest;
 /// the inner one starts empty.
 pub fn reusing_analyses<R>(f: impl FnOnce() -> R) -> R {
-    struct Restore(Option<Vec<std::sync::Arc<crate::ldl::Analysis>>>);
+    struct Restore(Option<Kept>);
     impl Drop for Restore {
         fn drop(&mut self) {
             let outer = self.0.take();
             REUSE.with(|r| *r.borrow_mut() = outer);
         }
     }
-    let _restore = Restore(REUSE.with(|r| r.borrow_mut().replace(Vec::new())));
+    let _restore = Restore(REUSE.with(|r| r.borrow_mut().replace(Kept::default())));
     f()
 }
 
-/// A solver on an analysis of `pattern` kept by the current scope, if any.
+/// A solver on an analysis of `pattern` kept by the current scope, if any
+/// (with the storage of one released earlier on it, if any).
 fn reused_analysis(pattern: &LowerPattern) -> Option<KktSolver> {
     REUSE.with(|r| {
-        let kept = r.borrow();
+        let mut kept = r.borrow_mut();
+        let kept = kept.as_mut()?;
         let found = kept
-            .as_ref()?
+            .analyses
             .iter()
             .rev()
-            .find(|a| a.pattern == *pattern)?;
-        Some(KktSolver::from_analysis(found.clone()))
+            .find(|a| a.pattern == *pattern)?
+            .clone();
+        Some(match kept.spares.iter().position(|s| s.is_on(&found)) {
+            Some(i) => kept.spares.swap_remove(i),
+            None => KktSolver::from_analysis(found),
+        })
     })
 }
 
@@ -133,10 +147,28 @@ fn reused_analysis(pattern: &LowerPattern) -> Option<KktSolver> {
 fn keep_analysis(solver: &KktSolver) {
     REUSE.with(|r| {
         if let Some(kept) = r.borrow_mut().as_mut() {
-            if kept.len() == KEPT_ANALYSES {
-                kept.remove(0);
+            if kept.analyses.len() == KEPT_ANALYSES {
+                let dropped = kept.analyses.remove(0);
+                kept.spares.retain(|s| !s.is_on(&dropped));
             }
-            kept.push(solver.analysis());
+            kept.analyses.push(solver.analysis());
+        }
+    });
+}
+
+/// Keep a released solver's storage in the current scope when its analysis
+/// is kept there; otherwise it is freed. Never panics (it runs while
+/// IPOPT frees its solver, and after this thread's locals are gone).
+fn keep_spare(solver: KktSolver) {
+    let _ = REUSE.try_with(|r| {
+        if let Ok(mut kept) = r.try_borrow_mut() {
+            if let Some(kept) = kept.as_mut() {
+                if kept.analyses.iter().any(|a| solver.is_on(a))
+                    && kept.spares.len() < KEPT_ANALYSES
+                {
+                    kept.spares.push(solver.recycled());
+                }
+            }
         }
     });
 }
@@ -419,7 +451,7 @@ impl Call {
         unsafe {
             let raw = self.pt.read().cast::<Handle>();
             if !raw.is_null() {
-                drop(Box::from_raw(raw));
+                keep_spare(Box::from_raw(raw).solver);
                 *self.pt = std::ptr::null_mut();
             }
         }

@@ -354,3 +354,53 @@ fn a_stop_requested_during_the_analysis_abandons_it() {
         n as c_int
     );
 }
+
+#[test]
+fn in_a_reusing_scope_a_later_solver_takes_the_released_one_s_storage_not_its_factor() {
+    // `banded(60)`'s values scaled: another matrix of the same pattern.
+    let first = banded(60);
+    let mut second = banded(60);
+    for (k, v) in second.a.iter_mut().enumerate() {
+        *v *= 1.0 + 0.01 * (k % 7) as f64;
+    }
+    // Independent reference: the second matrix solved by a solver outside any scope.
+    let b0: Vec<f64> = (0..60).map(|i| (i as f64 * 0.3).sin()).collect();
+    let mut want = b0.clone();
+    {
+        let mut fresh = Instance::new();
+        assert_eq!(fresh.call(11, 60, &second, &mut [], 0), error::NONE);
+        assert_eq!(fresh.call(22, 60, &second, &mut [], 0), error::NONE);
+        assert_eq!(fresh.call(33, 60, &second, &mut want, 1), error::NONE);
+    }
+    pardiso::reset_thread_statistics();
+    ipopt_kkt::reusing_analyses(|| {
+        {
+            // One solve, as an IPOPT solve of a receding-horizon step does,
+            // then phase −1 (the drop).
+            let mut a = Instance::new();
+            let mut b = b0.clone();
+            assert_eq!(a.call(11, 60, &first, &mut [], 0), error::NONE);
+            assert_eq!(a.call(22, 60, &first, &mut [], 0), error::NONE);
+            assert_eq!(a.call(33, 60, &first, &mut b, 1), error::NONE);
+        }
+        let mut b = Instance::new();
+        assert_eq!(b.call(11, 60, &second, &mut [], 0), error::NONE);
+        // The released solver's factor is not there to solve with.
+        let mut x = b0.clone();
+        assert_ne!(b.call(33, 60, &second, &mut x, 1), error::NONE);
+        assert_eq!(b.call(22, 60, &second, &mut [], 0), error::NONE);
+        let mut x = b0.clone();
+        assert_eq!(b.call(33, 60, &second, &mut x, 1), error::NONE);
+        for (i, (p, q)) in x.iter().zip(&want).enumerate() {
+            assert!(
+                (p - q).abs() <= 1e-12 * (1.0 + q.abs()),
+                "x[{i}]: {p} vs {q}"
+            );
+        }
+    });
+    assert_eq!(
+        pardiso::thread_statistics().analyses,
+        1,
+        "one analysis for both"
+    );
+}
