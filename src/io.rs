@@ -98,14 +98,32 @@ impl Outputs {
 
     /// Write `bytes` for `path` to a temporary file beside it (nothing visible changes yet).
     pub fn stage(&mut self, path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+        self.stage_with(path, |w| w.write_all(bytes))
+    }
+
+    /// [`Outputs::stage`] for an output that `write` produces piece by
+    /// piece: a file's pieces go to its temporary file as they come (a
+    /// batch summary of a million jobs is hundreds of megabytes, which no
+    /// longer sit in memory at once).
+    pub fn stage_with(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> anyhow::Result<()> {
+        let in_memory = |write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>| {
+            let mut bytes = Vec::new();
+            write(&mut bytes).map(|_| bytes)
+        };
+        let mut write = Some(write);
+        let mut once = |w: &mut dyn Write| (write.take().expect("called once"))(w);
         match destination(path)? {
-            Destination::Stdout => self.staged.push(Staged::Stdout(bytes.to_vec())),
+            Destination::Stdout => self.staged.push(Staged::Stdout(in_memory(&mut once)?)),
             Destination::Through(p) => self.staged.push(Staged::Through {
                 path: p,
-                bytes: bytes.to_vec(),
+                bytes: in_memory(&mut once)?,
             }),
             Destination::Atomic(target) => {
-                let tmp = write_temporary(&target, bytes)
+                let tmp = write_temporary(&target, &mut once)
                     .with_context(|| format!("writing {}", path.display()))?;
                 self.staged.push(Staged::File {
                     tmp,
@@ -152,8 +170,11 @@ impl Outputs {
     }
 }
 
-/// The temporary file of `target`, written and synced.
-fn write_temporary(target: &Path, bytes: &[u8]) -> anyhow::Result<tempfile::NamedTempFile> {
+/// The temporary file of `target`, written by `write` and synced.
+fn write_temporary(
+    target: &Path,
+    write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+) -> anyhow::Result<tempfile::NamedTempFile> {
     let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -176,7 +197,11 @@ fn write_temporary(target: &Path, bytes: &[u8]) -> anyhow::Result<tempfile::Name
             .permissions(std::fs::Permissions::from_mode(0o666))
             .tempfile_in(&dir)?
     };
-    tmp.write_all(bytes)?;
+    {
+        let mut buffered = std::io::BufWriter::new(tmp.as_file_mut());
+        write(&mut buffered)?;
+        buffered.flush()?;
+    }
     tmp.as_file().sync_all()?;
     Ok(tmp)
 }
@@ -188,7 +213,7 @@ pub fn temporary_beside(path: &Path) -> anyhow::Result<tempfile::NamedTempFile> 
         Destination::Atomic(t) => t,
         _ => std::env::temp_dir().join("wip-log"),
     };
-    write_temporary(&target, b"")
+    write_temporary(&target, &mut |_| Ok(()))
 }
 
 /// Whether a process with this id is running (Linux's /proc; elsewhere every process counts as running).

@@ -1335,7 +1335,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let page = wip_report::batch_report(&summary, &dist);
     let mut outputs = Outputs::new();
     outputs.stage(&csv, summary.to_csv().as_bytes())?;
-    outputs.stage(&json, serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    outputs.stage_with(&json, |w| summary.write_json(w))?;
     outputs.stage(&html, page.as_bytes())?;
     outputs.commit()?;
     if !args.quiet {

@@ -469,6 +469,35 @@ pub struct BatchSummary {
 }
 
 impl BatchSummary {
+    /// The summary as JSON, one row per line: the same document as serde's
+    /// (it reads back into an equal summary), compact where it is long. A
+    /// million jobs made 543 MB of pretty JSON, three quarters of it
+    /// indentation and newlines.
+    pub fn write_json(&self, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+        let head = [
+            ("format", serde_json::to_value(&self.format)?),
+            ("manifest", serde_json::to_value(&self.manifest)?),
+            ("counts", serde_json::to_value(self.counts)?),
+            ("runs", serde_json::to_value(self.runs)?),
+            ("runs_fell", serde_json::to_value(self.runs_fell)?),
+        ];
+        out.write_all(b"{\n")?;
+        for (name, value) in head {
+            // A Value displays as compact JSON.
+            writeln!(out, "  \"{name}\": {value},")?;
+        }
+        out.write_all(b"  \"rows\": [")?;
+        for (i, row) in self.rows.iter().enumerate() {
+            out.write_all(if i == 0 { b"\n    " } else { b",\n    " })?;
+            serde_json::to_writer(&mut *out, row)?;
+        }
+        out.write_all(if self.rows.is_empty() {
+            b"]\n}\n"
+        } else {
+            b"\n  ]\n}\n"
+        })
+    }
+
     /// The rows as CSV, with a header.
     pub fn to_csv(&self) -> String {
         let mut out = SUMMARY_COLUMNS.join(",");
@@ -560,6 +589,42 @@ mod tests {
         assert!(check_output_name("paper-a_1.x").is_ok());
         for bad in ["", ".hidden", "../x", "a/b", "a b", &"x".repeat(101)] {
             assert!(check_output_name(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn the_summary_s_json_has_a_row_a_line_and_reads_back_equal() {
+        let mut summary = BatchSummary {
+            format: SUMMARY_FORMAT.into(),
+            manifest: "sweep.jsonl".into(),
+            counts: StatusCounts::default(),
+            runs: 40,
+            runs_fell: 3,
+            rows: Vec::new(),
+        };
+        for rows in [0, 3] {
+            summary.rows = (0..rows)
+                .map(|i| {
+                    let mut row = SummaryRow::missing(&format!("job-{i}"), JobKind::Track);
+                    row.reason = Some("a \"quoted\" reason, é".into());
+                    row.final_position_error_worst = Some(1.5e-3 * i as f64);
+                    row
+                })
+                .collect();
+            summary.counts.missing = rows;
+            let mut out = Vec::new();
+            summary.write_json(&mut out).unwrap();
+            let text = String::from_utf8(out).unwrap();
+            // Independent route: serde's own reading of the document.
+            let back: BatchSummary = serde_json::from_str(&text).unwrap();
+            assert_eq!(back, summary, "{text}");
+            let lines: Vec<&str> = text.lines().collect();
+            assert_eq!(lines.len(), 8 + rows + usize::from(rows > 0), "{text}");
+            for (i, line) in lines.iter().filter(|l| l.contains("\"job\"")).enumerate() {
+                let row: SummaryRow =
+                    serde_json::from_str(line.trim().trim_end_matches(',')).unwrap();
+                assert_eq!(row, summary.rows[i]);
+            }
         }
     }
 
