@@ -14,6 +14,12 @@
 //!   (a measured tilt or rate beyond its bound widens that bound to the
 //!   measurement, so that the problem stays feasible).
 //!
+//! A control period may span several model steps ([`HorizonSpec::substeps`]):
+//! the NLP then has `N · substeps` steps of `h / substeps`, and linear hold
+//! rows (`τ_k = τ_{k−1}` inside a period, the transcription's last rows)
+//! keep one torque per period, so that the horizon predicts with the step
+//! of a plant that is integrated finer than it is controlled.
+//!
 //! Every solve after the first is warm-started, primal and dual, from the
 //! previous solution shifted by one step (the new last node is the explicit
 //! model's step from the old one with the last torque held), so that a solve
