@@ -32,6 +32,8 @@ ROWS = [
     ("untuned: nmpc-two-pushes-late (20)", "nmpc-two-pushes-late.json", {}),
     ("untuned: nmpc-sensor-noise-mismatch (20)", "nmpc-sensor-noise-mismatch.json", {}),
     ("untuned: nmpc-saturation-mismatch-push (20)", "nmpc-saturation-mismatch-push.json", {}),
+    ("20 Hz on a plant of 10 substeps: nominal", {"substeps": 10}, {}),
+    ("20 Hz on a plant of 10 substeps: mismatch-push2-noise (20)", dict(MPN, substeps=10), {}),
     ("100 Hz plant rate, 1 s horizon: push", {"pushes": [{"t": 1.0, "d_valpha": 2.0}], "substeps": 5,
         "controller_rate": "plant"}, {"horizon": 1.0}),
     ("100 Hz plant rate, 1 s horizon: push, MUMPS", {"pushes": [{"t": 1.0, "d_valpha": 2.0}], "substeps": 5,
