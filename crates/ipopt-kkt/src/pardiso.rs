@@ -98,6 +98,13 @@ thread_local! {
     static REUSE: RefCell<Option<Kept>> = const { RefCell::new(None) };
 }
 
+/// Patterns of at most this many entries are analysed on the calling
+/// thread: their analysis is over long before a stop must be honoured
+/// (0.5 s; 2 ms for the paper task's 12862 entries on a slow day, about 20
+/// ms at this size), and a worker thread that can be abandoned cost its
+/// start and the values' copy on every solve.
+const INLINE_ANALYSIS_ENTRIES: usize = 100_000;
+
 /// Analyses kept per scope: a closed loop's horizon problems have one or two patterns.
 const KEPT_ANALYSES: usize = 4;
 
@@ -402,10 +409,13 @@ impl Call {
             let solver = match reused_analysis(&pattern) {
                 Some(solver) => solver,
                 None => {
-                    let values = values.to_vec();
-                    let solver =
+                    let solver = if pattern.nnz() <= INLINE_ANALYSIS_ENTRIES {
+                        KktSolver::analyse(pattern, values)
+                    } else {
+                        let values = values.to_vec();
                         crate::interrupt::abandonable(move || KktSolver::analyse(pattern, &values))
-                            .map_err(|e| kkt_code(&e))?;
+                    }
+                    .map_err(|e| kkt_code(&e))?;
                     keep_analysis(&solver);
                     record(|s| {
                         s.analyses += 1;
