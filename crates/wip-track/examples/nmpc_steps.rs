@@ -18,7 +18,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let run = simulate(&reference, &c, &scenario, seed)?;
     let t = run.timing.as_ref().ok_or("no timing")?;
     // Step, wall time, the solving thread's CPU time, iterations.
-    for (k, ((s, cpu), i)) in t.seconds.iter().zip(&t.cpu_seconds).zip(&t.iterations).enumerate() {
+    for (k, ((s, cpu), i)) in t
+        .seconds
+        .iter()
+        .zip(&t.cpu_seconds)
+        .zip(&t.iterations)
+        .enumerate()
+    {
         println!("{k} {:.3} ms {:.3} ms {i}", 1e3 * s, 1e3 * cpu);
     }
     println!("{:?}", run.metrics);
