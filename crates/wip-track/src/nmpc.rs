@@ -29,7 +29,7 @@
 //! The settings are the scenario's `"nmpc"` object (every field optional):
 //!
 //! ```json
-//! {"nmpc": {"horizon": 2.0, "substeps": null, "model": "explicit", "delay": "none",
+//! {"nmpc": {"horizon": null, "substeps": null, "model": "explicit", "delay": "none",
 //!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
 //!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1],
 //!                       "arrival": [1e7, 1e7, 1e6, 0, 0, 0, 0, 0, 0]},
@@ -125,8 +125,10 @@ impl Default for NmpcBudget {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NmpcSettings {
-    /// Length of the horizon (s; rounded to whole control periods).
-    pub horizon: f64,
+    /// Length of the horizon (s; rounded to whole control periods);
+    /// `null` (the default): [`DEFAULT_HORIZON`] seconds, shortened to
+    /// [`DEFAULT_HORIZON_MODEL_STEPS`] model steps where it would have more.
+    pub horizon: Option<f64>,
     /// Model steps per control period of the horizon problem, the torque
     /// held over them (1 to 1000); `null` (the default): the plant's step,
     /// `substeps` of them at the plan's rate and one at the plant's. With
@@ -168,7 +170,7 @@ pub struct NmpcSettings {
 impl Default for NmpcSettings {
     fn default() -> Self {
         NmpcSettings {
-            horizon: 2.0,
+            horizon: None,
             substeps: None,
             weights: NmpcWeights::default(),
             model: Formulation::Explicit,
@@ -197,11 +199,13 @@ fn field_err(field: impl Into<String>, message: impl Into<String>) -> TrackError
 impl NmpcSettings {
     /// Check every field; errors name it (`nmpc.weights.q[3]`).
     pub fn validate(&self) -> Result<(), TrackError> {
-        if !(self.horizon.is_finite() && self.horizon > 0.0 && self.horizon <= 1000.0) {
-            return Err(field_err(
-                "nmpc.horizon",
-                format!("{} must be > 0 and at most 1000 s", short(self.horizon)),
-            ));
+        if let Some(h) = self.horizon {
+            if !(h.is_finite() && h > 0.0 && h <= 1000.0) {
+                return Err(field_err(
+                    "nmpc.horizon",
+                    format!("{} must be > 0 and at most 1000 s", short(h)),
+                ));
+            }
         }
         let w = &self.weights;
         for (name, v) in [
@@ -346,6 +350,26 @@ pub const APPROXIMATE_INFEASIBILITY: f64 = 0.2;
 /// clearance tolerance. An iterate closer than that falls back instead.
 pub const APPROXIMATE_CLEARANCE_SHORTFALL: f64 = 1e-6;
 
+/// The default horizon (s), where it has at most
+/// [`DEFAULT_HORIZON_MODEL_STEPS`] model steps: at 20 Hz, 40 steps.
+pub const DEFAULT_HORIZON: f64 = 2.0;
+
+/// The most model steps of the default horizon: a solve's work grows with
+/// them and its budget with the control period. Measured on 2026-12-21 (a
+/// machine about 3× slower than on 2026-12-15), the paper's plan:
+/// - 200 Hz (`substeps-plant-rate`): 2 s = 400 steps took 3.6 ms median
+///   against the 2 ms budget, 27 deadline misses and 76 of 1600 steps
+///   fell back (on a slower moment all 1599 did, and the run was tvlqr's,
+///   1.6e-2 m off); 1 s = 200 steps 2.0 ms median, no miss, no fallback,
+///   1.0e-6 m; 0.5 s 4.6e-6 m.
+/// - 20 Hz on a plant of 10 substeps (10 model steps a period): 2 s = 400
+///   model steps budget-stopped 1450 of 3200 steps of mismatch + push 2 +
+///   noise (14.5 ms median), 1 s = 200 only 18 (8.0 ms), worst final error
+///   9.1e-4 m both; nominal 9.7e-7 and 9.0e-7 m.
+/// - 100 Hz: 2 s = 200 steps, as before (4 seeds of mismatch + push 2 +
+///   noise: the same errors as 1 s, p99 4.3 against 3.8 ms).
+pub const DEFAULT_HORIZON_MODEL_STEPS: usize = 200;
+
 /// The largest number of steps of a horizon.
 pub const MAX_HORIZON_STEPS: usize = 10_000;
 
@@ -363,7 +387,12 @@ impl NmpcDesign {
         let substeps = s
             .substeps
             .unwrap_or((scenario.plant.substeps / per_plan_step).max(1));
-        let steps = (s.horizon / period).round();
+        let horizon = s.horizon.unwrap_or_else(|| {
+            // Whole periods of at most DEFAULT_HORIZON_MODEL_STEPS model steps, at least one.
+            let periods = (DEFAULT_HORIZON_MODEL_STEPS / substeps).max(1);
+            DEFAULT_HORIZON.min(periods as f64 * period).max(period)
+        });
+        let steps = (horizon / period).round();
         if steps < 1.0 {
             // A horizon in milliseconds written as seconds, say: it was
             // silently one step long.
@@ -371,7 +400,7 @@ impl NmpcDesign {
                 "nmpc.horizon",
                 format!(
                     "{} s is shorter than one control period of {} s",
-                    short(s.horizon),
+                    short(horizon),
                     short(period)
                 ),
             ));
@@ -381,7 +410,7 @@ impl NmpcDesign {
                 "nmpc.horizon",
                 format!(
                     "{} s is {steps} control periods of {} s in {substeps} model steps each: at most {MAX_HORIZON_STEPS} model steps",
-                    short(s.horizon),
+                    short(horizon),
                     short(period)
                 ),
             ));

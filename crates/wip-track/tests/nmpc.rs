@@ -298,6 +298,43 @@ fn at_the_plans_rate_on_a_finer_plant_the_horizon_steps_with_the_plant() {
 }
 
 #[test]
+fn the_default_horizon_is_two_seconds_of_at_most_200_model_steps() {
+    let design =
+        |json: &str| match Controller::design(ControllerKind::Nmpc, plan(), &scenario(json)) {
+            Ok(Controller::Nmpc(d)) => (d.horizon.n_steps, d.horizon.substeps),
+            _ => panic!("{json}: not an nmpc design"),
+        };
+    // 20 Hz: 2 s = 40 periods of one model step.
+    assert_eq!(design(r#"{"controller": "nmpc"}"#), (40, 1));
+    // 20 Hz on a plant of 10 substeps: 20 periods of 10 model steps (1 s).
+    assert_eq!(
+        design(r#"{"controller": "nmpc", "substeps": 10}"#),
+        (20, 10)
+    );
+    // 200 Hz at the plant's rate: 200 periods of one step (1 s).
+    assert_eq!(
+        design(r#"{"controller": "nmpc", "substeps": 10, "controller_rate": "plant"}"#),
+        (200, 1)
+    );
+    // 100 Hz: 2 s = 200 steps, the whole default.
+    assert_eq!(
+        design(r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant"}"#),
+        (200, 1)
+    );
+    // A horizon given is kept, and so is one period of many model steps.
+    assert_eq!(
+        design(
+            r#"{"controller": "nmpc", "substeps": 10, "controller_rate": "plant", "nmpc": {"horizon": 2}}"#
+        ),
+        (400, 1)
+    );
+    assert_eq!(
+        design(r#"{"controller": "nmpc", "nmpc": {"substeps": 500}}"#),
+        (1, 500)
+    );
+}
+
+#[test]
 fn bad_nmpc_settings_name_the_field() {
     for (json, field) in [
         (r#"{"nmpc": {"horizon": 0}}"#, "nmpc.horizon"),
