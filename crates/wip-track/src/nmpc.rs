@@ -437,11 +437,17 @@ impl NmpcDesign {
         horizon.linear_solver = s.linear_solver;
         horizon.tol = s.tol;
         horizon.mu_init = s.mu_init;
-        let fallback = design_tvlqr_on(
-            reference,
-            scenario.design.design_substeps,
-            &scenario.design.weights,
-        )?;
+        // The fallback's gains are designed on the steps the horizon
+        // predicts with: at the plan's rate on a plant of 10 substeps, gains
+        // of one 0.05 s step made the robot fall at 3.06 s when every solve
+        // fell back, gains of the 10 composed fine steps held it up
+        // (tvlqr's `design_substeps`). At the plant's rate the plan-step
+        // gains run every plant step, as tvlqr's do.
+        let design_substeps = match scenario.design.controller_rate {
+            ControllerRate::Plan => scenario.design.design_substeps.max(substeps),
+            ControllerRate::Plant => scenario.design.design_substeps,
+        };
+        let fallback = design_tvlqr_on(reference, design_substeps, &scenario.design.weights)?;
         let observer = match s.observer {
             Some(o) => Some(Dob::new(
                 Model::new(reference.params)?,

@@ -186,6 +186,15 @@ fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     assert!(t.tvlqr_steps > 0);
     // Nominal, tvlqr tracks the plan: the fallback holds the robot up.
     assert!(!r.metrics.fell);
+    // So it does on a plant of 10 substeps at the plan's rate: its gains are
+    // designed on the horizon's 10 steps a period (with gains of one plan
+    // step, as `design_substeps: 1` gives plain tvlqr, the robot fell).
+    let sc = scenario(
+        r#"{"controller": "nmpc", "substeps": 10, "nmpc": {"budget": {"seconds": 1e-9}}}"#,
+    );
+    let r = run(&sc);
+    assert_eq!(r.timing.as_ref().unwrap().tvlqr_steps, plan().n_steps());
+    assert!(!r.metrics.fell, "{:?}", r.metrics);
 }
 
 #[test]
