@@ -110,20 +110,20 @@ impl Outputs {
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> anyhow::Result<()> {
-        let in_memory = |write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>| {
+        fn in_memory(
+            write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+        ) -> std::io::Result<Vec<u8>> {
             let mut bytes = Vec::new();
             write(&mut bytes).map(|_| bytes)
-        };
-        let mut write = Some(write);
-        let mut once = |w: &mut dyn Write| (write.take().expect("called once"))(w);
+        }
         match destination(path)? {
-            Destination::Stdout => self.staged.push(Staged::Stdout(in_memory(&mut once)?)),
+            Destination::Stdout => self.staged.push(Staged::Stdout(in_memory(write)?)),
             Destination::Through(p) => self.staged.push(Staged::Through {
                 path: p,
-                bytes: in_memory(&mut once)?,
+                bytes: in_memory(write)?,
             }),
             Destination::Atomic(target) => {
-                let tmp = write_temporary(&target, &mut once)
+                let tmp = write_temporary(&target, write)
                     .with_context(|| format!("writing {}", path.display()))?;
                 self.staged.push(Staged::File {
                     tmp,
@@ -173,7 +173,7 @@ impl Outputs {
 /// The temporary file of `target`, written by `write` and synced.
 fn write_temporary(
     target: &Path,
-    write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> anyhow::Result<tempfile::NamedTempFile> {
     let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -213,7 +213,7 @@ pub fn temporary_beside(path: &Path) -> anyhow::Result<tempfile::NamedTempFile> 
         Destination::Atomic(t) => t,
         _ => std::env::temp_dir().join("wip-log"),
     };
-    write_temporary(&target, &mut |_| Ok(()))
+    write_temporary(&target, |_| Ok(()))
 }
 
 /// Whether a process with this id is running (Linux's /proc; elsewhere every process counts as running).
