@@ -211,6 +211,9 @@ pub struct BatchDynamics {
     scale_cross: Vec<[usize; SCALE_VARS_MAX]>,
     /// With a time scale: the position of `(s, s)`.
     scale_diag: usize,
+    /// Each step's length as a multiple of the nominal step (empty: all 1),
+    /// for a grid of unequal steps ([`BatchDynamics::set_step_factors`]).
+    step_factors: Vec<f64>,
 }
 
 /// Most variables of one step whose derivative depends on the step length.
@@ -382,7 +385,34 @@ impl BatchDynamics {
             scaled: false,
             scale_cross: Vec::new(),
             scale_diag: usize::MAX,
+            step_factors: Vec::new(),
         }
+    }
+
+    /// Give step k the length `factors[k]` times the nominal one (`h`, or
+    /// `s·h` with a time scale), from the next evaluation on: a grid of
+    /// unequal steps, fine where a receding horizon starts and coarse
+    /// after. The patterns do not change; an empty slice restores equal
+    /// steps. A factor that is not positive and finite is reported by every
+    /// evaluation (its step named), a wrong length here.
+    pub fn set_step_factors(&mut self, factors: &[f64]) -> Result<(), StepError> {
+        if !factors.is_empty() && factors.len() != self.n {
+            return Err(StepError::Length {
+                what: "step factors",
+                expected: self.n,
+                got: factors.len(),
+            });
+        }
+        self.step_factors.clear();
+        self.step_factors.extend_from_slice(factors);
+        Ok(())
+    }
+
+    /// Step k's length as a multiple of the nominal step (1 unless
+    /// [`BatchDynamics::set_step_factors`] said otherwise).
+    #[inline(always)]
+    pub fn step_factor(&self, k: usize) -> f64 {
+        self.step_factors.get(k).copied().unwrap_or(1.0)
     }
 
     /// The model the constraints are built on.
@@ -412,7 +442,8 @@ impl BatchDynamics {
         self.scaled.then(|| self.layout().n_vars())
     }
 
-    /// The length of every step at `z`: `h`, or `s·h` with a time scale.
+    /// The nominal step length at `z`: `h`, or `s·h` with a time scale
+    /// (step k lasts [`BatchDynamics::step_factor`] times it).
     pub fn step_length(&self, z: &[f64]) -> f64 {
         match self.time_scale_index() {
             Some(i) => self.h * z[i],
@@ -484,6 +515,15 @@ impl BatchDynamics {
         if !(h > 0.0 && h.is_finite()) {
             return Err(StepError::InvalidStepSize { step: None, h });
         }
+        for (k, f) in self.step_factors.iter().enumerate() {
+            let hk = h * f;
+            if !(hk > 0.0 && hk.is_finite()) {
+                return Err(StepError::InvalidStepSize {
+                    step: Some(k),
+                    h: hk,
+                });
+            }
+        }
         Ok(())
     }
 
@@ -498,9 +538,10 @@ impl BatchDynamics {
     /// All `9N` dynamics residuals at `z` into `out`.
     pub fn residuals(&self, z: &[f64], out: &mut [f64]) -> Result<(), StepError> {
         self.check(z, Some(("out", self.n_constraints(), out.len())))?;
-        let (c, h) = (&self.model.c, self.step_length(z));
+        let (c, h0) = (&self.model.c, self.step_length(z));
         for (k, row) in out.chunks_exact_mut(NX).enumerate() {
             let (x, u, xn) = Self::step_vars(z, k);
+            let h = h0 * self.step_factor(k);
             let r = step_rows(c, self.formulation, h, x, u, xn).map_err(|e| e.at_step(k))?;
             row.copy_from_slice(&r);
         }
@@ -547,11 +588,12 @@ impl BatchDynamics {
         vals: &mut [f64],
         mut out: Option<&mut [f64]>,
     ) -> Result<(), StepError> {
-        let (c, h) = (&self.model.c, self.step_length(z));
+        let (c, h0) = (&self.model.c, self.step_length(z));
         let per = self.template.len();
         let chunk = per + if self.scaled { NX } else { 0 };
         for (k, v) in vals.chunks_exact_mut(chunk).enumerate() {
             let (x, u, xn) = Self::step_vars(z, k);
+            let h = h0 * self.step_factor(k);
             let (mut n, g) = group_jacobian(c, h, x, v);
             let mut r = [0.0; NX];
             match self.formulation {
@@ -602,8 +644,9 @@ impl BatchDynamics {
                 let hd = Dual64::new(h, 1.0);
                 let rd =
                     step_rows(c, self.formulation, hd, &xd, &ud, &xnd).map_err(|e| e.at_step(k))?;
+                let dh_ds = self.h * self.step_factor(k);
                 for (dst, r) in v[per..].iter_mut().zip(&rd) {
-                    *dst = r.eps * self.h;
+                    *dst = r.eps * dh_ds;
                 }
             }
             if let Some(out) = out.as_deref_mut() {
@@ -654,10 +697,11 @@ impl BatchDynamics {
                 value: lambda[i],
             });
         }
-        let (c, h) = (&self.model.c, self.step_length(z));
+        let (c, h0) = (&self.model.c, self.step_length(z));
         vals.fill(0.0);
         for k in 0..self.n {
             let (x, u, xn) = Self::step_vars(z, k);
+            let h = h0 * self.step_factor(k);
             let l: &[f64; NX] = lambda[NX * k..NX * k + NX].try_into().unwrap();
             let node = &self.nodes[k];
             let seg = &mut vals[node.offset..node.offset + node.len];
@@ -744,8 +788,10 @@ impl BatchDynamics {
         let cross = weighted
             .eps1eps2
             .unwrap_generic(Const::<1>, Const::<SCALE_VARS_MAX>);
+        // The chain rule through step k's length `s · f_k · h0`.
+        let dh_ds = self.h * self.step_factor(k);
         for (j, &pos) in self.scale_cross[k][..vars.len()].iter().enumerate() {
-            vals[pos] += self.h * cross[(0, j)];
+            vals[pos] += dh_ds * cross[(0, j)];
         }
         let (xd, ud, xnd) = (
             x.map(Dual2_64::from),
@@ -755,7 +801,7 @@ impl BatchDynamics {
         let hd = Dual2_64::new(h, 1.0, 0.0);
         let r = step_rows(c, self.formulation, hd, &xd, &ud, &xnd).map_err(|e| e.at_step(k))?;
         let hh: f64 = r.iter().zip(l).map(|(r, &w)| r.v2 * w).sum();
-        vals[self.scale_diag] += self.h * self.h * hh;
+        vals[self.scale_diag] += dh_ds * dh_ds * hh;
         Ok(())
     }
 }

@@ -394,3 +394,130 @@ fn a_time_scale_stretches_every_step() {
         assert!(e.to_string().contains("time scale"), "{e}");
     }
 }
+
+/// Step k of `b` alone: the multipliers of every other step's rows set to zero.
+fn only_step(lambda: &[f64], k: usize) -> Vec<f64> {
+    let mut l = vec![0.0; lambda.len()];
+    l[9 * k..9 * k + 9].copy_from_slice(&lambda[9 * k..9 * k + 9]);
+    l
+}
+
+#[test]
+fn unequal_steps_are_steps_of_their_own_lengths() {
+    // Step k with factor f_k is a step of f_k·h (f_k·s·h with a time scale):
+    // its residuals are the single-step API's, and its Jacobian entries and
+    // Hessian (the other steps' multipliers zero) those of an equal-step
+    // batch of that length, itself checked against finite differences above.
+    let m = model();
+    let mut r = rng(17);
+    let factors = [0.2, 0.2, 1.0, 5.0];
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0);
+    for f in BOTH {
+        for (scaled, mut b) in variants(&m, f, 0.05, 4).into_iter().enumerate() {
+            let (jac, hess) = (b.jacobian_structure(), b.hessian_structure());
+            let (jac, hess) = (
+                (jac.0.to_vec(), jac.1.to_vec()),
+                (hess.0.to_vec(), hess.1.to_vec()),
+            );
+            b.set_step_factors(&factors).unwrap();
+            assert_eq!(
+                (b.jacobian_structure().0, b.jacobian_structure().1),
+                (&jac.0[..], &jac.1[..])
+            );
+            assert_eq!(
+                (b.hessian_structure().0, b.hessian_structure().1),
+                (&hess.0[..], &hess.1[..])
+            );
+            let (z, lambda) = random_point(&b, &mut r);
+            let s = b.time_scale_index().map_or(1.0, |i| z[i]);
+            let mut out = vec![0.0; 36];
+            b.residuals(&z, &mut out).unwrap();
+            let mut jv = vec![0.0; jac.0.len()];
+            b.jacobian_values(&z, &mut jv).unwrap();
+            let per = jv.len() / 4;
+            for (k, factor) in factors.iter().enumerate() {
+                assert_eq!(b.step_factor(k), *factor);
+                let h = 0.05 * s * factor;
+                let x: State = z[11 * k..11 * k + 9].try_into().unwrap();
+                let u: Control = z[11 * k + 9..11 * k + 11].try_into().unwrap();
+                let xn: State = z[11 * k + 11..11 * k + 20].try_into().unwrap();
+                let want: Vec<f64> = match f {
+                    Formulation::Explicit => {
+                        let next = m.explicit_step(h, &x, &u).unwrap();
+                        (0..9).map(|i| xn[i] - next[i]).collect()
+                    }
+                    Formulation::Implicit => m.implicit_residual(h, &x, &u, &xn).to_vec(),
+                };
+                for (a, w) in out[9 * k..9 * k + 9].iter().zip(&want) {
+                    assert!(near(*a, *w), "{f:?} step {k}: {a} vs {w}");
+                }
+                // A one-step batch of step k's length on step k's variables.
+                let single = variants(&m, f, 0.05 * factor, 1)
+                    .into_iter()
+                    .nth(scaled)
+                    .unwrap();
+                let local = |g: usize| -> Option<usize> {
+                    match b.time_scale_index() {
+                        Some(sg) if g == sg => single.time_scale_index(),
+                        _ => (11 * k..11 * k + 20).contains(&g).then(|| g - 11 * k),
+                    }
+                };
+                let mut zk = z[11 * k..11 * k + 20].to_vec();
+                zk.extend(b.time_scale_index().map(|i| z[i]));
+                let mut jw = vec![0.0; single.jacobian_structure().0.len()];
+                single.jacobian_values(&zk, &mut jw).unwrap();
+                assert_eq!(jw.len(), per);
+                for (a, w) in jv[per * k..per * (k + 1)].iter().zip(&jw) {
+                    assert!(
+                        near(*a, *w),
+                        "{f:?} scaled {scaled} step {k}: Jacobian {a} vs {w}"
+                    );
+                }
+                let mut hw = vec![0.0; single.hessian_structure().0.len()];
+                single
+                    .hessian_values(&zk, &lambda[9 * k..9 * k + 9], &mut hw)
+                    .unwrap();
+                let (sr, sc) = single.hessian_structure();
+                let want: std::collections::HashMap<(usize, usize), f64> = sr
+                    .iter()
+                    .zip(sc)
+                    .zip(&hw)
+                    .map(|((&i, &j), &v)| ((i, j), v))
+                    .collect();
+                let mut hv = vec![0.0; hess.0.len()];
+                b.hessian_values(&z, &only_step(&lambda, k), &mut hv)
+                    .unwrap();
+                for ((&i, &j), a) in hess.0.iter().zip(&hess.1).zip(&hv) {
+                    let w = match (local(i), local(j)) {
+                        (Some(i), Some(j)) => want.get(&(i, j)).copied().unwrap_or(0.0),
+                        _ => 0.0,
+                    };
+                    assert!(
+                        near(*a, w),
+                        "{f:?} scaled {scaled} step {k}: H[{i},{j}] {a} vs {w}"
+                    );
+                }
+            }
+        }
+        // A wrong number of factors is refused; a bad factor names its step.
+        let [mut b, equal] = variants(&m, f, 0.05, 4);
+        assert!(b.set_step_factors(&[1.0; 3]).is_err());
+        b.set_step_factors(&[1.0, 1.0, -1.0, 1.0]).unwrap();
+        let (z, _) = random_point(&equal, &mut r);
+        let z = &z[..b.n_vars()];
+        let mut out = vec![0.0; 36];
+        let e = b.residuals(z, &mut out).unwrap_err();
+        assert!(
+            matches!(e, StepError::InvalidStepSize { step: Some(2), .. }),
+            "{e:?}"
+        );
+        // An empty slice restores equal steps.
+        b.set_step_factors(&[]).unwrap();
+        let mut plain = vec![0.0; 36];
+        BatchDynamics::new(m.clone(), f, 0.05, 4)
+            .residuals(z, &mut plain)
+            .unwrap();
+        b.residuals(z, &mut out).unwrap();
+        assert_eq!(out, plain);
+    }
+}
