@@ -28,5 +28,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{k} {:.3} ms {:.3} ms {i}", 1e3 * s, 1e3 * cpu);
     }
     println!("{:?}", run.metrics);
+    // The built-in linear solver's work on this thread (zero with MUMPS, or
+    // when the seed ran on another thread).
+    let kkt = ipopt_kkt::thread_statistics();
+    let steps = t.seconds.len().max(1) as f64;
+    println!(
+        "per step: {:.2} factorisations ({:.3} ms), {:.2} solves ({:.3} ms), {:.3} analyses",
+        kkt.factorizations as f64 / steps,
+        kkt.factorization_time.as_secs_f64() * 1e3 / steps,
+        kkt.solves as f64 / steps,
+        kkt.solve_time.as_secs_f64() * 1e3 / steps,
+        kkt.analyses as f64 / steps,
+    );
     Ok(())
 }
