@@ -20,6 +20,17 @@
 //! keep one torque per period, so that the horizon predicts with the step
 //! of a plant that is integrated finer than it is controlled.
 //!
+//! A horizon may be fine where it starts and coarse after
+//! ([`HorizonSpec::coarse_tail`]): its first control periods at `substeps`
+//! model steps each, then one model step per `stride` periods, the coarse
+//! steps ending at whole multiples of `stride` periods counted from the
+//! loop's start (the plan's nodes when `stride` is the control periods per
+//! plan step), so that most nodes of one solve are nodes of the next. A
+//! variable bridge step (1 to `stride` periods) joins the two parts; the
+//! number of model steps never changes, only their lengths
+//! ([`Horizon::set_start_period`]). At 100 Hz a 1 s horizon with 0.1 s
+//! fine is then 29 model steps instead of 100.
+//!
 //! Every solve after the first is warm-started, primal and dual, from the
 //! previous solution shifted by one step (the new last node is the explicit
 //! model's step from the old one with the last torque held), so that a solve
@@ -87,6 +98,17 @@ impl Tracking {
     }
 }
 
+/// The coarse part of a horizon ([`HorizonSpec::coarse_tail`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CoarseTail {
+    /// Control periods at the start of the horizon at `substeps` model
+    /// steps each (at least 1, fewer than the horizon's periods).
+    pub fine_periods: usize,
+    /// Control periods per model step after them (at least 1). The coarse
+    /// steps end at whole multiples of it counted from the loop's start.
+    pub stride: usize,
+}
+
 /// What a horizon problem is made of: the robot, the step and length, the
 /// model, the plan's bounds and obstacles, the weights and the solver.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +126,10 @@ pub struct HorizonSpec {
     /// 0.05 s under a torque changes only the velocities, five of 0.01 s
     /// also tilt the body by 0.1 rad. Default 1.
     pub substeps: usize,
+    /// Fine where it starts, coarse after (`None`: every period at
+    /// `substeps` model steps). The horizon then covers at least `n_steps`
+    /// periods and at most `stride` more.
+    pub coarse_tail: Option<CoarseTail>,
     /// Model of the dynamics rows.
     pub model: Formulation,
     /// Hard bounds at every node.
@@ -139,6 +165,7 @@ impl HorizonSpec {
             h,
             n_steps,
             substeps: 1,
+            coarse_tail: None,
             model: Formulation::Explicit,
             bounds: Bounds::default(),
             obstacles: Vec::new(),
@@ -177,6 +204,26 @@ impl HorizonSpec {
                     crate::MAX_STEPS
                 ),
             ));
+        }
+        if let Some(t) = self.coarse_tail {
+            if t.fine_periods == 0 || t.fine_periods >= self.n_steps {
+                return Err(SpecError::field(
+                    "fine_periods",
+                    format!(
+                        "{} fine control periods: must be at least 1 and fewer than the horizon's {}",
+                        t.fine_periods, self.n_steps
+                    ),
+                ));
+            }
+            if t.stride == 0 || t.stride > crate::MAX_STEPS {
+                return Err(SpecError::field(
+                    "stride",
+                    format!(
+                        "{} control periods per coarse step: must be at least 1",
+                        t.stride
+                    ),
+                ));
+            }
         }
         let weights = [
             ("weights.q", &self.q[..]),
@@ -249,11 +296,13 @@ pub struct HorizonSolve {
     pub cpu_seconds: f64,
     /// It was warm-started from the previous solution.
     pub warm: bool,
-    /// The planned states at every model node, `x_0 .. x_{N·substeps}`
-    /// (the last iterate when not converged): control period `i` starts at
+    /// The planned states at every model node ([`Horizon::node_offsets`];
+    /// `x_0 .. x_{N·substeps}` with equal steps), the last iterate when not
+    /// converged: control period `i` of the fine part starts at
     /// `states[i · substeps]`.
     pub states: Vec<State>,
-    /// The planned torques of the control periods, `u_0 .. u_{N−1}`.
+    /// The planned torques ([`Horizon::torque_periods`]; one per control
+    /// period, `u_0 .. u_{N−1}`, with equal steps).
     pub controls: Vec<Control>,
     /// The largest dynamics residual of `states` and `controls` (in the
     /// states' units), evaluated afresh: within IPOPT's tolerance for a
@@ -266,6 +315,84 @@ pub struct HorizonSolve {
     /// 0 when they keep out, and without obstacles), +∞ like
     /// `infeasibility`.
     pub clearance_shortfall: f64,
+}
+
+/// Where the model nodes of one solve lie, in model steps of `h /
+/// substeps` ("ticks") from the horizon's start, and which torque each
+/// model step takes.
+#[derive(Debug, Clone, PartialEq)]
+struct Grid {
+    /// The control period (counted from the loop's start) of node 0.
+    start_period: usize,
+    /// Each node's offset in ticks (`N · substeps + 1` of them with equal steps).
+    offsets: Vec<usize>,
+    /// The torque (index into the solve's `controls`) of each model step.
+    torque_of_step: Vec<usize>,
+    /// The period offset at which each torque starts.
+    torque_periods: Vec<usize>,
+}
+
+impl Grid {
+    /// The grid of `spec` for a horizon starting at control period `start`.
+    fn new(spec: &HorizonSpec, start: usize) -> Grid {
+        let (n, m) = (spec.n_steps, spec.substeps);
+        let Some(CoarseTail {
+            fine_periods: f,
+            stride: c,
+        }) = spec.coarse_tail
+        else {
+            return Grid {
+                start_period: start,
+                offsets: (0..=n * m).collect(),
+                torque_of_step: (0..n * m).map(|k| k / m).collect(),
+                torque_periods: (0..n).collect(),
+            };
+        };
+        // The bridge ends at the first multiple of `c` periods after the fine part.
+        let bridge = c - (start + f) % c;
+        let coarse = (n - f - 1).div_ceil(c);
+        let mut offsets: Vec<usize> = (0..=f * m).collect();
+        let mut torque_periods: Vec<usize> = (0..=f).collect();
+        let mut end = f + bridge;
+        offsets.push(end * m);
+        for _ in 0..coarse {
+            torque_periods.push(end);
+            end += c;
+            offsets.push(end * m);
+        }
+        let mut torque_of_step: Vec<usize> = (0..f * m).map(|k| k / m).collect();
+        torque_of_step.extend(f..f + 1 + coarse);
+        Grid {
+            start_period: start,
+            offsets,
+            torque_of_step,
+            torque_periods,
+        }
+    }
+
+    /// Each model step's length in ticks, or none when all are one tick.
+    fn step_factors(&self) -> Vec<f64> {
+        let f: Vec<f64> = self
+            .offsets
+            .windows(2)
+            .map(|w| (w[1] - w[0]) as f64)
+            .collect();
+        if f.iter().all(|&v| v == 1.0) {
+            Vec::new()
+        } else {
+            f
+        }
+    }
+
+    /// The model step whose interval `[offset_k, offset_{k+1})` holds tick
+    /// `t` (the last step from its start on).
+    fn step_at(&self, t: usize) -> usize {
+        let n = self.offsets.len() - 1;
+        self.offsets
+            .partition_point(|&o| o <= t)
+            .saturating_sub(1)
+            .min(n - 1)
+    }
 }
 
 /// A primal-dual point of the horizon NLP.
@@ -294,8 +421,15 @@ pub struct Horizon {
     base_weights: Vec<f64>,
     /// The node that carries the arrival weights, if any.
     arrival: Option<usize>,
+    /// Where the nodes of the next solve lie.
+    grid: Grid,
+    /// Each model step's first hold row, if it has hold rows.
+    hold_rows: Vec<Option<usize>>,
     /// The previous solution shifted by one step, for the next solve.
     warm: Option<Point>,
+    /// The start period the warm start is for (it is dropped for another
+    /// one when the grid has a coarse tail).
+    warm_period: usize,
     /// IPOPT's application and structures, kept between solves: a solve
     /// of the same shape as the previous one re-optimises it (about a
     /// quarter of a 100 Hz step was IPOPT setting the problem up again).
@@ -317,8 +451,10 @@ impl Horizon {
         spec.check()?;
         let model = Model::new(spec.params)
             .map_err(|e| PlanError::Spec(SpecError::field("params", e.to_string())))?;
-        // The NLP's steps are the model steps.
-        let (n, h) = (spec.n_steps * spec.substeps, spec.h / spec.substeps as f64);
+        // The NLP's steps are the model steps, of `h` (one tick) unless the
+        // grid says otherwise.
+        let grid = Grid::new(&spec, 0);
+        let (n, h) = (grid.offsets.len() - 1, spec.h / spec.substeps as f64);
         // A plan spec of the horizon's length: its start and goal pins are
         // replaced below, its obstacles set after the checks (a measured
         // start may sit anywhere).
@@ -336,41 +472,54 @@ impl Horizon {
         }
         let layout = s.layout();
         let mut nlp = Transcription::new(&s, &model, vec![0.0; layout.n_vars()]);
+        // The torques are held over the periods of the fine part (all of
+        // them with equal steps).
+        let fine_steps = spec
+            .coarse_tail
+            .map_or(n, |t| t.fine_periods * spec.substeps);
         if spec.substeps > 1 {
-            nlp.hold_torques(spec.substeps);
+            nlp.hold_torques(spec.substeps, fine_steps);
         }
+        let mut hold_rows = vec![None; n];
+        let mut next_hold = 0;
+        for (k, slot) in hold_rows.iter_mut().enumerate().take(fine_steps) {
+            if k % spec.substeps != 0 {
+                *slot = Some(next_hold);
+                next_hold += NU;
+            }
+        }
+        debug_assert_eq!(next_hold, nlp.n_hold_rows());
         let (lo, hi) = crate::transcription::hard_bounds(&layout, &spec.bounds);
-        let (mut vars, mut weights) = (Vec::new(), Vec::new());
+        let mut vars = Vec::new();
         for j in 1..=n {
             for c in 0..NX {
-                let w = h * spec.q[c] + if j == n { spec.q_terminal[c] } else { 0.0 };
                 // A component with an arrival weight is a term at every
                 // node (weight 0 where the arrival is not), so that the
                 // arrival can move without changing the Hessian's pattern.
-                if w > 0.0 || spec.q_arrival[c] > 0.0 {
+                if spec.q[c] > 0.0
+                    || (j == n && spec.q_terminal[c] > 0.0)
+                    || spec.q_arrival[c] > 0.0
+                {
                     vars.push(layout.state(j, c));
-                    weights.push(w);
                 }
             }
         }
         for j in 0..n {
             for c in 0..NU {
                 vars.push(layout.control(j, c));
-                weights.push(h * spec.r[c]);
             }
         }
         let hess = nlp.diagonal_positions(&vars);
-        let base_weights = weights.clone();
         nlp.tracking = Some(Tracking {
             target: vec![0.0; vars.len()],
+            weights: vec![0.0; vars.len()],
             vars,
-            weights,
             hess,
         });
         let m = ipopt::ConstrainedProblem::num_constraints(&nlp);
         let (mut g_l, mut g_u) = (vec![0.0; m], vec![0.0; m]);
         ipopt::ConstrainedProblem::constraint_bounds(&nlp, &mut g_l, &mut g_u);
-        Ok(Horizon {
+        let mut horizon = Horizon {
             nlp,
             spec,
             model,
@@ -379,11 +528,115 @@ impl Horizon {
             hi,
             g_l,
             g_u,
-            base_weights,
+            base_weights: Vec::new(),
             arrival: None,
+            grid: grid.clone(),
+            hold_rows,
             warm: None,
+            warm_period: 0,
             session: None,
-        })
+        };
+        horizon.use_grid(grid);
+        Ok(horizon)
+    }
+
+    /// Lay the next solve's nodes out on `grid`: the model steps' lengths,
+    /// the tracking weights (per second of horizon: a node's state weight
+    /// is that of the step before it, a torque's that of its step).
+    fn use_grid(&mut self, grid: Grid) {
+        let factors = grid.step_factors();
+        // The factors' count is that of the model steps, by construction.
+        let _ = self.nlp.set_step_factors(&factors);
+        let h = self.spec.h / self.spec.substeps as f64;
+        let n = grid.offsets.len() - 1;
+        let length = |k: usize| h * factors.get(k).copied().unwrap_or(1.0);
+        if let Some(t) = self.nlp.tracking.as_ref() {
+            self.base_weights = t
+                .vars
+                .iter()
+                .map(|&i| match self.layout.variable(i) {
+                    wip_model::layout::Variable::State {
+                        node: j,
+                        component: c,
+                    } => {
+                        length(j - 1) * self.spec.q[c]
+                            + if j == n { self.spec.q_terminal[c] } else { 0.0 }
+                    }
+                    wip_model::layout::Variable::Control {
+                        node: k,
+                        component: c,
+                    } => length(k) * self.spec.r[c],
+                })
+                .collect();
+        }
+        self.grid = grid;
+        self.apply_weights();
+    }
+
+    /// The tracking weights: the grid's, the arrival weights on their node.
+    fn apply_weights(&mut self) {
+        let Some(t) = self.nlp.tracking.as_mut() else {
+            return;
+        };
+        for ((w, &base), &i) in t.weights.iter_mut().zip(&self.base_weights).zip(&t.vars) {
+            *w = base;
+            if let wip_model::layout::Variable::State { node: j, component } =
+                self.layout.variable(i)
+            {
+                if Some(j) == self.arrival {
+                    *w += self.spec.q_arrival[component];
+                }
+            }
+        }
+    }
+
+    /// Start the next solve's horizon at control period `period` (counted
+    /// from the loop's start; a solve moves it on by one period itself):
+    /// with a coarse tail its bridge and coarse steps move to the multiples
+    /// of `stride` periods, and a warm start shifted to another period is
+    /// dropped. With equal steps nothing changes.
+    pub fn set_start_period(&mut self, period: usize) {
+        if period == self.grid.start_period {
+            return;
+        }
+        if self.spec.coarse_tail.is_none() {
+            self.grid.start_period = period;
+            return;
+        }
+        let grid = Grid::new(&self.spec, period);
+        self.use_grid(grid);
+    }
+
+    /// The warm start is now for `period`; so is the grid.
+    fn advance_to(&mut self, period: usize) {
+        self.warm_period = period;
+        self.set_start_period(period);
+    }
+
+    /// The control period the next solve starts at ([`Horizon::set_start_period`]).
+    pub fn start_period(&self) -> usize {
+        self.grid.start_period
+    }
+
+    /// Each node's offset from the horizon's start in model steps of `h /
+    /// substeps` (`0, 1, …, N · substeps` with equal steps): the reference
+    /// states of a solve are the plan's at these times.
+    pub fn node_offsets(&self) -> &[usize] {
+        &self.grid.offsets
+    }
+
+    /// The control period offset at which each torque of the horizon
+    /// starts (`0, 1, …, N − 1` with equal steps): a solve's reference
+    /// torques are the plan's there, and its `controls` these torques.
+    pub fn torque_periods(&self) -> &[usize] {
+        &self.grid.torque_periods
+    }
+
+    /// The node at `offset` ticks from the horizon's start, or the first
+    /// one after it (`None` past the horizon's end).
+    pub fn node_at_offset(&self, offset: usize) -> Option<usize> {
+        let j = self.grid.offsets.partition_point(|&o| o < offset);
+        (j < self.grid.offsets.len()).then_some(j)
     }
 
     /// The settings it was built with.
@@ -391,10 +644,17 @@ impl Horizon {
         &self.spec
     }
 
-    /// The number of model steps, `N · substeps`: a reference gives a state
-    /// at each of their `N · substeps + 1` nodes.
+    /// The number of model steps (`N · substeps` with equal steps): a
+    /// reference gives a state at each of their nodes
+    /// ([`Horizon::node_offsets`]).
     pub fn model_steps(&self) -> usize {
-        self.spec.n_steps * self.spec.substeps
+        self.grid.offsets.len() - 1
+    }
+
+    /// The number of torques of the horizon (`N` with equal steps):
+    /// [`Horizon::torque_periods`].
+    pub fn n_torques(&self) -> usize {
+        self.grid.torque_periods.len()
     }
 
     /// Predict with the robot `params` from the next solve on (an estimate
@@ -421,19 +681,7 @@ impl Horizon {
             return;
         }
         self.arrival = node;
-        let Some(t) = self.nlp.tracking.as_mut() else {
-            return;
-        };
-        for ((w, &base), &i) in t.weights.iter_mut().zip(&self.base_weights).zip(&t.vars) {
-            *w = base;
-            if let wip_model::layout::Variable::State { node: j, component } =
-                self.layout.variable(i)
-            {
-                if Some(j) == node {
-                    *w += self.spec.q_arrival[component];
-                }
-            }
-        }
+        self.apply_weights();
     }
 
     /// The node that carries the arrival weights ([`Horizon::set_arrival`]).
@@ -470,8 +718,9 @@ impl Horizon {
     }
 
     /// Solve from the measured state `x0` along the reference `states` (at
-    /// every model node: `N · substeps + 1`) and `controls` (one per control
-    /// period: `N`), within `budget`. The solution, shifted,
+    /// every model node, [`Horizon::node_offsets`]: `N · substeps + 1` with
+    /// equal steps) and `controls` (one per torque, [`Horizon::torque_periods`]:
+    /// `N` with equal steps), within `budget`. The solution, shifted,
     /// warm-starts the next solve, and so does the last iterate of a solve
     /// stopped by its budget (the next solve goes on from it); after a
     /// failure with nothing usable the previous warm start is shifted once more. Never panics on bad numbers: a
@@ -531,7 +780,7 @@ impl Horizon {
     ) -> HorizonSolve {
         let started = Instant::now();
         let cpu_started = ipopt::thread_cpu_seconds();
-        let (periods, sub) = (self.spec.n_steps, self.spec.substeps);
+        let periods = self.n_torques();
         let n = self.model_steps();
         let fail = |status: String, warm: bool| HorizonSolve {
             converged: false,
@@ -577,7 +826,7 @@ impl Horizon {
                         states[node][component]
                     }
                     wip_model::layout::Variable::Control { node, component } => {
-                        controls[node / sub][component]
+                        controls[self.grid.torque_of_step[node]][component]
                     }
                 };
             }
@@ -607,13 +856,21 @@ impl Horizon {
             self.nlp.x_l[l.state(0, c)] = v;
             self.nlp.x_u[l.state(0, c)] = v;
         }
-        // The initial point.
-        let warm = self.warm.take();
+        // The initial point; a warm start shifted to another period than
+        // this one does not fit a coarse tail's nodes.
+        let warm = self.warm.take().filter(|_| {
+            self.spec.coarse_tail.is_none() || self.warm_period == self.grid.start_period
+        });
         let is_warm = warm.is_some();
         let mut z = match &warm {
             Some(p) => p.z.clone(),
             None => {
-                let held: Vec<Control> = (0..n).map(|k| controls[k / sub]).collect();
+                let held: Vec<Control> = self
+                    .grid
+                    .torque_of_step
+                    .iter()
+                    .map(|&t| controls[t])
+                    .collect();
                 l.pack(states, &held)
             }
         };
@@ -696,6 +953,7 @@ impl Horizon {
             Ok(s) => s,
             Err(e) => {
                 self.warm = warm.map(|p| self.shift(&p));
+                self.advance_to(self.grid.start_period + 1);
                 let mut f = fail(format!("the solver failed: {e}"), is_warm);
                 (f.seconds, f.cpu_seconds) = (seconds, cpu_seconds);
                 return f;
@@ -712,8 +970,15 @@ impl Horizon {
             crate::solve::status_words(&solution.status)
         };
         let (st, co) = l.unpack(&solution.x);
-        // One torque per control period (the hold rows keep the others equal to it).
-        let co: Vec<Control> = co.into_iter().step_by(sub).collect();
+        // One torque per torque of the grid: its first model step's (the
+        // hold rows keep the others equal to it).
+        let co: Vec<Control> = co
+            .into_iter()
+            .zip(&self.grid.torque_of_step)
+            .enumerate()
+            .filter(|&(k, (_, &t))| k == 0 || self.grid.torque_of_step[k - 1] != t)
+            .map(|(_, (u, _))| u)
+            .collect();
         // A converged solve's constraint values are IPOPT's own at its
         // point; a stopped one's are evaluated afresh (IPOPT's may be of
         // another point), and one stopped before its first iteration has
@@ -753,6 +1018,7 @@ impl Horizon {
         } else {
             warm.map(|p| self.shift(&p))
         };
+        self.advance_to(self.grid.start_period + usize::from(shift || !usable));
         HorizonSolve {
             converged,
             status,
@@ -798,55 +1064,89 @@ impl Horizon {
         )
     }
 
-    /// A point shifted by one control period of `m = substeps` model
-    /// steps: node j takes node j + m, the new last m nodes are the explicit
-    /// steps from the old final state with the last torque held; the
-    /// multipliers follow their rows and variables (the last ones repeated).
+    /// A point shifted by one control period, onto the grid of the next
+    /// period: a node at a time the point has a node at takes that node's
+    /// values; another one inside the point's horizon is the explicit step
+    /// from the node before it with the torque the point applies there, and
+    /// one past its end the same with its last torque held. Each model
+    /// step's torque and multipliers are those of the point's step at the
+    /// same time (its last one past the end); so are a node's bound and
+    /// distance multipliers, from the node that starts that step.
     fn shift(&self, p: &Point) -> Point {
         let (n, m) = (self.model_steps(), self.spec.substeps);
         let l = self.layout;
-        let stride = l.state(1, 0) - l.state(0, 0);
-        let final_state = l.state(n, 0)..l.state(n, 0) + NX;
-        let last_control = l.control(n - 1, 0)..l.control(n - 1, 0) + NU;
-        let shift_vars = |v: &[f64]| -> Vec<f64> {
-            let mut out = v.to_vec();
-            // Nodes 0..N−1 hold state and control: move them down m nodes.
-            out.copy_within(m * stride..n * stride, 0);
-            // The new last m nodes: the old final state (replaced for z
-            // below) and the last torque held.
-            for k in n - m..n {
-                out[k * stride..k * stride + NX].copy_from_slice(&v[final_state.clone()]);
-                out[k * stride + NX..(k + 1) * stride].copy_from_slice(&v[last_control.clone()]);
+        let tick = self.spec.h / m as f64;
+        let (old, new) = (
+            &self.grid,
+            Grid::new(&self.spec, self.grid.start_period + 1),
+        );
+        // Each new node's time on the old grid, and the old step holding it.
+        let time = |i: usize| new.offsets[i] + m;
+        let exact = |i: usize| old.offsets.binary_search(&time(i)).ok();
+        let source_step: Vec<usize> = (0..n).map(|k| old.step_at(time(k))).collect();
+        // The node whose bound and distance multipliers node i takes.
+        let source_node =
+            |i: usize| exact(i).unwrap_or_else(|| if i < n { source_step[i] } else { n });
+        let node_vars = |v: &[f64], out: &mut Vec<f64>| {
+            for i in 0..=n {
+                let j = source_node(i);
+                out[l.state(i, 0)..l.state(i, 0) + NX]
+                    .copy_from_slice(&v[l.state(j, 0)..l.state(j, 0) + NX]);
+                if i < n {
+                    let k = source_step[i];
+                    out[l.control(i, 0)..l.control(i, 0) + NU]
+                        .copy_from_slice(&v[l.control(k, 0)..l.control(k, 0) + NU]);
+                }
             }
-            out
         };
-        let mut z = shift_vars(&p.z);
-        let u: Control = std::array::from_fn(|c| p.z[l.control(n - 1, c)]);
-        let mut x: State = std::array::from_fn(|c| p.z[l.state(n, c)]);
-        for k in n - m + 1..=n {
-            x = self
+        let mut z = p.z.clone();
+        let mut z_l = p.z_l.clone();
+        let mut z_u = p.z_u.clone();
+        node_vars(&p.z, &mut z);
+        node_vars(&p.z_l, &mut z_l);
+        node_vars(&p.z_u, &mut z_u);
+        // States at times between the old nodes or past them: stepped.
+        for i in 1..=n {
+            if exact(i).is_some() {
+                continue;
+            }
+            let x: State = std::array::from_fn(|c| z[l.state(i - 1, c)]);
+            let u: Control = std::array::from_fn(|c| z[l.control(i - 1, c)]);
+            let dt = (new.offsets[i] - new.offsets[i - 1]) as f64 * tick;
+            let next = self
                 .model
-                .explicit_step(self.spec.h / m as f64, &x, &u)
+                .explicit_step(dt, &x, &u)
                 .ok()
                 .filter(|x| x.iter().all(|v| v.is_finite()))
                 .unwrap_or(x);
-            z[l.state(k, 0)..l.state(k, 0) + NX].copy_from_slice(&x);
+            z[l.state(i, 0)..l.state(i, 0) + NX].copy_from_slice(&next);
         }
-        let z_l = shift_vars(&p.z_l);
-        let z_u = shift_vars(&p.z_u);
         let mut lambda = p.lambda.clone();
         let dynamics = self.nlp.n_dynamics_rows();
         // Dynamics rows: 9 per step.
-        lambda.copy_within(NX * m..dynamics, 0);
+        for (k, &j) in source_step.iter().enumerate() {
+            lambda[NX * k..NX * (k + 1)].copy_from_slice(&p.lambda[NX * j..NX * (j + 1)]);
+        }
         // Distance rows: per obstacle, N + 1 nodes then N midpoints.
         for o in 0..self.spec.obstacles.len() {
             let base = dynamics + o * (2 * n + 1);
-            lambda.copy_within(base + m..base + n + 1, base);
-            lambda.copy_within(base + n + 1 + m..base + 2 * n + 1, base + n + 1);
+            for i in 0..=n {
+                lambda[base + i] = p.lambda[base + source_node(i)];
+            }
+            for (k, &j) in source_step.iter().enumerate() {
+                lambda[base + n + 1 + k] = p.lambda[base + n + 1 + j];
+            }
         }
-        // Hold rows: NU per model step inside a period, m − 1 of them a period.
+        // Hold rows: NU for each model step inside a fine period.
         let holds = lambda.len() - self.nlp.n_hold_rows();
-        lambda.copy_within(holds + NU * (m - 1).., holds);
+        for (k, &j) in source_step.iter().enumerate() {
+            if let Some(r) = self.hold_rows[k] {
+                for c in 0..NU {
+                    lambda[holds + r + c] =
+                        self.hold_rows[j].map_or(0.0, |q| p.lambda[holds + q + c]);
+                }
+            }
+        }
         Point {
             z,
             z_l,
@@ -1471,5 +1771,169 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("substeps"));
+    }
+
+    /// A horizon of `n` periods of 0.01 s with `fine` of them fine and one
+    /// model step per `stride` after, tracking rest from a tilt.
+    fn tailed(n: usize, m: usize, fine: usize, stride: usize) -> (Horizon, State) {
+        let mut spec = HorizonSpec::new(Params::default(), 0.01, n);
+        spec.substeps = m;
+        spec.coarse_tail = Some(CoarseTail {
+            fine_periods: fine,
+            stride,
+        });
+        spec.q = [10.0, 10.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        let mut x0 = [0.0; NX];
+        x0[ALPHA] = 0.2;
+        (Horizon::new(spec).unwrap(), x0)
+    }
+
+    #[test]
+    fn a_coarse_tail_ends_its_steps_on_multiples_of_the_stride() {
+        // 100 periods, 10 fine, 5 a coarse step: 10 + 1 + 18 model steps
+        // whatever the start, the coarse nodes on whole multiples of 5
+        // periods from the loop's start, the bridge 1 to 5 periods.
+        let (mut h, _) = tailed(100, 1, 10, 5);
+        assert_eq!((h.model_steps(), h.n_torques()), (29, 29));
+        for start in 0..12 {
+            h.set_start_period(start);
+            assert_eq!(h.start_period(), start);
+            let o = h.node_offsets().to_vec();
+            assert_eq!(o.len(), 30, "start {start}");
+            assert_eq!(&o[..11], &(0..=10).collect::<Vec<_>>()[..]);
+            let bridge = o[11] - o[10];
+            assert!((1..=5).contains(&bridge), "start {start}: bridge {bridge}");
+            for (j, w) in o[11..].windows(2).enumerate() {
+                assert_eq!(w[1] - w[0], 5, "start {start} coarse step {j}");
+            }
+            assert!(
+                o[11..].iter().all(|t| (start + t) % 5 == 0),
+                "start {start}: {o:?}"
+            );
+            assert!(
+                (100..=105).contains(&o[29]),
+                "start {start}: ends at {}",
+                o[29]
+            );
+            // A torque per fine period, the bridge and each coarse step.
+            assert_eq!(h.torque_periods()[10], 10);
+            assert_eq!(h.torque_periods()[11], 10 + bridge);
+            assert_eq!(h.node_at_offset(o[20]), Some(20));
+            assert_eq!(h.node_at_offset(o[20] - 1), Some(20));
+            assert_eq!(h.node_at_offset(o[29] + 1), None);
+        }
+        // Settings that cannot make a tail are refused, naming the field.
+        let mut spec = HorizonSpec::new(Params::default(), 0.01, 10);
+        for (tail, field) in [
+            ((10, 5), "fine_periods"),
+            ((0, 5), "fine_periods"),
+            ((3, 0), "stride"),
+        ] {
+            spec.coarse_tail = Some(CoarseTail {
+                fine_periods: tail.0,
+                stride: tail.1,
+            });
+            let e = Horizon::new(spec.clone()).unwrap_err().to_string();
+            assert!(e.contains(field), "{tail:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn every_step_of_a_coarse_tail_is_the_model_step_of_its_length() {
+        // Fine periods of 2 model steps (torque held), then steps of 5
+        // periods, on two consecutive periods (two bridges).
+        let (n, m, fine, stride) = (40, 2, 4, 5);
+        let (mut h, x0) = tailed(n, m, fine, stride);
+        let model = Model::new(Params::default()).unwrap();
+        let mut x = x0;
+        for start in 0..2 {
+            let (s, c) = (
+                vec![[0.0; NX]; h.model_steps() + 1],
+                vec![[0.0; NU]; h.n_torques()],
+            );
+            let out = h.solve(&x, &s, &c, StepBudget::default());
+            assert!(out.converged, "{}", out.status);
+            assert_eq!(out.controls.len(), h.n_torques());
+            assert!(
+                out.controls[0].iter().any(|t| t.abs() > 1e-3),
+                "{:?}",
+                out.controls[0]
+            );
+            // The grid of this solve (the solve moved it on by a period).
+            let grid = Grid::new(h.spec(), start);
+            for k in 0..h.model_steps() {
+                let dt = (grid.offsets[k + 1] - grid.offsets[k]) as f64 * 0.01 / m as f64;
+                let u = out.controls[grid.torque_of_step[k]];
+                let next = model.explicit_step(dt, &out.states[k], &u).unwrap();
+                for (p, q) in next.iter().zip(&out.states[k + 1]) {
+                    assert!(
+                        (p - q).abs() < 1e-8,
+                        "start {start} step {k} ({dt} s): {p} vs {q}"
+                    );
+                }
+            }
+            assert_eq!(h.start_period(), start + 1);
+            x = out.states[m];
+        }
+    }
+
+    #[test]
+    fn the_shift_onto_the_next_grid_keeps_the_nodes_both_have() {
+        // After a solve, the warm start of the next period holds the
+        // solution's states at every time both grids have a node at, and
+        // the next solve from the predicted state is warm and quick.
+        let (n, fine, stride) = (100, 10, 5);
+        for start in [0, 4] {
+            let (mut h, x0) = tailed(n, 1, fine, stride);
+            h.set_start_period(start);
+            let (s, c) = (
+                vec![[0.0; NX]; h.model_steps() + 1],
+                vec![[0.0; NU]; h.n_torques()],
+            );
+            let out = h.solve(&x0, &s, &c, StepBudget::default());
+            assert!(out.converged, "{}", out.status);
+            let old = Grid::new(h.spec(), start);
+            let warm = h.warm.as_ref().expect("a warm start").clone();
+            let (states, _) = h.layout.unpack(&warm.z);
+            let mut shared = 0;
+            for (i, &t) in h.node_offsets().iter().enumerate() {
+                if let Ok(j) = old.offsets.binary_search(&(t + 1)) {
+                    assert_eq!(
+                        states[i], out.states[j],
+                        "start {start}: node {i} (old {j})"
+                    );
+                    shared += 1;
+                }
+            }
+            // All but the new last nodes (one fine, or a coarse one as well).
+            assert!(
+                shared >= h.model_steps() - 1,
+                "start {start}: {shared} shared"
+            );
+            let next = h.solve(&out.states[1], &s, &c, StepBudget::default());
+            let (mut fresh, _) = tailed(n, 1, fine, stride);
+            fresh.set_start_period(start + 1);
+            let cold = fresh.solve(&out.states[1], &s, &c, StepBudget::default());
+            assert!(next.converged && next.warm && cold.converged && !cold.warm);
+            assert!(
+                next.iterations < cold.iterations,
+                "start {start}: {} warm iterations, {} cold",
+                next.iterations,
+                cold.iterations
+            );
+            // The same problem: the same solution.
+            for (a, b) in next
+                .controls
+                .iter()
+                .flatten()
+                .zip(cold.controls.iter().flatten())
+            {
+                assert!((a - b).abs() < 1e-5, "start {start}: {a} vs {b}");
+            }
+            // A solve at another period than the warm start's is cold.
+            h.set_start_period(start + 7);
+            let other = h.solve(&out.states[1], &s, &c, StepBudget::default());
+            assert!(!other.warm, "start {start}");
+        }
     }
 }

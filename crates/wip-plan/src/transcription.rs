@@ -269,18 +269,26 @@ impl Transcription {
         format!("{} of node {}", v.name(), v.node())
     }
 
+    /// `Σ_k f_k`: the horizon's length in nominal steps (N for equal steps).
+    fn total_steps(&self) -> f64 {
+        (0..self.n_steps)
+            .map(|k| self.dynamics.step_factor(k))
+            .sum()
+    }
+
     /// Number of constraints: the dynamics rows, the distance rows, the hold rows.
     pub fn n_constraints(&self) -> usize {
         self.n_dynamics_rows() + self.distance.n_rows() + self.holds.len()
     }
 
-    /// Hold each torque over groups of `steps` consecutive steps (a control
-    /// period of `steps` model steps, the receding horizon's): one linear row
-    /// `τ_k − τ_{k−1} = 0` per torque and step that does not start a group,
-    /// after all other rows, in the order of the steps.
-    pub(crate) fn hold_torques(&mut self, steps: usize) {
+    /// Hold each torque over groups of `steps` consecutive steps among the
+    /// first `over` steps (a control period of `steps` model steps, the
+    /// receding horizon's): one linear row `τ_k − τ_{k−1} = 0` per torque
+    /// and step that does not start a group, after all other rows, in the
+    /// order of the steps.
+    pub(crate) fn hold_torques(&mut self, steps: usize, over: usize) {
         let first = self.n_constraints();
-        for k in (1..self.n_steps).filter(|k| k % steps != 0) {
+        for k in (1..over.min(self.n_steps)).filter(|k| k % steps != 0) {
             for j in 0..NU {
                 let r = first + self.holds.len();
                 let (a, b) = (self.layout.control(k, j), self.layout.control(k - 1, j));
@@ -334,13 +342,22 @@ impl Transcription {
         }
     }
 
-    /// `Σ_k |τ_k|²`.
+    /// Give step k the length `factors[k]` times the nominal step (a grid
+    /// of unequal steps; empty: equal steps), in the dynamics and the
+    /// objective (19). The patterns do not change.
+    pub(crate) fn set_step_factors(&mut self, factors: &[f64]) -> Result<(), wip_model::StepError> {
+        self.dynamics.set_step_factors(factors)
+    }
+
+    /// `Σ_k f_k |τ_k|²` (`f_k` step k's length factor).
     fn torque_squares(&self, z: &[f64]) -> f64 {
         let mut s = 0.0;
         for k in 0..self.n_steps {
+            let f = self.dynamics.step_factor(k);
             for j in 0..NU {
                 let t = z[self.layout.control(k, j)];
-                s += t * t;
+                // With equal steps (f = 1) the sum of (19) as it always was.
+                s += f * (t * t);
             }
         }
         s
@@ -355,7 +372,7 @@ impl Transcription {
         let w = self.objective;
         let mut f = w.effort * (0.5 * self.step_length(z) * self.torque_squares(z));
         if w.time != 0.0 {
-            f += w.time * self.n_steps as f64 * self.step_length(z);
+            f += w.time * self.total_steps() * self.step_length(z);
         }
         f
     }
@@ -369,14 +386,15 @@ impl Transcription {
         }
         let (w, h) = (self.objective, self.step_length(z));
         for k in 0..self.n_steps {
+            let hk = h * self.dynamics.step_factor(k);
             for j in 0..NU {
                 let i = self.layout.control(k, j);
-                grad[i] = w.effort * h * z[i];
+                grad[i] = w.effort * hk * z[i];
             }
         }
         if let Some(s) = self.time_scale_index() {
             grad[s] = w.effort * 0.5 * self.h * self.torque_squares(z)
-                + w.time * self.n_steps as f64 * self.h;
+                + w.time * self.total_steps() * self.h;
         }
     }
 
@@ -468,13 +486,13 @@ impl Transcription {
             None => {
                 let effort = obj_factor * self.objective.effort;
                 let h = self.step_length(z);
-                for &i in &self.tau_diag {
-                    vals[i] += effort * h;
+                for (k, &i) in self.tau_diag.iter().enumerate() {
+                    vals[i] += effort * h * self.dynamics.step_factor(k / NU);
                 }
                 // ∂²/∂s∂τ_i of effort · s h/2 |τ|²; the time term is linear in s.
                 for (k, &i) in self.tau_scale.iter().enumerate() {
                     let c = self.layout.control(k / NU, k % NU);
-                    vals[i] += effort * self.h * z[c];
+                    vals[i] += effort * self.h * self.dynamics.step_factor(k / NU) * z[c];
                 }
             }
         }

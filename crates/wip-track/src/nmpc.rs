@@ -136,6 +136,35 @@ pub struct NmpcSettings {
     /// prediction is that of a coarser robot: at the plan's rate on
     /// `substeps: 10` the robot fell (crates/wip-track/README.md).
     pub substeps: Option<usize>,
+    /// Seconds at the start of the horizon predicted at the control period
+    /// (`substeps` model steps each); after them one model step per plan
+    /// step, on the plan's nodes (rounded to whole control periods, at
+    /// least one; as long as the horizon or longer: all of it fine). Only
+    /// the first torque is applied, so the far end of the horizon needs
+    /// less resolution than its start: at 100 Hz a 1 s horizon with 0.25 s
+    /// fine is 41 model steps instead of 100. `null` (the default): the
+    /// whole horizon at the control period. At the plan's rate with one
+    /// model step a period both are the same grid.
+    ///
+    /// Not the default because the coarse steps predict the plant's fine
+    /// ones less well, which costs arrival precision. Measured on
+    /// 2026-12-21 (the machine about 3× slower than on 2026-12-15), the
+    /// paper's plan, one thread, default budget:
+    /// - 100 Hz (plant rate, 1 s horizon), mismatch + push 2 + noise, 20
+    ///   seeds: all fine (100 model steps) 3.5 ms median, p99 4.0 ms, 11751
+    ///   of 16000 steps stopped by the budget, 1 deadline miss, worst final
+    ///   error 1.74e-4 m; 0.25 s fine (41 model steps) 1.9 ms, p99 2.9 ms,
+    ///   68 stopped, no miss, 1.98e-4 m; 0.1 s (29 model steps) 1.7 ms, p99
+    ///   2.7 ms, 56 stopped, 3.2e-4 m.
+    /// - 100 Hz, nominal plant, push 2 rad/s, no time budget: final error
+    ///   8.8e-7 m all fine, 1.1e-6 with 0.5 s, 2.6e-5 with 0.25 s, 1.6e-4 m
+    ///   with 0.1 s.
+    /// - 200 Hz (`substeps-plant-rate`), nominal: 1 s all fine (200 model
+    ///   steps) 2.0 ms median, 1.0e-6 m; 2 s with 0.25 s fine (86 model
+    ///   steps) 1.9 ms, 3.2e-5 m: IPOPT's own work per solve, not the
+    ///   model steps, bounds a step there, and both stop at the 2 ms budget
+    ///   after one iteration on nearly every step.
+    pub fine_horizon: Option<f64>,
     /// Weights of the tracking objective.
     pub weights: NmpcWeights,
     /// The model of the horizon problem (default explicit).
@@ -172,6 +201,7 @@ impl Default for NmpcSettings {
         NmpcSettings {
             horizon: None,
             substeps: None,
+            fine_horizon: None,
             weights: NmpcWeights::default(),
             model: Formulation::Explicit,
             budget: NmpcBudget::default(),
@@ -203,6 +233,14 @@ impl NmpcSettings {
             if !(h.is_finite() && h > 0.0 && h <= 1000.0) {
                 return Err(field_err(
                     "nmpc.horizon",
+                    format!("{} must be > 0 and at most 1000 s", short(h)),
+                ));
+            }
+        }
+        if let Some(h) = self.fine_horizon {
+            if !(h.is_finite() && h > 0.0 && h <= 1000.0) {
+                return Err(field_err(
+                    "nmpc.fine_horizon",
                     format!("{} must be > 0 and at most 1000 s", short(h)),
                 ));
             }
@@ -387,10 +425,28 @@ impl NmpcDesign {
         let substeps = s
             .substeps
             .unwrap_or((scenario.plant.substeps / per_plan_step).max(1));
+        // The fine part in control periods, where it makes the grid coarser
+        // than the control period (a plan step of several periods, or
+        // periods of several model steps).
+        let fine_periods = s
+            .fine_horizon
+            .map(|f| (f / period).round().max(1.0))
+            .filter(|_| per_plan_step > 1 || substeps > 1);
+        let model_steps = |periods: f64| -> f64 {
+            match fine_periods {
+                Some(f) if f < periods => {
+                    f * substeps as f64 + 1.0 + ((periods - f - 1.0) / per_plan_step as f64).ceil()
+                }
+                _ => periods * substeps as f64,
+            }
+        };
         let horizon = s.horizon.unwrap_or_else(|| {
             // Whole periods of at most DEFAULT_HORIZON_MODEL_STEPS model steps, at least one.
-            let periods = (DEFAULT_HORIZON_MODEL_STEPS / substeps).max(1);
-            DEFAULT_HORIZON.min(periods as f64 * period).max(period)
+            let mut periods = (DEFAULT_HORIZON / period).round().max(1.0);
+            while periods > 1.0 && model_steps(periods) > DEFAULT_HORIZON_MODEL_STEPS as f64 {
+                periods -= 1.0;
+            }
+            periods * period
         });
         let steps = (horizon / period).round();
         if steps < 1.0 {
@@ -405,7 +461,7 @@ impl NmpcDesign {
                 ),
             ));
         }
-        if steps * substeps as f64 > MAX_HORIZON_STEPS as f64 {
+        if model_steps(steps) > MAX_HORIZON_STEPS as f64 {
             return Err(field_err(
                 "nmpc.horizon",
                 format!(
@@ -424,6 +480,12 @@ impl NmpcDesign {
         }
         let mut horizon = HorizonSpec::new(reference.params, period, steps as usize);
         horizon.substeps = substeps;
+        if let Some(f) = fine_periods.filter(|&f| f < steps) {
+            horizon.coarse_tail = Some(wip_plan::CoarseTail {
+                fine_periods: f as usize,
+                stride: per_plan_step,
+            });
+        }
         horizon.model = s.model;
         horizon.bounds = bounds;
         if let Some(l) = &limits {
@@ -557,20 +619,29 @@ impl<'a> NmpcRunner<'a> {
             }
             e => field_err("nmpc", e.to_string()),
         })?;
-        let (n, m) = (design.horizon.n_steps, design.horizon.substeps);
+        let (nodes, torques) = (horizon.model_steps() + 1, horizon.n_torques());
         Ok(NmpcRunner {
             design,
             horizon,
             held: None,
             pending: None,
             observed: DobState::default(),
-            states: vec![[0.0; NX]; n * m + 1],
-            controls: vec![[0.0; NU]; n],
+            states: vec![[0.0; NX]; nodes],
+            controls: vec![[0.0; NU]; torques],
             times: StepTimes {
                 period: design.period,
                 ..StepTimes::default()
             },
         })
+    }
+
+    /// How many of a solution's `torques` are one control period each (all
+    /// of them with equal steps; those of the fine part with a coarse tail).
+    fn fine_periods(&self, torques: usize) -> usize {
+        self.design
+            .horizon
+            .coarse_tail
+            .map_or(torques, |t| t.fine_periods.min(torques))
     }
 
     /// The feedforward at control step `c` (zero after the plan's end).
@@ -595,15 +666,21 @@ impl<'a> NmpcRunner<'a> {
     /// The horizon's reference from control step `c0` on, and the plan's
     /// final node while the horizon reaches it.
     fn follow(&mut self, reference: &Reference, c0: usize) {
-        let (n, m) = (self.design.horizon.n_steps, self.design.horizon.substeps);
-        for j in 0..=n * m {
-            self.states[j] = self.reference_at_model_node(reference, c0 * m + j);
+        let m = self.design.horizon.substeps;
+        self.horizon.set_start_period(c0);
+        for j in 0..self.states.len() {
+            let offset = self.horizon.node_offsets()[j];
+            self.states[j] = self.reference_at_model_node(reference, c0 * m + offset);
         }
-        for j in 0..n {
-            self.controls[j] = self.feedforward(reference, c0 + j);
+        for j in 0..self.controls.len() {
+            let period = self.horizon.torque_periods()[j];
+            self.controls[j] = self.feedforward(reference, c0 + period);
         }
         let plan_end = reference.n_steps() * self.design.per_plan_step * m;
-        self.horizon.set_arrival(plan_end.checked_sub(c0 * m));
+        let arrival = plan_end
+            .checked_sub(c0 * m)
+            .and_then(|t| self.horizon.node_at_offset(t));
+        self.horizon.set_arrival(arrival);
     }
 
     /// The controller's initialisation before its loop starts, as on a
@@ -721,8 +798,9 @@ impl<'a> NmpcRunner<'a> {
         } else {
             let hold = self.design.settings.fallback_hold;
             let k = c0 / self.design.per_plan_step;
+            let fine = self.fine_periods(self.held.as_ref().map_or(0, |h| h.1.len()));
             match self.held.as_mut() {
-                Some((xs, us, i)) if *i < us.len() && *i <= hold => {
+                Some((xs, us, i)) if *i < fine && *i <= hold => {
                     // The previous solution, shifted, with the tvlqr
                     // feedback on the deviation from its predicted state.
                     *i += 1;

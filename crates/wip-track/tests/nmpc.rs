@@ -354,6 +354,7 @@ fn bad_nmpc_settings_name_the_field() {
         ),
         (r#"{"nmpc": {"threads": 100000}}"#, "nmpc.threads"),
         (r#"{"nmpc": {"substeps": 0}}"#, "nmpc.substeps"),
+        (r#"{"nmpc": {"fine_horizon": -0.1}}"#, "nmpc.fine_horizon"),
     ] {
         let e = Scenario::from_json_str(json).unwrap_err().to_string();
         assert!(e.contains(field), "{json}: {e}");
@@ -408,4 +409,62 @@ fn the_default_wall_budget_leaves_half_the_period_and_an_explicit_one_is_kept() 
     assert_eq!((b.iterations, b.seconds), (3, Some(0.5)));
     // An explicit wall time is a hard limit, for the first iteration too.
     assert_eq!(b.first_iteration_deadline, None);
+}
+
+#[test]
+fn a_coarse_tail_predicts_on_the_plans_nodes_with_fewer_model_steps() {
+    // 100 Hz at the plant's rate, a push of 2 rad/s, no time budget: with
+    // 0.25 s fine the 1 s horizon is 25 + 1 + 15 model steps instead of
+    // 100, every solve converges, and the robot arrives within 0.1 mm
+    // (2.6e-5 m measured; 8.8e-7 m with the whole horizon fine: the coarse
+    // steps predict the plant's fine ones less well).
+    let json = |fine: &str| {
+        format!(
+            r#"{{"controller": "nmpc", "substeps": 5, "controller_rate": "plant",
+                "pushes": [{{"t": 1.0, "d_valpha": 2.0}}],
+                "nmpc": {{"horizon": 1, "fine_horizon": {fine}, "budget": {{"seconds": 10}}}}}}"#
+        )
+    };
+    let horizon = |sc: &Scenario| match Controller::design(ControllerKind::Nmpc, plan(), sc) {
+        Ok(Controller::Nmpc(d)) => wip_plan::Horizon::new(d.horizon.clone()).unwrap(),
+        _ => panic!("not an nmpc design"),
+    };
+    let (tailed, fine) = (scenario(&json("0.25")), scenario(&json("null")));
+    assert_eq!(horizon(&tailed).model_steps(), 41);
+    assert_eq!(horizon(&fine).model_steps(), 100);
+    // The coarse nodes are the plan's (every fifth plant step from the start).
+    let h = horizon(&tailed);
+    assert!(
+        h.node_offsets()[26..].iter().all(|t| t % 5 == 0),
+        "{:?}",
+        h.node_offsets()
+    );
+    let (a, b) = (run(&tailed), run(&fine));
+    assert!(!a.metrics.fell && !b.metrics.fell);
+    let t = a.timing.as_ref().unwrap();
+    assert_eq!(
+        t.seconds.len(),
+        5 * plan().n_steps(),
+        "one solve per plant step"
+    );
+    assert_eq!(t.counts.fallback_steps, 0);
+    assert!(
+        a.metrics.final_position_error <= 1e-4,
+        "{}",
+        a.metrics.final_position_error
+    );
+    // The push is caught as with the whole horizon fine (within 50 %).
+    assert!(
+        a.metrics.max_position_error <= 1.5 * b.metrics.max_position_error,
+        "{} against {}",
+        a.metrics.max_position_error,
+        b.metrics.max_position_error
+    );
+    // At the plan's rate with one model step a period both grids are one.
+    let plain = scenario(r#"{"controller": "nmpc", "nmpc": {"fine_horizon": 0.25}}"#);
+    assert_eq!(horizon(&plain).model_steps(), 40);
+    assert!(horizon(&plain)
+        .node_offsets()
+        .windows(2)
+        .all(|w| w[1] - w[0] == 1));
 }
