@@ -254,7 +254,8 @@ fn fallback_hint(t: &wip_format::Timing) -> Option<String> {
         format!(
             "{fell_back} of {} steps fell back: the horizon problem does not fit in one step's budget \
              ({:.1} ms by default, 40 % of the period). Make it smaller (a shorter nmpc.horizon, fewer \
-             nmpc.substeps) or control at a lower rate (controller_rate \"plan\": its horizon still steps with the plant)",
+             nmpc.substeps, a coarse tail with nmpc.fine_horizon) or control at a lower rate \
+             (controller_rate \"plan\": its horizon still steps with the plant)",
             t.steps,
             0.4e3 * t.control_period
         )

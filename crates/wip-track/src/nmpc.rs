@@ -142,29 +142,20 @@ pub struct NmpcSettings {
     /// least one; as long as the horizon or longer: all of it fine). Only
     /// the first torque is applied, so the far end of the horizon needs
     /// less resolution than its start: at 100 Hz a 1 s horizon with 0.25 s
-    /// fine is 41 model steps instead of 100. `null` (the default): the
-    /// whole horizon at the control period. At the plan's rate with one
-    /// model step a period both are the same grid.
-    ///
-    /// Not the default because the coarse steps predict the plant's fine
-    /// ones less well, which costs arrival precision. Measured on
-    /// 2026-12-21 (the machine about 3× slower than on 2026-12-15), the
-    /// paper's plan, one thread, default budget:
-    /// - 100 Hz (plant rate, 1 s horizon), mismatch + push 2 + noise, 20
-    ///   seeds: all fine (100 model steps) 3.5 ms median, p99 4.0 ms, 11751
-    ///   of 16000 steps stopped by the budget, 1 deadline miss, worst final
-    ///   error 1.74e-4 m; 0.25 s fine (41 model steps) 1.9 ms, p99 2.9 ms,
-    ///   68 stopped, no miss, 1.98e-4 m; 0.1 s (29 model steps) 1.7 ms, p99
-    ///   2.7 ms, 56 stopped, 3.2e-4 m.
-    /// - 100 Hz, nominal plant, push 2 rad/s, no time budget: final error
-    ///   8.8e-7 m all fine, 1.1e-6 with 0.5 s, 2.6e-5 with 0.25 s, 1.6e-4 m
-    ///   with 0.1 s.
-    /// - 200 Hz (`substeps-plant-rate`), nominal: 1 s all fine (200 model
-    ///   steps) 2.0 ms median, 1.0e-6 m; 2 s with 0.25 s fine (86 model
-    ///   steps) 1.9 ms, 3.2e-5 m: IPOPT's own work per solve, not the
-    ///   model steps, bounds a step there, and both stop at the 2 ms budget
-    ///   after one iteration on nearly every step.
-    pub fine_horizon: Option<f64>,
+    /// fine is 41 model steps instead of 100. `null`: the whole horizon at
+    /// the control period. Absent (`None` here, the default):
+    /// [`DEFAULT_FINE_HORIZON`] at the plant's rate, where a period is a
+    /// fraction of the plan's step, and `null` at the plan's rate, where the
+    /// budget fits the whole horizon and the coarse steps would only cost
+    /// arrival precision (at 20 Hz on a plant of 5 substeps 5.2e-5 m
+    /// against 8.2e-7 m). With one model step a period at the plan's rate
+    /// both are the same grid.
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub fine_horizon: Option<Option<f64>>,
     /// Weights of the tracking objective.
     pub weights: NmpcWeights,
     /// The model of the horizon problem (default explicit).
@@ -219,6 +210,12 @@ impl Default for NmpcSettings {
     }
 }
 
+/// A field that is present, `null` included: `Some(None)` for `null`
+/// (absent fields take the struct's default).
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
+    Option::<f64>::deserialize(d).map(Some)
+}
+
 fn field_err(field: impl Into<String>, message: impl Into<String>) -> TrackError {
     TrackError::Scenario {
         field: field.into(),
@@ -237,7 +234,7 @@ impl NmpcSettings {
                 ));
             }
         }
-        if let Some(h) = self.fine_horizon {
+        if let Some(Some(h)) = self.fine_horizon {
             if !(h.is_finite() && h > 0.0 && h <= 1000.0) {
                 return Err(field_err(
                     "nmpc.fine_horizon",
@@ -388,6 +385,23 @@ pub const APPROXIMATE_INFEASIBILITY: f64 = 0.2;
 /// clearance tolerance. An iterate closer than that falls back instead.
 pub const APPROXIMATE_CLEARANCE_SHORTFALL: f64 = 1e-6;
 
+/// The default [`NmpcSettings::fine_horizon`] at the plant's rate (s).
+/// Measured on 2026-12-21 (the machine about 3× slower than on
+/// 2026-12-15), the paper's plan at 100 Hz (plant rate, 1 s horizon), one
+/// seed thread, default budget, the eight 100 Hz rows of the table in
+/// crates/wip-track/README.md: with the whole horizon fine (100 model
+/// steps) 13769–15945 of 16000 steps stopped at the budget, p99 3.6–6.4
+/// ms, 19 deadline misses; with 0.25 s fine (41 model steps) 186–667
+/// stopped, p99 3.2–3.7 ms, no miss, the worst final errors within 20 %
+/// but a push's on the nominal plant (2.6e-5 against 8.8e-7 m). 0.1 s
+/// (29 model steps) was little faster and less precise (mismatch + push 2
+/// + noise 3.2e-4 against 2.0e-4 m, the nominal push 1.6e-4 m); 0.5 s
+/// gave 1.1e-6 m on the nominal push. At 200 Hz (`substeps-plant-rate`)
+/// 2 s with 0.25 s fine (86 model steps) and 1 s all fine (200) both
+/// stopped at the 2 ms budget after one iteration on nearly every step
+/// (3.2e-5 and 1.0e-6 m): there IPOPT's own work per solve bounds a step.
+pub const DEFAULT_FINE_HORIZON: f64 = 0.25;
+
 /// The default horizon (s), where it has at most
 /// [`DEFAULT_HORIZON_MODEL_STEPS`] model steps: at 20 Hz, 40 steps.
 pub const DEFAULT_HORIZON: f64 = 2.0;
@@ -428,8 +442,13 @@ impl NmpcDesign {
         // The fine part in control periods, where it makes the grid coarser
         // than the control period (a plan step of several periods, or
         // periods of several model steps).
-        let fine_periods = s
+        let fine_horizon = s
             .fine_horizon
+            .unwrap_or(match scenario.design.controller_rate {
+                ControllerRate::Plan => None,
+                ControllerRate::Plant => Some(DEFAULT_FINE_HORIZON),
+            });
+        let fine_periods = fine_horizon
             .map(|f| (f / period).round().max(1.0))
             .filter(|_| per_plan_step > 1 || substeps > 1);
         let model_steps = |periods: f64| -> f64 {

@@ -320,15 +320,39 @@ fn the_default_horizon_is_two_seconds_of_at_most_200_model_steps() {
         design(r#"{"controller": "nmpc", "substeps": 10}"#),
         (20, 10)
     );
-    // 200 Hz at the plant's rate: 200 periods of one step (1 s).
+    // At the plant's rate the default grid is coarse after 0.25 s (one
+    // model step per plan step), so 2 s fits: 200 Hz, 400 periods in
+    // 50 + 1 + 35 model steps; 100 Hz, 200 periods in 25 + 1 + 35.
+    let model_steps =
+        |json: &str| match Controller::design(ControllerKind::Nmpc, plan(), &scenario(json)) {
+            Ok(Controller::Nmpc(d)) => wip_plan::Horizon::new(d.horizon.clone())
+                .unwrap()
+                .model_steps(),
+            _ => panic!("{json}: not an nmpc design"),
+        };
+    let at_200 = r#"{"controller": "nmpc", "substeps": 10, "controller_rate": "plant"}"#;
+    assert_eq!(design(at_200), (400, 1));
+    assert_eq!(model_steps(at_200), 86);
+    let at_100 = r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant"}"#;
+    assert_eq!(design(at_100), (200, 1));
+    assert_eq!(model_steps(at_100), 61);
+    // All of it fine, 200 Hz: 200 periods of one step (1 s); 100 Hz, 2 s = 200 steps.
     assert_eq!(
-        design(r#"{"controller": "nmpc", "substeps": 10, "controller_rate": "plant"}"#),
+        design(
+            r#"{"controller": "nmpc", "substeps": 10, "controller_rate": "plant", "nmpc": {"fine_horizon": null}}"#
+        ),
         (200, 1)
     );
-    // 100 Hz: 2 s = 200 steps, the whole default.
     assert_eq!(
-        design(r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant"}"#),
-        (200, 1)
+        model_steps(
+            r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant", "nmpc": {"fine_horizon": null}}"#
+        ),
+        200
+    );
+    // At the plan's rate the default is all fine.
+    assert_eq!(
+        model_steps(r#"{"controller": "nmpc", "substeps": 10}"#),
+        200
     );
     // A horizon given is kept, and so is one period of many model steps.
     assert_eq!(
