@@ -7,9 +7,14 @@
 //! (alternating), so that every solve has work to do; the warm start is the
 //! previous step's solution, shifted. At the plan's end the loop starts over
 //! (one cold solve in 160, done outside the timing).
+//!
+//! A second group times the same step at 100 Hz (a 1 s horizon of 0.01 s
+//! periods, the plan interpolated between its nodes) with the whole
+//! horizon fine (100 model steps) and coarse after 0.25 s (41 model
+//! steps, `nmpc.fine_horizon`, the default at the plant's rate).
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
-use wip_plan::{Horizon, HorizonSpec, LinearSolverKind, StepBudget};
+use wip_plan::{CoarseTail, Horizon, HorizonSpec, LinearSolverKind, StepBudget};
 use wip_track::nmpc::NmpcSettings;
 use wip_track::Reference;
 
@@ -66,6 +71,62 @@ fn benches(c: &mut Criterion) {
                 })
             });
         }
+    }
+    group.finish();
+
+    // 100 Hz: five periods per plan step.
+    let mut group = c.benchmark_group("nmpc warm step at 100 Hz, 1 s");
+    group.sample_size(30);
+    let (per, n) = (5usize, 100usize);
+    for tail in [None, Some(25)] {
+        let mut spec = HorizonSpec::new(r.params, r.h / per as f64, n);
+        spec.bounds = r.limits.as_ref().unwrap().bounds;
+        spec.q = settings.weights.q;
+        spec.r = settings.weights.r;
+        spec.q_terminal = settings.weights.terminal;
+        spec.q_arrival = settings.weights.arrival;
+        spec.coarse_tail = tail.map(|f| CoarseTail {
+            fine_periods: f,
+            stride: per,
+        });
+        let mut h = Horizon::new(spec).unwrap();
+        let budget = StepBudget {
+            iterations: settings.budget.iterations,
+            seconds: None,
+            first_iteration_deadline: None,
+        };
+        // The plan at period `c`, its goal held after its end.
+        let at = |c: usize| r.state_between(c / per, (c % per) as f64 / per as f64);
+        let reference = |h: &Horizon, c0: usize| {
+            let s: Vec<[f64; 9]> = h.node_offsets().iter().map(|&t| at(c0 + t)).collect();
+            let u: Vec<[f64; 2]> = h
+                .torque_periods()
+                .iter()
+                .map(|&t| r.controls.get((c0 + t) / per).copied().unwrap_or([0.0; 2]))
+                .collect();
+            (s, u)
+        };
+        let (s, u) = reference(&h, 0);
+        h.solve(&r.states[0], &s, &u, budget);
+        let mut c0 = 0usize;
+        let name = match tail {
+            None => "all fine (100 model steps)".to_string(),
+            Some(_) => format!("0.25 s fine ({} model steps)", h.model_steps()),
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                c0 += 1;
+                if c0 >= per * r.n_steps() {
+                    c0 = 0;
+                    h.reset();
+                }
+                h.set_start_period(c0);
+                let mut x = at(c0);
+                x[6] += if c0.is_multiple_of(2) { 0.01 } else { -0.01 };
+                let (s, u) = reference(&h, c0);
+                black_box(h.solve(&x, &s, &u, budget))
+            })
+        });
     }
     group.finish();
 }
