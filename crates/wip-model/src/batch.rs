@@ -25,6 +25,10 @@
 //! every nonlinear term of a step involves one node only; the momentum blocks
 //! leave out their structural zeros (`M(α) v` is linear in v, `C` has no `vα²`).
 //!
+//! Steps may have unequal lengths ([`BatchDynamics::set_step_factors`]: step
+//! k lasts `f_k` nominal steps, for a receding horizon fine where it starts
+//! and coarse after); the patterns do not depend on them.
+//!
 //! At N = 160 one [`BatchDynamics::residuals_and_jacobian_values`] of the
 //! explicit model costs about 19 µs and one [`BatchDynamics::hessian_values`]
 //! about 32 µs on the project's 2-core machine (`cargo bench -p wip-model`).

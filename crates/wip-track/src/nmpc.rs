@@ -394,8 +394,8 @@ pub const APPROXIMATE_CLEARANCE_SHORTFALL: f64 = 1e-6;
 /// ms, 19 deadline misses; with 0.25 s fine (41 model steps) 186–667
 /// stopped, p99 3.2–3.7 ms, no miss, the worst final errors within 20 %
 /// but a push's on the nominal plant (2.6e-5 against 8.8e-7 m). 0.1 s
-/// (29 model steps) was little faster and less precise (mismatch + push 2
-/// + noise 3.2e-4 against 2.0e-4 m, the nominal push 1.6e-4 m); 0.5 s
+/// (29 model steps) was little faster and less precise (mismatch, push 2
+/// and noise 3.2e-4 against 2.0e-4 m, the nominal push 1.6e-4 m); 0.5 s
 /// gave 1.1e-6 m on the nominal push. At 200 Hz (`substeps-plant-rate`)
 /// 2 s with 0.25 s fine (86 model steps) and 1 s all fine (200) both
 /// stopped at the 2 ms budget after one iteration on nearly every step
