@@ -1936,4 +1936,60 @@ mod tests {
             assert!(!other.warm, "start {start}");
         }
     }
+
+    #[test]
+    fn a_coarse_tail_keeps_out_of_the_obstacles_from_solve_to_solve() {
+        // 100 periods of 0.01 s, 10 fine, 5 a coarse step, a reference at
+        // 1 m/s straight through a disc: over ten consecutive warm solves
+        // (the bridge moving through all its lengths, the distance rows'
+        // multipliers carried across grids) every node and midpoint keeps
+        // its clearance.
+        let (n, fine, stride) = (100, 10, 5);
+        let mut spec = HorizonSpec::new(Params::default(), 0.01, n);
+        spec.q = [100.0, 100.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        spec.coarse_tail = Some(CoarseTail {
+            fine_periods: fine,
+            stride,
+        });
+        spec.obstacles = vec![Obstacle {
+            x: 0.5,
+            y: 0.05,
+            radius: 0.1,
+        }];
+        spec.robot_radius = Some(0.05);
+        let mut h = Horizon::new(spec).unwrap();
+        let budget = StepBudget {
+            iterations: 500,
+            seconds: None,
+            first_iteration_deadline: None,
+        };
+        let mut x = [0.0; NX];
+        for c in 0..10 {
+            h.set_start_period(c);
+            let states: Vec<State> = h
+                .node_offsets()
+                .iter()
+                .map(|&t| {
+                    let mut r = [0.0; NX];
+                    r[0] = ((c + t) as f64 * 0.01).min(1.0);
+                    r
+                })
+                .collect();
+            let controls = vec![[0.0; NU]; h.n_torques()];
+            let out = h.solve(&x, &states, &controls, budget);
+            assert!(out.converged, "period {c}: {}", out.status);
+            assert_eq!(out.warm, c > 0, "period {c}");
+            let distance = |p: [f64; 2]| ((p[0] - 0.5).powi(2) + (p[1] - 0.05).powi(2)).sqrt();
+            for (j, w) in out.states.windows(2).enumerate() {
+                let mid = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+                for d in [distance([w[1][0], w[1][1]]), distance(mid)] {
+                    assert!(d >= 0.15 - 1e-6, "period {c} step {j}: {d}");
+                }
+            }
+            assert!(out.clearance_shortfall <= 1e-6, "period {c}");
+            // It goes round the disc, not back from it.
+            assert!(out.states.last().unwrap()[0] > 0.6, "period {c}");
+            x = out.states[1];
+        }
+    }
 }
