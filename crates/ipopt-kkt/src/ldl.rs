@@ -135,6 +135,19 @@ impl LowerPattern {
         self.n
     }
 
+    /// Whether this is the pattern of the 1-based compressed arrays `ia`
+    /// (`n + 1` column starts) and `ja` (row indices), as IPOPT passes them.
+    pub(crate) fn matches_one_based(
+        &self,
+        ia: &[std::os::raw::c_int],
+        ja: &[std::os::raw::c_int],
+    ) -> bool {
+        let one_based = |a: &[usize], b: &[std::os::raw::c_int]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(&x, &y)| x as i64 + 1 == i64::from(y))
+        };
+        one_based(&self.col_ptr, ia) && one_based(&self.row_idx, ja)
+    }
+
     /// The number of stored entries (lower triangle with diagonal).
     pub fn nnz(&self) -> usize {
         self.row_idx.len()

@@ -131,18 +131,13 @@ pub fn reusing_analyses<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
-/// A solver on an analysis of `pattern` kept by the current scope, if any
-/// (with the storage of one released earlier on it, if any).
-fn reused_analysis(pattern: &LowerPattern) -> Option<KktSolver> {
+/// A solver on an analysis kept by the current scope whose pattern `is`,
+/// if any (with the storage of one released earlier on it, if any).
+fn reused_analysis(is: impl Fn(&LowerPattern) -> bool) -> Option<KktSolver> {
     REUSE.with(|r| {
         let mut kept = r.borrow_mut();
         let kept = kept.as_mut()?;
-        let found = kept
-            .analyses
-            .iter()
-            .rev()
-            .find(|a| a.pattern == *pattern)?
-            .clone();
+        let found = kept.analyses.iter().rev().find(|a| is(&a.pattern))?.clone();
         Some(match kept.spares.iter().position(|s| s.is_on(&found)) {
             Some(i) => kept.spares.swap_remove(i),
             None => KktSolver::from_analysis(found),
@@ -398,31 +393,19 @@ impl Call {
         // SAFETY: scalar pointer, null or readable.
         let n = usize::try_from(unsafe { read(self.n)? }).map_err(|_| error::INPUT)?;
         if first == 1 {
-            // SAFETY: ia has n + 1 entries, ja ia[n] − 1 (contract).
-            let pattern = unsafe { self.pattern(n)? };
+            // A pattern a kept analysis has, as IPOPT passes it (each solve
+            // of a receding horizon): no conversion, and no checks beyond
+            // the comparison (a kept pattern passed them).
             if self.a.is_null() {
                 return Err(error::INPUT);
             }
-            // SAFETY: a has as many entries as the pattern (contract).
-            let values = unsafe { std::slice::from_raw_parts(self.a, pattern.nnz()) };
-            let start = Instant::now();
-            let solver = match reused_analysis(&pattern) {
+            // SAFETY: ia has n + 1 entries, ja ia[n] − 1 (contract).
+            let as_is = unsafe { self.raw_pattern(n) }
+                .and_then(|(ia, ja)| reused_analysis(|p| p.matches_one_based(ia, ja)));
+            let solver = match as_is {
                 Some(solver) => solver,
-                None => {
-                    let solver = if pattern.nnz() <= INLINE_ANALYSIS_ENTRIES {
-                        KktSolver::analyse(pattern, values)
-                    } else {
-                        let values = values.to_vec();
-                        crate::interrupt::abandonable(move || KktSolver::analyse(pattern, &values))
-                    }
-                    .map_err(|e| kkt_code(&e))?;
-                    keep_analysis(&solver);
-                    record(|s| {
-                        s.analyses += 1;
-                        s.analysis_time += start.elapsed();
-                    });
-                    solver
-                }
+                // SAFETY: as above, and a as many entries as the pattern.
+                None => unsafe { self.analyse(n)? },
             };
             if verbose {
                 eprintln!(
@@ -498,6 +481,56 @@ impl Call {
             .map(|&v| to_zero_based(v))
             .collect::<Result<Vec<_>, _>>()?;
         LowerPattern::new(n, col_ptr, row_idx).map_err(|e| kkt_code(&e))
+    }
+
+    /// IPOPT's `ia`, `ja` as they are, when readable.
+    ///
+    /// # Safety
+    /// As for [`Call::pattern`].
+    unsafe fn raw_pattern(&self, n: usize) -> Option<(&[c_int], &[c_int])> {
+        if self.ia.is_null() || self.ja.is_null() {
+            return None;
+        }
+        // SAFETY: n + 1 readable entries (contract).
+        let ia = unsafe { std::slice::from_raw_parts(self.ia, n + 1) };
+        let nnz = usize::try_from(ia[n]).ok()?.checked_sub(1)?;
+        // SAFETY: ia[n] − 1 readable entries (contract).
+        Some((ia, unsafe { std::slice::from_raw_parts(self.ja, nnz) }))
+    }
+
+    /// The analysis (phase 1) of IPOPT's pattern: a kept one of the same
+    /// pattern, or a new one.
+    ///
+    /// # Safety
+    /// As for [`Call::pattern`]; `a` has as many entries as the pattern.
+    unsafe fn analyse(&self, n: usize) -> Result<KktSolver, c_int> {
+        // SAFETY: ia has n + 1 entries, ja ia[n] − 1 (contract).
+        let pattern = unsafe { self.pattern(n)? };
+        if self.a.is_null() {
+            return Err(error::INPUT);
+        }
+        // SAFETY: a has as many entries as the pattern (contract).
+        let values = unsafe { std::slice::from_raw_parts(self.a, pattern.nnz()) };
+        let start = Instant::now();
+        let solver = match reused_analysis(|p| *p == pattern) {
+            Some(solver) => solver,
+            None => {
+                let solver = if pattern.nnz() <= INLINE_ANALYSIS_ENTRIES {
+                    KktSolver::analyse(pattern, values)
+                } else {
+                    let values = values.to_vec();
+                    crate::interrupt::abandonable(move || KktSolver::analyse(pattern, &values))
+                }
+                .map_err(|e| kkt_code(&e))?;
+                keep_analysis(&solver);
+                record(|s| {
+                    s.analyses += 1;
+                    s.analysis_time += start.elapsed();
+                });
+                solver
+            }
+        };
+        Ok(solver)
     }
 
     /// # Safety

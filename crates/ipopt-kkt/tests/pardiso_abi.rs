@@ -404,3 +404,41 @@ fn in_a_reusing_scope_a_later_solver_takes_the_released_one_s_storage_not_its_fa
         "one analysis for both"
     );
 }
+
+#[test]
+fn in_a_reusing_scope_a_pattern_of_the_same_size_but_other_entries_is_analysed_anew() {
+    // `banded(40)` and the same matrix with row 37's off-diagonal entry in
+    // column 39 instead of 38 (1-based): the same row starts `ia`, other
+    // columns `ja`. The kept analysis must not be taken for it, and both
+    // solve as a solver outside the scope does.
+    let first = banded(40);
+    let mut moved = banded(40);
+    let j = moved.ia[36] as usize - 1; // row 37: (37, 37), (37, 38)
+    assert_eq!(moved.ja[j + 1], 38);
+    moved.ja[j + 1] = 39;
+    assert_eq!(moved.ia, first.ia);
+    let b0: Vec<f64> = (0..40).map(|i| (i as f64 * 0.7).cos()).collect();
+    let solve = |inst: &mut Instance, m: &Csr| {
+        let mut x = b0.clone();
+        assert_eq!(inst.call(11, 40, m, &mut [], 0), error::NONE);
+        assert_eq!(inst.call(22, 40, m, &mut [], 0), error::NONE);
+        assert_eq!(inst.call(33, 40, m, &mut x, 1), error::NONE);
+        x
+    };
+    let want: Vec<Vec<f64>> = [&first, &moved]
+        .iter()
+        .map(|m| solve(&mut Instance::new(), m))
+        .collect();
+    pardiso::reset_thread_statistics();
+    let got: Vec<Vec<f64>> = ipopt_kkt::reusing_analyses(|| {
+        [&first, &moved, &first, &moved]
+            .iter()
+            .map(|m| solve(&mut Instance::new(), m))
+            .collect()
+    });
+    assert_eq!(pardiso::thread_statistics().analyses, 2, "one per pattern");
+    for (i, x) in got.iter().enumerate() {
+        assert_eq!(x, &want[i % 2], "solve {i}");
+    }
+    assert_ne!(want[0], want[1], "the two matrices differ");
+}

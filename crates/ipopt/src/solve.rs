@@ -221,6 +221,9 @@ impl Shape {
     }
 }
 
+/// The options of a `configure`: IPOPT's, and the output file.
+type Configured = (Vec<(String, OptionValue)>, Option<std::path::PathBuf>);
+
 /// One IPOPT application kept across solves, for problems solved again and
 /// again with new data (a receding horizon, a parameter sweep).
 ///
@@ -263,6 +266,10 @@ pub struct Session {
     handle: Option<SessionHandle>,
     previous: Option<Shape>,
     reused: bool,
+    /// The options IPOPT's application holds (set by the last successful
+    /// `configure`): a solve with the same ones does not set them again
+    /// (about 2 % of a warm 100 Hz horizon step).
+    configured: Option<Configured>,
     /// A solve used a linear solver that is not thread-safe (MUMPS): the
     /// application holds its instance, which is freed under the lock too.
     serial: bool,
@@ -301,6 +308,7 @@ impl Session {
             handle: Some(SessionHandle::new()?),
             previous: None,
             reused: false,
+            configured: None,
             serial: false,
         })
     }
@@ -345,7 +353,15 @@ impl Session {
         // Until this solve ends well, the next one starts afresh.
         self.previous = None;
         self.reused = false;
-        handle.configure(options)?;
+        let wanted = (
+            options.ipopt_options(),
+            options.output_path().map(|p| p.to_path_buf()),
+        );
+        if self.configured.as_ref() != Some(&wanted) {
+            self.configured = None;
+            handle.configure(options)?;
+            self.configured = Some(wanted);
+        }
 
         let (n, m) = (def.n, def.m);
         // In range: checked by Definition::read.

@@ -77,6 +77,19 @@ fn a_second_solve_of_the_same_shape_is_reoptimised_and_matches_a_fresh_one() {
         .unwrap();
     assert!(session.reused_last_structure());
     assert_same(&third, &first, "back to the original");
+
+    // Options are set again only when they change, and a change reaches
+    // IPOPT each time: 2 iterations stop the solve, then the original ones
+    // give the first solve's answer again.
+    let stopped = session
+        .solve(&mut Hs071::default(), &o.clone().max_iter(2), None)
+        .unwrap();
+    assert_eq!(stopped.iterations, 2);
+    assert!(!stopped.status.is_success(), "{:?}", stopped.status);
+    let again = session.solve(&mut Hs071::default(), &o, None).unwrap();
+    assert_same(&again, &first, "the original options again");
+    let again = session.solve(&mut Hs071::default(), &o, None).unwrap();
+    assert_same(&again, &first, "the same options, not set again");
 }
 
 #[test]
