@@ -392,7 +392,7 @@ pub const APPROXIMATE_CLEARANCE_SHORTFALL: f64 = 1e-6;
 /// crates/wip-track/README.md: with the whole horizon fine (100 model
 /// steps) 13769–15945 of 16000 steps stopped at the budget, p99 3.6–6.4
 /// ms, 19 deadline misses; with 0.25 s fine (41 model steps) 186–667
-/// stopped, p99 3.2–3.7 ms, no miss, the worst final errors within 20 %
+/// stopped, p99 3.2–3.7 ms, no miss, the worst final errors within 25 %
 /// but a push's on the nominal plant (2.6e-5 against 8.8e-7 m). 0.1 s
 /// (29 model steps) was little faster and less precise (mismatch, push 2
 /// and noise 3.2e-4 against 2.0e-4 m, the nominal push 1.6e-4 m); 0.5 s
