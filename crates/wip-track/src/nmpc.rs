@@ -420,6 +420,10 @@ pub const DEFAULT_HORIZON: f64 = 2.0;
 ///   9.1e-4 m both; nominal 9.7e-7 and 9.0e-7 m.
 /// - 100 Hz: 2 s = 200 steps, as before (4 seeds of mismatch + push 2 +
 ///   noise: the same errors as 1 s, p99 4.3 against 3.8 ms).
+///
+/// The steps are counted on the horizon's grid: with the coarse tail the
+/// plant's rate has by default ([`DEFAULT_FINE_HORIZON`]), 2 s fits at 100
+/// Hz (61 model steps) and 200 Hz (86).
 pub const DEFAULT_HORIZON_MODEL_STEPS: usize = 200;
 
 /// The largest number of steps of a horizon.
