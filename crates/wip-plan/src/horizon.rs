@@ -180,6 +180,22 @@ impl HorizonSpec {
         }
     }
 
+    /// The number of model steps of the horizon NLP: `n_steps · substeps`,
+    /// or with a coarse tail the fine part's, the bridge and the coarse
+    /// steps (the same at every start period).
+    pub fn model_steps(&self) -> usize {
+        let (n, m) = (self.n_steps, self.substeps);
+        match self.coarse_tail {
+            Some(CoarseTail {
+                fine_periods: f,
+                stride: c,
+            }) if f < n && c > 0 => f
+                .saturating_mul(m)
+                .saturating_add(1 + (n - f - 1).div_ceil(c)),
+            _ => n.saturating_mul(m),
+        }
+    }
+
     fn check(&self) -> Result<(), SpecError> {
         if !(self.h.is_finite() && self.h > 0.0) {
             return Err(SpecError::field("h", format!("{} must be > 0", self.h)));
@@ -362,6 +378,7 @@ impl Grid {
         }
         let mut torque_of_step: Vec<usize> = (0..f * m).map(|k| k / m).collect();
         torque_of_step.extend(f..f + 1 + coarse);
+        debug_assert_eq!(torque_of_step.len(), spec.model_steps());
         Grid {
             start_period: start,
             offsets,
@@ -480,15 +497,11 @@ impl Horizon {
         if spec.substeps > 1 {
             nlp.hold_torques(spec.substeps, fine_steps);
         }
+        // Each step's first hold row: the transcription's, NU a step.
         let mut hold_rows = vec![None; n];
-        let mut next_hold = 0;
-        for (k, slot) in hold_rows.iter_mut().enumerate().take(fine_steps) {
-            if k % spec.substeps != 0 {
-                *slot = Some(next_hold);
-                next_hold += NU;
-            }
+        for r in (0..nlp.n_hold_rows()).step_by(NU) {
+            hold_rows[nlp.hold_step(r)] = Some(r);
         }
-        debug_assert_eq!(next_hold, nlp.n_hold_rows());
         let (lo, hi) = crate::transcription::hard_bounds(&layout, &spec.bounds);
         let mut vars = Vec::new();
         for j in 1..=n {
@@ -1515,10 +1528,10 @@ mod tests {
         );
     }
 
-    #[test]
-    fn the_plans_obstacles_are_kept_out_of() {
-        let n = 40;
-        let mut spec = HorizonSpec::new(Params::default(), 0.05, n);
+    /// `n` steps of `h` tracking positions closely, past a disc of radius
+    /// 0.1 m at (0.5, 0.05) with a robot radius of 0.05 m.
+    fn past_a_disc(h: f64, n: usize) -> HorizonSpec {
+        let mut spec = HorizonSpec::new(Params::default(), h, n);
         spec.q = [100.0, 100.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
         spec.obstacles = vec![Obstacle {
             x: 0.5,
@@ -1526,7 +1539,13 @@ mod tests {
             radius: 0.1,
         }];
         spec.robot_radius = Some(0.05);
-        let mut h = Horizon::new(spec).unwrap();
+        spec
+    }
+
+    #[test]
+    fn the_plans_obstacles_are_kept_out_of() {
+        let n = 40;
+        let mut h = Horizon::new(past_a_disc(0.05, n)).unwrap();
         // The reference runs straight through the disc.
         let states: Vec<State> = (0..=n)
             .map(|j| {
@@ -1795,6 +1814,7 @@ mod tests {
         // periods from the loop's start, the bridge 1 to 5 periods.
         let (mut h, _) = tailed(100, 1, 10, 5);
         assert_eq!((h.model_steps(), h.n_torques()), (29, 29));
+        assert_eq!(h.spec().model_steps(), 29);
         for start in 0..12 {
             h.set_start_period(start);
             assert_eq!(h.start_period(), start);
@@ -1945,18 +1965,11 @@ mod tests {
         // multipliers carried across grids) every node and midpoint keeps
         // its clearance.
         let (n, fine, stride) = (100, 10, 5);
-        let mut spec = HorizonSpec::new(Params::default(), 0.01, n);
-        spec.q = [100.0, 100.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+        let mut spec = past_a_disc(0.01, n);
         spec.coarse_tail = Some(CoarseTail {
             fine_periods: fine,
             stride,
         });
-        spec.obstacles = vec![Obstacle {
-            x: 0.5,
-            y: 0.05,
-            radius: 0.1,
-        }];
-        spec.robot_radius = Some(0.05);
         let mut h = Horizon::new(spec).unwrap();
         let budget = StepBudget {
             iterations: 500,

@@ -304,6 +304,12 @@ impl Transcription {
         self.holds.len()
     }
 
+    /// The model step that hold row `i` (counted among the hold rows) holds
+    /// the torque of.
+    pub(crate) fn hold_step(&self, i: usize) -> usize {
+        self.layout.variable(self.holds[i].0).node()
+    }
+
     /// Number of dynamics rows (the first constraints).
     pub fn n_dynamics_rows(&self) -> usize {
         self.dynamics.n_constraints()

@@ -455,14 +455,20 @@ impl NmpcDesign {
         let fine_periods = fine_horizon
             .map(|f| (f / period).round().max(1.0))
             .filter(|_| per_plan_step > 1 || substeps > 1);
-        let model_steps = |periods: f64| -> f64 {
-            match fine_periods {
-                Some(f) if f < periods => {
-                    f * substeps as f64 + 1.0 + ((periods - f - 1.0) / per_plan_step as f64).ceil()
-                }
-                _ => periods * substeps as f64,
-            }
+        // The horizon of `periods` control periods, its coarse tail where
+        // the fine part is shorter than it.
+        let spec_of = |periods: f64| {
+            let mut h = HorizonSpec::new(reference.params, period, periods as usize);
+            h.substeps = substeps;
+            h.coarse_tail = fine_periods
+                .filter(|&f| f < periods)
+                .map(|f| wip_plan::CoarseTail {
+                    fine_periods: f as usize,
+                    stride: per_plan_step,
+                });
+            h
         };
+        let model_steps = |periods: f64| spec_of(periods).model_steps() as f64;
         let horizon = s.horizon.unwrap_or_else(|| {
             // Whole periods of at most DEFAULT_HORIZON_MODEL_STEPS model steps, at least one.
             let mut periods = (DEFAULT_HORIZON / period).round().max(1.0);
@@ -501,14 +507,7 @@ impl NmpcDesign {
                 bounds.tau_max = bounds.tau_max.min(t);
             }
         }
-        let mut horizon = HorizonSpec::new(reference.params, period, steps as usize);
-        horizon.substeps = substeps;
-        if let Some(f) = fine_periods.filter(|&f| f < steps) {
-            horizon.coarse_tail = Some(wip_plan::CoarseTail {
-                fine_periods: f as usize,
-                stride: per_plan_step,
-            });
-        }
+        let mut horizon = spec_of(steps);
         horizon.model = s.model;
         horizon.bounds = bounds;
         if let Some(l) = &limits {
