@@ -1,35 +1,56 @@
-//! IPOPT's CPU clock, answered per thread during a solve.
+//! IPOPT's CPU clock, answered per thread during a solve, without a system
+//! call per reading.
 //!
 //! IPOPT 3.11.9 times its parts with `getrusage(RUSAGE_SELF)`, four calls per
-//! timed task and no option to turn them off (3.12 added one): 5702 calls in
-//! the paper task's 17-iteration solve, about 650 ns each on this machine
-//! (a system call that sums every thread of the process under a lock), so
-//! 3.7 ms of a 30 ms solve. This module defines `getrusage` in the program,
-//! which the dynamic linker binds libipopt's calls to (the executable comes
-//! first in the symbol lookup). On a thread inside a solve it answers
-//! `RUSAGE_SELF` with `RUSAGE_THREAD`: that thread's usage, about 300 ns.
-//! That is also the right clock for IPOPT's `max_cpu_time` and timing
-//! statistics when solves run in parallel threads: the process's usage
-//! counts the other solves too. IPOPT reads the clock twice in a row (user,
-//! then system time) at each start and end of a task, so a call within
-//! [`REUSE_WITHIN`] of the last measurement gets that measurement again: half
-//! the calls then cost a monotonic-clock read (about 25 ns) instead. Every
-//! other call, and every call outside a solve, is passed to the kernel
-//! unchanged.
+//! timed task and no option to turn them off (3.12 added one): about 8000
+//! calls in the paper task's 11-iteration solve. `RUSAGE_SELF` is a system
+//! call that sums every thread of the process under a lock (1.4–1.7 µs each
+//! on this machine on 2026-12-21, 650 ns on 2026-12-15); even the thread's
+//! own `RUSAGE_THREAD` costs 1.0 µs, 4 ms of a 25–33 ms solve. This module
+//! defines `getrusage` in the program, which the dynamic linker binds
+//! libipopt's calls to (the executable comes first in the symbol lookup). On
+//! a thread inside a solve it answers `RUSAGE_SELF` with that thread's usage,
+//! which is also the right clock for IPOPT's `max_cpu_time` and timing
+//! statistics when solves run in parallel threads (the process's usage
+//! counts the other solves too).
+//!
+//! The kernel is asked at most once per [`REFRESH`]: in between, the answer
+//! is the last measurement plus the wall time since (added to the user
+//! time), as if the thread had run all along. An answer is never below an
+//! earlier one. So IPOPT's CPU times run ahead of the kernel's by at most
+//! the time the thread waited within one [`REFRESH`] window, and never
+//! further: the next measurement catches up (tested below). Every other
+//! call, and every call outside a solve, is passed to the kernel unchanged.
 
 use std::cell::Cell;
 use std::os::raw::c_int;
 use std::time::{Duration, Instant};
 
-/// How old a measurement may be to answer a call again: the resolution of
-/// `struct rusage` (1 µs) and of the scheduler's accounting are of this order.
-pub(crate) const REUSE_WITHIN: Duration = Duration::from_micros(2);
+/// How often the kernel is asked during a solve: a system call per
+/// [`REFRESH`] costs 0.2 % of the thread's time, and bounds how far IPOPT's
+/// CPU clock may run ahead of the thread's (see the module docs).
+pub(crate) const REFRESH: Duration = Duration::from_micros(500);
 
 thread_local! {
     /// Set while this thread runs IPOPT.
     static PER_THREAD: Cell<bool> = const { Cell::new(false) };
     /// This thread's last measurement inside a solve, and when it was taken.
     static LAST: Cell<Option<(Instant, libc::rusage)>> = const { Cell::new(None) };
+    /// The last answer's user and system times (µs): answers never go back.
+    static FLOOR: Cell<(i64, i64)> = const { Cell::new((0, 0)) };
+}
+
+/// A `timeval` in microseconds.
+fn micros(t: libc::timeval) -> i64 {
+    t.tv_sec * 1_000_000 + t.tv_usec
+}
+
+/// Microseconds as a `timeval`.
+fn timeval(us: i64) -> libc::timeval {
+    libc::timeval {
+        tv_sec: us.div_euclid(1_000_000),
+        tv_usec: us.rem_euclid(1_000_000),
+    }
 }
 
 /// Answers `RUSAGE_SELF` with this thread's usage until dropped.
@@ -79,23 +100,36 @@ pub unsafe extern "C" fn getrusage(who: c_int, usage: *mut libc::rusage) -> c_in
     if !(per_thread && who == libc::RUSAGE_SELF) {
         return unsafe { kernel_getrusage(who, usage) };
     }
+    if usage.is_null() {
+        // The kernel's answer (EFAULT), errno included.
+        return unsafe { kernel_getrusage(who, usage) };
+    }
     let now = Instant::now();
-    if !usage.is_null() {
-        if let Ok(Some((taken, last))) = LAST.try_with(|l| l.get()) {
-            if now.duration_since(taken) < REUSE_WITHIN {
-                // SAFETY: non-null, and the caller provides room for one rusage.
-                unsafe { usage.write(last) };
-                return 0;
+    let last = LAST.try_with(|l| l.get()).ok().flatten();
+    let (taken, measured) = match last {
+        Some((taken, measured)) if now.duration_since(taken) < REFRESH => (taken, measured),
+        _ => {
+            let r = unsafe { kernel_getrusage(libc::RUSAGE_THREAD, usage) };
+            if r != 0 {
+                return r;
             }
+            // SAFETY: the kernel has just filled it.
+            let measured = unsafe { usage.read() };
+            let _ = LAST.try_with(|l| l.set(Some((now, measured))));
+            (now, measured)
         }
-    }
-    let r = unsafe { kernel_getrusage(libc::RUSAGE_THREAD, usage) };
-    if r == 0 {
-        // SAFETY: the kernel has just filled it.
-        let measured = unsafe { usage.read() };
-        let _ = LAST.try_with(|l| l.set(Some((now, measured))));
-    }
-    r
+    };
+    let ran = now.duration_since(taken).as_micros() as i64;
+    let floor = FLOOR.try_with(|f| f.get()).unwrap_or((0, 0));
+    let user = (micros(measured.ru_utime) + ran).max(floor.0);
+    let system = micros(measured.ru_stime).max(floor.1);
+    let _ = FLOOR.try_with(|f| f.set((user, system)));
+    let mut answer = measured;
+    answer.ru_utime = timeval(user);
+    answer.ru_stime = timeval(system);
+    // SAFETY: non-null, and the caller provides room for one rusage.
+    unsafe { usage.write(answer) };
+    0
 }
 
 /// CPU time (s) the calling thread has used so far, by the kernel's
@@ -211,8 +245,9 @@ mod tests {
         assert!(self_inside < 0.04, "RUSAGE_SELF inside {self_inside} s");
         assert!((self_inside - thread_inside).abs() < 0.01);
         assert!(p1 - p0 >= 0.05, "process clock {p0} → {p1}");
-        // Two calls in a row inside a solve: the second is (usually) the
-        // first's answer; after the reuse window, a new measurement.
+        // Two calls in a row inside a solve: the second answer is the
+        // first's plus the wall time between them (no new measurement),
+        // never less; after spinning past the refresh window, a new one.
         {
             let _clock = ThreadClock::enter();
             let mut u = [std::mem::MaybeUninit::<libc::rusage>::zeroed(); 2];
@@ -223,19 +258,19 @@ mod tests {
             }
             // SAFETY: both written above.
             let (a, b) = unsafe { (u[0].assume_init(), u[1].assume_init()) };
-            let micros = |t: libc::timeval| t.tv_sec as f64 * 1e6 + t.tv_usec as f64;
             let step =
                 micros(b.ru_utime) + micros(b.ru_stime) - micros(a.ru_utime) - micros(a.ru_stime);
-            // Usually the same answer (reused); never backwards (valgrind is slow).
+            // Never backwards; small (valgrind is slow).
             assert!(
-                (0.0..10_000.0).contains(&step),
+                (0..10_000).contains(&step),
                 "{step} µs between two calls in a row"
             );
             let before = cpu_seconds(libc::RUSAGE_SELF);
             burn(0.005);
             let after = cpu_seconds(libc::RUSAGE_SELF);
+            // `before` may run ahead of the thread by up to one window.
             assert!(
-                after - before >= 0.005,
+                after - before >= 0.005 - REFRESH.as_secs_f64(),
                 "a fresh measurement after spinning: {before} → {after}"
             );
         }
@@ -244,5 +279,41 @@ mod tests {
         let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
         // SAFETY: a valid rusage; the kernel answers EINVAL.
         assert_eq!(unsafe { getrusage(12345, u.as_mut_ptr()) }, -1);
+    }
+
+    /// The answers inside a solve, while the thread mostly sleeps: a
+    /// sleeping thread uses no CPU, so they may run ahead of the kernel's
+    /// account by at most one refresh window (plus the little CPU the loop
+    /// uses), and they never go back.
+    #[test]
+    fn a_waiting_thread_s_clock_runs_ahead_by_at_most_one_window() {
+        let _clock = ThreadClock::enter();
+        let start = (
+            cpu_seconds(libc::RUSAGE_SELF),
+            cpu_seconds(libc::RUSAGE_THREAD),
+        );
+        let mut previous = start.0;
+        let deadline = Instant::now() + Duration::from_millis(60);
+        while Instant::now() < deadline {
+            std::thread::sleep(Duration::from_micros(100));
+            let answer = cpu_seconds(libc::RUSAGE_SELF);
+            assert!(
+                answer >= previous,
+                "the clock went back: {previous} → {answer}"
+            );
+            previous = answer;
+        }
+        let used = cpu_seconds(libc::RUSAGE_THREAD) - start.1;
+        let answered = previous - start.0;
+        // The kernel's account has a resolution of a scheduler tick at worst.
+        let slack = REFRESH.as_secs_f64() + 0.004;
+        assert!(
+            answered <= used + slack,
+            "answered {answered} s of CPU, the thread used {used} s in 60 ms of sleeps"
+        );
+        assert!(
+            answered < 0.03,
+            "answered {answered} s of CPU in 60 ms of sleeps"
+        );
     }
 }

@@ -26,9 +26,10 @@
 //!   Debian's sequential MUMPS is not thread-safe.
 //! - **CPU clock**: during a solve, IPOPT's CPU times (its timing
 //!   statistics, `max_cpu_time`) are those of the solving thread, not the
-//!   whole process: the crate defines the `getrusage` that libipopt calls
-//!   (`cpu_time.rs`, with the measurement: 9 % of the paper task's solve
-//!   time and 13 % of a warm nmpc step was this clock).
+//!   whole process, and cost no system call per reading: the crate defines
+//!   the `getrusage` that libipopt calls (`cpu_time.rs`, with the
+//!   measurements; IPOPT 3.11 reads it about 8000 times in the paper task's
+//!   solve, and each system call costs about 1 µs).
 //! - **Solving again**: a [`Session`] keeps IPOPT's application and, for a
 //!   problem of the previous solve's shape (sizes, patterns, kinds of
 //!   bounds, options), its internal structures, so that a receding-horizon
