@@ -8,7 +8,8 @@
 //!    ms per iteration, its growth per 4× N, the built-in solver's analysis
 //!    time; MUMPS up to `WIP_BENCH_MUMPS_MAX_N` (2560; its analysis alone takes
 //!    seconds beyond);
-//! 3. eight solves in two threads against the same eight one after the other.
+//! 3. eight solves in two threads against the same eight one after the other,
+//!    `WIP_BENCH_RUNS` rounds in alternating order, the median of their ratios.
 //!
 //! Printed and saved as JSON under `out/bench/linear_solvers.json`.
 //! Run with `cargo bench -p wip-plan --bench linear_solvers` (or `make bench`).
@@ -197,10 +198,13 @@ fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Va
     sweep.into()
 }
 
-/// Table 3: eight solves in two threads against one after the other.
-fn two_threads(spec: &Spec) -> serde_json::Value {
+/// Table 3: eight solves in two threads against the same eight one after
+/// the other, `rounds` times, the two orders alternating from round to round
+/// (a shared machine's speed drifts over seconds): the median of the rounds'
+/// ratios.
+fn two_threads(spec: &Spec, rounds: usize) -> serde_json::Value {
     println!(
-        "\n== Eight solves (both models, four times): two threads against one after the other"
+        "\n== Eight solves (both models, four times): two threads against one after the other, {rounds} rounds"
     );
     let jobs: Vec<Formulation> = (0..8)
         .map(|i| {
@@ -211,29 +215,53 @@ fn two_threads(spec: &Spec) -> serde_json::Value {
             }
         })
         .collect();
-    let start = Instant::now();
-    for &m in &jobs {
-        solve(spec, m, LinearSolverKind::Builtin);
-    }
-    let serial = start.elapsed().as_secs_f64();
-    let start = Instant::now();
-    std::thread::scope(|scope| {
-        for half in jobs.chunks(4) {
-            scope.spawn(move || {
-                for &m in half {
-                    solve(spec, m, LinearSolverKind::Builtin);
-                }
-            });
+    let serial = || {
+        let start = Instant::now();
+        for &m in &jobs {
+            solve(spec, m, LinearSolverKind::Builtin);
         }
-    });
-    let parallel = start.elapsed().as_secs_f64();
-    println!(
-        "serial {:.1} ms, two threads {:.1} ms: ratio {:.2} (target <= 0.6)",
-        1e3 * serial,
-        1e3 * parallel,
-        parallel / serial
-    );
-    serde_json::json!({"serial_seconds": serial, "parallel_seconds": parallel, "ratio": parallel / serial})
+        start.elapsed().as_secs_f64()
+    };
+    let parallel = || {
+        let start = Instant::now();
+        std::thread::scope(|scope| {
+            for half in jobs.chunks(4) {
+                scope.spawn(move || {
+                    for &m in half {
+                        solve(spec, m, LinearSolverKind::Builtin);
+                    }
+                });
+            }
+        });
+        start.elapsed().as_secs_f64()
+    };
+    let (mut serials, mut parallels, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for round in 0..rounds.max(1) {
+        let (s, p) = if round % 2 == 0 {
+            let s = serial();
+            (s, parallel())
+        } else {
+            let p = parallel();
+            (serial(), p)
+        };
+        println!(
+            "round {round}: serial {:.1} ms, two threads {:.1} ms: ratio {:.2}",
+            1e3 * s,
+            1e3 * p,
+            p / s
+        );
+        serials.push(s);
+        parallels.push(p);
+        ratios.push(p / s);
+    }
+    let ratio = median(ratios.clone());
+    println!("median ratio {ratio:.2} (target <= 0.6)");
+    serde_json::json!({
+        "serial_seconds": median(serials),
+        "parallel_seconds": median(parallels),
+        "ratio": ratio,
+        "round_ratios": ratios,
+    })
 }
 
 fn main() {
@@ -252,6 +280,6 @@ fn main() {
         "horizon_sweep".into(),
         horizon_sweep(&spec, &root, mumps_max_n),
     );
-    json.insert("two_threads".into(), two_threads(&spec));
+    json.insert("two_threads".into(), two_threads(&spec, runs));
     common::save("linear_solvers", &json.into());
 }
