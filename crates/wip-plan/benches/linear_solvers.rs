@@ -11,7 +11,9 @@
 //! 3. eight solves in two threads against the same eight one after the other,
 //!    `WIP_BENCH_RUNS` rounds in alternating order, the median of their ratios.
 //!
-//! Printed and saved as JSON under `out/bench/linear_solvers.json`.
+//! `WIP_BENCH_ONLY` (a comma-separated list of `paper`, `obstacles`, `sweep`,
+//! `threads`) runs only those tables. Printed and saved as JSON under
+//! `out/bench/linear_solvers.json`.
 //! Run with `cargo bench -p wip-plan --bench linear_solvers` (or `make bench`).
 
 mod common;
@@ -269,17 +271,30 @@ fn main() {
     let spec = common::paper_spec();
     let runs = env_usize("WIP_BENCH_RUNS", 5);
     let mumps_max_n = env_usize("WIP_BENCH_MUMPS_MAX_N", 2560);
+    // `WIP_BENCH_ONLY=obstacles,threads` runs only those tables (to repeat
+    // one on a noisy machine); the saved file then has only them.
+    let only = std::env::var("WIP_BENCH_ONLY").unwrap_or_default();
+    let wanted = |table: &str| only.is_empty() || only.split(',').any(|t| t.trim() == table);
     let mut json = serde_json::Map::new();
-    json.insert("paper_task".into(), task_table("Paper task", &spec, runs));
-    let obstacles = Spec::from_file(&root.join("examples/obstacles-5.json")).expect("obstacles-5");
-    json.insert(
-        "obstacles_5".into(),
-        task_table("Obstacles-5", &obstacles, runs),
-    );
-    json.insert(
-        "horizon_sweep".into(),
-        horizon_sweep(&spec, &root, mumps_max_n),
-    );
-    json.insert("two_threads".into(), two_threads(&spec, runs));
+    if wanted("paper") {
+        json.insert("paper_task".into(), task_table("Paper task", &spec, runs));
+    }
+    if wanted("obstacles") {
+        let obstacles =
+            Spec::from_file(&root.join("examples/obstacles-5.json")).expect("obstacles-5");
+        json.insert(
+            "obstacles_5".into(),
+            task_table("Obstacles-5", &obstacles, runs),
+        );
+    }
+    if wanted("sweep") {
+        json.insert(
+            "horizon_sweep".into(),
+            horizon_sweep(&spec, &root, mumps_max_n),
+        );
+    }
+    if wanted("threads") {
+        json.insert("two_threads".into(), two_threads(&spec, runs));
+    }
     common::save("linear_solvers", &json.into());
 }
