@@ -38,7 +38,7 @@ pub(crate) fn matched_amd(
     pattern: &LowerPattern,
     values: &[f64],
 ) -> Result<MatchedOrdering, KktError> {
-    let graph = Graph::new(pattern, values);
+    let graph = Graph::new(pattern, values)?;
     let mate = graph.match_zero_diagonals();
     let (members, compressed_ptr, compressed_idx) = graph.compress(&mate);
     let perm = minimum_degree(members.len(), &compressed_ptr, &compressed_idx)?;
@@ -51,17 +51,26 @@ pub(crate) fn matched_amd(
 }
 
 /// The symmetric adjacency (both triangles, no diagonal) with scaled
-/// magnitudes, and each row's scaled diagonal.
+/// magnitudes, and each row's scaled diagonal. A neighbour is a `u32` and
+/// its magnitude an `f32` (the matching only compares magnitudes): half the
+/// bytes of `(usize, f64)`, and the graph is built and walked in scattered
+/// order (at N = 10240 it has 1.25 M entries).
 struct Graph {
     n: usize,
     adj_ptr: Vec<usize>,
-    adj: Vec<(usize, f64)>,
+    adj: Vec<(u32, f32)>,
     diagonal: Vec<f64>,
 }
 
 impl Graph {
-    fn new(pattern: &LowerPattern, values: &[f64]) -> Graph {
+    fn new(pattern: &LowerPattern, values: &[f64]) -> Result<Graph, KktError> {
         let n = pattern.order();
+        if u32::try_from(n).is_err() {
+            return Err(KktError::Pattern(format!(
+                "order {n} is over the ordering's limit of {} rows",
+                u32::MAX
+            )));
+        }
         let (col_ptr, row_idx) = pattern.arrays();
         let scale = pattern.symmetric_scaling(values);
         let mut degree = vec![0usize; n];
@@ -82,29 +91,38 @@ impl Graph {
             adj_ptr[j + 1] = adj_ptr[j] + degree[j];
         }
         let mut fill = adj_ptr.clone();
-        let mut adj = vec![(0usize, 0.0f64); adj_ptr[n]];
+        let mut adj = vec![(0u32, 0.0f32); adj_ptr[n]];
         for j in 0..n {
             for p in col_ptr[j]..col_ptr[j + 1] {
                 let i = row_idx[p];
                 if i != j {
-                    let w = (values[p] * scale[i] * scale[j]).abs();
-                    adj[fill[i]] = (j, w);
+                    let w = (values[p] * scale[i] * scale[j]).abs() as f32;
+                    // Both fit: n ≤ u32::MAX (checked above).
+                    adj[fill[i]] = (j as u32, w);
                     fill[i] += 1;
-                    adj[fill[j]] = (i, w);
+                    adj[fill[j]] = (i as u32, w);
                     fill[j] += 1;
                 }
             }
         }
-        Graph {
+        Ok(Graph {
             n,
             adj_ptr,
             adj,
             diagonal,
-        }
+        })
     }
 
-    fn neighbours(&self, i: usize) -> &[(usize, f64)] {
-        &self.adj[self.adj_ptr[i]..self.adj_ptr[i + 1]]
+    /// Row `i`'s neighbours and their scaled magnitudes.
+    fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+        self.adj[self.adj_ptr[i]..self.adj_ptr[i + 1]]
+            .iter()
+            .map(|&(v, w)| (v as usize, w))
+    }
+
+    /// How many neighbours row `i` has.
+    fn degree(&self, i: usize) -> usize {
+        self.adj_ptr[i + 1] - self.adj_ptr[i]
     }
 
     /// 1. Matches zero-diagonal rows, the most constrained first (Karp–Sipser's
@@ -130,21 +148,15 @@ impl Graph {
         for r in (0..n).filter(|&r| zero_diagonal[r]) {
             let leaf = self
                 .neighbours(r)
-                .iter()
-                .filter(|&&(v, _)| mate[v] == NONE && self.neighbours(v).len() == 1)
-                .fold((NONE, -1.0), |b, &(v, w)| if w > b.1 { (v, w) } else { b });
+                .filter(|&(v, _)| mate[v] == NONE && self.degree(v) == 1)
+                .fold((NONE, -1.0), |b, (v, w)| if w > b.1 { (v, w) } else { b });
             if mate[r] == NONE && leaf.0 != NONE {
                 mate[r] = leaf.0;
                 mate[leaf.0] = r;
             }
         }
         let mut free: Vec<usize> = (0..n)
-            .map(|r| {
-                self.neighbours(r)
-                    .iter()
-                    .filter(|&&(u, _)| mate[u] == NONE)
-                    .count()
-            })
+            .map(|r| self.neighbours(r).filter(|&(u, _)| mate[u] == NONE).count())
             .collect();
         // Bucket queue of unmatched zero-diagonal rows by their number of free neighbours.
         let max_degree = free.iter().copied().max().unwrap_or(0);
@@ -173,9 +185,8 @@ impl Graph {
             }
             let best = self
                 .neighbours(r)
-                .iter()
-                .filter(|&&(v, _)| mate[v] == NONE)
-                .fold((NONE, -1.0), |b, &(v, w)| if w > b.1 { (v, w) } else { b });
+                .filter(|&(v, _)| mate[v] == NONE)
+                .fold((NONE, -1.0), |b, (v, w)| if w > b.1 { (v, w) } else { b });
             if best.0 == NONE {
                 continue; // no free neighbour left: stays single
             }
@@ -183,7 +194,7 @@ impl Graph {
             mate[r] = v;
             mate[v] = r;
             for matched in [r, v] {
-                for &(u, _) in self.neighbours(matched) {
+                for (u, _) in self.neighbours(matched) {
                     if mate[u] == NONE && free[u] > 0 {
                         free[u] -= 1;
                         if zero_diagonal[u] {
@@ -237,7 +248,7 @@ impl Graph {
         for (c, m) in members.iter().enumerate() {
             let start = idx.len();
             for &i in m.iter().filter(|&&i| i != NONE) {
-                for &(j, _) in self.neighbours(i) {
+                for (j, _) in self.neighbours(i) {
                     let cj = node[j];
                     if cj != c && mark[cj] != c {
                         mark[cj] = c;
@@ -282,7 +293,7 @@ const AUGMENT_BUDGET: usize = 2_000;
 fn augment(
     root: usize,
     adj_ptr: &[usize],
-    adj: &[(usize, f64)],
+    adj: &[(u32, f32)],
     mate: &mut [usize],
     visited: &mut [usize],
 ) {
@@ -296,7 +307,7 @@ fn augment(
             stack.pop();
             continue;
         }
-        let v = adj[next].0;
+        let v = adj[next].0 as usize;
         stack[top].1 = next + 1;
         if visited[v] == root {
             continue;
