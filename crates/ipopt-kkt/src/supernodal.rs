@@ -257,7 +257,11 @@ impl Structure {
         let n = s.nrows();
         let mut begin = Vec::new();
         let mut end: Vec<usize> = Vec::new();
-        let mut patterns: Vec<Vec<usize>> = Vec::new();
+        // The supernodes' patterns one after the other (`pattern_ptr[k]..`):
+        // flat, not a vector per supernode (45 k allocations at N = 10240).
+        let mut pattern: Vec<usize> = Vec::new();
+        let mut pattern_ptr = vec![0usize];
+        let mut union: Vec<usize> = Vec::new();
         for k in 0..s.n_supernodes() {
             let (b, e) = (s.supernode_begin()[k], s.supernode_end()[k]);
             let p = s.supernode(k).pattern();
@@ -269,46 +273,42 @@ impl Structure {
                 // entry), so supernode k is the previous one's parent: the
                 // joined supernode's rows below are the union of both
                 // patterns without the joined columns.
-                let last = patterns.len() - 1;
-                let mut union: Vec<usize> = patterns[last]
-                    .iter()
-                    .copied()
-                    .filter(|&r| r >= e)
-                    .chain(p.iter().copied())
-                    .collect();
+                let last_start = pattern_ptr[pattern_ptr.len() - 2];
+                union.clear();
+                union.extend(pattern[last_start..].iter().copied().filter(|&r| r >= e));
+                union.extend_from_slice(p);
                 union.sort_unstable();
                 union.dedup();
-                patterns[last] = union;
-                end[last] = e;
+                pattern.truncate(last_start);
+                pattern.extend_from_slice(&union);
+                *pattern_ptr.last_mut().expect("a supernode before") = pattern.len();
+                *end.last_mut().expect("a supernode before") = e;
             } else {
                 begin.push(b);
                 end.push(e);
-                patterns.push(p.to_vec());
+                pattern.extend_from_slice(p);
+                pattern_ptr.push(pattern.len());
             }
         }
-        Structure::from_supernodes(n, begin, end, patterns)
+        Structure::from_supernodes(n, begin, end, pattern_ptr, pattern)
     }
 
     /// The structure of the supernodes `begin[k]..end[k]` whose rows below
-    /// the diagonal block are `patterns[k]` (sorted).
+    /// the diagonal block are `pattern[pattern_ptr[k]..pattern_ptr[k + 1]]`
+    /// (sorted).
     fn from_supernodes(
         n: usize,
         begin: Vec<usize>,
         end: Vec<usize>,
-        patterns: Vec<Vec<usize>>,
+        pattern_ptr: Vec<usize>,
+        pattern: Vec<usize>,
     ) -> Structure {
         let ns = begin.len();
-        let mut pattern_ptr = Vec::with_capacity(ns + 1);
-        let mut pattern = Vec::new();
         let mut panel_ptr = Vec::with_capacity(ns + 1);
-        pattern_ptr.push(0);
         panel_ptr.push(0);
         for k in 0..ns {
-            let p = &patterns[k];
-            pattern.extend_from_slice(p);
-            pattern_ptr.push(pattern.len());
             let ncols = end[k] - begin[k];
-            let nrows = ncols + p.len();
+            let nrows = ncols + pattern_ptr[k + 1] - pattern_ptr[k];
             panel_ptr.push(panel_ptr[k] + nrows * ncols);
         }
         let super_of = supernode_of(n, &begin, &end);
