@@ -302,7 +302,12 @@ impl Analysis {
     /// Factorises the matrix with this pattern and lower-triangle `values`.
     /// Factorises `values`, reusing `buffers` (a previous factorisation's
     /// storage and the W scratch), which saves fresh pages on every call.
-    fn factorize(&self, values: &[f64], buffers: &mut Buffers) -> Result<Numeric, KktError> {
+    fn factorize(
+        &self,
+        values: &[f64],
+        buffers: &mut Buffers,
+        keep_values: bool,
+    ) -> Result<Numeric, KktError> {
         let pattern = &self.pattern;
         let (n, col_ptr, row_idx) = (pattern.n, &pattern.col_ptr, &pattern.row_idx);
         if values.len() != pattern.nnz() {
@@ -345,13 +350,25 @@ impl Analysis {
         // 2. The scaled entries for the kernel, and the entries for the solves' residuals.
         buffers.scaled.resize(values.len(), 0.0);
         let mut copy = std::mem::take(&mut buffers.values);
-        copy.resize(values.len(), 0.0);
-        for j in 0..n {
-            let sj = scale[j];
-            for p in col_ptr[j]..col_ptr[j + 1] {
-                let v = values[p];
-                copy[p] = v;
-                buffers.scaled[p] = v * scale[row_idx[p]] * sj;
+        if keep_values {
+            copy.resize(values.len(), 0.0);
+            for j in 0..n {
+                let sj = scale[j];
+                for p in col_ptr[j]..col_ptr[j + 1] {
+                    let v = values[p];
+                    copy[p] = v;
+                    buffers.scaled[p] = v * scale[row_idx[p]] * sj;
+                }
+            }
+        } else {
+            // Nothing will refine against them (see
+            // `KktSolver::factorize_for_unrefined_solves`).
+            copy.clear();
+            for j in 0..n {
+                let sj = scale[j];
+                for p in col_ptr[j]..col_ptr[j + 1] {
+                    buffers.scaled[p] = values[p] * scale[row_idx[p]] * sj;
+                }
             }
         }
         let factor = self.structure.factorize(
@@ -511,7 +528,33 @@ impl KktSolver {
             self.buffers.values = old.values;
             self.buffers.scale = old.scale;
         }
-        let numeric = self.analysis.factorize(values, &mut self.buffers)?;
+        self.factorize_keeping(values, true)
+    }
+
+    /// [`KktSolver::factorize`] for a caller whose solves all use
+    /// [`Refinement::None`] (IPOPT, which refines its own system): the
+    /// values are not copied for the residuals (at N = 10240 a 6.6 MB
+    /// stream per factorisation). A refining solve after it is an error.
+    pub(crate) fn factorize_for_unrefined_solves(
+        &mut self,
+        values: &[f64],
+    ) -> Result<Inertia, KktError> {
+        self.factorize_keeping(values, false)
+    }
+
+    fn factorize_keeping(
+        &mut self,
+        values: &[f64],
+        keep_values: bool,
+    ) -> Result<Inertia, KktError> {
+        if let Some(old) = self.numeric.take() {
+            self.buffers.factor = old.factor;
+            self.buffers.values = old.values;
+            self.buffers.scale = old.scale;
+        }
+        let numeric = self
+            .analysis
+            .factorize(values, &mut self.buffers, keep_values)?;
         let inertia = numeric.factor.inertia;
         self.numeric = Some(numeric);
         Ok(inertia)
@@ -602,6 +645,11 @@ impl Numeric {
                 self.solve_scaled(analysis, b, work)?;
             }
             return Ok(report);
+        }
+        if self.values.len() != analysis.pattern.nnz() {
+            return Err(KktError::Internal(
+                "a refining solve after a factorisation that kept no values".into(),
+            ));
         }
         for b in rhs.chunks_exact_mut(n) {
             let mut x = std::mem::take(&mut work.x);
@@ -703,4 +751,47 @@ impl Workspace {
 
 fn norm_inf(v: &[f64]) -> f64 {
     crate::supernodal::abs_max(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Pardiso path's factorisation keeps no values: its unrefined
+    /// solves are right, and a refining solve is refused, not answered
+    /// against missing values.
+    #[test]
+    fn a_factorisation_for_unrefined_solves_refuses_to_refine() {
+        // [[2, 1], [1, -3]] in lower CSC: column 0 rows 0, 1; column 1 row 1.
+        let pattern = LowerPattern::new(2, vec![0, 2, 3], vec![0, 1, 1]).unwrap();
+        let values = [2.0, 1.0, -3.0];
+        let mut solver = KktSolver::analyse(pattern, &values).unwrap();
+        let inertia = solver.factorize_for_unrefined_solves(&values).unwrap();
+        assert_eq!(
+            (inertia.positive, inertia.negative, inertia.zero),
+            (1, 1, 0)
+        );
+        // A x = b for x = (1, 2): b = (2 + 2, 1 − 6) = (4, −5).
+        let mut x = [4.0, -5.0];
+        solver
+            .solve_in_place_with(&mut x, Refinement::None)
+            .unwrap();
+        assert!(
+            (x[0] - 1.0).abs() < 1e-14 && (x[1] - 2.0).abs() < 1e-14,
+            "{x:?}"
+        );
+        let mut y = [4.0, -5.0];
+        assert!(matches!(
+            solver.solve_in_place(&mut y),
+            Err(KktError::Internal(_))
+        ));
+        // The public factorisation keeps them again.
+        solver.factorize(&values).unwrap();
+        let report = solver.solve_in_place(&mut y).unwrap();
+        assert!(report.backward_error.is_some());
+        assert!(
+            (y[0] - 1.0).abs() < 1e-14 && (y[1] - 2.0).abs() < 1e-14,
+            "{y:?}"
+        );
+    }
 }

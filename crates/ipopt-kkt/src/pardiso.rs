@@ -546,7 +546,8 @@ impl Call {
             dump_matrix(handle.solver.pattern(), values);
         }
         let start = Instant::now();
-        let result = handle.solver.factorize(values);
+        // IPOPT's solves are unrefined (it refines its own system).
+        let result = handle.solver.factorize_for_unrefined_solves(values);
         let elapsed = start.elapsed();
         let inertia = result.map_err(|e| kkt_code(&e))?;
         let singular = inertia.zero > 0;
