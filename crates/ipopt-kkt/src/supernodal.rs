@@ -241,8 +241,10 @@ pub(crate) struct Structure {
     /// go where in its front (`assembly_offset`: the offset in its panel
     /// without delayed columns, column-major); see [`Structure::assemble_from`].
     assembly_ptr: Vec<usize>,
-    assembly_source: Vec<usize>,
-    assembly_offset: Vec<usize>,
+    /// `u32`: every factorisation streams both (a share of the memory it
+    /// touches); [`Structure::assemble_from`] checks that they fit.
+    assembly_source: Vec<u32>,
+    assembly_offset: Vec<u32>,
 }
 
 impl Structure {
@@ -418,9 +420,20 @@ impl Structure {
                 offset[q] = (col - panel.begin) * panel.nrows + local_row;
             }
         }
+        let narrow = |v: Vec<usize>, what: &str| {
+            v.into_iter()
+                .map(u32::try_from)
+                .collect::<Result<Vec<u32>, _>>()
+                .map_err(|_| {
+                    KktError::Pattern(format!(
+                        "{what} over the solver's limit of {} (a front or a matrix too large)",
+                        u32::MAX
+                    ))
+                })
+        };
+        self.assembly_source = narrow(source, "an entry index")?;
+        self.assembly_offset = narrow(offset, "a front offset")?;
         self.assembly_ptr = ptr;
-        self.assembly_source = source;
-        self.assembly_offset = offset;
         Ok(())
     }
 }
@@ -1141,14 +1154,15 @@ impl Structure {
         let sources = &self.assembly_source[entries.clone()];
         if delayed_in == 0 {
             for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
-                front[t] += scaled[p];
+                front[t as usize] += scaled[p as usize];
             }
         } else {
             // Rare: the static offsets shift by the delayed columns.
             let static_rows = nrows - delayed_in;
             for (&p, &t) in sources.iter().zip(&self.assembly_offset[entries]) {
+                let t = t as usize;
                 let (c, r) = (t / static_rows, t % static_rows);
-                front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p];
+                front[(delayed_in + c) * nrows + delayed_in + r] += scaled[p as usize];
             }
         }
         let mut delayed_before = 0;
