@@ -546,7 +546,10 @@ struct FrontInfo {
 pub(crate) struct Factor {
     values: Vec<f64>,
     fronts: Vec<FrontInfo>,
-    rows: Vec<usize>,
+    /// Each front's row indices (its columns as pivoted, then its pattern),
+    /// `u32` because every solve reads them twice, half of them far apart
+    /// (the structure's order fits: checked by the analysis).
+    rows: Vec<u32>,
     offdiag: Vec<f64>,
     max_rows: usize,
     pub(crate) inertia: Inertia,
@@ -1036,8 +1039,9 @@ impl Structure {
                 elim_start: eliminated_so_far,
             };
             eliminated_so_far += k_elim;
-            f.rows.extend_from_slice(&cols);
-            f.rows.extend_from_slice(pattern);
+            // Indices < n ≤ u32::MAX (the analysis checked the order).
+            f.rows.extend(cols.iter().map(|&c| c as u32));
+            f.rows.extend(pattern.iter().map(|&r| r as u32));
             let delayed_out = nc - k_elim;
             f.delayed += delayed_out;
             let children_start = kids.first().map_or(top, |c| c.offset);
@@ -1237,7 +1241,7 @@ impl Structure {
             let front = &f.values[fr.start..fr.start + m * k];
             let (zb, t) = z[..m].split_at_mut(k);
             for (zi, &r) in zb.iter_mut().zip(&rows[..k]) {
-                *zi = y[r];
+                *zi = y[r as usize];
             }
             // The block's triangle, then the rows below at once (t = L21 z,
             // accumulated contiguously, scattered once).
@@ -1261,7 +1265,7 @@ impl Structure {
                 }
             }
             for (&ti, &r) in t.iter().zip(&rows[k..]) {
-                y[r] -= ti;
+                y[r as usize] -= ti;
             }
             let od = &f.offdiag[fr.elim_start..fr.elim_start + k];
             let mut j = 0;
@@ -1280,7 +1284,7 @@ impl Structure {
                 }
             }
             for (&zi, &r) in zb.iter().zip(&rows[..k]) {
-                y[r] = zi;
+                y[r as usize] = zi;
             }
         }
         // Backward, Lᵀ x = z, parents before children.
@@ -1297,10 +1301,10 @@ impl Structure {
             let front = &f.values[fr.start..fr.start + m * k];
             let (zb, g) = z[..m].split_at_mut(k);
             for (gi, &r) in g.iter_mut().zip(&rows[k..]) {
-                *gi = y[r];
+                *gi = y[r as usize];
             }
             for (zi, &r) in zb.iter_mut().zip(&rows[..k]) {
-                *zi = y[r];
+                *zi = y[r as usize];
             }
             for j in 0..k {
                 zb[j] -= dot::<A>(&front[j * m + k..(j + 1) * m], g);
@@ -1314,7 +1318,7 @@ impl Structure {
                 zb[j] = acc;
             }
             for (&zi, &r) in zb.iter().zip(&rows[..k]) {
-                y[r] = zi;
+                y[r as usize] = zi;
             }
         }
         Ok(())
