@@ -283,8 +283,8 @@ mod tests {
 
     /// The answers inside a solve, while the thread mostly sleeps: a
     /// sleeping thread uses no CPU, so they may run ahead of the kernel's
-    /// account by at most one refresh window (plus the little CPU the loop
-    /// uses), and they never go back.
+    /// account by at most one refresh window, and they never go back.
+    /// Without the refresh they would count the 200 ms of sleeps.
     #[test]
     fn a_waiting_thread_s_clock_runs_ahead_by_at_most_one_window() {
         let _clock = ThreadClock::enter();
@@ -293,9 +293,11 @@ mod tests {
             cpu_seconds(libc::RUSAGE_THREAD),
         );
         let mut previous = start.0;
-        let deadline = Instant::now() + Duration::from_millis(60);
+        let wall = Duration::from_millis(200);
+        let deadline = Instant::now() + wall;
         while Instant::now() < deadline {
-            std::thread::sleep(Duration::from_micros(100));
+            // Shorter than the window: most answers are extrapolated.
+            std::thread::sleep(Duration::from_micros(200));
             let answer = cpu_seconds(libc::RUSAGE_SELF);
             assert!(
                 answer >= previous,
@@ -305,15 +307,19 @@ mod tests {
         }
         let used = cpu_seconds(libc::RUSAGE_THREAD) - start.1;
         let answered = previous - start.0;
-        // The kernel's account has a resolution of a scheduler tick at worst.
-        let slack = REFRESH.as_secs_f64() + 0.004;
+        // The kernel's account of a running thread lags by up to a
+        // scheduler tick (10 ms at the lowest usual rate), at the start and
+        // at the end of the loop.
+        let slack = REFRESH.as_secs_f64() + 0.020;
         assert!(
             answered <= used + slack,
-            "answered {answered} s of CPU, the thread used {used} s in 60 ms of sleeps"
+            "answered {answered} s of CPU, the thread used {used} s in {wall:?} of sleeps"
         );
+        // The check tells a clock that counts the sleeps (valgrind makes the
+        // loop itself use about a quarter of its time).
         assert!(
-            answered < 0.03,
-            "answered {answered} s of CPU in 60 ms of sleeps"
+            used + slack < 0.75 * wall.as_secs_f64(),
+            "the loop used {used} s of {wall:?}: too busy to tell"
         );
     }
 }
