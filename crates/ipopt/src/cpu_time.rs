@@ -17,9 +17,10 @@
 //! The kernel is asked at most once per [`REFRESH`]: in between, the answer
 //! is the last measurement plus the wall time since (added to the user
 //! time), as if the thread had run all along. An answer is never below an
-//! earlier one. So IPOPT's CPU times run ahead of the kernel's by at most
-//! the time the thread waited within one [`REFRESH`] window, and never
-//! further: the next measurement catches up (tested below). Every other
+//! earlier one. So IPOPT's CPU times run ahead of the thread's by at most
+//! the time it waited within one [`REFRESH`] window, and never further: the
+//! next measurement catches up (tested below; the kernel's own account of a
+//! running thread lags by up to a scheduler tick). Every other
 //! call, and every call outside a solve, is passed to the kernel unchanged.
 
 use std::cell::Cell;
