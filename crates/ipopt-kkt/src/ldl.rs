@@ -349,27 +349,18 @@ impl Analysis {
         }
         // 2. The scaled entries for the kernel, and the entries for the solves' residuals.
         buffers.scaled.resize(values.len(), 0.0);
+        for j in 0..n {
+            let sj = scale[j];
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                buffers.scaled[p] = values[p] * scale[row_idx[p]] * sj;
+            }
+        }
+        // Without `keep_values` nothing will refine against them (see
+        // `KktSolver::factorize_for_unrefined_solves`).
         let mut copy = std::mem::take(&mut buffers.values);
+        copy.clear();
         if keep_values {
-            copy.resize(values.len(), 0.0);
-            for j in 0..n {
-                let sj = scale[j];
-                for p in col_ptr[j]..col_ptr[j + 1] {
-                    let v = values[p];
-                    copy[p] = v;
-                    buffers.scaled[p] = v * scale[row_idx[p]] * sj;
-                }
-            }
-        } else {
-            // Nothing will refine against them (see
-            // `KktSolver::factorize_for_unrefined_solves`).
-            copy.clear();
-            for j in 0..n {
-                let sj = scale[j];
-                for p in col_ptr[j]..col_ptr[j + 1] {
-                    buffers.scaled[p] = values[p] * scale[row_idx[p]] * sj;
-                }
-            }
+            copy.extend_from_slice(values);
         }
         let factor = self.structure.factorize(
             std::mem::take(&mut buffers.factor),
@@ -499,12 +490,17 @@ impl KktSolver {
     /// (a solver of a later solve with the same analysis: fresh pages for
     /// the factor cost a share of every warm receding-horizon step).
     pub(crate) fn recycled(mut self) -> KktSolver {
+        self.reclaim_buffers();
+        self
+    }
+
+    /// Drops the factorisation, keeping its storage for the next one.
+    fn reclaim_buffers(&mut self) {
         if let Some(old) = self.numeric.take() {
             self.buffers.factor = old.factor;
             self.buffers.values = old.values;
             self.buffers.scale = old.scale;
         }
-        self
     }
 
     /// The analysed pattern.
@@ -523,11 +519,6 @@ impl KktSolver {
     /// singular matrix is not an error: its [`Inertia::zero`] is positive and
     /// solves with it are meaningless.
     pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, KktError> {
-        if let Some(old) = self.numeric.take() {
-            self.buffers.factor = old.factor;
-            self.buffers.values = old.values;
-            self.buffers.scale = old.scale;
-        }
         self.factorize_keeping(values, true)
     }
 
@@ -547,11 +538,7 @@ impl KktSolver {
         values: &[f64],
         keep_values: bool,
     ) -> Result<Inertia, KktError> {
-        if let Some(old) = self.numeric.take() {
-            self.buffers.factor = old.factor;
-            self.buffers.values = old.values;
-            self.buffers.scale = old.scale;
-        }
+        self.reclaim_buffers();
         let numeric = self
             .analysis
             .factorize(values, &mut self.buffers, keep_values)?;

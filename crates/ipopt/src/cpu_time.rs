@@ -6,7 +6,7 @@
 //! calls in the paper task's 11-iteration solve. `RUSAGE_SELF` is a system
 //! call that sums every thread of the process under a lock (1.4–1.7 µs each
 //! on this machine on 2026-12-21, 650 ns on 2026-12-15); even the thread's
-//! own `RUSAGE_THREAD` costs 1.0 µs, 4 ms of a 25–33 ms solve. This module
+//! own `RUSAGE_THREAD` costs 1.0 µs, 4 ms of a 25–45 ms solve. This module
 //! defines `getrusage` in the program, which the dynamic linker binds
 //! libipopt's calls to (the executable comes first in the symbol lookup). On
 //! a thread inside a solve it answers `RUSAGE_SELF` with that thread's usage,
@@ -98,11 +98,8 @@ pub unsafe extern "C" fn getrusage(who: c_int, usage: *mut libc::rusage) -> c_in
     // `try_with`: a thread-local is gone while its thread exits; answer as
     // the kernel would then.
     let per_thread = PER_THREAD.try_with(|f| f.get()).unwrap_or(false);
-    if !(per_thread && who == libc::RUSAGE_SELF) {
-        return unsafe { kernel_getrusage(who, usage) };
-    }
-    if usage.is_null() {
-        // The kernel's answer (EFAULT), errno included.
+    // A null `usage` gets the kernel's answer too (EFAULT, errno included).
+    if !(per_thread && who == libc::RUSAGE_SELF) || usage.is_null() {
         return unsafe { kernel_getrusage(who, usage) };
     }
     let now = Instant::now();
