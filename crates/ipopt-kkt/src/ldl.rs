@@ -743,6 +743,58 @@ fn norm_inf(v: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    /// The stack reserved before a factorisation is exactly what it needs
+    /// without delayed pivots: the analysis's replay of the pushes and pops
+    /// against the factorisation's own peak, on random sparse indefinite
+    /// matrices (lower CSC with every diagonal entry).
+    #[test]
+    fn the_reserved_stack_is_the_factorisations_peak() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let mut checked = 0;
+        for trial in 0..40 {
+            let n = rng.gen_range(20..400);
+            let mut columns: Vec<Vec<(usize, f64)>> = (0..n)
+                .map(|j| {
+                    vec![(
+                        j,
+                        rng.gen_range(2.0..4.0) * if j % 3 == 0 { -1.0 } else { 1.0 },
+                    )]
+                })
+                .collect();
+            for _ in 0..3 * n {
+                let (a, b) = (rng.gen_range(0..n), rng.gen_range(0..n));
+                let (i, j) = (a.max(b), a.min(b));
+                if i != j && !columns[j].iter().any(|&(r, _)| r == i) {
+                    columns[j].push((i, rng.gen_range(-1.0..1.0)));
+                }
+            }
+            let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+            for column in &mut columns {
+                column.sort_by_key(|&(r, _)| r);
+                row_idx.extend(column.iter().map(|&(r, _)| r));
+                values.extend(column.iter().map(|&(_, v)| v));
+                col_ptr.push(row_idx.len());
+            }
+            let pattern = LowerPattern::new(n, col_ptr, row_idx).unwrap();
+            let mut solver = KktSolver::analyse(pattern, &values).unwrap();
+            solver.factorize(&values).unwrap();
+            let factor = &solver.numeric.as_ref().unwrap().factor;
+            if factor.delayed == 0 {
+                assert_eq!(
+                    factor.stack_peak,
+                    solver.analysis.structure.stack_len(),
+                    "trial {trial} (n {n})"
+                );
+                checked += 1;
+            }
+        }
+        assert!(
+            checked >= 30,
+            "only {checked} of 40 trials without delayed pivots"
+        );
+    }
 
     /// The Pardiso path's factorisation keeps no values: its unrefined
     /// solves are right, and a refining solve is refused, not answered

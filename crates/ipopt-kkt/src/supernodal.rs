@@ -237,6 +237,9 @@ pub(crate) struct Structure {
     split: Vec<usize>,
     children_ptr: Vec<usize>,
     postorder: Vec<usize>,
+    /// The longest the stack of update matrices gets without delayed
+    /// pivots (entries), reserved before a factorisation.
+    stack_len: usize,
     /// Per supernode (`assembly_ptr`), which input entries (`assembly_source`)
     /// go where in its front (`assembly_offset`: the offset in its panel
     /// without delayed columns, column-major); see [`Structure::assemble_from`].
@@ -323,6 +326,7 @@ impl Structure {
                     .map_or(0, |&first| p.partition_point(|&r| r < end[super_of[first]]))
             })
             .collect();
+        let stack_len = stack_len(&pattern_ptr, &children_ptr, &postorder);
         Structure {
             n,
             begin,
@@ -334,10 +338,17 @@ impl Structure {
             split,
             children_ptr,
             postorder,
+            stack_len,
             assembly_ptr: vec![0; ns + 1],
             assembly_source: Vec::new(),
             assembly_offset: Vec::new(),
         }
+    }
+
+    /// The longest the stack of update matrices gets without delayed pivots (entries).
+    #[cfg(test)]
+    pub(crate) fn stack_len(&self) -> usize {
+        self.stack_len
     }
 
     pub(crate) fn len_values(&self) -> usize {
@@ -439,6 +450,28 @@ impl Structure {
 }
 
 /// `super_of[j]` is the supernode that owns column `j`.
+/// The longest the multifrontal stack of update matrices gets (entries)
+/// when no pivot is delayed: [`Structure::factorize`]'s pushes and pops
+/// replayed with each supernode's update matrix of its pattern rows.
+fn stack_len(pattern_ptr: &[usize], children_ptr: &[usize], postorder: &[usize]) -> usize {
+    // Offsets and sizes of the pending update matrices.
+    let mut pending: Vec<(usize, usize)> = Vec::new();
+    let (mut top, mut longest) = (0usize, 0usize);
+    for &s in postorder {
+        let q = pattern_ptr[s + 1] - pattern_ptr[s];
+        let first_kid = pending.len() - (children_ptr[s + 1] - children_ptr[s]);
+        let children_start = pending.get(first_kid).map_or(top, |&(offset, _)| offset);
+        // Written above the children's matrices, then moved down over them.
+        longest = longest.max(top + q * q);
+        pending.truncate(first_kid);
+        top = children_start + q * q;
+        if q > 0 {
+            pending.push((children_start, q * q));
+        }
+    }
+    longest
+}
+
 fn supernode_of(n: usize, begin: &[usize], end: &[usize]) -> Vec<usize> {
     let mut super_of = vec![0usize; n];
     for (k, (&b, &e)) in begin.iter().zip(end).enumerate() {
@@ -555,6 +588,8 @@ pub(crate) struct Factor {
     pub(crate) inertia: Inertia,
     /// Columns whose pivot was delayed to a parent front (once per delay).
     pub(crate) delayed: usize,
+    /// The longest the stack of update matrices got (entries).
+    pub(crate) stack_peak: usize,
 }
 
 impl Factor {
@@ -972,14 +1007,23 @@ impl Structure {
         f.max_rows = 0;
         f.inertia = Inertia::default();
         f.delayed = 0;
+        f.stack_peak = 0;
         // Fronts are laid out one after the other in postorder; each is
         // zeroed as it is appended (cache-hot, and a huge factorisation
         // touches its memory as it goes, so it can be interrupted early).
         f.values.clear();
+        // The fronts' exact size without delayed pivots.
+        f.values.reserve(self.len_values());
         // Update matrices of the fronts whose parent is not done yet, pushed
         // in postorder; the stack's buffer keeps its length between
         // factorisations (every entry is written before it is read).
         let mut stack: Vec<f64> = std::mem::take(w);
+        // Sized once, not grown front by front: each growth copies what is
+        // pending. Growing this and the fronts made a solve's first
+        // factorisation at N = 10240 take 1.2–1.7× as long (`kkt_dump`).
+        if stack.len() < self.stack_len {
+            stack.resize(self.stack_len, 0.0);
+        }
         let mut top = 0usize;
         let mut pending: Vec<Contribution> = Vec::new();
         let mut delayed_cols: Vec<usize> = Vec::new();
@@ -1056,6 +1100,7 @@ impl Structure {
             // the pattern rows plus the children's entries there; written
             // above the children's matrices, then moved down over them.
             let u_start = top;
+            f.stack_peak = f.stack_peak.max(u_start + q * q);
             if stack.len() < u_start + q * q {
                 stack.resize(u_start + q * q, 0.0);
             }
