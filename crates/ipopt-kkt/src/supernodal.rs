@@ -449,7 +449,15 @@ impl Structure {
     }
 }
 
-/// `super_of[j]` is the supernode that owns column `j`.
+/// Storage for `len` entries (the fronts' or the stack's size without
+/// delayed pivots) with room for delayed pivots, which make fronts and
+/// update matrices larger: at N = 10240, 676 delays needed 0.74 % more
+/// front entries than the analysis's sizes, and growing past a reservation
+/// doubles it (60 MB of fronts for 31 MB used).
+fn with_room_for_delays(len: usize) -> usize {
+    len + len / 32 + 64
+}
+
 /// The longest the multifrontal stack of update matrices gets (entries)
 /// when no pivot is delayed: [`Structure::factorize`]'s pushes and pops
 /// replayed with each supernode's update matrix of its pattern rows.
@@ -472,6 +480,7 @@ fn stack_len(pattern_ptr: &[usize], children_ptr: &[usize], postorder: &[usize])
     longest
 }
 
+/// `super_of[j]` is the supernode that owns column `j`.
 fn supernode_of(n: usize, begin: &[usize], end: &[usize]) -> Vec<usize> {
     let mut super_of = vec![0usize; n];
     for (k, (&b, &e)) in begin.iter().zip(end).enumerate() {
@@ -1012,8 +1021,7 @@ impl Structure {
         // zeroed as it is appended (cache-hot, and a huge factorisation
         // touches its memory as it goes, so it can be interrupted early).
         f.values.clear();
-        // The fronts' exact size without delayed pivots.
-        f.values.reserve(self.len_values());
+        f.values.reserve(with_room_for_delays(self.len_values()));
         // Update matrices of the fronts whose parent is not done yet, pushed
         // in postorder; the stack's buffer keeps its length between
         // factorisations (every entry is written before it is read).
@@ -1021,8 +1029,8 @@ impl Structure {
         // Sized once, not grown front by front: each growth copies what is
         // pending. Growing this and the fronts made a solve's first
         // factorisation at N = 10240 take 1.2–1.7× as long (`kkt_dump`).
-        if stack.len() < self.stack_len {
-            stack.resize(self.stack_len, 0.0);
+        if stack.len() < with_room_for_delays(self.stack_len) {
+            stack.resize(with_room_for_delays(self.stack_len), 0.0);
         }
         let mut top = 0usize;
         let mut pending: Vec<Contribution> = Vec::new();
