@@ -40,7 +40,7 @@ pub(crate) fn matched_amd(
 ) -> Result<MatchedOrdering, KktError> {
     let graph = Graph::new(pattern, values)?;
     let mate = graph.match_zero_diagonals();
-    let (members, compressed_ptr, compressed_idx) = graph.compress(&mate);
+    let (members, compressed_ptr, compressed_idx) = graph.compress(&mate)?;
     let perm = minimum_degree(members.len(), &compressed_ptr, &compressed_idx)?;
     // 3. Expand: each pair's variable first, its row right after it.
     let order = perm
@@ -219,8 +219,22 @@ impl Graph {
     /// 2. The compressed graph: one node per pair (the row with the larger
     ///    diagonal, the variable, first) or single row, as sorted adjacency
     ///    lists `(members, ptr, idx)`.
-    fn compress(&self, mate: &[usize]) -> (Vec<[usize; 2]>, Vec<usize>, Vec<usize>) {
+    ///
+    /// The adjacency is `u32`, and so are faer's AMD's indices: half the
+    /// memory of `usize` for AMD's workspace and this graph, both walked in
+    /// scattered order (at N = 10240 the analysis took 282–310 ms instead of
+    /// 336–361 ms in alternating runs, the ordering unchanged).
+    fn compress(&self, mate: &[usize]) -> Result<(Vec<[usize; 2]>, Vec<u32>, Vec<u32>), KktError> {
         let n = self.n;
+        // Node numbers are below n (checked by `Graph::new`), and there are
+        // at most as many compressed edges as edges.
+        if u32::try_from(self.adj.len()).is_err() {
+            return Err(KktError::Pattern(format!(
+                "{} off-diagonal entries (both triangles) are over the ordering's limit of {}",
+                self.adj.len(),
+                u32::MAX
+            )));
+        }
         let mut node = vec![NONE; n];
         let mut members: Vec<[usize; 2]> = Vec::with_capacity(n);
         for i in 0..n {
@@ -241,10 +255,10 @@ impl Graph {
             }
         }
         let nc = members.len();
-        let mut ptr = Vec::with_capacity(nc + 1);
-        let mut idx = Vec::new();
+        let mut ptr: Vec<u32> = Vec::with_capacity(nc + 1);
+        let mut idx: Vec<u32> = Vec::new();
         let mut mark = vec![NONE; nc];
-        ptr.push(0usize);
+        ptr.push(0);
         for (c, m) in members.iter().enumerate() {
             let start = idx.len();
             for &i in m.iter().filter(|&&i| i != NONE) {
@@ -252,24 +266,24 @@ impl Graph {
                     let cj = node[j];
                     if cj != c && mark[cj] != c {
                         mark[cj] = c;
-                        idx.push(cj);
+                        idx.push(cj as u32);
                     }
                 }
             }
             idx[start..].sort_unstable();
-            ptr.push(idx.len());
+            ptr.push(idx.len() as u32);
         }
-        (members, ptr, idx)
+        Ok((members, ptr, idx))
     }
 }
 
 /// faer's approximate minimum degree ordering of a graph given by sorted
 /// adjacency lists.
-fn minimum_degree(n: usize, ptr: &[usize], idx: &[usize]) -> Result<Vec<usize>, KktError> {
+fn minimum_degree(n: usize, ptr: &[u32], idx: &[u32]) -> Result<Vec<usize>, KktError> {
     let graph = SymbolicSparseColMatRef::new_checked(n, n, ptr, None, idx);
-    let mut perm = vec![0usize; n];
-    let mut perm_inv = vec![0usize; n];
-    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, idx.len()))
+    let mut perm = vec![0u32; n];
+    let mut perm_inv = vec![0u32; n];
+    let mut mem = MemBuffer::try_new(amd::order_scratch::<u32>(n, idx.len()))
         .map_err(|_| KktError::OutOfMemory("ordering workspace".into()))?;
     amd::order(
         &mut perm,
@@ -279,7 +293,7 @@ fn minimum_degree(n: usize, ptr: &[usize], idx: &[usize]) -> Result<Vec<usize>, 
         MemStack::new(&mut mem),
     )
     .map_err(|e| KktError::OutOfMemory(format!("ordering: {e:?}")))?;
-    Ok(perm)
+    Ok(perm.into_iter().map(|p| p as usize).collect())
 }
 
 /// Nodes an augmenting-path search may visit.
