@@ -255,10 +255,7 @@ impl Structure {
     /// `joined_with_next[k]` says that columns `k` and `k + 1` must be in the
     /// same supernode (a matched pair of the ordering, a 2×2 pivot that
     /// pivoting inside supernodes could not form if they were apart).
-    pub(crate) fn new(
-        s: &SymbolicSupernodalCholesky<usize>,
-        joined_with_next: &[bool],
-    ) -> Structure {
+    pub(crate) fn new(s: &SymbolicSupernodalCholesky<u32>, joined_with_next: &[bool]) -> Structure {
         let n = s.nrows();
         let mut begin = Vec::new();
         let mut end: Vec<usize> = Vec::new();
@@ -268,8 +265,11 @@ impl Structure {
         let mut pattern_ptr = vec![0usize];
         let mut union: Vec<usize> = Vec::new();
         for k in 0..s.n_supernodes() {
-            let (b, e) = (s.supernode_begin()[k], s.supernode_end()[k]);
-            let p = s.supernode(k).pattern();
+            let (b, e) = (
+                s.supernode_begin()[k] as usize,
+                s.supernode_end()[k] as usize,
+            );
+            let p = s.supernode(k).pattern().iter().map(|&r| r as usize);
             let join = end
                 .last()
                 .is_some_and(|&previous_end| previous_end == b && joined_with_next[b - 1]);
@@ -281,7 +281,7 @@ impl Structure {
                 let last_start = pattern_ptr[pattern_ptr.len() - 2];
                 union.clear();
                 union.extend(pattern[last_start..].iter().copied().filter(|&r| r >= e));
-                union.extend_from_slice(p);
+                union.extend(p);
                 union.sort_unstable();
                 union.dedup();
                 pattern.truncate(last_start);
@@ -291,7 +291,7 @@ impl Structure {
             } else {
                 begin.push(b);
                 end.push(e);
-                pattern.extend_from_slice(p);
+                pattern.extend(p);
                 pattern_ptr.push(pattern.len());
             }
         }
