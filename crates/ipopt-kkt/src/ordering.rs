@@ -40,8 +40,8 @@ pub(crate) fn matched_amd(
 ) -> Result<MatchedOrdering, KktError> {
     let graph = Graph::new(pattern, values)?;
     let mate = graph.match_zero_diagonals();
-    let (members, compressed_ptr, compressed_idx) = graph.compress(&mate)?;
-    let perm = minimum_degree(members.len(), &compressed_ptr, &compressed_idx)?;
+    let Compressed { members, ptr, idx } = graph.compress(&mate)?;
+    let perm = minimum_degree(members.len(), &ptr, &idx)?;
     // 3. Expand: each pair's variable first, its row right after it.
     let order = perm
         .iter()
@@ -218,13 +218,13 @@ impl Graph {
 
     /// 2. The compressed graph: one node per pair (the row with the larger
     ///    diagonal, the variable, first) or single row, as sorted adjacency
-    ///    lists `(members, ptr, idx)`.
+    ///    lists ([`Compressed`]).
     ///
     /// The adjacency is `u32`, and so are faer's AMD's indices: half the
     /// memory of `usize` for AMD's workspace and this graph, both walked in
     /// scattered order (at N = 10240 the analysis took 282–310 ms instead of
     /// 336–361 ms in alternating runs, the ordering unchanged).
-    fn compress(&self, mate: &[usize]) -> Result<(Vec<[usize; 2]>, Vec<u32>, Vec<u32>), KktError> {
+    fn compress(&self, mate: &[usize]) -> Result<Compressed, KktError> {
         let n = self.n;
         // Node numbers are below n (checked by `Graph::new`), and there are
         // at most as many compressed edges as edges.
@@ -273,8 +273,17 @@ impl Graph {
             idx[start..].sort_unstable();
             ptr.push(idx.len() as u32);
         }
-        Ok((members, ptr, idx))
+        Ok(Compressed { members, ptr, idx })
     }
+}
+
+/// The graph of pairs and single rows (see [`Graph::compress`]).
+struct Compressed {
+    /// Each node's rows: a pair, or a row and [`NONE`].
+    members: Vec<[usize; 2]>,
+    /// Sorted adjacency lists: node `c`'s neighbours are `idx[ptr[c]..ptr[c + 1]]`.
+    ptr: Vec<u32>,
+    idx: Vec<u32>,
 }
 
 /// faer's approximate minimum degree ordering of a graph given by sorted
