@@ -15,6 +15,11 @@ mod progress;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// Large allocations get transparent huge pages: fewer page faults in the
+/// KKT solver's analysis of long horizons (`ipopt_kkt::HugePageAllocator`).
+#[global_allocator]
+static ALLOCATOR: ipopt_kkt::HugePageAllocator = ipopt_kkt::HugePageAllocator;
+
 /// Plan and track motions of wheeled inverted pendulums (Segway-like robots)
 /// with structure-preserving (variational) discretisation.
 #[derive(Parser)]

@@ -14,6 +14,10 @@
 use ipopt_kkt::{KktSolver, LowerPattern};
 use std::time::Instant;
 
+/// As in the `wip` binary (`IPOPT_KKT_NO_HUGE_PAGES=1` compares without).
+#[global_allocator]
+static ALLOCATOR: ipopt_kkt::HugePageAllocator = ipopt_kkt::HugePageAllocator;
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let path = args

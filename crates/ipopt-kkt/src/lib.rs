@@ -19,6 +19,10 @@
 //!   [`pardiso`] here, so nothing is installed on disk or set in the
 //!   environment. See [`pardiso`] for the phases and codes it implements.
 //!
+//! Programs that analyse long horizons can make [`HugePageAllocator`] their
+//! global allocator (the `wip` binary does): the analysis allocates tens of
+//! megabytes at once, and huge pages halve its page faults.
+//!
 //! Every factorisation owns its state (IPOPT keeps it behind Pardiso's `pt`
 //! handle), so solves in different threads do not interfere. Panics never
 //! cross the C boundary: each entry point catches them and reports
@@ -41,6 +45,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod huge_pages;
 mod interrupt;
 mod ldl;
 mod loader;
@@ -49,6 +54,7 @@ pub mod pardiso;
 mod supernodal;
 
 pub use error::{InstallError, KktError};
+pub use huge_pages::{HugePageAllocator, MIN_ADVISED};
 pub use interrupt::interruptible;
 pub use ldl::{
     AnalysisStatistics, Inertia, KktSolver, LowerPattern, Refinement, SolveReport,

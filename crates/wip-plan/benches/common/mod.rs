@@ -4,6 +4,10 @@
 use std::path::{Path, PathBuf};
 use wip_plan::{LinearSolverKind, Spec};
 
+/// As in the `wip` binary: huge pages for large allocations.
+#[global_allocator]
+static ALLOCATOR: ipopt_kkt::HugePageAllocator = ipopt_kkt::HugePageAllocator;
+
 /// The workspace root (benchmarks run from the crate's folder).
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
