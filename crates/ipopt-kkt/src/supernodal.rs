@@ -395,17 +395,19 @@ impl Structure {
         }
         let mut fill = ptr.clone();
         let len = ptr[ns];
-        let mut source = vec![0usize; len];
+        // `u32` from the start: entry indices and rows fit (the analysis
+        // checked the order and the number of entries), offsets are checked.
+        let mut source = vec![0u32; len];
         // The permuted (row, column) of each bucketed entry, until its offset replaces it.
-        let mut offset = vec![0usize; len];
-        let mut row_of = vec![0usize; len];
+        let mut offset = vec![0u32; len];
+        let mut row_of = vec![0u32; len];
         for j in 0..self.n {
             for p in col_ptr[j]..col_ptr[j + 1] {
                 let (row, col) = permuted(j, p);
                 let s = super_of[col];
-                source[fill[s]] = p;
-                offset[fill[s]] = col;
-                row_of[fill[s]] = row;
+                source[fill[s]] = p as u32;
+                offset[fill[s]] = col as u32;
+                row_of[fill[s]] = row as u32;
                 fill[s] += 1;
             }
         }
@@ -418,7 +420,7 @@ impl Structure {
                 owner[r] = s;
             }
             for q in ptr[s]..ptr[s + 1] {
-                let (row, col) = (row_of[q], offset[q]);
+                let (row, col) = (row_of[q] as usize, offset[q] as usize);
                 let local_row = if row < panel.end {
                     row - panel.begin
                 } else if owner[row] == s {
@@ -428,22 +430,17 @@ impl Structure {
                         "entry ({row}, {col}) is outside the factor"
                     )));
                 };
-                offset[q] = (col - panel.begin) * panel.nrows + local_row;
-            }
-        }
-        let narrow = |v: Vec<usize>, what: &str| {
-            v.into_iter()
-                .map(u32::try_from)
-                .collect::<Result<Vec<u32>, _>>()
-                .map_err(|_| {
+                let at = (col - panel.begin) * panel.nrows + local_row;
+                offset[q] = u32::try_from(at).map_err(|_| {
                     KktError::Pattern(format!(
-                        "{what} over the solver's limit of {} (a front or a matrix too large)",
+                        "a front offset over the solver's limit of {} (a front too large)",
                         u32::MAX
                     ))
-                })
-        };
-        self.assembly_source = narrow(source, "an entry index")?;
-        self.assembly_offset = narrow(offset, "a front offset")?;
+                })?;
+            }
+        }
+        self.assembly_source = source;
+        self.assembly_offset = offset;
         self.assembly_ptr = ptr;
         Ok(())
     }
