@@ -160,6 +160,7 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
     }
     // Not needed to solve, only to solve faster: IPOPT's timing statistics
     // read this clock thousands of times a solve.
+    outln!("huge pages: {}", ipopt_kkt::huge_page_advice())?;
     outln!(
         "IPOPT's CPU clock: {}",
         if ipopt::cpu_clock_is_per_thread() {

@@ -73,6 +73,31 @@ fn advice_enabled() -> bool {
     }
 }
 
+/// In words, what [`HugePageAllocator`] does in this process: whether the
+/// environment turned it off and which transparent-huge-page mode the
+/// kernel is in (for `wip doctor`; it says nothing about whether this
+/// program's global allocator is a [`HugePageAllocator`]).
+pub fn huge_page_advice() -> String {
+    let mode = std::fs::read_to_string("/sys/kernel/mm/transparent_hugepage/enabled")
+        .ok()
+        .and_then(|s| {
+            let start = s.find('[')? + 1;
+            let end = s[start..].find(']')? + start;
+            Some(s[start..end].to_string())
+        });
+    match (advice_enabled(), mode.as_deref()) {
+        (false, _) => "off (IPOPT_KKT_NO_HUGE_PAGES is set)".into(),
+        (true, Some("never")) => {
+            "asked for, but the kernel gives none (transparent_hugepage: never)".into()
+        }
+        (true, Some(mode)) => format!(
+            "asked for on allocations of {} MiB or more (kernel mode: {mode})",
+            MIN_ADVISED >> 20
+        ),
+        (true, None) => "asked for, but this kernel reports no transparent huge pages".into(),
+    }
+}
+
 /// Advises huge pages for the allocation at `ptr` of `len` bytes, if it is
 /// large enough. Returns whether `madvise` was called and succeeded.
 fn advise(ptr: *mut u8, len: usize) -> bool {
@@ -171,6 +196,7 @@ mod tests {
         if advice_enabled() && (thp.contains("[madvise]") || thp.contains("[always]")) {
             assert!(advised, "madvise refused on a kernel with THP {thp:?}");
         }
+        assert!(huge_page_advice().contains("MiB") || !advice_enabled() || !thp.contains('['));
         // Small allocations are left alone.
         let mut small: Vec<u8> = Vec::with_capacity(MIN_ADVISED - 1);
         assert!(!advise(small.as_mut_ptr(), small.capacity()));

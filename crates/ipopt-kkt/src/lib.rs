@@ -54,7 +54,7 @@ pub mod pardiso;
 mod supernodal;
 
 pub use error::{InstallError, KktError};
-pub use huge_pages::{HugePageAllocator, MIN_ADVISED};
+pub use huge_pages::{huge_page_advice, HugePageAllocator, MIN_ADVISED};
 pub use interrupt::interruptible;
 pub use ldl::{
     AnalysisStatistics, Inertia, KktSolver, LowerPattern, Refinement, SolveReport,
