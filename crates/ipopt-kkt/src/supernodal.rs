@@ -1279,6 +1279,8 @@ impl Structure {
         y: &mut [f64],
         z: &mut [f64],
     ) -> Result<(), KktError> {
+        // A factor that fits the caches gains nothing from prefetching.
+        let prefetching = f.values.len() > PREFETCH_FROM;
         // Forward, L z = y then D⁻¹, children before parents.
         for (step, &s) in self.postorder.iter().enumerate() {
             if step % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
@@ -1286,7 +1288,9 @@ impl Structure {
             }
             let fr = f.fronts[s];
             let (m, k) = (fr.nrows, fr.eliminated);
-            prefetch(&f.values, fr.start + PREFETCH_DISTANCE, m * k);
+            if prefetching {
+                prefetch(&f.values, fr.start + PREFETCH_DISTANCE, m * k);
+            }
             let rows = &f.rows[fr.rows_start..fr.rows_start + m];
             let front = &f.values[fr.start..fr.start + m * k];
             let (zb, t) = z[..m].split_at_mut(k);
@@ -1344,7 +1348,11 @@ impl Structure {
             }
             let fr = f.fronts[s];
             let (m, k) = (fr.nrows, fr.eliminated);
-            if let Some(behind) = fr.start.checked_sub(PREFETCH_DISTANCE) {
+            if let Some(behind) = fr
+                .start
+                .checked_sub(PREFETCH_DISTANCE)
+                .filter(|_| prefetching)
+            {
                 prefetch(&f.values, behind, m * k);
             }
             let rows = &f.rows[fr.rows_start..fr.rows_start + m];
@@ -1410,6 +1418,11 @@ impl Structure {
 /// factor) the two passes took 3.5 + 5.3 ms without it and 3.1 + 4.0 ms with
 /// 2048 entries (512: 3.4 + 4.4; 8192: 3.2 + 4.1); at N ≤ 2560 no change.
 const PREFETCH_DISTANCE: usize = 2048;
+
+/// Factors of at most this many entries (4 MB, half the caches this
+/// machine gives one core) are solved without [`prefetch`]: its hints cost
+/// instructions and, at N ≤ 2560, saved no time.
+const PREFETCH_FROM: usize = 1 << 19;
 
 /// Asks the processor to fetch `v[start..start + len]` (clipped to `v`) into
 /// its caches: one hint per cache line of 8 entries.
