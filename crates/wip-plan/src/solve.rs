@@ -361,6 +361,14 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         // 2e-11 on examples/min-time.json). Unrelaxed bounds keep plans exact;
         // the paper task takes the same 17 iterations either way.
         .raw("bound_relax_factor", 0.0)
+        // IPOPT's first Hessian perturbation for a matrix of wrong inertia
+        // is 1e-4, and on every example spec that needed one (both models,
+        // 16 solves) it failed and 1e-2 (100× more) succeeded: starting at
+        // 1e-2 saves that factorisation (654 → 642 in all; the paper task
+        // 17 → 16, obstacles-5 27 → 26 and 31 → 30) with the same
+        // iterations and optima. 1e-3 changed both (paper task 13
+        // iterations, tolerances 32).
+        .raw("first_hessian_perturbation", 1e-2)
         .raw("nlp_lower_bound_inf", -INF)
         .raw("nlp_upper_bound_inf", INF);
     if warm {
