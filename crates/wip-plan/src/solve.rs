@@ -366,8 +366,8 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         // 16 solves) it failed and 1e-2 (100× more) succeeded: starting at
         // 1e-2 saves that factorisation (654 → 642 in all; the paper task
         // 17 → 16, obstacles-5 27 → 26 and 31 → 30) with the same
-        // iterations and optima. 1e-3 changed both (paper task 13
-        // iterations, tolerances 32).
+        // iterations and optima. 1e-3 changed iterations (paper task 13,
+        // tolerances 32) and one optimum (slalom, implicit model).
         .raw("first_hessian_perturbation", 1e-2)
         .raw("nlp_lower_bound_inf", -INF)
         .raw("nlp_upper_bound_inf", INF);
