@@ -58,15 +58,12 @@ fn advice_enabled() -> bool {
         1 => true,
         2 => false,
         _ => {
-            // SAFETY: the name is a NUL-terminated literal; the value is
-            // only read, at once. `getenv` allocates nothing.
-            let value = unsafe { libc::getenv(c"IPOPT_KKT_NO_HUGE_PAGES".as_ptr()) };
-            // Set and not "0" (nor empty) turns the advice off.
-            let off = !value.is_null() && {
-                // SAFETY: a non-null `getenv` result is a NUL-terminated string.
-                let first = unsafe { *value };
-                first != 0 && !(first == b'0' as libc::c_char && unsafe { *value.add(1) } == 0)
-            };
+            // Set at all turns the advice off, as `IPOPT_KKT_NO_SIMD` turns
+            // off the vector kernels. `getenv`, unlike `std::env::var_os`,
+            // allocates nothing.
+            // SAFETY: the name is a NUL-terminated literal; the result is
+            // only compared with null.
+            let off = !unsafe { libc::getenv(c"IPOPT_KKT_NO_HUGE_PAGES".as_ptr()) }.is_null();
             STATE.store(if off { 2 } else { 1 }, Ordering::Relaxed);
             !off
         }

@@ -1419,9 +1419,9 @@ impl Structure {
 /// 2048 entries (512: 3.4 + 4.4; 8192: 3.2 + 4.1); at N ≤ 2560 no change.
 const PREFETCH_DISTANCE: usize = 2048;
 
-/// Factors of at most this many entries (4 MB, half the caches this
-/// machine gives one core) are solved without [`prefetch`]: its hints cost
-/// instructions and, at N ≤ 2560, saved no time.
+/// Factors of at most this many entries (4 MiB; the paper task's up to N =
+/// 640) are solved without [`prefetch`]: its hints cost instructions and
+/// saved no time at such sizes.
 const PREFETCH_FROM: usize = 1 << 19;
 
 /// Asks the processor to fetch `v[start..start + len]` (clipped to `v`) into
