@@ -352,14 +352,18 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
             HessianKind::Exact => HessianApproximation::Exact,
             HessianKind::Lbfgs => HessianApproximation::LimitedMemory,
         })
-        // Adaptive μ: 17 iterations on the paper task against 30 (explicit) and 21
-        // (implicit) with IPOPT's default monotone strategy.
+        // Adaptive μ: on the paper task 11 iterations and 16 factorisations
+        // with either model, against 14 / 17 iterations and 22 / 27
+        // factorisations (explicit / implicit) with IPOPT's default monotone
+        // strategy, whose extra inertia corrections cost more time than the
+        // adaptive oracle's second solve per iteration (24.7 / 23.4 against
+        // 25.7 / 28.2 ms, medians of 12 `wip plan` runs, 2026-12-21).
         .mu_strategy(MuStrategy::Adaptive)
         // IPOPT relaxes bounds by 1e-8 relative and projects its answer back
         // onto them at the end, which breaks the dynamics of a plan whose rate
         // bound is active (v_max = 50 rad/s: residuals of 1.5e-6 instead of
         // 2e-11 on examples/min-time.json). Unrelaxed bounds keep plans exact;
-        // the paper task takes the same 17 iterations either way.
+        // the paper task takes the same 11 iterations either way.
         .raw("bound_relax_factor", 0.0)
         // IPOPT's first Hessian perturbation for a matrix of wrong inertia
         // is 1e-4, and on every example spec that needed one (both models,
