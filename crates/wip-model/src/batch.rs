@@ -193,6 +193,50 @@ struct NodeHessian {
     mom: Option<[usize; 10]>,
 }
 
+/// One kind of node's Hessian pattern: its local `(variable, variable)`
+/// pairs, sorted, and where each block's pairs sit among them.
+struct NodePattern {
+    pairs: Vec<(usize, usize)>,
+    group: Option<[usize; 6]>,
+    vel: Option<[usize; 21]>,
+    mom: Option<[usize; 10]>,
+}
+
+impl NodePattern {
+    /// The pattern of a node that starts a step (`has_step`) and/or ends
+    /// one (`ends_step`).
+    fn new(formulation: Formulation, has_step: bool, ends_step: bool) -> NodePattern {
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        if has_step {
+            pairs.extend(block_pairs(&GROUP_VARS, Keep::All));
+        }
+        match formulation {
+            Formulation::Explicit if has_step => pairs.extend(block_pairs(&VEL_VARS, Keep::All)),
+            Formulation::Explicit => {}
+            Formulation::Implicit => {
+                if has_step {
+                    pairs.extend(block_pairs(&MOM_VARS, Keep::WithAlpha)); // M(α_k) v_k of step k
+                }
+                if ends_step {
+                    // step k−1's next momentum
+                    pairs.extend(block_pairs(&MOM_VARS, Keep::NotVAlphaSquared));
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let pos: HashMap<(usize, usize), usize> =
+            pairs.iter().enumerate().map(|(n, &p)| (p, n)).collect();
+        NodePattern {
+            group: has_step.then(|| pair_map(&GROUP_VARS, &pos)),
+            vel: (has_step && formulation == Formulation::Explicit)
+                .then(|| pair_map(&VEL_VARS, &pos)),
+            mom: (formulation == Formulation::Implicit).then(|| pair_map(&MOM_VARS, &pos)),
+            pairs,
+        }
+    }
+}
+
 /// All dynamics constraints of an N-step trajectory with exact sparse derivatives.
 ///
 /// See the [module documentation](self) for the variable and row layout.
@@ -336,43 +380,32 @@ impl BatchDynamics {
             }
         }
         let (mut hess_rows, mut hess_cols, mut nodes) = (Vec::new(), Vec::new(), Vec::new());
+        // A node's Hessian pattern depends only on whether it starts a step
+        // and whether it ends one: three kinds (first, inner, last), each
+        // built once, not once per node (at N = 160 that was 1.7 % of a
+        // paper-task solve's instructions, in hashing).
+        let mut kinds: Vec<((bool, bool), NodePattern)> = Vec::with_capacity(3);
         for k in 0..=n_steps {
-            let has_step = k < n_steps; // node k starts step k
-            let mut pairs: Vec<(usize, usize)> = Vec::new();
-            if has_step {
-                pairs.extend(block_pairs(&GROUP_VARS, Keep::All));
-            }
-            match formulation {
-                Formulation::Explicit if has_step => {
-                    pairs.extend(block_pairs(&VEL_VARS, Keep::All))
+            let kind = (k < n_steps, k > 0);
+            let at = match kinds.iter().position(|(key, _)| *key == kind) {
+                Some(at) => at,
+                None => {
+                    kinds.push((kind, NodePattern::new(formulation, kind.0, kind.1)));
+                    kinds.len() - 1
                 }
-                Formulation::Explicit => {}
-                Formulation::Implicit => {
-                    if has_step {
-                        pairs.extend(block_pairs(&MOM_VARS, Keep::WithAlpha)); // M(α_k) v_k of step k
-                    }
-                    if k > 0 {
-                        pairs.extend(block_pairs(&MOM_VARS, Keep::NotVAlphaSquared));
-                        // step k−1's next momentum
-                    }
-                }
-            }
-            pairs.sort_unstable();
-            pairs.dedup();
-            let pos: HashMap<(usize, usize), usize> =
-                pairs.iter().enumerate().map(|(n, &p)| (p, n)).collect();
+            };
+            let pattern = &kinds[at].1;
             let offset = hess_rows.len();
-            for &(i, j) in &pairs {
+            for &(i, j) in &pattern.pairs {
                 hess_rows.push(layout.state(k, i));
                 hess_cols.push(layout.state(k, j));
             }
             nodes.push(NodeHessian {
                 offset,
-                len: pairs.len(),
-                group: has_step.then(|| pair_map(&GROUP_VARS, &pos)),
-                vel: (has_step && formulation == Formulation::Explicit)
-                    .then(|| pair_map(&VEL_VARS, &pos)),
-                mom: (formulation == Formulation::Implicit).then(|| pair_map(&MOM_VARS, &pos)),
+                len: pattern.pairs.len(),
+                group: pattern.group,
+                vel: pattern.vel,
+                mom: pattern.mom,
             });
         }
         BatchDynamics {
