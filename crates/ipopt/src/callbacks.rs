@@ -57,6 +57,12 @@ fn drop_payload(payload: Box<dyn Any + Send>) {
 
 /// The first non-finite entry.
 fn first_non_finite(v: &[f64]) -> Result<(), FailureKind> {
+    // One branch-free pass (an or of compares, in vector registers) in the
+    // usual case, not a compare and branch per entry: every callback's
+    // output is checked.
+    if !v.iter().fold(false, |any, x| any | !x.is_finite()) {
+        return Ok(());
+    }
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
         Some(index) => Err(FailureKind::NonFinite {
