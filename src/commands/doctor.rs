@@ -158,8 +158,9 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
         };
         all &= check(name, ok, &detail, fix);
     }
-    // Not needed to solve, only to solve faster: IPOPT's timing statistics
-    // read this clock thousands of times a solve.
+    // Neither is needed to solve, only to solve faster: huge pages for the
+    // analysis of long horizons, and IPOPT's timing statistics read this
+    // clock thousands of times a solve.
     outln!("huge pages: {}", ipopt_kkt::huge_page_advice())?;
     outln!(
         "IPOPT's CPU clock: {}",
