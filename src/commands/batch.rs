@@ -151,10 +151,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    check_outputs(
-        &[("the manifest", &manifest_path)],
-        &[("--out-dir", &dir.join(".wip-batch"))],
-    )?;
+    wip_format::output::check_folder("--out-dir", &dir)?;
     let ctx = Arc::new(Ctx {
         manifest,
         dir,
@@ -838,13 +835,14 @@ fn commit(
     let result = (|| -> anyhow::Result<()> {
         if let Some(bytes) = &output {
             let name = job.output_file();
-            outputs.stage(&ctx.dir.join(&name), bytes)?;
+            outputs.stage_owned(&ctx.dir.join(&name), bytes)?;
         }
-        outputs.stage(
+        outputs.stage_owned(
             &ctx.dir.join(job.record_file()),
             serde_json::to_string_pretty(&record)?.as_bytes(),
         )?;
-        outputs.commit()
+        outputs.commit()?;
+        Ok(())
     })();
     if let Err(e) = result {
         // The output folder refused the files: say so in the count (nothing is on disk).
@@ -1335,7 +1333,9 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let page = wip_report::batch_report(&summary, &dist);
     let mut outputs = Outputs::new();
     outputs.stage(&csv, summary.to_csv().as_bytes())?;
-    outputs.stage_with(&json, |w| summary.write_json(w))?;
+    outputs.stage_with(&json, wip_format::output::Naming::Given, |w| {
+        summary.write_json(w)
+    })?;
     outputs.stage(&html, page.as_bytes())?;
     outputs.commit()?;
     if !args.quiet {

@@ -22,7 +22,7 @@
 //! `wip_report::pendulum_report` (this command only hands it the runs; with
 //! `--sweep` the sweep runs are included).
 
-use crate::io::{outln, write_atomic};
+use crate::io::{outln, write_owned};
 use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -116,7 +116,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     params.validate()?;
     let out = &args.out;
     // The folder's files can be written: checked before the runs.
-    crate::io::check_outputs(&[], &[("--out", &out.join("summary.json"))])?;
+    wip_format::output::check_folder("--out", out)?;
 
     let mut runs = Vec::new();
     // Runs handed to the HTML report (main runs, then sweep runs).
@@ -143,7 +143,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         serde_json::to_string_pretty(&summaries)?
     };
-    write_atomic(&out.join("summary.json"), format!("{json}\n").as_bytes())?;
+    write_owned(&out.join("summary.json"), format!("{json}\n").as_bytes())?;
     if runs.len() > 1 {
         write_comparison(out, &runs)?;
     }
@@ -188,13 +188,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             write_svg(&out.join(format!("sweep_{}.svg", method.name())), &plot)?;
         }
         let json = serde_json::to_string_pretty(&sweep)?;
-        write_atomic(&out.join("sweep.json"), format!("{json}\n").as_bytes())?;
+        write_owned(&out.join("sweep.json"), format!("{json}\n").as_bytes())?;
         outln!("\nstep-size sweep over {} s:", args.t)?;
         print_table(&sweep.iter().collect::<Vec<_>>())?;
     }
     if args.report {
         let html = wip_report::pendulum_report(&report_runs);
-        write_atomic(&out.join("report.html"), html.as_bytes())?;
+        write_owned(&out.join("report.html"), html.as_bytes())?;
     }
     outln!("\nwrote {}", out.display())?;
     Ok(ExitCode::SUCCESS)
@@ -236,7 +236,7 @@ fn write_run_files(out: &Path, run: &PendulumRun) -> anyhow::Result<()> {
             csv_num(run.constraint_error[k])
         )?;
     }
-    write_atomic(&out.join(format!("{name}.csv")), csv.as_bytes())?;
+    write_owned(&out.join(format!("{name}.csv")), csv.as_bytes())?;
 
     let label = s.method.label();
     let what = format!("{label}, h = {} s, {} s", s.h, s.t);
@@ -306,7 +306,8 @@ fn write_svg(path: &Path, plot: &LinePlot) -> anyhow::Result<()> {
     let svg = plot
         .to_svg()
         .with_context(|| format!("rendering {}", path.display()))?;
-    write_atomic(path, svg.as_bytes())
+    write_owned(path, svg.as_bytes())?;
+    Ok(())
 }
 
 fn print_table(summaries: &[&PendulumSummary]) -> std::io::Result<()> {

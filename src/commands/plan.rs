@@ -152,23 +152,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(p) = &params_file {
         inputs.push(("the robot's parameters file", p));
     }
-    // A failed solve beside an existing plan goes to NAME.failed.json: an output too.
-    let failed = output.with_extension("failed.json");
-    let mut outputs: Vec<(&str, &Path)> = vec![("-o", &output)];
-    if !args.force && output.is_file() {
-        outputs.push(("-o (its .failed.json for a failed solve)", &failed));
-    }
-    if let Some(csv) = &args.csv {
-        outputs.push(("--csv", csv));
-    }
-    if let Some(log) = &args.ipopt_log {
-        outputs.push(("--ipopt-log", log));
-    }
-    check_outputs(&inputs, &outputs)?;
-    // IPOPT writes its log itself: into a temporary file, renamed with the other outputs.
-    let log_file = match &args.ipopt_log {
+    let outs = PlanOutputs::new(&args, output.clone());
+    outs.check(&inputs)?;
+    // IPOPT opens its log by name: a name inside a private folder, which no
+    // one else can replace; the log is then staged like the other outputs.
+    let log_dir = match &args.ipopt_log {
         Some(log) => Some(
-            crate::io::temporary_beside(log)
+            wip_format::output::private_folder()
                 .with_context(|| format!("--ipopt-log {}: cannot be written", log.display()))?,
         ),
         None => None,
@@ -184,9 +174,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     {
         let flag = interrupted.clone();
         let last = last_iterate.clone();
-        let keep_aside = !args.force && output.is_file();
-        let (target, failed) = (output.clone(), output.with_extension("failed.json"));
-        let target = if keep_aside { failed } else { target };
+        let target = outs.targets(true).plan;
         let motion = Motion::of(&spec);
         // The first Ctrl-C stops the solve at the next check (its last iterate
         // is saved as usual); a second one exits at once, saving the last
@@ -216,7 +204,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let settings = PlanSettings {
         interrupt: Some(interrupted.clone()),
         last_iterate: Some(last_iterate),
-        ipopt_log: log_file.as_ref().map(|f| f.path().to_path_buf()),
+        ipopt_log: log_dir.as_ref().map(|d| d.path().join(IPOPT_LOG)),
         ..settings
     };
     let bar = crate::progress::spinner(args.quiet, "solving");
@@ -258,26 +246,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     let was_interrupted = interrupted.load(Ordering::SeqCst);
 
-    // Only a regular file is kept aside; a device, FIFO or `-` is written through.
-    let target = if plan.converged || args.force || !output.is_file() {
-        output.clone()
-    } else {
-        // Keep the previous good plan; save the failed iterate beside it.
-        output.with_extension("failed.json")
-    };
-    // Every output or none: both are staged, then renamed together.
-    let mut outputs = Outputs::new();
-    outputs.stage(&target, serde_json::to_string_pretty(&plan)?.as_bytes())?;
-    if let Some(csv) = &args.csv {
-        outputs.stage(csv, plan.to_csv().as_bytes())?;
-    }
-    if let (Some(log), Some(file)) = (&args.ipopt_log, &log_file) {
-        let text = wip_format::read_text(file.path())
-            .with_context(|| format!("reading IPOPT's log for {}", log.display()))?;
-        outputs.stage(log, text.as_bytes())?;
-    }
-    outputs.commit()?;
-    drop(log_file);
+    let targets = outs.targets(!plan.converged);
+    targets.write(&plan, log_dir.as_ref().map(|d| d.path().join(IPOPT_LOG)))?;
+    drop(log_dir);
     if !args.quiet || !plan.converged {
         eprintln!(
             "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
@@ -313,7 +284,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 plan.h
             );
         }
-        eprintln!("plan written to {}", target.display());
+        eprintln!("written: {}", targets.names());
     }
     if !plan.converged {
         eprintln!("{}", plan.message);
@@ -426,7 +397,125 @@ impl Motion {
             wip: env!("CARGO_PKG_VERSION").into(),
             ipopt: ipopt::ipopt_version().into(),
         };
-        write_atomic(target, serde_json::to_string_pretty(&plan)?.as_bytes())
+        write_atomic(target, serde_json::to_string_pretty(&plan)?.as_bytes())?;
+        Ok(())
+    }
+}
+
+/// The file name IPOPT writes its log to, inside a private folder.
+const IPOPT_LOG: &str = "ipopt.log";
+
+/// The outputs of `wip plan` (`-o`, `--csv`, `--ipopt-log`), and whether a
+/// failed solve keeps the files already there: then every output of the
+/// failed run goes to its `.failed` name (`plan.failed.json`,
+/// `plan.failed.csv`, `ipopt.failed.log`), and none replaces a file of a
+/// run that succeeded. Written-through outputs (a FIFO, a device, `-`) keep
+/// their name.
+struct PlanOutputs {
+    all: Targets,
+    keep_aside: bool,
+}
+
+/// Where each output of one run goes.
+#[derive(Clone)]
+struct Targets {
+    plan: PathBuf,
+    csv: Option<PathBuf>,
+    log: Option<PathBuf>,
+}
+
+impl PlanOutputs {
+    fn new(args: &Args, plan: PathBuf) -> PlanOutputs {
+        let all = Targets {
+            plan,
+            csv: args.csv.clone(),
+            log: args.ipopt_log.clone(),
+        };
+        let keep_aside = !args.force && all.paths().iter().any(|p| p.is_file());
+        PlanOutputs { all, keep_aside }
+    }
+
+    /// Every output the run may write, checked against the inputs and each other.
+    fn check(&self, inputs: &[(&str, &Path)]) -> anyhow::Result<()> {
+        let failed = self.targets(true);
+        let mut outputs: Vec<(&str, &Path)> = vec![("-o", &self.all.plan)];
+        outputs.extend(self.all.csv.as_deref().map(|p| ("--csv", p)));
+        outputs.extend(self.all.log.as_deref().map(|p| ("--ipopt-log", p)));
+        if self.keep_aside {
+            let (o, c, l) = (&failed.plan, &failed.csv, &failed.log);
+            if o != &self.all.plan {
+                outputs.push(("-o (its .failed name for a failed solve)", o));
+            }
+            if let Some(c) = c.as_deref().filter(|c| Some(*c) != self.all.csv.as_deref()) {
+                outputs.push(("--csv (its .failed name for a failed solve)", c));
+            }
+            if let Some(l) = l.as_deref().filter(|l| Some(*l) != self.all.log.as_deref()) {
+                outputs.push(("--ipopt-log (its .failed name for a failed solve)", l));
+            }
+        }
+        check_outputs(inputs, &outputs)?;
+        Ok(())
+    }
+
+    /// Where the outputs go: their own names, or their `.failed` names for
+    /// a failed solve beside files that are kept.
+    fn targets(&self, failed: bool) -> Targets {
+        if !(failed && self.keep_aside) {
+            return self.all.clone();
+        }
+        let aside = |p: &PathBuf| {
+            let through = p.as_os_str() == "-"
+                || std::fs::metadata(p).is_ok_and(|m| !m.is_file() && !m.is_dir());
+            if through {
+                p.clone()
+            } else {
+                wip_format::output::failed_sibling(p)
+            }
+        };
+        Targets {
+            plan: aside(&self.all.plan),
+            csv: self.all.csv.as_ref().map(aside),
+            log: self.all.log.as_ref().map(aside),
+        }
+    }
+}
+
+impl Targets {
+    fn paths(&self) -> Vec<&Path> {
+        let mut v = vec![self.plan.as_path()];
+        v.extend(self.csv.as_deref());
+        v.extend(self.log.as_deref());
+        v
+    }
+
+    /// The outputs' paths, for a message.
+    fn names(&self) -> String {
+        let shown: Vec<String> = self
+            .paths()
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        shown.join(", ")
+    }
+
+    /// Every output or none: all are staged, then renamed together.
+    fn write(&self, plan: &wip_plan::Plan, ipopt_log: Option<PathBuf>) -> anyhow::Result<()> {
+        let mut outputs = Outputs::new();
+        outputs.stage(&self.plan, serde_json::to_string_pretty(plan)?.as_bytes())?;
+        if let Some(csv) = &self.csv {
+            outputs.stage(csv, plan.to_csv().as_bytes())?;
+        }
+        if let (Some(log), Some(written)) = (&self.log, ipopt_log) {
+            let text = match wip_format::read_text(&written) {
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+                read => {
+                    read.with_context(|| format!("reading IPOPT's log for {}", log.display()))?
+                }
+            };
+            outputs.stage(log, text.as_bytes())?;
+        }
+        outputs.commit()?;
+        Ok(())
     }
 }
 

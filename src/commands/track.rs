@@ -377,8 +377,16 @@ fn check_track_outputs(
     if let Some(c) = &args.csv {
         outputs.push(("--csv", c));
     }
-    outputs.extend(run_files.iter().map(|p| ("--out-dir", p.as_path())));
-    crate::io::check_outputs(&inputs, &outputs)
+    // The --out-dir files are named by this program: replaced whatever is there.
+    let owned: Vec<(&str, &Path)> = run_files
+        .iter()
+        .map(|p| ("--out-dir", p.as_path()))
+        .collect();
+    let guard = wip_format::output::InputGuard::named(&outputs, &owned)?;
+    for (what, path) in inputs {
+        guard.check(what, path)?;
+    }
+    Ok(())
 }
 
 /// Stage one run (the worst seed's series, with the seed summary) as DIR/<scenario>-<controller>.json.
@@ -401,10 +409,11 @@ fn stage_run(
         summary,
     );
     doc.timing = runs.timing.clone();
-    outputs.stage(
+    outputs.stage_owned(
         &run_file(dir, name, kind),
         serde_json::to_string(&doc)?.as_bytes(),
-    )
+    )?;
+    Ok(())
 }
 
 /// The controllers `--controller` names: one, or with `--compare` a

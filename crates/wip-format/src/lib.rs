@@ -4,6 +4,8 @@
 //! consumer shares, so that a broken file gets the same message everywhere:
 //! the file, the field path, the line and the column, and what is wrong.
 //!
+//! Outputs are written through [`output`]: atomically, all of them or none.
+//!
 //! The batch documents (`wip batch`'s manifest, job records and summary) are in
 //! [`batch`].
 //!
@@ -30,9 +32,11 @@
 pub mod batch;
 mod choices;
 mod error;
+pub mod hash;
 pub mod input;
 mod locate;
 pub mod num;
+pub mod output;
 mod plan;
 mod read;
 mod track;
