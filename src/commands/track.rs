@@ -5,9 +5,10 @@ use crate::io::{out, outln, Outputs};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use wip_batch::inputs::LoadedPlan;
 use wip_track::metrics::Metrics;
 use wip_track::{
-    run_seeds_parallel, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
+    run_seeds_parallel, track_document, Controller, ControllerKind, Scenario, SeedRuns,
 };
 
 /// Track a plan in closed loop under a scenario's disturbances.
@@ -58,41 +59,13 @@ pub struct Args {
 /// Exit code of `--fail-on-fall` when a run fell.
 pub const EXIT_FELL: u8 = 3;
 
-/// A plan read and checked: the reference and the planner's torque bound.
-pub(crate) struct LoadedPlan {
-    pub(crate) reference: Reference,
-    pub(crate) tau_max: f64,
-    pub(crate) converged: bool,
-}
-
 /// Read a plan through the one plan reader (`wip_format`), then the reference from it.
-pub(crate) fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
-    let plan = wip_format::read_plan(path)?;
-    let reference = Reference::from_plan(&plan).with_context(|| format!("{}", path.display()))?;
-    Ok(LoadedPlan {
-        reference,
-        tau_max: plan.bounds.tau_max,
-        converged: plan.converged,
-    })
+fn load_plan(path: &Path) -> anyhow::Result<LoadedPlan> {
+    Ok(wip_batch::inputs::load_plan(path)?)
 }
 
-pub(crate) fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
-    let text = wip_format::read_text(path)
-        .with_context(|| format!("reading the scenario {}", path.display()))?;
-    let mut sc = Scenario::from_json_str(&text).with_context(|| format!("{}", path.display()))?;
-    if sc.run.name.is_none() {
-        sc.run.name = Some(
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scenario".into()),
-        );
-    }
-    if sc.plant.tau_max.is_none() {
-        sc.plant.tau_max = Some(plan.tau_max);
-    }
-    sc.check_against(plan.reference.duration())
-        .with_context(|| format!("{} does not match the plan", path.display()))?;
-    Ok(sc)
+fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Scenario> {
+    Ok(wip_batch::inputs::load_scenario(path, None, plan)?)
 }
 
 fn describe(m: &Metrics) -> String {

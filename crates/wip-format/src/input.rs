@@ -17,25 +17,7 @@ pub const MAX_INPUT_BYTES: u64 = 256 * 1024 * 1024;
 /// The error says which, without the path (callers name the file).
 pub fn read_text(path: &Path) -> std::io::Result<String> {
     let invalid = |message: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, message);
-    let check = |meta: &std::fs::Metadata| {
-        if meta.is_dir() {
-            return Err(invalid("it is a folder, not a file".into()));
-        }
-        if !meta.is_file() {
-            return Err(invalid(
-                "it is not a regular file (a device, FIFO or socket): inputs are read from \
-                 regular files only"
-                    .into(),
-            ));
-        }
-        Ok(())
-    };
-    // Before opening (opening a FIFO would wait for a writer), and again on
-    // what was opened (the path may have changed in between).
-    check(&std::fs::metadata(path)?)?;
-    let file = std::fs::File::open(path)?;
-    let meta = file.metadata()?;
-    check(&meta)?;
+    let (file, meta) = open_regular(path)?;
     let too_big = |bytes: u64| {
         invalid(format!(
             "it has {bytes} bytes or more, over the limit of {MAX_INPUT_BYTES} bytes (256 MiB) an \
@@ -52,6 +34,32 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
         return Err(too_big(bytes.len() as u64));
     }
     utf8_text(bytes).map_err(invalid)
+}
+
+/// Open the regular file `path` for reading: a folder, device, FIFO or
+/// socket is refused before it is opened (opening a FIFO would wait for a
+/// writer), and again on what was opened (the path may have changed in
+/// between). The error says which, without the path (callers name the file).
+pub fn open_regular(path: &Path) -> std::io::Result<(std::fs::File, std::fs::Metadata)> {
+    let invalid = |message: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, message);
+    let check = |meta: &std::fs::Metadata| {
+        if meta.is_dir() {
+            return Err(invalid("it is a folder, not a file".into()));
+        }
+        if !meta.is_file() {
+            return Err(invalid(
+                "it is not a regular file (a device, FIFO or socket): inputs are read from \
+                 regular files only"
+                    .into(),
+            ));
+        }
+        Ok(())
+    };
+    check(&std::fs::metadata(path)?)?;
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    check(&meta)?;
+    Ok((file, meta))
 }
 
 /// The file's bytes as text: UTF-8, a leading byte-order mark dropped (some

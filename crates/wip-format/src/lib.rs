@@ -34,6 +34,7 @@ mod choices;
 mod error;
 pub mod hash;
 pub mod input;
+pub mod json;
 mod locate;
 pub mod num;
 pub mod output;

@@ -59,12 +59,7 @@ struct Probe {
     format: Option<serde_json::Value>,
 }
 
-/// serde_json's message without its trailing " at line L column C" (given separately).
-fn bare_message(e: &serde_json::Error) -> String {
-    let s = e.to_string();
-    let tail = format!(" at line {} column {}", e.line(), e.column());
-    s.strip_suffix(&tail).unwrap_or(&s).to_string()
-}
+use crate::json::bare_message;
 
 fn invalid(
     origin: &str,
@@ -73,14 +68,7 @@ fn invalid(
     column: usize,
     message: String,
 ) -> FormatError {
-    FormatError::Invalid {
-        origin: origin.to_string(),
-        field,
-        // serde_json says column 0 (and line 0) at the very start of the text.
-        line: line.max(1),
-        column: column.max(1),
-        message,
-    }
+    crate::json::invalid(origin, field, (line, column), message)
 }
 
 fn parse<D: Document>(text: &str, origin: &str) -> Result<D, FormatError> {
@@ -136,6 +124,9 @@ fn parse<D: Document>(text: &str, origin: &str) -> Result<D, FormatError> {
             bare_message(&inner),
         )
     })?;
+    // No key given twice anywhere (serde's structs refuse their own fields
+    // twice, not the keys of free-form objects such as the echoed spec).
+    crate::json::check_strict(text, origin)?;
     doc.validate().map_err(|p| {
         let (l, c) = at(&p.field);
         invalid(origin, p.field, l, c, p.message)

@@ -4,7 +4,7 @@
 
 use crate::html::{esc, figure, grid_table, kv_table, num, page, LAYOUT_JS};
 use crate::plot::LinePlot;
-use wip_format::batch::{BatchSummary, JobStatus, SUMMARY_COLUMNS};
+use wip_format::batch::{BatchSummary, JobStatus, SummaryRow, SUMMARY_COLUMNS};
 
 /// A histogram on a logarithmic axis with fixed bins, filled one value at a
 /// time (its memory does not grow with the number of values).
@@ -69,11 +69,13 @@ impl LogHistogram {
     }
 }
 
-/// Runs and falls of one scenario over all its track jobs.
+/// Runs and falls of one scenario under one controller, over all its track jobs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioFalls {
     /// The scenario's name.
     pub scenario: String,
+    /// The controller.
+    pub controller: String,
     /// Runs.
     pub runs: usize,
     /// Runs that fell.
@@ -85,7 +87,7 @@ pub struct ScenarioFalls {
 pub struct BatchDistributions {
     /// The final position error of every run of every track job.
     pub final_errors: LogHistogram,
-    /// Falls per scenario, in order of first appearance.
+    /// Falls per scenario and controller, in order of first appearance.
     pub falls: Vec<ScenarioFalls>,
     /// The plan jobs' solve times (s), any order (empty without times).
     pub solve_seconds: Vec<f64>,
@@ -143,7 +145,7 @@ fn cdf_figure(times: &[f64]) -> String {
     figure("fig-solve-cdf", plot(p))
 }
 
-/// Falls per scenario: a table with a bar per row.
+/// Falls per scenario and controller: a table with a bar per row.
 fn falls_table(falls: &[ScenarioFalls]) -> String {
     let rows: Vec<Vec<String>> = falls
         .iter()
@@ -155,6 +157,7 @@ fn falls_table(falls: &[ScenarioFalls]) -> String {
             };
             vec![
                 esc(&f.scenario),
+                esc(&f.controller),
                 f.runs.to_string(),
                 f.fell.to_string(),
                 format!(
@@ -167,9 +170,127 @@ fn falls_table(falls: &[ScenarioFalls]) -> String {
         .collect();
     grid_table(
         "falls-table",
-        &["scenario", "runs", "fell", "fell (%)"],
+        &["scenario", "controller", "runs", "fell", "fell (%)"],
         &rows,
     )
+}
+
+/// The jobs table fits a 1400 px window: small type, short numbers, the
+/// reason cut to its first words (all of it on hover).
+const JOBS_CSS: &str = ".batch-jobs table.grid { font-size: 12px; } \
+.batch-jobs td { white-space: nowrap; } \
+.batch-jobs td.reason { max-width: 18em; overflow: hidden; text-overflow: ellipsis; } \
+.badge.warn { background: #c05621; }";
+
+/// A job's status as a badge: green only for an ok job none of whose runs fell.
+fn status_badge(r: &SummaryRow) -> String {
+    match (r.status, r.fell) {
+        (JobStatus::Ok, Some(f)) if f > 0 => format!(
+            "<span class=\"badge warn\">ok · {f}/{} fell</span>",
+            r.runs.unwrap_or(0)
+        ),
+        (JobStatus::Ok, _) => "<span class=\"badge ok\">ok</span>".into(),
+        (s, _) => format!("<span class=\"badge bad\">{}</span>", s.name()),
+    }
+}
+
+/// A job's cells: numbers to 4 significant digits, the reason shortened.
+fn job_cells(r: &SummaryRow, parameters: &[String]) -> Vec<String> {
+    let n = |x: Option<f64>| x.map(num).unwrap_or_default();
+    let u = |x: Option<usize>| x.map(|v| v.to_string()).unwrap_or_default();
+    let reason = r.reason.as_deref().unwrap_or("");
+    let mut cells = vec![
+        esc(&r.job),
+        r.kind.name().into(),
+        status_badge(r),
+        format!(
+            "<span class=\"reason\" title=\"{}\">{}</span>",
+            esc(reason),
+            esc(reason)
+        ),
+        n(r.wall_seconds),
+        n(r.solve_seconds),
+        u(r.iterations),
+        n(r.objective),
+        n(r.max_dynamics_residual),
+        esc(r.scenario.as_deref().unwrap_or("")),
+        r.controller
+            .map(|c| c.name().to_string())
+            .unwrap_or_default(),
+        u(r.runs),
+        u(r.fell),
+        n(r.final_position_error_median),
+        n(r.final_position_error_worst),
+        n(r.max_position_error_worst),
+        n(r.final_heading_error_worst),
+        n(r.max_abs_alpha_worst),
+    ];
+    cells.extend(parameters.iter().map(|p| match r.parameters.get(p) {
+        Some(serde_json::Value::Number(x)) => x.as_f64().map(num).unwrap_or_default(),
+        Some(serde_json::Value::String(t)) => esc(t),
+        Some(serde_json::Value::Null) | None => String::new(),
+        Some(v) => esc(&v.to_string()),
+    }));
+    cells
+}
+
+/// The most metric-versus-parameter figures a page shows.
+const MAX_PARAMETER_FIGURES: usize = 6;
+
+/// For each numeric swept parameter: the plan jobs' objective and the track
+/// jobs' median final position error (a series per controller) against it.
+fn parameter_figures(summary: &BatchSummary) -> Vec<String> {
+    let mut figs = Vec::new();
+    for (k, p) in summary.parameters.iter().enumerate() {
+        let value = |r: &SummaryRow| r.parameters.get(p).and_then(serde_json::Value::as_f64);
+        let mut plan = (Vec::new(), Vec::new());
+        let mut track: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+        for r in summary
+            .rows
+            .iter()
+            .filter(|r| r.status != JobStatus::Missing)
+        {
+            let Some(x) = value(r) else { continue };
+            if let Some(y) = r.objective {
+                plan.0.push(x);
+                plan.1.push(y);
+            }
+            if let (Some(y), Some(c)) = (r.final_position_error_median, r.controller) {
+                match track.iter_mut().find(|s| s.0 == c.name()) {
+                    Some(s) => {
+                        s.1.push(x);
+                        s.2.push(y);
+                    }
+                    None => track.push((c.name().into(), vec![x], vec![y])),
+                }
+            }
+        }
+        if plan.0.len() >= 2 {
+            let chart = LinePlot::new(&format!("Objective against {p}"), p, "objective").points(
+                "plan jobs",
+                &plan.0,
+                &plan.1,
+            );
+            figs.push(figure(&format!("fig-parameter-{k}-objective"), plot(chart)));
+        }
+        if track.iter().map(|s| s.1.len()).sum::<usize>() >= 2 {
+            let mut chart = LinePlot::new(
+                &format!("Median final position error against {p}"),
+                p,
+                "median final position error (m)",
+            );
+            let positive = track.iter().all(|s| s.2.iter().all(|&y| y > 0.0));
+            for (name, x, y) in &track {
+                chart = chart.points(name, x, y);
+            }
+            if positive {
+                chart = chart.log_y();
+            }
+            figs.push(figure(&format!("fig-parameter-{k}-error"), plot(chart)));
+        }
+    }
+    figs.truncate(MAX_PARAMETER_FIGURES);
+    figs
 }
 
 /// The most jobs the batch page lists (the CSV and JSON summaries hold them all).
@@ -242,20 +363,11 @@ pub fn batch_report(summary: &BatchSummary, dist: &BatchDistributions) -> String
     };
     let rows: Vec<Vec<String>> = shown
         .iter()
-        .map(|&i| &summary.rows[i])
-        .map(|r| {
-            let mut cells: Vec<String> = r
-                .csv_fields()
-                .into_iter()
-                .map(|f| esc(f.trim_matches('"')))
-                .collect();
-            cells[2] = match r.status {
-                JobStatus::Ok => format!("<span class=\"badge ok\">{}</span>", cells[2]),
-                _ => format!("<span class=\"badge bad\">{}</span>", cells[2]),
-            };
-            cells
-        })
+        .map(|&i| job_cells(&summary.rows[i], &summary.parameters))
         .collect();
+    let mut header: Vec<&str> = SUMMARY_COLUMNS.to_vec();
+    header.extend(summary.parameters.iter().map(String::as_str));
+    figs.extend(parameter_figures(summary));
     let body = format!(
         r#"<header><h1>Batch — {manifest}</h1><p class="sub">{jobs} job(s) · {runs} closed-loop run(s)</p></header>
 <section class="row">
@@ -265,13 +377,14 @@ pub fn batch_report(summary: &BatchSummary, dist: &BatchDistributions) -> String
 <section class="plots">
 {figs}
 </section>
-<section class="card wide table-card"><h2>{table_title}</h2>{table}</section>
+<section class="card wide table-card batch-jobs"><h2>{table_title}</h2>{table}</section>
+<style>{JOBS_CSS}</style>
 <footer>Generated by wip-report {version}. Self-contained: no network access needed.</footer>"#,
         manifest = esc(&summary.manifest),
         jobs = summary.rows.len(),
         runs = summary.runs,
         figs = figs.join("\n"),
-        table = grid_table("batch-jobs", &SUMMARY_COLUMNS, &rows),
+        table = grid_table("batch-jobs", &header, &rows),
         table_title = esc(&table_title),
         version = env!("CARGO_PKG_VERSION"),
     );
@@ -312,6 +425,7 @@ mod tests {
             },
             runs: 3,
             runs_fell: 1,
+            parameters: Vec::new(),
             rows: vec![row],
         };
         let mut h = LogHistogram::new(-6, 1, 8);
@@ -322,6 +436,7 @@ mod tests {
             final_errors: h,
             falls: vec![ScenarioFalls {
                 scenario: "push".into(),
+                controller: "tvlqr".into(),
                 runs: 3,
                 fell: 1,
             }],
@@ -337,6 +452,45 @@ mod tests {
         ] {
             assert!(html.contains(part), "{part}");
         }
+    }
+
+    #[test]
+    fn swept_values_are_columns_and_plots_and_a_track_job_that_fell_is_not_green() {
+        use wip_format::ControllerKind;
+        let rows: Vec<SummaryRow> = (0..4)
+            .map(|i| {
+                let mut row = SummaryRow::missing(&format!("job-{i}"), JobKind::Track);
+                row.status = JobStatus::Ok;
+                row.controller = Some(ControllerKind::Tvlqr);
+                row.runs = Some(10);
+                row.fell = Some(if i == 3 { 2 } else { 0 });
+                row.final_position_error_median = Some(1e-3 * (i + 1) as f64);
+                row.parameters.insert(
+                    "overrides.params.mb".into(),
+                    serde_json::json!(0.25 + 0.05 * i as f64),
+                );
+                row
+            })
+            .collect();
+        let summary = BatchSummary {
+            format: SUMMARY_FORMAT.into(),
+            manifest: "study.jsonl".into(),
+            counts: StatusCounts::default(),
+            runs: 40,
+            runs_fell: 2,
+            parameters: vec!["overrides.params.mb".into()],
+            rows,
+        };
+        let dist = BatchDistributions {
+            final_errors: LogHistogram::new(-6, 1, 8),
+            falls: vec![],
+            solve_seconds: vec![],
+        };
+        let html = batch_report(&summary, &dist);
+        assert!(html.contains("<th>overrides.params.mb</th>"), "a column");
+        assert!(html.contains("fig-parameter-0-error"), "a plot against it");
+        assert_eq!(html.matches("badge ok").count(), 3);
+        assert!(html.contains("ok · 2/10 fell"));
     }
 
     #[test]
@@ -360,6 +514,7 @@ mod tests {
             counts: StatusCounts::default(),
             runs: 0,
             runs_fell: 0,
+            parameters: Vec::new(),
             rows,
         };
         let dist = BatchDistributions {
