@@ -57,7 +57,7 @@ clean:
 
 ## fuzz: run each fuzz target for FUZZ_SECONDS (cargo-fuzz on the stable toolchain via RUSTC_BOOTSTRAP)
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS := spec scenario plan_file kkt plot
+FUZZ_TARGETS := spec scenario plan_file kkt plot batch_documents
 fuzz: setup
 	@command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
 	@for t in $(FUZZ_TARGETS); do \

@@ -629,7 +629,7 @@ mod tests {
             (plan_json(4, 5, 4, "wip-plan/1", 0.01), "field `t[1]`"),
         ];
         for (text, want) in cases {
-            let e = format!("{:#}", load_str(&text).err().expect("must fail"));
+            let e = format!("{:#}", load_str(&text).expect_err("must fail"));
             assert!(e.contains(want), "{want}: {e}");
         }
     }

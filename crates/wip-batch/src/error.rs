@@ -127,7 +127,7 @@ pub enum InputError {
         path: PathBuf,
         /// What is wrong.
         #[source]
-        source: wip_track::TrackError,
+        source: Box<wip_track::TrackError>,
     },
     /// A scenario that does not fit its plan.
     #[error("{} does not match the plan: {source}", path.display())]
@@ -136,7 +136,7 @@ pub enum InputError {
         path: PathBuf,
         /// What is wrong.
         #[source]
-        source: wip_track::TrackError,
+        source: Box<wip_track::TrackError>,
     },
     /// A spec that is not valid (with the job's overrides, if any).
     #[error("{message}")]
@@ -144,7 +144,4 @@ pub enum InputError {
         /// The spec's error, with its file.
         message: String,
     },
-    /// A spec that could not be solved.
-    #[error("{0}")]
-    Plan(#[from] wip_plan::PlanError),
 }

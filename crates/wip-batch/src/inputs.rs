@@ -144,7 +144,7 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan, InputError> {
     let plan = wip_format::read_plan(path)?;
     LoadedPlan::of(&plan).map_err(|source| InputError::Track {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     })
 }
 
@@ -163,7 +163,7 @@ pub fn load_scenario(
     })?;
     let track_error = |source| InputError::Track {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     };
     let mut sc = match overrides {
         None => Scenario::from_json_str(&text).map_err(track_error)?,
@@ -188,7 +188,7 @@ pub fn load_scenario(
     sc.check_against(plan.reference.duration())
         .map_err(|source| InputError::Mismatch {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         })?;
     Ok(sc)
 }

@@ -270,7 +270,7 @@ fn run_units(
     };
     std::thread::scope(|scope| {
         for _ in 0..ctx.settings.threads.min(units.len().max(1)) {
-            if let Err(e) = std::thread::Builder::new().spawn_scoped(scope, &work) {
+            if let Err(e) = std::thread::Builder::new().spawn_scoped(scope, work) {
                 stop.store(true, Ordering::SeqCst);
                 return Err(BatchError::Thread(e));
             }

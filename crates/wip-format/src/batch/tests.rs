@@ -166,7 +166,7 @@ fn record_figures_that_cannot_be_true_are_refused() {
                 n: 2,
                 n_fell: 0,
                 worst_seed: 8,
-                median: metrics.clone(),
+                median: metrics,
                 worst: metrics,
             },
             final_position_errors: vec![0.01, 0.02],

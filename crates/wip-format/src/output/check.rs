@@ -113,10 +113,24 @@ pub fn check_folder(option: &str, dir: &Path) -> Result<(), OutputError> {
     }
 }
 
+/// An output as the guard keeps it.
+struct Kept {
+    option: String,
+    path: PathBuf,
+    resolved: PathBuf,
+    id: Option<(u64, u64)>,
+}
+
+impl Kept {
+    fn is(&self, resolved: &Path, id: Option<(u64, u64)>) -> bool {
+        self.resolved == resolved || (id.is_some() && self.id == id)
+    }
+}
+
 /// Outputs, resolved once, against which inputs are checked as they are met
 /// (`wip batch merge` reads a million records, specs and plans).
 pub struct InputGuard {
-    outputs: Vec<(String, PathBuf, PathBuf, Option<(u64, u64)>)>,
+    outputs: Vec<Kept>,
 }
 
 impl InputGuard {
@@ -133,7 +147,7 @@ impl InputGuard {
         given: &[(&str, &Path)],
         owned: &[(&str, &Path)],
     ) -> Result<InputGuard, OutputError> {
-        let mut kept: Vec<(String, PathBuf, PathBuf, Option<(u64, u64)>)> = Vec::new();
+        let mut kept: Vec<Kept> = Vec::new();
         let all = given
             .iter()
             .map(|&(o, p)| (o, p, Naming::Given))
@@ -145,17 +159,19 @@ impl InputGuard {
                 problem,
             })?;
             let (target, id) = (resolved(path), file_id(path));
-            if let Some(first) = kept
-                .iter()
-                .find(|k| k.2 == target || (id.is_some() && k.3 == id))
-            {
+            if let Some(first) = kept.iter().find(|k| k.is(&target, id)) {
                 return Err(OutputError::SameFile {
-                    first: first.0.clone(),
+                    first: first.option.clone(),
                     option: option.into(),
                     path: path.to_path_buf(),
                 });
             }
-            kept.push((option.into(), path.to_path_buf(), target, id));
+            kept.push(Kept {
+                option: option.into(),
+                path: path.to_path_buf(),
+                resolved: target,
+                id,
+            });
         }
         Ok(InputGuard { outputs: kept })
     }
@@ -163,14 +179,10 @@ impl InputGuard {
     /// Refuse an output that is the input `path` (`what`: "the spec").
     pub fn check(&self, what: &str, path: &Path) -> Result<(), OutputError> {
         let (target, id) = (resolved(path), file_id(path));
-        match self
-            .outputs
-            .iter()
-            .find(|k| k.2 == target || (id.is_some() && k.3 == id))
-        {
-            Some((option, out, ..)) => Err(OutputError::Refused {
-                option: option.clone(),
-                path: out.clone(),
+        match self.outputs.iter().find(|k| k.is(&target, id)) {
+            Some(k) => Err(OutputError::Refused {
+                option: k.option.clone(),
+                path: k.path.clone(),
                 problem: OutputProblem::IsInput(what.into()),
             }),
             None => Ok(()),
