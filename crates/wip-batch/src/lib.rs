@@ -4,7 +4,7 @@
 //!   every line checked before any work; a [`Shard`] keeps every K-th job.
 //! - [`run()`]: the jobs on threads, each job's output and record written
 //!   together and atomically (`wip_format::output`); a job whose record
-//!   matches its [fingerprint](fingerprint) (its line, every file it reads,
+//!   matches its [fingerprint] (its line, every file it reads,
 //!   the options that change results, this program's version) and whose
 //!   output is there as recorded is done and skipped, so an interrupted
 //!   batch picks up where it stopped. A MUMPS plan job runs in a worker
