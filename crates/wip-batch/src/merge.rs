@@ -227,17 +227,15 @@ pub fn merge(manifest: &Path, s: &MergeSettings) -> Result<MergeOutcome, BatchEr
     if let Some(e) = refused {
         return Err(e.into());
     }
-    write(manifest, s, g, outs)
+    write(manifest, g, outs)
 }
 
 /// Write the summary and the page, all or none.
 fn write(
     manifest: &Path,
-    s: &MergeSettings,
     mut g: Gathered,
     outs: [(&'static str, PathBuf, Naming); 3],
 ) -> Result<MergeOutcome, BatchError> {
-    let _ = s;
     let parameters = keep_varying(&mut g.rows);
     let summary = BatchSummary {
         format: SUMMARY_FORMAT.into(),
