@@ -35,8 +35,11 @@
 //! previous solution shifted by one step (the new last node is the explicit
 //! model's step from the old one with the last torque held), so that a solve
 //! from a measurement close to the prediction takes one to three iterations.
-//! A solve stops at its budget (iterations, wall time) and says so; what to do
-//! then is the caller's (the tracker falls back).
+//! A solve stops at its budget and says so; what to do then is the caller's
+//! (the tracker falls back). The budget is a number of iterations, so a
+//! solve's result depends on its inputs only, not on the machine or its
+//! load; a wall-clock limit ([`StepBudget::seconds`]) is a real-time setting
+//! a caller asks for, read from the horizon's [`BudgetClock`].
 //!
 //! ```
 //! use wip_plan::{Bounds, Formulation, Horizon, HorizonSpec, StepBudget};
@@ -57,6 +60,7 @@ use crate::error::{PlanError, SpecError};
 use crate::spec::{Bounds, Formulation, LinearSolverKind, Obstacle, Spec};
 use crate::transcription::{Transcription, INF};
 use ipopt::{IterationInfo, MuStrategy, Options};
+use std::sync::Arc;
 use std::time::Instant;
 use wip_model::layout::Layout;
 use wip_model::state::{Control, State, ALPHA, NU, NX, VALPHA, VPHI1, VPHI2};
@@ -134,6 +138,10 @@ pub struct HorizonSpec {
     pub model: Formulation,
     /// Hard bounds at every node.
     pub bounds: Bounds,
+    /// The bound on each wheel rate `|vφ1|, |vφ2|` (rad/s) where it differs
+    /// from `bounds.v_max` (a motor's speed limit; the tilt rate keeps
+    /// `bounds.v_max`); `None`: `bounds.v_max`.
+    pub wheel_rate_max: Option<f64>,
     /// Discs the robot keeps out of (the plan's), at every node and midpoint.
     pub obstacles: Vec<Obstacle>,
     /// Footprint radius of the clearance (m; default `dw + rw`).
@@ -168,6 +176,7 @@ impl HorizonSpec {
             coarse_tail: None,
             model: Formulation::Explicit,
             bounds: Bounds::default(),
+            wheel_rate_max: None,
             obstacles: Vec::new(),
             robot_radius: None,
             q: [1.0; NX],
@@ -266,6 +275,14 @@ impl HorizonSpec {
                 return Err(SpecError::field(name, format!("{v} must be > 0")));
             }
         }
+        if let Some(v) = self.wheel_rate_max {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SpecError::field(
+                    "wheel_rate_max",
+                    format!("{v} must be a positive number of rad/s"),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -273,9 +290,11 @@ impl HorizonSpec {
 /// How much one solve may take.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepBudget {
-    /// Iteration limit (IPOPT's `max_iter`).
+    /// Iteration limit (IPOPT's `max_iter`): the deterministic budget.
     pub iterations: usize,
-    /// Wall-clock limit (s), checked at every iteration; `None`: none.
+    /// Wall-clock limit (s), checked at every iteration and polled by the
+    /// built-in linear solver; `None`: none, and the solve reads no clock
+    /// to decide anything (its result is the same on any machine and load).
     pub seconds: Option<f64>,
     /// How long (s) a solve that has not completed its first iteration when
     /// `seconds` runs out may go on: it has no iterate to apply yet, and one
@@ -295,6 +314,12 @@ impl Default for StepBudget {
         }
     }
 }
+
+/// The clock a wall-clock budget ([`StepBudget::seconds`]) reads: a
+/// monotonic instant by default ([`Instant::now`]); tests replace it
+/// ([`Horizon::set_budget_clock`]) to show what a budget reads. The
+/// measured times of [`HorizonSolve`] always come from the real clock.
+pub type BudgetClock = Arc<dyn Fn() -> Instant + Send + Sync>;
 
 /// The outcome of one horizon solve.
 #[derive(Debug, Clone, PartialEq)]
@@ -451,6 +476,8 @@ pub struct Horizon {
     /// of the same shape as the previous one re-optimises it (about a
     /// quarter of a 100 Hz step was IPOPT setting the problem up again).
     session: Option<ipopt::Session>,
+    /// What a wall-clock budget reads.
+    clock: BudgetClock,
 }
 
 impl std::fmt::Debug for Horizon {
@@ -502,7 +529,14 @@ impl Horizon {
         for r in (0..nlp.n_hold_rows()).step_by(NU) {
             hold_rows[nlp.hold_step(r)] = Some(r);
         }
-        let (lo, hi) = crate::transcription::hard_bounds(&layout, &spec.bounds);
+        let (mut lo, mut hi) = crate::transcription::hard_bounds(&layout, &spec.bounds);
+        if let Some(w) = spec.wheel_rate_max {
+            for k in 0..=n {
+                for c in [VPHI1, VPHI2] {
+                    (lo[layout.state(k, c)], hi[layout.state(k, c)]) = (-w, w);
+                }
+            }
+        }
         let mut vars = Vec::new();
         for j in 1..=n {
             for c in 0..NX {
@@ -548,6 +582,7 @@ impl Horizon {
             warm: None,
             warm_period: 0,
             session: None,
+            clock: Arc::new(Instant::now),
         };
         horizon.use_grid(grid);
         Ok(horizon)
@@ -711,6 +746,12 @@ impl Horizon {
     /// The NLP (its sizes, patterns and evaluations).
     pub fn transcription(&self) -> &Transcription {
         &self.nlp
+    }
+
+    /// The clock a wall-clock budget reads from the next solve on (default
+    /// [`Instant::now`]). A budget of iterations alone never reads it.
+    pub fn set_budget_clock(&mut self, clock: BudgetClock) {
+        self.clock = clock;
     }
 
     /// Forget the previous solution: the next solve starts cold from the reference.
@@ -922,14 +963,19 @@ impl Horizon {
             // itself it now takes 9 iterations against 7 without it.
             options = options.warm_start(true).raw("mu_init", self.spec.mu_init);
         }
+        // A wall-clock budget, when one is asked for, reads the budget's
+        // clock from here; without one nothing below depends on time.
         let limit = budget.seconds;
+        let clock = &self.clock;
+        let budget_started = limit.map(|_| clock());
+        let elapsed = |now: Instant| budget_started.map_or(0.0, |s| (now - s).as_secs_f64());
         // Until its first iteration is done a solve may go on to the
         // deadline (it has nothing to apply before); from then on it is
         // stopped at the budget, mid-iteration if need be.
         let first_done = std::cell::Cell::new(false);
         let hard_limit = limit.map(|s| s.max(budget.first_iteration_deadline.unwrap_or(s)));
         let cap = || if first_done.get() { limit } else { hard_limit };
-        let over = || cap().is_some_and(|s| started.elapsed().as_secs_f64() > s);
+        let over = || cap().is_some_and(|s| elapsed(clock()) > s);
         // Stop before the budget, not after it: when one more iteration as
         // long as the longest so far would end past it. Guessing with the
         // last one instead, iterations after a push ran up to 0.7 ms past a
@@ -942,12 +988,15 @@ impl Horizon {
         let budget_spent = std::cell::Cell::new(false);
         let mut watch = |info: &IterationInfo| {
             first_done.set(info.iter >= 1);
-            let now = Instant::now();
+            let Some(s) = cap() else {
+                return true;
+            };
+            let now = clock();
             if let Some(p) = previous {
                 longest = longest.max(now - p);
             }
             previous = Some(now);
-            let spent = cap().is_some_and(|s| (now - started + longest).as_secs_f64() > s);
+            let spent = elapsed(now) + longest.as_secs_f64() > s;
             budget_spent.set(spent);
             !spent
         };
@@ -1318,6 +1367,49 @@ mod tests {
         assert!(out.controls.iter().flatten().all(|t| t.abs() <= tau + 1e-7));
     }
 
+    /// A wheel-rate limit binds the wheel rates only: the tilt rate keeps
+    /// `v_max`. Driving 1 m in 1 s needs wheel rates of 15 rad/s; with
+    /// the limit at 2 rad/s every node keeps to it and the rest follows.
+    #[test]
+    fn a_wheel_rate_limit_bounds_the_wheel_rates_at_every_node() {
+        let solve = |limit: Option<f64>| {
+            let mut spec = HorizonSpec::new(Params::default(), 0.05, 20);
+            spec.q = [100.0, 100.0, 1.0, 10.0, 0.0, 0.0, 1.0, 0.01, 0.01];
+            spec.wheel_rate_max = limit;
+            let mut h = Horizon::new(spec).unwrap();
+            let (mut s, c) = rest(20);
+            for (j, x) in s.iter_mut().enumerate() {
+                x[0] = j as f64 / 20.0;
+            }
+            let budget = StepBudget {
+                iterations: 200,
+                ..StepBudget::default()
+            };
+            h.solve(&[0.0; NX], &s, &c, budget)
+        };
+        let fastest =
+            |o: &HorizonSolve, i: usize| o.states.iter().map(|x| x[i].abs()).fold(0.0, f64::max);
+        let free = solve(None);
+        assert!(free.converged, "{}", free.status);
+        assert!(fastest(&free, VPHI1) > 2.5, "{}", fastest(&free, VPHI1));
+        let limited = solve(Some(2.0));
+        assert!(limited.converged, "{}", limited.status);
+        for i in [VPHI1, VPHI2] {
+            assert!(
+                fastest(&limited, i) <= 2.0 + 1e-7,
+                "{}",
+                fastest(&limited, i)
+            );
+        }
+        assert_explicit_steps(&Model::new(Params::default()).unwrap(), &limited, 20);
+        let mut bad = HorizonSpec::new(Params::default(), 0.05, 20);
+        bad.wheel_rate_max = Some(-1.0);
+        assert!(matches!(
+            Horizon::new(bad),
+            Err(PlanError::Spec(SpecError::Field { ref field, .. })) if field == "wheel_rate_max"
+        ));
+    }
+
     #[test]
     fn a_warm_solve_from_the_prediction_takes_few_iterations() {
         let spec = HorizonSpec::new(Params::default(), 0.05, 40);
@@ -1525,6 +1617,75 @@ mod tests {
         assert!(
             one.infeasibility.is_finite() && one.controls.len() == 40,
             "{one:?}"
+        );
+    }
+
+    /// A budget of iterations alone never reads the budget's clock, so its
+    /// solves are the same whatever the clock says; a wall-clock budget
+    /// reads it and stops where the clock says the time is up.
+    #[test]
+    fn only_a_wall_clock_budget_reads_the_budget_clock() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        // A clock on which every reading is one second after the last: a
+        // machine infinitely slow, or infinitely loaded.
+        let crawling = || {
+            let reads = Arc::new(AtomicU64::new(0));
+            let start = Instant::now();
+            let counter = reads.clone();
+            let clock: BudgetClock = Arc::new(move || {
+                let n = counter.fetch_add(1, Ordering::SeqCst) + 1;
+                start + std::time::Duration::from_secs(n)
+            });
+            (clock, reads)
+        };
+        let solve_twice = |clock: Option<BudgetClock>, seconds: Option<f64>| {
+            let mut h = Horizon::new(HorizonSpec::new(Params::default(), 0.05, 40)).unwrap();
+            if let Some(c) = clock {
+                h.set_budget_clock(c);
+            }
+            let mut x0 = [0.0; NX];
+            x0[ALPHA] = 0.3;
+            let (s, c) = rest(40);
+            let budget = StepBudget {
+                iterations: 30,
+                seconds,
+                first_iteration_deadline: None,
+            };
+            let first = h.solve(&x0, &s, &c, budget);
+            let second = h.solve(&first.states[1], &s, &c, budget);
+            (first, second)
+        };
+        let (plain, plain_next) = solve_twice(None, None);
+        assert!(plain.converged && plain_next.converged, "{plain:?}");
+        let (clock, reads) = crawling();
+        let (crawled, crawled_next) = solve_twice(Some(clock), None);
+        assert_eq!(
+            reads.load(Ordering::SeqCst),
+            0,
+            "an iteration budget read the clock"
+        );
+        let bits = |o: &HorizonSolve| -> Vec<u64> {
+            o.states
+                .iter()
+                .flatten()
+                .chain(o.controls.iter().flatten())
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&plain), bits(&crawled));
+        assert_eq!(bits(&plain_next), bits(&crawled_next));
+        assert_eq!(
+            (plain.iterations, plain_next.iterations),
+            (crawled.iterations, crawled_next.iterations)
+        );
+        // Half a second of wall clock on the crawling clock: spent at once.
+        let (clock, reads) = crawling();
+        let (stopped, _) = solve_twice(Some(clock), Some(0.5));
+        assert!(reads.load(Ordering::SeqCst) > 0);
+        assert!(
+            !stopped.converged && stopped.status.contains("time budget"),
+            "{}",
+            stopped.status
         );
     }
 
