@@ -47,8 +47,13 @@ fn track_writes_its_time_series_as_csv() {
     assert_eq!(lines.len(), n + 1, "a header and one row per plant time");
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(header.len(), 1 + 9 + 9 + 2 + 2);
-    assert_eq!(header[0], "t");
-    assert_eq!(*header.last().unwrap(), "heading_error");
+    // Every column says its unit; the heading error is in rad, as in the JSON.
+    assert_eq!(header[0], "t [s]");
+    assert_eq!(*header.last().unwrap(), "heading_error [rad]");
+    assert!(
+        header.iter().all(|h| h.ends_with(']') && h.contains(" [")),
+        "{header:?}"
+    );
     // The CSV agrees with the JSON result: the last row's position error.
     let last: Vec<&str> = lines[n].split(',').collect();
     let pe: f64 = last[header.len() - 2].parse().unwrap();

@@ -8,14 +8,14 @@ use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use wip_format::num::short;
-use wip_model::{Model, Params};
+use wip_model::{Model, ParamOverrides, Params};
 use wip_track::linear::{finite_difference_model, LINEAR_STATE_NAMES};
 use wip_track::lqr::{
     check_damping, design_paper_lqr, design_rest_lqr, largest_stable_period,
     paper_gain_on_variational, sampled_stability, PAPER_Q,
 };
 use wip_track::nalgebra::DMatrix;
-use wip_track::Weights;
+use wip_track::{RobotScale, WeightSettings};
 
 /// Print the paper's LQR design: A, B, K, closed-loop eigenvalues, Riccati residual, sampled stability.
 #[derive(clap::Args)]
@@ -29,7 +29,8 @@ pub struct Args {
     /// The stationary discrete LQR of the variational model at upright rest (default weights).
     #[arg(long)]
     rest: bool,
-    /// Robot parameters (JSON with MODEL.md's names); default: MODEL.md's robot.
+    /// Robot parameters (JSON with any of MODEL.md's names, the others the
+    /// default robot's, as in a spec); default: MODEL.md's robot.
     #[arg(long)]
     params: Option<PathBuf>,
     /// Viscous damping d_v between body and wheels in the linear model (N m s/rad, 0 to 1e6; --paper only).
@@ -70,6 +71,29 @@ fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
     }
 }
 
+/// The robot of a `--params` file: any of MODEL.md's names, the others the
+/// default robot's, as a spec's `params` and `wip step` take them
+/// (`wip_model::ParamOverrides`); a note names the fields taken from the
+/// default robot.
+fn read_params(path: &std::path::Path) -> anyhow::Result<Params> {
+    let text =
+        wip_format::read_text(path).with_context(|| format!("reading {}", path.display()))?;
+    let overrides = ParamOverrides::from_json_str(&text)
+        .with_context(|| format!("parameters in {}", path.display()))?;
+    let params = overrides
+        .resolve()
+        .with_context(|| format!("parameters in {}", path.display()))?;
+    let missing = overrides.missing();
+    if !missing.is_empty() {
+        eprintln!(
+            "note: {}: {} not given, the default robot's values are used (docs/MODEL.md)",
+            path.display(),
+            missing.join(", ")
+        );
+    }
+    Ok(params)
+}
+
 /// Run `wip lqr`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.paper || args.rest, "say which design: --paper (the paper's continuous LQR) or --rest (discrete, variational model)");
@@ -82,12 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     );
     check_damping(args.damping).map_err(|m| anyhow::anyhow!("--damping: {m}"))?;
     let params = match &args.params {
-        Some(p) => {
-            let text =
-                wip_format::read_text(p).with_context(|| format!("reading {}", p.display()))?;
-            Params::from_json_str(&text)
-                .with_context(|| format!("parameters in {}", p.display()))?
-        }
+        Some(p) => read_params(p)?,
         None => Params::default(),
     };
     if args.rest {
@@ -164,7 +183,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 
 fn run_rest(params: &Params, args: &Args) -> anyhow::Result<ExitCode> {
     let model = Model::new(*params)?;
-    let w = Weights::default();
+    // The tracking defaults for this robot within the default bounds
+    // (Bryson's rule, wip_track::scale): the paper robot's own for it.
+    let scale = RobotScale::of(params, &wip_format::Bounds::default());
+    let w = WeightSettings::default().resolve(&scale);
     let d = design_rest_lqr(&model, args.h, &w)?;
     let out = json!({
         "design": "discrete LQR of the variational model at upright rest (DARE, structured doubling)",
@@ -194,4 +216,32 @@ fn run_rest(params: &Params, args: &Args) -> anyhow::Result<ExitCode> {
         )?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params_file(text: &str) -> anyhow::Result<Params> {
+        let dir = tempfile::tempdir()?;
+        let path = dir.path().join("robot.json");
+        std::fs::write(&path, text)?;
+        read_params(&path)
+    }
+
+    /// A params file may give any subset of the fields, as a spec's `params`
+    /// may: `{"mb": 0.3}` was refused with "missing field `rw`".
+    #[test]
+    fn a_partial_params_file_takes_the_other_fields_from_the_default_robot() {
+        let p = params_file(r#"{"mb": 0.3}"#).unwrap();
+        assert_eq!(p.mb, 0.3);
+        let d = Params::default();
+        assert_eq!((p.rw, p.dw, p.i_byy), (d.rw, d.dw, d.i_byy));
+        assert_eq!(params_file("{}").unwrap(), d);
+        // Unknown names and bad values are still refused, naming them.
+        let e = format!("{:#}", params_file(r#"{"mass": 0.3}"#).unwrap_err());
+        assert!(e.contains("mass"), "{e}");
+        let e = format!("{:#}", params_file(r#"{"IWyy": 0}"#).unwrap_err());
+        assert!(e.contains("IWyy"), "{e}");
+    }
 }

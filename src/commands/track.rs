@@ -5,10 +5,15 @@ use crate::io::{out, outln, Outputs};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use wip_track::metrics::Metrics;
+use text::{
+    compare_head, compare_note, compare_row, describe, describe_seeds, describe_timing,
+    fallback_hint, wide_cell, wrap, CompareCell, COMPARE_COLUMNS,
+};
 use wip_track::{
     run_seeds_parallel, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
 };
+
+mod text;
 
 /// Track a plan in closed loop under a scenario's disturbances.
 #[derive(clap::Args)]
@@ -46,6 +51,10 @@ pub struct Args {
     /// Run open-loop, paper-lqr, lqr-rest, tvlqr, tvlqr-dob and nmpc (or the --controller list) on every scenario and print one table.
     #[arg(long)]
     compare: bool,
+    /// With --compare: one row per scenario and a column per controller
+    /// (final / max errors only), wider than 120 columns.
+    #[arg(long, requires = "compare")]
+    wide: bool,
     /// Exit with code 3 when the robot fell in any run (any seed; with
     /// --compare, any controller but open-loop, which always falls). Outputs are still written.
     #[arg(long)]
@@ -93,18 +102,6 @@ pub(crate) fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Sc
     sc.check_against(plan.reference.duration())
         .with_context(|| format!("{} does not match the plan", path.display()))?;
     Ok(sc)
-}
-
-fn describe(m: &Metrics) -> String {
-    let state = match m.fell_at {
-        Some(t) if m.fell => format!("FELL at t = {t:.2} s"),
-        _ if m.fell => "FELL".to_string(),
-        _ => "stays up".to_string(),
-    };
-    format!(
-        "{state}, final position error {:.3e} m (max {:.3e} m), final heading error {:.3e} rad, max |α| {:.3} rad, control effort {:.3e} N² m² s",
-        m.final_position_error, m.max_position_error, m.final_heading_error, m.max_abs_alpha, m.control_effort
-    )
 }
 
 fn run_one(
@@ -222,82 +219,27 @@ fn print_summary(
     sc: &Scenario,
     n: usize,
 ) -> std::io::Result<()> {
+    let actuator = runs.worst.actuator;
     if n == 1 {
         outln!(
             "{kind} on {name} (seed {}): {}",
             runs.worst.seed,
-            describe(&runs.worst.metrics)
+            describe(&runs.worst.metrics, &actuator)
         )?;
     } else {
-        let s = &runs.summary;
         outln!(
-            "{kind} on {name}, {n} seeds from {}: {} fell; final position error median {:.3e} m, worst {:.3e} m (seed {}); \
-             max |α| worst {:.3} rad",
-            sc.run.seed, s.n_fell, s.median.final_position_error, s.worst.final_position_error, s.worst_seed, s.worst.max_abs_alpha
+            "{kind} on {name}, {}",
+            describe_seeds(&runs.summary, sc.run.seed, &actuator)
         )?;
     }
     if let Some(t) = &runs.timing {
-        outln!("{}", describe_timing(t))?;
-        if let Some(hint) = fallback_hint(t) {
+        let nmpc = runs.worst.nmpc.as_ref();
+        outln!("{}", describe_timing(t, nmpc).join("; "))?;
+        if let Some(hint) = fallback_hint(t, nmpc) {
             outln!("hint: {hint}")?;
         }
     }
     Ok(())
-}
-
-/// What to change when most of a run's steps fell back (their solve neither
-/// converged nor reached a usable iterate in budget): the run is then
-/// mostly tvlqr's, and its result says little about nmpc.
-fn fallback_hint(t: &wip_format::Timing) -> Option<String> {
-    let fell_back = t.fallback_steps.saturating_sub(t.approximate_steps);
-    (2 * fell_back > t.steps).then(|| {
-        format!(
-            "{fell_back} of {} steps fell back: the horizon problem does not fit in one step's budget \
-             ({:.1} ms by default, 40 % of the period). Make it smaller (a shorter nmpc.horizon, fewer \
-             nmpc.substeps, a coarse tail with nmpc.fine_horizon) or control at a lower rate \
-             (controller_rate \"plan\": its horizon still steps with the plant)",
-            t.steps,
-            0.4e3 * t.control_period
-        )
-    })
-}
-
-/// The step solves of an nmpc run in one line.
-fn describe_timing(t: &wip_format::Timing) -> String {
-    let s = &t.step_solve_seconds;
-    let cpu = t
-        .step_cpu_seconds
-        .map(|c| format!(" (CPU time p99 {:.2} ms)", 1e3 * c.p99))
-        .unwrap_or_default();
-    format!(
-        "step solve median {:.2} ms, p99 {:.2} ms, max {:.2} ms{cpu} (period {:.1} ms); iterations median {}, max {}; \
-         {}; {} of {} steps not converged in budget ({} applied the iterate reached, {} fell back)",
-        1e3 * s.median,
-        1e3 * s.p99,
-        1e3 * s.max,
-        1e3 * t.control_period,
-        t.step_iterations.median,
-        t.step_iterations.max,
-        describe_misses(t),
-        t.fallback_steps,
-        t.steps,
-        t.approximate_steps,
-        t.fallback_steps.saturating_sub(t.approximate_steps)
-    )
-}
-
-/// "N deadline misses", saying how many of them waited for a core.
-fn describe_misses(t: &wip_format::Timing) -> String {
-    let misses = match t.deadline_misses {
-        1 => "1 deadline miss".to_string(),
-        n => format!("{n} deadline misses"),
-    };
-    match t.deadline_misses_waiting {
-        0 => misses,
-        w => format!(
-            "{misses} ({w} of them waiting for a core: their CPU time was within the period)"
-        ),
-    }
 }
 
 /// The file `--out-dir` gets for a run: `DIR/<scenario>-<controller>.json`,
@@ -429,6 +371,8 @@ fn chosen_controllers(list: Option<&str>, compare: bool) -> anyhow::Result<Vec<C
     Ok(kinds)
 }
 
+/// `--compare`: every controller on every scenario, one row each (or, with
+/// `--wide`, one row per scenario); the nmpc solves below; the table as JSON with `-o`.
 fn compare(
     plan: &LoadedPlan,
     scenarios: &[Scenario],
@@ -444,28 +388,38 @@ fn compare(
     }
     let mut fell = false;
     let width = 30;
-    say!("{:<40}", "scenario");
-    for &k in kinds {
-        say!(" {:<width$}", k.name());
+    if args.wide {
+        say!("{:<40}", "scenario");
+        for &k in kinds {
+            say!(" {:<width$}", k.name());
+        }
+        sayln!();
+        sayln!(
+            "{:<40}{}",
+            "",
+            format!(" {:<width$}", "final err / max err (m)").repeat(kinds.len())
+        );
+    } else {
+        for line in compare_head() {
+            sayln!("{}", line.trim_end());
+        }
     }
-    sayln!();
-    sayln!(
-        "{:<40}{}",
-        "",
-        format!(" {:<width$}", "final err / max err (m)").repeat(kinds.len())
-    );
     let mut rows = Vec::new();
     let mut timings = Vec::new();
     let mut outputs = Outputs::new();
+    let mut several_seeds = false;
     for sc in scenarios {
         let n = args.seeds.unwrap_or(sc.run.seeds);
+        several_seeds |= n > 1;
         let name = sc.run.name.clone().unwrap_or_default();
         let label = if n > 1 {
             format!("{name} ({n} seeds)")
         } else {
             name.clone()
         };
-        say!("{label:<40}");
+        if args.wide {
+            say!("{label:<40}");
+        }
         let mut cells = serde_json::Map::new();
         for &k in kinds {
             let runs = run_one(plan, sc, k, n)?;
@@ -475,43 +429,56 @@ fn compare(
             let s = &runs.summary;
             // Open loop always falls: --fail-on-fall is about the controllers.
             fell |= k != ControllerKind::OpenLoop && s.n_fell > 0;
-            let w = &s.worst;
-            let cell = if w.fell {
-                let when = w
-                    .fell_at
-                    .map(|t| format!(" at {t:.2}s"))
-                    .unwrap_or_default();
-                if n > 1 {
-                    format!("{}/{} fell (first{when})", s.n_fell, n)
-                } else {
-                    format!("fell{when}")
-                }
-            } else if n > 1 {
-                format!(
-                    "{:.1e} (med {:.1e}) / {:.1e}",
-                    w.final_position_error, s.median.final_position_error, w.max_position_error
-                )
+            let actuator = runs.worst.actuator;
+            if args.wide {
+                say!(" {:<width$}", wide_cell(s));
             } else {
-                format!(
-                    "{:.1e} / {:.1e}",
-                    w.final_position_error, w.max_position_error
-                )
-            };
-            say!(" {cell:<width$}");
+                sayln!(
+                    "{}",
+                    compare_row(&CompareCell {
+                        scenario: &name,
+                        controller: k,
+                        summary: s,
+                        actuator,
+                    })
+                );
+            }
             let mut cell = serde_json::to_value(s)?;
-            if let (Some(t), Some(obj)) = (&runs.timing, cell.as_object_mut()) {
-                obj.insert("timing".into(), serde_json::to_value(t)?);
-                timings.push(format!("  {label}: {}", describe_timing(t)));
-                if let Some(hint) = fallback_hint(t) {
-                    timings.push(format!("    hint: {hint}"));
+            if let Some(obj) = cell.as_object_mut() {
+                obj.insert("actuator".into(), serde_json::to_value(actuator)?);
+                if let Some(t) = &runs.timing {
+                    let nmpc = runs.worst.nmpc.as_ref();
+                    obj.insert("timing".into(), serde_json::to_value(t)?);
+                    obj.insert("nmpc".into(), serde_json::to_value(nmpc)?);
+                    timings.push(format!("  {label}:"));
+                    for part in describe_timing(t, nmpc) {
+                        let lines = wrap(&part, COMPARE_COLUMNS - 4, "  ");
+                        timings.extend(lines.into_iter().map(|l| format!("    {l}")));
+                    }
+                    if let Some(hint) = fallback_hint(t, nmpc) {
+                        let lines = wrap(&format!("hint: {hint}"), COMPARE_COLUMNS - 4, "  ");
+                        timings.extend(lines.into_iter().map(|l| format!("    {l}")));
+                    }
                 }
             }
             cells.insert(k.name().to_string(), cell);
         }
-        sayln!();
+        if args.wide {
+            sayln!();
+        }
         rows.push(serde_json::json!({ "scenario": name, "seeds": n, "controllers": cells }));
     }
-    sayln!("(several seeds: worst final error (median) / worst max error; errors are distances to the plan's position)");
+    if args.wide {
+        if several_seeds {
+            sayln!("(several seeds: worst final error (median) / worst max error; errors are distances to the plan's position)");
+        } else {
+            sayln!("(errors are distances to the plan's position)");
+        }
+    } else {
+        for line in compare_note(several_seeds) {
+            sayln!("{line}");
+        }
+    }
     if !timings.is_empty() {
         sayln!("nmpc step solves:");
         for t in &timings {
@@ -571,9 +538,15 @@ mod tests {
             ..Default::default()
         };
         let timing = |c| wip_format::Timing::from_steps(&[1e-3], &[], &[1], c, 0.05, 4).unwrap();
-        assert_eq!(describe_misses(&timing(counts(0, 0))), "0 deadline misses");
-        assert_eq!(describe_misses(&timing(counts(1, 0))), "1 deadline miss");
-        let two = describe_misses(&timing(counts(2, 1)));
+        assert_eq!(
+            text::describe_misses(&timing(counts(0, 0))),
+            "0 deadline misses"
+        );
+        assert_eq!(
+            text::describe_misses(&timing(counts(1, 0))),
+            "1 deadline miss"
+        );
+        let two = text::describe_misses(&timing(counts(2, 1)));
         assert!(
             two.starts_with("2 deadline misses (1 of them waiting for a core"),
             "{two}"
@@ -590,18 +563,27 @@ mod tests {
             };
             wip_format::Timing::from_steps(&[1e-3; 10], &[], &[1; 10], counts, 0.005, 4).unwrap()
         };
-        let hint = fallback_hint(&timing(9, 2)).expect("7 of 10 fell back");
+        let hint = fallback_hint(&timing(9, 2), None).expect("7 of 10 fell back");
         assert!(
             hint.starts_with("7 of 10 steps fell back") && hint.contains("nmpc.horizon"),
             "{hint}"
         );
-        assert!(
-            hint.contains("2.0 ms"),
-            "the default budget of 5 ms: {hint}"
-        );
+        // The budget it names: iterations by default, the wall clock of a real-time run.
+        assert!(hint.contains("nmpc.budget.iterations"), "{hint}");
+        let realtime = wip_format::NmpcRecord {
+            budget: wip_format::BudgetRecord {
+                iterations: 25,
+                wall_clock_seconds: Some(0.002),
+                first_iteration_seconds: None,
+            },
+            bounds: wip_format::Bounds::default(),
+            wheel_rate_max: None,
+        };
+        let hint = fallback_hint(&timing(9, 2), Some(&realtime)).unwrap();
+        assert!(hint.contains("2.0 ms of wall clock"), "{hint}");
         // Steps that applied the iterate reached did not fall back.
-        assert_eq!(fallback_hint(&timing(10, 6)), None);
-        assert_eq!(fallback_hint(&timing(5, 0)), None);
+        assert_eq!(fallback_hint(&timing(10, 6), None), None);
+        assert_eq!(fallback_hint(&timing(5, 0), None), None);
     }
 
     #[test]

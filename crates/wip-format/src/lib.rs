@@ -43,12 +43,12 @@ pub use input::{read_text, MAX_INPUT_BYTES};
 pub use locate::locate;
 pub use plan::{
     Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, Tolerance, Versions,
-    GRID_TOLERANCE, PLAN_FORMAT,
+    CSV_STATE_COLUMNS, CSV_TORQUE_COLUMNS, GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
 pub use track::{
-    Histogram, Metrics, SeedSummary, SolveSeconds, StepCounts, StepIterations, Timing, Track,
-    TRACK_FORMAT,
+    Actuator, BudgetRecord, FallCause, Histogram, Metrics, NmpcRecord, SeedSummary, SolveSeconds,
+    StepCounts, StepIterations, Timing, Track, TORQUE_LIMIT_TOLERANCE, TRACK_FORMAT,
 };
 pub use wip_model::batch::Formulation;
 

@@ -13,6 +13,23 @@ use wip_model::Params;
 /// The format tag of plan files.
 pub const PLAN_FORMAT: &str = "wip-plan/1";
 
+/// The CSV headers of the state's columns, in the state order, with their
+/// units (SI; angles in rad): the same in every CSV the tools write.
+pub const CSV_STATE_COLUMNS: [&str; 9] = [
+    "x [m]",
+    "y [m]",
+    "theta [rad]",
+    "alpha [rad]",
+    "phi1 [rad]",
+    "phi2 [rad]",
+    "v_alpha [rad/s]",
+    "v_phi1 [rad/s]",
+    "v_phi2 [rad/s]",
+];
+
+/// The CSV headers of the torques' columns, with their unit.
+pub const CSV_TORQUE_COLUMNS: [&str; 2] = ["tau1 [N m]", "tau2 [N m]"];
+
 /// Times that must land on the grid `k h` may miss it by this much, relative to `1 + |t|`.
 pub const GRID_TOLERANCE: f64 = 1e-9;
 
@@ -36,6 +53,39 @@ impl Default for Bounds {
             v_max: 50.0,
             alpha_max: 0.5,
         }
+    }
+}
+
+impl Bounds {
+    /// Check the bounds a plan records: `tau_max` and `v_max` positive and
+    /// finite, `alpha_max` in (0, π/2] (beyond, the body lies on the
+    /// ground); the problem names the field (`bounds.alpha_max`).
+    pub fn check(&self) -> Result<(), Problem> {
+        for (field, v, unit) in [
+            ("bounds.tau_max", self.tau_max, "N m"),
+            ("bounds.v_max", self.v_max, "rad/s"),
+            ("bounds.alpha_max", self.alpha_max, "rad"),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Problem::new(
+                    field,
+                    format!(
+                        "must be a positive number of {unit}, got {}",
+                        crate::num::short(v)
+                    ),
+                ));
+            }
+        }
+        if self.alpha_max > std::f64::consts::FRAC_PI_2 {
+            return Err(Problem::new(
+                "bounds.alpha_max",
+                format!(
+                    "must be at most π/2 rad (the body would lie on the ground), got {}",
+                    crate::num::short(self.alpha_max)
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -333,9 +383,15 @@ impl<S> Plan<S> {
         self.n_steps as f64 * self.h
     }
 
-    /// CSV: one row per node, `t, x, y, θ, α, φ1, φ2, vα, vφ1, vφ2, τ1, τ2` (no torques at the last node).
+    /// CSV: one row per node, `t, x, y, θ, α, φ1, φ2, vα, vφ1, vφ2, τ1, τ2`
+    /// (no torques at the last node), each column's unit in its header
+    /// ([`CSV_STATE_COLUMNS`]).
     pub fn to_csv(&self) -> String {
-        let mut out = String::from("t,x,y,theta,alpha,phi1,phi2,v_alpha,v_phi1,v_phi2,tau1,tau2\n");
+        let mut out = format!(
+            "t [s],{},{}\n",
+            CSV_STATE_COLUMNS.join(","),
+            CSV_TORQUE_COLUMNS.join(",")
+        );
         for (k, s) in self.states.iter().enumerate() {
             out.push_str(&csv(self.t[k]));
             for v in s {
@@ -350,8 +406,9 @@ impl<S> Plan<S> {
         out
     }
 
-    /// Check the plan's consistency: format tag, step, lengths, the uniform
-    /// grid, finite states and controls, the robot's parameters, the history's columns.
+    /// Check the plan's consistency: format tag, step, bounds, lengths, the
+    /// uniform grid, finite states and controls, the robot's parameters, the
+    /// history's columns.
     pub fn check(&self) -> Result<(), Problem> {
         if self.format != PLAN_FORMAT {
             return Err(Problem::new(
@@ -365,6 +422,7 @@ impl<S> Plan<S> {
                 format!("must be a positive number of seconds, got {}", self.h),
             ));
         }
+        self.bounds.check()?;
         if let Some(s) = self.time_scale {
             if !(s.is_finite() && s > 0.0) {
                 return Err(Problem::new(
@@ -482,6 +540,57 @@ mod tests {
             assert!(fields.iter().all(|f| f.len() <= 24), "{row}");
             for (j, f) in fields[1..10].iter().enumerate() {
                 assert_eq!(f.parse::<f64>().unwrap(), states[k][j]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_plan_whose_bounds_no_robot_can_have_is_refused_naming_the_bound() {
+        let good: Plan = Plan::from_motion(
+            "test",
+            Params::default(),
+            Bounds::default(),
+            0.1,
+            vec![[0.0; 9]; 3],
+            vec![[0.0; 2]; 2],
+        );
+        let read = |bounds: serde_json::Value| {
+            let mut v = serde_json::to_value(&good).unwrap();
+            v["bounds"] = bounds;
+            Plan::<serde_json::Value>::from_json_str(&v.to_string(), "plan.json")
+        };
+        assert!(read(serde_json::json!({"tau_max": 0.1, "v_max": 50, "alpha_max": 0.5})).is_ok());
+        // π/2 itself is the last tilt a plan may allow.
+        let upright_limit = std::f64::consts::FRAC_PI_2;
+        assert!(
+            read(serde_json::json!({"tau_max": 0.1, "v_max": 50, "alpha_max": upright_limit}))
+                .is_ok()
+        );
+        for (bounds, field) in [
+            (
+                serde_json::json!({"tau_max": 0, "v_max": 50, "alpha_max": 0.5}),
+                "bounds.tau_max",
+            ),
+            (
+                serde_json::json!({"tau_max": -1, "v_max": 50, "alpha_max": 0.5}),
+                "bounds.tau_max",
+            ),
+            (
+                serde_json::json!({"tau_max": 0.1, "v_max": 0, "alpha_max": 0.5}),
+                "bounds.v_max",
+            ),
+            (
+                serde_json::json!({"tau_max": 0.1, "v_max": 50, "alpha_max": 1e300}),
+                "bounds.alpha_max",
+            ),
+            (
+                serde_json::json!({"tau_max": 0.1, "v_max": 50, "alpha_max": 0}),
+                "bounds.alpha_max",
+            ),
+        ] {
+            match read(bounds.clone()) {
+                Err(e) => assert_eq!(e.field(), field, "{bounds}: {e}"),
+                Ok(_) => panic!("{bounds} was accepted"),
             }
         }
     }

@@ -3,6 +3,7 @@
 
 use crate::choices::ControllerKind;
 use crate::num::csv;
+use crate::plan::{Bounds, CSV_STATE_COLUMNS, CSV_TORQUE_COLUMNS};
 use crate::read::{check_finite_rows, nan_if_null, nan_if_null_vec, Document, Problem};
 use serde::{Deserialize, Serialize};
 use wip_model::state::{Control, State, CONTROL_NAMES, STATE_NAMES};
@@ -34,6 +35,91 @@ pub struct Metrics {
     /// `Σ h_plant |τ|²` of the commanded torques (N² m² s).
     #[serde(deserialize_with = "nan_if_null")]
     pub control_effort: f64,
+    /// Largest `|τ|` of the commanded torques, either wheel (N m; after the
+    /// clamp when the run saturates). NaN where a file has none.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub max_abs_torque: f64,
+    /// Plant steps whose command exceeded the torque limit (the run's
+    /// `actuator.tau_max`, by more than [`TORQUE_LIMIT_TOLERANCE`]): clamped
+    /// to it when the run saturates, applied beyond it when it does not.
+    /// 0 where a file has none.
+    #[serde(default)]
+    pub steps_over_torque_limit: usize,
+    /// Why the run ended as a fall (absent when it did not fall).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fall_cause: Option<FallCause>,
+}
+
+/// What ended a run as a fall.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallCause {
+    /// `|α|` passed the scenario's `alpha_fall`.
+    Tilt,
+    /// The plant's explicit step had no real solution from its state.
+    NoStep,
+    /// The plant's state stopped being finite (an overflow).
+    NotFinite,
+}
+
+impl FallCause {
+    /// The cause in words, for messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            FallCause::Tilt => "the tilt passed alpha_fall",
+            FallCause::NoStep => "the plant's step has no real solution",
+            FallCause::NotFinite => "the plant's state is not finite",
+        }
+    }
+}
+
+/// How far past `tau_max` (relative) a command may be and not count in
+/// [`Metrics::steps_over_torque_limit`]: what a solver's bound tolerance
+/// lets through (IPOPT relaxes bounds by 1e-8) is not a torque over the limit.
+pub const TORQUE_LIMIT_TOLERANCE: f64 = 1e-6;
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// The actuators of a run: the torque limit and whether the commands were clamped to it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Actuator {
+    /// The torque limit per wheel (N m): the scenario's `tau_max`, else the plan's.
+    pub tau_max: f64,
+    /// The commands were clamped to `±tau_max` (the scenario's `saturate`).
+    pub saturate: bool,
+}
+
+/// The settings of an `nmpc` run that bound its solves (inputs of the run,
+/// unlike the measured [`Timing`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NmpcRecord {
+    /// What each step's solve may take.
+    pub budget: BudgetRecord,
+    /// The horizon problem's hard bounds (the actuator's torque and wheel
+    /// rates where the scenario gives them, else the plan's bounds).
+    pub bounds: Bounds,
+    /// The horizon's bound on each wheel rate `|vφ1|, |vφ2|` (rad/s), when it
+    /// differs from `bounds.v_max` (the scenario's `wheel_rate_max`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wheel_rate_max: Option<f64>,
+}
+
+/// What each step's solve of an `nmpc` run may take.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetRecord {
+    /// IPOPT iterations.
+    pub iterations: usize,
+    /// A wall-clock limit (s): a real-time run, whose torques depend on the
+    /// machine and its load. `None`: none, the run is deterministic.
+    pub wall_clock_seconds: Option<f64>,
+    /// How long (s) a solve whose first iteration is not done at
+    /// `wall_clock_seconds` may go on to finish it (`None`: no longer).
+    pub first_iteration_seconds: Option<f64>,
 }
 
 /// Median and worst metrics over several seeds.
@@ -89,6 +175,14 @@ pub struct Track {
     /// (absent for the other controllers).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<Timing>,
+    /// The torque limit and whether the run clamped to it (absent in files
+    /// that do not record it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<Actuator>,
+    /// The budget and bounds of an `nmpc` run's solves (absent for the
+    /// other controllers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nmpc: Option<NmpcRecord>,
 }
 
 /// The step solves of an `nmpc` run (the track result's `timing` object),
@@ -292,19 +386,21 @@ impl Track {
     }
 
     /// The time series as CSV: one row per plant time with the plant state, the
-    /// reference state, the commanded torques (empty on the last row) and the errors.
+    /// reference state, the commanded torques (empty on the last row) and the
+    /// errors, each column's unit in its header (the heading error in rad,
+    /// as everywhere).
     pub fn to_csv(&self) -> String {
-        const NAMES: [&str; 9] = [
-            "x", "y", "theta", "alpha", "phi1", "phi2", "v_alpha", "v_phi1", "v_phi2",
-        ];
-        let mut out = String::from("t");
-        for n in NAMES {
+        let mut out = String::from("t [s]");
+        for n in CSV_STATE_COLUMNS {
             out.push_str(&format!(",{n}"));
         }
-        for n in NAMES {
+        for n in CSV_STATE_COLUMNS {
             out.push_str(&format!(",ref_{n}"));
         }
-        out.push_str(",tau1,tau2,position_error,heading_error\n");
+        for n in CSV_TORQUE_COLUMNS {
+            out.push_str(&format!(",{n}"));
+        }
+        out.push_str(",position_error [m],heading_error [rad]\n");
         for (k, t) in self.t.iter().enumerate() {
             out.push_str(&csv(*t));
             for v in self.states[k]
@@ -394,6 +490,22 @@ impl Document for Track {
         check_finite_rows("states", &self.states, &STATE_NAMES)?;
         check_finite_rows("reference", &self.reference, &STATE_NAMES)?;
         check_finite_rows("controls", &self.controls, &CONTROL_NAMES)?;
+        if let Some(a) = &self.actuator {
+            if !(a.tau_max.is_finite() && a.tau_max > 0.0) {
+                return Err(Problem::new(
+                    "actuator.tau_max",
+                    format!("must be a positive number of N m, got {}", a.tau_max),
+                ));
+            }
+        }
+        if let Some(n) = &self.nmpc {
+            n.bounds
+                .check()
+                .map_err(|p| Problem::new(format!("nmpc.{}", p.field), p.message))?;
+            if n.budget.iterations == 0 {
+                return Err(Problem::new("nmpc.budget.iterations", "must be at least 1"));
+            }
+        }
         if let Some(t) = &self.timing {
             let h = &t.histogram;
             if h.edges.len() != h.counts.len() + 1 {

@@ -642,15 +642,14 @@ fn state_figures<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportEr
 
     if !tracks.is_empty() {
         let mut pos = time_plot("Tracking: position error", "t [s]", "|Δ(x, y)| [m]");
-        // In degrees, as in the tracking table.
-        let mut head = time_plot("Tracking: heading error", "t [s]", "Δθ [°]");
+        // In rad, as in the tracking table, the track result and the CLI.
+        let mut head = time_plot("Tracking: heading error", "t [s]", "Δθ [rad]");
         for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
             if !tr.position_error.is_empty() {
                 pos = ctx.run_series(pos, i, label, &tr.t, &tr.position_error);
             }
             if !tr.heading_error.is_empty() {
-                let deg: Vec<f64> = tr.heading_error.iter().map(|e| e.to_degrees()).collect();
-                head = ctx.run_series(head, i, label, &tr.t, &deg);
+                head = ctx.run_series(head, i, label, &tr.t, &tr.heading_error);
             }
         }
         figs.push(figure("fig-position-error", svg(pos)?));
@@ -949,11 +948,13 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
                 .iter()
                 .flatten()
                 .fold(0.0f64, |a, u| a.max(u.abs()));
-            let peak = if peak > tau_max * (1.0 + 1e-9) {
+            // The run's own torque limit where its result records one.
+            let limit = tr.actuator.map_or(tau_max, |a| a.tau_max);
+            let peak = if peak > limit * (1.0 + 1e-9) {
                 format!(
                     "<b class=\"bad-text\">{} (above τmax = {})</b>",
                     short(peak),
-                    short(tau_max)
+                    short(limit)
                 )
             } else {
                 num(peak)
@@ -969,7 +970,7 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
                 format!("{swatch}{}", esc(label)),
                 num(m.max_position_error),
                 num(m.final_position_error),
-                num(m.final_heading_error.to_degrees()),
+                num(m.final_heading_error),
                 num(m.max_abs_alpha),
                 peak,
                 fell,
@@ -986,7 +987,7 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
                 "run",
                 "max position error [m]",
                 "final position error [m]",
-                "final heading error [°]",
+                "final heading error [rad]",
                 "max |α| [rad]",
                 "max |τ| [N m]",
                 "fell",
@@ -1178,8 +1179,8 @@ mod tests {
         assert!(applied.contains("+τmax = 0.1 N m") && !applied.contains("+τmax = 0.1 N m (off"));
         assert!(html.contains("0.105 (above τmax = 0.1)"));
         // Degrees in the plot as in the table, units on the effort.
-        assert!(fig(&html, "fig-heading-error").contains("Δθ [°]"));
-        assert!(html.contains("final heading error [°]"));
+        assert!(fig(&html, "fig-heading-error").contains("Δθ [rad]"));
+        assert!(html.contains("final heading error [rad]"));
         assert!(html.contains("control effort Σ h|τ|² [N² m² s]"));
     }
 

@@ -36,16 +36,19 @@ fn window(r: &Reference, k: usize, n: usize) -> (Vec<[f64; 9]>, Vec<[f64; 2]>) {
 fn benches(c: &mut Criterion) {
     let r = plan();
     let settings = NmpcSettings::default();
+    let weights = settings
+        .weights
+        .resolve(&wip_track::RobotScale::of_reference(&r));
     let mut group = c.benchmark_group("nmpc warm step");
     group.sample_size(30);
     for solver in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
         for n in [20usize, 40, 100, 200] {
             let mut spec = HorizonSpec::new(r.params, r.h, n);
             spec.bounds = r.limits.as_ref().unwrap().bounds;
-            spec.q = settings.weights.q;
-            spec.r = settings.weights.r;
-            spec.q_terminal = settings.weights.terminal;
-            spec.q_arrival = settings.weights.arrival;
+            spec.q = weights.q;
+            spec.r = weights.r;
+            spec.q_terminal = weights.terminal;
+            spec.q_arrival = weights.arrival;
             spec.linear_solver = solver;
             let mut h = Horizon::new(spec).unwrap();
             let budget = StepBudget {
@@ -81,10 +84,10 @@ fn benches(c: &mut Criterion) {
     for tail in [None, Some(25)] {
         let mut spec = HorizonSpec::new(r.params, r.h / per as f64, n);
         spec.bounds = r.limits.as_ref().unwrap().bounds;
-        spec.q = settings.weights.q;
-        spec.r = settings.weights.r;
-        spec.q_terminal = settings.weights.terminal;
-        spec.q_arrival = settings.weights.arrival;
+        spec.q = weights.q;
+        spec.r = weights.r;
+        spec.q_terminal = weights.terminal;
+        spec.q_arrival = weights.arrival;
         spec.coarse_tail = tail.map(|f| CoarseTail {
             fine_periods: f,
             stride: per,

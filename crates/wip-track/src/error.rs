@@ -92,6 +92,24 @@ pub enum TrackError {
         /// What is wrong with it.
         message: String,
     },
+    /// A run of more plant steps than one run may hold (plan steps × substeps).
+    #[error(
+        "scenario: substeps: {plan_steps} plan steps × {substeps} substeps = {} plant steps, \
+         more than the {max} a run may have (its series would take {} MB); use fewer substeps \
+         or a shorter plan",
+        (*plan_steps as u128) * (*substeps as u128),
+        (*bytes / 1e6).round()
+    )]
+    TooManyPlantSteps {
+        /// The plan's steps.
+        plan_steps: usize,
+        /// The scenario's plant substeps.
+        substeps: usize,
+        /// [`crate::simulate::MAX_PLANT_STEPS`].
+        max: usize,
+        /// The memory the run's series would take (bytes).
+        bytes: f64,
+    },
     /// The scenario file is not valid JSON for the scenario schema.
     #[error("scenario file: {0}")]
     ScenarioJson(#[from] serde_json::Error),

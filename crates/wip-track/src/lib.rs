@@ -16,6 +16,8 @@
 //! - [`metrics`]: figures of merit and their summary over seeds.
 //! - [`nmpc`]: nonlinear MPC on the variational model, re-planning at every
 //!   control step with the planner's NLP (`wip_plan::Horizon`).
+//! - [`scale`]: default weights that scale with the robot (Bryson's rule,
+//!   calibrated on the paper's robot).
 //!
 //! ```
 //! use wip_track::{Disturbances, reference::synthetic_reference, simulate, Controller, ControllerKind, Push, Scenario};
@@ -58,20 +60,22 @@ pub mod nmpc;
 pub mod observer;
 pub mod reference;
 pub mod riccati;
+pub mod scale;
 pub mod scenario;
 pub mod simulate;
 
 pub use error::TrackError;
-pub use lqr::Weights;
+pub use lqr::{WeightSettings, Weights};
 /// The linear-algebra crate of the public API (matrices of gains and models).
 pub use nalgebra;
 pub use nmpc::{Delay, NmpcSettings};
 pub use reference::{PlanLimits, Reference};
+pub use scale::RobotScale;
 pub use scenario::{
     ControllerKind, ControllerRate, Design, Disturbances, Plant, Push, RunSettings, Scenario,
     MAX_SEEDS,
 };
 pub use simulate::{
-    run_seeds, run_seeds_parallel, simulate, track_document, Controller, ControllerState, Run,
-    SeedRuns,
+    plant_steps, run_seeds, run_seeds_parallel, simulate, track_document, Controller,
+    ControllerState, Run, SeedRuns, MAX_PLANT_STEPS,
 };

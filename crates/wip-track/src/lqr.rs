@@ -18,6 +18,7 @@ use crate::error::TrackError;
 use crate::linear::{discretise_zoh, paper_linear_model, spectral_radius, LinearModel};
 use crate::reference::Reference;
 use crate::riccati::{riccati_step, solve_care, solve_dare, RiccatiSettings};
+use crate::scale::RobotScale;
 use nalgebra::{Complex, DMatrix, SMatrix};
 use serde::{Deserialize, Serialize};
 use wip_model::state::{State, ALPHA, NU, NX, PHI1, PHI2, THETA, VALPHA, VPHI1, VPHI2, X, Y};
@@ -165,6 +166,8 @@ pub fn check_damping(d: f64) -> Result<(), String> {
 
 /// The largest weight of a discrete design's cost.
 pub const MAX_WEIGHT: f64 = 1e12;
+/// The longest final phase of a time-varying design (s).
+pub const MAX_PHASE_SECONDS: f64 = 1e6;
 /// The smallest torque weight of a discrete design's cost.
 pub const MIN_TORQUE_WEIGHT: f64 = 1e-12;
 
@@ -194,6 +197,57 @@ pub struct Weights {
     pub terminal_pose: [f64; 3],
 }
 
+/// The weights of a discrete design as a scenario gives them: `q` and `r`
+/// left out (or `null`) are the defaults scaled to the plan's robot and
+/// bounds by Bryson's rule ([`WeightSettings::resolve`], [`crate::scale`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct WeightSettings {
+    /// State weights, as [`Weights::q`]; `None`: [`Weights::default`]'s scaled to the robot.
+    pub q: Option<[f64; NX]>,
+    /// Torque weights, as [`Weights::r`]; `None`: [`Weights::default`]'s.
+    pub r: Option<[f64; NU]>,
+    /// As [`Weights::qi`].
+    pub qi: [f64; NI],
+    /// As [`Weights::final_phase`].
+    pub final_phase: Option<FinalPhase>,
+    /// As [`Weights::terminal_pose`].
+    pub terminal_pose: [f64; 3],
+}
+
+impl WeightSettings {
+    /// The weights of a design for a robot of sizes `scale`: the given
+    /// ones as they are, the others the paper robot's defaults scaled.
+    pub fn resolve(&self, scale: &RobotScale) -> Weights {
+        let d = Weights::default();
+        Weights {
+            q: self.q.unwrap_or_else(|| scale.state_weights(d.q)),
+            r: self.r.unwrap_or(d.r),
+            qi: self.qi,
+            final_phase: self.final_phase,
+            terminal_pose: self.terminal_pose,
+        }
+    }
+
+    /// Check the given weights (as the paper robot's design would take them).
+    pub fn validate(&self) -> Result<(), TrackError> {
+        self.resolve(&RobotScale::paper()).validate()
+    }
+}
+
+impl From<Weights> for WeightSettings {
+    /// Every weight given.
+    fn from(w: Weights) -> WeightSettings {
+        WeightSettings {
+            q: Some(w.q),
+            r: Some(w.r),
+            qi: w.qi,
+            final_phase: w.final_phase,
+            terminal_pose: w.terminal_pose,
+        }
+    }
+}
+
 /// The final approach of a time-varying design (see [`Weights::final_phase`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -205,6 +259,8 @@ pub struct FinalPhase {
 }
 
 impl Default for Weights {
+    /// The paper robot's weights (a scenario's defaults are these scaled to
+    /// the plan's robot: [`WeightSettings::resolve`]).
     /// Tuned on the paper's task plan (see the crate docs for the figures):
     /// `q = (1e4, 1e4, 1e3, 1e3, 0, 0, 10, 1e-2, 1e-2)`, `r = (1, 1)`, no integral
     /// action. The tilt and its rate weigh heavily so that a 2 rad/s push near
@@ -256,16 +312,33 @@ impl Weights {
             }
         }
         if let Some(f) = &self.final_phase {
-            if !(f.duration.is_finite() && f.duration > 0.0) {
+            if !(f.duration.is_finite() && f.duration > 0.0 && f.duration <= MAX_PHASE_SECONDS) {
                 return Err(err(
                     "weights.final_phase.duration".into(),
-                    format!("{} must be finite and > 0", f.duration),
+                    format!(
+                        "{} must be > 0 and at most {MAX_PHASE_SECONDS:e} s",
+                        wip_format::num::short(f.duration)
+                    ),
                 ));
             }
-            if !(f.position_scale.is_finite() && f.position_scale > 0.0) {
+            // The scaled position weights are weights like the others: at
+            // most MAX_WEIGHT (a scale of 1e300 gave a controller that fell).
+            let largest = self.q[X].max(self.q[Y]);
+            let scaled = f.position_scale * largest;
+            if !(f.position_scale.is_finite()
+                && f.position_scale > 0.0
+                && f.position_scale <= MAX_WEIGHT
+                && scaled <= MAX_WEIGHT)
+            {
                 return Err(err(
                     "weights.final_phase.position_scale".into(),
-                    format!("{} must be finite and > 0", f.position_scale),
+                    format!(
+                        "{} must be > 0 and keep the scaled position weights at most {MAX_WEIGHT:e} (here {} × {} = {})",
+                        wip_format::num::short(f.position_scale),
+                        wip_format::num::short(f.position_scale),
+                        wip_format::num::short(largest),
+                        wip_format::num::short(scaled)
+                    ),
                 ));
             }
         }
@@ -726,6 +799,32 @@ mod tests {
         // The full-state design must refuse: φ and the lateral position are uncontrollable.
         let e = design_full_state_rest_lqr(&model, 0.05, &Weights::default()).unwrap_err();
         assert!(e.to_string().contains("not stabilisable"), "{e}");
+    }
+
+    /// The paper robot's weights scaled to a 5 N m plan (×2500 on every
+    /// state weight, Bryson's rule): a nearly deadbeat design whose doubling
+    /// ends 8e-8 off and failed its residual check; refined by Riccati steps
+    /// it passes, and its gain is the fixed point of the Riccati step (an
+    /// independent route: one more step changes the gain by rounding only).
+    #[test]
+    fn a_nearly_deadbeat_rest_design_is_refined_to_its_residual_check() {
+        let model = Model::new(Params::default()).unwrap();
+        let mut bounds = wip_format::Bounds::default();
+        bounds.tau_max = 5.0;
+        let w = WeightSettings::default().resolve(&RobotScale::of(&Params::default(), &bounds));
+        assert_eq!(w.q[X], 2500.0 * Weights::default().q[X]);
+        let d = design_rest_lqr(&model, 0.05, &w).unwrap();
+        assert!(d.riccati_residual <= 1e-8, "{}", d.riccati_residual);
+        assert!(d.spectral_radius < 1.0);
+        let (a, b) = {
+            let (a, b) = jacobians(&model, 0.05, 1, &[0.0; NX], &[0.0; NU], 0).unwrap();
+            let t = rest_projection(0.0);
+            (&t * a * t.transpose(), &t * b)
+        };
+        let q = rest_projection(0.0) * w.q_full() * rest_projection(0.0).transpose();
+        let (_, k) = riccati_step(&a, &b, &q, &w.r_mat(), &d.p_reduced).unwrap();
+        let change = (&k - &d.k_reduced).norm() / d.k_reduced.norm();
+        assert!(change < 1e-6, "{change}");
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //! that the robot is on the goal at the plan's final time), the plan's final
 //! state held after its end. Each solve is warm-started from the
 //! previous solution shifted (primal and dual), within a budget of
-//! iterations and wall time. A solve that does not converge in it applies
+//! iterations ([`NmpcBudget`]: deterministic; a wall-clock limit only as an
+//! explicit real-time setting). A solve that does not converge in it applies
 //! its last iterate when that keeps the dynamics to
 //! [`APPROXIMATE_INFEASIBILITY`] and the obstacles' clearance to
 //! [`APPROXIMATE_CLEARANCE_SHORTFALL`] (the real-time iteration); otherwise it
@@ -33,7 +34,7 @@
 //!           "weights": {"q": [3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1],
 //!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1],
 //!                       "arrival": [1e7, 1e7, 1e6, 0, 0, 0, 0, 0, 0]},
-//!           "budget": {"iterations": 25, "seconds": null},
+//!           "budget": {"iterations": 25, "seconds": null, "period_share": null},
 //!           "linear_solver": "builtin", "tol": 1e-6, "mu_init": 1e-8,
 //!           "fallback_hold": 5, "observer": {"time_constant": 0.1}, "threads": 0}}
 //! ```
@@ -42,6 +43,7 @@ use crate::error::TrackError;
 use crate::lqr::{design_tvlqr_on, Tvlqr, MAX_WEIGHT, MIN_TORQUE_WEIGHT};
 use crate::observer::{Dob, DobState, ObserverSettings};
 use crate::reference::Reference;
+use crate::scale::RobotScale;
 use crate::scenario::{ControllerRate, Scenario};
 use serde::{Deserialize, Serialize};
 use wip_format::num::short;
@@ -76,7 +78,55 @@ pub struct NmpcWeights {
     pub arrival: [f64; NX],
 }
 
+/// The weights of the tracking objective as a scenario gives them: those
+/// left out (or `null`) are [`NmpcWeights::default`]'s scaled to the plan's
+/// robot and bounds by Bryson's rule ([`crate::scale`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct NmpcWeightSettings {
+    /// As [`NmpcWeights::q`].
+    pub q: Option<[f64; NX]>,
+    /// As [`NmpcWeights::r`].
+    pub r: Option<[f64; NU]>,
+    /// As [`NmpcWeights::terminal`].
+    pub terminal: Option<[f64; NX]>,
+    /// As [`NmpcWeights::arrival`].
+    pub arrival: Option<[f64; NX]>,
+}
+
+impl NmpcWeightSettings {
+    /// The weights for a robot of sizes `scale`: the given ones as they
+    /// are, the others the paper robot's defaults scaled.
+    pub fn resolve(&self, scale: &RobotScale) -> NmpcWeights {
+        let d = NmpcWeights::default();
+        NmpcWeights {
+            q: self.q.unwrap_or_else(|| scale.state_weights(d.q)),
+            r: self.r.unwrap_or(d.r),
+            terminal: self
+                .terminal
+                .unwrap_or_else(|| scale.state_weights(d.terminal)),
+            arrival: self
+                .arrival
+                .unwrap_or_else(|| scale.state_weights(d.arrival)),
+        }
+    }
+}
+
+impl From<NmpcWeights> for NmpcWeightSettings {
+    /// Every weight given.
+    fn from(w: NmpcWeights) -> NmpcWeightSettings {
+        NmpcWeightSettings {
+            q: Some(w.q),
+            r: Some(w.r),
+            terminal: Some(w.terminal),
+            arrival: Some(w.arrival),
+        }
+    }
+}
+
 impl Default for NmpcWeights {
+    /// The paper robot's (a scenario's defaults are these scaled to the
+    /// plan's robot: [`NmpcWeightSettings::resolve`]).
     /// Chosen by measurement on the paper's plan (crates/wip-track/README.md):
     /// `q = (3e4, 3e4, 3e3, 1e4, 0, 0, 100, 1, 1)`, `r = (1, 1)`, terminal ten
     /// seconds of the position and heading weights. Higher position weights
@@ -98,18 +148,30 @@ impl Default for NmpcWeights {
 }
 
 /// How much one step's solve may take.
+///
+/// By default a number of IPOPT iterations only: a simulation study then
+/// gives the same bits on any machine, under any load and on any number of
+/// threads. A wall-clock limit is a real-time setting, asked for with
+/// `seconds` or `period_share` (at most one of them): the torques then depend
+/// on how fast the machine solves at that moment, and the track result
+/// records it (`nmpc.budget`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NmpcBudget {
-    /// IPOPT iterations (≥ 1; default 25). The wall time is the budget that
-    /// binds at 100 Hz; at 20 Hz on mismatch + push 2 + noise 25 iterations
-    /// left 4 of 3200 steps unconverged against 28 with 10, the same errors.
+    /// IPOPT iterations of one step's solve (1 to 10000; default 25). At
+    /// 20 Hz on mismatch + push 2 + noise 25 iterations left 4 of 3200
+    /// steps unconverged against 28 with 10, the same errors.
     pub iterations: usize,
-    /// Wall-clock seconds (> 0), a hard limit; `null` (the default):
-    /// [`BUDGET_SHARE`] of the control period, and a solve whose first
-    /// iteration is not done by then may finish it up to
-    /// [`FIRST_ITERATION_SHARE`] of the period.
+    /// Real time: a hard wall-clock limit of one step's solve (s, > 0, at
+    /// most 3600); `null` (the default): none.
     pub seconds: Option<f64>,
+    /// Real time: a wall-clock limit as this share of the control period
+    /// (in (0, 1]), and a solve whose first iteration is not done by then
+    /// may finish it up to [`FIRST_ITERATION_SHARE`] of the period (or the
+    /// share, if larger); `null` (the default): none. 0.4 leaves a real
+    /// control loop half the period for the rest of its work
+    /// (crates/wip-track/README.md).
+    pub period_share: Option<f64>,
 }
 
 impl Default for NmpcBudget {
@@ -117,6 +179,7 @@ impl Default for NmpcBudget {
         NmpcBudget {
             iterations: 25,
             seconds: None,
+            period_share: None,
         }
     }
 }
@@ -156,8 +219,8 @@ pub struct NmpcSettings {
         skip_serializing_if = "Option::is_none"
     )]
     pub fine_horizon: Option<Option<f64>>,
-    /// Weights of the tracking objective.
-    pub weights: NmpcWeights,
+    /// Weights of the tracking objective (those left out scaled to the robot).
+    pub weights: NmpcWeightSettings,
     /// The model of the horizon problem (default explicit).
     pub model: Formulation,
     /// The budget of one step's solve.
@@ -193,7 +256,7 @@ impl Default for NmpcSettings {
             horizon: None,
             substeps: None,
             fine_horizon: None,
-            weights: NmpcWeights::default(),
+            weights: NmpcWeightSettings::default(),
             model: Formulation::Explicit,
             budget: NmpcBudget::default(),
             delay: Delay::None,
@@ -242,7 +305,7 @@ impl NmpcSettings {
                 ));
             }
         }
-        let w = &self.weights;
+        let w = &self.weights.resolve(&RobotScale::paper());
         for (name, v) in [
             ("q", &w.q[..]),
             ("r", &w.r[..]),
@@ -292,6 +355,20 @@ impl NmpcSettings {
                 ));
             }
         }
+        if let Some(f) = self.budget.period_share {
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return Err(field_err(
+                    "nmpc.budget.period_share",
+                    format!("{} must be in (0, 1]", short(f)),
+                ));
+            }
+            if self.budget.seconds.is_some() {
+                return Err(field_err(
+                    "nmpc.budget.period_share",
+                    "give one wall-clock limit: `seconds` or `period_share`, not both",
+                ));
+            }
+        }
         for (name, v) in [("nmpc.tol", self.tol), ("nmpc.mu_init", self.mu_init)] {
             if !(v.is_finite() && v > 0.0 && v < 1.0) {
                 return Err(field_err(name, format!("{} must be in (0, 1)", short(v))));
@@ -333,20 +410,9 @@ pub struct NmpcDesign {
     pub observer: Option<Dob>,
 }
 
-/// The share of the control period a step's solve may take by default: so
-/// little that a solve stopped mid-iteration (it returns up to about 1 ms
-/// after its limit on a slow day) still leaves half the period to the rest
-/// of a real control loop (estimation, the command, the plant's I/O) and to
-/// jitter. It was 0.9 until 2026-12-21. The nmpc table of
-/// crates/wip-track/README.md on that day's slow machine: every final
-/// error as with 0.9 to two digits (the 100 Hz sensor-noise row 4.2e-3 →
-/// 3.8e-3 m), the 100 Hz step p99 from 5.4–8.2 ms to 3.6–4.6 ms (with 0.45
-/// 4.1–5.0 ms), the 20 Hz rows unchanged: the budget binds only after
-/// pushes there.
-pub const BUDGET_SHARE: f64 = 0.4;
-
-/// The share of the control period a step's solve may take when its first
-/// iteration is not done at the budget ([`StepBudget::first_iteration_deadline`]):
+/// The share of the control period a real-time step's solve
+/// ([`NmpcBudget::period_share`]) may take when its first iteration is not
+/// done at the budget ([`StepBudget::first_iteration_deadline`]):
 /// without an iterate the step falls back, and one iteration that ends
 /// before the deadline is the better torque. Measured on 2026-12-21, 100 Hz
 /// mismatch + push 2 + noise (20 seeds, 2 threads) with a busy loop on one
@@ -431,7 +497,8 @@ pub const MAX_HORIZON_STEPS: usize = 10_000;
 
 impl NmpcDesign {
     /// Design for `reference` under `scenario` (the plan's robot, bounds and
-    /// obstacles; the scenario's torque limit too when it saturates).
+    /// obstacles; the actuator's torque limit and the scenario's wheel-rate
+    /// limit where it gives them).
     pub fn new(reference: &Reference, scenario: &Scenario) -> Result<NmpcDesign, TrackError> {
         let s = scenario.design.nmpc;
         s.validate()?;
@@ -501,23 +568,25 @@ impl NmpcDesign {
             ));
         }
         let limits = reference.limits.clone();
+        // The plan's bounds, but the actuator's torque and wheel-rate
+        // limits where the scenario gives them: plan with a margin, track
+        // with the whole actuator.
         let mut bounds = limits.as_ref().map(|l| l.bounds).unwrap_or_default();
-        if scenario.plant.saturate {
-            if let Some(t) = scenario.plant.tau_max {
-                bounds.tau_max = bounds.tau_max.min(t);
-            }
-        }
+        bounds.tau_max = scenario.actuator(reference).tau_max;
         let mut horizon = spec_of(steps);
         horizon.model = s.model;
         horizon.bounds = bounds;
+        horizon.wheel_rate_max = scenario.plant.wheel_rate_max;
         if let Some(l) = &limits {
             horizon.obstacles = l.obstacles.clone();
             horizon.robot_radius = l.robot_radius;
         }
-        horizon.q = s.weights.q;
-        horizon.r = s.weights.r;
-        horizon.q_terminal = s.weights.terminal;
-        horizon.q_arrival = s.weights.arrival;
+        let scale = RobotScale::of_reference(reference);
+        let weights = s.weights.resolve(&scale);
+        horizon.q = weights.q;
+        horizon.r = weights.r;
+        horizon.q_terminal = weights.terminal;
+        horizon.q_arrival = weights.arrival;
         horizon.linear_solver = s.linear_solver;
         horizon.tol = s.tol;
         horizon.mu_init = s.mu_init;
@@ -531,7 +600,11 @@ impl NmpcDesign {
             ControllerRate::Plan => scenario.design.design_substeps.max(substeps),
             ControllerRate::Plant => scenario.design.design_substeps,
         };
-        let fallback = design_tvlqr_on(reference, design_substeps, &scenario.design.weights)?;
+        let fallback = design_tvlqr_on(
+            reference,
+            design_substeps,
+            &scenario.design.weights.resolve(&scale),
+        )?;
         let observer = match s.observer {
             Some(o) => Some(Dob::new(
                 Model::new(reference.params)?,
@@ -539,6 +612,7 @@ impl NmpcDesign {
                 period,
                 substeps,
                 o,
+                scale.torque,
             )?),
             None => None,
         };
@@ -552,21 +626,38 @@ impl NmpcDesign {
         })
     }
 
-    /// The budget of one step: the settings', the wall time defaulting to
-    /// [`BUDGET_SHARE`] of the period.
+    /// What the track result records of the solves' settings: the budget
+    /// and the horizon's bounds.
+    pub fn record(&self) -> wip_format::NmpcRecord {
+        let b = self.budget();
+        wip_format::NmpcRecord {
+            budget: wip_format::BudgetRecord {
+                iterations: b.iterations,
+                wall_clock_seconds: b.seconds,
+                first_iteration_seconds: b.first_iteration_deadline,
+            },
+            bounds: self.horizon.bounds,
+            wheel_rate_max: self.horizon.wheel_rate_max,
+        }
+    }
+
+    /// The budget of one step: the settings' iterations, and a wall-clock
+    /// limit only when the settings ask for one (real time).
     pub fn budget(&self) -> StepBudget {
-        // An explicit wall time is a hard limit; the default one lets a
-        // first iteration finish.
-        let (seconds, first_iteration_deadline) = match self.settings.budget.seconds {
-            Some(s) => (s, None),
-            None => (
-                BUDGET_SHARE * self.period,
-                Some(FIRST_ITERATION_SHARE * self.period),
+        let b = &self.settings.budget;
+        // An explicit wall time is a hard limit; a share of the period lets
+        // a first iteration finish.
+        let (seconds, first_iteration_deadline) = match (b.seconds, b.period_share) {
+            (Some(s), _) => (Some(s), None),
+            (None, Some(f)) => (
+                Some(f * self.period),
+                Some(f.max(FIRST_ITERATION_SHARE) * self.period),
             ),
+            (None, None) => (None, None),
         };
         StepBudget {
-            iterations: self.settings.budget.iterations,
-            seconds: Some(seconds),
+            iterations: b.iterations,
+            seconds,
             first_iteration_deadline,
         }
     }

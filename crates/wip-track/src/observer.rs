@@ -38,6 +38,7 @@
 use crate::error::TrackError;
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
+use wip_format::num::short;
 use wip_model::state::{Control, State, NU, NX, VALPHA};
 use wip_model::Model;
 
@@ -66,9 +67,11 @@ pub struct ObserverSettings {
     /// Time constant `T` of the bias filter (s): longer averages the torque
     /// noise out better, shorter follows a mismatch that changes along the plan.
     pub time_constant: f64,
-    /// Largest bias the observer may cancel, per wheel (N m): a guard against
-    /// a wild estimate.
-    pub max_bias: f64,
+    /// Largest bias the observer may cancel, per wheel (N m, 0 to 1e6): a
+    /// guard against a wild estimate. `None` (the default): half the plan's
+    /// torque limit ([`crate::scale::OBSERVER_BIAS_SHARE`]; 0.05 N m for the
+    /// paper's 0.1 N m).
+    pub max_bias: Option<f64>,
     /// Skip a step whose prediction error no torque explains by more than this
     /// (rad/s, the norm over `vα, vφ1, vφ2`): a push on the tilt is not a torque
     /// bias, and folding it in kicks the estimate.
@@ -83,11 +86,11 @@ pub struct ObserverSettings {
 }
 
 impl Default for ObserverSettings {
-    /// `T = 0.5 s`, `max_bias = 0.05 N m` (see the crate README for the sweep).
+    /// `T = 0.5 s`, `max_bias` half the plan's torque limit (see the crate README for the sweep).
     fn default() -> Self {
         ObserverSettings {
             time_constant: 0.5,
-            max_bias: 0.05,
+            max_bias: None,
             gate: GATE,
             adapt: false,
             torque_sigma: 0.005,
@@ -98,33 +101,50 @@ impl Default for ObserverSettings {
 impl ObserverSettings {
     /// Check ranges; the error names the field.
     pub fn validate(&self) -> Result<(), TrackError> {
-        if !(self.time_constant.is_finite() && self.time_constant > 0.0) {
-            return Err(TrackError::Scenario {
-                field: "observer.time_constant".into(),
-                message: format!("{} must be finite and > 0", self.time_constant),
-            });
+        let check = |field: &str, v: f64, low: f64, low_allowed: bool, high: f64, unit: &str| {
+            let above = if low_allowed { v >= low } else { v > low };
+            if v.is_finite() && above && v <= high {
+                Ok(())
+            } else {
+                let sign = if low_allowed { "≥" } else { ">" };
+                Err(TrackError::Scenario {
+                    field: format!("observer.{field}"),
+                    message: format!(
+                        "{} must be {sign} {} and at most {high:e} {unit}",
+                        short(v),
+                        short(low)
+                    ),
+                })
+            }
+        };
+        check(
+            "time_constant",
+            self.time_constant,
+            0.0,
+            false,
+            MAX_TIME_CONSTANT,
+            "s",
+        )?;
+        if let Some(m) = self.max_bias {
+            check("max_bias", m, 0.0, true, wip_model::MAX_PARAM, "N m")?;
         }
-        if !(self.max_bias.is_finite() && self.max_bias >= 0.0) {
-            return Err(TrackError::Scenario {
-                field: "observer.max_bias".into(),
-                message: format!("{} must be finite and ≥ 0", self.max_bias),
-            });
-        }
-        if !(self.torque_sigma.is_finite() && self.torque_sigma > 0.0) {
-            return Err(TrackError::Scenario {
-                field: "observer.torque_sigma".into(),
-                message: format!("{} must be finite and > 0", self.torque_sigma),
-            });
-        }
-        if !(self.gate.is_finite() && self.gate > 0.0) {
-            return Err(TrackError::Scenario {
-                field: "observer.gate".into(),
-                message: format!("{} must be finite and > 0", self.gate),
-            });
-        }
+        check(
+            "torque_sigma",
+            self.torque_sigma,
+            0.0,
+            false,
+            crate::scenario::MAX_NOISE,
+            "N m",
+        )?;
+        check("gate", self.gate, 0.0, false, MAX_GATE, "rad/s")?;
         Ok(())
     }
 }
+
+/// The longest time constant of the observer's filter (s).
+const MAX_TIME_CONSTANT: f64 = 1e6;
+/// The largest gate of the observer (rad/s).
+const MAX_GATE: f64 = 1e6;
 
 /// The observer, ready to run: the plan's model and the prediction step.
 #[derive(Debug, Clone)]
@@ -138,6 +158,8 @@ pub struct Dob {
     pub substeps: usize,
     /// The settings it was built with.
     pub settings: ObserverSettings,
+    /// The largest bias it cancels (N m): the settings', else half the torque limit.
+    pub max_bias: f64,
 }
 
 /// One step's prediction error seen by the observer.
@@ -165,13 +187,15 @@ pub struct DobState {
 
 impl Dob {
     /// An observer predicting with `model` (the plan's robot) over `dt` in
-    /// `substeps` steps; `feedforward` are the plan's torques.
+    /// `substeps` steps; `feedforward` are the plan's torques, `tau_max` the
+    /// plan's torque limit (the default `max_bias` is half of it).
     pub fn new(
         model: Model,
         feedforward: Vec<Control>,
         dt: f64,
         substeps: usize,
         settings: ObserverSettings,
+        tau_max: f64,
     ) -> Result<Dob, TrackError> {
         settings.validate()?;
         if !(dt.is_finite() && dt > 0.0) || substeps == 0 {
@@ -186,6 +210,9 @@ impl Dob {
             dt,
             substeps,
             settings,
+            max_bias: settings
+                .max_bias
+                .unwrap_or(crate::scale::OBSERVER_BIAS_SHARE * tau_max),
         })
     }
 
@@ -268,7 +295,7 @@ impl Dob {
             let ff = self.feedforward[k.min(self.feedforward.len() - 1)];
             let u = [ff[0] + fb[0], ff[1] + fb[1]];
             if let Some(delta) = self.matching_offset(&s, x, &u) {
-                let m = self.settings.max_bias;
+                let m = self.max_bias;
                 c[0] += delta[0].clamp(-m, m);
                 c[1] += delta[1].clamp(-m, m);
             }
@@ -353,7 +380,7 @@ impl Dob {
         if theta.iter().chain(p.iter()).any(|v| !v.is_finite()) {
             return;
         }
-        let m = self.settings.max_bias;
+        let m = self.max_bias;
         state.bias = [theta[2].clamp(-m, m), theta[3].clamp(-m, m)];
         state.adapted = Some((
             [theta[0].clamp(0.5, 2.0), theta[1].clamp(0.5, 2.0)],
@@ -403,7 +430,7 @@ impl Dob {
                 }
                 let d = inn.torque;
                 let g = (self.dt / self.settings.time_constant).min(1.0);
-                let m = self.settings.max_bias;
+                let m = self.max_bias;
                 for (b, di) in state.bias.iter_mut().zip(d) {
                     *b = (*b + g * (di - *b)).clamp(-m, m);
                 }
@@ -427,6 +454,7 @@ mod tests {
             0.05,
             1,
             ObserverSettings::default(),
+            0.1,
         )
         .unwrap();
         let mut x = [0.0; NX];
@@ -467,7 +495,15 @@ mod tests {
             adapt: true,
             ..ObserverSettings::default()
         };
-        let dob = Dob::new(Model::new(plan).unwrap(), vec![[0.0; 2]], 0.05, 1, settings).unwrap();
+        let dob = Dob::new(
+            Model::new(plan).unwrap(),
+            vec![[0.0; 2]],
+            0.05,
+            1,
+            settings,
+            0.1,
+        )
+        .unwrap();
         let mut st = DobState::default();
         let mut seed = 12345u64;
         let mut uniform = || {

@@ -457,8 +457,7 @@ pub fn solve_dare(
             hint: "a mode on or outside the unit circle is (nearly) uncontrollable or unobservable in the cost".into(),
         });
     }
-    let p = hk;
-    let residual = dare_residual(a, b, q, r, &p);
+    let (p, residual) = refined(a, b, q, r, hk, settings.max_residual);
     let k = dare_gain(a, b, r, &p).ok_or_else(|| TrackError::Singular {
         solver: SOLVER,
         context: context.to_string(),
@@ -481,6 +480,44 @@ pub fn solve_dare(
         residual,
         iterations,
     })
+}
+
+/// Most Riccati steps [`refined`] takes.
+const REFINEMENT_STEPS: usize = 50;
+
+/// The doubling's `p` with its relative residual, or, where that residual
+/// is above `max_residual`, `p` refined by Riccati steps (`P ← Q + AᵀPA −
+/// AᵀPB (R + BᵀPB)⁻¹ BᵀPA` in Joseph form: a contraction near the solution
+/// at the rate of the closed loop's spectral radius squared), keeping the
+/// best residual. With a large state weight against the torque weight (a
+/// nearly deadbeat design: the paper robot's weights on a 5 N m plan) the
+/// doubling's last iterate is off by 1e-7 and a few steps bring it to
+/// rounding. Where the doubling's residual is already small it is kept as
+/// it is, to the bit.
+fn refined(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: DMatrix<f64>,
+    max_residual: f64,
+) -> (DMatrix<f64>, f64) {
+    let mut best = (dare_residual(a, b, q, r, &p), p);
+    let mut current = best.1.clone();
+    for _ in 0..REFINEMENT_STEPS {
+        if !(best.0 > max_residual) {
+            break;
+        }
+        let Some((next, _)) = riccati_step(a, b, q, r, &current) else {
+            break;
+        };
+        let residual = dare_residual(a, b, q, r, &next);
+        if residual < best.0 {
+            best = (residual, next.clone());
+        }
+        current = next;
+    }
+    (best.1, best.0)
 }
 
 /// The discrete LQR gain `K = (R + BᵀPB)⁻¹BᵀPA` for a cost-to-go `P`.

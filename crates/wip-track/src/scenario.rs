@@ -6,11 +6,11 @@
 //!   "plant_scale": {"mb": 1.2, "b": 1.1},
 //!   "torque_noise": 0.005, "sensor_noise": 0.0,
 //!   "pushes": [{"t": 1.0, "d_valpha": 2.0}],
-//!   "saturate": false, "tau_max": 0.1,
+//!   "saturate": true, "tau_max": 0.1, "wheel_rate_max": 50,
 //!   "substeps": 1, "controller_rate": "plan", "design_substeps": 1,
-//!   "weights": {"q": [1e4, 1e4, 1e3, 1e3, 0, 0, 10, 0.01, 0.01], "r": [1, 1], "qi": [0, 0],
+//!   "weights": {"q": null, "r": null, "qi": [0, 0],
 //!               "final_phase": null, "terminal_pose": [0, 0, 0]},
-//!   "observer": {"time_constant": 0.5, "max_bias": 0.05, "gate": 0.5,
+//!   "observer": {"time_constant": 0.5, "max_bias": null, "gate": 0.5,
 //!                "adapt": false, "torque_sigma": 0.005},
 //!   "seed": 0, "seeds": 1, "alpha_fall": 0.5, "damping": 0.0,
 //!   "nmpc": {"horizon": 2.0, "delay": "none", "budget": {"iterations": 25}}
@@ -18,10 +18,14 @@
 //! ```
 //!
 //! Every field is optional (defaults below) and unknown fields are rejected;
-//! errors name the field (`pushes[0].t`, `plant_scale.mb`, ...).
+//! errors name the field (`pushes[0].t`, `plant_scale.mb`, ...). Every
+//! magnitude has a range a physical study stays inside ([`MAX_NOISE`],
+//! [`MAX_PUSH`], [`PLANT_SCALE_RANGE`], `alpha_fall` ≤ π/2, ...): beyond them
+//! the numbers overflowed and a run said "stays up" with a tilt of 1e80 rad.
+//! Weights left out are scaled to the plan's robot ([`crate::scale`]).
 
 use crate::error::TrackError;
-use crate::lqr::Weights;
+use crate::lqr::WeightSettings;
 use crate::nmpc::NmpcSettings;
 use crate::observer::ObserverSettings;
 use serde::{Deserialize, Serialize};
@@ -56,6 +60,25 @@ pub struct Push {
 /// Largest number of seeds of one run (`seeds` in a scenario file, `wip track --seeds`).
 pub const MAX_SEEDS: usize = 100_000;
 
+/// Largest σ of the torque and sensor noises and of the observer's assumed
+/// torque noise (N m, or the state's units): far beyond any actuator's
+/// noise, and small enough that the arithmetic stays finite.
+pub const MAX_NOISE: f64 = 1e3;
+
+/// Largest push on the tilt rate, `|d_valpha|` (rad/s).
+pub const MAX_PUSH: f64 = 1e3;
+
+/// The factors `plant_scale` may put on a parameter: a plant a thousand
+/// times off the plan's robot is another robot, not a mismatch.
+pub const PLANT_SCALE_RANGE: (f64, f64) = (1e-3, 1e3);
+
+/// Largest torque limit and wheel-rate limit of a scenario (N m, rad/s).
+pub const MAX_ACTUATOR: f64 = wip_model::MAX_PARAM;
+
+fn default_saturate() -> bool {
+    true
+}
+
 fn default_substeps() -> usize {
     1
 }
@@ -89,10 +112,17 @@ pub struct Plant {
     pub plant_scale: BTreeMap<String, f64>,
     /// Plant steps per plan step (default 1).
     pub substeps: usize,
-    /// Clamp the commanded torques to `±tau_max` (default false).
+    /// Clamp the commanded torques to `±tau_max`, as a real actuator does
+    /// (default true; false: the unsaturated study, commands beyond the
+    /// limit applied and counted).
     pub saturate: bool,
-    /// Torque limit (N m; default: the plan's bound, else 0.1).
+    /// The actuators' torque limit per wheel (N m; default: the plan's
+    /// `bounds.tau_max`, else 0.1): what `saturate` clamps to, what the
+    /// run counts steps over, and `nmpc`'s torque bound.
     pub tau_max: Option<f64>,
+    /// The motors' wheel-rate limit `|vφ1|, |vφ2|` (rad/s) that `nmpc`'s
+    /// horizon keeps to (default: the plan's `bounds.v_max`).
+    pub wheel_rate_max: Option<f64>,
 }
 
 impl Default for Plant {
@@ -100,8 +130,9 @@ impl Default for Plant {
         Plant {
             plant_scale: BTreeMap::new(),
             substeps: 1,
-            saturate: false,
+            saturate: true,
             tau_max: None,
+            wheel_rate_max: None,
         }
     }
 }
@@ -128,8 +159,9 @@ pub struct Design {
     /// steps of `h / design_substeps` per plan step, torque held (default 1:
     /// the plan's own model). Set it to `substeps` to design for the finer plant.
     pub design_substeps: usize,
-    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`; default [`Weights::default`]).
-    pub weights: Weights,
+    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`;
+    /// those left out scaled to the plan's robot, [`WeightSettings::resolve`]).
+    pub weights: WeightSettings,
     /// The disturbance observer of `tvlqr-dob` (default [`ObserverSettings::default`]).
     pub observer: ObserverSettings,
     /// Viscous damping `d_v` of the paper's linear model used by `paper-lqr` (default 0).
@@ -144,7 +176,7 @@ impl Default for Design {
             controller: ControllerKind::default(),
             controller_rate: ControllerRate::Plan,
             design_substeps: 1,
-            weights: Weights::default(),
+            weights: WeightSettings::default(),
             observer: ObserverSettings::default(),
             damping: 0.0,
             nmpc: NmpcSettings::default(),
@@ -161,7 +193,7 @@ pub struct RunSettings {
     pub seed: u64,
     /// Number of seeds to run (default 1).
     pub seeds: usize,
-    /// The robot has fallen when `|α|` exceeds this (rad, default 0.5).
+    /// The robot has fallen when `|α|` exceeds this (rad, default 0.5, at most π/2).
     pub alpha_fall: f64,
 }
 
@@ -198,12 +230,15 @@ struct ScenarioFile {
     /// Pushes on the tilt rate (default none).
     #[serde(default)]
     pushes: Vec<Push>,
-    /// Clamp the commanded torques to `±tau_max` (default false).
-    #[serde(default)]
+    /// Clamp the commanded torques to `±tau_max` (default true).
+    #[serde(default = "default_saturate")]
     saturate: bool,
-    /// Torque limit (N m; default: the plan's bound, else 0.1).
+    /// The actuators' torque limit (N m; default: the plan's bound, else 0.1).
     #[serde(default)]
     tau_max: Option<f64>,
+    /// The motors' wheel-rate limit for `nmpc` (rad/s; default: the plan's `v_max`).
+    #[serde(default)]
+    wheel_rate_max: Option<f64>,
     /// Plant steps per plan step (default 1).
     #[serde(default = "default_substeps")]
     substeps: usize,
@@ -215,9 +250,9 @@ struct ScenarioFile {
     /// the plan's own model). Set it to `substeps` to design for the finer plant.
     #[serde(default = "default_substeps")]
     design_substeps: usize,
-    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`; default [`Weights::default`]).
+    /// Weights of the discrete designs (`lqr-rest`, `tvlqr`, `tvlqr-dob`; those left out scaled to the robot).
     #[serde(default)]
-    weights: Weights,
+    weights: WeightSettings,
     /// The disturbance observer of `tvlqr-dob` (default [`ObserverSettings::default`]).
     #[serde(default)]
     observer: ObserverSettings,
@@ -246,6 +281,7 @@ impl From<ScenarioFile> for Scenario {
                 substeps: f.substeps,
                 saturate: f.saturate,
                 tau_max: f.tau_max,
+                wheel_rate_max: f.wheel_rate_max,
             },
             disturbances: Disturbances {
                 torque_noise: f.torque_noise,
@@ -288,6 +324,7 @@ impl From<Scenario> for ScenarioFile {
             pushes: d.pushes,
             saturate: p.saturate,
             tau_max: p.tau_max,
+            wheel_rate_max: p.wheel_rate_max,
             substeps: p.substeps,
             controller_rate: c.controller_rate,
             design_substeps: c.design_substeps,
@@ -341,26 +378,44 @@ impl Scenario {
 
     /// Check every field on its own (ranges, names); [`Scenario::check_against`] checks it against a plan.
     pub fn validate(&self) -> Result<(), TrackError> {
-        let nonneg = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
+        let within = |field: &str, v: f64, high: f64, unit: &str| {
+            if v.is_finite() && v >= 0.0 && v <= high {
                 Ok(())
             } else {
                 Err(field_err(
                     field,
-                    format!("{} must be finite and ≥ 0", short(v)),
+                    format!("{} must be ≥ 0 and at most {high:e} {unit}", short(v)),
                 ))
             }
         };
-        nonneg("torque_noise", self.disturbances.torque_noise)?;
-        nonneg("sensor_noise", self.disturbances.sensor_noise)?;
+        let positive = |field: &str, v: f64, high: f64, unit: &str| {
+            if v.is_finite() && v > 0.0 && v <= high {
+                Ok(())
+            } else {
+                Err(field_err(
+                    field,
+                    format!("{} must be > 0 and at most {high:e} {unit}", short(v)),
+                ))
+            }
+        };
+        within(
+            "torque_noise",
+            self.disturbances.torque_noise,
+            MAX_NOISE,
+            "N m",
+        )?;
+        within(
+            "sensor_noise",
+            self.disturbances.sensor_noise,
+            MAX_NOISE,
+            "(state units)",
+        )?;
         crate::lqr::check_damping(self.design.damping).map_err(|m| field_err("damping", m))?;
         if let Some(t) = self.plant.tau_max {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(field_err(
-                    "tau_max",
-                    format!("{} must be finite and > 0", short(t)),
-                ));
-            }
+            positive("tau_max", t, MAX_ACTUATOR, "N m")?;
+        }
+        if let Some(v) = self.plant.wheel_rate_max {
+            positive("wheel_rate_max", v, MAX_ACTUATOR, "rad/s")?;
         }
         if self.plant.substeps == 0 || self.plant.substeps > 10_000 {
             return Err(field_err(
@@ -380,10 +435,18 @@ impl Scenario {
                 format!("{} must be between 1 and {MAX_SEEDS}", self.run.seeds),
             ));
         }
-        if !(self.run.alpha_fall.is_finite() && self.run.alpha_fall > 0.0) {
+        // Past π/2 the body lies on the ground: a bound of 1e300 let a run
+        // "stay up" with a tilt of 1e80 rad.
+        if !(self.run.alpha_fall.is_finite()
+            && self.run.alpha_fall > 0.0
+            && self.run.alpha_fall <= std::f64::consts::FRAC_PI_2)
+        {
             return Err(field_err(
                 "alpha_fall",
-                format!("{} must be finite and > 0", short(self.run.alpha_fall)),
+                format!(
+                    "{} must be > 0 and at most π/2 rad (the body on the ground)",
+                    short(self.run.alpha_fall)
+                ),
             ));
         }
         for (i, p) in self.disturbances.pushes.iter().enumerate() {
@@ -393,10 +456,10 @@ impl Scenario {
                     format!("{} must be finite and ≥ 0", short(p.t)),
                 ));
             }
-            if !p.d_valpha.is_finite() {
+            if !(p.d_valpha.is_finite() && p.d_valpha.abs() <= MAX_PUSH) {
                 return Err(field_err(
                     format!("pushes[{i}].d_valpha"),
-                    format!("{} must be finite", short(p.d_valpha)),
+                    format!("{} must be within ±{MAX_PUSH:e} rad/s", short(p.d_valpha)),
                 ));
             }
         }
@@ -410,11 +473,12 @@ impl Scenario {
     /// The plant's parameters: the plan's, scaled per `plant_scale`.
     pub fn plant_params(&self, plan: &Params) -> Result<Params, TrackError> {
         let mut p = *plan;
+        let (low, high) = PLANT_SCALE_RANGE;
         for (name, &f) in &self.plant.plant_scale {
-            if !(f.is_finite() && f > 0.0) {
+            if !(f.is_finite() && (low..=high).contains(&f)) {
                 return Err(field_err(
                     format!("plant_scale.{name}"),
-                    format!("{} must be finite and > 0", short(f)),
+                    format!("{} must be between {low:e} and {high:e}", short(f)),
                 ));
             }
             let slot = match name.as_str() {
@@ -439,6 +503,19 @@ impl Scenario {
         p.validate()
             .map_err(|e| field_err("plant_scale", format!("the scaled plant is invalid: {e}")))?;
         Ok(p)
+    }
+
+    /// The run's actuator: the torque limit (the scenario's `tau_max`, else
+    /// the plan's bound, else the default 0.1 N m) and whether it clamps.
+    pub fn actuator(&self, reference: &crate::Reference) -> wip_format::Actuator {
+        let plan = reference
+            .limits
+            .as_ref()
+            .map_or_else(wip_format::Bounds::default, |l| l.bounds);
+        wip_format::Actuator {
+            tau_max: self.plant.tau_max.unwrap_or(plan.tau_max),
+            saturate: self.plant.saturate,
+        }
     }
 
     /// Check the scenario against a plan of duration `duration` (s): pushes must fall inside it.
@@ -481,7 +558,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("torque_noise") && e.contains("-1e300 must be finite"),
+            e.contains("torque_noise") && e.contains("-1e300 must be ≥ 0"),
             "{e}"
         );
         let sc = Scenario::from_json_str(r#"{"pushes": [{"t": 1e300, "d_valpha": 1}]}"#).unwrap();
@@ -491,6 +568,67 @@ mod tests {
             "{e}"
         );
         assert!(e.len() < 200, "{e}");
+    }
+
+    /// Every magnitude of a scenario has a physical range; beyond it the
+    /// numbers overflowed (`alpha_fall` 1e300 with torque noise: "stays up"
+    /// at a tilt of 1.8e80 rad). The error names the field.
+    #[test]
+    fn magnitudes_beyond_their_physical_range_are_refused_naming_the_field() {
+        let field_of = |json: &str| match Scenario::from_json_str(json) {
+            Err(TrackError::Scenario { field, .. }) => field,
+            other => panic!("{json}: {other:?}"),
+        };
+        for (json, field) in [
+            (
+                r#"{"alpha_fall": 1e300, "torque_noise": 0.1}"#,
+                "alpha_fall",
+            ),
+            (r#"{"alpha_fall": 1.6}"#, "alpha_fall"),
+            (r#"{"torque_noise": 1e300}"#, "torque_noise"),
+            (r#"{"torque_noise": 1001}"#, "torque_noise"),
+            (r#"{"sensor_noise": 1e300}"#, "sensor_noise"),
+            (
+                r#"{"pushes": [{"t": 1, "d_valpha": 1e300}]}"#,
+                "pushes[0].d_valpha",
+            ),
+            (
+                r#"{"pushes": [{"t": 1, "d_valpha": -1001}]}"#,
+                "pushes[0].d_valpha",
+            ),
+            (r#"{"plant_scale": {"mb": 1e300}}"#, "plant_scale.mb"),
+            (r#"{"plant_scale": {"IBzz": 1e-300}}"#, "plant_scale.IBzz"),
+            (r#"{"tau_max": 1e300}"#, "tau_max"),
+            (r#"{"wheel_rate_max": 0}"#, "wheel_rate_max"),
+            (
+                r#"{"observer": {"torque_sigma": 1e300}}"#,
+                "observer.torque_sigma",
+            ),
+            (
+                r#"{"observer": {"time_constant": 1e300}}"#,
+                "observer.time_constant",
+            ),
+            (r#"{"observer": {"max_bias": 1e300}}"#, "observer.max_bias"),
+            (r#"{"observer": {"gate": 1e300}}"#, "observer.gate"),
+            (
+                r#"{"weights": {"final_phase": {"duration": 1, "position_scale": 1e300}}}"#,
+                "weights.final_phase.position_scale",
+            ),
+            (
+                r#"{"weights": {"final_phase": {"duration": 1e300, "position_scale": 3}}}"#,
+                "weights.final_phase.duration",
+            ),
+        ] {
+            assert_eq!(field_of(json), field, "{json}");
+        }
+        // The ends of the ranges are accepted.
+        for json in [
+            r#"{"alpha_fall": 1.5707963267948966, "torque_noise": 1000, "sensor_noise": 1000}"#,
+            r#"{"pushes": [{"t": 1, "d_valpha": -1000}], "plant_scale": {"mb": 1000, "b": 0.001}}"#,
+            r#"{"weights": {"final_phase": {"duration": 1, "position_scale": 1e8}}}"#,
+        ] {
+            assert!(Scenario::from_json_str(json).is_ok(), "{json}");
+        }
     }
 
     #[test]

@@ -11,12 +11,14 @@ use crate::metrics::{summarise, Metrics, SeedSummary};
 use crate::nmpc::{NmpcDesign, NmpcRunner, StepTimes};
 use crate::observer::{Dob, DobState};
 use crate::reference::Reference;
+use crate::scale::RobotScale;
 use crate::scenario::{ControllerKind, ControllerRate, Scenario, MAX_SEEDS};
 use nalgebra::{SMatrix, SVector};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use serde::Serialize;
+use wip_format::FallCause;
 use wip_model::state::{Control, State, ALPHA, NX, THETA, VALPHA, X, Y};
 use wip_model::{Model, Params};
 
@@ -53,13 +55,17 @@ pub struct ControllerState {
 
 impl Controller {
     /// Design the controller `kind` for `reference` with the scenario's weights
-    /// (designs use the plan's robot, never the plant's).
+    /// (designs use the plan's robot, never the plant's; weights the
+    /// scenario leaves out are scaled to the plan's robot and bounds,
+    /// [`crate::scale`]).
     pub fn design(
         kind: ControllerKind,
         reference: &Reference,
         scenario: &Scenario,
     ) -> Result<Controller, TrackError> {
         reference.validate()?;
+        let scale = RobotScale::of_reference(reference);
+        let weights = scenario.design.weights.resolve(&scale);
         Ok(match kind {
             ControllerKind::OpenLoop => Controller::OpenLoop,
             ControllerKind::PaperLqr => {
@@ -73,19 +79,15 @@ impl Controller {
                 &Model::new(reference.params)?,
                 reference.h,
                 scenario.design.design_substeps,
-                &scenario.design.weights,
+                &weights,
             )?),
             ControllerKind::Tvlqr => Controller::Tvlqr(design_tvlqr_on(
                 reference,
                 scenario.design.design_substeps,
-                &scenario.design.weights,
+                &weights,
             )?),
             ControllerKind::TvlqrDob => {
-                let tv = design_tvlqr_on(
-                    reference,
-                    scenario.design.design_substeps,
-                    &scenario.design.weights,
-                )?;
+                let tv = design_tvlqr_on(reference, scenario.design.design_substeps, &weights)?;
                 // The observer predicts over the time between two updates with the plan's robot.
                 let (dt, sub) = match scenario.design.controller_rate {
                     ControllerRate::Plan => (reference.h, scenario.design.design_substeps),
@@ -97,6 +99,7 @@ impl Controller {
                     dt,
                     sub,
                     scenario.design.observer,
+                    scale.torque,
                 )?;
                 Controller::TvlqrDob(tv, Box::new(dob))
             }
@@ -242,8 +245,40 @@ pub struct Run {
     pub heading_error: Vec<f64>,
     /// The figures of merit.
     pub metrics: Metrics,
+    /// The torque limit of the run and whether it clamped to it.
+    pub actuator: wip_format::Actuator,
+    /// The budget and bounds of `nmpc`'s solves (`None` for the other controllers).
+    pub nmpc: Option<wip_format::NmpcRecord>,
     /// The step solves of `nmpc` (`None` for the other controllers).
     pub timing: Option<StepTimes>,
+}
+
+/// Largest number of plant steps of one run (the plan's steps × `substeps`).
+/// A run keeps its series, [`RUN_BYTES_PER_STEP`] a step: a 20000-step plan
+/// at 10000 substeps asked for 14 GB and aborted.
+pub const MAX_PLANT_STEPS: usize = 5_000_000;
+
+/// Bytes a run holds per plant step: the time, the state, the reference, the
+/// torques and the two errors.
+pub const RUN_BYTES_PER_STEP: usize = std::mem::size_of::<f64>() * (1 + 2 * NX + 2 + 2);
+
+/// The most memory the runs of one [`run_seeds_parallel`] hold at once
+/// (bytes): its threads are fewer where their runs would need more.
+pub const MAX_RUNS_MEMORY: usize = 4 << 30;
+
+/// The plant steps of a run of `reference` under `scenario`, refused beyond
+/// [`MAX_PLANT_STEPS`] before anything is allocated.
+pub fn plant_steps(reference: &Reference, scenario: &Scenario) -> Result<usize, TrackError> {
+    let (n, sub) = (reference.n_steps(), scenario.plant.substeps);
+    match n.checked_mul(sub) {
+        Some(m) if m <= MAX_PLANT_STEPS => Ok(m),
+        _ => Err(TrackError::TooManyPlantSteps {
+            plan_steps: n,
+            substeps: sub,
+            max: MAX_PLANT_STEPS,
+            bytes: (n as f64) * (sub as f64) * RUN_BYTES_PER_STEP as f64,
+        }),
+    }
 }
 
 /// Simulate the closed loop once with disturbance seed `seed`.
@@ -252,9 +287,13 @@ pub struct Run {
 /// scenario, step `h / substeps`, starting at the plan's initial state. At
 /// each plant step: pushes due by then are added to `vα`; the controller
 /// measures (state + sensor noise) at plan nodes (or every substep); the
-/// command `τ*_k + feedback` is clamped to `±tau_max` when saturating;
-/// Gaussian torque noise is added; the plant steps. A failed step or
-/// `|α| > alpha_fall` ends the run as fallen.
+/// command `τ*_k + feedback` is clamped to `±tau_max` when saturating (the
+/// default), and the steps whose command exceeded the limit are counted;
+/// Gaussian torque noise is added; the plant steps. `|α| > alpha_fall`, a
+/// failed step or a state that is no longer finite ends the run as fallen,
+/// with its cause ([`wip_format::FallCause`]); the series end at the last
+/// finite state. A run of more than [`MAX_PLANT_STEPS`] plant steps is
+/// refused before it starts.
 pub fn simulate(
     reference: &Reference,
     controller: &Controller,
@@ -263,6 +302,100 @@ pub fn simulate(
 ) -> Result<Run, TrackError> {
     // nmpc's horizon solves share one KKT analysis per pattern over the run.
     wip_plan::one_closed_loop(|| simulate_run(reference, controller, scenario, seed))
+}
+
+/// What [`simulate_run`] keeps of the run as it goes: the series and the metrics.
+struct Recorder {
+    run: Run,
+    /// The torque limit, and whether the last command exceeded it.
+    tau_max: f64,
+    over_limit: bool,
+}
+
+impl Recorder {
+    fn new(seed: u64, hp: f64, steps: usize, actuator: wip_format::Actuator) -> Recorder {
+        Recorder {
+            run: Run {
+                seed,
+                h_plant: hp,
+                t: Vec::with_capacity(steps + 1),
+                states: Vec::with_capacity(steps + 1),
+                reference: Vec::with_capacity(steps + 1),
+                controls: Vec::with_capacity(steps),
+                position_error: Vec::with_capacity(steps + 1),
+                heading_error: Vec::with_capacity(steps + 1),
+                metrics: Metrics {
+                    max_position_error: 0.0,
+                    final_position_error: 0.0,
+                    final_heading_error: 0.0,
+                    max_abs_alpha: 0.0,
+                    fell: false,
+                    fell_at: None,
+                    control_effort: 0.0,
+                    max_abs_torque: 0.0,
+                    steps_over_torque_limit: 0,
+                    fall_cause: None,
+                },
+                actuator,
+                nmpc: None,
+                timing: None,
+            },
+            tau_max: actuator.tau_max,
+            over_limit: false,
+        }
+    }
+
+    /// The state `x` at time `t` against the reference `r`.
+    fn state(&mut self, t: f64, x: &State, r: &State) {
+        let run = &mut self.run;
+        let pe = ((x[X] - r[X]).powi(2) + (x[Y] - r[Y]).powi(2)).sqrt();
+        run.t.push(t);
+        run.states.push(*x);
+        run.reference.push(*r);
+        run.position_error.push(pe);
+        run.heading_error.push(x[THETA] - r[THETA]);
+        run.metrics.max_position_error = run.metrics.max_position_error.max(pe);
+        run.metrics.max_abs_alpha = run.metrics.max_abs_alpha.max(x[ALPHA].abs());
+    }
+
+    /// The controller's command, clamped when the actuator saturates.
+    fn command(&mut self, u: Control) -> Control {
+        let limit = self.tau_max * (1.0 + wip_format::TORQUE_LIMIT_TOLERANCE);
+        self.over_limit = u.iter().any(|v| v.abs() > limit);
+        if self.run.actuator.saturate {
+            u.map(|v| v.clamp(-self.tau_max, self.tau_max))
+        } else {
+            u
+        }
+    }
+
+    /// The torque applied over one plant step of `hp`.
+    fn torque(&mut self, hp: f64, u: &Control) {
+        let m = &mut self.run.metrics;
+        self.run.controls.push(*u);
+        m.control_effort += hp * (u[0] * u[0] + u[1] * u[1]);
+        m.max_abs_torque = m.max_abs_torque.max(u[0].abs()).max(u[1].abs());
+        m.steps_over_torque_limit += usize::from(self.over_limit);
+    }
+
+    fn fell(&mut self, t: f64, cause: FallCause) {
+        let m = &mut self.run.metrics;
+        m.fell = true;
+        m.fell_at = Some(t);
+        m.fall_cause = Some(cause);
+    }
+
+    /// The run, its final errors those of its last state.
+    fn finish(mut self) -> Run {
+        let run = &mut self.run;
+        // Keep `controls` one shorter than the states even when the run stopped early.
+        run.controls.truncate(run.states.len().saturating_sub(1));
+        if let (Some(pe), Some(he)) = (run.position_error.last(), run.heading_error.last()) {
+            run.metrics.final_position_error = *pe;
+            run.metrics.final_heading_error = *he;
+        }
+        self.run
+    }
 }
 
 /// [`simulate`]'s closed loop.
@@ -275,12 +408,12 @@ fn simulate_run(
     reference.validate()?;
     scenario.validate()?;
     scenario.check_against(reference.duration())?;
+    let m_steps = plant_steps(reference, scenario)?;
     let plant = Model::new(scenario.plant_params(&reference.params)?)?;
-    let tau_max = scenario.plant.tau_max.unwrap_or(0.1);
     let sub = scenario.plant.substeps;
     let hp = reference.h / sub as f64;
     let n = reference.n_steps();
-    let m_steps = n * sub;
+    let at_plant_rate = scenario.design.controller_rate == ControllerRate::Plant;
     // Separate streams so that one kind of noise does not shift the other.
     let mut rng_torque = StdRng::seed_from_u64(seed);
     let mut rng_sensor = StdRng::seed_from_u64(seed ^ 0x5eed_5e45_0123_4567);
@@ -289,43 +422,15 @@ fn simulate_run(
     let mut next_push = 0;
 
     let mut x = reference.states[0];
-    let mut run = Run {
-        seed,
-        h_plant: hp,
-        t: Vec::with_capacity(m_steps + 1),
-        states: Vec::with_capacity(m_steps + 1),
-        reference: Vec::with_capacity(m_steps + 1),
-        controls: Vec::with_capacity(m_steps),
-        position_error: Vec::with_capacity(m_steps + 1),
-        heading_error: Vec::with_capacity(m_steps + 1),
-        metrics: Metrics {
-            max_position_error: 0.0,
-            final_position_error: 0.0,
-            final_heading_error: 0.0,
-            max_abs_alpha: 0.0,
-            fell: false,
-            fell_at: None,
-            control_effort: 0.0,
-        },
-        timing: None,
-    };
+    let mut rec = Recorder::new(seed, hp, m_steps, scenario.actuator(reference));
     let mut nmpc = match controller {
         Controller::Nmpc(d) => {
             let mut runner = NmpcRunner::new(d)?;
             runner.prepare(reference);
+            rec.run.nmpc = Some(d.record());
             Some(runner)
         }
         _ => None,
-    };
-    let record = |run: &mut Run, t: f64, x: &State, r: &State| {
-        let pe = ((x[X] - r[X]).powi(2) + (x[Y] - r[Y]).powi(2)).sqrt();
-        run.t.push(t);
-        run.states.push(*x);
-        run.reference.push(*r);
-        run.position_error.push(pe);
-        run.heading_error.push(x[THETA] - r[THETA]);
-        run.metrics.max_position_error = run.metrics.max_position_error.max(pe);
-        run.metrics.max_abs_alpha = run.metrics.max_abs_alpha.max(x[ALPHA].abs());
     };
     let mut u_cmd: Control = [0.0; 2];
     let mut cstate = ControllerState::default();
@@ -337,71 +442,57 @@ fn simulate_run(
             next_push += 1;
         }
         let r = reference.state_between(k, i as f64 / sub as f64);
-        record(&mut run, t, &x, &r);
+        rec.state(t, &x, &r);
         if x[ALPHA].abs() > scenario.run.alpha_fall {
-            run.metrics.fell = true;
-            run.metrics.fell_at = Some(t);
+            rec.fell(t, FallCause::Tilt);
             break;
         }
-        let update = i == 0 || scenario.design.controller_rate == ControllerRate::Plant;
         // Draw the sensor noise every substep whatever the rate, so runs at both rates share torque-noise draws.
         let noise: [f64; NX] = std::array::from_fn(|_| {
             scenario.disturbances.sensor_noise * rng_sensor.sample::<f64, _>(StandardNormal)
         });
-        if update {
+        if i == 0 || at_plant_rate {
             let measured: State = std::array::from_fn(|c| x[c] + noise[c]);
-            // The integrators advance over the time to the next update.
-            let dt = if scenario.design.controller_rate == ControllerRate::Plant {
-                hp
-            } else {
-                reference.h
+            let wanted = match nmpc.as_mut() {
+                Some(runner) => {
+                    runner.step(if at_plant_rate { j } else { k }, &measured, reference)
+                }
+                None => {
+                    // The integrators advance over the time to the next update.
+                    let dt = if at_plant_rate { hp } else { reference.h };
+                    let fb = controller.update(k, &measured, &r, &mut cstate, dt);
+                    let ff = reference.controls[k];
+                    [ff[0] + fb[0], ff[1] + fb[1]]
+                }
             };
-            if let Some(runner) = nmpc.as_mut() {
-                let c = if scenario.design.controller_rate == ControllerRate::Plant {
-                    j
-                } else {
-                    k
-                };
-                u_cmd = runner.step(c, &measured, reference);
-            } else {
-                let fb = controller.update(k, &measured, &r, &mut cstate, dt);
-                let ff = reference.controls[k];
-                u_cmd = [ff[0] + fb[0], ff[1] + fb[1]];
-            }
-            if scenario.plant.saturate {
-                u_cmd = u_cmd.map(|v| v.clamp(-tau_max, tau_max));
-            }
+            u_cmd = rec.command(wanted);
             controller.commanded(&mut cstate, &measured, &u_cmd);
         }
         let w: [f64; 2] = std::array::from_fn(|_| {
             scenario.disturbances.torque_noise * rng_torque.sample::<f64, _>(StandardNormal)
         });
         let u_plant = [u_cmd[0] + w[0], u_cmd[1] + w[1]];
-        run.controls.push(u_cmd);
-        run.metrics.control_effort += hp * (u_cmd[0] * u_cmd[0] + u_cmd[1] * u_cmd[1]);
+        rec.torque(hp, &u_cmd);
+        let t_next = (j + 1) as f64 * hp;
         match plant.explicit_step(hp, &x, &u_plant) {
-            Ok(next) => x = next,
+            Ok(next) if next.iter().all(|v| v.is_finite()) => x = next,
+            Ok(_) => {
+                rec.fell(t_next, FallCause::NotFinite);
+                break;
+            }
             Err(_) => {
-                run.metrics.fell = true;
-                run.metrics.fell_at = Some(t);
+                rec.fell(t, FallCause::NoStep);
                 break;
             }
         }
         if j + 1 == m_steps {
-            let r = reference.states[n];
-            record(&mut run, (j + 1) as f64 * hp, &x, &r);
+            rec.state(t_next, &x, &reference.states[n]);
             if x[ALPHA].abs() > scenario.run.alpha_fall {
-                run.metrics.fell = true;
-                run.metrics.fell_at = Some((j + 1) as f64 * hp);
+                rec.fell(t_next, FallCause::Tilt);
             }
         }
     }
-    // Keep `controls` one shorter than the states even when the run stopped early.
-    run.controls.truncate(run.states.len().saturating_sub(1));
-    if let (Some(pe), Some(he)) = (run.position_error.last(), run.heading_error.last()) {
-        run.metrics.final_position_error = *pe;
-        run.metrics.final_heading_error = *he;
-    }
+    let mut run = rec.finish();
     run.timing = nmpc.map(|r| r.times);
     Ok(run)
 }
@@ -440,6 +531,15 @@ fn seed_threads(controller: &Controller, requested: usize, n: usize) -> usize {
         _ => requested,
     };
     t.clamp(1, n.max(1))
+}
+
+/// The most threads whose runs fit in [`MAX_RUNS_MEMORY`]: each thread
+/// holds its current run and its worst, and the end the worst, the median
+/// and one more (at least one thread; the plant-step bound keeps one run
+/// under a quarter of it).
+fn memory_threads(reference: &Reference, scenario: &Scenario) -> Result<usize, TrackError> {
+    let run_bytes = plant_steps(reference, scenario)?.max(1) * RUN_BYTES_PER_STEP;
+    Ok(((MAX_RUNS_MEMORY / run_bytes).saturating_sub(1) / 2).max(1))
 }
 
 /// What one thread of [`run_seeds_parallel`] brings back: per seed (by
@@ -513,7 +613,7 @@ pub fn run_seeds_parallel(
     let seeds: Vec<u64> = (0..n as u64)
         .map(|i| scenario.run.seed.wrapping_add(i))
         .collect();
-    let threads = seed_threads(controller, threads, n);
+    let threads = seed_threads(controller, threads, n).min(memory_threads(reference, scenario)?);
     let parts: Vec<ThreadRuns> = if threads == 1 {
         vec![simulate_some(reference, controller, scenario, &seeds, 0..n)]
     } else {
@@ -650,5 +750,7 @@ pub fn track_document(
         metrics: run.metrics,
         seeds: seeds.cloned(),
         timing: run.timing.as_ref().and_then(|t| StepTimes::summary([t])),
+        actuator: Some(run.actuator),
+        nmpc: run.nmpc,
     }
 }

@@ -177,6 +177,106 @@ fn saturation_bounds_the_commanded_torque() {
     );
 }
 
+/// Saturation is the default (a real actuator clamps), at the plan's bound
+/// when the scenario gives none; the unsaturated study is `"saturate":
+/// false`. Either way the run counts the plant steps whose command was past
+/// the limit and its largest torque, recounted here from the series.
+#[test]
+fn saturation_is_the_default_and_the_steps_over_the_limit_are_counted() {
+    let push = r#""pushes": [{"t": 1.0, "d_valpha": 1.0}], "tau_max": 0.02"#;
+    let clamped = run(ControllerKind::Tvlqr, &scenario(&format!("{{{push}}}")));
+    assert!(clamped.actuator.saturate && clamped.actuator.tau_max == 0.02);
+    let largest = |r: &wip_track::Run| {
+        r.controls
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, u| m.max(u.abs()))
+    };
+    assert!(largest(&clamped) <= 0.02, "{}", largest(&clamped));
+    assert_eq!(clamped.metrics.max_abs_torque, largest(&clamped));
+    assert!(clamped.metrics.steps_over_torque_limit > 0);
+    let free = run(
+        ControllerKind::Tvlqr,
+        &scenario(&format!(r#"{{{push}, "saturate": false}}"#)),
+    );
+    assert!(!free.actuator.saturate);
+    let over = free
+        .controls
+        .iter()
+        .filter(|u| u.iter().any(|v| v.abs() > 0.02 * (1.0 + 1e-6)))
+        .count();
+    assert!(over > 0, "the limit must bind in this test");
+    assert_eq!(free.metrics.steps_over_torque_limit, over);
+    assert_eq!(free.metrics.max_abs_torque, largest(&free));
+    // Without a torque limit anywhere: the default bound, 0.1 N m.
+    assert_eq!(
+        run(ControllerKind::Tvlqr, &scenario("{}")).actuator.tau_max,
+        0.1
+    );
+}
+
+/// A plant driven out of range (torque noise of 1 kN m on a 0.3 kg robot)
+/// ends as a fall with its cause, its series ending at its last finite
+/// state: no NaN among the figures (it was shown as 0), no "stays up".
+#[test]
+fn a_plant_driven_out_of_range_falls_with_its_cause_and_finite_figures() {
+    let r = run(
+        ControllerKind::Tvlqr,
+        &scenario(r#"{"torque_noise": 1000, "alpha_fall": 1.5707963267948966}"#),
+    );
+    let m = r.metrics;
+    assert!(m.fell && m.fell_at.is_some(), "{m:?}");
+    assert!(
+        matches!(
+            m.fall_cause,
+            Some(
+                wip_format::FallCause::NotFinite
+                    | wip_format::FallCause::NoStep
+                    | wip_format::FallCause::Tilt
+            )
+        ),
+        "{m:?}"
+    );
+    assert!(r.states.iter().flatten().all(|v| v.is_finite()));
+    for v in [
+        m.final_position_error,
+        m.max_position_error,
+        m.final_heading_error,
+        m.max_abs_alpha,
+    ] {
+        assert!(v.is_finite(), "{m:?}");
+    }
+    assert_eq!(r.controls.len() + 1, r.states.len());
+}
+
+/// More plant steps than a run may hold are refused before anything is
+/// allocated, with the figures (a 20000-step plan at 10000 substeps asked
+/// for 14 GB and aborted).
+#[test]
+fn a_run_of_too_many_plant_steps_is_refused_before_it_starts() {
+    let long = synthetic_reference(Params::default(), 0.05, 1000).unwrap();
+    let sc = scenario(r#"{"substeps": 10000}"#);
+    let c = Controller::design(ControllerKind::Tvlqr, &long, &sc).unwrap();
+    match simulate(&long, &c, &sc, 0) {
+        Err(TrackError::TooManyPlantSteps {
+            plan_steps,
+            substeps,
+            max,
+            bytes,
+        }) => {
+            assert_eq!((plan_steps, substeps), (1000, 10000));
+            assert_eq!(max, wip_track::MAX_PLANT_STEPS);
+            assert!(bytes > 1e9, "{bytes}");
+        }
+        other => panic!("{:?}", other.map(|r| r.metrics)),
+    }
+    assert!(run_seeds(&long, &c, &sc, 2).is_err());
+    assert_eq!(
+        wip_track::plant_steps(&long, &scenario(r#"{"substeps": 5000}"#)).unwrap(),
+        5_000_000
+    );
+}
+
 #[test]
 fn a_finer_plant_needs_the_controller_at_the_plant_rate() {
     let fast = scenario(r#"{"substeps": 10, "controller_rate": "plant"}"#);
@@ -286,7 +386,11 @@ fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
         duration: 1.5,
         position_scale: 3.0,
     });
-    let tv = design_tvlqr(reference(), &sc.design.weights).unwrap();
+    let tv = design_tvlqr(
+        reference(),
+        &sc.design.weights.resolve(&wip_track::RobotScale::paper()),
+    )
+    .unwrap();
     assert_eq!(tv.integrate_from, 160 - 30);
     let r = run(ControllerKind::Tvlqr, &sc);
     assert!(!r.metrics.fell, "{:?}", r.metrics);
@@ -294,7 +398,7 @@ fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
         ControllerKind::Tvlqr,
         &Scenario {
             design: Design {
-                weights: wip_track::Weights::default(),
+                weights: wip_track::Weights::default().into(),
                 ..sc.clone().design
             },
             ..sc.clone()

@@ -1,9 +1,8 @@
 //! `nmpc` in closed loop on the paper's task plan (the fixture of
 //! `paper_plan.rs`): the plan reproduced on a nominal plant, pushes and
 //! mismatch, the budget and its fallbacks, the one-step delay, the plant
-//! rate, and seeds on threads giving the serial result. The wall-time budget
-//! is lifted (`"seconds": 10`) where a result is compared exactly, so that
-//! a loaded machine cannot change it.
+//! rate, seeds on threads giving the serial result, and the default budget
+//! of iterations giving the same bits on a loaded machine.
 
 use wip_model::Model;
 use wip_track::{run_seeds, simulate, Controller, ControllerKind, Scenario};
@@ -18,7 +17,7 @@ fn run(sc: &Scenario) -> wip_track::Run {
 
 #[test]
 fn on_the_nominal_plant_nmpc_reproduces_the_plan() {
-    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"budget": {"seconds": 10}}}"#);
+    let sc = scenario(r#"{"controller": "nmpc"}"#);
     let r = run(&sc);
     assert!(!r.metrics.fell);
     assert!(
@@ -66,7 +65,7 @@ fn on_the_nominal_plant_nmpc_reproduces_the_plan() {
 fn the_recorded_run_is_the_applied_torques_replayed_through_the_plant() {
     let sc = scenario(
         r#"{"controller": "nmpc", "plant_scale": {"mb": 1.2, "b": 1.1},
-            "pushes": [{"t": 1.0, "d_valpha": 2.0}], "nmpc": {"budget": {"seconds": 10}}}"#,
+            "pushes": [{"t": 1.0, "d_valpha": 2.0}]}"#,
     );
     let r = run(&sc);
     assert!(!r.metrics.fell);
@@ -118,7 +117,7 @@ fn the_arrival_weights_bring_the_robot_onto_the_goal_at_the_plans_end() {
         let sc = scenario(&format!(
             r#"{{"controller": "nmpc", "plant_scale": {{"mb": 1.2, "b": 1.1}},
                 "pushes": [{{"t": 1.0, "d_valpha": 2.0}}], "torque_noise": 0.005, "seeds": 4,
-                "nmpc": {{"budget": {{"seconds": 10}}{arrival}}}}}"#
+                "nmpc": {{"budget": {{}}{arrival}}}}}"#
         ));
         let c = Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap();
         let r = run_seeds(plan(), &c, &sc, 4).unwrap();
@@ -145,7 +144,7 @@ fn with_adapt_the_horizon_predicts_with_the_estimated_robot() {
         let error = |observer: &str| {
             let r = run(&scenario(&format!(
                 r#"{{"controller": "nmpc", "plant_scale": {{"mb": 1.2, "b": 1.1}},
-                    "nmpc": {{"delay": "{delay}", "budget": {{"seconds": 10}}, "observer": {observer}}}}}"#
+                    "nmpc": {{"delay": "{delay}", "observer": {observer}}}}}"#
             )));
             assert!(!r.metrics.fell, "{delay}, {observer}");
             r.metrics.final_position_error
@@ -164,7 +163,7 @@ fn a_budget_too_small_falls_back_counts_and_never_crashes() {
     // One iteration cannot follow a push: the steps after it fall back.
     let sc = scenario(
         r#"{"controller": "nmpc", "pushes": [{"t": 1.0, "d_valpha": 1.0}],
-            "nmpc": {"budget": {"iterations": 1, "seconds": 10}}}"#,
+            "nmpc": {"budget": {"iterations": 1}}}"#,
     );
     let r = run(&sc);
     let t = r.timing.as_ref().unwrap();
@@ -205,7 +204,7 @@ fn with_a_one_step_delay_a_push_of_2_is_caught_by_the_stopped_iterates() {
     // iteration) keeps the robot up until a solve converges again.
     let r = run(&scenario(
         r#"{"controller": "nmpc", "pushes": [{"t": 1.0, "d_valpha": 2.0}],
-            "nmpc": {"delay": "one-step", "budget": {"seconds": 10}}}"#,
+            "nmpc": {"delay": "one-step"}}"#,
     ));
     let t = r.timing.as_ref().unwrap();
     assert!(!r.metrics.fell, "{t:?}");
@@ -251,7 +250,7 @@ fn seeds_on_threads_give_the_serial_result() {
     let json = |threads: usize| {
         format!(
             r#"{{"controller": "nmpc", "torque_noise": 0.003, "seeds": 4,
-                "nmpc": {{"horizon": 1.0, "threads": {threads}, "budget": {{"seconds": 10}}}}}}"#
+                "nmpc": {{"horizon": 1.0, "threads": {threads}}}}}"#
         )
     };
     let serial = scenario(&json(1));
@@ -285,7 +284,7 @@ fn at_the_plans_rate_on_a_finer_plant_the_horizon_steps_with_the_plant() {
     let finer = |nmpc: &str| {
         run(&scenario(&format!(
             r#"{{"controller": "nmpc", "substeps": 5, "controller_rate": "plan",
-                "nmpc": {{"budget": {{"seconds": 10}}{nmpc}}}}}"#
+                "nmpc": {{"budget": {{}}{nmpc}}}}}"#
         )))
     };
     let plant_steps = finer("");
@@ -403,36 +402,113 @@ fn bad_nmpc_settings_name_the_field() {
 }
 
 #[test]
-fn the_default_wall_budget_leaves_half_the_period_and_an_explicit_one_is_kept() {
-    let budget = |json: &str| {
+fn the_default_budget_is_iterations_only_and_a_wall_clock_is_asked_for() {
+    let design = |json: &str| {
         let sc = scenario(json);
         match Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap() {
-            Controller::Nmpc(d) => (d.budget(), d.period),
+            Controller::Nmpc(d) => d,
             _ => unreachable!("nmpc designs an nmpc controller"),
         }
     };
-    let (b, period) = budget(r#"{"controller": "nmpc"}"#);
-    assert_eq!(period, plan().h);
-    let seconds = b.seconds.unwrap();
-    assert!(
-        (seconds - 0.4 * period).abs() < 1e-15,
-        "{seconds} s for a period of {period} s"
+    // By default: 25 iterations, no wall clock, and the record says so.
+    let d = design(r#"{"controller": "nmpc"}"#);
+    let b = d.budget();
+    assert_eq!(
+        (b.iterations, b.seconds, b.first_iteration_deadline),
+        (25, None, None)
     );
-    assert_eq!(b.iterations, 25);
-    // A first iteration may finish up to 75 % of the period.
+    let r = d.record().budget;
+    assert_eq!(
+        (
+            r.iterations,
+            r.wall_clock_seconds,
+            r.first_iteration_seconds
+        ),
+        (25, None, None)
+    );
+    // A share of the period: 40 % of it, a first iteration allowed to 75 %.
+    let d = design(r#"{"controller": "nmpc", "nmpc": {"budget": {"period_share": 0.4}}}"#);
+    let (b, period) = (d.budget(), d.period);
+    assert_eq!(period, plan().h);
+    assert!((b.seconds.unwrap() - 0.4 * period).abs() < 1e-15, "{b:?}");
     let deadline = b.first_iteration_deadline.unwrap();
     assert!((deadline - 0.75 * period).abs() < 1e-15, "{deadline} s");
+    assert_eq!(d.record().budget.wall_clock_seconds, b.seconds);
     // At the plant rate the period is the plant's step.
-    let (b, period) = budget(
-        r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant", "nmpc": {"horizon": 1.0}}"#,
+    let d = design(
+        r#"{"controller": "nmpc", "substeps": 5, "controller_rate": "plant",
+            "nmpc": {"horizon": 1.0, "budget": {"period_share": 0.4}}}"#,
     );
-    assert!((period - plan().h / 5.0).abs() < 1e-15);
-    assert!((b.seconds.unwrap() - 0.4 * period).abs() < 1e-15);
-    let (b, _) =
-        budget(r#"{"controller": "nmpc", "nmpc": {"budget": {"iterations": 3, "seconds": 0.5}}}"#);
-    assert_eq!((b.iterations, b.seconds), (3, Some(0.5)));
+    assert!((d.period - plan().h / 5.0).abs() < 1e-15);
+    assert!((d.budget().seconds.unwrap() - 0.4 * d.period).abs() < 1e-15);
     // An explicit wall time is a hard limit, for the first iteration too.
-    assert_eq!(b.first_iteration_deadline, None);
+    let b =
+        design(r#"{"controller": "nmpc", "nmpc": {"budget": {"iterations": 3, "seconds": 0.5}}}"#)
+            .budget();
+    assert_eq!(
+        (b.iterations, b.seconds, b.first_iteration_deadline),
+        (3, Some(0.5), None)
+    );
+    // Not both.
+    match Scenario::from_json_str(r#"{"nmpc": {"budget": {"seconds": 0.5, "period_share": 0.4}}}"#)
+    {
+        Err(wip_track::TrackError::Scenario { field, .. }) => {
+            assert_eq!(field, "nmpc.budget.period_share")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The first half second of the paper's plan: a short run for the load test.
+fn first_half_second() -> wip_track::Reference {
+    let mut r = plan().clone();
+    r.states.truncate(11);
+    r.controls.truncate(10);
+    r
+}
+
+/// The default budget is iterations only: the same run gives the same bits
+/// while another thread keeps a core busy. At 400 Hz (a control period of
+/// 2.5 ms) a wall-clock budget of 40 % of the period (`"period_share":
+/// 0.4`, once the default) stops solves where the load says, and the bits
+/// differ from run to run.
+#[test]
+fn an_nmpc_run_gives_the_same_bits_on_a_busy_machine() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let reference = first_half_second();
+    let sc = scenario(
+        r#"{"controller": "nmpc", "substeps": 20, "controller_rate": "plant",
+            "pushes": [{"t": 0.2, "d_valpha": 1.5}], "torque_noise": 0.002,
+            "nmpc": {"horizon": 0.1, "threads": 1}}"#,
+    );
+    let c = Controller::design(ControllerKind::Nmpc, &reference, &sc).unwrap();
+    let bits = |r: &wip_track::Run| -> Vec<u64> {
+        r.states
+            .iter()
+            .flatten()
+            .chain(r.controls.iter().flatten())
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    let alone = simulate(&reference, &c, &sc, 7).unwrap();
+    let stop = AtomicBool::new(false);
+    let loaded = std::thread::scope(|s| {
+        {
+            s.spawn(|| {
+                let mut x = 0u64;
+                while !stop.load(Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            });
+        }
+        let r = simulate(&reference, &c, &sc, 7).unwrap();
+        stop.store(true, Ordering::Relaxed);
+        r
+    });
+    assert_eq!(bits(&alone), bits(&loaded), "the load changed the run");
+    let (a, b) = (alone.timing.unwrap(), loaded.timing.unwrap());
+    assert_eq!(a.iterations, b.iterations);
+    assert_eq!(a.counts.fallback_steps, b.counts.fallback_steps);
 }
 
 #[test]
@@ -446,7 +522,7 @@ fn a_coarse_tail_predicts_on_the_plans_nodes_with_fewer_model_steps() {
         format!(
             r#"{{"controller": "nmpc", "substeps": 5, "controller_rate": "plant",
                 "pushes": [{{"t": 1.0, "d_valpha": 2.0}}],
-                "nmpc": {{"horizon": 1, "fine_horizon": {fine}, "budget": {{"seconds": 10}}}}}}"#
+                "nmpc": {{"horizon": 1, "fine_horizon": {fine}}}}}"#
         )
     };
     let horizon = |sc: &Scenario| match Controller::design(ControllerKind::Nmpc, plan(), sc) {
@@ -491,4 +567,63 @@ fn a_coarse_tail_predicts_on_the_plans_nodes_with_fewer_model_steps() {
         .node_offsets()
         .windows(2)
         .all(|w| w[1] - w[0] == 1));
+}
+
+/// nmpc may use the actuator, not only the plan's margin: with the
+/// scenario's `tau_max` of 0.3 N m on a plan bounded at 0.1 N m, a push of
+/// 4 rad/s is caught with torques past 0.1 N m (before, the horizon kept to
+/// the smaller of the two); without it, to the plan's bound. A wheel-rate
+/// limit reaches the horizon too, and the record says both.
+#[test]
+fn nmpc_bounds_its_horizon_by_the_actuator_where_the_scenario_gives_it() {
+    let run_with = |extra: &str| {
+        let sc = scenario(&format!(
+            r#"{{"controller": "nmpc", "pushes": [{{"t": 1.0, "d_valpha": 4.0}}]{extra}}}"#
+        ));
+        let c = Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap();
+        let Controller::Nmpc(d) = &c else {
+            unreachable!("nmpc designs an nmpc controller")
+        };
+        let record = d.record();
+        (simulate(plan(), &c, &sc, 0).unwrap(), record)
+    };
+    let (planned, record) = run_with("");
+    assert_eq!(record.bounds.tau_max, 0.1);
+    assert!(!planned.metrics.fell);
+    assert!(
+        planned.metrics.max_abs_torque <= 0.1 + 1e-7,
+        "{:?}",
+        planned.metrics
+    );
+    let (actuator, record) = run_with(r#", "tau_max": 0.3"#);
+    assert_eq!((record.bounds.tau_max, record.wheel_rate_max), (0.3, None));
+    assert!(!actuator.metrics.fell);
+    assert!(
+        actuator.metrics.max_abs_torque > 0.15,
+        "{:?}",
+        actuator.metrics
+    );
+    assert!(actuator.metrics.max_abs_torque <= 0.3 + 1e-7);
+    assert_eq!(actuator.metrics.steps_over_torque_limit, 0);
+    assert!(
+        actuator.metrics.max_position_error < planned.metrics.max_position_error,
+        "{} against {}",
+        actuator.metrics.max_position_error,
+        planned.metrics.max_position_error
+    );
+    // The wheel-rate limit goes to the horizon problem (which keeps to it:
+    // wip-plan's horizon tests) and into the record.
+    let sc = scenario(r#"{"controller": "nmpc", "wheel_rate_max": 40}"#);
+    match Controller::design(ControllerKind::Nmpc, plan(), &sc).unwrap() {
+        Controller::Nmpc(d) => {
+            assert_eq!(d.horizon.wheel_rate_max, Some(40.0));
+            assert_eq!(d.record().wheel_rate_max, Some(40.0));
+            assert_eq!(
+                d.record().bounds.v_max,
+                50.0,
+                "the tilt rate keeps the plan's"
+            );
+        }
+        _ => unreachable!("nmpc designs an nmpc controller"),
+    }
 }

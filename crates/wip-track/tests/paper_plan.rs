@@ -85,7 +85,7 @@ fn mismatch_push_and_noise_20_seeds() {
         },
         ..sc.clone()
     };
-    fin.design.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
+    fin.design.weights.q = Some([1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2]);
     fin.design.weights.qi = [3e5, 3e3];
     fin.design.weights.final_phase = Some(FinalPhase {
         duration: 1.5,
@@ -145,10 +145,10 @@ fn dob_scenario(push: f64) -> Scenario {
         },
         ..Scenario::default()
     };
-    sc.design.weights.q = [1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2];
+    sc.design.weights.q = Some([1e4, 1e4, 1e3, 1e4, 0.0, 0.0, 100.0, 1e-2, 1e-2]);
     // Torque weights large enough to matter (below ~1e3 the gains are those of
     // cheap control and ring at the Nyquist rate under the mismatch).
-    sc.design.weights.r = [1e4, 1e4];
+    sc.design.weights.r = Some([1e4, 1e4]);
     sc.design.weights.terminal_pose = [3e7, 3e7, 3e6];
     sc.design.observer.time_constant = 0.5;
     sc

@@ -53,7 +53,7 @@ impl Study {
             &self.base,
             &format!(r#"{{"pushes": [{{"t": 1.0, "d_valpha": {push:?}}}], "seed": {seed}}}"#),
         );
-        sc.design.weights = d.weights;
+        sc.design.weights = d.weights.into();
         sc.design.observer = d.observer;
         // ORACLE (a bound, not a controller: it knows the plant) designs the
         // gains on the plant's own robot, along the same plan.
@@ -131,7 +131,8 @@ fn main() -> Result<(), Error> {
         reference: paper_reference(),
         base: scenario(
             &Scenario::default(),
-            r#"{"plant_scale": {"mb": 1.2, "b": 1.1}, "torque_noise": 0.005}"#,
+            // The study's runs are unsaturated, as its table was measured.
+            r#"{"plant_scale": {"mb": 1.2, "b": 1.1}, "torque_noise": 0.005, "saturate": false}"#,
         ),
         oracle: std::env::var("ORACLE").is_ok_and(|v| v == "1"),
     };

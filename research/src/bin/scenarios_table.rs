@@ -44,7 +44,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         end[6].abs() + end[7].abs() + end[8].abs()
     );
     for (name, json, seeds) in SCENARIOS {
-        let sc = scenario(&Scenario::default(), json);
+        // Unsaturated but where the row says otherwise.
+        let mut base = Scenario::default();
+        base.plant.saturate = false;
+        let sc = scenario(&base, json);
         for &kind in ControllerKind::ALL {
             let c = Controller::design(kind, &reference, &sc)?;
             let r = run_seeds(&reference, &c, &sc, seeds)?;

@@ -55,7 +55,9 @@ fn main() -> Result<(), Error> {
         .map(|s| s.parse::<f64>())
         .collect::<Result<Vec<_>, _>>()?;
     let mut base = Scenario::default();
-    base.design.weights = weights(&args)?;
+    // Unsaturated but where a scenario below says otherwise.
+    base.plant.saturate = false;
+    base.design.weights = weights(&args)?.into();
     for (name, json, n) in SCENARIOS {
         let sc = scenario(&base, json);
         let c = Controller::design(ControllerKind::Tvlqr, &reference, &sc)?;
