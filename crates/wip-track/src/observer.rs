@@ -535,6 +535,24 @@ mod tests {
         assert!(st.bias.iter().all(|b| b.abs() < 1e-3), "{:?}", st.bias);
     }
 
+    /// The default largest bias is half the torque limit: 0.05 N m for the
+    /// paper robot's 0.1 N m, 0.75 N m for a robot of 1.5 N m; a given one
+    /// is kept.
+    #[test]
+    fn the_default_largest_bias_scales_with_the_torque_limit() {
+        let dob = |settings: ObserverSettings, tau_max: f64| {
+            let model = Model::new(Params::default()).unwrap();
+            Dob::new(model, vec![[0.0; 2]], 0.05, 1, settings, tau_max).unwrap()
+        };
+        assert_eq!(dob(ObserverSettings::default(), 0.1).max_bias, 0.05);
+        assert_eq!(dob(ObserverSettings::default(), 1.5).max_bias, 0.75);
+        let given = ObserverSettings {
+            max_bias: Some(0.02),
+            ..ObserverSettings::default()
+        };
+        assert_eq!(dob(given, 1.5).max_bias, 0.02);
+    }
+
     #[test]
     fn settings_errors_name_the_field() {
         let s = ObserverSettings {
