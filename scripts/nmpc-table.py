@@ -5,11 +5,14 @@ scenario tracked with nmpc at its default settings on the paper's plan
 for the timing rows. Usage: scripts/nmpc-table.py [WIP_BINARY] [threads] [FILTER]
 (FILTER: only the rows whose label contains it, e.g. "100 Hz").
 NMPC_EXTRA='{"weights": {...}}' overrides nmpc settings in every row (to
-compare other settings against the defaults).
+compare other settings against the defaults); NMPC_EXTRA='{"budget":
+{"period_share": 0.4}}' runs the rows in real time, as the README's table
+was measured (the default budget is iterations only: the same results on
+any machine).
 
 Seeds run on `threads` threads (default 1, so that the solve times are those
 of one core, as one controller on a robot; the results are the same with
-more as long as no solve reaches its wall-time budget)."""
+more unless a real-time budget is given)."""
 import json, os, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -59,7 +59,7 @@ type Breakage = (&'static str, fn(&mut serde_json::Value), &'static str);
 #[test]
 fn the_same_broken_plan_gets_the_same_message_from_replay_track_and_report() {
     let dir = scratch("broken");
-    let cases: [Breakage; 4] = [
+    let cases: [Breakage; 7] = [
         (
             "short-row",
             |v| v["states"][3] = serde_json::json!([0.0, 1.0]),
@@ -79,6 +79,22 @@ fn the_same_broken_plan_gets_the_same_message_from_replay_track_and_report() {
             "format",
             |v| v["format"] = "wip-track/1".into(),
             "field `format`, line ",
+        ),
+        // Bounds no robot has: refused naming the bound, not blamed on a scenario.
+        (
+            "no-torque",
+            |v| v["bounds"]["tau_max"] = 0.into(),
+            "field `bounds.tau_max`, line ",
+        ),
+        (
+            "tilt-past-the-ground",
+            |v| v["bounds"]["alpha_max"] = 1e300.into(),
+            "field `bounds.alpha_max`, line ",
+        ),
+        (
+            "negative-rate",
+            |v| v["bounds"]["v_max"] = (-1).into(),
+            "field `bounds.v_max`, line ",
         ),
     ];
     for (name, edit, want) in cases {

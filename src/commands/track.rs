@@ -101,6 +101,8 @@ pub(crate) fn load_scenario(path: &Path, plan: &LoadedPlan) -> anyhow::Result<Sc
     }
     sc.check_against(plan.reference.duration())
         .with_context(|| format!("{} does not match the plan", path.display()))?;
+    // Before any run: a plan too long for the scenario's substeps.
+    wip_track::plant_steps(&plan.reference, &sc).with_context(|| format!("{}", path.display()))?;
     Ok(sc)
 }
 
