@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use text::{
     compare_head, compare_note, compare_row, describe, describe_seeds, describe_timing,
-    fallback_hint, wide_cell, wrap, CompareCell, COMPARE_COLUMNS,
+    fallback_hint, wide_cell, wide_head, wide_note, wrap, CompareCell, COMPARE_COLUMNS, WIDE_CELL,
+    WIDE_LABEL,
 };
 use wip_track::{
     run_seeds_parallel, track_document, Controller, ControllerKind, Reference, Scenario, SeedRuns,
@@ -389,22 +390,13 @@ fn compare(
         ($($a:tt)*) => { if show { outln!($($a)*)?; } };
     }
     let mut fell = false;
-    let width = 30;
-    if args.wide {
-        say!("{:<40}", "scenario");
-        for &k in kinds {
-            say!(" {:<width$}", k.name());
-        }
-        sayln!();
-        sayln!(
-            "{:<40}{}",
-            "",
-            format!(" {:<width$}", "final err / max err (m)").repeat(kinds.len())
-        );
+    let head = if args.wide {
+        wide_head(kinds)
     } else {
-        for line in compare_head() {
-            sayln!("{}", line.trim_end());
-        }
+        compare_head()
+    };
+    for line in head {
+        sayln!("{}", line.trim_end());
     }
     let mut rows = Vec::new();
     let mut timings = Vec::new();
@@ -420,7 +412,7 @@ fn compare(
             name.clone()
         };
         if args.wide {
-            say!("{label:<40}");
+            say!("{label:<WIDE_LABEL$}");
         }
         let mut cells = serde_json::Map::new();
         for &k in kinds {
@@ -433,7 +425,7 @@ fn compare(
             fell |= k != ControllerKind::OpenLoop && s.n_fell > 0;
             let actuator = runs.worst.actuator;
             if args.wide {
-                say!(" {:<width$}", wide_cell(s));
+                say!(" {:<WIDE_CELL$}", wide_cell(s));
             } else {
                 sayln!(
                     "{}",
@@ -445,41 +437,21 @@ fn compare(
                     })
                 );
             }
-            let mut cell = serde_json::to_value(s)?;
-            if let Some(obj) = cell.as_object_mut() {
-                obj.insert("actuator".into(), serde_json::to_value(actuator)?);
-                if let Some(t) = &runs.timing {
-                    let nmpc = runs.worst.nmpc.as_ref();
-                    obj.insert("timing".into(), serde_json::to_value(t)?);
-                    obj.insert("nmpc".into(), serde_json::to_value(nmpc)?);
-                    timings.push(format!("  {label}:"));
-                    for part in describe_timing(t, nmpc) {
-                        let lines = wrap(&part, COMPARE_COLUMNS - 4, "  ");
-                        timings.extend(lines.into_iter().map(|l| format!("    {l}")));
-                    }
-                    if let Some(hint) = fallback_hint(t, nmpc) {
-                        let lines = wrap(&format!("hint: {hint}"), COMPARE_COLUMNS - 4, "  ");
-                        timings.extend(lines.into_iter().map(|l| format!("    {l}")));
-                    }
-                }
-            }
-            cells.insert(k.name().to_string(), cell);
+            cells.insert(k.name().to_string(), cell_json(&runs)?);
+            timings.extend(timing_lines(&label, &runs));
         }
         if args.wide {
             sayln!();
         }
         rows.push(serde_json::json!({ "scenario": name, "seeds": n, "controllers": cells }));
     }
-    if args.wide {
-        if several_seeds {
-            sayln!("(several seeds: worst final error (median) / worst max error; errors are distances to the plan's position)");
-        } else {
-            sayln!("(errors are distances to the plan's position)");
-        }
+    let note = if args.wide {
+        vec![wide_note(several_seeds).to_string()]
     } else {
-        for line in compare_note(several_seeds) {
-            sayln!("{line}");
-        }
+        compare_note(several_seeds)
+    };
+    for line in note {
+        sayln!("{line}");
     }
     if !timings.is_empty() {
         sayln!("nmpc step solves:");
@@ -497,6 +469,42 @@ fn compare(
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// A `--compare` cell as JSON: the seeds' summary, the actuator and, for
+/// nmpc, its budget and bounds and the step timing.
+fn cell_json(runs: &SeedRuns) -> anyhow::Result<serde_json::Value> {
+    let mut cell = serde_json::to_value(&runs.summary)?;
+    if let Some(obj) = cell.as_object_mut() {
+        obj.insert(
+            "actuator".into(),
+            serde_json::to_value(runs.worst.actuator)?,
+        );
+        if let Some(t) = &runs.timing {
+            obj.insert("timing".into(), serde_json::to_value(t)?);
+            obj.insert("nmpc".into(), serde_json::to_value(runs.worst.nmpc)?);
+        }
+    }
+    Ok(cell)
+}
+
+/// The nmpc solves of a `--compare` cell, in lines within its width (none
+/// for the other controllers).
+fn timing_lines(label: &str, runs: &SeedRuns) -> Vec<String> {
+    let Some(t) = &runs.timing else {
+        return Vec::new();
+    };
+    let nmpc = runs.worst.nmpc.as_ref();
+    let mut parts = describe_timing(t, nmpc);
+    if let Some(hint) = fallback_hint(t, nmpc) {
+        parts.push(format!("hint: {hint}"));
+    }
+    let mut lines = vec![format!("  {label}:")];
+    for part in parts {
+        let wrapped = wrap(&part, COMPARE_COLUMNS - 4, "  ");
+        lines.extend(wrapped.into_iter().map(|l| format!("    {l}")));
+    }
+    lines
 }
 
 #[cfg(test)]

@@ -234,8 +234,8 @@ macro_rules! compare_line {
 }
 
 /// The long table's head: one row per scenario and controller.
-pub(crate) fn compare_head() -> [String; 2] {
-    [
+pub(crate) fn compare_head() -> Vec<String> {
+    vec![
         compare_line!(
             "scenario",
             "controller",
@@ -321,6 +321,30 @@ pub(crate) fn compare_note(several_seeds: bool) -> Vec<String> {
         );
     }
     wrap(&format!("({note})"), COMPARE_COLUMNS, " ")
+}
+
+/// The wide table's scenario column (characters).
+pub(crate) const WIDE_LABEL: usize = 40;
+/// The wide table's controller columns (characters).
+pub(crate) const WIDE_CELL: usize = 30;
+
+/// The wide table's head: a column per controller.
+pub(crate) fn wide_head(kinds: &[ControllerKind]) -> Vec<String> {
+    let mut names = format!("{:<WIDE_LABEL$}", "scenario");
+    for k in kinds {
+        names.push_str(&format!(" {:<WIDE_CELL$}", k.name()));
+    }
+    let units = format!(" {:<WIDE_CELL$}", "final err / max err (m)").repeat(kinds.len());
+    vec![names, format!("{:<WIDE_LABEL$}{units}", "")]
+}
+
+/// The wide table's note (the seeds' part only when some scenario ran several).
+pub(crate) fn wide_note(several_seeds: bool) -> &'static str {
+    if several_seeds {
+        "(several seeds: worst final error (median) / worst max error; errors are distances to the plan's position)"
+    } else {
+        "(errors are distances to the plan's position)"
+    }
 }
 
 /// The wide table's cell of one controller: "final / max" errors or the falls.
@@ -424,7 +448,7 @@ mod tests {
                 saturate: true,
             },
         };
-        let mut lines = compare_head().to_vec();
+        let mut lines = compare_head();
         lines.push(compare_row(&cell));
         lines.extend(compare_note(true));
         for l in &lines {
@@ -434,6 +458,15 @@ mod tests {
                 l.chars().count()
             );
         }
+    }
+
+    /// The note on several seeds only when some scenario ran several.
+    #[test]
+    fn the_compare_note_speaks_of_seeds_only_when_several_ran() {
+        let one = compare_note(false).join(" ");
+        let several = compare_note(true).join(" ");
+        assert!(!one.contains("seeds") && one.contains("over τmax"), "{one}");
+        assert!(several.contains("with several seeds"), "{several}");
     }
 
     #[test]
