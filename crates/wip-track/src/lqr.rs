@@ -809,8 +809,10 @@ mod tests {
     #[test]
     fn a_nearly_deadbeat_rest_design_is_refined_to_its_residual_check() {
         let model = Model::new(Params::default()).unwrap();
-        let mut bounds = wip_format::Bounds::default();
-        bounds.tau_max = 5.0;
+        let bounds = wip_format::Bounds {
+            tau_max: 5.0,
+            ..Default::default()
+        };
         let w = WeightSettings::default().resolve(&RobotScale::of(&Params::default(), &bounds));
         assert_eq!(w.q[X], 2500.0 * Weights::default().q[X]);
         let d = design_rest_lqr(&model, 0.05, &w).unwrap();

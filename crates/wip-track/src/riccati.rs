@@ -505,7 +505,9 @@ fn refined(
     let mut best = (dare_residual(a, b, q, r, &p), p);
     let mut current = best.1.clone();
     for _ in 0..REFINEMENT_STEPS {
-        if !(best.0 > max_residual) {
+        // A NaN residual is not refined either: P itself is broken.
+        let too_large = best.0 > max_residual;
+        if !too_large {
             break;
         }
         let Some((next, _)) = riccati_step(a, b, q, r, &current) else {
