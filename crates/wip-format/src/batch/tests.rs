@@ -141,6 +141,9 @@ fn record_figures_that_cannot_be_true_are_refused() {
         fell: false,
         fell_at: None,
         control_effort: 0.0,
+        max_abs_torque: 0.05,
+        steps_over_torque_limit: 0,
+        fall_cause: None,
     };
     let good = JobRecord {
         format: JOB_FORMAT.into(),
