@@ -113,7 +113,9 @@ fn block_pairs(vars: &[usize], keep: Keep) -> impl Iterator<Item = (usize, usize
 
 /// The Jacobian entries `(row, local column)` of one step, in the order the
 /// value routines write them. Local columns 0..11 are node k, 11..20 node k+1.
-fn step_template(f: Formulation) -> Vec<(usize, usize)> {
+/// With the motors' `reaction` on the body (rolling kinematics) the implicit
+/// tilt row depends on both torques too.
+fn step_template(f: Formulation, reaction: bool) -> Vec<(usize, usize)> {
     let mut t = vec![
         (0, next(X)),
         (0, X),
@@ -152,6 +154,8 @@ fn step_template(f: Formulation) -> Vec<(usize, usize)> {
                 t.extend(MOM_VARS.iter().map(|&c| (6 + j, c)));
                 if j > 0 {
                     t.push((6 + j, NX + j - 1)); // −h τ_j
+                } else if reaction {
+                    t.extend([(6, NX), (6, NX + 1)]); // +h (τ1 + τ2)
                 }
             }
         }
@@ -369,7 +373,7 @@ impl BatchDynamics {
     ///
     /// An invalid `h` (not positive and finite) is reported by every evaluation.
     pub fn new(model: Model, formulation: Formulation, h: f64, n_steps: usize) -> Self {
-        let template = step_template(formulation);
+        let template = step_template(formulation, model.c.reaction);
         let layout = Layout::new(n_steps);
         let mut jac_rows = Vec::with_capacity(template.len() * n_steps);
         let mut jac_cols = Vec::with_capacity(template.len() * n_steps);
@@ -458,10 +462,19 @@ impl BatchDynamics {
     }
 
     /// Evaluate with another robot from now on. The patterns depend on the
-    /// formulation and the horizon only, so they stay valid (an estimator
-    /// updating the robot between receding-horizon solves).
+    /// formulation, the horizon and the kinematics only, so they stay valid
+    /// (an estimator updating the robot between receding-horizon solves). The
+    /// kinematics stays this batch's: a model of other kinematics is
+    /// evaluated with this batch's (its physical parameters taken).
     pub fn set_model(&mut self, model: Model) {
-        self.model = model;
+        let mut params = *model.params();
+        params.kinematics = self.model.kinematics();
+        self.model = if params == *model.params() {
+            model
+        } else {
+            // Validated already: only the kinematics changed.
+            Model::new(params).unwrap_or(model)
+        };
     }
 
     /// The formulation of the constraints.
@@ -663,9 +676,15 @@ impl BatchDynamics {
                         if j > 0 {
                             v[n] = -h;
                             n += 1;
+                        } else if c.reaction {
+                            v[n..n + 2].fill(h);
+                            n += 2;
                         }
                     }
                     r[VALPHA] = m1[0].re - m0[0].re;
+                    if c.reaction {
+                        r[VALPHA] += (u[0] + u[1]) * h;
+                    }
                     r[VPHI1] = m1[1].re - m0[1].re - u[0] * h;
                     r[VPHI2] = m1[2].re - m0[2].re - u[1] * h;
                 }

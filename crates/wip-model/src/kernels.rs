@@ -7,20 +7,24 @@
 //! what makes the batch derivatives cheap and their sparsity exact.
 
 use crate::error::StepError;
+use crate::kinematics::Kinematics;
 use crate::params::Params;
 use crate::scalar::Real;
 use std::ops::Mul;
 
-/// Constants derived once from validated [`Params`] (MODEL.md "Derived quantities").
+/// Constants derived once from validated [`Params`] (MODEL.md "Derived
+/// quantities"), for the robot's [`Kinematics`]: every formula below is the
+/// same for both, with the forward and yaw gains `c_f`, `c_y` of the
+/// kinematics inside these constants (MODEL.md, "Kinematics").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Consts {
     /// Ω = mb b² + IByy.
     pub omega: f64,
-    /// δ = 2 rw² (mb + 2 mw) + IWyy.
+    /// δ = γ + K = 2 (mb + 2 mw) c_f² + IWyy.
     pub delta: f64,
-    /// c_r = rw² / (2 dw²) · (IBxx − IBzz + mb b²).
+    /// The coefficient of `sin 2α (vφ1 − vφ2)²` in C.
     pub c_r: f64,
-    /// mb b rw: ψ(α) = mb b rw cos α, Φ(α) = mb b rw sin α.
+    /// mb b c_f: ψ(α) = mb b c_f cos α, Φ(α) = mb b c_f sin α.
     pub mbbrw: f64,
     /// mb b g (gravity torque coefficient).
     pub mbbg: f64,
@@ -30,37 +34,83 @@ pub(crate) struct Consts {
     pub i_bzz: f64,
     /// iθs = IBxx + mb b².
     pub i_theta_s: f64,
-    /// rw².
-    pub rw2: f64,
-    /// dw².
-    pub dw2: f64,
-    /// mb + 2 mw.
-    pub m_tot: f64,
+    /// ξ(α) = Iθ(α) · xi_scale + IWyy.
+    pub xi_scale: f64,
+    /// γ, K = base ± Iθ(α) · yaw_inertia.
+    pub yaw_inertia: f64,
+    /// (mb + 2 mw) c_f².
+    pub base: f64,
+    /// 2 IBzz · xi_scale and 2 iθs · xi_scale: ∂ξ/∂cos α = xi_cos cos α,
+    /// ∂ξ/∂sin α = xi_sin sin α.
+    pub xi_cos: f64,
+    /// See `xi_cos`.
+    pub xi_sin: f64,
     /// IWyy.
     pub i_wyy: f64,
-    /// rw.
+    /// c_f: the forward displacement is `h c_f (vφ1 + vφ2)`.
     pub rw: f64,
-    /// rw / dw.
+    /// c_y: the heading increment is `−h c_y (vφ1 − vφ2)`.
     pub rw_dw: f64,
+    /// Whether the torques react on the body: `−h (τ1 + τ2)` in the tilt's
+    /// momentum row (rolling), or not (the paper's).
+    pub reaction: bool,
 }
 
 impl Consts {
     pub fn new(p: &Params) -> Consts {
-        Consts {
+        let m_tot = p.mb + 2.0 * p.mw;
+        let i_theta_s = p.i_bxx + p.mb * p.b * p.b;
+        let common = |delta, c_r, mbbrw, xi_scale, yaw_inertia, base, xi_cos, xi_sin| Consts {
             omega: p.mb * p.b * p.b + p.i_byy,
-            delta: 2.0 * p.rw * p.rw * (p.mb + 2.0 * p.mw) + p.i_wyy,
-            c_r: p.rw * p.rw / (2.0 * p.dw * p.dw) * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
-            mbbrw: p.mb * p.b * p.rw,
+            delta,
+            c_r,
+            mbbrw,
             mbbg: p.mb * p.b * p.g,
             i_theta0: 2.0 * p.i_wzz + 2.0 * p.mw * p.dw * p.dw,
             i_bzz: p.i_bzz,
-            i_theta_s: p.i_bxx + p.mb * p.b * p.b,
-            rw2: p.rw * p.rw,
-            dw2: p.dw * p.dw,
-            m_tot: p.mb + 2.0 * p.mw,
+            i_theta_s,
+            xi_scale,
+            yaw_inertia,
+            base,
+            xi_cos,
+            xi_sin,
             i_wyy: p.i_wyy,
-            rw: p.rw,
-            rw_dw: p.rw / p.dw,
+            rw: p.kinematics.forward_gain(p),
+            rw_dw: p.kinematics.yaw_gain(p),
+            reaction: p.kinematics == Kinematics::Rolling,
+        };
+        match p.kinematics {
+            // The paper's constants, each computed as it always was (the
+            // paper's results are pinned bit for bit).
+            Kinematics::Paper => {
+                let (rw2, dw2) = (p.rw * p.rw, p.dw * p.dw);
+                common(
+                    2.0 * p.rw * p.rw * m_tot + p.i_wyy,
+                    p.rw * p.rw / (2.0 * p.dw * p.dw) * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
+                    p.mb * p.b * p.rw,
+                    rw2 / dw2,
+                    rw2 / (2.0 * dw2),
+                    rw2 * m_tot,
+                    2.0 * p.i_bzz * rw2 / dw2,
+                    2.0 * i_theta_s * rw2 / dw2,
+                )
+            }
+            // From the Lagrangian with c_f = rw/2, c_y = rw/(2 dw).
+            Kinematics::Rolling => {
+                let (cf, cy) = (p.kinematics.forward_gain(p), p.kinematics.yaw_gain(p));
+                let cy2 = cy * cy;
+                let base = m_tot * cf * cf;
+                common(
+                    2.0 * base + p.i_wyy,
+                    0.5 * cy2 * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
+                    p.mb * p.b * cf,
+                    2.0 * cy2,
+                    cy2,
+                    base,
+                    4.0 * p.i_bzz * cy2,
+                    4.0 * i_theta_s * cy2,
+                )
+            }
         }
     }
 
@@ -70,17 +120,18 @@ impl Consts {
         cos * cos * self.i_bzz + sin * sin * self.i_theta_s + self.i_theta0
     }
 
-    /// ξ(α) = rw² Iθ(α) / dw² + IWyy.
+    /// ξ(α) = γ − K = 2 c_y² Iθ(α) + IWyy (the paper's: rw² Iθ(α) / dw² + IWyy).
     #[inline(always)]
     fn xi<T: Real>(&self, sin: T, cos: T) -> T {
-        self.i_theta(sin, cos) * (self.rw2 / self.dw2) + self.i_wyy
+        self.i_theta(sin, cos) * self.xi_scale + self.i_wyy
     }
 
-    /// (γ(α), K(α)) with H, K = rw² ((mb + 2 mw) ± Iθ / (2 dw²)), γ = H + IWyy.
+    /// (γ(α), K(α)) with γ, K = (mb + 2 mw) c_f² ± c_y² Iθ(α) (+ IWyy for γ)
+    /// (the paper's: H, K = rw² ((mb + 2 mw) ± Iθ / (2 dw²)), γ = H + IWyy).
     #[inline(always)]
     fn gamma_k<T: Real>(&self, sin: T, cos: T) -> (T, T) {
-        let half = self.i_theta(sin, cos) * (self.rw2 / (2.0 * self.dw2));
-        let base = self.rw2 * self.m_tot;
+        let half = self.i_theta(sin, cos) * self.yaw_inertia;
+        let base = self.base;
         (half + base + self.i_wyy, -half + base)
     }
 }
@@ -127,7 +178,7 @@ pub(crate) fn s_c<T: Real>(w: T) -> (T, T) {
 
 /// Group update (13): `g' = g · exp(−h [A v]^)` in closed form, heading not wrapped.
 ///
-/// `u = h rw (vφ1 + vφ2)`, `w = −h (rw/dw)(vφ1 − vφ2)`,
+/// `u = h c_f (vφ1 + vφ2)`, `w = −h c_y (vφ1 − vφ2)` (the paper's `c_f = rw`, `c_y = rw/dw`),
 /// `x' = x + u (cos θ S(w) − sin θ C(w))`, `y' = y + u (sin θ S(w) + cos θ C(w))`, `θ' = θ + w`.
 /// Only θ, vφ1, vφ2 enter nonlinearly; x and y enter with unit slope, so the
 /// kernel returns the increments `(x' − x, y' − y, θ' − θ)`.
@@ -144,7 +195,7 @@ where
     [u * f, u * g, w]
 }
 
-/// `(a, b)` with `u = a (vφ1 + vφ2)` and `w = b (vφ1 − vφ2)`: `a = h rw`, `b = −h rw/dw`.
+/// `(a, b)` with `u = a (vφ1 + vφ2)` and `w = b (vφ1 − vφ2)`: `a = h c_f`, `b = −h c_y`.
 #[inline(always)]
 pub(crate) fn group_rates<H: Real>(c: &Consts, h: H) -> (H, H) {
     (h * c.rw, -h * c.rw_dw)
@@ -249,6 +300,8 @@ where
     let λ = ψ1 * Φ1 * (h * (2.0 / c.delta));
     let ρ = ψ1 * ψ1 * (-2.0 / c.delta) + Φ1 * η * h + c.omega;
     let μ = z + c0 * h - ψ1 * η;
+    // The motors' reaction on the body: −h (τ1 + τ2) on the tilt's momentum (rolling).
+    let μ = if c.reaction { μ - (τ1 + τ2) * h } else { μ };
     let disc = ρ * ρ - λ * μ * 4.0;
     if disc.re().is_nan() || disc.re() < 0.0 {
         return Err(root_error(ρ.re(), λ.re(), μ.re(), disc.re(), f64::NAN));
@@ -354,7 +407,7 @@ fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64
     let ρ_b = den_b + disc_b * f.ρ * 2.0;
     let λ_b = disc_b * f.μ * -4.0;
     let μ_b = q * 2.0 + disc_b * f.λ * -4.0;
-    // μ = z + h C0 − ψ1 η
+    // μ = z + h C0 − ψ1 η (− h (τ1 + τ2) with the reaction, at the end)
     let (z_b, c0_b) = (μ_b, μ_b * h);
     let ψ1_b = ψ1_b - μ_b * f.η;
     let η_b = -(μ_b * f.ψ1) + ws;
@@ -379,17 +432,16 @@ fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64
     let vα_b = vα_b + η_b * f.ψ0 * k2;
     let σv_b = σv_b + η_b;
     let τp_b = η_b * (h / c.delta);
+    // μ −= h (τ1 + τ2) with the motors' reaction
+    let τp_b = if c.reaction { τp_b - μ_b * h } else { τp_b };
     // D = (Δv ξ0 + h (τ1 − τ2)) / ξ1
     let num_b = d_b * f.inv_ξ1;
     let ξ1_b = -(num_b * f.d);
     let δv_b = num_b * f.ξ0;
     let ξ0_b = num_b * f.δv;
     let τm_b = num_b * h;
-    // ξ(α) = (IBzz cos²α + iθs sin²α + iθ0) rw²/dw² + IWyy; ψ = mb b rw cos α; Φ = mb b rw sin α
-    let (kc, ks) = (
-        2.0 * c.i_bzz * c.rw2 / c.dw2,
-        2.0 * c.i_theta_s * c.rw2 / c.dw2,
-    );
+    // ξ(α) = (IBzz cos²α + iθs sin²α + iθ0) xi_scale + IWyy; ψ = mb b c_f cos α; Φ = mb b c_f sin α
+    let (kc, ks) = (c.xi_cos, c.xi_sin);
     let cos1_b = cos1_b + ξ1_b * f.cos1 * kc + ψ1_b * c.mbbrw;
     let sin1_b = sin1_b + ξ1_b * f.sin1 * ks + Φ1_b * c.mbbrw;
     let cos0_b = ξ0_b * f.cos0 * kc + ψ0_b * c.mbbrw;
@@ -424,7 +476,7 @@ pub(crate) fn momentum<T: Real>(c: &Consts, q: &[T; 4]) -> [T; 3] {
 }
 
 /// `M(α') v' − h C(α', v')` of eq. (15), inputs `[α', vα', vφ1', vφ2']`, with
-/// `C(α, v) = (c_r sin 2α (vφ1 − vφ2)² − mb b rw sin α · vα (vφ1 + vφ2) + mb b g sin α, 0, 0)`.
+/// `C(α, v) = (c_r sin 2α (vφ1 − vφ2)² − mb b c_f sin α · vα (vφ1 + vφ2) + mb b g sin α, 0, 0)`.
 #[inline(always)]
 pub(crate) fn momentum_next<T, H>(c: &Consts, h: H, q: &[T; 4]) -> [T; 3]
 where
@@ -464,15 +516,15 @@ pub(crate) fn momentum_gradient<T: Real>(c: &Consts, h: f64, q: &[T; 4], w: [f64
     let ψ_b = σ * w[0] + vα * w12;
     let γ_b = vφ1 * w[1] + vφ2 * w[2];
     let k_b = vφ2 * w[1] + vφ1 * w[2];
-    // C1 = 2 c_r sin α cos α Δv² − mb b rw sin α vα σ + mb b g sin α
+    // C1 = 2 c_r sin α cos α Δv² − mb b c_f sin α vα σ + mb b g sin α
     let sσk = sin * c.mbbrw;
     let σ_b = ψ * w[0] - sσk * vα * c1_b;
     let vα_b = ψ * w12 - sσk * σ * c1_b + c.omega * w[0];
     let δv_b = sin * cos * δv * (4.0 * c.c_r * c1_b);
     let sin_b = (cos * δv * δv * (2.0 * c.c_r) - vα * σ * c.mbbrw + c.mbbg) * c1_b;
     let cos_b = sin * δv * δv * (2.0 * c.c_r * c1_b);
-    // γ, K = base ± Iθ rw²/(2 dw²), Iθ = IBzz cos² + iθs sin² + iθ0; ψ = mb b rw cos α
-    let iθ_b = (γ_b - k_b) * (c.rw2 / (2.0 * c.dw2));
+    // γ, K = base ± Iθ yaw_inertia, Iθ = IBzz cos² + iθs sin² + iθ0; ψ = mb b c_f cos α
+    let iθ_b = (γ_b - k_b) * c.yaw_inertia;
     let cos_b = cos_b + iθ_b * cos * (2.0 * c.i_bzz) + ψ_b * c.mbbrw;
     let sin_b = sin_b + iθ_b * sin * (2.0 * c.i_theta_s);
     let α_b = sin_b * cos - cos_b * sin;
@@ -490,8 +542,14 @@ mod tests {
     use crate::ad::{grad, hess, seed, seed2};
     use crate::scalar::{Jet, Jet2};
 
-    fn consts() -> Consts {
-        Consts::new(&Params::default())
+    /// The default robot's constants under each kinematics.
+    fn all_consts() -> [Consts; 2] {
+        Kinematics::ALL.map(|kinematics| {
+            Consts::new(&Params {
+                kinematics,
+                ..Params::default()
+            })
+        })
     }
 
     const POINTS: [[f64; 6]; 4] = [
@@ -503,7 +561,12 @@ mod tests {
 
     #[test]
     fn velocity_adjoint_and_forward_over_reverse_match_num_dual() {
-        let c = consts();
+        for c in all_consts() {
+            velocity_adjoint_and_forward_over_reverse_match_num_dual_for(c);
+        }
+    }
+
+    fn velocity_adjoint_and_forward_over_reverse_match_num_dual_for(c: Consts) {
         let w = [0.7, -1.3, 0.4];
         for h in [0.01, 0.05] {
             for p in POINTS {
@@ -557,7 +620,12 @@ mod tests {
 
     #[test]
     fn momentum_adjoint_matches_num_dual() {
-        let c = consts();
+        for c in all_consts() {
+            momentum_adjoint_matches_num_dual_for(c);
+        }
+    }
+
+    fn momentum_adjoint_matches_num_dual_for(c: Consts) {
         let w = [0.3, -0.8, 1.1];
         for q in [[0.2, -3.0, 17.0, 5.0], [-0.45, 9.0, -40.0, 33.0], [0.0; 4]] {
             for h in [0.0, 0.05] {
@@ -593,7 +661,12 @@ mod tests {
 
     #[test]
     fn second_order_jets_match_num_dual_on_group_and_momentum() {
-        let c = consts();
+        for c in all_consts() {
+            second_order_jets_match_num_dual_on_group_and_momentum_for(c);
+        }
+    }
+
+    fn second_order_jets_match_num_dual_on_group_and_momentum_for(c: Consts) {
         let q = [0.2, -3.0, 17.0, 5.0];
         let a = momentum_next(&c, 0.05, &Jet2::<4, 10>::vars(q));
         let b = momentum_next(&c, 0.05, &seed2::<4>(q));
@@ -631,6 +704,40 @@ mod tests {
                         assert!((x.h[n] - hm[(i, j)]).abs() <= 1e-14 * hm.amax().max(1e-3));
                         n += 1;
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rolling_c_is_the_lagrangians_derivative_and_the_papers_doubles_its_yaw_term() {
+        // C(α, v) of the implicit model against ∂l/∂α of l = ½ vᵀ M(α) v −
+        // mb b g cos α, differentiated by a dual number in α through the
+        // model's own M(α) v (an independent route to C).
+        let [paper, rolling] = all_consts();
+        for (α, v) in [(0.3, [2.0, 15.0, -7.0]), (-0.4, [-1.0, 3.0, 30.0])] {
+            for c in [paper, rolling] {
+                let h = 0.01;
+                let q = [α, v[0], v[1], v[2]];
+                let c1 = (momentum(&c, &q)[0] - momentum_next(&c, h, &q)[0]) / h;
+                let a = num_dual::Dual64::new(α, 1.0);
+                let mv = momentum(&c, &[a, v[0].into(), v[1].into(), v[2].into()]);
+                let half_vmv: num_dual::Dual64 = (mv[0] * v[0] + mv[1] * v[1] + mv[2] * v[2]) * 0.5;
+                let l_alpha = half_vmv.eps + c.mbbg * α.sin();
+                let yaw = c.c_r * (2.0 * α).sin() * (v[1] - v[2]).powi(2);
+                let excess = c1 - l_alpha;
+                if c.reaction {
+                    assert!(
+                        excess.abs() <= 1e-12 * c1.abs(),
+                        "rolling: {c1} vs {l_alpha}"
+                    );
+                } else {
+                    // The paper's C has twice the yaw term its own M(α) implies.
+                    assert!(
+                        (excess - 0.5 * yaw).abs() <= 1e-10 * yaw.abs(),
+                        "paper: excess {excess} vs half the yaw term {}",
+                        0.5 * yaw
+                    );
                 }
             }
         }

@@ -34,6 +34,7 @@ mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
 pub mod error;
 mod kernels;
+pub mod kinematics;
 pub mod layout;
 mod model;
 pub mod params;
@@ -43,5 +44,6 @@ pub mod state;
 
 pub use batch::Formulation;
 pub use error::{JsonError, ModelError, StepError};
+pub use kinematics::Kinematics;
 pub use model::Model;
 pub use params::{ParamOverrides, Params, MAX_PARAM};

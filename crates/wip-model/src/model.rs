@@ -99,6 +99,11 @@ impl Model {
         &self.params
     }
 
+    /// The wheel kinematics of the model (its parameters').
+    pub fn kinematics(&self) -> crate::Kinematics {
+        self.params.kinematics
+    }
+
     /// One step of the explicit variational model: eqs. (13), (14) and (16)–(18).
     ///
     /// `g' = g · exp(−h [A v]^)`, `s' = s + h v`, and `v'` from the root of
@@ -151,7 +156,9 @@ impl Model {
     ///
     /// - rows 0–2: `[x', y', θ'] − (group update (13) of x)`,
     /// - rows 3–5: `s' − s − h v` (shape update (14)),
-    /// - rows 6–8: `M(α') v' − h C(α', v') − M(α) v − h (0, τ1, τ2)` (eq. (15)).
+    /// - rows 6–8: `M(α') v' − h C(α', v') − M(α) v − h Q` (eq. (15)), with
+    ///   `Q = (0, τ1, τ2)` for the paper's kinematics and `(−τ1 − τ2, τ1, τ2)`
+    ///   rolling (the motors' reaction on the body).
     ///
     /// Zero exactly when `x_next` is the implicit model's step from `x` under `u`.
     pub fn implicit_residual(&self, h: f64, x: &State, u: &Control, x_next: &State) -> [f64; NX] {
@@ -207,6 +214,13 @@ where
     let g = group_increment(c, h, x[THETA], x[VPHI1], x[VPHI2]);
     let m0 = momentum(c, &[x[ALPHA], x[VALPHA], x[VPHI1], x[VPHI2]]);
     let m1 = momentum_next(c, h, &[xn[ALPHA], xn[VALPHA], xn[VPHI1], xn[VPHI2]]);
+    let tilt = m1[0] - m0[0];
+    // The motors' reaction on the body (rolling): M(α')v' − hC' = M(α)v + h(−τ1 − τ2, τ1, τ2).
+    let tilt = if c.reaction {
+        tilt + (u[0] + u[1]) * h
+    } else {
+        tilt
+    };
     [
         xn[X] - x[X] - g[0],
         xn[Y] - x[Y] - g[1],
@@ -214,7 +228,7 @@ where
         xn[ALPHA] - x[ALPHA] - x[VALPHA] * h,
         xn[PHI1] - x[PHI1] - x[VPHI1] * h,
         xn[PHI2] - x[PHI2] - x[VPHI2] * h,
-        m1[0] - m0[0],
+        tilt,
         m1[1] - m0[1] - u[0] * h,
         m1[2] - m0[2] - u[1] * h,
     ]

@@ -1,13 +1,19 @@
 //! Physical parameters of the robot (SI units), as named in MODEL.md.
 
 use crate::error::ModelError;
+use crate::kinematics::Kinematics;
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the wheeled inverted pendulum (SI units).
 ///
 /// JSON names are MODEL.md's: `rw dw mw mb b g IWyy IWzz IBxx IByy IBzz`;
-/// every field is required and unknown fields are rejected. [`Params::default`]
+/// every one is required and unknown fields are rejected. [`Params::default`]
 /// is MODEL.md's small robot.
+///
+/// Beside the eleven numbers, [`Params::kinematics`] says which model the
+/// numbers are used in (not a property of the robot: a spec gives it at its
+/// top level), so that every model built from a plan's `params` is the
+/// plan's own. In JSON it is `"kinematics": "rolling"`, absent for the paper's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
@@ -38,6 +44,10 @@ pub struct Params {
     /// Body yaw inertia `IBzz` (kg m²).
     #[serde(rename = "IBzz")]
     pub i_bzz: f64,
+    /// The wheel kinematics of the model (MODEL.md, "Kinematics"); not one
+    /// of the eleven physical parameters ([`Params::fields`] leaves it out).
+    #[serde(default, skip_serializing_if = "Kinematics::is_paper")]
+    pub kinematics: Kinematics,
 }
 
 /// Some of the robot's parameters, the others to be taken from a base robot
@@ -118,9 +128,10 @@ impl ParamOverrides {
         ]
     }
 
-    /// `base` with the given fields replaced (not validated).
+    /// `base` with the given fields replaced (not validated); the kinematics is `base`'s.
     pub fn over(&self, base: Params) -> Params {
         Params {
+            kinematics: base.kinematics,
             rw: self.rw.unwrap_or(base.rw),
             dw: self.dw.unwrap_or(base.dw),
             mw: self.mw.unwrap_or(base.mw),
@@ -171,6 +182,7 @@ impl Default for Params {
             i_bxx: 5.43108e-4,
             i_byy: 4.81457e-4,
             i_bzz: 1.53951e-4,
+            kinematics: Kinematics::Paper,
         }
     }
 }

@@ -19,6 +19,12 @@ fn model() -> Model {
     Model::new(Params::default()).unwrap()
 }
 
+/// The default robot's model under each kinematics (the rolling one has two
+/// more Jacobian entries per implicit step: the torques' reaction on the tilt).
+fn models() -> [Model; 2] {
+    both(Params::default()).map(|p| Model::new(p).unwrap())
+}
+
 /// The batch with the step length fixed, and with it scaled by a variable time scale.
 fn variants(m: &Model, f: Formulation, h: f64, n: usize) -> [BatchDynamics; 2] {
     [
@@ -28,8 +34,20 @@ fn variants(m: &Model, f: Formulation, h: f64, n: usize) -> [BatchDynamics; 2] {
 }
 
 /// A random NLP point (states need not be consistent) where every explicit
-/// step has a real root, and random multipliers.
+/// step has a real root, also with any one variable moved by twice the
+/// coarsest finite-difference step, and random multipliers.
 fn random_point(b: &BatchDynamics, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
+    let mut out = vec![0.0; b.n_constraints()];
+    let mut steps_everywhere = |z: &[f64]| {
+        b.residuals(z, &mut out).is_ok()
+            && (0..z.len()).all(|j| {
+                [-2e-3, 2e-3].iter().all(|e| {
+                    let mut zj = z.to_vec();
+                    zj[j] += e * z[j].abs().max(1.0);
+                    b.residuals(&zj, &mut out).is_ok()
+                })
+            })
+    };
     loop {
         let mut z = Vec::with_capacity(b.n_vars());
         for k in 0..=b.n_steps() {
@@ -45,8 +63,7 @@ fn random_point(b: &BatchDynamics, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
         if b.time_scale_index().is_some() {
             z.push(r.gen_range(0.7..1.3));
         }
-        let mut out = vec![0.0; b.n_constraints()];
-        if b.residuals(&z, &mut out).is_ok() {
+        if steps_everywhere(&z) {
             let lambda = (0..b.n_constraints())
                 .map(|_| r.gen_range(-1.0..1.0))
                 .collect();
@@ -57,7 +74,12 @@ fn random_point(b: &BatchDynamics, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
 
 #[test]
 fn residuals_agree_with_single_step_api() {
-    let m = model();
+    for m in models() {
+        residuals_agree_with_single_step_api_for(m);
+    }
+}
+
+fn residuals_agree_with_single_step_api_for(m: Model) {
     let mut r = rng(10);
     for f in BOTH {
         let b = BatchDynamics::new(m.clone(), f, 0.05, 5);
@@ -84,7 +106,12 @@ fn residuals_agree_with_single_step_api() {
 
 #[test]
 fn jacobian_matches_finite_differences_and_pattern_is_complete() {
-    let m = model();
+    for m in models() {
+        jacobian_matches_finite_differences_and_pattern_is_complete_for(m);
+    }
+}
+
+fn jacobian_matches_finite_differences_and_pattern_is_complete_for(m: Model) {
     let mut r = rng(11);
     for f in BOTH {
         for (h, b) in [0.01, 0.05, 0.1]
@@ -151,7 +178,12 @@ fn jacobian_matches_finite_differences_and_pattern_is_complete() {
 
 #[test]
 fn hessian_matches_finite_differences_and_pattern_is_complete() {
-    let m = model();
+    for m in models() {
+        hessian_matches_finite_differences_and_pattern_is_complete_for(m);
+    }
+}
+
+fn hessian_matches_finite_differences_and_pattern_is_complete_for(m: Model) {
     let mut r = rng(12);
     for f in BOTH {
         for (h, b) in [0.01, 0.05, 0.1]
@@ -187,9 +219,12 @@ fn hessian_matches_finite_differences_and_pattern_is_complete() {
                     .map(|j| central_diff(&mut gradient, &z, j, 1e-5))
                     .collect();
                 let scale = dense.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
+                // The rounding noise of a 1e-5 step on the gradient's entries.
+                let fd_noise = 1e-10 * gradient(&z).iter().fold(0.0_f64, |a, v| a.max(v.abs()));
                 for (n, (&i, &j)) in hr.iter().zip(hc.iter()).enumerate() {
                     assert!(
-                        close(vals[n], dense[j][i], 1e-6, 1e-4 * scale),
+                        close(vals[n], dense[j][i], 1e-6, 1e-4 * scale)
+                            || (vals[n] - dense[j][i]).abs() <= fd_noise,
                         "{f:?} h={h}: H[{i},{j}] = {} vs FD {}",
                         vals[n],
                         dense[j][i]
@@ -220,9 +255,14 @@ fn hessian_matches_finite_differences_and_pattern_is_complete() {
 
 #[test]
 fn hessian_of_shared_nodes_sums_both_steps() {
+    for m in models() {
+        hessian_of_shared_nodes_sums_both_steps_for(m);
+    }
+}
+
+fn hessian_of_shared_nodes_sums_both_steps_for(m: Model) {
     // Implicit steps k−1 and k share node k: the Hessian of λ over both equals
     // the sum of the Hessians with each step's multipliers alone.
-    let m = model();
     let mut r = rng(13);
     let b = BatchDynamics::new(m, Formulation::Implicit, 0.05, 2);
     let (z, lambda) = random_point(&b, &mut r);
@@ -304,8 +344,13 @@ fn errors_name_step_and_variable() {
 
 #[test]
 fn patterns_hold_no_structural_zeros() {
+    for m in models() {
+        patterns_hold_no_structural_zeros_for(m);
+    }
+}
+
+fn patterns_hold_no_structural_zeros_for(m: Model) {
     // Every pattern entry is non-zero at a generic point: the patterns are minimal.
-    let m = model();
     let mut r = rng(14);
     for b in BOTH.into_iter().flat_map(|f| variants(&m, f, 0.05, 4)) {
         let f = b.formulation();
@@ -342,7 +387,12 @@ fn patterns_hold_no_structural_zeros() {
 
 #[test]
 fn combined_residuals_and_jacobian_agree_with_separate_calls() {
-    let m = model();
+    for m in models() {
+        combined_residuals_and_jacobian_agree_with_separate_calls_for(m);
+    }
+}
+
+fn combined_residuals_and_jacobian_agree_with_separate_calls_for(m: Model) {
     let mut r = rng(15);
     for b in BOTH.into_iter().flat_map(|f| variants(&m, f, 0.05, 6)) {
         let f = b.formulation();
@@ -367,9 +417,14 @@ fn combined_residuals_and_jacobian_agree_with_separate_calls() {
 
 #[test]
 fn a_time_scale_stretches_every_step() {
+    for m in models() {
+        a_time_scale_stretches_every_step_for(m);
+    }
+}
+
+fn a_time_scale_stretches_every_step_for(m: Model) {
     // Residuals at scale s equal the fixed-step residuals at step s·h, and the
     // scale's column holds the derivative along it (FD-checked above; here its meaning).
-    let m = model();
     let mut r = rng(16);
     for f in BOTH {
         let [fixed, scaled] = variants(&m, f, 0.05, 4);
@@ -404,11 +459,16 @@ fn only_step(lambda: &[f64], k: usize) -> Vec<f64> {
 
 #[test]
 fn unequal_steps_are_steps_of_their_own_lengths() {
+    for m in models() {
+        unequal_steps_are_steps_of_their_own_lengths_for(m);
+    }
+}
+
+fn unequal_steps_are_steps_of_their_own_lengths_for(m: Model) {
     // Step k with factor f_k is a step of f_k·h (f_k·s·h with a time scale):
     // its residuals are the single-step API's, and its Jacobian entries and
     // Hessian (the other steps' multipliers zero) those of an equal-step
     // batch of that length, itself checked against finite differences above.
-    let m = model();
     let mut r = rng(17);
     let factors = [0.2, 0.2, 1.0, 5.0];
     let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0);
@@ -500,10 +560,11 @@ fn unequal_steps_are_steps_of_their_own_lengths() {
             }
         }
         // A wrong number of factors is refused; a bad factor names its step.
-        let [mut b, equal] = variants(&m, f, 0.05, 4);
+        let [mut b, _] = variants(&m, f, 0.05, 4);
         assert!(b.set_step_factors(&[1.0; 3]).is_err());
         b.set_step_factors(&[1.0, 1.0, -1.0, 1.0]).unwrap();
-        let (z, _) = random_point(&equal, &mut r);
+        // A point of equal steps of h (the scaled variant's would be of s·h).
+        let (z, _) = random_point(&BatchDynamics::new(m.clone(), f, 0.05, 4), &mut r);
         let z = &z[..b.n_vars()];
         let mut out = vec![0.0; 36];
         let e = b.residuals(z, &mut out).unwrap_err();

@@ -15,6 +15,12 @@ fn model() -> Model {
     Model::new(Params::default()).unwrap()
 }
 
+/// The default robot's model under each kinematics: the tests that hold
+/// for one hold for both.
+fn models() -> [Model; 2] {
+    both(Params::default()).map(|p| Model::new(p).unwrap())
+}
+
 /// The implicit residual (15) written from MODEL.md independently, with the
 /// scale of each row (sum of the magnitudes of its terms) for relative errors.
 fn reference_residual(
@@ -24,9 +30,10 @@ fn reference_residual(
     u: &Control,
     xn: &State,
 ) -> ([f64; 9], [f64; 9]) {
+    let (cf, cy) = gains_ref(p);
     let (uu, w) = (
-        h * p.rw * (x[VPHI1] + x[VPHI2]),
-        -h * (p.rw / p.dw) * (x[VPHI1] - x[VPHI2]),
+        h * cf * (x[VPHI1] + x[VPHI2]),
+        -h * cy * (x[VPHI1] - x[VPHI2]),
     );
     // Closed form without the crate's series: fine away from w = 0 for this reference.
     let (s, c) = if w.abs() > 1e-6 {
@@ -42,6 +49,7 @@ fn reference_residual(
     let m1 = mv(&mass_ref(p, xn[ALPHA]), vn);
     let m0 = mv(&mass_ref(p, x[ALPHA]), v);
     let c1 = coriolis_ref(p, xn[ALPHA], vn);
+    let q = forces_ref(p, *u);
     let r = [
         xn[X] - gx,
         xn[Y] - gy,
@@ -49,9 +57,9 @@ fn reference_residual(
         xn[ALPHA] - x[ALPHA] - h * v[0],
         xn[PHI1] - x[PHI1] - h * v[1],
         xn[PHI2] - x[PHI2] - h * v[2],
-        m1[0] - h * c1 - m0[0],
-        m1[1] - m0[1] - h * u[0],
-        m1[2] - m0[2] - h * u[1],
+        m1[0] - h * c1 - m0[0] - h * q[0],
+        m1[1] - m0[1] - h * q[1],
+        m1[2] - m0[2] - h * q[2],
     ];
     let sc = [
         xn[X].abs().max(x[X].abs()).max(uu.abs()).max(1.0),
@@ -64,7 +72,7 @@ fn reference_residual(
             .max(1e-3),
         xn[PHI1].abs().max(x[PHI1].abs()).max(1.0),
         xn[PHI2].abs().max(x[PHI2].abs()).max(1.0),
-        m1[0].abs() + (h * c1).abs() + m0[0].abs(),
+        m1[0].abs() + (h * c1).abs() + m0[0].abs() + (h * q[0]).abs(),
         m1[1].abs() + m0[1].abs() + (h * u[0]).abs(),
         m1[2].abs() + m0[2].abs() + (h * u[1]).abs(),
     ];
@@ -73,7 +81,12 @@ fn reference_residual(
 
 #[test]
 fn explicit_step_solves_implicit_model_at_10000_random_points() {
-    let m = model();
+    for m in models() {
+        explicit_step_solves_implicit_model(&m);
+    }
+}
+
+fn explicit_step_solves_implicit_model(m: &Model) {
     let p = *m.params();
     let mut r = rng(1);
     // Draw until 10,000 admissible points (a real root exists); at |v| ~ 50 rad/s
@@ -99,7 +112,10 @@ fn explicit_step_solves_implicit_model_at_10000_random_points() {
             worst_ref = worst_ref.max(rr[i].abs() / sc[i]);
         }
     }
-    eprintln!("{ok} steps, {failed} without real root, worst relative residual {worst:e} (reference {worst_ref:e})");
+    eprintln!(
+        "{}: {ok} steps, {failed} without real root, worst relative residual {worst:e} (reference {worst_ref:e})",
+        p.kinematics
+    );
     assert_eq!(
         ok,
         10_000,
@@ -125,8 +141,14 @@ fn se2(x: f64, y: f64, th: f64) -> Matrix3<f64> {
 
 #[test]
 fn group_update_equals_matrix_exponential_of_twist() {
-    let m = model();
+    for m in models() {
+        group_update_is_the_exponential(&m);
+    }
+}
+
+fn group_update_is_the_exponential(m: &Model) {
     let p = *m.params();
+    let (cf, cy) = gains_ref(&p);
     let mut r = rng(2);
     for _ in 0..500 {
         let x = random_state(&mut r);
@@ -134,8 +156,8 @@ fn group_update_equals_matrix_exponential_of_twist() {
         let Ok(xn) = m.explicit_step(h, &x, &[0.0, 0.0]) else {
             continue;
         };
-        let uu = h * p.rw * (x[VPHI1] + x[VPHI2]);
-        let w = -h * (p.rw / p.dw) * (x[VPHI1] - x[VPHI2]);
+        let uu = h * cf * (x[VPHI1] + x[VPHI2]);
+        let w = -h * cy * (x[VPHI1] - x[VPHI2]);
         // Twist (u, 0, w): forward displacement u, heading increment w.
         let twist = Matrix3::new(0.0, -w, uu, w, 0.0, 0.0, 0.0, 0.0, 0.0);
         let g1 = se2(x[X], x[Y], x[THETA]) * twist.exp();
@@ -160,23 +182,31 @@ fn group_update_equals_matrix_exponential_of_twist() {
 
 #[test]
 fn heading_is_not_wrapped() {
-    let m = model();
-    let mut x = [0.0; NX];
-    x[THETA] = 3.1;
-    x[VPHI1] = -20.0;
-    x[VPHI2] = 20.0; // turning left: θ grows past π
-    let xn = m.explicit_step(0.05, &x, &[0.0, 0.0]).unwrap();
-    assert!(
-        xn[THETA] > std::f64::consts::PI,
-        "θ' = {} was wrapped",
-        xn[THETA]
-    );
+    for m in models() {
+        let mut x = [0.0; NX];
+        x[THETA] = 3.1;
+        x[VPHI1] = -40.0;
+        x[VPHI2] = 40.0; // turning left: θ grows past π
+        let xn = m.explicit_step(0.05, &x, &[0.0, 0.0]).unwrap();
+        assert!(
+            xn[THETA] > std::f64::consts::PI,
+            "{}: θ' = {} was wrapped",
+            m.kinematics(),
+            xn[THETA]
+        );
+    }
 }
 
 #[test]
 fn group_update_is_smooth_at_zero_heading_increment() {
-    let m = model();
+    for m in models() {
+        group_update_is_smooth(&m);
+    }
+}
+
+fn group_update_is_smooth(m: &Model) {
     let p = *m.params();
+    let (cf, cy) = gains_ref(&p);
     let h = 0.05;
     let base = |dv: f64| {
         let mut x = [0.0; NX];
@@ -185,10 +215,10 @@ fn group_update_is_smooth_at_zero_heading_increment() {
         x[VPHI2] = 10.0 - dv;
         m.explicit_step(h, &x, &[0.0, 0.0]).unwrap()
     };
-    // w = −h (rw/dw)(vφ1 − vφ2) = −h (rw/dw) 2 dv.
-    let dv_for = |w: f64| -w / (2.0 * h * p.rw / p.dw);
+    // w = −h c_y (vφ1 − vφ2) = −h c_y 2 dv.
+    let dv_for = |w: f64| -w / (2.0 * h * cy);
     let x0 = base(0.0);
-    let uu = h * p.rw * 20.0;
+    let uu = h * cf * 20.0;
     // Straight line at w = 0.
     assert!((x0[X] - uu * 0.7_f64.cos()).abs() < 1e-15);
     assert!((x0[Y] - uu * 0.7_f64.sin()).abs() < 1e-15);
@@ -226,7 +256,12 @@ fn fact(n: u32) -> f64 {
 
 #[test]
 fn explicit_step_jacobians_match_central_differences() {
-    let m = model();
+    for m in models() {
+        explicit_step_jacobians_match_fd(&m);
+    }
+}
+
+fn explicit_step_jacobians_match_fd(m: &Model) {
     let mut r = rng(3);
     let (mut checked, mut skipped) = (0, 0);
     while checked < 200 {
@@ -286,7 +321,12 @@ fn explicit_step_jacobians_match_central_differences() {
 
 #[test]
 fn energy_matches_independent_formula() {
-    let m = model();
+    for m in models() {
+        energy_matches(&m);
+    }
+}
+
+fn energy_matches(m: &Model) {
     let p = *m.params();
     let mut r = rng(4);
     for _ in 0..100 {
@@ -461,7 +501,12 @@ fn bad_params_name_the_field() {
 /// θ grows when vφ2 > vφ1; both forward means +x at θ = 0.
 #[test]
 fn wheel_convention_right_wheel_faster_turns_left() {
-    let m = model();
+    for m in models() {
+        wheel_convention(&m);
+    }
+}
+
+fn wheel_convention(m: &Model) {
     let mut x: State = [0.0; NX];
     x[VPHI1] = 1.0;
     x[VPHI2] = 2.0;

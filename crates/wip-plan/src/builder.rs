@@ -7,7 +7,7 @@ use crate::spec::{
     RawSpec, SolverSpec, Spec,
 };
 use std::path::Path;
-use wip_model::Params;
+use wip_model::{Kinematics, Params};
 
 /// Builds a [`Spec`] step by step; [`SpecBuilder::build`] validates it.
 ///
@@ -66,6 +66,7 @@ impl Spec {
                 timing: None,
                 objective: None,
                 model: Formulation::default(),
+                kinematics: Kinematics::default(),
                 hessian: HessianKind::default(),
                 init: InitKind::default(),
                 solver: SolverSpec::default(),
@@ -75,9 +76,17 @@ impl Spec {
 }
 
 impl SpecBuilder {
-    /// The robot (default: MODEL.md's).
+    /// The robot (default: MODEL.md's), with its kinematics (as
+    /// [`SpecBuilder::kinematics`] sets it: the later call wins).
     pub fn params(mut self, params: Params) -> Self {
         self.raw.params = Some(ParamsSource::from(params));
+        self.raw.kinematics = params.kinematics;
+        self
+    }
+
+    /// The wheel kinematics of the model (default the paper's).
+    pub fn kinematics(mut self, kinematics: Kinematics) -> Self {
+        self.raw.kinematics = kinematics;
         self
     }
 

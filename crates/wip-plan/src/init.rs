@@ -312,9 +312,10 @@ pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
             (w.sin() / w, (1.0 - w.cos()) / w)
         };
         let u = (fx * sw + fy * cw) / (sw * sw + cw * cw);
-        // u = h rw (vφ1 + vφ2), w = −h (rw/dw)(vφ1 − vφ2)
-        let sum = u / (h * p.rw);
-        let diff = -w * p.dw / (h * p.rw);
+        // u = h c_f (vφ1 + vφ2), w = −h c_y (vφ1 − vφ2), c_f / c_y = dw (docs/MODEL.md)
+        let cf = p.kinematics.forward_gain(p);
+        let sum = u / (h * cf);
+        let diff = -w * p.dw / (h * cf);
         states[k][VPHI1] = (0.5 * (sum + diff)).clamp(-b.v_max, b.v_max);
         states[k][VPHI2] = (0.5 * (sum - diff)).clamp(-b.v_max, b.v_max);
         states[k + 1][PHI1] = states[k][PHI1] + h * states[k][VPHI1];

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use wip_format::num::{grid_time, short};
 pub use wip_format::{Bounds, HessianKind, InitKind, NodePose, Obstacle, Tolerance};
 pub use wip_model::Formulation;
-use wip_model::{ModelError, ParamOverrides, Params};
+use wip_model::{Kinematics, ModelError, ParamOverrides, Params};
 
 /// Times that must land on the grid may miss it by this much (seconds).
 pub const GRID_TOLERANCE: f64 = 1e-9;
@@ -346,13 +346,10 @@ pub enum RawMotion {
 }
 
 /// The wheel rates `(vφ1, vφ2)` that move the robot at forward speed `v`
-/// (m/s) and heading rate `omega` (rad/s): `v = rw (vφ1 + vφ2)` and
-/// `omega = (rw/dw)(vφ2 − vφ1)` (docs/MODEL.md, group update).
+/// (m/s) and heading rate `omega` (rad/s) under its kinematics:
+/// [`Params::wheel_rates`] (docs/MODEL.md, "Kinematics").
 pub fn wheel_rates(params: &Params, v: f64, omega: f64) -> [f64; 2] {
-    [
-        (v - omega * params.dw) / (2.0 * params.rw),
-        (v + omega * params.dw) / (2.0 * params.rw),
-    ]
+    params.wheel_rates(v, omega)
 }
 
 /// The robot parameters of a spec: omitted (the default robot), inline, or a path to a JSON file.
@@ -536,6 +533,9 @@ pub struct RawSpec {
     /// Model of the dynamics constraints.
     #[serde(default)]
     pub model: Formulation,
+    /// The wheel kinematics of the model (`"paper"` by default, or `"rolling"`).
+    #[serde(default, skip_serializing_if = "Kinematics::is_paper")]
+    pub kinematics: Kinematics,
     /// Second derivatives.
     #[serde(default)]
     pub hessian: HessianKind,
@@ -670,7 +670,8 @@ impl Spec {
 
     /// Validate a parsed spec.
     pub fn from_raw(raw: RawSpec, base: &Path) -> Result<Spec, SpecError> {
-        let (params, params_defaulted) = resolve_params(raw.params.as_ref(), base)?;
+        let (mut params, params_defaulted) = resolve_params(raw.params.as_ref(), base)?;
+        params.kinematics = raw.kinematics;
 
         let h = raw.h;
         if !h.is_finite() || h <= 0.0 {
@@ -1370,11 +1371,16 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
 }
 
 /// Reject pose pairs that no admissible motion joins: the robot's forward speed is
-/// `rw (vφ1 + vφ2) ≤ 2 rw v_max` and its turn rate `(rw/dw)|vφ1 − vφ2| ≤ 2 (rw/dw) v_max`
-/// (eq. (12) with the wheel-rate bound), so distance and heading change per second are capped.
+/// `c_f (vφ1 + vφ2) ≤ 2 c_f v_max` and its turn rate `c_y |vφ1 − vφ2| ≤ 2 c_y v_max`
+/// (the kinematics' gains: `rw`, `rw/dw` for the paper's, half those rolling;
+/// docs/MODEL.md), so distance and heading change per second are capped.
 fn check_reachable(p: &Params, b: &Bounds, poses: &[NodePose], h: f64) -> Result<(), SpecError> {
-    let max_speed = 2.0 * p.rw * b.v_max;
-    let max_turn = 2.0 * p.rw / p.dw * b.v_max;
+    let (max_speed, _) = p.body_velocity(b.v_max, b.v_max);
+    let (_, max_turn) = p.body_velocity(-b.v_max, b.v_max);
+    let (speed_rule, turn_rule) = match p.kinematics {
+        Kinematics::Paper => ("2·rw·v_max", "2·(rw/dw)·v_max"),
+        Kinematics::Rolling => ("rw·v_max", "(rw/dw)·v_max"),
+    };
     for (i, pair) in poses.windows(2).enumerate() {
         let (a, c) = (pair[0], pair[1]);
         let dt = c.t - a.t;
@@ -1387,7 +1393,7 @@ fn check_reachable(p: &Params, b: &Bounds, poses: &[NodePose], h: f64) -> Result
         if dist > max_speed * dt {
             return Err(SpecError::Unreachable(format!(
                 "{} (t = {} s) is {} m from {} (t = {} s): covering it in {} s needs {} m/s, \
-                 but the wheel-rate bound v_max = {} rad/s caps the speed at 2·rw·v_max = {} m/s",
+                 but the wheel-rate bound v_max = {} rad/s caps the speed at {speed_rule} = {} m/s",
                 what(i + 1),
                 grid_time(c.node, h),
                 short(dist),
@@ -1404,7 +1410,7 @@ fn check_reachable(p: &Params, b: &Bounds, poses: &[NodePose], h: f64) -> Result
             if turn > max_turn * dt {
                 return Err(SpecError::Unreachable(format!(
                     "{} (t = {} s) turns {}° from {} in {} s: that needs {} rad/s, \
-                     but the wheel-rate bound caps the turn rate at 2·(rw/dw)·v_max = {} rad/s",
+                     but the wheel-rate bound caps the turn rate at {turn_rule} = {} rad/s",
                     what(i + 1),
                     grid_time(c.node, h),
                     short(turn.to_degrees()),

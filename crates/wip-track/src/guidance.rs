@@ -8,25 +8,26 @@
 //! robot's heading, what the wheels can correct), `e_lat = −(x − x_d) sin θ +
 //! (y − y_d) cos θ` (sideways, for reports), `e_θ = θ − θ_d` (continuous, not wrapped).
 //!
-//! # Two models, two wheel conventions (MODEL.md's "known modelling caveat")
+//! # The two kinematics (MODEL.md, "Kinematics")
 //!
-//! The variational model moves forward at `ḋ = rw (vφ1 + vφ2)` and turns at
-//! `θ̇ = −(rw/dw)(vφ1 − vφ2)`; the linear model (21) uses eq. (3),
-//! `ḋ = rw/2 (φ̇L + φ̇R)`. The measured rates fed to the paper's controller are
-//! therefore computed with the variational model's own kinematics.
+//! The measured rates fed to the paper's controller are computed with the
+//! plan's own kinematics ([`Params::body_velocity`]): `ḋ = c_f (vφ1 + vφ2)`,
+//! `θ̇ = c_y (vφ2 − vφ1)`, where the paper's variational model has `c_f = rw`,
+//! `c_y = rw/dw` and the linear model (21) uses eq. (3), rolling, half those.
 //!
-//! The torques differ too. Linearised at rest, the variational model reads
+//! The torques differ too. Linearised at rest, the paper's variational model reads
 //! `(δ/2rw) d̈ + mb b α̈ = (τ1 + τ2)/(2rw)` and
 //! `(Iθ + IWyy dw²/rw²) θ̈ = (dw/rw)(τ2 − τ1)`, while (21) comes from
 //! `m11 d̈ + mb b α̈ = (τL + τR)/rw` and `m33 θ̈ = (dw/rw)(τR − τL)`, with the
-//! motor's reaction `−(τL + τR)` on the body's tilt (absent from the variational
-//! model). Matching the generalised forces on `d` and `θ` gives
+//! motor's reaction `−(τL + τR)` on the body's tilt (absent from the paper's
+//! variational model). Matching the generalised forces on `d` and `θ` gives
 //! `τ1 + τ2 = 2(τL + τR)`, `τ2 − τ1 = τR − τL`, i.e.
 //! `τ1 = (3τL + τR)/2`, `τ2 = (τL + 3τR)/2` ([`linear_to_variational_torque`]).
+//! The rolling variational model linearises to (21) itself: its torques are (21)'s.
 
 use crate::linear::{LALPHA, LD, LDALPHA, LDD, LDTHETA, LTHETA};
 use wip_model::state::{Control, State, ALPHA, THETA, VALPHA, VPHI1, VPHI2, X, Y};
-use wip_model::Params;
+use wip_model::{Kinematics, Params};
 
 /// The guidance errors of a pose against a reference pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,12 +51,10 @@ pub fn pose_errors(pose: [f64; 3], desired: [f64; 3]) -> PoseErrors {
     }
 }
 
-/// Forward speed `ḋ = rw (vφ1 + vφ2)` and heading rate `θ̇ = −(rw/dw)(vφ1 − vφ2)` of a variational state.
+/// Forward speed `ḋ = c_f (vφ1 + vφ2)` and heading rate `θ̇ = c_y (vφ2 − vφ1)`
+/// of a variational state, under the robot's kinematics ([`Params::body_velocity`]).
 pub fn body_rates(p: &Params, x: &State) -> (f64, f64) {
-    (
-        p.rw * (x[VPHI1] + x[VPHI2]),
-        -(p.rw / p.dw) * (x[VPHI1] - x[VPHI2]),
-    )
+    p.body_velocity(x[VPHI1], x[VPHI2])
 }
 
 /// The paper controller's error vector `(e_d, α − α_d, e_θ, ḋ − ḋ_d, α̇ − α̇_d, θ̇ − θ̇_d)`
@@ -78,9 +77,19 @@ pub fn linear_error(p: &Params, measured: &State, desired: &State) -> [f64; 6] {
 }
 
 /// The variational model's torques that exert the same generalised forces on
-/// `d` and `θ` as the linear model's `(τL, τR)` (see the module docs).
-pub fn linear_to_variational_torque(u: [f64; 2]) -> Control {
-    [(3.0 * u[0] + u[1]) / 2.0, (u[0] + 3.0 * u[1]) / 2.0]
+/// `d` and `θ` as the linear model's `(τL, τR)` (see the module docs): the
+/// linear model's own under the rolling kinematics.
+pub fn linear_to_variational_torque(kinematics: Kinematics, u: [f64; 2]) -> Control {
+    match kinematics {
+        Kinematics::Paper => [(3.0 * u[0] + u[1]) / 2.0, (u[0] + 3.0 * u[1]) / 2.0],
+        Kinematics::Rolling => u,
+    }
+}
+
+/// [`linear_to_variational_torque`] as a matrix (rows τ1, τ2; columns τL, τR).
+pub fn linear_to_variational_map(kinematics: Kinematics) -> [[f64; 2]; 2] {
+    let [a, b] = [[1.0, 0.0], [0.0, 1.0]].map(|u| linear_to_variational_torque(kinematics, u));
+    [[a[0], b[0]], [a[1], b[1]]]
 }
 
 #[cfg(test)]
@@ -149,7 +158,7 @@ mod tests {
         let model = Model::new(p).unwrap();
         let h = 1e-4;
         let u_lin = [0.002, 0.005];
-        let u = linear_to_variational_torque(u_lin);
+        let u = linear_to_variational_torque(Kinematics::Paper, u_lin);
         assert!((u[0] + u[1] - 2.0 * (u_lin[0] + u_lin[1])).abs() < 1e-15);
         let next = model.explicit_step(h, &[0.0; NX], &u).unwrap();
         let (_, dth) = body_rates(&p, &next);

@@ -642,12 +642,14 @@ pub fn paper_gain_on_variational(
     c[(0, 0)] = 1.0;
     c[(1, 2)] = 1.0;
     c[(2, 1)] = 1.0;
-    c[(3, 4)] = p.rw;
-    c[(3, 5)] = p.rw;
+    let (cf, cy) = (p.kinematics.forward_gain(p), p.kinematics.yaw_gain(p));
+    c[(3, 4)] = cf;
+    c[(3, 5)] = cf;
     c[(4, 3)] = 1.0;
-    c[(5, 4)] = -p.rw / p.dw;
-    c[(5, 5)] = p.rw / p.dw;
-    let map = DMatrix::from_row_slice(2, 2, &[1.5, 0.5, 0.5, 1.5]);
+    c[(5, 4)] = -cy;
+    c[(5, 5)] = cy;
+    let [m0, m1] = crate::guidance::linear_to_variational_map(p.kinematics);
+    let map = DMatrix::from_row_slice(2, 2, &[m0[0], m0[1], m1[0], m1[1]]);
     Ok(spectral_radius(&(&ar - &br * map * k * c)))
 }
 

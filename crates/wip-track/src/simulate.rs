@@ -139,7 +139,7 @@ impl Controller {
             Controller::PaperLqr { k: gain, params } => {
                 let e = SVector::<f64, 6>::from(linear_error(params, measured, desired));
                 let u = -(gain * e);
-                linear_to_variational_torque([u[0], u[1]])
+                linear_to_variational_torque(params.kinematics, [u[0], u[1]])
             }
             Controller::LqrRest(rest) => {
                 // Body-frame errors at the robot's heading, as the guidance law does.

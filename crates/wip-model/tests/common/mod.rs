@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use rand::{Rng, SeedableRng};
-use wip_model::Params;
+use wip_model::{Kinematics, Params};
 
 /// Iθ(α), written out from MODEL.md.
 pub fn i_theta(p: &Params, a: f64) -> f64 {
@@ -14,23 +14,65 @@ pub fn i_theta(p: &Params, a: f64) -> f64 {
         + (p.i_bxx + p.mb * p.b * p.b) * a.sin().powi(2)
 }
 
-/// M(α) = [[Ω, ψ, ψ], [ψ, γ, K], [ψ, K, γ]] from MODEL.md.
+/// The robot's parameters under each kinematics.
+pub fn both(p: Params) -> [Params; 2] {
+    Kinematics::ALL.map(|kinematics| Params { kinematics, ..p })
+}
+
+/// MODEL.md's forward and yaw gains: `u = h c_f (vφ1 + vφ2)`, `w = −h c_y (vφ1 − vφ2)`.
+pub fn gains_ref(p: &Params) -> (f64, f64) {
+    match p.kinematics {
+        Kinematics::Paper => (p.rw, p.rw / p.dw),
+        Kinematics::Rolling => (p.rw / 2.0, p.rw / (2.0 * p.dw)),
+    }
+}
+
+/// M(α) = [[Ω, ψ, ψ], [ψ, γ, K], [ψ, K, γ]] from MODEL.md: the paper's
+/// printed entries, or the rolling Lagrangian's.
 pub fn mass_ref(p: &Params, a: f64) -> [[f64; 3]; 3] {
     let omega = p.mb * p.b * p.b + p.i_byy;
-    let psi = p.mb * p.b * p.rw * a.cos();
     let it = i_theta(p, a);
-    let hh = p.rw * p.rw * ((p.mb + 2.0 * p.mw) + it / (2.0 * p.dw * p.dw));
-    let kk = p.rw * p.rw * ((p.mb + 2.0 * p.mw) - it / (2.0 * p.dw * p.dw));
+    let m = p.mb + 2.0 * p.mw;
+    let (psi, hh, kk) = match p.kinematics {
+        Kinematics::Paper => (
+            p.mb * p.b * p.rw * a.cos(),
+            p.rw * p.rw * (m + it / (2.0 * p.dw * p.dw)),
+            p.rw * p.rw * (m - it / (2.0 * p.dw * p.dw)),
+        ),
+        // T = ½ m ḋ² + mb b cos α ḋ α̇ + ½ Ω α̇² + ½ IWyy (vφ1² + vφ2²) + ½ Iθ θ̇²
+        // with ḋ = rw/2 (vφ1 + vφ2), θ̇ = rw/(2 dw) (vφ2 − vφ1).
+        Kinematics::Rolling => {
+            let (rw, dw) = (p.rw, p.dw);
+            (
+                p.mb * p.b * rw / 2.0 * a.cos(),
+                m * rw * rw / 4.0 + it * rw * rw / (4.0 * dw * dw),
+                m * rw * rw / 4.0 - it * rw * rw / (4.0 * dw * dw),
+            )
+        }
+    };
     let gamma = hh + p.i_wyy;
     [[omega, psi, psi], [psi, gamma, kk], [psi, kk, gamma]]
 }
 
 /// First component of C(α, v) from MODEL.md.
 pub fn coriolis_ref(p: &Params, a: f64, v: [f64; 3]) -> f64 {
-    let c_r = p.rw * p.rw / (2.0 * p.dw * p.dw) * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b);
-    c_r * (2.0 * a).sin() * (v[1] - v[2]).powi(2)
-        - p.mb * p.b * p.rw * a.sin() * v[0] * (v[1] + v[2])
+    let k = p.i_bxx - p.i_bzz + p.mb * p.b * p.b;
+    let (c_r, cf) = match p.kinematics {
+        Kinematics::Paper => (p.rw * p.rw / (2.0 * p.dw * p.dw) * k, p.rw),
+        // ∂/∂α of ½ Iθ(α) θ̇²: ½ sin 2α k (rw/(2 dw))² (vφ1 − vφ2)².
+        Kinematics::Rolling => (p.rw * p.rw / (8.0 * p.dw * p.dw) * k, p.rw / 2.0),
+    };
+    c_r * (2.0 * a).sin() * (v[1] - v[2]).powi(2) - p.mb * p.b * cf * a.sin() * v[0] * (v[1] + v[2])
         + p.mb * p.b * p.g * a.sin()
+}
+
+/// The generalised forces `Q` of the torques: `(0, τ1, τ2)` (paper) or
+/// `(−τ1 − τ2, τ1, τ2)` (rolling: the motors react on the body).
+pub fn forces_ref(p: &Params, u: [f64; 2]) -> [f64; 3] {
+    match p.kinematics {
+        Kinematics::Paper => [0.0, u[0], u[1]],
+        Kinematics::Rolling => [-u[0] - u[1], u[0], u[1]],
+    }
 }
 
 /// `M v` from the reference matrix.
