@@ -32,6 +32,7 @@ pub const OVERRIDE_FIELDS: &[&str] = &[
     "timing",
     "objective",
     "solver",
+    "kinematics",
 ];
 /// Longest output name of a job (bytes).
 pub const MAX_OUTPUT_NAME: usize = 100;
