@@ -42,6 +42,8 @@ enum Command {
     Replay(commands::replay::Args),
     /// Step the explicit variational model: JSON lines in, next states out.
     Step(commands::step::Args),
+    /// A robot's eleven parameters from simple shapes (wheels as discs or rings, body as a box or cylinder).
+    Robot(commands::robot::Args),
     /// The pendulum study of the paper's section 3 (FEM, RK4, VI, Lie-group VI).
     Pendulum(commands::pendulum::Args),
     /// The paper's linearised model (21) and its LQR gain, closed-loop eigenvalues and Riccati residual.
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => commands::plan::run(args),
         Command::Replay(args) => commands::replay::run(args),
         Command::Step(args) => commands::step::run(args),
+        Command::Robot(args) => commands::robot::run(args),
         Command::Pendulum(args) => commands::pendulum::run(args),
         Command::Lqr(args) => commands::lqr::run(args),
         Command::Track(args) => commands::track::run(args),

@@ -7,5 +7,6 @@ pub mod pendulum;
 pub mod plan;
 pub mod replay;
 pub mod report;
+pub mod robot;
 pub mod step;
 pub mod track;

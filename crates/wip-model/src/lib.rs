@@ -9,6 +9,8 @@
 //!   for the planner's NLP.
 //! - [`layout::Layout`]: where node k's state and torque sit in the NLP vector.
 //! - [`pendulum`]: the pendulum study of the paper's section 3.
+//! - [`Kinematics`]: the paper's wheel kinematics or rolling (MODEL.md).
+//! - [`geometry`]: the parameters of a robot made of simple shapes.
 //!
 //! ```
 //! use wip_model::{state::*, Model, Params};
@@ -33,6 +35,7 @@
 mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
 pub mod error;
+pub mod geometry;
 mod kernels;
 pub mod kinematics;
 pub mod layout;
