@@ -50,6 +50,8 @@ enum Command {
     Lqr(commands::lqr::Args),
     /// Track a plan in closed loop (feedforward + LQR feedback) under disturbances.
     Track(commands::track::Args),
+    /// Export a plan as a state-feedback law (reference, feedforward, TVLQR gains) at a controller's rate.
+    Export(commands::export::Args),
     /// Write a self-contained HTML report (plots and 3D animation) of a plan and tracked runs.
     Report(commands::report::Args),
     /// Run many plan and track jobs (a manifest) on every core or as a job array; merge their results.
@@ -69,6 +71,7 @@ fn main() -> ExitCode {
         Command::Pendulum(args) => commands::pendulum::run(args),
         Command::Lqr(args) => commands::lqr::run(args),
         Command::Track(args) => commands::track::run(args),
+        Command::Export(args) => commands::export::run(args),
         Command::Report(args) => commands::report::run(args),
         Command::Batch(args) => commands::batch::run(args),
         Command::Doctor(args) => commands::doctor::run(args),

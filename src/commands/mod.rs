@@ -1,6 +1,7 @@
 //! One module per subcommand.
 pub mod batch;
 pub mod doctor;
+pub mod export;
 pub mod hs071;
 pub mod lqr;
 pub mod pendulum;

@@ -11,6 +11,7 @@
 //!   model's one-step prediction error) for `tvlqr-dob`.
 //! - [`guidance`]: distance and heading errors; the map between the two models.
 //! - [`reference`](mod@reference): the plan to track (filled by the CLI from a plan file).
+//! - [`export`]: the plan as a control law at a controller's rate (`wip export`).
 //! - [`scenario`]: the scenario file (controller, plant, disturbances).
 //! - [`simulate`](mod@simulate): the closed loop, one run or many seeds; the result document.
 //! - [`metrics`]: figures of merit and their summary over seeds.
@@ -50,6 +51,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod export;
 pub mod guidance;
 pub mod linear;
 pub mod lqr;
