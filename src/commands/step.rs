@@ -1,29 +1,59 @@
 //! `wip step`: step the explicit variational model, JSON lines in, JSON lines out.
 //!
-//! Each input line is `{"params": {..}?, "h": 0.05, "state": [9 numbers], "tau": [τ1, τ2]}`
-//! (state order `x, y, θ, α, φ1, φ2, vα, vφ1, vφ2`). `params` is optional and
-//! may name only some fields (MODEL.md's names); the others keep MODEL.md's
-//! defaults. Each input line gives one output line: `{"state": [9 numbers]}`,
+//! Each input line is `{"params": {..}?, "kinematics": "paper" | "rolling"?,
+//! "h": 0.05, "state": [9 numbers], "tau": [τ1, τ2]}` (state order `x, y, θ,
+//! α, φ1, φ2, vα, vφ1, vφ2`). `params` is optional and may name only some
+//! fields (MODEL.md's names); the others keep the robot of `--params FILE`
+//! (a params file, as a spec names one), else MODEL.md's defaults; the
+//! kinematics is the line's, else `--kinematics`, else the paper's. Each input line gives one output line: `{"state": [9 numbers]}`,
 //! or `{"error": "line N: ..."}` when the line cannot be parsed or the step has
 //! no solution (a line that is not UTF-8 or longer than 1 MiB is one more bad line). Blank lines are skipped. The exit status is 2 if any line was
 //! bad input (not valid JSON, an unknown field, invalid parameters), else 1 if
-//! a step had no solution, else 0.
+//! a step had no solution, else 0. A `--params` file that cannot be used is
+//! bad input before any line is read (exit 2).
 
 use anyhow::Context;
 use serde::Deserialize;
 use std::io::{BufRead, Write};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use wip_model::state::{Control, State};
-use wip_model::{Model, ParamOverrides};
+use wip_model::{Kinematics, Model, ParamOverrides, Params};
 
 /// Arguments.
 #[derive(clap::Args)]
 #[command(
     after_help = "Example:\n  echo '{\"h\": 0.05, \"state\": [0,0,0,0.01,0,0,0,0,0], \"tau\": [0,0]}' | wip step\n\n\
-`params` may give any of MODEL.md's names (rw dw mw mb b g IWyy IWzz IBxx IByy IBzz): the others are the default robot's.\n\
-Exit codes: 0 every line stepped, 1 a step had no real solution, 2 a line was bad input."
+  wip step --params examples/lab/robot.json --kinematics rolling < steps.jsonl\n\n\
+`params` may give any of MODEL.md's names (rw dw mw mb b g IWyy IWzz IBxx IByy IBzz): the others are\n\
+the --params file's robot, else the default robot's; `kinematics` (\"paper\" or \"rolling\") overrides --kinematics.\n\
+Exit codes: 0 every line stepped, 1 a step had no real solution, 2 a line (or --params) was bad input."
 )]
-pub struct Args {}
+pub struct Args {
+    /// The robot of every line: a params file (JSON, any of MODEL.md's names
+    /// over the default robot, as a spec's `"params": "robot.json"`).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// The wheel kinematics of every line: paper (default) or rolling.
+    #[arg(long)]
+    kinematics: Option<Kinematics>,
+}
+
+/// The robot of `--params` and `--kinematics` (the default robot without them).
+fn base_robot(args: &Args) -> anyhow::Result<Params> {
+    let mut base = match &args.params {
+        None => Params::default(),
+        Some(path) => {
+            let text = wip_format::read_text(path)
+                .with_context(|| format!("--params: reading {}", path.display()))?;
+            ParamOverrides::from_json_str(&text)
+                .and_then(|o| o.resolve())
+                .with_context(|| format!("--params {}", path.display()))?
+        }
+    };
+    base.kinematics = args.kinematics.unwrap_or_default();
+    Ok(base)
+}
 
 /// One input line.
 #[derive(Deserialize)]
@@ -31,6 +61,8 @@ pub struct Args {}
 struct Line {
     #[serde(default)]
     params: Option<ParamOverrides>,
+    #[serde(default)]
+    kinematics: Option<Kinematics>,
     h: f64,
     state: State,
     tau: Control,
@@ -51,23 +83,26 @@ impl LineError {
     }
 }
 
-/// Step one line: the next state, or what went wrong.
-fn step_line(text: &str, cache: &mut Option<(ParamOverrides, Model)>) -> Result<State, LineError> {
+/// Step one line over the robot `base`: the next state, or what went wrong.
+fn step_line(
+    text: &str,
+    base: &Params,
+    cache: &mut Option<(Params, Model)>,
+) -> Result<State, LineError> {
     let line: Line = serde_json::from_str(text)
         .context("invalid input line")
         .map_err(LineError::Input)?;
-    // The same rule as a spec's `params`: the given fields over the default robot.
-    let overrides = line.params.unwrap_or_default();
+    // The same rule as a spec's `params`: the given fields over the base robot.
+    let mut params = line.params.unwrap_or_default().over(*base);
+    params.kinematics = line.kinematics.unwrap_or(base.kinematics);
     // Reuse the model while the parameters do not change (the usual case).
     let model = match cache {
-        Some((p, m)) if *p == overrides => m,
+        Some((p, m)) if *p == params => m,
         _ => {
-            let m = overrides
-                .resolve()
-                .and_then(Model::new)
+            let m = Model::new(params)
                 .context("params")
                 .map_err(LineError::Input)?;
-            &mut cache.insert((overrides, m)).1
+            &mut cache.insert((params, m)).1
         }
     };
     model
@@ -123,7 +158,8 @@ fn read_line(
 }
 
 /// Run the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let base = base_robot(&args)?;
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -163,7 +199,7 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
         if line.trim().is_empty() {
             continue;
         }
-        let reply = match step_line(&line, &mut cache) {
+        let reply = match step_line(&line, &base, &mut cache) {
             Ok(state) => serde_json::json!({ "state": state }),
             Err(e) => {
                 match e {
@@ -212,9 +248,11 @@ mod tests {
     #[test]
     fn steps_match_the_library_and_errors_name_the_problem() {
         let mut cache = None;
+        let base = Params::default();
         let x: State = [0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0];
         let got = step_line(
             r#"{"h": 0.05, "state": [0,0,0,0.01,0,0,0,0,0], "tau": [0.001, 0]}"#,
+            &base,
             &mut cache,
         )
         .ok()
@@ -227,6 +265,7 @@ mod tests {
         // Partial parameters override the defaults.
         let got = step_line(
             r#"{"params": {"mb": 0.5}, "h": 0.05, "state": [0,0,0,0.01,0,0,0,0,0], "tau": [0,0]}"#,
+            &base,
             &mut cache,
         )
         .unwrap();
@@ -243,16 +282,22 @@ mod tests {
         );
         let e = step_line(
             r#"{"params": {"IWyy": 0}, "h": 0.05, "state": [0,0,0,0,0,0,0,0,0], "tau": [0,0]}"#,
+            &base,
             &mut cache,
         );
         assert!(format!("{:#}", e.err().unwrap().error()).contains("`IWyy`"));
         let e = step_line(
             r#"{"h": 0.05, "state": [0,0,0,1,0,0,300,0,0], "tau": [0,0]}"#,
+            &base,
             &mut cache,
         );
         assert!(matches!(&e, Err(LineError::Step(_))));
         assert!(format!("{:#}", e.err().unwrap().error()).contains("ρ² − 4λμ"));
-        let e = step_line(r#"{"h": 0.05, "state": [0,0], "tau": [0,0]}"#, &mut cache);
+        let e = step_line(
+            r#"{"h": 0.05, "state": [0,0], "tau": [0,0]}"#,
+            &base,
+            &mut cache,
+        );
         assert!(matches!(&e, Err(LineError::Input(_))));
         assert!(format!("{:#}", e.err().unwrap().error()).contains("length 9"));
     }
