@@ -192,3 +192,30 @@ fn rolling_continuous_limit_is_section_6_1_without_its_curvature_terms() {
         }
     }
 }
+
+#[test]
+fn the_papers_gain_holds_the_rolling_model_where_it_holds_the_linear_one() {
+    // Sampled at h, the paper's LQR gain on (21) has the spectral radius
+    // ρ_lin; closed around the variational model linearised at rest (its own
+    // kinematics for the measured rates) it has ρ_var. Rolling: the same, so
+    // stable below h ≈ 3.2e-4 s like (21). The paper's kinematics: above 1 at
+    // every h (no motor reaction on the body).
+    use wip_track::lqr::{design_paper_lqr, paper_gain_on_variational, sampled_stability};
+    for h in [3e-4, 1e-4, 3e-5] {
+        let rho = |k: Kinematics| {
+            let p = Params {
+                kinematics: k,
+                ..Params::default()
+            };
+            let d = design_paper_lqr(&p, 0.0).unwrap();
+            let lin = sampled_stability(&d.model, &d.k, h).spectral_radius;
+            let var = paper_gain_on_variational(&Model::new(p).unwrap(), &d.k, h).unwrap();
+            (lin, var)
+        };
+        let (lin, rolling) = rho(Kinematics::Rolling);
+        let (_, paper) = rho(Kinematics::Paper);
+        eprintln!("h = {h}: (21) {lin:.6}, rolling {rolling:.6}, paper {paper:.6}");
+        assert!(lin < 1.0 && rolling < 1.0 && (rolling - lin).abs() < 1e-5 * lin);
+        assert!(paper > 1.0 + 100.0 * h, "{paper}");
+    }
+}
