@@ -25,7 +25,7 @@ pub(crate) struct Consts {
     /// The coefficient of `sin 2α (vφ1 − vφ2)²` in C.
     pub c_r: f64,
     /// mb b c_f: ψ(α) = mb b c_f cos α, Φ(α) = mb b c_f sin α.
-    pub mbbrw: f64,
+    pub mbbcf: f64,
     /// mb b g (gravity torque coefficient).
     pub mbbg: f64,
     /// Iθ(α) = iθ0 + IBzz cos²α + iθs sin²α with iθ0 = 2 IWzz + 2 mw dw².
@@ -48,69 +48,87 @@ pub(crate) struct Consts {
     /// IWyy.
     pub i_wyy: f64,
     /// c_f: the forward displacement is `h c_f (vφ1 + vφ2)`.
-    pub rw: f64,
+    pub c_f: f64,
     /// c_y: the heading increment is `−h c_y (vφ1 − vφ2)`.
-    pub rw_dw: f64,
+    pub c_y: f64,
     /// Whether the torques react on the body: `−h (τ1 + τ2)` in the tilt's
     /// momentum row (rolling), or not (the paper's).
     pub reaction: bool,
+}
+
+/// The constants that differ between the kinematics (MODEL.md's table in
+/// "The explicit form"); see [`Consts`] for each.
+struct KinematicTerms {
+    delta: f64,
+    c_r: f64,
+    mbbcf: f64,
+    xi_scale: f64,
+    yaw_inertia: f64,
+    base: f64,
+    xi_cos: f64,
+    xi_sin: f64,
+}
+
+impl KinematicTerms {
+    /// The paper's, each computed as it always was (its results are pinned bit for bit).
+    fn paper(p: &Params, m_tot: f64, i_theta_s: f64) -> KinematicTerms {
+        let (rw2, dw2) = (p.rw * p.rw, p.dw * p.dw);
+        KinematicTerms {
+            delta: 2.0 * p.rw * p.rw * m_tot + p.i_wyy,
+            c_r: p.rw * p.rw / (2.0 * p.dw * p.dw) * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
+            mbbcf: p.mb * p.b * p.rw,
+            xi_scale: rw2 / dw2,
+            yaw_inertia: rw2 / (2.0 * dw2),
+            base: rw2 * m_tot,
+            xi_cos: 2.0 * p.i_bzz * rw2 / dw2,
+            xi_sin: 2.0 * i_theta_s * rw2 / dw2,
+        }
+    }
+
+    /// The rolling Lagrangian's: `c_f = rw/2`, `c_y = rw/(2 dw)` throughout.
+    fn rolling(p: &Params, m_tot: f64, i_theta_s: f64) -> KinematicTerms {
+        let (cf, cy) = (p.kinematics.forward_gain(p), p.kinematics.yaw_gain(p));
+        let cy2 = cy * cy;
+        let base = m_tot * cf * cf;
+        KinematicTerms {
+            delta: 2.0 * base + p.i_wyy,
+            c_r: 0.5 * cy2 * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
+            mbbcf: p.mb * p.b * cf,
+            xi_scale: 2.0 * cy2,
+            yaw_inertia: cy2,
+            base,
+            xi_cos: 4.0 * p.i_bzz * cy2,
+            xi_sin: 4.0 * i_theta_s * cy2,
+        }
+    }
 }
 
 impl Consts {
     pub fn new(p: &Params) -> Consts {
         let m_tot = p.mb + 2.0 * p.mw;
         let i_theta_s = p.i_bxx + p.mb * p.b * p.b;
-        let common = |delta, c_r, mbbrw, xi_scale, yaw_inertia, base, xi_cos, xi_sin| Consts {
+        let k = match p.kinematics {
+            Kinematics::Paper => KinematicTerms::paper(p, m_tot, i_theta_s),
+            Kinematics::Rolling => KinematicTerms::rolling(p, m_tot, i_theta_s),
+        };
+        Consts {
             omega: p.mb * p.b * p.b + p.i_byy,
-            delta,
-            c_r,
-            mbbrw,
+            delta: k.delta,
+            c_r: k.c_r,
+            mbbcf: k.mbbcf,
             mbbg: p.mb * p.b * p.g,
             i_theta0: 2.0 * p.i_wzz + 2.0 * p.mw * p.dw * p.dw,
             i_bzz: p.i_bzz,
             i_theta_s,
-            xi_scale,
-            yaw_inertia,
-            base,
-            xi_cos,
-            xi_sin,
+            xi_scale: k.xi_scale,
+            yaw_inertia: k.yaw_inertia,
+            base: k.base,
+            xi_cos: k.xi_cos,
+            xi_sin: k.xi_sin,
             i_wyy: p.i_wyy,
-            rw: p.kinematics.forward_gain(p),
-            rw_dw: p.kinematics.yaw_gain(p),
+            c_f: p.kinematics.forward_gain(p),
+            c_y: p.kinematics.yaw_gain(p),
             reaction: p.kinematics == Kinematics::Rolling,
-        };
-        match p.kinematics {
-            // The paper's constants, each computed as it always was (the
-            // paper's results are pinned bit for bit).
-            Kinematics::Paper => {
-                let (rw2, dw2) = (p.rw * p.rw, p.dw * p.dw);
-                common(
-                    2.0 * p.rw * p.rw * m_tot + p.i_wyy,
-                    p.rw * p.rw / (2.0 * p.dw * p.dw) * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
-                    p.mb * p.b * p.rw,
-                    rw2 / dw2,
-                    rw2 / (2.0 * dw2),
-                    rw2 * m_tot,
-                    2.0 * p.i_bzz * rw2 / dw2,
-                    2.0 * i_theta_s * rw2 / dw2,
-                )
-            }
-            // From the Lagrangian with c_f = rw/2, c_y = rw/(2 dw).
-            Kinematics::Rolling => {
-                let (cf, cy) = (p.kinematics.forward_gain(p), p.kinematics.yaw_gain(p));
-                let cy2 = cy * cy;
-                let base = m_tot * cf * cf;
-                common(
-                    2.0 * base + p.i_wyy,
-                    0.5 * cy2 * (p.i_bxx - p.i_bzz + p.mb * p.b * p.b),
-                    p.mb * p.b * cf,
-                    2.0 * cy2,
-                    cy2,
-                    base,
-                    4.0 * p.i_bzz * cy2,
-                    4.0 * i_theta_s * cy2,
-                )
-            }
         }
     }
 
@@ -198,7 +216,7 @@ where
 /// `(a, b)` with `u = a (vφ1 + vφ2)` and `w = b (vφ1 − vφ2)`: `a = h c_f`, `b = −h c_y`.
 #[inline(always)]
 pub(crate) fn group_rates<H: Real>(c: &Consts, h: H) -> (H, H) {
-    (h * c.rw, -h * c.rw_dw)
+    (h * c.c_f, -h * c.c_y)
 }
 
 /// The direction of the group update's displacement, `R(θ) (S(w), C(w))`:
@@ -284,9 +302,9 @@ where
     let α1 = α + vα * h; // α'
     let (sin0, cos0) = α.sin_cos();
     let (sin1, cos1) = α1.sin_cos();
-    let ψ0 = cos0 * c.mbbrw;
-    let ψ1 = cos1 * c.mbbrw;
-    let Φ1 = sin1 * c.mbbrw;
+    let ψ0 = cos0 * c.mbbcf;
+    let ψ1 = cos1 * c.mbbcf;
+    let Φ1 = sin1 * c.mbbcf;
     let ξ0 = c.xi(sin0, cos0);
     let ξ1 = c.xi(sin1, cos1);
     let σv = vφ1 + vφ2;
@@ -442,9 +460,9 @@ fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64
     let τm_b = num_b * h;
     // ξ(α) = (IBzz cos²α + iθs sin²α + iθ0) xi_scale + IWyy; ψ = mb b c_f cos α; Φ = mb b c_f sin α
     let (kc, ks) = (c.xi_cos, c.xi_sin);
-    let cos1_b = cos1_b + ξ1_b * f.cos1 * kc + ψ1_b * c.mbbrw;
-    let sin1_b = sin1_b + ξ1_b * f.sin1 * ks + Φ1_b * c.mbbrw;
-    let cos0_b = ξ0_b * f.cos0 * kc + ψ0_b * c.mbbrw;
+    let cos1_b = cos1_b + ξ1_b * f.cos1 * kc + ψ1_b * c.mbbcf;
+    let sin1_b = sin1_b + ξ1_b * f.sin1 * ks + Φ1_b * c.mbbcf;
+    let cos0_b = ξ0_b * f.cos0 * kc + ψ0_b * c.mbbcf;
     let sin0_b = ξ0_b * f.sin0 * ks;
     // (sin, cos) of α' and α; α' = α + h vα
     let α1_b = sin1_b * f.cos1 - cos1_b * f.sin1;
@@ -466,7 +484,7 @@ fn velocity_reverse<T: Real>(c: &Consts, h: f64, f: &VelocityForward<T>, w: [f64
 pub(crate) fn momentum<T: Real>(c: &Consts, q: &[T; 4]) -> [T; 3] {
     let [α, vα, vφ1, vφ2] = *q;
     let (sin, cos) = α.sin_cos();
-    let ψ = cos * c.mbbrw;
+    let ψ = cos * c.mbbcf;
     let (γ, k) = c.gamma_k(sin, cos);
     [
         vα * c.omega + ψ * (vφ1 + vφ2),
@@ -485,11 +503,11 @@ where
 {
     let [α, vα, vφ1, vφ2] = *q;
     let (sin, cos) = α.sin_cos();
-    let ψ = cos * c.mbbrw;
+    let ψ = cos * c.mbbcf;
     let (γ, k) = c.gamma_k(sin, cos);
     let σ = vφ1 + vφ2;
     let δv = vφ1 - vφ2;
-    let c1 = sin * cos * δv * δv * (2.0 * c.c_r) - sin * vα * σ * c.mbbrw + sin * c.mbbg;
+    let c1 = sin * cos * δv * δv * (2.0 * c.c_r) - sin * vα * σ * c.mbbcf + sin * c.mbbg;
     [
         vα * c.omega + ψ * σ - c1 * h,
         ψ * vα + γ * vφ1 + k * vφ2,
@@ -506,7 +524,7 @@ where
 pub(crate) fn momentum_gradient<T: Real>(c: &Consts, h: f64, q: &[T; 4], w: [f64; 3]) -> [T; 4] {
     let [α, vα, vφ1, vφ2] = *q;
     let (sin, cos) = α.sin_cos();
-    let ψ = cos * c.mbbrw;
+    let ψ = cos * c.mbbcf;
     let (γ, k) = c.gamma_k(sin, cos);
     let σ = vφ1 + vφ2;
     let δv = vφ1 - vφ2;
@@ -517,15 +535,15 @@ pub(crate) fn momentum_gradient<T: Real>(c: &Consts, h: f64, q: &[T; 4], w: [f64
     let γ_b = vφ1 * w[1] + vφ2 * w[2];
     let k_b = vφ2 * w[1] + vφ1 * w[2];
     // C1 = 2 c_r sin α cos α Δv² − mb b c_f sin α vα σ + mb b g sin α
-    let sσk = sin * c.mbbrw;
+    let sσk = sin * c.mbbcf;
     let σ_b = ψ * w[0] - sσk * vα * c1_b;
     let vα_b = ψ * w12 - sσk * σ * c1_b + c.omega * w[0];
     let δv_b = sin * cos * δv * (4.0 * c.c_r * c1_b);
-    let sin_b = (cos * δv * δv * (2.0 * c.c_r) - vα * σ * c.mbbrw + c.mbbg) * c1_b;
+    let sin_b = (cos * δv * δv * (2.0 * c.c_r) - vα * σ * c.mbbcf + c.mbbg) * c1_b;
     let cos_b = sin * δv * δv * (2.0 * c.c_r * c1_b);
     // γ, K = base ± Iθ yaw_inertia, Iθ = IBzz cos² + iθs sin² + iθ0; ψ = mb b c_f cos α
     let iθ_b = (γ_b - k_b) * c.yaw_inertia;
-    let cos_b = cos_b + iθ_b * cos * (2.0 * c.i_bzz) + ψ_b * c.mbbrw;
+    let cos_b = cos_b + iθ_b * cos * (2.0 * c.i_bzz) + ψ_b * c.mbbcf;
     let sin_b = sin_b + iθ_b * sin * (2.0 * c.i_theta_s);
     let α_b = sin_b * cos - cos_b * sin;
     let vφ1_b = γ * w[1] + k * w[2] + σ_b + δv_b;
