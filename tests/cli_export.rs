@@ -231,6 +231,34 @@ fn bad_rates_formats_and_weights_are_named() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn a_plan_at_its_torque_bound_is_refused_unless_the_actuators_have_more() {
+    // The minimum-time plan holds its torques at tau_max = 0.1 N m nearly
+    // throughout; at 100 Hz following it needs up to 1.5 times that.
+    let dir = scratch("export-bound");
+    let plan_path = dir.join("plan.json");
+    let p = plan(&example("min-time.json"), &plan_path);
+    let out = dir.join("law.json");
+    assert_bad_input(
+        &export(&plan_path, 100.0, &out, &[]),
+        &["plan.json", "strays", "torque limit 0.1 N m", "--tau-max"],
+    );
+    assert!(!out.exists());
+    let o = export(&plan_path, 100.0, &out, &["--tau-max", "0.15"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let law = read_law(&out);
+    assert_eq!(law.tau_max, 0.15);
+    let max_tau = law
+        .tau_left
+        .iter()
+        .chain(&law.tau_right)
+        .fold(0.0_f64, |a, v| a.max(v.abs()));
+    assert!(max_tau <= 0.15 && max_tau > 0.1, "{max_tau}");
+    assert!(law.plan_deviation < 0.01, "{}", law.plan_deviation);
+    assert!(replay(&law, &p, p.states[0]).plan < 0.01);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// docs/EXPORT.md shows the example's loop as it is.
 #[test]
 fn the_documented_loop_is_the_examples() {

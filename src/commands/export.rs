@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use wip_track::export::{design_control_law, ExportDocument};
+use wip_track::export::{design_control_law, ExportDocument, ExportError, ExportSettings};
 use wip_track::{Reference, Scenario};
 
 /// The file format of the law.
@@ -45,6 +45,12 @@ pub struct Args {
     /// Take the TVLQR weights from this scenario file (`weights`; default: `wip track`'s).
     #[arg(long)]
     scenario: Option<PathBuf>,
+    /// The actuators' torque limit (N m) the reference's torques keep to (default: the plan's tau_max).
+    #[arg(long)]
+    tau_max: Option<f64>,
+    /// Refuse a reference that strays further than this from the plan (m).
+    #[arg(long, default_value_t = wip_track::export::DEFAULT_MAX_DEVIATION)]
+    max_deviation: f64,
     /// No summary.
     #[arg(short, long)]
     quiet: bool,
@@ -87,9 +93,28 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let plan = wip_format::read_plan(&args.plan)?;
     let reference =
         Reference::from_plan(&plan).with_context(|| format!("{}", args.plan.display()))?;
-    let weights = weights(args.scenario.as_deref())?;
-    let law = design_control_law(&reference, args.rate, &weights).map_err(|e| match e {
-        wip_track::export::ExportError::Rate { .. } => anyhow::anyhow!("--{e}"),
+    if let Some(t) = args.tau_max {
+        anyhow::ensure!(
+            t.is_finite() && t > 0.0,
+            "--tau-max {t}: must be a positive number of newton metres"
+        );
+    }
+    anyhow::ensure!(
+        args.max_deviation.is_finite() && args.max_deviation > 0.0,
+        "--max-deviation {}: must be a positive number of metres",
+        args.max_deviation
+    );
+    let settings = ExportSettings {
+        rate: args.rate,
+        weights: weights(args.scenario.as_deref())?,
+        tau_max: args.tau_max,
+        max_deviation: args.max_deviation,
+    };
+    let law = design_control_law(&reference, &settings).map_err(|e| match e {
+        ExportError::Rate { .. } => anyhow::anyhow!("--{e}"),
+        ExportError::Strays { .. } | ExportError::Step { .. } => {
+            anyhow::anyhow!("{}: {e}", args.plan.display())
+        }
         e => anyhow::Error::new(e).context(match &args.scenario {
             Some(s) => format!("the weights of {}", s.display()),
             None => "the default weights".to_string(),
@@ -109,14 +134,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .fold(0.0_f64, |a, v| a.max(v.abs()));
         outln!(
             "{} rows at {} Hz ({} kinematics) written to {}: the reference stays within {:.2e} m \
-             of the plan; feedforward |τ| ≤ {:.3} N m (the plan's bound {} N m)",
+             of the plan; feedforward |τ| ≤ {:.3} N m (limit {} N m)",
             doc.n_rows,
             doc.rate_hz,
             doc.kinematics,
             args.output.display(),
             doc.plan_deviation,
             max_tau,
-            plan.bounds.tau_max
+            doc.tau_max
         )?;
     }
     Ok(ExitCode::SUCCESS)

@@ -72,7 +72,11 @@ pub enum ExportError {
         qi: [f64; 2],
     },
     /// The reference cannot be built at the controller's step.
-    #[error("the reference at the controller's step: step {step} (t = {t} s): {source}")]
+    #[error(
+        "the model at the controller's step cannot follow the plan: step {step} (t = {t} s): {source} \
+         (with the torques kept within the limit; give the actuators' real limit with --tau-max, \
+         or plan with a torque margin)"
+    )]
     Step {
         /// The controller step.
         step: usize,
@@ -81,6 +85,28 @@ pub enum ExportError {
         /// The model's error.
         #[source]
         source: wip_model::StepError,
+    },
+    /// The reference at the controller's step cannot follow the plan within
+    /// the allowed distance (an aggressive plan at its torque bound).
+    #[error(
+        "at the controller's step the model strays {deviation:.3e} m from the plan (at t = {t:.3} s), \
+         more than {max_deviation} m; {saturated} of its {steps} steps are at the torque limit \
+         {tau_max} N m. Give the actuators' real limit (--tau-max), plan with a torque margin, \
+         or allow more (--max-deviation)"
+    )]
+    Strays {
+        /// The largest distance (m).
+        deviation: f64,
+        /// Where it is (s).
+        t: f64,
+        /// The distance allowed (m).
+        max_deviation: f64,
+        /// The torque limit the reference kept to (N m).
+        tau_max: f64,
+        /// Controller steps at that limit.
+        saturated: usize,
+        /// Controller steps in all.
+        steps: usize,
     },
     /// A design failed.
     #[error(transparent)]
@@ -104,6 +130,8 @@ pub struct ControlLaw {
     /// Largest distance of the reference's position from the plan's at the
     /// same time (m; the plan interpolated between its nodes).
     pub plan_deviation: f64,
+    /// The torque limit the feedforward keeps to (N m; infinite without one).
+    pub tau_max: f64,
 }
 
 /// Linear interpolation of per-node values `f(k)` (`k = 0..n`) at the
@@ -185,41 +213,51 @@ fn controller_steps(reference: &Reference, rate: f64) -> Result<usize, ExportErr
     Ok(steps.max(1.0) as usize)
 }
 
-/// Design the law of `reference` at `rate` Hz with the TVLQR `weights` (see
-/// the module docs for the three steps).
-pub fn design_control_law(
-    reference: &Reference,
-    rate: f64,
-    weights: &Weights,
-) -> Result<ControlLaw, ExportError> {
-    reference.validate()?;
-    weights.validate()?;
-    if weights.qi != [0.0, 0.0] {
-        return Err(ExportError::Integrators { qi: weights.qi });
+/// The farthest the reference may stray from the plan by default (m).
+pub const DEFAULT_MAX_DEVIATION: f64 = 0.05;
+
+/// What the law is designed with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExportSettings {
+    /// The controller's rate (Hz), at least the plan's.
+    pub rate: f64,
+    /// The TVLQR weights (without integral action).
+    pub weights: Weights,
+    /// The actuators' limit the reference's torques keep to (N m); `None`:
+    /// the plan's `tau_max` (unbounded for a reference without one).
+    pub tau_max: Option<f64>,
+    /// The farthest the reference may stray from the plan (m): further, the
+    /// export is refused ([`ExportError::Strays`]).
+    pub max_deviation: f64,
+}
+
+impl ExportSettings {
+    /// At `rate` Hz with the default weights, the plan's torque bound and
+    /// [`DEFAULT_MAX_DEVIATION`].
+    pub fn new(rate: f64) -> ExportSettings {
+        ExportSettings {
+            rate,
+            weights: Weights::default(),
+            tau_max: None,
+            max_deviation: DEFAULT_MAX_DEVIATION,
+        }
     }
-    let m = controller_steps(reference, rate)?;
-    let h = 1.0 / rate;
-    let params = reference.params;
-    // 1. The plan sampled at the controller's times.
-    let sampled: Vec<(State, Control)> = (0..=m).map(|i| plan_at(reference, h, i)).collect();
-    let first = Reference {
-        h,
-        states: sampled.iter().map(|s| s.0).collect(),
-        controls: sampled[..m].iter().map(|s| s.1).collect(),
-        params,
-        limits: None,
-    };
-    // 2. The model at h tracking it from the plan's start: a reference it follows exactly.
-    let pass = design_tvlqr(&first, weights)?;
-    // The plan's torque bound holds for the reference's torques too.
-    let tau_max = reference
-        .limits
-        .as_ref()
-        .map_or(f64::INFINITY, |l| l.bounds.tau_max);
-    let model = Model::new(params).map_err(TrackError::from)?;
+}
+
+/// Step 2 of the module docs: the model at `first.h`, from `start`, tracking
+/// `first` with the TVLQR designed along it, its torques within `±tau_max`.
+fn track_at_controller_step(
+    first: &Reference,
+    start: State,
+    weights: &Weights,
+    tau_max: f64,
+) -> Result<Reference, ExportError> {
+    let pass = design_tvlqr(first, weights)?;
+    let model = Model::new(first.params).map_err(TrackError::from)?;
+    let m = first.n_steps();
     let mut states = Vec::with_capacity(m + 1);
     let mut controls = Vec::with_capacity(m);
-    let mut x = reference.states[0];
+    let mut x = start;
     states.push(x);
     for i in 0..m {
         let e = nalgebra::SVector::<f64, NX>::from_fn(|j, _| x[j] - first.states[i][j]);
@@ -227,42 +265,87 @@ pub fn design_control_law(
         let u = [first.controls[i][0] - fb[0], first.controls[i][1] - fb[1]]
             .map(|u| u.clamp(-tau_max, tau_max));
         x = model
-            .explicit_step(h, &x, &u)
+            .explicit_step(first.h, &x, &u)
             .map_err(|source| ExportError::Step {
                 step: i,
-                t: i as f64 * h,
+                t: i as f64 * first.h,
                 source,
             })?;
         states.push(x);
         controls.push(u);
     }
-    let consistent = Reference {
-        h,
+    Ok(Reference {
+        h: first.h,
         states,
         controls,
-        params,
+        params: first.params,
+        limits: None,
+    })
+}
+
+/// Design the law of `reference` with `settings` (see the module docs for
+/// the three steps).
+pub fn design_control_law(
+    reference: &Reference,
+    settings: &ExportSettings,
+) -> Result<ControlLaw, ExportError> {
+    let weights = &settings.weights;
+    reference.validate()?;
+    weights.validate()?;
+    if weights.qi != [0.0, 0.0] {
+        return Err(ExportError::Integrators { qi: weights.qi });
+    }
+    let m = controller_steps(reference, settings.rate)?;
+    let h = 1.0 / settings.rate;
+    let plan_tau_max = reference.limits.as_ref().map(|l| l.bounds.tau_max);
+    let tau_max = settings.tau_max.or(plan_tau_max).unwrap_or(f64::INFINITY);
+    // 1. The plan sampled at the controller's times.
+    let sampled: Vec<(State, Control)> = (0..=m).map(|i| plan_at(reference, h, i)).collect();
+    let first = Reference {
+        h,
+        states: sampled.iter().map(|s| s.0).collect(),
+        controls: sampled[..m].iter().map(|s| s.1).collect(),
+        params: reference.params,
         limits: None,
     };
-    // 3. The gains along it, on the controller's step; the rest gain after it.
-    let tv = design_tvlqr(&consistent, weights)?;
-    let final_heading = consistent.states[m][THETA];
-    let mut gains = tv.gains;
-    gains.push(tv.terminal.gain_at(final_heading).0);
-    let plan_deviation = consistent
+    // 2. A reference the model at h follows exactly.
+    let consistent = track_at_controller_step(&first, reference.states[0], weights, tau_max)?;
+    let (plan_deviation, worst) = consistent
         .states
         .iter()
         .zip(&sampled)
         .map(|(a, (b, _))| (a[X] - b[X]).hypot(a[Y] - b[Y]))
-        .fold(0.0, f64::max);
+        .zip(0..)
+        .fold((0.0, 0), |a, (d, i)| if d > a.0 { (d, i) } else { a });
+    if plan_deviation.is_nan() || plan_deviation > settings.max_deviation {
+        let saturated = consistent
+            .controls
+            .iter()
+            .filter(|u| u.iter().any(|v| v.abs() >= tau_max))
+            .count();
+        return Err(ExportError::Strays {
+            deviation: plan_deviation,
+            t: worst as f64 * h,
+            max_deviation: settings.max_deviation,
+            tau_max,
+            saturated,
+            steps: m,
+        });
+    }
+    // 3. The gains along it, on the controller's step; the rest gain after it.
+    let tv = design_tvlqr(&consistent, weights)?;
+    let mut gains = tv.gains;
+    gains.push(tv.terminal.gain_at(consistent.states[m][THETA]).0);
     let mut feedforward = consistent.controls;
     feedforward.push([0.0, 0.0]);
     Ok(ControlLaw {
-        params,
+        params: reference.params,
         h,
         states: consistent.states,
         feedforward,
         gains,
         plan_deviation,
+        tau_max,
     })
 }
 
@@ -290,6 +373,10 @@ pub struct ExportDocument {
     pub state: Vec<String>,
     /// Largest distance of the reference from the plan (m).
     pub plan_deviation: f64,
+    /// The torque limit the feedforward keeps to (N m; `null` without one):
+    /// a controller saturates its commands there.
+    #[serde(deserialize_with = "infinite_if_null")]
+    pub tau_max: f64,
     /// Time (s).
     pub t: Vec<f64>,
     /// Position x (m).
@@ -324,6 +411,11 @@ pub struct ExportDocument {
     pub tau_right: Vec<f64>,
     /// Per row, `K_i` (rows τL, τR; columns [`LAW_STATE`]).
     pub gain: Vec<[[f64; NX]; NU]>,
+}
+
+/// serde writes an infinite limit as `null`: read it back as infinity.
+fn infinite_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// The columns of a row besides the gain: name, unit.
@@ -404,6 +496,7 @@ impl ControlLaw {
             units,
             state: LAW_STATE.iter().map(|s| s.to_string()).collect(),
             plan_deviation: self.plan_deviation,
+            tau_max: self.tau_max,
             t: col(&|i| i as f64 * self.h),
             x: col(&|i| z[i][X]),
             y: col(&|i| z[i][Y]),
@@ -501,7 +594,7 @@ mod tests {
     #[test]
     fn the_reference_is_the_models_at_the_controllers_step_and_near_the_plan() {
         let plan = synthetic_reference(Params::default(), 0.05, 60).unwrap();
-        let law = design_control_law(&plan, 100.0, &Weights::default()).unwrap();
+        let law = design_control_law(&plan, &ExportSettings::new(100.0)).unwrap();
         assert_eq!(law.states.len(), 301); // 3 s at 100 Hz, and the final row
         let model = Model::new(plan.params).unwrap();
         for i in 0..law.states.len() - 1 {
@@ -524,16 +617,19 @@ mod tests {
         let plan = synthetic_reference(Params::default(), 0.05, 20).unwrap();
         for rate in [10.0, 0.0, f64::NAN, 1e12] {
             assert!(matches!(
-                design_control_law(&plan, rate, &Weights::default()),
+                design_control_law(&plan, &ExportSettings::new(rate)),
                 Err(ExportError::Rate { .. })
             ));
         }
-        let w = Weights {
-            qi: [1.0, 0.0],
-            ..Weights::default()
+        let integral = ExportSettings {
+            weights: Weights {
+                qi: [1.0, 0.0],
+                ..Weights::default()
+            },
+            ..ExportSettings::new(20.0)
         };
         assert!(matches!(
-            design_control_law(&plan, 20.0, &w),
+            design_control_law(&plan, &integral),
             Err(ExportError::Integrators { .. })
         ));
     }
@@ -547,7 +643,7 @@ mod tests {
                 ..Params::default()
             };
             let plan = synthetic_reference(p, 0.05, 20).unwrap();
-            let law = design_control_law(&plan, 40.0, &Weights::default()).unwrap();
+            let law = design_control_law(&plan, &ExportSettings::new(40.0)).unwrap();
             let doc = law.document();
             let mut x = law.states[7];
             x[VPHI1] += 0.3;
