@@ -42,12 +42,16 @@ enum Command {
     Replay(commands::replay::Args),
     /// Step the explicit variational model: JSON lines in, next states out.
     Step(commands::step::Args),
+    /// A robot's eleven parameters from simple shapes (wheels as discs or rings, body as a box or cylinder).
+    Robot(commands::robot::Args),
     /// The pendulum study of the paper's section 3 (FEM, RK4, VI, Lie-group VI).
     Pendulum(commands::pendulum::Args),
     /// The paper's linearised model (21) and its LQR gain, closed-loop eigenvalues and Riccati residual.
     Lqr(commands::lqr::Args),
     /// Track a plan in closed loop (feedforward + LQR feedback) under disturbances.
     Track(commands::track::Args),
+    /// Export a plan as a state-feedback law (reference, feedforward, TVLQR gains) at a controller's rate.
+    Export(commands::export::Args),
     /// Write a self-contained HTML report (plots and 3D animation) of a plan and tracked runs.
     Report(commands::report::Args),
     /// Run many plan and track jobs (a manifest) on every core or as a job array; merge their results.
@@ -63,9 +67,11 @@ fn main() -> ExitCode {
         Command::Plan(args) => commands::plan::run(args),
         Command::Replay(args) => commands::replay::run(args),
         Command::Step(args) => commands::step::run(args),
+        Command::Robot(args) => commands::robot::run(args),
         Command::Pendulum(args) => commands::pendulum::run(args),
         Command::Lqr(args) => commands::lqr::run(args),
         Command::Track(args) => commands::track::run(args),
+        Command::Export(args) => commands::export::run(args),
         Command::Report(args) => commands::report::run(args),
         Command::Batch(args) => commands::batch::run(args),
         Command::Doctor(args) => commands::doctor::run(args),

@@ -9,6 +9,8 @@
 //!   for the planner's NLP.
 //! - [`layout::Layout`]: where node k's state and torque sit in the NLP vector.
 //! - [`pendulum`]: the pendulum study of the paper's section 3.
+//! - [`Kinematics`]: the paper's wheel kinematics or rolling (MODEL.md).
+//! - [`geometry`]: the parameters of a robot made of simple shapes.
 //!
 //! ```
 //! use wip_model::{state::*, Model, Params};
@@ -33,7 +35,9 @@
 mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
 pub mod error;
+pub mod geometry;
 mod kernels;
+pub mod kinematics;
 pub mod layout;
 mod model;
 pub mod params;
@@ -43,5 +47,6 @@ pub mod state;
 
 pub use batch::Formulation;
 pub use error::{JsonError, ModelError, StepError};
+pub use kinematics::Kinematics;
 pub use model::Model;
 pub use params::{ParamOverrides, Params, MAX_PARAM};

@@ -40,6 +40,7 @@ pub const OVERRIDE_FIELDS: &[&str] = &[
     "timing",
     "objective",
     "solver",
+    "kinematics",
 ];
 /// The scenario fields a track job's `scenario_overrides` may replace: every
 /// field but those the job sets itself (`controller`, `seeds`, `seed`).
