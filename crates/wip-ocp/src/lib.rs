@@ -1,0 +1,12 @@
+//! The stage-wise optimal control problem and a structure-exploiting solver
+//! for it: a Riccati recursion ([`Riccati`]) for the Newton step of the
+//! linear-quadratic subproblem ([`LqProblem`]). It knows nothing about robots.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod dense;
+mod lq;
+mod riccati;
+
+pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
+pub use riccati::{KktError, Riccati};
