@@ -35,5 +35,9 @@ fn main() {
     let dims = lq.dims();
     let mut ric = Riccati::new(&dims);
     let mut sol = LqSolution::zeros(&dims);
-    for _ in 0..20 { ric.factor(&lq).unwrap(); ric.solve(&lq, &x0, &mut sol); }
+    let reps: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
+    let t = std::time::Instant::now();
+    for _ in 0..reps { ric.factor(&lq).unwrap(); ric.solve(&lq, &x0, &mut sol); }
+    let per = t.elapsed().as_secs_f64() / reps as f64;
+    println!("{:.1} us per factor+solve, {:.0} ns per stage", per * 1e6, per * 1e9 / 161.0);
 }

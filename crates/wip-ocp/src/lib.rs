@@ -9,4 +9,4 @@ mod lq;
 mod riccati;
 
 pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
-pub use riccati::{KktError, Riccati};
+pub use riccati::{KktError, Riccati, MAX_STAGE_SIZE};

@@ -15,11 +15,12 @@
 //! rows equilibrated first) splits the rows: `ρ` of them fix `ρ` controls
 //! `u_a` as an affine function of the others `u_b` and of `x`; the rest only
 //! involve `x` and become stage `k`'s constraint-to-go. Substituting `u_a`
-//! leaves a quadratic in `(u_b, x)`; the Cholesky factor of its `u_b` block
-//! `R̂` gives the gain `u_b = K x + k` and the next `P`, `p`. The reduced
+//! leaves a quadratic in `(u_b, x)`; `nb` steps of a Cholesky factorisation
+//! of it factor its `u_b` block `R̂` and leave the Schur complement, the
+//! next `P`, in the trailing block; the gain is `u_b = K x + k`. The reduced
 //! Hessian of the whole problem is positive definite on the null space of
 //! the constraints exactly when every `R̂` is, so the recursion checks the
-//! inertia the interior point needs (IPOPT asks its linear solver for it).
+//! inertia an interior point needs (IPOPT asks its linear solver for it).
 //! Rows left over at stage 0 would constrain the given `x_0` alone: the
 //! constraints are then linearly dependent ([`KktError::RankDeficient`]).
 //!
@@ -33,9 +34,9 @@
 //! Memory is allocated once, in [`Riccati::new`]; factorising and solving
 //! allocate nothing.
 
-use crate::lq::{LqProblem, LqSolution, StageDims};
-use crate::dense::{gemm_nn, gemm_tn, gemv_n, gemv_t, View, ViewMut};
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{axpy, dot, load, mul_cols, padding_for, Col};
+use crate::lq::{LqProblem, LqSolution, LqStage, StageDims};
+use nalgebra::DVector;
 
 /// Why the recursion could not produce a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -63,459 +64,700 @@ pub enum KktError {
 /// of 1) count as zero in the elimination of the constraint rows.
 const RANK_TOLERANCE: f64 = 1e-10;
 
-/// Per-stage storage, sized for the largest case.
+/// What the forward pass needs of one stage, stored compactly.
 #[derive(Debug, Clone)]
-struct StageWork {
+struct Factor {
     dims: StageDims,
-    /// `H̃` and `g̃`.
-    h: DMatrix<f64>,
-    g: DVector<f64>,
-    /// The stacked constraint rows `[D | d]`, eliminated in place.
-    rows: DMatrix<f64>,
-    /// Rows used: `γ`; eliminated: `ρ`.
+    nx_next: usize,
+    /// Stacked rows `γ`, eliminated `ρ`.
     gamma: usize,
     rho: usize,
-    /// Each row's scale (`1 / max |D_ij|`).
-    row_scale: DVector<f64>,
-    /// Row and control-column swaps of the elimination, in order.
-    row_swaps: Vec<usize>,
-    col_swaps: Vec<usize>,
     /// `order[j]`: the original control behind permuted control `j`.
     order: Vec<usize>,
-    /// `[M_b | M_x | m₀]`: `u_a = M_b u_b + M_x x + m₀` (`ρ` rows).
-    m: DMatrix<f64>,
-    /// The map `E` from `(u_b, x)` to `w` and its offset `e₀`.
-    e: DMatrix<f64>,
-    e0: DVector<f64>,
-    /// `H̃ E` (scratch) and the reduced Hessian and gradient over `(u_b, x)`.
-    he: DMatrix<f64>,
-    reduced: DMatrix<f64>,
-    reduced_g: DVector<f64>,
-    /// The gain `K` (`nb × nx`) and feed-forward `k`.
-    gain: DMatrix<f64>,
-    ff: DVector<f64>,
-    /// The cost-to-go `P`, `p` and the constraint-to-go `C`, `c` (`γ − ρ` rows).
-    p: DMatrix<f64>,
-    pv: DVector<f64>,
-    c: DMatrix<f64>,
-    cv: DVector<f64>,
-    /// Scratch: `P F`, `(P f + p)`, a gradient, multipliers.
-    pf: DMatrix<f64>,
-    pfp: DVector<f64>,
-    tmp_n: DVector<f64>,
-    theta: DVector<f64>,
+    /// Row swaps of the elimination, in order (`ρ`), and each row's scale (`γ`).
+    row_swaps: Vec<usize>,
+    row_scale: Vec<f64>,
+    /// `U₁₁` (`ρ × ρ`, row-major) and the elimination's multipliers (`γ × ρ`, row-major).
+    u11: Vec<f64>,
+    lmul: Vec<f64>,
+    /// `[M_b | M_x | m₀]` (`ρ` rows of `nu + nx + 1`, only `nb + nx + 1` used).
+    m: Vec<f64>,
+    /// `K` (`nb` rows of `nx`) and `k`.
+    gain: Vec<f64>,
+    ff: Vec<f64>,
+    /// `P` (`nx × nx`, column-major) and `p`.
+    p: Vec<f64>,
+    pv: Vec<f64>,
+    /// The constraint-to-go: `C` (`γ − ρ` rows of `nx`) and `c`.
+    c: Vec<f64>,
+    cv: Vec<f64>,
 }
 
-impl StageWork {
-    fn new(dims: StageDims, nx_next: usize) -> StageWork {
-        let n = dims.n();
+impl Factor {
+    fn new(dims: StageDims, nx_next: usize) -> Factor {
+        let (nu, nx) = (dims.nu, dims.nx);
         let gamma_max = dims.n_eq + nx_next;
-        let nb_max = dims.nu;
-        StageWork {
+        Factor {
             dims,
-            h: DMatrix::zeros(n, n),
-            g: DVector::zeros(n),
-            rows: DMatrix::zeros(gamma_max, n + 1),
+            nx_next,
             gamma: 0,
             rho: 0,
-            row_scale: DVector::zeros(gamma_max),
-            row_swaps: vec![0; dims.nu],
-            col_swaps: vec![0; dims.nu],
-            order: (0..dims.nu).collect(),
-            m: DMatrix::zeros(dims.nu, nb_max + dims.nx + 1),
-            e: DMatrix::zeros(n, nb_max + dims.nx),
-            e0: DVector::zeros(n),
-            he: DMatrix::zeros(n, nb_max + dims.nx),
-            reduced: DMatrix::zeros(nb_max + dims.nx, nb_max + dims.nx),
-            reduced_g: DVector::zeros(nb_max + dims.nx),
-            gain: DMatrix::zeros(nb_max, dims.nx),
-            ff: DVector::zeros(nb_max),
-            p: DMatrix::zeros(dims.nx, dims.nx),
-            pv: DVector::zeros(dims.nx),
-            c: DMatrix::zeros(gamma_max.max(dims.nx), dims.nx),
-            cv: DVector::zeros(gamma_max.max(dims.nx)),
-            pf: DMatrix::zeros(nx_next, n),
-            pfp: DVector::zeros(nx_next),
-            tmp_n: DVector::zeros(n),
-            theta: DVector::zeros(gamma_max),
+            order: (0..nu).collect(),
+            row_swaps: vec![0; nu],
+            row_scale: vec![0.0; gamma_max],
+            u11: vec![0.0; nu * nu],
+            lmul: vec![0.0; gamma_max * nu],
+            m: vec![0.0; nu * (nu + nx + 1)],
+            gain: vec![0.0; nu * nx],
+            ff: vec![0.0; nu],
+            p: vec![0.0; nx * nx],
+            pv: vec![0.0; nx],
+            c: vec![0.0; gamma_max.min(nx) * nx],
+            cv: vec![0.0; gamma_max.min(nx)],
         }
     }
 
-    /// Controls left free after the elimination.
     fn nb(&self) -> usize {
         self.dims.nu - self.rho
     }
 
-    /// Rows handed to the previous stage.
     fn n_left(&self) -> usize {
         self.gamma - self.rho
     }
+}
+
+/// Scratch shared by all stages, in padded columns.
+#[derive(Debug, Clone)]
+struct Scratch<const P: usize> {
+    /// `F`'s columns and `f`.
+    f: Vec<Col<P>>,
+    f_off: Col<P>,
+    /// `P_{k+1}`'s columns, `P F`'s columns, `P f + p`.
+    p_next: Vec<Col<P>>,
+    pf: Vec<Col<P>>,
+    pfp: Col<P>,
+    /// `H̃`'s columns and `g̃`.
+    h: Vec<Col<P>>,
+    g: Col<P>,
+    /// The stacked rows `[D | d]` (row-major) and the elimination's multipliers.
+    rows: Vec<Col<P>>,
+    lmul: Vec<Col<P>>,
+    /// `E`, `H̃ E`, the reduced matrix (columns) and its gradient, a row buffer.
+    e: Vec<Col<P>>,
+    e0: Col<P>,
+    he: Vec<Col<P>>,
+    red: Vec<Col<P>>,
+    red_g: Col<P>,
+    tmp: Col<P>,
+    /// Multipliers in the forward pass: this stage's stacked rows, and `μ` for the next.
+    theta: Vec<f64>,
+    mu: Vec<f64>,
+    grad: Vec<f64>,
+    v: Vec<f64>,
+}
+
+impl<const P: usize> Scratch<P> {
+    fn new(max_n: usize, max_rows: usize, max_nx: usize) -> Scratch<P> {
+        let cols = |n: usize| vec![[0.0; P]; n];
+        Scratch {
+            f: cols(max_n),
+            f_off: [0.0; P],
+            p_next: cols(max_nx),
+            pf: cols(max_n),
+            pfp: [0.0; P],
+            h: cols(max_n),
+            g: [0.0; P],
+            rows: cols(max_rows),
+            lmul: cols(max_rows),
+            e: cols(max_n),
+            e0: [0.0; P],
+            he: cols(max_n),
+            red: cols(max_n),
+            red_g: [0.0; P],
+            tmp: [0.0; P],
+            theta: vec![0.0; max_rows],
+            mu: vec![0.0; max_rows],
+            grad: vec![0.0; max_n],
+            v: vec![0.0; max_nx],
+        }
+    }
+}
+
+/// The recursion with blocks padded to `P`.
+#[derive(Debug, Clone)]
+struct Recursion<const P: usize> {
+    factors: Vec<Factor>,
+    s: Scratch<P>,
 }
 
 /// The Riccati factorisation of an [`LqProblem`] of one shape, reusable
 /// for any problem of that shape.
 #[derive(Debug, Clone)]
 pub struct Riccati {
-    work: Vec<StageWork>,
+    imp: Imp,
 }
 
+#[derive(Debug, Clone)]
+enum Imp {
+    P8(Box<Recursion<8>>),
+    P12(Box<Recursion<12>>),
+    P16(Box<Recursion<16>>),
+    P24(Box<Recursion<24>>),
+    P32(Box<Recursion<32>>),
+    P64(Box<Recursion<64>>),
+}
+
+macro_rules! dispatch {
+    ($imp:expr, $r:ident => $body:expr) => {
+        match $imp {
+            Imp::P8($r) => $body,
+            Imp::P12($r) => $body,
+            Imp::P16($r) => $body,
+            Imp::P24($r) => $body,
+            Imp::P32($r) => $body,
+            Imp::P64($r) => $body,
+        }
+    };
+}
+
+/// The largest stage the recursion handles: `nu + nx + 1` and `nx` at most this.
+pub const MAX_STAGE_SIZE: usize = 64;
+
 impl Riccati {
-    /// Storage for problems with these stage sizes.
+    /// Storage for problems with these stage sizes. Panics if a stage has
+    /// more than [`MAX_STAGE_SIZE`] `− 1` variables (see [`Riccati::try_new`]).
     pub fn new(dims: &[StageDims]) -> Riccati {
-        let work = (0..dims.len())
-            .map(|k| StageWork::new(dims[k], dims.get(k + 1).map_or(0, |d| d.nx)))
+        Riccati::try_new(dims).expect("stage sizes within MAX_STAGE_SIZE")
+    }
+
+    /// Storage for problems with these stage sizes, or `None` when a stage
+    /// is larger than [`MAX_STAGE_SIZE`] allows.
+    pub fn try_new(dims: &[StageDims]) -> Option<Riccati> {
+        let need = dims
+            .iter()
+            .map(|d| (d.n() + 1).max(d.nx))
+            .max()
+            .unwrap_or(1);
+        let factors: Vec<Factor> = (0..dims.len())
+            .map(|k| Factor::new(dims[k], dims.get(k + 1).map_or(0, |d| d.nx)))
             .collect();
-        Riccati { work }
+        let max_n = dims.iter().map(|d| d.n()).max().unwrap_or(0);
+        let max_nx = dims.iter().map(|d| d.nx).max().unwrap_or(0);
+        let max_rows = factors
+            .iter()
+            .map(|f| f.dims.n_eq + f.nx_next)
+            .max()
+            .unwrap_or(0);
+        let s = (max_n, max_rows, max_nx);
+        let imp = match padding_for(need)? {
+            8 => Imp::P8(Box::new(Recursion::new(factors, s))),
+            12 => Imp::P12(Box::new(Recursion::new(factors, s))),
+            16 => Imp::P16(Box::new(Recursion::new(factors, s))),
+            24 => Imp::P24(Box::new(Recursion::new(factors, s))),
+            32 => Imp::P32(Box::new(Recursion::new(factors, s))),
+            _ => Imp::P64(Box::new(Recursion::new(factors, s))),
+        };
+        Some(Riccati { imp })
     }
 
     /// The backward recursion: factorise `lq`. On success the reduced
     /// Hessian is positive definite and the constraints have full rank.
     pub fn factor(&mut self, lq: &LqProblem) -> Result<(), KktError> {
-        if lq.stages.len() != self.work.len()
-            || lq.stages.iter().zip(&self.work).any(|(s, w)| s.dims != w.dims)
-        {
-            return Err(KktError::ShapeMismatch);
-        }
-        for k in (0..self.work.len()).rev() {
-            let (head, tail) = self.work.split_at_mut(k + 1);
-            let next = tail.first();
-            stage_backward(&mut head[k], &lq.stages[k], next, k)?;
-        }
-        if self.work[0].n_left() > 0 {
-            return Err(KktError::RankDeficient { stage: 0 });
-        }
-        Ok(())
+        dispatch!(&mut self.imp, r => r.factor(lq))
     }
 
     /// The forward recursion after [`Riccati::factor`]: the step from `x0`
     /// and every multiplier, written into `sol`.
     pub fn solve(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
+        dispatch!(&mut self.imp, r => r.solve(lq, x0, sol))
+    }
+}
+
+impl<const P: usize> Recursion<P> {
+    fn new(factors: Vec<Factor>, (max_n, max_rows, max_nx): (usize, usize, usize)) -> Self {
+        Recursion {
+            factors,
+            s: Scratch::new(max_n, max_rows, max_nx),
+        }
+    }
+
+    fn factor(&mut self, lq: &LqProblem) -> Result<(), KktError> {
+        // Compiled once per instruction set, chosen at run time (AVX2 where
+        // the processor has it); only plain multiplies and adds, so every
+        // instruction set gives the same bits.
+        pulp::Arch::new().dispatch(|| self.factor_inlined(lq))
+    }
+
+    #[inline(always)]
+    fn factor_inlined(&mut self, lq: &LqProblem) -> Result<(), KktError> {
+        if lq.stages.len() != self.factors.len()
+            || lq
+                .stages
+                .iter()
+                .zip(&self.factors)
+                .any(|(s, f)| s.dims != f.dims || s.nx_next() != f.nx_next)
+        {
+            return Err(KktError::ShapeMismatch);
+        }
+        for k in (0..self.factors.len()).rev() {
+            let (head, tail) = self.factors.split_at_mut(k + 1);
+            backward(&mut self.s, &mut head[k], &lq.stages[k], tail.first(), k)?;
+        }
+        if self.factors[0].n_left() > 0 {
+            return Err(KktError::RankDeficient { stage: 0 });
+        }
+        Ok(())
+    }
+
+    fn solve(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
+        pulp::Arch::new().dispatch(|| self.solve_inlined(lq, x0, sol))
+    }
+
+    #[inline(always)]
+    fn solve_inlined(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
         sol.x[0].copy_from(x0);
-        for k in 0..self.work.len() {
-            let (head, tail) = self.work.split_at_mut(k + 1);
-            let w = &mut head[k];
+        let n_stages = self.factors.len();
+        for k in 0..n_stages {
+            let f = &self.factors[k];
             let stage = &lq.stages[k];
             let (xs_head, xs_tail) = sol.x.split_at_mut(k + 1);
-            stage_controls(w, &xs_head[k], &mut sol.u[k]);
-            if let Some(next) = tail.first_mut() {
-                let x_next = &mut xs_tail[0];
-                x_next.copy_from(&stage.dynamics_offset);
-                x_next.gemv(1.0, &stage.dynamics.columns(0, w.dims.nu), &sol.u[k], 1.0);
-                x_next.gemv(1.0, &stage.dynamics.columns(w.dims.nu, w.dims.nx), &xs_head[k], 1.0);
-                stage_multipliers(w, &sol.u[k], &xs_head[k], &mut sol.equality[k]);
-                // λ_{k+1} = P x_{k+1} + p + Cᵀ μ_{k+1}; μ_{k+1} sits in w.theta[n_eq..].
-                let lam = &mut sol.dynamics[k];
-                lam.copy_from(&next.pv);
-                lam.gemv(1.0, &next.p, x_next, 1.0);
-                let n_eq = w.dims.n_eq;
-                let left = next.n_left();
-                lam.gemv_tr(1.0, &next.c.rows(0, left), &w.theta.rows(n_eq, left), 1.0);
-                // The next stage's own constraint-to-go multipliers are these.
-                next.theta.rows_mut(next.rho, left).copy_from(&w.theta.rows(n_eq, left));
-            } else {
-                stage_multipliers(w, &sol.u[k], &xs_head[k], &mut sol.equality[k]);
+            let x = xs_head[k].as_slice();
+            controls(f, x, sol.u[k].as_mut_slice());
+            let next = self.factors.get(k + 1);
+            if let Some(nf) = next {
+                let x_next = xs_tail[0].as_mut_slice();
+                step_state(stage, sol.u[k].as_slice(), x, x_next);
+                // v = P x_{k+1} + p: the cost-to-go's gradient.
+                let v = &mut self.s.v[..nf.dims.nx];
+                v.copy_from_slice(&nf.pv);
+                for (j, &xj) in x_next.iter().enumerate() {
+                    let col = &nf.p[j * nf.dims.nx..(j + 1) * nf.dims.nx];
+                    for (vi, pij) in v.iter_mut().zip(col) {
+                        *vi += pij * xj;
+                    }
+                }
             }
+            multipliers(&mut self.s, f, stage, next, sol, k);
         }
     }
 }
 
 /// Stage `k` of the backward recursion.
-fn stage_backward(
-    w: &mut StageWork,
-    stage: &crate::lq::LqStage,
-    next: Option<&StageWork>,
+#[inline(always)]
+fn backward<const P: usize>(
+    s: &mut Scratch<P>,
+    f: &mut Factor,
+    stage: &LqStage,
+    next: Option<&Factor>,
     k: usize,
 ) -> Result<(), KktError> {
-    let (nu, nx, n_eq) = (w.dims.nu, w.dims.nx, w.dims.n_eq);
+    let (nu, nx, n_eq) = (f.dims.nu, f.dims.nx, f.dims.n_eq);
     let n = nu + nx;
-    // H̃, g̃ and the stacked rows [D | d].
-    w.h.copy_from(&stage.hessian);
-    w.g.copy_from(&stage.gradient);
-    w.rows.view_mut((0, 0), (n_eq, n)).copy_from(&stage.equality);
-    w.rows.view_mut((0, n), (n_eq, 1)).copy_from(&stage.equality_offset);
-    w.gamma = n_eq;
-    if let Some(nx1) = next {
-        // H̃ = H + Fᵀ (P F), g̃ = g + Fᵀ (P f + p).
-        let f = View::of(&stage.dynamics);
-        gemm_nn(0.0, View::of(&nx1.p), f, ViewMut::of(&mut w.pf));
-        gemm_tn(1.0, f, View::of(&w.pf), ViewMut::of(&mut w.h));
-        w.pfp.copy_from(&nx1.pv);
-        gemv_n(1.0, View::of(&nx1.p), stage.dynamics_offset.as_slice(), w.pfp.as_mut_slice());
-        gemv_t(1.0, f, w.pfp.as_slice(), w.g.as_mut_slice());
-        let left = nx1.n_left();
-        if left > 0 {
-            let c = nx1.c.rows(0, left);
-            let mut block = w.rows.view_mut((n_eq, 0), (left, n));
-            block.gemm(1.0, &c, &stage.dynamics, 0.0);
-            let mut off = w.rows.column_mut(n);
-            let mut off = off.rows_mut(n_eq, left);
-            off.copy_from(&nx1.cv.rows(0, left));
-            off.gemv(1.0, &c, &stage.dynamics_offset, 1.0);
-            w.gamma += left;
-        }
+    for j in 0..n {
+        load(&mut s.h[j], stage.hessian.column(j).as_slice());
     }
-    eliminate(w);
-    if w.n_left() > nx {
+    load(&mut s.g, stage.gradient.as_slice());
+    f.gamma = n_eq;
+    for r in 0..n_eq {
+        let row = &mut s.rows[r];
+        *row = [0.0; P];
+        for j in 0..n {
+            row[j] = stage.equality[(r, j)];
+        }
+        row[n] = stage.equality_offset[r];
+    }
+    if let Some(nf) = next {
+        carry_back(s, stage, nf, n);
+        f.gamma += nf.n_left();
+    }
+    eliminate(s, f);
+    if f.n_left() > nx {
         return Err(KktError::RankDeficient { stage: k });
     }
-    reduce(w);
-    schur(w, k)
+    if f.gamma > 0 {
+        store_elimination(s, f);
+    }
+    reduce(s, f);
+    schur(s, f, k)
+}
+
+/// `H̃ = H + Fᵀ P F`, `g̃ = g + Fᵀ (P f + p)`, and the next stage's
+/// constraint-to-go carried to this stage's rows: `C F w + C f + c`.
+#[inline(always)]
+fn carry_back<const P: usize>(s: &mut Scratch<P>, stage: &LqStage, nf: &Factor, n: usize) {
+    let nx1 = nf.dims.nx;
+    for j in 0..n {
+        load(&mut s.f[j], stage.dynamics.column(j).as_slice());
+    }
+    load(&mut s.f_off, stage.dynamics_offset.as_slice());
+    for l in 0..nx1 {
+        load(&mut s.p_next[l], &nf.p[l * nx1..(l + 1) * nx1]);
+    }
+    mul_cols(&mut s.pf[..n], &s.p_next, &s.f[..n], nx1);
+    for j in 0..n {
+        for i in j..n {
+            let v = dot(&s.f[i], &s.pf[j]);
+            s.h[j][i] += v;
+            if i != j {
+                s.h[i][j] += v;
+            }
+        }
+    }
+    load(&mut s.pfp, &nf.pv);
+    for l in 0..nx1 {
+        let fl = s.f_off[l];
+        let pl = s.p_next[l];
+        axpy(&mut s.pfp, &pl, fl);
+    }
+    for i in 0..n {
+        s.g[i] += dot(&s.f[i], &s.pfp);
+    }
+    let n_eq = stage.dims.n_eq;
+    for r in 0..nf.n_left() {
+        load(&mut s.tmp, &nf.c[r * nx1..(r + 1) * nx1]);
+        let row = &mut s.rows[n_eq + r];
+        *row = [0.0; P];
+        for j in 0..n {
+            row[j] = dot(&s.tmp, &s.f[j]);
+        }
+        row[n] = dot(&s.tmp, &s.f_off) + nf.cv[r];
+    }
 }
 
 /// Equilibrate the stacked rows and eliminate the control columns with
-/// complete pivoting; sets `ρ`, the swaps, `M` and the constraint-to-go.
-fn eliminate(w: &mut StageWork) {
-    let (nu, nx) = (w.dims.nu, w.dims.nx);
+/// complete pivoting; sets `ρ`, the swaps, `U₁₁`, the multipliers, `M`
+/// and the constraint-to-go.
+#[inline(always)]
+fn eliminate<const P: usize>(s: &mut Scratch<P>, f: &mut Factor) {
+    let (nu, nx, gamma) = (f.dims.nu, f.dims.nx, f.gamma);
     let n = nu + nx;
-    let gamma = w.gamma;
-    for i in 0..gamma {
-        let big = (0..n).fold(0.0f64, |m, j| m.max(w.rows[(i, j)].abs()));
-        let s = if big > 0.0 { 1.0 / big } else { 1.0 };
-        w.row_scale[i] = s;
-        for j in 0..=n {
-            w.rows[(i, j)] *= s;
-        }
-    }
-    for (j, o) in w.order.iter_mut().enumerate() {
+    for (j, o) in f.order.iter_mut().enumerate() {
         *o = j;
+    }
+    f.rho = 0;
+    if gamma == 0 {
+        return;
+    }
+    for i in 0..gamma {
+        let big = s.rows[i][..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let sc = if big > 0.0 { 1.0 / big } else { 1.0 };
+        f.row_scale[i] = sc;
+        s.rows[i].iter_mut().for_each(|v| *v *= sc);
+        s.lmul[i] = [0.0; P];
     }
     let mut rho = 0;
     while rho < nu.min(gamma) {
         let (mut bi, mut bj, mut big) = (rho, rho, 0.0f64);
-        for j in rho..nu {
-            for i in rho..gamma {
-                let a = w.rows[(i, j)].abs();
-                if a > big {
-                    (bi, bj, big) = (i, j, a);
+        for (i, row) in s.rows[rho..gamma].iter().enumerate() {
+            for (j, v) in row[rho..nu].iter().enumerate() {
+                if v.abs() > big {
+                    (bi, bj, big) = (rho + i, rho + j, v.abs());
                 }
             }
         }
         if big <= RANK_TOLERANCE {
             break;
         }
-        w.rows.swap_rows(rho, bi);
-        w.rows.swap_columns(rho, bj);
-        w.order.swap(rho, bj);
-        w.row_swaps[rho] = bi;
-        w.col_swaps[rho] = bj;
-        let pivot = w.rows[(rho, rho)];
+        s.rows.swap(rho, bi);
+        s.lmul.swap(rho, bi);
+        for row in &mut s.rows[..gamma] {
+            row.swap(rho, bj);
+        }
+        f.order.swap(rho, bj);
+        f.row_swaps[rho] = bi;
+        let pivot_row = s.rows[rho];
         for i in rho + 1..gamma {
-            let l = w.rows[(i, rho)] / pivot;
-            w.rows[(i, rho)] = l;
-            for j in rho + 1..=n {
-                let v = w.rows[(rho, j)];
-                w.rows[(i, j)] -= l * v;
-            }
+            let l = s.rows[i][rho] / pivot_row[rho];
+            s.lmul[i][rho] = l;
+            axpy(&mut s.rows[i], &pivot_row, -l);
+            s.rows[i][rho] = 0.0;
         }
         rho += 1;
     }
-    w.rho = rho;
-    // u_a = −U₁₁⁻¹ [U₁₂ | (TD_x)₁ | (Td)₁] by back substitution.
-    let cols = n + 1 - rho;
-    for jc in 0..cols {
-        for i in (0..rho).rev() {
-            // m holds −U₁₁⁻¹ r: y_i = (r_i − Σ U_il y_l) / U_ii with y = −m.
-            let mut s = w.rows[(i, rho + jc)];
-            for l in i + 1..rho {
-                s += w.rows[(i, l)] * w.m[(l, jc)];
+    f.rho = rho;
+}
+
+/// Keep what the forward pass needs of the elimination: `U₁₁`, the
+/// multipliers, `M = −U₁₁⁻¹ [U₁₂ | (TD_x)₁ | (Td)₁]` and the rows left over.
+#[inline(always)]
+fn store_elimination<const P: usize>(s: &mut Scratch<P>, f: &mut Factor) {
+    let (nu, nx, gamma, rho) = (f.dims.nu, f.dims.nx, f.gamma, f.rho);
+    let n = nu + nx;
+    for i in 0..rho {
+        f.u11[i * rho..(i + 1) * rho].copy_from_slice(&s.rows[i][..rho]);
+    }
+    for i in 0..gamma {
+        f.lmul[i * rho..(i + 1) * rho].copy_from_slice(&s.lmul[i][..rho]);
+    }
+    // Rows of M by back substitution: y_i = (r_i − Σ_{l>i} U_il y_l) / U_ii, M = −y.
+    let width = n + 1 - rho;
+    let stride = nu + nx + 1;
+    for i in (0..rho).rev() {
+        s.tmp = [0.0; P];
+        s.tmp[..width].copy_from_slice(&s.rows[i][rho..=n]);
+        for l in i + 1..rho {
+            let uil = s.rows[i][l];
+            for (t, m) in s.tmp[..width]
+                .iter_mut()
+                .zip(&f.m[l * stride..l * stride + width])
+            {
+                *t += uil * m;
             }
-            w.m[(i, jc)] = -s / w.rows[(i, i)];
+        }
+        let d = s.rows[i][i];
+        for (m, t) in f.m[i * stride..i * stride + width]
+            .iter_mut()
+            .zip(&s.tmp[..width])
+        {
+            *m = -t / d;
         }
     }
-    // The rows left over: their x part and offset.
-    let left = gamma - rho;
-    for i in 0..left {
-        for j in 0..nx {
-            w.c[(i, j)] = w.rows[(rho + i, nu + j)];
-        }
-        w.cv[i] = w.rows[(rho + i, n)];
+    for i in 0..gamma - rho {
+        f.c[i * nx..(i + 1) * nx].copy_from_slice(&s.rows[rho + i][nu..n]);
+        f.cv[i] = s.rows[rho + i][n];
     }
 }
 
-/// The reduced Hessian and gradient over `(u_b, x)`: `Eᵀ H̃ E`, `Eᵀ (H̃ e₀ + g̃)`.
-fn reduce(w: &mut StageWork) {
-    let (nu, nx, rho) = (w.dims.nu, w.dims.nx, w.rho);
+/// The reduced matrix and gradient over `(u_b, x)`: `Eᵀ H̃ E`, `Eᵀ (H̃ e₀ + g̃)`.
+#[inline(always)]
+fn reduce<const P: usize>(s: &mut Scratch<P>, f: &Factor) {
+    let (nu, nx, rho) = (f.dims.nu, f.dims.nx, f.rho);
+    let n = nu + nx;
     let nb = nu - rho;
     let nr = nb + nx;
     if rho == 0 {
-        // Nothing eliminated: E is the identity.
-        w.reduced.copy_from(&w.h);
-        w.reduced_g.copy_from(&w.g);
+        s.red[..n].copy_from_slice(&s.h[..n]);
+        s.red_g = s.g;
         return;
     }
-    // E maps (u_b, x) to w in the original coordinates.
-    w.e.fill(0.0);
-    w.e0.fill(0.0);
+    let stride = nu + nx + 1;
+    s.e0 = [0.0; P];
+    for col in &mut s.e[..nr] {
+        *col = [0.0; P];
+    }
     for a in 0..rho {
-        let row = w.order[a];
+        let row = f.order[a];
         for j in 0..nr {
-            w.e[(row, j)] = w.m[(a, j)];
+            s.e[j][row] = f.m[a * stride + j];
         }
-        w.e0[row] = w.m[(a, nr)];
+        s.e0[row] = f.m[a * stride + nr];
     }
     for b in 0..nb {
-        w.e[(w.order[rho + b], b)] = 1.0;
+        s.e[b][f.order[rho + b]] = 1.0;
     }
     for j in 0..nx {
-        w.e[(nu + j, nb + j)] = 1.0;
+        s.e[nb + j][nu + j] = 1.0;
     }
-    let e = w.e.columns(0, nr);
-    let mut he = w.he.columns_mut(0, nr);
-    he.gemm(1.0, &w.h, &e, 0.0);
-    let mut red = w.reduced.view_mut((0, 0), (nr, nr));
-    red.gemm_tr(1.0, &e, &he, 0.0);
-    w.tmp_n.copy_from(&w.g);
-    w.tmp_n.gemv(1.0, &w.h, &w.e0, 1.0);
-    let mut rg = w.reduced_g.rows_mut(0, nr);
-    rg.gemv_tr(1.0, &e, &w.tmp_n, 0.0);
+    mul_cols(&mut s.he[..nr], &s.h[..n], &s.e[..nr], n);
+    for j in 0..nr {
+        for i in j..nr {
+            let v = dot(&s.e[i], &s.he[j]);
+            s.red[j][i] = v;
+            s.red[i][j] = v;
+        }
+    }
+    for col in &mut s.red[..nr] {
+        col[nr..].fill(0.0);
+    }
+    s.tmp = s.g;
+    for l in 0..n {
+        let (e0l, hl) = (s.e0[l], s.h[l]);
+        axpy(&mut s.tmp, &hl, e0l);
+    }
+    s.red_g = [0.0; P];
+    for i in 0..nr {
+        s.red_g[i] = dot(&s.e[i], &s.tmp);
+    }
 }
 
-/// Cholesky of `R̂`, the gain, the feed-forward and the cost-to-go.
-fn schur(w: &mut StageWork, k: usize) -> Result<(), KktError> {
-    let (nx, nb) = (w.dims.nx, w.nb());
+/// `nb` steps of a Cholesky factorisation of the reduced matrix: its
+/// leading block's factor `L`, `Y = Ŝᵀ L⁻ᵀ` below it, and in the trailing
+/// block the Schur complement `P`; then `K = −L⁻ᵀ Yᵀ`, `k`, `p`.
+#[inline(always)]
+fn schur<const P: usize>(s: &mut Scratch<P>, f: &mut Factor, k: usize) -> Result<(), KktError> {
+    let (nx, nb) = (f.dims.nx, f.nb());
     let nr = nb + nx;
-    // Cholesky in place of the leading nb × nb block (lower triangle).
     for j in 0..nb {
-        let mut d = w.reduced[(j, j)];
-        for l in 0..j {
-            d -= w.reduced[(j, l)] * w.reduced[(j, l)];
-        }
-        if !(d > 0.0) || !d.is_finite() {
+        let d = s.red[j][j];
+        if !(d > 0.0 && d.is_finite()) {
             return Err(KktError::NotPositiveDefinite { stage: k });
         }
         let d = d.sqrt();
-        w.reduced[(j, j)] = d;
-        for i in j + 1..nr {
-            let mut s = w.reduced[(i, j)];
-            for l in 0..j {
-                s -= w.reduced[(i, l)] * w.reduced[(j, l)];
-            }
-            w.reduced[(i, j)] = s / d;
+        // Column j becomes L's column: zero above the diagonal, scaled below.
+        s.red[j][..j].fill(0.0);
+        s.red[j][j] = d;
+        for v in &mut s.red[j][j + 1..nr] {
+            *v /= d;
+        }
+        let lj = s.red[j];
+        for c in j + 1..nr {
+            axpy(&mut s.red[c], &lj, -lj[c]);
         }
     }
-    // Rows nb.. of column j < nb now hold (S L⁻ᵀ)ᵀ: K = −L⁻ᵀ (L⁻¹ S).
-    for c in 0..nx {
-        for i in 0..nb {
-            w.gain[(i, c)] = w.reduced[(nb + c, i)];
+    // P from the trailing block (its lower triangle), made symmetric.
+    for jj in 0..nx {
+        for ii in jj..nx {
+            let v = s.red[nb + jj][nb + ii];
+            f.p[jj * nx + ii] = v;
+            f.p[ii * nx + jj] = v;
         }
     }
-    for i in 0..nb {
-        let mut s = w.reduced_g[i];
-        for l in 0..i {
-            s -= w.reduced[(i, l)] * w.ff[l];
+    // t = L⁻¹ r̂ and p = q̂ − Y t.
+    let mut t = [0.0f64; 64];
+    for b in 0..nb {
+        let mut v = s.red_g[b];
+        for l in 0..b {
+            v -= s.red[l][b] * t[l];
         }
-        w.ff[i] = s / w.reduced[(i, i)];
+        t[b] = v / s.red[b][b];
     }
-    // P = Q̂ − (L⁻¹S)ᵀ (L⁻¹S), p = q̂ − (L⁻¹S)ᵀ (L⁻¹ r̂): the lower-left part holds L⁻¹S transposed.
     for i in 0..nx {
-        for j in 0..=i {
-            let mut s = w.reduced[(nb + i, nb + j)];
-            for l in 0..nb {
-                s -= w.gain[(l, i)] * w.gain[(l, j)];
+        let mut v = s.red_g[nb + i];
+        for (b, tb) in t.iter().enumerate().take(nb) {
+            v -= s.red[b][nb + i] * tb;
+        }
+        f.pv[i] = v;
+    }
+    // K = −L⁻ᵀ Yᵀ and k = −L⁻ᵀ t, by back substitution (rows of K of length nx).
+    for b in (0..nb).rev() {
+        let lbb = s.red[b][b];
+        for i in 0..nx {
+            let mut v = s.red[b][nb + i];
+            for l in b + 1..nb {
+                v -= s.red[b][l] * f.gain[l * nx + i];
             }
-            w.p[(i, j)] = s;
-            w.p[(j, i)] = s;
+            f.gain[b * nx + i] = v / lbb;
         }
-        let mut s = w.reduced_g[nb + i];
-        for l in 0..nb {
-            s -= w.gain[(l, i)] * w.ff[l];
+        let mut v = t[b];
+        for l in b + 1..nb {
+            v -= s.red[b][l] * f.ff[l];
         }
-        w.pv[i] = s;
+        f.ff[b] = v / lbb;
     }
-    // Back substitution with Lᵀ: gain = −L⁻ᵀ (L⁻¹ S), ff = −L⁻ᵀ (L⁻¹ r̂).
-    for c in 0..nx {
-        for i in (0..nb).rev() {
-            let mut s = w.gain[(i, c)];
-            for l in i + 1..nb {
-                s -= w.reduced[(l, i)] * w.gain[(l, c)];
-            }
-            w.gain[(i, c)] = s / w.reduced[(i, i)];
-        }
-    }
-    for i in (0..nb).rev() {
-        let mut s = w.ff[i];
-        for l in i + 1..nb {
-            s -= w.reduced[(l, i)] * w.ff[l];
-        }
-        w.ff[i] = s / w.reduced[(i, i)];
-    }
-    negate_rows(&mut w.gain, nb, nx);
-    for i in 0..nb {
-        w.ff[i] = -w.ff[i];
-    }
+    // Both back substitutions solved for −K and −k.
+    f.gain[..nb * nx].iter_mut().for_each(|v| *v = -*v);
+    f.ff[..nb].iter_mut().for_each(|v| *v = -*v);
     Ok(())
 }
 
-fn negate_rows(m: &mut DMatrix<f64>, rows: usize, cols: usize) {
-    for c in 0..cols {
-        for r in 0..rows {
-            m[(r, c)] = -m[(r, c)];
-        }
-    }
-}
-
 /// `u` from `x` at one stage: `u_b = K x + k`, `u_a = M_b u_b + M_x x + m₀`.
-fn stage_controls(w: &StageWork, x: &DVector<f64>, u: &mut DVector<f64>) {
-    let (nu, nx, rho) = (w.dims.nu, w.dims.nx, w.rho);
+#[inline(always)]
+fn controls(f: &Factor, x: &[f64], u: &mut [f64]) {
+    let (nu, nx, rho) = (f.dims.nu, f.dims.nx, f.rho);
     let nb = nu - rho;
     for b in 0..nb {
-        let mut s = w.ff[b];
-        for c in 0..nx {
-            s += w.gain[(b, c)] * x[c];
-        }
-        u[w.order[rho + b]] = s;
+        let row = &f.gain[b * nx..(b + 1) * nx];
+        let v: f64 = row.iter().zip(x).map(|(g, x)| g * x).sum();
+        u[f.order[rho + b]] = f.ff[b] + v;
     }
+    let stride = nu + nx + 1;
     for a in 0..rho {
-        let mut s = w.m[(a, nb + nx)];
+        let m = &f.m[a * stride..a * stride + nb + nx + 1];
+        let mut v = m[nb + nx];
         for b in 0..nb {
-            s += w.m[(a, b)] * u[w.order[rho + b]];
+            v += m[b] * u[f.order[rho + b]];
         }
         for c in 0..nx {
-            s += w.m[(a, nb + c)] * x[c];
+            v += m[nb + c] * x[c];
         }
-        u[w.order[a]] = s;
+        u[f.order[a]] = v;
     }
 }
 
-/// The multipliers of stage `k`'s stacked rows from stationarity; writes
-/// `ν_k` and leaves `μ_{k+1}` in `w.theta[n_eq..γ]`. `theta[ρ..γ]` holds the
-/// multipliers of this stage's own constraint-to-go on entry (set by the
-/// previous stage; empty at stage 0).
-fn stage_multipliers(
-    w: &mut StageWork,
-    u: &DVector<f64>,
-    x: &DVector<f64>,
-    nu_out: &mut DVector<f64>,
+/// `x_{k+1} = F w + f`.
+#[inline(always)]
+fn step_state(stage: &LqStage, u: &[f64], x: &[f64], x_next: &mut [f64]) {
+    x_next.copy_from_slice(stage.dynamics_offset.as_slice());
+    for (j, wj) in u.iter().chain(x).enumerate() {
+        let col = &stage.dynamics.as_slice()[j * x_next.len()..(j + 1) * x_next.len()];
+        for (xi, fij) in x_next.iter_mut().zip(col) {
+            *xi += fij * wj;
+        }
+    }
+}
+
+/// Stage `k`'s multipliers from stationarity: `ν_k`, `λ_{k+1}`, and `μ_{k+1}`
+/// (in `s.mu`) for the next stage. `s.mu` holds `μ_k` on entry and `s.v`
+/// the next stage's `P x + p`.
+#[inline(always)]
+fn multipliers<const P: usize>(
+    s: &mut Scratch<P>,
+    f: &Factor,
+    stage: &LqStage,
+    next: Option<&Factor>,
+    sol: &mut LqSolution,
+    k: usize,
 ) {
-    let (nu, nx, n_eq, rho, gamma) = (w.dims.nu, w.dims.nx, w.dims.n_eq, w.rho, w.gamma);
-    // ∇Z = H̃ w + g̃ at the step.
-    w.tmp_n.copy_from(&w.g);
-    w.tmp_n.gemv(1.0, &w.h.columns(0, nu), u, 1.0);
-    w.tmp_n.gemv(1.0, &w.h.columns(nu, nx), x, 1.0);
-    // σ = −U₁₁⁻ᵀ ∇_{u_a} Z: forward substitution with U₁₁ᵀ.
-    for i in 0..rho {
-        let mut s = -w.tmp_n[w.order[i]];
-        for l in 0..i {
-            s -= w.rows[(l, i)] * w.theta[l];
+    let (nu, nx, n_eq, rho, gamma) = (f.dims.nu, f.dims.nx, f.dims.n_eq, f.rho, f.gamma);
+    let n = nu + nx;
+    if gamma > 0 {
+        // θ = (σ; μ_k): σ = −U₁₁⁻ᵀ ∇_{u_a} Z with ∇Z = H w + g + Fᵀ (P x⁺ + p).
+        if rho > 0 {
+            gradient_z(s, stage, next, sol, k, n);
         }
-        w.theta[i] = s / w.rows[(i, i)];
-    }
-    if rho == 0 && gamma == 0 {
-        return;
-    }
-    // θ → π = Sᵀ Pᵀ L̃⁻ᵀ θ (the rows were scaled, swapped, then eliminated).
-    for s in (0..rho).rev() {
-        let mut t = w.theta[s];
-        for i in s + 1..gamma {
-            t -= w.rows[(i, s)] * w.theta[i];
+        let theta = &mut s.theta[..gamma];
+        theta[rho..].copy_from_slice(&s.mu[..gamma - rho]);
+        for i in 0..rho {
+            let mut v = -s.grad[f.order[i]];
+            for l in 0..i {
+                v -= f.u11[l * rho + i] * theta[l];
+            }
+            theta[i] = v / f.u11[i * rho + i];
         }
-        w.theta[s] = t;
+        // π = S Pᵀ L̃⁻ᵀ θ: undo the elimination, the row swaps, the scaling.
+        for sx in (0..rho).rev() {
+            let mut t = theta[sx];
+            for i in sx + 1..gamma {
+                t -= f.lmul[i * rho + sx] * theta[i];
+            }
+            theta[sx] = t;
+        }
+        for sx in (0..rho).rev() {
+            theta.swap(sx, f.row_swaps[sx]);
+        }
+        for (t, sc) in theta.iter_mut().zip(&f.row_scale) {
+            *t *= sc;
+        }
+        sol.equality[k].copy_from_slice(&theta[..n_eq]);
     }
-    for s in (0..rho).rev() {
-        w.theta.swap_rows(s, w.row_swaps[s]);
+    if let Some(nf) = next {
+        let left = nf.n_left();
+        let nx1 = nf.dims.nx;
+        s.mu[..left].copy_from_slice(&s.theta[n_eq..n_eq + left]);
+        let lam = sol.dynamics[k].as_mut_slice();
+        lam.copy_from_slice(&s.v[..nx1]);
+        for r in 0..left {
+            let mu = s.mu[r];
+            for (li, ci) in lam.iter_mut().zip(&nf.c[r * nx1..(r + 1) * nx1]) {
+                *li += ci * mu;
+            }
+        }
     }
-    for i in 0..gamma {
-        w.theta[i] *= w.row_scale[i];
+}
+
+/// `∇Z = H w + g + Fᵀ (P x⁺ + p)` at stage `k`'s step, into `s.grad`.
+#[inline(always)]
+fn gradient_z<const P: usize>(
+    s: &mut Scratch<P>,
+    stage: &LqStage,
+    next: Option<&Factor>,
+    sol: &LqSolution,
+    k: usize,
+    n: usize,
+) {
+    let grad = &mut s.grad[..n];
+    grad.copy_from_slice(stage.gradient.as_slice());
+    let w = sol.u[k].iter().chain(sol.x[k].iter());
+    for (j, wj) in w.enumerate() {
+        for (gi, hij) in grad.iter_mut().zip(stage.hessian.column(j).iter()) {
+            *gi += hij * wj;
+        }
     }
-    nu_out.copy_from(&w.theta.rows(0, n_eq));
+    if let Some(nf) = next {
+        let v = &s.v[..nf.dims.nx];
+        for (j, gj) in grad.iter_mut().enumerate() {
+            let col = stage.dynamics.column(j);
+            *gj += col.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+        }
+    }
 }
