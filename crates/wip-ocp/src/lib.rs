@@ -5,8 +5,14 @@
 #![warn(missing_docs)]
 
 mod dense;
+mod ip;
 mod lq;
+mod problem;
 mod riccati;
 
 pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
+pub use ip::{InteriorPoint, Iterate, Outcome, Settings, Status};
+pub use problem::{
+    DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StagePoint, StageShape, StageWeights,
+};
 pub use riccati::{KktError, Riccati, MAX_STAGE_SIZE};

@@ -77,10 +77,17 @@ impl LqStage {
 }
 
 /// The whole subproblem: the stages in order.
+///
+/// With `equality_regularisation` `δ > 0` the equality rows are relaxed to
+/// `E w + e = δ ν` (IPOPT's `−δ_c I` block): the recursion then adds them
+/// as the penalty `|E w + e|² / (2δ)` instead of eliminating them, which
+/// stays solvable when the rows are linearly dependent.
 #[derive(Debug, Clone)]
 pub struct LqProblem {
     /// Stage `k`'s blocks.
     pub stages: Vec<LqStage>,
+    /// `δ` (0: the equality rows hold exactly).
+    pub equality_regularisation: f64,
 }
 
 impl LqProblem {
@@ -89,7 +96,10 @@ impl LqProblem {
         let stages = (0..dims.len())
             .map(|k| LqStage::zeros(dims[k], dims.get(k + 1).map_or(0, |d| d.nx)))
             .collect();
-        LqProblem { stages }
+        LqProblem {
+            stages,
+            equality_regularisation: 0.0,
+        }
     }
 
     /// Every stage's sizes.

@@ -69,6 +69,10 @@ const RANK_TOLERANCE: f64 = 1e-10;
 struct Factor {
     dims: StageDims,
     nx_next: usize,
+    /// The stage's own equality rows among the stacked ones (0 when they are penalised),
+    /// and the penalty's `δ` (0 when they are not).
+    own_rows: usize,
+    delta: f64,
     /// Stacked rows `γ`, eliminated `ρ`.
     gamma: usize,
     rho: usize,
@@ -100,6 +104,8 @@ impl Factor {
         Factor {
             dims,
             nx_next,
+            own_rows: dims.n_eq,
+            delta: 0.0,
             gamma: 0,
             rho: 0,
             order: (0..nu).collect(),
@@ -301,7 +307,8 @@ impl<const P: usize> Recursion<P> {
         }
         for k in (0..self.factors.len()).rev() {
             let (head, tail) = self.factors.split_at_mut(k + 1);
-            backward(&mut self.s, &mut head[k], &lq.stages[k], tail.first(), k)?;
+            let delta = lq.equality_regularisation;
+            backward(&mut self.s, &mut head[k], &lq.stages[k], tail.first(), k, delta)?;
         }
         if self.factors[0].n_left() > 0 {
             return Err(KktError::RankDeficient { stage: 0 });
@@ -350,13 +357,22 @@ fn backward<const P: usize>(
     stage: &LqStage,
     next: Option<&Factor>,
     k: usize,
+    delta: f64,
 ) -> Result<(), KktError> {
-    let (nu, nx, n_eq) = (f.dims.nu, f.dims.nx, f.dims.n_eq);
+    let (nu, nx) = (f.dims.nu, f.dims.nx);
     let n = nu + nx;
     for j in 0..n {
         load(&mut s.h[j], stage.hessian.column(j).as_slice());
     }
     load(&mut s.g, stage.gradient.as_slice());
+    let n_eq = if delta > 0.0 {
+        penalise_equalities(s, stage, n, delta);
+        0
+    } else {
+        f.dims.n_eq
+    };
+    f.own_rows = n_eq;
+    f.delta = delta;
     f.gamma = n_eq;
     for r in 0..n_eq {
         let row = &mut s.rows[r];
@@ -367,7 +383,7 @@ fn backward<const P: usize>(
         row[n] = stage.equality_offset[r];
     }
     if let Some(nf) = next {
-        carry_back(s, stage, nf, n);
+        carry_back(s, stage, nf, n, n_eq);
         f.gamma += nf.n_left();
     }
     eliminate(s, f);
@@ -381,10 +397,34 @@ fn backward<const P: usize>(
     schur(s, f, k)
 }
 
+/// The relaxed equality rows as a penalty: `H += Eᵀ E / δ`, `g += Eᵀ e / δ`.
+#[inline(always)]
+fn penalise_equalities<const P: usize>(s: &mut Scratch<P>, stage: &LqStage, n: usize, delta: f64) {
+    let e = &stage.equality;
+    for r in 0..e.nrows() {
+        let er = stage.equality_offset[r] / delta;
+        for j in 0..n {
+            let a = e[(r, j)] / delta;
+            if a != 0.0 {
+                for i in 0..n {
+                    s.h[j][i] += a * e[(r, i)];
+                }
+            }
+            s.g[j] += e[(r, j)] * er;
+        }
+    }
+}
+
 /// `H̃ = H + Fᵀ P F`, `g̃ = g + Fᵀ (P f + p)`, and the next stage's
 /// constraint-to-go carried to this stage's rows: `C F w + C f + c`.
 #[inline(always)]
-fn carry_back<const P: usize>(s: &mut Scratch<P>, stage: &LqStage, nf: &Factor, n: usize) {
+fn carry_back<const P: usize>(
+    s: &mut Scratch<P>,
+    stage: &LqStage,
+    nf: &Factor,
+    n: usize,
+    n_eq: usize,
+) {
     let nx1 = nf.dims.nx;
     for j in 0..n {
         load(&mut s.f[j], stage.dynamics.column(j).as_slice());
@@ -412,7 +452,6 @@ fn carry_back<const P: usize>(s: &mut Scratch<P>, stage: &LqStage, nf: &Factor, 
     for i in 0..n {
         s.g[i] += dot(&s.f[i], &s.pfp);
     }
-    let n_eq = stage.dims.n_eq;
     for r in 0..nf.n_left() {
         load(&mut s.tmp, &nf.c[r * nx1..(r + 1) * nx1]);
         let row = &mut s.rows[n_eq + r];
@@ -688,8 +727,19 @@ fn multipliers<const P: usize>(
     sol: &mut LqSolution,
     k: usize,
 ) {
-    let (nu, nx, n_eq, rho, gamma) = (f.dims.nu, f.dims.nx, f.dims.n_eq, f.rho, f.gamma);
+    let (nu, nx, n_eq, rho, gamma) = (f.dims.nu, f.dims.nx, f.own_rows, f.rho, f.gamma);
     let n = nu + nx;
+    if f.delta > 0.0 {
+        // Relaxed rows: ν = (E w + e) / δ.
+        let nu_k = sol.equality[k].as_mut_slice();
+        nu_k.copy_from_slice(stage.equality_offset.as_slice());
+        for (j, wj) in sol.u[k].iter().chain(sol.x[k].iter()).enumerate() {
+            for (v, e) in nu_k.iter_mut().zip(stage.equality.column(j).iter()) {
+                *v += e * wj;
+            }
+        }
+        nu_k.iter_mut().for_each(|v| *v /= f.delta);
+    }
     if gamma > 0 {
         // θ = (σ; μ_k): σ = −U₁₁⁻ᵀ ∇_{u_a} Z with ∇Z = H w + g + Fᵀ (P x⁺ + p).
         if rho > 0 {

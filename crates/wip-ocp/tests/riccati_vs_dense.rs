@@ -276,3 +276,48 @@ fn the_recursion_reports_wrong_inertia_exactly_when_the_dense_matrix_has_it() {
     assert!(accepted > 20 && refused > 20, "{accepted} accepted, {refused} refused");
 }
 
+
+#[test]
+fn relaxed_equalities_match_the_dense_solve_with_the_minus_delta_block() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(99);
+    for case in 0..200 {
+        let dims = random_dims(&mut rng);
+        let mut lq = random_problem(&mut rng, &dims, true);
+        let delta = 10f64.powf(rng.gen_range(-6.0..0.0));
+        lq.equality_regularisation = delta;
+        let x0 = DVector::from_fn(dims[0].nx, |_, _| rng.gen_range(-1.0..1.0));
+        let (mut kkt, rhs, l) = dense_kkt(&lq, &x0);
+        for (k, d) in dims.iter().enumerate() {
+            for r in 0..d.n_eq {
+                let i = l.n + l.eq_row[k] + r;
+                kkt[(i, i)] = -delta;
+            }
+        }
+        let mut ric = Riccati::new(&dims);
+        ric.factor(&lq).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        let mut sol = LqSolution::zeros(&dims);
+        ric.solve(&lq, &x0, &mut sol);
+        let dense = kkt.lu().solve(&rhs).unwrap();
+        let worst = compare(&sol, &dense, &l, &dims);
+        assert!(worst < 1e-7, "case {case} δ {delta:e}: differs by {worst:e}");
+    }
+}
+
+#[test]
+fn dependent_rows_are_refused_exactly_and_solved_relaxed() {
+    // Two stages, one control: the goal fixes both states, which one control cannot do.
+    let dims = [
+        StageDims { nu: 1, nx: 2, n_eq: 0 },
+        StageDims { nu: 0, nx: 2, n_eq: 2 },
+    ];
+    let mut lq = LqProblem::zeros(&dims);
+    lq.stages[0].hessian = DMatrix::identity(3, 3);
+    lq.stages[1].hessian = DMatrix::identity(2, 2);
+    lq.stages[0].dynamics = DMatrix::from_row_slice(2, 3, &[1.0, 1.0, 0.0, 0.0, 0.0, 1.0]);
+    lq.stages[1].equality = DMatrix::identity(2, 2);
+    lq.stages[1].equality_offset = DVector::from_vec(vec![-1.0, -1.0]);
+    let mut ric = Riccati::new(&dims);
+    assert_eq!(ric.factor(&lq), Err(KktError::RankDeficient { stage: 0 }));
+    lq.equality_regularisation = 1e-8;
+    assert_eq!(ric.factor(&lq), Ok(()));
+}

@@ -1,0 +1,109 @@
+//! The primal-dual point of the interior point: every quantity per stage.
+
+use crate::problem::OcpShape;
+use nalgebra::DVector;
+
+/// A primal-dual point of a stage-wise OCP.
+///
+/// Multipliers belong to the Lagrangian
+/// `Σ ℓ_k + λ_kᵀ (dynamics rows of k) + ν_kᵀ e_k + η_kᵀ (g_k − s_k)`
+/// with the dynamics rows `f_k(w_k) − x_{k+1}` (explicit) or `r_k`
+/// (implicit); `z` are the bound multipliers of `w`, `v` of the slacks `s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Iterate {
+    /// `w_k = (u_k, x_k)`; the `x_0` part of stage 0 is the initial state.
+    pub w: Vec<DVector<f64>>,
+    /// Slacks of the inequality rows.
+    pub s: Vec<DVector<f64>>,
+    /// Dynamics multipliers of stage `k` (`nx_{k+1}`; none for the last stage).
+    pub dynamics: Vec<DVector<f64>>,
+    /// Equality multipliers.
+    pub equality: Vec<DVector<f64>>,
+    /// Inequality multipliers.
+    pub inequality: Vec<DVector<f64>>,
+    /// Multipliers of `w`'s lower and upper bounds (0 where there is none).
+    pub z_lower: Vec<DVector<f64>>,
+    /// See `z_lower`.
+    pub z_upper: Vec<DVector<f64>>,
+    /// Multipliers of the slacks' lower and upper bounds.
+    pub v_lower: Vec<DVector<f64>>,
+    /// See `v_lower`.
+    pub v_upper: Vec<DVector<f64>>,
+}
+
+impl Iterate {
+    /// Zeros of `shape`'s sizes.
+    pub fn zeros(shape: &OcpShape) -> Iterate {
+        let per = |f: &dyn Fn(usize) -> usize| -> Vec<DVector<f64>> {
+            (0..shape.len()).map(|k| DVector::zeros(f(k))).collect()
+        };
+        let st = &shape.stages;
+        Iterate {
+            w: per(&|k| st[k].n()),
+            s: per(&|k| st[k].n_ineq),
+            dynamics: (0..shape.len().saturating_sub(1))
+                .map(|k| DVector::zeros(shape.nx_next(k)))
+                .collect(),
+            equality: per(&|k| st[k].n_eq),
+            inequality: per(&|k| st[k].n_ineq),
+            z_lower: per(&|k| st[k].n()),
+            z_upper: per(&|k| st[k].n()),
+            v_lower: per(&|k| st[k].n_ineq),
+            v_upper: per(&|k| st[k].n_ineq),
+        }
+    }
+
+    /// Whether its sizes are `shape`'s.
+    pub fn fits(&self, shape: &OcpShape) -> bool {
+        let z = Iterate::zeros(shape);
+        let same = |a: &[DVector<f64>], b: &[DVector<f64>]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.len() == y.len())
+        };
+        same(&self.w, &z.w)
+            && same(&self.s, &z.s)
+            && same(&self.dynamics, &z.dynamics)
+            && same(&self.equality, &z.equality)
+            && same(&self.inequality, &z.inequality)
+            && same(&self.z_lower, &z.z_lower)
+            && same(&self.z_upper, &z.z_upper)
+            && same(&self.v_lower, &z.v_lower)
+            && same(&self.v_upper, &z.v_upper)
+    }
+
+    /// `self += α d` on the primal part (`w`, `s`).
+    pub(crate) fn add_primal(&mut self, alpha: f64, d: &Iterate) {
+        axpy_all(&mut self.w, alpha, &d.w);
+        axpy_all(&mut self.s, alpha, &d.s);
+    }
+
+    /// `self += α d` on the constraint multipliers.
+    pub(crate) fn add_multipliers(&mut self, alpha: f64, d: &Iterate) {
+        axpy_all(&mut self.dynamics, alpha, &d.dynamics);
+        axpy_all(&mut self.equality, alpha, &d.equality);
+        axpy_all(&mut self.inequality, alpha, &d.inequality);
+    }
+
+    /// `self += α d` on the bound multipliers.
+    pub(crate) fn add_bound_multipliers(&mut self, alpha: f64, d: &Iterate) {
+        axpy_all(&mut self.z_lower, alpha, &d.z_lower);
+        axpy_all(&mut self.z_upper, alpha, &d.z_upper);
+        axpy_all(&mut self.v_lower, alpha, &d.v_lower);
+        axpy_all(&mut self.v_upper, alpha, &d.v_upper);
+    }
+
+    /// Copy `other`'s primal part (`w`, `s`) into `self`.
+    pub(crate) fn copy_primal(&mut self, other: &Iterate) {
+        for (a, b) in self.w.iter_mut().zip(&other.w) {
+            a.copy_from(b);
+        }
+        for (a, b) in self.s.iter_mut().zip(&other.s) {
+            a.copy_from(b);
+        }
+    }
+}
+
+fn axpy_all(y: &mut [DVector<f64>], alpha: f64, x: &[DVector<f64>]) {
+    for (a, b) in y.iter_mut().zip(x) {
+        a.axpy(alpha, b, 1.0);
+    }
+}

@@ -1,0 +1,291 @@
+//! The Newton step of the barrier problem: the primal-dual system condensed
+//! to the stage-wise [`LqProblem`] the Riccati recursion solves, and the
+//! full step recovered from its solution.
+//!
+//! Bounds enter as `Σ = Z/(w − l) + Z_U/(u − w)` on the Hessian's diagonal
+//! and `∓μ/(distance)` in the gradient (IPOPT's primal-dual system). An
+//! inequality row `g(w) − s = 0` is condensed with its slack: `Jᵀ Σ_s J` on
+//! the Hessian and `Jᵀ (Σ_s (g − s) + ∇_s φ)` in the gradient, so it stays
+//! inside its stage. Implicit dynamics `r(w, x⁺) = 0` are solved for the
+//! step of `x⁺` through an LU factorisation of `∂r/∂x⁺`:
+//! `F = −(∂r/∂x⁺)⁻¹ ∂r/∂w`, `f = −(∂r/∂x⁺)⁻¹ r`; the recursion's multiplier
+//! `λ̂` of `F w + f − x⁺` is `−(∂r/∂x⁺)ᵀ λ_r`.
+//!
+//! The gradient leaves out `Jᵀ y`, so the recursion's multipliers are the
+//! new ones, not their steps.
+
+use super::{Bounds, Evals};
+use crate::ip::iterate::Iterate;
+use crate::ip::measure::n_free;
+use crate::lq::{LqProblem, LqSolution};
+use crate::problem::{DynamicsForm, OcpShape};
+use nalgebra::DMatrix;
+
+/// Why `∂r/∂x⁺` could not be factorised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct SingularNext {
+    pub stage: usize,
+}
+
+/// LU factors of `∂r_k/∂x_{k+1}` (implicit dynamics), one per stage.
+#[derive(Debug, Clone)]
+pub(crate) struct NextFactors {
+    lu: Vec<DMatrix<f64>>,
+    piv: Vec<Vec<usize>>,
+}
+
+impl NextFactors {
+    pub fn new(shape: &OcpShape) -> NextFactors {
+        let k_dyn = shape.len() - 1;
+        let n = |k: usize| shape.nx_next(k);
+        NextFactors {
+            lu: (0..k_dyn).map(|k| DMatrix::zeros(n(k), n(k))).collect(),
+            piv: (0..k_dyn).map(|k| vec![0; n(k)]).collect(),
+        }
+    }
+
+    /// Factorise `a` in place for stage `k` (partial pivoting).
+    fn factor(&mut self, k: usize, a: &DMatrix<f64>) -> Result<(), SingularNext> {
+        let lu = &mut self.lu[k];
+        lu.copy_from(a);
+        let n = lu.nrows();
+        let scale = lu.amax().max(f64::MIN_POSITIVE);
+        for j in 0..n {
+            let (mut p, mut big) = (j, 0.0);
+            for i in j..n {
+                if lu[(i, j)].abs() > big {
+                    (p, big) = (i, lu[(i, j)].abs());
+                }
+            }
+            if !(big > 1e-14 * scale) {
+                return Err(SingularNext { stage: k });
+            }
+            self.piv[k][j] = p;
+            lu.swap_rows(j, p);
+            let d = lu[(j, j)];
+            for i in j + 1..n {
+                let l = lu[(i, j)] / d;
+                lu[(i, j)] = l;
+                for c in j + 1..n {
+                    let v = lu[(j, c)];
+                    lu[(i, c)] -= l * v;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `b ← A⁻¹ b` for stage `k`'s factor.
+    fn solve(&self, k: usize, b: &mut [f64]) {
+        let lu = &self.lu[k];
+        let n = lu.nrows();
+        for j in 0..n {
+            b.swap(j, self.piv[k][j]);
+        }
+        for j in 0..n {
+            let bj = b[j];
+            for i in j + 1..n {
+                b[i] -= lu[(i, j)] * bj;
+            }
+        }
+        for j in (0..n).rev() {
+            b[j] /= lu[(j, j)];
+            let bj = b[j];
+            for i in 0..j {
+                b[i] -= lu[(i, j)] * bj;
+            }
+        }
+    }
+
+    /// `b ← A⁻ᵀ b` for stage `k`'s factor.
+    fn solve_transposed(&self, k: usize, b: &mut [f64]) {
+        let lu = &self.lu[k];
+        let n = lu.nrows();
+        for j in 0..n {
+            let mut v = b[j];
+            for i in 0..j {
+                v -= lu[(i, j)] * b[i];
+            }
+            b[j] = v / lu[(j, j)];
+        }
+        for j in (0..n).rev() {
+            let mut v = b[j];
+            for i in j + 1..n {
+                v -= lu[(i, j)] * b[i];
+            }
+            b[j] = v;
+        }
+        for j in (0..n).rev() {
+            b.swap(j, self.piv[k][j]);
+        }
+    }
+}
+
+/// The barrier terms of one variable: `(Σ, −μ/(x − l) + μ/(u − x))`.
+#[inline]
+fn barrier(x: f64, l: f64, u: f64, zl: f64, zu: f64, mu: f64) -> (f64, f64) {
+    let (mut sigma, mut grad) = (0.0, 0.0);
+    if l.is_finite() {
+        let d = x - l;
+        sigma += zl / d;
+        grad -= mu / d;
+    }
+    if u.is_finite() {
+        let d = u - x;
+        sigma += zu / d;
+        grad += mu / d;
+    }
+    (sigma, grad)
+}
+
+/// Everything the condensed system needs besides the problem's evaluations.
+pub(crate) struct Condense<'a> {
+    pub shape: &'a OcpShape,
+    pub bounds: &'a Bounds,
+    pub evals: &'a Evals,
+    pub hessians: &'a [DMatrix<f64>],
+    pub it: &'a Iterate,
+    pub mu: f64,
+    pub delta_w: f64,
+}
+
+/// Fill `lq` with the condensed Newton system at `c.it`.
+pub(crate) fn build_lq(
+    c: &Condense,
+    lq: &mut LqProblem,
+    next: &mut NextFactors,
+) -> Result<(), SingularNext> {
+    let shape = c.shape;
+    for k in 0..shape.len() {
+        let st = shape.stages[k];
+        let e = &c.evals[k];
+        let stage = &mut lq.stages[k];
+        stage.hessian.copy_from(&c.hessians[k]);
+        stage.gradient.copy_from(&e.cost_gradient);
+        for i in 0..n_free(shape, k) {
+            let (sigma, grad) = barrier(
+                c.it.w[k][i],
+                c.bounds.wl[k][i],
+                c.bounds.wu[k][i],
+                c.it.z_lower[k][i],
+                c.it.z_upper[k][i],
+                c.mu,
+            );
+            stage.hessian[(i, i)] += sigma + c.delta_w;
+            stage.gradient[i] += grad;
+        }
+        for i in 0..st.n_ineq {
+            let (sigma, grad_s) = barrier(
+                c.it.s[k][i],
+                c.bounds.gl[k][i],
+                c.bounds.gu[k][i],
+                c.it.v_lower[k][i],
+                c.it.v_upper[k][i],
+                c.mu,
+            );
+            let row = e.inequality_jacobian.row(i);
+            let weight = sigma * (e.inequality[i] - c.it.s[k][i]) + grad_s;
+            stage.gradient.axpy(weight, &row.transpose(), 1.0);
+            stage.hessian.ger(sigma, &row.transpose(), &row.transpose(), 1.0);
+        }
+        stage.equality.copy_from(&e.equality_jacobian);
+        stage.equality_offset.copy_from(&e.equality);
+        if k + 1 < shape.len() {
+            dynamics_blocks(c, k, stage, next)?;
+        }
+    }
+    Ok(())
+}
+
+/// `F` and `f` of stage `k`.
+fn dynamics_blocks(
+    c: &Condense,
+    k: usize,
+    stage: &mut crate::lq::LqStage,
+    next: &mut NextFactors,
+) -> Result<(), SingularNext> {
+    let e = &c.evals[k];
+    let nu1 = c.shape.stages[k + 1].nu;
+    match c.shape.dynamics {
+        DynamicsForm::Explicit => {
+            stage.dynamics.copy_from(&e.dynamics_jacobian);
+            stage.dynamics_offset.copy_from(&e.dynamics);
+            stage.dynamics_offset -= c.it.w[k + 1].rows(nu1, c.shape.stages[k + 1].nx);
+        }
+        DynamicsForm::Implicit => {
+            next.factor(k, &e.dynamics_jacobian_next)?;
+            stage.dynamics.copy_from(&e.dynamics_jacobian);
+            let rows = stage.dynamics.nrows();
+            for col in stage.dynamics.as_mut_slice().chunks_exact_mut(rows) {
+                next.solve(k, col);
+            }
+            stage.dynamics.neg_mut();
+            stage.dynamics_offset.copy_from(&e.dynamics);
+            next.solve(k, stage.dynamics_offset.as_mut_slice());
+            stage.dynamics_offset.neg_mut();
+        }
+    }
+    Ok(())
+}
+
+/// The full step from the recursion's solution: `d.w`, `d.s`, the
+/// multipliers' steps and the bound multipliers' steps.
+pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d: &mut Iterate) {
+    let shape = c.shape;
+    for k in 0..shape.len() {
+        let st = shape.stages[k];
+        let e = &c.evals[k];
+        d.w[k].rows_mut(0, st.nu).copy_from(&sol.u[k]);
+        if k == 0 {
+            d.w[k].rows_mut(st.nu, st.nx).fill(0.0);
+        } else {
+            d.w[k].rows_mut(st.nu, st.nx).copy_from(&sol.x[k]);
+        }
+        if k + 1 < shape.len() {
+            let dl = &mut d.dynamics[k];
+            dl.copy_from(&sol.dynamics[k]);
+            if shape.dynamics == DynamicsForm::Implicit {
+                next.solve_transposed(k, dl.as_mut_slice());
+                dl.neg_mut();
+            }
+            *dl -= &c.it.dynamics[k];
+        }
+        d.equality[k].copy_from(&sol.equality[k]);
+        d.equality[k] -= &c.it.equality[k];
+        for i in 0..n_free(shape, k) {
+            let (x, l, u) = (c.it.w[k][i], c.bounds.wl[k][i], c.bounds.wu[k][i]);
+            let dx = d.w[k][i];
+            d.z_lower[k][i] = if l.is_finite() {
+                let dist = x - l;
+                c.mu / dist - c.it.z_lower[k][i] - c.it.z_lower[k][i] / dist * dx
+            } else {
+                0.0
+            };
+            d.z_upper[k][i] = if u.is_finite() {
+                let dist = u - x;
+                c.mu / dist - c.it.z_upper[k][i] + c.it.z_upper[k][i] / dist * dx
+            } else {
+                0.0
+            };
+        }
+        for i in 0..st.n_ineq {
+            let ds = e.inequality_jacobian.row(i).dot(&d.w[k].transpose())
+                + (e.inequality[i] - c.it.s[k][i]);
+            d.s[k][i] = ds;
+            let (s, l, u) = (c.it.s[k][i], c.bounds.gl[k][i], c.bounds.gu[k][i]);
+            let (vl, vu) = (c.it.v_lower[k][i], c.it.v_upper[k][i]);
+            let (sigma, grad_s) = barrier(s, l, u, vl, vu, c.mu);
+            d.inequality[k][i] = sigma * ds + grad_s - c.it.inequality[k][i];
+            d.v_lower[k][i] = if l.is_finite() {
+                c.mu / (s - l) - vl - vl / (s - l) * ds
+            } else {
+                0.0
+            };
+            d.v_upper[k][i] = if u.is_finite() {
+                c.mu / (u - s) - vu + vu / (u - s) * ds
+            } else {
+                0.0
+            };
+        }
+    }
+}
