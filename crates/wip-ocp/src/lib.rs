@@ -13,6 +13,6 @@ mod riccati;
 pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
 pub use ip::{InteriorPoint, Iterate, Outcome, Settings, Status};
 pub use problem::{
-    DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StagePoint, StageShape, StageWeights,
+    DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StageHessian, StageShape,
 };
 pub use riccati::{KktError, Riccati, MAX_STAGE_SIZE};

@@ -10,15 +10,17 @@
 //! s.t. dynamics of stage k (k < K − 1), either
 //!        explicit:  x_{k+1} = f_k(w_k)
 //!        implicit:  r_k(w_k, x_{k+1}) = 0
-//!      e_k(w_k) = 0                      (n_eq rows)
-//!      gl_k ≤ g_k(w_k) ≤ gu_k            (n_ineq rows)
-//!      wl_k ≤ w_k ≤ wu_k                 (bounds; ±∞ for none)
+//!      e_k(w_k) = 0                          (n_eq rows)
+//!      gl_k ≤ g_k(w_k, x_{k+1}) ≤ gu_k       (n_ineq rows)
+//!      wl_k ≤ w_k ≤ wu_k                     (bounds; ±∞ for none)
 //! ```
 //!
 //! An implicit `r_k` must be solvable for `x_{k+1}` (`∂r_k/∂x_{k+1}`
-//! invertible) and have no second derivative coupling `w_k` with `x_{k+1}`:
-//! the Newton step eliminates `x_{k+1}` per stage and the Hessian stays
-//! block-diagonal by stage.
+//! invertible). Inequality rows may reach into the next stage's state (a
+//! row on the chord between two nodes, say): the Newton step substitutes
+//! the linearised dynamics `dx_{k+1} = F dw_k + f` into them and into the
+//! Hessian's `(w_k, x_{k+1})` block, which is exact because the step
+//! satisfies the linearised dynamics, and keeps every block inside its stage.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -112,10 +114,12 @@ pub struct StageEval {
     pub equality: DVector<f64>,
     /// `∂e_k/∂w_k`.
     pub equality_jacobian: DMatrix<f64>,
-    /// `g_k(w_k)` and its Jacobian (`n_ineq × n`).
+    /// `g_k(w_k, x_{k+1})`.
     pub inequality: DVector<f64>,
-    /// `∂g_k/∂w_k`.
+    /// `∂g_k/∂w_k` (`n_ineq × n`).
     pub inequality_jacobian: DMatrix<f64>,
+    /// `∂g_k/∂x_{k+1}` (`n_ineq × nx_next`).
+    pub inequality_jacobian_next: DMatrix<f64>,
 }
 
 impl StageEval {
@@ -134,35 +138,32 @@ impl StageEval {
             equality_jacobian: DMatrix::zeros(s.n_eq, n),
             inequality: DVector::zeros(s.n_ineq),
             inequality_jacobian: DMatrix::zeros(s.n_ineq, n),
+            inequality_jacobian_next: DMatrix::zeros(s.n_ineq, nx1),
         }
     }
 }
 
-/// The multipliers the Hessian of stage `k` is weighted with.
-#[derive(Debug, Clone, Copy)]
-pub struct StageWeights<'a> {
-    /// The objective's factor.
-    pub objective: f64,
-    /// Stage `k`'s dynamics rows (`nx_next`; empty at the last stage).
-    pub dynamics: &'a [f64],
-    /// Implicit only: stage `k − 1`'s dynamics rows, whose `x_k` part is curved too (empty at stage 0).
-    pub dynamics_prev: &'a [f64],
-    /// The equality rows.
-    pub equality: &'a [f64],
-    /// The inequality rows.
-    pub inequality: &'a [f64],
+/// One stage's part of the Lagrangian's Hessian: the block of `w_k` and
+/// the block coupling `w_k` with `x_{k+1}`, each summing every term of the
+/// whole Lagrangian (the `x_k` part of `w_k` includes the previous stage's
+/// rows' curvature in `x_k`).
+#[derive(Debug, Clone)]
+pub struct StageHessian {
+    /// `∂²L/∂w_k²` (`n × n`, both triangles).
+    pub ww: DMatrix<f64>,
+    /// `∂²L/∂w_k ∂x_{k+1}` (`n × nx_next`).
+    pub wx: DMatrix<f64>,
 }
 
-/// Where one stage's variables sit: `w_k`, and for the implicit form the
-/// neighbours the evaluation may need.
-#[derive(Debug, Clone, Copy)]
-pub struct StagePoint<'a> {
-    /// `w_k = (u_k, x_k)`.
-    pub w: &'a [f64],
-    /// `x_{k+1}` (empty at the last stage).
-    pub x_next: &'a [f64],
-    /// `w_{k−1}` (empty at stage 0).
-    pub w_prev: &'a [f64],
+impl StageHessian {
+    /// Zeros for stage `k` of `shape`.
+    pub fn zeros(shape: &OcpShape, k: usize) -> StageHessian {
+        let n = shape.stages[k].n();
+        StageHessian {
+            ww: DMatrix::zeros(n, n),
+            wx: DMatrix::zeros(n, shape.nx_next(k)),
+        }
+    }
 }
 
 /// An evaluation that could not be done at this point (a trial point
@@ -176,7 +177,12 @@ pub struct EvalError {
     pub message: String,
 }
 
-/// A stage-wise OCP.
+/// A stage-wise OCP, evaluated a whole trajectory at a time (an
+/// implementation may batch, cache or parallelise across stages).
+///
+/// The Lagrangian whose Hessian is asked for is
+/// `σ Σ ℓ_k + Σ λ_kᵀ (dynamics rows of k) + Σ ν_kᵀ e_k + Σ η_kᵀ g_k`, the
+/// dynamics rows being `f_k(w_k) − x_{k+1}` (explicit) or `r_k` (implicit).
 pub trait Ocp {
     /// The sizes.
     fn shape(&self) -> &OcpShape;
@@ -187,24 +193,25 @@ pub trait Ocp {
     /// Bounds of `w_k` (`±∞` where there are none; the `x_0` part of stage 0 is ignored).
     fn variable_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]);
 
-    /// Bounds of `g_k` (`gl ≤ g ≤ gu`; equal bounds are not allowed: use an equality row).
+    /// Bounds of `g_k` (`gl < gu`: a row with equal bounds belongs among the equality rows).
     fn inequality_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]);
 
-    /// Values at stage `k`: `cost`, `dynamics`, `equality`, `inequality`
-    /// (the derivative fields may be left as they are).
-    fn values(&self, k: usize, at: StagePoint, out: &mut StageEval) -> Result<(), EvalError>;
+    /// Values at the trajectory `w` (stage 0's `x` part is `x_0`): `cost`,
+    /// `dynamics`, `equality`, `inequality` of every stage (the derivative
+    /// fields may be left as they are).
+    fn values(&mut self, w: &[DVector<f64>], out: &mut [StageEval]) -> Result<(), EvalError>;
 
-    /// Values and first derivatives at stage `k`: every field of `out`.
-    fn derivatives(&self, k: usize, at: StagePoint, out: &mut StageEval) -> Result<(), EvalError>;
+    /// Values and first derivatives: every field of every stage.
+    fn derivatives(&mut self, w: &[DVector<f64>], out: &mut [StageEval])
+        -> Result<(), EvalError>;
 
-    /// The Hessian of the Lagrangian with respect to `w_k` (`n × n`,
-    /// both triangles): `σ ∇²ℓ_k + Σ λ ∇²(dynamics of k) + Σ ν ∇² e_k + Σ η ∇² g_k`
-    /// and, for implicit dynamics, the `x_k` part of stage `k − 1`'s rows.
-    fn hessian(
-        &self,
-        k: usize,
-        at: StagePoint,
-        weights: StageWeights,
-        out: &mut DMatrix<f64>,
+    /// The Hessian of the Lagrangian at `w` with objective factor `sigma`
+    /// and the multipliers of `y` (its `dynamics`, `equality`, `inequality`).
+    fn hessians(
+        &mut self,
+        w: &[DVector<f64>],
+        sigma: f64,
+        y: &crate::Iterate,
+        out: &mut [StageHessian],
     ) -> Result<(), EvalError>;
 }

@@ -5,20 +5,20 @@
 mod common;
 
 use common::{ipopt_reference, straight_guess, Unicycle};
-use wip_ocp::{DynamicsForm, InteriorPoint, Ocp, Settings, Status};
+use wip_ocp::{DynamicsForm, InteriorPoint, Settings, Status};
 
 fn compare(form: DynamicsForm, disc: Option<([f64; 2], f64)>, u_max: f64) {
     let mut p = Unicycle::new(40, form, disc);
     p.u_max = u_max;
     let guess = straight_guess(&p, 0.6);
-    let (obj_ref, it_ref, ipopt_iters) = ipopt_reference(&p, &guess);
+    let (obj_ref, it_ref, ipopt_iters) = ipopt_reference(&mut p, &guess);
     let settings = Settings {
         tol: 1e-10,
         ..Settings::default()
     };
-    let mut ip = InteriorPoint::new(p.shape(), settings).unwrap();
+    let mut ip = InteriorPoint::new(&p.shape.clone(), settings).unwrap();
     let mut it = guess.clone();
-    let out = ip.solve(&p, &mut it);
+    let out = ip.solve(&mut p, &mut it);
     assert_eq!(out.status, Status::Solved, "{out:?}");
     let rel = (out.objective - obj_ref).abs() / obj_ref.abs();
     assert!(rel < 1e-9, "objective {} against IPOPT's {obj_ref} ({rel:e})", out.objective);

@@ -186,6 +186,8 @@ pub(crate) fn lagrangian_gradient(shape: &OcpShape, evals: &Evals, it: &Iterate,
                     gx.gemv_tr(1.0, &evals[k - 1].dynamics_jacobian_next, lam, 1.0)
                 }
             }
+            // The previous stage's inequality rows that reach into x_k.
+            gx.gemv_tr(1.0, &evals[k - 1].inequality_jacobian_next, &it.inequality[k - 1], 1.0);
         }
         if k == 0 {
             let nu = shape.stages[0].nu;

@@ -21,11 +21,11 @@ pub use iterate::Iterate;
 pub use settings::Settings;
 
 use crate::lq::{LqProblem, LqSolution, StageDims};
-use crate::problem::{EvalError, Ocp, OcpShape, StageEval, StagePoint, StageWeights};
+use crate::problem::{EvalError, Ocp, OcpShape, StageEval, StageHessian};
 use crate::riccati::{KktError, Riccati};
 use filter::Filter;
 use measure::n_free;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use newton::{Condense, NextFactors};
 
 /// Every stage's evaluation.
@@ -94,11 +94,12 @@ pub struct InteriorPoint {
     bounds: Bounds,
     evals: Evals,
     trial_evals: Evals,
-    hessians: Vec<DMatrix<f64>>,
+    hessians: Vec<StageHessian>,
     lq: LqProblem,
     ric: Riccati,
     lq_sol: LqSolution,
     next: NextFactors,
+    scratch: newton::Scratch,
     step: Iterate,
     trial: Iterate,
     grad: Iterate,
@@ -137,11 +138,12 @@ impl InteriorPoint {
             bounds,
             trial_evals: evals.clone(),
             evals,
-            hessians: st.iter().map(|s| DMatrix::zeros(s.n(), s.n())).collect(),
+            hessians: (0..shape.len()).map(|k| StageHessian::zeros(shape, k)).collect(),
             lq: LqProblem::zeros(&dims),
             ric: Riccati::try_new(&dims).ok_or("a stage is too large")?,
             lq_sol: LqSolution::zeros(&dims),
             next: NextFactors::new(shape),
+            scratch: newton::Scratch::new(shape),
             step: Iterate::zeros(shape),
             trial: Iterate::zeros(shape),
             grad: Iterate::zeros(shape),
@@ -158,7 +160,7 @@ impl InteriorPoint {
 
     /// Solve `problem` from `it` (primal guess; multipliers too when
     /// warm-starting, else zeros), leaving the last iterate in `it`.
-    pub fn solve(&mut self, problem: &impl Ocp, it: &mut Iterate) -> Outcome {
+    pub fn solve(&mut self, problem: &mut impl Ocp, it: &mut Iterate) -> Outcome {
         self.factorisations = 0;
         if problem.shape() != &self.shape || !it.fits(&self.shape) {
             return self.outcome(it, Status::InvalidStart("the shapes differ".into()), 0, 0.0);
@@ -196,6 +198,26 @@ impl InteriorPoint {
         self.outcome(it, Status::IterationLimit, self.settings.max_iter, mu)
     }
 
+    /// The Newton direction of the barrier problem with parameter `mu` at
+    /// `it` (the step of every primal and dual quantity; the constraint
+    /// multipliers' steps are to the new multipliers), for tests that check
+    /// it against a dense solve. `it` must be inside its bounds.
+    pub fn newton_direction(
+        &mut self,
+        problem: &mut impl Ocp,
+        it: &Iterate,
+        mu: f64,
+    ) -> Result<&Iterate, Status> {
+        for k in 0..self.shape.len() {
+            let b = &mut self.bounds;
+            problem.variable_bounds(k, b.wl[k].as_mut_slice(), b.wu[k].as_mut_slice());
+            problem.inequality_bounds(k, b.gl[k].as_mut_slice(), b.gu[k].as_mut_slice());
+        }
+        self.evaluate(problem, it, true).map_err(Status::EvaluationFailed)?;
+        self.newton_step(problem, it, mu)?;
+        Ok(&self.step)
+    }
+
     fn error(&self, it: &Iterate, mu: f64) -> (f64, f64, f64, f64) {
         measure::optimality_error(&self.shape, &self.bounds, &self.evals, it, &self.grad, mu)
     }
@@ -219,7 +241,7 @@ impl InteriorPoint {
     }
 
     /// Bounds, the start pushed inside them, slacks, bound multipliers.
-    fn initialise(&mut self, problem: &impl Ocp, it: &mut Iterate) -> Result<(), Status> {
+    fn initialise(&mut self, problem: &mut impl Ocp, it: &mut Iterate) -> Result<(), Status> {
         for k in 0..self.shape.len() {
             let b = &mut self.bounds;
             problem.variable_bounds(k, b.wl[k].as_mut_slice(), b.wu[k].as_mut_slice());
@@ -265,26 +287,15 @@ impl InteriorPoint {
     }
 
     /// Evaluate every stage at `it` (values, and derivatives when asked) into `self.evals`.
-    fn evaluate(&mut self, problem: &impl Ocp, it: &Iterate, derivatives: bool) -> Result<(), EvalError> {
-        evaluate_into(&self.shape, problem, it, derivatives, &mut self.evals)
+    fn evaluate(&mut self, problem: &mut impl Ocp, it: &Iterate, derivatives: bool) -> Result<(), EvalError> {
+        evaluate_into(problem, it, derivatives, &mut self.evals)
     }
 
     /// The Newton direction at `it` into `self.step`, with inertia correction.
-    fn newton_step(&mut self, problem: &impl Ocp, it: &Iterate, mu: f64) -> Result<(), Status> {
-        for k in 0..self.shape.len() {
-            let at = point(&self.shape, it, k);
-            let empty: &[f64] = &[];
-            let weights = StageWeights {
-                objective: 1.0,
-                dynamics: it.dynamics.get(k).map_or(empty, |v| v.as_slice()),
-                dynamics_prev: if k > 0 { it.dynamics[k - 1].as_slice() } else { empty },
-                equality: it.equality[k].as_slice(),
-                inequality: it.inequality[k].as_slice(),
-            };
-            problem
-                .hessian(k, at, weights, &mut self.hessians[k])
-                .map_err(Status::EvaluationFailed)?;
-        }
+    fn newton_step(&mut self, problem: &mut impl Ocp, it: &Iterate, mu: f64) -> Result<(), Status> {
+        problem
+            .hessians(&it.w, 1.0, it, &mut self.hessians)
+            .map_err(Status::EvaluationFailed)?;
         let mut delta_w = 0.0;
         self.lq.equality_regularisation = 0.0;
         loop {
@@ -297,7 +308,7 @@ impl InteriorPoint {
                 mu,
                 delta_w,
             };
-            newton::build_lq(&c, &mut self.lq, &mut self.next)
+            newton::build_lq(&c, &mut self.lq, &mut self.next, &mut self.scratch)
                 .map_err(|e| Status::SingularDynamics { stage: e.stage })?;
             self.factorisations += 1;
             match self.ric.factor(&self.lq) {
@@ -343,7 +354,7 @@ impl InteriorPoint {
     /// Backtracking along `self.step` until the filter accepts; then take the step.
     fn line_search(
         &mut self,
-        problem: &impl Ocp,
+        problem: &mut impl Ocp,
         it: &mut Iterate,
         mu: f64,
         filter: &mut Filter,
@@ -359,7 +370,7 @@ impl InteriorPoint {
         loop {
             self.trial.copy_primal(it);
             self.trial.add_primal(alpha, &self.step);
-            let ok = evaluate_into(&self.shape, problem, &self.trial, false, &mut self.trial_evals);
+            let ok = evaluate_into(problem, &self.trial, false, &mut self.trial_evals);
             if ok.is_ok() {
                 let theta = measure::theta(&self.shape, &self.trial_evals, &self.trial);
                 let phi = measure::barrier_objective(
@@ -389,33 +400,18 @@ impl InteriorPoint {
     }
 }
 
-/// Stage `k`'s point in `it`.
-fn point<'a>(shape: &OcpShape, it: &'a Iterate, k: usize) -> StagePoint<'a> {
-    let empty: &[f64] = &[];
-    StagePoint {
-        w: it.w[k].as_slice(),
-        x_next: it
-            .w
-            .get(k + 1)
-            .map_or(empty, |w| &w.as_slice()[shape.stages[k + 1].nu..]),
-        w_prev: if k > 0 { it.w[k - 1].as_slice() } else { empty },
-    }
-}
-
 fn evaluate_into(
-    shape: &OcpShape,
-    problem: &impl Ocp,
+    problem: &mut impl Ocp,
     it: &Iterate,
     derivatives: bool,
     evals: &mut Evals,
 ) -> Result<(), EvalError> {
-    for (k, e) in evals.iter_mut().enumerate() {
-        let at = point(shape, it, k);
-        if derivatives {
-            problem.derivatives(k, at, e)?;
-        } else {
-            problem.values(k, at, e)?;
-        }
+    if derivatives {
+        problem.derivatives(&it.w, evals)?;
+    } else {
+        problem.values(&it.w, evals)?;
+    }
+    for (k, e) in evals.iter().enumerate() {
         if !e.cost.is_finite() {
             return Err(EvalError {
                 stage: k,

@@ -143,7 +143,7 @@ pub(crate) struct Condense<'a> {
     pub shape: &'a OcpShape,
     pub bounds: &'a Bounds,
     pub evals: &'a Evals,
-    pub hessians: &'a [DMatrix<f64>],
+    pub hessians: &'a [crate::problem::StageHessian],
     pub it: &'a Iterate,
     pub mu: f64,
     pub delta_w: f64,
@@ -154,13 +154,13 @@ pub(crate) fn build_lq(
     c: &Condense,
     lq: &mut LqProblem,
     next: &mut NextFactors,
+    scratch: &mut Scratch,
 ) -> Result<(), SingularNext> {
     let shape = c.shape;
     for k in 0..shape.len() {
-        let st = shape.stages[k];
         let e = &c.evals[k];
         let stage = &mut lq.stages[k];
-        stage.hessian.copy_from(&c.hessians[k]);
+        stage.hessian.copy_from(&c.hessians[k].ww);
         stage.gradient.copy_from(&e.cost_gradient);
         for i in 0..n_free(shape, k) {
             let (sigma, grad) = barrier(
@@ -174,27 +174,77 @@ pub(crate) fn build_lq(
             stage.hessian[(i, i)] += sigma + c.delta_w;
             stage.gradient[i] += grad;
         }
-        for i in 0..st.n_ineq {
-            let (sigma, grad_s) = barrier(
-                c.it.s[k][i],
-                c.bounds.gl[k][i],
-                c.bounds.gu[k][i],
-                c.it.v_lower[k][i],
-                c.it.v_upper[k][i],
-                c.mu,
-            );
-            let row = e.inequality_jacobian.row(i);
-            let weight = sigma * (e.inequality[i] - c.it.s[k][i]) + grad_s;
-            stage.gradient.axpy(weight, &row.transpose(), 1.0);
-            stage.hessian.ger(sigma, &row.transpose(), &row.transpose(), 1.0);
-        }
         stage.equality.copy_from(&e.equality_jacobian);
         stage.equality_offset.copy_from(&e.equality);
         if k + 1 < shape.len() {
             dynamics_blocks(c, k, stage, next)?;
+            substitute_cross_terms(&c.hessians[k].wx, stage, scratch);
         }
+        condense_inequalities(c, k, stage, scratch);
     }
     Ok(())
+}
+
+/// Scratch of the condensation, sized for the largest stage.
+#[derive(Debug, Clone)]
+pub(crate) struct Scratch {
+    /// `C F` (`n × n`).
+    cf: DMatrix<f64>,
+    /// One row `J̃ = J_w + J_+ F` (`n`).
+    row: nalgebra::DVector<f64>,
+}
+
+impl Scratch {
+    pub fn new(shape: &OcpShape) -> Scratch {
+        let n = shape.stages.iter().map(|s| s.n()).max().unwrap_or(0);
+        Scratch {
+            cf: DMatrix::zeros(n, n),
+            row: nalgebra::DVector::zeros(n),
+        }
+    }
+}
+
+/// The Hessian's `(w_k, x_{k+1})` block `C` with `dx_{k+1} = F dw + f`
+/// substituted: `H += C F + (C F)ᵀ`, `g += C f`.
+fn substitute_cross_terms(cross: &DMatrix<f64>, stage: &mut crate::lq::LqStage, s: &mut Scratch) {
+    if cross.iter().all(|v| *v == 0.0) {
+        return;
+    }
+    let n = stage.hessian.nrows();
+    let mut cf = s.cf.view_mut((0, 0), (n, n));
+    cf.gemm(1.0, cross, &stage.dynamics, 0.0);
+    stage.hessian += &cf;
+    stage.hessian += cf.transpose();
+    stage.gradient.gemv(1.0, cross, &stage.dynamics_offset, 1.0);
+}
+
+/// Stage `k`'s inequality rows condensed with their slacks, after the
+/// substitution of the dynamics: `J̃ = J_w + J_+ F` and `g − s + J_+ f`.
+fn condense_inequalities(c: &Condense, k: usize, stage: &mut crate::lq::LqStage, s: &mut Scratch) {
+    let e = &c.evals[k];
+    let n = stage.hessian.nrows();
+    let has_next = k + 1 < c.shape.len();
+    for i in 0..c.shape.stages[k].n_ineq {
+        let (sigma, grad_s) = barrier(
+            c.it.s[k][i],
+            c.bounds.gl[k][i],
+            c.bounds.gu[k][i],
+            c.it.v_lower[k][i],
+            c.it.v_upper[k][i],
+            c.mu,
+        );
+        let mut row = s.row.rows_mut(0, n);
+        row.copy_from(&e.inequality_jacobian.row(i).transpose());
+        let mut offset = e.inequality[i] - c.it.s[k][i];
+        if has_next {
+            let jn = e.inequality_jacobian_next.row(i);
+            row.gemv_tr(1.0, &stage.dynamics, &jn.transpose(), 1.0);
+            offset += jn.dot(&stage.dynamics_offset.transpose());
+        }
+        let weight = sigma * offset + grad_s;
+        stage.gradient.axpy(weight, &row, 1.0);
+        stage.hessian.ger(sigma, &row, &row, 1.0);
+    }
 }
 
 /// `F` and `f` of stage `k`.
@@ -234,22 +284,16 @@ pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d
     let shape = c.shape;
     for k in 0..shape.len() {
         let st = shape.stages[k];
-        let e = &c.evals[k];
         d.w[k].rows_mut(0, st.nu).copy_from(&sol.u[k]);
         if k == 0 {
             d.w[k].rows_mut(st.nu, st.nx).fill(0.0);
         } else {
             d.w[k].rows_mut(st.nu, st.nx).copy_from(&sol.x[k]);
         }
-        if k + 1 < shape.len() {
-            let dl = &mut d.dynamics[k];
-            dl.copy_from(&sol.dynamics[k]);
-            if shape.dynamics == DynamicsForm::Implicit {
-                next.solve_transposed(k, dl.as_mut_slice());
-                dl.neg_mut();
-            }
-            *dl -= &c.it.dynamics[k];
-        }
+    }
+    for k in 0..shape.len() {
+        let st = shape.stages[k];
+        let e = &c.evals[k];
         d.equality[k].copy_from(&sol.equality[k]);
         d.equality[k] -= &c.it.equality[k];
         for i in 0..n_free(shape, k) {
@@ -269,8 +313,13 @@ pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d
             };
         }
         for i in 0..st.n_ineq {
-            let ds = e.inequality_jacobian.row(i).dot(&d.w[k].transpose())
+            let mut ds = e.inequality_jacobian.row(i).dot(&d.w[k].transpose())
                 + (e.inequality[i] - c.it.s[k][i]);
+            if k + 1 < shape.len() {
+                let nu1 = shape.stages[k + 1].nu;
+                let dx_next = d.w[k + 1].rows(nu1, shape.stages[k + 1].nx);
+                ds += e.inequality_jacobian_next.row(i).dot(&dx_next.transpose());
+            }
             d.s[k][i] = ds;
             let (s, l, u) = (c.it.s[k][i], c.bounds.gl[k][i], c.bounds.gu[k][i]);
             let (vl, vu) = (c.it.v_lower[k][i], c.it.v_upper[k][i]);
@@ -288,4 +337,31 @@ pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d
             };
         }
     }
+    for k in 0..shape.len() - 1 {
+        dynamics_multipliers(c, k, sol, next, d);
+    }
+}
+
+/// Stage `k`'s new dynamics multipliers as a step. The recursion solved the
+/// problem with the `(w_k, x_{k+1})` terms substituted into stage `k`, whose
+/// dynamics multiplier lacks their `x_{k+1}` gradient: `λ̂ = λ̃ + J_+ᵀ η⁺ + Cᵀ dw_k`
+/// restores it (`η⁺` the new inequality multipliers, `C` the cross block).
+/// Implicit dynamics then give `λ_r = −(∂r/∂x⁺)⁻ᵀ λ̂`.
+fn dynamics_multipliers(c: &Condense, k: usize, sol: &LqSolution, next: &NextFactors, d: &mut Iterate) {
+    let e = &c.evals[k];
+    let (head, tail) = d.inequality.split_at(k);
+    let _ = head;
+    let eta_step = &tail[0];
+    let dl = &mut d.dynamics[k];
+    dl.copy_from(&sol.dynamics[k]);
+    if e.inequality.len() > 0 {
+        let eta_new = eta_step + &c.it.inequality[k];
+        dl.gemv_tr(1.0, &e.inequality_jacobian_next, &eta_new, 1.0);
+    }
+    dl.gemv_tr(1.0, &c.hessians[k].wx, &d.w[k], 1.0);
+    if c.shape.dynamics == DynamicsForm::Implicit {
+        next.solve_transposed(k, dl.as_mut_slice());
+        dl.neg_mut();
+    }
+    *dl -= &c.it.dynamics[k];
 }

@@ -2,15 +2,14 @@
 //! solutions: the same NLP flattened and solved by IPOPT.
 #![allow(dead_code)]
 
-use nalgebra::DMatrix;
-use wip_ocp::{
-    DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StagePoint, StageShape, StageWeights,
-};
+use nalgebra::{DMatrix, DVector};
+use wip_ocp::{DynamicsForm, EvalError, Iterate, Ocp, OcpShape, StageEval, StageHessian, StageShape};
 
 /// A unicycle `(px, py, θ, v)` driven by `(a, ω)` from rest at the origin to
-/// rest at a goal, around a disc, with bounded controls; cost `Σ h/2 |u|²`.
-/// Explicit: `x⁺ = x + h f(x, u)` (Euler). Implicit: `φ(x⁺) − φ(x) − h f(x, u) = 0`
-/// with `φ(x) = x + ε x³` elementwise (solvable for `x⁺`, separable).
+/// rest at a goal, around a disc (kept out of at every node and at the
+/// midpoint of every step: a row on two stages), with bounded controls;
+/// cost `Σ h/2 |u|²`. Explicit: `x⁺ = x + h f(x, u)` (Euler). Implicit:
+/// `φ(x⁺) − φ(x) − h f(x, u) = 0` with `φ(x) = x + ε x³` elementwise.
 pub struct Unicycle {
     pub shape: OcpShape,
     pub h: f64,
@@ -26,12 +25,13 @@ pub const NU: usize = 2;
 
 impl Unicycle {
     pub fn new(n_steps: usize, form: DynamicsForm, disc: Option<([f64; 2], f64)>) -> Unicycle {
+        let d = usize::from(disc.is_some());
         let mut stages: Vec<StageShape> = (0..=n_steps)
             .map(|k| StageShape {
                 nu: if k < n_steps { NU } else { 0 },
                 nx: NX,
                 n_eq: 0,
-                n_ineq: usize::from(disc.is_some() && k > 0),
+                n_ineq: d * (usize::from(k > 0) + usize::from(k < n_steps)),
             })
             .collect();
         stages[n_steps].n_eq = NX;
@@ -47,6 +47,10 @@ impl Unicycle {
             eps: if form == DynamicsForm::Implicit { 0.05 } else { 0.0 },
             x0: vec![0.0; NX],
         }
+    }
+
+    fn last(&self) -> usize {
+        self.shape.len() - 1
     }
 
     fn f(&self, x: &[f64], u: &[f64]) -> [f64; 4] {
@@ -71,23 +75,172 @@ impl Unicycle {
         let mut hm = DMatrix::zeros(6, 6);
         let (s, c) = x[2].sin_cos();
         let (t, v) = (NU + 2, NU + 3);
-        // f0 = v cos θ, f1 = v sin θ.
         hm[(t, t)] = -lam[0] * x[3] * c - lam[1] * x[3] * s;
         hm[(t, v)] = -lam[0] * s + lam[1] * c;
         hm[(v, t)] = hm[(t, v)];
         hm
     }
 
-    /// The rows `x⁺ − stuff` in the problem's form, for the flat view: the value.
+    fn phi(&self, v: f64) -> f64 {
+        v + self.eps * v.powi(3)
+    }
+
+    /// The implicit rows `φ(x⁺) − φ(x) − h f(x, u)`.
     pub fn residual(&self, w: &[f64], x_next: &[f64]) -> [f64; 4] {
         let (u, x) = (&w[..NU], &w[NU..]);
         let f = self.f(x, u);
-        let mut r = [0.0; 4];
-        for i in 0..4 {
-            let phi = |v: f64| v + self.eps * v.powi(3);
-            r[i] = phi(x_next[i]) - phi(x[i]) - self.h * f[i];
+        std::array::from_fn(|i| self.phi(x_next[i]) - self.phi(x[i]) - self.h * f[i])
+    }
+
+    /// Indices of stage k's rows: (node row, midpoint row).
+    fn rows(&self, k: usize) -> (Option<usize>, Option<usize>) {
+        if self.disc.is_none() {
+            return (None, None);
         }
-        r
+        let node = (k > 0).then_some(0);
+        let mid = (k < self.last()).then_some(usize::from(k > 0));
+        (node, mid)
+    }
+
+    fn stage_values(&self, k: usize, w: &[f64], xn: &[f64], out: &mut StageEval) {
+        let nu = self.shape.stages[k].nu;
+        let (u, x) = (&w[..nu], &w[nu..]);
+        out.cost = 0.5 * self.h * u.iter().map(|v| v * v).sum::<f64>();
+        if k < self.last() {
+            match self.shape.dynamics {
+                DynamicsForm::Explicit => {
+                    let f = self.f(x, u);
+                    for i in 0..4 {
+                        out.dynamics[i] = x[i] + self.h * f[i];
+                    }
+                }
+                DynamicsForm::Implicit => {
+                    out.dynamics.copy_from_slice(&self.residual(w, xn));
+                }
+            }
+        } else {
+            for i in 0..4 {
+                out.equality[i] = x[i] - self.goal[i];
+            }
+        }
+        if let Some((c, _)) = self.disc {
+            let (node, mid) = self.rows(k);
+            if let Some(r) = node {
+                out.inequality[r] = (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2);
+            }
+            if let Some(r) = mid {
+                let (mx, my) = ((x[0] + xn[0]) / 2.0, (x[1] + xn[1]) / 2.0);
+                out.inequality[r] = (mx - c[0]).powi(2) + (my - c[1]).powi(2);
+            }
+        }
+    }
+
+    fn stage_derivatives(&self, k: usize, w: &[f64], xn: &[f64], out: &mut StageEval) {
+        self.stage_values(k, w, xn, out);
+        let nu = self.shape.stages[k].nu;
+        let x = &w[nu..];
+        out.cost_gradient.fill(0.0);
+        for i in 0..nu {
+            out.cost_gradient[i] = self.h * w[i];
+        }
+        if k < self.last() {
+            let j = self.f_jac(x) * self.h;
+            match self.shape.dynamics {
+                DynamicsForm::Explicit => {
+                    out.dynamics_jacobian.copy_from(&j);
+                    for i in 0..4 {
+                        out.dynamics_jacobian[(i, NU + i)] += 1.0;
+                    }
+                }
+                DynamicsForm::Implicit => {
+                    out.dynamics_jacobian.copy_from(&(-j));
+                    out.dynamics_jacobian_next.fill(0.0);
+                    for i in 0..4 {
+                        out.dynamics_jacobian[(i, NU + i)] -= 1.0 + 3.0 * self.eps * x[i].powi(2);
+                        out.dynamics_jacobian_next[(i, i)] = 1.0 + 3.0 * self.eps * xn[i].powi(2);
+                    }
+                }
+            }
+        } else {
+            out.equality_jacobian.fill(0.0);
+            for i in 0..4 {
+                out.equality_jacobian[(i, i)] = 1.0;
+            }
+        }
+        out.inequality_jacobian.fill(0.0);
+        out.inequality_jacobian_next.fill(0.0);
+        if let Some((c, _)) = self.disc {
+            let (node, mid) = self.rows(k);
+            if let Some(r) = node {
+                out.inequality_jacobian[(r, nu)] = 2.0 * (x[0] - c[0]);
+                out.inequality_jacobian[(r, nu + 1)] = 2.0 * (x[1] - c[1]);
+            }
+            if let Some(r) = mid {
+                let (mx, my) = ((x[0] + xn[0]) / 2.0, (x[1] + xn[1]) / 2.0);
+                for (col, v) in [(0, mx - c[0]), (1, my - c[1])] {
+                    out.inequality_jacobian[(r, nu + col)] = v;
+                    out.inequality_jacobian_next[(r, col)] = v;
+                }
+            }
+        }
+    }
+
+    /// Stage k's own rows' curvature: the (w, w), (w, x⁺) and (x⁺, x⁺) blocks.
+    fn stage_hessian(
+        &self,
+        k: usize,
+        w: &[f64],
+        xn: &[f64],
+        sigma: f64,
+        y: &Iterate,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let nu = self.shape.stages[k].nu;
+        let n = nu + NX;
+        let nx1 = self.shape.nx_next(k);
+        let (mut ww, mut wx, mut xx) = (DMatrix::zeros(n, n), DMatrix::zeros(n, nx1), DMatrix::zeros(nx1, nx1));
+        for i in 0..nu {
+            ww[(i, i)] = sigma * self.h;
+        }
+        if k < self.last() {
+            let lam = y.dynamics[k].as_slice();
+            let sign = match self.shape.dynamics {
+                DynamicsForm::Explicit => self.h,
+                DynamicsForm::Implicit => -self.h,
+            };
+            ww += self.f_hess(&w[nu..], lam) * sign;
+            if self.shape.dynamics == DynamicsForm::Implicit {
+                for i in 0..4 {
+                    ww[(nu + i, nu + i)] -= 6.0 * self.eps * w[nu + i] * lam[i];
+                    xx[(i, i)] += 6.0 * self.eps * xn[i] * lam[i];
+                }
+            }
+        }
+        if self.disc.is_some() {
+            let (node, mid) = self.rows(k);
+            if let Some(r) = node {
+                let eta = y.inequality[k][r];
+                ww[(nu, nu)] += 2.0 * eta;
+                ww[(nu + 1, nu + 1)] += 2.0 * eta;
+            }
+            if let Some(r) = mid {
+                // ∇² of |(p + p⁺)/2 − c|²: ½ on every (p, p), (p, p⁺), (p⁺, p⁺) pair.
+                let eta = y.inequality[k][r];
+                for c in 0..2 {
+                    ww[(nu + c, nu + c)] += 0.5 * eta;
+                    wx[(nu + c, c)] += 0.5 * eta;
+                    xx[(c, c)] += 0.5 * eta;
+                }
+            }
+        }
+        (ww, wx, xx)
+    }
+
+    fn x_next<'a>(&self, w: &'a [DVector<f64>], k: usize) -> &'a [f64] {
+        if k < self.last() {
+            &w[k + 1].as_slice()[self.shape.stages[k + 1].nu..]
+        } else {
+            &[]
+        }
     }
 }
 
@@ -116,117 +269,48 @@ impl Ocp for Unicycle {
         }
     }
 
-    fn values(&self, k: usize, at: StagePoint, out: &mut StageEval) -> Result<(), EvalError> {
-        let nu = self.shape.stages[k].nu;
-        let (u, x) = (&at.w[..nu], &at.w[nu..]);
-        out.cost = 0.5 * self.h * u.iter().map(|v| v * v).sum::<f64>();
-        if k + 1 < self.shape.len() {
-            match self.shape.dynamics {
-                DynamicsForm::Explicit => {
-                    let f = self.f(x, u);
-                    for i in 0..4 {
-                        out.dynamics[i] = x[i] + self.h * f[i];
-                    }
-                }
-                DynamicsForm::Implicit => {
-                    let r = self.residual(at.w, at.x_next);
-                    out.dynamics.copy_from_slice(&r);
-                }
-            }
-        } else {
-            for i in 0..4 {
-                out.equality[i] = x[i] - self.goal[i];
-            }
-        }
-        if let (Some((c, _)), true) = (self.disc, k > 0) {
-            out.inequality[0] = (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2);
+    fn values(&mut self, w: &[DVector<f64>], out: &mut [StageEval]) -> Result<(), EvalError> {
+        for k in 0..self.shape.len() {
+            self.stage_values(k, w[k].as_slice(), self.x_next(w, k), &mut out[k]);
         }
         Ok(())
     }
 
-    fn derivatives(&self, k: usize, at: StagePoint, out: &mut StageEval) -> Result<(), EvalError> {
-        self.values(k, at, out)?;
-        let nu = self.shape.stages[k].nu;
-        let x = &at.w[nu..];
-        out.cost_gradient.fill(0.0);
-        for i in 0..nu {
-            out.cost_gradient[i] = self.h * at.w[i];
-        }
-        if k + 1 < self.shape.len() {
-            let j = self.f_jac(x) * self.h;
-            match self.shape.dynamics {
-                DynamicsForm::Explicit => {
-                    out.dynamics_jacobian.copy_from(&j);
-                    for i in 0..4 {
-                        out.dynamics_jacobian[(i, NU + i)] += 1.0;
-                    }
-                }
-                DynamicsForm::Implicit => {
-                    out.dynamics_jacobian.copy_from(&(-j));
-                    out.dynamics_jacobian_next.fill(0.0);
-                    for i in 0..4 {
-                        out.dynamics_jacobian[(i, NU + i)] -= 1.0 + 3.0 * self.eps * x[i].powi(2);
-                        out.dynamics_jacobian_next[(i, i)] =
-                            1.0 + 3.0 * self.eps * at.x_next[i].powi(2);
-                    }
-                }
-            }
-        } else {
-            out.equality_jacobian.fill(0.0);
-            for i in 0..4 {
-                out.equality_jacobian[(i, i)] = 1.0;
-            }
-        }
-        if let (Some((c, _)), true) = (self.disc, k > 0) {
-            out.inequality_jacobian.fill(0.0);
-            out.inequality_jacobian[(0, nu)] = 2.0 * (x[0] - c[0]);
-            out.inequality_jacobian[(0, nu + 1)] = 2.0 * (x[1] - c[1]);
+    fn derivatives(&mut self, w: &[DVector<f64>], out: &mut [StageEval]) -> Result<(), EvalError> {
+        for k in 0..self.shape.len() {
+            self.stage_derivatives(k, w[k].as_slice(), self.x_next(w, k), &mut out[k]);
         }
         Ok(())
     }
 
-    fn hessian(
-        &self,
-        k: usize,
-        at: StagePoint,
-        wt: StageWeights,
-        out: &mut DMatrix<f64>,
+    fn hessians(
+        &mut self,
+        w: &[DVector<f64>],
+        sigma: f64,
+        y: &Iterate,
+        out: &mut [StageHessian],
     ) -> Result<(), EvalError> {
-        let nu = self.shape.stages[k].nu;
-        out.fill(0.0);
-        for i in 0..nu {
-            out[(i, i)] = wt.objective * self.h;
+        for o in out.iter_mut() {
+            o.ww.fill(0.0);
+            o.wx.fill(0.0);
         }
-        if k + 1 < self.shape.len() {
-            let sign = match self.shape.dynamics {
-                DynamicsForm::Explicit => self.h,
-                DynamicsForm::Implicit => -self.h,
-            };
-            *out += self.f_hess(&at.w[nu..], wt.dynamics) * sign;
-            if self.shape.dynamics == DynamicsForm::Implicit {
-                // −λ · φ(x): −6 ε x λ on the diagonal.
-                for i in 0..4 {
-                    out[(nu + i, nu + i)] -= 6.0 * self.eps * at.w[nu + i] * wt.dynamics[i];
-                }
+        for k in 0..self.shape.len() {
+            let (ww, wx, xx) = self.stage_hessian(k, w[k].as_slice(), self.x_next(w, k), sigma, y);
+            out[k].ww += ww;
+            out[k].wx += wx;
+            if k < self.last() {
+                let nu1 = self.shape.stages[k + 1].nu;
+                let mut blk = out[k + 1].ww.view_mut((nu1, nu1), (NX, NX));
+                blk += xx;
             }
-        }
-        if self.shape.dynamics == DynamicsForm::Implicit && k > 0 {
-            // The x part of r_{k−1}: ∇² (λ · φ(x)) = diag(6 ε x λ).
-            for i in 0..4 {
-                out[(nu + i, nu + i)] += 6.0 * self.eps * at.w[nu + i] * wt.dynamics_prev[i];
-            }
-        }
-        if self.disc.is_some() && k > 0 {
-            out[(nu, nu)] += 2.0 * wt.inequality[0];
-            out[(nu + 1, nu + 1)] += 2.0 * wt.inequality[0];
         }
         Ok(())
     }
 }
 
 /// A primal guess: a straight line to the goal bent by `bend` in y, at the goal's speed.
-pub fn straight_guess(p: &Unicycle, bend: f64) -> wip_ocp::Iterate {
-    let mut it = wip_ocp::Iterate::zeros(&p.shape);
+pub fn straight_guess(p: &Unicycle, bend: f64) -> Iterate {
+    let mut it = Iterate::zeros(&p.shape);
     let n = p.shape.len() - 1;
     let pos = |s: f64| {
         [
@@ -252,8 +336,9 @@ pub fn straight_guess(p: &Unicycle, bend: f64) -> wip_ocp::Iterate {
 /// (`u_0`, then every `w_k`), rows stage by stage (dynamics, equality,
 /// inequality), each stage's blocks dense.
 pub struct Flat<'a, P: Ocp> {
-    pub p: &'a P,
-    pub guess: wip_ocp::Iterate,
+    pub p: &'a mut P,
+    pub guess: Iterate,
+    shape: OcpShape,
     var_off: Vec<usize>,
     row_off: Vec<usize>,
     n_vars: usize,
@@ -261,8 +346,8 @@ pub struct Flat<'a, P: Ocp> {
 }
 
 impl<'a, P: Ocp> Flat<'a, P> {
-    pub fn new(p: &'a P, guess: wip_ocp::Iterate) -> Self {
-        let sh = p.shape();
+    pub fn new(p: &'a mut P, guess: Iterate) -> Self {
+        let sh = p.shape().clone();
         let (mut var_off, mut row_off) = (Vec::new(), Vec::new());
         let (mut nv, mut nr) = (0, 0);
         for k in 0..sh.len() {
@@ -271,52 +356,55 @@ impl<'a, P: Ocp> Flat<'a, P> {
             row_off.push(nr);
             nr += sh.nx_next(k) + sh.stages[k].n_eq + sh.stages[k].n_ineq;
         }
-        Flat { p, guess, var_off, row_off, n_vars: nv, n_rows: nr }
+        Flat { p, guess, shape: sh, var_off, row_off, n_vars: nv, n_rows: nr }
     }
 
     fn free(&self, k: usize) -> usize {
-        let sh = self.p.shape();
-        if k == 0 { sh.stages[0].nu } else { sh.stages[k].n() }
+        if k == 0 { self.shape.stages[0].nu } else { self.shape.stages[k].n() }
     }
 
-    /// Stage `k`'s `w` from `z` (with `x_0` for stage 0).
-    fn w(&self, z: &[f64], k: usize) -> Vec<f64> {
-        let o = self.var_off[k];
-        let mut w = z[o..o + self.free(k)].to_vec();
-        if k == 0 {
-            w.extend_from_slice(self.p.initial_state());
-        }
-        w
+    /// Every stage's `w` from `z` (with `x_0` for stage 0).
+    fn ws(&self, z: &[f64]) -> Vec<DVector<f64>> {
+        (0..self.shape.len())
+            .map(|k| {
+                let o = self.var_off[k];
+                let mut w = z[o..o + self.free(k)].to_vec();
+                if k == 0 {
+                    w.extend_from_slice(self.p.initial_state());
+                }
+                DVector::from_vec(w)
+            })
+            .collect()
     }
 
-    fn eval(&self, z: &[f64], k: usize, derivs: bool) -> (StageEval, Vec<f64>, Vec<f64>) {
-        let sh = self.p.shape();
-        let w = self.w(z, k);
-        let xn = if k + 1 < sh.len() {
-            let wn = self.w(z, k + 1);
-            wn[sh.stages[k + 1].nu..].to_vec()
-        } else {
-            vec![]
-        };
-        let wp = if k > 0 { self.w(z, k - 1) } else { vec![] };
-        let mut e = StageEval::zeros(sh, k);
-        let at = StagePoint { w: &w, x_next: &xn, w_prev: &wp };
+    fn eval(&mut self, z: &[f64], derivs: bool) -> Vec<StageEval> {
+        let w = self.ws(z);
+        let mut e: Vec<StageEval> = (0..self.shape.len()).map(|k| StageEval::zeros(&self.shape, k)).collect();
         if derivs {
-            self.p.derivatives(k, at, &mut e).unwrap();
+            self.p.derivatives(&w, &mut e).unwrap();
         } else {
-            self.p.values(k, at, &mut e).unwrap();
+            self.p.values(&w, &mut e).unwrap();
         }
-        (e, w, xn)
+        e
     }
 
     /// The solution as an iterate (primal part).
-    pub fn to_iterate(&self, z: &[f64]) -> wip_ocp::Iterate {
-        let mut it = wip_ocp::Iterate::zeros(self.p.shape());
-        for k in 0..self.p.shape().len() {
-            let w = self.w(z, k);
-            it.w[k].copy_from_slice(&w);
+    pub fn to_iterate(&self, z: &[f64]) -> Iterate {
+        let mut it = Iterate::zeros(&self.shape);
+        for (k, w) in self.ws(z).into_iter().enumerate() {
+            it.w[k] = w;
         }
         it
+    }
+
+    /// The columns stage k's rows touch: its own free variables, then x_{k+1}.
+    fn row_cols(&self, k: usize) -> Vec<usize> {
+        let mut cols: Vec<usize> = (0..self.free(k)).map(|c| self.var_off[k] + c).collect();
+        if k + 1 < self.shape.len() {
+            let nu1 = self.shape.stages[k + 1].nu;
+            cols.extend((0..self.shape.stages[k + 1].nx).map(|c| self.var_off[k + 1] + nu1 + c));
+        }
+        cols
     }
 }
 
@@ -325,8 +413,8 @@ impl<P: Ocp> ipopt::BasicProblem for Flat<'_, P> {
         self.n_vars
     }
     fn bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) -> bool {
-        for k in 0..self.p.shape().len() {
-            let n = self.p.shape().stages[k].n();
+        for k in 0..self.shape.len() {
+            let n = self.shape.stages[k].n();
             let (mut l, mut u) = (vec![0.0; n], vec![0.0; n]);
             self.p.variable_bounds(k, &mut l, &mut u);
             let o = self.var_off[k];
@@ -338,7 +426,7 @@ impl<P: Ocp> ipopt::BasicProblem for Flat<'_, P> {
         true
     }
     fn initial_point(&self, x: &mut [f64]) -> bool {
-        for k in 0..self.p.shape().len() {
+        for k in 0..self.shape.len() {
             let o = self.var_off[k];
             for i in 0..self.free(k) {
                 x[o + i] = self.guess.w[k][i];
@@ -347,15 +435,15 @@ impl<P: Ocp> ipopt::BasicProblem for Flat<'_, P> {
         true
     }
     fn objective(&mut self, x: &[f64], _: bool, obj: &mut f64) -> bool {
-        *obj = (0..self.p.shape().len()).map(|k| self.eval(x, k, false).0.cost).sum();
+        *obj = self.eval(x, false).iter().map(|e| e.cost).sum();
         true
     }
     fn objective_grad(&mut self, x: &[f64], _: bool, grad: &mut [f64]) -> bool {
-        for k in 0..self.p.shape().len() {
-            let (e, ..) = self.eval(x, k, true);
+        let e = self.eval(x, true);
+        for k in 0..self.shape.len() {
             let o = self.var_off[k];
             for i in 0..self.free(k) {
-                grad[o + i] = e.cost_gradient[i];
+                grad[o + i] = e[k].cost_gradient[i];
             }
         }
         true
@@ -367,24 +455,22 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
         self.n_rows
     }
     fn num_constraint_jacobian_non_zeros(&self) -> usize {
-        let sh = self.p.shape();
-        (0..sh.len())
+        (0..self.shape.len())
             .map(|k| {
-                let next = if k + 1 < sh.len() { self.free(k + 1) } else { 0 };
-                sh.nx_next(k) * (self.free(k) + next)
-                    + (sh.stages[k].n_eq + sh.stages[k].n_ineq) * self.free(k)
+                let st = self.shape.stages[k];
+                let all = self.row_cols(k).len();
+                (self.shape.nx_next(k) + st.n_ineq) * all + st.n_eq * self.free(k)
             })
             .sum()
     }
     fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) -> bool {
-        let sh = self.p.shape();
         g_l.fill(0.0);
         g_u.fill(0.0);
-        for k in 0..sh.len() {
-            let ni = sh.stages[k].n_ineq;
+        for k in 0..self.shape.len() {
+            let ni = self.shape.stages[k].n_ineq;
             let (mut l, mut u) = (vec![0.0; ni], vec![0.0; ni]);
             self.p.inequality_bounds(k, &mut l, &mut u);
-            let o = self.row_off[k] + sh.nx_next(k) + sh.stages[k].n_eq;
+            let o = self.row_off[k] + self.shape.nx_next(k) + self.shape.stages[k].n_eq;
             for i in 0..ni {
                 g_l[o + i] = l[i].max(-1e19);
                 g_u[o + i] = u[i].min(1e19);
@@ -393,92 +479,87 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
         true
     }
     fn constraint(&mut self, x: &[f64], _: bool, g: &mut [f64]) -> bool {
-        let sh = self.p.shape().clone();
+        let e = self.eval(x, false);
+        let w = self.ws(x);
+        let sh = self.shape.clone();
         for k in 0..sh.len() {
-            let (e, _, xn) = self.eval(x, k, false);
             let mut o = self.row_off[k];
             for i in 0..sh.nx_next(k) {
                 g[o + i] = match sh.dynamics {
-                    DynamicsForm::Explicit => e.dynamics[i] - xn[i],
-                    DynamicsForm::Implicit => e.dynamics[i],
+                    DynamicsForm::Explicit => e[k].dynamics[i] - w[k + 1][sh.stages[k + 1].nu + i],
+                    DynamicsForm::Implicit => e[k].dynamics[i],
                 };
             }
             o += sh.nx_next(k);
             for i in 0..sh.stages[k].n_eq {
-                g[o + i] = e.equality[i];
+                g[o + i] = e[k].equality[i];
             }
             o += sh.stages[k].n_eq;
             for i in 0..sh.stages[k].n_ineq {
-                g[o + i] = e.inequality[i];
+                g[o + i] = e[k].inequality[i];
             }
         }
         true
     }
     fn constraint_jacobian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
-        let sh = self.p.shape();
         let mut n = 0;
-        for k in 0..sh.len() {
-            let rk = self.row_off[k];
-            let nx1 = sh.nx_next(k);
+        for k in 0..self.shape.len() {
+            let st = self.shape.stages[k];
+            let all = self.row_cols(k);
+            let nx1 = self.shape.nx_next(k);
+            let mut emit = |r: usize, cs: &[usize]| {
+                for &c in cs {
+                    rows[n] = r as i32;
+                    cols[n] = c as i32;
+                    n += 1;
+                }
+            };
             for r in 0..nx1 {
-                for c in 0..self.free(k) {
-                    rows[n] = (rk + r) as i32;
-                    cols[n] = (self.var_off[k] + c) as i32;
-                    n += 1;
-                }
-                if k + 1 < sh.len() {
-                    for c in 0..self.free(k + 1) {
-                        rows[n] = (rk + r) as i32;
-                        cols[n] = (self.var_off[k + 1] + c) as i32;
-                        n += 1;
-                    }
-                }
+                emit(self.row_off[k] + r, &all);
             }
-            for r in 0..sh.stages[k].n_eq + sh.stages[k].n_ineq {
-                for c in 0..self.free(k) {
-                    rows[n] = (rk + nx1 + r) as i32;
-                    cols[n] = (self.var_off[k] + c) as i32;
-                    n += 1;
-                }
+            for r in 0..st.n_eq {
+                emit(self.row_off[k] + nx1 + r, &all[..self.free(k)]);
+            }
+            for r in 0..st.n_ineq {
+                emit(self.row_off[k] + nx1 + st.n_eq + r, &all);
             }
         }
         true
     }
     fn constraint_jacobian_values(&mut self, x: &[f64], _: bool, vals: &mut [f64]) -> bool {
-        let sh = self.p.shape().clone();
+        let e = self.eval(x, true);
+        let sh = self.shape.clone();
         let mut n = 0;
         for k in 0..sh.len() {
-            let (e, ..) = self.eval(x, k, true);
+            let st = sh.stages[k];
             let nx1 = sh.nx_next(k);
+            let free = self.free(k);
             for r in 0..nx1 {
-                for c in 0..self.free(k) {
-                    vals[n] = e.dynamics_jacobian[(r, c)];
+                for c in 0..free {
+                    vals[n] = e[k].dynamics_jacobian[(r, c)];
                     n += 1;
                 }
-                if k + 1 < sh.len() {
-                    let nu1 = sh.stages[k + 1].nu;
-                    for c in 0..self.free(k + 1) {
-                        vals[n] = if c < nu1 {
-                            0.0
-                        } else {
-                            match sh.dynamics {
-                                DynamicsForm::Explicit => -f64::from(u8::from(c - nu1 == r)),
-                                DynamicsForm::Implicit => e.dynamics_jacobian_next[(r, c - nu1)],
-                            }
-                        };
-                        n += 1;
-                    }
-                }
-            }
-            for r in 0..sh.stages[k].n_eq {
-                for c in 0..self.free(k) {
-                    vals[n] = e.equality_jacobian[(r, c)];
+                for c in 0..nx1 {
+                    vals[n] = match sh.dynamics {
+                        DynamicsForm::Explicit => -f64::from(u8::from(c == r)),
+                        DynamicsForm::Implicit => e[k].dynamics_jacobian_next[(r, c)],
+                    };
                     n += 1;
                 }
             }
-            for r in 0..sh.stages[k].n_ineq {
-                for c in 0..self.free(k) {
-                    vals[n] = e.inequality_jacobian[(r, c)];
+            for r in 0..st.n_eq {
+                for c in 0..free {
+                    vals[n] = e[k].equality_jacobian[(r, c)];
+                    n += 1;
+                }
+            }
+            for r in 0..st.n_ineq {
+                for c in 0..free {
+                    vals[n] = e[k].inequality_jacobian[(r, c)];
+                    n += 1;
+                }
+                for c in 0..nx1 {
+                    vals[n] = e[k].inequality_jacobian_next[(r, c)];
                     n += 1;
                 }
             }
@@ -486,11 +567,14 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
         true
     }
     fn num_hessian_non_zeros(&self) -> usize {
-        (0..self.p.shape().len()).map(|k| self.free(k) * (self.free(k) + 1) / 2).sum()
+        // Per stage: the lower triangle of its free variables, and the (x_{k+1}, free) block.
+        (0..self.shape.len())
+            .map(|k| self.free(k) * (self.free(k) + 1) / 2 + self.shape.nx_next(k) * self.free(k))
+            .sum()
     }
     fn hessian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
         let mut n = 0;
-        for k in 0..self.p.shape().len() {
+        for k in 0..self.shape.len() {
             let o = self.var_off[k];
             for i in 0..self.free(k) {
                 for j in 0..=i {
@@ -499,47 +583,46 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
                     n += 1;
                 }
             }
+            let all = self.row_cols(k);
+            for &xr in &all[self.free(k)..] {
+                for &wc in &all[..self.free(k)] {
+                    rows[n] = xr as i32;
+                    cols[n] = wc as i32;
+                    n += 1;
+                }
+            }
         }
         true
     }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        _: bool,
-        obj_factor: f64,
-        lambda: &[f64],
-        vals: &mut [f64],
-    ) -> bool {
-        let sh = self.p.shape().clone();
-        let mut n = 0;
+    fn hessian_values(&mut self, x: &[f64], _: bool, obj_factor: f64, lambda: &[f64], vals: &mut [f64]) -> bool {
+        let sh = self.shape.clone();
+        let mut y = Iterate::zeros(&sh);
         for k in 0..sh.len() {
-            let w = self.w(x, k);
-            let xn = if k + 1 < sh.len() { self.w(x, k + 1)[sh.stages[k + 1].nu..].to_vec() } else { vec![] };
-            let wp = if k > 0 { self.w(x, k - 1) } else { vec![] };
             let rk = self.row_off[k];
             let nx1 = sh.nx_next(k);
             let (ne, ni) = (sh.stages[k].n_eq, sh.stages[k].n_ineq);
-            let prev: Vec<f64> = if k > 0 {
-                let rp = self.row_off[k - 1];
-                lambda[rp..rp + sh.nx_next(k - 1)].to_vec()
-            } else {
-                vec![]
-            };
-            let wt = StageWeights {
-                objective: obj_factor,
-                dynamics: &lambda[rk..rk + nx1],
-                dynamics_prev: &prev,
-                equality: &lambda[rk + nx1..rk + nx1 + ne],
-                inequality: &lambda[rk + nx1 + ne..rk + nx1 + ne + ni],
-            };
-            let nn = sh.stages[k].n();
-            let mut hm = DMatrix::zeros(nn, nn);
-            self.p
-                .hessian(k, StagePoint { w: &w, x_next: &xn, w_prev: &wp }, wt, &mut hm)
-                .unwrap();
-            for i in 0..self.free(k) {
+            if nx1 > 0 {
+                y.dynamics[k].copy_from_slice(&lambda[rk..rk + nx1]);
+            }
+            y.equality[k].copy_from_slice(&lambda[rk + nx1..rk + nx1 + ne]);
+            y.inequality[k].copy_from_slice(&lambda[rk + nx1 + ne..rk + nx1 + ne + ni]);
+        }
+        let w = self.ws(x);
+        let mut hs: Vec<StageHessian> = (0..sh.len()).map(|k| StageHessian::zeros(&sh, k)).collect();
+        self.p.hessians(&w, obj_factor, &y, &mut hs).unwrap();
+        let mut n = 0;
+        for k in 0..sh.len() {
+            let free = self.free(k);
+            let off = if k == 0 { 0 } else { 0 };
+            for i in 0..free {
                 for j in 0..=i {
-                    vals[n] = hm[(i, j)];
+                    vals[n] = hs[k].ww[(off + i, off + j)];
+                    n += 1;
+                }
+            }
+            for xr in 0..sh.nx_next(k) {
+                for wc in 0..free {
+                    vals[n] = hs[k].wx[(wc, xr)];
                     n += 1;
                 }
             }
@@ -548,8 +631,8 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
     }
 }
 
-/// IPOPT's solution of `p` from `guess` (MUMPS, tight tolerance).
-pub fn ipopt_reference<P: Ocp>(p: &P, guess: &wip_ocp::Iterate) -> (f64, wip_ocp::Iterate, usize) {
+/// IPOPT's solution of `p` from `guess` (tight tolerance, exact bounds).
+pub fn ipopt_reference<P: Ocp>(p: &mut P, guess: &Iterate) -> (f64, Iterate, usize) {
     let mut flat = Flat::new(p, guess.clone());
     // Exact bounds, as the interior point keeps them (IPOPT relaxes them by 1e-8 by default).
     let opts = ipopt::Options::new()
