@@ -8,7 +8,14 @@ use wip_ocp::{LqProblem, LqSolution, Riccati, StageDims};
 
 fn paper_shaped(n_steps: usize) -> (LqProblem, DVector<f64>) {
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
-    let mut dims = vec![StageDims { nu: 2, nx: 9, n_eq: 0 }; n_steps + 1];
+    let mut dims = vec![
+        StageDims {
+            nu: 2,
+            nx: 9,
+            n_eq: 0
+        };
+        n_steps + 1
+    ];
     dims[n_steps].nu = 0;
     dims[n_steps].n_eq = 7;
     for q in 1..4 {
@@ -23,12 +30,20 @@ fn paper_shaped(n_steps: usize) -> (LqProblem, DVector<f64>) {
         let nx1 = s.nx_next();
         // Near-identity dynamics, as a discretised system has.
         s.dynamics = DMatrix::from_fn(nx1, n, |i, j| {
-            let d = if j >= s.dims.nu && j - s.dims.nu == i { 1.0 } else { 0.0 };
+            let d = if j >= s.dims.nu && j - s.dims.nu == i {
+                1.0
+            } else {
+                0.0
+            };
             d + rng.gen_range(-0.05..0.05)
         });
         s.dynamics_offset = DVector::from_fn(nx1, |_, _| rng.gen_range(-0.01..0.01));
         s.equality = DMatrix::from_fn(s.dims.n_eq, n, |i, j| {
-            if j >= s.dims.nu && j - s.dims.nu == i { 1.0 } else { 0.0 }
+            if j >= s.dims.nu && j - s.dims.nu == i {
+                1.0
+            } else {
+                0.0
+            }
         });
         s.equality_offset = DVector::from_fn(s.dims.n_eq, |_, _| rng.gen_range(-0.1..0.1));
     }

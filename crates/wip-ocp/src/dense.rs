@@ -90,7 +90,10 @@ mod tests {
                 assert_eq!(c[j][i], want);
             }
         }
-        assert_eq!(dot(&a[0], &a[1]), (0..5).map(|i| a[0][i] * a[1][i]).sum::<f64>());
+        assert_eq!(
+            dot(&a[0], &a[1]),
+            (0..5).map(|i| a[0][i] * a[1][i]).sum::<f64>()
+        );
         assert_eq!(padding_for(11), Some(12));
         assert_eq!(padding_for(65), None);
     }

@@ -3,16 +3,18 @@
 //! linear-quadratic subproblem ([`LqProblem`]). It knows nothing about robots.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// Index loops mirror the block algebra of the recursion and the interior point.
+#![allow(clippy::needless_range_loop)]
 
 mod dense;
+mod flat;
 mod ip;
 mod lq;
 mod problem;
 mod riccati;
 
-pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
+pub use flat::{FlatNlp, FlatOcp, StageMap, VarRole};
 pub use ip::{InteriorPoint, Iterate, Outcome, Settings, Status};
-pub use problem::{
-    DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StageHessian, StageShape,
-};
+pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
+pub use problem::{DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StageHessian, StageShape};
 pub use riccati::{KktError, Riccati, MAX_STAGE_SIZE};

@@ -82,14 +82,20 @@ impl OcpShape {
     /// the last one, every size within the recursion's limit.
     pub fn check(&self) -> Result<(), String> {
         if self.stages.len() < 2 {
-            return Err(format!("{} stages; at least 2 are needed", self.stages.len()));
+            return Err(format!(
+                "{} stages; at least 2 are needed",
+                self.stages.len()
+            ));
         }
         if self.stages[self.stages.len() - 1].nu != 0 {
             return Err("the last stage has controls".into());
         }
         for (k, s) in self.stages.iter().enumerate() {
             if s.n() + 1 > crate::MAX_STAGE_SIZE || s.nx == 0 {
-                return Err(format!("stage {k} has {} states and {} controls", s.nx, s.nu));
+                return Err(format!(
+                    "stage {k} has {} states and {} controls",
+                    s.nx, s.nu
+                ));
             }
         }
         Ok(())
@@ -202,8 +208,7 @@ pub trait Ocp {
     fn values(&mut self, w: &[DVector<f64>], out: &mut [StageEval]) -> Result<(), EvalError>;
 
     /// Values and first derivatives: every field of every stage.
-    fn derivatives(&mut self, w: &[DVector<f64>], out: &mut [StageEval])
-        -> Result<(), EvalError>;
+    fn derivatives(&mut self, w: &[DVector<f64>], out: &mut [StageEval]) -> Result<(), EvalError>;
 
     /// The Hessian of the Lagrangian at `w` with objective factor `sigma`
     /// and the multipliers of `y` (its `dynamics`, `equality`, `inequality`).

@@ -308,7 +308,14 @@ impl<const P: usize> Recursion<P> {
         for k in (0..self.factors.len()).rev() {
             let (head, tail) = self.factors.split_at_mut(k + 1);
             let delta = lq.equality_regularisation;
-            backward(&mut self.s, &mut head[k], &lq.stages[k], tail.first(), k, delta)?;
+            backward(
+                &mut self.s,
+                &mut head[k],
+                &lq.stages[k],
+                tail.first(),
+                k,
+                delta,
+            )?;
         }
         if self.factors[0].n_left() > 0 {
             return Err(KktError::RankDeficient { stage: 0 });

@@ -1,6 +1,7 @@
 //! The interior point against IPOPT on the same NLPs (flattened in
 //! `common::Flat`): a unicycle around a disc, explicit and implicit
 //! dynamics, bounds active on part of the horizon.
+#![allow(clippy::needless_range_loop)] // index loops mirror the stage blocks
 
 mod common;
 
@@ -21,7 +22,11 @@ fn compare(form: DynamicsForm, disc: Option<([f64; 2], f64)>, u_max: f64) {
     let out = ip.solve(&mut p, &mut it);
     assert_eq!(out.status, Status::Solved, "{out:?}");
     let rel = (out.objective - obj_ref).abs() / obj_ref.abs();
-    assert!(rel < 1e-9, "objective {} against IPOPT's {obj_ref} ({rel:e})", out.objective);
+    assert!(
+        rel < 1e-9,
+        "objective {} against IPOPT's {obj_ref} ({rel:e})",
+        out.objective
+    );
     let mut worst = 0.0f64;
     for (a, b) in it.w.iter().zip(&it_ref.w) {
         worst = worst.max((a - b).amax());

@@ -1,6 +1,7 @@
 //! The interior point's Newton direction (condensed, substituted, solved by
 //! the Riccati recursion, then recovered) against IPOPT's primal-dual
 //! augmented system solved densely, at points of a real solve.
+#![allow(clippy::needless_range_loop)] // index loops mirror the stage blocks
 
 mod common;
 
@@ -10,7 +11,11 @@ use nalgebra::{DMatrix, DVector};
 use wip_ocp::{DynamicsForm, InteriorPoint, Iterate, Settings};
 
 /// The dense direction `(dz, ds, y⁺)` of IPOPT's system at `it`, barrier `mu`.
-fn dense_direction(p: &mut Unicycle, it: &Iterate, mu: f64) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+fn dense_direction(
+    p: &mut Unicycle,
+    it: &Iterate,
+    mu: f64,
+) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
     let shape = p.shape.clone();
     let mut flat = Flat::new(p, it.clone());
     let (n, m) = (flat.num_variables(), flat.num_constraints());
@@ -45,7 +50,11 @@ fn dense_direction(p: &mut Unicycle, it: &Iterate, mu: f64) -> (DVector<f64>, DV
         }
         lambda.extend(it.equality[k].iter());
         lambda.extend(it.inequality[k].iter());
-        let free = if k == 0 { shape.stages[0].nu } else { shape.stages[k].n() };
+        let free = if k == 0 {
+            shape.stages[0].nu
+        } else {
+            shape.stages[k].n()
+        };
         for i in 0..free {
             z_l[off + i] = it.z_lower[k][i];
             z_u[off + i] = it.z_upper[k][i];
@@ -128,7 +137,10 @@ fn dense_direction(p: &mut Unicycle, it: &Iterate, mu: f64) -> (DVector<f64>, DV
 fn check(form: DynamicsForm, disc: Option<([f64; 2], f64)>, iterations: usize) {
     let mut p = Unicycle::new(12, form, disc);
     let guess = straight_guess(&p, 0.6);
-    let settings = Settings { max_iter: iterations, ..Settings::default() };
+    let settings = Settings {
+        max_iter: iterations,
+        ..Settings::default()
+    };
     let mut ip = InteriorPoint::new(&p.shape.clone(), settings).unwrap();
     let mut it = guess.clone();
     let _ = ip.solve(&mut p, &mut it);
@@ -141,7 +153,11 @@ fn check(form: DynamicsForm, disc: Option<([f64; 2], f64)>, iterations: usize) {
     let (mut worst_w, mut worst_s, mut worst_y) = (0.0f64, 0.0f64, 0.0f64);
     let (mut off, mut soff, mut roff) = (0, 0, 0);
     for k in 0..shape.len() {
-        let free = if k == 0 { shape.stages[0].nu } else { shape.stages[k].n() };
+        let free = if k == 0 {
+            shape.stages[0].nu
+        } else {
+            shape.stages[k].n()
+        };
         for i in 0..free {
             worst_w = worst_w.max((d.w[k][i] - dz[off + i]).abs() / dz.amax().max(1.0));
         }

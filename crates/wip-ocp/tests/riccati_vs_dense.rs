@@ -2,6 +2,7 @@
 //! random stage-wise problems (sizes varying by stage, equality rows at
 //! random stages and at the end), the step and every multiplier to 1e-8, and
 //! the inertia the recursion reports against the dense matrix's eigenvalues.
+#![allow(clippy::needless_range_loop)] // index loops mirror the stage blocks
 
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
@@ -233,7 +234,10 @@ fn convex_problems_match_the_dense_solve_step_and_multipliers() {
                 solved += 1;
             }
             Err(KktError::RankDeficient { .. }) => {
-                assert!(zero > 0, "case {case}: full rank ({pos}/{neg}/{zero}) called deficient");
+                assert!(
+                    zero > 0,
+                    "case {case}: full rank ({pos}/{neg}/{zero}) called deficient"
+                );
             }
             Err(e) => panic!("case {case}: {e} with a convex problem"),
         }
@@ -273,9 +277,11 @@ fn the_recursion_reports_wrong_inertia_exactly_when_the_dense_matrix_has_it() {
             Err(e) => panic!("case {case}: {e}"),
         }
     }
-    assert!(accepted > 20 && refused > 20, "{accepted} accepted, {refused} refused");
+    assert!(
+        accepted > 20 && refused > 20,
+        "{accepted} accepted, {refused} refused"
+    );
 }
-
 
 #[test]
 fn relaxed_equalities_match_the_dense_solve_with_the_minus_delta_block() {
@@ -294,12 +300,16 @@ fn relaxed_equalities_match_the_dense_solve_with_the_minus_delta_block() {
             }
         }
         let mut ric = Riccati::new(&dims);
-        ric.factor(&lq).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        ric.factor(&lq)
+            .unwrap_or_else(|e| panic!("case {case}: {e}"));
         let mut sol = LqSolution::zeros(&dims);
         ric.solve(&lq, &x0, &mut sol);
         let dense = kkt.lu().solve(&rhs).unwrap();
         let worst = compare(&sol, &dense, &l, &dims);
-        assert!(worst < 1e-7, "case {case} δ {delta:e}: differs by {worst:e}");
+        assert!(
+            worst < 1e-7,
+            "case {case} δ {delta:e}: differs by {worst:e}"
+        );
     }
 }
 
@@ -307,8 +317,16 @@ fn relaxed_equalities_match_the_dense_solve_with_the_minus_delta_block() {
 fn dependent_rows_are_refused_exactly_and_solved_relaxed() {
     // Two stages, one control: the goal fixes both states, which one control cannot do.
     let dims = [
-        StageDims { nu: 1, nx: 2, n_eq: 0 },
-        StageDims { nu: 0, nx: 2, n_eq: 2 },
+        StageDims {
+            nu: 1,
+            nx: 2,
+            n_eq: 0,
+        },
+        StageDims {
+            nu: 0,
+            nx: 2,
+            n_eq: 2,
+        },
     ];
     let mut lq = LqProblem::zeros(&dims);
     lq.stages[0].hessian = DMatrix::identity(3, 3);

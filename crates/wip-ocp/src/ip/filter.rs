@@ -44,7 +44,8 @@ impl Filter {
     /// Add the margin-shifted current point.
     pub fn add(&mut self, theta: f64, phi: f64) {
         let entry = ((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
-        self.entries.retain(|&(t, p)| !(t >= entry.0 && p >= entry.1));
+        self.entries
+            .retain(|&(t, p)| !(t >= entry.0 && p >= entry.1));
         self.entries.push(entry);
     }
 
@@ -91,10 +92,16 @@ mod tests {
         // Worse in both than the entry: refused.
         assert_eq!(f.accepts(2.0, 20.0, -1.0, 1.0, 1.5, 11.0), None);
         // Less infeasible than the current point: accepted, augmenting.
-        assert_eq!(f.accepts(2.0, 20.0, -1.0, 1.0, 0.5, 11.0), Some(Kind::Feasibility));
+        assert_eq!(
+            f.accepts(2.0, 20.0, -1.0, 1.0, 0.5, 11.0),
+            Some(Kind::Feasibility)
+        );
         // Nearly feasible, descent direction: Armijo decides.
         let g = Filter::new(1.0);
-        assert_eq!(g.accepts(1e-6, 1.0, -1.0, 1.0, 1e-6, 0.5), Some(Kind::Objective));
+        assert_eq!(
+            g.accepts(1e-6, 1.0, -1.0, 1.0, 1e-6, 0.5),
+            Some(Kind::Objective)
+        );
         assert_eq!(g.accepts(1e-6, 1.0, -1.0, 1.0, 1e-6, 1.0), None);
     }
 }

@@ -112,7 +112,11 @@ pub(crate) fn barrier_objective(
 
 /// The free part of stage `k`'s variables: all of `w_k`, but only `u_0` at stage 0.
 #[inline]
-pub(crate) fn free_part<'a>(v: &'a nalgebra::DVector<f64>, k: usize, shape: &OcpShape) -> &'a [f64] {
+pub(crate) fn free_part<'a>(
+    v: &'a nalgebra::DVector<f64>,
+    k: usize,
+    shape: &OcpShape,
+) -> &'a [f64] {
     &v.as_slice()[..n_free(shape, k)]
 }
 
@@ -163,7 +167,12 @@ pub(crate) fn barrier_slope(
 
 /// The gradient of the Lagrangian with respect to the free variables, per
 /// stage, into `out` (`w` and `s` parts): `∇ℓ + Jᵀ y − z_L + z_U`, `−η − v_L + v_U`.
-pub(crate) fn lagrangian_gradient(shape: &OcpShape, evals: &Evals, it: &Iterate, out: &mut Iterate) {
+pub(crate) fn lagrangian_gradient(
+    shape: &OcpShape,
+    evals: &Evals,
+    it: &Iterate,
+    out: &mut Iterate,
+) {
     for k in 0..shape.len() {
         let e = &evals[k];
         let g = &mut out.w[k];
@@ -187,7 +196,12 @@ pub(crate) fn lagrangian_gradient(shape: &OcpShape, evals: &Evals, it: &Iterate,
                 }
             }
             // The previous stage's inequality rows that reach into x_k.
-            gx.gemv_tr(1.0, &evals[k - 1].inequality_jacobian_next, &it.inequality[k - 1], 1.0);
+            gx.gemv_tr(
+                1.0,
+                &evals[k - 1].inequality_jacobian_next,
+                &it.inequality[k - 1],
+                1.0,
+            );
         }
         if k == 0 {
             let nu = shape.stages[0].nu;
@@ -221,7 +235,12 @@ pub(crate) fn optimality_error(
     let mut compl = 0.0f64;
     let (mut sum_y, mut m_y, mut sum_z, mut m_z) = (0.0, 0usize, 0.0, 0usize);
     for k in 0..shape.len() {
-        for v in it.dynamics.get(k).into_iter().chain([&it.equality[k], &it.inequality[k]]) {
+        for v in it
+            .dynamics
+            .get(k)
+            .into_iter()
+            .chain([&it.equality[k], &it.inequality[k]])
+        {
             sum_y += v.iter().map(|x| x.abs()).sum::<f64>();
             m_y += v.len();
         }

@@ -131,14 +131,18 @@ impl InteriorPoint {
             gl: per(&|k| st[k].n_ineq),
             gu: per(&|k| st[k].n_ineq),
         };
-        let evals: Evals = (0..shape.len()).map(|k| StageEval::zeros(shape, k)).collect();
+        let evals: Evals = (0..shape.len())
+            .map(|k| StageEval::zeros(shape, k))
+            .collect();
         Ok(InteriorPoint {
             shape: shape.clone(),
             settings,
             bounds,
             trial_evals: evals.clone(),
             evals,
-            hessians: (0..shape.len()).map(|k| StageHessian::zeros(shape, k)).collect(),
+            hessians: (0..shape.len())
+                .map(|k| StageHessian::zeros(shape, k))
+                .collect(),
             lq: LqProblem::zeros(&dims),
             ric: Riccati::try_new(&dims).ok_or("a stage is too large")?,
             lq_sol: LqSolution::zeros(&dims),
@@ -177,7 +181,8 @@ impl InteriorPoint {
             if err <= self.settings.tol {
                 return self.outcome(it, Status::Solved, iter, mu);
             }
-            while mu > self.settings.mu_min && self.error(it, mu).0 <= self.settings.barrier_tol_factor * mu
+            while mu > self.settings.mu_min
+                && self.error(it, mu).0 <= self.settings.barrier_tol_factor * mu
             {
                 let s = &self.settings;
                 mu = (s.tol / 10.0)
@@ -213,7 +218,8 @@ impl InteriorPoint {
             problem.variable_bounds(k, b.wl[k].as_mut_slice(), b.wu[k].as_mut_slice());
             problem.inequality_bounds(k, b.gl[k].as_mut_slice(), b.gu[k].as_mut_slice());
         }
-        self.evaluate(problem, it, true).map_err(Status::EvaluationFailed)?;
+        self.evaluate(problem, it, true)
+            .map_err(Status::EvaluationFailed)?;
         self.newton_step(problem, it, mu)?;
         Ok(&self.step)
     }
@@ -247,7 +253,7 @@ impl InteriorPoint {
             problem.variable_bounds(k, b.wl[k].as_mut_slice(), b.wu[k].as_mut_slice());
             problem.inequality_bounds(k, b.gl[k].as_mut_slice(), b.gu[k].as_mut_slice());
             for i in 0..self.shape.stages[k].n_ineq {
-                if !(b.gl[k][i] < b.gu[k][i]) {
+                if b.gl[k][i] >= b.gu[k][i] || b.gl[k][i].is_nan() || b.gu[k][i].is_nan() {
                     return Err(Status::InvalidStart(format!(
                         "stage {k}: inequality row {i} has bounds [{}, {}]",
                         b.gl[k][i], b.gu[k][i]
@@ -265,8 +271,16 @@ impl InteriorPoint {
             for i in 0..n_free(&self.shape, k) {
                 let (l, u) = (self.bounds.wl[k][i], self.bounds.wu[k][i]);
                 it.w[k][i] = push_inside(it.w[k][i], l, u, self.settings.bound_push);
-                it.z_lower[k][i] = if l.is_finite() { it.z_lower[k][i].max(1.0) } else { 0.0 };
-                it.z_upper[k][i] = if u.is_finite() { it.z_upper[k][i].max(1.0) } else { 0.0 };
+                it.z_lower[k][i] = if l.is_finite() {
+                    it.z_lower[k][i].max(1.0)
+                } else {
+                    0.0
+                };
+                it.z_upper[k][i] = if u.is_finite() {
+                    it.z_upper[k][i].max(1.0)
+                } else {
+                    0.0
+                };
             }
             if it.w[k].iter().any(|v| !v.is_finite()) {
                 return Err(Status::InvalidStart(format!("stage {k} is not finite")));
@@ -279,15 +293,28 @@ impl InteriorPoint {
                 let (l, u) = (self.bounds.gl[k][i], self.bounds.gu[k][i]);
                 let g = self.evals[k].inequality[i];
                 it.s[k][i] = push_inside(g, l, u, self.settings.bound_push);
-                it.v_lower[k][i] = if l.is_finite() { it.v_lower[k][i].max(1.0) } else { 0.0 };
-                it.v_upper[k][i] = if u.is_finite() { it.v_upper[k][i].max(1.0) } else { 0.0 };
+                it.v_lower[k][i] = if l.is_finite() {
+                    it.v_lower[k][i].max(1.0)
+                } else {
+                    0.0
+                };
+                it.v_upper[k][i] = if u.is_finite() {
+                    it.v_upper[k][i].max(1.0)
+                } else {
+                    0.0
+                };
             }
         }
         Ok(())
     }
 
     /// Evaluate every stage at `it` (values, and derivatives when asked) into `self.evals`.
-    fn evaluate(&mut self, problem: &mut impl Ocp, it: &Iterate, derivatives: bool) -> Result<(), EvalError> {
+    fn evaluate(
+        &mut self,
+        problem: &mut impl Ocp,
+        it: &Iterate,
+        derivatives: bool,
+    ) -> Result<(), EvalError> {
         evaluate_into(problem, it, derivatives, &mut self.evals)
     }
 
@@ -344,9 +371,7 @@ impl InteriorPoint {
                     // IPOPT's δ_c = 1e-8 μ^¼ on the equality rows.
                     self.lq.equality_regularisation = 1e-8 * mu.powf(0.25);
                 }
-                Err(KktError::ShapeMismatch) => {
-                    return Err(Status::InvalidStart("shape".into()))
-                }
+                Err(KktError::ShapeMismatch) => return Err(Status::InvalidStart("shape".into())),
             }
         }
     }
@@ -483,7 +508,13 @@ fn dual_fraction_to_boundary(shape: &OcpShape, it: &Iterate, d: &Iterate, tau: f
 }
 
 /// Keep each bound multiplier within `[μ/(κ_Σ d), κ_Σ μ/d]` of its distance `d` (IPOPT's safeguard).
-fn safeguard_bound_multipliers(shape: &OcpShape, b: &Bounds, it: &mut Iterate, mu: f64, kappa: f64) {
+fn safeguard_bound_multipliers(
+    shape: &OcpShape,
+    b: &Bounds,
+    it: &mut Iterate,
+    mu: f64,
+    kappa: f64,
+) {
     let clamp = |z: &mut f64, d: f64| {
         *z = z.max(mu / (kappa * d)).min(kappa * mu / d);
     };

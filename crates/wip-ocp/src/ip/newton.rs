@@ -57,7 +57,7 @@ impl NextFactors {
                     (p, big) = (i, lu[(i, j)].abs());
                 }
             }
-            if !(big > 1e-14 * scale) {
+            if big <= 1e-14 * scale || big.is_nan() {
                 return Err(SingularNext { stage: k });
             }
             self.piv[k][j] = p;
@@ -347,14 +347,20 @@ pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d
 /// dynamics multiplier lacks their `x_{k+1}` gradient: `λ̂ = λ̃ + J_+ᵀ η⁺ + Cᵀ dw_k`
 /// restores it (`η⁺` the new inequality multipliers, `C` the cross block).
 /// Implicit dynamics then give `λ_r = −(∂r/∂x⁺)⁻ᵀ λ̂`.
-fn dynamics_multipliers(c: &Condense, k: usize, sol: &LqSolution, next: &NextFactors, d: &mut Iterate) {
+fn dynamics_multipliers(
+    c: &Condense,
+    k: usize,
+    sol: &LqSolution,
+    next: &NextFactors,
+    d: &mut Iterate,
+) {
     let e = &c.evals[k];
     let (head, tail) = d.inequality.split_at(k);
     let _ = head;
     let eta_step = &tail[0];
     let dl = &mut d.dynamics[k];
     dl.copy_from(&sol.dynamics[k]);
-    if e.inequality.len() > 0 {
+    if !e.inequality.is_empty() {
         let eta_new = eta_step + &c.it.inequality[k];
         dl.gemv_tr(1.0, &e.inequality_jacobian_next, &eta_new, 1.0);
     }

@@ -1,9 +1,12 @@
 //! Test problems for the interior point and an independent route to their
 //! solutions: the same NLP flattened and solved by IPOPT.
+#![allow(clippy::needless_range_loop)] // index loops mirror the stage blocks
 #![allow(dead_code)]
 
 use nalgebra::{DMatrix, DVector};
-use wip_ocp::{DynamicsForm, EvalError, Iterate, Ocp, OcpShape, StageEval, StageHessian, StageShape};
+use wip_ocp::{
+    DynamicsForm, EvalError, Iterate, Ocp, OcpShape, StageEval, StageHessian, StageShape,
+};
 
 /// A unicycle `(px, py, θ, v)` driven by `(a, ω)` from rest at the origin to
 /// rest at a goal, around a disc (kept out of at every node and at the
@@ -44,7 +47,11 @@ impl Unicycle {
             goal: [3.0, 0.5, 0.0, 0.0],
             disc,
             u_max: 2.0,
-            eps: if form == DynamicsForm::Implicit { 0.05 } else { 0.0 },
+            eps: if form == DynamicsForm::Implicit {
+                0.05
+            } else {
+                0.0
+            },
             x0: vec![0.0; NX],
         }
     }
@@ -197,7 +204,11 @@ impl Unicycle {
         let nu = self.shape.stages[k].nu;
         let n = nu + NX;
         let nx1 = self.shape.nx_next(k);
-        let (mut ww, mut wx, mut xx) = (DMatrix::zeros(n, n), DMatrix::zeros(n, nx1), DMatrix::zeros(nx1, nx1));
+        let (mut ww, mut wx, mut xx) = (
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, nx1),
+            DMatrix::zeros(nx1, nx1),
+        );
         for i in 0..nu {
             ww[(i, i)] = sigma * self.h;
         }
@@ -327,7 +338,11 @@ pub fn straight_guess(p: &Unicycle, bend: f64) -> Iterate {
         it.w[k][nu] = x;
         it.w[k][nu + 1] = y;
         it.w[k][nu + 2] = (y - yb).atan2(x - xb);
-        it.w[k][nu + 3] = if k < n { (x - xb).hypot(y - yb) / (t_total / n as f64) } else { 0.0 };
+        it.w[k][nu + 3] = if k < n {
+            (x - xb).hypot(y - yb) / (t_total / n as f64)
+        } else {
+            0.0
+        };
     }
     it
 }
@@ -352,15 +367,31 @@ impl<'a, P: Ocp> Flat<'a, P> {
         let (mut nv, mut nr) = (0, 0);
         for k in 0..sh.len() {
             var_off.push(nv);
-            nv += if k == 0 { sh.stages[0].nu } else { sh.stages[k].n() };
+            nv += if k == 0 {
+                sh.stages[0].nu
+            } else {
+                sh.stages[k].n()
+            };
             row_off.push(nr);
             nr += sh.nx_next(k) + sh.stages[k].n_eq + sh.stages[k].n_ineq;
         }
-        Flat { p, guess, shape: sh, var_off, row_off, n_vars: nv, n_rows: nr }
+        Flat {
+            p,
+            guess,
+            shape: sh,
+            var_off,
+            row_off,
+            n_vars: nv,
+            n_rows: nr,
+        }
     }
 
     fn free(&self, k: usize) -> usize {
-        if k == 0 { self.shape.stages[0].nu } else { self.shape.stages[k].n() }
+        if k == 0 {
+            self.shape.stages[0].nu
+        } else {
+            self.shape.stages[k].n()
+        }
     }
 
     /// Every stage's `w` from `z` (with `x_0` for stage 0).
@@ -379,7 +410,9 @@ impl<'a, P: Ocp> Flat<'a, P> {
 
     fn eval(&mut self, z: &[f64], derivs: bool) -> Vec<StageEval> {
         let w = self.ws(z);
-        let mut e: Vec<StageEval> = (0..self.shape.len()).map(|k| StageEval::zeros(&self.shape, k)).collect();
+        let mut e: Vec<StageEval> = (0..self.shape.len())
+            .map(|k| StageEval::zeros(&self.shape, k))
+            .collect();
         if derivs {
             self.p.derivatives(&w, &mut e).unwrap();
         } else {
@@ -594,7 +627,14 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
         }
         true
     }
-    fn hessian_values(&mut self, x: &[f64], _: bool, obj_factor: f64, lambda: &[f64], vals: &mut [f64]) -> bool {
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        _: bool,
+        obj_factor: f64,
+        lambda: &[f64],
+        vals: &mut [f64],
+    ) -> bool {
         let sh = self.shape.clone();
         let mut y = Iterate::zeros(&sh);
         for k in 0..sh.len() {
@@ -608,15 +648,15 @@ impl<P: Ocp> ipopt::ConstrainedProblem for Flat<'_, P> {
             y.inequality[k].copy_from_slice(&lambda[rk + nx1 + ne..rk + nx1 + ne + ni]);
         }
         let w = self.ws(x);
-        let mut hs: Vec<StageHessian> = (0..sh.len()).map(|k| StageHessian::zeros(&sh, k)).collect();
+        let mut hs: Vec<StageHessian> =
+            (0..sh.len()).map(|k| StageHessian::zeros(&sh, k)).collect();
         self.p.hessians(&w, obj_factor, &y, &mut hs).unwrap();
         let mut n = 0;
         for k in 0..sh.len() {
             let free = self.free(k);
-            let off = if k == 0 { 0 } else { 0 };
             for i in 0..free {
                 for j in 0..=i {
-                    vals[n] = hs[k].ww[(off + i, off + j)];
+                    vals[n] = hs[k].ww[(i, j)];
                     n += 1;
                 }
             }
@@ -642,4 +682,65 @@ pub fn ipopt_reference<P: Ocp>(p: &mut P, guess: &Iterate) -> (f64, Iterate, usi
     assert!(sol.status.is_success(), "IPOPT: {:?}", sol.status);
     let it = flat.to_iterate(&sol.x);
     (sol.objective, it, sol.iterations)
+}
+
+/// The test's flat view as the crate's [`wip_ocp::FlatNlp`], through IPOPT's traits.
+impl<P: Ocp> wip_ocp::FlatNlp for Flat<'_, P> {
+    fn n_vars(&self) -> usize {
+        ipopt::BasicProblem::num_variables(self)
+    }
+    fn n_rows(&self) -> usize {
+        ipopt::ConstrainedProblem::num_constraints(self)
+    }
+    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        ipopt::BasicProblem::bounds(self, lower, upper);
+    }
+    fn row_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        ipopt::ConstrainedProblem::constraint_bounds(self, lower, upper);
+    }
+    fn jacobian_pattern(&self) -> (Vec<usize>, Vec<usize>) {
+        let n = ipopt::ConstrainedProblem::num_constraint_jacobian_non_zeros(self);
+        let (mut r, mut c) = (vec![0i32; n], vec![0i32; n]);
+        ipopt::ConstrainedProblem::constraint_jacobian_indices(self, &mut r, &mut c);
+        (
+            r.iter().map(|&v| v as usize).collect(),
+            c.iter().map(|&v| v as usize).collect(),
+        )
+    }
+    fn hessian_pattern(&self) -> (Vec<usize>, Vec<usize>) {
+        let n = ipopt::ConstrainedProblem::num_hessian_non_zeros(self);
+        let (mut r, mut c) = (vec![0i32; n], vec![0i32; n]);
+        ipopt::ConstrainedProblem::hessian_indices(self, &mut r, &mut c);
+        (
+            r.iter().map(|&v| v as usize).collect(),
+            c.iter().map(|&v| v as usize).collect(),
+        )
+    }
+    fn objective(&mut self, z: &[f64]) -> Result<f64, String> {
+        let mut f = 0.0;
+        ipopt::BasicProblem::objective(self, z, true, &mut f);
+        Ok(f)
+    }
+    fn gradient(&mut self, z: &[f64], out: &mut [f64]) -> Result<(), String> {
+        ipopt::BasicProblem::objective_grad(self, z, true, out);
+        Ok(())
+    }
+    fn rows(&mut self, z: &[f64], out: &mut [f64]) -> Result<(), String> {
+        ipopt::ConstrainedProblem::constraint(self, z, true, out);
+        Ok(())
+    }
+    fn jacobian(&mut self, z: &[f64], out: &mut [f64]) -> Result<(), String> {
+        ipopt::ConstrainedProblem::constraint_jacobian_values(self, z, true, out);
+        Ok(())
+    }
+    fn hessian(
+        &mut self,
+        z: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        ipopt::ConstrainedProblem::hessian_values(self, z, true, sigma, lambda, out);
+        Ok(())
+    }
 }
