@@ -118,7 +118,7 @@ fn dense_direction(
             kkt[(n + ns + r, col)] = jac[(r, col)];
             kkt[(col, n + ns + r)] = jac[(r, col)];
         }
-        let mut value = c[r] - gl[r].max(-1e300).min(1e300) * f64::from(u8::from(gl[r] == gu[r]));
+        let mut value = if gl[r] == gu[r] { c[r] - gl[r] } else { c[r] };
         if let Some(j) = ineq.iter().position(|&q| q == r) {
             kkt[(n + ns + r, n + j)] = -1.0;
             kkt[(n + j, n + ns + r)] = -1.0;
