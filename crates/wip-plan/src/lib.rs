@@ -32,6 +32,7 @@ mod init;
 mod plan;
 mod solve;
 mod spec;
+mod stagewise;
 mod transcription;
 mod verify;
 mod warm;
@@ -55,5 +56,6 @@ pub use spec::{
     Obstacle, ParamsSource, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Spec, Timing,
     GRID_TOLERANCE, MAX_STEPS,
 };
+pub use stagewise::{stage_map, StagewiseNlp};
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};

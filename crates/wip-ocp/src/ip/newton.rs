@@ -32,6 +32,9 @@ pub(crate) struct SingularNext {
 pub(crate) struct NextFactors {
     lu: Vec<DMatrix<f64>>,
     piv: Vec<Vec<usize>>,
+    /// Whether stage k's `∂r/∂x⁺` is exactly the identity (an explicit
+    /// model's rows `x⁺ − f(w)`): its solves are then no-ops.
+    identity: Vec<bool>,
 }
 
 impl NextFactors {
@@ -41,11 +44,17 @@ impl NextFactors {
         NextFactors {
             lu: (0..k_dyn).map(|k| DMatrix::zeros(n(k), n(k))).collect(),
             piv: (0..k_dyn).map(|k| vec![0; n(k)]).collect(),
+            identity: vec![false; k_dyn],
         }
     }
 
     /// Factorise `a` in place for stage `k` (partial pivoting).
     fn factor(&mut self, k: usize, a: &DMatrix<f64>) -> Result<(), SingularNext> {
+        let n = a.nrows();
+        self.identity[k] = (0..n).all(|j| (0..n).all(|i| a[(i, j)] == f64::from(u8::from(i == j))));
+        if self.identity[k] {
+            return Ok(());
+        }
         let lu = &mut self.lu[k];
         lu.copy_from(a);
         let n = lu.nrows();
@@ -77,6 +86,9 @@ impl NextFactors {
 
     /// `b ← A⁻¹ b` for stage `k`'s factor.
     fn solve(&self, k: usize, b: &mut [f64]) {
+        if self.identity[k] {
+            return;
+        }
         let lu = &self.lu[k];
         let n = lu.nrows();
         for j in 0..n {
@@ -99,6 +111,9 @@ impl NextFactors {
 
     /// `b ← A⁻ᵀ b` for stage `k`'s factor.
     fn solve_transposed(&self, k: usize, b: &mut [f64]) {
+        if self.identity[k] {
+            return;
+        }
         let lu = &self.lu[k];
         let n = lu.nrows();
         for j in 0..n {
@@ -213,8 +228,11 @@ fn substitute_cross_terms(cross: &DMatrix<f64>, stage: &mut crate::lq::LqStage, 
     let n = stage.hessian.nrows();
     let mut cf = s.cf.view_mut((0, 0), (n, n));
     cf.gemm(1.0, cross, &stage.dynamics, 0.0);
-    stage.hessian += &cf;
-    stage.hessian += cf.transpose();
+    for j in 0..n {
+        for i in 0..n {
+            stage.hessian[(i, j)] += cf[(i, j)] + cf[(j, i)];
+        }
+    }
     stage.gradient.gemv(1.0, cross, &stage.dynamics_offset, 1.0);
 }
 
@@ -233,17 +251,32 @@ fn condense_inequalities(c: &Condense, k: usize, stage: &mut crate::lq::LqStage,
             c.it.v_upper[k][i],
             c.mu,
         );
-        let mut row = s.row.rows_mut(0, n);
-        row.copy_from(&e.inequality_jacobian.row(i).transpose());
+        let row = &mut s.row.as_mut_slice()[..n];
+        for (j, r) in row.iter_mut().enumerate() {
+            *r = e.inequality_jacobian[(i, j)];
+        }
         let mut offset = e.inequality[i] - c.it.s[k][i];
         if has_next {
-            let jn = e.inequality_jacobian_next.row(i);
-            row.gemv_tr(1.0, &stage.dynamics, &jn.transpose(), 1.0);
-            offset += jn.dot(&stage.dynamics_offset.transpose());
+            // J̃ = J_w + J_+ F and the offset J_+ f.
+            for l in 0..stage.dynamics.nrows() {
+                let jl = e.inequality_jacobian_next[(i, l)];
+                if jl != 0.0 {
+                    for (j, r) in row.iter_mut().enumerate() {
+                        *r += jl * stage.dynamics[(l, j)];
+                    }
+                    offset += jl * stage.dynamics_offset[l];
+                }
+            }
         }
         let weight = sigma * offset + grad_s;
-        stage.gradient.axpy(weight, &row, 1.0);
-        stage.hessian.ger(sigma, &row, &row, 1.0);
+        for (j, &rj) in row.iter().enumerate() {
+            stage.gradient[j] += weight * rj;
+            if rj != 0.0 {
+                for (l, &rl) in row.iter().enumerate() {
+                    stage.hessian[(l, j)] += sigma * rl * rj;
+                }
+            }
+        }
     }
 }
 
@@ -313,12 +346,15 @@ pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d
             };
         }
         for i in 0..st.n_ineq {
-            let mut ds = e.inequality_jacobian.row(i).dot(&d.w[k].transpose())
-                + (e.inequality[i] - c.it.s[k][i]);
+            let mut ds = e.inequality[i] - c.it.s[k][i];
+            for j in 0..st.n() {
+                ds += e.inequality_jacobian[(i, j)] * d.w[k][j];
+            }
             if k + 1 < shape.len() {
                 let nu1 = shape.stages[k + 1].nu;
-                let dx_next = d.w[k + 1].rows(nu1, shape.stages[k + 1].nx);
-                ds += e.inequality_jacobian_next.row(i).dot(&dx_next.transpose());
+                for l in 0..shape.stages[k + 1].nx {
+                    ds += e.inequality_jacobian_next[(i, l)] * d.w[k + 1][nu1 + l];
+                }
             }
             d.s[k][i] = ds;
             let (s, l, u) = (c.it.s[k][i], c.bounds.gl[k][i], c.bounds.gu[k][i]);
@@ -355,14 +391,13 @@ fn dynamics_multipliers(
     d: &mut Iterate,
 ) {
     let e = &c.evals[k];
-    let (head, tail) = d.inequality.split_at(k);
-    let _ = head;
-    let eta_step = &tail[0];
     let dl = &mut d.dynamics[k];
     dl.copy_from(&sol.dynamics[k]);
-    if !e.inequality.is_empty() {
-        let eta_new = eta_step + &c.it.inequality[k];
-        dl.gemv_tr(1.0, &e.inequality_jacobian_next, &eta_new, 1.0);
+    for i in 0..e.inequality.len() {
+        let eta_new = d.inequality[k][i] + c.it.inequality[k][i];
+        for l in 0..dl.len() {
+            dl[l] += e.inequality_jacobian_next[(i, l)] * eta_new;
+        }
     }
     dl.gemv_tr(1.0, &c.hessians[k].wx, &d.w[k], 1.0);
     if c.shape.dynamics == DynamicsForm::Implicit {
