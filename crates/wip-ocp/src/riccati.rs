@@ -135,12 +135,11 @@ impl Factor {
 /// Scratch shared by all stages, in padded columns.
 #[derive(Debug, Clone)]
 struct Scratch<const P: usize> {
-    /// `F`'s columns and `f`.
-    f: Vec<Col<P>>,
+    /// `F`'s rows (columns of `Fᵀ`) and `f`.
+    ft: Vec<Col<P>>,
     f_off: Col<P>,
-    /// `P_{k+1}`'s columns, `P F`'s columns, `P f + p`.
+    /// `P_{k+1}`'s columns and `P f + p`.
     p_next: Vec<Col<P>>,
-    pf: Vec<Col<P>>,
     pfp: Col<P>,
     /// `H̃`'s columns and `g̃`.
     h: Vec<Col<P>>,
@@ -166,10 +165,9 @@ impl<const P: usize> Scratch<P> {
     fn new(max_n: usize, max_rows: usize, max_nx: usize) -> Scratch<P> {
         let cols = |n: usize| vec![[0.0; P]; n];
         Scratch {
-            f: cols(max_n),
+            ft: cols(max_nx),
             f_off: [0.0; P],
             p_next: cols(max_nx),
-            pf: cols(max_n),
             pfp: [0.0; P],
             h: cols(max_n),
             g: [0.0; P],
@@ -433,40 +431,51 @@ fn carry_back<const P: usize>(
     n_eq: usize,
 ) {
     let nx1 = nf.dims.nx;
-    for j in 0..n {
-        load(&mut s.f[j], stage.dynamics.column(j).as_slice());
+    let fdata = stage.dynamics.as_slice();
+    // F's rows as padded columns (Fᵀ), for column updates of H̃ and g̃.
+    for r in 0..nx1 {
+        let row = &mut s.ft[r];
+        *row = [0.0; P];
+        for j in 0..n {
+            row[j] = fdata[j * nx1 + r];
+        }
     }
     load(&mut s.f_off, stage.dynamics_offset.as_slice());
     for l in 0..nx1 {
         load(&mut s.p_next[l], &nf.p[l * nx1..(l + 1) * nx1]);
     }
-    mul_cols(&mut s.pf[..n], &s.p_next, &s.f[..n], nx1);
+    // (P F)'s columns, then H̃'s columns += Fᵀ (P F)'s.
     for j in 0..n {
-        for i in j..n {
-            let v = dot(&s.f[i], &s.pf[j]);
-            s.h[j][i] += v;
-            if i != j {
-                s.h[i][j] += v;
-            }
+        let mut acc = [0.0; P];
+        for (l, pl) in s.p_next[..nx1].iter().enumerate() {
+            axpy(&mut acc, pl, fdata[j * nx1 + l]);
+        }
+        let h = &mut s.h[j];
+        for (r, fr) in s.ft[..nx1].iter().enumerate() {
+            axpy(h, fr, acc[r]);
         }
     }
+    // g̃ += Fᵀ (P f + p).
     load(&mut s.pfp, &nf.pv);
     for l in 0..nx1 {
-        let fl = s.f_off[l];
-        let pl = s.p_next[l];
+        let (fl, pl) = (s.f_off[l], s.p_next[l]);
         axpy(&mut s.pfp, &pl, fl);
     }
-    for i in 0..n {
-        s.g[i] += dot(&s.f[i], &s.pfp);
+    for r in 0..nx1 {
+        let (fr, pr) = (s.ft[r], s.pfp[r]);
+        axpy(&mut s.g, &fr, pr);
     }
+    // The constraint-to-go carried back: rows C F, offsets C f + c.
     for r in 0..nf.n_left() {
-        load(&mut s.tmp, &nf.c[r * nx1..(r + 1) * nx1]);
-        let row = &mut s.rows[n_eq + r];
-        *row = [0.0; P];
-        for j in 0..n {
-            row[j] = dot(&s.tmp, &s.f[j]);
+        let c = &nf.c[r * nx1..(r + 1) * nx1];
+        let mut row = [0.0; P];
+        let mut off = nf.cv[r];
+        for (l, &cl) in c.iter().enumerate() {
+            axpy(&mut row, &s.ft[l], cl);
+            off += cl * s.f_off[l];
         }
-        row[n] = dot(&s.tmp, &s.f_off) + nf.cv[r];
+        row[n] = off;
+        s.rows[n_eq + r] = row;
     }
 }
 

@@ -143,10 +143,12 @@ fn check(form: DynamicsForm, disc: Option<([f64; 2], f64)>, iterations: usize) {
     };
     let mut ip = InteriorPoint::new(&p.shape.clone(), settings).unwrap();
     let mut it = guess.clone();
-    let _ = ip.solve(&mut p, &mut it);
-    // A far-converged point's step for a larger μ is long and ill-conditioned:
-    // the differences below are relative to the largest entry.
-    let mu = 0.05;
+    let out = ip.solve(&mut p, &mut it);
+    // The barrier parameter the solve reached: the step the next iteration
+    // takes. Differences are relative to the step's largest entry; the dense
+    // LU of a KKT matrix this ill-conditioned (bound multipliers over
+    // distances up to 1e8) is itself good to about 1e-8.
+    let mu = out.mu;
     let d = ip.newton_direction(&mut p, &it, mu).unwrap().clone();
     let (dz, ds, y_new) = dense_direction(&mut p, &it, mu);
     let shape = p.shape.clone();
@@ -178,7 +180,7 @@ fn check(form: DynamicsForm, disc: Option<([f64; 2], f64)>, iterations: usize) {
         roff += ys.len();
     }
     assert!(
-        worst_w < 1e-8 && worst_s < 1e-8 && worst_y < 1e-6,
+        worst_w < 1e-7 && worst_s < 1e-7 && worst_y < 1e-6,
         "{form:?} after {iterations}: dw {worst_w:e}, ds {worst_s:e}, y {worst_y:e}"
     );
 }
