@@ -14,7 +14,7 @@ mod problem;
 mod riccati;
 
 pub use flat::{FlatNlp, FlatOcp, StageMap, VarRole};
-pub use ip::{InteriorPoint, Iterate, Outcome, Settings, Status};
+pub use ip::{InteriorPoint, Iterate, Outcome, RealTime, Settings, Status};
 pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
 pub use problem::{DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StageHessian, StageShape};
 pub use riccati::{KktError, Riccati, MAX_STAGE_SIZE};

@@ -15,9 +15,11 @@ mod filter;
 mod iterate;
 mod measure;
 mod newton;
+mod realtime;
 mod settings;
 
 pub use iterate::Iterate;
+pub use realtime::RealTime;
 pub use settings::Settings;
 
 use crate::lq::{LqProblem, LqSolution, StageDims};
@@ -103,7 +105,8 @@ pub struct InteriorPoint {
     step: Iterate,
     trial: Iterate,
     grad: Iterate,
-    x0: DVector<f64>,
+    dx0: DVector<f64>,
+    delta_w: f64,
     delta_w_last: f64,
     factorisations: usize,
 }
@@ -151,7 +154,8 @@ impl InteriorPoint {
             step: Iterate::zeros(shape),
             trial: Iterate::zeros(shape),
             grad: Iterate::zeros(shape),
-            x0: DVector::zeros(st[0].nx),
+            dx0: DVector::zeros(st[0].nx),
+            delta_w: 0.0,
             delta_w_last: 0.0,
             factorisations: 0,
         })
@@ -320,10 +324,18 @@ impl InteriorPoint {
 
     /// The Newton direction at `it` into `self.step`, with inertia correction.
     fn newton_step(&mut self, problem: &mut impl Ocp, it: &Iterate, mu: f64) -> Result<(), Status> {
+        self.factorise(problem, it, mu)?;
+        self.direction(it, mu);
+        Ok(())
+    }
+
+    /// Hessians at `it` and the condensed Newton matrix factorised, its
+    /// inertia corrected (`δ_w`) and its rank regularised (`δ_c`) as needed.
+    fn factorise(&mut self, problem: &mut impl Ocp, it: &Iterate, mu: f64) -> Result<(), Status> {
         problem
             .hessians(&it.w, 1.0, it, &mut self.hessians)
             .map_err(Status::EvaluationFailed)?;
-        let mut delta_w = 0.0;
+        self.delta_w = 0.0;
         self.lq.equality_regularisation = 0.0;
         loop {
             let c = Condense {
@@ -333,34 +345,32 @@ impl InteriorPoint {
                 hessians: &self.hessians,
                 it,
                 mu,
-                delta_w,
+                delta_w: self.delta_w,
             };
             newton::build_lq(&c, &mut self.lq, &mut self.next, &mut self.scratch)
                 .map_err(|e| Status::SingularDynamics { stage: e.stage })?;
             self.factorisations += 1;
             match self.ric.factor(&self.lq) {
                 Ok(()) => {
-                    self.ric.solve(&self.lq, &self.x0, &mut self.lq_sol);
-                    newton::recover_step(&c, &self.lq_sol, &self.next, &mut self.step);
-                    if delta_w > 0.0 {
-                        self.delta_w_last = delta_w;
+                    if self.delta_w > 0.0 {
+                        self.delta_w_last = self.delta_w;
                     }
                     return Ok(());
                 }
                 Err(KktError::NotPositiveDefinite { .. }) => {
                     let s = &self.settings;
-                    delta_w = if delta_w == 0.0 {
+                    self.delta_w = if self.delta_w == 0.0 {
                         if self.delta_w_last == 0.0 {
                             s.first_perturbation
                         } else {
                             (self.delta_w_last / 3.0).max(1e-20)
                         }
                     } else if self.delta_w_last == 0.0 {
-                        delta_w * 100.0
+                        self.delta_w * 100.0
                     } else {
-                        delta_w * 8.0
+                        self.delta_w * 8.0
                     };
-                    if delta_w > s.max_perturbation {
+                    if self.delta_w > s.max_perturbation {
                         return Err(Status::Regularisation);
                     }
                 }
@@ -374,6 +384,22 @@ impl InteriorPoint {
                 Err(KktError::ShapeMismatch) => return Err(Status::InvalidStart("shape".into())),
             }
         }
+    }
+
+    /// The step of the factorised system from `self.dx0` (the initial
+    /// state's change; zero but in real-time iterations) into `self.step`.
+    fn direction(&mut self, it: &Iterate, mu: f64) {
+        self.ric.solve(&self.lq, &self.dx0, &mut self.lq_sol);
+        let c = Condense {
+            shape: &self.shape,
+            bounds: &self.bounds,
+            evals: &self.evals,
+            hessians: &self.hessians,
+            it,
+            mu,
+            delta_w: self.delta_w,
+        };
+        newton::recover_step(&c, &self.lq_sol, &self.next, &mut self.step);
     }
 
     /// Backtracking along `self.step` until the filter accepts; then take the step.

@@ -318,11 +318,7 @@ pub(crate) fn recover_step(c: &Condense, sol: &LqSolution, next: &NextFactors, d
     for k in 0..shape.len() {
         let st = shape.stages[k];
         d.w[k].rows_mut(0, st.nu).copy_from(&sol.u[k]);
-        if k == 0 {
-            d.w[k].rows_mut(st.nu, st.nx).fill(0.0);
-        } else {
-            d.w[k].rows_mut(st.nu, st.nx).copy_from(&sol.x[k]);
-        }
+        d.w[k].rows_mut(st.nu, st.nx).copy_from(&sol.x[k]);
     }
     for k in 0..shape.len() {
         let st = shape.stages[k];

@@ -21,6 +21,9 @@ pub struct Unicycle {
     pub u_max: f64,
     pub eps: f64,
     pub x0: Vec<f64>,
+    /// Tracking instead of reaching: `½ q |x_k − goal|²` on every stage
+    /// and no goal rows (0: the goal is pinned).
+    pub track: f64,
 }
 
 pub const NX: usize = 4;
@@ -53,7 +56,16 @@ impl Unicycle {
                 0.0
             },
             x0: vec![0.0; NX],
+            track: 0.0,
         }
+    }
+
+    /// The regulator: weight `q` on the distance to the goal at every stage, no goal rows.
+    pub fn tracking(n_steps: usize, q: f64) -> Unicycle {
+        let mut p = Unicycle::new(n_steps, DynamicsForm::Explicit, None);
+        p.shape.stages[n_steps].n_eq = 0;
+        p.track = q;
+        p
     }
 
     fn last(&self) -> usize {
@@ -113,6 +125,10 @@ impl Unicycle {
         let nu = self.shape.stages[k].nu;
         let (u, x) = (&w[..nu], &w[nu..]);
         out.cost = 0.5 * self.h * u.iter().map(|v| v * v).sum::<f64>();
+        if self.track > 0.0 {
+            out.cost +=
+                0.5 * self.track * (0..4).map(|i| (x[i] - self.goal[i]).powi(2)).sum::<f64>();
+        }
         if k < self.last() {
             match self.shape.dynamics {
                 DynamicsForm::Explicit => {
@@ -125,7 +141,7 @@ impl Unicycle {
                     out.dynamics.copy_from_slice(&self.residual(w, xn));
                 }
             }
-        } else {
+        } else if self.track == 0.0 {
             for i in 0..4 {
                 out.equality[i] = x[i] - self.goal[i];
             }
@@ -150,6 +166,11 @@ impl Unicycle {
         for i in 0..nu {
             out.cost_gradient[i] = self.h * w[i];
         }
+        if self.track > 0.0 {
+            for i in 0..4 {
+                out.cost_gradient[nu + i] = self.track * (x[i] - self.goal[i]);
+            }
+        }
         if k < self.last() {
             let j = self.f_jac(x) * self.h;
             match self.shape.dynamics {
@@ -168,7 +189,7 @@ impl Unicycle {
                     }
                 }
             }
-        } else {
+        } else if self.track == 0.0 {
             out.equality_jacobian.fill(0.0);
             for i in 0..4 {
                 out.equality_jacobian[(i, i)] = 1.0;
@@ -211,6 +232,9 @@ impl Unicycle {
         );
         for i in 0..nu {
             ww[(i, i)] = sigma * self.h;
+        }
+        for i in 0..4 {
+            ww[(nu + i, nu + i)] += sigma * self.track;
         }
         if k < self.last() {
             let lam = y.dynamics[k].as_slice();
