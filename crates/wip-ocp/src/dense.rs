@@ -1,10 +1,13 @@
 //! Small dense kernels on columns padded to a fixed length `P` (a multiple
 //! of 4), for the blocks of one stage. With the length known at compile time
 //! the loops unroll and vectorise; the padding is kept at zero, so it never
-//! changes a result. General GEMMs (nalgebra's, through `matrixmultiply`)
-//! spend more on packing than these blocks' arithmetic: on the paper task's
-//! shape the recursion ran 4.1 M instructions per factorisation with them
-//! (`cargo bench -p wip-ocp --bench riccati` measures it).
+//! changes a result. The recursion runs them inside `pulp`'s dispatch, which
+//! compiles them for the processor's vector width (AVX2 where it has it);
+//! they only multiply and add, in a fixed order, so every instruction set
+//! gives the same bits (`riccati_vs_dense.rs` checks). General GEMMs
+//! (nalgebra's, through `matrixmultiply`) spend more on packing than these
+//! blocks' arithmetic; `cargo bench -p wip-ocp --bench riccati` measures the
+//! recursion.
 
 /// A column of a stage block, padded with zeros to `P`.
 pub(crate) type Col<const P: usize> = [f64; P];

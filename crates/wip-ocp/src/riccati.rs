@@ -270,6 +270,24 @@ impl Riccati {
         dispatch!(&mut self.imp, r => r.factor(lq))
     }
 
+    /// [`Riccati::factor`] and [`Riccati::solve`] compiled for the baseline
+    /// instruction set whatever the processor, for the test that both give
+    /// the same bits.
+    #[doc(hidden)]
+    pub fn factor_and_solve_baseline(
+        &mut self,
+        lq: &LqProblem,
+        x0: &DVector<f64>,
+        sol: &mut LqSolution,
+    ) -> Result<(), KktError> {
+        use pulp::Simd;
+        dispatch!(&mut self.imp, r => {
+            pulp::Scalar::new().vectorize(FactorOp { rec: r, lq })?;
+            pulp::Scalar::new().vectorize(SolveOp { rec: r, lq, x0, sol });
+            Ok(())
+        })
+    }
+
     /// The forward recursion after [`Riccati::factor`]: the step from `x0`
     /// and every multiplier, written into `sol`.
     pub fn solve(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
@@ -289,7 +307,7 @@ impl<const P: usize> Recursion<P> {
         // Compiled once per instruction set, chosen at run time (AVX2 where
         // the processor has it); only plain multiplies and adds, so every
         // instruction set gives the same bits.
-        pulp::Arch::new().dispatch(|| self.factor_inlined(lq))
+        pulp::Arch::new().dispatch(FactorOp { rec: self, lq })
     }
 
     #[inline(always)]
@@ -322,7 +340,7 @@ impl<const P: usize> Recursion<P> {
     }
 
     fn solve(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
-        pulp::Arch::new().dispatch(|| self.solve_inlined(lq, x0, sol))
+        pulp::Arch::new().dispatch(SolveOp { rec: self, lq, x0, sol })
     }
 
     #[inline(always)]
@@ -351,6 +369,39 @@ impl<const P: usize> Recursion<P> {
             }
             multipliers(&mut self.s, f, stage, next, sol, k);
         }
+    }
+}
+
+/// The factorisation as pulp's operation: its body is inlined into a
+/// function compiled for the processor's instruction set.
+struct FactorOp<'a, const P: usize> {
+    rec: &'a mut Recursion<P>,
+    lq: &'a LqProblem,
+}
+
+impl<const P: usize> pulp::WithSimd for FactorOp<'_, P> {
+    type Output = Result<(), KktError>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        self.rec.factor_inlined(self.lq)
+    }
+}
+
+/// The forward recursion as pulp's operation (see [`FactorOp`]).
+struct SolveOp<'a, const P: usize> {
+    rec: &'a mut Recursion<P>,
+    lq: &'a LqProblem,
+    x0: &'a DVector<f64>,
+    sol: &'a mut LqSolution,
+}
+
+impl<const P: usize> pulp::WithSimd for SolveOp<'_, P> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.rec.solve_inlined(self.lq, self.x0, self.sol)
     }
 }
 
@@ -446,14 +497,17 @@ fn carry_back<const P: usize>(
     }
     // (P F)'s columns, then H̃'s columns += Fᵀ (P F)'s.
     for j in 0..n {
+        // Locals, so that the compiler keeps both columns in registers.
+        let fj = &fdata[j * nx1..(j + 1) * nx1];
         let mut acc = [0.0; P];
-        for (l, pl) in s.p_next[..nx1].iter().enumerate() {
-            axpy(&mut acc, pl, fdata[j * nx1 + l]);
+        for (pl, &c) in s.p_next[..nx1].iter().zip(fj) {
+            axpy(&mut acc, pl, c);
         }
-        let h = &mut s.h[j];
-        for (r, fr) in s.ft[..nx1].iter().enumerate() {
-            axpy(h, fr, acc[r]);
+        let mut h = s.h[j];
+        for (fr, &c) in s.ft[..nx1].iter().zip(&acc) {
+            axpy(&mut h, fr, c);
         }
+        s.h[j] = h;
     }
     // g̃ += Fᵀ (P f + p).
     load(&mut s.pfp, &nf.pv);

@@ -339,3 +339,31 @@ fn dependent_rows_are_refused_exactly_and_solved_relaxed() {
     lq.equality_regularisation = 1e-8;
     assert_eq!(ric.factor(&lq), Ok(()));
 }
+
+#[test]
+fn every_instruction_set_gives_the_same_bits() {
+    // Only multiplies and adds in a fixed order: vector widths change nothing.
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    for _ in 0..50 {
+        let dims = random_dims(&mut rng);
+        let lq = random_problem(&mut rng, &dims, true);
+        let x0 = DVector::from_fn(dims[0].nx, |_, _| rng.gen_range(-1.0..1.0));
+        let mut fast = Riccati::new(&dims);
+        let mut base = Riccati::new(&dims);
+        let (mut a, mut b) = (LqSolution::zeros(&dims), LqSolution::zeros(&dims));
+        let fa = fast.factor(&lq);
+        if fa.is_ok() {
+            fast.solve(&lq, &x0, &mut a);
+        }
+        let fb = base.factor_and_solve_baseline(&lq, &x0, &mut b);
+        assert_eq!(fa, fb);
+        if fa.is_ok() {
+            let bits = |s: &LqSolution| -> Vec<u64> {
+                s.u.iter().chain(&s.x).chain(&s.dynamics).chain(&s.equality)
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                    .collect()
+            };
+            assert_eq!(bits(&a), bits(&b));
+        }
+    }
+}
