@@ -215,55 +215,77 @@ pub(crate) fn lagrangian_gradient(
     }
 }
 
-/// IPOPT's scaled optimality error for barrier parameter `mu` (0 for the
-/// true problem): the largest of dual infeasibility, primal infeasibility
-/// and complementarity, the first and last scaled by the multipliers' size.
-pub(crate) fn optimality_error(
+/// The parts of IPOPT's scaled optimality error at a point: everything but
+/// the barrier parameter, which [`Errors::at`] takes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Errors {
+    /// `‖∇L‖_∞ / s_d`.
+    pub dual_scaled: f64,
+    /// `‖c‖_∞`.
+    pub primal: f64,
+    /// The smallest and largest complementarity product (distance × multiplier).
+    products: (f64, f64),
+    /// IPOPT's `s_c`.
+    s_c: f64,
+}
+
+impl Errors {
+    /// The error of the barrier problem with parameter `mu` (0: the problem itself):
+    /// the largest of the scaled dual infeasibility, the primal infeasibility
+    /// and the scaled complementarity `max |d z − μ| / s_c`.
+    pub fn at(&self, mu: f64) -> f64 {
+        let (lo, hi) = self.products;
+        let compl = if lo > hi { 0.0 } else { (hi - mu).max(mu - lo) };
+        self.dual_scaled.max(self.primal).max(compl / self.s_c)
+    }
+}
+
+/// The optimality error's parts at `it` (`grad` the Lagrangian's gradient).
+pub(crate) fn optimality_errors(
     shape: &OcpShape,
     bounds: &Bounds,
     evals: &Evals,
     it: &Iterate,
     grad: &Iterate,
-    mu: f64,
-) -> (f64, f64, f64, f64) {
+) -> Errors {
     let dual = grad
         .w
         .iter()
         .chain(grad.s.iter())
         .fold(0.0f64, |m, v| m.max(v.amax()));
     let primal = primal_infeasibility(shape, evals, it);
-    let mut compl = 0.0f64;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut product = |d: f64, z: f64| {
+        let p = d * z;
+        lo = lo.min(p);
+        hi = hi.max(p);
+    };
     let (mut sum_y, mut m_y, mut sum_z, mut m_z) = (0.0, 0usize, 0.0, 0usize);
     for k in 0..shape.len() {
-        for v in it
-            .dynamics
-            .get(k)
-            .into_iter()
-            .chain([&it.equality[k], &it.inequality[k]])
-        {
+        for v in it.dynamics.get(k).into_iter().chain([&it.equality[k], &it.inequality[k]]) {
             sum_y += v.iter().map(|x| x.abs()).sum::<f64>();
             m_y += v.len();
         }
         for i in 0..n_free(shape, k) {
             if bounds.wl[k][i].is_finite() {
-                compl = compl.max(((it.w[k][i] - bounds.wl[k][i]) * it.z_lower[k][i] - mu).abs());
+                product(it.w[k][i] - bounds.wl[k][i], it.z_lower[k][i]);
                 sum_z += it.z_lower[k][i].abs();
                 m_z += 1;
             }
             if bounds.wu[k][i].is_finite() {
-                compl = compl.max(((bounds.wu[k][i] - it.w[k][i]) * it.z_upper[k][i] - mu).abs());
+                product(bounds.wu[k][i] - it.w[k][i], it.z_upper[k][i]);
                 sum_z += it.z_upper[k][i].abs();
                 m_z += 1;
             }
         }
         for i in 0..shape.stages[k].n_ineq {
             if bounds.gl[k][i].is_finite() {
-                compl = compl.max(((it.s[k][i] - bounds.gl[k][i]) * it.v_lower[k][i] - mu).abs());
+                product(it.s[k][i] - bounds.gl[k][i], it.v_lower[k][i]);
                 sum_z += it.v_lower[k][i].abs();
                 m_z += 1;
             }
             if bounds.gu[k][i].is_finite() {
-                compl = compl.max(((bounds.gu[k][i] - it.s[k][i]) * it.v_upper[k][i] - mu).abs());
+                product(bounds.gu[k][i] - it.s[k][i], it.v_upper[k][i]);
                 sum_z += it.v_upper[k][i].abs();
                 m_z += 1;
             }
@@ -273,6 +295,10 @@ pub(crate) fn optimality_error(
     let n = (m_y + m_z).max(1) as f64;
     let s_d = ((sum_y + sum_z) / n).max(s_max) / s_max;
     let s_c = (sum_z / (m_z.max(1) as f64)).max(s_max) / s_max;
-    let err = (dual / s_d).max(primal).max(compl / s_c);
-    (err, dual, primal, compl)
+    Errors {
+        dual_scaled: dual / s_d,
+        primal,
+        products: (lo, hi),
+        s_c,
+    }
 }

@@ -181,12 +181,12 @@ impl InteriorPoint {
         let mut filter = Filter::new(theta0);
         for iter in 0..self.settings.max_iter {
             measure::lagrangian_gradient(&self.shape, &self.evals, it, &mut self.grad);
-            let (err, ..) = self.error(it, 0.0);
-            if err <= self.settings.tol {
+            let errors = self.errors(it);
+            if errors.at(0.0) <= self.settings.tol {
                 return self.outcome(it, Status::Solved, iter, mu);
             }
             while mu > self.settings.mu_min
-                && self.error(it, mu).0 <= self.settings.barrier_tol_factor * mu
+                && errors.at(mu) <= self.settings.barrier_tol_factor * mu
             {
                 let s = &self.settings;
                 mu = (s.tol / 10.0)
@@ -228,8 +228,8 @@ impl InteriorPoint {
         Ok(&self.step)
     }
 
-    fn error(&self, it: &Iterate, mu: f64) -> (f64, f64, f64, f64) {
-        measure::optimality_error(&self.shape, &self.bounds, &self.evals, it, &self.grad, mu)
+    fn errors(&self, it: &Iterate) -> measure::Errors {
+        measure::optimality_errors(&self.shape, &self.bounds, &self.evals, it, &self.grad)
     }
 
     fn outcome(&self, it: &Iterate, status: Status, iterations: usize, mu: f64) -> Outcome {
