@@ -34,6 +34,8 @@
 //! Memory is allocated once, in [`Riccati::new`]; factorising and solving
 //! allocate nothing.
 
+mod resolve;
+
 use crate::dense::{axpy, dot, load, mul_cols, padding_for, Col};
 use crate::lq::{LqProblem, LqSolution, LqStage, StageDims};
 use nalgebra::DVector;
@@ -95,6 +97,12 @@ struct Factor {
     /// The constraint-to-go: `C` (`γ − ρ` rows of `nx`) and `c`.
     c: Vec<f64>,
     cv: Vec<f64>,
+    /// For new right-hand sides ([`Riccati::resolve`]): `R̂`'s Cholesky
+    /// factor `L` (`nb × nb`, row-major, lower), `L⁻¹Ŝ` (`nb` rows of `nx`),
+    /// and `H̃`'s columns of the eliminated controls (`ρ` columns of `n`).
+    chol: Vec<f64>,
+    ly: Vec<f64>,
+    h_elim: Vec<f64>,
 }
 
 impl Factor {
@@ -120,6 +128,9 @@ impl Factor {
             pv: vec![0.0; nx],
             c: vec![0.0; gamma_max.min(nx) * nx],
             cv: vec![0.0; gamma_max.min(nx)],
+            chol: vec![0.0; nu * nu],
+            ly: vec![0.0; nu * nx],
+            h_elim: vec![0.0; (nu + nx) * nu],
         }
     }
 
@@ -270,6 +281,20 @@ impl Riccati {
         dispatch!(&mut self.imp, r => r.factor(lq))
     }
 
+    /// [`Riccati::solve`] for new vectors (`gradient`, `dynamics_offset`,
+    /// `equality_offset`) of the problem last factorised, whose matrices
+    /// must not have changed: the backward recursion's vector part only,
+    /// about a tenth of [`Riccati::factor`]'s work, then the forward one.
+    pub fn resolve(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
+        dispatch!(&mut self.imp, r => {
+            for k in (0..r.factors.len()).rev() {
+                let (head, tail) = r.factors.split_at_mut(k + 1);
+                resolve::backward_vectors(&mut head[k], &lq.stages[k], tail.first(), lq.equality_regularisation);
+            }
+            r.solve(lq, x0, sol);
+        })
+    }
+
     /// [`Riccati::factor`] and [`Riccati::solve`] compiled for the baseline
     /// instruction set whatever the processor, for the test that both give
     /// the same bits.
@@ -340,7 +365,12 @@ impl<const P: usize> Recursion<P> {
     }
 
     fn solve(&mut self, lq: &LqProblem, x0: &DVector<f64>, sol: &mut LqSolution) {
-        pulp::Arch::new().dispatch(SolveOp { rec: self, lq, x0, sol })
+        pulp::Arch::new().dispatch(SolveOp {
+            rec: self,
+            lq,
+            x0,
+            sol,
+        })
     }
 
     #[inline(always)]
@@ -629,7 +659,7 @@ fn store_elimination<const P: usize>(s: &mut Scratch<P>, f: &mut Factor) {
 
 /// The reduced matrix and gradient over `(u_b, x)`: `Eᵀ H̃ E`, `Eᵀ (H̃ e₀ + g̃)`.
 #[inline(always)]
-fn reduce<const P: usize>(s: &mut Scratch<P>, f: &Factor) {
+fn reduce<const P: usize>(s: &mut Scratch<P>, f: &mut Factor) {
     let (nu, nx, rho) = (f.dims.nu, f.dims.nx, f.rho);
     let n = nu + nx;
     let nb = nu - rho;
@@ -640,6 +670,9 @@ fn reduce<const P: usize>(s: &mut Scratch<P>, f: &Factor) {
         return;
     }
     let stride = nu + nx + 1;
+    for a in 0..rho {
+        f.h_elim[a * n..(a + 1) * n].copy_from_slice(&s.h[f.order[a]][..n]);
+    }
     s.e0 = [0.0; P];
     for col in &mut s.e[..nr] {
         *col = [0.0; P];
@@ -701,6 +734,15 @@ fn schur<const P: usize>(s: &mut Scratch<P>, f: &mut Factor, k: usize) -> Result
         let lj = s.red[j];
         for c in j + 1..nr {
             axpy(&mut s.red[c], &lj, -lj[c]);
+        }
+    }
+    // L and L⁻¹Ŝ, for new right-hand sides.
+    for b in 0..nb {
+        for l in 0..=b {
+            f.chol[b * nb + l] = s.red[l][b];
+        }
+        for i in 0..nx {
+            f.ly[b * nx + i] = s.red[b][nb + i];
         }
     }
     // P from the trailing block (its lower triangle), made symmetric.

@@ -359,11 +359,62 @@ fn every_instruction_set_gives_the_same_bits() {
         assert_eq!(fa, fb);
         if fa.is_ok() {
             let bits = |s: &LqSolution| -> Vec<u64> {
-                s.u.iter().chain(&s.x).chain(&s.dynamics).chain(&s.equality)
+                s.u.iter()
+                    .chain(&s.x)
+                    .chain(&s.dynamics)
+                    .chain(&s.equality)
                     .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
                     .collect()
             };
             assert_eq!(bits(&a), bits(&b));
         }
     }
+}
+
+#[test]
+fn a_new_right_hand_side_resolves_as_a_fresh_factorisation() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let mut checked = 0;
+    for case in 0..300 {
+        let dims = random_dims(&mut rng);
+        let mut lq = random_problem(&mut rng, &dims, true);
+        if case % 3 == 0 {
+            lq.equality_regularisation = 1e-3;
+        }
+        let x0 = DVector::from_fn(dims[0].nx, |_, _| rng.gen_range(-1.0..1.0));
+        let mut ric = Riccati::new(&dims);
+        if ric.factor(&lq).is_err() {
+            continue;
+        }
+        // New vectors, the same matrices.
+        for s in &mut lq.stages {
+            s.gradient
+                .iter_mut()
+                .for_each(|v| *v = rng.gen_range(-1.0..1.0));
+            s.dynamics_offset
+                .iter_mut()
+                .for_each(|v| *v = rng.gen_range(-1.0..1.0));
+            s.equality_offset
+                .iter_mut()
+                .for_each(|v| *v = rng.gen_range(-1.0..1.0));
+        }
+        let mut resolved = LqSolution::zeros(&dims);
+        ric.resolve(&lq, &x0, &mut resolved);
+        let mut fresh_ric = Riccati::new(&dims);
+        fresh_ric.factor(&lq).unwrap();
+        let mut fresh = LqSolution::zeros(&dims);
+        fresh_ric.solve(&lq, &x0, &mut fresh);
+        let worst = resolved
+            .u
+            .iter()
+            .zip(&fresh.u)
+            .chain(resolved.x.iter().zip(&fresh.x))
+            .chain(resolved.dynamics.iter().zip(&fresh.dynamics))
+            .chain(resolved.equality.iter().zip(&fresh.equality))
+            .map(|(a, b)| (a - b).amax() / (1.0 + b.amax()))
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9, "case {case} {dims:?}: differs by {worst:e}");
+        checked += 1;
+    }
+    assert!(checked > 250, "{checked}");
 }

@@ -262,7 +262,12 @@ pub(crate) fn optimality_errors(
     };
     let (mut sum_y, mut m_y, mut sum_z, mut m_z) = (0.0, 0usize, 0.0, 0usize);
     for k in 0..shape.len() {
-        for v in it.dynamics.get(k).into_iter().chain([&it.equality[k], &it.inequality[k]]) {
+        for v in it
+            .dynamics
+            .get(k)
+            .into_iter()
+            .chain([&it.equality[k], &it.inequality[k]])
+        {
             sum_y += v.iter().map(|x| x.abs()).sum::<f64>();
             m_y += v.len();
         }
