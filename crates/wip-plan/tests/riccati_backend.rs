@@ -68,11 +68,27 @@ fn mu_init_experiment() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     for mu in [0.1, 0.03, 0.01, 1e-3] {
         let mut total = 0;
-        for name in ["paper-4-waypoints", "slalom", "straight-run", "turn-on-the-spot", "obstacles-5", "obstacles-10", "tolerances", "min-time"] {
-            for model in [wip_plan::Formulation::Explicit, wip_plan::Formulation::Implicit] {
+        for name in [
+            "paper-4-waypoints",
+            "slalom",
+            "straight-run",
+            "turn-on-the-spot",
+            "obstacles-5",
+            "obstacles-10",
+            "tolerances",
+            "min-time",
+        ] {
+            for model in [
+                wip_plan::Formulation::Explicit,
+                wip_plan::Formulation::Implicit,
+            ] {
                 let mut spec = Spec::from_file(&root.join(format!("{name}.json"))).unwrap();
                 spec.model = model;
-                let settings = Settings { mu_init: mu, first_perturbation: 1e-2, ..Settings::default() };
+                let settings = Settings {
+                    mu_init: mu,
+                    first_perturbation: 1e-2,
+                    ..Settings::default()
+                };
                 let (status, obj, iters, _) = riccati_with(&spec, settings);
                 total += iters;
                 eprintln!("mu {mu}: {name} {model:?}: {status:?} {obj:.8e} {iters}");

@@ -34,9 +34,7 @@ pub(super) fn backward_vectors(f: &mut Factor, stage: &LqStage, next: Option<&Fa
     let (gamma, rho) = (f.gamma, f.rho);
     if gamma > 0 {
         transform(f, &mut d[..gamma]);
-        for i in 0..gamma - rho {
-            f.cv[i] = d[rho + i];
-        }
+        f.cv[..gamma - rho].copy_from_slice(&d[rho..gamma]);
     }
     let nb = nu - rho;
     let nr = nb + nx;
