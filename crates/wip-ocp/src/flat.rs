@@ -391,18 +391,19 @@ impl<N: FlatNlp> FlatOcp<N> {
 
     fn fill_bounds(&mut self, xl: &[f64], xu: &[f64], rl: &[f64], ru: &[f64]) {
         let sh = &self.shape;
-        self.wl = sh
-            .stages
-            .iter()
-            .map(|s| DVector::from_element(s.n(), f64::NEG_INFINITY))
-            .collect();
-        self.wu = sh
-            .stages
-            .iter()
-            .map(|s| DVector::from_element(s.n(), f64::INFINITY))
-            .collect();
+        self.wl = sh.stages.iter().map(|s| DVector::zeros(s.n())).collect();
+        self.wu = sh.stages.iter().map(|s| DVector::zeros(s.n())).collect();
         self.gl = sh.stages.iter().map(|s| DVector::zeros(s.n_ineq)).collect();
         self.gu = sh.stages.iter().map(|s| DVector::zeros(s.n_ineq)).collect();
+        self.write_bounds(xl, xu, rl, ru);
+    }
+
+    /// The bounds of the stages from the flat ones, into the existing vectors.
+    fn write_bounds(&mut self, xl: &[f64], xu: &[f64], rl: &[f64], ru: &[f64]) {
+        for (l, u) in self.wl.iter_mut().zip(self.wu.iter_mut()) {
+            l.fill(f64::NEG_INFINITY);
+            u.fill(f64::INFINITY);
+        }
         for (v, role) in self.vars.iter().enumerate() {
             if xl[v] == xu[v] {
                 continue;
@@ -587,6 +588,66 @@ impl<N: FlatNlp> FlatOcp<N> {
                     w[first][self.params[p].control]
                 }
             };
+        }
+    }
+
+    /// Read the NLP's bounds again (a receding horizon's measured start,
+    /// its widened bounds): the same variables must be pinned as when the
+    /// OCP was made (the shape depends on them), their values may change.
+    /// Allocates nothing but the flat bounds' copies.
+    pub fn refresh_bounds(&mut self) -> Result<(), String> {
+        let (n, m) = (self.vars.len(), self.rows.len());
+        let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+        self.nlp.variable_bounds(&mut xl, &mut xu);
+        let (mut rl, mut ru) = (vec![0.0; m], vec![0.0; m]);
+        self.nlp.row_bounds(&mut rl, &mut ru);
+        let pinned_now = (0..n).filter(|&v| xl[v] == xu[v]).count();
+        if pinned_now != self.pinned.len() + self.x0.len() {
+            return Err(format!(
+                "{pinned_now} variables are pinned, the OCP was made with {}",
+                self.pinned.len() + self.x0.len()
+            ));
+        }
+        let mut next = 0;
+        for v in 0..n {
+            if xl[v] != xu[v] {
+                continue;
+            }
+            match self.vars[v] {
+                VarRole::Stage { stage: 0, index } if index >= self.base[0].0 => {
+                    self.x0[index - self.base[0].0] = xl[v];
+                }
+                VarRole::Stage { stage, index } => {
+                    let w = self.augmented(stage, index);
+                    self.repin(next, v, (stage, w), xl[v])?;
+                    next += 1;
+                }
+                VarRole::Parameter { first, .. } => {
+                    let p = self.params.iter().position(|q| q.var == v).expect("listed");
+                    let w = self.params[p].control;
+                    self.repin(next, v, (first, w), xl[v])?;
+                    next += 1;
+                }
+            }
+        }
+        self.write_bounds(&xl, &xu, &rl, &ru);
+        Ok(())
+    }
+
+    /// The `i`-th pinned variable's new value, if `v` (at `place`) is the one pinned there.
+    fn repin(
+        &mut self,
+        i: usize,
+        v: usize,
+        place: (usize, usize),
+        value: f64,
+    ) -> Result<(), String> {
+        match self.pinned.get_mut(i) {
+            Some(p) if (p.0, p.1) == place => {
+                p.2 = value;
+                Ok(())
+            }
+            _ => Err(format!("variable {v} is pinned, it was not")),
         }
     }
 

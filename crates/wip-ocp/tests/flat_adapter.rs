@@ -159,3 +159,62 @@ fn the_flat_view_of_a_stagewise_problem_solves_to_the_same_point() {
         assert!(worst < 1e-6, "{form:?}: differs by {worst:e}");
     }
 }
+
+/// A flat OCP whose bounds were read again after its start moved solves as
+/// one made afresh with that start (the same bits); a different set of
+/// pinned variables is refused.
+#[test]
+fn refreshed_bounds_solve_as_a_fresh_adapter() {
+    let disc = Some(([1.5, 0.2], 0.5));
+    let mut p = Unicycle::new(40, DynamicsForm::Explicit, disc);
+    let guess = straight_guess(&p, 0.6);
+    let map = map_of(&p);
+    let mut moved = p.x0.clone();
+    moved[0] += 0.02;
+    let solve = |ocp: &mut FlatOcp<WithStart>| {
+        let shape = ocp.shape().clone();
+        let mut ip = InteriorPoint::new(&shape, Settings::default()).unwrap();
+        let mut it = Iterate::zeros(&shape);
+        for (a, b) in it.w.iter_mut().zip(&guess.w) {
+            a.copy_from(b);
+        }
+        let out = ip.solve(ocp, &mut it);
+        (out, it)
+    };
+    let mut q = Unicycle::new(40, DynamicsForm::Explicit, disc);
+    q.x0.clone_from(&moved);
+    let fresh = {
+        let mut ocp = FlatOcp::new(
+            WithStart {
+                flat: Flat::new(&mut q, guess.clone()),
+                x0: moved.clone(),
+                _p: std::marker::PhantomData,
+            },
+            map.clone(),
+        )
+        .unwrap();
+        solve(&mut ocp)
+    };
+    let x0 = p.x0.clone();
+    let mut ocp = FlatOcp::new(
+        WithStart {
+            flat: Flat::new(&mut p, guess.clone()),
+            x0,
+            _p: std::marker::PhantomData,
+        },
+        map,
+    )
+    .unwrap();
+    // The wrapped problem's rows and the pinned variables move together.
+    ocp.nlp_mut().x0.clone_from(&moved);
+    ocp.nlp_mut().flat.p.x0.clone_from(&moved);
+    ocp.refresh_bounds().unwrap();
+    assert_eq!(ocp.initial_state(), moved.as_slice());
+    let refreshed = solve(&mut ocp);
+    assert_eq!(fresh.0.status, Status::Solved);
+    assert_eq!(refreshed.0, fresh.0);
+    assert_eq!(refreshed.1, fresh.1);
+    // A start component set free changes what is pinned: refused.
+    ocp.nlp_mut().x0[0] = f64::NAN;
+    assert!(ocp.refresh_bounds().is_err());
+}

@@ -41,7 +41,9 @@ pub use builder::SpecBuilder;
 pub use derivcheck::{check as check_derivatives, DerivativeCheck, WorstEntry};
 pub use distance::{DistanceRow, DistanceRows, PathPoint, RowKind};
 pub use error::{PlanError, SpecError};
-pub use horizon::{one_closed_loop, CoarseTail, Horizon, HorizonSolve, HorizonSpec, StepBudget};
+pub use horizon::{
+    one_closed_loop, CoarseTail, Horizon, HorizonSolve, HorizonSolver, HorizonSpec, StepBudget,
+};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
     objective_scale, solve, solve_from, solver_options, solver_setup, transcribe, LastIterate,

@@ -68,6 +68,7 @@ pub struct EvalFailure {
 }
 
 /// The transcribed problem.
+#[derive(Clone)]
 pub struct Transcription {
     /// Number of steps N.
     pub n_steps: usize,

@@ -1,6 +1,7 @@
 //! One warm `nmpc` step (the horizon problem solved from a measurement near
 //! the previous solution's prediction) at horizons of 20, 40, 100 and 200
-//! steps of 0.05 s, along the paper's plan, with each linear solver.
+//! steps of 0.05 s, along the paper's plan: IPOPT with each linear solver,
+//! and the Riccati interior point of `wip-ocp`.
 //!
 //! Each iteration is one step of a closed loop on the nominal plan: the
 //! measured state is the plan's, perturbed by ±0.01 rad/s on the tilt rate
@@ -14,7 +15,7 @@
 //! steps, `nmpc.fine_horizon`, the default at the plant's rate).
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
-use wip_plan::{CoarseTail, Horizon, HorizonSpec, LinearSolverKind, StepBudget};
+use wip_plan::{CoarseTail, Horizon, HorizonSolver, HorizonSpec, LinearSolverKind, StepBudget};
 use wip_track::nmpc::NmpcSettings;
 use wip_track::Reference;
 
@@ -41,7 +42,12 @@ fn benches(c: &mut Criterion) {
         .resolve(&wip_track::RobotScale::of_reference(&r));
     let mut group = c.benchmark_group("nmpc warm step");
     group.sample_size(30);
-    for solver in [LinearSolverKind::Builtin, LinearSolverKind::Mumps] {
+    let solvers = [
+        ("builtin", HorizonSolver::Ipopt, LinearSolverKind::Builtin),
+        ("mumps", HorizonSolver::Ipopt, LinearSolverKind::Mumps),
+        ("riccati", HorizonSolver::Riccati, LinearSolverKind::Builtin),
+    ];
+    for (name, solver, linear_solver) in solvers {
         for n in [20usize, 40, 100, 200] {
             let mut spec = HorizonSpec::new(r.params, r.h, n);
             spec.bounds = r.limits.as_ref().unwrap().bounds;
@@ -49,7 +55,8 @@ fn benches(c: &mut Criterion) {
             spec.r = weights.r;
             spec.q_terminal = weights.terminal;
             spec.q_arrival = weights.arrival;
-            spec.linear_solver = solver;
+            spec.linear_solver = linear_solver;
+            spec.solver = solver;
             let mut h = Horizon::new(spec).unwrap();
             let budget = StepBudget {
                 iterations: settings.budget.iterations,
@@ -59,7 +66,6 @@ fn benches(c: &mut Criterion) {
             let mut k = 0usize;
             let (s, u) = window(&r, 0, n);
             h.solve(&r.states[0], &s, &u, budget);
-            let name = format!("{solver:?}").to_lowercase();
             group.bench_with_input(BenchmarkId::new(name, n), &n, |b, &n| {
                 b.iter(|| {
                     k += 1;
@@ -81,13 +87,17 @@ fn benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("nmpc warm step at 100 Hz, 1 s");
     group.sample_size(30);
     let (per, n) = (5usize, 100usize);
-    for tail in [None, Some(25)] {
+    for (tail, solver) in [None, Some(25)]
+        .into_iter()
+        .flat_map(|t| [(t, HorizonSolver::Ipopt), (t, HorizonSolver::Riccati)])
+    {
         let mut spec = HorizonSpec::new(r.params, r.h / per as f64, n);
         spec.bounds = r.limits.as_ref().unwrap().bounds;
         spec.q = weights.q;
         spec.r = weights.r;
         spec.q_terminal = weights.terminal;
         spec.q_arrival = weights.arrival;
+        spec.solver = solver;
         spec.coarse_tail = tail.map(|f| CoarseTail {
             fine_periods: f,
             stride: per,
@@ -112,9 +122,16 @@ fn benches(c: &mut Criterion) {
         let (s, u) = reference(&h, 0);
         h.solve(&r.states[0], &s, &u, budget);
         let mut c0 = 0usize;
+        let solver_name = match solver {
+            HorizonSolver::Ipopt => "builtin",
+            HorizonSolver::Riccati => "riccati",
+        };
         let name = match tail {
-            None => "all fine (100 model steps)".to_string(),
-            Some(_) => format!("0.25 s fine ({} model steps)", h.model_steps()),
+            None => format!("{solver_name}, all fine (100 model steps)"),
+            Some(_) => format!(
+                "{solver_name}, 0.25 s fine ({} model steps)",
+                h.model_steps()
+            ),
         };
         group.bench_function(name, |b| {
             b.iter(|| {

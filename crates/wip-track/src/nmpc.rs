@@ -35,7 +35,7 @@
 //!                       "r": [1, 1], "terminal": [3e5, 3e5, 3e4, 1e4, 0, 0, 100, 1, 1],
 //!                       "arrival": [1e7, 1e7, 1e6, 0, 0, 0, 0, 0, 0]},
 //!           "budget": {"iterations": 25, "seconds": null, "period_share": null},
-//!           "linear_solver": "builtin", "tol": 1e-6, "mu_init": 1e-8,
+//!           "solver": "ipopt", "linear_solver": "builtin", "tol": 1e-6, "mu_init": 1e-8,
 //!           "fallback_hold": 5, "observer": {"time_constant": 0.1}, "threads": 0}}
 //! ```
 
@@ -49,7 +49,7 @@ use serde::Serialize;
 use wip_format::num::short;
 use wip_model::state::{Control, State, NU, NX};
 use wip_model::Model;
-use wip_plan::{Horizon, HorizonSpec, StepBudget};
+use wip_plan::{Horizon, HorizonSolver, HorizonSpec, StepBudget};
 
 mod settings;
 use settings::field_err;
@@ -198,6 +198,15 @@ impl NmpcDesign {
                 });
             h
         };
+        if s.solver == HorizonSolver::Riccati && substeps > 1 {
+            return Err(field_err(
+                "nmpc.solver",
+                format!(
+                    "riccati needs one model step per control period; this run's is {substeps} \
+                     (the plant's steps): set \"nmpc.substeps\": 1 or use \"ipopt\""
+                ),
+            ));
+        }
         let model_steps = |periods: f64| spec_of(periods).model_steps() as f64;
         let horizon = s.horizon.unwrap_or_else(|| {
             // Whole periods of at most DEFAULT_HORIZON_MODEL_STEPS model steps, at least one.
@@ -333,6 +342,7 @@ fn constrain_and_weigh(
     horizon.r = weights.r;
     horizon.q_terminal = weights.terminal;
     horizon.q_arrival = weights.arrival;
+    horizon.solver = s.solver;
     horizon.linear_solver = s.linear_solver;
     horizon.tol = s.tol;
     horizon.mu_init = s.mu_init;

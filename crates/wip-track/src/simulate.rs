@@ -520,7 +520,10 @@ pub struct SeedRuns {
 /// the other controllers `requested`.
 fn seed_threads(controller: &Controller, requested: usize, n: usize) -> usize {
     let t = match controller {
-        Controller::Nmpc(d) if d.settings.linear_solver.ipopt().is_thread_safe() => {
+        Controller::Nmpc(d)
+            if d.settings.solver == wip_plan::HorizonSolver::Riccati
+                || d.settings.linear_solver.ipopt().is_thread_safe() =>
+        {
             if d.settings.threads == 0 {
                 std::thread::available_parallelism().map_or(1, |c| c.get())
             } else {

@@ -627,3 +627,49 @@ fn nmpc_bounds_its_horizon_by_the_actuator_where_the_scenario_gives_it() {
         _ => unreachable!("nmpc designs an nmpc controller"),
     }
 }
+
+/// The Riccati interior point solves the same horizon NLP as IPOPT: over
+/// a closed loop with a push, a mismatched plant and torque noise, every
+/// applied torque agrees to the solvers' tolerance.
+#[test]
+fn the_riccati_horizon_solver_applies_ipopts_torques() {
+    let body = r#""controller": "nmpc", "plant_scale": {"mb": 1.1},
+        "pushes": [{"t": 2.0, "d_valpha": 1.0}], "torque_noise": 0.002"#;
+    let ipopt = run(&scenario(&format!("{{{body}}}")));
+    let riccati = run(&scenario(&format!(
+        r#"{{{body}, "nmpc": {{"solver": "riccati"}}}}"#
+    )));
+    assert!(!ipopt.metrics.fell && !riccati.metrics.fell);
+    assert_eq!(ipopt.controls.len(), riccati.controls.len());
+    let worst = ipopt
+        .controls
+        .iter()
+        .zip(&riccati.controls)
+        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "the torques differ by up to {worst:e} N m");
+}
+
+/// Held torques (several model steps a control period) are refused for the
+/// Riccati solver at design time, naming the setting.
+#[test]
+fn the_riccati_horizon_solver_refuses_substeps() {
+    let sc = scenario(r#"{"controller": "nmpc", "nmpc": {"solver": "riccati", "substeps": 2}}"#);
+    match Controller::design(ControllerKind::Nmpc, plan(), &sc) {
+        Err(wip_track::TrackError::Scenario { field, .. }) => assert_eq!(field, "nmpc.solver"),
+        other => panic!("expected a scenario error, got {:?}", other.map(|_| ())),
+    }
+}
+
+/// The Riccati solver reads no clock: a wall-clock budget is refused, naming it.
+#[test]
+fn the_riccati_horizon_solver_refuses_a_wall_clock_budget() {
+    let sc =
+        r#"{"controller": "nmpc", "nmpc": {"solver": "riccati", "budget": {"seconds": 0.01}}}"#;
+    match wip_track::Scenario::from_json_str(sc) {
+        Err(wip_track::TrackError::Scenario { field, .. }) => {
+            assert_eq!(field, "nmpc.budget.seconds")
+        }
+        other => panic!("expected a scenario error, got {:?}", other.map(|_| ())),
+    }
+}

@@ -91,6 +91,26 @@ impl Iterate {
         axpy_all(&mut self.v_upper, alpha, &d.v_upper);
     }
 
+    /// Move every quantity one stage earlier, the last stage's kept: the
+    /// warm start of a receding horizon whose stages all have one shape
+    /// (the last stage's own shape is kept where it differs). Stages whose
+    /// sizes differ from the next one's keep their values.
+    pub fn shift_stages(&mut self) {
+        for v in [
+            &mut self.w,
+            &mut self.s,
+            &mut self.dynamics,
+            &mut self.equality,
+            &mut self.inequality,
+            &mut self.z_lower,
+            &mut self.z_upper,
+            &mut self.v_lower,
+            &mut self.v_upper,
+        ] {
+            shift_vectors(v);
+        }
+    }
+
     /// Copy `other`'s primal part (`w`, `s`) into `self`.
     pub(crate) fn copy_primal(&mut self, other: &Iterate) {
         for (a, b) in self.w.iter_mut().zip(&other.w) {
@@ -102,8 +122,63 @@ impl Iterate {
     }
 }
 
+/// `v[k] ← v[k + 1]` where the sizes agree; a shorter or longer next
+/// vector (the last stage has no control) shares its common part.
+fn shift_vectors(v: &mut [DVector<f64>]) {
+    for k in 1..v.len() {
+        let (head, tail) = v.split_at_mut(k);
+        let (to, from) = (&mut head[k - 1], &tail[0]);
+        if to.len() == from.len() {
+            to.copy_from(from);
+        } else {
+            // (u, x) of a stage followed by the last stage's x alone: the
+            // state moves, the controls stay.
+            let (n_to, n_from) = (to.len(), from.len());
+            if n_to > n_from {
+                to.rows_mut(n_to - n_from, n_from).copy_from(from);
+            }
+        }
+    }
+}
+
 fn axpy_all(y: &mut [DVector<f64>], alpha: f64, x: &[DVector<f64>]) {
     for (a, b) in y.iter_mut().zip(x) {
         a.axpy(alpha, b, 1.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{DynamicsForm, StageShape};
+
+    #[test]
+    fn shifting_moves_each_stage_one_earlier_and_keeps_the_last() {
+        let stage = |nu, nx| StageShape {
+            nu,
+            nx,
+            n_eq: 1,
+            n_ineq: 1,
+        };
+        let shape = OcpShape {
+            stages: vec![stage(1, 2), stage(1, 2), stage(0, 2)],
+            dynamics: DynamicsForm::Explicit,
+        };
+        let mut it = Iterate::zeros(&shape);
+        for (k, w) in it.w.iter_mut().enumerate() {
+            w.iter_mut()
+                .enumerate()
+                .for_each(|(i, v)| *v = (10 * k + i) as f64);
+        }
+        for (k, e) in it.equality.iter_mut().enumerate() {
+            e[0] = k as f64;
+        }
+        it.shift_stages();
+        assert_eq!(it.w[0].as_slice(), &[10.0, 11.0, 12.0]);
+        // Stage 1 takes the last stage's state; its control stays.
+        assert_eq!(it.w[1].as_slice(), &[10.0, 20.0, 21.0]);
+        assert_eq!(it.w[2].as_slice(), &[20.0, 21.0]);
+        let eq: Vec<f64> = it.equality.iter().map(|e| e[0]).collect();
+        assert_eq!(eq, [1.0, 2.0, 2.0]);
     }
 }

@@ -166,6 +166,11 @@ impl InteriorPoint {
         &self.settings
     }
 
+    /// Replace the settings (a warm solve after a cold one, another budget).
+    pub fn set_settings(&mut self, settings: Settings) {
+        self.settings = settings;
+    }
+
     /// Solve `problem` from `it` (primal guess; multipliers too when
     /// warm-starting, else zeros), leaving the last iterate in `it`.
     pub fn solve(&mut self, problem: &mut impl Ocp, it: &mut Iterate) -> Outcome {
@@ -271,17 +276,23 @@ impl InteriorPoint {
             return Err(Status::InvalidStart("the initial state's size".into()));
         }
         it.w[0].rows_mut(nu0, x0.len()).copy_from_slice(x0);
+        let s = &self.settings;
+        let (push, least) = if s.warm_start {
+            (s.warm_start_bound_push, s.warm_start_mult_bound_push)
+        } else {
+            (s.bound_push, 1.0)
+        };
         for k in 0..self.shape.len() {
             for i in 0..n_free(&self.shape, k) {
                 let (l, u) = (self.bounds.wl[k][i], self.bounds.wu[k][i]);
-                it.w[k][i] = push_inside(it.w[k][i], l, u, self.settings.bound_push);
+                it.w[k][i] = push_inside(it.w[k][i], l, u, push);
                 it.z_lower[k][i] = if l.is_finite() {
-                    it.z_lower[k][i].max(1.0)
+                    it.z_lower[k][i].max(least)
                 } else {
                     0.0
                 };
                 it.z_upper[k][i] = if u.is_finite() {
-                    it.z_upper[k][i].max(1.0)
+                    it.z_upper[k][i].max(least)
                 } else {
                     0.0
                 };
@@ -296,14 +307,14 @@ impl InteriorPoint {
             for i in 0..self.shape.stages[k].n_ineq {
                 let (l, u) = (self.bounds.gl[k][i], self.bounds.gu[k][i]);
                 let g = self.evals[k].inequality[i];
-                it.s[k][i] = push_inside(g, l, u, self.settings.bound_push);
+                it.s[k][i] = push_inside(g, l, u, push);
                 it.v_lower[k][i] = if l.is_finite() {
-                    it.v_lower[k][i].max(1.0)
+                    it.v_lower[k][i].max(least)
                 } else {
                     0.0
                 };
                 it.v_upper[k][i] = if u.is_finite() {
-                    it.v_upper[k][i].max(1.0)
+                    it.v_upper[k][i].max(least)
                 } else {
                     0.0
                 };

@@ -33,6 +33,15 @@ pub struct Settings {
     pub min_step: f64,
     /// The largest scaled constraint violation an iterate may reach (`θ_max` factor).
     pub theta_max_factor: f64,
+    /// Start from the given multipliers (IPOPT's `warm_start_init_point`):
+    /// bound multipliers are kept (floored at `warm_start_mult_bound_push`)
+    /// and the primal point is pushed by `warm_start_bound_push` only.
+    /// Otherwise bound multipliers start at 1 or more, pushed by `bound_push`.
+    pub warm_start: bool,
+    /// The relative push into the bounds of a warm start.
+    pub warm_start_bound_push: f64,
+    /// The least bound multiplier of a warm start.
+    pub warm_start_mult_bound_push: f64,
 }
 
 impl Default for Settings {
@@ -52,6 +61,9 @@ impl Default for Settings {
             max_perturbation: 1e40,
             min_step: 1e-12,
             theta_max_factor: 1e4,
+            warm_start: false,
+            warm_start_bound_push: 1e-3,
+            warm_start_mult_bound_push: 1e-3,
         }
     }
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use wip_format::num::short;
 use wip_model::state::{NU, NX};
 use wip_model::Formulation;
-use wip_plan::LinearSolverKind;
+use wip_plan::{HorizonSolver, LinearSolverKind};
 
 /// When the computed torque is applied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -222,6 +222,10 @@ pub struct NmpcSettings {
     pub budget: NmpcBudget,
     /// `none` or `one-step`.
     pub delay: Delay,
+    /// The solver of the horizon problem: `ipopt` (with `linear_solver`)
+    /// or `riccati` (the stage-wise interior point of `wip-ocp`, one model
+    /// step per control period: `substeps` 1).
+    pub solver: HorizonSolver,
     /// IPOPT's linear solver: `builtin` or `mumps`.
     pub linear_solver: LinearSolverKind,
     /// IPOPT's `tol` (default 1e-6: on the paper's plan 2 iterations a
@@ -255,6 +259,7 @@ impl Default for NmpcSettings {
             model: Formulation::Explicit,
             budget: NmpcBudget::default(),
             delay: Delay::None,
+            solver: HorizonSolver::Ipopt,
             linear_solver: LinearSolverKind::Builtin,
             tol: 1e-6,
             mu_init: 1e-8,
@@ -299,6 +304,20 @@ impl NmpcSettings {
                     format!("{} must be > 0 and at most 1000 s", short(h)),
                 ));
             }
+        }
+        if self.solver == HorizonSolver::Riccati
+            && (self.budget.seconds.is_some() || self.budget.period_share.is_some())
+        {
+            let field = if self.budget.seconds.is_some() {
+                "nmpc.budget.seconds"
+            } else {
+                "nmpc.budget.period_share"
+            };
+            return Err(field_err(
+                field,
+                "the riccati solver's budget is its iterations (nmpc.budget.iterations); \
+                 a wall-clock limit needs \"solver\": \"ipopt\"",
+            ));
         }
         let w = &self.weights.resolve(&RobotScale::paper());
         for (name, v) in [

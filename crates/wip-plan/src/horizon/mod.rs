@@ -59,7 +59,10 @@
 use crate::error::{PlanError, SpecError};
 use crate::spec::{Bounds, Formulation, LinearSolverKind, Obstacle, Spec};
 use crate::transcription::{Transcription, INF};
+
+mod riccati;
 use ipopt::{IterationInfo, MuStrategy, Options};
+pub use riccati::HorizonSolver;
 use std::sync::Arc;
 use std::time::Instant;
 use wip_model::layout::Layout;
@@ -162,6 +165,8 @@ pub struct HorizonSpec {
     pub tol: f64,
     /// IPOPT's `mu_init` of the warm-started solves.
     pub mu_init: f64,
+    /// The solver of every solve.
+    pub solver: HorizonSolver,
 }
 
 impl HorizonSpec {
@@ -186,6 +191,7 @@ impl HorizonSpec {
             linear_solver: LinearSolverKind::Builtin,
             tol: 1e-8,
             mu_init: 1e-6,
+            solver: HorizonSolver::Ipopt,
         }
     }
 
@@ -478,6 +484,8 @@ pub struct Horizon {
     session: Option<ipopt::Session>,
     /// What a wall-clock budget reads.
     clock: BudgetClock,
+    /// The Riccati interior point's problem and iterate, kept between solves.
+    riccati: Option<riccati::Session>,
 }
 
 impl std::fmt::Debug for Horizon {
@@ -583,6 +591,7 @@ impl Horizon {
             warm_period: 0,
             session: None,
             clock: Arc::new(Instant::now),
+            riccati: None,
         };
         horizon.use_grid(grid);
         Ok(horizon)
@@ -936,6 +945,9 @@ impl Horizon {
         self.nlp.warm = warm
             .as_ref()
             .map(|p| (p.z_l.clone(), p.z_u.clone(), p.lambda.clone()));
+        if self.spec.solver == HorizonSolver::Riccati {
+            return self.solve_on_riccati(warm, budget, shift, (started, cpu_started));
+        }
         let mut options = Options::new()
             .tol(self.spec.tol)
             .max_iter(budget.iterations)
@@ -1031,16 +1043,7 @@ impl Horizon {
         } else {
             crate::solve::status_words(&solution.status)
         };
-        let (st, co) = l.unpack(&solution.x);
-        // One torque per torque of the grid: its first model step's (the
-        // hold rows keep the others equal to it).
-        let co: Vec<Control> = co
-            .into_iter()
-            .zip(&self.grid.torque_of_step)
-            .enumerate()
-            .filter(|&(k, (_, &t))| k == 0 || self.grid.torque_of_step[k - 1] != t)
-            .map(|(_, (u, _))| u)
-            .collect();
+        let (st, co) = self.solution_parts(&solution.x);
         // A converged solve's constraint values are IPOPT's own at its
         // point; a stopped one's are evaluated afresh (IPOPT's may be of
         // another point), and one stopped before its first iteration has
@@ -1093,6 +1096,21 @@ impl Horizon {
             infeasibility,
             clearance_shortfall,
         }
+    }
+
+    /// The states at every node and one torque per torque of the grid (its
+    /// first model step's: the hold rows keep the others equal to it) of a
+    /// point of the NLP.
+    fn solution_parts(&self, z: &[f64]) -> (Vec<State>, Vec<Control>) {
+        let (st, co) = self.layout.unpack(z);
+        let co: Vec<Control> = co
+            .into_iter()
+            .zip(&self.grid.torque_of_step)
+            .enumerate()
+            .filter(|&(k, (_, &t))| k == 0 || self.grid.torque_of_step[k - 1] != t)
+            .map(|(_, (u, _))| u)
+            .collect();
+        (st, co)
     }
 
     /// The largest violations of the constraint bounds by the constraint
