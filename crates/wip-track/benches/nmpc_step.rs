@@ -42,12 +42,30 @@ fn benches(c: &mut Criterion) {
         .resolve(&wip_track::RobotScale::of_reference(&r));
     let mut group = c.benchmark_group("nmpc warm step");
     group.sample_size(30);
+    // The budget's iterations, and one iteration a step (a real-time iteration).
+    let full = settings.budget.iterations;
     let solvers = [
-        ("builtin", HorizonSolver::Ipopt, LinearSolverKind::Builtin),
-        ("mumps", HorizonSolver::Ipopt, LinearSolverKind::Mumps),
-        ("riccati", HorizonSolver::Riccati, LinearSolverKind::Builtin),
+        (
+            "builtin",
+            HorizonSolver::Ipopt,
+            LinearSolverKind::Builtin,
+            full,
+        ),
+        ("mumps", HorizonSolver::Ipopt, LinearSolverKind::Mumps, full),
+        (
+            "riccati",
+            HorizonSolver::Riccati,
+            LinearSolverKind::Builtin,
+            full,
+        ),
+        (
+            "riccati, 1 iteration",
+            HorizonSolver::Riccati,
+            LinearSolverKind::Builtin,
+            1,
+        ),
     ];
-    for (name, solver, linear_solver) in solvers {
+    for (name, solver, linear_solver, iterations) in solvers {
         for n in [20usize, 40, 100, 200] {
             let mut spec = HorizonSpec::new(r.params, r.h, n);
             spec.bounds = r.limits.as_ref().unwrap().bounds;
@@ -59,7 +77,7 @@ fn benches(c: &mut Criterion) {
             spec.solver = solver;
             let mut h = Horizon::new(spec).unwrap();
             let budget = StepBudget {
-                iterations: settings.budget.iterations,
+                iterations,
                 seconds: None,
                 first_iteration_deadline: None,
             };

@@ -80,7 +80,9 @@ pub struct Outcome {
     pub objective: f64,
     /// `‖c‖_∞` at the final point.
     pub primal_infeasibility: f64,
-    /// The unscaled dual infeasibility `‖∇L‖_∞` at the final point.
+    /// The unscaled dual infeasibility `‖∇L‖_∞` at the final point (after
+    /// an iteration limit: at the point before it, whose derivatives were
+    /// the last evaluated).
     pub dual_infeasibility: f64,
     /// The barrier parameter at the end.
     pub mu: f64,
@@ -205,7 +207,11 @@ impl InteriorPoint {
                 Ok(()) => {}
                 Err(status) => return self.outcome(it, status, iter + 1, mu),
             }
-            if let Err(e) = self.evaluate(problem, it, true) {
+            // After the last allowed iteration only the values are needed
+            // (the outcome's objective and infeasibility): a real-time
+            // iteration of one step saves a derivative evaluation.
+            let last = iter + 1 == self.settings.max_iter;
+            if let Err(e) = self.evaluate(problem, it, !last) {
                 return self.outcome(it, Status::EvaluationFailed(e), iter + 1, mu);
             }
         }
