@@ -346,24 +346,28 @@ fn item6_file_options_and_uninstalled_solvers_are_bad_input_before_solving() {
         ),
         (
             r#"{"linear_solver": "ma57"}"#.to_string(),
-            "not an installed linear solver",
+            "only the installed solvers",
         ),
         (
             r#"{"tol": 1e-3, "tol": 1e-9}"#.to_string(),
             "duplicate option `tol`",
         ),
-        // Checked against IPOPT's registry, which then prints nothing of its own.
+        // Checked against the allow-list before IPOPT sees them.
         (
             r#"{"print_level": 13}"#.to_string(),
-            "`print_level` = 13 (out of its range)",
+            "13 is outside its range 0 to 12",
         ),
         (
             r#"{"mu_strategy": "fast"}"#.to_string(),
-            "(not one of its values)",
+            "\"fast\" is not one of its values",
         ),
         (
             r#"{"no_such_option": 1}"#.to_string(),
-            "(IPOPT has no option of that name)",
+            "`no_such_option` is not among the IPOPT options a spec may set",
+        ),
+        (
+            r#"{"linear_system_scaling": "mc19"}"#.to_string(),
+            "libhsl.so",
         ),
     ];
     for (i, (options, want)) in cases.iter().enumerate() {

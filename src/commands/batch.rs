@@ -913,9 +913,8 @@ fn load_spec(
             })?
         }
     };
-    if let Some(l) = linear_solver {
-        spec.solver.linear_solver = l;
-    }
+    // The planner's one rule: the command line's solver wins over the spec's.
+    wip_plan::choose_linear_solver(&mut spec, linear_solver);
     Ok(spec)
 }
 

@@ -137,6 +137,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.spec));
+    // The command line's linear solver wins over the spec's (one rule, said when they disagree).
+    let mut warnings = spec.warnings.clone();
+    warnings.extend(wip_plan::choose_linear_solver(
+        &mut spec,
+        settings.linear_solver,
+    ));
     // Every output is checked before the solve, against the inputs too.
     settings.apply(&mut spec);
     let params_file = match &spec.raw.params {
@@ -179,6 +185,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             spec.params_defaulted.join(", ")
         );
     }
+    // Not progress: said even with --quiet.
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let interrupted = Arc::new(AtomicBool::new(false));
     let last_iterate = wip_plan::LastIterate::new();
     {
@@ -187,7 +197,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let keep_aside = !args.force && output.is_file();
         let (target, failed) = (output.clone(), output.with_extension("failed.json"));
         let target = if keep_aside { failed } else { target };
-        let motion = Motion::of(&spec);
+        let saved_spec = spec.clone();
         // The first Ctrl-C stops the solve at the next check (its last iterate
         // is saved as usual); a second one exits at once, saving the last
         // accepted iterate if there is one. A second handler registration
@@ -198,7 +208,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             }
             let code = i32::from(EXIT_INTERRUPTED);
             match last.get() {
-                Some((iteration, z)) => match motion.save(&target, iteration, &z) {
+                Some((iteration, z)) => match save_iterate(&saved_spec, &target, iteration, &z) {
                     Ok(()) => eprintln!(
                         "interrupted twice: exiting now; the iterate of iteration {iteration} is \
                          saved to {} (no multipliers, no diagnosis)",
@@ -370,64 +380,11 @@ fn check_derivatives(spec: &mut Spec, settings: &PlanSettings) -> anyhow::Result
     })
 }
 
-/// What a plan of a bare iterate needs from the spec (for the second Ctrl-C,
-/// which saves the last iterate without waiting for the solver).
-struct Motion {
-    params: wip_model::Params,
-    bounds: wip_plan::Bounds,
-    h: f64,
-    n_steps: usize,
-    model: Formulation,
-    hessian: HessianKind,
-    init: InitKind,
-    waypoints: Vec<wip_plan::NodePose>,
-}
-
-impl Motion {
-    fn of(spec: &Spec) -> Motion {
-        Motion {
-            params: spec.params,
-            bounds: spec.bounds,
-            h: spec.h,
-            n_steps: spec.n_steps,
-            model: spec.model,
-            hessian: spec.hessian,
-            init: spec.init.clone(),
-            waypoints: spec.poses.clone(),
-        }
-    }
-
-    /// Write the iterate `z` of `iteration` as a plan marked not converged.
-    fn save(&self, target: &Path, iteration: usize, z: &[f64]) -> anyhow::Result<()> {
-        let layout = wip_model::layout::Layout::new(self.n_steps);
-        anyhow::ensure!(z.len() == layout.n_vars(), "the iterate has the wrong size");
-        let (states, controls) = layout.unpack(z);
-        let mut plan: wip_format::Plan = wip_format::Plan::from_motion(
-            "interrupted",
-            self.params,
-            self.bounds,
-            self.h,
-            states,
-            controls,
-        );
-        plan.converged = false;
-        plan.message = format!(
-            "interrupted twice: the iterate of IPOPT's iteration {iteration}, saved at once \
-             without the solver's final record (no multipliers, no diagnosis)"
-        );
-        plan.iterations = iteration;
-        plan.solve_seconds = f64::NAN;
-        plan.function_seconds = f64::NAN;
-        plan.model = self.model;
-        plan.hessian = Some(self.hessian);
-        plan.init = Some(self.init.clone());
-        plan.waypoints = self.waypoints.clone();
-        plan.versions = wip_format::Versions {
-            wip: env!("CARGO_PKG_VERSION").into(),
-            ipopt: ipopt::ipopt_version().into(),
-        };
-        write_atomic(target, serde_json::to_string_pretty(&plan)?.as_bytes())
-    }
+/// Write the iterate `z` of `iteration` as a plan marked not converged (the
+/// second Ctrl-C: without waiting for the solver).
+fn save_iterate(spec: &Spec, target: &Path, iteration: usize, z: &[f64]) -> anyhow::Result<()> {
+    let plan = wip_plan::iterate_plan(spec, iteration, z)?;
+    write_atomic(target, serde_json::to_string_pretty(&plan)?.as_bytes())
 }
 
 fn default_output(spec: &Path) -> PathBuf {

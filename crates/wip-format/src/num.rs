@@ -2,6 +2,7 @@
 //!
 //! - [`short`]: a few significant digits (6), in exponent form when the
 //!   magnitude is below 1e-4 or from 1e6 on (`1e308`, not 309 digits).
+//! - [`given`]: a number the user wrote, exactly (shortest round trip).
 //! - [`grid_time`]: a time on the grid, computed from its node index
 //!   (`k · h`) and written to 10 significant digits, so that the rounding of
 //!   the product does not show (`0.3`, not `0.30000000000000004`).
@@ -37,6 +38,18 @@ pub fn significant(x: f64, digits: usize) -> String {
 /// A number for a message: 6 significant digits (see the module doc).
 pub fn short(x: f64) -> String {
     significant(x, 6)
+}
+
+/// A number a user gave, for a message: the shortest text that reads back
+/// to it (`1000001`, not `1e6`; `5e-324`, not 324 digits), with an exponent
+/// outside `[1e-4, 1e15)`.
+pub fn given(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// The time of node `node` on the grid of step `h`, for a message.

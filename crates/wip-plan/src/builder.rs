@@ -3,8 +3,8 @@
 
 use crate::error::SpecError;
 use crate::spec::{
-    Bounds, Formulation, HessianKind, InitKind, Obstacle, ParamsSource, RawMotion, RawPose,
-    RawSpec, SolverSpec, Spec,
+    Bounds, Formulation, HessianKind, InitKind, Obstacle, ParamsSource, RawBounds, RawMotion,
+    RawPose, RawSpec, SolverSpec, Spec,
 };
 use std::path::Path;
 use wip_model::Params;
@@ -60,7 +60,7 @@ impl Spec {
                 start: pose(None, f64::NAN, f64::NAN, None),
                 waypoints: Vec::new(),
                 goal: pose(None, f64::NAN, f64::NAN, None),
-                bounds: Bounds::default(),
+                bounds: RawBounds::default(),
                 obstacles: Vec::new(),
                 robot_radius: None,
                 timing: None,
@@ -116,7 +116,7 @@ impl SpecBuilder {
 
     /// The bounds (default: the paper's).
     pub fn bounds(mut self, bounds: Bounds) -> Self {
-        self.raw.bounds = bounds;
+        self.raw.bounds = bounds.into();
         self
     }
 

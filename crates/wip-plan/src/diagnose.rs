@@ -40,14 +40,19 @@ fn nearest_pose(spec: &Spec, k: usize) -> String {
     spec.pose_name(i)
 }
 
-/// Active bounds of a plan: one line per kind, with the node ranges.
-pub fn active_bounds(plan: &Plan) -> Vec<String> {
+/// Active bounds of a plan: one line per kind, with the node ranges, and
+/// the names of the bounds active (`tau_max`, `alpha_max`, `v_max`).
+pub fn active_bounds(plan: &Plan) -> (Vec<String>, Vec<&'static str>) {
     let b = plan.bounds;
     let near = |v: f64, bound: f64| v.abs() >= bound * (1.0 - 1e-4);
     let mut lines = Vec::new();
-    let mut report = |what: String, nodes: Vec<usize>| {
+    let mut names = Vec::new();
+    let mut report = |name: &'static str, what: String, nodes: Vec<usize>| {
         if !nodes.is_empty() {
             lines.push(format!("{what} active on nodes {}", node_ranges(&nodes)));
+            if !names.contains(&name) {
+                names.push(name);
+            }
         }
     };
     for j in 0..2 {
@@ -55,6 +60,7 @@ pub fn active_bounds(plan: &Plan) -> Vec<String> {
             .filter(|&k| near(plan.controls[k][j], b.tau_max))
             .collect();
         report(
+            "tau_max",
             format!("torque bound |τ{}| ≤ {} N m", j + 1, b.tau_max),
             nodes,
         );
@@ -64,14 +70,22 @@ pub fn active_bounds(plan: &Plan) -> Vec<String> {
     let nodes = (1..last)
         .filter(|&k| near(plan.states[k][3], b.alpha_max))
         .collect();
-    report(format!("tilt bound |α| ≤ {} rad", b.alpha_max), nodes);
+    report(
+        "alpha_max",
+        format!("tilt bound |α| ≤ {} rad", b.alpha_max),
+        nodes,
+    );
     for (j, name) in [(6, "vα"), (7, "vφ1"), (8, "vφ2")] {
         let nodes = (1..last)
             .filter(|&k| near(plan.states[k][j], b.v_max))
             .collect();
-        report(format!("rate bound |{name}| ≤ {} rad/s", b.v_max), nodes);
+        report(
+            "v_max",
+            format!("rate bound |{name}| ≤ {} rad/s", b.v_max),
+            nodes,
+        );
     }
-    lines
+    (lines, names)
 }
 
 /// Explain a failed solve.
@@ -141,7 +155,7 @@ pub fn explain(
             let _ = writeln!(out, "  {line}");
         }
     }
-    let active = active_bounds(plan);
+    let (active, names) = active_bounds(plan);
     if !active.is_empty() {
         let _ = writeln!(out, "Bounds at their limit:");
         for line in active {
@@ -151,6 +165,28 @@ pub fn explain(
             out,
             "If a waypoint cannot be reached in time, move it, give it more time, or relax the active bounds."
         );
+    }
+    for w in &spec.warnings {
+        if let crate::SpecWarning::DefaultBounds { defaulted, .. } = w {
+            let default_active: Vec<&str> = names
+                .iter()
+                .copied()
+                .filter(|n| defaulted.contains(n))
+                .collect();
+            if !default_active.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "The active {} {} the default 0.3 kg robot's (the spec gives its own robot but not \
+                     these bounds): give `bounds` that fit this robot.",
+                    default_active
+                        .iter()
+                        .map(|n| format!("`bounds.{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(" and "),
+                    if default_active.len() == 1 { "is" } else { "are" }
+                );
+            }
+        }
     }
     out.trim_end().to_string()
 }

@@ -113,6 +113,14 @@ pub enum PlanError {
     /// The initial guess contains a non-finite number or the model fails on it.
     #[error("initial guess: {0}")]
     InitialGuess(String),
+    /// An iterate given to [`crate::iterate_plan`] is not of its spec's NLP.
+    #[error("the iterate has {got} numbers, the spec's NLP {want}")]
+    IterateSize {
+        /// Its length.
+        got: usize,
+        /// The NLP's number of variables.
+        want: usize,
+    },
     /// IPOPT refused the problem or an option, or failed before a solution.
     #[error("IPOPT: {0}")]
     Solver(#[source] ipopt::SolveError),

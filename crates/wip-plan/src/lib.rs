@@ -29,31 +29,41 @@ mod distance;
 mod error;
 mod horizon;
 mod init;
+mod ipopt_options;
+mod iterate;
 mod plan;
 mod solve;
 mod spec;
 mod transcription;
 mod verify;
 mod warm;
+mod warnings;
 
 pub use builder::SpecBuilder;
 pub use derivcheck::{check as check_derivatives, DerivativeCheck, WorstEntry};
 pub use distance::{DistanceRow, DistanceRows, PathPoint, RowKind};
 pub use error::{PlanError, SpecError};
 pub use horizon::{one_closed_loop, CoarseTail, Horizon, HorizonSolve, HorizonSpec, StepBudget};
+pub use ipopt_options::{
+    allowed_option, option_value, options_table, range_text, AllowedOption, Limit, OptionKind,
+    ALLOWED_OPTIONS, REFUSAL_REASONS,
+};
+pub use iterate::iterate_plan;
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
-    objective_scale, solve, solve_from, solver_options, solver_setup, transcribe, LastIterate,
-    PlanSettings, SolverSetup, IN_MEMORY, MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
+    choose_linear_solver, objective_scale, solve, solve_from, solver_options, solver_setup,
+    transcribe, LastIterate, PlanSettings, SolverSetup, IN_MEMORY, MAX_OBJECTIVE_SCALE,
+    OBJECTIVE_TARGET, SCREEN_MARGIN,
 };
 pub use spec::{
-    check_solver_options, check_time_limit, ipopt_number, IPOPT_INTEGER_OPTIONS,
-    LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING, MAX_TIME_LIMIT, REFUSED_OPTIONS,
+    check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,
+    MAX_TIME_LIMIT, WEIGHT_RANGE,
 };
 pub use spec::{
     Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,
-    Obstacle, ParamsSource, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Spec, Timing,
-    GRID_TOLERANCE, MAX_STEPS,
+    Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Spec,
+    Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};
+pub use warnings::{SolverSource, SpecWarning};

@@ -5,9 +5,11 @@ use crate::diagnose;
 use crate::distance::DistanceRows;
 use crate::error::PlanError;
 use crate::init;
+pub use crate::iterate::LastIterate;
 use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
 use crate::spec::{Formulation, HessianKind, InitKind, LinearSolverKind, Spec};
 use crate::transcription::{Transcription, INF};
+use crate::warnings::SpecWarning;
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use std::path::Path;
 use wip_model::Model;
@@ -40,40 +42,6 @@ pub struct PlanSettings {
     pub ipopt_log: Option<std::path::PathBuf>,
 }
 
-/// The last accepted iterate of a running solve (its iteration number and
-/// the NLP vector `z`), shared with another thread.
-#[derive(Debug, Clone, Default)]
-pub struct LastIterate(std::sync::Arc<std::sync::Mutex<Option<Iterate>>>);
-
-/// An iteration number and its NLP vector `z`.
-type Iterate = (usize, Vec<f64>);
-
-impl LastIterate {
-    /// Nothing recorded yet.
-    pub fn new() -> LastIterate {
-        LastIterate::default()
-    }
-
-    /// The iteration number and `z` of the last accepted iterate, if any
-    /// (`None` as well while the solver thread is writing it).
-    pub fn get(&self) -> Option<(usize, Vec<f64>)> {
-        self.0.try_lock().ok().and_then(|g| g.clone())
-    }
-
-    fn set(&self, iteration: usize, z: &[f64]) {
-        if let Ok(mut g) = self.0.lock() {
-            match g.as_mut() {
-                Some((i, v)) => {
-                    *i = iteration;
-                    v.clear();
-                    v.extend_from_slice(z);
-                }
-                None => *g = Some((iteration, z.to_vec())),
-            }
-        }
-    }
-}
-
 /// What a solve is set up with: IPOPT's options and the wall-clock limit,
 /// both checked (the limit converted to a `Duration` without overflow).
 #[derive(Debug, Clone)]
@@ -89,17 +57,19 @@ pub struct SolverSetup {
 /// for specs whose solver settings were changed after validation.
 pub fn solver_setup(spec: &Spec, warm: bool, print_level: i32) -> Result<SolverSetup, PlanError> {
     crate::spec::check_solver_options(&spec.solver.options)?;
-    let time_limit =
-        match spec.solver.time_limit {
-            Some(t) => {
-                crate::spec::check_time_limit(t)
-                    .map_err(|m| crate::SpecError::field("solver.time_limit", m))?;
-                Some(std::time::Duration::try_from_secs_f64(t).map_err(|e| {
-                    crate::SpecError::field("solver.time_limit", format!("{t} s: {e}"))
-                })?)
-            }
-            None => None,
-        };
+    let time_limit = match spec.solver.time_limit {
+        Some(t) => {
+            crate::spec::check_time_limit(t)
+                .map_err(|m| crate::SpecError::field("solver.time_limit", m))?;
+            Some(std::time::Duration::try_from_secs_f64(t).map_err(|e| {
+                crate::SpecError::field(
+                    "solver.time_limit",
+                    format!("{} s: {e}", wip_format::num::given(t)),
+                )
+            })?)
+        }
+        None => None,
+    };
     Ok(SolverSetup {
         options: solver_options(spec, warm, print_level)?,
         time_limit,
@@ -121,10 +91,51 @@ impl PlanSettings {
         if let Some(t) = self.time_limit {
             spec.solver.time_limit = Some(t);
         }
-        if let Some(l) = self.linear_solver {
-            spec.solver.linear_solver = l;
-        }
+        choose_linear_solver(spec, self.linear_solver);
     }
+}
+
+/// Choose the linear solver of a solve by one rule: the command line
+/// (`command_line`, `--linear-solver`) wins, then the spec's
+/// `solver.options.linear_solver`, then its `solver.linear_solver` (default
+/// `builtin`). Leaves the spec naming only the choice (in
+/// `solver.linear_solver`; `solver.options.linear_solver` removed) and
+/// returns a warning when two of them named different solvers.
+pub fn choose_linear_solver(
+    spec: &mut Spec,
+    command_line: Option<LinearSolverKind>,
+) -> Option<SpecWarning> {
+    use crate::warnings::SolverSource;
+    let option = spec
+        .solver
+        .options
+        .remove("linear_solver")
+        .and_then(|v| v.as_str().and_then(LinearSolverKind::from_name));
+    let field = spec.solver.linear_solver;
+    // In order of precedence; the spec's field counts only when it names one.
+    let named: Vec<(SolverSource, LinearSolverKind)> = [
+        command_line.map(|k| (SolverSource::CommandLine, k)),
+        option.map(|k| (SolverSource::SpecOption, k)),
+        Some((SolverSource::SpecField, field)),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let (source, chosen) = named[0];
+    spec.solver.linear_solver = chosen;
+    // The field's default (builtin) disagrees with nothing unless written.
+    let written_field = spec.raw.solver.linear_solver != LinearSolverKind::Builtin
+        || field != LinearSolverKind::Builtin;
+    let ignored: Vec<(SolverSource, LinearSolverKind)> = named[1..]
+        .iter()
+        .copied()
+        .filter(|&(s, k)| k != chosen && (s != SolverSource::SpecField || written_field))
+        .collect();
+    (!ignored.is_empty()).then_some(SpecWarning::LinearSolverDisagrees {
+        chosen,
+        source,
+        ignored,
+    })
 }
 
 /// Warm-start values: the primal point and, when the plan has all of them,
@@ -379,24 +390,10 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         o = o.warm_start(true);
     }
     for (name, value) in &spec.solver.options {
-        o = match value {
-            serde_json::Value::String(s) => o.raw(name.as_str(), s.as_str()),
-            serde_json::Value::Number(n) => match crate::spec::ipopt_number(name, n) {
-                Ok(v) => o.raw(name.as_str(), v),
-                Err(m) => {
-                    return Err(PlanError::Spec(crate::SpecError::field(
-                        format!("solver.options.{name}"),
-                        m,
-                    )))
-                }
-            },
-            other => {
-                return Err(PlanError::Spec(crate::SpecError::field(
-                    format!("solver.options.{name}"),
-                    format!("must be a string or a number, got {other}"),
-                )))
-            }
-        };
+        let value = crate::ipopt_options::option_value(name, value).map_err(|m| {
+            PlanError::Spec(crate::SpecError::field(format!("solver.options.{name}"), m))
+        })?;
+        o = o.raw(name.as_str(), value);
     }
     Ok(o)
 }
@@ -595,8 +592,7 @@ fn solve_impl<S>(
         // that is not installed): bad input, not a failed solve.
         return Err(PlanError::Spec(crate::SpecError::field(
             "solver",
-            "IPOPT took the options but could not start with them (status Invalid_Option, \
-             its own message is above): check `solver.options`",
+            invalid_option_message(&options),
         )));
     }
     // A screened solve stopped between its rounds has rows it did not satisfy.
@@ -606,7 +602,7 @@ fn solve_impl<S>(
     let (states, controls) = nlp.layout.unpack(z);
     let (residuals, max_dynamics_residual, max_bound_violation) = violations(&nlp, z);
     // The true step: `s·h` with a free final time.
-    let step = nlp.step_length(z);
+    let grid = crate::iterate::Grid::of(&spec, z);
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
@@ -623,26 +619,15 @@ fn solve_impl<S>(
         model: spec.model,
         hessian: Some(spec.hessian),
         init: Some(spec.init.clone()),
-        h: step,
-        time_scale: spec.time_scale.map(|_| nlp.time_scale(z)),
+        h: grid.h,
+        time_scale: grid.time_scale,
         n_steps: n,
         params: spec.params,
         bounds: spec.bounds,
-        t: (0..=n).map(|k| k as f64 * step).collect(),
+        waypoints: grid.waypoints(&spec),
+        t: grid.t,
         states,
         controls,
-        waypoints: spec
-            .poses
-            .iter()
-            .map(|p| crate::NodePose {
-                t: if spec.time_scale.is_some() {
-                    p.node as f64 * step
-                } else {
-                    p.t
-                },
-                ..*p
-            })
-            .collect(),
         obstacles: spec.obstacles.clone(),
         robot_radius: (!spec.obstacles.is_empty()).then_some(spec.robot_radius),
         multipliers: Some(Multipliers {
@@ -678,6 +663,30 @@ fn solve_impl<S>(
     Ok(plan)
 }
 
+/// The message of a solve IPOPT refused to start with `options` (status
+/// `Invalid_Option`): IPOPT says why on its console, which it prints only
+/// at a print level above 0.
+fn invalid_option_message(options: &Options) -> String {
+    let print_level = options
+        .ipopt_options()
+        .into_iter()
+        .rev()
+        .find(|(name, _)| name == "print_level")
+        .map_or(0, |(_, v)| match v {
+            ipopt::OptionValue::Int(l) => l,
+            _ => 0,
+        });
+    let why = if print_level > 0 {
+        "its own message is above"
+    } else {
+        "IPOPT says why with `--print-level 1` or more"
+    };
+    format!(
+        "IPOPT took the options but could not start with them (status Invalid_Option; \
+         {why}): check `solver.options`"
+    )
+}
+
 /// Why an unconverged solve stopped, in words: the time limit, an interrupt, or IPOPT's status.
 fn stop_reason(
     spec: &Spec,
@@ -688,7 +697,7 @@ fn stop_reason(
     if timed_out {
         format!(
             "time limit of {} s reached",
-            spec.solver.time_limit.unwrap_or_default()
+            wip_format::num::given(spec.solver.time_limit.unwrap_or_default())
         )
     } else if interrupted {
         "interrupted".into()
@@ -745,4 +754,18 @@ fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
 /// IPOPT's status in plain words.
 pub fn status_words(s: &ipopt::SolveStatus) -> String {
     s.describe().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_invalid_option_message_points_above_only_when_ipopt_printed_there() {
+        let silent = invalid_option_message(&Options::new());
+        assert!(!silent.contains("above"), "{silent}");
+        assert!(silent.contains("--print-level"), "{silent}");
+        let loud = invalid_option_message(&Options::new().raw("print_level", 5));
+        assert!(loud.contains("its own message is above"), "{loud}");
+    }
 }

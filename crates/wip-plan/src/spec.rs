@@ -10,7 +10,7 @@ use crate::error::SpecError;
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
-use wip_format::num::{grid_time, short};
+use wip_format::num::{given, grid_time, short};
 pub use wip_format::{Bounds, HessianKind, InitKind, NodePose, Obstacle, Tolerance};
 pub use wip_model::Formulation;
 use wip_model::{ModelError, ParamOverrides, Params};
@@ -25,169 +25,26 @@ pub const MAX_STEPS: usize = 200_000;
 pub const MAX_COORDINATE: f64 = 1e6;
 /// Largest `|θ|` (rad) of a pinned pose (headings are continuous, so many turns are allowed).
 pub const MAX_HEADING: f64 = 1e6;
+/// The range of a positive objective weight (`objective.effort`,
+/// `objective.time`; either may be 0): beyond it the objective loses its
+/// scale (an effort weight of 1e-300 made IPOPT stop at 1.9 times the
+/// optimal effort; 1e308 overflowed the objective to infinity).
+pub const WEIGHT_RANGE: (f64, f64) = (1e-6, 1e6);
 /// Largest time limit (s) of a solve, `solver.time_limit` or `--time-limit`: about 11.6 days.
 pub const MAX_TIME_LIMIT: f64 = 1e6;
-
-/// Raw IPOPT options a spec may not set, and why: each would make the solver
-/// read or write a file of its own choosing, outside the tool's checked,
-/// atomic inputs and outputs, or load a library into the process.
-pub const REFUSED_OPTIONS: &[(&str, &str)] = &[
-    (
-        "output_file",
-        "it makes IPOPT write a file of its own, not atomically and unchecked; \
-         `wip plan --ipopt-log FILE` writes IPOPT's log as a checked, atomic output",
-    ),
-    (
-        "file_print_level",
-        "it only sets the level of `output_file`, which is refused",
-    ),
-    (
-        "option_file_name",
-        "it makes IPOPT read options from another file; give them in `solver.options`",
-    ),
-    (
-        "hsllib",
-        "it makes IPOPT load a shared library of that name into the process",
-    ),
-    (
-        "pardisolib",
-        "it makes IPOPT load a shared library of that name into the process",
-    ),
-];
 
 /// The linear solvers `solver.options.linear_solver` may name (the ones installed).
 pub const LINEAR_SOLVER_NAMES: &[&str] = &["builtin", "mumps"];
 
-/// IPOPT 3.11.9's integer options (sorted; from its source, tag
-/// `releases/3.11.9`: every `Add…IntegerOption`). A number in
-/// `solver.options` reaches IPOPT as an integer for these and as a real
-/// number for any other name, so that `"obj_scaling_factor": 100` and
-/// `"max_iter": 500.0` both mean what they say.
-pub const IPOPT_INTEGER_OPTIONS: &[&str] = &[
-    "accept_after_max_steps",
-    "acceptable_iter",
-    "adaptive_mu_kkterror_red_iters",
-    "debug_print_level",
-    "derivative_test_first_index",
-    "file_print_level",
-    "filter_reset_trigger",
-    "inexact_desired_pd_residual_iter",
-    "inexact_normal_max_iter",
-    "inexact_regularization_ls_count_trigger",
-    "limited_memory_max_history",
-    "limited_memory_max_skipping",
-    "ma57_block_size",
-    "ma57_node_amalgamation",
-    "ma57_pivot_order",
-    "ma57_small_pivot_flag",
-    "ma77_buffer_lpage",
-    "ma77_buffer_npage",
-    "ma77_file_size",
-    "ma77_maxstore",
-    "ma77_nemin",
-    "ma77_print_level",
-    "ma86_nemin",
-    "ma86_print_level",
-    "ma97_nemin",
-    "ma97_print_level",
-    "max_filter_resets",
-    "max_iter",
-    "max_refinement_steps",
-    "max_resto_iter",
-    "max_soc",
-    "max_soft_resto_iters",
-    "min_refinement_steps",
-    "mumps_mem_percent",
-    "mumps_permuting_scaling",
-    "mumps_pivot_order",
-    "mumps_scaling",
-    "num_linear_variables",
-    "pardiso_iter_coarse_size",
-    "pardiso_iter_max_levels",
-    "pardiso_iter_max_row_fill",
-    "pardiso_max_droptol_corrections",
-    "pardiso_max_iter",
-    "pardiso_max_iterative_refinement_steps",
-    "pardiso_msglvl",
-    "pardiso_out_of_core_power",
-    "print_frequency_iter",
-    "print_level",
-    "quality_function_max_section_steps",
-    "watchdog_shortened_iter_trigger",
-    "watchdog_trial_iter_max",
-    "wsmp_max_iter",
-    "wsmp_num_threads",
-    "wsmp_ordering_option",
-    "wsmp_ordering_option2",
-    "wsmp_scaling",
-    "wsmp_write_matrix_iteration",
-];
-
-/// The value IPOPT gets for the number `n` given as option `name`: an
-/// integer for [`IPOPT_INTEGER_OPTIONS`] (refused unless whole and within 32
-/// bits), else a real number.
-pub fn ipopt_number(name: &str, n: &serde_json::Number) -> Result<ipopt::OptionValue, String> {
-    if IPOPT_INTEGER_OPTIONS.binary_search(&name).is_ok() {
-        let whole = n.as_i64().or_else(|| {
-            n.as_f64()
-                .filter(|v| v.fract() == 0.0 && v.abs() < 1e18)
-                .map(|v| v as i64)
-        });
-        match whole {
-            Some(i) => i32::try_from(i)
-                .map(ipopt::OptionValue::Int)
-                .map_err(|_| format!("integer {n} is out of range (IPOPT's integers are 32-bit)")),
-            None => Err(format!("IPOPT's `{name}` is an integer option: got {n}")),
-        }
-    } else {
-        Ok(ipopt::OptionValue::Num(n.as_f64().unwrap_or(f64::NAN)))
-    }
-}
-
-/// Check the raw IPOPT options of a spec: none of [`REFUSED_OPTIONS`], a
-/// linear solver that is installed, strings or numbers only.
+/// Check the raw IPOPT options of a spec against the allow-list
+/// ([`crate::ALLOWED_OPTIONS`]): each name accepted, each value of its type
+/// and within its range.
 pub fn check_solver_options(
     options: &serde_json::Map<String, serde_json::Value>,
 ) -> Result<(), SpecError> {
     for (name, value) in options {
-        let field = format!("solver.options.{name}");
-        if let Some((_, why)) = REFUSED_OPTIONS.iter().find(|(n, _)| n == name) {
-            // The recorded options of a plan hold `option_file_name` = "" (read no file): harmless.
-            let harmless = name == "option_file_name" && value.as_str() == Some("");
-            if !harmless {
-                return Err(SpecError::field(
-                    field,
-                    format!("the IPOPT option `{name}` is not accepted in a spec: {why}"),
-                ));
-            }
-        }
-        match value {
-            serde_json::Value::Number(n) => {
-                ipopt_number(name, n).map_err(|m| SpecError::field(field.clone(), m))?;
-            }
-            serde_json::Value::String(_) => {}
-            other => {
-                return Err(SpecError::field(
-                    field,
-                    format!("must be a string or a number, got {other}"),
-                ))
-            }
-        }
-        if name == "linear_solver" {
-            let ok = value
-                .as_str()
-                .is_some_and(|v| LINEAR_SOLVER_NAMES.contains(&v));
-            if !ok {
-                return Err(SpecError::field(
-                    field,
-                    format!(
-                        "{value} is not an installed linear solver: choose {} (better in \
-                         `solver.linear_solver`)",
-                        LINEAR_SOLVER_NAMES.join(" or ")
-                    ),
-                ));
-            }
-        }
+        crate::ipopt_options::option_value(name, value)
+            .map_err(|m| SpecError::field(format!("solver.options.{name}"), m))?;
     }
     Ok(())
 }
@@ -200,7 +57,7 @@ pub fn check_time_limit(t: f64) -> Result<(), String> {
         Err(format!(
             "must be a positive number of seconds up to {} (about 11.6 days), got {}",
             short(MAX_TIME_LIMIT),
-            short(t)
+            given(t)
         ))
     }
 }
@@ -308,7 +165,7 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
             if !(v.is_finite() && v > 0.0) {
                 return Err(SpecError::field(
                     format!("{name}.tolerance.{field}"),
-                    format!("must be a positive number, got {}", short(v)),
+                    format!("must be a positive number, got {}", given(v)),
                 ));
             }
             if v >= largest {
@@ -316,7 +173,7 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
                     format!("{name}.tolerance.{field}"),
                     format!(
                         "{} {unit} must be below {} {unit}{hint}",
-                        short(v),
+                        given(v),
                         short(largest)
                     ),
                 ));
@@ -336,13 +193,51 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
 }
 
 /// A pose's `v`: a forward speed (m/s), or the start's three rates.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 #[serde(untagged)]
 pub enum RawMotion {
     /// Forward speed along the heading (m/s).
     Speed(f64),
     /// Tilt and wheel rates `[vα, vφ1, vφ2]` (rad/s); the start only.
     Rates([f64; 3]),
+}
+
+/// What a pose's `v` may be, for messages.
+const MOTION_FORMS: &str = "a forward speed in m/s (a number), or at the start the rates \
+     [vα, vφ1, vφ2] in rad/s (a list of three numbers)";
+
+impl<'de> Deserialize<'de> for RawMotion {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawMotion;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(MOTION_FORMS)
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawMotion, E> {
+                Ok(RawMotion::Speed(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawMotion, E> {
+                Ok(RawMotion::Speed(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawMotion, E> {
+                Ok(RawMotion::Speed(v as f64))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawMotion, A::Error> {
+                let mut rates = [0.0; 3];
+                for (i, r) in rates.iter_mut().enumerate() {
+                    *r = seq
+                        .next_element()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                }
+                if seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, &self));
+                }
+                Ok(RawMotion::Rates(rates))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// The wheel rates `(vφ1, vφ2)` that move the robot at forward speed `v`
@@ -399,23 +294,58 @@ impl<'de> Deserialize<'de> for ParamsSource {
     }
 }
 
-/// The spec's `bounds` as written: any subset, the others the defaults of [`Bounds::default`].
-#[derive(Deserialize)]
+/// The spec's `bounds` as written: any subset of the three; each one left
+/// out is the default robot's ([`Bounds::default`]).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
-struct PartialBounds {
-    tau_max: Option<f64>,
-    v_max: Option<f64>,
-    alpha_max: Option<f64>,
+pub struct RawBounds {
+    /// `|τ| ≤ tau_max` (N m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tau_max: Option<f64>,
+    /// `|v| ≤ v_max` for the tilt and wheel rates (rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_max: Option<f64>,
+    /// `|α| ≤ alpha_max` (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_max: Option<f64>,
 }
 
-fn partial_bounds<'de, D: Deserializer<'de>>(d: D) -> Result<Bounds, D::Error> {
-    let p = PartialBounds::deserialize(d)?;
-    let b = Bounds::default();
-    Ok(Bounds {
-        tau_max: p.tau_max.unwrap_or(b.tau_max),
-        v_max: p.v_max.unwrap_or(b.v_max),
-        alpha_max: p.alpha_max.unwrap_or(b.alpha_max),
-    })
+impl RawBounds {
+    /// The bounds, each one left out the default robot's.
+    pub fn resolve(&self) -> Bounds {
+        let d = Bounds::default();
+        Bounds {
+            tau_max: self.tau_max.unwrap_or(d.tau_max),
+            v_max: self.v_max.unwrap_or(d.v_max),
+            alpha_max: self.alpha_max.unwrap_or(d.alpha_max),
+        }
+    }
+
+    /// The names of the bounds left out (taken from the default robot).
+    pub fn defaulted(&self) -> Vec<&'static str> {
+        [
+            ("tau_max", self.tau_max),
+            ("v_max", self.v_max),
+            ("alpha_max", self.alpha_max),
+        ]
+        .into_iter()
+        .filter_map(|(n, v)| v.is_none().then_some(n))
+        .collect()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.defaulted().len() == 3
+    }
+}
+
+impl From<Bounds> for RawBounds {
+    fn from(b: Bounds) -> Self {
+        RawBounds {
+            tau_max: Some(b.tau_max),
+            v_max: Some(b.v_max),
+            alpha_max: Some(b.alpha_max),
+        }
+    }
 }
 
 /// Solver settings of a spec.
@@ -442,7 +372,8 @@ pub struct SolverSpec {
     #[serde(default = "yes", skip_serializing_if = "is_yes")]
     pub screen_obstacles: bool,
     /// Raw IPOPT options: name to string, integer or number. A name may be
-    /// given once; the options of [`REFUSED_OPTIONS`] are refused.
+    /// given once; only the options of [`crate::ALLOWED_OPTIONS`] are accepted,
+    /// each within its range.
     #[serde(default, deserialize_with = "unique_options")]
     pub options: serde_json::Map<String, serde_json::Value>,
 }
@@ -463,6 +394,21 @@ pub enum LinearSolverKind {
 impl LinearSolverKind {
     fn is_default(&self) -> bool {
         *self == LinearSolverKind::Builtin
+    }
+
+    /// The name a spec and the command line use (`builtin`, `mumps`).
+    pub fn name(self) -> &'static str {
+        match self {
+            LinearSolverKind::Builtin => "builtin",
+            LinearSolverKind::Mumps => "mumps",
+        }
+    }
+
+    /// The solver of this name.
+    pub fn from_name(name: &str) -> Option<LinearSolverKind> {
+        [LinearSolverKind::Builtin, LinearSolverKind::Mumps]
+            .into_iter()
+            .find(|k| k.name() == name)
     }
 
     /// The `ipopt` crate's choice.
@@ -516,10 +462,10 @@ pub struct RawSpec {
     pub waypoints: Vec<RawPose>,
     /// Goal pose at the final time; the robot is upright at rest there.
     pub goal: RawPose,
-    /// Bounds; each one left out is the paper's (`tau_max` 0.1 N m,
+    /// Bounds; each one left out is the default robot's (`tau_max` 0.1 N m,
     /// `v_max` 50 rad/s, `alpha_max` 0.5 rad).
-    #[serde(default, deserialize_with = "partial_bounds")]
-    pub bounds: Bounds,
+    #[serde(default, skip_serializing_if = "RawBounds::is_empty")]
+    pub bounds: RawBounds,
     /// Discs the robot must stay out of (none by default).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub obstacles: Vec<Obstacle>,
@@ -637,6 +583,8 @@ pub struct Spec {
     pub init: InitKind,
     /// Solver settings.
     pub solver: SolverSpec,
+    /// What the spec may get wrong without meaning to (printed by `wip plan`).
+    pub warnings: Vec<crate::SpecWarning>,
 }
 
 impl Spec {
@@ -676,10 +624,11 @@ impl Spec {
         if !h.is_finite() || h <= 0.0 {
             return Err(SpecError::field(
                 "h",
-                format!("must be a positive number of seconds, got {}", short(h)),
+                format!("must be a positive number of seconds, got {}", given(h)),
             ));
         }
-        check_bounds(&raw.bounds)?;
+        let b = raw.bounds.resolve();
+        check_bounds(&b)?;
         if let Some(t) = raw.solver.time_limit {
             check_time_limit(t).map_err(|m| SpecError::field("solver.time_limit", m))?;
         }
@@ -687,13 +636,12 @@ impl Spec {
         if !raw.solver.tol.is_finite() || raw.solver.tol <= 0.0 {
             return Err(SpecError::field(
                 "solver.tol",
-                format!("must be positive, got {}", short(raw.solver.tol)),
+                format!("must be positive, got {}", given(raw.solver.tol)),
             ));
         }
 
         let start_theta = start_heading(&raw.start)?;
         let (goal_t, goal_theta, n_steps) = goal_and_horizon(&raw.goal, h)?;
-        let b = raw.bounds;
         let start_state = start_state(&raw.start, start_theta, &b, &params)?;
         let poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
         let pinned_rates = pinned_rates(&raw, &poses, &params, &b)?;
@@ -709,6 +657,14 @@ impl Spec {
         let robot_radius = raw.robot_radius.unwrap_or(params.dw + params.rw);
         check_obstacles(&raw.obstacles, robot_radius, &poses, raw.waypoints.len())?;
 
+        let mut warnings = Vec::new();
+        let defaulted = raw.bounds.defaulted();
+        if raw.params.is_some() && params != Params::default() && !defaulted.is_empty() {
+            warnings.push(crate::SpecWarning::DefaultBounds {
+                defaulted,
+                bounds: b,
+            });
+        }
         let init = match &raw.init {
             InitKind::Plan(p) => InitKind::Plan(base.join(p)),
             other => other.clone(),
@@ -730,6 +686,7 @@ impl Spec {
             hessian: raw.hessian,
             init,
             solver: raw.solver.clone(),
+            warnings,
             raw,
         })
     }
@@ -866,7 +823,7 @@ fn goal_and_horizon(goal: &RawPose, h: f64) -> Result<(f64, f64, usize), SpecErr
     if n_steps == 0 {
         return Err(SpecError::field(
             "goal.t",
-            format!("must be after the start (t > 0), got {}", short(goal_t)),
+            format!("must be after the start (t > 0), got {}", given(goal_t)),
         ));
     }
     Ok((goal_t, goal_theta, n_steps))
@@ -902,19 +859,23 @@ fn start_state(
             "start.alpha",
             format!(
                 "|α| = {} rad already exceeds bounds.alpha_max = {} rad",
-                short(alpha0.abs()),
-                short(b.alpha_max)
+                given(alpha0.abs()),
+                given(b.alpha_max)
             ),
         ));
     }
-    for (j, vj) in v0.iter().enumerate() {
-        if vj.abs() > b.v_max {
+    let mut v0 = v0;
+    for (j, vj) in v0.iter_mut().enumerate() {
+        // As at the goal: a speed of exactly `2 rw v_max` is within the bound.
+        if vj.abs() <= b.v_max * (1.0 + 4.0 * f64::EPSILON) {
+            *vj = vj.clamp(-b.v_max, b.v_max);
+        } else {
             return Err(SpecError::field(
                 format!("start.v[{j}]"),
                 format!(
                     "|v| = {} rad/s already exceeds bounds.v_max = {} rad/s",
-                    short(vj.abs()),
-                    short(b.v_max)
+                    given(vj.abs()),
+                    given(b.v_max)
                 ),
             ));
         }
@@ -969,7 +930,7 @@ fn pinned_poses(
                 format!("{name}.t"),
                 format!(
                     "t = {} s must be later than the previous pose's t = {} s",
-                    short(t),
+                    given(t),
                     grid_time(prev.node, h)
                 ),
             ));
@@ -979,8 +940,8 @@ fn pinned_poses(
                 format!("{name}.t"),
                 format!(
                     "t = {} s is not before the goal's t = {} s",
-                    short(t),
-                    short(goal_t)
+                    given(t),
+                    given(goal_t)
                 ),
             ));
         }
@@ -1039,17 +1000,20 @@ fn pinned_rates(
             continue;
         }
         let rates = wheel_rates(params, speed.unwrap_or(0.0), pose.omega.unwrap_or(0.0));
-        if let Some(r) = rates.iter().find(|r| r.abs() > b.v_max) {
+        // A speed of exactly `2 rw v_max` is allowed: its rates may exceed
+        // `v_max` by the rounding of `v / (2 rw)`.
+        let within = |r: f64| r.abs() <= b.v_max * (1.0 + 4.0 * f64::EPSILON);
+        if let Some(r) = rates.iter().find(|r| !within(**r)) {
             return Err(SpecError::field(
                 format!("{name}.v"),
                 format!(
                     "needs a wheel rate of {} rad/s, more than bounds.v_max = {} rad/s",
-                    short(r.abs()),
-                    short(b.v_max)
+                    given(r.abs()),
+                    given(b.v_max)
                 ),
             ));
         }
-        out.push((node, rates));
+        out.push((node, rates.map(|r| r.clamp(-b.v_max, b.v_max))));
     }
     Ok(out)
 }
@@ -1061,14 +1025,14 @@ fn check_timing(timing: Option<&Timing>) -> Result<Option<(f64, f64)>, SpecError
         if !(v.is_finite() && v > 0.0) {
             return Err(SpecError::field(
                 format!("timing.{name}"),
-                format!("must be a positive number, got {}", short(v)),
+                format!("must be a positive number, got {}", given(v)),
             ));
         }
         // Beyond these, steps of s·h stop being a sensible discretisation.
         if !(1e-3..=1e3).contains(&v) {
             return Err(SpecError::field(
                 format!("timing.{name}"),
-                format!("must lie in [0.001, 1000], got {}", short(v)),
+                format!("must lie in [0.001, 1000], got {}", given(v)),
             ));
         }
     }
@@ -1091,11 +1055,18 @@ fn check_objective(
     w: ObjectiveWeights,
     time_scale: Option<(f64, f64)>,
 ) -> Result<ObjectiveWeights, SpecError> {
+    let (lo, hi) = WEIGHT_RANGE;
     for (name, v) in [("effort", w.effort), ("time", w.time)] {
-        if !(v.is_finite() && v >= 0.0) {
+        if !(v == 0.0 || (lo..=hi).contains(&v)) {
             return Err(SpecError::field(
                 format!("objective.{name}"),
-                format!("must be a non-negative number, got {}", short(v)),
+                format!(
+                    "must be 0 or between {} and {} (only the weights' ratio matters: \
+                     scale both), got {}",
+                    short(lo),
+                    short(hi),
+                    given(v)
+                ),
             ));
         }
     }
@@ -1128,7 +1099,7 @@ fn check_obstacles(
             format!(
                 "must be a non-negative number of metres up to {}, got {}",
                 short(MAX_COORDINATE),
-                short(robot_radius)
+                given(robot_radius)
             ),
         ));
     }
@@ -1137,7 +1108,7 @@ fn check_obstacles(
             if !v.is_finite() {
                 return Err(SpecError::field(
                     format!("obstacles[{j}].{name}"),
-                    format!("must be a finite number, got {}", short(v)),
+                    format!("must be a finite number, got {}", given(v)),
                 ));
             }
             // The clearance rows bound squared distances: a disc beyond
@@ -1147,7 +1118,7 @@ fn check_obstacles(
         if o.radius <= 0.0 {
             return Err(SpecError::field(
                 format!("obstacles[{j}].radius"),
-                format!("must be positive, got {} m", short(o.radius)),
+                format!("must be positive, got {} m", given(o.radius)),
             ));
         }
     }
@@ -1171,8 +1142,8 @@ fn check_obstacles(
                         short(p.y),
                         short(o.x),
                         short(o.y),
-                        short(o.radius),
-                        short(robot_radius),
+                        given(o.radius),
+                        given(robot_radius),
                         short((p.x - o.x).hypot(p.y - o.y)),
                         short(-c)
                     ),
@@ -1244,7 +1215,7 @@ fn check_coordinate(owner: &str, field: &str, v: f64) -> Result<(), SpecError> {
             format!("{owner}.{field}"),
             format!(
                 "{} m is outside the range this tool accepts, |{field}| ≤ {} m",
-                short(v),
+                given(v),
                 short(MAX_COORDINATE)
             ),
         ));
@@ -1270,7 +1241,7 @@ fn check_finite_pose(p: &RawPose, name: &str) -> Result<(), SpecError> {
             if !v.is_finite() {
                 return Err(SpecError::field(
                     format!("{name}.{field}"),
-                    format!("must be a finite number, got {}", short(v)),
+                    format!("must be a finite number, got {}", given(v)),
                 ));
             }
         }
@@ -1313,7 +1284,7 @@ fn check_bounds(b: &Bounds) -> Result<(), SpecError> {
         if !v.is_finite() || v <= 0.0 {
             return Err(SpecError::field(
                 name,
-                format!("must be a positive number, got {}", short(v)),
+                format!("must be a positive number, got {}", given(v)),
             ));
         }
     }
@@ -1322,7 +1293,7 @@ fn check_bounds(b: &Bounds) -> Result<(), SpecError> {
             "bounds.alpha_max",
             format!(
                 "must be below π/2 (the body would lie on the ground), got {}",
-                short(b.alpha_max)
+                given(b.alpha_max)
             ),
         ));
     }
@@ -1334,7 +1305,7 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
     if !t.is_finite() || t < 0.0 {
         return Err(SpecError::field(
             field,
-            format!("must be a non-negative time in seconds, got {}", short(t)),
+            format!("must be a non-negative time in seconds, got {}", given(t)),
         ));
     }
     let k = (t / h).round();
@@ -1349,8 +1320,8 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
             format!(
                 "t = {} s is {steps} steps of h = {} s, more than the {MAX_STEPS} steps this tool \
                  accepts: use a larger h or a shorter horizon",
-                short(t),
-                short(h)
+                given(t),
+                given(h)
             ),
         ));
     }
@@ -1359,8 +1330,8 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
             field,
             format!(
                 "t = {} s is not a multiple of h = {} s (nearest grid times: {} s and {} s)",
-                short(t),
-                short(h),
+                given(t),
+                given(h),
                 grid_time((t / h).floor() as usize, h),
                 grid_time((t / h).ceil() as usize, h)
             ),
@@ -1395,7 +1366,7 @@ fn check_reachable(p: &Params, b: &Bounds, poses: &[NodePose], h: f64) -> Result
                 grid_time(a.node, h),
                 grid_time(c.node - a.node, h),
                 short(dist / dt),
-                short(b.v_max),
+                given(b.v_max),
                 short(max_speed)
             )));
         }

@@ -210,3 +210,42 @@ fn timing_and_objective_errors_name_the_field() {
     let e = Spec::from_raw(raw, Path::new("")).unwrap_err().to_string();
     assert!(e.contains("no positive weight"), "{e}");
 }
+
+// A second Ctrl-C saves the last accepted iterate without waiting for the
+// solver: for a free final time that iterate holds the time scale too, and
+// its plan is on the scaled grid.
+#[test]
+fn the_plan_of_an_interrupted_free_time_iterate_has_its_time_scale_and_scaled_step() {
+    let spec = example("min-time.json");
+    let last = wip_plan::LastIterate::new();
+    let settings = PlanSettings {
+        last_iterate: Some(last.clone()),
+        ..Default::default()
+    };
+    let mut spec_short = spec.clone();
+    spec_short.solver.max_iter = 6;
+    let _ = wip_plan::solve(&spec_short, &settings, None).unwrap();
+    let (iteration, z) = last.get().expect("an iterate was recorded");
+    let plan = wip_plan::iterate_plan(&spec, iteration, &z).unwrap();
+    let s = z[spec.layout().n_vars()];
+    assert_eq!(plan.time_scale, Some(s));
+    assert_eq!(plan.h, spec.h * s);
+    assert_eq!(plan.t[spec.n_steps], spec.n_steps as f64 * (spec.h * s));
+    assert!(!plan.converged && plan.iterations == iteration);
+    let (states, controls) = spec.layout().unpack(&z);
+    assert_eq!(
+        (plan.states.clone(), plan.controls.clone()),
+        (states, controls)
+    );
+    // A valid plan document, waypoints at their scaled times.
+    let text = serde_json::to_string_pretty(&plan).unwrap();
+    let back = <wip_format::Plan as wip_format::Document>::from_json_str(&text, "plan").unwrap();
+    assert_eq!(back.waypoints[1].t, plan.t[spec.poses[1].node]);
+    // An iterate of another problem is refused, not misread.
+    match wip_plan::iterate_plan(&spec, iteration, &z[..z.len() - 1]) {
+        Err(wip_plan::PlanError::IterateSize { got, want }) => {
+            assert_eq!((got, want), (z.len() - 1, z.len()))
+        }
+        other => panic!("expected a size error, got {other:?}"),
+    }
+}

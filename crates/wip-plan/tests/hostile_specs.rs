@@ -82,9 +82,9 @@ fn item6_file_options_uninstalled_solvers_and_duplicates_are_refused() {
         (
             "linear_solver",
             serde_json::json!("ma57"),
-            "not an installed linear solver",
+            "only the installed solvers",
         ),
-        ("tol", serde_json::json!(true), "string or a number"),
+        ("tol", serde_json::json!(true), "takes a number"),
     ] {
         let e = err(&edited(|v| {
             v["solver"] = serde_json::json!({ "options": { name: value } })
@@ -235,7 +235,10 @@ fn numbers_reach_ipopt_with_the_options_own_type() {
     );
     for (value, want) in [
         (serde_json::json!(2.5), "integer option"),
-        (serde_json::json!(4294967296_i64), "32-bit"),
+        (
+            serde_json::json!(4294967296_i64),
+            "outside its range 0 to 2^31 − 1",
+        ),
     ] {
         let e = err(&edited(|v| {
             v["solver"] = serde_json::json!({ "options": { "max_iter": value } })
