@@ -17,8 +17,16 @@ use std::process::ExitCode;
 
 /// Large allocations get transparent huge pages: fewer page faults in the
 /// KKT solver's analysis of long horizons (`ipopt_kkt::HugePageAllocator`).
+/// An allocation that fails ends the program with this line and exit
+/// status 2, not with Rust's abort (status 134); the solver's large
+/// buffers are allocated fallibly, and a plan's memory is checked before
+/// its solve, so this is the last resort.
 #[global_allocator]
-static ALLOCATOR: ipopt_kkt::HugePageAllocator = ipopt_kkt::HugePageAllocator;
+static ALLOCATOR: ipopt_kkt::ExitOnOutOfMemory = ipopt_kkt::ExitOnOutOfMemory {
+    message: "error: out of memory: an allocation failed (the limits: ulimit -v, ulimit -d, \
+              the control group's memory.max); no output was written\n",
+    code: 2,
+};
 
 /// Plan and track motions of wheeled inverted pendulums (Segway-like robots)
 /// with structure-preserving (variational) discretisation.

@@ -171,6 +171,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         outputs.push(("--ipopt-log", log));
     }
     check_outputs(&inputs, &outputs)?;
+    // Before any thread or buffer of the solve: a plan that cannot fit is refused with the figures.
+    wip_plan::check_memory(&spec).with_context(|| args.spec.display().to_string())?;
     // IPOPT writes its log itself: into a temporary file, renamed with the other outputs.
     let log_file = match &args.ipopt_log {
         Some(log) => Some(
@@ -258,8 +260,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 EXIT_NOT_CONVERGED
             }));
         }
-        // A spec field only IPOPT could judge (an option's value): named with its file, as the spec's other errors.
-        Err(e @ wip_plan::PlanError::Spec(_)) => {
+        // A spec field only IPOPT could judge (an option's value), or a plan
+        // too large for the memory: named with its file, as the spec's other errors.
+        Err(
+            e @ (wip_plan::PlanError::Spec(_)
+            | wip_plan::PlanError::NotEnoughMemory { .. }
+            | wip_plan::PlanError::OutOfMemory { .. }),
+        ) => {
             bar.finish_and_clear();
             anyhow::bail!("{}: {e}", args.spec.display())
         }

@@ -28,6 +28,7 @@
 //! back to small pages: nothing changes but the speed.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// The size of an x86-64 transparent huge page.
@@ -140,6 +141,122 @@ unsafe impl GlobalAlloc for HugePageAllocator {
     }
 }
 
+thread_local! {
+    /// How many [`fallible`] sections this thread is in.
+    static FALLIBLE: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Whether this thread is inside a [`fallible`] section (false while its
+/// thread-locals are being torn down).
+fn in_fallible_section() -> bool {
+    FALLIBLE.try_with(|d| d.get() > 0).unwrap_or(false)
+}
+
+/// Run `f` with this thread's failed allocations reported to their caller:
+/// inside it, an allocation the system refuses returns null (so that
+/// `Vec::try_reserve` gives its error) even under [`ExitOnOutOfMemory`].
+/// Sections nest. Everything else `f` allocates infallibly still ends the
+/// process if it fails, so a section holds the fallible calls only.
+pub fn fallible<R>(f: impl FnOnce() -> R) -> R {
+    struct Leave;
+    impl Drop for Leave {
+        fn drop(&mut self) {
+            let _ = FALLIBLE.try_with(|d| d.set(d.get() - 1));
+        }
+    }
+    let _ = FALLIBLE.try_with(|d| d.set(d.get() + 1));
+    let _leave = Leave;
+    f()
+}
+
+/// Room for `total` elements in `v` (empty or not), or
+/// [`crate::KktError::OutOfMemory`] naming `what` and the bytes asked for.
+pub(crate) fn reserve<T>(v: &mut Vec<T>, total: usize, what: &str) -> Result<(), crate::KktError> {
+    let more = total.saturating_sub(v.len());
+    fallible(|| v.try_reserve(more)).map_err(|_| {
+        crate::KktError::OutOfMemory(format!(
+            "{what}: {} MiB",
+            (total as f64 * std::mem::size_of::<T>() as f64 / (1 << 20) as f64).ceil()
+        ))
+    })
+}
+
+/// `len` copies of `value` in a new vector, or
+/// [`crate::KktError::OutOfMemory`] naming `what`.
+pub(crate) fn filled<T: Clone>(
+    len: usize,
+    value: T,
+    what: &str,
+) -> Result<Vec<T>, crate::KktError> {
+    let mut v = Vec::new();
+    reserve(&mut v, len, what)?;
+    v.resize(len, value);
+    Ok(v)
+}
+
+/// [`HugePageAllocator`] for a program's global allocator: an allocation the
+/// system refuses outside a [`fallible`] section writes `message` to the
+/// standard error and ends the process at once with `_exit(code)`, instead
+/// of Rust's abort (SIGABRT, exit status 134, after "memory allocation of N
+/// bytes failed"). Nothing runs after it: no destructors, no further
+/// allocation; files being written are left as temporaries, never renamed.
+///
+/// ```
+/// #[global_allocator]
+/// static ALLOCATOR: ipopt_kkt::ExitOnOutOfMemory = ipopt_kkt::ExitOnOutOfMemory {
+///     message: "my-tool: out of memory\n",
+///     code: 2,
+/// };
+/// # fn main() {}
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct ExitOnOutOfMemory {
+    /// Written to the standard error as is (end it with a newline).
+    pub message: &'static str,
+    /// The exit status.
+    pub code: i32,
+}
+
+impl ExitOnOutOfMemory {
+    /// `ptr` when it is an allocation, else the end of the process (unless
+    /// inside a [`fallible`] section).
+    fn checked(&self, ptr: *mut u8) -> *mut u8 {
+        if ptr.is_null() && !in_fallible_section() {
+            // SAFETY: writing a static buffer to fd 2 and `_exit` are
+            // async-signal-safe and allocate nothing.
+            unsafe {
+                libc::write(2, self.message.as_ptr().cast(), self.message.len());
+                libc::_exit(self.code);
+            }
+        }
+        ptr
+    }
+}
+
+// SAFETY: every method forwards to `HugePageAllocator` with the same
+// arguments and returns its answer, or ends the process.
+unsafe impl GlobalAlloc for ExitOnOutOfMemory {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, forwarded.
+        self.checked(unsafe { HugePageAllocator.alloc(layout) })
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, forwarded.
+        self.checked(unsafe { HugePageAllocator.alloc_zeroed(layout) })
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's contract, forwarded.
+        self.checked(unsafe { HugePageAllocator.realloc(ptr, layout, new_size) })
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract, forwarded.
+        unsafe { HugePageAllocator.dealloc(ptr, layout) }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,6 +282,21 @@ mod tests {
         assert_eq!(aligned_interior(16, HUGE_PAGE), None);
         assert_eq!(aligned_interior(HUGE_PAGE - 16, HUGE_PAGE + 8), None);
         assert_eq!(aligned_interior(usize::MAX - 10, 100), None);
+    }
+
+    #[test]
+    fn a_refused_reservation_is_an_out_of_memory_error() {
+        // A terabyte: more than this machine can give (and no capacity overflow).
+        let mut v: Vec<f64> = Vec::new();
+        match reserve(&mut v, 1 << 59, "a test buffer") {
+            Err(crate::KktError::OutOfMemory(m)) => assert!(m.contains("a test buffer"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(filled(1 << 59, 0u64, "x").is_err());
+        assert_eq!(filled(3, 7u8, "x").unwrap(), [7, 7, 7]);
+        // Sections nest and end.
+        fallible(|| fallible(|| assert!(in_fallible_section())));
+        assert!(!in_fallible_section());
     }
 
     #[test]

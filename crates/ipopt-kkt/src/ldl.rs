@@ -265,16 +265,19 @@ fn supernodal_structure(
         supernodal_params: SymbolicSupernodalParams { relax: Some(RELAX) },
         ..Default::default()
     };
-    let symbolic = factorize_symbolic_cholesky(
-        lower,
-        Side::Lower,
-        SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
-            &order,
-            &inverse,
-            order.len(),
-        )),
-        params,
-    )
+    // faer allocates what it builds fallibly: its failure is an error here.
+    let symbolic = crate::huge_pages::fallible(|| {
+        factorize_symbolic_cholesky(
+            lower,
+            Side::Lower,
+            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+                &order,
+                &inverse,
+                order.len(),
+            )),
+            params,
+        )
+    })
     .map_err(|e| KktError::OutOfMemory(format!("symbolic analysis: {e:?}")))?;
     let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
         return Err(KktError::Internal(

@@ -54,11 +54,13 @@ pub mod pardiso;
 mod supernodal;
 
 pub use error::{InstallError, KktError};
-pub use huge_pages::{huge_page_advice, HugePageAllocator, MIN_ADVISED};
+pub use huge_pages::{
+    fallible, huge_page_advice, ExitOnOutOfMemory, HugePageAllocator, MIN_ADVISED,
+};
 pub use interrupt::interruptible;
 pub use ldl::{
     AnalysisStatistics, Inertia, KktSolver, LowerPattern, Refinement, SolveReport,
     ZERO_PIVOT_TOLERANCE,
 };
 pub use loader::{install, is_installed};
-pub use pardiso::{reusing_analyses, thread_statistics, Statistics};
+pub use pardiso::{reusing_analyses, take_out_of_memory, thread_statistics, Statistics};

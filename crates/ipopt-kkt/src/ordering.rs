@@ -91,7 +91,8 @@ impl Graph {
             adj_ptr[j + 1] = adj_ptr[j] + degree[j];
         }
         let mut fill = adj_ptr.clone();
-        let mut adj = vec![(0u32, 0.0f32); adj_ptr[n]];
+        let mut adj =
+            crate::huge_pages::filled(adj_ptr[n], (0u32, 0.0f32), "the ordering's graph")?;
         for j in 0..n {
             for p in col_ptr[j]..col_ptr[j + 1] {
                 let i = row_idx[p];
@@ -292,8 +293,9 @@ fn minimum_degree(n: usize, ptr: &[u32], idx: &[u32]) -> Result<Vec<usize>, KktE
     let graph = SymbolicSparseColMatRef::new_checked(n, n, ptr, None, idx);
     let mut perm = vec![0u32; n];
     let mut perm_inv = vec![0u32; n];
-    let mut mem = MemBuffer::try_new(amd::order_scratch::<u32>(n, idx.len()))
-        .map_err(|_| KktError::OutOfMemory("ordering workspace".into()))?;
+    let mut mem =
+        crate::huge_pages::fallible(|| MemBuffer::try_new(amd::order_scratch::<u32>(n, idx.len())))
+            .map_err(|_| KktError::OutOfMemory("ordering workspace".into()))?;
     amd::order(
         &mut perm,
         &mut perm_inv,

@@ -328,10 +328,29 @@ unsafe fn read(p: *const c_int) -> Result<c_int, c_int> {
     }
 }
 
+thread_local! {
+    /// What the last phase on this thread could not allocate, until taken.
+    static OUT_OF_MEMORY: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// What a phase on this thread could not allocate since the last call (the
+/// buffer and its size), if anything: Pardiso's error code −2 says only
+/// "not enough memory" to IPOPT, which then ends the solve as an error in
+/// the step computation. The `ipopt` crate takes it after every solve.
+pub fn take_out_of_memory() -> Option<String> {
+    OUT_OF_MEMORY
+        .try_with(|m| m.borrow_mut().take())
+        .ok()
+        .flatten()
+}
+
 fn kkt_code(e: &KktError) -> c_int {
     match e {
         KktError::Pattern(_) | KktError::Values(_) | KktError::Order(_) => error::INPUT,
-        KktError::OutOfMemory(_) => error::MEMORY,
+        KktError::OutOfMemory(what) => {
+            let _ = OUT_OF_MEMORY.try_with(|m| *m.borrow_mut() = Some(what.clone()));
+            error::MEMORY
+        }
         KktError::Internal(_) | KktError::Interrupted => error::INTERNAL,
     }
 }

@@ -397,10 +397,10 @@ impl Structure {
         let len = ptr[ns];
         // `u32` from the start: entry indices and rows fit (the analysis
         // checked the order and the number of entries), offsets are checked.
-        let mut source = vec![0u32; len];
+        let mut source = crate::huge_pages::filled(len, 0u32, "the assembly map")?;
         // The permuted (row, column) of each bucketed entry, until its offset replaces it.
-        let mut offset = vec![0u32; len];
-        let mut row_of = vec![0u32; len];
+        let mut offset = crate::huge_pages::filled(len, 0u32, "the assembly map")?;
+        let mut row_of = crate::huge_pages::filled(len, 0u32, "the assembly map")?;
         for j in 0..self.n {
             for p in col_ptr[j]..col_ptr[j + 1] {
                 let (row, col) = permuted(j, p);
@@ -1007,7 +1007,11 @@ impl Structure {
         f.fronts.clear();
         f.fronts.resize(self.n_supernodes(), FrontInfo::default());
         f.rows.clear();
-        f.rows.reserve(self.pattern.len() + self.n);
+        crate::huge_pages::reserve(
+            &mut f.rows,
+            self.pattern.len() + self.n,
+            "the factor's row indices",
+        )?;
         f.offdiag.clear();
         f.offdiag.resize(self.n, 0.0);
         f.max_rows = 0;
@@ -1018,7 +1022,11 @@ impl Structure {
         // zeroed as it is appended (cache-hot, and a huge factorisation
         // touches its memory as it goes, so it can be interrupted early).
         f.values.clear();
-        f.values.reserve(with_room_for_delays(self.len_values()));
+        crate::huge_pages::reserve(
+            &mut f.values,
+            with_room_for_delays(self.len_values()),
+            "the factor",
+        )?;
         // Update matrices of the fronts whose parent is not done yet, pushed
         // in postorder; the stack's buffer keeps its length between
         // factorisations (every entry is written before it is read).
@@ -1027,6 +1035,11 @@ impl Structure {
         // pending. Growing this and the fronts made a solve's first
         // factorisation at N = 10240 take 1.2–1.7× as long (`kkt_dump`).
         if stack.len() < with_room_for_delays(self.stack_len) {
+            crate::huge_pages::reserve(
+                &mut stack,
+                with_room_for_delays(self.stack_len),
+                "the factorisation's update stack",
+            )?;
             stack.resize(with_room_for_delays(self.stack_len), 0.0);
         }
         let mut top = 0usize;

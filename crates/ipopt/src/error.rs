@@ -31,6 +31,14 @@ pub enum SolveError {
     /// The built-in linear solver could not be made available to IPOPT.
     #[error("the built-in linear solver is unavailable: {0} (choose MUMPS instead)")]
     LinearSolverUnavailable(#[from] ipopt_kkt::InstallError),
+    /// The solve ran out of memory: the built-in linear solver could not
+    /// allocate `what` (its buffer and size), or IPOPT itself reported
+    /// `Insufficient_Memory`.
+    #[error("out of memory: {what}")]
+    OutOfMemory {
+        /// What could not be allocated.
+        what: String,
+    },
     /// IPOPT could not set up its application (`CreateIpoptSession` returned NULL).
     #[error("IPOPT could not set up its application (CreateIpoptSession returned NULL)")]
     CreateFailed,

@@ -406,6 +406,8 @@ impl Session {
             panic: None,
         };
 
+        // What the built-in solver could not allocate, from this solve on.
+        let _ = ipopt_kkt::take_out_of_memory();
         let start = Instant::now();
         // SAFETY: the bound arrays (in `def`) have lengths n and m and live
         // through the call; x, z_l, z_u have length n, g and lambda length m;
@@ -454,14 +456,26 @@ impl Session {
             function_time: state.function_time,
             failed_callback,
         };
-        match state.panic {
-            Some((callback, message)) => Err(SolveError::CallbackPanicked {
+        if let Some((callback, message)) = state.panic {
+            return Err(SolveError::CallbackPanicked {
                 callback,
                 message,
                 solution: Box::new(solution),
-            }),
-            None => Ok(solution),
+            });
         }
+        // IPOPT ends a solve whose linear solver ran out of memory as an
+        // error in the step computation: say what it was.
+        if let Some(what) = ipopt_kkt::take_out_of_memory() {
+            return Err(SolveError::OutOfMemory {
+                what: format!("the built-in linear solver's {what}"),
+            });
+        }
+        if solution.status == SolveStatus::InsufficientMemory {
+            return Err(SolveError::OutOfMemory {
+                what: "IPOPT's own data (it reported Insufficient_Memory)".into(),
+            });
+        }
+        Ok(solution)
     }
 }
 

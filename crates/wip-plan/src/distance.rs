@@ -90,6 +90,17 @@ impl PathPoint {
     }
 }
 
+/// The number of distance rows of `spec`: `2N + 1` per obstacle, one per
+/// waypoint with a position tolerance.
+pub(crate) fn row_count(spec: &Spec) -> usize {
+    let tolerances = spec
+        .poses
+        .iter()
+        .filter(|p| p.tolerance.and_then(|t| t.position).is_some())
+        .count();
+    spec.obstacles.len().saturating_mul(2 * spec.n_steps + 1) + tolerances
+}
+
 impl DistanceRows {
     /// The rows of `spec`'s obstacles and waypoint tolerances (none without).
     pub fn new(spec: &Spec) -> DistanceRows {

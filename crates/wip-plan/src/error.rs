@@ -113,6 +113,27 @@ pub enum PlanError {
     /// The initial guess contains a non-finite number or the model fails on it.
     #[error("initial guess: {0}")]
     InitialGuess(String),
+    /// The solve would need more memory than the process may use (checked
+    /// before it starts, [`crate::check_memory`]).
+    #[error(
+        "not enough memory: the plan needs {estimate}, but the process may use only {} more \
+         under {}; use a larger h, a shorter horizon or fewer obstacles, or raise the limit",
+        crate::memory::bytes_text(room.bytes),
+        room.limit
+    )]
+    NotEnoughMemory {
+        /// What the plan needs.
+        estimate: crate::MemoryEstimate,
+        /// What the process may still use, and its limit.
+        room: crate::MemoryRoom,
+    },
+    /// The solve ran out of memory after all (an allocation the estimate
+    /// did not foresee failed); nothing was planned.
+    #[error("out of memory during the solve: {what}; use a larger h, a shorter horizon or fewer obstacles, or raise the memory limit")]
+    OutOfMemory {
+        /// What could not be allocated.
+        what: String,
+    },
     /// An iterate given to [`crate::iterate_plan`] is not of its spec's NLP.
     #[error("the iterate has {got} numbers, the spec's NLP {want}")]
     IterateSize {

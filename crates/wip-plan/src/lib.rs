@@ -31,6 +31,7 @@ mod horizon;
 mod init;
 mod ipopt_options;
 mod iterate;
+mod memory;
 mod plan;
 mod solve;
 mod spec;
@@ -49,6 +50,7 @@ pub use ipopt_options::{
     ALLOWED_OPTIONS, REFUSAL_REASONS,
 };
 pub use iterate::iterate_plan;
+pub use memory::{check_memory, memory_room, MemoryEstimate, MemoryLimit, MemoryRoom};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
     choose_linear_solver, objective_scale, solve, solve_from, solver_options, solver_setup,
@@ -57,7 +59,7 @@ pub use solve::{
 };
 pub use spec::{
     check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,
-    MAX_TIME_LIMIT, WEIGHT_RANGE,
+    MAX_OBSTACLES, MAX_TIME_LIMIT, WEIGHT_RANGE,
 };
 pub use spec::{
     Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,

@@ -457,6 +457,7 @@ fn solve_impl<S>(
         Ok(())
     };
     stopped_before_start(&spec)?;
+    crate::memory::check_memory(&spec)?;
     let screen =
         (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
     let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), screen)?;
@@ -722,6 +723,7 @@ fn recorded_options(options: &Options) -> Vec<(String, String)> {
 /// An error of the solver, naming the spec's field when an invalid option came from the spec.
 fn solver_error(spec: &Spec, e: ipopt::SolveError) -> PlanError {
     match &e {
+        ipopt::SolveError::OutOfMemory { what } => PlanError::OutOfMemory { what: what.clone() },
         ipopt::SolveError::InvalidOption { name, .. } if spec.solver.options.contains_key(name) => {
             PlanError::Spec(crate::SpecError::field(
                 format!("solver.options.{name}"),

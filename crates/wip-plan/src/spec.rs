@@ -25,6 +25,9 @@ pub const MAX_STEPS: usize = 200_000;
 pub const MAX_COORDINATE: f64 = 1e6;
 /// Largest `|θ|` (rad) of a pinned pose (headings are continuous, so many turns are allowed).
 pub const MAX_HEADING: f64 = 1e6;
+/// Most obstacles a spec may have: each adds `2N + 1` rows to the NLP
+/// (20,000 discs took 6.7 GB before an allocation failed).
+pub const MAX_OBSTACLES: usize = 1000;
 /// The range of a positive objective weight (`objective.effort`,
 /// `objective.time`; either may be 0): beyond it the objective loses its
 /// scale (an effort weight of 1e-300 made IPOPT stop at 1.9 times the
@@ -1100,6 +1103,16 @@ fn check_obstacles(
                 "must be a non-negative number of metres up to {}, got {}",
                 short(MAX_COORDINATE),
                 given(robot_radius)
+            ),
+        ));
+    }
+    if obstacles.len() > MAX_OBSTACLES {
+        return Err(SpecError::field(
+            "obstacles",
+            format!(
+                "{} discs are more than the {MAX_OBSTACLES} this tool accepts (each adds \
+                 2N + 1 rows to the problem)",
+                obstacles.len()
             ),
         ));
     }
