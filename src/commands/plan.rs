@@ -309,7 +309,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
             plan.max_dynamics_residual
         );
-        if let Some(s) = plan.screening {
+        if let Some(s) = &plan.screening {
             eprintln!(
                 "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",
                 s.rows_solved,
@@ -322,6 +322,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     ""
                 }
             );
+            if s.rows_out_of_reach > 0 {
+                let discs: Vec<String> = s
+                    .discs_out_of_reach
+                    .iter()
+                    .map(|j| format!("obstacles[{j}]"))
+                    .collect();
+                eprintln!(
+                    "{} rows out of reach were left out of the solve{}: no motion within the bounds can make them bind",
+                    s.rows_out_of_reach,
+                    if discs.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", discs.join(", "))
+                    }
+                );
+            }
         }
         if let Some(scale) = plan.time_scale {
             eprintln!(

@@ -112,7 +112,7 @@ pub struct Multipliers {
 /// initial path; every row was checked at the answer, and while some were
 /// violated the solve was repeated from the same initial point with the rows
 /// near the answer added.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 pub struct Screening {
     /// Distance rows IPOPT had in the last solve.
     pub rows_solved: usize,
@@ -120,6 +120,18 @@ pub struct Screening {
     pub rows_all: usize,
     /// Solves in all (1 when the first already satisfied every row).
     pub rounds: usize,
+    /// Rows left out of every solve because no motion within the bounds can
+    /// make them bind (discs out of reach, position tolerances larger than
+    /// any distance the robot gets from its waypoint); checked at the answer.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rows_out_of_reach: usize,
+    /// The obstacles (indices) whose rows are all out of reach.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub discs_out_of_reach: Vec<usize>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Tool and solver versions.

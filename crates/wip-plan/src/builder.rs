@@ -69,6 +69,7 @@ impl Spec {
                 hessian: HessianKind::default(),
                 init: InitKind::default(),
                 solver: SolverSpec::default(),
+                heading_winding: Default::default(),
             },
         }
     }

@@ -167,6 +167,9 @@ pub fn explain(
         );
     }
     for w in &spec.warnings {
+        if let crate::SpecWarning::NarrowGap(_) = w {
+            let _ = writeln!(out, "A gap too narrow for the robot: {w}.");
+        }
         if let crate::SpecWarning::DefaultBounds { defaulted, .. } = w {
             let default_active: Vec<&str> = names
                 .iter()

@@ -29,6 +29,8 @@ use wip_model::state::{X, Y};
 #[derive(Debug, Clone)]
 pub struct DistanceRows {
     obstacles: Vec<Obstacle>,
+    /// The obstacles no motion comes near ([`Spec::discs_out_of_reach`]).
+    out_of_reach: Vec<usize>,
     robot_radius: f64,
     layout: Layout,
     rows: Vec<DistanceRow>,
@@ -61,6 +63,27 @@ pub struct DistanceRow {
     pub lower: f64,
     /// Upper bound on the squared distance (∞ for an obstacle).
     pub upper: f64,
+    /// The factor IPOPT's row is multiplied by: `1 / max(1 m, d)²` for the
+    /// row's distance `d` (the tolerance, or the disc's inflated radius), so
+    /// that a row far larger than a metre is of order one at its bound
+    /// (1 for every distance up to a metre).
+    pub scale: f64,
+    /// Whether no motion within the bounds can make the row bind (its
+    /// disc or tolerance is out of reach, [`crate::reach`]).
+    pub out_of_reach: bool,
+}
+
+impl DistanceRow {
+    /// The bounds of the row as IPOPT sees it (scaled; infinite ones stay so).
+    pub fn scaled_bounds(&self) -> (f64, f64) {
+        let scaled = |b: f64| if b.abs() >= INF { b } else { b * self.scale };
+        (scaled(self.lower), scaled(self.upper))
+    }
+}
+
+/// The scale of a row whose bound is the distance `d` (m).
+fn row_scale(d: f64) -> f64 {
+    1.0 / d.max(1.0).powi(2)
 }
 
 /// A point of the path as a weighted sum of nodes: a node (weight 1) or a
@@ -101,6 +124,19 @@ pub(crate) fn row_count(spec: &Spec) -> usize {
     spec.obstacles.len().saturating_mul(2 * spec.n_steps + 1) + tolerances
 }
 
+/// The diagonal of the bounding box of a spec's pinned positions (m).
+fn pinned_extent(spec: &Spec) -> f64 {
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for p in &spec.poses {
+        lo = (lo.0.min(p.x), lo.1.min(p.y));
+        hi = (hi.0.max(p.x), hi.1.max(p.y));
+    }
+    (hi.0 - lo.0).hypot(hi.1 - lo.1)
+}
+
 impl DistanceRows {
     /// The rows of `spec`'s obstacles and waypoint tolerances (none without).
     pub fn new(spec: &Spec) -> DistanceRows {
@@ -110,13 +146,17 @@ impl DistanceRows {
             let points = (0..=n)
                 .map(PathPoint::Node)
                 .chain((0..n).map(PathPoint::Midpoint));
+            let reach = o.radius + spec.robot_radius;
+            let out_of_reach = spec.discs_out_of_reach.contains(&j);
             for point in points {
                 rows.push(DistanceRow {
                     kind: RowKind::Obstacle(j),
                     point,
                     centre: (o.x, o.y),
-                    lower: (o.radius + spec.robot_radius).powi(2),
+                    lower: reach.powi(2),
                     upper: INF,
+                    scale: row_scale(reach),
+                    out_of_reach,
                 });
             }
         }
@@ -128,12 +168,15 @@ impl DistanceRows {
                     centre: (p.x, p.y),
                     lower: -INF,
                     upper: d * d,
+                    scale: row_scale(d),
+                    out_of_reach: spec.tolerances_out_of_reach.contains(&i),
                 });
             }
         }
         let n_all = rows.len();
         DistanceRows {
             obstacles: spec.obstacles.clone(),
+            out_of_reach: spec.discs_out_of_reach.clone(),
             robot_radius: spec.robot_radius,
             layout: spec.layout(),
             rows,
@@ -147,25 +190,55 @@ impl DistanceRows {
     /// spec's rows), and each obstacle row whose point at `z` lies within
     /// `margin` times the inflated radius of the disc's edge (inside it
     /// included). `keep` may be shorter than the rows (the rest not named).
+    ///
+    /// The margin's length is capped at `margin` times the extent of the
+    /// pinned positions (their bounding box's diagonal), so that a huge disc
+    /// does not pull in every row within its radius. Rows out of reach are
+    /// left out unless `keep` names them.
     pub fn near(spec: &Spec, z: &[f64], margin: f64, keep: &[bool]) -> DistanceRows {
-        let mut all = DistanceRows::new(spec);
+        let all = DistanceRows::new(spec);
+        let extent = pinned_extent(spec);
         let wanted: Vec<bool> = (0..all.n_rows())
             .map(|r| {
                 let row = &all.rows[r];
+                let length = row.lower.sqrt();
+                let length = if extent > 0.0 {
+                    length.min(extent)
+                } else {
+                    length
+                };
                 keep.get(r).copied().unwrap_or(false)
-                    || match row.kind {
-                        RowKind::Tolerance(_) => true,
-                        RowKind::Obstacle(_) => all.distance(z, r) < margin * row.lower.sqrt(),
-                    }
+                    || (!row.out_of_reach
+                        && match row.kind {
+                            RowKind::Tolerance(_) => true,
+                            RowKind::Obstacle(_) => all.distance(z, r) < margin * length,
+                        })
             })
             .collect();
-        all.rows = std::mem::take(&mut all.rows)
+        all.subset(&wanted)
+    }
+
+    /// The rows of `spec` a solve needs: all but those out of reach.
+    pub fn needed(spec: &Spec) -> DistanceRows {
+        let all = DistanceRows::new(spec);
+        let wanted: Vec<bool> = all.rows.iter().map(|r| !r.out_of_reach).collect();
+        all.subset(&wanted)
+    }
+
+    /// These rows, only those `wanted` says (one flag per row here).
+    fn subset(mut self, wanted: &[bool]) -> DistanceRows {
+        self.rows = std::mem::take(&mut self.rows)
             .into_iter()
-            .zip(&wanted)
+            .zip(wanted)
             .filter_map(|(row, &w)| w.then_some(row))
             .collect();
-        all.index = (0..all.n_all).filter(|&r| wanted[r]).collect();
-        all
+        self.index = self
+            .index
+            .iter()
+            .zip(wanted)
+            .filter_map(|(&r, &w)| w.then_some(r))
+            .collect();
+        self
     }
 
     /// Number of all the spec's rows (those left out included).
@@ -231,11 +304,12 @@ impl DistanceRows {
         (x, y)
     }
 
-    /// The rows' values (squared distances) at `z`.
+    /// The rows' values (squared distances, scaled by each row's
+    /// [`DistanceRow::scale`]) at `z`.
     pub fn values(&self, z: &[f64], out: &mut [f64]) {
         for (o, row) in out.iter_mut().zip(&self.rows) {
             let (x, y) = self.position(z, row.point);
-            *o = (x - row.centre.0).powi(2) + (y - row.centre.1).powi(2);
+            *o = ((x - row.centre.0).powi(2) + (y - row.centre.1).powi(2)) * row.scale;
         }
     }
 
@@ -269,15 +343,15 @@ impl DistanceRows {
     }
 
     /// The Jacobian's values in the order of [`DistanceRows::jacobian_structure`]:
-    /// `∂g/∂x_k = 2 w_k (px − ox)`, likewise for y.
+    /// `∂g/∂x_k = 2 w_k (px − ox)`, likewise for y (times the row's scale).
     pub fn jacobian_values(&self, z: &[f64], vals: &mut [f64]) {
         let mut at = 0;
         for row in &self.rows {
             let (x, y) = self.position(z, row.point);
             let (_, w, count) = row.point.nodes();
             for wi in &w[..count] {
-                vals[at] = 2.0 * wi * (x - row.centre.0);
-                vals[at + 1] = 2.0 * wi * (y - row.centre.1);
+                vals[at] = 2.0 * wi * (x - row.centre.0) * row.scale;
+                vals[at + 1] = 2.0 * wi * (y - row.centre.1) * row.scale;
                 at += 2;
             }
         }
@@ -298,7 +372,7 @@ impl DistanceRows {
                             self.layout.state(nodes[b], j),
                         );
                         let (hi, lo) = (va.max(vb), va.min(vb));
-                        terms.push((r, hi, lo, 2.0 * w[a] * w[b]));
+                        terms.push((r, hi, lo, 2.0 * w[a] * w[b] * row.scale));
                     }
                 }
             }
@@ -319,7 +393,11 @@ impl DistanceRows {
                 if pinned.contains(&k) {
                     continue;
                 }
-                for o in &self.obstacles {
+                for (j, o) in self.obstacles.iter().enumerate() {
+                    // A disc no motion comes near bends no guess.
+                    if self.out_of_reach.contains(&j) {
+                        continue;
+                    }
                     let reach = o.radius + self.robot_radius;
                     let (dx, dy) = (path[k].0 - o.x, path[k].1 - o.y);
                     // Squares first: most nodes are far from most discs, and

@@ -27,12 +27,15 @@ mod derivcheck;
 mod diagnose;
 mod distance;
 mod error;
+mod gaps;
+mod headings;
 mod horizon;
 mod init;
 mod ipopt_options;
 mod iterate;
 mod memory;
 mod plan;
+mod reach;
 mod solve;
 mod spec;
 mod transcription;
@@ -44,6 +47,7 @@ pub use builder::SpecBuilder;
 pub use derivcheck::{check as check_derivatives, DerivativeCheck, WorstEntry};
 pub use distance::{DistanceRow, DistanceRows, PathPoint, RowKind};
 pub use error::{PlanError, SpecError};
+pub use gaps::NarrowGap;
 pub use horizon::{one_closed_loop, CoarseTail, Horizon, HorizonSolve, HorizonSpec, StepBudget};
 pub use ipopt_options::{
     allowed_option, option_value, options_table, range_text, AllowedOption, Limit, OptionKind,
@@ -62,9 +66,9 @@ pub use spec::{
     MAX_OBSTACLES, MAX_TIME_LIMIT, WEIGHT_RANGE,
 };
 pub use spec::{
-    Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,
-    Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Spec,
-    Timing, GRID_TOLERANCE, MAX_STEPS,
+    Bounds, Formulation, HeadingWinding, HessianKind, InitKind, LinearSolverKind, NodePose,
+    ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec, RawTolerance,
+    SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};

@@ -310,7 +310,7 @@ fn transcribe_from<S>(
                 .unwrap_or_default();
             DistanceRows::near(spec, &x0, margin, &active)
         }
-        None => DistanceRows::new(spec),
+        None => DistanceRows::needed(spec),
     };
     let warm = warm.map(|(z_l, z_u, mut lambda)| {
         let rows = distance.restrict(&lambda[dynamics_rows..]);
@@ -588,6 +588,7 @@ fn solve_impl<S>(
         nlp.warm = warm;
     };
     let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
+    let rows_out_of_reach = all_rows.rows().iter().filter(|r| r.out_of_reach).count();
     if solution.status == ipopt::SolveStatus::InvalidOption && solution.iterations == 0 {
         // IPOPT took an option's value but could not use it (a linear solver
         // that is not installed): bad input, not a failed solve.
@@ -639,10 +640,12 @@ fn solve_impl<S>(
                 .distance
                 .expand(&solution.lambda[nlp.n_dynamics_rows()..]),
         }),
-        screening: screen.map(|_| wip_format::Screening {
+        screening: (screen.is_some() || rows_out_of_reach > 0).then(|| wip_format::Screening {
             rows_solved: nlp.distance.n_rows(),
             rows_all: all_rows.n_rows(),
             rounds,
+            rows_out_of_reach,
+            discs_out_of_reach: spec.discs_out_of_reach.clone(),
         }),
         max_dynamics_residual,
         max_bound_violation,

@@ -7,6 +7,7 @@
 //! obviously impossible rejected before any solve.
 
 use crate::error::SpecError;
+pub use crate::headings::HeadingWinding;
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
@@ -494,6 +495,10 @@ pub struct RawSpec {
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverSpec,
+    /// How pinned headings are wound: the winding nearest the path's own
+    /// heading (default), or exactly as written.
+    #[serde(default, skip_serializing_if = "HeadingWinding::is_default")]
+    pub heading_winding: HeadingWinding,
 }
 
 /// The spec's `timing`: with `free`, one time scale `s` in
@@ -588,6 +593,13 @@ pub struct Spec {
     pub solver: SolverSpec,
     /// What the spec may get wrong without meaning to (printed by `wip plan`).
     pub warnings: Vec<crate::SpecWarning>,
+    /// The obstacles no motion within the bounds comes near (their rows are
+    /// left out of every solve, and checked at the answer).
+    pub discs_out_of_reach: Vec<usize>,
+    /// The poses (indices in `poses`) whose position tolerance cannot bind:
+    /// the robot is never that far from them at their time (their rows are
+    /// left out of every solve).
+    pub tolerances_out_of_reach: Vec<usize>,
 }
 
 impl Spec {
@@ -646,7 +658,8 @@ impl Spec {
         let start_theta = start_heading(&raw.start)?;
         let (goal_t, goal_theta, n_steps) = goal_and_horizon(&raw.goal, h)?;
         let start_state = start_state(&raw.start, start_theta, &b, &params)?;
-        let poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
+        let mut poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
+        let heading_warnings = crate::headings::wind(&raw, &mut poses, raw.heading_winding);
         let pinned_rates = pinned_rates(&raw, &poses, &params, &b)?;
         let time_scale = check_timing(raw.timing.as_ref())?;
         let objective = check_objective(raw.objective.unwrap_or_default(), time_scale)?;
@@ -660,7 +673,35 @@ impl Spec {
         let robot_radius = raw.robot_radius.unwrap_or(params.dw + params.rw);
         check_obstacles(&raw.obstacles, robot_radius, &poses, raw.waypoints.len())?;
 
-        let mut warnings = Vec::new();
+        let mut warnings = heading_warnings;
+        let h_max = h * time_scale.map_or(1.0, |(_, hi)| hi);
+        let reach = crate::reach::Reach::new(&params, b.v_max, &poses, h_max, n_steps);
+        let discs_out_of_reach: Vec<usize> = (0..raw.obstacles.len())
+            .filter(|&j| reach.disc_out_of_reach(&raw.obstacles[j], robot_radius))
+            .collect();
+        for gap in crate::gaps::narrow_gaps(
+            &raw.obstacles,
+            robot_radius,
+            &poses,
+            2.0 * params.rw * b.v_max,
+            time_scale.map_or(1.0, |(_, hi)| hi),
+        ) {
+            warnings.push(crate::SpecWarning::NarrowGap(gap));
+        }
+        let mut tolerances_out_of_reach = Vec::new();
+        for (i, p) in poses.iter().enumerate() {
+            if let Some(d) = p.tolerance.and_then(|t| t.position) {
+                let farthest = reach.farthest_from(i);
+                if farthest < d {
+                    tolerances_out_of_reach.push(i);
+                    warnings.push(crate::SpecWarning::ToleranceNeverBinds {
+                        field: format!("waypoints[{}].tolerance.position", i - 1),
+                        tolerance: d,
+                        reach: farthest,
+                    });
+                }
+            }
+        }
         let defaulted = raw.bounds.defaulted();
         if raw.params.is_some() && params != Params::default() && !defaulted.is_empty() {
             warnings.push(crate::SpecWarning::DefaultBounds {
@@ -690,6 +731,8 @@ impl Spec {
             init,
             solver: raw.solver.clone(),
             warnings,
+            discs_out_of_reach,
+            tolerances_out_of_reach,
             raw,
         })
     }

@@ -669,8 +669,7 @@ impl ipopt::ConstrainedProblem for Transcription {
         g_l[..m].fill(0.0);
         g_u[..m].fill(0.0);
         for (r, row) in self.distance.rows().iter().enumerate() {
-            g_l[m + r] = row.lower;
-            g_u[m + r] = row.upper;
+            (g_l[m + r], g_u[m + r]) = row.scaled_bounds();
         }
         let holds = m + self.distance.n_rows();
         g_l[holds..].fill(0.0);

@@ -70,6 +70,9 @@ pub enum SpecWarning {
         /// The nearest winding (rad).
         nearest: f64,
     },
+    /// The straight way between two pinned poses runs through a gap
+    /// between two obstacles narrower than the robot.
+    NarrowGap(crate::gaps::NarrowGap),
     /// A waypoint's position tolerance cannot bind: no motion within the
     /// bounds gets that far from the waypoint at its time; its row is left out.
     ToleranceNeverBinds {
@@ -148,6 +151,43 @@ impl fmt::Display for SpecWarning {
                 degrees(given - nearest),
                 degrees(*nearest)
             ),
+            SpecWarning::NarrowGap(g) => {
+                let pose = |i: usize| match i {
+                    0 => "the start".to_string(),
+                    i if i == g.between.1 && g.last => "the goal".to_string(),
+                    i => format!("waypoints[{}]", i - 1),
+                };
+                write!(
+                    f,
+                    "obstacles[{}] and obstacles[{}] leave {} m between their edges, {} m \
+                     less than the robot's width of {} m (twice robot_radius): the way from \
+                     {} to {} runs between them",
+                    g.discs.0,
+                    g.discs.1,
+                    short(g.gap.max(0.0)),
+                    short(g.width - g.gap.max(0.0)),
+                    short(g.width),
+                    pose(g.between.0),
+                    pose(g.between.1)
+                )?;
+                match g.around {
+                    Some((length, reach)) if length <= reach => write!(
+                        f,
+                        "; a way around them exists (about {} m, within the {} m the robot \
+                         covers in that time)",
+                        short(length),
+                        short(reach)
+                    ),
+                    Some((length, reach)) => write!(
+                        f,
+                        "; the way around them (about {} m) is longer than the {} m the robot \
+                         covers in that time: give it more time or move a waypoint",
+                        short(length),
+                        short(reach)
+                    ),
+                    None => f.write_str("; the plan must find a way around them"),
+                }
+            }
             SpecWarning::ToleranceNeverBinds {
                 field,
                 tolerance,

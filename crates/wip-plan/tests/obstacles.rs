@@ -318,7 +318,7 @@ fn a_path_pulled_through_a_disc_its_guess_avoids_is_solved_again_with_that_discs
     for model in [Formulation::Explicit, Formulation::Implicit] {
         let label = format!("pulled through {model}");
         let plan = solve(&spec, model);
-        let s = plan.screening.expect("screened");
+        let s = plan.screening.clone().expect("screened");
         assert!(s.rounds >= 2, "{label}: {s:?}");
         assert!(s.rows_solved > near_at_start.n_rows(), "{label}: {s:?}");
         check_plan(&spec, &plan, &label);

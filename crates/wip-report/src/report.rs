@@ -809,7 +809,7 @@ fn solve_table<S>(ctx: &Ctx<S>) -> String {
     ]);
     if let Some((c, j, k)) = plan.min_clearance() {
         // Which rows IPOPT had, when the solve screened them.
-        let screened = plan.screening.map_or(String::new(), |s| {
+        let screened = plan.screening.as_ref().map_or(String::new(), |s| {
             format!(
                 "; IPOPT had {} of the {} clearance rows (those near the path), in {} solve(s)",
                 s.rows_solved, s.rows_all, s.rounds
@@ -1297,6 +1297,7 @@ mod tests {
             rows_solved: 12,
             rows_all: 321,
             rounds: 2,
+            ..Default::default()
         });
         let html = plan_report(&plan, &[]).unwrap();
         let table = &html[html.find("id=\"solve-table\"").unwrap()..];
