@@ -339,7 +339,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 );
             }
         }
-        if let Some(scale) = plan.time_scale {
+        if !plan.segments.is_empty() {
+            let scales: Vec<String> = plan
+                .segments
+                .iter()
+                .map(|s| format!("{:.6}", s.time_scale))
+                .collect();
+            eprintln!(
+                "free final time by segment: time scales {}, final time {:.6} s",
+                scales.join(", "),
+                plan.duration()
+            );
+        } else if let Some(scale) = plan.time_scale {
             eprintln!(
                 "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",
                 plan.duration(),

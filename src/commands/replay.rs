@@ -28,13 +28,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(out) = &args.output {
         crate::io::check_outputs(&[("the plan", &args.plan)], &[("-o", out)])?;
     }
-    let plan = wip_format::read_plan(&args.plan)?;
+    // Steps of any length: the replay takes each step with its own.
+    let plan = wip_format::read_plan_any_steps(&args.plan)?;
     let r = wip_plan::replay(&plan, args.threshold)?;
+    let steps = if plan.segments.is_empty() {
+        format!("steps of h = {} s", plan.h)
+    } else {
+        format!("steps in {} segments timed apart", plan.segments.len())
+    };
     outln!(
-        "replay of {} ({} steps of h = {} s, {} model plan)",
+        "replay of {} ({} {steps}, {} model plan)",
         args.plan.display(),
         plan.n_steps,
-        plan.h,
         plan.model
     )?;
     outln!(

@@ -40,7 +40,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     crate::io::check_outputs(&inputs, &[("-o", &output)])?;
     let spinner = crate::progress::spinner(args.quiet, "");
     spinner.set_message(format!("reading {}", args.plan.display()));
-    let plan = wip_format::read_plan(&args.plan)?;
+    // Steps of any length: the report draws the plan on its own times.
+    let plan = wip_format::read_plan_any_steps(&args.plan)?;
     let mut tracks = Vec::with_capacity(args.tracks.len());
     for path in &args.tracks {
         spinner.set_message(format!("reading {}", path.display()));

@@ -16,6 +16,9 @@ pub enum FormatError {
         #[source]
         source: std::io::Error,
     },
+    /// A plan of unequal steps where equal steps are needed ([`crate::read_plan`]).
+    #[error(transparent)]
+    UnequalSteps(#[from] UnequalSteps),
     /// The text is not a valid document: malformed JSON, a missing or
     /// mistyped field, or a value the document cannot hold.
     #[error("{}", describe(origin, field, *line, *column, message))]
@@ -42,12 +45,28 @@ fn describe(origin: &str, field: &str, line: usize, column: usize, message: &str
     format!("{origin}: {at}line {line}, column {column}: {message}")
 }
 
+/// Why a plan of unequal steps cannot be read where equal steps are needed.
+#[derive(Debug, Error)]
+#[error(
+    "{}: the plan's steps differ in length ({segments} segments timed apart: \
+     \"timing\": {{\"free\": \"per-segment\"}}), and this command reads plans of equal steps \
+     only (`wip replay` and warm starts read it); plan with \"timing\": {{\"free\": true}} \
+     for one step length",
+    path.display()
+)]
+pub struct UnequalSteps {
+    /// The plan file.
+    pub path: PathBuf,
+    /// Its number of segments.
+    pub segments: usize,
+}
+
 impl FormatError {
     /// The field path of an [`FormatError::Invalid`] error (empty otherwise).
     pub fn field(&self) -> &str {
         match self {
             FormatError::Invalid { field, .. } => field,
-            FormatError::Io { .. } => "",
+            FormatError::Io { .. } | FormatError::UnequalSteps(_) => "",
         }
     }
 }

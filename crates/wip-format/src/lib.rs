@@ -38,12 +38,12 @@ mod read;
 mod track;
 
 pub use choices::{ControllerKind, HessianKind, InitKind, UnknownChoice};
-pub use error::FormatError;
+pub use error::{FormatError, UnequalSteps};
 pub use input::{read_text, MAX_INPUT_BYTES};
 pub use locate::locate;
 pub use plan::{
-    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, Tolerance, Versions,
-    GRID_TOLERANCE, PLAN_FORMAT,
+    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, TimeSegment, Tolerance,
+    Versions, GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
 pub use track::{
@@ -52,9 +52,25 @@ pub use track::{
 };
 pub use wip_model::batch::Formulation;
 
-/// Read a plan file (the echoed spec kept as JSON): the reader of `wip replay`,
-/// `wip track`, `wip report` and warm starts.
+/// Read a plan file (the echoed spec kept as JSON) whose steps are all of
+/// one length `h`: the reader of `wip track` and `wip report`. A plan of
+/// segments timed apart ([`Plan::segments`]) is refused
+/// ([`FormatError::UnequalSteps`]), not read as if its steps were equal.
 pub fn read_plan(path: &std::path::Path) -> Result<Plan, FormatError> {
+    let plan = Plan::from_file(path)?;
+    if !plan.segments.is_empty() {
+        return Err(error::UnequalSteps {
+            path: path.to_path_buf(),
+            segments: plan.segments.len(),
+        }
+        .into());
+    }
+    Ok(plan)
+}
+
+/// Read a plan file whatever its steps: equal (`h`) or by segment
+/// ([`Plan::step_length`]): the reader of `wip replay` and warm starts.
+pub fn read_plan_any_steps(path: &std::path::Path) -> Result<Plan, FormatError> {
     Plan::from_file(path)
 }
 

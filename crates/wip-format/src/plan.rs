@@ -134,6 +134,19 @@ fn is_zero(n: &usize) -> bool {
     *n == 0
 }
 
+/// A run of steps of one length: one segment between two pinned poses of a
+/// plan whose segments were timed apart (`"timing": {"free": "per-segment"}`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSegment {
+    /// Its number of steps.
+    pub steps: usize,
+    /// Its time scale: its steps last `time_scale` times the spec's `h`.
+    pub time_scale: f64,
+    /// The length of its steps (s).
+    pub h: f64,
+}
+
 /// Tool and solver versions.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 pub struct Versions {
@@ -216,6 +229,11 @@ pub struct Plan<S = serde_json::Value> {
     /// Absent when the timing was fixed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_scale: Option<f64>,
+    /// The segments of steps of one length, in order, when the plan's
+    /// segments were timed apart (then `h` is the mean step and `t` the
+    /// true times); empty when every step lasts `h`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<TimeSegment>,
     /// Number of steps N.
     pub n_steps: usize,
     /// Robot parameters.
@@ -329,6 +347,7 @@ impl<S> Plan<S> {
             obstacles: Vec::new(),
             robot_radius: None,
             time_scale: None,
+            segments: Vec::new(),
             multipliers: None,
             screening: None,
             max_dynamics_residual: f64::NAN,
@@ -340,9 +359,25 @@ impl<S> Plan<S> {
         }
     }
 
-    /// Duration `N h` (s).
+    /// Duration (s): `N h`, or the sum of the segments' steps.
     pub fn duration(&self) -> f64 {
-        self.n_steps as f64 * self.h
+        if self.segments.is_empty() {
+            self.n_steps as f64 * self.h
+        } else {
+            self.segments.iter().map(|s| s.steps as f64 * s.h).sum()
+        }
+    }
+
+    /// The length of step `k` (s): `h`, or its segment's step.
+    pub fn step_length(&self, k: usize) -> f64 {
+        let mut first = 0;
+        for s in &self.segments {
+            if k < first + s.steps {
+                return s.h;
+            }
+            first += s.steps;
+        }
+        self.h
     }
 
     /// CSV: one row per node, `t, x, y, θ, α, φ1, φ2, vα, vφ1, vφ2, τ1, τ2` (no torques at the last node).
@@ -408,15 +443,19 @@ impl<S> Plan<S> {
                 ));
             }
         }
-        for (k, &t) in self.t.iter().enumerate() {
-            let grid = k as f64 * self.h;
-            let on_grid = (t - grid).abs() <= GRID_TOLERANCE * (1.0 + t.abs());
-            if !on_grid {
-                return Err(Problem::new(
-                    format!("t[{k}]"),
-                    format!("{t} is not k h = {grid} (the grid must be uniform with step h)"),
-                ));
+        if self.segments.is_empty() {
+            for (k, &t) in self.t.iter().enumerate() {
+                let grid = k as f64 * self.h;
+                let on_grid = (t - grid).abs() <= GRID_TOLERANCE * (1.0 + t.abs());
+                if !on_grid {
+                    return Err(Problem::new(
+                        format!("t[{k}]"),
+                        format!("{t} is not k h = {grid} (the grid must be uniform with step h)"),
+                    ));
+                }
             }
+        } else {
+            self.check_segments()?;
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             if !(o.x.is_finite() && o.y.is_finite() && o.radius.is_finite() && o.radius > 0.0) {
@@ -453,6 +492,41 @@ impl<S> Plan<S> {
                     format!("history.{name}"),
                     format!("has {len} entries but history.iter has {m}"),
                 ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<S> Plan<S> {
+    /// The segments cover the steps, each of a positive step, and the times
+    /// add their steps up from 0.
+    fn check_segments(&self) -> Result<(), Problem> {
+        let total: usize = self.segments.iter().map(|s| s.steps).sum();
+        if total != self.n_steps {
+            return Err(Problem::new(
+                "segments",
+                format!("hold {total} steps; n_steps = {}", self.n_steps),
+            ));
+        }
+        for (i, s) in self.segments.iter().enumerate() {
+            if !(s.h.is_finite() && s.h > 0.0 && s.time_scale.is_finite() && s.time_scale > 0.0) {
+                return Err(Problem::new(
+                    format!("segments[{i}]"),
+                    "needs a positive step h and time_scale",
+                ));
+            }
+        }
+        let mut t = 0.0;
+        for (k, &tk) in self.t.iter().enumerate() {
+            if (tk - t).abs() > GRID_TOLERANCE * (1.0 + t.abs()) {
+                return Err(Problem::new(
+                    format!("t[{k}]"),
+                    format!("{tk} is not the sum of the segments' steps before it, {t}"),
+                ));
+            }
+            if k < self.n_steps {
+                t += self.step_length(k);
             }
         }
         Ok(())

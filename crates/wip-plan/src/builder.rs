@@ -134,9 +134,15 @@ impl SpecBuilder {
     }
 
     /// A free final time: one time scale in `[min_scale, max_scale]` stretches every step.
-    pub fn free_time(mut self, min_scale: f64, max_scale: f64) -> Self {
+    pub fn free_time(self, min_scale: f64, max_scale: f64) -> Self {
+        self.timing(crate::spec::FreeTiming::Whole, min_scale, max_scale)
+    }
+
+    /// Which times are free, each time scale within `[min_scale, max_scale]`
+    /// (`timing`; fixed by default).
+    pub fn timing(mut self, free: crate::spec::FreeTiming, min_scale: f64, max_scale: f64) -> Self {
         self.raw.timing = Some(crate::spec::Timing {
-            free: true,
+            free,
             min_scale,
             max_scale,
         });

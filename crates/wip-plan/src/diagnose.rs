@@ -140,7 +140,7 @@ pub fn explain(
                 let _ = writeln!(
                     out,
                     "  step {k} (t = {:.3} s, near {}): {} off by {v:.2e}",
-                    k as f64 * plan.h,
+                    plan.t[k],
                     nearest_pose(spec, k),
                     row_name(spec.model, r)
                 );

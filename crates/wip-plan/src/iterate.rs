@@ -44,24 +44,61 @@ impl LastIterate {
 /// The timing of a plan at the NLP point `z` of `spec`: its step, its
 /// time scale (free final time) and the time of every node.
 pub(crate) struct Grid {
-    /// The true step (s): `s·h` with a free final time.
+    /// The true step (s): `s·h` with a free final time (the mean step with
+    /// a time scale per segment).
     pub h: f64,
-    /// The time scale, with a free final time.
+    /// The time scale, with a free final time (per segment: the final
+    /// time's ratio to the spec's).
     pub time_scale: Option<f64>,
     /// The time of every node (s).
     pub t: Vec<f64>,
+    /// With a time scale per segment: each segment's steps and scale.
+    pub segments: Vec<wip_format::TimeSegment>,
 }
 
 impl Grid {
-    /// The grid of `spec` at `z` (which holds the time scale after the
+    /// The grid of `spec` at `z` (which holds the time scales after the
     /// states and controls when the final time is free).
     pub fn of(spec: &Spec, z: &[f64]) -> Grid {
-        let scale = spec.time_scale.map(|_| z[spec.layout().n_vars()]);
+        let first = spec.layout().n_vars();
+        if spec.time_segments.len() > 1 {
+            return Grid::of_segments(spec, &z[first..first + spec.time_segments.len()]);
+        }
+        let scale = spec.time_scale.map(|_| z[first]);
         let h = scale.map_or(spec.h, |s| spec.h * s);
         Grid {
             h,
             time_scale: scale,
             t: (0..=spec.n_steps).map(|k| k as f64 * h).collect(),
+            segments: Vec::new(),
+        }
+    }
+
+    /// The grid of segments of `scales[j]` times the spec's step each.
+    fn of_segments(spec: &Spec, scales: &[f64]) -> Grid {
+        let segments: Vec<wip_format::TimeSegment> = spec
+            .time_segments
+            .iter()
+            .zip(scales)
+            .map(|(r, &s)| wip_format::TimeSegment {
+                steps: r.len(),
+                time_scale: s,
+                h: spec.h * s,
+            })
+            .collect();
+        let mut t = Vec::with_capacity(spec.n_steps + 1);
+        t.push(0.0);
+        for s in &segments {
+            for _ in 0..s.steps {
+                t.push(t[t.len() - 1] + s.h);
+            }
+        }
+        let duration = t[spec.n_steps];
+        Grid {
+            h: duration / spec.n_steps as f64,
+            time_scale: Some(duration / (spec.n_steps as f64 * spec.h)),
+            t,
+            segments,
         }
     }
 
@@ -84,7 +121,7 @@ impl Grid {
 /// The number of NLP variables of `spec`: the states, the controls and,
 /// with a free final time, the time scale.
 pub(crate) fn n_variables(spec: &Spec) -> usize {
-    spec.layout().n_vars() + usize::from(spec.time_scale.is_some())
+    spec.layout().n_vars() + spec.time_segments.len()
 }
 
 /// The plan of the bare iterate `z` of IPOPT's iteration `iteration` of a
@@ -122,6 +159,7 @@ pub fn iterate_plan(spec: &Spec, iteration: usize, z: &[f64]) -> Result<Plan, Pl
     plan.waypoints = grid.waypoints(spec);
     plan.time_scale = grid.time_scale;
     plan.t = grid.t;
+    plan.segments = grid.segments;
     plan.obstacles = spec.obstacles.clone();
     plan.robot_radius = (!spec.obstacles.is_empty()).then_some(spec.robot_radius);
     plan.spec = Some(spec.raw.clone());

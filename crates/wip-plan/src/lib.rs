@@ -36,6 +36,7 @@ mod iterate;
 mod memory;
 mod plan;
 mod reach;
+mod segmented;
 mod solve;
 mod spec;
 mod transcription;
@@ -66,9 +67,9 @@ pub use spec::{
     MAX_OBSTACLES, MAX_TIME_LIMIT, WEIGHT_RANGE,
 };
 pub use spec::{
-    Bounds, Formulation, HeadingWinding, HessianKind, InitKind, LinearSolverKind, NodePose,
-    ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec, RawTolerance,
-    SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
+    Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,
+    NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
+    RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};

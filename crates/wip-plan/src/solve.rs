@@ -153,35 +153,55 @@ fn warm_from_plan<S>(
         path: origin.to_path_buf(),
         message,
     };
-    // With a free final time the plan's step may be any s·h with s in the
-    // spec's range; with a fixed one it must be the spec's h.
-    let scale = plan.h / spec.h;
+    // With a free final time the plan's steps may be any s·h with s in the
+    // spec's range (per segment, when the spec times its segments apart);
+    // with a fixed one they must be the spec's h.
     let (lo, hi) = spec.time_scale.unwrap_or((1.0, 1.0));
-    let fits = scale >= lo * (1.0 - 1e-12) && scale <= hi * (1.0 + 1e-12);
-    if plan.n_steps != spec.n_steps || !fits {
+    let fits = |scale: f64| scale >= lo * (1.0 - 1e-12) && scale <= hi * (1.0 + 1e-12);
+    let scales: Option<Vec<f64>> = if plan.segments.is_empty() {
+        Some(vec![plan.h / spec.h; spec.time_segments.len().max(1)])
+    } else {
+        let same = plan
+            .segments
+            .iter()
+            .map(|s| s.steps)
+            .eq(spec.time_segments.iter().map(|r| r.len()));
+        same.then(|| plan.segments.iter().map(|s| s.h / spec.h).collect())
+    };
+    let scales = scales.filter(|v| v.iter().all(|&s| fits(s)));
+    let Some(scales) = scales.filter(|_| plan.n_steps == spec.n_steps) else {
         let steps = match spec.time_scale {
+            Some((lo, hi)) if spec.time_segments.len() > 1 => format!(
+                "steps of s_j·h with h = {} s and each segment's s_j in [{lo}, {hi}]",
+                spec.h
+            ),
             Some((lo, hi)) => format!("steps of s·h with h = {} s and s in [{lo}, {hi}]", spec.h),
             None => format!("steps of h = {} s", spec.h),
         };
+        let plan_steps = if plan.segments.is_empty() {
+            format!("steps of h = {} s", plan.h)
+        } else {
+            format!("steps in {} segments timed apart", plan.segments.len())
+        };
         return Err(err(format!(
-            "the plan has N = {} steps of h = {} s, the spec N = {} {steps}",
-            plan.n_steps, plan.h, spec.n_steps
+            "the plan has N = {} {plan_steps}, the spec N = {} {steps}",
+            plan.n_steps, spec.n_steps
         )));
-    }
+    };
     let layout = spec.layout();
     let mut z = layout.pack(&plan.states, &plan.controls);
     if spec.time_scale.is_some() {
-        z.push(scale.clamp(lo, hi));
+        z.extend(scales.iter().map(|s| s.clamp(lo, hi)));
     }
     let Some(m) = plan.multipliers.as_ref().filter(|m| {
         m.dynamics.len() == layout.n_rows()
             && m.bound_lower.len() == m.bound_upper.len()
-            && m.bound_lower.len().abs_diff(z.len()) <= 1
+            && m.bound_lower.len() >= layout.n_vars()
     }) else {
         return Ok((z, None));
     };
-    // A plan of the other timing has one bound multiplier more or fewer
-    // (the time scale's): start it at zero, or drop it.
+    // A plan of another timing has other time scales' bound multipliers
+    // after the states' and controls': start the spec's at zero, or drop them.
     let resized = |v: &[f64]| {
         let mut v = v.to_vec();
         v.resize(z.len(), 0.0);
@@ -191,7 +211,7 @@ fn warm_from_plan<S>(
         model,
         plan.h,
         spec.n_steps,
-        &z,
+        &z[..layout.n_vars()],
         &m.dynamics,
         plan.model,
         spec.model,
@@ -288,7 +308,7 @@ fn transcribe_from<S>(
         (None, InitKind::Interpolate) => (init::interpolate(&initial_timing(spec)), None),
         (None, InitKind::Consistent) => (init::consistent(&initial_timing(spec), &model), None),
         (None, InitKind::Plan(path)) => {
-            warm_from_plan(spec, &model, &wip_format::read_plan(path)?, path)?
+            warm_from_plan(spec, &model, &wip_format::read_plan_any_steps(path)?, path)?
         }
     };
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
@@ -628,6 +648,7 @@ fn solve_impl<S>(
         bounds: spec.bounds,
         waypoints: grid.waypoints(&spec),
         t: grid.t,
+        segments: grid.segments,
         states,
         controls,
         obstacles: spec.obstacles.clone(),

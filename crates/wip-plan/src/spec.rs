@@ -504,19 +504,71 @@ pub struct RawSpec {
 /// The spec's `timing`: with `free`, one time scale `s` in
 /// `[min_scale, max_scale]` is a decision variable; every time of the spec
 /// (waypoints, goal) is multiplied by it and every step lasts `s·h`, with the
-/// number of steps fixed.
+/// number of steps fixed. With `"free": "per-segment"` each segment between
+/// two consecutive pinned poses has its own scale in that range.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
-    /// Whether the time scale is a decision variable (default false).
+    /// Which times are free (default: none).
     #[serde(default)]
-    pub free: bool,
+    pub free: FreeTiming,
     /// Smallest time scale (default 0.25).
     #[serde(default = "default_min_scale")]
     pub min_scale: f64,
     /// Largest time scale (default 4).
     #[serde(default = "default_max_scale")]
     pub max_scale: f64,
+}
+
+/// Which times of a spec are decision variables (`timing.free`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FreeTiming {
+    /// None: every step lasts `h` (`false`).
+    #[default]
+    Fixed,
+    /// One time scale for the whole horizon (`true`).
+    Whole,
+    /// One time scale per segment between consecutive pinned poses (`"per-segment"`).
+    PerSegment,
+}
+
+impl Serialize for FreeTiming {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            FreeTiming::Fixed => s.serialize_bool(false),
+            FreeTiming::Whole => s.serialize_bool(true),
+            FreeTiming::PerSegment => s.serialize_str("per-segment"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for FreeTiming {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = FreeTiming;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "false (a fixed final time), true (one time scale) or \"per-segment\" \
+                     (a time scale per segment between pinned poses)",
+                )
+            }
+            fn visit_bool<E: de::Error>(self, v: bool) -> Result<FreeTiming, E> {
+                Ok(if v {
+                    FreeTiming::Whole
+                } else {
+                    FreeTiming::Fixed
+                })
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<FreeTiming, E> {
+                match v {
+                    "per-segment" => Ok(FreeTiming::PerSegment),
+                    _ => Err(de::Error::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 fn default_min_scale() -> f64 {
@@ -581,6 +633,11 @@ pub struct Spec {
     /// The time scale's bounds `[min_scale, max_scale]` when the final time
     /// is free (`timing.free`), else `None`.
     pub time_scale: Option<(f64, f64)>,
+    /// The step ranges that each have their own time scale, in order (after
+    /// the final state in the NLP's variables): one range `0..N` with
+    /// `"free": true`, one per segment between consecutive pinned poses with
+    /// `"per-segment"`, none with a fixed final time.
+    pub time_segments: Vec<std::ops::Range<usize>>,
     /// The objective's weights.
     pub objective: ObjectiveWeights,
     /// Model of the dynamics constraints.
@@ -673,6 +730,7 @@ impl Spec {
         let robot_radius = raw.robot_radius.unwrap_or(params.dw + params.rw);
         check_obstacles(&raw.obstacles, robot_radius, &poses, raw.waypoints.len())?;
 
+        let time_segments = time_segments(raw.timing.as_ref(), &poses);
         let mut warnings = heading_warnings;
         let h_max = h * time_scale.map_or(1.0, |(_, hi)| hi);
         let reach = crate::reach::Reach::new(&params, b.v_max, &poses, h_max, n_steps);
@@ -725,6 +783,7 @@ impl Spec {
             obstacles: raw.obstacles.clone(),
             robot_radius,
             time_scale,
+            time_segments,
             objective,
             model: raw.model,
             hessian: raw.hessian,
@@ -1092,7 +1151,18 @@ fn check_timing(timing: Option<&Timing>) -> Result<Option<(f64, f64)>, SpecError
             ),
         ));
     }
-    Ok(t.free.then_some((t.min_scale, t.max_scale)))
+    Ok((t.free != FreeTiming::Fixed).then_some((t.min_scale, t.max_scale)))
+}
+
+/// The step ranges that each have their own time scale: none with a fixed
+/// final time, the whole horizon with one scale, each segment between
+/// consecutive pinned nodes with `"per-segment"`.
+fn time_segments(timing: Option<&Timing>, poses: &[NodePose]) -> Vec<std::ops::Range<usize>> {
+    match timing.map_or(FreeTiming::Fixed, |t| t.free) {
+        FreeTiming::Fixed => Vec::new(),
+        FreeTiming::Whole => vec![0..poses[poses.len() - 1].node],
+        FreeTiming::PerSegment => poses.windows(2).map(|w| w[0].node..w[1].node).collect(),
+    }
 }
 
 /// The objective's weights are finite, non-negative, not both zero, and a

@@ -79,7 +79,7 @@ pub struct Transcription {
     pub model: Formulation,
     /// Where each variable sits in `z`.
     pub layout: Layout,
-    dynamics: BatchDynamics,
+    dynamics: crate::segmented::Dynamics,
     /// The distance rows (obstacles, tolerances), after the dynamics rows.
     pub distance: DistanceRows,
     /// The hold rows' variables: row `i` is `z[a] − z[b] = 0` for `holds[i] = (a, b)`.
@@ -141,15 +141,26 @@ impl Transcription {
     ) -> Option<Transcription> {
         let n = spec.n_steps;
         let layout = spec.layout();
-        let dynamics = match spec.time_scale {
-            Some(_) => BatchDynamics::with_time_scale(model.clone(), spec.model, spec.h, n),
-            None => BatchDynamics::new(model.clone(), spec.model, spec.h, n),
-        };
+        use crate::segmented::{Dynamics, SegmentedDynamics};
+        let dynamics =
+            match spec.time_scale {
+                Some(_) if spec.time_segments.len() > 1 => Dynamics::Segments(
+                    SegmentedDynamics::new(model, spec.model, spec.h, n, &spec.time_segments),
+                ),
+                Some(_) => Dynamics::One(BatchDynamics::with_time_scale(
+                    model.clone(),
+                    spec.model,
+                    spec.h,
+                    n,
+                )),
+                None => Dynamics::One(BatchDynamics::new(model.clone(), spec.model, spec.h, n)),
+            };
         let mut x0 = x0;
         if let Some((lo, hi)) = spec.time_scale {
             // A guess for the states alone starts at the nominal timing.
             if x0.len() == layout.n_vars() {
-                x0.push(1.0_f64.clamp(lo, hi));
+                let scales = dynamics.time_scale_indices().len();
+                x0.extend(std::iter::repeat_n(1.0_f64.clamp(lo, hi), scales));
             }
         }
         if stop() {
@@ -188,7 +199,7 @@ impl Transcription {
             for j in 0..NU {
                 let c = layout.control(k, j);
                 tau_diag.push(entry(c, c));
-                if let Some(s) = dynamics.time_scale_index() {
+                if let Some(s) = dynamics.scale_of_step(k) {
                     tau_scale.push(entry(s, c)); // ∂²/∂s∂τ of the effort
                 }
             }
@@ -245,9 +256,16 @@ impl Transcription {
         self.dynamics.n_vars()
     }
 
-    /// The index of the time scale `s` in `z` (free final time only).
+    /// The index of the time scale `s` in `z` (free final time only; `None`
+    /// as well with one scale per segment, [`Transcription::time_scale_indices`]).
     pub fn time_scale_index(&self) -> Option<usize> {
         self.dynamics.time_scale_index()
+    }
+
+    /// The indices of every time scale in `z`, in order (one per segment
+    /// with per-segment timing; empty with a fixed final time).
+    pub fn time_scale_indices(&self) -> std::ops::Range<usize> {
+        self.dynamics.time_scale_indices()
     }
 
     /// The time scale at `z` (1 when the final time is fixed).
@@ -262,8 +280,13 @@ impl Transcription {
 
     /// Variable `i` in words: `vφ1 of node 7`, or `the time scale`.
     pub fn variable_name(&self, i: usize) -> String {
-        if Some(i) == self.time_scale_index() {
-            return "the time scale".into();
+        let scales = self.time_scale_indices();
+        if scales.contains(&i) {
+            return if scales.len() == 1 {
+                "the time scale".into()
+            } else {
+                format!("the time scale of segment {}", i - scales.start)
+            };
         }
         let v = self.layout.variable(i);
         format!("{} of node {}", v.name(), v.node())
@@ -376,11 +399,49 @@ impl Transcription {
             return t.value(z);
         }
         let w = self.objective;
+        if self.per_segment() {
+            // Σ_k (effort/2 |τ_k|² + time) h s_j(k).
+            return (0..self.n_steps)
+                .map(|k| {
+                    let t2 = self.torque_square(z, k);
+                    self.segment_step(z, k) * (w.effort * 0.5 * t2 + w.time)
+                })
+                .sum();
+        }
         let mut f = w.effort * (0.5 * self.step_length(z) * self.torque_squares(z));
         if w.time != 0.0 {
             f += w.time * self.total_steps() * self.step_length(z);
         }
         f
+    }
+
+    /// Whether each segment has its own time scale.
+    fn per_segment(&self) -> bool {
+        matches!(self.dynamics, crate::segmented::Dynamics::Segments(_))
+    }
+
+    /// With a time scale per segment: step k's length `h s_j` at `z`.
+    fn segment_step(&self, z: &[f64], k: usize) -> f64 {
+        self.dynamics
+            .scale_of_step(k)
+            .map_or(self.h, |s| self.h * z[s])
+    }
+
+    /// `|τ_k|²`.
+    fn torque_square(&self, z: &[f64], k: usize) -> f64 {
+        (0..NU).map(|j| z[self.layout.control(k, j)].powi(2)).sum()
+    }
+
+    /// The time scales' lengths at `z`: step k lasts `lengths[k]` (s).
+    pub fn step_lengths(&self, z: &[f64]) -> Vec<f64> {
+        if self.per_segment() {
+            (0..self.n_steps).map(|k| self.segment_step(z, k)).collect()
+        } else {
+            let h = self.step_length(z);
+            (0..self.n_steps)
+                .map(|k| h * self.dynamics.step_factor(k))
+                .collect()
+        }
     }
 
     /// The objective's gradient at `z` into `grad` (every entry written).
@@ -391,6 +452,18 @@ impl Transcription {
             return;
         }
         let (w, h) = (self.objective, self.step_length(z));
+        if self.per_segment() {
+            for k in 0..self.n_steps {
+                let hk = self.segment_step(z, k);
+                for j in 0..NU {
+                    let i = self.layout.control(k, j);
+                    grad[i] = w.effort * hk * z[i];
+                }
+                let s = self.dynamics.scale_of_step(k).expect("a scale per segment");
+                grad[s] += self.h * (w.effort * 0.5 * self.torque_square(z, k) + w.time);
+            }
+            return;
+        }
         for k in 0..self.n_steps {
             let hk = h * self.dynamics.step_factor(k);
             for j in 0..NU {
@@ -432,7 +505,7 @@ impl Transcription {
     /// those of the robot it was built with, so that multipliers kept from
     /// an earlier solve still fit the rows.
     pub fn set_model(&mut self, model: &Model) {
-        self.dynamics.set_model(model.clone());
+        self.dynamics.set_model(model);
     }
 
     /// The scale applied to each dynamics row.
@@ -492,8 +565,14 @@ impl Transcription {
             None => {
                 let effort = obj_factor * self.objective.effort;
                 let h = self.step_length(z);
-                for (k, &i) in self.tau_diag.iter().enumerate() {
-                    vals[i] += effort * h * self.dynamics.step_factor(k / NU);
+                if self.per_segment() {
+                    for (k, &i) in self.tau_diag.iter().enumerate() {
+                        vals[i] += effort * self.segment_step(z, k / NU);
+                    }
+                } else {
+                    for (k, &i) in self.tau_diag.iter().enumerate() {
+                        vals[i] += effort * h * self.dynamics.step_factor(k / NU);
+                    }
                 }
                 // ∂²/∂s∂τ_i of effort · s h/2 |τ|²; the time term is linear in s.
                 for (k, &i) in self.tau_scale.iter().enumerate() {
@@ -610,8 +689,10 @@ fn variable_bounds(spec: &Spec) -> (Vec<f64>, Vec<f64>) {
         bound(l.state(node, VPHI2), r2, r2);
     }
     if let Some((min, max)) = spec.time_scale {
-        lo.push(min);
-        hi.push(max);
+        for _ in &spec.time_segments {
+            lo.push(min);
+            hi.push(max);
+        }
     }
     (lo, hi)
 }

@@ -31,13 +31,14 @@ pub struct Replay {
     pub failure: Option<String>,
 }
 
-/// Replay a plan's controls through the explicit model with the plan's parameters.
+/// Replay a plan's controls through the explicit model with the plan's
+/// parameters, each step with its own length ([`Plan::step_length`]).
 pub fn replay<S>(plan: &Plan<S>, threshold: f64) -> Result<Replay, wip_model::ModelError> {
     let model = Model::new(plan.params)?;
     let mut states = vec![plan.states[0]];
     let mut failure = None;
     for (k, u) in plan.controls.iter().enumerate() {
-        match model.explicit_step(plan.h, &states[k], u) {
+        match model.explicit_step(plan.step_length(k), &states[k], u) {
             Ok(next) if next.iter().all(|v| v.is_finite()) => states.push(next),
             Ok(_) => {
                 failure = Some(format!("step {k} produced a non-finite state"));

@@ -108,7 +108,7 @@ fn free_timing_never_costs_more_effort_than_fixed_timing() {
     let fixed = example("paper-4-waypoints.json");
     let mut raw = fixed.raw.clone();
     raw.timing = Some(wip_plan::Timing {
-        free: true,
+        free: wip_plan::FreeTiming::Whole,
         min_scale: 0.5,
         max_scale: 1.5,
     });

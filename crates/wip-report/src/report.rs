@@ -153,10 +153,10 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
         s
     };
     let subtitle = format!(
-        "{} · {} model · N = {n}, h = {} s, T = {} s · {} waypoint(s) · {} tracked run(s)",
+        "{} · {} model · N = {n}, {}, T = {} s · {} waypoint(s) · {} tracked run(s)",
         status_text(plan),
         esc(plan.model.name()),
-        num(plan.h),
+        steps_text(plan),
         num(t_end),
         plan.waypoints.len(),
         tracks.len()
@@ -202,6 +202,17 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
     Ok(page("WIP plan report", &body, &[ANIM_JS, LAYOUT_JS]))
 }
 
+/// The plan's step in words: `h = 0.05 s`, or each segment's when its
+/// segments were timed apart.
+fn steps_text<S>(plan: &Plan<S>) -> String {
+    if plan.segments.is_empty() {
+        format!("h = {} s", num(plan.h))
+    } else {
+        let hs: Vec<String> = plan.segments.iter().map(|s| num(s.h)).collect();
+        format!("h = {} s by segment", hs.join(", "))
+    }
+}
+
 /// Whether `track` followed `plan`: the same step, and its reference at
 /// every plan node it reached is the plan's position there (a run of another
 /// plan was drawn over this one's path without a word).
@@ -229,7 +240,7 @@ fn check_same_plan<S>(plan: &Plan<S>, track: &Track) -> Result<(), String> {
         if !(same(r[X], state[X]) && same(r[Y], state[Y])) {
             return Err(format!(
                 "at t = {} s its reference is at ({}, {}), this plan at ({}, {})",
-                short(k as f64 * plan.h),
+                short(plan.t[k]),
                 short(r[X]),
                 short(r[Y]),
                 short(state[X]),
@@ -847,7 +858,7 @@ fn solve_table<S>(ctx: &Ctx<S>) -> String {
     rows.extend([
         (
             "steps",
-            format!("N = {n}, h = {} s, T = {} s", num(plan.h), num(t_end)),
+            format!("N = {n}, {}, T = {} s", steps_text(plan), num(t_end)),
         ),
         (
             "bounds",
