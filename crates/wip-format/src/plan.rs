@@ -533,6 +533,36 @@ impl<S> Plan<S> {
     }
 }
 
+impl<S: Serialize> Plan<S> {
+    /// The plan document as JSON (pretty-printed, as `wip plan` writes it).
+    pub fn to_json(&self) -> String {
+        // Plain data with string keys: serialising it cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Write the plan document (JSON) to `writer`.
+    pub fn write_to(&self, mut writer: impl std::io::Write) -> std::io::Result<()> {
+        writer.write_all(self.to_json().as_bytes())?;
+        writer.write_all(b"\n")?;
+        writer.flush()
+    }
+
+    /// Save the plan document to `path` atomically: written to a temporary
+    /// file beside it, then renamed over it, so that `path` holds the old
+    /// document or the new one, never part of one (a link at `path` is
+    /// replaced, not written through).
+    pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => std::path::Path::new("."),
+        };
+        let mut file = tempfile::NamedTempFile::new_in(dir)?;
+        self.write_to(file.as_file_mut())?;
+        file.as_file().sync_all()?;
+        file.persist(path).map(|_| ()).map_err(|e| e.error)
+    }
+}
+
 impl<S: DeserializeOwned> Document for Plan<S> {
     const FORMAT: &'static str = PLAN_FORMAT;
     const KIND: &'static str = "plan";
@@ -544,6 +574,31 @@ impl<S: DeserializeOwned> Document for Plan<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_saved_plan_reads_back_and_a_failed_save_keeps_the_old_file() {
+        let dir = std::env::temp_dir().join(format!("wip-format-save-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.json");
+        let plan: Plan = Plan::from_motion(
+            "test",
+            Params::default(),
+            Bounds::default(),
+            0.1,
+            vec![[0.0; 9]; 3],
+            vec![[0.5, -0.5]; 2],
+        );
+        plan.save(&path).unwrap();
+        let back = crate::read_plan(&path).unwrap();
+        assert_eq!(back.controls, plan.controls);
+        let mut bytes = Vec::new();
+        plan.write_to(&mut bytes).unwrap();
+        assert_eq!(bytes, std::fs::read(&path).unwrap());
+        // Into a folder that does not exist: an error, and nothing else changes.
+        assert!(plan.save(&dir.join("missing/p.json")).is_err());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn csv_numbers_are_short_and_read_back_exactly() {

@@ -1,5 +1,5 @@
-//! The planner as a library: build a spec in code, solve it, move a waypoint
-//! and warm-start the new solve from the first plan in memory.
+//! The planner as a library: build a spec in code, solve it, move a waypoint,
+//! warm-start the new solve from the first plan in memory, and save it.
 //!
 //! `cargo run --release -p wip-plan --example plan_in_code`
 use wip_plan::{solve, solve_from, PlanSettings, Spec};
@@ -28,5 +28,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "open-loop replay leaves the plan by 1 cm at t = {:?} s",
         replay.first_exceeds
     );
+    // Saved atomically, as `wip plan` writes plans (into the temporary
+    // folder, not the working directory).
+    let path = std::env::temp_dir().join("plan_in_code.plan.json");
+    moved.save(&path)?;
+    println!("plan saved to {}", path.display());
     Ok(())
 }

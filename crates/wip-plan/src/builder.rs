@@ -30,6 +30,25 @@ use wip_model::Params;
 /// // The checks of spec files apply: a time off the grid is named.
 /// let e = Spec::builder(0.05).start(0.0, 0.0, 0.0).goal(1.03, 1.0, 0.0, 0.0).build();
 /// assert!(e.unwrap_err().to_string().contains("goal.t"));
+/// // Every field of a spec file has its setter: tolerances, bounds, timing,
+/// // the objective, obstacles, the solver.
+/// let full = Spec::builder(0.05)
+///     .start(0.0, 0.0, 0.0)
+///     .waypoint(2.0, 1.0, 0.5, Some(0.3))
+///     .waypoint_tolerance(Some(0.1), Some(5.0))
+///     .goal(4.0, 2.0, 0.0, 0.0)
+///     .tau_max(0.2)
+///     .obstacle(1.0, -1.0, 0.2)
+///     .timing(wip_plan::FreeTiming::PerSegment, 0.5, 2.0)
+///     .objective(1.0, 0.1)
+///     .tol(1e-9)
+///     .max_iter(200)
+///     .ipopt_option("acceptable_tol", 1e-6)
+///     .build()
+///     .unwrap();
+/// assert_eq!(full.bounds.tau_max, 0.2);
+/// assert_eq!(full.poses[1].tolerance.unwrap().position, Some(0.1));
+/// assert_eq!(full.time_segments.len(), 2);
 /// ```
 #[derive(Debug, Clone)]
 pub struct SpecBuilder {
@@ -176,6 +195,98 @@ impl SpecBuilder {
     /// The solver settings (default [`SolverSpec::default`]).
     pub fn solver(mut self, solver: SolverSpec) -> Self {
         self.raw.solver = solver;
+        self
+    }
+
+    /// The start in motion: forward speed `v` (m/s) and heading rate
+    /// `omega` (rad/s), upright (instead of [`SpecBuilder::start_motion`]'s rates).
+    pub fn start_speed(mut self, v: f64, omega: f64) -> Self {
+        self.raw.start.v = Some(RawMotion::Speed(v));
+        self.raw.start.omega = Some(omega);
+        self
+    }
+
+    /// The last waypoint added in motion: forward speed `v` (m/s) and
+    /// heading rate `omega` (rad/s) there (default: free).
+    pub fn waypoint_motion(mut self, v: f64, omega: f64) -> Self {
+        if let Some(w) = self.raw.waypoints.last_mut() {
+            w.v = Some(RawMotion::Speed(v));
+            w.omega = Some(omega);
+        }
+        self
+    }
+
+    /// The last waypoint added passed within `position` (m) of its `(x, y)`
+    /// and within `heading_deg` (degrees) of its heading; `None` keeps that
+    /// part exact (default: both exact).
+    pub fn waypoint_tolerance(mut self, position: Option<f64>, heading_deg: Option<f64>) -> Self {
+        if let Some(w) = self.raw.waypoints.last_mut() {
+            w.tolerance = Some(crate::spec::RawTolerance {
+                position,
+                heading_deg,
+            });
+        }
+        self
+    }
+
+    /// The torque bound (N m; default the default robot's 0.1).
+    pub fn tau_max(mut self, tau_max: f64) -> Self {
+        self.raw.bounds.tau_max = Some(tau_max);
+        self
+    }
+
+    /// The tilt- and wheel-rate bound (rad/s; default 50).
+    pub fn v_max(mut self, v_max: f64) -> Self {
+        self.raw.bounds.v_max = Some(v_max);
+        self
+    }
+
+    /// The tilt bound (rad; default 0.5).
+    pub fn alpha_max(mut self, alpha_max: f64) -> Self {
+        self.raw.bounds.alpha_max = Some(alpha_max);
+        self
+    }
+
+    /// How pinned headings are wound (default: nearest the path's own heading).
+    pub fn heading_winding(mut self, winding: crate::spec::HeadingWinding) -> Self {
+        self.raw.heading_winding = winding;
+        self
+    }
+
+    /// IPOPT's convergence tolerance `solver.tol` (default 1e-8).
+    pub fn tol(mut self, tol: f64) -> Self {
+        self.raw.solver.tol = tol;
+        self
+    }
+
+    /// IPOPT's iteration limit `solver.max_iter` (default 500).
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.raw.solver.max_iter = max_iter;
+        self
+    }
+
+    /// The solve's wall-clock limit `solver.time_limit` (s; default none).
+    pub fn time_limit(mut self, seconds: f64) -> Self {
+        self.raw.solver.time_limit = Some(seconds);
+        self
+    }
+
+    /// The linear solver of IPOPT's KKT systems (default built-in).
+    pub fn linear_solver(mut self, solver: crate::spec::LinearSolverKind) -> Self {
+        self.raw.solver.linear_solver = solver;
+        self
+    }
+
+    /// Whether the obstacle rows are screened (default true).
+    pub fn screen_obstacles(mut self, screen: bool) -> Self {
+        self.raw.solver.screen_obstacles = screen;
+        self
+    }
+
+    /// One raw IPOPT option (`solver.options`; only those of
+    /// [`crate::ALLOWED_OPTIONS`] pass [`SpecBuilder::build`]).
+    pub fn ipopt_option(mut self, name: &str, value: impl Into<serde_json::Value>) -> Self {
+        self.raw.solver.options.insert(name.into(), value.into());
         self
     }
 
