@@ -193,38 +193,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     let interrupted = Arc::new(AtomicBool::new(false));
     let last_iterate = wip_plan::LastIterate::new();
-    {
-        let flag = interrupted.clone();
-        let last = last_iterate.clone();
-        let keep_aside = !args.force && output.is_file();
-        let (target, failed) = (output.clone(), output.with_extension("failed.json"));
-        let target = if keep_aside { failed } else { target };
-        let saved_spec = spec.clone();
-        // The first Ctrl-C stops the solve at the next check (its last iterate
-        // is saved as usual); a second one exits at once, saving the last
-        // accepted iterate if there is one. A second handler registration
-        // fails harmlessly (tests call run twice).
-        let _ = ctrlc::set_handler(move || {
-            if !flag.swap(true, Ordering::SeqCst) {
-                return;
-            }
-            let code = i32::from(EXIT_INTERRUPTED);
-            match last.get() {
-                Some((iteration, z)) => match save_iterate(&saved_spec, &target, iteration, &z) {
-                    Ok(()) => eprintln!(
-                        "interrupted twice: exiting now; the iterate of iteration {iteration} is \
-                         saved to {} (no multipliers, no diagnosis)",
-                        target.display()
-                    ),
-                    Err(e) => eprintln!("interrupted twice: exiting now; saving failed: {e:#}"),
-                },
-                None => eprintln!(
-                    "interrupted twice: exiting now, before IPOPT's first iteration: nothing saved"
-                ),
-            }
-            std::process::exit(code);
-        });
-    }
+    let keep_aside = !args.force && output.is_file();
+    let target = if keep_aside {
+        output.with_extension("failed.json")
+    } else {
+        output.clone()
+    };
+    on_ctrl_c(&interrupted, &last_iterate, &spec, target);
     let settings = PlanSettings {
         interrupt: Some(interrupted.clone()),
         last_iterate: Some(last_iterate),
@@ -296,67 +271,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     outputs.commit()?;
     drop(log_file);
     if !args.quiet || !plan.converged {
-        eprintln!(
-            "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
-            args.spec.display(),
-            plan.status,
-            plan.model,
-            plan.hessian.map_or("?", HessianKind::name),
-            plan.init.as_ref().map_or("?".into(), InitKind::to_text),
-            plan.objective,
-            plan.iterations,
-            plan.solve_seconds,
-            100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
-            plan.max_dynamics_residual
-        );
-        if let Some(s) = &plan.screening {
-            eprintln!(
-                "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",
-                s.rows_solved,
-                s.rows_all,
-                s.rounds,
-                if s.rounds == 1 { "" } else { "s" },
-                if plan.converged {
-                    "; the plan satisfies all of them"
-                } else {
-                    ""
-                }
-            );
-            if s.rows_out_of_reach > 0 {
-                let discs: Vec<String> = s
-                    .discs_out_of_reach
-                    .iter()
-                    .map(|j| format!("obstacles[{j}]"))
-                    .collect();
-                eprintln!(
-                    "{} rows out of reach were left out of the solve{}: no motion within the bounds can make them bind",
-                    s.rows_out_of_reach,
-                    if discs.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({})", discs.join(", "))
-                    }
-                );
-            }
-        }
-        if !plan.segments.is_empty() {
-            let scales: Vec<String> = plan
-                .segments
-                .iter()
-                .map(|s| format!("{:.6}", s.time_scale))
-                .collect();
-            eprintln!(
-                "free final time by segment: time scales {}, final time {:.6} s",
-                scales.join(", "),
-                plan.duration()
-            );
-        } else if let Some(scale) = plan.time_scale {
-            eprintln!(
-                "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",
-                plan.duration(),
-                plan.h
-            );
-        }
+        print_summary(&args.spec, &plan);
         eprintln!("plan written to {}", target.display());
     }
     if !plan.converged {
@@ -370,6 +285,72 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(EXIT_NOT_CONVERGED)
     })
+}
+
+/// The solve's summary on the standard error: its outcome and figures, the
+/// screening of the obstacle rows, the free final time.
+fn print_summary(spec: &Path, plan: &wip_plan::Plan) {
+    eprintln!(
+        "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
+        spec.display(),
+        plan.status,
+        plan.model,
+        plan.hessian.map_or("?", HessianKind::name),
+        plan.init.as_ref().map_or("?".into(), InitKind::to_text),
+        plan.objective,
+        plan.iterations,
+        plan.solve_seconds,
+        100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
+        plan.max_dynamics_residual
+    );
+    if let Some(s) = &plan.screening {
+        eprintln!(
+            "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",
+            s.rows_solved,
+            s.rows_all,
+            s.rounds,
+            if s.rounds == 1 { "" } else { "s" },
+            if plan.converged {
+                "; the plan satisfies all of them"
+            } else {
+                ""
+            }
+        );
+        if s.rows_out_of_reach > 0 {
+            let discs: Vec<String> = s
+                .discs_out_of_reach
+                .iter()
+                .map(|j| format!("obstacles[{j}]"))
+                .collect();
+            eprintln!(
+                "{} rows out of reach were left out of the solve{}: no motion within the bounds can make them bind",
+                s.rows_out_of_reach,
+                if discs.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", discs.join(", "))
+                }
+            );
+        }
+    }
+    if !plan.segments.is_empty() {
+        let scales: Vec<String> = plan
+            .segments
+            .iter()
+            .map(|s| format!("{:.6}", s.time_scale))
+            .collect();
+        eprintln!(
+            "free final time by segment: time scales {}, final time {:.6} s",
+            scales.join(", "),
+            plan.duration()
+        );
+    } else if let Some(scale) = plan.time_scale {
+        eprintln!(
+            "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",
+            plan.duration(),
+            plan.h
+        );
+    }
 }
 
 /// `--check-derivatives`: compare the exact derivatives with finite
@@ -412,6 +393,41 @@ fn check_derivatives(spec: &mut Spec, settings: &PlanSettings) -> anyhow::Result
     } else {
         ExitCode::from(EXIT_NOT_CONVERGED)
     })
+}
+
+/// The first Ctrl-C stops the solve at the next check (its last iterate is
+/// saved as usual); a second one exits at once, saving the last accepted
+/// iterate to `target` if there is one. A second handler registration
+/// fails harmlessly (tests call `run` twice).
+fn on_ctrl_c(
+    interrupted: &Arc<AtomicBool>,
+    last_iterate: &wip_plan::LastIterate,
+    spec: &Spec,
+    target: PathBuf,
+) {
+    let flag = interrupted.clone();
+    let last = last_iterate.clone();
+    let spec = spec.clone();
+    let _ = ctrlc::set_handler(move || {
+        if !flag.swap(true, Ordering::SeqCst) {
+            return;
+        }
+        let code = i32::from(EXIT_INTERRUPTED);
+        match last.get() {
+            Some((iteration, z)) => match save_iterate(&spec, &target, iteration, &z) {
+                Ok(()) => eprintln!(
+                    "interrupted twice: exiting now; the iterate of iteration {iteration} is \
+                     saved to {} (no multipliers, no diagnosis)",
+                    target.display()
+                ),
+                Err(e) => eprintln!("interrupted twice: exiting now; saving failed: {e:#}"),
+            },
+            None => eprintln!(
+                "interrupted twice: exiting now, before IPOPT's first iteration: nothing saved"
+            ),
+        }
+        std::process::exit(code);
+    });
 }
 
 /// Write the iterate `z` of `iteration` as a plan marked not converged (the

@@ -166,6 +166,13 @@ pub fn explain(
             "If a waypoint cannot be reached in time, move it, give it more time, or relax the active bounds."
         );
     }
+    warning_hints(spec, &names, &mut out);
+    out.trim_end().to_string()
+}
+
+/// What the spec's warnings add to a failed solve's diagnosis: a gap too
+/// narrow for the robot, an active bound that is the default robot's.
+fn warning_hints(spec: &Spec, names: &[&str], out: &mut String) {
     for w in &spec.warnings {
         if let crate::SpecWarning::NarrowGap(_) = w {
             let _ = writeln!(out, "A gap too narrow for the robot: {w}.");
@@ -191,7 +198,6 @@ pub fn explain(
             }
         }
     }
-    out.trim_end().to_string()
 }
 
 /// The distance rows `c` at the path `z` in the user's terms: one line per

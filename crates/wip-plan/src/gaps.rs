@@ -30,6 +30,48 @@ pub struct NarrowGap {
     pub around: Option<(f64, f64)>,
 }
 
+impl std::fmt::Display for NarrowGap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use wip_format::num::short;
+        let pose = |i: usize| match i {
+            0 => "the start".to_string(),
+            i if i == self.between.1 && self.last => "the goal".to_string(),
+            i => format!("waypoints[{}]", i - 1),
+        };
+        let gap = self.gap.max(0.0);
+        write!(
+            f,
+            "obstacles[{}] and obstacles[{}] leave {} m between their edges, {} m less than \
+             the robot's width of {} m (twice robot_radius): the way from {} to {} runs \
+             between them",
+            self.discs.0,
+            self.discs.1,
+            short(gap),
+            short(self.width - gap),
+            short(self.width),
+            pose(self.between.0),
+            pose(self.between.1)
+        )?;
+        match self.around {
+            Some((length, reach)) if length <= reach => write!(
+                f,
+                "; a way around them exists (about {} m, within the {} m the robot covers \
+                 in that time)",
+                short(length),
+                short(reach)
+            ),
+            Some((length, reach)) => write!(
+                f,
+                "; the way around them (about {} m) is longer than the {} m the robot \
+                 covers in that time: give it more time or move a waypoint",
+                short(length),
+                short(reach)
+            ),
+            None => f.write_str("; the plan must find a way around them"),
+        }
+    }
+}
+
 /// Whether segments `p1 p2` and `q1 q2` cross.
 fn crosses(p1: (f64, f64), p2: (f64, f64), q1: (f64, f64), q2: (f64, f64)) -> bool {
     let side = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| {

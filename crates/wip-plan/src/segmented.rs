@@ -236,7 +236,7 @@ impl AtStepOffset for StepError {
 #[derive(Debug, Clone)]
 pub(crate) enum Dynamics {
     /// Every step with the nominal step, or all scaled by one time scale.
-    One(BatchDynamics),
+    One(Box<BatchDynamics>),
     /// Each segment's steps scaled by its own time scale.
     Segments(SegmentedDynamics),
 }

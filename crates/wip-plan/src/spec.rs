@@ -731,47 +731,11 @@ impl Spec {
         check_obstacles(&raw.obstacles, robot_radius, &poses, raw.waypoints.len())?;
 
         let time_segments = time_segments(raw.timing.as_ref(), &poses);
-        let mut warnings = heading_warnings;
-        let h_max = h * time_scale.map_or(1.0, |(_, hi)| hi);
-        let reach = crate::reach::Reach::new(&params, b.v_max, &poses, h_max, n_steps);
-        let discs_out_of_reach: Vec<usize> = (0..raw.obstacles.len())
-            .filter(|&j| reach.disc_out_of_reach(&raw.obstacles[j], robot_radius))
-            .collect();
-        for gap in crate::gaps::narrow_gaps(
-            &raw.obstacles,
-            robot_radius,
-            &poses,
-            2.0 * params.rw * b.v_max,
-            time_scale.map_or(1.0, |(_, hi)| hi),
-        ) {
-            warnings.push(crate::SpecWarning::NarrowGap(gap));
-        }
-        let mut tolerances_out_of_reach = Vec::new();
-        for (i, p) in poses.iter().enumerate() {
-            if let Some(d) = p.tolerance.and_then(|t| t.position) {
-                let farthest = reach.farthest_from(i);
-                if farthest < d {
-                    tolerances_out_of_reach.push(i);
-                    warnings.push(crate::SpecWarning::ToleranceNeverBinds {
-                        field: format!("waypoints[{}].tolerance.position", i - 1),
-                        tolerance: d,
-                        reach: farthest,
-                    });
-                }
-            }
-        }
-        let defaulted = raw.bounds.defaulted();
-        if raw.params.is_some() && params != Params::default() && !defaulted.is_empty() {
-            warnings.push(crate::SpecWarning::DefaultBounds {
-                defaulted,
-                bounds: b,
-            });
-        }
         let init = match &raw.init {
             InitKind::Plan(p) => InitKind::Plan(base.join(p)),
             other => other.clone(),
         };
-        Ok(Spec {
+        let mut spec = Spec {
             params,
             params_defaulted,
             h,
@@ -789,11 +753,62 @@ impl Spec {
             hessian: raw.hessian,
             init,
             solver: raw.solver.clone(),
-            warnings,
-            discs_out_of_reach,
-            tolerances_out_of_reach,
+            warnings: heading_warnings,
+            discs_out_of_reach: Vec::new(),
+            tolerances_out_of_reach: Vec::new(),
             raw,
-        })
+        };
+        spec.survey();
+        Ok(spec)
+    }
+
+    /// What the checks leave to say: the rows no motion can make bind
+    /// (discs out of reach, tolerances that cannot bind), gaps narrower
+    /// than the robot, default bounds on a robot of one's own; as
+    /// [`Spec::warnings`] and the out-of-reach lists.
+    fn survey(&mut self) {
+        let stretch = self.time_scale.map_or(1.0, |(_, hi)| hi);
+        let b = self.bounds;
+        let reach = crate::reach::Reach::new(
+            &self.params,
+            b.v_max,
+            &self.poses,
+            self.h * stretch,
+            self.n_steps,
+        );
+        self.discs_out_of_reach = (0..self.obstacles.len())
+            .filter(|&j| reach.disc_out_of_reach(&self.obstacles[j], self.robot_radius))
+            .collect();
+        let gaps = crate::gaps::narrow_gaps(
+            &self.obstacles,
+            self.robot_radius,
+            &self.poses,
+            2.0 * self.params.rw * b.v_max,
+            stretch,
+        );
+        self.warnings
+            .extend(gaps.into_iter().map(crate::SpecWarning::NarrowGap));
+        for (i, p) in self.poses.iter().enumerate() {
+            if let Some(d) = p.tolerance.and_then(|t| t.position) {
+                let farthest = reach.farthest_from(i);
+                if farthest < d {
+                    self.tolerances_out_of_reach.push(i);
+                    self.warnings.push(crate::SpecWarning::ToleranceNeverBinds {
+                        field: format!("waypoints[{}].tolerance.position", i - 1),
+                        tolerance: d,
+                        reach: farthest,
+                    });
+                }
+            }
+        }
+        let defaulted = self.raw.bounds.defaulted();
+        let own_robot = self.raw.params.is_some() && self.params != Params::default();
+        if own_robot && !defaulted.is_empty() {
+            self.warnings.push(crate::SpecWarning::DefaultBounds {
+                defaulted,
+                bounds: b,
+            });
+        }
     }
 
     /// The layout of the NLP vector of this spec's horizon.
@@ -1160,7 +1175,7 @@ fn check_timing(timing: Option<&Timing>) -> Result<Option<(f64, f64)>, SpecError
 fn time_segments(timing: Option<&Timing>, poses: &[NodePose]) -> Vec<std::ops::Range<usize>> {
     match timing.map_or(FreeTiming::Fixed, |t| t.free) {
         FreeTiming::Fixed => Vec::new(),
-        FreeTiming::Whole => vec![0..poses[poses.len() - 1].node],
+        FreeTiming::Whole => std::iter::once(0..poses[poses.len() - 1].node).collect(),
         FreeTiming::PerSegment => poses.windows(2).map(|w| w[0].node..w[1].node).collect(),
     }
 }

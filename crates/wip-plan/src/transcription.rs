@@ -141,20 +141,7 @@ impl Transcription {
     ) -> Option<Transcription> {
         let n = spec.n_steps;
         let layout = spec.layout();
-        use crate::segmented::{Dynamics, SegmentedDynamics};
-        let dynamics =
-            match spec.time_scale {
-                Some(_) if spec.time_segments.len() > 1 => Dynamics::Segments(
-                    SegmentedDynamics::new(model, spec.model, spec.h, n, &spec.time_segments),
-                ),
-                Some(_) => Dynamics::One(BatchDynamics::with_time_scale(
-                    model.clone(),
-                    spec.model,
-                    spec.h,
-                    n,
-                )),
-                None => Dynamics::One(BatchDynamics::new(model.clone(), spec.model, spec.h, n)),
-            };
+        let dynamics = dynamics_of(spec, model);
         let mut x0 = x0;
         if let Some((lo, hi)) = spec.time_scale {
             // A guess for the states alone starts at the nominal timing.
@@ -615,6 +602,25 @@ impl Transcription {
                 message: e.to_string(),
             });
         }
+    }
+}
+
+/// The dynamics rows of a spec: one evaluator, with a time scale when the
+/// final time is free, or one per segment with `"per-segment"` timing.
+fn dynamics_of(spec: &Spec, model: &Model) -> crate::segmented::Dynamics {
+    use crate::segmented::{Dynamics, SegmentedDynamics};
+    let (n, h, f) = (spec.n_steps, spec.h, spec.model);
+    match spec.time_scale {
+        Some(_) if spec.time_segments.len() > 1 => {
+            Dynamics::Segments(SegmentedDynamics::new(model, f, h, n, &spec.time_segments))
+        }
+        Some(_) => Dynamics::One(Box::new(BatchDynamics::with_time_scale(
+            model.clone(),
+            f,
+            h,
+            n,
+        ))),
+        None => Dynamics::One(Box::new(BatchDynamics::new(model.clone(), f, h, n))),
     }
 }
 

@@ -89,30 +89,34 @@ fn degrees(rad: f64) -> String {
     format!("{}°", short(rad.to_degrees()))
 }
 
+/// The warning of bounds left out on a robot of one's own.
+fn default_bounds_text(defaulted: &[&str], bounds: &crate::Bounds) -> String {
+    let values: Vec<String> = defaulted
+        .iter()
+        .map(|&n| match n {
+            "tau_max" => format!("tau_max {} N m", short(bounds.tau_max)),
+            "v_max" => format!("v_max {} rad/s", short(bounds.v_max)),
+            _ => format!("alpha_max {} rad", short(bounds.alpha_max)),
+        })
+        .collect();
+    format!(
+        "bounds: the spec gives its own robot (`params`) but not {}: the default \
+         0.3 kg robot's are used ({}), which may not fit this robot; give \
+         `bounds` for it",
+        defaulted
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        values.join(", ")
+    )
+}
+
 impl fmt::Display for SpecWarning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SpecWarning::DefaultBounds { defaulted, bounds } => {
-                let values: Vec<String> = defaulted
-                    .iter()
-                    .map(|&n| match n {
-                        "tau_max" => format!("tau_max {} N m", short(bounds.tau_max)),
-                        "v_max" => format!("v_max {} rad/s", short(bounds.v_max)),
-                        _ => format!("alpha_max {} rad", short(bounds.alpha_max)),
-                    })
-                    .collect();
-                write!(
-                    f,
-                    "bounds: the spec gives its own robot (`params`) but not {}: the default \
-                     0.3 kg robot's are used ({}), which may not fit this robot; give \
-                     `bounds` for it",
-                    defaulted
-                        .iter()
-                        .map(|n| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    values.join(", ")
-                )
+                f.write_str(&default_bounds_text(defaulted, bounds))
             }
             SpecWarning::LinearSolverDisagrees {
                 chosen,
@@ -151,43 +155,7 @@ impl fmt::Display for SpecWarning {
                 degrees(given - nearest),
                 degrees(*nearest)
             ),
-            SpecWarning::NarrowGap(g) => {
-                let pose = |i: usize| match i {
-                    0 => "the start".to_string(),
-                    i if i == g.between.1 && g.last => "the goal".to_string(),
-                    i => format!("waypoints[{}]", i - 1),
-                };
-                write!(
-                    f,
-                    "obstacles[{}] and obstacles[{}] leave {} m between their edges, {} m \
-                     less than the robot's width of {} m (twice robot_radius): the way from \
-                     {} to {} runs between them",
-                    g.discs.0,
-                    g.discs.1,
-                    short(g.gap.max(0.0)),
-                    short(g.width - g.gap.max(0.0)),
-                    short(g.width),
-                    pose(g.between.0),
-                    pose(g.between.1)
-                )?;
-                match g.around {
-                    Some((length, reach)) if length <= reach => write!(
-                        f,
-                        "; a way around them exists (about {} m, within the {} m the robot \
-                         covers in that time)",
-                        short(length),
-                        short(reach)
-                    ),
-                    Some((length, reach)) => write!(
-                        f,
-                        "; the way around them (about {} m) is longer than the {} m the robot \
-                         covers in that time: give it more time or move a waypoint",
-                        short(length),
-                        short(reach)
-                    ),
-                    None => f.write_str("; the plan must find a way around them"),
-                }
-            }
+            SpecWarning::NarrowGap(g) => write!(f, "{g}"),
             SpecWarning::ToleranceNeverBinds {
                 field,
                 tolerance,
