@@ -35,6 +35,7 @@ mod ipopt_options;
 mod iterate;
 mod memory;
 mod plan;
+mod raw;
 mod reach;
 mod segmented;
 mod solve;
