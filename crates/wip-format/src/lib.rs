@@ -4,6 +4,8 @@
 //! consumer shares, so that a broken file gets the same message everywhere:
 //! the file, the field path, the line and the column, and what is wrong.
 //!
+//! Outputs are written through [`output`]: atomically, all of them or none.
+//!
 //! The batch documents (`wip batch`'s manifest, job records and summary) are in
 //! [`batch`].
 //!
@@ -30,9 +32,12 @@
 pub mod batch;
 mod choices;
 mod error;
+pub mod hash;
 pub mod input;
+pub mod json;
 mod locate;
 pub mod num;
+pub mod output;
 mod plan;
 mod read;
 mod track;
@@ -43,12 +48,12 @@ pub use input::{read_text, MAX_INPUT_BYTES};
 pub use locate::locate;
 pub use plan::{
     Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, TimeSegment, Tolerance,
-    Versions, GRID_TOLERANCE, PLAN_FORMAT,
+    Versions, CSV_STATE_COLUMNS, CSV_TORQUE_COLUMNS, GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
 pub use track::{
-    Histogram, Metrics, SeedSummary, SolveSeconds, StepCounts, StepIterations, Timing, Track,
-    TRACK_FORMAT,
+    Actuator, BudgetRecord, FallCause, Histogram, Metrics, NmpcRecord, SeedSummary, SolveSeconds,
+    StepCounts, StepIterations, Timing, Track, TORQUE_LIMIT_TOLERANCE, TRACK_FORMAT,
 };
 pub use wip_model::batch::Formulation;
 

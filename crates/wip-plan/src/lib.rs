@@ -40,6 +40,7 @@ mod reach;
 mod segmented;
 mod solve;
 mod spec;
+mod stagewise;
 mod transcription;
 mod verify;
 mod warm;
@@ -59,9 +60,9 @@ pub use iterate::iterate_plan;
 pub use memory::{check_memory, memory_room, MemoryEstimate, MemoryLimit, MemoryRoom};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
-    choose_linear_solver, objective_scale, solve, solve_from, solver_options, solver_setup,
-    transcribe, LastIterate, PlanSettings, SolverSetup, IN_MEMORY, MAX_OBJECTIVE_SCALE,
-    OBJECTIVE_TARGET, SCREEN_MARGIN,
+    choose_linear_solver, linear_solver_rule, objective_scale, solve, solve_from, solver_options,
+    solver_setup, transcribe, LastIterate, PlanSettings, SolverSetup, IN_MEMORY,
+    MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
 };
 pub use spec::{
     check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,
@@ -72,6 +73,7 @@ pub use spec::{
     NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
     RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
+pub use stagewise::{stage_map, StagewiseNlp};
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};
 pub use warnings::{SolverSource, SpecWarning};

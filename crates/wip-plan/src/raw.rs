@@ -9,7 +9,7 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
 use wip_format::{Bounds, HessianKind, InitKind, Obstacle};
-use wip_model::{Formulation, ParamOverrides, Params};
+use wip_model::{Formulation, Kinematics, ParamOverrides, Params};
 
 /// `solver.options` as written, refusing a name given twice (serde's map would keep the last).
 fn unique_options<'de, D: Deserializer<'de>>(
@@ -366,6 +366,9 @@ pub struct RawSpec {
     /// Model of the dynamics constraints.
     #[serde(default)]
     pub model: Formulation,
+    /// The wheel kinematics of the model (`"paper"` by default, or `"rolling"`).
+    #[serde(default, skip_serializing_if = "Kinematics::is_paper")]
+    pub kinematics: Kinematics,
     /// Second derivatives.
     #[serde(default)]
     pub hessian: HessianKind,

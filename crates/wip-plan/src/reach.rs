@@ -67,7 +67,7 @@ impl Reach {
             .collect();
         Reach {
             anchors,
-            step: 2.0 * params.rw * v_max * h_max * (1.0 + RELATIVE_MARGIN),
+            step: params.body_velocity(v_max, v_max).0 * h_max * (1.0 + RELATIVE_MARGIN),
             n_steps,
         }
     }

@@ -95,6 +95,19 @@ impl PlanSettings {
     }
 }
 
+/// The linear solver of one rule, from where it may be named: the command
+/// line (`--linear-solver`) wins, then the spec's `solver.options.linear_solver`,
+/// then its `solver.linear_solver` (whose default is `builtin`).
+/// [`choose_linear_solver`] applies it to a spec; `wip batch` also applies it
+/// to a spec's JSON for a job's fingerprint.
+pub fn linear_solver_rule(
+    command_line: Option<LinearSolverKind>,
+    spec_option: Option<LinearSolverKind>,
+    spec_field: LinearSolverKind,
+) -> LinearSolverKind {
+    command_line.or(spec_option).unwrap_or(spec_field)
+}
+
 /// Choose the linear solver of a solve by one rule: the command line
 /// (`command_line`, `--linear-solver`) wins, then the spec's
 /// `solver.options.linear_solver`, then its `solver.linear_solver` (default
@@ -122,6 +135,7 @@ pub fn choose_linear_solver(
     .flatten()
     .collect();
     let (source, chosen) = named[0];
+    debug_assert_eq!(chosen, linear_solver_rule(command_line, option, field));
     spec.solver.linear_solver = chosen;
     // The field's default (builtin) disagrees with nothing unless written.
     let written_field = spec.raw.solver.linear_solver != LinearSolverKind::Builtin
