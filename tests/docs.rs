@@ -123,3 +123,43 @@ fn every_subcommand_is_in_the_readme() {
         );
     }
 }
+
+/// The text of the first block of `lang` after `heading` in the README.
+fn readme_block(heading: &str, lang: &str) -> String {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let section = &readme[readme.find(heading).unwrap_or_else(|| panic!("{heading}"))..];
+    let fence = format!("```{lang}\n");
+    let start = section
+        .find(&fence)
+        .unwrap_or_else(|| panic!("a {lang} block"))
+        + fence.len();
+    let end = start + section[start..].find("```").unwrap();
+    section[start..end].to_string()
+}
+
+#[test]
+fn the_readmes_library_snippet_names_real_crates_and_shows_a_compiled_example() {
+    let toml = readme_block("### As a library", "toml");
+    assert!(toml.starts_with("[dependencies]\n"), "{toml}");
+    let mut named = 0;
+    for line in toml.lines().skip(1).filter(|l| !l.starts_with('#')) {
+        let (name, rest) = line.split_once(" = ").unwrap_or_else(|| panic!("{line}"));
+        let path = rest
+            .split("path = \"/path/to/wip/")
+            .nth(1)
+            .and_then(|p| p.split('"').next())
+            .unwrap_or_else(|| panic!("{line}: a path into the checkout"));
+        let manifest = std::fs::read_to_string(root().join(path).join("Cargo.toml"))
+            .unwrap_or_else(|e| panic!("{line}: {path}/Cargo.toml: {e}"));
+        assert!(
+            manifest.contains(&format!("name = \"{name}\"")),
+            "{path} is not the crate {name}"
+        );
+        named += 1;
+    }
+    assert!(named >= 1, "{toml}");
+    // The code shown is the example cargo builds, so it compiles.
+    let example =
+        std::fs::read_to_string(root().join("crates/wip-plan/examples/plan_in_code.rs")).unwrap();
+    assert_eq!(readme_block("### As a library", "rust"), example);
+}

@@ -195,7 +195,8 @@ mod tests {
         let d = dir.path();
         std::fs::write(
             d.join("spec.json"),
-            r#"{"solver": {"linear_solver": "builtin", "options": {"linear_solver": "mumps"}}}"#,
+            r#"{"h": 0.1, "start": {"x": 0, "y": 0, "theta": 0}, "goal": {"t": 1, "x": 0.1, "y": 0, "theta": 0},
+                "solver": {"linear_solver": "builtin", "options": {"linear_solver": "mumps"}}}"#,
         )
         .unwrap();
         let plan = job(serde_json::json!({"kind": "plan", "output": "a", "spec": "spec.json"}));
@@ -207,7 +208,7 @@ mod tests {
         let loaded = |cli| {
             crate::inputs::load_spec(&d.join("spec.json"), None, cli)
                 .map(|s| s.solver.linear_solver)
-                .ok()
+                .unwrap()
         };
         for cli in [
             None,
@@ -215,7 +216,7 @@ mod tests {
             Some(LinearSolverKind::Builtin),
         ] {
             assert_eq!(
-                loaded(cli).map(LinearSolverKind::name),
+                Some(loaded(cli).name()),
                 solver(cli),
                 "the job's solve and its fingerprint agree ({cli:?})"
             );

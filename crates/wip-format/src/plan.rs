@@ -607,8 +607,8 @@ impl<S: Serialize> Plan<S> {
 
     /// Save the plan document to `path` atomically, by the rules of `wip
     /// plan -o` ([`crate::output::write_atomic`]): written to a temporary
-    /// file beside it, then renamed over it, so that `path` holds the old
-    /// document or the new one, never part of one.
+    /// file beside it (its missing folders made), then renamed over it, so
+    /// that `path` holds the old document or the new one, never part of one.
     pub fn save(&self, path: &std::path::Path) -> Result<(), crate::output::OutputError> {
         let mut bytes = self.to_json().into_bytes();
         bytes.push(b'\n');
@@ -647,9 +647,15 @@ mod tests {
         let mut bytes = Vec::new();
         plan.write_to(&mut bytes).unwrap();
         assert_eq!(bytes, std::fs::read(&path).unwrap());
-        // Into a folder that does not exist: an error, and nothing else changes.
-        assert!(plan.save(&dir.join("missing/p.json")).is_err());
+        // Under a file as if it were a folder: an error, and the file and
+        // the folder stay as they were.
+        let before = std::fs::read(&path).unwrap();
+        assert!(plan.save(&path.join("p.json")).is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), before);
         assert_eq!(std::fs::read_dir(dir).unwrap().count(), 1);
+        // A missing folder is made, as `wip plan -o` makes it.
+        plan.save(&dir.join("new/p.json")).unwrap();
+        assert_eq!(std::fs::read(dir.join("new/p.json")).unwrap(), before);
     }
 
     #[test]

@@ -1,17 +1,18 @@
 //! Where the robot can be at each node, bounded from the pinned positions:
-//! a step moves the robot's centre by at most `2 rw v_max` times its length
-//! (eq. (13): the displacement along the heading is `h rw (vφ1 + vφ2)`,
-//! with every wheel rate within `v_max`), so at node k the robot lies
-//! within `2 rw v_max h_max |k − j|` of a position pinned at node j, where
-//! `h_max` is the longest a step may last (`h`, or `h · max_scale` with a
-//! free final time).
+//! a step moves the robot's centre by at most its kinematics' top speed
+//! `c_f · 2 v_max` times its length (the displacement along the heading is
+//! `h c_f (vφ1 + vφ2)` with every wheel rate within `v_max`; `c_f` is `rw`
+//! with the paper's kinematics, `rw/2` rolling: `Params::body_velocity`),
+//! so at node k the robot lies within `2 c_f v_max h_max |k − j|` of a
+//! position pinned at node j, where `h_max` is the longest a step may last
+//! (`h`, or `h · max_scale` with a free final time).
 //!
 //! Distance rows that cannot bind anywhere in that region change nothing
-//! but the solve's cost: a disc no motion can come near (a huge one far
-//! away pulled all its rows into a screened solve, which then took 133
-//! iterations instead of 11, to a worse point), and a position tolerance
-//! larger than any distance the robot can be from its waypoint (999999 m
-//! never converged). The planner leaves them out of every solve and still
+//! but the solve's cost: a huge disc far from every reachable point would
+//! pull all its rows into a screened solve (many more iterations, and a
+//! worse point), and a position tolerance larger than any distance the
+//! robot can be from its waypoint leaves IPOPT a row with nothing to
+//! converge on. The planner leaves them out of every solve and still
 //! checks them at the answer.
 
 use crate::spec::{NodePose, Obstacle};
@@ -190,5 +191,35 @@ mod tests {
         // From the end pose, 1 m away and 10 steps off: 1 + 3.31 m and margins.
         let far = reach.farthest_from(0);
         assert!((4.31..4.32).contains(&far), "{far}");
+    }
+
+    #[test]
+    fn rolling_wheels_reach_half_as_far_as_the_papers_kinematics() {
+        let poses = [pose(0, 0.0), pose(10, 1.0)];
+        let rolling = Params {
+            kinematics: wip_model::Kinematics::Rolling,
+            ..Params::default()
+        };
+        let (paper, half) = (
+            Reach::new(&Params::default(), 50.0, &poses, 0.1, 10),
+            Reach::new(&rolling, 50.0, &poses, 0.1, 10),
+        );
+        // From the end pose, 1 m away and 10 steps off: 1 + 3.31 m with the
+        // paper's kinematics, 1 + 1.655 m rolling (margins aside).
+        let (far, near) = (paper.farthest_from(0), half.farthest_from(0));
+        assert!((2.655..2.665).contains(&near), "{near}");
+        assert!(
+            (far - 1.0 - 2.0 * (near - 1.0)).abs() < 0.02,
+            "{far} {near}"
+        );
+        // A disc whose edge is 1.2 m off the path at x = 0.5 is within the
+        // paper's reach at node 5 (1.655 m) and out of the rolling one's (0.83 m).
+        let disc = Obstacle {
+            x: 0.5,
+            y: 1.7,
+            radius: 0.5,
+        };
+        assert!(!paper.disc_out_of_reach(&disc, 0.0));
+        assert!(half.disc_out_of_reach(&disc, 0.0));
     }
 }

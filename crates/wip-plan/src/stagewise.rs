@@ -1,7 +1,8 @@
 //! The planner's NLP as a stage-wise OCP for the Riccati interior point of
 //! `wip-ocp`: node `k`'s state and control are stage `k`'s `(u, x)`, step
 //! `k`'s nine dynamics rows are stage `k`'s, the time scale of a free final
-//! time is a parameter of every step, and the distance rows fall to the stage
+//! time is a parameter of every step (with a scale per segment, of its
+//! segment's steps), and the distance rows fall to the stage
 //! of their first node (a chord's midpoint row reaches into the next node).
 //! Both solvers see the same functions: this is [`Transcription`]'s own
 //! evaluation, the objective scaled as IPOPT's `obj_scaling_factor` scales it.
@@ -92,6 +93,18 @@ pub fn stage_map(t: &Transcription) -> StageMap {
         for j in 0..nu {
             vars[l.control(k, j)] = VarRole::Stage { stage: k, index: j };
         }
+    }
+    // A time scale is a parameter of the steps it stretches: all of them,
+    // or with a scale per segment those of its segment.
+    let mut spans = std::collections::BTreeMap::<usize, (usize, usize)>::new();
+    for k in 0..n {
+        if let Some(v) = t.scale_of_step(k) {
+            let span = spans.entry(v).or_insert((k, k));
+            span.1 = k;
+        }
+    }
+    for (v, (first, last)) in spans {
+        vars[v] = VarRole::Parameter { first, last };
     }
     let mut dynamics_rows = vec![None; t.n_constraints()];
     for (r, row) in dynamics_rows

@@ -255,6 +255,11 @@ impl Transcription {
         self.dynamics.time_scale_indices()
     }
 
+    /// The index in `z` of the time scale step `k`'s length depends on, if any.
+    pub fn scale_of_step(&self, k: usize) -> Option<usize> {
+        self.dynamics.scale_of_step(k)
+    }
+
     /// The time scale at `z` (1 when the final time is fixed).
     pub fn time_scale(&self, z: &[f64]) -> f64 {
         self.time_scale_index().map_or(1.0, |i| z[i])

@@ -97,3 +97,40 @@ fn mu_init_experiment() {
         eprintln!("mu {mu}: total {total}");
     }
 }
+
+#[test]
+fn each_time_scale_of_a_per_segment_spec_is_a_parameter_of_its_segment_only() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = std::fs::read_to_string(root.join("min-time.json"))
+        .unwrap()
+        .replace("\"free\": true", "\"free\": \"per-segment\"");
+    let spec = Spec::from_json_str(&text, &root).unwrap();
+    let t = transcribe(&spec).unwrap();
+    let map = stage_map(&t);
+    let scales: Vec<usize> = t.time_scale_indices().collect();
+    assert_eq!(scales.len(), 4, "a scale per segment");
+    // The segments end at the waypoints (t = 2, 4, 6 s) and the goal (8 s): 40 steps each.
+    for (j, &v) in scales.iter().enumerate() {
+        assert_eq!(
+            map.vars[v],
+            wip_ocp::VarRole::Parameter {
+                first: 40 * j,
+                last: 40 * j + 39
+            },
+            "scale {j}"
+        );
+    }
+    let (status, obj, iters, _) = riccati(&spec);
+    let plan = solve(&spec, &PlanSettings::default(), None).unwrap();
+    eprintln!(
+        "per-segment min-time: riccati {status:?} {obj:.10e} in {iters} its; ipopt {:.10e} in {} its",
+        plan.objective, plan.iterations
+    );
+    // A non-convex problem: the two may stop at neighbouring local minima.
+    assert_eq!(status, Status::Solved);
+    assert!(
+        (obj - plan.objective).abs() <= 1e-2 * plan.objective,
+        "riccati {obj} against ipopt {}",
+        plan.objective
+    );
+}

@@ -5,7 +5,7 @@ use wip_track::reference::synthetic_reference;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
-        .unwrap_or_else(|| "synthetic-plan.json".into());
+        .unwrap_or_else(|| "out/synthetic-plan.json".into());
     let (h, n) = (0.05, 160);
     let r = synthetic_reference(wip_model::Params::default(), h, n)?;
     let mut doc: wip_format::Plan = wip_format::Plan::from_motion(
@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(dir) = std::path::Path::new(&path).parent() {
         std::fs::create_dir_all(dir)?;
     }
-    std::fs::write(&path, serde_json::to_string(&doc)?)?;
+    doc.save(std::path::Path::new(&path))?;
     println!("wrote {path}");
     Ok(())
 }
