@@ -137,6 +137,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.spec));
+    // The command line's linear solver wins over the spec's (one rule, said when they disagree).
+    let mut warnings = spec.warnings.clone();
+    warnings.extend(wip_plan::choose_linear_solver(
+        &mut spec,
+        settings.linear_solver,
+    ));
     // Every output is checked before the solve, against the inputs too.
     settings.apply(&mut spec);
     let params_file = match &spec.raw.params {
@@ -154,6 +160,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     let outs = PlanOutputs::new(&args, output.clone());
     outs.check(&inputs)?;
+    // Before any thread or buffer of the solve: a plan that cannot fit is refused with the figures.
+    wip_plan::check_memory(&spec).with_context(|| args.spec.display().to_string())?;
     // IPOPT opens its log by name: a name inside a private folder, which no
     // one else can replace; the log is then staged like the other outputs.
     let log_dir = match &args.ipopt_log {
@@ -169,38 +177,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             spec.params_defaulted.join(", ")
         );
     }
+    // Not progress: said even with --quiet.
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let interrupted = Arc::new(AtomicBool::new(false));
     let last_iterate = wip_plan::LastIterate::new();
-    {
-        let flag = interrupted.clone();
-        let last = last_iterate.clone();
-        let target = outs.targets(true).plan;
-        let motion = Motion::of(&spec);
-        // The first Ctrl-C stops the solve at the next check (its last iterate
-        // is saved as usual); a second one exits at once, saving the last
-        // accepted iterate if there is one. A second handler registration
-        // fails harmlessly (tests call run twice).
-        let _ = ctrlc::set_handler(move || {
-            if !flag.swap(true, Ordering::SeqCst) {
-                return;
-            }
-            let code = i32::from(EXIT_INTERRUPTED);
-            match last.get() {
-                Some((iteration, z)) => match motion.save(&target, iteration, &z) {
-                    Ok(()) => eprintln!(
-                        "interrupted twice: exiting now; the iterate of iteration {iteration} is \
-                         saved to {} (no multipliers, no diagnosis)",
-                        target.display()
-                    ),
-                    Err(e) => eprintln!("interrupted twice: exiting now; saving failed: {e:#}"),
-                },
-                None => eprintln!(
-                    "interrupted twice: exiting now, before IPOPT's first iteration: nothing saved"
-                ),
-            }
-            std::process::exit(code);
-        });
-    }
+    on_ctrl_c(&interrupted, &last_iterate, &spec, outs.targets(true).plan);
     let settings = PlanSettings {
         interrupt: Some(interrupted.clone()),
         last_iterate: Some(last_iterate),
@@ -236,8 +219,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 EXIT_NOT_CONVERGED
             }));
         }
-        // A spec field only IPOPT could judge (an option's value): named with its file, as the spec's other errors.
-        Err(e @ wip_plan::PlanError::Spec(_)) => {
+        // A spec field only IPOPT could judge (an option's value), or a plan
+        // too large for the memory: named with its file, as the spec's other errors.
+        Err(
+            e @ (wip_plan::PlanError::Spec(_)
+            | wip_plan::PlanError::NotEnoughMemory { .. }
+            | wip_plan::PlanError::OutOfMemory { .. }),
+        ) => {
             bar.finish_and_clear();
             anyhow::bail!("{}: {e}", args.spec.display())
         }
@@ -250,40 +238,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     targets.write(&plan, log_dir.as_ref().map(|d| d.path().join(IPOPT_LOG)))?;
     drop(log_dir);
     if !args.quiet || !plan.converged {
-        eprintln!(
-            "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
-            args.spec.display(),
-            plan.status,
-            plan.model,
-            plan.hessian.map_or("?", HessianKind::name),
-            plan.init.as_ref().map_or("?".into(), InitKind::to_text),
-            plan.objective,
-            plan.iterations,
-            plan.solve_seconds,
-            100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
-            plan.max_dynamics_residual
-        );
-        if let Some(s) = plan.screening {
-            eprintln!(
-                "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",
-                s.rows_solved,
-                s.rows_all,
-                s.rounds,
-                if s.rounds == 1 { "" } else { "s" },
-                if plan.converged {
-                    "; the plan satisfies all of them"
-                } else {
-                    ""
-                }
-            );
-        }
-        if let Some(scale) = plan.time_scale {
-            eprintln!(
-                "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",
-                plan.duration(),
-                plan.h
-            );
-        }
+        print_summary(&args.spec, &plan);
         eprintln!("written: {}", targets.names());
     }
     if !plan.converged {
@@ -297,6 +252,72 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(EXIT_NOT_CONVERGED)
     })
+}
+
+/// The solve's summary on the standard error: its outcome and figures, the
+/// screening of the obstacle rows, the free final time.
+fn print_summary(spec: &Path, plan: &wip_plan::Plan) {
+    eprintln!(
+        "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
+        spec.display(),
+        plan.status,
+        plan.model,
+        plan.hessian.map_or("?", HessianKind::name),
+        plan.init.as_ref().map_or("?".into(), InitKind::to_text),
+        plan.objective,
+        plan.iterations,
+        plan.solve_seconds,
+        100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
+        plan.max_dynamics_residual
+    );
+    if let Some(s) = &plan.screening {
+        eprintln!(
+            "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",
+            s.rows_solved,
+            s.rows_all,
+            s.rounds,
+            if s.rounds == 1 { "" } else { "s" },
+            if plan.converged {
+                "; the plan satisfies all of them"
+            } else {
+                ""
+            }
+        );
+        if s.rows_out_of_reach > 0 {
+            let discs: Vec<String> = s
+                .discs_out_of_reach
+                .iter()
+                .map(|j| format!("obstacles[{j}]"))
+                .collect();
+            eprintln!(
+                "{} rows out of reach were left out of the solve{}: no motion within the bounds can make them bind",
+                s.rows_out_of_reach,
+                if discs.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", discs.join(", "))
+                }
+            );
+        }
+    }
+    if !plan.segments.is_empty() {
+        let scales: Vec<String> = plan
+            .segments
+            .iter()
+            .map(|s| format!("{:.6}", s.time_scale))
+            .collect();
+        eprintln!(
+            "free final time by segment: time scales {}, final time {:.6} s",
+            scales.join(", "),
+            plan.duration()
+        );
+    } else if let Some(scale) = plan.time_scale {
+        eprintln!(
+            "free final time: time scale {scale:.6}, final time {:.6} s (steps of {:.6} s)",
+            plan.duration(),
+            plan.h
+        );
+    }
 }
 
 /// `--check-derivatives`: compare the exact derivatives with finite
@@ -341,65 +362,47 @@ fn check_derivatives(spec: &mut Spec, settings: &PlanSettings) -> anyhow::Result
     })
 }
 
-/// What a plan of a bare iterate needs from the spec (for the second Ctrl-C,
-/// which saves the last iterate without waiting for the solver).
-struct Motion {
-    params: wip_model::Params,
-    bounds: wip_plan::Bounds,
-    h: f64,
-    n_steps: usize,
-    model: Formulation,
-    hessian: HessianKind,
-    init: InitKind,
-    waypoints: Vec<wip_plan::NodePose>,
+/// The first Ctrl-C stops the solve at the next check (its last iterate is
+/// saved as usual); a second one exits at once, saving the last accepted
+/// iterate to `target` if there is one. A second handler registration
+/// fails harmlessly (tests call `run` twice).
+fn on_ctrl_c(
+    interrupted: &Arc<AtomicBool>,
+    last_iterate: &wip_plan::LastIterate,
+    spec: &Spec,
+    target: PathBuf,
+) {
+    let flag = interrupted.clone();
+    let last = last_iterate.clone();
+    let spec = spec.clone();
+    let _ = ctrlc::set_handler(move || {
+        if !flag.swap(true, Ordering::SeqCst) {
+            return;
+        }
+        let code = i32::from(EXIT_INTERRUPTED);
+        match last.get() {
+            Some((iteration, z)) => match save_iterate(&spec, &target, iteration, &z) {
+                Ok(()) => eprintln!(
+                    "interrupted twice: exiting now; the iterate of iteration {iteration} is \
+                     saved to {} (no multipliers, no diagnosis)",
+                    target.display()
+                ),
+                Err(e) => eprintln!("interrupted twice: exiting now; saving failed: {e:#}"),
+            },
+            None => eprintln!(
+                "interrupted twice: exiting now, before IPOPT's first iteration: nothing saved"
+            ),
+        }
+        std::process::exit(code);
+    });
 }
 
-impl Motion {
-    fn of(spec: &Spec) -> Motion {
-        Motion {
-            params: spec.params,
-            bounds: spec.bounds,
-            h: spec.h,
-            n_steps: spec.n_steps,
-            model: spec.model,
-            hessian: spec.hessian,
-            init: spec.init.clone(),
-            waypoints: spec.poses.clone(),
-        }
-    }
-
-    /// Write the iterate `z` of `iteration` as a plan marked not converged.
-    fn save(&self, target: &Path, iteration: usize, z: &[f64]) -> anyhow::Result<()> {
-        let layout = wip_model::layout::Layout::new(self.n_steps);
-        anyhow::ensure!(z.len() == layout.n_vars(), "the iterate has the wrong size");
-        let (states, controls) = layout.unpack(z);
-        let mut plan: wip_format::Plan = wip_format::Plan::from_motion(
-            "interrupted",
-            self.params,
-            self.bounds,
-            self.h,
-            states,
-            controls,
-        );
-        plan.converged = false;
-        plan.message = format!(
-            "interrupted twice: the iterate of IPOPT's iteration {iteration}, saved at once \
-             without the solver's final record (no multipliers, no diagnosis)"
-        );
-        plan.iterations = iteration;
-        plan.solve_seconds = f64::NAN;
-        plan.function_seconds = f64::NAN;
-        plan.model = self.model;
-        plan.hessian = Some(self.hessian);
-        plan.init = Some(self.init.clone());
-        plan.waypoints = self.waypoints.clone();
-        plan.versions = wip_format::Versions {
-            wip: env!("CARGO_PKG_VERSION").into(),
-            ipopt: ipopt::ipopt_version().into(),
-        };
-        write_atomic(target, serde_json::to_string_pretty(&plan)?.as_bytes())?;
-        Ok(())
-    }
+/// Write the iterate `z` of `iteration` as a plan marked not converged (the
+/// second Ctrl-C: without waiting for the solver).
+fn save_iterate(spec: &Spec, target: &Path, iteration: usize, z: &[f64]) -> anyhow::Result<()> {
+    let plan = wip_plan::iterate_plan(spec, iteration, z)?;
+    write_atomic(target, serde_json::to_string_pretty(&plan)?.as_bytes())?;
+    Ok(())
 }
 
 /// The file name IPOPT writes its log to, inside a private folder.

@@ -89,7 +89,8 @@ pub fn named_files(spec: &Value, dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-/// A spec with a job's overrides; `linear_solver` replaces the spec's.
+/// A spec with a job's overrides and its linear solver chosen by the
+/// planner's rule (`linear_solver`, the command line's, first).
 pub fn load_spec(
     path: &Path,
     overrides: Option<&Map<String, Value>>,
@@ -111,9 +112,8 @@ pub fn load_spec(
             })?
         }
     };
-    if let Some(l) = linear_solver {
-        spec.solver.linear_solver = l;
-    }
+    // The planner's one rule: the command line's solver wins over the spec's.
+    wip_plan::choose_linear_solver(&mut spec, linear_solver);
     Ok(spec)
 }
 

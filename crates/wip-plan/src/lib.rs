@@ -27,37 +27,55 @@ mod derivcheck;
 mod diagnose;
 mod distance;
 mod error;
+mod gaps;
+mod headings;
 mod horizon;
 mod init;
+mod ipopt_options;
+mod iterate;
+mod memory;
 mod plan;
+mod raw;
+mod reach;
+mod segmented;
 mod solve;
 mod spec;
 mod stagewise;
 mod transcription;
 mod verify;
 mod warm;
+mod warnings;
 
 pub use builder::SpecBuilder;
 pub use derivcheck::{check as check_derivatives, DerivativeCheck, WorstEntry};
 pub use distance::{DistanceRow, DistanceRows, PathPoint, RowKind};
 pub use error::{PlanError, SpecError};
+pub use gaps::NarrowGap;
 pub use horizon::{
     one_closed_loop, CoarseTail, Horizon, HorizonSolve, HorizonSolver, HorizonSpec, StepBudget,
 };
+pub use ipopt_options::{
+    allowed_option, option_value, options_table, range_text, AllowedOption, Limit, OptionKind,
+    ALLOWED_OPTIONS, REFUSAL_REASONS,
+};
+pub use iterate::iterate_plan;
+pub use memory::{check_memory, memory_room, MemoryEstimate, MemoryLimit, MemoryRoom};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
-    objective_scale, solve, solve_from, solver_options, solver_setup, transcribe, LastIterate,
-    PlanSettings, SolverSetup, IN_MEMORY, MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
+    choose_linear_solver, linear_solver_rule, objective_scale, solve, solve_from, solver_options,
+    solver_setup, transcribe, LastIterate, PlanSettings, SolverSetup, IN_MEMORY,
+    MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
 };
 pub use spec::{
-    check_solver_options, check_time_limit, ipopt_number, IPOPT_INTEGER_OPTIONS,
-    LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING, MAX_TIME_LIMIT, REFUSED_OPTIONS,
+    check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,
+    MAX_OBSTACLES, MAX_TIME_LIMIT, WEIGHT_RANGE,
 };
 pub use spec::{
-    Bounds, Formulation, HessianKind, InitKind, LinearSolverKind, NodePose, ObjectiveWeights,
-    Obstacle, ParamsSource, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Spec, Timing,
-    GRID_TOLERANCE, MAX_STEPS,
+    Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,
+    NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
+    RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use stagewise::{stage_map, StagewiseNlp};
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};
+pub use warnings::{SolverSource, SpecWarning};

@@ -5,9 +5,11 @@ use crate::diagnose;
 use crate::distance::DistanceRows;
 use crate::error::PlanError;
 use crate::init;
+pub use crate::iterate::LastIterate;
 use crate::plan::{push_history, History, Multipliers, Plan, Versions, PLAN_FORMAT};
 use crate::spec::{Formulation, HessianKind, InitKind, LinearSolverKind, Spec};
 use crate::transcription::{Transcription, INF};
+use crate::warnings::SpecWarning;
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use std::path::Path;
 use wip_model::Model;
@@ -40,40 +42,6 @@ pub struct PlanSettings {
     pub ipopt_log: Option<std::path::PathBuf>,
 }
 
-/// The last accepted iterate of a running solve (its iteration number and
-/// the NLP vector `z`), shared with another thread.
-#[derive(Debug, Clone, Default)]
-pub struct LastIterate(std::sync::Arc<std::sync::Mutex<Option<Iterate>>>);
-
-/// An iteration number and its NLP vector `z`.
-type Iterate = (usize, Vec<f64>);
-
-impl LastIterate {
-    /// Nothing recorded yet.
-    pub fn new() -> LastIterate {
-        LastIterate::default()
-    }
-
-    /// The iteration number and `z` of the last accepted iterate, if any
-    /// (`None` as well while the solver thread is writing it).
-    pub fn get(&self) -> Option<(usize, Vec<f64>)> {
-        self.0.try_lock().ok().and_then(|g| g.clone())
-    }
-
-    fn set(&self, iteration: usize, z: &[f64]) {
-        if let Ok(mut g) = self.0.lock() {
-            match g.as_mut() {
-                Some((i, v)) => {
-                    *i = iteration;
-                    v.clear();
-                    v.extend_from_slice(z);
-                }
-                None => *g = Some((iteration, z.to_vec())),
-            }
-        }
-    }
-}
-
 /// What a solve is set up with: IPOPT's options and the wall-clock limit,
 /// both checked (the limit converted to a `Duration` without overflow).
 #[derive(Debug, Clone)]
@@ -89,17 +57,19 @@ pub struct SolverSetup {
 /// for specs whose solver settings were changed after validation.
 pub fn solver_setup(spec: &Spec, warm: bool, print_level: i32) -> Result<SolverSetup, PlanError> {
     crate::spec::check_solver_options(&spec.solver.options)?;
-    let time_limit =
-        match spec.solver.time_limit {
-            Some(t) => {
-                crate::spec::check_time_limit(t)
-                    .map_err(|m| crate::SpecError::field("solver.time_limit", m))?;
-                Some(std::time::Duration::try_from_secs_f64(t).map_err(|e| {
-                    crate::SpecError::field("solver.time_limit", format!("{t} s: {e}"))
-                })?)
-            }
-            None => None,
-        };
+    let time_limit = match spec.solver.time_limit {
+        Some(t) => {
+            crate::spec::check_time_limit(t)
+                .map_err(|m| crate::SpecError::field("solver.time_limit", m))?;
+            Some(std::time::Duration::try_from_secs_f64(t).map_err(|e| {
+                crate::SpecError::field(
+                    "solver.time_limit",
+                    format!("{} s: {e}", wip_format::num::given(t)),
+                )
+            })?)
+        }
+        None => None,
+    };
     Ok(SolverSetup {
         options: solver_options(spec, warm, print_level)?,
         time_limit,
@@ -121,10 +91,65 @@ impl PlanSettings {
         if let Some(t) = self.time_limit {
             spec.solver.time_limit = Some(t);
         }
-        if let Some(l) = self.linear_solver {
-            spec.solver.linear_solver = l;
-        }
+        choose_linear_solver(spec, self.linear_solver);
     }
+}
+
+/// The linear solver of one rule, from where it may be named: the command
+/// line (`--linear-solver`) wins, then the spec's `solver.options.linear_solver`,
+/// then its `solver.linear_solver` (whose default is `builtin`).
+/// [`choose_linear_solver`] applies it to a spec; `wip batch` also applies it
+/// to a spec's JSON for a job's fingerprint.
+pub fn linear_solver_rule(
+    command_line: Option<LinearSolverKind>,
+    spec_option: Option<LinearSolverKind>,
+    spec_field: LinearSolverKind,
+) -> LinearSolverKind {
+    command_line.or(spec_option).unwrap_or(spec_field)
+}
+
+/// Choose the linear solver of a solve by one rule: the command line
+/// (`command_line`, `--linear-solver`) wins, then the spec's
+/// `solver.options.linear_solver`, then its `solver.linear_solver` (default
+/// `builtin`). Leaves the spec naming only the choice (in
+/// `solver.linear_solver`; `solver.options.linear_solver` removed) and
+/// returns a warning when two of them named different solvers.
+pub fn choose_linear_solver(
+    spec: &mut Spec,
+    command_line: Option<LinearSolverKind>,
+) -> Option<SpecWarning> {
+    use crate::warnings::SolverSource;
+    let option = spec
+        .solver
+        .options
+        .remove("linear_solver")
+        .and_then(|v| v.as_str().and_then(LinearSolverKind::from_name));
+    let field = spec.solver.linear_solver;
+    // In order of precedence; the spec's field counts only when it names one.
+    let named: Vec<(SolverSource, LinearSolverKind)> = [
+        command_line.map(|k| (SolverSource::CommandLine, k)),
+        option.map(|k| (SolverSource::SpecOption, k)),
+        Some((SolverSource::SpecField, field)),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let (source, chosen) = named[0];
+    debug_assert_eq!(chosen, linear_solver_rule(command_line, option, field));
+    spec.solver.linear_solver = chosen;
+    // The field's default (builtin) disagrees with nothing unless written.
+    let written_field = spec.raw.solver.linear_solver != LinearSolverKind::Builtin
+        || field != LinearSolverKind::Builtin;
+    let ignored: Vec<(SolverSource, LinearSolverKind)> = named[1..]
+        .iter()
+        .copied()
+        .filter(|&(s, k)| k != chosen && (s != SolverSource::SpecField || written_field))
+        .collect();
+    (!ignored.is_empty()).then_some(SpecWarning::LinearSolverDisagrees {
+        chosen,
+        source,
+        ignored,
+    })
 }
 
 /// Warm-start values: the primal point and, when the plan has all of them,
@@ -142,35 +167,55 @@ fn warm_from_plan<S>(
         path: origin.to_path_buf(),
         message,
     };
-    // With a free final time the plan's step may be any s·h with s in the
-    // spec's range; with a fixed one it must be the spec's h.
-    let scale = plan.h / spec.h;
+    // With a free final time the plan's steps may be any s·h with s in the
+    // spec's range (per segment, when the spec times its segments apart);
+    // with a fixed one they must be the spec's h.
     let (lo, hi) = spec.time_scale.unwrap_or((1.0, 1.0));
-    let fits = scale >= lo * (1.0 - 1e-12) && scale <= hi * (1.0 + 1e-12);
-    if plan.n_steps != spec.n_steps || !fits {
+    let fits = |scale: f64| scale >= lo * (1.0 - 1e-12) && scale <= hi * (1.0 + 1e-12);
+    let scales: Option<Vec<f64>> = if plan.segments.is_empty() {
+        Some(vec![plan.h / spec.h; spec.time_segments.len().max(1)])
+    } else {
+        let same = plan
+            .segments
+            .iter()
+            .map(|s| s.steps)
+            .eq(spec.time_segments.iter().map(|r| r.len()));
+        same.then(|| plan.segments.iter().map(|s| s.h / spec.h).collect())
+    };
+    let scales = scales.filter(|v| v.iter().all(|&s| fits(s)));
+    let Some(scales) = scales.filter(|_| plan.n_steps == spec.n_steps) else {
         let steps = match spec.time_scale {
+            Some((lo, hi)) if spec.time_segments.len() > 1 => format!(
+                "steps of s_j·h with h = {} s and each segment's s_j in [{lo}, {hi}]",
+                spec.h
+            ),
             Some((lo, hi)) => format!("steps of s·h with h = {} s and s in [{lo}, {hi}]", spec.h),
             None => format!("steps of h = {} s", spec.h),
         };
+        let plan_steps = if plan.segments.is_empty() {
+            format!("steps of h = {} s", plan.h)
+        } else {
+            format!("steps in {} segments timed apart", plan.segments.len())
+        };
         return Err(err(format!(
-            "the plan has N = {} steps of h = {} s, the spec N = {} {steps}",
-            plan.n_steps, plan.h, spec.n_steps
+            "the plan has N = {} {plan_steps}, the spec N = {} {steps}",
+            plan.n_steps, spec.n_steps
         )));
-    }
+    };
     let layout = spec.layout();
     let mut z = layout.pack(&plan.states, &plan.controls);
     if spec.time_scale.is_some() {
-        z.push(scale.clamp(lo, hi));
+        z.extend(scales.iter().map(|s| s.clamp(lo, hi)));
     }
     let Some(m) = plan.multipliers.as_ref().filter(|m| {
         m.dynamics.len() == layout.n_rows()
             && m.bound_lower.len() == m.bound_upper.len()
-            && m.bound_lower.len().abs_diff(z.len()) <= 1
+            && m.bound_lower.len() >= layout.n_vars()
     }) else {
         return Ok((z, None));
     };
-    // A plan of the other timing has one bound multiplier more or fewer
-    // (the time scale's): start it at zero, or drop it.
+    // A plan of another timing has other time scales' bound multipliers
+    // after the states' and controls': start the spec's at zero, or drop them.
     let resized = |v: &[f64]| {
         let mut v = v.to_vec();
         v.resize(z.len(), 0.0);
@@ -180,7 +225,7 @@ fn warm_from_plan<S>(
         model,
         plan.h,
         spec.n_steps,
-        &z,
+        &z[..layout.n_vars()],
         &m.dynamics,
         plan.model,
         spec.model,
@@ -277,7 +322,7 @@ fn transcribe_from<S>(
         (None, InitKind::Interpolate) => (init::interpolate(&initial_timing(spec)), None),
         (None, InitKind::Consistent) => (init::consistent(&initial_timing(spec), &model), None),
         (None, InitKind::Plan(path)) => {
-            warm_from_plan(spec, &model, &wip_format::read_plan(path)?, path)?
+            warm_from_plan(spec, &model, &wip_format::read_plan_any_steps(path)?, path)?
         }
     };
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
@@ -299,7 +344,7 @@ fn transcribe_from<S>(
                 .unwrap_or_default();
             DistanceRows::near(spec, &x0, margin, &active)
         }
-        None => DistanceRows::new(spec),
+        None => DistanceRows::needed(spec),
     };
     let warm = warm.map(|(z_l, z_u, mut lambda)| {
         let rows = distance.restrict(&lambda[dynamics_rows..]);
@@ -379,24 +424,10 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         o = o.warm_start(true);
     }
     for (name, value) in &spec.solver.options {
-        o = match value {
-            serde_json::Value::String(s) => o.raw(name.as_str(), s.as_str()),
-            serde_json::Value::Number(n) => match crate::spec::ipopt_number(name, n) {
-                Ok(v) => o.raw(name.as_str(), v),
-                Err(m) => {
-                    return Err(PlanError::Spec(crate::SpecError::field(
-                        format!("solver.options.{name}"),
-                        m,
-                    )))
-                }
-            },
-            other => {
-                return Err(PlanError::Spec(crate::SpecError::field(
-                    format!("solver.options.{name}"),
-                    format!("must be a string or a number, got {other}"),
-                )))
-            }
-        };
+        let value = crate::ipopt_options::option_value(name, value).map_err(|m| {
+            PlanError::Spec(crate::SpecError::field(format!("solver.options.{name}"), m))
+        })?;
+        o = o.raw(name.as_str(), value);
     }
     Ok(o)
 }
@@ -460,6 +491,7 @@ fn solve_impl<S>(
         Ok(())
     };
     stopped_before_start(&spec)?;
+    crate::memory::check_memory(&spec)?;
     let screen =
         (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
     let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), screen)?;
@@ -590,13 +622,13 @@ fn solve_impl<S>(
         nlp.warm = warm;
     };
     let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
+    let rows_out_of_reach = all_rows.rows().iter().filter(|r| r.out_of_reach).count();
     if solution.status == ipopt::SolveStatus::InvalidOption && solution.iterations == 0 {
         // IPOPT took an option's value but could not use it (a linear solver
         // that is not installed): bad input, not a failed solve.
         return Err(PlanError::Spec(crate::SpecError::field(
             "solver",
-            "IPOPT took the options but could not start with them (status Invalid_Option, \
-             its own message is above): check `solver.options`",
+            invalid_option_message(&options),
         )));
     }
     // A screened solve stopped between its rounds has rows it did not satisfy.
@@ -606,7 +638,7 @@ fn solve_impl<S>(
     let (states, controls) = nlp.layout.unpack(z);
     let (residuals, max_dynamics_residual, max_bound_violation) = violations(&nlp, z);
     // The true step: `s·h` with a free final time.
-    let step = nlp.step_length(z);
+    let grid = crate::iterate::Grid::of(&spec, z);
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
@@ -623,26 +655,16 @@ fn solve_impl<S>(
         model: spec.model,
         hessian: Some(spec.hessian),
         init: Some(spec.init.clone()),
-        h: step,
-        time_scale: spec.time_scale.map(|_| nlp.time_scale(z)),
+        h: grid.h,
+        time_scale: grid.time_scale,
         n_steps: n,
         params: spec.params,
         bounds: spec.bounds,
-        t: (0..=n).map(|k| k as f64 * step).collect(),
+        waypoints: grid.waypoints(&spec),
+        t: grid.t,
+        segments: grid.segments,
         states,
         controls,
-        waypoints: spec
-            .poses
-            .iter()
-            .map(|p| crate::NodePose {
-                t: if spec.time_scale.is_some() {
-                    p.node as f64 * step
-                } else {
-                    p.t
-                },
-                ..*p
-            })
-            .collect(),
         obstacles: spec.obstacles.clone(),
         robot_radius: (!spec.obstacles.is_empty()).then_some(spec.robot_radius),
         multipliers: Some(Multipliers {
@@ -653,10 +675,12 @@ fn solve_impl<S>(
                 .distance
                 .expand(&solution.lambda[nlp.n_dynamics_rows()..]),
         }),
-        screening: screen.map(|_| wip_format::Screening {
+        screening: (screen.is_some() || rows_out_of_reach > 0).then(|| wip_format::Screening {
             rows_solved: nlp.distance.n_rows(),
             rows_all: all_rows.n_rows(),
             rounds,
+            rows_out_of_reach,
+            discs_out_of_reach: spec.discs_out_of_reach.clone(),
         }),
         max_dynamics_residual,
         max_bound_violation,
@@ -678,6 +702,30 @@ fn solve_impl<S>(
     Ok(plan)
 }
 
+/// The message of a solve IPOPT refused to start with `options` (status
+/// `Invalid_Option`): IPOPT says why on its console, which it prints only
+/// at a print level above 0.
+fn invalid_option_message(options: &Options) -> String {
+    let print_level = options
+        .ipopt_options()
+        .into_iter()
+        .rev()
+        .find(|(name, _)| name == "print_level")
+        .map_or(0, |(_, v)| match v {
+            ipopt::OptionValue::Int(l) => l,
+            _ => 0,
+        });
+    let why = if print_level > 0 {
+        "its own message is above"
+    } else {
+        "IPOPT says why with `--print-level 1` or more"
+    };
+    format!(
+        "IPOPT took the options but could not start with them (status Invalid_Option; \
+         {why}): check `solver.options`"
+    )
+}
+
 /// Why an unconverged solve stopped, in words: the time limit, an interrupt, or IPOPT's status.
 fn stop_reason(
     spec: &Spec,
@@ -688,7 +736,7 @@ fn stop_reason(
     if timed_out {
         format!(
             "time limit of {} s reached",
-            spec.solver.time_limit.unwrap_or_default()
+            wip_format::num::given(spec.solver.time_limit.unwrap_or_default())
         )
     } else if interrupted {
         "interrupted".into()
@@ -713,6 +761,7 @@ fn recorded_options(options: &Options) -> Vec<(String, String)> {
 /// An error of the solver, naming the spec's field when an invalid option came from the spec.
 fn solver_error(spec: &Spec, e: ipopt::SolveError) -> PlanError {
     match &e {
+        ipopt::SolveError::OutOfMemory { what } => PlanError::OutOfMemory { what: what.clone() },
         ipopt::SolveError::InvalidOption { name, .. } if spec.solver.options.contains_key(name) => {
             PlanError::Spec(crate::SpecError::field(
                 format!("solver.options.{name}"),
@@ -745,4 +794,18 @@ fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
 /// IPOPT's status in plain words.
 pub fn status_words(s: &ipopt::SolveStatus) -> String {
     s.describe().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_invalid_option_message_points_above_only_when_ipopt_printed_there() {
+        let silent = invalid_option_message(&Options::new());
+        assert!(!silent.contains("above"), "{silent}");
+        assert!(silent.contains("--print-level"), "{silent}");
+        let loud = invalid_option_message(&Options::new().raw("print_level", 5));
+        assert!(loud.contains("its own message is above"), "{loud}");
+    }
 }

@@ -1,16 +1,19 @@
-//! The waypoint spec: what the user writes (JSON), and its validated form.
+//! The waypoint spec's validated form.
 //!
-//! A spec is parsed in two stages. [`RawSpec`] mirrors the JSON exactly
-//! (unknown fields are rejected, every field is named in errors); [`Spec`] is
-//! the checked problem: node indices for every waypoint, headings in radians,
+//! A spec is parsed in two stages. [`RawSpec`] (`crate::raw`) mirrors the
+//! JSON exactly (unknown fields are rejected, every field is named in
+//! errors); [`Spec`] is the checked problem: node indices for every waypoint, headings in radians,
 //! parameters loaded, bounds checked against the start and goal, and the
 //! obviously impossible rejected before any solve.
 
 use crate::error::SpecError;
-use serde::de::{self, MapAccess, Visitor};
-use serde::{Deserialize, Deserializer, Serialize};
-use std::path::{Path, PathBuf};
-use wip_format::num::{grid_time, short};
+use crate::raw::{bare_message, TRAILING};
+pub use crate::raw::{
+    parse_raw, FreeTiming, HeadingWinding, LinearSolverKind, ObjectiveWeights, ParamsSource,
+    RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Timing,
+};
+use std::path::Path;
+use wip_format::num::{given, grid_time, short};
 pub use wip_format::{Bounds, HessianKind, InitKind, NodePose, Obstacle, Tolerance};
 pub use wip_model::Formulation;
 use wip_model::{Kinematics, ModelError, ParamOverrides, Params};
@@ -25,169 +28,29 @@ pub const MAX_STEPS: usize = 200_000;
 pub const MAX_COORDINATE: f64 = 1e6;
 /// Largest `|θ|` (rad) of a pinned pose (headings are continuous, so many turns are allowed).
 pub const MAX_HEADING: f64 = 1e6;
+/// Most obstacles a spec may have: each adds `2N + 1` rows to the NLP
+/// (20,000 discs took 6.7 GB before an allocation failed).
+pub const MAX_OBSTACLES: usize = 1000;
+/// The range of a positive objective weight (`objective.effort`,
+/// `objective.time`; either may be 0): beyond it the objective loses its
+/// scale (an effort weight of 1e-300 made IPOPT stop at 1.9 times the
+/// optimal effort; 1e308 overflowed the objective to infinity).
+pub const WEIGHT_RANGE: (f64, f64) = (1e-6, 1e6);
 /// Largest time limit (s) of a solve, `solver.time_limit` or `--time-limit`: about 11.6 days.
 pub const MAX_TIME_LIMIT: f64 = 1e6;
-
-/// Raw IPOPT options a spec may not set, and why: each would make the solver
-/// read or write a file of its own choosing, outside the tool's checked,
-/// atomic inputs and outputs, or load a library into the process.
-pub const REFUSED_OPTIONS: &[(&str, &str)] = &[
-    (
-        "output_file",
-        "it makes IPOPT write a file of its own, not atomically and unchecked; \
-         `wip plan --ipopt-log FILE` writes IPOPT's log as a checked, atomic output",
-    ),
-    (
-        "file_print_level",
-        "it only sets the level of `output_file`, which is refused",
-    ),
-    (
-        "option_file_name",
-        "it makes IPOPT read options from another file; give them in `solver.options`",
-    ),
-    (
-        "hsllib",
-        "it makes IPOPT load a shared library of that name into the process",
-    ),
-    (
-        "pardisolib",
-        "it makes IPOPT load a shared library of that name into the process",
-    ),
-];
 
 /// The linear solvers `solver.options.linear_solver` may name (the ones installed).
 pub const LINEAR_SOLVER_NAMES: &[&str] = &["builtin", "mumps"];
 
-/// IPOPT 3.11.9's integer options (sorted; from its source, tag
-/// `releases/3.11.9`: every `Add…IntegerOption`). A number in
-/// `solver.options` reaches IPOPT as an integer for these and as a real
-/// number for any other name, so that `"obj_scaling_factor": 100` and
-/// `"max_iter": 500.0` both mean what they say.
-pub const IPOPT_INTEGER_OPTIONS: &[&str] = &[
-    "accept_after_max_steps",
-    "acceptable_iter",
-    "adaptive_mu_kkterror_red_iters",
-    "debug_print_level",
-    "derivative_test_first_index",
-    "file_print_level",
-    "filter_reset_trigger",
-    "inexact_desired_pd_residual_iter",
-    "inexact_normal_max_iter",
-    "inexact_regularization_ls_count_trigger",
-    "limited_memory_max_history",
-    "limited_memory_max_skipping",
-    "ma57_block_size",
-    "ma57_node_amalgamation",
-    "ma57_pivot_order",
-    "ma57_small_pivot_flag",
-    "ma77_buffer_lpage",
-    "ma77_buffer_npage",
-    "ma77_file_size",
-    "ma77_maxstore",
-    "ma77_nemin",
-    "ma77_print_level",
-    "ma86_nemin",
-    "ma86_print_level",
-    "ma97_nemin",
-    "ma97_print_level",
-    "max_filter_resets",
-    "max_iter",
-    "max_refinement_steps",
-    "max_resto_iter",
-    "max_soc",
-    "max_soft_resto_iters",
-    "min_refinement_steps",
-    "mumps_mem_percent",
-    "mumps_permuting_scaling",
-    "mumps_pivot_order",
-    "mumps_scaling",
-    "num_linear_variables",
-    "pardiso_iter_coarse_size",
-    "pardiso_iter_max_levels",
-    "pardiso_iter_max_row_fill",
-    "pardiso_max_droptol_corrections",
-    "pardiso_max_iter",
-    "pardiso_max_iterative_refinement_steps",
-    "pardiso_msglvl",
-    "pardiso_out_of_core_power",
-    "print_frequency_iter",
-    "print_level",
-    "quality_function_max_section_steps",
-    "watchdog_shortened_iter_trigger",
-    "watchdog_trial_iter_max",
-    "wsmp_max_iter",
-    "wsmp_num_threads",
-    "wsmp_ordering_option",
-    "wsmp_ordering_option2",
-    "wsmp_scaling",
-    "wsmp_write_matrix_iteration",
-];
-
-/// The value IPOPT gets for the number `n` given as option `name`: an
-/// integer for [`IPOPT_INTEGER_OPTIONS`] (refused unless whole and within 32
-/// bits), else a real number.
-pub fn ipopt_number(name: &str, n: &serde_json::Number) -> Result<ipopt::OptionValue, String> {
-    if IPOPT_INTEGER_OPTIONS.binary_search(&name).is_ok() {
-        let whole = n.as_i64().or_else(|| {
-            n.as_f64()
-                .filter(|v| v.fract() == 0.0 && v.abs() < 1e18)
-                .map(|v| v as i64)
-        });
-        match whole {
-            Some(i) => i32::try_from(i)
-                .map(ipopt::OptionValue::Int)
-                .map_err(|_| format!("integer {n} is out of range (IPOPT's integers are 32-bit)")),
-            None => Err(format!("IPOPT's `{name}` is an integer option: got {n}")),
-        }
-    } else {
-        Ok(ipopt::OptionValue::Num(n.as_f64().unwrap_or(f64::NAN)))
-    }
-}
-
-/// Check the raw IPOPT options of a spec: none of [`REFUSED_OPTIONS`], a
-/// linear solver that is installed, strings or numbers only.
+/// Check the raw IPOPT options of a spec against the allow-list
+/// ([`crate::ALLOWED_OPTIONS`]): each name accepted, each value of its type
+/// and within its range.
 pub fn check_solver_options(
     options: &serde_json::Map<String, serde_json::Value>,
 ) -> Result<(), SpecError> {
     for (name, value) in options {
-        let field = format!("solver.options.{name}");
-        if let Some((_, why)) = REFUSED_OPTIONS.iter().find(|(n, _)| n == name) {
-            // The recorded options of a plan hold `option_file_name` = "" (read no file): harmless.
-            let harmless = name == "option_file_name" && value.as_str() == Some("");
-            if !harmless {
-                return Err(SpecError::field(
-                    field,
-                    format!("the IPOPT option `{name}` is not accepted in a spec: {why}"),
-                ));
-            }
-        }
-        match value {
-            serde_json::Value::Number(n) => {
-                ipopt_number(name, n).map_err(|m| SpecError::field(field.clone(), m))?;
-            }
-            serde_json::Value::String(_) => {}
-            other => {
-                return Err(SpecError::field(
-                    field,
-                    format!("must be a string or a number, got {other}"),
-                ))
-            }
-        }
-        if name == "linear_solver" {
-            let ok = value
-                .as_str()
-                .is_some_and(|v| LINEAR_SOLVER_NAMES.contains(&v));
-            if !ok {
-                return Err(SpecError::field(
-                    field,
-                    format!(
-                        "{value} is not an installed linear solver: choose {} (better in \
-                         `solver.linear_solver`)",
-                        LINEAR_SOLVER_NAMES.join(" or ")
-                    ),
-                ));
-            }
-        }
+        crate::ipopt_options::option_value(name, value)
+            .map_err(|m| SpecError::field(format!("solver.options.{name}"), m))?;
     }
     Ok(())
 }
@@ -200,84 +63,9 @@ pub fn check_time_limit(t: f64) -> Result<(), String> {
         Err(format!(
             "must be a positive number of seconds up to {} (about 11.6 days), got {}",
             short(MAX_TIME_LIMIT),
-            short(t)
+            given(t)
         ))
     }
-}
-
-/// `solver.options` as written, refusing a name given twice (serde's map would keep the last).
-fn unique_options<'de, D: Deserializer<'de>>(
-    d: D,
-) -> Result<serde_json::Map<String, serde_json::Value>, D::Error> {
-    struct V;
-    impl<'de> Visitor<'de> for V {
-        type Value = serde_json::Map<String, serde_json::Value>;
-        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-            f.write_str("an object of IPOPT options (name: string or number)")
-        }
-        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
-            let mut out = serde_json::Map::new();
-            while let Some(name) = map.next_key::<String>()? {
-                if out.contains_key(&name) {
-                    return Err(de::Error::custom(format!(
-                        "duplicate option `{name}`: give each IPOPT option once"
-                    )));
-                }
-                let value = map.next_value()?;
-                out.insert(name, value);
-            }
-            Ok(out)
-        }
-    }
-    d.deserialize_map(V)
-}
-
-/// A pose in the plane as written in a spec: `x`, `y` and a heading given as
-/// `theta` (radians) or `theta_deg` (degrees). Headings are continuous:
-/// −60° means θ = −π/3, not 300°.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RawPose {
-    /// Time in seconds (required for waypoints and the goal; ignored for the start).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub t: Option<f64>,
-    /// Position x (m).
-    pub x: f64,
-    /// Position y (m).
-    pub y: f64,
-    /// Heading (rad).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta: Option<f64>,
-    /// Heading (degrees).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta_deg: Option<f64>,
-    /// Initial tilt (rad); start only. Default 0 (upright).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub alpha: Option<f64>,
-    /// The motion through this pose: a forward speed (m/s, with `omega`), or
-    /// at the start also the rates `[vα, vφ1, vφ2]` (rad/s). Default: at rest
-    /// at the start and the goal, free at waypoints.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub v: Option<RawMotion>,
-    /// Heading rate (rad/s, counter-clockwise) through this pose, with `v`
-    /// (default 0 when `v` is given).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub omega: Option<f64>,
-    /// How near the plan must pass (waypoints only; default: exactly).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<RawTolerance>,
-}
-
-/// A waypoint's `tolerance` as written: either part optional.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RawTolerance {
-    /// Largest distance from the waypoint's `(x, y)` (m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub position: Option<f64>,
-    /// Largest difference from the waypoint's heading (degrees).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub heading_deg: Option<f64>,
 }
 
 /// A waypoint's tolerance, checked: positive finite parts, a heading part
@@ -308,7 +96,7 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
             if !(v.is_finite() && v > 0.0) {
                 return Err(SpecError::field(
                     format!("{name}.tolerance.{field}"),
-                    format!("must be a positive number, got {}", short(v)),
+                    format!("must be a positive number, got {}", given(v)),
                 ));
             }
             if v >= largest {
@@ -316,7 +104,7 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
                     format!("{name}.tolerance.{field}"),
                     format!(
                         "{} {unit} must be below {} {unit}{hint}",
-                        short(v),
+                        given(v),
                         short(largest)
                     ),
                 ));
@@ -335,266 +123,11 @@ fn tolerance(w: &RawPose, name: &str) -> Result<Option<Tolerance>, SpecError> {
     }))
 }
 
-/// A pose's `v`: a forward speed (m/s), or the start's three rates.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(untagged)]
-pub enum RawMotion {
-    /// Forward speed along the heading (m/s).
-    Speed(f64),
-    /// Tilt and wheel rates `[vα, vφ1, vφ2]` (rad/s); the start only.
-    Rates([f64; 3]),
-}
-
 /// The wheel rates `(vφ1, vφ2)` that move the robot at forward speed `v`
 /// (m/s) and heading rate `omega` (rad/s) under its kinematics:
 /// [`Params::wheel_rates`] (docs/MODEL.md, "Kinematics").
 pub fn wheel_rates(params: &Params, v: f64, omega: f64) -> [f64; 2] {
     params.wheel_rates(v, omega)
-}
-
-/// The robot parameters of a spec: omitted (the default robot), inline, or a path to a JSON file.
-///
-/// Inline or in the file, any subset of MODEL.md's names may be given: the
-/// others keep the default robot's values (as in `wip step`). Unknown names
-/// are errors that list the known ones.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-#[serde(untagged)]
-pub enum ParamsSource {
-    /// A path to a JSON file with the parameters, relative to the spec's folder.
-    Path(PathBuf),
-    /// The parameters inline (any subset; the others are the default robot's).
-    Inline(ParamOverrides),
-}
-
-impl From<Params> for ParamsSource {
-    fn from(p: Params) -> Self {
-        ParamsSource::Inline(p.into())
-    }
-}
-
-impl<'de> Deserialize<'de> for ParamsSource {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = ParamsSource;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str(
-                    "the robot's parameters: an object with any of rw, dw, mw, mb, b, g, IWyy, \
-                     IWzz, IBxx, IByy, IBzz (the others keep the default robot's values), \
-                     or the path of a JSON file holding one",
-                )
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<ParamsSource, E> {
-                Ok(ParamsSource::Path(PathBuf::from(v)))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<ParamsSource, A::Error> {
-                ParamOverrides::deserialize(de::value::MapAccessDeserializer::new(map))
-                    .map(ParamsSource::Inline)
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// The spec's `bounds` as written: any subset, the others the defaults of [`Bounds::default`].
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PartialBounds {
-    tau_max: Option<f64>,
-    v_max: Option<f64>,
-    alpha_max: Option<f64>,
-}
-
-fn partial_bounds<'de, D: Deserializer<'de>>(d: D) -> Result<Bounds, D::Error> {
-    let p = PartialBounds::deserialize(d)?;
-    let b = Bounds::default();
-    Ok(Bounds {
-        tau_max: p.tau_max.unwrap_or(b.tau_max),
-        v_max: p.v_max.unwrap_or(b.v_max),
-        alpha_max: p.alpha_max.unwrap_or(b.alpha_max),
-    })
-}
-
-/// Solver settings of a spec.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SolverSpec {
-    /// IPOPT's `tol` (default 1e-8).
-    #[serde(default = "default_tol")]
-    pub tol: f64,
-    /// IPOPT's `max_iter` (default 500).
-    #[serde(default = "default_max_iter")]
-    pub max_iter: usize,
-    /// Wall-clock limit of the solve in seconds (none by default). Unlike IPOPT's
-    /// `max_cpu_time` it also counts time spent waiting, e.g. in slow callbacks.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_limit: Option<f64>,
-    /// The linear solver of IPOPT's KKT systems (default `builtin`).
-    #[serde(default, skip_serializing_if = "LinearSolverKind::is_default")]
-    pub linear_solver: LinearSolverKind,
-    /// Solve with the obstacle rows near the path only, check every row at
-    /// the answer and solve again with the violated ones added (default
-    /// `true`; the answer satisfies every row either way). `false` gives
-    /// IPOPT all of them at once.
-    #[serde(default = "yes", skip_serializing_if = "is_yes")]
-    pub screen_obstacles: bool,
-    /// Raw IPOPT options: name to string, integer or number. A name may be
-    /// given once; the options of [`REFUSED_OPTIONS`] are refused.
-    #[serde(default, deserialize_with = "unique_options")]
-    pub options: serde_json::Map<String, serde_json::Value>,
-}
-
-/// Which linear solver IPOPT uses for its KKT systems.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LinearSolverKind {
-    /// The built-in `ipopt-kkt` solver: fast, linear in the horizon,
-    /// interruptible, and thread-safe.
-    #[default]
-    Builtin,
-    /// Debian's MUMPS: serialised across threads, and its analysis cannot be
-    /// interrupted by a time limit or Ctrl-C.
-    Mumps,
-}
-
-impl LinearSolverKind {
-    fn is_default(&self) -> bool {
-        *self == LinearSolverKind::Builtin
-    }
-
-    /// The `ipopt` crate's choice.
-    pub fn ipopt(self) -> ipopt::LinearSolver {
-        match self {
-            LinearSolverKind::Builtin => ipopt::LinearSolver::Builtin,
-            LinearSolverKind::Mumps => ipopt::LinearSolver::Mumps,
-        }
-    }
-}
-
-fn default_tol() -> f64 {
-    1e-8
-}
-fn yes() -> bool {
-    true
-}
-fn is_yes(b: &bool) -> bool {
-    *b
-}
-fn default_max_iter() -> usize {
-    500
-}
-
-impl Default for SolverSpec {
-    fn default() -> Self {
-        SolverSpec {
-            tol: default_tol(),
-            max_iter: default_max_iter(),
-            time_limit: None,
-            linear_solver: LinearSolverKind::Builtin,
-            screen_obstacles: true,
-            options: Default::default(),
-        }
-    }
-}
-
-/// The spec exactly as written in JSON.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RawSpec {
-    /// Robot parameters (default: MODEL.md's robot).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub params: Option<ParamsSource>,
-    /// Time step (s).
-    pub h: f64,
-    /// Start pose (upright at rest unless `alpha`/`v` are given).
-    pub start: RawPose,
-    /// Intermediate waypoints, strictly increasing in time.
-    #[serde(default)]
-    pub waypoints: Vec<RawPose>,
-    /// Goal pose at the final time; the robot is upright at rest there.
-    pub goal: RawPose,
-    /// Bounds; each one left out is the paper's (`tau_max` 0.1 N m,
-    /// `v_max` 50 rad/s, `alpha_max` 0.5 rad).
-    #[serde(default, deserialize_with = "partial_bounds")]
-    pub bounds: Bounds,
-    /// Discs the robot must stay out of (none by default).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub obstacles: Vec<Obstacle>,
-    /// The robot's footprint radius for the obstacles' clearance (m; default
-    /// `dw + rw`, the wheels' half track plus a wheel radius).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robot_radius: Option<f64>,
-    /// Whether the final time is free (fixed by default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub timing: Option<Timing>,
-    /// The objective's weights (default: effort 1, time 0, the paper's (19)).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub objective: Option<ObjectiveWeights>,
-    /// Model of the dynamics constraints.
-    #[serde(default)]
-    pub model: Formulation,
-    /// The wheel kinematics of the model (`"paper"` by default, or `"rolling"`).
-    #[serde(default, skip_serializing_if = "Kinematics::is_paper")]
-    pub kinematics: Kinematics,
-    /// Second derivatives.
-    #[serde(default)]
-    pub hessian: HessianKind,
-    /// Initial guess.
-    #[serde(default)]
-    pub init: InitKind,
-    /// Solver settings.
-    #[serde(default)]
-    pub solver: SolverSpec,
-}
-
-/// The spec's `timing`: with `free`, one time scale `s` in
-/// `[min_scale, max_scale]` is a decision variable; every time of the spec
-/// (waypoints, goal) is multiplied by it and every step lasts `s·h`, with the
-/// number of steps fixed.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Timing {
-    /// Whether the time scale is a decision variable (default false).
-    #[serde(default)]
-    pub free: bool,
-    /// Smallest time scale (default 0.25).
-    #[serde(default = "default_min_scale")]
-    pub min_scale: f64,
-    /// Largest time scale (default 4).
-    #[serde(default = "default_max_scale")]
-    pub max_scale: f64,
-}
-
-fn default_min_scale() -> f64 {
-    0.25
-}
-fn default_max_scale() -> f64 {
-    4.0
-}
-
-/// The spec's `objective`: `effort · Σ (s h)/2 |τ_k|² + time · s N h`.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ObjectiveWeights {
-    /// Weight of the torque effort (default 1).
-    #[serde(default = "one")]
-    pub effort: f64,
-    /// Weight of the final time (default 0; needs `timing.free`).
-    #[serde(default)]
-    pub time: f64,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl Default for ObjectiveWeights {
-    fn default() -> Self {
-        ObjectiveWeights {
-            effort: 1.0,
-            time: 0.0,
-        }
-    }
 }
 
 /// A validated spec: ready to be transcribed into an NLP.
@@ -627,6 +160,11 @@ pub struct Spec {
     /// The time scale's bounds `[min_scale, max_scale]` when the final time
     /// is free (`timing.free`), else `None`.
     pub time_scale: Option<(f64, f64)>,
+    /// The step ranges that each have their own time scale, in order (after
+    /// the final state in the NLP's variables): one range `0..N` with
+    /// `"free": true`, one per segment between consecutive pinned poses with
+    /// `"per-segment"`, none with a fixed final time.
+    pub time_segments: Vec<std::ops::Range<usize>>,
     /// The objective's weights.
     pub objective: ObjectiveWeights,
     /// Model of the dynamics constraints.
@@ -637,6 +175,15 @@ pub struct Spec {
     pub init: InitKind,
     /// Solver settings.
     pub solver: SolverSpec,
+    /// What the spec may get wrong without meaning to (printed by `wip plan`).
+    pub warnings: Vec<crate::SpecWarning>,
+    /// The obstacles no motion within the bounds comes near (their rows are
+    /// left out of every solve, and checked at the answer).
+    pub discs_out_of_reach: Vec<usize>,
+    /// The poses (indices in `poses`) whose position tolerance cannot bind:
+    /// the robot is never that far from them at their time (their rows are
+    /// left out of every solve).
+    pub tolerances_out_of_reach: Vec<usize>,
 }
 
 impl Spec {
@@ -677,10 +224,11 @@ impl Spec {
         if !h.is_finite() || h <= 0.0 {
             return Err(SpecError::field(
                 "h",
-                format!("must be a positive number of seconds, got {}", short(h)),
+                format!("must be a positive number of seconds, got {}", given(h)),
             ));
         }
-        check_bounds(&raw.bounds)?;
+        let b = raw.bounds.resolve();
+        check_bounds(&b)?;
         if let Some(t) = raw.solver.time_limit {
             check_time_limit(t).map_err(|m| SpecError::field("solver.time_limit", m))?;
         }
@@ -688,15 +236,15 @@ impl Spec {
         if !raw.solver.tol.is_finite() || raw.solver.tol <= 0.0 {
             return Err(SpecError::field(
                 "solver.tol",
-                format!("must be positive, got {}", short(raw.solver.tol)),
+                format!("must be positive, got {}", given(raw.solver.tol)),
             ));
         }
 
         let start_theta = start_heading(&raw.start)?;
         let (goal_t, goal_theta, n_steps) = goal_and_horizon(&raw.goal, h)?;
-        let b = raw.bounds;
         let start_state = start_state(&raw.start, start_theta, &b, &params)?;
-        let poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
+        let mut poses = pinned_poses(&raw, start_theta, (goal_t, goal_theta), n_steps)?;
+        let heading_warnings = crate::headings::wind(&raw, &mut poses, raw.heading_winding);
         let pinned_rates = pinned_rates(&raw, &poses, &params, &b)?;
         let time_scale = check_timing(raw.timing.as_ref())?;
         let objective = check_objective(raw.objective.unwrap_or_default(), time_scale)?;
@@ -710,11 +258,12 @@ impl Spec {
         let robot_radius = raw.robot_radius.unwrap_or(params.dw + params.rw);
         check_obstacles(&raw.obstacles, robot_radius, &poses, raw.waypoints.len())?;
 
+        let time_segments = time_segments(raw.timing.as_ref(), &poses);
         let init = match &raw.init {
             InitKind::Plan(p) => InitKind::Plan(base.join(p)),
             other => other.clone(),
         };
-        Ok(Spec {
+        let mut spec = Spec {
             params,
             params_defaulted,
             h,
@@ -726,13 +275,68 @@ impl Spec {
             obstacles: raw.obstacles.clone(),
             robot_radius,
             time_scale,
+            time_segments,
             objective,
             model: raw.model,
             hessian: raw.hessian,
             init,
             solver: raw.solver.clone(),
+            warnings: heading_warnings,
+            discs_out_of_reach: Vec::new(),
+            tolerances_out_of_reach: Vec::new(),
             raw,
-        })
+        };
+        spec.survey();
+        Ok(spec)
+    }
+
+    /// What the checks leave to say: the rows no motion can make bind
+    /// (discs out of reach, tolerances that cannot bind), gaps narrower
+    /// than the robot, default bounds on a robot of one's own; as
+    /// [`Spec::warnings`] and the out-of-reach lists.
+    fn survey(&mut self) {
+        let stretch = self.time_scale.map_or(1.0, |(_, hi)| hi);
+        let b = self.bounds;
+        let reach = crate::reach::Reach::new(
+            &self.params,
+            b.v_max,
+            &self.poses,
+            self.h * stretch,
+            self.n_steps,
+        );
+        self.discs_out_of_reach = (0..self.obstacles.len())
+            .filter(|&j| reach.disc_out_of_reach(&self.obstacles[j], self.robot_radius))
+            .collect();
+        let gaps = crate::gaps::narrow_gaps(
+            &self.obstacles,
+            self.robot_radius,
+            &self.poses,
+            self.params.body_velocity(b.v_max, b.v_max).0,
+            stretch,
+        );
+        self.warnings
+            .extend(gaps.into_iter().map(crate::SpecWarning::NarrowGap));
+        for (i, p) in self.poses.iter().enumerate() {
+            if let Some(d) = p.tolerance.and_then(|t| t.position) {
+                let farthest = reach.farthest_from(i);
+                if farthest < d {
+                    self.tolerances_out_of_reach.push(i);
+                    self.warnings.push(crate::SpecWarning::ToleranceNeverBinds {
+                        field: format!("waypoints[{}].tolerance.position", i - 1),
+                        tolerance: d,
+                        reach: farthest,
+                    });
+                }
+            }
+        }
+        let defaulted = self.raw.bounds.defaulted();
+        let own_robot = self.raw.params.is_some() && self.params != Params::default();
+        if own_robot && !defaulted.is_empty() {
+            self.warnings.push(crate::SpecWarning::DefaultBounds {
+                defaulted,
+                bounds: b,
+            });
+        }
     }
 
     /// The layout of the NLP vector of this spec's horizon.
@@ -808,13 +412,6 @@ fn resolve_params(
     Ok((params, overrides.missing()))
 }
 
-/// serde_json's message without its trailing " at line L column C" (said separately).
-fn bare_message(e: &serde_json::Error) -> String {
-    let s = e.to_string();
-    let tail = format!(" at line {} column {}", e.line(), e.column());
-    s.strip_suffix(&tail).unwrap_or(&s).to_string()
-}
-
 /// The start's heading, after checking that it is finite and at t = 0.
 fn start_heading(start: &RawPose) -> Result<f64, SpecError> {
     let start_theta = heading(start, "start")?.ok_or_else(|| {
@@ -867,7 +464,7 @@ fn goal_and_horizon(goal: &RawPose, h: f64) -> Result<(f64, f64, usize), SpecErr
     if n_steps == 0 {
         return Err(SpecError::field(
             "goal.t",
-            format!("must be after the start (t > 0), got {}", short(goal_t)),
+            format!("must be after the start (t > 0), got {}", given(goal_t)),
         ));
     }
     Ok((goal_t, goal_theta, n_steps))
@@ -903,19 +500,23 @@ fn start_state(
             "start.alpha",
             format!(
                 "|α| = {} rad already exceeds bounds.alpha_max = {} rad",
-                short(alpha0.abs()),
-                short(b.alpha_max)
+                given(alpha0.abs()),
+                given(b.alpha_max)
             ),
         ));
     }
-    for (j, vj) in v0.iter().enumerate() {
-        if vj.abs() > b.v_max {
+    let mut v0 = v0;
+    for (j, vj) in v0.iter_mut().enumerate() {
+        // As at the goal: a speed of exactly `2 rw v_max` is within the bound.
+        if vj.abs() <= b.v_max * (1.0 + 4.0 * f64::EPSILON) {
+            *vj = vj.clamp(-b.v_max, b.v_max);
+        } else {
             return Err(SpecError::field(
                 format!("start.v[{j}]"),
                 format!(
                     "|v| = {} rad/s already exceeds bounds.v_max = {} rad/s",
-                    short(vj.abs()),
-                    short(b.v_max)
+                    given(vj.abs()),
+                    given(b.v_max)
                 ),
             ));
         }
@@ -970,7 +571,7 @@ fn pinned_poses(
                 format!("{name}.t"),
                 format!(
                     "t = {} s must be later than the previous pose's t = {} s",
-                    short(t),
+                    given(t),
                     grid_time(prev.node, h)
                 ),
             ));
@@ -980,8 +581,8 @@ fn pinned_poses(
                 format!("{name}.t"),
                 format!(
                     "t = {} s is not before the goal's t = {} s",
-                    short(t),
-                    short(goal_t)
+                    given(t),
+                    given(goal_t)
                 ),
             ));
         }
@@ -1040,17 +641,20 @@ fn pinned_rates(
             continue;
         }
         let rates = wheel_rates(params, speed.unwrap_or(0.0), pose.omega.unwrap_or(0.0));
-        if let Some(r) = rates.iter().find(|r| r.abs() > b.v_max) {
+        // A speed of exactly `2 rw v_max` is allowed: its rates may exceed
+        // `v_max` by the rounding of `v / (2 rw)`.
+        let within = |r: f64| r.abs() <= b.v_max * (1.0 + 4.0 * f64::EPSILON);
+        if let Some(r) = rates.iter().find(|r| !within(**r)) {
             return Err(SpecError::field(
                 format!("{name}.v"),
                 format!(
                     "needs a wheel rate of {} rad/s, more than bounds.v_max = {} rad/s",
-                    short(r.abs()),
-                    short(b.v_max)
+                    given(r.abs()),
+                    given(b.v_max)
                 ),
             ));
         }
-        out.push((node, rates));
+        out.push((node, rates.map(|r| r.clamp(-b.v_max, b.v_max))));
     }
     Ok(out)
 }
@@ -1062,14 +666,14 @@ fn check_timing(timing: Option<&Timing>) -> Result<Option<(f64, f64)>, SpecError
         if !(v.is_finite() && v > 0.0) {
             return Err(SpecError::field(
                 format!("timing.{name}"),
-                format!("must be a positive number, got {}", short(v)),
+                format!("must be a positive number, got {}", given(v)),
             ));
         }
         // Beyond these, steps of s·h stop being a sensible discretisation.
         if !(1e-3..=1e3).contains(&v) {
             return Err(SpecError::field(
                 format!("timing.{name}"),
-                format!("must lie in [0.001, 1000], got {}", short(v)),
+                format!("must lie in [0.001, 1000], got {}", given(v)),
             ));
         }
     }
@@ -1083,7 +687,18 @@ fn check_timing(timing: Option<&Timing>) -> Result<Option<(f64, f64)>, SpecError
             ),
         ));
     }
-    Ok(t.free.then_some((t.min_scale, t.max_scale)))
+    Ok((t.free != FreeTiming::Fixed).then_some((t.min_scale, t.max_scale)))
+}
+
+/// The step ranges that each have their own time scale: none with a fixed
+/// final time, the whole horizon with one scale, each segment between
+/// consecutive pinned nodes with `"per-segment"`.
+fn time_segments(timing: Option<&Timing>, poses: &[NodePose]) -> Vec<std::ops::Range<usize>> {
+    match timing.map_or(FreeTiming::Fixed, |t| t.free) {
+        FreeTiming::Fixed => Vec::new(),
+        FreeTiming::Whole => std::iter::once(0..poses[poses.len() - 1].node).collect(),
+        FreeTiming::PerSegment => poses.windows(2).map(|w| w[0].node..w[1].node).collect(),
+    }
 }
 
 /// The objective's weights are finite, non-negative, not both zero, and a
@@ -1092,11 +707,18 @@ fn check_objective(
     w: ObjectiveWeights,
     time_scale: Option<(f64, f64)>,
 ) -> Result<ObjectiveWeights, SpecError> {
+    let (lo, hi) = WEIGHT_RANGE;
     for (name, v) in [("effort", w.effort), ("time", w.time)] {
-        if !(v.is_finite() && v >= 0.0) {
+        if !(v == 0.0 || (lo..=hi).contains(&v)) {
             return Err(SpecError::field(
                 format!("objective.{name}"),
-                format!("must be a non-negative number, got {}", short(v)),
+                format!(
+                    "must be 0 or between {} and {} (only the weights' ratio matters: \
+                     scale both), got {}",
+                    short(lo),
+                    short(hi),
+                    given(v)
+                ),
             ));
         }
     }
@@ -1129,7 +751,17 @@ fn check_obstacles(
             format!(
                 "must be a non-negative number of metres up to {}, got {}",
                 short(MAX_COORDINATE),
-                short(robot_radius)
+                given(robot_radius)
+            ),
+        ));
+    }
+    if obstacles.len() > MAX_OBSTACLES {
+        return Err(SpecError::field(
+            "obstacles",
+            format!(
+                "{} discs are more than the {MAX_OBSTACLES} this tool accepts (each adds \
+                 2N + 1 rows to the problem)",
+                obstacles.len()
             ),
         ));
     }
@@ -1138,7 +770,7 @@ fn check_obstacles(
             if !v.is_finite() {
                 return Err(SpecError::field(
                     format!("obstacles[{j}].{name}"),
-                    format!("must be a finite number, got {}", short(v)),
+                    format!("must be a finite number, got {}", given(v)),
                 ));
             }
             // The clearance rows bound squared distances: a disc beyond
@@ -1148,7 +780,7 @@ fn check_obstacles(
         if o.radius <= 0.0 {
             return Err(SpecError::field(
                 format!("obstacles[{j}].radius"),
-                format!("must be positive, got {} m", short(o.radius)),
+                format!("must be positive, got {} m", given(o.radius)),
             ));
         }
     }
@@ -1172,8 +804,8 @@ fn check_obstacles(
                         short(p.y),
                         short(o.x),
                         short(o.y),
-                        short(o.radius),
-                        short(robot_radius),
+                        given(o.radius),
+                        given(robot_radius),
                         short((p.x - o.x).hypot(p.y - o.y)),
                         short(-c)
                     ),
@@ -1183,48 +815,6 @@ fn check_obstacles(
     }
     Ok(())
 }
-
-/// Parse JSON into a [`RawSpec`], naming the field path of any error and the line and column.
-pub fn parse_raw(text: &str) -> Result<RawSpec, SpecError> {
-    if text.trim().is_empty() {
-        return Err(SpecError::Json {
-            path: String::new(),
-            line: 1,
-            column: 1,
-            message: "the spec is empty: expected a JSON object with `h`, `start` and `goal`"
-                .into(),
-        });
-    }
-    let mut de = serde_json::Deserializer::from_str(text);
-    let raw = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        SpecError::Json {
-            // "." is the top level, "?" a position serde could not name (the end of the text).
-            path: if path == "." || path == "?" {
-                String::new()
-            } else {
-                path
-            },
-            // serde_json says column 0 at the start of a line.
-            line: inner.line().max(1),
-            column: inner.column().max(1),
-            message: bare_message(&inner),
-        }
-    })?;
-    // `{…} xyz`, `{…}{}` or `{…}\0`: one JSON value and nothing but white space after it.
-    de.end().map_err(|e| SpecError::Json {
-        path: String::new(),
-        line: e.line().max(1),
-        column: e.column().max(1),
-        message: TRAILING.into(),
-    })?;
-    Ok(raw)
-}
-
-/// The message of text after a file's JSON value.
-pub(crate) const TRAILING: &str =
-    "unexpected text after the JSON value: a file holds one JSON object and nothing after it";
 
 fn heading(p: &RawPose, name: &str) -> Result<Option<f64>, SpecError> {
     match (p.theta, p.theta_deg) {
@@ -1245,7 +835,7 @@ fn check_coordinate(owner: &str, field: &str, v: f64) -> Result<(), SpecError> {
             format!("{owner}.{field}"),
             format!(
                 "{} m is outside the range this tool accepts, |{field}| ≤ {} m",
-                short(v),
+                given(v),
                 short(MAX_COORDINATE)
             ),
         ));
@@ -1271,7 +861,7 @@ fn check_finite_pose(p: &RawPose, name: &str) -> Result<(), SpecError> {
             if !v.is_finite() {
                 return Err(SpecError::field(
                     format!("{name}.{field}"),
-                    format!("must be a finite number, got {}", short(v)),
+                    format!("must be a finite number, got {}", given(v)),
                 ));
             }
         }
@@ -1314,7 +904,7 @@ fn check_bounds(b: &Bounds) -> Result<(), SpecError> {
         if !v.is_finite() || v <= 0.0 {
             return Err(SpecError::field(
                 name,
-                format!("must be a positive number, got {}", short(v)),
+                format!("must be a positive number, got {}", given(v)),
             ));
         }
     }
@@ -1323,7 +913,7 @@ fn check_bounds(b: &Bounds) -> Result<(), SpecError> {
             "bounds.alpha_max",
             format!(
                 "must be below π/2 (the body would lie on the ground), got {}",
-                short(b.alpha_max)
+                given(b.alpha_max)
             ),
         ));
     }
@@ -1335,7 +925,7 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
     if !t.is_finite() || t < 0.0 {
         return Err(SpecError::field(
             field,
-            format!("must be a non-negative time in seconds, got {}", short(t)),
+            format!("must be a non-negative time in seconds, got {}", given(t)),
         ));
     }
     let k = (t / h).round();
@@ -1350,8 +940,8 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
             format!(
                 "t = {} s is {steps} steps of h = {} s, more than the {MAX_STEPS} steps this tool \
                  accepts: use a larger h or a shorter horizon",
-                short(t),
-                short(h)
+                given(t),
+                given(h)
             ),
         ));
     }
@@ -1360,8 +950,8 @@ fn node_of(t: f64, h: f64, field: &str) -> Result<usize, SpecError> {
             field,
             format!(
                 "t = {} s is not a multiple of h = {} s (nearest grid times: {} s and {} s)",
-                short(t),
-                short(h),
+                given(t),
+                given(h),
                 grid_time((t / h).floor() as usize, h),
                 grid_time((t / h).ceil() as usize, h)
             ),
@@ -1401,7 +991,7 @@ fn check_reachable(p: &Params, b: &Bounds, poses: &[NodePose], h: f64) -> Result
                 grid_time(a.node, h),
                 grid_time(c.node - a.node, h),
                 short(dist / dt),
-                short(b.v_max),
+                given(b.v_max),
                 short(max_speed)
             )));
         }
