@@ -10,8 +10,8 @@
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2,
-    PyArrayMethods, PyUntypedArrayMethods,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -61,7 +61,10 @@ pub fn vector_of(array: &Bound<'_, PyArray1<f64>>) -> PyResult<Vec<f64>> {
 }
 
 /// One vector of exactly N numbers from any array-like (`what` names it in errors).
-pub fn fixed<const N: usize>(x: PyArrayLike1<'_, f64, AllowTypeChange>, what: &str) -> PyResult<[f64; N]> {
+pub fn fixed<const N: usize>(
+    x: PyArrayLike1<'_, f64, AllowTypeChange>,
+    what: &str,
+) -> PyResult<[f64; N]> {
     let v = x.as_array();
     if v.len() != N {
         return Err(PyValueError::new_err(format!(

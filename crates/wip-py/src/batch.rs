@@ -18,14 +18,22 @@ struct Said<'a>(&'a Lines, PathBuf);
 
 impl wip_batch::Observer for Said<'_> {
     fn finished(&self, job: &Job, record: &JobRecord) {
-        let reason = record.reason.as_deref().and_then(|t| t.lines().next()).unwrap_or("");
+        let reason = record
+            .reason
+            .as_deref()
+            .and_then(|t| t.lines().next())
+            .unwrap_or("");
         self.0.say(format!(
             "{}: line {}: job {}: {}{}",
             self.1.display(),
             job.line,
             record.job,
             record.status.name(),
-            if record.status == JobStatus::Ok { String::new() } else { format!(": {reason}") }
+            if record.status == JobStatus::Ok {
+                String::new()
+            } else {
+                format!(": {reason}")
+            }
         ));
     }
 }
@@ -45,11 +53,14 @@ pub fn run_batch<'py>(
     verbose: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let threads = wip_batch::check_threads(threads).map_err(|e| errors::batch_error(py, &e))?;
-    let linear_solver = linear_solver.map(crate::choices::linear_solver).transpose()?;
+    let linear_solver = linear_solver
+        .map(crate::choices::linear_solver)
+        .transpose()?;
     let mut prints = Fingerprinter::new(linear_solver);
     let loaded = Manifest::load(&manifest, Selection::All, &mut prints)
         .map_err(|e| errors::batch_error(py, &e))?;
-    wip_format::output::check_folder("out_dir", &out_dir).map_err(|e| errors::output_error(py, &e))?;
+    wip_format::output::check_folder("out_dir", &out_dir)
+        .map_err(|e| errors::output_error(py, &e))?;
     let interrupt = Arc::new(AtomicBool::new(false));
     let settings = BatchSettings {
         dir: out_dir,
@@ -69,7 +80,11 @@ pub fn run_batch<'py>(
     let outcome = match finished.value {
         Some(Ok(o)) => o,
         Some(Err(e)) => return Err(errors::batch_error(py, &e)),
-        None => return Err(pyo3::exceptions::PyValueError::new_err("internal error: the batch did not end")),
+        None => {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "internal error: the batch did not end",
+            ))
+        }
     };
     let out = PyDict::new(py);
     out.set_item("jobs", outcome.jobs)?;

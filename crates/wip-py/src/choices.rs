@@ -5,7 +5,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::PyResult;
 
 /// `value` as the choice `T` (`what` names the argument in errors).
-pub fn choice<T: serde::de::DeserializeOwned>(what: &str, value: &str, names: &[&str]) -> PyResult<T> {
+pub fn choice<T: serde::de::DeserializeOwned>(
+    what: &str,
+    value: &str,
+    names: &[&str],
+) -> PyResult<T> {
     serde_json::from_value(serde_json::Value::String(value.into())).map_err(|_| {
         PyValueError::new_err(format!(
             "{what}: {value:?} is not one of {}",
