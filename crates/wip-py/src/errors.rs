@@ -116,7 +116,12 @@ pub fn spec_error(
             Some(p) if !matches!(e.inner(), E::Referenced { .. }) => format!("field `{p}`: {bare}"),
             _ => bare,
         };
-        return raise(py, "SpecError", message, At::field(at.path.unwrap_or_default()));
+        return raise(
+            py,
+            "SpecError",
+            message,
+            At::field(at.path.unwrap_or_default()),
+        );
     }
     let message = match (e, file) {
         (E::InFile { .. }, _) | (_, None) => e.to_string(),
@@ -149,23 +154,50 @@ pub fn format_error(py: Python<'_>, e: &wip_format::FormatError) -> PyErr {
     }
 }
 
-/// Invalid robot parameters (the field is the parameter's name).
-pub fn model_error(py: Python<'_>, e: &wip_model::ModelError) -> PyErr {
-    match e {
-        wip_model::ModelError::InvalidParam { field, .. } => {
-            raise(py, "ParamsError", e.to_string(), At::field(*field))
-        }
-        wip_model::ModelError::Json(j) => raise(
-            py,
-            "ParamsError",
-            e.to_string(),
-            At {
-                line: Some(j.inner().line()),
-                column: Some(j.inner().column()),
-                ..At::default()
-            },
-        ),
+/// A parser's message split from the place serde_json appends to it
+/// (` at line L column C`), which the libraries keep in their messages.
+pub fn split_position(message: &str) -> (&str, Option<(usize, usize)>) {
+    let Some(i) = message.rfind(" at line ") else {
+        return (message, None);
+    };
+    let place = message[i + " at line ".len()..]
+        .split_once(" column ")
+        .and_then(|(l, c)| Some((l.parse().ok()?, c.parse().ok()?)));
+    match place {
+        Some(place) => (&message[..i], Some(place)),
+        None => (message, None),
     }
+}
+
+/// `message` and its place, without the place for a dict's text (its
+/// lines are of the text made from the dict, not the user's).
+fn placed(mut message: String, located: Located) -> (String, Option<(usize, usize)>) {
+    let (bare, place) = split_position(&message);
+    match located {
+        Located::Text => (message, place),
+        Located::Dict => {
+            message.truncate(bare.len());
+            (message, None)
+        }
+    }
+}
+
+/// Invalid robot parameters (the field is the parameter's name); `file`
+/// is the params file they were read from, if any.
+pub fn model_error(py: Python<'_>, e: &wip_model::ModelError, file: Option<&Path>) -> PyErr {
+    let message = match file {
+        Some(f) => format!("{}: {e}", f.display()),
+        None => e.to_string(),
+    };
+    let at = match e {
+        wip_model::ModelError::InvalidParam { field, .. } => At::field(*field),
+        wip_model::ModelError::Json(j) => At {
+            line: Some(j.inner().line()),
+            column: Some(j.inner().column()),
+            ..At::default()
+        },
+    };
+    raise(py, "ParamsError", message, at.in_file(file))
 }
 
 /// A model step that failed: no real solution or a non-finite value is a
@@ -180,28 +212,37 @@ pub fn step_error(py: Python<'_>, e: &wip_model::StepError) -> PyErr {
     }
 }
 
-/// A tracking error: a scenario's field, its robot, or the design and the run.
-pub fn track_error(py: Python<'_>, e: &wip_track::TrackError, file: Option<&Path>) -> PyErr {
+/// A tracking error: a scenario's field, its robot, or the design and the
+/// run; `file` is the scenario's file, `located` how the scenario was given.
+pub fn track_error(
+    py: Python<'_>,
+    e: &wip_track::TrackError,
+    file: Option<&Path>,
+    located: Located,
+) -> PyErr {
     use wip_track::TrackError as E;
+    let (message, place) = placed(e.to_string(), located);
     let message = match file {
-        Some(f) => format!("{}: {e}", f.display()),
-        None => e.to_string(),
+        Some(f) => format!("{}: {message}", f.display()),
+        None => message,
     };
     let at = match e {
         E::Scenario { field, .. } => At::field(field.clone()),
-        E::TooManyPlantSteps { .. } => At::field("plant.substeps"),
-        E::ScenarioJson(j) => At {
-            line: Some(j.line()),
-            column: Some(j.column()),
-            ..At::default()
-        },
+        E::TooManyPlantSteps { .. } => At::field("substeps"),
+        E::ScenarioJson(_) => At::default(),
         E::Model(m) => {
-            if let wip_model::ModelError::InvalidParam { field, .. } = m {
-                return raise(py, "ParamsError", message, At::field(*field).in_file(file));
-            }
-            return raise(py, "ParamsError", message, At::default().in_file(file));
+            let at = match m {
+                wip_model::ModelError::InvalidParam { field, .. } => At::field(*field),
+                wip_model::ModelError::Json(_) => At::default(),
+            };
+            return raise(py, "ParamsError", message, at.in_file(file));
         }
         _ => return raise(py, "TrackError", message, At::default().in_file(file)),
+    };
+    let at = At {
+        line: place.map(|p| p.0),
+        column: place.map(|p| p.1),
+        ..at
     };
     raise(py, "ScenarioError", message, at.in_file(file))
 }
@@ -212,7 +253,7 @@ pub fn input_error(py: Python<'_>, e: &wip_batch::InputError) -> PyErr {
     match e {
         E::Format(f) => format_error(py, f),
         E::Read { path, source, .. } => os_error(py, source, e.to_string(), path),
-        E::Track { path, source } => track_error(py, source, Some(path)),
+        E::Track { path, source } => track_error(py, source, Some(path), Located::Text),
         E::Mismatch { path, source } => {
             let at = match source.as_ref() {
                 wip_track::TrackError::Scenario { field, .. } => At::field(field.clone()),
@@ -243,7 +284,9 @@ pub fn plan_error(
             py,
             "WarmStartError",
             e.to_string(),
-            At::field("init").in_file(Some(path)),
+            // A plan object has no file.
+            At::field("init")
+                .in_file(Some(path.as_path()).filter(|p| *p != Path::new(wip_plan::IN_MEMORY))),
         ),
         E::PlanFile(f) => format_error(py, f),
         E::InitialGuess(_) | E::Solver(_) | E::Stopped { .. } => {

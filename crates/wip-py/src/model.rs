@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use wip_model::batch::BatchDynamics;
 use wip_model::layout::Layout;
 use wip_model::state::{NU, NX};
-use wip_model::{ParamOverrides, Params};
+use wip_model::{ModelError, ParamOverrides, Params};
 
 /// The WIP's variational model for one robot.
 ///
@@ -39,17 +39,48 @@ fn params_of(py: Python<'_>, params: Option<&Bound<'_, PyAny>>) -> PyResult<Para
     let Some(params) = params else {
         return Ok(Params::default());
     };
-    let text = if params.hasattr("keys")? {
-        dict_json(py, params)?
-    } else if let Ok(path) = params.extract::<PathBuf>() {
-        wip_format::read_text(&path).map_err(|e| {
-            errors::os_error(py, &e, format!("cannot read {}: {e}", path.display()), &path)
-        })?
-    } else {
-        return Err(PyTypeError::new_err("params: a dict of MODEL.md's names or a params file"));
+    if params.hasattr("keys")? {
+        let text = dict_json(py, params, "ParamsError")?;
+        return resolve(&text).map_err(|e| dict_params_error(py, &text, &e));
+    }
+    let Ok(path) = params.extract::<PathBuf>() else {
+        return Err(PyTypeError::new_err(
+            "params: a dict of MODEL.md's names or a params file",
+        ));
     };
-    let overrides = ParamOverrides::from_json_str(&text).map_err(|e| errors::model_error(py, &e))?;
-    overrides.resolve().map_err(|e| errors::model_error(py, &e))
+    let text = wip_format::read_text(&path).map_err(|e| {
+        errors::os_error(
+            py,
+            &e,
+            format!("cannot read {}: {e}", path.display()),
+            &path,
+        )
+    })?;
+    resolve(&text).map_err(|e| errors::model_error(py, &e, Some(&path)))
+}
+
+/// Parameters from their JSON, MODEL.md's robot's where not given.
+fn resolve(text: &str) -> Result<Params, ModelError> {
+    ParamOverrides::from_json_str(text)?.resolve()
+}
+
+/// The error of a dict of parameters, named by its key: the parser's line
+/// and column are of the text made from the dict, so a key it rejects (an
+/// unknown name, a string for a number) is found by reading each key alone.
+fn dict_params_error(py: Python<'_>, text: &str, e: &ModelError) -> PyErr {
+    if let (ModelError::Json(_), Ok(serde_json::Value::Object(map))) =
+        (e, serde_json::from_str(text))
+    {
+        for (key, value) in map {
+            let alone = serde_json::Value::Object([(key.clone(), value)].into_iter().collect());
+            if let Err(ModelError::Json(j)) = ParamOverrides::from_json_str(&alone.to_string()) {
+                let full = j.inner().to_string();
+                let message = format!("parameter `{key}`: {}", errors::split_position(&full).0);
+                return errors::raise(py, "ParamsError", message, errors::At::field(key));
+            }
+        }
+    }
+    errors::model_error(py, e, None)
 }
 
 /// The trajectory's NLP vector from (N+1, 9) states and (N, 2) torques.
@@ -68,7 +99,7 @@ fn packed(
 
 /// The model of `params` as `Model(params)` takes them (the paper's kinematics).
 pub fn model_of(py: Python<'_>, params: Option<&Bound<'_, PyAny>>) -> PyResult<wip_model::Model> {
-    wip_model::Model::new(params_of(py, params)?).map_err(|e| errors::model_error(py, &e))
+    wip_model::Model::new(params_of(py, params)?).map_err(|e| errors::model_error(py, &e, None))
 }
 
 impl Model {
@@ -85,7 +116,7 @@ impl Model {
     fn new(py: Python<'_>, params: Option<&Bound<'_, PyAny>>, kinematics: &str) -> PyResult<Model> {
         let mut p = params_of(py, params)?;
         p.kinematics = crate::choices::kinematics(kinematics)?;
-        let model = wip_model::Model::new(p).map_err(|e| errors::model_error(py, &e))?;
+        let model = wip_model::Model::new(p).map_err(|e| errors::model_error(py, &e, None))?;
         Ok(Model { model })
     }
 
@@ -109,7 +140,10 @@ impl Model {
         h: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, u) = (fixed::<NX>(state, "state")?, fixed::<NU>(tau, "tau")?);
-        let next = self.model.explicit_step(h, &x, &u).map_err(|e| errors::step_error(py, &e))?;
+        let next = self
+            .model
+            .explicit_step(h, &x, &u)
+            .map_err(|e| errors::step_error(py, &e))?;
         Ok(next.to_vec().into_pyarray(py))
     }
 
@@ -123,7 +157,10 @@ impl Model {
     ) -> PyResult<Py<PyArray2<f64>>> {
         let x = fixed::<NX>(state, "state")?;
         let u = table::<NU>(controls, "controls", None)?;
-        let states = self.model.rollout(h, &x, &u).map_err(|e| errors::step_error(py, &e))?;
+        let states = self
+            .model
+            .rollout(h, &x, &u)
+            .map_err(|e| errors::step_error(py, &e))?;
         Ok(rows_array(py, states))
     }
 
@@ -139,7 +176,11 @@ impl Model {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, u) = (fixed::<NX>(state, "state")?, fixed::<NU>(tau, "tau")?);
         let xn = fixed::<NX>(next_state, "next_state")?;
-        Ok(self.model.implicit_residual(h, &x, &u, &xn).to_vec().into_pyarray(py))
+        Ok(self
+            .model
+            .implicit_residual(h, &x, &u, &xn)
+            .to_vec()
+            .into_pyarray(py))
     }
 
     /// The energy ½ vᵀ M(α) v + mb b g cos α of a state (J).
@@ -162,7 +203,9 @@ impl Model {
         let (layout, z) = packed(states, controls)?;
         let batch = self.batch(model, h, layout.n_steps())?;
         let mut out = vec![0.0; batch.n_constraints()];
-        batch.residuals(&z, &mut out).map_err(|e| errors::step_error(py, &e))?;
+        batch
+            .residuals(&z, &mut out)
+            .map_err(|e| errors::step_error(py, &e))?;
         Ok(vector_array(py, out))
     }
 
@@ -194,7 +237,9 @@ impl Model {
         let index = |v: &[usize]| -> Vec<i64> { v.iter().map(|&i| i as i64).collect() };
         let (rows, cols) = (index(rows), index(cols));
         let mut values = vec![0.0; rows.len()];
-        batch.jacobian_values(&z, &mut values).map_err(|e| errors::step_error(py, &e))?;
+        batch
+            .jacobian_values(&z, &mut values)
+            .map_err(|e| errors::step_error(py, &e))?;
         let coo = py.import("wip._sparse")?.getattr("Coo")?.call1((
             rows.into_pyarray(py),
             cols.into_pyarray(py),

@@ -214,9 +214,7 @@ impl Plan {
     #[getter]
     fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let name = status::status_name(self.field(|d| d.base().status.to_string()).as_str());
-        py.import("wip._status")?
-            .getattr("Status")?
-            .get_item(name)
+        py.import("wip._status")?.getattr("Status")?.get_item(name)
     }
 
     /// The status as the document says it ("solved", or why it stopped).
@@ -396,7 +394,12 @@ impl Plan {
             let b = d.base();
             format!(
                 "Plan({}: {} steps of {} s, {} model, objective {:.6e}, {} iterations)",
-                b.status, b.n_steps, b.h, b.model.name(), b.objective, b.iterations
+                b.status,
+                b.n_steps,
+                b.h,
+                b.model.name(),
+                b.objective,
+                b.iterations
             )
         })
     }
@@ -406,7 +409,12 @@ impl Plan {
 pub fn write_file(py: Python<'_>, path: &std::path::Path, bytes: &[u8]) -> PyResult<()> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| {
-            errors::os_error(py, &e, format!("cannot make {}: {e}", parent.display()), parent)
+            errors::os_error(
+                py,
+                &e,
+                format!("cannot make {}: {e}", parent.display()),
+                parent,
+            )
         })?;
     }
     wip_format::output::write_atomic(path, bytes).map_err(|e| errors::output_error(py, &e))
@@ -482,7 +490,8 @@ pub fn plan(
 ) -> PyResult<Plan> {
     let spec = Spec::from_any(py, spec)?;
     if let Some(t) = time_limit {
-        wip_plan::check_time_limit(t).map_err(|m| PyValueError::new_err(format!("time_limit {m}")))?;
+        wip_plan::check_time_limit(t)
+            .map_err(|m| PyValueError::new_err(format!("time_limit {m}")))?;
     }
     let (init_kind, warm) = match init.map(|i| init_of(py, i)).transpose()? {
         None => (None, None),
@@ -554,15 +563,24 @@ fn solve(
             info.objective,
             info.inf_pr,
             info.inf_du,
-            if info.restoration { "  (restoration)" } else { "" }
+            if info.restoration {
+                "  (restoration)"
+            } else {
+                ""
+            }
         ));
         true
     };
-    let progress: Option<&mut dyn FnMut(&ipopt::IterationInfo) -> bool> =
-        if lines.verbose() { Some(&mut progress) } else { None };
+    let progress: Option<&mut dyn FnMut(&ipopt::IterationInfo) -> bool> = if lines.verbose() {
+        Some(&mut progress)
+    } else {
+        None
+    };
     match warm {
         None => wip_plan::solve(spec, settings, progress),
-        Some(doc) => with_doc!(doc, d => wip_plan::solve_from(spec, settings, d.as_ref(), progress)),
+        Some(doc) => {
+            with_doc!(doc, d => wip_plan::solve_from(spec, settings, d.as_ref(), progress))
+        }
     }
 }
 
@@ -642,7 +660,7 @@ pub fn replay(py: Python<'_>, plan: &Bound<'_, PyAny>, threshold: f64) -> PyResu
     }
     let doc = plan_doc(py, plan)?;
     let r = with_doc!(&doc, d => wip_plan::replay(d.as_ref(), threshold))
-        .map_err(|e| errors::model_error(py, &e))?;
+        .map_err(|e| errors::model_error(py, &e, None))?;
     Ok(Replay {
         t: vector_array(py, r.t),
         states: rows_array(py, r.states),
@@ -661,7 +679,11 @@ pub fn replay(py: Python<'_>, plan: &Bound<'_, PyAny>, threshold: f64) -> PyResu
 /// overhead benchmark, crates/wip-py/benches/overhead.py).
 #[pyfunction]
 #[pyo3(signature = (spec, repeats=1))]
-pub fn solve_seconds_in_rust(py: Python<'_>, spec: &Bound<'_, PyAny>, repeats: usize) -> PyResult<Vec<f64>> {
+pub fn solve_seconds_in_rust(
+    py: Python<'_>,
+    spec: &Bound<'_, PyAny>,
+    repeats: usize,
+) -> PyResult<Vec<f64>> {
     let spec = Spec::from_any(py, spec)?;
     let settings = PlanSettings {
         print_level: Some(0),

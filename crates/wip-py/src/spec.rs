@@ -72,7 +72,7 @@ impl Spec {
             return Spec::read_file(py, source.extract::<PathBuf>()?);
         }
         if source.hasattr("keys")? {
-            let text = dict_json(py, source)?;
+            let text = dict_json(py, source, "SpecError")?;
             return Spec::read_text(py, &text, Located::Dict);
         }
         Err(PyTypeError::new_err(format!(
@@ -90,16 +90,20 @@ impl Spec {
 }
 
 /// A mapping as JSON text, numbers checked finite with the field named
-/// (python/wip/_convert.py).
-pub fn dict_json(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<String> {
+/// (python/wip/_convert.py); a non-finite number raises the exception
+/// `error` of python/wip/_errors.py (`"SpecError"`, `"ParamsError"`, ...).
+pub fn dict_json(py: Python<'_>, value: &Bound<'_, PyAny>, error: &str) -> PyResult<String> {
     py.import("wip._convert")?
         .getattr("to_json")?
-        .call1((value,))?
+        .call1((value, error))?
         .extract()
 }
 
 /// A library value (serde) as the Python value of its JSON.
-pub fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_python<'py>(
+    py: Python<'py>,
+    value: &impl serde::Serialize,
+) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(value)
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     py.import("json")?.getattr("loads")?.call1((text,))
@@ -127,7 +131,7 @@ impl Spec {
     /// A spec from a dict (the JSON spec's fields).
     #[staticmethod]
     fn from_dict(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Spec> {
-        Spec::read_text(py, &dict_json(py, value)?, Located::Dict)
+        Spec::read_text(py, &dict_json(py, value, "SpecError")?, Located::Dict)
     }
 
     /// This spec with `overrides` merged in, objects key by key (as a batch
@@ -137,18 +141,22 @@ impl Spec {
     /// >>> spec.with_overrides({"model": "implicit", "params": {"mb": 0.3}}).model
     /// 'implicit'
     fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyAny>) -> PyResult<Spec> {
-        let over: serde_json::Value = serde_json::from_str(&dict_json(py, overrides)?)
+        let over: serde_json::Value = serde_json::from_str(&dict_json(py, overrides, "SpecError")?)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
         let serde_json::Value::Object(over) = over else {
-            return Err(PyTypeError::new_err("overrides are a dict of the spec's fields"));
+            return Err(PyTypeError::new_err(
+                "overrides are a dict of the spec's fields",
+            ));
         };
         let mut value = serde_json::to_value(&self.spec.raw)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
         for (k, o) in &over {
             let slot = &mut value[k.as_str()];
-            if let (true, serde_json::Value::String(name), serde_json::Value::Object(_)) =
-                (wip_batch::inputs::FILE_FIELDS.contains(&k.as_str()), &*slot, o)
-            {
+            if let (true, serde_json::Value::String(name), serde_json::Value::Object(_)) = (
+                wip_batch::inputs::FILE_FIELDS.contains(&k.as_str()),
+                &*slot,
+                o,
+            ) {
                 *slot = wip_batch::inputs::read_object(&self.base.join(name))
                     .map_err(|e| errors::input_error(py, &e))?;
             }

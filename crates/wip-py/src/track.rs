@@ -3,7 +3,7 @@
 
 use crate::arrays::{rows_array, rows_of, vector_array, vector_of};
 use crate::detached::{self, OnInterrupt};
-use crate::errors;
+use crate::errors::{self, Located};
 use crate::plan::{plan_doc, with_doc, write_file};
 use crate::spec::{dict_json, to_python};
 use numpy::{PyArray1, PyArray2};
@@ -41,7 +41,11 @@ pub struct Track {
 }
 
 impl Track {
-    fn new(py: Python<'_>, mut doc: wip_format::Track, seed_metrics: Option<Vec<wip_format::Metrics>>) -> Track {
+    fn new(
+        py: Python<'_>,
+        mut doc: wip_format::Track,
+        seed_metrics: Option<Vec<wip_format::Metrics>>,
+    ) -> Track {
         Track {
             t: vector_array(py, std::mem::take(&mut doc.t)),
             states: rows_array(py, std::mem::take(&mut doc.states)),
@@ -213,30 +217,35 @@ impl Track {
 }
 
 /// A scenario from a path (as `wip track --scenario` reads it), a dict or JSON text.
-fn scenario_of(py: Python<'_>, scenario: &Bound<'_, PyAny>, plan: &LoadedPlan) -> PyResult<Scenario> {
-    let text = if let Ok(text) = scenario.extract::<String>() {
+fn scenario_of(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    plan: &LoadedPlan,
+) -> PyResult<Scenario> {
+    let (text, located) = if let Ok(text) = scenario.extract::<String>() {
         if !text.trim_start().starts_with('{') {
             return path_scenario(py, PathBuf::from(text), plan);
         }
-        text
+        (text, Located::Text)
     } else if scenario.hasattr("__fspath__")? {
         return path_scenario(py, scenario.extract()?, plan);
     } else if scenario.hasattr("keys")? {
-        dict_json(py, scenario)?
+        (dict_json(py, scenario, "ScenarioError")?, Located::Dict)
     } else {
         return Err(PyTypeError::new_err(format!(
             "a scenario is a dict, a JSON string or a path, not {}",
             scenario.get_type().name()?
         )));
     };
+    let failed = |e: wip_track::TrackError| errors::track_error(py, &e, None, located);
     // As the command's reader does for a file: a name, the plan's torque
     // bound by default, checked against the plan.
-    let mut sc = Scenario::from_json_str(&text).map_err(|e| errors::track_error(py, &e, None))?;
+    let mut sc = Scenario::from_json_str(&text).map_err(failed)?;
     sc.run.name.get_or_insert_with(|| "scenario".into());
     sc.plant.tau_max.get_or_insert(plan.tau_max);
     sc.check_against(plan.reference.duration())
-        .map_err(|e| errors::track_error(py, &e, None))?;
-    wip_track::plant_steps(&plan.reference, &sc).map_err(|e| errors::track_error(py, &e, None))?;
+        .map_err(failed)?;
+    wip_track::plant_steps(&plan.reference, &sc).map_err(failed)?;
     Ok(sc)
 }
 
@@ -271,9 +280,12 @@ pub fn track(
 ) -> PyResult<Track> {
     let doc = plan_doc(py, plan)?;
     let loaded = with_doc!(&doc, d => LoadedPlan::of(d.as_ref()))
-        .map_err(|e| errors::track_error(py, &e, None))?;
+        .map_err(|e| errors::track_error(py, &e, None, Located::Text))?;
     let sc = scenario_of(py, scenario, &loaded)?;
-    let kind = controller.map(crate::choices::controller).transpose()?.unwrap_or(sc.design.controller);
+    let kind = controller
+        .map(crate::choices::controller)
+        .transpose()?
+        .unwrap_or(sc.design.controller);
     let n = seeds.unwrap_or(sc.run.seeds);
     if n == 0 || n > wip_track::MAX_SEEDS {
         return Err(PyValueError::new_err(format!(
@@ -289,7 +301,14 @@ pub fn track(
         let runs = wip_track::run_seeds_parallel(&loaded.reference, &controller, &sc, n, threads)?;
         let name = sc.run.name.clone().unwrap_or_default();
         let summary = (n > 1).then_some(&runs.summary);
-        let mut doc = wip_track::track_document(kind, &name, loaded.reference.h, sc.plant.substeps, &runs.worst, summary);
+        let mut doc = wip_track::track_document(
+            kind,
+            &name,
+            loaded.reference.h,
+            sc.plant.substeps,
+            &runs.worst,
+            summary,
+        );
         doc.timing = runs.timing.clone();
         lines.say(format!(
             "{kind} on {name}: {} of {n} run(s) fell, worst final position error {:.3e} m",
@@ -300,7 +319,7 @@ pub fn track(
     match (finished.value, finished.interrupted) {
         (_, Some(e)) => Err(e),
         (Some(Ok((doc, metrics))), None) => Ok(Track::new(py, doc, Some(metrics))),
-        (Some(Err(e)), None) => Err(errors::track_error(py, &e, None)),
+        (Some(Err(e)), None) => Err(errors::track_error(py, &e, None, Located::Text)),
         (None, None) => Err(PyValueError::new_err("internal error: the run did not end")),
     }
 }

@@ -9,6 +9,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Union
 
 from . import _wip
 from ._convert import _plain
+from ._errors import BatchError
 
 #: The fields of a job that name files (resolved against the current folder
 #: when jobs are given as dicts).
@@ -48,7 +49,7 @@ def _write_manifest(jobs: Iterable[Mapping[str, Any]], out_dir: str) -> str:
     made absolute, so that they name the files the caller meant)."""
     lines = []
     for job in jobs:
-        job = _plain(job, "")
+        job = _plain(job, "", BatchError)
         for field in _FILE_FIELDS:
             if isinstance(job.get(field), str):
                 job[field] = os.path.abspath(job[field])
@@ -95,7 +96,7 @@ def batch(
 
     >>> r = wip.batch([{"kind": "plan", "output": "heavy", "spec": "examples/paper-4-waypoints.json",
     ...                 "overrides": {"params": {"mb": 0.3}}}], out_dir="out/heavy")
-    >>> r.ok, r.summary["jobs"][0]["status"]
+    >>> r.ok, r.summary["rows"][0]["status"]
     (True, 'ok')
     """
     if isinstance(manifest_or_jobs, (str, os.PathLike)):
