@@ -2,6 +2,7 @@
 //! (section 6.2), as `wip lqr --paper --json` reports them, with NumPy matrices.
 
 use crate::errors;
+use crate::spec::to_python;
 use numpy::ndarray::Array2;
 use numpy::{Complex64, IntoPyArray};
 use pyo3::exceptions::PyValueError;
@@ -9,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use wip_track::lqr::{
     check_damping, design_paper_lqr, largest_stable_period, paper_gain_on_variational,
-    sampled_stability,
+    sampled_stability, PAPER_Q,
 };
 use wip_track::nalgebra::DMatrix;
 
@@ -28,12 +29,14 @@ fn matrix(py: Python<'_>, m: &DMatrix<f64>) -> Py<PyAny> {
 /// `R = I`, for `params` (a dict of MODEL.md's names, a params file, or
 /// MODEL.md's robot) with viscous damping `damping` (N m s/rad).
 ///
-/// Returns a dict: `A` (6, 6), `B` (6, 2), `K` (2, 6), `Q`, `R`, `P` (the
-/// CARE solution), `eigenvalues` (complex, of A − BK), `riccati_residual`,
-/// `sampled` (`h`, `spectral_radius`, `stable`: the gain under a zero-order
-/// hold at period `h`), `largest_stable_period` (s, or `None`), and
-/// `on_variational_model` (`h`, `spectral_radius`, `stable`: the gain on
-/// the variational model, which it does not hold up; see wip-track's docs).
+/// Returns a dict with the keys of `wip lqr --paper --json` (the same
+/// numbers), its matrices as NumPy arrays: `A` (6, 6), `B` (6, 2), `K`
+/// (2, 6), `Q_diag`, `R_diag`, `eigenvalues` (complex, of A − BK),
+/// `riccati_residual`, `discrete_stable_at_h` (`h`, `spectral_radius`,
+/// `stable`: the gain under a zero-order hold at period `h`),
+/// `largest_stable_period` (s, or `None`), `on_variational_model_at_h`
+/// (the gain on the variational model, which it does not hold up; see
+/// wip-track's docs), and besides `Q`, `R` and `P` (the CARE solution).
 ///
 /// >>> d = wip.lqr_paper()
 /// >>> d["K"].shape, bool(np.all(d["eigenvalues"].real < 0))
@@ -54,15 +57,27 @@ pub fn lqr_paper<'py>(
     }
     check_damping(damping).map_err(|m| PyValueError::new_err(format!("damping: {m}")))?;
     let model = crate::model::model_of(py, params)?;
-    let d = design_paper_lqr(model.params(), damping).map_err(|e| errors::track_error(py, &e, None))?;
+    let d = design_paper_lqr(model.params(), damping)
+        .map_err(|e| errors::track_error(py, &e, None, errors::Located::Text))?;
     let sampled = sampled_stability(&d.model, &d.k, h);
     let h_max = largest_stable_period(&d.model, &d.k, 1e-7, h);
-    let rho = paper_gain_on_variational(&model, &d.k, h).map_err(|e| errors::track_error(py, &e, None))?;
-    let eigenvalues: Vec<Complex64> = d.eigenvalues.iter().map(|l| Complex64::new(l.re, l.im)).collect();
+    let rho = paper_gain_on_variational(&model, &d.k, h)
+        .map_err(|e| errors::track_error(py, &e, None, errors::Located::Text))?;
+    let eigenvalues: Vec<Complex64> = d
+        .eigenvalues
+        .iter()
+        .map(|l| Complex64::new(l.re, l.im))
+        .collect();
     let out = PyDict::new(py);
-    out.set_item("state_order", wip_track::linear::LINEAR_STATE_NAMES.to_vec())?;
+    out.set_item("design", "paper (CARE on the linear model (21))")?;
+    out.set_item(
+        "state_order",
+        wip_track::linear::LINEAR_STATE_NAMES.to_vec(),
+    )?;
     out.set_item("input_order", vec!["τ1", "τ2"])?;
     out.set_item("damping", damping)?;
+    out.set_item("Q_diag", PAPER_Q.to_vec())?;
+    out.set_item("R_diag", vec![1.0, 1.0])?;
     out.set_item("A", matrix(py, &d.model.a))?;
     out.set_item("B", matrix(py, &d.model.b))?;
     out.set_item("K", matrix(py, &d.k))?;
@@ -71,16 +86,12 @@ pub fn lqr_paper<'py>(
     out.set_item("P", matrix(py, &d.p))?;
     out.set_item("eigenvalues", eigenvalues.into_pyarray(py))?;
     out.set_item("riccati_residual", d.riccati_residual)?;
-    let sampled_d = PyDict::new(py);
-    sampled_d.set_item("h", sampled.h)?;
-    sampled_d.set_item("spectral_radius", sampled.spectral_radius)?;
-    sampled_d.set_item("stable", sampled.stable)?;
-    out.set_item("sampled", sampled_d)?;
+    out.set_item("discrete_stable_at_h", to_python(py, &sampled)?)?;
     out.set_item("largest_stable_period", h_max)?;
     let variational = PyDict::new(py);
     variational.set_item("h", h)?;
     variational.set_item("spectral_radius", rho)?;
     variational.set_item("stable", rho < 1.0)?;
-    out.set_item("on_variational_model", variational)?;
+    out.set_item("on_variational_model_at_h", variational)?;
     Ok(out)
 }
