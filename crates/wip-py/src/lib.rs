@@ -2,12 +2,12 @@
 //! bindings over the libraries (`wip-plan`, `wip-track`, `wip-model`,
 //! `wip-report`, `wip-batch`, `wip-format`), with NumPy arrays.
 //!
-//! Each file binds one concept: [`spec`] (the spec and its errors), [`plan`]
-//! (solving, plans, replays), [`track`] (closed-loop runs), [`model`] (the
-//! variational model for users' own NLPs), [`lqr`], [`report`], [`batch`].
-//! [`detached`] runs the long calls on a thread of their own with the GIL
-//! released, answering Ctrl-C; [`errors`] maps every library error to the
-//! package's exceptions (python/wip/_errors.py); [`arrays`] and [`choices`]
+//! Each file binds one concept: `spec.rs` (the spec and its errors), `plan.rs`
+//! (solving, plans, replays), `track.rs` (closed-loop runs), `model.rs` (the
+//! variational model for users' own NLPs), `lqr.rs`, `report.rs`, `batch.rs`.
+//! `detached.rs` runs the long calls on a thread of their own with the GIL
+//! released, answering Ctrl-C; `errors.rs` maps every library error to the
+//! package's exceptions (python/wip/_errors.py); `arrays.rs` and `choices.rs`
 //! convert arguments and results. The Python side (python/wip) adds the
 //! status enum, the batch helper and the type stubs.
 #![forbid(unsafe_code)]

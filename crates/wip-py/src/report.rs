@@ -11,21 +11,22 @@ use std::path::PathBuf;
 /// animation, the solve's and the runs' figures; no network needed.
 ///
 /// `plan` is a `wip.Plan` or a plan file, `tracks` `wip.Track`s or track
-/// files. With `path` the page is written there (atomically, folders made)
+/// files (none by default). With `path` the page is written there (atomically, folders made)
 /// and the path returned; without, the page's HTML is returned.
 ///
 /// >>> wip.report(plan, [run], "out/report.html")
 /// 'out/report.html'
 #[pyfunction]
-#[pyo3(signature = (plan, tracks=Vec::new(), path=None))]
+#[pyo3(signature = (plan, tracks=None, path=None))]
 pub fn report(
     py: Python<'_>,
     plan: &Bound<'_, PyAny>,
-    tracks: Vec<Bound<'_, PyAny>>,
+    tracks: Option<Vec<Bound<'_, PyAny>>>,
     path: Option<PathBuf>,
 ) -> PyResult<String> {
     let doc = plan_doc(py, plan)?;
     let tracks = tracks
+        .unwrap_or_default()
         .iter()
         .map(|t| track_doc(py, t))
         .collect::<PyResult<Vec<_>>>()?;
