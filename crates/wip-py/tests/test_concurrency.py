@@ -1,0 +1,144 @@
+"""Long calls release the GIL, and Ctrl-C stops them within 0.5 s.
+
+The checks do not depend on the machine's load: a solve that held the GIL
+would keep every other Python thread still, and two solves that held it
+would run one after the other, whatever the load.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+import wip
+from conftest import EXAMPLES, PAPER, ROOT, SLOW
+
+#: Ctrl-C must stop a call within this (s).
+INTERRUPT_LATENCY = 0.5
+
+
+def test_other_python_threads_run_during_a_solve():
+    ticks = []
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.002)
+
+    thread = threading.Thread(target=ticker)
+    thread.start()
+    try:
+        started = time.perf_counter()
+        plan = wip.plan(EXAMPLES / "min-time.json")
+        ended = time.perf_counter()
+    finally:
+        stop.set()
+        thread.join()
+    assert plan.converged
+    during = [t for t in ticks if started < t < ended]
+    # The solve took `solve_seconds`; a held GIL would have let no tick in.
+    assert len(during) >= 10, f"{len(during)} ticks in {ended - started:.3f} s"
+
+
+def test_two_threads_solve_at_once():
+    spec = wip.Spec(EXAMPLES / "min-time.json")
+    plans = {}
+
+    def solve(name):
+        plans[name] = wip.plan(spec)
+
+    threads = [threading.Thread(target=solve, args=(name,)) for name in ("a", "b")]
+    started = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    wall = time.perf_counter() - started
+    a, b = plans["a"], plans["b"]
+    # The same bits from either thread.
+    assert a.states.tobytes() == b.states.tobytes()
+    # One after the other, the wall time would be at least the sum of the
+    # two solves' own times; at once, it is about the longer of them.
+    assert wall < 0.85 * (a.solve_seconds + b.solve_seconds), (wall, a.solve_seconds, b.solve_seconds)
+
+
+def interrupt_main_after(seconds: float) -> dict:
+    """Send SIGINT to this process's main thread after `seconds`; the time it was sent."""
+    sent = {}
+
+    def fire():
+        sent["at"] = time.perf_counter()
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+
+    timer = threading.Timer(seconds, fire)
+    timer.start()
+    sent["timer"] = timer
+    return sent
+
+
+def test_ctrl_c_stops_a_solve_within_half_a_second_with_its_last_iterate():
+    spec = wip.Spec(SLOW)
+    sent = interrupt_main_after(0.3)
+    with pytest.raises(KeyboardInterrupt) as raised:
+        wip.plan(spec)
+    latency = time.perf_counter() - sent["at"]
+    assert latency < INTERRUPT_LATENCY, f"{latency:.3f} s"
+    plan = raised.value.plan
+    assert plan.status == wip.Status.INTERRUPTED and not plan.converged
+    assert plan.states.shape == (spec.n_steps + 1, 9)
+
+
+def test_ctrl_c_stops_a_tracking_run_within_half_a_second(paper_plan):
+    sent = interrupt_main_after(0.3)
+    with pytest.raises(KeyboardInterrupt):
+        wip.track(paper_plan, EXAMPLES / "scenarios" / "noise.json", seeds=100000, threads=1)
+    assert time.perf_counter() - sent["at"] < INTERRUPT_LATENCY
+
+
+def test_ctrl_c_stops_a_batch_within_half_a_second_keeping_the_finished_jobs(tmp_path):
+    (tmp_path / "slow.json").write_text(json.dumps(SLOW))
+    jobs = [
+        {"kind": "plan", "output": "quick", "spec": str(PAPER)},
+        {"kind": "plan", "output": "slow", "spec": str(tmp_path / "slow.json")},
+    ]
+    out = tmp_path / "out"
+    sent = interrupt_main_after(1.5)
+    with pytest.raises(KeyboardInterrupt):
+        wip.batch(jobs, jobs=2, out_dir=out)
+    assert time.perf_counter() - sent["at"] < INTERRUPT_LATENCY
+    assert (out / "quick.plan.json").is_file() and (out / "quick.job.json").is_file()
+    assert not (out / "slow.plan.json").exists()
+
+
+def test_ctrl_c_in_a_script_raises_keyboard_interrupt_at_once(tmp_path):
+    """A real SIGINT to a Python process solving, as Ctrl-C in a terminal sends it."""
+    (tmp_path / "slow.json").write_text(json.dumps(SLOW))
+    script = (
+        "import sys, time, wip\n"
+        "print('solving', flush=True)\n"
+        "try:\n"
+        f"    wip.plan({str(tmp_path / 'slow.json')!r})\n"
+        "except KeyboardInterrupt as e:\n"
+        "    print(time.monotonic(), e.plan.status.name, flush=True)\n"
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    )
+    try:
+        assert child.stdout.readline().strip() == "solving"
+        time.sleep(0.5)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        caught, status = child.stdout.readline().split()
+        assert child.wait(timeout=10) == 0
+    finally:
+        child.kill()
+    assert float(caught) - sent < INTERRUPT_LATENCY
+    assert status == "INTERRUPTED"
