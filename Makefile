@@ -6,13 +6,23 @@ OUT ?= out
 # Debian packages the project needs: IPOPT (with MUMPS), libclang for bindgen,
 # g++ for ipopt-sys's small C++ session shim, pkg-config to find IPOPT,
 # Chromium for the report's rendering test, Slurm (controller and node
-# daemon) for the job-array test of `wip batch`.
-DEB_PACKAGES := coinor-libipopt-dev libclang-dev g++ pkg-config chromium slurm-wlm
+# daemon) for the job-array test of `wip batch`, Python with venv for the
+# Python package (crates/wip-py).
+DEB_PACKAGES := coinor-libipopt-dev libclang-dev g++ pkg-config chromium slurm-wlm python3-venv
 
-.PHONY: setup demo test bench lint fmt clean
+# The Python package's virtual environment: maturin, NumPy and pytest (crates/wip-py/requirements.txt).
+VENV ?= .venv
+PY_REQUIREMENTS := crates/wip-py/requirements.txt
+# Build the extension into the venv (editable: python/wip is imported from the tree).
+MATURIN_DEVELOP = PATH="$(abspath $(VENV))/bin:$$PATH" VIRTUAL_ENV="$(abspath $(VENV))" $(VENV)/bin/maturin develop --release --quiet -m crates/wip-py/Cargo.toml
+PYTEST = $(VENV)/bin/python -m pytest -p no:cacheprovider -q crates/wip-py/tests
 
-## setup: install the missing Debian packages (a quick no-op when all are present)
-setup:
+.PHONY: setup debian-packages venv python demo test bench lint fmt clean
+
+## setup: install the missing Debian packages and make the Python venv (a quick no-op when all are there)
+setup: debian-packages venv
+
+debian-packages:
 	@missing=""; for p in $(DEB_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
 	done; \
@@ -22,17 +32,34 @@ setup:
 	  $$SUDO apt-get update && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y $$missing; \
 	else echo "setup: all system packages present"; fi
 
+## venv: the Python virtual environment .venv with the package's requirements (pip; a no-op when they are in)
+venv: debian-packages
+	@[ -x $(VENV)/bin/python ] || { echo "setup: making $(VENV)"; python3 -m venv $(VENV); }
+	@if cmp -s $(PY_REQUIREMENTS) $(VENV)/requirements.installed; then \
+	  echo "setup: $(VENV) has the Python requirements"; \
+	else \
+	  echo "setup: installing the Python requirements into $(VENV)"; \
+	  $(VENV)/bin/python -m pip install --quiet -r $(PY_REQUIREMENTS) && \
+	  cp $(PY_REQUIREMENTS) $(VENV)/requirements.installed; \
+	fi
+
+## python: build the Python package `wip` into .venv (then: .venv/bin/python -c "import wip")
+python: setup
+	$(MATURIN_DEVELOP)
+
 ## demo: the paper's task end to end (plan, replay, track, pendulum study, reports under out/)
 demo: setup
 	$(CARGO) build --release --bin wip
 	bash scripts/demo.sh $(OUT)
 
-## test: the whole test suite (unit, integration, doc tests) plus lint checks
+## test: the whole test suite (unit, integration, doc tests, the Python package's pytest suite) plus lint checks
 test: setup
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
 	$(CARGO) test --workspace --release
+	$(MATURIN_DEVELOP)
+	$(PYTEST)
 
 ## bench: criterion benchmarks and the solve-time table, saved under out/bench/
 bench: setup
@@ -43,6 +70,9 @@ bench: setup
 	$(CARGO) bench -p wip-plan --bench solve_table
 	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
 	$(CARGO) bench -p wip-plan --bench linear_solvers
+	@echo; echo "== The Python call's overhead over the Rust solve (paper task)"
+	$(MATURIN_DEVELOP)
+	$(VENV)/bin/python crates/wip-py/benches/overhead.py
 
 lint:
 	$(CARGO) fmt --all -- --check
@@ -53,7 +83,7 @@ fmt:
 
 clean:
 	$(CARGO) clean
-	rm -rf $(OUT)
+	rm -rf $(OUT) $(VENV) crates/wip-py/python/wip/*.so
 
 ## fuzz: run each fuzz target for FUZZ_SECONDS (cargo-fuzz on the stable toolchain via RUSTC_BOOTSTRAP)
 FUZZ_SECONDS ?= 60
