@@ -66,7 +66,7 @@ def test_track_is_the_commands_document(cli, paper_file):
     assert json.loads(run.to_json()) == expected
 
 
-def test_several_seeds_and_the_nmpc_timing_are_the_commands(cli, paper_file):
+def test_several_seeds_are_the_commands_with_every_seeds_metrics(cli, paper_file):
     scenario = EXAMPLES / "scenarios" / "noise.json"
     expected = load_json(cli.track(paper_file, scenario, "noise", "--seeds", "6"))
     run = wip.track(paper_file, scenario, seeds=6, threads=1)
@@ -75,6 +75,20 @@ def test_several_seeds_and_the_nmpc_timing_are_the_commands(cli, paper_file):
     assert len(run.seed_metrics) == 6
     worst = max(m["final_position_error"] for m in run.seed_metrics)
     assert run.final_position_error == worst
+
+
+def test_nmpc_is_the_commands_with_its_timing_block(cli, paper_file):
+    scenario = EXAMPLES / "scenarios" / "nmpc-two-pushes-late.json"
+    expected = load_json(cli.track(paper_file, scenario, "nmpc", "--seeds", "1"))
+    run = wip.track(paper_file, scenario, seeds=1)
+    assert run.controller == "nmpc"
+    assert bits(run.states) == bits(expected["states"])
+    assert bits(run.controls) == bits(expected["controls"])
+    assert run.metrics == expected["metrics"] and run.nmpc == expected["nmpc"]
+    # The step solves' times are the machine's; their iterations are not.
+    assert run.timing.keys() == expected["timing"].keys()
+    assert run.timing["step_iterations"] == expected["timing"]["step_iterations"]
+    assert run.timing["steps"] == expected["timing"]["steps"]
 
 
 def test_track_from_a_dict_is_the_track_from_its_file(paper_file):
