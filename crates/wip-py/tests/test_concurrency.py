@@ -95,10 +95,12 @@ def test_ctrl_c_stops_a_solve_within_half_a_second_with_its_last_iterate():
     assert plan.states.shape == (spec.n_steps + 1, 9)
 
 
-def test_ctrl_c_stops_a_tracking_run_within_half_a_second(paper_plan):
+def test_ctrl_c_returns_from_a_tracking_run_within_half_a_second(paper_plan):
+    # Four nmpc runs on one thread: seconds. The run is left to finish unseen
+    # (docs/PYTHON.md), so it is kept short.
     sent = interrupt_main_after(0.3)
     with pytest.raises(KeyboardInterrupt):
-        wip.track(paper_plan, EXAMPLES / "scenarios" / "noise.json", seeds=100000, threads=1)
+        wip.track(paper_plan, EXAMPLES / "scenarios" / "nmpc-two-pushes-late.json", seeds=4, threads=1)
     assert time.perf_counter() - sent["at"] < INTERRUPT_LATENCY
 
 
