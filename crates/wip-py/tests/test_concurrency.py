@@ -144,3 +144,23 @@ def test_ctrl_c_in_a_script_raises_keyboard_interrupt_at_once(tmp_path):
         child.kill()
     assert float(caught) - sent < INTERRUPT_LATENCY
     assert status == "INTERRUPTED"
+
+
+def plan_objective_into(queue) -> None:
+    queue.put(wip.plan(PAPER).objective)
+
+
+def test_a_forked_child_plans_without_its_parents_worker_threads(paper_plan):
+    import multiprocessing
+
+    wip.plan(PAPER)  # this process has an idle worker now
+    fork = multiprocessing.get_context("fork")
+    queue = fork.Queue()
+    child = fork.Process(target=plan_objective_into, args=(queue,))
+    child.start()
+    child.join(timeout=120)
+    if child.is_alive():
+        child.kill()
+        pytest.fail("the child hung waiting for a worker thread it does not have")
+    assert child.exitcode == 0
+    assert queue.get(timeout=5) == paper_plan.objective
