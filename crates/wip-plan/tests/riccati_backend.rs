@@ -32,8 +32,11 @@ fn riccati_with(spec: &Spec, settings: Settings) -> (Status, f64, usize, std::ti
     (out.status, out.objective / scale, out.iterations, took)
 }
 
+/// Every shipped example with a fixed final time converges with both
+/// models to IPOPT's objective (to 1e-6 relative: the two stop at their own
+/// iterates within the tolerance of the same optimum).
 #[test]
-fn examples_match_ipopt() {
+fn the_riccati_plans_of_the_examples_reach_ipopts_objectives() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     for name in [
         "paper-4-waypoints",
@@ -49,52 +52,17 @@ fn examples_match_ipopt() {
         ] {
             let mut spec = Spec::from_file(&root.join(format!("{name}.json"))).unwrap();
             spec.model = model;
-            let (status, obj, iters, took) = riccati(&spec);
+            let (status, obj, iters, _) = riccati(&spec);
             let plan = solve(&spec, &PlanSettings::default(), None).unwrap();
-            eprintln!(
-                "{name} {model:?}: riccati {status:?} {obj:.10e} in {iters} its ({:.1} ms); ipopt {:.10e} in {} its ({:.1} ms)",
-                took.as_secs_f64() * 1e3,
-                plan.objective,
-                plan.iterations,
-                plan.solve_seconds * 1e3
+            assert!(plan.converged, "{name} {model:?}: IPOPT did not converge");
+            assert_eq!(status, Status::Solved, "{name} {model:?} after {iters} iterations");
+            let rel = (obj - plan.objective).abs() / plan.objective.abs().max(1e-12);
+            assert!(
+                rel < 1e-6,
+                "{name} {model:?}: objective {obj:.10e}, IPOPT's {:.10e}",
+                plan.objective
             );
         }
-    }
-}
-
-#[test]
-#[ignore]
-fn mu_init_experiment() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    for mu in [0.1, 0.03, 0.01, 1e-3] {
-        let mut total = 0;
-        for name in [
-            "paper-4-waypoints",
-            "slalom",
-            "straight-run",
-            "turn-on-the-spot",
-            "obstacles-5",
-            "obstacles-10",
-            "tolerances",
-            "min-time",
-        ] {
-            for model in [
-                wip_plan::Formulation::Explicit,
-                wip_plan::Formulation::Implicit,
-            ] {
-                let mut spec = Spec::from_file(&root.join(format!("{name}.json"))).unwrap();
-                spec.model = model;
-                let settings = Settings {
-                    mu_init: mu,
-                    first_perturbation: 1e-2,
-                    ..Settings::default()
-                };
-                let (status, obj, iters, _) = riccati_with(&spec, settings);
-                total += iters;
-                eprintln!("mu {mu}: {name} {model:?}: {status:?} {obj:.8e} {iters}");
-            }
-        }
-        eprintln!("mu {mu}: total {total}");
     }
 }
 
