@@ -58,6 +58,10 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // wip's one process-wide choice, made here and reported by `wip doctor`:
+    // libipopt's (and only libipopt's) CPU clock is the solving thread's,
+    // read without a system call; on failure IPOPT keeps the C library's.
+    let _ = ipopt::use_thread_cpu_clock();
     let result = match cli.command {
         Command::Hs071(args) => commands::hs071::run(args),
         Command::Plan(args) => commands::plan::run(args),

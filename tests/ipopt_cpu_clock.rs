@@ -1,11 +1,13 @@
-//! The program answers IPOPT's CPU-clock calls (`getrusage`, see
-//! `crates/ipopt/src/cpu_time.rs`): the dynamic linker must bind libipopt's
-//! references to the `wip` binary's definition, not to the C library's.
+//! `wip` answers IPOPT's CPU-clock calls (`getrusage`, see
+//! `crates/ipopt/src/cpu_time.rs`) by an explicit opt-in at start that
+//! rewrites libipopt's own slot; it defines no `getrusage` of its own, so
+//! the dynamic linker binds every reference, libipopt's included, to the C
+//! library's, and `wip doctor` reports the opt-in.
 
 mod common;
 
 #[test]
-fn libipopt_s_getrusage_binds_to_the_program() {
+fn the_loader_binds_getrusage_to_the_c_library_not_to_the_program() {
     // glibc's loader reports every binding with LD_DEBUG=bindings; BIND_NOW
     // resolves them all at start-up, so `--version` is enough.
     let out = common::wip()
@@ -27,7 +29,7 @@ fn libipopt_s_getrusage_binds_to_the_program() {
         });
     let target = line.split(" to ").nth(1).unwrap_or_default();
     assert!(
-        target.contains("wip") && !target.contains("libc"),
+        target.contains("libc.so") && !target.contains("wip"),
         "libipopt's getrusage binds to {target}"
     );
 }

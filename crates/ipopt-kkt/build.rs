@@ -1,5 +1,6 @@
 //! Builds the Pardiso-named shim (`shim/pardiso_shim.c`) as a shared object
-//! with SONAME `libpardiso.so` into `OUT_DIR`; the crate embeds its bytes and
+//! with SONAME `libipopt-kkt-shim.so` (its own, so that it never answers to
+//! another library's name) into `OUT_DIR`; the crate embeds its bytes and
 //! loads it at run time (see `src/loader.rs`), so nothing is installed or set
 //! in the environment.
 
@@ -19,7 +20,7 @@ fn main() {
         "-fPIC",
         "-Wall",
         "-Werror",
-        "-Wl,-soname,libpardiso.so",
+        "-Wl,-soname,libipopt-kkt-shim.so",
         "-o",
     ])
     .arg(&out)

@@ -162,14 +162,18 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
     // analysis of long horizons, and IPOPT's timing statistics read this
     // clock thousands of times a solve.
     outln!("huge pages: {}", ipopt_kkt::huge_page_advice())?;
-    outln!(
-        "IPOPT's CPU clock: {}",
-        if ipopt::cpu_clock_is_per_thread() {
-            "the solving thread's (getrusage answered by wip, crates/ipopt/src/cpu_time.rs)"
-        } else {
-            "the whole process's (libipopt's getrusage is the C library's: slower, and max_cpu_time counts every thread)"
+    let process = "the whole process's (libipopt's getrusage is the C library's: \
+                   slower, and max_cpu_time counts every thread)";
+    let clock = match ipopt::thread_cpu_clock_opt_in() {
+        Some(Ok(())) if ipopt::cpu_clock_is_per_thread() => {
+            "the solving thread's: wip opted in at start (libipopt's getrusage calls only, \
+             answered by crates/ipopt/src/cpu_time.rs; the program's getrusage is the C library's)"
+                .to_string()
         }
-    )?;
+        Some(Err(e)) => format!("{process}: wip's opt-in to the thread clock failed ({e})"),
+        _ => format!("{process}: wip did not opt in to the thread clock"),
+    };
+    outln!("IPOPT's CPU clock: {clock}")?;
     let chromium = command_version("chromium", "--version");
     // The browser is only needed by the report's rendering test.
     check(

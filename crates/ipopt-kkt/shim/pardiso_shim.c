@@ -1,9 +1,10 @@
 /*
  * The three entry points that IPOPT's linear-solver loader looks up in a
  * library called "libpardiso.so" (IpPardisoSolverInterface, the Pardiso 4+
- * calling convention with DPARM). This object carries that SONAME, so once
- * the Rust side has loaded it, IPOPT's dlopen("libpardiso.so") finds it among
- * the loaded objects instead of searching the disk.
+ * calling convention with DPARM). Its SONAME is this crate's own
+ * (libipopt-kkt-shim.so): the Rust side loads it privately, and the ipopt
+ * crate hands it to libipopt's dlopen("libpardiso.so") on the threads that
+ * solve with it; no other dlopen of that name finds it.
  *
  * It holds no numerics: each call forwards to the Rust functions registered
  * by kkt_shim_register(). The Rust side registers before any IPOPT solve that

@@ -26,9 +26,6 @@ pub enum KktError {
 /// Why the solver could not be made available to IPOPT.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum InstallError {
-    /// Another library named `libpardiso.so` is loaded already; IPOPT would use it instead.
-    #[error("another libpardiso.so is already loaded in this process; IPOPT would use it instead of the built-in solver")]
-    ForeignPardiso,
     /// The embedded shim could not be written or loaded.
     #[error("could not load the built-in solver's shim library: {0}")]
     Load(String),

@@ -11,13 +11,16 @@
 //! - **From Rust**: a [`LowerPattern`], then [`KktSolver::analyse`],
 //!   [`KktSolver::factorize`] (which returns the [`Inertia`]) and
 //!   [`KktSolver::solve_in_place`].
-//! - **From IPOPT**: [`install`] makes Debian's IPOPT 3.11 find this solver
-//!   when its option `linear_solver` is `pardiso`. IPOPT's linear-solver
-//!   loader opens a library called `libpardiso.so` and calls its `pardisoinit`
-//!   and `pardiso` (the pardiso-project.org convention). `install` loads a
-//!   small embedded shim with that SONAME, whose entry points forward to
-//!   [`pardiso`] here, so nothing is installed on disk or set in the
-//!   environment. See [`pardiso`] for the phases and codes it implements.
+//! - **From IPOPT**: IPOPT's linear-solver loader (option `linear_solver
+//!   pardiso`) opens a library called `libpardiso.so` and calls its
+//!   `pardisoinit` and `pardiso` (the pardiso-project.org convention).
+//!   [`install`] loads a small embedded shim, whose entry points forward to
+//!   [`pardiso`] here, under its own name ([`SHIM_SONAME`], `RTLD_LOCAL`),
+//!   and [`open_shim`] returns handles to it; the `ipopt` crate gives one to
+//!   libipopt's `dlopen("libpardiso.so")` on a thread solving with this
+//!   solver. Nothing is installed on disk, set in the environment or
+//!   registered under another library's name. See [`pardiso`] for the
+//!   phases and codes it implements.
 //!
 //! Programs that analyse long horizons can make [`HugePageAllocator`] their
 //! global allocator (the `wip` binary does): the analysis allocates tens of
@@ -60,5 +63,5 @@ pub use ldl::{
     AnalysisStatistics, Inertia, KktSolver, LowerPattern, Refinement, SolveReport,
     ZERO_PIVOT_TOLERANCE,
 };
-pub use loader::{install, is_installed};
+pub use loader::{install, is_installed, open_shim, SHIM_SONAME};
 pub use pardiso::{reusing_analyses, thread_statistics, Statistics};

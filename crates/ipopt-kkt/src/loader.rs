@@ -1,13 +1,18 @@
-//! Makes IPOPT's `dlopen("libpardiso.so")` find this crate's solver.
+//! Loads this crate's solver as a library IPOPT's Pardiso interface can use,
+//! without making it any other library.
 //!
 //! The build script compiles `shim/pardiso_shim.c` into a tiny shared object
-//! whose SONAME is `libpardiso.so` and whose `pardisoinit`/`pardiso` forward
-//! to function pointers it is given. [`install`] writes the embedded bytes to
-//! an anonymous in-memory file (`memfd_create`; a private temporary file where
-//! that is unavailable), loads it and registers [`crate::pardiso`]'s entry
-//! points. glibc's `dlopen` returns an already loaded object whose SONAME
-//! matches the requested name, so IPOPT's loader gets the shim without any
-//! file on disk, `LD_LIBRARY_PATH` or working directory involved.
+//! whose `pardisoinit`/`pardiso` forward to function pointers it is given;
+//! its SONAME, `libipopt-kkt-shim.so`, is this crate's own, so it never
+//! answers to another library's name. [`install`] writes the embedded bytes
+//! to an anonymous in-memory file (`memfd_create`; a private temporary file
+//! where that is unavailable), loads it with `RTLD_LOCAL` (its symbols join
+//! no global scope) and registers [`crate::pardiso`]'s entry points. No file
+//! on disk, `LD_LIBRARY_PATH` or working directory is involved, and a
+//! `dlopen("libpardiso.so")` anywhere in the process still finds whatever it
+//! found before. [`open_shim`] hands out references to the loaded shim: the
+//! `ipopt` crate returns one to libipopt's `dlopen("libpardiso.so")` on a
+//! thread whose solve uses this solver.
 
 use crate::pardiso;
 use crate::InstallError;
@@ -20,8 +25,8 @@ use std::sync::OnceLock;
 /// The shim built by `build.rs`.
 static SHIM: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/libpardiso_shim.so"));
 
-/// The name IPOPT 3.11's loader asks for (`PARDISOLIBNAME`).
-const PARDISO_NAME: &CStr = c"libpardiso.so";
+/// The shim's SONAME (set by `build.rs`), unique to this crate.
+pub const SHIM_SONAME: &CStr = c"libipopt-kkt-shim.so";
 
 type InitFn =
     unsafe extern "C" fn(*mut c_void, *const c_int, *const c_int, *mut c_int, *mut f64, *mut c_int);
@@ -46,18 +51,44 @@ type PardisoFn = unsafe extern "C" fn(
 );
 type RegisterFn = unsafe extern "C" fn(InitFn, PardisoFn);
 
-static INSTALLED: OnceLock<Result<(), InstallError>> = OnceLock::new();
+/// The loaded shim: the path it was loaded from (which names it among the
+/// loaded objects) and, for a memory file, the descriptor that keeps it.
+struct Loaded {
+    path: CString,
+    _memory: Option<OwnedFd>,
+}
+
+static INSTALLED: OnceLock<Result<Loaded, InstallError>> = OnceLock::new();
 
 /// Loads the shim once per process and registers the solver; later calls
-/// return the first outcome. After `Ok`, IPOPT's option `linear_solver
-/// pardiso` selects this crate's solver.
+/// return the first outcome. The shim is reachable only through
+/// [`open_shim`]: nothing is registered under another library's name.
 pub fn install() -> Result<(), InstallError> {
-    INSTALLED.get_or_init(load).clone()
+    INSTALLED
+        .get_or_init(load)
+        .as_ref()
+        .map(|_| ())
+        .map_err(Clone::clone)
+}
+
+/// A new reference to the loaded shim (installing it first), as `dlopen`
+/// returns one: a handle whose `pardisoinit`, `pardiso` and
+/// `pardiso_ipopt_newinterface` are this crate's solver. The handle is
+/// never closed by this crate.
+pub fn open_shim() -> Result<*mut c_void, InstallError> {
+    let loaded = INSTALLED.get_or_init(load).as_ref().map_err(Clone::clone)?;
+    // SAFETY: RTLD_NOLOAD only looks the shim up among the loaded objects
+    // (by the name it was loaded under) and takes one more reference.
+    let handle = unsafe { libc::dlopen(loaded.path.as_ptr(), libc::RTLD_NOW | libc::RTLD_NOLOAD) };
+    if handle.is_null() {
+        return Err(InstallError::Load(dlerror_message()));
+    }
+    Ok(handle)
 }
 
 /// Whether [`install`] has succeeded in this process.
 pub fn is_installed() -> bool {
-    matches!(INSTALLED.get(), Some(Ok(())))
+    matches!(INSTALLED.get(), Some(Ok(_)))
 }
 
 fn dlerror_message() -> String {
@@ -76,7 +107,7 @@ fn dlerror_message() -> String {
 /// The shim in an anonymous memory file; `None` where memfd is unavailable.
 fn shim_in_memory() -> Option<(OwnedFd, CString)> {
     // SAFETY: a valid NUL-terminated name and flags.
-    let fd = unsafe { libc::memfd_create(c"libpardiso.so".as_ptr(), libc::MFD_CLOEXEC) };
+    let fd = unsafe { libc::memfd_create(SHIM_SONAME.as_ptr(), libc::MFD_CLOEXEC) };
     if fd < 0 {
         return None;
     }
@@ -88,22 +119,9 @@ fn shim_in_memory() -> Option<(OwnedFd, CString)> {
     Some((owned, path))
 }
 
-fn load() -> Result<(), InstallError> {
-    // SAFETY: dlopen with RTLD_NOLOAD only looks up already loaded objects.
-    let existing =
-        unsafe { libc::dlopen(PARDISO_NAME.as_ptr(), libc::RTLD_NOW | libc::RTLD_NOLOAD) };
-    if !existing.is_null() {
-        // SAFETY: a handle just returned by dlopen; the lookup reads its symbol table.
-        let ours = unsafe { !libc::dlsym(existing, c"kkt_shim_register".as_ptr()).is_null() };
-        // SAFETY: drops the reference NOLOAD took.
-        unsafe { libc::dlclose(existing) };
-        if !ours {
-            return Err(InstallError::ForeignPardiso);
-        }
-    }
-
+fn load() -> Result<Loaded, InstallError> {
     let temp_dir;
-    let (_fd, path) = match shim_in_memory() {
+    let (memory, path) = match shim_in_memory() {
         Some(found) => (Some(found.0), found.1),
         None => {
             temp_dir = PrivateDir::new().map_err(|e| InstallError::Load(e.to_string()))?;
@@ -133,22 +151,10 @@ fn load() -> Result<(), InstallError> {
         let register: RegisterFn = std::mem::transmute::<*mut c_void, RegisterFn>(register);
         register(pardiso::pardisoinit, pardiso::pardiso);
     }
-
-    // Check what IPOPT will get: the same object, by its SONAME.
-    // SAFETY: as above, lookup only.
-    let by_name =
-        unsafe { libc::dlopen(PARDISO_NAME.as_ptr(), libc::RTLD_NOW | libc::RTLD_NOLOAD) };
-    if by_name.is_null() {
-        return Err(InstallError::Load(
-            "the loaded shim is not found under the name libpardiso.so".into(),
-        ));
-    }
-    // SAFETY: drops the reference NOLOAD took.
-    unsafe { libc::dlclose(by_name) };
-    if by_name != handle {
-        return Err(InstallError::ForeignPardiso);
-    }
-    Ok(())
+    Ok(Loaded {
+        path,
+        _memory: memory,
+    })
 }
 
 /// A private temporary directory for the shim where memfd is unavailable;
@@ -180,7 +186,7 @@ impl PrivateDir {
     }
 
     fn write_shim(&self) -> std::io::Result<CString> {
-        let path = self.0.join("libpardiso.so");
+        let path = self.0.join(SHIM_SONAME.to_string_lossy().as_ref());
         std::fs::write(&path, SHIM)?;
         CString::new(path.into_os_string().into_encoded_bytes())
             .map_err(|_| std::io::Error::other("temporary path contains a NUL byte"))

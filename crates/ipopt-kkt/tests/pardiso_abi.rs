@@ -257,17 +257,23 @@ fn null_pointers_are_input_errors() {
 }
 
 #[test]
-fn install_makes_the_shim_answer_to_libpardiso_so() {
+fn the_installed_shim_answers_through_its_handle_and_to_no_other_name() {
     ipopt_kkt::install().expect("the shim loads");
     assert!(ipopt_kkt::is_installed());
-    // What IPOPT's loader will do: dlopen by name and look the entry points up.
+    let handle = ipopt_kkt::open_shim().expect("a handle to the loaded shim");
     // SAFETY: lookups of a loaded library's symbols only.
     unsafe {
-        let handle = libc_dlopen(c"libpardiso.so");
+        // Not under Pardiso's name: only under its own, unique one.
         assert!(
-            !handle.is_null(),
-            "libpardiso.so resolves to the loaded shim"
+            dlopen(c"libpardiso.so".as_ptr(), RTLD_NOW | RTLD_NOLOAD).is_null(),
+            "libpardiso.so resolves to a loaded object"
         );
+        assert_eq!(
+            dlopen(ipopt_kkt::SHIM_SONAME.as_ptr(), RTLD_NOW | RTLD_NOLOAD),
+            handle
+        );
+        // Its symbols joined no global scope.
+        assert!(dlsym(std::ptr::null_mut(), c"kkt_shim_register".as_ptr()).is_null());
         for symbol in [c"pardisoinit", c"pardiso", c"pardiso_ipopt_newinterface"] {
             assert!(
                 !dlsym(handle, symbol.as_ptr()).is_null(),
@@ -299,6 +305,7 @@ fn install_makes_the_shim_answer_to_libpardiso_so() {
         assert_eq!(iparm[iparm::OVERWRITE_RHS], 1);
     }
     assert_eq!(ipopt_kkt::install(), Ok(()), "installing twice is harmless");
+    assert_eq!(ipopt_kkt::open_shim(), Ok(handle), "the same object again");
 }
 
 extern "C" {
@@ -306,11 +313,8 @@ extern "C" {
     fn dlsym(handle: *mut c_void, symbol: *const std::os::raw::c_char) -> *mut c_void;
 }
 
-unsafe fn libc_dlopen(name: &std::ffi::CStr) -> *mut c_void {
-    const RTLD_NOW: c_int = 2;
-    // SAFETY: a valid C string.
-    unsafe { dlopen(name.as_ptr(), RTLD_NOW) }
-}
+const RTLD_NOW: c_int = 2;
+const RTLD_NOLOAD: c_int = 4;
 
 /// A banded matrix of order `n` (tridiagonal, indefinite diagonal): big
 /// enough that its analysis takes a while at large `n`.

@@ -1,15 +1,20 @@
 //! IPOPT's CPU clock, answered per thread during a solve, without a system
-//! call per reading.
+//! call per reading: an opt-in of the program ([`use_thread_cpu_clock`]).
 //!
 //! IPOPT 3.11.9 times its parts with `getrusage(RUSAGE_SELF)`, four calls per
-//! timed task and no option to turn them off (3.12 added one): about 8000
-//! calls in the paper task's 11-iteration solve. `RUSAGE_SELF` is a system
-//! call that sums every thread of the process under a lock (1.4–1.7 µs each
-//! on this machine on 2026-12-21, 650 ns on 2026-12-15); even the thread's
-//! own `RUSAGE_THREAD` costs 1.0 µs, 4 ms of a 25–45 ms solve. This module
-//! defines `getrusage` in the program, which the dynamic linker binds
-//! libipopt's calls to (the executable comes first in the symbol lookup). On
-//! a thread inside a solve it answers `RUSAGE_SELF` with that thread's usage,
+//! timed task, and has no option to turn them off (`TimedTask::Start` and
+//! `End` always read the clocks; IPOPT 3.12 added `timing_statistics`):
+//! about 8000 calls in the paper task's 11-iteration solve. `RUSAGE_SELF` is
+//! a system call that sums every thread of the process under a lock (about
+//! 1.5 µs each on a 2-core machine); even the thread's own `RUSAGE_THREAD`
+//! costs 1.0 µs.
+//!
+//! [`use_thread_cpu_clock`] points libipopt's own import of `getrusage` (its
+//! slot in libipopt's offset table, see [`crate::imports`]) at
+//! [`thread_getrusage`]; the program's and every other library's
+//! `getrusage` stay the C library's. Nothing changes until a program calls
+//! it: the `wip` binary does at start, and `wip doctor` reports it. On a
+//! thread inside a solve it answers `RUSAGE_SELF` with that thread's usage,
 //! which is also the right clock for IPOPT's `max_cpu_time` and timing
 //! statistics when solves run in parallel threads (the process's usage
 //! counts the other solves too).
@@ -23,8 +28,10 @@
 //! running thread lags by up to a scheduler tick). Every other
 //! call, and every call outside a solve, is passed to the kernel unchanged.
 
+use crate::imports::{self, RebindError};
 use std::cell::Cell;
 use std::os::raw::c_int;
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// How often the kernel is asked during a solve: a system call per
@@ -61,9 +68,6 @@ pub(crate) struct ThreadClock {
 
 impl ThreadClock {
     pub(crate) fn enter() -> ThreadClock {
-        // Keeps the interposer linked into every program that solves (the
-        // linker would otherwise drop an unreferenced object).
-        std::hint::black_box(getrusage as unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int);
         ThreadClock {
             was: PER_THREAD.with(|f| f.replace(true)),
         }
@@ -76,25 +80,50 @@ impl Drop for ThreadClock {
     }
 }
 
-/// Whether IPOPT's clock calls reach this module: the first `getrusage` in
-/// the program's symbol lookup, which libipopt's reference binds to, is
-/// ours. When not (a program that loads libipopt some other way), IPOPT
-/// still works, with the process clock and its cost.
-pub fn cpu_clock_is_per_thread() -> bool {
-    // SAFETY: a NUL-terminated name; RTLD_DEFAULT searches the global scope.
-    let found = unsafe { libc::dlsym(libc::RTLD_DEFAULT, c"getrusage".as_ptr()) };
-    let ours = getrusage as unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int;
-    found as usize == ours as usize
+/// The C signature of `getrusage`.
+type GetrusageFn = unsafe extern "C" fn(c_int, *mut libc::rusage) -> c_int;
+
+/// The outcome of the program's opt-in (it is made at most once).
+static OPTED_IN: OnceLock<Result<(), RebindError>> = OnceLock::new();
+
+/// Makes libipopt's `getrusage` calls reach [`thread_getrusage`] (see the
+/// module docs): IPOPT's timing then costs no system call per reading, and
+/// its CPU times are the solving thread's. Only libipopt's calls change; a
+/// program that never calls this keeps the C library's clock everywhere.
+/// Later calls return the first outcome.
+pub fn use_thread_cpu_clock() -> Result<(), RebindError> {
+    OPTED_IN
+        .get_or_init(|| {
+            let ours: GetrusageFn = thread_getrusage;
+            // SAFETY: `thread_getrusage` has getrusage's signature and
+            // contract, and is part of the program for its whole life.
+            unsafe { imports::rebind(c"getrusage", ours as usize) }
+        })
+        .clone()
 }
 
-/// The C library's `getrusage`, as IPOPT calls it (see the module docs).
+/// The outcome of the program's [`use_thread_cpu_clock`], `None` when it
+/// has not called it (for reports such as `wip doctor`).
+pub fn thread_cpu_clock_opt_in() -> Option<Result<(), RebindError>> {
+    OPTED_IN.get().cloned()
+}
+
+/// Whether libipopt's clock calls reach [`thread_getrusage`] (the program
+/// called [`use_thread_cpu_clock`]). When not, IPOPT works with the C
+/// library's process clock and its cost.
+pub fn cpu_clock_is_per_thread() -> bool {
+    let ours: GetrusageFn = thread_getrusage;
+    imports::bound_to(c"getrusage", ours as usize)
+}
+
+/// `getrusage` as libipopt gets it after [`use_thread_cpu_clock`] (see the
+/// module docs); not exported under the C library's name.
 ///
 /// # Safety
 ///
 /// As for `getrusage(2)`: `usage` must point to writable memory for one
 /// `struct rusage`; the kernel checks it and returns `EFAULT` otherwise.
-#[no_mangle]
-pub unsafe extern "C" fn getrusage(who: c_int, usage: *mut libc::rusage) -> c_int {
+pub unsafe extern "C" fn thread_getrusage(who: c_int, usage: *mut libc::rusage) -> c_int {
     // `try_with`: a thread-local is gone while its thread exits; answer as
     // the kernel would then.
     let per_thread = PER_THREAD.try_with(|f| f.get()).unwrap_or(false);
@@ -173,7 +202,7 @@ mod tests {
     fn cpu_seconds(who: c_int) -> f64 {
         let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
         // SAFETY: a valid rusage to write into.
-        assert_eq!(unsafe { getrusage(who, u.as_mut_ptr()) }, 0);
+        assert_eq!(unsafe { thread_getrusage(who, u.as_mut_ptr()) }, 0);
         // SAFETY: written by the kernel on success.
         let u = unsafe { u.assume_init() };
         let seconds = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
@@ -216,12 +245,6 @@ mod tests {
     }
 
     #[test]
-    fn the_program_s_getrusage_is_this_one() {
-        // What libipopt's calls bind to: the first definition in the lookup order.
-        assert!(cpu_clock_is_per_thread());
-    }
-
-    #[test]
     fn inside_a_solve_the_process_clock_is_the_thread_clock() {
         // Another thread burns 50 ms of CPU while this one waits for it: the
         // process clock sees them, this thread's does not.
@@ -251,8 +274,8 @@ mod tests {
             let mut u = [std::mem::MaybeUninit::<libc::rusage>::zeroed(); 2];
             // SAFETY: valid rusages to write into.
             unsafe {
-                assert_eq!(getrusage(libc::RUSAGE_SELF, u[0].as_mut_ptr()), 0);
-                assert_eq!(getrusage(libc::RUSAGE_SELF, u[1].as_mut_ptr()), 0);
+                assert_eq!(thread_getrusage(libc::RUSAGE_SELF, u[0].as_mut_ptr()), 0);
+                assert_eq!(thread_getrusage(libc::RUSAGE_SELF, u[1].as_mut_ptr()), 0);
             }
             // SAFETY: both written above.
             let (a, b) = unsafe { (u[0].assume_init(), u[1].assume_init()) };
@@ -276,7 +299,7 @@ mod tests {
         // reports a null one as an error even where the kernel refuses it).
         let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
         // SAFETY: a valid rusage; the kernel answers EINVAL.
-        assert_eq!(unsafe { getrusage(12345, u.as_mut_ptr()) }, -1);
+        assert_eq!(unsafe { thread_getrusage(12345, u.as_mut_ptr()) }, -1);
     }
 
     /// The answers inside a solve, while the thread mostly sleeps: a

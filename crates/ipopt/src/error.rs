@@ -31,6 +31,9 @@ pub enum SolveError {
     /// The built-in linear solver could not be made available to IPOPT.
     #[error("the built-in linear solver is unavailable: {0} (choose MUMPS instead)")]
     LinearSolverUnavailable(#[from] ipopt_kkt::InstallError),
+    /// IPOPT's Pardiso loader could not be pointed at the built-in linear solver.
+    #[error("IPOPT cannot be given the built-in linear solver: {0} (choose MUMPS instead)")]
+    LinearSolverUnreachable(#[from] crate::RebindError),
     /// IPOPT could not set up its application (`CreateIpoptSession` returned NULL).
     #[error("IPOPT could not set up its application (CreateIpoptSession returned NULL)")]
     CreateFailed,

@@ -20,16 +20,25 @@
 //!   multipliers, owned.
 //! - **Linear algebra**: IPOPT's KKT systems are solved by the built-in
 //!   `ipopt-kkt` solver ([`LinearSolver::Builtin`], the default), which IPOPT
-//!   loads through its Pardiso interface; MUMPS is one option away.
+//!   loads through its Pardiso interface: on a thread solving with it,
+//!   libipopt's `dlopen("libpardiso.so")` is answered with the privately
+//!   loaded solver (`pardiso_route.rs`); any other `dlopen` of that name,
+//!   and IPOPT's own with [`LinearSolver::Pardiso`], still finds a real
+//!   Pardiso. MUMPS is one option away.
 //! - **Threads**: solves with the built-in solver run in parallel; solves
 //!   with MUMPS (or another solver) are serialised by a global lock, because
 //!   Debian's sequential MUMPS is not thread-safe.
-//! - **CPU clock**: during a solve, IPOPT's CPU times (its timing
-//!   statistics, `max_cpu_time`) are those of the solving thread, not the
-//!   whole process, and cost no system call per reading: the crate defines
-//!   the `getrusage` that libipopt calls (`cpu_time.rs`, with the
-//!   measurements; IPOPT 3.11 reads it about 8000 times in the paper task's
-//!   solve, and each system call costs about 1 µs).
+//! - **CPU clock**: a program that calls [`use_thread_cpu_clock`] makes
+//!   IPOPT's CPU times (its timing statistics, `max_cpu_time`) those of the
+//!   solving thread, at no system call per reading (IPOPT 3.11 reads it about
+//!   8000 times in the paper task's solve, each system call about 1 µs, and
+//!   has no option to stop). It changes libipopt's calls alone, never the
+//!   program's `getrusage`; without it, IPOPT uses the C library's clock.
+//! - **Process**: nothing of the program outside libipopt is changed (no
+//!   symbol of the C library is defined, no library is registered under
+//!   another's name): `imports.rs` is the one mechanism that rebinds
+//!   libipopt's imports, each only as said above ([`RebindError`] when it
+//!   cannot).
 //! - **Solving again**: a [`Session`] keeps IPOPT's application and, for a
 //!   problem of the previous solve's shape (sizes, patterns, kinds of
 //!   bounds, options), its internal structures, so that a receding-horizon
@@ -112,15 +121,21 @@ mod cpu_time;
 mod definition;
 mod error;
 mod hs071;
+mod imports;
 mod options;
+mod pardiso_route;
 mod problem;
 mod solution;
 mod solve;
 mod status;
 
-pub use cpu_time::{cpu_clock_is_per_thread, thread_cpu_seconds};
+pub use cpu_time::{
+    cpu_clock_is_per_thread, thread_cpu_clock_opt_in, thread_cpu_seconds, thread_getrusage,
+    use_thread_cpu_clock,
+};
 pub use error::{DefinitionError, SolveError};
 pub use hs071::Hs071;
+pub use imports::RebindError;
 pub use ipopt_kkt::{interruptible, reusing_analyses};
 pub use options::{
     HessianApproximation, LinearSolver, MuStrategy, OptionValue, Options, OUTPUT_FILE_PRINT_LEVEL,

@@ -70,8 +70,9 @@ pub enum LinearSolver {
     /// HSL MA97.
     Ma97,
     /// A Pardiso library (pardiso-project.org) found by the dynamic loader as
-    /// `libpardiso.so`. Once [`LinearSolver::Builtin`] has been used in a
-    /// process, IPOPT finds the built-in solver under that name instead.
+    /// `libpardiso.so` (the built-in solver never answers to that name
+    /// outside its own solves). Its solves exclude the built-in ones: IPOPT
+    /// keeps the loaded Pardiso in process-wide variables.
     Pardiso,
     /// WSMP.
     Wsmp,

@@ -334,9 +334,7 @@ impl Session {
         let mut def = Definition::read(problem, exact_hessian)?;
 
         let linear_solver = options.linear_solver_choice();
-        if linear_solver == crate::LinearSolver::Builtin {
-            ipopt_kkt::install()?;
-        }
+        let _pardiso = crate::pardiso_route::PardisoGuard::enter(linear_solver)?;
         // No panic can happen while it is held (callbacks catch theirs), so poisoning is moot.
         let _serial = (!linear_solver.is_thread_safe()).then(|| {
             self.serial = true;
