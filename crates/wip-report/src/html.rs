@@ -113,14 +113,23 @@ pub fn embed_json(v: &serde_json::Value) -> String {
 
 /// The page shell: title, style, body and trailing scripts.
 pub fn page(title: &str, body: &str, scripts: &[&str]) -> String {
+    page_styled(title, body, &[], scripts)
+}
+
+/// [`page`] with more style sheets after the shared one (a library's).
+pub fn page_styled(title: &str, body: &str, styles: &[&str], scripts: &[&str]) -> String {
     let mut s = String::with_capacity(body.len() + CSS.len() + 4096);
     let _ = write!(
         s,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
-         <title>{}</title><style>{CSS}</style></head><body>\n{body}\n",
+         <title>{}</title><style>{CSS}</style>",
         esc(title)
     );
+    for css in styles {
+        let _ = write!(s, "<style>{css}</style>");
+    }
+    let _ = write!(s, "</head><body>\n{body}\n");
     for js in scripts {
         let _ = writeln!(s, "<script>{js}</script>");
     }

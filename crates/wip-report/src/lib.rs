@@ -32,10 +32,12 @@
 #![warn(missing_docs)]
 
 mod batch;
+mod chart;
 mod html;
 mod pendulum;
 pub mod plot;
 mod report;
+mod time_figures;
 
 pub use batch::{batch_report, BatchDistributions, LogHistogram, ScenarioFalls, MAX_PAGE_ROWS};
 pub use pendulum::{pendulum_report, PendulumRunData};

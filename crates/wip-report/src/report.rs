@@ -2,19 +2,26 @@
 //! closed-loop runs tracked over it.
 
 use crate::html::{
-    decimate_indices, embed_json, esc, figure, grid_table, kv_table, num, opt_num, page, round5,
-    LAYOUT_JS,
+    decimate_indices, embed_json, esc, figure, grid_table, kv_table, num, opt_num, page_styled,
+    round5, LAYOUT_JS,
 };
 use crate::plot::{LinePlot, Pose, PALETTE};
+use crate::time_figures::{control_figures, energy_figure, state_figures, HEADING_ERROR_UNIT};
 use crate::ReportError;
 use plotters::style::RGBColor;
 use serde_json::json;
+use std::fmt::Write as _;
 use wip_format::num::short;
 use wip_format::{Plan, Track};
 use wip_model::state::{NX, X, Y};
 
 /// The animation: a 2-D canvas with its own perspective projection.
 const ANIM_JS: &str = include_str!("../assets/anim.js");
+/// uPlot (MIT, `assets/vendor/uPlot.LICENSE`), which draws the time charts.
+const UPLOT_JS: &str = include_str!("../assets/vendor/uPlot.iife.min.js");
+const UPLOT_CSS: &str = include_str!("../assets/vendor/uPlot.min.css");
+/// The time charts: zoom, run toggles (assets/charts.js).
+const CHARTS_JS: &str = include_str!("../assets/charts.js");
 
 /// Frames embedded per run for the animation (linearly interpolated in the page).
 const MAX_FRAMES: usize = 2000;
@@ -26,9 +33,9 @@ const PLOT_H: u32 = 330;
 /// Colours of the pinned poses, shared with the 3-D view (assets/anim.js).
 const START: RGBColor = RGBColor(0x2f, 0x85, 0x5a);
 const GOAL: RGBColor = RGBColor(0xc5, 0x30, 0x30);
-const WAYPOINT: RGBColor = RGBColor(0x6b, 0x46, 0xc1);
+pub(crate) const WAYPOINT: RGBColor = RGBColor(0x6b, 0x46, 0xc1);
 /// Waypoints whose heading is free: drawn with the plan's heading, lighter.
-const WAYPOINT_FREE: RGBColor = RGBColor(0xa9, 0x8e, 0xe0);
+pub(crate) const WAYPOINT_FREE: RGBColor = RGBColor(0xa9, 0x8e, 0xe0);
 /// Obstacles (the discs), their robot-radius margin, and where the clearance binds.
 const OBSTACLE: RGBColor = RGBColor(0x4a, 0x55, 0x68);
 const MARGIN: RGBColor = RGBColor(0xa0, 0xae, 0xc0);
@@ -58,7 +65,8 @@ pub fn robot_scale(rw: f64, b: f64, extent: f64) -> f64 {
     best
 }
 
-fn column(states: &[[f64; NX]], i: usize) -> Vec<f64> {
+/// Component `i` of every state.
+pub(crate) fn column(states: &[[f64; NX]], i: usize) -> Vec<f64> {
     states.iter().map(|s| s[i]).collect()
 }
 
@@ -125,9 +133,9 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
     let ctx = Ctx::new(plan, tracks);
     let fig_xy = xy_figure(&ctx)?;
     let mut figs = Vec::new();
-    control_figures(&ctx, &mut figs)?;
-    state_figures(&ctx, &mut figs)?;
-    energy_figure(&ctx, &mut figs)?;
+    control_figures(&ctx, &mut figs);
+    state_figures(&ctx, &mut figs);
+    energy_figure(&ctx, &mut figs);
     convergence_figure(&ctx, &mut figs)?;
     timing_figure(&ctx, &mut figs)?;
     let solve_table = solve_table(&ctx);
@@ -185,6 +193,7 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
 <section class="row">
 <div class="card table-card"><h2>Tracking metrics</h2>{track_table}</div>
 </section>
+{toggles}
 <section class="plots">
 {figs}
 </section>
@@ -196,10 +205,47 @@ pub fn plan_report<S>(plan: &Plan<S>, tracks: &[Track]) -> Result<String, Report
             "; the orange ghost is the selected tracked run"
         },
         figs = figs.join("\n"),
+        toggles = run_toggles(&ctx),
         version = env!("CARGO_PKG_VERSION"),
         data = embed_json(&data),
     );
-    Ok(page("WIP plan report", &body, &[ANIM_JS, LAYOUT_JS]))
+    Ok(page_styled(
+        "WIP plan report",
+        &body,
+        &[UPLOT_CSS],
+        &[UPLOT_JS, CHARTS_JS, ANIM_JS, LAYOUT_JS],
+    ))
+}
+
+/// The run toggles above the time charts: one checkbox per run (in its
+/// colour), all, none, and a reset of the charts' time window.
+fn run_toggles<S>(ctx: &Ctx<S>) -> String {
+    let mut s = String::from(
+        "<section class=\"card run-toggles\" id=\"run-toggles\"><b>Time charts</b>: drag across \
+         a chart to zoom every chart to that time window, double-click to reset \
+         <button type=\"button\" data-reset=\"1\">reset zoom</button>",
+    );
+    if !ctx.tracks.is_empty() {
+        s.push_str(
+            "; runs shown <button type=\"button\" data-all=\"1\">all</button> \
+             <button type=\"button\" data-all=\"0\">none</button><div class=\"toggles\">",
+        );
+        for (i, label) in ctx.labels.iter().enumerate() {
+            let c = run_color(i);
+            let _ = write!(
+                s,
+                "<label><input type=\"checkbox\" data-run=\"{i}\" checked>\
+                 <span class=\"swatch\" style=\"background:#{:02x}{:02x}{:02x}\"></span>{}</label>",
+                c.0,
+                c.1,
+                c.2,
+                esc(label)
+            );
+        }
+        s.push_str("</div>");
+    }
+    s.push_str("</section>");
+    s
 }
 
 /// Whether `track` followed `plan`: the same step, and its reference at
@@ -241,13 +287,13 @@ fn check_same_plan<S>(plan: &Plan<S>, track: &Track) -> Result<(), String> {
 }
 
 /// What every section of the plan page reads: the inputs and the runs' names.
-struct Ctx<'a, S> {
-    plan: &'a Plan<S>,
-    tracks: &'a [Track],
+pub(crate) struct Ctx<'a, S> {
+    pub(crate) plan: &'a Plan<S>,
+    pub(crate) tracks: &'a [Track],
     /// Full run names (`#1 push (tvlqr, seed 0)`), never cut, for the tables and the legends.
-    labels: Vec<String>,
+    pub(crate) labels: Vec<String>,
     /// The legend names: the full name, with the fall when the run fell.
-    legend: Vec<String>,
+    pub(crate) legend: Vec<String>,
 }
 
 impl<'a, S> Ctx<'a, S> {
@@ -275,7 +321,7 @@ impl<'a, S> Ctx<'a, S> {
     }
 
     /// Whether some run stayed up (then the fallen ones do not set the axes).
-    fn some_stayed_up(&self) -> bool {
+    pub(crate) fn some_stayed_up(&self) -> bool {
         self.tracks.iter().any(|t| !t.metrics.fell)
     }
 
@@ -305,12 +351,12 @@ impl<'a, S> Ctx<'a, S> {
 }
 
 /// The colour of run `i` in every plot and table (the plan is black).
-fn run_color(i: usize) -> RGBColor {
+pub(crate) fn run_color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
 /// The plan's line in every plot: black, dashed, drawn over the runs.
-const PLAN_COLOR: RGBColor = RGBColor(20, 20, 20);
+pub(crate) const PLAN_COLOR: RGBColor = RGBColor(20, 20, 20);
 
 fn plan_series(p: LinePlot, name: &str, x: &[f64], y: &[f64]) -> LinePlot {
     p.series(name, x, y)
@@ -423,269 +469,6 @@ fn active_clearance_nodes<S>(plan: &Plan<S>) -> (Vec<f64>, Vec<f64>) {
         })
         .map(|(x, y, _)| (x, y))
         .unzip()
-}
-
-/// The planned torques and, with tracked runs, the applied ones. The axes fit
-/// the torques (not ±τmax), and torques above τmax are marked.
-fn control_figures<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
-    let n = ctx.plan.controls.len();
-    let plan = ctx.plan;
-    let tracks = ctx.tracks;
-    let t = &plan.t;
-    let tau_max = plan.bounds.tau_max;
-    let tu = &t[..n];
-    let mut controls = time_plot("Planned wheel torques", "t [s]", "τ [N m]")
-        .fit_data()
-        .series(
-            "τ1 (left)",
-            tu,
-            &plan.controls.iter().map(|u| u[0]).collect::<Vec<_>>(),
-        )
-        .series(
-            "τ2 (right)",
-            tu,
-            &plan.controls.iter().map(|u| u[1]).collect::<Vec<_>>(),
-        )
-        .hline(tau_max, &format!("+τmax = {} N m", short(tau_max)))
-        .hline(-tau_max, &format!("−τmax = {} N m", short(tau_max)));
-    let (vt, vu) = above_bound(
-        tu,
-        plan.controls.iter().map(|u| u[0].abs().max(u[1].abs())),
-        tau_max,
-    );
-    if !vt.is_empty() {
-        controls = controls
-            .points(&format!("above τmax ({} nodes)", vt.len()), &vt, &vu)
-            .color(VIOLATION);
-    }
-    figs.push(figure("fig-controls", svg(controls)?));
-
-    if tracks.iter().any(|tr| !tr.controls.is_empty()) {
-        // Both wheels of up to two runs; beyond that the larger |τ| of each run
-        // (what matters against the bound), so the legend stays readable.
-        let both = tracks.len() <= 2;
-        let title = if both {
-            "Applied torques (tracked runs)"
-        } else {
-            "Applied torques (tracked runs): max(|τ1|, |τ2|)"
-        };
-        let mut applied = time_plot(title, "t [s]", "τ [N m]").fit_data();
-        let mut over: (Vec<f64>, Vec<f64>) = Default::default();
-        let mut who = Vec::new();
-        for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
-            let m = tr.controls.len().min(tr.t.len());
-            let tt = &tr.t[..m];
-            let u = &tr.controls[..m];
-            if both {
-                applied = ctx.run_series(
-                    applied,
-                    i,
-                    &format!("{label} τ1"),
-                    tt,
-                    &u.iter().map(|u| u[0]).collect::<Vec<_>>(),
-                );
-                applied = ctx
-                    .run_series(
-                        applied,
-                        i,
-                        &format!("{label} τ2"),
-                        tt,
-                        &u.iter().map(|u| u[1]).collect::<Vec<_>>(),
-                    )
-                    .dashed();
-            } else {
-                applied = ctx.run_series(
-                    applied,
-                    i,
-                    label,
-                    tt,
-                    &u.iter()
-                        .map(|u| u[0].abs().max(u[1].abs()))
-                        .collect::<Vec<_>>(),
-                );
-            }
-            let above = above_index(tt, u, tau_max);
-            if !above.is_empty() {
-                let larger = |k: usize| {
-                    if u[k][0].abs() >= u[k][1].abs() {
-                        u[k][0]
-                    } else {
-                        u[k][1]
-                    }
-                };
-                let peak = above.iter().map(|&k| larger(k).abs()).fold(0.0, f64::max);
-                who.push((i + 1, peak));
-                for k in above {
-                    over.0.push(tt[k]);
-                    // At the wheel's signed torque when both wheels are drawn.
-                    over.1.push(if both { larger(k) } else { larger(k).abs() });
-                }
-            }
-        }
-        applied = applied.hline(tau_max, &format!("+τmax = {} N m", short(tau_max)));
-        if both {
-            applied = applied.hline(-tau_max, &format!("−τmax = {} N m", short(tau_max)));
-        }
-        if !who.is_empty() {
-            applied = applied
-                .points(&violators(&who), &over.0, &over.1)
-                .color(VIOLATION);
-        }
-        figs.push(figure("fig-applied", svg(applied)?));
-    }
-    Ok(())
-}
-
-/// The legend of the torques above τmax: the runs and their peaks, or with
-/// more than three runs their number and the worst.
-fn violators(who: &[(usize, f64)]) -> String {
-    if who.len() <= 3 {
-        let list: Vec<String> = who
-            .iter()
-            .map(|(k, p)| format!("#{k} ({} N m)", short(*p)))
-            .collect();
-        format!("above τmax: {}", list.join(", "))
-    } else {
-        let (k, p) = who
-            .iter()
-            .copied()
-            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-        format!(
-            "above τmax: {} runs, the worst #{k} ({} N m)",
-            who.len(),
-            short(p)
-        )
-    }
-}
-
-/// The colour of bound violations.
-const VIOLATION: RGBColor = RGBColor(255, 0, 0);
-
-/// The times and values of `values` above `bound` (by more than rounding).
-fn above_bound(t: &[f64], values: impl Iterator<Item = f64>, bound: f64) -> (Vec<f64>, Vec<f64>) {
-    t.iter()
-        .zip(values)
-        .filter(|(_, v)| *v > bound * (1.0 + 1e-9))
-        .map(|(&t, v)| (t, v))
-        .unzip()
-}
-
-/// The indices of the torques whose larger wheel is above `bound`.
-fn above_index(t: &[f64], u: &[[f64; 2]], bound: f64) -> Vec<usize> {
-    (0..t.len().min(u.len()))
-        .filter(|&k| u[k][0].abs().max(u[k][1].abs()) > bound * (1.0 + 1e-9))
-        .collect()
-}
-
-/// Tilt, rates and heading of the plan and the runs; the tracking errors.
-fn state_figures<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
-    let plan = ctx.plan;
-    let tracks = ctx.tracks;
-    let t = &plan.t;
-    let bounds = plan.bounds;
-    let mut tilt = plan_series(
-        time_plot("Tilt", "t [s]", "α [rad]"),
-        "plan",
-        t,
-        &column(&plan.states, 3),
-    );
-    for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
-        tilt = ctx.run_series(tilt, i, label, &tr.t, &column(&tr.states, 3));
-    }
-    tilt = tilt
-        .hline(
-            bounds.alpha_max,
-            &format!("+αmax = {} rad", short(bounds.alpha_max)),
-        )
-        .hline(
-            -bounds.alpha_max,
-            &format!("−αmax = {} rad", short(bounds.alpha_max)),
-        );
-    figs.push(figure("fig-tilt", svg(tilt)?));
-
-    let rates = time_plot("Planned tilt and wheel rates", "t [s]", "rate [rad/s]")
-        .series("vα", t, &column(&plan.states, 6))
-        .series("vφ1 (left)", t, &column(&plan.states, 7))
-        .series("vφ2 (right)", t, &column(&plan.states, 8))
-        .hline(bounds.v_max, &format!("+ν = {} rad/s", short(bounds.v_max)))
-        .hline(
-            -bounds.v_max,
-            &format!("−ν = {} rad/s", short(bounds.v_max)),
-        );
-    figs.push(figure("fig-rates", svg(rates)?));
-
-    let heading = {
-        let mut p = plan_series(
-            time_plot("Heading", "t [s]", "θ [rad]"),
-            "plan",
-            t,
-            &column(&plan.states, 2),
-        );
-        for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
-            p = ctx.run_series(p, i, label, &tr.t, &column(&tr.states, 2));
-        }
-        let (pinned, free): (Vec<&wip_format::NodePose>, Vec<_>) =
-            plan.waypoints.iter().partition(|w| w.theta.is_some());
-        let wt: Vec<f64> = pinned.iter().map(|w| w.t).collect();
-        let wth: Vec<f64> = pinned.iter().map(|w| pose_heading(plan, w)).collect();
-        p = p.points("waypoint headings", &wt, &wth).color(WAYPOINT);
-        if !free.is_empty() {
-            let ft: Vec<f64> = free.iter().map(|w| w.t).collect();
-            let fth: Vec<f64> = free.iter().map(|w| pose_heading(plan, w)).collect();
-            p = p
-                .points("free waypoint headings (the plan's)", &ft, &fth)
-                .color(WAYPOINT_FREE);
-        }
-        p
-    };
-    figs.push(figure("fig-heading", svg(heading)?));
-
-    if !tracks.is_empty() {
-        let mut pos = time_plot("Tracking: position error", "t [s]", "|Δ(x, y)| [m]");
-        // In degrees, as in the tracking table.
-        let mut head = time_plot("Tracking: heading error", "t [s]", "Δθ [°]");
-        for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
-            if !tr.position_error.is_empty() {
-                pos = ctx.run_series(pos, i, label, &tr.t, &tr.position_error);
-            }
-            if !tr.heading_error.is_empty() {
-                let deg: Vec<f64> = tr.heading_error.iter().map(|e| e.to_degrees()).collect();
-                head = ctx.run_series(head, i, label, &tr.t, &deg);
-            }
-        }
-        figs.push(figure("fig-position-error", svg(pos)?));
-        figs.push(figure("fig-heading-error", svg(head)?));
-    }
-    Ok(())
-}
-
-/// The total energy (from `wip_model::Model::energy`) of the plan and the runs.
-fn energy_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
-    let plan = ctx.plan;
-    let tracks = ctx.tracks;
-    let t = &plan.t;
-    // The energy from the model itself (`wip_model::Model::energy`).
-    match wip_model::Model::new(plan.params) {
-        Ok(ep) => {
-            let e: Vec<f64> = plan.states.iter().map(|s| ep.energy(s)).collect();
-            let mut p = plan_series(
-                time_plot("Total energy ½vᵀM(α)v + mb·b·g·cos α", "t [s]", "E [J]"),
-                "plan",
-                t,
-                &e,
-            );
-            for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
-                let e: Vec<f64> = tr.states.iter().map(|s| ep.energy(s)).collect();
-                p = ctx.run_series(p, i, label, &tr.t, &e);
-            }
-            figs.push(figure("fig-energy", svg(p)?));
-        }
-        Err(e) => figs.push(figure(
-            "fig-energy",
-            Err(format!("the energy cannot be computed: {e}")),
-        )),
-    }
-    Ok(())
 }
 
 /// The step solve times of the `nmpc` runs: a histogram per run (its
@@ -969,7 +752,7 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
                 format!("{swatch}{}", esc(label)),
                 num(m.max_position_error),
                 num(m.final_position_error),
-                num(m.final_heading_error.to_degrees()),
+                num(m.final_heading_error),
                 num(m.max_abs_alpha),
                 peak,
                 fell,
@@ -977,6 +760,7 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
             ]
         })
         .collect();
+    let final_heading = format!("final heading error [{HEADING_ERROR_UNIT}]");
     if tracks.is_empty() {
         "<p class=\"note\">No tracked runs given (<code>wip report PLAN.json --track RESULT.json</code> adds them).</p>".to_string()
     } else {
@@ -986,7 +770,7 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
                 "run",
                 "max position error [m]",
                 "final position error [m]",
-                "final heading error [°]",
+                &final_heading,
                 "max |α| [rad]",
                 "max |τ| [N m]",
                 "fell",
@@ -1042,7 +826,7 @@ fn num_short(t: f64) -> String {
 }
 
 /// The heading drawn at a pinned pose: its own, or the plan's at its node when it is free.
-fn pose_heading<S>(plan: &Plan<S>, w: &wip_format::NodePose) -> f64 {
+pub(crate) fn pose_heading<S>(plan: &Plan<S>, w: &wip_format::NodePose) -> f64 {
     w.theta.unwrap_or_else(|| {
         let k = Some(w.node)
             .filter(|&k| k < plan.states.len())
@@ -1143,10 +927,16 @@ mod tests {
         assert!(html.contains("θ free") && html.contains("free heading (the plan"));
     }
 
-    /// The section of the page of figure `id`.
+    /// The section of the page of figure `id`: its SVG, or its chart's data.
     fn fig<'a>(html: &'a str, id: &str) -> &'a str {
         let start = html.find(&format!("id=\"{id}\"")).unwrap();
-        &html[start..start + html[start..].find("</svg>").unwrap()]
+        let rest = &html[start..];
+        let end = [rest.find("</svg>"), rest.find("</script>")]
+            .into_iter()
+            .flatten()
+            .min()
+            .unwrap();
+        &rest[..end]
     }
 
     #[test]
@@ -1177,9 +967,9 @@ mod tests {
         assert!(applied.contains("above τmax: #1 (0.105 N m)"));
         assert!(applied.contains("+τmax = 0.1 N m") && !applied.contains("+τmax = 0.1 N m (off"));
         assert!(html.contains("0.105 (above τmax = 0.1)"));
-        // Degrees in the plot as in the table, units on the effort.
-        assert!(fig(&html, "fig-heading-error").contains("Δθ [°]"));
-        assert!(html.contains("final heading error [°]"));
+        // The track document's unit (rad) in the plot as in the table, units on the effort.
+        assert!(fig(&html, "fig-heading-error").contains("Δθ [rad]"));
+        assert!(html.contains("final heading error [rad]"));
         assert!(html.contains("control effort Σ h|τ|² [N² m² s]"));
     }
 

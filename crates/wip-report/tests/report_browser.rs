@@ -263,25 +263,20 @@ fn a_report_of_twenty_runs_stays_readable_in_chromium() {
         "fig-heading-error",
         "fig-energy",
     ];
-    // Every legend names every run in full (none is cut).
-    for id in run_plots {
+    // The path's legend (SVG) names every run in full (none is cut).
+    let svg_texts = |id: &str| -> String {
         let start = html.find(&format!("id=\"{id}\"")).unwrap();
         let end = start + html[start..].find("</svg>").unwrap();
-        let svg = &html[start..end];
         // The texts in drawing order, joined: a name wrapped onto two legend rows reads whole.
-        let texts: Vec<&str> = svg
+        let texts: Vec<&str> = html[start..end]
             .split("<text")
             .skip(1)
             .filter_map(|t| t.split_once('>').and_then(|(_, r)| r.split_once("</text>")))
             .map(|(content, _)| content.trim())
             .collect();
-        let joined = texts.join(" ");
-        for (i, tr) in tracks.iter().enumerate() {
-            let name = format!("#{} {}", i + 1, tr.label());
-            assert!(joined.contains(&name), "{id}: {name} missing or cut");
-        }
-        assert!(joined.contains("FELL at"), "{id}: the falls are not marked");
-    }
+        texts.join(" ")
+    };
+    assert_names_every_run("fig-xy", &svg_texts("fig-xy"), &tracks);
     assert!(
         html.contains("above τmax: #2 (0.105 N m)"),
         "the violation is not flagged"
@@ -311,6 +306,10 @@ fn a_report_of_twenty_runs_stays_readable_in_chromium() {
         dom.contains("data-layout=\"done\""),
         "the page's scripts did not run"
     );
+    // The time charts' legends (drawn by uPlot) name every run in full.
+    for id in &run_plots[1..] {
+        assert_names_every_run(id, &chart_legend(&dom, id), &tracks);
+    }
     let attr = |id: &str, a: &str| -> usize {
         attr_of(&dom, &format!("id=\"{id}\""), a)
             .unwrap_or_else(|| panic!("{id}: no {a}"))
@@ -349,6 +348,137 @@ fn a_report_of_twenty_runs_stays_readable_in_chromium() {
             "{id}: only {colors} distinct line colours for 20 runs"
         );
     }
+}
+
+/// The time charts of a 20-run page are interactive: a drag zooms every
+/// chart to a time window, a run's toggle hides it in every chart, and each
+/// changes what is drawn. Checked twice: by the page's own self-test
+/// (`?charttest=1`: mouse events on a chart, a click on a toggle, the
+/// canvas's pixels before and after), and on screenshots of the same page
+/// opened on a 0.5 s window (`?window=`) and with run #1 hidden (`?runs=`).
+#[test]
+fn zooming_and_toggling_runs_change_what_the_charts_draw_in_chromium() {
+    let (plan, tracks) = many_runs();
+    let html = plan_report(&plan, &tracks).expect("report builds");
+    let dir = out_dir().join("interactive");
+    std::fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("report.html");
+    std::fs::write(&page, &html).unwrap();
+    let Some(chrome) =
+        chromium_or_skip("zooming_and_toggling_runs_change_what_the_charts_draw_in_chromium")
+    else {
+        return;
+    };
+    let url = format!("file://{}", page.display());
+    let size = "--window-size=1300,4400".to_string();
+    let dom = |tag: &str, query: &str| {
+        run_chromium(
+            &chrome,
+            &dir,
+            tag,
+            &format!("{url}{query}"),
+            &[
+                size.clone(),
+                "--virtual-time-budget=2000".into(),
+                "--dump-dom".into(),
+            ],
+        )
+    };
+    let selftest = dom("selftest", "?charttest=1");
+    assert_eq!(
+        attr_of(&selftest, "data-layout=", "data-chart-selftest").as_deref(),
+        Some("pass"),
+        "the charts' self-test"
+    );
+    // Opened on a 0.5 s window: every chart shows it.
+    let zoomed = dom("zoomed", "?window=2,2.5");
+    for id in [
+        "fig-controls",
+        "fig-tilt",
+        "fig-heading-error",
+        "fig-energy",
+    ] {
+        let at = |a: &str| -> f64 {
+            attr_of(&zoomed, &format!("id=\"{id}\""), a)
+                .unwrap_or_else(|| panic!("{id}: no {a}"))
+                .parse()
+                .unwrap()
+        };
+        assert_eq!((at("data-xmin"), at("data-xmax")), (2.0, 2.5), "{id}");
+    }
+    // Screenshots: the tilt chart as opened, zoomed, and without run #1.
+    let rect = rect_of(&zoomed, "id=\"fig-tilt\"").expect("fig-tilt's place");
+    assert!(
+        rect[1] + rect[3] <= 4400,
+        "fig-tilt below the screenshot: {rect:?}"
+    );
+    let shot = |tag: &str, query: &str| {
+        let path = dir.join(format!("{tag}.png"));
+        let _ = std::fs::remove_file(&path);
+        run_chromium(
+            &chrome,
+            &dir,
+            tag,
+            &format!("{url}{query}"),
+            &[
+                size.clone(),
+                "--virtual-time-budget=1500".into(),
+                format!("--screenshot={}", path.display()),
+            ],
+        );
+        Image::load(&path)
+    };
+    let (whole, window) = (shot("whole", ""), shot("window", "?window=2,2.5"));
+    let others: String = (1..tracks.len()).map(|i| format!("{i},")).collect();
+    let without_first = shot("without-first", &format!("?runs={others}"));
+    // Run #1's colour (Tableau blue) in the chart's area.
+    let blue = |img: &Image| {
+        img.count(rect, |p| {
+            (p[0] as i32 - 31).abs() < 25
+                && (p[1] as i32 - 119).abs() < 25
+                && (p[2] as i32 - 180).abs() < 25
+        })
+        .0
+    };
+    assert!(blue(&whole) > 60, "run #1 not drawn: {} px", blue(&whole));
+    assert!(
+        blue(&without_first) * 4 < blue(&whole),
+        "hiding run #1 left {} of its {} px",
+        blue(&without_first),
+        blue(&whole)
+    );
+    let changed = (rect[0]..rect[0] + rect[2])
+        .flat_map(|x| (rect[1]..rect[1] + rect[3]).map(move |y| (x, y)))
+        .filter(|&(x, y)| whole.rgb(x, y) != window.rgb(x, y))
+        .count();
+    assert!(
+        changed * 20 > (rect[2] * rect[3]) as usize,
+        "zooming changed only {changed} px of the chart"
+    );
+}
+
+/// Every run's full name, and the falls, in the legend text `joined` of figure `id`.
+fn assert_names_every_run(id: &str, joined: &str, tracks: &[Track]) {
+    for (i, tr) in tracks.iter().enumerate() {
+        let name = format!("#{} {}", i + 1, tr.label());
+        assert!(joined.contains(&name), "{id}: {name} missing or cut");
+    }
+    assert!(joined.contains("FELL at"), "{id}: the falls are not marked");
+}
+
+/// The legend labels of chart `id` in the rendered DOM, joined by spaces.
+fn chart_legend(dom: &str, id: &str) -> String {
+    let start = dom
+        .find(&format!("id=\"{id}\""))
+        .unwrap_or_else(|| panic!("{id}: not in the page"));
+    let rest = &dom[start..];
+    let end = rest.find("chart-data").unwrap_or(rest.len());
+    rest[..end]
+        .split("class=\"u-label\">")
+        .skip(1)
+        .filter_map(|t| t.split_once('<').map(|(label, _)| label.trim()))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// A planar pendulum (length 1 m, g = 9.81) integrated three ways, as the
