@@ -190,6 +190,8 @@ pub fn load_scenario(
             path: path.to_path_buf(),
             source: Box::new(source),
         })?;
+    // Before any run: a plan too long for the scenario's substeps.
+    wip_track::plant_steps(&plan.reference, &sc).map_err(track_error)?;
     Ok(sc)
 }
 

@@ -732,11 +732,13 @@ fn tracking_table<S>(ctx: &Ctx<S>) -> String {
                 .iter()
                 .flatten()
                 .fold(0.0f64, |a, u| a.max(u.abs()));
-            let peak = if peak > tau_max * (1.0 + 1e-9) {
+            // The run's own torque limit where its result records one.
+            let limit = tr.actuator.map_or(tau_max, |a| a.tau_max);
+            let peak = if peak > limit * (1.0 + 1e-9) {
                 format!(
                     "<b class=\"bad-text\">{} (above τmax = {})</b>",
                     short(peak),
-                    short(tau_max)
+                    short(limit)
                 )
             } else {
                 num(peak)
