@@ -153,8 +153,16 @@ fn libipopt() -> Option<Object> {
         .flatten()
 }
 
-/// The addresses of libipopt's slots for `symbol` (empty when it imports it not).
-fn slots(symbol: &CStr) -> Result<(Vec<*mut usize>, Option<(usize, usize)>), RebindError> {
+/// libipopt's slots for one symbol.
+struct Slots {
+    /// Their addresses (none when libipopt imports it not).
+    addresses: Vec<*mut usize>,
+    /// libipopt's read-only range (`PT_GNU_RELRO`), if any.
+    relro: Option<(usize, usize)>,
+}
+
+/// libipopt's slots for `symbol`.
+fn slots(symbol: &CStr) -> Result<Slots, RebindError> {
     let (jump_slot, glob_dat) = SLOT_TYPES.ok_or(RebindError::Unsupported)?;
     let lib = libipopt().ok_or(RebindError::LibraryNotFound)?;
     // Pointers in the dynamic section: the loader has relocated them on most
@@ -216,15 +224,18 @@ fn slots(symbol: &CStr) -> Result<(Vec<*mut usize>, Option<(usize, usize)>), Reb
             }
         }
     }
-    Ok((found, lib.relro))
+    Ok(Slots {
+        addresses: found,
+        relro: lib.relro,
+    })
 }
 
 /// Whether every one of libipopt's slots for `symbol` holds `function`.
 pub(crate) fn bound_to(symbol: &CStr, function: usize) -> bool {
     match slots(symbol) {
-        Ok((found, _)) => {
-            !found.is_empty()
-                && found.iter().all(|&slot| {
+        Ok(Slots { addresses, .. }) => {
+            !addresses.is_empty()
+                && addresses.iter().all(|&slot| {
                     // SAFETY: a mapped, aligned slot of libipopt's offset table.
                     unsafe { AtomicUsize::from_ptr(slot) }.load(Ordering::Acquire) == function
                 })
@@ -240,7 +251,10 @@ pub(crate) fn bound_to(symbol: &CStr, function: usize) -> bool {
 /// `function` must be the address of a function with the C signature and
 /// behaviour libipopt expects of `symbol`, valid for the rest of the process.
 pub(crate) unsafe fn rebind(symbol: &CStr, function: usize) -> Result<(), RebindError> {
-    let (found, relro) = slots(symbol)?;
+    let Slots {
+        addresses: found,
+        relro,
+    } = slots(symbol)?;
     if found.is_empty() {
         return Err(RebindError::NoSuchImport {
             symbol: symbol.to_string_lossy().into_owned(),
