@@ -317,7 +317,9 @@ impl Timing {
     /// `cpu_seconds` of their thread's CPU time (empty when not measured)
     /// and `iterations` (one entry per step), with the steps' `counts`, at
     /// control period `period`; the histogram has `bins` bins from 0 to the
-    /// larger of the slowest solve and twice the period. `None` without steps.
+    /// slowest solve (the data's range: a deadline far beyond the solves
+    /// would put them all in the first bin; the misses are counted apart).
+    /// `None` without steps.
     pub fn from_steps(
         seconds: &[f64],
         cpu_seconds: &[f64],
@@ -332,12 +334,11 @@ impl Timing {
         it.sort_unstable();
         let max = *s.last()?;
         let bins = bins.max(1);
-        let top = max.max(2.0 * period);
-        let top = if top.is_finite() && top > 0.0 {
-            top
-        } else {
-            1.0
-        };
+        // No solve takes 0 s; a clock that says so gets the period's range.
+        let top = [max, period, 1.0]
+            .into_iter()
+            .find(|t| t.is_finite() && *t > 0.0)
+            .unwrap_or(1.0);
         let edges: Vec<f64> = (0..=bins).map(|i| top * i as f64 / bins as f64).collect();
         let mut binned = vec![0; bins];
         for &v in &s {
@@ -567,11 +568,13 @@ mod tests {
         );
         assert_eq!(t.histogram.edges.len(), 11);
         assert_eq!(t.histogram.counts.iter().sum::<usize>(), 200);
-        // The range covers twice the period when every solve is faster.
+        // The range is the solves', however far the deadline: 0.5-4 ms
+        // solves against a 50 ms period spread over the bins.
         let none = StepCounts::default();
-        let fast = Timing::from_steps(&[1e-3], &[], &[1], none, 0.05, 4).unwrap();
-        assert_eq!(*fast.histogram.edges.last().unwrap(), 0.1);
-        assert_eq!(fast.histogram.counts, [1, 0, 0, 0]);
+        let fast = [0.5e-3, 1.5e-3, 2.5e-3, 4e-3];
+        let fast = Timing::from_steps(&fast, &[], &[1; 4], none, 0.05, 4).unwrap();
+        assert_eq!(*fast.histogram.edges.last().unwrap(), 4e-3);
+        assert_eq!(fast.histogram.counts, [1, 1, 1, 1]);
         assert_eq!(fast.step_cpu_seconds, None);
         assert!(Timing::from_steps(&[], &[], &[], none, 0.05, 4).is_none());
     }
