@@ -471,6 +471,10 @@ fn active_clearance_nodes<S>(plan: &Plan<S>) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
+/// The control period is drawn in the solve-time histogram when it is at
+/// most this many times the slowest step's time (else it is named only).
+const PERIOD_SHOWN_WITHIN: f64 = 3.0;
+
 /// The step solve times of the `nmpc` runs: a histogram per run (its
 /// counts as a step line over the bins, in ms) against the control period.
 fn timing_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportError> {
@@ -489,14 +493,28 @@ fn timing_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportEr
         "steps",
     );
     let mut top = 1.0f64;
+    // The slowest step's bin end (ms): the x axis spans the occupied bins,
+    // whatever range the document's bins cover.
+    let mut slowest = 0.0f64;
     for &(i, t) in &timed {
         let h = &t.histogram;
         let (mut x, mut y) = (Vec::new(), Vec::new());
-        for (b, &c) in h.counts.iter().enumerate() {
-            let (a, e) = (1e3 * h.edges[b], 1e3 * h.edges[b + 1]);
-            x.extend([a, e]);
-            y.extend([c as f64, c as f64]);
-            top = top.max(c as f64);
+        let occupied: Vec<usize> = (0..h.counts.len().min(h.edges.len().saturating_sub(1)))
+            .filter(|&b| h.counts[b] > 0)
+            .collect();
+        if let (Some(&first), Some(&last)) = (occupied.first(), occupied.last()) {
+            x.push(1e3 * h.edges[first]);
+            y.push(0.0);
+            for b in first..=last {
+                let (a, e) = (1e3 * h.edges[b], 1e3 * h.edges[b + 1]);
+                let c = h.counts[b] as f64;
+                x.extend([a, e]);
+                y.extend([c, c]);
+                top = top.max(c);
+            }
+            x.push(1e3 * h.edges[last + 1]);
+            y.push(0.0);
+            slowest = slowest.max(1e3 * h.edges[last + 1]);
         }
         let s = &t.step_solve_seconds;
         let name = format!(
@@ -517,13 +535,22 @@ fn timing_figure<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) -> Result<(), ReportEr
         if periods[..j].iter().any(|q| (q - period).abs() < 1e-12) {
             continue;
         }
-        p = plan_series(
-            p,
-            &format!("control period {period:.1} ms (the deadline)"),
-            &[*period, *period],
-            &[0.0, top],
-        )
-        .dashed();
+        // A deadline far beyond the slowest step would squash the bins: named, not drawn.
+        let far = *period > PERIOD_SHOWN_WITHIN * slowest && slowest > 0.0;
+        let name = if far {
+            format!(
+                "control period {period:.1} ms (the deadline; off the scale, {:.0}× the slowest step)",
+                period / slowest
+            )
+        } else {
+            format!("control period {period:.1} ms (the deadline)")
+        };
+        let (px, py): (&[f64], &[f64]) = if far {
+            (&[], &[])
+        } else {
+            (&[*period, *period], &[0.0, top])
+        };
+        p = plan_series(p, &name, px, py).dashed();
     }
     figs.push(figure("fig-step-times", svg(p)?));
     Ok(())
@@ -973,6 +1000,61 @@ mod tests {
         assert!(fig(&html, "fig-heading-error").contains("Δθ [rad]"));
         assert!(html.contains("final heading error [rad]"));
         assert!(html.contains("control effort Σ h|τ|² [N² m² s]"));
+    }
+
+    /// The numbers of an SVG's `<text>` elements (its tick labels among them).
+    fn numeric_texts(svg: &str) -> Vec<f64> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| t.split_once('>').and_then(|(_, r)| r.split_once("</text>")))
+            .filter_map(|(content, _)| content.trim().parse::<f64>().ok())
+            .collect()
+    }
+
+    /// Solves of 1–4 ms in a histogram whose bins reach 100 ms, against a
+    /// 50 ms period: the axis fits the solves, and the period is named off
+    /// the scale. Within three times the slowest step it is drawn.
+    #[test]
+    fn the_solve_time_histogram_s_axis_fits_the_solves() {
+        let plan = tiny_plan(vec![0.0, 1.0]);
+        let track = |period: f64| -> Track {
+            let edges: Vec<f64> = (0..=50).map(|i| i as f64 * 2e-3).collect();
+            let mut counts = vec![0usize; 50];
+            counts[0] = 7;
+            counts[1] = 3;
+            serde_json::from_value(json!({
+                "format": "wip-track/1", "controller": "nmpc", "scenario": "push", "seed": 0,
+                "h": 1.0, "plant_substeps": 1, "t": [0.0, 1.0],
+                "states": [[0., 0., 0., 0., 0., 0., 0., 0., 0.], [1.0, 0., 0., 0., 0., 0., 0., 0., 0.]],
+                "reference": [[0., 0., 0., 0., 0., 0., 0., 0., 0.], [1.0, 0., 0., 0., 0., 0., 0., 0., 0.]],
+                "controls": [[0.0, 0.0]], "position_error": [0.0, 0.0], "heading_error": [0.0, 0.0],
+                "metrics": { "max_position_error": 0.0, "final_position_error": 0.0,
+                    "final_heading_error": 0.0, "max_abs_alpha": 0.0, "fell": false,
+                    "fell_at": null, "control_effort": 0.0 },
+                "timing": {
+                    "step_solve_seconds": { "median": 1.5e-3, "p99": 3.5e-3, "max": 3.9e-3 },
+                    "step_iterations": { "median": 3, "max": 5 },
+                    "deadline_misses": 0, "fallback_steps": 0, "steps": 10,
+                    "control_period": period,
+                    "histogram": { "edges": edges, "counts": counts }
+                }
+            }))
+            .unwrap()
+        };
+        let html = plan_report(&plan, &[track(0.05)]).unwrap();
+        let svg = fig(&html, "fig-step-times");
+        let largest = numeric_texts(svg).into_iter().fold(0.0, f64::max);
+        assert!(
+            largest < 10.0,
+            "the axis reaches {largest} ms for solves of at most 4 ms"
+        );
+        assert!(svg.contains("control period 50.0 ms (the deadline; off the scale"));
+        let html = plan_report(&plan, &[track(0.01)]).unwrap();
+        let svg = fig(&html, "fig-step-times");
+        assert!(
+            svg.contains("control period 10.0 ms (the deadline)") && !svg.contains("off the scale")
+        );
+        assert!(numeric_texts(svg).into_iter().fold(0.0, f64::max) >= 10.0);
     }
 
     /// A run tracked on another plan (its reference elsewhere, another
