@@ -9,8 +9,11 @@ use wip_report::plan_report;
 /// Arguments.
 #[derive(clap::Args)]
 #[command(
-    after_help = "The page needs no network: plots are inline SVG, the animation is a canvas script.\n\
-                  Open it with ?autoplay=1 to start the animation, ?t=SECONDS to jump to a time.\n\n\
+    after_help = "The page needs no network: the path and histograms are inline SVG, the time charts\n\
+                  uPlot (embedded in the page), the animation a canvas script. Drag across a time chart\n\
+                  to zoom every chart, tick the runs to show or hide them. Open it with ?autoplay=1 to\n\
+                  start the animation, ?t=SECONDS to jump to a time, ?window=T0,T1 to open the charts on\n\
+                  a time window, ?runs=0,3 to show only those runs (counted from 0).\n\n\
                   Example:\n  wip report out/plan.json --track out/track-push.json --track out/track-noise.json -o out/report.html"
 )]
 pub struct Args {

@@ -10,6 +10,11 @@
 //! and `null` outside its own span; at most [`MAX_CHART_POINTS`] times are
 //! kept (evenly by index), plus every marker's own time.
 //!
+//! uPlot rather than a larger library or more of the SVG engine: it is small
+//! and has no dependencies, draws 20 runs of 4000 points on a canvas without
+//! lag, and has the zoom, cursor and series toggles built in (a static SVG
+//! cannot be zoomed).
+//!
 //! In the page: drag across a chart to zoom every chart to that time window
 //! (double-click resets), click a legend entry or use the run toggles above
 //! the charts to show or hide a run in every chart; the y axis fits the shown

@@ -9,9 +9,11 @@
 //! - [`batch_report`]: the page of a merged batch (`wip batch merge`): the
 //!   final errors' histogram, falls per scenario, the solve-time CDF, every job.
 //!
-//! Pages need no network: the plots are inline SVG, the script and style are
-//! inline, and the data of the animation is embedded as JSON in a
-//! `<script type="application/json" id="wip-data">` element.
+//! Pages need no network: the path, histograms and the pendulum's plots are
+//! inline SVG; the plan page's time charts are drawn by uPlot, embedded in
+//! the page with the other scripts and styles (docs/CONTRACTS.md says why uPlot);
+//! the data of the charts and of the animation is embedded as JSON in
+//! `<script type="application/json">` elements.
 //!
 //! ```
 //! use wip_report::{pendulum_report, PendulumRunData};
