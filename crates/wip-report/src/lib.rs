@@ -36,6 +36,7 @@
 mod batch;
 mod chart;
 mod html;
+mod labels;
 mod pendulum;
 pub mod plot;
 mod report;

@@ -31,6 +31,7 @@
 //! `ttf` feature, so no font library is needed (text sizes for layout are
 //! estimated).
 
+use crate::labels::{LabelPlacer, PixelBox, KEEP_OFF, LINE, MARK};
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -122,6 +123,8 @@ struct Series {
     in_range: bool,
     /// Drawn after the other series (over them).
     on_top: bool,
+    /// Pose labels keep off it (an obstacle's outline and margin).
+    keep_labels_off: bool,
 }
 
 /// A cross marking a point of interest (a fall), in a series' colour. Its
@@ -220,6 +223,7 @@ impl LinePlot {
             dashed: false,
             in_range: true,
             on_top: false,
+            keep_labels_off: false,
         });
         self
     }
@@ -236,6 +240,7 @@ impl LinePlot {
             dashed: false,
             in_range: true,
             on_top: false,
+            keep_labels_off: false,
         });
         self
     }
@@ -277,6 +282,15 @@ impl LinePlot {
     pub fn on_top(mut self) -> Self {
         if let Some(s) = self.series.last_mut() {
             s.on_top = true;
+        }
+        self
+    }
+
+    /// Pose labels keep off the series added last (an obstacle or its
+    /// margin): they go anywhere near their pose before they cross it.
+    pub fn keep_labels_off(mut self) -> Self {
+        if let Some(s) = self.series.last_mut() {
+            s.keep_labels_off = true;
         }
         self
     }
@@ -688,7 +702,7 @@ impl LinePlot {
                 .label(h.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], style));
         }
-        self.draw_poses(&mut chart)?;
+        self.draw_poses(&mut chart, pieces)?;
         if !self.legend_below
             && (!self.series.is_empty() || !self.hlines.is_empty() || !self.pose_groups.is_empty())
         {
@@ -848,46 +862,49 @@ impl LinePlot {
         Ok(())
     }
 
-    /// The pose groups: dot, heading arrow and label of each pose; a label is
-    /// moved left of its dot at the right edge and stacked below an earlier
-    /// one at the same spot (start = goal is common).
+    /// The pose groups: dot, heading arrow and label of each pose. Labels
+    /// are placed clear of the drawn lines (above all those kept off, an
+    /// obstacle's margin), the marks and each other (see [`crate::labels`]);
+    /// one moved out from its dot gets a thin leader line to it.
     fn draw_poses<'a, 'b: 'a, Y>(
         &self,
         chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+        pieces: &[Vec<Vec<(f64, f64)>>],
     ) -> Result<(), DrawingAreaErrorKind<<SVGBackend<'b> as DrawingBackend>::ErrorType>>
     where
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
-        let mut placed: Vec<(i32, i32)> = Vec::new();
+        let mut placer = self.label_placer(chart, pieces);
         for g in &self.pose_groups {
             let c = g.color;
             let mut marks = Vec::new();
             for p in g.poses.iter().filter(|p| self.usable(p.x, p.y)) {
                 let at = chart.backend_coord(&(p.x, p.y));
-                let text_w = (6.8 * p.label.chars().count() as f64) as i32;
-                let right = at.0 + 7 + text_w > self.width as i32 - 4;
-                let mut dy = 16;
-                let lx = at.0 + if right { -7 - text_w } else { 7 };
-                while placed
-                    .iter()
-                    .any(|&(x, y)| (x - lx).abs() < 60 && (y - (at.1 + dy)).abs() < 13)
-                {
-                    dy += 14;
-                }
-                placed.push((lx, at.1 + dy));
+                let text_w = LABEL_CHAR_W * p.label.chars().count() as f64;
+                let from = (f64::from(at.0), f64::from(at.1));
+                let (b, far) = placer.place(from, text_w, LABEL_H);
+                let (l, t) = (b.l as i32 - at.0, b.t as i32 - at.1);
                 let (tip, head) = if p.theta.is_finite() {
                     arrow(p.theta, ARROW)
                 } else {
                     ((0, 0), [(0, 0); 3])
                 };
+                // A label moved out from its dot points back at it.
+                let leader = if far {
+                    let end = b.nearest(from);
+                    vec![(0, 0), (end.0 as i32 - at.0, end.1 as i32 - at.1)]
+                } else {
+                    Vec::new()
+                };
                 marks.push(
                     EmptyElement::at((p.x, p.y))
+                        + PathElement::new(leader, c.mix(0.6).stroke_width(1))
                         + PathElement::new(vec![(0, 0), tip], c.stroke_width(2))
                         + Polygon::new(head.to_vec(), c.filled())
                         + Circle::new((0, 0), 4, c.filled())
                         + Text::new(
                             p.label.clone(),
-                            (lx - at.0, dy - 11),
+                            (l, t),
                             ("sans-serif", 12).into_font().color(&c),
                         ),
                 );
@@ -901,7 +918,70 @@ impl LinePlot {
         }
         Ok(())
     }
+
+    /// What the pose labels keep clear of, in pixels: every drawn line
+    /// (each piece of each line series), the marker points and crosses, the
+    /// poses' dots and heading arrows.
+    fn label_placer<'a, 'b: 'a, Y>(
+        &self,
+        chart: &ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+        pieces: &[Vec<Vec<(f64, f64)>>],
+    ) -> LabelPlacer
+    where
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let px = |x: f64, y: f64| {
+            let (a, b) = chart.backend_coord(&(x, y));
+            (f64::from(a), f64::from(b))
+        };
+        let square = |(x, y): (f64, f64), r: f64| PixelBox::at(x - r, y - r, 2.0 * r, 2.0 * r);
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let area = PixelBox::at(
+            xr.start.into(),
+            yr.start.into(),
+            (xr.end - xr.start).into(),
+            (yr.end - yr.start).into(),
+        );
+        let mut placer = LabelPlacer::new(area);
+        for (s, segs) in self.series.iter().zip(pieces) {
+            for seg in segs {
+                match s.kind {
+                    Kind::Line => {
+                        let weight = if s.keep_labels_off { KEEP_OFF } else { LINE };
+                        let line: Vec<(f64, f64)> = seg.iter().map(|&(x, y)| px(x, y)).collect();
+                        placer.add_line(&line, weight);
+                    }
+                    Kind::Points => seg
+                        .iter()
+                        .for_each(|&(x, y)| placer.add_mark(square(px(x, y), 3.0))),
+                }
+            }
+        }
+        for m in self.marks.iter().filter(|m| self.usable(m.x, m.y)) {
+            placer.add_mark(square(px(m.x, m.y), 6.0));
+        }
+        for p in self.pose_groups.iter().flat_map(|g| &g.poses) {
+            if !self.usable(p.x, p.y) {
+                continue;
+            }
+            let at = px(p.x, p.y);
+            placer.add_mark(square(at, 4.0));
+            if p.theta.is_finite() {
+                let (tip, _) = arrow(p.theta, ARROW);
+                let end = (at.0 + f64::from(tip.0), at.1 + f64::from(tip.1));
+                placer.add_line(&[at, end], MARK);
+            }
+        }
+        placer
+    }
 }
+
+/// Height of a pose label's box (px): its 12-unit text is 9.7 px high (plotters
+/// writes font sizes divided by 1.24).
+const LABEL_H: f64 = 12.0;
+/// Width of a pose label per character (px), a little over what Chromium's
+/// sans-serif measures (4.3 px a character of the labels at 9.7 px).
+const LABEL_CHAR_W: f64 = 5.0;
 
 /// Tick labels that stay short and exact enough for any range: fixed decimals
 /// matched to the tick spacing, switching to scientific notation for tiny or

@@ -448,6 +448,7 @@ fn obstacle_series<S>(p: LinePlot, plan: &Plan<S>) -> LinePlot {
     p.series("obstacles", &ox, &oy)
         .color(OBSTACLE)
         .line_width(2)
+        .keep_labels_off()
         .series(
             &format!("obstacle + robot radius {} m", num_short(margin)),
             &mx,
@@ -455,6 +456,7 @@ fn obstacle_series<S>(p: LinePlot, plan: &Plan<S>) -> LinePlot {
         )
         .color(MARGIN)
         .dashed()
+        .keep_labels_off()
 }
 
 /// The plan's nodes (and step midpoints) whose clearance from an obstacle

@@ -1,6 +1,7 @@
 //! The plan page as a file, read without a browser: it refers to nothing
-//! outside itself, and its time charts hold every run over its whole time
-//! (in enough detail to zoom into a 0.5 s push of a 20 s run).
+//! outside itself, its time charts hold every run over its whole time (in
+//! enough detail to zoom into a 0.5 s push of a 20 s run), and the path's
+//! pose labels keep off the obstacles and their margins.
 
 mod common;
 
@@ -288,4 +289,139 @@ fn the_page_refers_to_nothing_outside_itself() {
         .find(|l| l.len() > 1000)
         .expect("the library's code");
     assert!(html.contains(body), "uPlot is not embedded in the page");
+}
+
+/// Pose labels of the path plot as drawn: (text, left, top) in pixels.
+fn pose_labels(svg: &str) -> Vec<(String, f64, f64)> {
+    svg.split("<text ")
+        .skip(1)
+        .filter_map(|t| {
+            let (attrs, rest) = t.split_once('>')?;
+            let text = rest.split_once("</text>")?.0.trim().to_string();
+            let pose = ["start (", "goal (", "wp "]
+                .iter()
+                .any(|p| text.starts_with(p));
+            pose.then_some((text, attr_num(attrs, "x")?, attr_num(attrs, "y")?))
+        })
+        .collect()
+}
+
+/// The points of every polyline stroked in `color` (`#RRGGBB`).
+fn polylines(svg: &str, color: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline ")
+        .skip(1)
+        .filter(|p| {
+            p.split('>')
+                .next()
+                .unwrap_or("")
+                .contains(&format!("stroke=\"{color}\""))
+        })
+        .filter_map(|p| {
+            let from = p.find("points=\"")? + 8;
+            let pts = p[from..].split('"').next()?;
+            Some(
+                pts.split_whitespace()
+                    .filter_map(|xy| {
+                        let (x, y) = xy.split_once(',')?;
+                        Some((x.parse().ok()?, y.parse().ok()?))
+                    })
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// A disc with its margin around every waypoint of the synthetic plan, the
+/// margin's rim about 30 px from the waypoint: the usual place of a label
+/// (right below its dot) lies across it. Every label as drawn (its text box:
+/// Chromium's 4.3 px a character, 10 px high) touches neither an obstacle's
+/// outline nor a margin.
+#[test]
+fn pose_labels_keep_off_obstacles_and_their_margins() {
+    let mut plan_json = synthetic_plan_json();
+    let obstacles: Vec<Value> = plan_json["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| json!({ "x": w["x"], "y": w["y"], "radius": 0.15 }))
+        .collect();
+    plan_json["obstacles"] = json!(obstacles);
+    plan_json["robot_radius"] = json!(0.2);
+    let plan: Plan = Plan::from_json_str(&plan_json.to_string(), "plan").unwrap();
+    plan.validate().unwrap();
+    let html = plan_report(&plan, &[]).unwrap();
+    let start = html.find("id=\"fig-xy\"").unwrap();
+    let svg = &html[start..start + html[start..].find("</svg>").unwrap()];
+    let labels = pose_labels(svg);
+    assert_eq!(labels.len(), 5, "{labels:?}");
+    // The report's obstacle and margin colours (report.rs: OBSTACLE, MARGIN).
+    let lines: Vec<Vec<(f64, f64)>> = ["#4A5568", "#A0AEC0"]
+        .iter()
+        .flat_map(|c| polylines(svg, c))
+        .collect();
+    assert!(
+        lines.len() > 20,
+        "the outlines and margins are drawn: {}",
+        lines.len()
+    );
+    let on_a_line = |text: &str, l: f64, t: f64| -> Option<(f64, f64)> {
+        let (r, b) = (l + 4.3 * text.chars().count() as f64, t + 10.0);
+        lines.iter().flat_map(|line| line.windows(2)).find_map(|w| {
+            // Along the segment every half pixel.
+            let (a, e) = (w[0], w[1]);
+            let n = ((e.0 - a.0).hypot(e.1 - a.1) * 2.0).ceil().max(1.0) as usize;
+            (0..=n).find_map(|k| {
+                let s = k as f64 / n as f64;
+                let (x, y) = (a.0 + s * (e.0 - a.0), a.1 + s * (e.1 - a.1));
+                (x >= l && x <= r && y >= t && y <= b).then_some((x, y))
+            })
+        })
+    };
+    // The set-up: at most waypoints the usual place (7 px right of the dot,
+    // 5 px below it) is on a margin.
+    let dots = pose_dots(svg);
+    assert_eq!(dots.len(), labels.len(), "{dots:?}");
+    let usual_on_a_line = dots
+        .iter()
+        .zip(&labels)
+        .filter(|((x, y), (text, _, _))| on_a_line(text, x + 7.0, y + 5.0).is_some())
+        .count();
+    assert!(
+        usual_on_a_line >= 3,
+        "the set-up: {usual_on_a_line} labels' usual place on a line"
+    );
+    for (text, l, t) in &labels {
+        if let Some(at) = on_a_line(text, *l, *t) {
+            panic!("\"{text}\" at ({l}, {t}) lies on an obstacle's line at {at:?}");
+        }
+    }
+}
+
+/// The value of number attribute `name` in a tag's attributes.
+fn attr_num(attrs: &str, name: &str) -> Option<f64> {
+    let attrs = format!(" {attrs}");
+    let key = format!(" {name}=\"");
+    let from = attrs.find(&key)? + key.len();
+    attrs[from..].split('"').next()?.parse().ok()
+}
+
+/// The centres of the poses' dots (radius 4 inside the plotting area, not
+/// the legend's), in drawing order.
+fn pose_dots(svg: &str) -> Vec<(f64, f64)> {
+    let area = svg
+        .split("data-plot-area=\"1\"")
+        .nth(1)
+        .expect("the plotting area");
+    let area = area.split('>').next().unwrap();
+    let [l, t, w, h] = ["x", "y", "width", "height"].map(|n| attr_num(area, n).unwrap());
+    let inside = |&(x, y): &(f64, f64)| x >= l && x <= l + w && y >= t && y <= t + h;
+    svg.split("<circle ")
+        .skip(1)
+        .filter_map(|c| {
+            let attrs = c.split('>').next()?;
+            let num = |name: &str| attr_num(attrs, name);
+            (num("r")? == 4.0).then_some((num("cx")?, num("cy")?))
+        })
+        .filter(inside)
+        .collect()
 }
