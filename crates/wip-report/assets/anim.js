@@ -78,6 +78,59 @@
 
   // --- camera ---------------------------------------------------------------
   var FOV = 50 * Math.PI / 180;
+  var fpx = 0.5 * H / Math.tan(0.5 * FOV);
+  function basis(yaw, pitch) {
+    var dir = [Math.cos(pitch) * Math.cos(yaw), Math.cos(pitch) * Math.sin(yaw), Math.sin(pitch)];
+    var f = mul(dir, -1), r = norm(cross(f, [0, 0, 1]));
+    return { dir: dir, f: f, r: r, u: cross(r, f) };
+  }
+  // Where the scene must be seen: the canvas less a border, below the HUD
+  // (its box is drawn over the scene) and above the scale note.
+  var HUD = { l: 8, t: 8, r: 368, b: 8 + (tracks.length ? 66 : 48) };
+  var VIEW = { l: 10, r: W - 10, t: HUD.b + 6, b: H - 26 };
+  // The scene's hull: the route's box widened by the robot's footprint and
+  // raised to the robot's and the waypoint posts' height.
+  var foot = Math.max(1.2 * dw, rw + bb);
+  var zTop = Math.max(robotH, 1.1 * robotH + 0.02 * ext);
+  var hull = [];
+  [box[0] - foot, box[1] + foot].forEach(function (x) {
+    [box[2] - foot, box[3] + foot].forEach(function (y) {
+      hull.push([x, y, 0], [x, y, zTop]);
+    });
+  });
+  // The orbit camera frames the hull: the nearest distance at which every
+  // corner projects into VIEW, the target moved across the view so that the
+  // hull is centred in it. Wherever the robot is (the first frame included),
+  // it is inside the hull, so it is drawn whole.
+  var fitted = { key: null };
+  function fitOrbit(yaw, pitch) {
+    var key = yaw + ',' + pitch;
+    if (fitted.key === key) { return fitted; }
+    var B = basis(yaw, pitch), target = [cx, cy, 0.5 * zTop], dist = ext;
+    // VIEW's reach from the canvas centre (px; y up): right, left, up, down.
+    var right = VIEW.r - 0.5 * W, left = 0.5 * W - VIEW.l, up = 0.5 * H - VIEW.t, down = VIEW.b - 0.5 * H;
+    for (var pass = 0; pass < 6; pass++) {
+      var cam = hull.map(function (p) { var d = sub(p, target); return [dot(d, B.r), dot(d, B.u), dot(d, B.f)]; });
+      // fpx·x/(dist + z) ≤ reach  ⇔  dist ≥ fpx·|x|/reach − z.
+      dist = 0;
+      cam.forEach(function (c) {
+        dist = Math.max(dist, fpx * c[0] / (c[0] > 0 ? right : -left) - c[2],
+          fpx * c[1] / (c[1] > 0 ? up : -down) - c[2], 0.05 * ext - c[2]);
+      });
+      var lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
+      cam.forEach(function (c) {
+        for (var k = 0; k < 2; k++) {
+          var s = fpx * c[k] / (dist + c[2]);
+          lo[k] = Math.min(lo[k], s); hi[k] = Math.max(hi[k], s);
+        }
+      });
+      // Off VIEW's centre by (ox, oy) px: move the target so as to remove it.
+      var ox = 0.5 * (lo[0] + hi[0]) - 0.5 * (right - left), oy = 0.5 * (lo[1] + hi[1]) - 0.5 * (up - down);
+      target = axpy(target, B.r, ox * dist / fpx, B.u, oy * dist / fpx);
+    }
+    fitted = { key: key, target: target, dist: dist };
+    return fitted;
+  }
   function camera(q) {
     var target, dist, yaw, pitch = S.pitch;
     if (S.mode === 'follow' && q) {
@@ -85,15 +138,13 @@
       dist = 7 * robotH * S.zoom;
       yaw = q[2] + Math.PI + S.yawOffset;
     } else {
-      target = [cx, cy, 0];
-      dist = (0.95 * ext + 2 * robotH) * S.zoom;
+      var fit = fitOrbit(S.yaw, pitch);
+      target = fit.target;
+      dist = fit.dist * S.zoom;
       yaw = S.yaw;
     }
-    var eye = add(target, mul([Math.cos(pitch) * Math.cos(yaw), Math.cos(pitch) * Math.sin(yaw), Math.sin(pitch)], dist));
-    var f = norm(sub(target, eye));
-    var r = norm(cross(f, [0, 0, 1]));
-    var u = cross(r, f);
-    return { eye: eye, f: f, r: r, u: u, fpx: 0.5 * H / Math.tan(0.5 * FOV), near: 1e-3 * dist };
+    var B = basis(yaw, pitch);
+    return { eye: add(target, mul(B.dir, dist)), f: B.f, r: B.r, u: B.u, fpx: fpx, near: 1e-3 * dist };
   }
   function toCam(c, p) { var d = sub(p, c.eye); return [dot(d, c.r), dot(d, c.u), dot(d, c.f)]; }
   function proj(c, pc) { return [0.5 * W + c.fpx * pc[0] / pc[2], 0.5 * H - c.fpx * pc[1] / pc[2]]; }
@@ -320,6 +371,7 @@
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.fillStyle = BG; ctx.fillRect(0, 0, W, H);
     placed = [];
+    S.robotBox = null;
     var q = sample(plan, S.time);
     var ghost = S.ghost >= 0 && S.ghost < tracks.length ? tracks[S.ghost] : null;
     var gq = ghost ? sample(ghost, S.time) : null;
@@ -336,6 +388,7 @@
       shadow(c, q, 1);
       groundArrow(c, q[0], q[1], q[2], 3.2 * dw, '#1f4e8c', 2.5);
       robotFaces(q, [66, 133, 214], 1, faces);
+      S.robotBox = screenBox(c, faces);
     }
     if (gq) {
       shadow(c, gq, 0.5);
@@ -346,16 +399,33 @@
     hud(q, ghost, gq);
     S.frame += 1;
     canvas.setAttribute('data-frame', String(S.frame));
+    // Where the plan's robot was drawn, and the HUD's box (CSS px: l,t,r,b).
+    canvas.setAttribute('data-robot-box', S.robotBox ? S.robotBox.map(function (v) { return v.toFixed(1); }).join(',') : 'none');
+    canvas.setAttribute('data-hud-box', [HUD.l, HUD.t, HUD.r, HUD.b].join(','));
     canvas.setAttribute('data-time', S.time.toFixed(4));
     canvas.setAttribute('data-playing', S.playing ? '1' : '0');
     if (slider) { slider.value = String(Math.round(1000 * (S.time - t0) / (t1 - t0))); }
     if (tlabel) { tlabel.textContent = 't = ' + S.time.toFixed(2) + ' s / ' + t1.toFixed(2) + ' s'; }
   }
 
+  // The screen box (l, t, r, b) of faces' corners; null when one is behind the camera.
+  function screenBox(c, faces) {
+    var b = [Infinity, Infinity, -Infinity, -Infinity], behind = false;
+    faces.forEach(function (f) {
+      f.pts.forEach(function (p) {
+        var pc = toCam(c, p);
+        if (pc[2] < c.near) { behind = true; return; }
+        var s = proj(c, pc);
+        b = [Math.min(b[0], s[0]), Math.min(b[1], s[1]), Math.max(b[2], s[0]), Math.max(b[3], s[1])];
+      });
+    });
+    return behind || !isFinite(b[0]) ? null : b;
+  }
+
   function hud(q, ghost, gq) {
     ctx.font = '13px "DejaVu Sans", sans-serif';
     ctx.fillStyle = 'rgba(255,255,255,0.82)';
-    ctx.fillRect(8, 8, 360, ghost ? 66 : 48);
+    ctx.fillRect(HUD.l, HUD.t, HUD.r - HUD.l, ghost ? 66 : 48);
     ctx.fillStyle = '#1d2430';
     ctx.fillText('t = ' + S.time.toFixed(2) + ' s   (' + S.speed + '×, ' + (S.mode === 'follow' ? 'follow' : 'orbit') + ')', 16, 26);
     ctx.fillStyle = '#1f4e8c';

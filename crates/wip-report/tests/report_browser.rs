@@ -195,6 +195,112 @@ fn report_renders_and_animation_plays_in_chromium() {
     eprintln!("report screenshot: {}", shot.display());
 }
 
+/// An L-shaped route that starts at a corner of its scene, (0, 0) → (4, 0)
+/// → (4, 3) in 8 s, turned by `angle` (rad) about the origin.
+fn corner_plan(angle: f64) -> Plan {
+    let mut j = synthetic_plan_json();
+    let n = j["n_steps"].as_u64().unwrap() as usize;
+    let (s, c) = angle.sin_cos();
+    let turn = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+    let pose = |k: usize| {
+        let u = 2.0 * k as f64 / n as f64;
+        let (x, y, th) = if u <= 1.0 {
+            (4.0 * u, 0.0, 0.0)
+        } else {
+            (4.0, 3.0 * (u - 1.0), std::f64::consts::FRAC_PI_2)
+        };
+        let (x, y) = turn(x, y);
+        (x, y, th + angle)
+    };
+    let states: Vec<Vec<f64>> = (0..=n)
+        .map(|k| {
+            let (x, y, th) = pose(k);
+            vec![x, y, th, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        })
+        .collect();
+    j["states"] = states.into();
+    j["waypoints"] = [0, n / 2, n]
+        .iter()
+        .map(|&k| {
+            let (x, y, th) = pose(k);
+            serde_json::json!({ "node": k, "t": j["t"][k], "x": x, "y": y, "theta": th })
+        })
+        .collect::<Vec<_>>()
+        .into();
+    Plan::from_json_str(&j.to_string(), "plan").expect("the corner plan loads")
+}
+
+/// Wherever the robot starts on the route (at the scene's corner nearest
+/// the camera, and, turned half a turn, at the farthest), the 3-D
+/// view's first frame draws it whole: inside the canvas and clear of the
+/// text box drawn over the scene (the boxes the page reports, in CSS px).
+#[test]
+fn the_first_frame_of_the_3d_view_shows_the_whole_robot_in_chromium() {
+    let dir = out_dir().join("first-frame");
+    std::fs::create_dir_all(&dir).unwrap();
+    let Some(chrome) =
+        chromium_or_skip("the_first_frame_of_the_3d_view_shows_the_whole_robot_in_chromium")
+    else {
+        return;
+    };
+    // The pages load side by side (a browser start each).
+    let doms: Vec<String> = std::thread::scope(|scope| {
+        let loads: Vec<_> = [0, 2]
+            .into_iter()
+            .map(|quarter| {
+                let (chrome, dir) = (&chrome, &dir);
+                scope.spawn(move || {
+                    let plan = corner_plan(f64::from(quarter) * std::f64::consts::FRAC_PI_2);
+                    let page = dir.join(format!("turned-{quarter}.html"));
+                    std::fs::write(&page, plan_report(&plan, &[]).expect("report builds")).unwrap();
+                    run_chromium(
+                        chrome,
+                        dir,
+                        &format!("dom-{quarter}"),
+                        &format!("file://{}", page.display()),
+                        &[
+                            "--window-size=1300,1200".into(),
+                            "--virtual-time-budget=500".into(),
+                            "--dump-dom".into(),
+                        ],
+                    )
+                })
+            })
+            .collect();
+        loads.into_iter().map(|l| l.join().unwrap()).collect()
+    });
+    for (quarter, dom) in [0, 2].into_iter().zip(&doms) {
+        let boxed = |attr: &str| -> [f64; 4] {
+            let v: Vec<f64> = attr_of(dom, "id=\"anim\"", attr)
+                .unwrap_or_else(|| panic!("turned {quarter}: the canvas has no {attr}"))
+                .split(',')
+                .map(|s| s.parse().expect("a number"))
+                .collect();
+            v.try_into().expect("four numbers")
+        };
+        let size =
+            |attr: &str| -> f64 { attr_of(dom, "id=\"anim\"", attr).unwrap().parse().unwrap() };
+        let (w, h) = (size("width"), size("height"));
+        let robot = boxed("data-robot-box");
+        let hud = boxed("data-hud-box");
+        assert!(
+            robot[0] >= 0.0 && robot[1] >= 0.0 && robot[2] <= w && robot[3] <= h,
+            "turned {quarter}: the robot is drawn at {robot:?}, the canvas is {w}×{h}"
+        );
+        let over_hud =
+            robot[0] < hud[2] && hud[0] < robot[2] && robot[1] < hud[3] && hud[1] < robot[3];
+        assert!(
+            !over_hud,
+            "turned {quarter}: the robot {robot:?} is under the HUD {hud:?}"
+        );
+        // Not a dot: the robot is drawn at a size one can see.
+        assert!(
+            robot[2] - robot[0] > 8.0 && robot[3] - robot[1] > 8.0,
+            "turned {quarter}: the robot is drawn {robot:?}"
+        );
+    }
+}
+
 /// The page of 20 runs (the scale of `make demo`'s 18): some fallen, one with
 /// torques above τmax, names long and alike.
 fn many_runs() -> (Plan, Vec<Track>) {
