@@ -43,6 +43,8 @@ bench: setup
 	$(CARGO) bench -p wip-plan --bench solve_table
 	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
 	$(CARGO) bench -p wip-plan --bench linear_solvers
+	@echo; echo "== IPOPT's CPU clock: the C library's getrusage against the thread clock wip opts in to"
+	$(CARGO) bench -p wip-plan --bench cpu_clock
 
 lint:
 	$(CARGO) fmt --all -- --check

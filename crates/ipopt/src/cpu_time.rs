@@ -7,7 +7,9 @@
 //! about 8000 calls in the paper task's 11-iteration solve. `RUSAGE_SELF` is
 //! a system call that sums every thread of the process under a lock (about
 //! 1.5 µs each on a 2-core machine); even the thread's own `RUSAGE_THREAD`
-//! costs 1.0 µs.
+//! costs 1.0 µs. `cargo bench -p wip-plan --bench cpu_clock` solves the
+//! paper task with either clock (in alternating child processes) and prints
+//! the ratio of the solve times.
 //!
 //! [`use_thread_cpu_clock`] points libipopt's own import of `getrusage` (its
 //! slot in libipopt's offset table, see [`crate::imports`]) at

@@ -267,6 +267,7 @@ fn two_threads(spec: &Spec, rounds: usize) -> serde_json::Value {
 }
 
 fn main() {
+    common::clock_as_in_wip();
     let root = common::root();
     let spec = common::paper_spec();
     let runs = env_usize("WIP_BENCH_RUNS", 5);

@@ -13,6 +13,7 @@ use wip_plan::{Formulation, HessianKind, InitKind, LinearSolverKind, PlanSetting
 
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument is not used here.
+    common::clock_as_in_wip();
     let spec = common::paper_spec();
     let runs = env_usize("WIP_BENCH_RUNS", 5);
     let mut rows = Vec::new();

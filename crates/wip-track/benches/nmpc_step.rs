@@ -34,6 +34,8 @@ fn window(r: &Reference, k: usize, n: usize) -> (Vec<[f64; 9]>, Vec<[f64; 2]>) {
 }
 
 fn benches(c: &mut Criterion) {
+    // As in the `wip` binary: IPOPT reads the solving thread's CPU clock.
+    ipopt::use_thread_cpu_clock().expect("libipopt's getrusage is rebound");
     let r = plan();
     let settings = NmpcSettings::default();
     let weights = settings

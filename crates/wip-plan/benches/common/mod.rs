@@ -8,6 +8,12 @@ use wip_plan::{LinearSolverKind, Spec};
 #[global_allocator]
 static ALLOCATOR: ipopt_kkt::HugePageAllocator = ipopt_kkt::HugePageAllocator;
 
+/// As in the `wip` binary: IPOPT reads the solving thread's CPU clock
+/// (`ipopt::use_thread_cpu_clock`), so the solve times are `wip plan`'s.
+pub fn clock_as_in_wip() {
+    ipopt::use_thread_cpu_clock().expect("libipopt's getrusage is rebound");
+}
+
 /// The workspace root (benchmarks run from the crate's folder).
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
