@@ -73,6 +73,8 @@ bench: setup
 	@echo; echo "== The Python call's overhead over the Rust solve (paper task)"
 	$(MATURIN_DEVELOP)
 	$(VENV)/bin/python crates/wip-py/benches/overhead.py
+	@echo; echo "== IPOPT's CPU clock: the C library's getrusage against the thread clock wip opts in to"
+	$(CARGO) bench -p wip-plan --bench cpu_clock
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -39,6 +39,9 @@ pub enum SolveError {
         /// What could not be allocated.
         what: String,
     },
+    /// IPOPT's Pardiso loader could not be pointed at the built-in linear solver.
+    #[error("IPOPT cannot be given the built-in linear solver: {0} (choose MUMPS instead)")]
+    LinearSolverUnreachable(#[from] crate::RebindError),
     /// IPOPT could not set up its application (`CreateIpoptSession` returned NULL).
     #[error("IPOPT could not set up its application (CreateIpoptSession returned NULL)")]
     CreateFailed,
