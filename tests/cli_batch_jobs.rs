@@ -329,3 +329,91 @@ fn a_sweep_checks_each_job_as_the_batch_does() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_track_job_s_torque_against_its_limit_is_in_every_summary() {
+    // The paper plan under a push with 0.06 N m of its 0.1: clamped, and applied
+    // beyond the limit (saturate false); a plan job has no torque columns.
+    let dir = scratch("jobs-torque");
+    let track = |name: &str, saturate: bool| {
+        json!({"kind": "track", "output": name, "plan": paper_plan(),
+            "scenario": example("scenarios/push.json"),
+            "scenario_overrides": {"tau_max": 0.06, "saturate": saturate}})
+    };
+    let m = manifest(
+        &dir,
+        "m.jsonl",
+        &[
+            track("clamped", true),
+            track("beyond", false),
+            json!({"kind": "plan", "output": "plan", "spec": example("straight-run.json")}),
+        ],
+    );
+    let out = dir.join("out");
+    let run = batch(&m, &out, &["-q"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let merged = merge(&m, &out, &[std::ffi::OsStr::new("-q")]);
+    assert!(merged.status.success(), "{}", stderr(&merged));
+    let summary: wip_format::batch::BatchSummary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let cells: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    for (i, (name, saturate)) in [("clamped", true), ("beyond", false)].iter().enumerate() {
+        // Independent route: the torques of the job's own series.
+        let doc: wip_format::Track = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("{name}.track.json"))).unwrap(),
+        )
+        .unwrap();
+        let max_tau = doc
+            .controls
+            .iter()
+            .flat_map(|u| u.iter())
+            .fold(0.0_f64, |a, t| a.max(t.abs()));
+        let limit = 0.06 * (1.0 + wip_format::TORQUE_LIMIT_TOLERANCE);
+        // A clamped command is the limit itself; an unclamped one passes it.
+        let over = doc
+            .controls
+            .iter()
+            .filter(|u| {
+                u.iter().any(|t| {
+                    if *saturate {
+                        t.abs() == 0.06
+                    } else {
+                        t.abs() > limit
+                    }
+                })
+            })
+            .count();
+        assert!(over > 0, "{name}: the push needs more than 0.06 N m");
+        let row = &summary.rows[i];
+        assert_eq!(row.job, *name);
+        assert_eq!(row.max_abs_torque_worst, Some(max_tau), "{name}");
+        assert_eq!(row.steps_over_torque_limit_worst, Some(over), "{name}");
+        assert_eq!((row.tau_max, row.saturate), (Some(0.06), Some(*saturate)));
+        assert_eq!(
+            cells[i][column("max_abs_torque_worst")]
+                .parse::<f64>()
+                .unwrap(),
+            max_tau
+        );
+        assert_eq!(
+            cells[i][column("steps_over_torque_limit_worst")],
+            over.to_string()
+        );
+        assert_eq!(cells[i][column("saturate")], saturate.to_string());
+    }
+    assert!(summary.rows[0].max_abs_torque_worst.unwrap() <= 0.06);
+    assert!(summary.rows[1].max_abs_torque_worst.unwrap() > 0.06);
+    let plan = &summary.rows[2];
+    assert_eq!((plan.max_abs_torque_worst, plan.tau_max), (None, None));
+    assert_eq!(cells[2][column("tau_max")], "");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("<th>steps_over_torque_limit_worst</th>"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -274,6 +274,7 @@ fn summarise(
         first_seed: p.first_seed,
         final_position_errors: metrics.iter().map(|m| m.final_position_error).collect(),
         summary,
+        actuator: Some(worst.actuator),
     });
     if !p.plan.converged {
         r.reason = Some("the plan did not converge; tracked anyway".into());

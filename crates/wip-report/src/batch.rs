@@ -224,6 +224,10 @@ fn job_cells(r: &SummaryRow, parameters: &[String]) -> Vec<String> {
         n(r.max_position_error_worst),
         n(r.final_heading_error_worst),
         n(r.max_abs_alpha_worst),
+        n(r.max_abs_torque_worst),
+        u(r.steps_over_torque_limit_worst),
+        n(r.tau_max),
+        r.saturate.map(|s| s.to_string()).unwrap_or_default(),
     ];
     cells.extend(parameters.iter().map(|p| match r.parameters.get(p) {
         Some(serde_json::Value::Number(x)) => x.as_f64().map(num).unwrap_or_default(),

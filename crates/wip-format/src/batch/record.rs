@@ -3,7 +3,7 @@
 use super::{JobKind, JobStatus, MAX_JOB_SEEDS};
 use crate::choices::ControllerKind;
 use crate::read::{Document, Problem};
-use crate::track::SeedSummary;
+use crate::track::{Actuator, SeedSummary};
 use serde::{Deserialize, Serialize};
 
 /// The format tag of a job record.
@@ -41,6 +41,10 @@ pub struct TrackFigures {
     /// Every run's final position error (m), in seed order (for the distributions).
     #[serde(deserialize_with = "crate::read::nan_if_null_vec")]
     pub final_position_errors: Vec<f64>,
+    /// The runs' torque limit and whether they clamped to it (absent in
+    /// records that do not state it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<Actuator>,
 }
 
 /// The output file a record vouches for: its name in the folder, its size

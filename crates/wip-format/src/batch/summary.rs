@@ -49,13 +49,24 @@ pub struct SummaryRow {
     pub final_heading_error_worst: Option<f64>,
     /// Worst `max |α|` (rad; track jobs).
     pub max_abs_alpha_worst: Option<f64>,
+    /// Worst `max |τ|` of the commanded torques, after the clamp when the
+    /// runs saturate (N m; track jobs).
+    pub max_abs_torque_worst: Option<f64>,
+    /// The most plant steps of one run whose command exceeded the torque
+    /// limit: clamped to it when the runs saturate, applied beyond it when
+    /// they do not (track jobs).
+    pub steps_over_torque_limit_worst: Option<usize>,
+    /// The runs' torque limit per wheel (N m; track jobs).
+    pub tau_max: Option<f64>,
+    /// Whether the runs clamped their commands to `tau_max` (track jobs).
+    pub saturate: Option<bool>,
     /// The job's values of the batch's swept parameters ([`BatchSummary::parameters`]).
     #[serde(default, skip_serializing_if = "Map::is_empty")]
     pub parameters: Map<String, Value>,
 }
 
 /// The CSV header of [`SummaryRow`] (the swept parameters' columns follow).
-pub const SUMMARY_COLUMNS: [&str; 18] = [
+pub const SUMMARY_COLUMNS: [&str; 22] = [
     "job",
     "kind",
     "status",
@@ -74,6 +85,10 @@ pub const SUMMARY_COLUMNS: [&str; 18] = [
     "max_position_error_worst",
     "final_heading_error_worst",
     "max_abs_alpha_worst",
+    "max_abs_torque_worst",
+    "steps_over_torque_limit_worst",
+    "tau_max",
+    "saturate",
 ];
 
 impl SummaryRow {
@@ -98,6 +113,10 @@ impl SummaryRow {
             max_position_error_worst: None,
             final_heading_error_worst: None,
             max_abs_alpha_worst: None,
+            max_abs_torque_worst: None,
+            steps_over_torque_limit_worst: None,
+            tau_max: None,
+            saturate: None,
             parameters: Map::new(),
         }
     }
@@ -130,6 +149,14 @@ impl SummaryRow {
             row.max_position_error_worst = Some(s.worst.max_position_error);
             row.final_heading_error_worst = Some(s.worst.final_heading_error);
             row.max_abs_alpha_worst = Some(s.worst.max_abs_alpha);
+            // A record that predates the torque figures has NaN for the
+            // largest torque and 0 for the steps: neither was measured.
+            if !s.worst.max_abs_torque.is_nan() {
+                row.max_abs_torque_worst = Some(s.worst.max_abs_torque);
+                row.steps_over_torque_limit_worst = Some(s.worst.steps_over_torque_limit);
+            }
+            row.tau_max = t.actuator.map(|a| a.tau_max);
+            row.saturate = t.actuator.map(|a| a.saturate);
         }
         row
     }
@@ -161,6 +188,10 @@ impl SummaryRow {
             n(self.max_position_error_worst),
             n(self.final_heading_error_worst),
             n(self.max_abs_alpha_worst),
+            n(self.max_abs_torque_worst),
+            u(self.steps_over_torque_limit_worst),
+            n(self.tau_max),
+            self.saturate.map(|s| s.to_string()).unwrap_or_default(),
         ];
         fields.extend(parameters.iter().map(|p| match self.parameters.get(p) {
             None | Some(Value::Null) => String::new(),

@@ -126,8 +126,8 @@ fn formulas_in_csv_text_are_defused_and_numbers_untouched() {
     let f = row.csv_fields(&["overrides.h".into(), "scenario_overrides.name".into()]);
     assert_eq!(f[0], "\"'-job\"");
     assert_eq!(f[7], "-0.5");
-    assert_eq!(f[18], "-0.25");
-    assert_eq!(f[19], "\"'=1+1\"");
+    assert_eq!(f[SUMMARY_COLUMNS.len()], "-0.25");
+    assert_eq!(f[SUMMARY_COLUMNS.len() + 1], "\"'=1+1\"");
 }
 
 #[test]
@@ -173,6 +173,7 @@ fn record_figures_that_cannot_be_true_are_refused() {
                 worst: metrics,
             },
             final_position_errors: vec![0.01, 0.02],
+            actuator: None,
         }),
     };
     good.validate().unwrap();
@@ -206,4 +207,40 @@ fn record_figures_that_cannot_be_true_are_refused() {
     );
     assert_eq!(problem(&|r| r.output = None), "output");
     assert_eq!(problem(&|r| r.wall_seconds = -1.0), "wall_seconds");
+}
+
+#[test]
+fn a_record_without_torque_figures_leaves_their_columns_empty() {
+    // A record written before tracking measured torques: NaN, 0 steps, no actuator.
+    let text = r#"{"format": "wip-batch-job/2", "job": "old", "index": 0, "kind": "track",
+        "status": "ok", "fingerprint": "0", "wall_seconds": 0.1,
+        "output": {"file": "old.track.json", "bytes": 1, "fnv1a": "0"},
+        "track": {"scenario": "push", "controller": "tvlqr", "first_seed": 0,
+            "summary": {"n": 1, "n_fell": 0, "worst_seed": 0,
+                "median": {"max_position_error": 0.1, "final_position_error": 0.01,
+                    "final_heading_error": 0, "max_abs_alpha": 0.1, "fell": false,
+                    "fell_at": null, "control_effort": 0},
+                "worst": {"max_position_error": 0.1, "final_position_error": 0.01,
+                    "final_heading_error": 0, "max_abs_alpha": 0.1, "fell": false,
+                    "fell_at": null, "control_effort": 0}},
+            "final_position_errors": [0.01]}}"#;
+    let old: JobRecord = serde_json::from_str(text).unwrap();
+    let row = SummaryRow::of(&old, false);
+    assert_eq!(row.max_abs_alpha_worst, Some(0.1));
+    assert_eq!(
+        (row.max_abs_torque_worst, row.steps_over_torque_limit_worst),
+        (None, None)
+    );
+    assert_eq!((row.tau_max, row.saturate), (None, None));
+    let fields = row.csv_fields(&[]);
+    let at = |name: &str| SUMMARY_COLUMNS.iter().position(|c| *c == name).unwrap();
+    assert_eq!(fields[at("max_abs_alpha_worst")], "0.1");
+    for name in [
+        "max_abs_torque_worst",
+        "steps_over_torque_limit_worst",
+        "tau_max",
+        "saturate",
+    ] {
+        assert_eq!(fields[at(name)], "", "{name}");
+    }
 }
