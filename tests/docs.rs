@@ -1,6 +1,7 @@
 //! The documentation stands alone and says what the tool does: every relative
 //! link resolves inside the repository, the README's spec example is a valid
-//! spec, every subcommand is in the README.
+//! spec, every subcommand is in the README and its help shows an example, the
+//! README's set-up names the packages `make setup` installs.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -96,15 +97,20 @@ fn the_readmes_spec_example_is_a_valid_spec() {
     assert_eq!(spec.solver.time_limit, Some(60.0));
 }
 
-#[test]
-fn every_subcommand_is_in_the_readme() {
+/// `wip ARGS --help`.
+fn help(args: &[&str]) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_wip"))
+        .args(args)
         .arg("--help")
         .output()
         .unwrap();
-    let help = String::from_utf8_lossy(&out.stdout).into_owned();
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let commands: Vec<&str> = help
+    assert!(out.status.success(), "wip {args:?} --help");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The commands `wip --help` lists (without `help`).
+fn subcommands() -> Vec<String> {
+    help(&[])
         .split("Commands:")
         .nth(1)
         .unwrap()
@@ -114,7 +120,14 @@ fn every_subcommand_is_in_the_readme() {
         .lines()
         .filter_map(|l| l.split_whitespace().next())
         .filter(|c| *c != "help")
-        .collect();
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn every_subcommand_is_in_the_readme() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let commands = subcommands();
     assert!(commands.len() >= 9, "{commands:?}");
     for c in commands {
         assert!(
@@ -122,4 +135,58 @@ fn every_subcommand_is_in_the_readme() {
             "wip {c} is not in the README"
         );
     }
+}
+
+#[test]
+fn every_commands_help_shows_an_example() {
+    let mut commands: Vec<Vec<String>> = subcommands().into_iter().map(|c| vec![c]).collect();
+    commands.push(vec!["batch".into(), "merge".into()]);
+    for c in commands {
+        let args: Vec<&str> = c.iter().map(String::as_str).collect();
+        let text = help(&args);
+        // The block under "Example:" / "Examples:", up to a blank line:
+        // indented command lines, the first of wip.
+        let block: Vec<&str> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("Example"))
+            .skip(1)
+            .take_while(|l| !l.trim().is_empty())
+            .collect();
+        assert!(
+            block.first().is_some_and(|l| l.contains("wip "))
+                && block.iter().all(|l| l.starts_with("  ")),
+            "`wip {} --help` shows no example commands:\n{text}",
+            c.join(" ")
+        );
+    }
+}
+
+/// The words of the Makefile's `DEB_PACKAGES := ...` line.
+fn makefile_packages() -> Vec<String> {
+    let makefile = std::fs::read_to_string(root().join("Makefile")).unwrap();
+    let line = makefile
+        .lines()
+        .find_map(|l| l.strip_prefix("DEB_PACKAGES :="))
+        .expect("a DEB_PACKAGES line in the Makefile");
+    line.split_whitespace().map(str::to_string).collect()
+}
+
+#[test]
+fn the_readmes_setup_names_every_package_make_setup_installs() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let intro = "installs the missing Debian packages\n(`";
+    let start = readme
+        .find(intro)
+        .expect("the README says what `make setup` installs")
+        + intro.len();
+    let listed: Vec<String> = readme[start..start + readme[start..].find('`').unwrap()]
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    let installed = makefile_packages();
+    assert!(installed.iter().any(|p| p == "g++"), "{installed:?}");
+    assert_eq!(
+        listed, installed,
+        "the README's list against the Makefile's DEB_PACKAGES"
+    );
 }

@@ -23,7 +23,7 @@ use wip_model::{Kinematics, Model, ParamOverrides, Params};
 /// Arguments.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Example:\n  echo '{\"h\": 0.05, \"state\": [0,0,0,0.01,0,0,0,0,0], \"tau\": [0,0]}' | wip step\n\n\
+    after_help = "Examples:\n  echo '{\"h\": 0.05, \"state\": [0,0,0,0.01,0,0,0,0,0], \"tau\": [0,0]}' | wip step\n  \
   wip step --params examples/lab/robot.json --kinematics rolling < steps.jsonl\n\n\
 `params` may give any of MODEL.md's names (rw dw mw mb b g IWyy IWzz IBxx IByy IBzz): the others are\n\
 the --params file's robot, else the default robot's; `kinematics` (\"paper\" or \"rolling\") overrides --kinematics.\n\
