@@ -22,7 +22,8 @@ enum Format {
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
 wip export out/plan.json --rate 100 -o out/law.csv\n  \
-wip export out/lab.plan.json --rate 200 -o out/lab-law.json --scenario examples/lab/push.json\n  \
+wip export out/lab.plan.json --rate 200 -o out/lab-law.json\n  \
+wip export out/plan.json --rate 100 -o out/law.json --scenario examples/scenarios/mismatch-push-noise-dob.json   # its weights\n  \
 wip export out/plan.json --rate 500 --format json -o -\n\n\
 Each row i (t = i / rate): the reference pose, speed and heading rate, tilt and tilt rate, each wheel's\n\
 physical angle and angular speed (left, right; forward positive) and motor speed, the feedforward\n\
