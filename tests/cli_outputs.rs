@@ -271,3 +271,177 @@ fn an_unwritable_out_dir_is_named_as_given() {
     assert!(!stderr(&out).contains(".wip-batch"), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The paths of the `written:` line of a command's standard error (a
+/// folder's files after its name, `DIR/{a, b}`, expanded; what the command
+/// says after the names, ` (14 jobs)` or `: 801 rows …`, left out), or
+/// `None` when there is no such line.
+fn written(out: &Output) -> Option<Vec<PathBuf>> {
+    let err = stderr(out);
+    let line = err.lines().find_map(|l| l.strip_prefix("written: "))?;
+    let names = line.split(" (").next().unwrap().split(": ").next().unwrap();
+    let mut parts = Vec::new();
+    let (mut depth, mut start) = (0, 0);
+    for (i, c) in names.char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(&names[start..i]);
+                start = i + 2;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&names[start..]);
+    let mut paths = Vec::new();
+    for part in parts {
+        match part.split_once("/{") {
+            Some((folder, files)) => paths.extend(
+                files
+                    .trim_end_matches('}')
+                    .split(", ")
+                    .map(|f| Path::new(folder).join(f)),
+            ),
+            None => paths.push(PathBuf::from(part)),
+        }
+    }
+    Some(paths)
+}
+
+/// Run `wip ARGS` in `dir`; it succeeds and its `written:` line names
+/// exactly `outputs` (relative to `dir`), each of which now exists.
+fn names_its_outputs(dir: &Path, args: &[&str], outputs: &[&str]) {
+    let out = wip().args(args).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "wip {args:?}: {}", stderr(&out));
+    let mut named = written(&out).unwrap_or_else(|| panic!("wip {args:?}: {}", stderr(&out)));
+    let mut want: Vec<PathBuf> = outputs.iter().map(PathBuf::from).collect();
+    named.sort();
+    want.sort();
+    assert_eq!(named, want, "wip {args:?}: {}", stderr(&out));
+    for p in &want {
+        assert!(
+            dir.join(p).is_file(),
+            "wip {args:?}: {} is not there",
+            p.display()
+        );
+    }
+}
+
+#[test]
+fn every_command_names_every_output_it_wrote_and_nothing_with_q() {
+    let dir = scratch("outputs-named");
+    let ex = |name: &str| example(name).display().to_string();
+    let plan = paper_plan().display().to_string();
+    let push = ex("scenarios/push.json");
+    names_its_outputs(
+        &dir,
+        &[
+            "plan",
+            &ex("straight-run.json"),
+            "-o",
+            "p.json",
+            "--csv",
+            "p.csv",
+            "--ipopt-log",
+            "ip.log",
+        ],
+        &["p.json", "p.csv", "ip.log"],
+    );
+    names_its_outputs(
+        &dir,
+        &[
+            "track",
+            &plan,
+            "--scenario",
+            &push,
+            "-o",
+            "t.json",
+            "--csv",
+            "t.csv",
+            "--out-dir",
+            "runs",
+        ],
+        &["t.json", "t.csv", "runs/push-tvlqr.json"],
+    );
+    names_its_outputs(
+        &dir,
+        &[
+            "track",
+            &plan,
+            "--compare",
+            "--controller",
+            "tvlqr,lqr-rest,open-loop",
+            "--scenario",
+            &push,
+            "-o",
+            "c.json",
+            "--out-dir",
+            "cmp",
+        ],
+        &[
+            "c.json",
+            "cmp/push-tvlqr.json",
+            "cmp/push-lqr-rest.json",
+            "cmp/push-open-loop.json",
+        ],
+    );
+    names_its_outputs(&dir, &["replay", &plan, "-o", "r.json"], &["r.json"]);
+    names_its_outputs(
+        &dir,
+        &["report", &plan, "--track", "t.json", "-o", "r.html"],
+        &["r.html"],
+    );
+    names_its_outputs(
+        &dir,
+        &["export", &plan, "--rate", "100", "-o", "law.csv"],
+        &["law.csv"],
+    );
+    names_its_outputs(
+        &dir,
+        &["robot", &ex("lab/robot-geometry.json"), "-o", "robot.json"],
+        &["robot.json"],
+    );
+    names_its_outputs(
+        &dir,
+        &[
+            "pendulum", "--method", "vi", "--h", "0.01", "--t", "1", "--out", "pend",
+        ],
+        &[
+            "pend/vi.csv",
+            "pend/vi_energy.svg",
+            "pend/vi_xy.svg",
+            "pend/vi_phase.svg",
+            "pend/summary.json",
+        ],
+    );
+    let m = small_manifest(&dir).display().to_string();
+    let run = wip()
+        .args(["batch", &m, "--out-dir", "b", "-q"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", stderr(&run));
+    names_its_outputs(
+        &dir,
+        &["batch", "merge", &m, "--out-dir", "b"],
+        &["b/summary.csv", "b/summary.json", "b/report.html"],
+    );
+    names_its_outputs(
+        &dir,
+        &["batch", "--sweep", &ex("batch/sweep.json"), "-o", "s.jsonl"],
+        &["s.jsonl"],
+    );
+    // -q: the outputs, no line.
+    for args in [
+        vec!["track", &plan, "--scenario", &push, "-q", "-o", "t.json"],
+        vec!["report", &plan, "-q", "-o", "r.html"],
+        vec!["export", &plan, "--rate", "100", "-q", "-o", "law.csv"],
+        vec!["batch", "merge", &m, "--out-dir", "b", "-q"],
+    ] {
+        let out = wip().args(&args).current_dir(&dir).output().unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert_eq!(written(&out), None, "wip {args:?} -q: {}", stderr(&out));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

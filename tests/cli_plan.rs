@@ -331,3 +331,28 @@ fn a_minimum_time_plan_reports_its_time_scale_and_is_tracked_on_its_true_grid() 
         "the report shows the time scale"
     );
 }
+
+#[test]
+fn a_warm_start_from_its_own_optimum_says_1_iteration_in_the_singular() {
+    let dir = scratch("one-iteration");
+    let first = dir.join("plan.json");
+    let out = plan_example("paper-4-waypoints.json", &first)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let out = wip()
+        .arg("plan")
+        .arg(example("paper-4-waypoints.json"))
+        .arg("--init")
+        .arg(&first)
+        .arg("-o")
+        .arg(dir.join("again.json"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let again = wip_format::read_plan(&dir.join("again.json")).unwrap();
+    assert_eq!(again.iterations, 1, "the optimum is its own warm start");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(", 1 iteration, "), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

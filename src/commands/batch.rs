@@ -288,10 +288,10 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let c = &o.counts;
     if !args.quiet {
         eprintln!(
-            "{} job(s): {} ok, {} not converged, {} failed, {} missing; {} closed-loop run(s), {} fell; written {}, {}, {}",
+            "{} job(s): {} ok, {} not converged, {} failed, {} missing; {} closed-loop run(s), {} fell",
             o.jobs, c.ok, c.not_converged, c.failed, c.missing, o.runs, o.runs_fell,
-            csv.display(), json.display(), html.display()
         );
+        crate::io::say_written(&[csv.as_path(), json.as_path(), html.as_path()], "");
     }
     // A merge run after a job array (Slurm's afterany) is how a cluster user
     // learns that a task died or a job failed: say it in the exit code too.
@@ -328,7 +328,10 @@ fn expand_sweep(
     match output {
         Some(o) => {
             write_atomic(o, expanded.text.as_bytes())?;
-            eprintln!("{} job(s) written to {}", expanded.jobs, o.display());
+            crate::io::say_written(
+                &[o],
+                &format!(" ({})", wip_format::num::count(expanded.jobs, "job")),
+            );
         }
         None => outln!("{}", expanded.text.trim_end())?,
     }

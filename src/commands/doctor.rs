@@ -133,8 +133,8 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
                 (
                     true,
                     format!(
-                        "solved a test QP through IPOPT in {} iterations{}",
-                        s.iterations,
+                        "solved a test QP through IPOPT in {}{}",
+                        wip_format::num::count(s.iterations, "iteration"),
                         if used > 0 {
                             format!(" ({used} factorisations)")
                         } else {

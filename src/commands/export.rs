@@ -1,7 +1,7 @@
 //! `wip export`: a plan as a control law a robot's controller runs at its
 //! own rate (`wip_track::export`, docs/EXPORT.md), as CSV or JSON.
 
-use crate::io::{check_outputs, outln, write_atomic};
+use crate::io::{check_outputs, write_atomic};
 use anyhow::Context;
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
@@ -129,23 +129,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Format::Json => serde_json::to_string(&doc)? + "\n",
     };
     write_atomic(&args.output, bytes.as_bytes())?;
-    if !args.quiet && args.output.as_os_str() != "-" {
+    if !args.quiet {
         let max_tau = doc
             .tau_left
             .iter()
             .chain(&doc.tau_right)
             .fold(0.0_f64, |a, v| a.max(v.abs()));
-        outln!(
-            "{} rows at {} Hz ({} kinematics) written to {}: the reference stays within {:.2e} m \
-             of the plan; feedforward |τ| ≤ {:.3} N m (limit {} N m)",
-            doc.n_rows,
-            doc.rate_hz,
-            doc.kinematics,
-            args.output.display(),
-            doc.plan_deviation,
-            max_tau,
-            doc.tau_max
-        )?;
+        crate::io::say_written(
+            &[args.output.as_path()],
+            &format!(
+                ": {} at {} Hz ({} kinematics); the reference stays within {:.2e} m \
+                 of the plan; feedforward |τ| ≤ {:.3} N m (limit {} N m)",
+                wip_format::num::count(doc.n_rows, "row"),
+                doc.rate_hz,
+                doc.kinematics,
+                doc.plan_deviation,
+                max_tau,
+                doc.tau_max
+            ),
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -100,10 +100,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         writeln!(
             text,
-            "HS071 with IPOPT {} ({hessian_name} Hessian): {} after {} iterations",
+            "HS071 with IPOPT {} ({hessian_name} Hessian): {} after {}",
             ipopt::ipopt_version(),
             sol.status.describe(),
-            sol.iterations
+            wip_format::num::count(sol.iterations, "iteration")
         )?;
         writeln!(
             text,

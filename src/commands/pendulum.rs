@@ -22,7 +22,7 @@
 //! `wip_report::pendulum_report` (this command only hands it the runs; with
 //! `--sweep` the sweep runs are included).
 
-use crate::io::{outln, write_owned};
+use crate::io::{outln, Outputs};
 use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -118,6 +118,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // The folder's files can be written: checked before the runs.
     wip_format::output::check_folder("--out", out)?;
 
+    // Every file or none: all are staged in the folder, then renamed together.
+    let mut outputs = Outputs::new();
     let mut runs = Vec::new();
     // Runs handed to the HTML report (main runs, then sweep runs).
     let mut report_runs: Vec<PendulumRunData> = Vec::new();
@@ -130,7 +132,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.h
         ));
         let run = simulate_strided(method, args.h, args.t, &params, args.every)?;
-        write_run_files(out, &run)?;
+        write_run_files(&mut outputs, out, &run)?;
         if args.report {
             report_runs.push(report_data(&run));
         }
@@ -143,9 +145,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         serde_json::to_string_pretty(&summaries)?
     };
-    write_owned(&out.join("summary.json"), format!("{json}\n").as_bytes())?;
+    outputs.stage_owned(&out.join("summary.json"), format!("{json}\n").as_bytes())?;
     if runs.len() > 1 {
-        write_comparison(out, &runs)?;
+        write_comparison(&mut outputs, out, &runs)?;
     }
     outln!(
         "pendulum: m = {} kg, L = {} m, g = {} m/s², θ0 = {} rad, exact energy {} J",
@@ -185,18 +187,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 }
                 sweep.push(r.summary);
             }
-            write_svg(&out.join(format!("sweep_{}.svg", method.name())), &plot)?;
+            write_svg(
+                &mut outputs,
+                &out.join(format!("sweep_{}.svg", method.name())),
+                &plot,
+            )?;
         }
         let json = serde_json::to_string_pretty(&sweep)?;
-        write_owned(&out.join("sweep.json"), format!("{json}\n").as_bytes())?;
+        outputs.stage_owned(&out.join("sweep.json"), format!("{json}\n").as_bytes())?;
         outln!("\nstep-size sweep over {} s:", args.t)?;
         print_table(&sweep.iter().collect::<Vec<_>>())?;
     }
     if args.report {
         let html = wip_report::pendulum_report(&report_runs);
-        write_owned(&out.join("report.html"), html.as_bytes())?;
+        outputs.stage_owned(&out.join("report.html"), html.as_bytes())?;
     }
-    outln!("\nwrote {}", out.display())?;
+    crate::io::commit(outputs, false)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -220,7 +226,7 @@ fn report_data(run: &PendulumRun) -> PendulumRunData {
 }
 
 /// CSV and the three per-method plots.
-fn write_run_files(out: &Path, run: &PendulumRun) -> anyhow::Result<()> {
+fn write_run_files(outputs: &mut Outputs, out: &Path, run: &PendulumRun) -> anyhow::Result<()> {
     let s = &run.summary;
     let name = s.method.name();
     let mut csv = String::with_capacity(run.t.len() * 80);
@@ -236,7 +242,7 @@ fn write_run_files(out: &Path, run: &PendulumRun) -> anyhow::Result<()> {
             csv_num(run.constraint_error[k])
         )?;
     }
-    write_owned(&out.join(format!("{name}.csv")), csv.as_bytes())?;
+    outputs.stage_owned(&out.join(format!("{name}.csv")), csv.as_bytes())?;
 
     let label = s.method.label();
     let what = format!("{label}, h = {} s, {} s", s.h, s.t);
@@ -249,11 +255,11 @@ fn write_run_files(out: &Path, run: &PendulumRun) -> anyhow::Result<()> {
     let energy = LinePlot::new(&format!("Total energy: {what}{fell}"), "t [s]", "E [J]")
         .series("E", &run.t, &run.energy)
         .hline(s.energy_reference, "exact");
-    write_svg(&out.join(format!("{name}_energy.svg")), &energy)?;
+    write_svg(outputs, &out.join(format!("{name}_energy.svg")), &energy)?;
     let xy = LinePlot::new(&format!("Position: {what}{fell}"), "t [s]", "q [m]")
         .series("x", &run.t, &x)
         .series("y", &run.t, &y);
-    write_svg(&out.join(format!("{name}_xy.svg")), &xy)?;
+    write_svg(outputs, &out.join(format!("{name}_xy.svg")), &xy)?;
     let phase = LinePlot::new(
         &format!("Phase portrait x-y: {what}{fell}"),
         "x [m]",
@@ -262,12 +268,12 @@ fn write_run_files(out: &Path, run: &PendulumRun) -> anyhow::Result<()> {
     .series("q", &x, &y)
     .equal_aspect()
     .size(640, 640);
-    write_svg(&out.join(format!("{name}_phase.svg")), &phase)?;
+    write_svg(outputs, &out.join(format!("{name}_phase.svg")), &phase)?;
     Ok(())
 }
 
 /// Log-scale comparison of energy and constraint errors across methods.
-fn write_comparison(out: &Path, runs: &[PendulumRun]) -> anyhow::Result<()> {
+fn write_comparison(outputs: &mut Outputs, out: &Path, runs: &[PendulumRun]) -> anyhow::Result<()> {
     let s0 = &runs[0].summary;
     let mut energy = LinePlot::new(
         &format!("Energy error |E - E_exact|, h = {} s", s0.h),
@@ -287,8 +293,8 @@ fn write_comparison(out: &Path, runs: &[PendulumRun]) -> anyhow::Result<()> {
         energy = energy.series(r.summary.method.label(), &r.t, &de);
         constraint = constraint.series(r.summary.method.label(), &r.t, &r.constraint_error);
     }
-    write_svg(&out.join("energy_error.svg"), &energy)?;
-    write_svg(&out.join("constraint_error.svg"), &constraint)?;
+    write_svg(outputs, &out.join("energy_error.svg"), &energy)?;
+    write_svg(outputs, &out.join("constraint_error.svg"), &constraint)?;
     Ok(())
 }
 
@@ -302,11 +308,11 @@ fn csv_num(v: f64) -> String {
     }
 }
 
-fn write_svg(path: &Path, plot: &LinePlot) -> anyhow::Result<()> {
+fn write_svg(outputs: &mut Outputs, path: &Path, plot: &LinePlot) -> anyhow::Result<()> {
     let svg = plot
         .to_svg()
         .with_context(|| format!("rendering {}", path.display()))?;
-    write_owned(path, svg.as_bytes())?;
+    outputs.stage_owned(path, svg.as_bytes())?;
     Ok(())
 }
 

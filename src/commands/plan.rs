@@ -251,14 +251,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     drop(log_dir);
     if !args.quiet || !plan.converged {
         eprintln!(
-            "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
+            "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {}, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
             args.spec.display(),
             plan.status,
             plan.model,
             plan.hessian.map_or("?", HessianKind::name),
             plan.init.as_ref().map_or("?".into(), InitKind::to_text),
             plan.objective,
-            plan.iterations,
+            wip_format::num::count(plan.iterations, "iteration"),
             plan.solve_seconds,
             100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
             plan.max_dynamics_residual
@@ -284,7 +284,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 plan.h
             );
         }
-        eprintln!("written: {}", targets.names());
+        crate::io::say_written(&targets.files(), "");
     }
     if !plan.converged {
         eprintln!("{}", plan.message);
@@ -488,14 +488,11 @@ impl Targets {
         v
     }
 
-    /// The outputs' paths, for a message.
-    fn names(&self) -> String {
-        let shown: Vec<String> = self
-            .paths()
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect();
-        shown.join(", ")
+    /// The outputs written to files (the standard output, `-`, is not one).
+    fn files(&self) -> Vec<&Path> {
+        let mut v = self.paths();
+        v.retain(|p| p.as_os_str() != "-");
+        v
     }
 
     /// Every output or none: all are staged, then renamed together.

@@ -1,6 +1,6 @@
 //! `wip replay`: replay a plan's controls through the explicit model (the paper's fig. 11).
 
-use crate::io::{outln, write_atomic};
+use crate::io::{outln, write_one};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -66,7 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         outln!("the replay stopped early: {f}")?;
     }
     if let Some(out) = &args.output {
-        write_atomic(out, serde_json::to_string_pretty(&r)?.as_bytes())?;
+        write_one(out, serde_json::to_string_pretty(&r)?.as_bytes(), false)?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -55,12 +55,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.quiet {
         return Ok(ExitCode::SUCCESS);
     }
-    eprintln!(
-        "wrote {} ({} KiB): plan with {} steps, {} tracked run(s)",
-        output.display(),
-        html.len().div_ceil(1024),
-        plan.controls.len(),
-        tracks.len()
+    crate::io::say_written(
+        &[output.as_path()],
+        &format!(
+            " ({} KiB): the plan's {}, {}",
+            html.len().div_ceil(1024),
+            wip_format::num::count(plan.controls.len(), "step"),
+            wip_format::num::count(tracks.len(), "tracked run")
+        ),
     );
     Ok(ExitCode::SUCCESS)
 }

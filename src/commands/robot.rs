@@ -1,7 +1,7 @@
 //! `wip robot`: a robot's eleven parameters from simple shapes
 //! (`wip_model::geometry`), written as a params file a spec can name.
 
-use crate::io::{check_outputs, outln, write_atomic};
+use crate::io::{check_outputs, outln};
 use anyhow::Context;
 use serde_json::{Map, Value};
 use std::path::PathBuf;
@@ -200,8 +200,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     match &args.output {
         None => crate::io::out!("{json}")?,
         Some(out) => {
-            write_atomic(out, json.as_bytes())?;
-            outln!("robot parameters written to {}:", out.display())?;
+            crate::io::write_one(out, json.as_bytes(), false)?;
             for (name, value) in params.fields() {
                 outln!("  {name:>4} = {value}")?;
             }

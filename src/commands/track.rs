@@ -177,7 +177,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(dir) = &args.out_dir {
         stage_run(&mut outputs, dir, kind, &name, &plan, sc, &runs)?;
     }
-    outputs.commit()?;
+    crate::io::commit(outputs, args.quiet)?;
     Ok(if args.fail_on_fall && runs.summary.n_fell > 0 {
         ExitCode::from(EXIT_FELL)
     } else {
@@ -443,7 +443,7 @@ fn compare(
         let doc = serde_json::json!({ "format": "wip-track-compare/1", "h": plan.reference.h, "rows": rows });
         outputs.stage(out, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
-    outputs.commit()?;
+    crate::io::commit(outputs, args.quiet)?;
     Ok(if args.fail_on_fall && fell {
         ExitCode::from(EXIT_FELL)
     } else {

@@ -8,6 +8,7 @@
 //! - [`csv`]: the shortest text that reads back to the same `f64`, with an
 //!   exponent when the magnitude is below 1e-5 or from 1e16 on
 //!   (`1.5990250355182585e-34`, not 50 digits).
+//! - [`count`]: a count with its noun, singular for one (`1 iteration`).
 
 /// `x` to `digits` significant digits, trailing zeros removed; exponent form
 /// (`1.5e-7`, `1e308`) outside `[1e-4, 1e6)`.
@@ -31,6 +32,15 @@ pub fn significant(x: f64, digits: usize) -> String {
             Some((m, e)) => format!("{}e{e}", trim_zeros(m)),
             None => s,
         }
+    }
+}
+
+/// `n` and the noun, singular for one: "1 iteration", "0 iterations", "2 steps".
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
     }
 }
 
@@ -65,6 +75,13 @@ fn trim_zeros(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn counts_are_singular_for_one() {
+        assert_eq!(count(1, "iteration"), "1 iteration");
+        assert_eq!(count(0, "iteration"), "0 iterations");
+        assert_eq!(count(25, "step"), "25 steps");
+    }
 
     #[test]
     fn messages_get_a_few_digits_and_exponents_when_large_or_small() {

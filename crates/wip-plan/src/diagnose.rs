@@ -88,8 +88,9 @@ pub fn explain(
     // every solve of a screened plan.
     let _ = writeln!(
         out,
-        "IPOPT stopped after {} iterations: {}.",
-        plan.iterations, plan.status
+        "IPOPT stopped after {}: {}.",
+        wip_format::num::count(plan.iterations, "iteration"),
+        plan.status
     );
     if let Some(f) = &nlp.failure {
         let _ = writeln!(

@@ -117,7 +117,10 @@ fn histogram_figure(h: &LogHistogram) -> String {
         }
     }
     let p = LinePlot::new(
-        &format!("Final position error, {} runs", h.total()),
+        &format!(
+            "Final position error, {}",
+            wip_format::num::count(h.total() as usize, "run")
+        ),
         "log10 final position error (m)",
         "runs",
     )

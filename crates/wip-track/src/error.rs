@@ -37,7 +37,7 @@ pub enum TrackError {
         hint: String,
     },
     /// An iterative Riccati solver did not converge.
-    #[error("{solver} did not converge for {context} after {iterations} iterations (last relative change {change:.2e}): {hint}")]
+    #[error("{solver} did not converge for {context} after {} (last relative change {change:.2e}): {hint}", wip_format::num::count(*iterations, "iteration"))]
     NoConvergence {
         /// Which solver.
         solver: &'static str,

@@ -9,14 +9,7 @@ use wip_track::ControllerKind;
 /// The widest line of `wip track --compare` without `--wide`.
 pub(crate) const COMPARE_COLUMNS: usize = 120;
 
-/// `n` and the noun, singular for one: "1 step", "2 steps".
-pub(crate) fn count(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("1 {noun}")
-    } else {
-        format!("{n} {noun}s")
-    }
-}
+use wip_format::num::count;
 
 /// "FELL at t = 3.30 s (the tilt passed alpha_fall)", "stays up", or, for an
 /// unsaturated run whose torques went over its limit, that it stayed up only so.
@@ -467,13 +460,6 @@ mod tests {
         let several = compare_note(true).join(" ");
         assert!(!one.contains("seeds") && one.contains("over τmax"), "{one}");
         assert!(several.contains("with several seeds"), "{several}");
-    }
-
-    #[test]
-    fn counts_are_singular_for_one() {
-        assert_eq!(count(1, "iteration"), "1 iteration");
-        assert_eq!(count(0, "iteration"), "0 iterations");
-        assert_eq!(count(25, "step"), "25 steps");
     }
 
     #[test]

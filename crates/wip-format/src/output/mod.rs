@@ -262,6 +262,19 @@ impl Outputs {
         Ok(())
     }
 
+    /// The staged outputs' paths as given (or named by the program), in the
+    /// order they were staged; the standard output is not among them.
+    pub fn paths(&self) -> Vec<&Path> {
+        self.staged
+            .iter()
+            .filter_map(|s| match s {
+                Staged::File { shown, .. } => Some(shown.as_path()),
+                Staged::Through { path, .. } => Some(path.as_path()),
+                Staged::Stdout(_) => None,
+            })
+            .collect()
+    }
+
     /// Write every output: the written-through ones (each opened first, a
     /// FIFO without a reader refused), then the standard output, then the
     /// renames. A failure before the renames leaves every file untouched.
