@@ -316,3 +316,64 @@ fn pendulum_settings_are_checked_before_the_runs() {
     assert!(!dir.join("out").exists(), "nothing is written");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A spec with a robot of its own and bounds left out: `wip plan` warns
+/// that those bounds are the default robot's (a 0.3 kg toy's), naming each.
+#[test]
+fn a_robot_of_its_own_without_bounds_is_told_they_are_the_default_robots() {
+    let dir = scratch("own-robot-bounds");
+    let robot = root().join("examples/lab/robot.json");
+    let run = |name: &str, params: &str, bounds: &str| -> String {
+        let spec = dir.join(name);
+        std::fs::write(
+            &spec,
+            format!(
+                r#"{{"h": 0.05, {params} {bounds} "solver": {{"max_iter": 3}}, {START_GOAL}}}"#
+            ),
+        )
+        .unwrap();
+        let out = wip()
+            .arg("plan")
+            .arg(&spec)
+            .arg("-o")
+            .arg(dir.join(format!("{name}.plan.json")))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(
+            !err.contains("panicked") && out.status.code() != Some(2),
+            "{err}"
+        );
+        err
+    };
+    let own = format!(r#""params": {:?},"#, robot.display().to_string());
+    let warning = |err: &str| {
+        err.lines()
+            .find(|l| l.starts_with("warning: bounds:"))
+            .map(str::to_owned)
+    };
+    let none = warning(&run("none.json", &own, "")).expect("a warning");
+    for part in [
+        "bounds.tau_max, bounds.v_max, bounds.alpha_max not given",
+        "tau_max = 0.1 N m",
+        "0.33 kg",
+        "5.00 kg",
+    ] {
+        assert!(none.contains(part), "{part:?} in {none}");
+    }
+    let some =
+        warning(&run("some.json", &own, r#""bounds": {"tau_max": 1.5},"#)).expect("a warning");
+    assert!(
+        some.contains("bounds.v_max, bounds.alpha_max not given"),
+        "{some}"
+    );
+    assert!(!some.contains("tau_max"), "{some}");
+    let all = r#""bounds": {"tau_max": 1.5, "v_max": 20, "alpha_max": 0.3},"#;
+    assert_eq!(warning(&run("all.json", &own, all)), None);
+    assert_eq!(
+        warning(&run("default-robot.json", "", "")),
+        None,
+        "the default robot's own bounds"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -620,6 +620,9 @@ pub struct Spec {
     pub pinned_rates: Vec<(usize, [f64; 2])>,
     /// Bounds.
     pub bounds: Bounds,
+    /// The bounds a spec file left out (`tau_max`, `v_max`, `alpha_max`),
+    /// which are then the default robot's; empty for a spec built in code.
+    pub bounds_defaulted: Vec<&'static str>,
     /// Discs the robot keeps out of.
     pub obstacles: Vec<Obstacle>,
     /// The robot's footprint radius the clearance counts with (m).
@@ -654,7 +657,7 @@ impl Spec {
     /// Parse and validate a spec from JSON text; `base` resolves relative paths.
     pub fn from_json_str(text: &str, base: &Path) -> Result<Spec, SpecError> {
         let raw = parse_raw(text)?;
-        Spec::from_raw(raw, base).map_err(|e| match e {
+        let mut spec = Spec::from_raw(raw, base).map_err(|e| match e {
             SpecError::Field {
                 field,
                 message,
@@ -665,7 +668,9 @@ impl Spec {
                 message,
             },
             e => e,
-        })
+        })?;
+        spec.bounds_defaulted = bounds_left_out(text);
+        Ok(spec)
     }
 
     /// Validate a parsed spec.
@@ -723,6 +728,7 @@ impl Spec {
             poses,
             pinned_rates,
             bounds: b,
+            bounds_defaulted: Vec::new(),
             obstacles: raw.obstacles.clone(),
             robot_radius,
             time_scale,
@@ -751,6 +757,16 @@ impl Spec {
             format!("waypoint {index} (t = {} s)", grid_time(p.node, self.h))
         }
     }
+}
+
+/// The bounds a spec's text leaves out (it is known to parse as a spec).
+fn bounds_left_out(text: &str) -> Vec<&'static str> {
+    let value: serde_json::Value = serde_json::from_str(text).unwrap_or_default();
+    let given = value.get("bounds").and_then(serde_json::Value::as_object);
+    ["tau_max", "v_max", "alpha_max"]
+        .into_iter()
+        .filter(|b| given.is_none_or(|g| !g.contains_key(*b)))
+        .collect()
 }
 
 /// The robot of a spec's `params` (omitted, inline or a file; any subset of

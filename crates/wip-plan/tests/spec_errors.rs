@@ -183,3 +183,26 @@ fn params_may_be_a_path_relative_to_the_spec() {
     );
     assert!(matches!(err.inner(), SpecError::Referenced { field, .. } if field == "params"));
 }
+
+#[test]
+fn the_bounds_a_spec_file_leaves_out_are_listed() {
+    let with = |bounds: serde_json::Value| {
+        parse(&edited(|v| match bounds {
+            serde_json::Value::Null => {
+                v.as_object_mut().unwrap().remove("bounds");
+            }
+            b => v["bounds"] = b,
+        }))
+        .unwrap()
+        .bounds_defaulted
+    };
+    assert_eq!(
+        with(serde_json::Value::Null),
+        ["tau_max", "v_max", "alpha_max"]
+    );
+    assert_eq!(
+        with(serde_json::json!({"v_max": 40})),
+        ["tau_max", "alpha_max"]
+    );
+    assert!(with(serde_json::json!({"tau_max": 0.2, "v_max": 40, "alpha_max": 0.4})).is_empty());
+}
