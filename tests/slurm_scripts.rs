@@ -118,3 +118,92 @@ fn submit_refuses_a_k_that_is_not_a_number_of_tasks() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A folder of stand-ins for Slurm's commands, each a shell script.
+fn fake_slurm(dir: &Path, commands: &[(&str, &str)]) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    for (name, body) in commands {
+        let path = bin.join(name);
+        std::fs::write(&path, format!("#!/bin/bash\n{body}\n")).unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    bin
+}
+
+/// `submit.sh 2 m.jsonl` with `bin` first on the PATH.
+fn submit_with(dir: &Path, bin: &Path) -> Output {
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    Command::new("/bin/bash")
+        .arg(script("submit.sh"))
+        .args(["2", "m.jsonl"])
+        .current_dir(dir)
+        .env("PATH", path)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn submit_says_plainly_when_no_cluster_is_reachable_and_submits_nothing() {
+    let dir = scratch("submit-no-cluster");
+    let calls = dir.join("calls");
+    // sbatch as it fails on a machine with no Slurm controller.
+    let bin = fake_slurm(
+        &dir,
+        &[
+            (
+                "sbatch",
+                &format!(
+                    "echo x >> {}\necho 'sbatch: fatal: Could not establish a configuration source' >&2\nexit 1",
+                    calls.display()
+                ),
+            ),
+            ("scontrol", "exit 1"),
+        ],
+    );
+    let out = submit_with(&dir, &bin);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for part in [
+        "no Slurm cluster is reachable",
+        "Could not establish a configuration source",
+        "nothing was submitted",
+        "needs a Slurm cluster",
+        "wip batch m.jsonl --jobs N",
+    ] {
+        assert!(err.contains(part), "{part:?} in {err}");
+    }
+    assert_eq!(std::fs::read_to_string(&calls).unwrap().lines().count(), 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn submit_says_which_array_to_cancel_when_only_its_merge_fails() {
+    let dir = scratch("submit-merge-fails");
+    let calls = dir.join("calls");
+    // The first sbatch (the array) succeeds, the second (the merge) fails.
+    let bin = fake_slurm(
+        &dir,
+        &[(
+            "sbatch",
+            &format!(
+                "echo x >> {c}\nif [ $(wc -l < {c}) -eq 1 ]; then echo '4711;cluster'; exit 0; fi\n\
+                 echo 'sbatch: error: Batch job submission failed: Invalid dependency' >&2\nexit 1",
+                c = calls.display()
+            ),
+        )],
+    );
+    let out = submit_with(&dir, &bin);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    for part in [
+        "job array 4711 was submitted but its merge was not",
+        "Invalid dependency",
+        "scancel 4711",
+        "--dependency=afterany:4711",
+    ] {
+        assert!(err.contains(part), "{part:?} in {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
