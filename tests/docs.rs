@@ -190,3 +190,105 @@ fn the_readmes_setup_names_every_package_make_setup_installs() {
         "the README's list against the Makefile's DEB_PACKAGES"
     );
 }
+
+/// A markdown file with every run of white space one space (its lines rewrapped freely).
+fn flat(path: &str) -> String {
+    let text = std::fs::read_to_string(root().join(path)).unwrap();
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Run `wip ARGS`; it succeeds.
+fn run_wip(args: &[&std::ffi::OsStr]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_wip"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "wip {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_readmes_replay_and_open_loop_figures_are_what_the_commands_give() {
+    let dir = std::env::temp_dir().join(format!("wip-docs-figures-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (plan, replay, track) = (
+        dir.join("plan.json"),
+        dir.join("replay.json"),
+        dir.join("open-loop.json"),
+    );
+    let spec = root().join("examples/paper-4-waypoints.json");
+    run_wip(&[
+        "plan".as_ref(),
+        spec.as_os_str(),
+        "-q".as_ref(),
+        "-o".as_ref(),
+        plan.as_os_str(),
+    ]);
+    run_wip(&[
+        "replay".as_ref(),
+        plan.as_os_str(),
+        "-o".as_ref(),
+        replay.as_os_str(),
+    ]);
+    let nominal = root().join("examples/scenarios/nominal.json");
+    run_wip(&[
+        "track".as_ref(),
+        plan.as_os_str(),
+        "--scenario".as_ref(),
+        nominal.as_os_str(),
+        "--controller".as_ref(),
+        "open-loop".as_ref(),
+        "-q".as_ref(),
+        "-o".as_ref(),
+        track.as_os_str(),
+    ]);
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let (r, t) = (read(&replay), read(&track));
+    let times: Vec<f64> = serde_json::from_value(r["t"].clone()).unwrap();
+    let deviation: Vec<f64> = serde_json::from_value(r["position_deviation"].clone()).unwrap();
+    let early = times
+        .iter()
+        .zip(&deviation)
+        .filter(|(t, _)| **t <= 0.5 + 1e-9)
+        .map(|(_, d)| *d)
+        .fold(0.0, f64::max);
+    let readme = flat("README.md");
+    assert!(early < 1e-14, "the first 0.5 s: {early}");
+    assert!(readme.contains("to rounding error (below 1e-14 m) over the first 0.5 s"));
+    let figures = [
+        format!(
+            "drift past 1 cm at t = {:.2} s",
+            r["first_exceeds"].as_f64().unwrap()
+        ),
+        format!("stop at t = {:.2} s", times.last().unwrap()),
+        format!(
+            "Open loop the robot falls at {:.2} s",
+            t["metrics"]["fell_at"].as_f64().unwrap()
+        ),
+    ];
+    assert!(
+        r["failure"].is_string(),
+        "the replay stops for want of a step"
+    );
+    for figure in &figures {
+        assert!(
+            readme.contains(figure.as_str()),
+            "README.md should say {figure:?}"
+        );
+    }
+    let track_readme = flat("crates/wip-track/README.md");
+    let cell = format!(
+        "| nominal | fell {:.2} s |",
+        t["metrics"]["fell_at"].as_f64().unwrap()
+    );
+    assert!(
+        track_readme.contains(&cell),
+        "crates/wip-track/README.md should say {cell:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
