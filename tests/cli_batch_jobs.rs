@@ -414,6 +414,6 @@ fn a_track_job_s_torque_against_its_limit_is_in_every_summary() {
     assert_eq!((plan.max_abs_torque_worst, plan.tau_max), (None, None));
     assert_eq!(cells[2][column("tau_max")], "");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(html.contains("<th>steps_over_torque_limit_worst</th>"));
+    assert!(html.contains("<th title=\"steps_over_torque_limit_worst\">steps over τmax</th>"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -56,12 +56,15 @@ pub enum BatchError {
     #[error(transparent)]
     Document(#[from] FormatError),
     /// A sweep whose grid cannot be expanded.
-    #[error("{}: field `{field}`: {message}", path.display())]
+    #[error("{}: field `{field}`{}: {message}", path.display(),
+        at.map_or(String::new(), |(line, column)| format!(", line {line}, column {column}")))]
     Sweep {
         /// The sweep.
         path: PathBuf,
         /// The field path (`jobs[0].output`).
         field: String,
+        /// Where the field is in the sweep's text (line, column), when known.
+        at: Option<(usize, usize)>,
         /// What is wrong.
         message: String,
     },

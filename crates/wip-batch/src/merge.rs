@@ -8,7 +8,7 @@ use crate::record::valid_record_by;
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 use wip_format::batch::{
-    BatchSummary, JobRecord, ManifestJob, StatusCounts, SummaryRow, SUMMARY_FORMAT,
+    BatchSummary, JobKind, JobRecord, ManifestJob, StatusCounts, SummaryRow, SUMMARY_FORMAT,
 };
 use wip_format::output::{InputGuard, Naming, Outputs};
 use wip_report::{BatchDistributions, LogHistogram, ScenarioFalls};
@@ -94,8 +94,10 @@ fn job_parameters(job: &ManifestJob) -> Map<String, Value> {
     out
 }
 
-/// The parameters that take more than one value across the rows (absent
-/// counts as a value), in order of first appearance; each row keeps those.
+/// The parameters that take more than one value across the rows of one
+/// kind (absent counts as a value; a track job's `seeds` is not swept
+/// because plan jobs have none), in order of first appearance; each row
+/// keeps those.
 fn keep_varying(rows: &mut [SummaryRow]) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
     for r in rows.iter() {
@@ -106,8 +108,15 @@ fn keep_varying(rows: &mut [SummaryRow]) -> Vec<String> {
         }
     }
     names.retain(|k| {
-        let first = rows.first().and_then(|r| r.parameters.get(k));
-        rows.iter().any(|r| r.parameters.get(k) != first)
+        [JobKind::Plan, JobKind::Track].into_iter().any(|kind| {
+            let mut values = rows
+                .iter()
+                .filter(|r| r.kind == kind)
+                .map(|r| r.parameters.get(k));
+            values
+                .next()
+                .is_some_and(|first| values.any(|v| v != first))
+        })
     });
     for r in rows.iter_mut() {
         r.parameters.retain(|k, _| names.contains(k));
@@ -263,4 +272,43 @@ fn write(
         runs_fell: summary.runs_fell,
         written: [csv.clone(), json.clone(), html.clone()],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(kind: JobKind, parameters: Value) -> SummaryRow {
+        let mut r = SummaryRow::missing("j", kind);
+        r.parameters = parameters.as_object().unwrap().clone();
+        r
+    }
+
+    #[test]
+    fn a_value_that_varies_only_between_kinds_is_not_swept() {
+        use serde_json::json;
+        let mut rows = vec![
+            row(
+                JobKind::Plan,
+                json!({"spec": "a.json", "overrides.params.mb": 0.25}),
+            ),
+            row(
+                JobKind::Plan,
+                json!({"spec": "b.json", "overrides.params.mb": 0.3}),
+            ),
+            row(
+                JobKind::Track,
+                json!({"spec": "a.json", "scenario": "s.json", "seeds": 20}),
+            ),
+            row(
+                JobKind::Track,
+                json!({"spec": "a.json", "scenario": "t.json", "seeds": 20}),
+            ),
+        ];
+        assert_eq!(
+            keep_varying(&mut rows),
+            ["overrides.params.mb", "spec", "scenario"]
+        );
+        assert!(!rows[2].parameters.contains_key("seeds"));
+    }
 }

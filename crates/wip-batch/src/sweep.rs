@@ -44,6 +44,7 @@ fn err(path: &Path, e: usize, field: &str, message: impl Into<String>) -> BatchE
     BatchError::Sweep {
         path: path.to_path_buf(),
         field: format!("jobs[{e}].{field}"),
+        at: None,
         message: message.into(),
     }
 }
@@ -305,6 +306,7 @@ fn count(path: &Path, grids: &[Grid]) -> Result<usize, BatchError> {
         return Err(BatchError::Sweep {
             path: path.to_path_buf(),
             field: "jobs".into(),
+            at: None,
             message: "lists no jobs (a sweep is {\"jobs\": [ENTRY, …]}, docs/CONTRACTS.md)".into(),
         });
     }
@@ -425,6 +427,24 @@ pub fn expand(path: &Path, manifest_dir: &Path) -> Result<Expanded, BatchError> 
         source,
     })?;
     let sweep = Sweep::from_json_str(&text, &path.display().to_string())?;
+    expand_grids(path, &sweep, manifest_dir).map_err(|e| match e {
+        BatchError::Sweep {
+            path,
+            field,
+            at: None,
+            message,
+        } => BatchError::Sweep {
+            at: Some(wip_format::locate(&text, &field)),
+            path,
+            field,
+            message,
+        },
+        e => e,
+    })
+}
+
+/// The grids of a parsed sweep expanded into a manifest (see [`expand`]).
+fn expand_grids(path: &Path, sweep: &Sweep, manifest_dir: &Path) -> Result<Expanded, BatchError> {
     let from = path.parent().unwrap_or(Path::new(""));
     let mut grids = sweep
         .jobs
@@ -512,6 +532,26 @@ mod tests {
             relative(Path::new("/a/b/c.json"), Path::new("/a/b")),
             PathBuf::from("c.json")
         );
+    }
+
+    #[test]
+    fn a_grid_error_names_the_field_and_where_it_is() {
+        let dir = tempfile::tempdir().unwrap();
+        let spec = dir.path().join("s.json");
+        std::fs::write(&spec, "{}").unwrap();
+        let sweep = dir.path().join("sweep.json");
+        let text = format!(
+            "{{\"jobs\": [\n  {{\"kind\": \"plan\", \"spec\": [{:?}],\n   \"overrides\": {{\"params\": {{\"mb\": 0.3}}}}}}\n]}}\n",
+            spec.display().to_string()
+        );
+        std::fs::write(&sweep, &text).unwrap();
+        match expand(&sweep, dir.path()).unwrap_err() {
+            BatchError::Sweep { field, at, .. } => {
+                assert_eq!(field, "jobs[0].overrides.params");
+                assert_eq!(at, Some((3, 28)), "{text}");
+            }
+            e => panic!("{e}"),
+        }
     }
 
     #[test]

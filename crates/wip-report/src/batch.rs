@@ -2,9 +2,11 @@
 //! distributions (final position errors of every run, falls per scenario,
 //! the solve-time CDF) and the table of every job.
 
+use crate::batch_jobs::{jobs_table, JOBS_CSS};
 use crate::html::{esc, figure, grid_table, kv_table, num, page, LAYOUT_JS};
 use crate::plot::LinePlot;
-use wip_format::batch::{BatchSummary, JobStatus, SummaryRow, SUMMARY_COLUMNS};
+use std::fmt::Write as _;
+use wip_format::batch::{BatchSummary, JobKind, JobStatus, SummaryRow};
 
 /// A histogram on a logarithmic axis with fixed bins, filled one value at a
 /// time (its memory does not grow with the number of values).
@@ -178,117 +180,81 @@ fn falls_table(falls: &[ScenarioFalls]) -> String {
     )
 }
 
-/// The jobs table fits a 1400 px window: small type, short numbers, the
-/// reason cut to its first words (all of it on hover).
-const JOBS_CSS: &str = ".batch-jobs table.grid { font-size: 12px; } \
-.batch-jobs td { white-space: nowrap; } \
-.batch-jobs td.reason { max-width: 18em; overflow: hidden; text-overflow: ellipsis; } \
-.badge.warn { background: #c05621; }";
-
-/// A job's status as a badge: green only for an ok job none of whose runs fell.
-fn status_badge(r: &SummaryRow) -> String {
-    match (r.status, r.fell) {
-        (JobStatus::Ok, Some(f)) if f > 0 => format!(
-            "<span class=\"badge warn\">ok · {f}/{} fell</span>",
-            r.runs.unwrap_or(0)
-        ),
-        (JobStatus::Ok, _) => "<span class=\"badge ok\">ok</span>".into(),
-        (s, _) => format!("<span class=\"badge bad\">{}</span>", s.name()),
-    }
-}
-
-/// A job's cells: numbers to 4 significant digits, the reason shortened.
-fn job_cells(r: &SummaryRow, parameters: &[String]) -> Vec<String> {
-    let n = |x: Option<f64>| x.map(num).unwrap_or_default();
-    let u = |x: Option<usize>| x.map(|v| v.to_string()).unwrap_or_default();
-    let reason = r.reason.as_deref().unwrap_or("");
-    let mut cells = vec![
-        esc(&r.job),
-        r.kind.name().into(),
-        status_badge(r),
-        format!(
-            "<span class=\"reason\" title=\"{}\">{}</span>",
-            esc(reason),
-            esc(reason)
-        ),
-        n(r.wall_seconds),
-        n(r.solve_seconds),
-        u(r.iterations),
-        n(r.objective),
-        n(r.max_dynamics_residual),
-        esc(r.scenario.as_deref().unwrap_or("")),
-        r.controller
-            .map(|c| c.name().to_string())
-            .unwrap_or_default(),
-        u(r.runs),
-        u(r.fell),
-        n(r.final_position_error_median),
-        n(r.final_position_error_worst),
-        n(r.max_position_error_worst),
-        n(r.final_heading_error_worst),
-        n(r.max_abs_alpha_worst),
-        n(r.max_abs_torque_worst),
-        u(r.steps_over_torque_limit_worst),
-        n(r.tau_max),
-        r.saturate.map(|s| s.to_string()).unwrap_or_default(),
-    ];
-    cells.extend(parameters.iter().map(|p| match r.parameters.get(p) {
-        Some(serde_json::Value::Number(x)) => x.as_f64().map(num).unwrap_or_default(),
-        Some(serde_json::Value::String(t)) => esc(t),
-        Some(serde_json::Value::Null) | None => String::new(),
-        Some(v) => esc(&v.to_string()),
-    }));
-    cells
-}
-
 /// The most metric-versus-parameter figures a page shows.
 const MAX_PARAMETER_FIGURES: usize = 6;
 
-/// For each numeric swept parameter: the plan jobs' objective and the track
-/// jobs' median final position error (a series per controller) against it.
+/// Points of one series of a metric-versus-parameter figure.
+#[derive(Default)]
+struct Series {
+    name: String,
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// Add the point `(x, y)` to the series `name` (made when new).
+fn add_point(series: &mut Vec<Series>, name: &str, x: f64, y: f64) {
+    let at = match series.iter().position(|s| s.name == name) {
+        Some(i) => i,
+        None => {
+            series.push(Series {
+                name: name.into(),
+                ..Series::default()
+            });
+            series.len() - 1
+        }
+    };
+    series[at].x.push(x);
+    series[at].y.push(y);
+}
+
+/// Whether the series hold at least two different parameter values.
+fn spans_values(series: &[Series]) -> bool {
+    let mut xs = series.iter().flat_map(|s| s.x.iter());
+    xs.next().is_some_and(|&first| xs.any(|&x| x != first))
+}
+
+/// For each numeric swept parameter that takes two values or more: the plan
+/// jobs' objective (a series per spec when the spec is swept too) and the
+/// track jobs' median final position error (a series per controller)
+/// against it.
 fn parameter_figures(summary: &BatchSummary) -> Vec<String> {
     let mut figs = Vec::new();
     for (k, p) in summary.parameters.iter().enumerate() {
         let value = |r: &SummaryRow| r.parameters.get(p).and_then(serde_json::Value::as_f64);
-        let mut plan = (Vec::new(), Vec::new());
-        let mut track: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+        let (mut plan, mut track) = (Vec::new(), Vec::new());
         for r in summary
             .rows
             .iter()
             .filter(|r| r.status != JobStatus::Missing)
         {
             let Some(x) = value(r) else { continue };
-            if let Some(y) = r.objective {
-                plan.0.push(x);
-                plan.1.push(y);
+            if let (Some(y), JobKind::Plan) = (r.objective, r.kind) {
+                let spec = r.parameters.get("spec").and_then(|v| v.as_str());
+                let name = spec
+                    .and_then(|s| std::path::Path::new(s).file_stem())
+                    .map_or("plan jobs".into(), |s| s.to_string_lossy().into_owned());
+                add_point(&mut plan, &name, x, y);
             }
             if let (Some(y), Some(c)) = (r.final_position_error_median, r.controller) {
-                match track.iter_mut().find(|s| s.0 == c.name()) {
-                    Some(s) => {
-                        s.1.push(x);
-                        s.2.push(y);
-                    }
-                    None => track.push((c.name().into(), vec![x], vec![y])),
-                }
+                add_point(&mut track, c.name(), x, y);
             }
         }
-        if plan.0.len() >= 2 {
-            let chart = LinePlot::new(&format!("Objective against {p}"), p, "objective").points(
-                "plan jobs",
-                &plan.0,
-                &plan.1,
-            );
+        if spans_values(&plan) {
+            let mut chart = LinePlot::new(&format!("Objective against {p}"), p, "objective");
+            for s in &plan {
+                chart = chart.points(&s.name, &s.x, &s.y);
+            }
             figs.push(figure(&format!("fig-parameter-{k}-objective"), plot(chart)));
         }
-        if track.iter().map(|s| s.1.len()).sum::<usize>() >= 2 {
+        if spans_values(&track) {
             let mut chart = LinePlot::new(
                 &format!("Median final position error against {p}"),
                 p,
                 "median final position error (m)",
             );
-            let positive = track.iter().all(|s| s.2.iter().all(|&y| y > 0.0));
-            for (name, x, y) in &track {
-                chart = chart.points(name, x, y);
+            let positive = track.iter().all(|s| s.y.iter().all(|&y| y > 0.0));
+            for s in &track {
+                chart = chart.points(&s.name, &s.x, &s.y);
             }
             if positive {
                 chart = chart.log_y();
@@ -368,12 +334,26 @@ pub fn batch_report(summary: &BatchSummary, dist: &BatchDistributions) -> String
     } else {
         "Every job".to_string()
     };
-    let rows: Vec<Vec<String>> = shown
-        .iter()
-        .map(|&i| job_cells(&summary.rows[i], &summary.parameters))
-        .collect();
-    let mut header: Vec<&str> = SUMMARY_COLUMNS.to_vec();
-    header.extend(summary.parameters.iter().map(String::as_str));
+    let mut tables = String::new();
+    for kind in [JobKind::Plan, JobKind::Track] {
+        let rows: Vec<&SummaryRow> = shown
+            .iter()
+            .map(|&i| &summary.rows[i])
+            .filter(|r| r.kind == kind)
+            .collect();
+        if !rows.is_empty() {
+            let _ = write!(
+                tables,
+                "<h3>{} jobs</h3>{}",
+                if kind == JobKind::Plan {
+                    "Plan"
+                } else {
+                    "Track"
+                },
+                jobs_table(summary, &rows, kind)
+            );
+        }
+    }
     figs.extend(parameter_figures(summary));
     let body = format!(
         r#"<header><h1>Batch — {manifest}</h1><p class="sub">{jobs} job(s) · {runs} closed-loop run(s)</p></header>
@@ -384,14 +364,13 @@ pub fn batch_report(summary: &BatchSummary, dist: &BatchDistributions) -> String
 <section class="plots">
 {figs}
 </section>
-<section class="card wide table-card batch-jobs"><h2>{table_title}</h2>{table}</section>
+<section class="card wide table-card batch-jobs"><h2>{table_title}</h2>{tables}</section>
 <style>{JOBS_CSS}</style>
 <footer>Generated by wip-report {version}. Self-contained: no network access needed.</footer>"#,
         manifest = esc(&summary.manifest),
         jobs = summary.rows.len(),
         runs = summary.runs,
         figs = figs.join("\n"),
-        table = grid_table("batch-jobs", &header, &rows),
         table_title = esc(&table_title),
         version = env!("CARGO_PKG_VERSION"),
     );
@@ -494,10 +473,70 @@ mod tests {
             solve_seconds: vec![],
         };
         let html = batch_report(&summary, &dist);
-        assert!(html.contains("<th>overrides.params.mb</th>"), "a column");
+        assert!(
+            html.contains("<th title=\"overrides.params.mb\">params.<wbr>mb</th>"),
+            "a column"
+        );
         assert!(html.contains("fig-parameter-0-error"), "a plot against it");
         assert_eq!(html.matches("badge ok").count(), 3);
         assert!(html.contains("ok · 2/10 fell"));
+    }
+
+    #[test]
+    fn each_kind_of_job_gets_its_own_columns_short_numbers_and_files_by_name() {
+        use wip_format::ControllerKind;
+        let mut plan = SummaryRow::missing("p", JobKind::Plan);
+        plan.status = JobStatus::Ok;
+        plan.objective = Some(0.0025324540);
+        plan.max_dynamics_residual = Some(3.6123e-14);
+        plan.parameters.insert(
+            "spec".into(),
+            "../../examples/paper-4-waypoints.json".into(),
+        );
+        let mut other = plan.clone();
+        other.job = "p2".into();
+        other
+            .parameters
+            .insert("spec".into(), "../../examples/straight-run.json".into());
+        let mut track = SummaryRow::missing("t", JobKind::Track);
+        track.status = JobStatus::Ok;
+        track.controller = Some(ControllerKind::Nmpc);
+        track.scenario = Some("push".into());
+        track.max_abs_torque_worst = Some(1.4999999);
+        track.parameters.insert("controller".into(), "nmpc".into());
+        track.parameters.insert("seeds".into(), 20.into());
+        let summary = BatchSummary {
+            format: SUMMARY_FORMAT.into(),
+            manifest: "m.jsonl".into(),
+            counts: StatusCounts::default(),
+            runs: 1,
+            runs_fell: 0,
+            parameters: vec!["spec".into(), "controller".into(), "seeds".into()],
+            rows: vec![plan, other, track],
+        };
+        let dist = BatchDistributions {
+            final_errors: LogHistogram::new(-6, 1, 8),
+            falls: vec![],
+            solve_seconds: vec![],
+        };
+        let html = batch_report(&summary, &dist);
+        let table = |id: &str| {
+            let start = html.find(&format!("id=\"batch-jobs-{id}\"")).unwrap();
+            html[start..start + html[start..].find("</table>").unwrap()].to_string()
+        };
+        let (plans, tracks) = (table("plan"), table("track"));
+        assert!(plans.contains(">objective<") && !plans.contains("max |τ|"));
+        assert!(tracks.contains(">max <span class=\"nw\">|τ|</span> (N&nbsp;m)<"));
+        assert!(!tracks.contains(">objective<"));
+        assert!(plans.contains("<td>0.00253</td>") && plans.contains("<td>3.61e-14</td>"));
+        assert!(tracks.contains("<td>1.5</td>"), "{tracks}");
+        assert!(
+            plans.contains(">paper-4-waypoints</span>"),
+            "the spec by its name"
+        );
+        assert_eq!(tracks.matches(">controller<").count(), 1, "not twice");
+        assert!(!tracks.contains(">seeds<"), "one value: not a column");
+        assert!(html.contains("The same for each: seeds = 20"));
     }
 
     #[test]

@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 mod batch;
+mod batch_jobs;
 mod html;
 mod pendulum;
 pub mod plot;
