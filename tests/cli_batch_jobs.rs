@@ -358,7 +358,20 @@ fn a_track_job_s_torque_against_its_limit_is_in_every_summary() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    // Units after the names where a column has one.
+    for with_unit in [
+        "max_abs_torque_worst [N m]",
+        "tau_max [N m]",
+        "final_position_error_worst [m]",
+    ] {
+        assert!(header.contains(&with_unit), "{with_unit} in {header:?}");
+    }
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| h.split(" [").next() == Some(name))
+            .unwrap()
+    };
     let cells: Vec<Vec<&str>> = csv
         .lines()
         .skip(1)

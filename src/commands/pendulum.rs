@@ -230,7 +230,7 @@ fn write_run_files(outputs: &mut Outputs, out: &Path, run: &PendulumRun) -> anyh
     let s = &run.summary;
     let name = s.method.name();
     let mut csv = String::with_capacity(run.t.len() * 80);
-    csv.push_str("t,qx,qy,energy,constraint_error\n");
+    csv.push_str("t [s],qx [m],qy [m],energy [J],constraint_error [m]\n");
     for k in 0..run.t.len() {
         writeln!(
             csv,
@@ -380,7 +380,11 @@ mod tests {
         run(args("vi", 0.01, 1.0, &dir)).unwrap();
         let csv = std::fs::read_to_string(dir.join("vi.csv")).unwrap();
         let mut lines = csv.lines();
-        assert_eq!(lines.next(), Some("t,qx,qy,energy,constraint_error"));
+        assert_eq!(
+            lines.next(),
+            Some("t [s],qx [m],qy [m],energy [J],constraint_error [m]"),
+            "every column with its unit"
+        );
         let rows: Vec<Vec<f64>> = lines
             .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
             .collect();

@@ -13,7 +13,7 @@ mod summary;
 
 pub use record::{JobRecord, PlanFigures, RecordedOutput, TrackFigures, JOB_FORMAT};
 pub use summary::{
-    csv_text, BatchSummary, StatusCounts, SummaryRow, SUMMARY_COLUMNS, SUMMARY_FORMAT,
+    column_unit, csv_text, BatchSummary, StatusCounts, SummaryRow, SUMMARY_COLUMNS, SUMMARY_FORMAT,
 };
 
 use crate::choices::ControllerKind;

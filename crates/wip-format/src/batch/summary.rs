@@ -65,6 +65,19 @@ pub struct SummaryRow {
     pub parameters: Map<String, Value>,
 }
 
+/// The unit of a summary column, for the CSV header (a time's is in its
+/// name, `wall_seconds`; the objective's and the residual's depend on the job).
+pub fn column_unit(column: &str) -> Option<&'static str> {
+    match column {
+        "final_position_error_median"
+        | "final_position_error_worst"
+        | "max_position_error_worst" => Some("m"),
+        "final_heading_error_worst" | "max_abs_alpha_worst" => Some("rad"),
+        "max_abs_torque_worst" | "tau_max" => Some("N m"),
+        _ => None,
+    }
+}
+
 /// The CSV header of [`SummaryRow`] (the swept parameters' columns follow).
 pub const SUMMARY_COLUMNS: [&str; 22] = [
     "job",
@@ -301,11 +314,15 @@ impl BatchSummary {
         })
     }
 
-    /// The CSV header: the row's columns, then the parameters'.
+    /// The CSV header: the row's columns, each with its unit where it has
+    /// one (`final_position_error_median [m]`), then the parameters'.
     pub fn csv_header(&self) -> Vec<String> {
         SUMMARY_COLUMNS
             .iter()
-            .map(|c| c.to_string())
+            .map(|c| match column_unit(c) {
+                Some(unit) => format!("{c} [{unit}]"),
+                None => c.to_string(),
+            })
             .chain(self.parameters.iter().map(|p| csv_text(p)))
             .collect()
     }

@@ -60,6 +60,34 @@ fn the_summary_s_json_has_a_row_a_line_and_reads_back_equal() {
 }
 
 #[test]
+fn the_csv_header_gives_each_column_with_a_unit_its_unit() {
+    let summary = BatchSummary {
+        format: SUMMARY_FORMAT.into(),
+        manifest: "m.jsonl".into(),
+        counts: StatusCounts::default(),
+        runs: 0,
+        runs_fell: 0,
+        parameters: vec!["overrides.h".into()],
+        rows: vec![],
+    };
+    let header = summary.csv_header();
+    assert_eq!(header.len(), SUMMARY_COLUMNS.len() + 1);
+    for (name, unit) in [
+        ("final_position_error_median", "m"),
+        ("final_heading_error_worst", "rad"),
+        ("max_abs_torque_worst", "N m"),
+        ("tau_max", "N m"),
+    ] {
+        assert!(header.contains(&format!("{name} [{unit}]")), "{name}");
+    }
+    assert!(
+        header.contains(&"wall_seconds".to_string()),
+        "the unit in the name"
+    );
+    assert_eq!(header.last().unwrap(), "overrides.h");
+}
+
+#[test]
 fn csv_fields_are_quoted_when_needed() {
     let mut row = SummaryRow::missing("a", JobKind::Plan);
     row.reason = Some("bad \"h\", line 2".into());
