@@ -1,7 +1,7 @@
 //! `wip export`: a plan as a control law a robot's controller runs at its
 //! own rate (`wip_track::export`, docs/EXPORT.md), as CSV or JSON.
 
-use crate::io::{check_outputs, outln, write_atomic};
+use crate::io::{check_outputs, write_atomic};
 use anyhow::Context;
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
@@ -22,7 +22,8 @@ enum Format {
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
 wip export out/plan.json --rate 100 -o out/law.csv\n  \
-wip export out/lab.plan.json --rate 200 -o out/lab-law.json --scenario examples/lab/push.json\n  \
+wip export out/lab.plan.json --rate 200 -o out/lab-law.json\n  \
+wip export out/plan.json --rate 100 -o out/law.json --scenario examples/scenarios/mismatch-push-noise-dob.json   # its weights\n  \
 wip export out/plan.json --rate 500 --format json -o -\n\n\
 Each row i (t = i / rate): the reference pose, speed and heading rate, tilt and tilt rate, each wheel's\n\
 physical angle and angular speed (left, right; forward positive) and motor speed, the feedforward\n\
@@ -128,23 +129,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Format::Json => serde_json::to_string(&doc)? + "\n",
     };
     write_atomic(&args.output, bytes.as_bytes())?;
-    if !args.quiet && args.output.as_os_str() != "-" {
+    if !args.quiet {
         let max_tau = doc
             .tau_left
             .iter()
             .chain(&doc.tau_right)
             .fold(0.0_f64, |a, v| a.max(v.abs()));
-        outln!(
-            "{} rows at {} Hz ({} kinematics) written to {}: the reference stays within {:.2e} m \
-             of the plan; feedforward |τ| ≤ {:.3} N m (limit {} N m)",
-            doc.n_rows,
-            doc.rate_hz,
-            doc.kinematics,
-            args.output.display(),
-            doc.plan_deviation,
-            max_tau,
-            doc.tau_max
-        )?;
+        crate::io::say_written(
+            &[args.output.as_path()],
+            &format!(
+                ": {} at {} Hz ({} kinematics); the reference stays within {:.2e} m \
+                 of the plan; feedforward |τ| ≤ {:.3} N m (limit {} N m)",
+                wip_format::num::count(doc.n_rows, "row"),
+                doc.rate_hz,
+                doc.kinematics,
+                doc.plan_deviation,
+                max_tau,
+                doc.tau_max
+            ),
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
