@@ -354,20 +354,16 @@ fn a_robot_of_its_own_without_bounds_is_told_they_are_the_default_robots() {
     };
     let none = warning(&run("none.json", &own, "")).expect("a warning");
     for part in [
-        "bounds.tau_max, bounds.v_max, bounds.alpha_max not given",
-        "tau_max = 0.1 N m",
-        "0.33 kg",
-        "5.00 kg",
+        "not `tau_max`, `v_max`, `alpha_max`",
+        "tau_max 0.1 N m",
+        "0.3 kg",
     ] {
         assert!(none.contains(part), "{part:?} in {none}");
     }
     let some =
         warning(&run("some.json", &own, r#""bounds": {"tau_max": 1.5},"#)).expect("a warning");
-    assert!(
-        some.contains("bounds.v_max, bounds.alpha_max not given"),
-        "{some}"
-    );
-    assert!(!some.contains("tau_max"), "{some}");
+    assert!(some.contains("not `v_max`, `alpha_max`"), "{some}");
+    assert!(!some.contains("`tau_max`"), "{some}");
     let all = r#""bounds": {"tau_max": 1.5, "v_max": 20, "alpha_max": 0.3},"#;
     assert_eq!(warning(&run("all.json", &own, all)), None);
     assert_eq!(

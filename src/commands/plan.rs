@@ -101,37 +101,6 @@ pub struct Args {
     ipopt_log: Option<PathBuf>,
 }
 
-/// A robot of the spec's own with bounds left out: those are the default
-/// robot's (MODEL.md's 0.3 kg one), which rarely fit another's motors.
-fn default_bounds_warning(spec: &wip_plan::Spec) -> Option<String> {
-    if spec.raw.params.is_none() || spec.bounds_defaulted.is_empty() {
-        return None;
-    }
-    let mass = |p: &wip_model::Params| p.mb + 2.0 * p.mw;
-    let default = wip_plan::Bounds::default();
-    let value = |name: &str| match name {
-        "tau_max" => format!("tau_max = {} N m", default.tau_max),
-        "v_max" => format!("v_max = {} rad/s", default.v_max),
-        _ => format!("alpha_max = {} rad", default.alpha_max),
-    };
-    Some(format!(
-        "bounds: {} not given: the defaults ({}) are those of the default robot of {:.2} kg \
-         (docs/MODEL.md), not of this one of {:.2} kg; give the bounds of its motors and body",
-        spec.bounds_defaulted
-            .iter()
-            .map(|b| format!("bounds.{b}"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        spec.bounds_defaulted
-            .iter()
-            .map(|b| value(b))
-            .collect::<Vec<_>>()
-            .join(", "),
-        mass(&wip_model::Params::default()),
-        mass(&spec.params),
-    ))
-}
-
 /// Run `wip plan`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut spec = Spec::from_file(&args.spec)?;
@@ -211,11 +180,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // Not progress: said even with --quiet.
     for w in &warnings {
         eprintln!("warning: {w}");
-    }
-    if !args.quiet {
-        if let Some(warning) = default_bounds_warning(&spec) {
-            eprintln!("warning: {warning}");
-        }
     }
     let interrupted = Arc::new(AtomicBool::new(false));
     let last_iterate = wip_plan::LastIterate::new();

@@ -33,8 +33,9 @@ fn riccati_with(spec: &Spec, settings: Settings) -> (Status, f64, usize, std::ti
 }
 
 /// Every shipped example with a fixed final time converges with both
-/// models to IPOPT's objective (to 1e-6 relative: the two stop at their own
-/// iterates within the tolerance of the same optimum).
+/// models to IPOPT's objective or a lower one (the problems are not convex:
+/// from the same guess the two may reach neighbouring local optima; no worse
+/// than IPOPT's by more than 1e-6 relative).
 #[test]
 fn the_riccati_plans_of_the_examples_reach_ipopts_objectives() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
@@ -60,7 +61,7 @@ fn the_riccati_plans_of_the_examples_reach_ipopts_objectives() {
                 Status::Solved,
                 "{name} {model:?} after {iters} iterations"
             );
-            let rel = (obj - plan.objective).abs() / plan.objective.abs().max(1e-12);
+            let rel = (obj - plan.objective) / plan.objective.abs().max(1e-12);
             assert!(
                 rel < 1e-6,
                 "{name} {model:?}: objective {obj:.10e}, IPOPT's {:.10e}",
