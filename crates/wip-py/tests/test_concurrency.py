@@ -23,6 +23,16 @@ from conftest import EXAMPLES, PAPER, ROOT, SLOW
 INTERRUPT_LATENCY = 0.5
 
 
+@pytest.fixture(autouse=True)
+def ctrl_c_raises_keyboard_interrupt():
+    """Python's own SIGINT handler, as a terminal's Python has it: a process
+    started in the background of a shell without job control (CI) inherits
+    SIGINT ignored, and Python then installs no handler."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def test_other_python_threads_run_during_a_solve():
     ticks = []
     stop = threading.Event()
@@ -123,7 +133,8 @@ def test_ctrl_c_in_a_script_raises_keyboard_interrupt_at_once(tmp_path):
     """A real SIGINT to a Python process solving, as Ctrl-C in a terminal sends it."""
     (tmp_path / "slow.json").write_text(json.dumps(SLOW))
     script = (
-        "import sys, time, wip\n"
+        "import signal, sys, time, wip\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "print('solving', flush=True)\n"
         "try:\n"
         f"    wip.plan({str(tmp_path / 'slow.json')!r})\n"
