@@ -57,26 +57,49 @@ def test_other_python_threads_run_during_a_solve():
     assert len(during) >= 10, f"{len(during)} ticks in {ended - started:.3f} s"
 
 
-def test_two_threads_solve_at_once():
+class Lines:
+    """A `sys.stderr` that notes when each thread wrote each line."""
+
+    def __init__(self) -> None:
+        self.lines = []
+
+    def write(self, text: str) -> int:
+        self.lines.append((time.perf_counter(), threading.get_ident(), text))
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_two_threads_solve_at_once(monkeypatch):
     spec = wip.Spec(EXAMPLES / "min-time.json")
-    plans = {}
+    plans, idents = {}, {}
+    lines = Lines()
+    monkeypatch.setattr(sys, "stderr", lines)
 
     def solve(name):
-        plans[name] = wip.plan(spec)
+        idents[name] = threading.get_ident()
+        plans[name] = wip.plan(spec, verbose=True)
 
     threads = [threading.Thread(target=solve, args=(name,)) for name in ("a", "b")]
-    started = time.perf_counter()
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    wall = time.perf_counter() - started
-    a, b = plans["a"], plans["b"]
+    monkeypatch.undo()
     # The same bits from either thread.
-    assert a.states.tobytes() == b.states.tobytes()
-    # One after the other, the wall time would be at least the sum of the
-    # two solves' own times; at once, it is about the longer of them.
-    assert wall < 0.85 * (a.solve_seconds + b.solve_seconds), (wall, a.solve_seconds, b.solve_seconds)
+    assert plans["a"].states.tobytes() == plans["b"].states.tobytes()
+    # Each solve's iterations, as its thread printed them (within 20 ms of
+    # each): solved one after the other (a lock, a held GIL) the two spans
+    # would not overlap; at once, they do, whatever the machine's load.
+    spans = []
+    for name in ("a", "b"):
+        times = [t for t, ident, text in lines.lines if ident == idents[name] and text.startswith("iter")]
+        assert len(times) == plans[name].iterations + 1
+        spans.append((times[0], times[-1]))
+    (a0, a1), (b0, b1) = spans
+    overlap = min(a1, b1) - max(a0, b0)
+    assert overlap > 0.5 * min(a1 - a0, b1 - b0), spans
 
 
 def interrupt_main_after(seconds: float) -> dict:
