@@ -22,14 +22,6 @@ pub struct Fingerprinter {
     objects: HashMap<PathBuf, Option<serde_json::Value>>,
 }
 
-/// A solve's linear solver as the spec would have it.
-fn solver_name(kind: LinearSolverKind) -> &'static str {
-    match kind {
-        LinearSolverKind::Builtin => "builtin",
-        LinearSolverKind::Mumps => "mumps",
-    }
-}
-
 impl Fingerprinter {
     /// For a batch run with `--linear-solver` (or without: `None`).
     pub fn new(linear_solver: Option<LinearSolverKind>) -> Fingerprinter {
@@ -80,15 +72,14 @@ impl Fingerprinter {
             return (vec![spec.to_path_buf()], "unread");
         };
         files.extend(named_files(&value, spec.parent().unwrap_or(Path::new(""))));
-        let solver = match (
+        // The planner's one rule, on the spec as written.
+        let named = |v: &serde_json::Value| v.as_str().and_then(LinearSolverKind::from_name);
+        let solver = wip_plan::linear_solver_rule(
             self.linear_solver,
-            value["solver"]["linear_solver"].as_str(),
-        ) {
-            (Some(l), _) => solver_name(l),
-            (None, Some("mumps")) => "mumps",
-            (None, _) => "builtin",
-        };
-        (files, solver)
+            named(&value["solver"]["options"]["linear_solver"]),
+            named(&value["solver"]["linear_solver"]).unwrap_or_default(),
+        );
+        (files, solver.name())
     }
 
     /// Every file `job` reads (paths relative to `base`, the manifest's
@@ -196,5 +187,39 @@ mod tests {
             previous = after;
         }
         assert_ne!(print(&plan, None).1, before);
+    }
+
+    #[test]
+    fn the_fingerprint_names_the_solver_the_planners_rule_chooses() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(
+            d.join("spec.json"),
+            r#"{"h": 0.1, "start": {"x": 0, "y": 0, "theta": 0}, "goal": {"t": 1, "x": 0.1, "y": 0, "theta": 0},
+                "solver": {"linear_solver": "builtin", "options": {"linear_solver": "mumps"}}}"#,
+        )
+        .unwrap();
+        let plan = job(serde_json::json!({"kind": "plan", "output": "a", "spec": "spec.json"}));
+        let solver = |cli: Option<LinearSolverKind>| Fingerprinter::new(cli).files(&plan, d).1;
+        // The spec's option wins over its field; the command line over both.
+        assert_eq!(solver(None), Some("mumps"));
+        assert_eq!(solver(Some(LinearSolverKind::Mumps)), Some("mumps"));
+        assert_eq!(solver(Some(LinearSolverKind::Builtin)), Some("builtin"));
+        let loaded = |cli| {
+            crate::inputs::load_spec(&d.join("spec.json"), None, cli)
+                .map(|s| s.solver.linear_solver)
+                .unwrap()
+        };
+        for cli in [
+            None,
+            Some(LinearSolverKind::Mumps),
+            Some(LinearSolverKind::Builtin),
+        ] {
+            assert_eq!(
+                Some(loaded(cli).name()),
+                solver(cli),
+                "the job's solve and its fingerprint agree ({cli:?})"
+            );
+        }
     }
 }

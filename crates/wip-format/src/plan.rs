@@ -162,7 +162,7 @@ pub struct Multipliers {
 /// initial path; every row was checked at the answer, and while some were
 /// violated the solve was repeated from the same initial point with the rows
 /// near the answer added.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 pub struct Screening {
     /// Distance rows IPOPT had in the last solve.
     pub rows_solved: usize,
@@ -170,6 +170,31 @@ pub struct Screening {
     pub rows_all: usize,
     /// Solves in all (1 when the first already satisfied every row).
     pub rounds: usize,
+    /// Rows left out of every solve because no motion within the bounds can
+    /// make them bind (discs out of reach, position tolerances larger than
+    /// any distance the robot gets from its waypoint); checked at the answer.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rows_out_of_reach: usize,
+    /// The obstacles (indices) whose rows are all out of reach.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub discs_out_of_reach: Vec<usize>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// A run of steps of one length: one segment between two pinned poses of a
+/// plan whose segments were timed apart (`"timing": {"free": "per-segment"}`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSegment {
+    /// Its number of steps.
+    pub steps: usize,
+    /// Its time scale: its steps last `time_scale` times the spec's `h`.
+    pub time_scale: f64,
+    /// The length of its steps (s).
+    pub h: f64,
 }
 
 /// Tool and solver versions.
@@ -254,6 +279,11 @@ pub struct Plan<S = serde_json::Value> {
     /// Absent when the timing was fixed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_scale: Option<f64>,
+    /// The segments of steps of one length, in order, when the plan's
+    /// segments were timed apart (then `h` is the mean step and `t` the
+    /// true times); empty when every step lasts `h`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<TimeSegment>,
     /// Number of steps N.
     pub n_steps: usize,
     /// Robot parameters.
@@ -367,6 +397,7 @@ impl<S> Plan<S> {
             obstacles: Vec::new(),
             robot_radius: None,
             time_scale: None,
+            segments: Vec::new(),
             multipliers: None,
             screening: None,
             max_dynamics_residual: f64::NAN,
@@ -378,9 +409,25 @@ impl<S> Plan<S> {
         }
     }
 
-    /// Duration `N h` (s).
+    /// Duration (s): `N h`, or the sum of the segments' steps.
     pub fn duration(&self) -> f64 {
-        self.n_steps as f64 * self.h
+        if self.segments.is_empty() {
+            self.n_steps as f64 * self.h
+        } else {
+            self.segments.iter().map(|s| s.steps as f64 * s.h).sum()
+        }
+    }
+
+    /// The length of step `k` (s): `h`, or its segment's step.
+    pub fn step_length(&self, k: usize) -> f64 {
+        let mut first = 0;
+        for s in &self.segments {
+            if k < first + s.steps {
+                return s.h;
+            }
+            first += s.steps;
+        }
+        self.h
     }
 
     /// CSV: one row per node, `t, x, y, θ, α, φ1, φ2, vα, vφ1, vφ2, τ1, τ2`
@@ -454,15 +501,19 @@ impl<S> Plan<S> {
                 ));
             }
         }
-        for (k, &t) in self.t.iter().enumerate() {
-            let grid = k as f64 * self.h;
-            let on_grid = (t - grid).abs() <= GRID_TOLERANCE * (1.0 + t.abs());
-            if !on_grid {
-                return Err(Problem::new(
-                    format!("t[{k}]"),
-                    format!("{t} is not k h = {grid} (the grid must be uniform with step h)"),
-                ));
+        if self.segments.is_empty() {
+            for (k, &t) in self.t.iter().enumerate() {
+                let grid = k as f64 * self.h;
+                let on_grid = (t - grid).abs() <= GRID_TOLERANCE * (1.0 + t.abs());
+                if !on_grid {
+                    return Err(Problem::new(
+                        format!("t[{k}]"),
+                        format!("{t} is not k h = {grid} (the grid must be uniform with step h)"),
+                    ));
+                }
             }
+        } else {
+            self.check_segments()?;
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             if !(o.x.is_finite() && o.y.is_finite() && o.radius.is_finite() && o.radius > 0.0) {
@@ -505,6 +556,66 @@ impl<S> Plan<S> {
     }
 }
 
+impl<S> Plan<S> {
+    /// The segments cover the steps, each of a positive step, and the times
+    /// add their steps up from 0.
+    fn check_segments(&self) -> Result<(), Problem> {
+        let total: usize = self.segments.iter().map(|s| s.steps).sum();
+        if total != self.n_steps {
+            return Err(Problem::new(
+                "segments",
+                format!("hold {total} steps; n_steps = {}", self.n_steps),
+            ));
+        }
+        for (i, s) in self.segments.iter().enumerate() {
+            if !(s.h.is_finite() && s.h > 0.0 && s.time_scale.is_finite() && s.time_scale > 0.0) {
+                return Err(Problem::new(
+                    format!("segments[{i}]"),
+                    "needs a positive step h and time_scale",
+                ));
+            }
+        }
+        let mut t = 0.0;
+        for (k, &tk) in self.t.iter().enumerate() {
+            if (tk - t).abs() > GRID_TOLERANCE * (1.0 + t.abs()) {
+                return Err(Problem::new(
+                    format!("t[{k}]"),
+                    format!("{tk} is not the sum of the segments' steps before it, {t}"),
+                ));
+            }
+            if k < self.n_steps {
+                t += self.step_length(k);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<S: Serialize> Plan<S> {
+    /// The plan document as JSON (pretty-printed, as `wip plan` writes it).
+    pub fn to_json(&self) -> String {
+        // Plain data with string keys: serialising it cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Write the plan document (JSON) to `writer`.
+    pub fn write_to(&self, mut writer: impl std::io::Write) -> std::io::Result<()> {
+        writer.write_all(self.to_json().as_bytes())?;
+        writer.write_all(b"\n")?;
+        writer.flush()
+    }
+
+    /// Save the plan document to `path` atomically, by the rules of `wip
+    /// plan -o` ([`crate::output::write_atomic`]): written to a temporary
+    /// file beside it (its missing folders made), then renamed over it, so
+    /// that `path` holds the old document or the new one, never part of one.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), crate::output::OutputError> {
+        let mut bytes = self.to_json().into_bytes();
+        bytes.push(b'\n');
+        crate::output::write_atomic(path, &bytes)
+    }
+}
+
 impl<S: DeserializeOwned> Document for Plan<S> {
     const FORMAT: &'static str = PLAN_FORMAT;
     const KIND: &'static str = "plan";
@@ -516,6 +627,36 @@ impl<S: DeserializeOwned> Document for Plan<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_saved_plan_reads_back_and_a_failed_save_keeps_the_old_file() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let path = dir.join("p.json");
+        let plan: Plan = Plan::from_motion(
+            "test",
+            Params::default(),
+            Bounds::default(),
+            0.1,
+            vec![[0.0; 9]; 3],
+            vec![[0.5, -0.5]; 2],
+        );
+        plan.save(&path).unwrap();
+        let back = crate::read_plan(&path).unwrap();
+        assert_eq!(back.controls, plan.controls);
+        let mut bytes = Vec::new();
+        plan.write_to(&mut bytes).unwrap();
+        assert_eq!(bytes, std::fs::read(&path).unwrap());
+        // Under a file as if it were a folder: an error, and the file and
+        // the folder stay as they were.
+        let before = std::fs::read(&path).unwrap();
+        assert!(plan.save(&path.join("p.json")).is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), before);
+        assert_eq!(std::fs::read_dir(dir).unwrap().count(), 1);
+        // A missing folder is made, as `wip plan -o` makes it.
+        plan.save(&dir.join("new/p.json")).unwrap();
+        assert_eq!(std::fs::read(dir.join("new/p.json")).unwrap(), before);
+    }
 
     #[test]
     fn csv_numbers_are_short_and_read_back_exactly() {

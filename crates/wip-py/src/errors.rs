@@ -151,6 +151,10 @@ pub fn format_error(py: Python<'_>, e: &wip_format::FormatError) -> PyErr {
                 ..At::field(field.clone())
             },
         ),
+        // A plan on an unequal grid given to a reader that needs equal steps.
+        wip_format::FormatError::UnequalSteps(_) => {
+            raise(py, "DocumentError", e.to_string(), At::default())
+        }
     }
 }
 
@@ -289,8 +293,11 @@ pub fn plan_error(
                 .in_file(Some(path.as_path()).filter(|p| *p != Path::new(wip_plan::IN_MEMORY))),
         ),
         E::PlanFile(f) => format_error(py, f),
-        E::InitialGuess(_) | E::Solver(_) | E::Stopped { .. } => {
+        E::InitialGuess(_) | E::Solver(_) | E::Stopped { .. } | E::IterateSize { .. } => {
             raise(py, "SolverError", e.to_string(), At::default())
+        }
+        E::NotEnoughMemory { .. } | E::OutOfMemory { .. } => {
+            raise(py, "PlanMemoryError", e.to_string(), At::default())
         }
     }
 }

@@ -77,6 +77,11 @@ class SolverError(WipError, RuntimeError):
     reached during the set-up)."""
 
 
+class PlanMemoryError(WipError, MemoryError):
+    """A plan needs more memory than the process may use (checked before the
+    solve), or an allocation during the solve failed; nothing was planned."""
+
+
 class TrackError(WipError, RuntimeError):
     """A controller that cannot be designed, or a run that cannot be simulated."""
 
