@@ -5,6 +5,8 @@ message the ``wip`` command prints."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -202,6 +204,24 @@ def test_a_warm_start_that_does_not_fit_is_a_warm_start_error(tmp_path):
 def test_a_time_limit_reached_before_the_first_iterate_is_a_solver_error():
     with pytest.raises(wip.SolverError):
         wip.plan(PAPER, time_limit=1e-9)
+
+
+def test_a_plan_over_the_address_space_limit_is_a_memory_error_before_its_solve(tmp_path):
+    # The paper's task at h = 2 ms (N = 4000, about 110 MiB by the planner's
+    # estimate) in a child allowed 64 MiB more address space than it uses,
+    # as `ulimit -v` would: refused before the solve.
+    script = (
+        "import resource, wip\n"
+        "spec = wip.Spec(%r)\n"
+        "used = int(open('/proc/self/statm').read().split()[0]) * resource.getpagesize()\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (used + (64 << 20), resource.RLIM_INFINITY))\n"
+        "try:\n"
+        "    wip.plan(spec)\n"
+        "except wip.PlanMemoryError as e:\n"
+        "    print(isinstance(e, MemoryError), 'MiB' in str(e))\n"
+    ) % {**paper_dict(), "h": 0.002}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.stdout.split() == ["True", "True"], done.stdout + done.stderr
 
 
 def test_a_controller_that_cannot_be_designed_is_a_track_error(paper_file):
