@@ -1,6 +1,7 @@
 //! The documentation stands alone and says what the tool does: every relative
 //! link resolves inside the repository, the README's spec example is a valid
-//! spec, every subcommand is in the README.
+//! spec, every subcommand is in the README and its help shows an example, the
+//! README's set-up names the packages `make setup` installs.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -96,15 +97,20 @@ fn the_readmes_spec_example_is_a_valid_spec() {
     assert_eq!(spec.solver.time_limit, Some(60.0));
 }
 
-#[test]
-fn every_subcommand_is_in_the_readme() {
+/// `wip ARGS --help`.
+fn help(args: &[&str]) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_wip"))
+        .args(args)
         .arg("--help")
         .output()
         .unwrap();
-    let help = String::from_utf8_lossy(&out.stdout).into_owned();
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let commands: Vec<&str> = help
+    assert!(out.status.success(), "wip {args:?} --help");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The commands `wip --help` lists (without `help`).
+fn subcommands() -> Vec<String> {
+    help(&[])
         .split("Commands:")
         .nth(1)
         .unwrap()
@@ -114,7 +120,14 @@ fn every_subcommand_is_in_the_readme() {
         .lines()
         .filter_map(|l| l.split_whitespace().next())
         .filter(|c| *c != "help")
-        .collect();
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn every_subcommand_is_in_the_readme() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let commands = subcommands();
     assert!(commands.len() >= 9, "{commands:?}");
     for c in commands {
         assert!(
@@ -162,4 +175,160 @@ fn the_readmes_library_snippet_names_real_crates_and_shows_a_compiled_example() 
     let example =
         std::fs::read_to_string(root().join("crates/wip-plan/examples/plan_in_code.rs")).unwrap();
     assert_eq!(readme_block("### As a library", "rust"), example);
+}
+
+#[test]
+fn every_commands_help_shows_an_example() {
+    let mut commands: Vec<Vec<String>> = subcommands().into_iter().map(|c| vec![c]).collect();
+    commands.push(vec!["batch".into(), "merge".into()]);
+    for c in commands {
+        let args: Vec<&str> = c.iter().map(String::as_str).collect();
+        let text = help(&args);
+        // The block under "Example:" / "Examples:", up to a blank line:
+        // indented command lines, the first of wip.
+        let block: Vec<&str> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("Example"))
+            .skip(1)
+            .take_while(|l| !l.trim().is_empty())
+            .collect();
+        assert!(
+            block.first().is_some_and(|l| l.contains("wip "))
+                && block.iter().all(|l| l.starts_with("  ")),
+            "`wip {} --help` shows no example commands:\n{text}",
+            c.join(" ")
+        );
+    }
+}
+
+/// The words of the Makefile's `DEB_PACKAGES := ...` line.
+fn makefile_packages() -> Vec<String> {
+    let makefile = std::fs::read_to_string(root().join("Makefile")).unwrap();
+    let line = makefile
+        .lines()
+        .find_map(|l| l.strip_prefix("DEB_PACKAGES :="))
+        .expect("a DEB_PACKAGES line in the Makefile");
+    line.split_whitespace().map(str::to_string).collect()
+}
+
+#[test]
+fn the_readmes_setup_names_every_package_make_setup_installs() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let intro = "installs the missing Debian packages\n(`";
+    let start = readme
+        .find(intro)
+        .expect("the README says what `make setup` installs")
+        + intro.len();
+    let listed: Vec<String> = readme[start..start + readme[start..].find('`').unwrap()]
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    let installed = makefile_packages();
+    assert!(installed.iter().any(|p| p == "g++"), "{installed:?}");
+    assert_eq!(
+        listed, installed,
+        "the README's list against the Makefile's DEB_PACKAGES"
+    );
+}
+
+/// A markdown file with every run of white space one space (its lines rewrapped freely).
+fn flat(path: &str) -> String {
+    let text = std::fs::read_to_string(root().join(path)).unwrap();
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Run `wip ARGS`; it succeeds.
+fn run_wip(args: &[&std::ffi::OsStr]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_wip"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "wip {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_readmes_replay_and_open_loop_figures_are_what_the_commands_give() {
+    let dir = std::env::temp_dir().join(format!("wip-docs-figures-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (plan, replay, track) = (
+        dir.join("plan.json"),
+        dir.join("replay.json"),
+        dir.join("open-loop.json"),
+    );
+    let spec = root().join("examples/paper-4-waypoints.json");
+    run_wip(&[
+        "plan".as_ref(),
+        spec.as_os_str(),
+        "-q".as_ref(),
+        "-o".as_ref(),
+        plan.as_os_str(),
+    ]);
+    run_wip(&[
+        "replay".as_ref(),
+        plan.as_os_str(),
+        "-o".as_ref(),
+        replay.as_os_str(),
+    ]);
+    let nominal = root().join("examples/scenarios/nominal.json");
+    run_wip(&[
+        "track".as_ref(),
+        plan.as_os_str(),
+        "--scenario".as_ref(),
+        nominal.as_os_str(),
+        "--controller".as_ref(),
+        "open-loop".as_ref(),
+        "-q".as_ref(),
+        "-o".as_ref(),
+        track.as_os_str(),
+    ]);
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let (r, t) = (read(&replay), read(&track));
+    let times: Vec<f64> = serde_json::from_value(r["t"].clone()).unwrap();
+    let deviation: Vec<f64> = serde_json::from_value(r["position_deviation"].clone()).unwrap();
+    let early = times
+        .iter()
+        .zip(&deviation)
+        .filter(|(t, _)| **t <= 0.5 + 1e-9)
+        .map(|(_, d)| *d)
+        .fold(0.0, f64::max);
+    let readme = flat("README.md");
+    assert!(early < 1e-14, "the first 0.5 s: {early}");
+    assert!(readme.contains("to rounding error (below 1e-14 m) over the first 0.5 s"));
+    let figures = [
+        format!(
+            "drift past 1 cm at t = {:.2} s",
+            r["first_exceeds"].as_f64().unwrap()
+        ),
+        format!("stop at t = {:.2} s", times.last().unwrap()),
+        format!(
+            "Open loop the robot falls at {:.2} s",
+            t["metrics"]["fell_at"].as_f64().unwrap()
+        ),
+    ];
+    assert!(
+        r["failure"].is_string(),
+        "the replay stops for want of a step"
+    );
+    for figure in &figures {
+        assert!(
+            readme.contains(figure.as_str()),
+            "README.md should say {figure:?}"
+        );
+    }
+    let track_readme = flat("crates/wip-track/README.md");
+    let cell = format!(
+        "| nominal | fell {:.2} s |",
+        t["metrics"]["fell_at"].as_f64().unwrap()
+    );
+    assert!(
+        track_readme.contains(&cell),
+        "crates/wip-track/README.md should say {cell:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

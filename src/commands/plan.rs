@@ -101,6 +101,37 @@ pub struct Args {
     ipopt_log: Option<PathBuf>,
 }
 
+/// A robot of the spec's own with bounds left out: those are the default
+/// robot's (MODEL.md's 0.3 kg one), which rarely fit another's motors.
+fn default_bounds_warning(spec: &wip_plan::Spec) -> Option<String> {
+    if spec.raw.params.is_none() || spec.bounds_defaulted.is_empty() {
+        return None;
+    }
+    let mass = |p: &wip_model::Params| p.mb + 2.0 * p.mw;
+    let default = wip_plan::Bounds::default();
+    let value = |name: &str| match name {
+        "tau_max" => format!("tau_max = {} N m", default.tau_max),
+        "v_max" => format!("v_max = {} rad/s", default.v_max),
+        _ => format!("alpha_max = {} rad", default.alpha_max),
+    };
+    Some(format!(
+        "bounds: {} not given: the defaults ({}) are those of the default robot of {:.2} kg \
+         (docs/MODEL.md), not of this one of {:.2} kg; give the bounds of its motors and body",
+        spec.bounds_defaulted
+            .iter()
+            .map(|b| format!("bounds.{b}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        spec.bounds_defaulted
+            .iter()
+            .map(|b| value(b))
+            .collect::<Vec<_>>()
+            .join(", "),
+        mass(&wip_model::Params::default()),
+        mass(&spec.params),
+    ))
+}
+
 /// Run `wip plan`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut spec = Spec::from_file(&args.spec)?;
@@ -181,6 +212,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
+    if !args.quiet {
+        if let Some(warning) = default_bounds_warning(&spec) {
+            eprintln!("warning: {warning}");
+        }
+    }
     let interrupted = Arc::new(AtomicBool::new(false));
     let last_iterate = wip_plan::LastIterate::new();
     on_ctrl_c(&interrupted, &last_iterate, &spec, outs.targets(true).plan);
@@ -239,7 +275,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     drop(log_dir);
     if !args.quiet || !plan.converged {
         print_summary(&args.spec, &plan);
-        eprintln!("written: {}", targets.names());
+        crate::io::say_written(&targets.files(), "");
     }
     if !plan.converged {
         eprintln!("{}", plan.message);
@@ -258,14 +294,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 /// screening of the obstacle rows, the free final time.
 fn print_summary(spec: &Path, plan: &wip_plan::Plan) {
     eprintln!(
-        "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {} iterations, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
+        "{}: {} ({} model, {} Hessian, init {}): objective {:.6e}, {}, {:.3} s ({:.1} % in function evaluations), max dynamics residual {:.1e}",
         spec.display(),
         plan.status,
         plan.model,
         plan.hessian.map_or("?", HessianKind::name),
         plan.init.as_ref().map_or("?".into(), InitKind::to_text),
         plan.objective,
-        plan.iterations,
+        wip_format::num::count(plan.iterations, "iteration"),
         plan.solve_seconds,
         100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
         plan.max_dynamics_residual
@@ -491,14 +527,11 @@ impl Targets {
         v
     }
 
-    /// The outputs' paths, for a message.
-    fn names(&self) -> String {
-        let shown: Vec<String> = self
-            .paths()
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect();
-        shown.join(", ")
+    /// The outputs written to files (the standard output, `-`, is not one).
+    fn files(&self) -> Vec<&Path> {
+        let mut v = self.paths();
+        v.retain(|p| p.as_os_str() != "-");
+        v
     }
 
     /// Every output or none: all are staged, then renamed together.

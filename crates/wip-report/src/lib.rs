@@ -34,6 +34,7 @@
 #![warn(missing_docs)]
 
 mod batch;
+mod batch_jobs;
 mod chart;
 mod html;
 mod labels;
