@@ -55,7 +55,11 @@ fn the_riccati_plans_of_the_examples_reach_ipopts_objectives() {
             let (status, obj, iters, _) = riccati(&spec);
             let plan = solve(&spec, &PlanSettings::default(), None).unwrap();
             assert!(plan.converged, "{name} {model:?}: IPOPT did not converge");
-            assert_eq!(status, Status::Solved, "{name} {model:?} after {iters} iterations");
+            assert_eq!(
+                status,
+                Status::Solved,
+                "{name} {model:?} after {iters} iterations"
+            );
             let rel = (obj - plan.objective).abs() / plan.objective.abs().max(1e-12);
             assert!(
                 rel < 1e-6,
