@@ -69,7 +69,7 @@ pub struct DistanceRow {
     /// (1 for every distance up to a metre).
     pub scale: f64,
     /// Whether no motion within the bounds can make the row bind (its
-    /// disc or tolerance is out of reach, [`crate::reach`]).
+    /// disc or tolerance is out of reach, the module `reach`).
     pub out_of_reach: bool,
 }
 
