@@ -292,16 +292,8 @@ impl InteriorPoint {
             for i in 0..n_free(&self.shape, k) {
                 let (l, u) = (self.bounds.wl[k][i], self.bounds.wu[k][i]);
                 it.w[k][i] = push_inside(it.w[k][i], l, u, push);
-                it.z_lower[k][i] = if l.is_finite() {
-                    it.z_lower[k][i].max(least)
-                } else {
-                    0.0
-                };
-                it.z_upper[k][i] = if u.is_finite() {
-                    it.z_upper[k][i].max(least)
-                } else {
-                    0.0
-                };
+                it.z_lower[k][i] = start_multiplier(it.z_lower[k][i], l, least);
+                it.z_upper[k][i] = start_multiplier(it.z_upper[k][i], u, least);
             }
             if it.w[k].iter().any(|v| !v.is_finite()) {
                 return Err(Status::InvalidStart(format!("stage {k} is not finite")));
@@ -314,16 +306,8 @@ impl InteriorPoint {
                 let (l, u) = (self.bounds.gl[k][i], self.bounds.gu[k][i]);
                 let g = self.evals[k].inequality[i];
                 it.s[k][i] = push_inside(g, l, u, push);
-                it.v_lower[k][i] = if l.is_finite() {
-                    it.v_lower[k][i].max(least)
-                } else {
-                    0.0
-                };
-                it.v_upper[k][i] = if u.is_finite() {
-                    it.v_upper[k][i].max(least)
-                } else {
-                    0.0
-                };
+                it.v_lower[k][i] = start_multiplier(it.v_lower[k][i], l, least);
+                it.v_upper[k][i] = start_multiplier(it.v_upper[k][i], u, least);
             }
         }
         Ok(())
@@ -491,6 +475,16 @@ fn evaluate_into(
 }
 
 /// `x` moved at least `push · max(1, |bound|)` (at most half the gap) inside `[l, u]`.
+/// A bound multiplier to start from: at least `least` where the bound
+/// exists, 0 where it does not.
+fn start_multiplier(z: f64, bound: f64, least: f64) -> f64 {
+    if bound.is_finite() {
+        z.max(least)
+    } else {
+        0.0
+    }
+}
+
 fn push_inside(x: f64, l: f64, u: f64, push: f64) -> f64 {
     let gap = u - l;
     let pl = if l.is_finite() {
