@@ -1,5 +1,5 @@
-//! Hostile inputs and faults, second round (issue 13): no panic, no write
-//! outside the named path, bounded resources. Each test names its item.
+//! Hostile inputs and faults: no panic, no write outside the named path,
+//! bounded resources. Each test names what it checks.
 
 mod common;
 use common::{assert_bad_input, example, scratch, stderr, wip};
@@ -34,7 +34,7 @@ fn straight_plan(dir: &Path) -> PathBuf {
 // Item 5: an existing FIFO is written through, not replaced by a regular file;
 // `-` is the standard output.
 #[test]
-fn item5_a_fifo_is_written_through_and_dash_is_stdout() {
+fn a_fifo_is_written_through_and_dash_is_stdout() {
     let dir = scratch("fifo");
     let fifo = dir.join("plan.fifo");
     assert!(Command::new("mkfifo")
@@ -75,7 +75,7 @@ fn item5_a_fifo_is_written_through_and_dash_is_stdout() {
 
 // Item 12: a legal 250-character name, a hard link to the spec, and `--csv` on `-o`.
 #[test]
-fn item12_long_names_work_and_aliases_of_inputs_are_refused() {
+fn long_names_work_and_aliases_of_inputs_are_refused() {
     let dir = scratch("names");
     let long = dir.join(format!("{}.json", "p".repeat(250)));
     let out = wip()
@@ -121,7 +121,7 @@ fn item12_long_names_work_and_aliases_of_inputs_are_refused() {
 // Item 14: a crash between write and rename leaves a temporary file; the next
 // write into the folder removes it.
 #[test]
-fn item14_a_crashed_runs_temporary_file_is_cleaned_up() {
+fn a_crashed_runs_temporary_file_is_cleaned_up() {
     let dir = scratch("stale");
     let plan = dir.join("plan.json");
     let run = |crash: bool| {
@@ -149,7 +149,7 @@ fn item14_a_crashed_runs_temporary_file_is_cleaned_up() {
 
 // Item 7: inputs are regular files of at most 256 MiB; a device is refused at once.
 #[test]
-fn item7_devices_as_inputs_are_refused_at_once() {
+fn devices_as_inputs_are_refused_at_once() {
     let dir = scratch("devices");
     let plan = straight_plan(&dir);
     let scenario = example("scenarios/push.json");
@@ -241,7 +241,7 @@ fn item7_devices_as_inputs_are_refused_at_once() {
 
 // Item 10: one JSON value per file, nothing after it (specs, parameter files, scenarios).
 #[test]
-fn item10_text_after_the_json_value_is_refused() {
+fn text_after_the_json_value_is_refused() {
     let dir = scratch("trailing");
     let spec = std::fs::read_to_string(example("straight-run.json")).unwrap();
     for (i, tail) in [" xyz", "{}", "\0\0"].iter().enumerate() {
@@ -297,7 +297,7 @@ fn item10_text_after_the_json_value_is_refused() {
 
 // Item 1: a time limit too large for a Duration was a panic (exit 101).
 #[test]
-fn item1_huge_time_limits_are_bad_input() {
+fn huge_time_limits_are_bad_input() {
     let dir = scratch("time-limit");
     let out = wip()
         .arg("plan")
@@ -329,7 +329,7 @@ fn item1_huge_time_limits_are_bad_input() {
 // Item 6: `output_file` wrote a file outside the outputs; an uninstalled
 // linear solver was a failed 0-iteration plan (exit 1) instead of bad input.
 #[test]
-fn item6_file_options_and_uninstalled_solvers_are_bad_input_before_solving() {
+fn file_options_and_uninstalled_solvers_are_bad_input_before_solving() {
     let dir = scratch("options");
     let leak = dir.join("leak.txt");
     let cases = [
@@ -400,7 +400,7 @@ fn item6_file_options_and_uninstalled_solvers_are_bad_input_before_solving() {
 // Item 8: a second Ctrl-C exits at once, even in a phase that cannot be
 // interrupted (MUMPS's analysis of a 20000-step horizon takes many seconds).
 #[test]
-fn item8_a_second_ctrl_c_exits_at_once() {
+fn a_second_ctrl_c_exits_at_once() {
     let dir = scratch("sigint-twice");
     let spec = dir.join("long.json");
     std::fs::write(
@@ -452,7 +452,7 @@ fn item8_a_second_ctrl_c_exits_at_once() {
 
 // Item 2: `--seeds 1000000000000` aborted allocating 8 TB; it is bounded like the file's `seeds`.
 #[test]
-fn item2_seeds_are_bounded_on_the_command_line() {
+fn seeds_are_bounded_on_the_command_line() {
     let dir = scratch("seeds");
     let plan = straight_plan(&dir);
     for n in ["1000000000000", "100001", "0"] {
@@ -471,7 +471,7 @@ fn item2_seeds_are_bounded_on_the_command_line() {
 
 // Item 3: a scenario's name became a path: `../../ESCAPED` wrote outside --out-dir.
 #[test]
-fn item3_scenario_names_stay_inside_the_out_dir() {
+fn scenario_names_stay_inside_the_out_dir() {
     let dir = scratch("names-escape");
     let plan = straight_plan(&dir);
     let runs = dir.join("out/runs");
@@ -526,7 +526,7 @@ fn report(plan: &Path, track: Option<&Path>, out: &Path) -> Output {
 
 // Item 11: every command refuses the same broken plans and track results.
 #[test]
-fn item11_broken_plans_and_tracks_are_refused_by_every_command() {
+fn broken_plans_and_tracks_are_refused_by_every_command() {
     let dir = scratch("plan-checks");
     let plan = straight_plan(&dir);
     let text = std::fs::read_to_string(&plan).unwrap();
@@ -625,7 +625,7 @@ fn item11_broken_plans_and_tracks_are_refused_by_every_command() {
 
 // Item 13: a line of invalid UTF-8 ended the stream; it is one more bad line.
 #[test]
-fn item13_invalid_utf8_is_one_more_bad_line_in_wip_step() {
+fn invalid_utf8_is_one_more_bad_line_in_wip_step() {
     use std::io::Write;
     let good = br#"{"h": 0.05, "state": [0,0,0,0.01,0,0,0,0,0], "tau": [0,0]}"#;
     let mut input = Vec::new();
@@ -694,7 +694,7 @@ fn held_concurrent_writers_leave_a_valid_file_and_no_temporaries() {
 
 // Item 6: IPOPT's log has its own flag, written atomically with the plan.
 #[test]
-fn item6_ipopt_log_has_its_own_flag_and_is_written_with_the_plan() {
+fn ipopt_log_has_its_own_flag_and_is_written_with_the_plan() {
     let dir = scratch("ipopt-log");
     let plan = dir.join("plan.json");
     let log = dir.join("ipopt.log");
@@ -732,7 +732,7 @@ fn item6_ipopt_log_has_its_own_flag_and_is_written_with_the_plan() {
 // Item 12: a failed solve beside an existing plan goes to NAME.failed.json,
 // which must not be the spec either.
 #[test]
-fn item12_the_failed_plan_beside_an_output_is_not_an_input() {
+fn the_failed_plan_beside_an_output_is_not_an_input() {
     let dir = scratch("failed-name");
     let spec = dir.join("p.failed.json");
     std::fs::copy(example("infeasible-tight-torque.json"), &spec).unwrap();

@@ -1,4 +1,4 @@
-//! Hostile specs and settings (issue 13): out-of-range time limits and
+//! Hostile specs and settings: out-of-range time limits and
 //! coordinates, refused and malformed IPOPT options, a time limit or an
 //! interrupt during the set-up. Errors, never panics; nothing solved.
 
@@ -24,7 +24,7 @@ fn err(text: &str) -> String {
 
 // Item 1: a time limit too large for a Duration was a panic.
 #[test]
-fn item1_time_limits_out_of_range_are_errors_not_panics() {
+fn time_limits_out_of_range_are_errors_not_panics() {
     for t in [1e20, 1e7, f64::MAX] {
         let e = err(&edited(|v| {
             v["solver"] = serde_json::json!({ "time_limit": t })
@@ -56,7 +56,7 @@ fn item1_time_limits_out_of_range_are_errors_not_panics() {
 // Item 6: options that read or write files are refused, with the reason;
 // an uninstalled linear solver and a duplicate name are bad input.
 #[test]
-fn item6_file_options_uninstalled_solvers_and_duplicates_are_refused() {
+fn file_options_uninstalled_solvers_and_duplicates_are_refused() {
     for (name, value, want) in [
         (
             "output_file",
@@ -117,7 +117,7 @@ fn item6_file_options_uninstalled_solvers_and_duplicates_are_refused() {
 
 // Item 9: poses far away are refused before solving.
 #[test]
-fn item9_absurd_coordinates_are_refused() {
+fn absurd_coordinates_are_refused() {
     for (field, value) in [("x", 1e308), ("y", -2e6)] {
         let e = err(&edited(|v| {
             v["start"][field] = serde_json::json!(value);
@@ -157,7 +157,7 @@ fn long_spec() -> Spec {
 // Item 8: the time limit covers the set-up before iteration 0, and an
 // interrupt before the solve starts stops it there.
 #[test]
-fn item8_the_time_limit_and_an_interrupt_cover_the_set_up() {
+fn the_time_limit_and_an_interrupt_cover_the_set_up() {
     let spec = long_spec();
     let settings = PlanSettings {
         time_limit: Some(1e-6),
@@ -190,7 +190,7 @@ fn item8_the_time_limit_and_an_interrupt_cover_the_set_up() {
 // Item 8: the last accepted iterate is shared while the solve runs (the
 // command line's second Ctrl-C saves it without waiting).
 #[test]
-fn item8_the_last_iterate_is_shared_during_the_solve() {
+fn the_last_iterate_is_shared_during_the_solve() {
     let spec = Spec::from_json_str(STRAIGHT, Path::new(".")).unwrap();
     let last = wip_plan::LastIterate::new();
     assert!(last.get().is_none());
