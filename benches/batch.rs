@@ -1,5 +1,5 @@
-//! `wip batch` throughput, the two targets of issue 16, measured on the
-//! release binary (so the threads, the records and the atomic writes count):
+//! `wip batch` throughput, measured on the release binary (so the threads,
+//! the records and the atomic writes count):
 //!
 //! 1. 40 plan jobs (the converging examples, waypoints moved by up to
 //!    ±`WIP_BENCH_SHIFT` m, default 0.05): wall time with `--jobs 1` and

@@ -462,7 +462,7 @@ fn bad_manifests_name_the_file_the_line_and_the_field() {
 }
 
 /// A shard reads every line but checks and fingerprints only its own jobs
-/// (a task of a job array no longer holds a million jobs): another shard's
+/// (a task of a job array holds only its share of a million jobs): another shard's
 /// missing input is that shard's error, while a repeated `output` or a line
 /// that is not JSON is every shard's.
 #[test]

@@ -1,4 +1,4 @@
-//! The lab robot of issue 34 (`tests/data/lab/`: 4 kg, wheels of 0.08 m,
+//! A lab robot (`tests/data/lab/`: 4 kg, wheels of 0.08 m,
 //! 1.5 N m, 20 rad/s, 0.3 rad, 3 waypoints and 3 discs, N = 400) plans, and
 //! tracks with saturation on under a push with every closed-loop controller
 //! without a fall, on the default weights: the paper robot's scaled to this

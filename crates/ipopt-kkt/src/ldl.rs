@@ -39,10 +39,10 @@ use faer::Side;
 /// entries of magnitude ≤ 1 with a 1 in every row, so this is about two
 /// roundings of a unit entry: only cancellation to rounding counts. Chosen
 /// by measurement against MUMPS (the example specs and the `ipopt` crate's
-/// infeasible problem): 3e-16 or less no longer detected the infeasible
-/// problem (IPOPT iterated to max_iter on its rank-deficient restoration
-/// matrices); 1e-15 or more reported singular matrices that MUMPS
-/// factorises.
+/// infeasible problem): at 3e-16 or less the infeasible problem is not
+/// detected (IPOPT iterates to max_iter on its rank-deficient restoration
+/// matrices); at 1e-15 or more matrices that MUMPS factorises are reported
+/// singular.
 pub const ZERO_PIVOT_TOLERANCE: f64 = 5e-16;
 
 /// Iterative refinement runs until the backward error

@@ -4,9 +4,9 @@
 //! IPOPT 3.11.9 times its parts with `getrusage(RUSAGE_SELF)`, four calls per
 //! timed task and no option to turn them off (3.12 added one): about 8000
 //! calls in the paper task's 11-iteration solve. `RUSAGE_SELF` is a system
-//! call that sums every thread of the process under a lock (1.4–1.7 µs each
-//! on this machine on 2026-12-21, 650 ns on 2026-12-15); even the thread's
-//! own `RUSAGE_THREAD` costs 1.0 µs, 4 ms of a 25–45 ms solve. This module
+//! call that sums every thread of the process under a lock (about 1 µs or
+//! more each on a shared virtual machine); even the thread's own
+//! `RUSAGE_THREAD` costs about 1 µs, milliseconds of a paper-task solve. This module
 //! defines `getrusage` in the program, which the dynamic linker binds
 //! libipopt's calls to (the executable comes first in the symbol lookup). On
 //! a thread inside a solve it answers `RUSAGE_SELF` with that thread's usage,

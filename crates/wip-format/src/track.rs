@@ -197,21 +197,20 @@ pub struct Timing {
     pub deadline_misses: usize,
     /// Of those, the steps whose solve used no more CPU time than the
     /// control period: the solving thread waited for a core (the machine was
-    /// busy), the solver itself was in time. Absent (0) in files written
-    /// before 2026-12-21.
+    /// busy), the solver itself was in time. A file without it reads as 0.
     #[serde(default)]
     pub deadline_misses_waiting: usize,
     /// CPU time the solving thread spent in one step's solve (s): the
-    /// solver's own cost, without the time it waited for a core. Absent in
-    /// files written before 2026-12-21.
+    /// solver's own cost, without the time it waited for a core. Optional
+    /// when read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_cpu_seconds: Option<SolveSeconds>,
     /// Steps whose solve did not converge within its budget.
     pub fallback_steps: usize,
     /// Of those, the steps that applied the stopped solve's last iterate (it
     /// kept the dynamics closely enough: the real-time iteration); the
-    /// others followed the shifted previous solution or `tvlqr`. Absent
-    /// (0) in files written before 2026-12-21.
+    /// others followed the shifted previous solution or `tvlqr`. A file
+    /// without it reads as 0.
     #[serde(default)]
     pub approximate_steps: usize,
     /// Number of steps solved (all seeds).

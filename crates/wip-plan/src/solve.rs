@@ -213,8 +213,8 @@ pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
 /// inflated radius, for a screened solve to include the row (see
 /// [`DistanceRows::near`]). On obstacles-5, obstacles-10 and twelve variants
 /// of them with the discs moved at random (both models, 28 solves), 1.5
-/// never needed a second solve, reached the same optima as all the rows in
-/// 645 iterations against 691, and took 0.56× their time (1.25: two second
+/// never needs a second solve, reaches the same optima as all the rows in
+/// 645 iterations against 691, and takes 0.56× their time (1.25: two second
 /// solves; 0.75: all of them).
 pub const SCREEN_MARGIN: f64 = 1.5;
 
@@ -237,18 +237,16 @@ pub const MAX_OBJECTIVE_SCALE: f64 = 1e4;
 /// (`None` for a non-finite or zero `f0`: a guess without torques says
 /// nothing about the scale). Objectives are only scaled up: the effort of a
 /// robot this size is about 1e-3, and unscaled, IPOPT's dual infeasibility
-/// met `tol` while the objective was still far from its optimum, and its
-/// adaptive barrier parameter fell to its floor early (IPOPT's own
-/// gradient-based scaling only ever scales down). Measured on 80 solves
-/// (ten random variants each of obstacles-5, obstacles-10, tolerances and
-/// the paper task, both models): 3370 iterations, the longest 293, and one
-/// failure unscaled; 1718, the longest 87, and none with the target 5
-/// (tried before the screening margin was final: 3 gave 2189 iterations,
-/// 10 gave 2841 and two failures, the same for 4, 6 and 7 within 15 %).
-/// An infeasible problem takes longer to be called so: 363 iterations
-/// instead of 155 on examples/infeasible-tight-torque.json. Used with the
-/// exact Hessian only: with L-BFGS the paper task took 148 iterations
-/// instead of 74 (to 2.53245400e-3 instead of 2.53245546e-3).
+/// meets `tol` while the objective is still far from its optimum, and its
+/// adaptive barrier parameter falls to its floor early (IPOPT's own
+/// gradient-based scaling only ever scales down). Why the target 5: on 80
+/// solves (ten random variants each of obstacles-5, obstacles-10,
+/// tolerances and the paper task, both models) it takes about half the
+/// iterations of unscaled solves, with no failure, and fewer than 3 or 10.
+/// An infeasible problem takes longer to be called so (about twice the
+/// iterations on examples/infeasible-tight-torque.json). Used with the
+/// exact Hessian only: with L-BFGS the scaling doubles the paper task's
+/// iterations.
 pub fn objective_scale(f0: f64) -> Option<f64> {
     (f0.is_finite() && f0 != 0.0)
         .then(|| (OBJECTIVE_TARGET / f0.abs()).clamp(1.0, MAX_OBJECTIVE_SCALE))
@@ -356,8 +354,7 @@ pub fn solver_options(spec: &Spec, warm: bool, print_level: i32) -> Result<Optio
         // with either model, against 14 / 17 iterations and 22 / 27
         // factorisations (explicit / implicit) with IPOPT's default monotone
         // strategy, whose extra inertia corrections cost more time than the
-        // adaptive oracle's second solve per iteration (24.7 / 23.4 against
-        // 25.7 / 28.2 ms, medians of 12 `wip plan` runs, 2026-12-21).
+        // adaptive oracle's second solve per iteration.
         .mu_strategy(MuStrategy::Adaptive)
         // IPOPT relaxes bounds by 1e-8 relative and projects its answer back
         // onto them at the end, which breaks the dynamics of a plan whose rate

@@ -133,8 +133,7 @@ fn five_obstacles_across_the_paper_task_are_avoided_with_either_model() {
         check_plan(&spec, &plan, &format!("obstacles-5 {model}"));
         // The detour costs effort: more than the paper task's optimum.
         assert!(plan.objective > 2.5324e-3, "objective {}", plan.objective);
-        // Issue 14's bound (31 and 34 iterations since the bent guess is
-        // smoothed and steered along its bends; 36 and 33 before).
+        // The smoothed, steered guess keeps both models well within this.
         assert!(plan.iterations <= 40, "{} iterations", plan.iterations);
     }
 }

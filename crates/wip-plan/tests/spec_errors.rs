@@ -129,8 +129,8 @@ fn invalid_params_name_the_parameter() {
             "g": 9.81, "IWyy": 7.411e-6, "IWzz": 4.957e-6, "IBxx": 5.43108e-4, "IByy": 4.81457e-4, "IBzz": 1.53951e-4})
     }));
     assert!(e.contains("params") && e.contains("rw"), "{e}");
-    // Beyond 1e6 in SI units the dynamics overflowed at the first
-    // evaluation; now the parameter is named, its value short.
+    // Far beyond 1e6 in SI units the dynamics overflow at the first
+    // evaluation: the parameter is named, its value short.
     let e = err(&edited(|v| v["params"] = serde_json::json!({"mb": 1e300})));
     assert!(
         e.contains("params.mb") && e.contains("1e300") && e.contains("at most 1e6"),

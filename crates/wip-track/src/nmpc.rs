@@ -77,16 +77,12 @@ pub struct NmpcDesign {
 /// ([`NmpcBudget::period_share`]) may take when its first iteration is not
 /// done at the budget ([`StepBudget::first_iteration_deadline`]):
 /// without an iterate the step falls back, and one iteration that ends
-/// before the deadline is the better torque. Measured on 2026-12-21, 100 Hz
-/// mismatch + push 2 + noise (20 seeds, 2 threads) with a busy loop on one
-/// of the two cores, two runs each, alternating: 1499 and 1372 of 16000
-/// steps fell back (no usable iterate) with the budget alone, 71 and 46
-/// with this; final errors 2.0e-4 and 1.9e-4 m worst against 1.7e-4 m
-/// both; deadline misses 65 and 10 against 13 and 5, every one waiting for
-/// a core. With 0.9 (38 and 39 fallbacks in two such runs) a solve
-/// interrupted there took up to 10.4 ms without load (2 misses of the
-/// solver's own in the 100 Hz delay row): the interrupted iteration has
-/// to unwind, and a quarter of the period leaves room for that.
+/// before the deadline is the better torque. Why 0.75: on 100 Hz
+/// mismatch + push 2 + noise with a busy core, letting the first iteration
+/// finish turns most of the steps that would fall back into applied
+/// iterates, at the same final errors; an interrupted iteration needs time
+/// to unwind, and at 0.9 such a solve overran the 10 ms period. A quarter
+/// of the period leaves room for that.
 pub const FIRST_ITERATION_SHARE: f64 = 0.75;
 
 /// The largest constraint violation (dynamics residual, in the states'
@@ -94,19 +90,12 @@ pub const FIRST_ITERATION_SHARE: f64 = 0.75;
 /// approximate solution. Its torques keep to their bounds whatever the
 /// residual (interior-point iterates stay inside them); what the residual
 /// measures is how far its prediction is from a trajectory of the model.
-/// Measured at 100 Hz (1 s horizon, 16000 steps each): with 1e-2 instead of
-/// none, two late pushes left 346 steps unconverged instead of 728 and
-/// saturation 183 instead of 341, the final errors the same or smaller.
-/// 0.2 instead of 1e-2 (2026-12-20): at 20 Hz a push of 2 rad/s under a
-/// one-step delay on the nominal plant is caught (its solve needs about 110
-/// iterations; the 25-iteration iterates of the three steps after the push
-/// have residuals of 0.08–0.17, and tvlqr's fallback falls from there) and
-/// saturation falls back on 0 of 3200 steps instead of 4; every final
-/// error of the table in crates/wip-track/README.md is unchanged at 20 and
-/// 100 Hz. Before 1e-2, such a step applied the last converged solution
-/// with tvlqr's feedback while the next solve went on from the iterate: the
-/// plant and the warm start parted, and the next solve started 1.5–2 rad/s
-/// off its prediction.
+/// Applying the iterate keeps the plant and the next solve's warm start
+/// together (falling back while the solve goes on from the iterate parts
+/// them, and the next solve starts far from its prediction). Why 0.2: at
+/// 20 Hz a push of 2 rad/s under a one-step delay on the nominal plant is
+/// caught only by the 25-iteration iterates of the steps after the push,
+/// whose residuals are 0.08–0.17 (`tests/nmpc.rs`); 1e-2 lets that run fall.
 pub const APPROXIMATE_INFEASIBILITY: f64 = 0.2;
 
 /// How far (m) a budget-stopped solve's planned states may come inside an
@@ -115,20 +104,13 @@ pub const APPROXIMATE_INFEASIBILITY: f64 = 0.2;
 pub const APPROXIMATE_CLEARANCE_SHORTFALL: f64 = 1e-6;
 
 /// The default [`NmpcSettings::fine_horizon`] at the plant's rate (s).
-/// Measured on 2026-12-21 (the machine about 3× slower than on
-/// 2026-12-15), the paper's plan at 100 Hz (plant rate, 1 s horizon), one
-/// seed thread, default budget, the eight 100 Hz rows of the table in
-/// crates/wip-track/README.md: with the whole horizon fine (100 model
-/// steps) 13769–15945 of 16000 steps stopped at the budget, p99 3.6–6.4
-/// ms, 19 deadline misses; with 0.25 s fine (41 model steps) 186–667
-/// stopped, p99 3.2–3.7 ms, no miss, the worst final errors within 25 %
-/// but a push's on the nominal plant (2.6e-5 against 8.8e-7 m). 0.1 s
-/// (29 model steps) was little faster and less precise (mismatch, push 2
-/// and noise 3.2e-4 against 2.0e-4 m, the nominal push 1.6e-4 m); 0.5 s
-/// gave 1.1e-6 m on the nominal push. At 200 Hz (`substeps-plant-rate`)
-/// 2 s with 0.25 s fine (86 model steps) and 1 s all fine (200) both
-/// stopped at the 2 ms budget after one iteration on nearly every step
-/// (3.2e-5 and 1.0e-6 m): there IPOPT's own work per solve bounds a step.
+/// Why 0.25 s: at 100 Hz with a 1 s horizon it is 41 model steps instead of
+/// 100, so the solves converge within the default budget where the all-fine
+/// ones stop at it (the closed-loop table of docs/PERFORMANCE.md, `make
+/// bench`), at final errors within 25 % under disturbances; 0.1 s is
+/// little faster and less precise, and 0.5 s more precise on arrival
+/// (a nominal push) but slower. The coarse tail costs precision on arrival,
+/// which is why it is not the default at the plan's rate.
 pub const DEFAULT_FINE_HORIZON: f64 = 0.25;
 
 /// The default horizon (s), where it has at most
@@ -136,19 +118,11 @@ pub const DEFAULT_FINE_HORIZON: f64 = 0.25;
 pub const DEFAULT_HORIZON: f64 = 2.0;
 
 /// The most model steps of the default horizon: a solve's work grows with
-/// them and its budget with the control period. Measured on 2026-12-21 (a
-/// machine about 3× slower than on 2026-12-15), the paper's plan:
-/// - 200 Hz (`substeps-plant-rate`): 2 s = 400 steps took 3.6 ms median
-///   against the 2 ms budget, 27 deadline misses and 76 of 1600 steps
-///   fell back (on a slower moment all 1599 did, and the run was tvlqr's,
-///   1.6e-2 m off); 1 s = 200 steps 2.0 ms median, no miss, no fallback,
-///   1.0e-6 m; 0.5 s 4.6e-6 m.
-/// - 20 Hz on a plant of 10 substeps (10 model steps a period): 2 s = 400
-///   model steps budget-stopped 1450 of 3200 steps of mismatch + push 2 +
-///   noise (14.5 ms median), 1 s = 200 only 18 (8.0 ms), worst final error
-///   9.1e-4 m both; nominal 9.7e-7 and 9.0e-7 m.
-/// - 100 Hz: 2 s = 200 steps, as before (4 seeds of mismatch + push 2 +
-///   noise: the same errors as 1 s, p99 4.3 against 3.8 ms).
+/// them and its budget with the control period. Why 200: at 200 Hz
+/// (`substeps-plant-rate`) 2 s all fine is 400 steps, whose solves take
+/// longer than the 2 ms budget and fall back, while 200 steps fit; at 20 Hz
+/// on a plant of 10 substeps 1 s = 200 model steps ends at the same final
+/// errors as 2 s with far fewer budget-stopped steps; 100 Hz keeps 2 s.
 ///
 /// The steps are counted on the horizon's grid: with the coarse tail the
 /// plant's rate has by default ([`DEFAULT_FINE_HORIZON`]), 2 s fits at 100

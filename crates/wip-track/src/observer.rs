@@ -24,7 +24,7 @@
 //!
 //! With `adapt`, an iterated Kalman filter estimates `θ = (s_mb, s_b, d1, d2)`:
 //! factors on the plan's body mass and arm and the torque bias, from the same
-//! one-step prediction error, now predicted with the estimated robot
+//! one-step prediction error, predicted with the estimated robot
 //! (sensitivities to the factors by forward differences; measurement noise
 //! `σ² B_v B_vᵀ` from the assumed torque noise plus a small velocity floor;
 //! random walks on the bias, with the plain filter's bandwidth, and slowly on

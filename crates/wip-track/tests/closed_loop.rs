@@ -1,7 +1,7 @@
-//! Closed-loop targets of issue 5 on a dynamically consistent stand-in for a
-//! plan (the explicit model driven along a curve and back to rest, 160 steps
-//! of 0.05 s on MODEL.md's robot). The planner's task plan is checked the same
-//! way through `wip track` once plans exist.
+//! Closed-loop targets (nominal, push, noise, mismatch) on a dynamically
+//! consistent stand-in for a plan (the explicit model driven along a curve and
+//! back to rest, 160 steps of 0.05 s on MODEL.md's robot); the planner's task
+//! plan is checked the same way in `paper_plan.rs`.
 
 use std::sync::OnceLock;
 use wip_model::state::{ALPHA, THETA};
@@ -94,7 +94,7 @@ fn torque_noise_over_20_seeds_is_reproducible_and_never_falls() {
     assert_eq!(runs.metrics[7], a.metrics);
 }
 
-// Issue 13 item 2: seeds are bounded and streamed; the worst and the median
+// Seeds are bounded and streamed; the worst and the median
 // runs are kept in full, every other run only by its metrics.
 #[test]
 fn seed_runs_keep_the_worst_and_the_median_run_and_are_bounded() {
@@ -422,7 +422,7 @@ fn a_final_phase_with_integral_action_keeps_pushes_out_of_the_integrators() {
     );
 }
 
-// Issue 16: the seeds of one scenario in parallel give the serial result, bit for bit.
+// The seeds of one scenario in parallel give the serial result, bit for bit.
 #[test]
 fn seeds_in_parallel_give_the_serial_runs() {
     let sc = scenario(r#"{"torque_noise": 0.01, "sensor_noise": 0.001, "seed": 5}"#);

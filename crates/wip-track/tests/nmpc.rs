@@ -111,8 +111,8 @@ fn a_push_and_a_mismatch_are_rejected() {
 fn the_arrival_weights_bring_the_robot_onto_the_goal_at_the_plans_end() {
     // Torque noise leaves the robot centimetres off the goal at the plan's
     // end when only the tracking weights pull; the default arrival weights
-    // on the plan's final node pull it there. Measured on mismatch + push 2
-    // + noise, 20 seeds: 3.7e-2 → 5.7e-3 m worst (crates/wip-track/README.md).
+    // on the plan's final node pull it there (on mismatch + push 2 + noise,
+    // 20 seeds, to a worst of 5.7e-3 m from several centimetres).
     let worst = |arrival: &str| {
         let sc = scenario(&format!(
             r#"{{"controller": "nmpc", "plant_scale": {{"mb": 1.2, "b": 1.1}},

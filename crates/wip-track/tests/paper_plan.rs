@@ -1,4 +1,4 @@
-//! The targets on the paper's task plan (a fixture written by
+//! The closed-loop targets on the paper's task plan (a fixture written by
 //! `wip plan examples/paper-4-waypoints.json`, explicit model, h = 0.05 s,
 //! N = 160; its tilt reaches 0.30 rad and its wheel rates 43 rad/s).
 

@@ -1,7 +1,7 @@
-//! The go-beyond study of issue 5 on the paper's task plan: plant mb × 1.2,
+//! The mismatch + push + noise study on the paper's task plan: plant mb × 1.2,
 //! b × 1.1, a push on vα at 1 s, torque noise σ = 0.005 N m, 20 seeds. Each
 //! row is one design of `data/go_beyond_designs.json` (controller, weights,
-//! observer); the README's table comes from here:
+//! observer); crates/wip-track/README.md's table comes from here:
 //!
 //! ```text
 //! TABLE=1 cargo run --release -p wip-research --bin go_beyond      # markdown table

@@ -967,12 +967,11 @@ impl Horizon {
         if is_warm {
             // Every warm solve starts at the converged point's small barrier
             // parameter, a push or not. A larger one (0.1) for measurements
-            // more than 0.05 away from the prediction once saved iterations
-            // after a push, but under torque noise nearly every measurement
-            // is that far: at 100 Hz on mismatch + push 2 + noise it made a
-            // step 5.25 iterations on average instead of 2.24 (p99 7.3 ms
-            // instead of 3.6 ms, the same final error), and after the push
-            // itself it now takes 9 iterations against 7 without it.
+            // more than 0.05 away from the prediction would aim at pushes,
+            // but under torque noise nearly every measurement is that far:
+            // at 100 Hz on mismatch + push 2 + noise it takes more than
+            // twice the iterations a step at the same final error, and
+            // more after the push itself.
             options = options.warm_start(true).raw("mu_init", self.spec.mu_init);
         }
         // A wall-clock budget, when one is asked for, reads the budget's
