@@ -34,15 +34,14 @@ test: setup
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
 	$(CARGO) test --workspace --release
 
-## bench: criterion benchmarks and the solve-time table, saved under out/bench/
+## bench: every bench target of the workspace and the nmpc closed-loop table,
+## saved under out/bench/ and rendered into docs/PERFORMANCE.md (scripts/performance.py).
+## CRITERION_ARGS="--warm-up-time 0.5 --measurement-time 2" shortens criterion's runs.
+CRITERION_ARGS ?=
 bench: setup
-	mkdir -p $(OUT)/bench
-	$(CARGO) bench --workspace --exclude wip-plan
-	@echo; echo "== Criterion medians"; python3 scripts/bench-table.py $(OUT)
-	@echo; echo "== Solve-time table of the paper's task (median of 5 solves each)"
-	$(CARGO) bench -p wip-plan --bench solve_table
-	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
-	$(CARGO) bench -p wip-plan --bench linear_solvers
+	$(CARGO) build --release --bin wip
+	CRITERION_ARGS="$(CRITERION_ARGS)" python3 scripts/performance.py run $(OUT)
+	python3 scripts/performance.py render $(OUT)
 
 lint:
 	$(CARGO) fmt --all -- --check

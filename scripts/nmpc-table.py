@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
-"""The nmpc benchmark table of crates/wip-track/README.md: every target
+"""The nmpc closed-loop table of docs/PERFORMANCE.md: every target
 scenario tracked with nmpc at its default settings on the paper's plan
 (`crates/wip-track/tests/data/paper-plan.json`), with both linear solvers
-for the timing rows. Usage: scripts/nmpc-table.py [WIP_BINARY] [threads] [FILTER]
-(FILTER: only the rows whose label contains it, e.g. "100 Hz").
+for the timing rows. Usage:
+scripts/nmpc-table.py [--json PATH] [WIP_BINARY] [threads] [FILTER]
+(FILTER: only the rows whose label contains it, e.g. "100 Hz"; --json: the
+rows also as JSON, which `make bench` puts in docs/PERFORMANCE.md).
 NMPC_EXTRA='{"weights": {...}}' overrides nmpc settings in every row (to
 compare other settings against the defaults); NMPC_EXTRA='{"budget":
-{"period_share": 0.4}}' runs the rows in real time, as the README's table
-was measured (the default budget is iterations only: the same results on
-any machine).
+{"period_share": 0.4}}' runs the rows in real time
+(the default budget is iterations only: the same results on any machine).
 
 Seeds run on `threads` threads (default 1, so that the solve times are those
 of one core, as one controller on a robot; the results are the same with
@@ -16,9 +17,13 @@ more unless a real-time budget is given)."""
 import json, os, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "target/release/wip")
-THREADS = int(sys.argv[2]) if len(sys.argv) > 2 else 1
-FILTER = sys.argv[3] if len(sys.argv) > 3 else ""
+ARGS = sys.argv[1:]
+JSON_OUT = None
+if ARGS[:1] == ["--json"]:
+    JSON_OUT, ARGS = ARGS[1], ARGS[2:]
+BIN = ARGS[0] if len(ARGS) > 0 else os.path.join(ROOT, "target/release/wip")
+THREADS = int(ARGS[1]) if len(ARGS) > 1 else 1
+FILTER = ARGS[2] if len(ARGS) > 2 else ""
 EXTRA = json.loads(os.environ.get("NMPC_EXTRA", "{}"))
 PLAN = os.path.join(ROOT, "crates/wip-track/tests/data/paper-plan.json")
 SC = os.path.join(ROOT, "examples/scenarios")
@@ -57,6 +62,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix="nmpc-table-")
     print("| scenario | fell | final error worst (median) m | step solve median / p99 / max ms | CPU p99 ms | period ms | iterations median / max | deadline misses (waiting for a core) | fallback steps (of them stopped iterates applied) |")
     print("|---|---|---|---|---|---|---|---|---|")
+    rows = []
     for i, (label, sc, nmpc) in enumerate(ROWS):
         if FILTER not in label:
             continue
@@ -76,6 +82,7 @@ def main():
         r = subprocess.run([BIN, "track", PLAN, "--scenario", p, "-o", o, "-q"], capture_output=True, text=True)
         if r.returncode != 0:
             print(f"| {label} | error: {r.stderr.strip()[:200]} |")
+            rows.append({"label": label, "error": r.stderr.strip()[:200]})
             continue
         d = json.load(open(o))
         s = d.get("seeds") or {"n_fell": int(d["metrics"]["fell"]), "n": 1,
@@ -89,5 +96,22 @@ def main():
               f"{t['step_iterations']['median']} / {t['step_iterations']['max']} | "
               f"{t['deadline_misses']} ({t.get('deadline_misses_waiting', 0)}) | "
               f"{t['fallback_steps']} of {t['steps']} ({t.get('approximate_steps', 0)}) |", flush=True)
+        rows.append({
+            "label": label, "fell": s["n_fell"], "runs": s["n"],
+            "final_error_worst": s["worst"]["final_position_error"],
+            "final_error_median": s["median"]["final_position_error"],
+            "solve_median": ss["median"], "solve_p99": ss["p99"], "solve_max": ss["max"],
+            "cpu_p99": t["step_cpu_seconds"]["p99"] if "step_cpu_seconds" in t else None,
+            "period": t["control_period"],
+            "iterations_median": t["step_iterations"]["median"],
+            "iterations_max": t["step_iterations"]["max"],
+            "deadline_misses": t["deadline_misses"],
+            "deadline_misses_waiting": t.get("deadline_misses_waiting", 0),
+            "fallback_steps": t["fallback_steps"], "steps": t["steps"],
+            "approximate_steps": t.get("approximate_steps", 0),
+        })
+    if JSON_OUT:
+        with open(JSON_OUT, "w") as f:
+            json.dump(rows, f, indent=1)
 
 main()
