@@ -29,9 +29,9 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOC = os.path.join(ROOT, "docs", "PERFORMANCE.md")
 DATA = os.path.join(ROOT, "docs", "performance.json")
-# The bench binaries that write their own JSON (`out/bench/<name>.json`);
-# every other bench target is a criterion bench.
-OWN_JSON = {"solve_table", "linear_solvers", "batch"}
+# The bench targets (package, bench) that write their own JSON
+# (`out/bench/<bench>.json`); every other bench target is a criterion bench.
+OWN_JSON = {("wip-plan", "solve_table"), ("wip-plan", "linear_solvers"), ("wip", "batch")}
 ENV_SETTINGS = ["WIP_BENCH_RUNS", "WIP_BENCH_ONLY", "WIP_BENCH_MUMPS_MAX_N", "WIP_BENCH_SHIFT"]
 
 
@@ -113,7 +113,7 @@ def run(out):
     criterion_args = shlex.split(os.environ.get("CRITERION_ARGS", ""))
     data = {"machine": machine(), "criterion_args": " ".join(criterion_args), "tables": []}
     for package, bench in bench_targets():
-        own = bench in OWN_JSON
+        own = (package, bench) in OWN_JSON
         cmd = ["cargo", "bench", "-p", package, "--bench", bench]
         if not own and criterion_args:
             cmd += ["--"] + criterion_args
