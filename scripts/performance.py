@@ -21,6 +21,7 @@ import glob
 import json
 import os
 import platform
+import re
 import shlex
 import subprocess
 import sys
@@ -55,6 +56,11 @@ def machine():
             kib = int(next(l for l in f if l.startswith("MemTotal")).split()[1])
         info["memory_gib"] = round(kib / 2**20, 1)
     except (OSError, StopIteration, ValueError):
+        pass
+    try:
+        with open("/proc/loadavg") as f:
+            info["load_average"] = f.read().split()[0]
+    except OSError:
         pass
     info["kernel"] = platform.release()
     info["rustc"] = capture(["rustc", "--version"])
@@ -98,7 +104,13 @@ def criterion_since(target_dir, started):
         rows.append({"benchmark": name, "median_ns": median["point_estimate"],
                      "ci_low_ns": median["confidence_interval"]["lower_bound"],
                      "ci_high_ns": median["confidence_interval"]["upper_bound"]})
-    return sorted(rows, key=lambda r: r["benchmark"])
+    return sorted(rows, key=lambda r: natural_key(r["benchmark"]))
+
+
+def natural_key(name):
+    """Sorts "N=40" before "N=160": digit runs compare as numbers."""
+    return [(0, int(part), "") if part.isdigit() else (1, 0, part)
+            for part in re.split(r"(\d+)", name)]
 
 
 def env_prefix(names):
@@ -119,7 +131,7 @@ def run(out):
             cmd += ["--"] + criterion_args
         shown = (env_prefix(ENV_SETTINGS) if own else "") + " ".join(map(shlex.quote, cmd))
         print(f"\n== {shown}", flush=True)
-        started = time.time() - 1
+        started = time.time()
         subprocess.run(cmd, cwd=ROOT, check=True)
         if own:
             with open(os.path.join(ROOT, "out", "bench", f"{bench}.json")) as f:
@@ -161,9 +173,10 @@ def table(header, rows):
 
 
 def render_criterion(result):
+    rows = sorted(result, key=lambda r: natural_key(r["benchmark"]))
     return table(["benchmark", "median", "95 % interval of the median"],
                  [[r["benchmark"], duration(r["median_ns"]),
-                   f"{duration(r['ci_low_ns'])} – {duration(r['ci_high_ns'])}"] for r in result])
+                   f"{duration(r['ci_low_ns'])} – {duration(r['ci_high_ns'])}"] for r in rows])
 
 
 def render_solve_table(result):
@@ -180,7 +193,8 @@ def render_task(rows):
                   "ms in the rest"],
                  [[r["model"], r["linear_solver"], r["iterations"], f"{r['objective']:.10e}",
                    ms(r["median_seconds"]), ms(r["median_seconds"] / max(r["iterations"], 1), 2),
-                   r["factorizations"], r["solves"], ms(r["linear_solver_seconds"]),
+                   *((r["factorizations"], r["solves"]) if r["linear_solver"] == "builtin"
+                     else ("–", "–")), ms(r["linear_solver_seconds"]),
                    ms(r["rest_seconds"])] for r in rows])
 
 
@@ -291,7 +305,9 @@ def render(data):
         f"- Machine: {m['cpu']}, {cores}"
         + (f", {m['memory_gib']} GiB of memory" if "memory_gib" in m else "")
         + f"; Linux {m['kernel']}; {m['rustc']}; IPOPT {m['ipopt'] or 'unknown'}.",
-        f"- Commit measured: {m['commit']}.",
+        f"- Commit measured: {m['commit']}."
+        + (f" Load average when the run started: {m['load_average']} (other work shares the "
+           "machine)." if "load_average" in m else ""),
         "- Release build. Times are wall-clock on that machine as it was during the run: "
         "on a shared machine they move between runs, the counts (iterations, "
         "factorisations, falls, errors) do not.",
@@ -299,7 +315,16 @@ def render(data):
     if data["criterion_args"]:
         lines.append(f"- Criterion settings: `{data['criterion_args']}` (shorter than "
                      "criterion's defaults, so each estimate rests on fewer samples).")
-    criterion = [t for t in data["tables"] if t["kind"] == "criterion" and t["result"]]
+    # A benchmark belongs to the first command that reported it: an estimate
+    # written just before a command started may be collected again by it.
+    seen = set()
+    criterion = []
+    for t in data["tables"]:
+        if t["kind"] == "criterion":
+            rows = [r for r in t["result"] if r["benchmark"] not in seen]
+            seen.update(r["benchmark"] for r in rows)
+            if rows:
+                criterion.append(dict(t, result=rows))
     if criterion:
         lines += ["", "## Criterion benchmarks", ""]
         for t in criterion:
