@@ -86,7 +86,7 @@ pub struct ObserverSettings {
 }
 
 impl Default for ObserverSettings {
-    /// `T = 0.5 s`, `max_bias` half the plan's torque limit (see the crate README for the sweep).
+    /// `T = 0.5 s`, `max_bias` half the plan's torque limit (the time constants compared in the crate README's `tvlqr-dob` table).
     fn default() -> Self {
         ObserverSettings {
             time_constant: 0.5,

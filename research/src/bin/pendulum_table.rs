@@ -1,4 +1,4 @@
-//! The measured figures of the pendulum study (README, "Pendulum study", and
+//! The figures of the pendulum study (docs/RESULTS.md, "The pendulum study", and
 //! the table in `crates/wip-model/src/pendulum.rs`): energy and constraint
 //! errors of each method over h ∈ {1, 0.1, 0.01, 0.001}, long runs, the
 //! small-amplitude period and RK4's order.
