@@ -261,3 +261,13 @@ fn the_performance_page_is_rendered_from_its_data_not_edited_by_hand() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn the_readme_stays_short_and_reference_material_lives_in_docs() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let lines = readme.lines().count();
+    assert!(
+        lines <= 300,
+        "README.md has {lines} lines: move reference material to docs/"
+    );
+}
