@@ -14,7 +14,11 @@ DEB_PACKAGES := coinor-libipopt-dev libclang-dev g++ pkg-config chromium slurm-w
 VENV ?= .venv
 PY_REQUIREMENTS := crates/wip-py/requirements.txt
 # Build the extension into the venv (editable: python/wip is imported from the tree).
-MATURIN_DEVELOP = PATH="$(abspath $(VENV))/bin:$$PATH" VIRTUAL_ENV="$(abspath $(VENV))" $(VENV)/bin/maturin develop --release --quiet -m crates/wip-py/Cargo.toml
+# PyO3's build script reads the interpreter and the venv: the test build and
+# maturin see the same ones, so the extension reuses the test build's PyO3.
+PY_SIGNATURE = cpython-$(shell python3 -c 'import sys; print("%d.%d" % sys.version_info[:2])')-64bit
+PY_BUILD_ENV = PYO3_PYTHON="$(abspath $(VENV))/bin/python" VIRTUAL_ENV="$(abspath $(VENV))" PYO3_ENVIRONMENT_SIGNATURE="$(PY_SIGNATURE)"
+MATURIN_DEVELOP = PATH="$(abspath $(VENV))/bin:$$PATH" $(PY_BUILD_ENV) $(VENV)/bin/maturin develop --release --quiet -m crates/wip-py/Cargo.toml
 PYTEST = $(VENV)/bin/python -m pytest -p no:cacheprovider -q crates/wip-py/tests
 
 .PHONY: setup debian-packages venv python demo test bench lint fmt clean
@@ -57,7 +61,7 @@ test: setup
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
-	$(CARGO) test --workspace --release
+	$(PY_BUILD_ENV) $(CARGO) test --workspace --release
 	$(MATURIN_DEVELOP)
 	$(PYTEST)
 
