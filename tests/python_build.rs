@@ -6,11 +6,13 @@
 //! enables what the tests' dev-dependencies add; this test checks that the
 //! two feature sets still agree.
 
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::process::Command;
 
-/// `cargo tree ARGS` as `package version [path]` → its enabled features.
-fn features(args: &[&str]) -> BTreeMap<String, String> {
+/// `cargo tree ARGS` as (`package version [path]`, its enabled features)
+/// pairs: a package built for the host (a build script's dependency) and for
+/// the target may have two feature sets, and each is a compiled unit.
+fn features(args: &[&str]) -> BTreeSet<(String, String)> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -37,12 +39,23 @@ fn the_python_extension_reuses_the_test_builds_dependencies() {
     let extension = features(&["-p", "wip-py", "-e", "normal,build"]);
     let tests = features(&["--workspace", "-e", "normal,build,dev"]);
     assert!(extension.len() > 20, "{extension:?}");
+    // A unit of the extension's build that the test build compiles with
+    // other features only.
     let differing: Vec<String> = extension
         .iter()
+        .filter(|unit| !tests.contains(unit))
         .filter_map(|(package, enabled)| {
-            let in_tests = tests.get(package)?;
-            (in_tests != enabled)
-                .then(|| format!("{package}: extension [{enabled}], tests [{in_tests}]"))
+            let in_tests: Vec<&str> = tests
+                .iter()
+                .filter(|(p, _)| p == package)
+                .map(|(_, f)| f.as_str())
+                .collect();
+            (!in_tests.is_empty()).then(|| {
+                format!(
+                    "{package}: extension [{enabled}], tests [{}]",
+                    in_tests.join("] [")
+                )
+            })
         })
         .collect();
     assert!(
