@@ -21,6 +21,7 @@
 #![allow(non_snake_case)]
 #![allow(missing_docs)]
 #![allow(clippy::all)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
 include!(concat!(env!("OUT_DIR"), "/bindings.rs"));
 

@@ -88,7 +88,8 @@ unsafe fn input<'s>(ptr: *const Number, len: usize) -> &'s [f64] {
     if len == 0 || ptr.is_null() {
         &[]
     } else {
-        std::slice::from_raw_parts(ptr, len)
+        // SAFETY: the caller's promise: `ptr` is valid for `len` reads.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
     }
 }
 
@@ -100,7 +101,8 @@ unsafe fn output<'s, T>(ptr: *mut T, len: usize) -> &'s mut [T] {
     if len == 0 || ptr.is_null() {
         &mut []
     } else {
-        std::slice::from_raw_parts_mut(ptr, len)
+        // SAFETY: the caller's promise: `ptr` is valid for `len` writes, unaliased.
+        unsafe { std::slice::from_raw_parts_mut(ptr, len) }
     }
 }
 
@@ -145,9 +147,13 @@ impl<P: ConstrainedProblem> State<'_, P> {
 /// # Safety
 /// `user_data` must be the `State<P>` that [`crate::solve`] passed to `IpoptSolve`.
 unsafe fn state<'s, P>(user_data: UserDataPtr) -> &'s mut State<'s, P> {
-    &mut *(user_data as *mut State<'s, P>)
+    // SAFETY: the caller's promise: `user_data` points at a live `State<P>`.
+    unsafe { &mut *(user_data as *mut State<'s, P>) }
 }
 
+/// # Safety
+/// Called by IPOPT alone, with the user data [`crate::solve`] gave it and
+/// arrays of the lengths it was given.
 pub(crate) unsafe extern "C" fn eval_f<P: ConstrainedProblem>(
     _n: Index,
     x: *mut Number,
@@ -155,15 +161,20 @@ pub(crate) unsafe extern "C" fn eval_f<P: ConstrainedProblem>(
     obj_value: *mut Number,
     user_data: UserDataPtr,
 ) -> Bool {
-    let s = state::<P>(user_data);
-    let x = input(x, s.n);
-    let obj = output(obj_value, 1);
+    // SAFETY: IPOPT passes back the user data `solve` gave it: this solve's `State<P>`.
+    let s = unsafe { state::<P>(user_data) };
+    // SAFETY: IPOPT's arrays have the lengths `solve` gave it (n, m, the nonzeros).
+    let x = unsafe { input(x, s.n) };
+    let obj = unsafe { output(obj_value, 1) };
     s.evaluate("eval_f", |p| {
         returned(p.objective(x, new_x != 0, &mut obj[0]))?;
         first_non_finite(obj)
     })
 }
 
+/// # Safety
+/// Called by IPOPT alone, with the user data [`crate::solve`] gave it and
+/// arrays of the lengths it was given.
 pub(crate) unsafe extern "C" fn eval_grad_f<P: ConstrainedProblem>(
     _n: Index,
     x: *mut Number,
@@ -171,15 +182,20 @@ pub(crate) unsafe extern "C" fn eval_grad_f<P: ConstrainedProblem>(
     grad_f: *mut Number,
     user_data: UserDataPtr,
 ) -> Bool {
-    let s = state::<P>(user_data);
-    let x = input(x, s.n);
-    let grad = output(grad_f, s.n);
+    // SAFETY: IPOPT passes back the user data `solve` gave it: this solve's `State<P>`.
+    let s = unsafe { state::<P>(user_data) };
+    // SAFETY: IPOPT's arrays have the lengths `solve` gave it (n, m, the nonzeros).
+    let x = unsafe { input(x, s.n) };
+    let grad = unsafe { output(grad_f, s.n) };
     s.evaluate("eval_grad_f", |p| {
         returned(p.objective_grad(x, new_x != 0, grad))?;
         first_non_finite(grad)
     })
 }
 
+/// # Safety
+/// Called by IPOPT alone, with the user data [`crate::solve`] gave it and
+/// arrays of the lengths it was given.
 pub(crate) unsafe extern "C" fn eval_g<P: ConstrainedProblem>(
     _n: Index,
     x: *mut Number,
@@ -188,15 +204,20 @@ pub(crate) unsafe extern "C" fn eval_g<P: ConstrainedProblem>(
     g: *mut Number,
     user_data: UserDataPtr,
 ) -> Bool {
-    let s = state::<P>(user_data);
-    let x = input(x, s.n);
-    let g = output(g, s.m);
+    // SAFETY: IPOPT passes back the user data `solve` gave it: this solve's `State<P>`.
+    let s = unsafe { state::<P>(user_data) };
+    // SAFETY: IPOPT's arrays have the lengths `solve` gave it (n, m, the nonzeros).
+    let x = unsafe { input(x, s.n) };
+    let g = unsafe { output(g, s.m) };
     s.evaluate("eval_g", |p| {
         returned(p.constraint(x, new_x != 0, g))?;
         first_non_finite(g)
     })
 }
 
+/// # Safety
+/// Called by IPOPT alone, with the user data [`crate::solve`] gave it and
+/// arrays of the lengths it was given.
 pub(crate) unsafe extern "C" fn eval_jac_g<P: ConstrainedProblem>(
     _n: Index,
     x: *mut Number,
@@ -208,22 +229,27 @@ pub(crate) unsafe extern "C" fn eval_jac_g<P: ConstrainedProblem>(
     values: *mut Number,
     user_data: UserDataPtr,
 ) -> Bool {
-    let s = state::<P>(user_data);
+    // SAFETY: IPOPT passes back the user data `solve` gave it: this solve's `State<P>`.
+    let s = unsafe { state::<P>(user_data) };
     let nnz = s.jac_rows.len();
     if values.is_null() {
         // Structure: the copy validated before the solve.
-        output(i_row, nnz).copy_from_slice(&s.jac_rows);
-        output(j_col, nnz).copy_from_slice(&s.jac_cols);
+        // SAFETY: IPOPT's arrays have the lengths `solve` gave it (n, m, the nonzeros).
+        unsafe { output(i_row, nnz) }.copy_from_slice(&s.jac_rows);
+        unsafe { output(j_col, nnz) }.copy_from_slice(&s.jac_cols);
         return TRUE;
     }
-    let x = input(x, s.n);
-    let vals = output(values, nnz);
+    let x = unsafe { input(x, s.n) };
+    let vals = unsafe { output(values, nnz) };
     s.evaluate("eval_jac_g", |p| {
         returned(p.constraint_jacobian_values(x, new_x != 0, vals))?;
         first_non_finite(vals)
     })
 }
 
+/// # Safety
+/// Called by IPOPT alone, with the user data [`crate::solve`] gave it and
+/// arrays of the lengths it was given.
 pub(crate) unsafe extern "C" fn eval_h<P: ConstrainedProblem>(
     _n: Index,
     x: *mut Number,
@@ -238,26 +264,31 @@ pub(crate) unsafe extern "C" fn eval_h<P: ConstrainedProblem>(
     values: *mut Number,
     user_data: UserDataPtr,
 ) -> Bool {
-    let s = state::<P>(user_data);
+    // SAFETY: IPOPT passes back the user data `solve` gave it: this solve's `State<P>`.
+    let s = unsafe { state::<P>(user_data) };
     if !s.exact_hessian {
         // IPOPT approximates the Hessian; it has no business here.
         return FALSE;
     }
     let nnz = s.hess_rows.len();
     if values.is_null() {
-        output(i_row, nnz).copy_from_slice(&s.hess_rows);
-        output(j_col, nnz).copy_from_slice(&s.hess_cols);
+        // SAFETY: IPOPT's arrays have the lengths `solve` gave it (n, m, the nonzeros).
+        unsafe { output(i_row, nnz) }.copy_from_slice(&s.hess_rows);
+        unsafe { output(j_col, nnz) }.copy_from_slice(&s.hess_cols);
         return TRUE;
     }
-    let x = input(x, s.n);
-    let lambda = input(lambda, s.m);
-    let vals = output(values, nnz);
+    let x = unsafe { input(x, s.n) };
+    let lambda = unsafe { input(lambda, s.m) };
+    let vals = unsafe { output(values, nnz) };
     s.evaluate("eval_h", |p| {
         returned(p.hessian_values(x, new_x != 0, obj_factor, lambda, vals))?;
         first_non_finite(vals)
     })
 }
 
+/// # Safety
+/// Called by IPOPT alone, with the user data [`crate::solve`] gave it and
+/// arrays of the lengths it was given.
 #[allow(clippy::too_many_arguments)] // IPOPT's signature
 pub(crate) unsafe extern "C" fn intermediate<P: ConstrainedProblem>(
     alg_mod: Index,
@@ -273,7 +304,8 @@ pub(crate) unsafe extern "C" fn intermediate<P: ConstrainedProblem>(
     ls_trials: Index,
     user_data: UserDataPtr,
 ) -> Bool {
-    let s = state::<P>(user_data);
+    // SAFETY: IPOPT passes back the user data `solve` gave it: this solve's `State<P>`.
+    let s = unsafe { state::<P>(user_data) };
     let iter = usize::try_from(iter_count).unwrap_or(0);
     s.iterations = s.iterations.max(iter);
     if s.panic.is_some() {

@@ -101,6 +101,9 @@ fn object_containing(address: usize) -> Option<Object> {
         address: usize,
         found: Option<Object>,
     }
+    /// # Safety
+    /// Called by `dl_iterate_phdr` alone, with a valid `info` and the
+    /// `Search` given to it as `data`.
     unsafe extern "C" fn visit(
         info: *mut libc::dl_phdr_info,
         _size: libc::size_t,

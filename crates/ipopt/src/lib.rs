@@ -115,6 +115,8 @@
 //! assert_eq!(sol.iterations, iterations_seen);
 //! ```
 #![warn(missing_docs)]
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(clippy::missing_safety_doc)]
 
 mod callbacks;
 mod cpu_time;
