@@ -89,7 +89,7 @@ fn a_solve_writes_plan_and_csv_and_replay_reports_the_drift() {
     );
     // The one plan reader checks the format, the lengths and the grid.
     let p = wip_format::read_plan(&plan).unwrap();
-    assert_eq!(p.status, "solved");
+    assert_eq!(p.status, wip_format::Termination::Solved);
     assert!(p.converged && p.multipliers.is_some() && p.spec.is_some());
     let n = p.n_steps;
     assert!(p.versions.ipopt.starts_with("3."), "{}", p.versions.ipopt);

@@ -42,6 +42,8 @@ mod plan;
 mod read;
 mod track;
 
+pub use wip_ocp::Termination;
+
 pub use choices::{ControllerKind, HessianKind, InitKind, UnknownChoice};
 pub use error::{FormatError, UnequalSteps};
 pub use input::{read_text, MAX_INPUT_BYTES};
@@ -82,4 +84,19 @@ pub fn read_plan_any_steps(path: &std::path::Path) -> Result<Plan, FormatError> 
 /// Read a track result file.
 pub fn read_track(path: &std::path::Path) -> Result<Track, FormatError> {
     Track::from_file(path)
+}
+/// A solve's [`wip_ocp::Termination`] in the document's words: its
+/// `Display`, read back by its `FromStr` (which reads any words).
+pub(crate) mod status_words {
+    use serde::{Deserialize, Deserializer, Serializer};
+    use wip_ocp::Termination;
+
+    pub fn serialize<S: Serializer>(t: &Termination, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(t)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Termination, D::Error> {
+        let words = String::deserialize(d)?;
+        Ok(words.parse().unwrap_or_else(|never| match never {}))
+    }
 }

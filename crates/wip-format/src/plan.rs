@@ -244,8 +244,10 @@ fn nan() -> f64 {
 pub struct Plan<S = serde_json::Value> {
     /// Always [`PLAN_FORMAT`].
     pub format: String,
-    /// "solved", or IPOPT's status in words.
-    pub status: String,
+    /// How the solve ended; the document says it in words ("solved", "time
+    /// limit of 5 s reached", IPOPT's status described, ...).
+    #[serde(with = "crate::status_words")]
+    pub status: wip_ocp::Termination,
     /// True when IPOPT reported success.
     pub converged: bool,
     /// A plain-language diagnosis (empty when solved).
@@ -373,7 +375,7 @@ impl<S> Plan<S> {
         let n = controls.len();
         Plan {
             format: PLAN_FORMAT.into(),
-            status: status.into(),
+            status: status.parse().unwrap_or_else(|never| match never {}),
             converged: true,
             message: String::new(),
             objective: controls

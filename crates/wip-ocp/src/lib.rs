@@ -12,9 +12,11 @@ mod ip;
 mod lq;
 mod problem;
 mod riccati;
+mod termination;
 
 pub use flat::{FlatNlp, FlatOcp, StageMap, VarRole};
 pub use ip::{InteriorPoint, Iterate, Outcome, RealTime, Settings, Status};
 pub use lq::{LqProblem, LqSolution, LqStage, StageDims};
 pub use problem::{DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StageHessian, StageShape};
 pub use riccati::{KktError, Riccati, MAX_STAGE_SIZE};
+pub use termination::Termination;

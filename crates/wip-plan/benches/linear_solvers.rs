@@ -115,7 +115,7 @@ fn task_table(label: &str, spec: &Spec, runs: usize) -> serde_json::Value {
             );
             table.push(serde_json::json!({
                 "model": plan.model, "linear_solver": name(linear), "iterations": plan.iterations,
-                "objective": plan.objective, "median_seconds": t, "status": plan.status,
+                "objective": plan.objective, "median_seconds": t, "status": plan.status.to_string(),
                 "factorizations": stats.factorizations, "solves": stats.solves, "runs": runs,
                 "linear_solver_seconds": la, "rest_seconds": la.map(|la| t - la),
             }));
@@ -193,7 +193,7 @@ fn horizon_sweep(spec: &Spec, root: &Path, mumps_max_n: usize) -> serde_json::Va
                 "rest_seconds_per_iteration": rest, "seconds_per_factorization": per_factor,
                 "seconds_per_solve": per_solve, "factorizations": stats.factorizations,
                 "solves": stats.solves,
-                "analysis_seconds": stats.analysis_time.as_secs_f64(), "status": plan.status,
+                "analysis_seconds": stats.analysis_time.as_secs_f64(), "status": plan.status.to_string(),
             }));
         }
     }

@@ -79,6 +79,6 @@ fn row(
         "model": plan.model, "hessian": plan.hessian, "init": plan.init,
         "linear_solver": linear_name(linear),
         "iterations": plan.iterations, "median_seconds": t, "function_share": f,
-        "objective": plan.objective, "status": plan.status, "runs": runs,
+        "objective": plan.objective, "status": plan.status.to_string(), "runs": runs,
     })
 }

@@ -152,8 +152,8 @@ pub enum PlanError {
     /// first iteration: there is no iterate to save.
     #[error("{reason} after {seconds:.3} s, during the set-up before IPOPT's first iteration: no iterate to save")]
     Stopped {
-        /// `time limit of X s reached` or `interrupted`.
-        reason: String,
+        /// [`wip_ocp::Termination::TimeLimit`] or [`wip_ocp::Termination::Interrupted`].
+        reason: wip_ocp::Termination,
         /// Whether an interrupt (not the time limit) stopped it.
         interrupted: bool,
         /// Seconds since the solve was asked for.

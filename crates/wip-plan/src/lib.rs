@@ -41,6 +41,7 @@ mod segmented;
 mod solve;
 mod spec;
 mod stagewise;
+mod termination;
 mod transcription;
 mod verify;
 mod warm;
@@ -76,6 +77,8 @@ pub use spec::{
     RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use stagewise::{stage_map, StagewiseNlp};
+pub use termination::ipopt_termination;
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};
 pub use warnings::{SolverSource, SpecWarning};
+pub use wip_ocp::Termination;

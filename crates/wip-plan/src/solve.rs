@@ -13,6 +13,7 @@ use crate::warnings::SpecWarning;
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use std::path::Path;
 use wip_model::Model;
+use wip_ocp::Termination;
 
 /// Overrides of the spec's choices (from the command line).
 #[derive(Debug, Clone, Default)]
@@ -357,7 +358,7 @@ fn transcribe_from<S>(
     else {
         // Asked to stop (the flag cannot be cleared: say it was an interrupt if it was).
         return Err(stopped().err().unwrap_or(PlanError::Stopped {
-            reason: "interrupted".into(),
+            reason: Termination::Interrupted,
             interrupted: true,
             seconds: f64::NAN,
         }));
@@ -478,12 +479,7 @@ fn solve_impl<S>(
         let timed_out = limit.is_some_and(|l| started.elapsed() > l);
         if timed_out || interrupted {
             return Err(PlanError::Stopped {
-                reason: stop_reason(
-                    spec,
-                    timed_out,
-                    interrupted,
-                    &ipopt::SolveStatus::UserRequestedStop,
-                ),
+                reason: stop_reason(spec, timed_out, interrupted, Termination::CallbackStop),
                 interrupted: interrupted && !timed_out,
                 seconds: started.elapsed().as_secs_f64(),
             });
@@ -642,9 +638,16 @@ fn solve_impl<S>(
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
-            "solved".into()
+            crate::termination::ipopt_termination(solution.status)
+        } else if let (Some(p), false) = (&panic_message, timed_out || interrupted) {
+            Termination::SolverFailed(p.clone())
         } else {
-            stop_reason(&spec, timed_out, interrupted, &solution.status)
+            stop_reason(
+                &spec,
+                timed_out,
+                interrupted,
+                crate::termination::ipopt_termination(solution.status),
+            )
         },
         converged,
         message: String::new(),
@@ -726,22 +729,21 @@ fn invalid_option_message(options: &Options) -> String {
     )
 }
 
-/// Why an unconverged solve stopped, in words: the time limit, an interrupt, or IPOPT's status.
-fn stop_reason(
+/// Why a solve stopped: the time limit, an interrupt, or `status`.
+pub(crate) fn stop_reason(
     spec: &Spec,
     timed_out: bool,
     interrupted: bool,
-    status: &ipopt::SolveStatus,
-) -> String {
+    status: Termination,
+) -> Termination {
     if timed_out {
-        format!(
-            "time limit of {} s reached",
-            wip_format::num::given(spec.solver.time_limit.unwrap_or_default())
-        )
+        Termination::TimeLimit {
+            seconds: spec.solver.time_limit.unwrap_or_default(),
+        }
     } else if interrupted {
-        "interrupted".into()
+        Termination::Interrupted
     } else {
-        status_words(status)
+        status
     }
 }
 
@@ -789,11 +791,6 @@ fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
         .map(|(v, (l, u))| (l - v).max(v - u).max(0.0))
         .fold(0.0, f64::max);
     (residuals, max_dynamics_residual, max_bound_violation)
-}
-
-/// IPOPT's status in plain words.
-pub fn status_words(s: &ipopt::SolveStatus) -> String {
-    s.describe().to_string()
 }
 
 #[cfg(test)]

@@ -169,7 +169,10 @@ fn item8_the_time_limit_and_an_interrupt_cover_the_set_up() {
             interrupted: false,
             reason,
             ..
-        }) => assert!(reason.contains("time limit"), "{reason}"),
+        }) => assert!(
+            matches!(reason, wip_plan::Termination::TimeLimit { seconds } if seconds == 1e-6),
+            "{reason:?}"
+        ),
         other => panic!("expected a stop during the set-up, got {other:?}"),
     }
     assert!(started.elapsed().as_secs_f64() < 5.0);

@@ -34,11 +34,15 @@ fn a_time_limit_is_shown_as_given_neither_rounded_nor_in_300_digits() {
             let m = e.to_string();
             assert!(m.contains("5e-324 s") && m.len() < 200, "{m}")
         }
-        Ok(p) => assert!(
-            p.status.contains("5e-324 s") && p.status.len() < 100,
-            "{}",
-            p.status
-        ),
+        Ok(p) => {
+            assert_eq!(
+                p.status,
+                wip_plan::Termination::TimeLimit { seconds: 5e-324 }
+            );
+            // The document's words show the limit briefly.
+            let words = p.status.to_string();
+            assert!(words.contains("5e-324 s") && words.len() < 100, "{words}");
+        }
         Err(e) => panic!("{e}"),
     }
 }

@@ -61,7 +61,7 @@ fn both_models_solve_the_paper_task_to_tolerance() {
             "{} model: {} — {}",
             p.model, p.status, p.message
         );
-        assert_eq!(p.status, "solved");
+        assert_eq!(p.status, wip_plan::Termination::Solved);
         assert!(
             p.max_dynamics_residual < 1e-7,
             "{}: residual {}",

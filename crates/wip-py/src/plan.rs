@@ -145,7 +145,7 @@ pub trait PlanFields {
 
 /// The spec-independent fields of a plan document.
 pub struct PlanBase<'a> {
-    pub status: &'a str,
+    pub status: &'a wip_format::Termination,
     pub converged: bool,
     pub message: &'a str,
     pub objective: f64,

@@ -600,7 +600,7 @@ fn solve_table<S>(ctx: &Ctx<S>) -> String {
     let status = format!(
         "<span class=\"badge {}\">{}</span>",
         if solved { "ok" } else { "bad" },
-        esc(&plan.status)
+        esc(&plan.status.to_string())
     );
     // Sorted by name, as the page always listed them.
     let v = &plan.versions;
@@ -855,7 +855,7 @@ fn animation_data<S>(ctx: &Ctx<S>) -> (serde_json::Value, f64) {
 }
 
 fn status_text<S>(plan: &Plan<S>) -> String {
-    format!("status <b>{}</b>", esc(&plan.status))
+    format!("status <b>{}</b>", esc(&plan.status.to_string()))
 }
 
 /// A time for a label: one decimal, or more when needed.

@@ -12,8 +12,9 @@ pub const JOB_FORMAT: &str = "wip-batch-job/2";
 /// What a plan job's solve gave.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanFigures {
-    /// IPOPT's status.
-    pub status: String,
+    /// How the solve ended (in the plan document's words).
+    #[serde(with = "crate::status_words")]
+    pub status: wip_ocp::Termination,
     /// Iterations.
     pub iterations: usize,
     /// The objective.

@@ -332,8 +332,8 @@ pub type BudgetClock = Arc<dyn Fn() -> Instant + Send + Sync>;
 pub struct HorizonSolve {
     /// IPOPT converged (to `tol`, or to its acceptable level) within the budget.
     pub converged: bool,
-    /// How it ended, in words.
-    pub status: String,
+    /// How it ended.
+    pub status: wip_ocp::Termination,
     /// IPOPT's iterations.
     pub iterations: usize,
     /// Wall-clock time of the solve (s), IPOPT's set-up included.
@@ -845,7 +845,7 @@ impl Horizon {
         let cpu_started = ipopt::thread_cpu_seconds();
         let periods = self.n_torques();
         let n = self.model_steps();
-        let fail = |status: String, warm: bool| HorizonSolve {
+        let fail = |status: wip_ocp::Termination, warm: bool| HorizonSolve {
             converged: false,
             status,
             iterations: 0,
@@ -859,12 +859,12 @@ impl Horizon {
         };
         if states.len() != n + 1 || controls.len() != periods {
             return fail(
-                format!(
+                wip_ocp::Termination::InvalidStart(format!(
                     "the reference has {} states and {} torques, the horizon needs {} and {periods}",
                     states.len(),
                     controls.len(),
                     n + 1
-                ),
+                )),
                 false,
             );
         }
@@ -876,7 +876,9 @@ impl Horizon {
             .any(|v| !v.is_finite())
         {
             return fail(
-                "the measured state or the reference is not finite".into(),
+                wip_ocp::Termination::InvalidStart(
+                    "the measured state or the reference is not finite".into(),
+                ),
                 false,
             );
         }
@@ -1028,20 +1030,20 @@ impl Horizon {
             Err(e) => {
                 self.warm = warm.map(|p| self.shift(&p));
                 self.advance_to(self.grid.start_period + 1);
-                let mut f = fail(format!("the solver failed: {e}"), is_warm);
+                let mut f = fail(wip_ocp::Termination::SolverFailed(e.to_string()), is_warm);
                 (f.seconds, f.cpu_seconds) = (seconds, cpu_seconds);
                 return f;
             }
         };
         let converged = solution.status.is_success();
-        let status = if converged {
-            "solved".to_string()
-        } else if solution.status == ipopt::SolveStatus::UserRequestedStop
+        let status = if solution.status == ipopt::SolveStatus::UserRequestedStop
             && (budget_spent.get() || over())
         {
-            format!("time budget of {} s reached", limit.unwrap_or_default())
+            wip_ocp::Termination::TimeLimit {
+                seconds: limit.unwrap_or_default(),
+            }
         } else {
-            crate::solve::status_words(&solution.status)
+            crate::termination::ipopt_termination(solution.status)
         };
         let (st, co) = self.solution_parts(&solution.x);
         // A converged solve's constraint values are IPOPT's own at its
@@ -1597,7 +1599,12 @@ mod tests {
         );
         let bad = h.solve(&x0, &s[..3], &c, StepBudget::default());
         assert!(bad.infeasibility.is_infinite());
-        assert!(!bad.converged && bad.status.contains("reference"));
+        assert!(!bad.converged);
+        assert!(
+            matches!(&bad.status, wip_ocp::Termination::InvalidStart(_)),
+            "{:?}",
+            bad.status
+        );
         let mut nan = x0;
         nan[0] = f64::NAN;
         assert!(!h.solve(&nan, &s, &c, StepBudget::default()).converged);
@@ -1627,11 +1634,19 @@ mod tests {
         };
         let stopped = solve(None);
         assert_eq!(stopped.iterations, 0, "{stopped:?}");
-        assert!(stopped.status.contains("time budget"), "{}", stopped.status);
+        assert!(
+            matches!(stopped.status, wip_ocp::Termination::TimeLimit { seconds } if seconds == 1e-9),
+            "{}",
+            stopped.status
+        );
         let one = solve(Some(60.0));
         assert!(!one.converged);
         assert_eq!(one.iterations, 1, "{}", one.status);
-        assert!(one.status.contains("time budget"), "{}", one.status);
+        assert!(
+            matches!(one.status, wip_ocp::Termination::TimeLimit { .. }),
+            "{}",
+            one.status
+        );
         assert!(
             one.infeasibility.is_finite() && one.controls.len() == 40,
             "{one:?}"
@@ -1701,7 +1716,8 @@ mod tests {
         let (stopped, _) = solve_twice(Some(clock), Some(0.5));
         assert!(reads.load(Ordering::SeqCst) > 0);
         assert!(
-            !stopped.converged && stopped.status.contains("time budget"),
+            !stopped.converged
+                && matches!(stopped.status, wip_ocp::Termination::TimeLimit { seconds } if seconds == 0.5),
             "{}",
             stopped.status
         );
@@ -1911,11 +1927,12 @@ mod tests {
         // A reference of the periods' length, not the model steps', is refused.
         let (short, _) = rest(n);
         let bad = h.solve(&x0, &short, &c, StepBudget::default());
-        assert!(
-            !bad.converged && bad.status.contains("201"),
-            "{}",
-            bad.status
-        );
+        assert!(!bad.converged, "{bad:?}");
+        // The refusal counts the horizon's 201 states.
+        let wip_ocp::Termination::InvalidStart(why) = &bad.status else {
+            panic!("{:?}", bad.status)
+        };
+        assert!(why.contains("201"), "{why}");
     }
 
     #[test]

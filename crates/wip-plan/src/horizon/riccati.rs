@@ -110,24 +110,6 @@ fn invalid(why: String) -> Outcome {
     }
 }
 
-/// A Riccati outcome in the words of [`HorizonSolve::status`].
-fn words(status: &Status) -> String {
-    match status {
-        Status::Solved => "solved".into(),
-        Status::IterationLimit => "iteration budget reached".into(),
-        Status::StepTooSmall => "the line search found no acceptable step".into(),
-        Status::EvaluationFailed(e) => format!("an evaluation failed: {e:?}"),
-        Status::SingularDynamics { stage } => {
-            format!("the dynamics are singular at stage {stage}")
-        }
-        Status::DependentConstraints { stage } => {
-            format!("dependent equality rows at stage {stage}")
-        }
-        Status::Regularisation => "no regularisation gave the right inertia".into(),
-        Status::InvalidStart(why) => format!("the Riccati solver cannot start: {why}"),
-    }
-}
-
 impl Horizon {
     /// [`Horizon::solve_and_keep`]'s solve on the Riccati interior point,
     /// once the NLP holds the measurement, the reference and the initial
@@ -149,7 +131,7 @@ impl Horizon {
                     self.advance_to(self.grid.start_period + 1);
                     return HorizonSolve {
                         converged: false,
-                        status: words(&Status::InvalidStart(e)),
+                        status: wip_ocp::Termination::InvalidStart(e),
                         iterations: 0,
                         seconds: started.elapsed().as_secs_f64(),
                         cpu_seconds: ipopt::thread_cpu_seconds() - cpu_started,
@@ -202,7 +184,7 @@ impl Horizon {
         self.advance_to(self.grid.start_period + usize::from(shift || !usable));
         HorizonSolve {
             converged,
-            status: words(&outcome.status),
+            status: outcome.status.clone().into(),
             iterations: outcome.iterations,
             seconds: started.elapsed().as_secs_f64(),
             cpu_seconds: ipopt::thread_cpu_seconds() - cpu_started,
