@@ -92,6 +92,10 @@ pub struct Args {
     /// Linear solver of IPOPT's KKT systems (overrides the spec's solver.linear_solver).
     #[arg(long, value_enum)]
     linear_solver: Option<LinearSolverArg>,
+    /// The solver: `ipopt` or `riccati`, the Riccati interior point of
+    /// wip-ocp (overrides the spec's solver.backend; default ipopt).
+    #[arg(long, value_name = "ipopt|riccati")]
+    solver: Option<wip_plan::SolverBackend>,
     /// Overwrite an existing output even when the solve fails.
     #[arg(long)]
     force: bool,
@@ -121,6 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         print_level: Some(args.print_level),
         time_limit: args.time_limit,
         linear_solver: args.linear_solver.map(LinearSolverArg::kind),
+        backend: args.solver,
         interrupt: None,
         last_iterate: None,
         ipopt_log: None,

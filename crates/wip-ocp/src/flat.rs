@@ -651,6 +651,98 @@ impl<N: FlatNlp> FlatOcp<N> {
         }
     }
 
+    /// The flat NLP's multipliers of an iterate, in IPOPT's convention
+    /// (`∇f + Jᵀλ − z_l + z_u = 0`, `z ≥ 0`): `lambda` per flat row,
+    /// `z_lower`/`z_upper` per flat variable. Pinned variables (the initial
+    /// state among them) have none: their bound multipliers are zero.
+    pub fn flat_multipliers(
+        &self,
+        it: &Iterate,
+        lambda: &mut [f64],
+        z_lower: &mut [f64],
+        z_upper: &mut [f64],
+    ) {
+        for (r, place) in self.rows.iter().enumerate() {
+            lambda[r] = match *place {
+                RowPlace::Dynamics { stage, i } => it.dynamics[stage][i],
+                RowPlace::Equality { stage, i, .. } => it.equality[stage][i],
+                RowPlace::Inequality { stage, i } => it.inequality[stage][i],
+            };
+        }
+        for v in 0..self.vars.len() {
+            let (l, u) = match self.bound_slot(v) {
+                Some((k, w)) => (it.z_lower[k][w], it.z_upper[k][w]),
+                None => (0.0, 0.0),
+            };
+            z_lower[v] = l;
+            z_upper[v] = u;
+        }
+    }
+
+    /// [`FlatOcp::flat_multipliers`] the other way: an iterate's
+    /// multipliers from flat ones (those of the rows the OCP adds, parameter
+    /// copies and pinned variables, zero).
+    pub fn set_multipliers(
+        &self,
+        lambda: &[f64],
+        z_lower: &[f64],
+        z_upper: &[f64],
+        it: &mut Iterate,
+    ) {
+        for v in [
+            &mut it.dynamics,
+            &mut it.equality,
+            &mut it.inequality,
+            &mut it.z_lower,
+            &mut it.z_upper,
+        ] {
+            v.iter_mut().for_each(|x| x.fill(0.0));
+        }
+        for (r, place) in self.rows.iter().enumerate() {
+            match *place {
+                RowPlace::Dynamics { stage, i } => it.dynamics[stage][i] = lambda[r],
+                RowPlace::Equality { stage, i, .. } => it.equality[stage][i] = lambda[r],
+                RowPlace::Inequality { stage, i } => it.inequality[stage][i] = lambda[r],
+            }
+        }
+        for v in 0..self.vars.len() {
+            if let Some((k, w)) = self.bound_slot(v) {
+                it.z_lower[k][w] = z_lower[v];
+                it.z_upper[k][w] = z_upper[v];
+            }
+        }
+    }
+
+    /// Where flat variable `v`'s bounds live in the stages (none when pinned).
+    fn bound_slot(&self, v: usize) -> Option<(usize, usize)> {
+        if self.is_pinned(v) {
+            return None;
+        }
+        Some(match self.vars[v] {
+            VarRole::Stage { stage, index } => (stage, self.augmented(stage, index)),
+            VarRole::Parameter { first, .. } => {
+                let p = self.params.iter().position(|q| q.var == v).expect("listed");
+                (first, self.params[p].control)
+            }
+        })
+    }
+
+    /// Whether flat variable `v` is pinned (the initial state or an equality row).
+    fn is_pinned(&self, v: usize) -> bool {
+        match self.vars[v] {
+            VarRole::Stage { stage: 0, index } if self.is_state(0, index) => true,
+            VarRole::Stage { stage, index } => {
+                let w = self.augmented(stage, index);
+                self.pinned.iter().any(|p| (p.0, p.1) == (stage, w))
+            }
+            VarRole::Parameter { first, .. } => {
+                let p = self.params.iter().position(|q| q.var == v).expect("listed");
+                let w = self.params[p].control;
+                self.pinned.iter().any(|q| (q.0, q.1) == (first, w))
+            }
+        }
+    }
+
     /// The trajectory of a flat point (parameter copies included).
     pub fn unflatten(&self, z: &[f64], w: &mut [DVector<f64>]) {
         for (v, role) in self.vars.iter().enumerate() {

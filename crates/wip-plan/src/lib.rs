@@ -37,6 +37,7 @@ mod memory;
 mod plan;
 mod raw;
 mod reach;
+mod riccati_plan;
 mod segmented;
 mod solve;
 mod spec;
@@ -74,7 +75,7 @@ pub use spec::{
 pub use spec::{
     Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,
     NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
-    RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
+    RawTolerance, SolverBackend, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use stagewise::{stage_map, StagewiseNlp};
 pub use termination::ipopt_termination;

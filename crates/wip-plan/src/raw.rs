@@ -246,6 +246,9 @@ pub struct SolverSpec {
     /// `max_cpu_time` it also counts time spent waiting, e.g. in slow callbacks.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_limit: Option<f64>,
+    /// The solver of the problem (default `ipopt`).
+    #[serde(default, skip_serializing_if = "SolverBackend::is_default")]
+    pub backend: SolverBackend,
     /// The linear solver of IPOPT's KKT systems (default `builtin`).
     #[serde(default, skip_serializing_if = "LinearSolverKind::is_default")]
     pub linear_solver: LinearSolverKind,
@@ -260,6 +263,47 @@ pub struct SolverSpec {
     /// each within its range.
     #[serde(default, deserialize_with = "unique_options")]
     pub options: serde_json::Map<String, serde_json::Value>,
+}
+
+/// The solver of an optimal control problem, for plans (`solver.backend`,
+/// `wip plan --solver`) and for `nmpc`'s horizons (`nmpc.solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverBackend {
+    /// IPOPT with the spec's linear solver: the reference.
+    #[default]
+    Ipopt,
+    /// The Riccati interior point of `wip-ocp`: the Newton step by a
+    /// recursion over the stages. A horizon needs one model step per
+    /// control period (`substeps` 1): held torques couple the controls of
+    /// two stages.
+    Riccati,
+}
+
+impl SolverBackend {
+    fn is_default(&self) -> bool {
+        *self == SolverBackend::Ipopt
+    }
+
+    /// The name a spec and the command line use (`ipopt`, `riccati`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverBackend::Ipopt => "ipopt",
+            SolverBackend::Riccati => "riccati",
+        }
+    }
+}
+
+impl std::str::FromStr for SolverBackend {
+    type Err = String;
+
+    /// `ipopt` or `riccati` (the command line's `--solver`).
+    fn from_str(name: &str) -> Result<SolverBackend, String> {
+        [SolverBackend::Ipopt, SolverBackend::Riccati]
+            .into_iter()
+            .find(|b| b.name() == name)
+            .ok_or_else(|| format!("unknown solver `{name}`: expected `ipopt` or `riccati`"))
+    }
 }
 
 /// Which linear solver IPOPT uses for its KKT systems.
@@ -323,6 +367,7 @@ impl Default for SolverSpec {
             tol: default_tol(),
             max_iter: default_max_iter(),
             time_limit: None,
+            backend: SolverBackend::Ipopt,
             linear_solver: LinearSolverKind::Builtin,
             screen_obstacles: true,
             options: Default::default(),

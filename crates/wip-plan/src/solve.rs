@@ -30,6 +30,8 @@ pub struct PlanSettings {
     pub time_limit: Option<f64>,
     /// Linear solver of IPOPT's KKT systems.
     pub linear_solver: Option<LinearSolverKind>,
+    /// The solver (`--solver`; overrides the spec's `solver.backend`).
+    pub backend: Option<crate::SolverBackend>,
     /// Set from elsewhere (a Ctrl-C handler) to stop the solve. Checked at
     /// every iteration and, with the built-in linear solver, inside the
     /// factorisations too, so that a long horizon stops within milliseconds.
@@ -91,6 +93,9 @@ impl PlanSettings {
         }
         if let Some(t) = self.time_limit {
             spec.solver.time_limit = Some(t);
+        }
+        if let Some(b) = self.backend {
+            spec.solver.backend = b;
         }
         choose_linear_solver(spec, self.linear_solver);
     }
@@ -311,7 +316,7 @@ fn model_of(spec: &Spec) -> Result<Model, PlanError> {
 /// returned. With `screen`, the obstacle rows are those near the initial
 /// point within that margin ([`DistanceRows::near`]) and those with a
 /// multiplier in the warm start; else all of them.
-fn transcribe_from<S>(
+pub(crate) fn transcribe_from<S>(
     spec: &Spec,
     warm: Option<&wip_format::Plan<S>>,
     stopped: &dyn Fn() -> Result<(), PlanError>,
@@ -488,6 +493,12 @@ fn solve_impl<S>(
     };
     stopped_before_start(&spec)?;
     crate::memory::check_memory(&spec)?;
+    if spec.solver.backend == crate::SolverBackend::Riccati {
+        crate::riccati_plan::check_ipopt_only(&spec, settings).map_err(PlanError::Spec)?;
+        let nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), None)?;
+        stopped_before_start(&spec)?;
+        return crate::riccati_plan::solve(&spec, settings, nlp, progress, (started, limit));
+    }
     let screen =
         (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
     let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), screen)?;
@@ -776,7 +787,7 @@ fn solver_error(spec: &Spec, e: ipopt::SolveError) -> PlanError {
 
 /// The unscaled dynamics residuals at `z`, the largest (NaN if any is) and the
 /// largest violation of a variable bound.
-fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
+pub(crate) fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
     let residuals = nlp
         .raw_residuals(z)
         .unwrap_or_else(|_| vec![f64::NAN; nlp.n_dynamics_rows()]);

@@ -10,7 +10,7 @@ use crate::error::SpecError;
 use crate::raw::{bare_message, TRAILING};
 pub use crate::raw::{
     parse_raw, FreeTiming, HeadingWinding, LinearSolverKind, ObjectiveWeights, ParamsSource,
-    RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Timing,
+    RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverBackend, SolverSpec, Timing,
 };
 use std::path::Path;
 use wip_format::num::{given, grid_time, short};

@@ -506,6 +506,7 @@ pub fn plan(
         print_level: Some(0),
         time_limit,
         linear_solver: linear_solver.map(choices::linear_solver).transpose()?,
+        backend: None,
         interrupt: Some(interrupt.clone()),
         last_iterate: None,
         ipopt_log: None,

@@ -14,18 +14,9 @@ use crate::transcription::Transcription;
 use std::time::Instant;
 use wip_ocp::{FlatOcp, InteriorPoint, Iterate, Ocp, Outcome, Settings, Status};
 
-/// The solver of a horizon's solves (`"ipopt"` or `"riccati"` in documents).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum HorizonSolver {
-    /// IPOPT with the spec's linear solver, its session kept between solves.
-    #[default]
-    Ipopt,
-    /// The Riccati interior point of `wip-ocp`: the Newton step by a
-    /// recursion over the stages. Needs one model step per control period
-    /// (`substeps` 1): held torques couple the controls of two stages.
-    Riccati,
-}
+/// The solver of a horizon's solves (`"ipopt"` or `"riccati"` in
+/// documents): the planner's one choice of solver.
+pub type HorizonSolver = crate::SolverBackend;
 
 /// The stage-wise view of the horizon NLP and the solver's state.
 pub(super) struct Session {
