@@ -1,5 +1,6 @@
 //! The solve-time table of the paper's task: model × Hessian × initial guess ×
-//! linear solver (the built-in one and MUMPS), with iterations, the median wall time over repeated solves, the share of
+//! linear solver (the built-in one and MUMPS), and the Riccati backend
+//! (`solver.backend: riccati`, exact Hessian) in the same run, with iterations, the median wall time over repeated solves, the share of
 //! time in function evaluations, and the objective reached. Printed, and saved
 //! as JSON under `out/bench/solve_table.json`.
 //!
@@ -9,7 +10,7 @@
 mod common;
 
 use common::{env_usize, linear_name, median};
-use wip_plan::{Formulation, HessianKind, InitKind, LinearSolverKind, PlanSettings};
+use wip_plan::{Formulation, HessianKind, InitKind, LinearSolverKind, PlanSettings, SolverBackend};
 
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument is not used here.
@@ -32,9 +33,20 @@ fn main() {
                         linear_solver: Some(linear),
                         ..Default::default()
                     };
-                    rows.push(row(&spec, &settings, runs, linear));
+                    rows.push(row(&spec, &settings, runs, linear_name(linear)));
                 }
             }
+        }
+        // The Riccati backend takes no linear solver and the exact Hessian only.
+        for init in [InitKind::Interpolate, InitKind::Consistent] {
+            let settings = PlanSettings {
+                model: Some(model),
+                hessian: Some(HessianKind::Exact),
+                init: Some(init.clone()),
+                backend: Some(SolverBackend::Riccati),
+                ..Default::default()
+            };
+            rows.push(row(&spec, &settings, runs, "riccati"));
         }
     }
     common::save("solve_table", &rows.into());
@@ -45,7 +57,7 @@ fn row(
     spec: &wip_plan::Spec,
     settings: &PlanSettings,
     runs: usize,
-    linear: LinearSolverKind,
+    linear: &str,
 ) -> serde_json::Value {
     let mut times = Vec::new();
     let mut func = Vec::new();
@@ -68,7 +80,7 @@ fn row(
             .as_ref()
             .map(|i| i.to_string())
             .unwrap_or_default(),
-        linear_name(linear),
+        linear,
         plan.iterations,
         t,
         100.0 * f,
@@ -77,7 +89,8 @@ fn row(
     );
     serde_json::json!({
         "model": plan.model, "hessian": plan.hessian, "init": plan.init,
-        "linear_solver": linear_name(linear),
+        "linear_solver": linear,
+        "backend": settings.backend.unwrap_or_default().name(),
         "iterations": plan.iterations, "median_seconds": t, "function_share": f,
         "objective": plan.objective, "status": plan.status.to_string(), "runs": runs,
     })
