@@ -184,7 +184,9 @@ def render_solve_table(result):
     return table(["model", "Hessian", "init", "linear solver", "iterations", "median wall",
                   "in function evaluations", "objective", "status"],
                  [[r["model"], r["hessian"], r["init"], r["linear_solver"], r["iterations"],
-                   f"{r['median_seconds']:.3f} s", f"{100 * r['function_share']:.1f} %",
+                   f"{r['median_seconds']:.3f} s",
+                   # The Riccati backend does not time its function evaluations apart.
+                   "–" if r["function_share"] is None else f"{100 * r['function_share']:.1f} %",
                    f"{r['objective']:.8e}", r["status"]] for r in result])
 
 
