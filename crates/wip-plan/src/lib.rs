@@ -37,10 +37,12 @@ mod memory;
 mod plan;
 mod raw;
 mod reach;
+mod riccati_plan;
 mod segmented;
 mod solve;
 mod spec;
 mod stagewise;
+mod termination;
 mod transcription;
 mod verify;
 mod warm;
@@ -73,9 +75,11 @@ pub use spec::{
 pub use spec::{
     Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,
     NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
-    RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
+    RawTolerance, SolverBackend, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use stagewise::{stage_map, StagewiseNlp};
+pub use termination::ipopt_termination;
 pub use transcription::{EvalFailure, Transcription};
 pub use verify::{replay, Replay};
 pub use warnings::{SolverSource, SpecWarning};
+pub use wip_ocp::Termination;

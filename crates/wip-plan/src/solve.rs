@@ -13,6 +13,7 @@ use crate::warnings::SpecWarning;
 use ipopt::{HessianApproximation, IterationInfo, MuStrategy, Options};
 use std::path::Path;
 use wip_model::Model;
+use wip_ocp::Termination;
 
 /// Overrides of the spec's choices (from the command line).
 #[derive(Debug, Clone, Default)]
@@ -29,6 +30,8 @@ pub struct PlanSettings {
     pub time_limit: Option<f64>,
     /// Linear solver of IPOPT's KKT systems.
     pub linear_solver: Option<LinearSolverKind>,
+    /// The solver (`--solver`; overrides the spec's `solver.backend`).
+    pub backend: Option<crate::SolverBackend>,
     /// Set from elsewhere (a Ctrl-C handler) to stop the solve. Checked at
     /// every iteration and, with the built-in linear solver, inside the
     /// factorisations too, so that a long horizon stops within milliseconds.
@@ -90,6 +93,9 @@ impl PlanSettings {
         }
         if let Some(t) = self.time_limit {
             spec.solver.time_limit = Some(t);
+        }
+        if let Some(b) = self.backend {
+            spec.solver.backend = b;
         }
         choose_linear_solver(spec, self.linear_solver);
     }
@@ -308,7 +314,7 @@ fn model_of(spec: &Spec) -> Result<Model, PlanError> {
 /// returned. With `screen`, the obstacle rows are those near the initial
 /// point within that margin ([`DistanceRows::near`]) and those with a
 /// multiplier in the warm start; else all of them.
-fn transcribe_from<S>(
+pub(crate) fn transcribe_from<S>(
     spec: &Spec,
     warm: Option<&wip_format::Plan<S>>,
     stopped: &dyn Fn() -> Result<(), PlanError>,
@@ -355,7 +361,7 @@ fn transcribe_from<S>(
     else {
         // Asked to stop (the flag cannot be cleared: say it was an interrupt if it was).
         return Err(stopped().err().unwrap_or(PlanError::Stopped {
-            reason: "interrupted".into(),
+            reason: Termination::Interrupted,
             interrupted: true,
             seconds: f64::NAN,
         }));
@@ -475,12 +481,7 @@ fn solve_impl<S>(
         let timed_out = limit.is_some_and(|l| started.elapsed() > l);
         if timed_out || interrupted {
             return Err(PlanError::Stopped {
-                reason: stop_reason(
-                    spec,
-                    timed_out,
-                    interrupted,
-                    &ipopt::SolveStatus::UserRequestedStop,
-                ),
+                reason: stop_reason(spec, timed_out, interrupted, Termination::CallbackStop),
                 interrupted: interrupted && !timed_out,
                 seconds: started.elapsed().as_secs_f64(),
             });
@@ -489,6 +490,12 @@ fn solve_impl<S>(
     };
     stopped_before_start(&spec)?;
     crate::memory::check_memory(&spec)?;
+    if spec.solver.backend == crate::SolverBackend::Riccati {
+        crate::riccati_plan::check_ipopt_only(&spec, settings).map_err(PlanError::Spec)?;
+        let nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), None)?;
+        stopped_before_start(&spec)?;
+        return crate::riccati_plan::solve(&spec, settings, nlp, progress, (started, limit));
+    }
     let screen =
         (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
     let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), screen)?;
@@ -639,9 +646,16 @@ fn solve_impl<S>(
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
-            "solved".into()
+            crate::termination::ipopt_termination(solution.status)
+        } else if let (Some(p), false) = (&panic_message, timed_out || interrupted) {
+            Termination::SolverFailed(p.clone())
         } else {
-            stop_reason(&spec, timed_out, interrupted, &solution.status)
+            stop_reason(
+                &spec,
+                timed_out,
+                interrupted,
+                crate::termination::ipopt_termination(solution.status),
+            )
         },
         converged,
         message: String::new(),
@@ -723,22 +737,21 @@ fn invalid_option_message(options: &Options) -> String {
     )
 }
 
-/// Why an unconverged solve stopped, in words: the time limit, an interrupt, or IPOPT's status.
-fn stop_reason(
+/// Why a solve stopped: the time limit, an interrupt, or `status`.
+pub(crate) fn stop_reason(
     spec: &Spec,
     timed_out: bool,
     interrupted: bool,
-    status: &ipopt::SolveStatus,
-) -> String {
+    status: Termination,
+) -> Termination {
     if timed_out {
-        format!(
-            "time limit of {} s reached",
-            wip_format::num::given(spec.solver.time_limit.unwrap_or_default())
-        )
+        Termination::TimeLimit {
+            seconds: spec.solver.time_limit.unwrap_or_default(),
+        }
     } else if interrupted {
-        "interrupted".into()
+        Termination::Interrupted
     } else {
-        status_words(status)
+        status
     }
 }
 
@@ -771,7 +784,7 @@ fn solver_error(spec: &Spec, e: ipopt::SolveError) -> PlanError {
 
 /// The unscaled dynamics residuals at `z`, the largest (NaN if any is) and the
 /// largest violation of a variable bound.
-fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
+pub(crate) fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
     let residuals = nlp
         .raw_residuals(z)
         .unwrap_or_else(|_| vec![f64::NAN; nlp.n_dynamics_rows()]);
@@ -786,11 +799,6 @@ fn violations(nlp: &Transcription, z: &[f64]) -> (Vec<f64>, f64, f64) {
         .map(|(v, (l, u))| (l - v).max(v - u).max(0.0))
         .fold(0.0, f64::max);
     (residuals, max_dynamics_residual, max_bound_violation)
-}
-
-/// IPOPT's status in plain words.
-pub fn status_words(s: &ipopt::SolveStatus) -> String {
-    s.describe().to_string()
 }
 
 #[cfg(test)]

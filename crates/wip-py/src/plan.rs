@@ -145,7 +145,7 @@ pub trait PlanFields {
 
 /// The spec-independent fields of a plan document.
 pub struct PlanBase<'a> {
-    pub status: &'a str,
+    pub status: &'a wip_format::Termination,
     pub converged: bool,
     pub message: &'a str,
     pub objective: f64,
@@ -506,6 +506,7 @@ pub fn plan(
         print_level: Some(0),
         time_limit,
         linear_solver: linear_solver.map(choices::linear_solver).transpose()?,
+        backend: None,
         interrupt: Some(interrupt.clone()),
         last_iterate: None,
         ipopt_log: None,
