@@ -292,6 +292,13 @@ impl SpecBuilder {
         self
     }
 
+    /// Solve with both models and seed this one from the better plan
+    /// (`"solver": {"cross_model": true}`).
+    pub fn cross_model(mut self, cross: bool) -> Self {
+        self.raw.solver.cross_model = cross;
+        self
+    }
+
     /// One raw IPOPT option (`solver.options`; only those of
     /// [`crate::ALLOWED_OPTIONS`] pass [`SpecBuilder::build`]).
     pub fn ipopt_option(mut self, name: &str, value: impl Into<serde_json::Value>) -> Self {

@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 mod builder;
+mod cross;
 mod derivcheck;
 mod diagnose;
 mod distance;

@@ -255,6 +255,11 @@ pub struct SolverSpec {
     /// IPOPT all of them at once.
     #[serde(default = "yes", skip_serializing_if = "is_yes")]
     pub screen_obstacles: bool,
+    /// Solve with both models and, when the other model's plan is better
+    /// (converged where this one is not, or a lower objective), warm-start
+    /// this model from it (default `false`; `crate::cross`).
+    #[serde(default, skip_serializing_if = "is_no")]
+    pub cross_model: bool,
     /// Raw IPOPT options: name to string, integer or number. A name may be
     /// given once; only the options of [`crate::ALLOWED_OPTIONS`] are accepted,
     /// each within its range.
@@ -313,6 +318,9 @@ fn yes() -> bool {
 fn is_yes(b: &bool) -> bool {
     *b
 }
+fn is_no(b: &bool) -> bool {
+    !*b
+}
 fn default_max_iter() -> usize {
     500
 }
@@ -325,6 +333,7 @@ impl Default for SolverSpec {
             time_limit: None,
             linear_solver: LinearSolverKind::Builtin,
             screen_obstacles: true,
+            cross_model: false,
             options: Default::default(),
         }
     }

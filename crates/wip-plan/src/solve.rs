@@ -221,10 +221,11 @@ fn warm_from_plan<S>(
         v.resize(z.len(), 0.0);
         v
     };
+    // Each step's true length: the plan's segments may be timed apart.
+    let steps: Vec<f64> = (0..spec.n_steps).map(|k| plan.step_length(k)).collect();
     let mut lambda = crate::warm::convert_multipliers(
         model,
-        plan.h,
-        spec.n_steps,
+        &steps,
         &z[..layout.n_vars()],
         &m.dynamics,
         plan.model,
@@ -440,6 +441,14 @@ pub fn solve(
     settings: &PlanSettings,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Plan, PlanError> {
+    if spec.solver.cross_model
+        && !matches!(
+            settings.init.as_ref().unwrap_or(&spec.init),
+            InitKind::Plan(_)
+        )
+    {
+        return crate::cross::solve_cross_model(spec, settings, progress);
+    }
     solve_impl::<serde_json::Value>(spec, settings, None, progress)
 }
 

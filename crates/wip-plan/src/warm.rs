@@ -25,14 +25,20 @@ use wip_model::Model;
 type MomentumBlock = ([[f64; 3]; 3], [f64; 3]);
 
 /// `P` (rows: momentum rows 0..3, cols: vα', vφ1', vφ2') and `q` of every step, from
-/// the implicit formulation's Jacobian at `z`.
+/// the implicit formulation's Jacobian at `z`, each step `k` of length `steps[k]`
+/// (the plan's true steps: unequal when its segments were timed apart).
 fn momentum_blocks(
     model: &Model,
-    h: f64,
-    n: usize,
+    steps: &[f64],
     z: &[f64],
 ) -> Result<Vec<MomentumBlock>, wip_model::StepError> {
-    let batch = BatchDynamics::new(model.clone(), Formulation::Implicit, h, n);
+    let n = steps.len();
+    let h = steps.first().copied().unwrap_or(1.0);
+    let mut batch = BatchDynamics::new(model.clone(), Formulation::Implicit, h, n);
+    if steps.iter().any(|&s| s != h) {
+        let factors: Vec<f64> = steps.iter().map(|s| s / h).collect();
+        batch.set_step_factors(&factors)?;
+    }
     let (rows, cols) = batch.jacobian_structure();
     let mut vals = vec![0.0; rows.len()];
     batch.jacobian_values(z, &mut vals)?;
@@ -59,11 +65,11 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
 }
 
 /// Map the dynamics multipliers of a plan solved with `from` (as IPOPT saw them,
-/// i.e. for the scaled rows) to those of the `to` formulation at the same point `z`.
+/// i.e. for the scaled rows) to those of the `to` formulation at the same point `z`
+/// (states and controls only), whose step `k` lasts `steps[k]` seconds.
 pub fn convert_multipliers(
     model: &Model,
-    h: f64,
-    n: usize,
+    steps: &[f64],
     z: &[f64],
     lambda: &[f64],
     from: Formulation,
@@ -72,11 +78,12 @@ pub fn convert_multipliers(
     if from == to {
         return Ok(lambda.to_vec());
     }
+    let n = steps.len();
     let s_from = row_scales(from, model, n);
     let s_to = row_scales(to, model, n);
     // Multipliers of the unscaled rows.
     let mu: Vec<f64> = lambda.iter().zip(&s_from).map(|(l, s)| l * s).collect();
-    let blocks = momentum_blocks(model, h, n, z).map_err(|e| e.to_string())?;
+    let blocks = momentum_blocks(model, steps, z).map_err(|e| e.to_string())?;
     let mut out = mu.clone();
     let l = Layout::new(n);
     for (k, (p, q)) in blocks.iter().enumerate() {
