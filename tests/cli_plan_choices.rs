@@ -73,3 +73,49 @@ fn a_motion_of_the_wrong_shape_names_the_accepted_forms() {
     assert!(!stderr(&out).contains("untagged"), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--cross-model` turns the spec's `solver.cross_model` on: on the slow
+/// free-time task the explicit model's own solve stops at a higher optimum
+/// than the implicit model's, and with the flag the explicit plan is seeded
+/// by the implicit one and reaches its objective; the plan's spec echo and
+/// `init` say so.
+#[test]
+fn cross_model_on_the_command_line_seeds_the_explicit_model_from_the_implicit_plan() {
+    let dir = scratch("cross-model");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(example("free-time-slow.json")).unwrap())
+            .unwrap();
+    v["solver"]["cross_model"] = false.into();
+    let spec = dir.join("spec.json");
+    std::fs::write(&spec, v.to_string()).unwrap();
+    let solve = |model: &str, cross: bool| {
+        let plan = dir.join(format!("{model}-{cross}.json"));
+        let mut cmd = wip();
+        cmd.args(["plan", "-q", "--model", model, "-o"])
+            .arg(&plan)
+            .arg(&spec);
+        if cross {
+            cmd.arg("--cross-model");
+        }
+        let out = cmd.output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+        wip_format::read_plan(&plan).unwrap()
+    };
+    let implicit = solve("implicit", false);
+    let explicit = solve("explicit", false);
+    assert!(explicit.objective > implicit.objective * 1.05);
+    let seeded = solve("explicit", true);
+    assert_eq!(seeded.model, wip_format::Formulation::Explicit);
+    assert!(
+        (seeded.objective - implicit.objective).abs() <= 1e-6 * implicit.objective,
+        "{} against {}",
+        seeded.objective,
+        implicit.objective
+    );
+    assert_eq!(
+        seeded.init,
+        Some(wip_format::InitKind::Plan("(implicit model)".into()))
+    );
+    assert_eq!(seeded.spec.unwrap()["solver"]["cross_model"], true);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -92,6 +92,10 @@ pub struct Args {
     /// Linear solver of IPOPT's KKT systems (overrides the spec's solver.linear_solver).
     #[arg(long, value_enum)]
     linear_solver: Option<LinearSolverArg>,
+    /// Solve with both models and warm-start the spec's model from the
+    /// other's plan when that one is better (sets the spec's `solver.cross_model`).
+    #[arg(long)]
+    cross_model: bool,
     /// Overwrite an existing output even when the solve fails.
     #[arg(long)]
     force: bool,
@@ -104,6 +108,10 @@ pub struct Args {
 /// Run `wip plan`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut spec = Spec::from_file(&args.spec)?;
+    if args.cross_model {
+        spec.solver.cross_model = true;
+        spec.raw.solver.cross_model = true;
+    }
     let settings = PlanSettings {
         model: args.model.map(|m| match m {
             ModelArg::Explicit => Formulation::Explicit,
