@@ -33,6 +33,7 @@ DATA = os.path.join(ROOT, "docs", "performance.json")
 # The bench targets (package, bench) that write their own JSON
 # (`out/bench/<bench>.json`); every other bench target is a criterion bench.
 OWN_JSON = {("wip-plan", "solve_table"), ("wip-plan", "linear_solvers"), ("wip-plan", "cpu_clock"),
+            ("wip-plan", "free_time"),
             ("wip", "batch")}
 ENV_SETTINGS = ["WIP_BENCH_RUNS", "WIP_BENCH_ONLY", "WIP_BENCH_MUMPS_MAX_N", "WIP_BENCH_SHIFT"]
 
@@ -188,6 +189,14 @@ def render_solve_table(result):
                    f"{r['objective']:.8e}", r["status"]] for r in result])
 
 
+def render_free_time(result):
+    return table(["example", "model", "cross-model polish", "iterations", "objective",
+                  "above the lowest", "time scale", "status"],
+                 [[r["example"], r["model"], "on" if r["cross_model"] else "off",
+                   r["iterations"], f"{r['objective']:.8e}", f"{r['gap_percent']:.3f} %",
+                   f"{r['time_scale']:.5f}", r["status"]] for r in result])
+
+
 def render_task(rows):
     return table(["model", "linear solver", "iterations", "objective", "ms / solve",
                   "ms / iteration", "factorisations", "solves", "ms in the built-in solver",
@@ -287,6 +296,11 @@ SECTIONS = {
     "solve_table": ("Planning the paper's task: model × Hessian × initial guess × linear solver",
                     "`examples/paper-4-waypoints.json` (N = 160, h = 0.05 s), median wall time "
                     "of the solves.", render_solve_table),
+    "free_time": ("Free final time with either model",
+                  "The shipped free-time examples, each model on its own and with "
+                  "`\"solver\": {\"cross_model\": true}`; one solve a row (iterations and "
+                  "objectives do not move with the load), the gap to the lowest objective "
+                  "of the example's rows.", render_free_time),
     "linear_solvers": ("The built-in linear solver against MUMPS",
                        "IPOPT's KKT systems solved by `ipopt-kkt` or by MUMPS, in one run so "
                        "that the ratios compare like with like.", render_linear_solvers),

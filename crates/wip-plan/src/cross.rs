@@ -27,12 +27,19 @@ fn other(model: Formulation) -> Formulation {
     }
 }
 
-/// The better of two plans: converged before not, then the lower objective.
+/// How much lower (relative) the other plan's objective must be for it to
+/// seed: the two models' plans of one optimum agree to about 1e-9 relative
+/// (min-time.json: 5.68716801 both), and a seed that is not lower costs a
+/// solve for nothing.
+const LOWER_BY: f64 = 1e-6;
+
+/// The better of two plans: converged before not, then an objective lower by
+/// more than [`LOWER_BY`] (relative); `a` when they tie.
 fn better<'a>(a: &'a Plan, b: &'a Plan) -> &'a Plan {
     match (a.converged, b.converged) {
         (true, false) => a,
         (false, true) => b,
-        _ if b.objective < a.objective => b,
+        _ if b.objective < a.objective - LOWER_BY * a.objective.abs() => b,
         _ => a,
     }
 }

@@ -171,3 +171,20 @@ fn the_cross_model_polish_gives_both_models_the_better_of_their_optima() {
         }
     }
 }
+
+/// Where both models reach the same optimum (min-time.json: 5.68716801 each,
+/// equal to rounding) neither seeds the other: the polish keeps each model's
+/// own plan and its iterations.
+#[test]
+fn the_cross_model_polish_keeps_a_models_own_plan_when_the_other_is_no_better() {
+    let mut spec = example("min-time.json");
+    let own = MODELS.map(|m| cold(&spec, m));
+    assert!(relative(own[0].objective, own[1].objective) <= 1e-6);
+    spec.solver.cross_model = true;
+    for (model, own) in MODELS.into_iter().zip(&own) {
+        let plan = wip_plan::solve(&spec, &settings(model), None).unwrap();
+        assert_eq!(plan.init, own.init, "{model}");
+        assert_eq!(plan.iterations, own.iterations, "{model}");
+        assert_eq!(plan.objective.to_bits(), own.objective.to_bits(), "{model}");
+    }
+}
