@@ -132,7 +132,7 @@ fn section(text: &str, name: &str) -> std::ops::Range<usize> {
 #[test]
 fn the_documents_list_exactly_the_options_the_code_accepts() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    for (file, full) in [("docs/CONTRACTS.md", true), ("README.md", false)] {
+    for (file, full) in [("docs/CONTRACTS.md", true), ("docs/SPEC.md", false)] {
         let path = root.join(file);
         let text = std::fs::read_to_string(&path).unwrap();
         let want = wip_plan::options_table(full);
