@@ -92,6 +92,14 @@ pub enum TrackError {
         /// What is wrong with it.
         message: String,
     },
+    /// The NMPC horizon problem could not be built from the scenario's
+    /// `nmpc` settings (a setting's own error is a [`TrackError::Scenario`]).
+    #[error("scenario: nmpc: {source}")]
+    NmpcHorizon {
+        /// The planner's error.
+        #[source]
+        source: wip_plan::PlanError,
+    },
     /// A run of more plant steps than one run may hold (plan steps × substeps).
     #[error(
         "scenario: substeps: {plan_steps} plan steps × {substeps} substeps = {} plant steps, \

@@ -408,15 +408,44 @@ pub struct NmpcRunner<'a> {
     pub times: StepTimes,
 }
 
+/// A horizon that cannot be built: a setting's error names it, any other
+/// keeps the planner's error as its source.
+fn horizon_error(e: wip_plan::PlanError) -> TrackError {
+    match e {
+        wip_plan::PlanError::Spec(wip_plan::SpecError::Field { field, message, .. }) => {
+            field_err(format!("nmpc ({field})"), message)
+        }
+        source => TrackError::NmpcHorizon { source },
+    }
+}
+
+#[cfg(test)]
+mod horizon_error_tests {
+    use super::*;
+    use std::error::Error;
+
+    #[test]
+    fn a_planner_error_other_than_a_setting_is_kept_as_the_source() {
+        let e = horizon_error(wip_plan::PlanError::InitialGuess("no guess".into()));
+        assert!(matches!(
+            &e,
+            TrackError::NmpcHorizon {
+                source: wip_plan::PlanError::InitialGuess(m)
+            } if m == "no guess"
+        ));
+        assert!(e.source().is_some_and(|s| s.is::<wip_plan::PlanError>()));
+        let setting = wip_plan::SpecError::field("h", "must be > 0");
+        match horizon_error(wip_plan::PlanError::Spec(setting)) {
+            TrackError::Scenario { field, .. } => assert_eq!(field, "nmpc (h)"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
 impl<'a> NmpcRunner<'a> {
     /// A runner for one closed loop (the horizon NLP is built here).
     pub fn new(design: &'a NmpcDesign) -> Result<NmpcRunner<'a>, TrackError> {
-        let horizon = Horizon::new(design.horizon.clone()).map_err(|e| match e {
-            wip_plan::PlanError::Spec(wip_plan::SpecError::Field { field, message, .. }) => {
-                field_err(format!("nmpc ({field})"), message)
-            }
-            e => field_err("nmpc", e.to_string()),
-        })?;
+        let horizon = Horizon::new(design.horizon.clone()).map_err(horizon_error)?;
         let (nodes, torques) = (horizon.model_steps() + 1, horizon.n_torques());
         Ok(NmpcRunner {
             design,
