@@ -289,7 +289,7 @@ fn item10_text_after_the_json_value_is_refused() {
             .unwrap();
         assert_bad_input(
             &out,
-            &[&format!("scenario{i}.json"), "after the JSON object"],
+            &[&format!("scenario{i}.json"), "after the JSON value"],
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -445,3 +445,27 @@ fn every_command_names_every_output_it_wrote_and_nothing_with_q() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The pendulum's CSV spells its numbers by the workspace's one CSV rule
+/// (`wip_format::num::csv`, as plans and track results do): a position of
+/// 4e-5 m after one step of 3 ms is written in full, not as `4.4e-5`.
+#[test]
+fn pendulum_csv_numbers_follow_the_one_csv_rule() {
+    let dir = scratch("pendulum-csv");
+    let out = wip()
+        .args(["pendulum", "--method", "vi", "--h", "0.003", "--t", "0.03"])
+        .arg("--out")
+        .arg(dir.join("pend"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.join("pend/vi.csv")).unwrap();
+    let mut small = 0;
+    for field in csv.lines().skip(1).flat_map(|l| l.split(',')) {
+        let v: f64 = field.parse().unwrap();
+        assert_eq!(field, wip_format::num::csv(v), "{csv}");
+        small += usize::from((1e-5..1e-4).contains(&v.abs()));
+    }
+    assert!(small > 0, "no number between 1e-5 and 1e-4 to tell the rules apart:\n{csv}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,6 +3,7 @@
 //! sweep. The library holds the job system; this file parses the options,
 //! shows progress and turns outcomes into messages and exit codes.
 
+use super::EXIT_INTERRUPTED;
 use crate::io::{check_outputs, outln, write_atomic};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,8 +20,6 @@ use wip_plan::LinearSolverKind;
 pub const EXIT_JOB_FAILED: u8 = 1;
 /// Exit code of `--fail-on-fall` when a closed-loop run fell.
 pub const EXIT_FELL: u8 = 3;
-/// Exit code of a batch stopped by Ctrl-C (finished jobs are kept).
-pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Run the jobs of a manifest (JSON lines) on every core; resumable, shardable.
 #[derive(clap::Args)]
@@ -60,7 +59,7 @@ pub struct Args {
     #[arg(long)]
     retry_failed: bool,
     /// Linear solver of every solve (overrides the specs; part of each job's fingerprint).
-    #[arg(long, value_parser = linear_solver, value_name = "builtin|mumps")]
+    #[arg(long, value_parser = super::choice::<LinearSolverKind>())]
     linear_solver: Option<LinearSolverKind>,
     /// Exit with code 3 when a closed-loop run of any job fell (the jobs are recorded all the same).
     #[arg(long)]
@@ -71,16 +70,6 @@ pub struct Args {
     /// Run the job handed on the standard input and answer on the standard output (a worker process).
     #[arg(long, hide = true, conflicts_with_all = ["manifest", "sweep"])]
     worker: bool,
-}
-
-/// `--linear-solver`: the planner's own choice, by its spec name.
-fn linear_solver(s: &str) -> Result<LinearSolverKind, String> {
-    serde_json::from_value(serde_json::Value::String(s.into())).map_err(|_| {
-        format!(
-            "{s:?} is not a linear solver: one of {}",
-            wip_plan::LINEAR_SOLVER_NAMES.join(", ")
-        )
-    })
 }
 
 #[derive(clap::Subcommand)]

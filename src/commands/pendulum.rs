@@ -79,41 +79,7 @@ pub struct Args {
 
 /// Run `wip pendulum`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let methods: Vec<Method> = if args.method.eq_ignore_ascii_case("all") {
-        Method::ALL.to_vec()
-    } else {
-        vec![args.method.parse::<Method>()?]
-    };
-    if !(args.h.is_finite() && args.h > 0.0) {
-        anyhow::bail!(
-            "--h {} must be a positive finite time step in seconds",
-            args.h
-        );
-    }
-    if !(args.t.is_finite() && args.t > 0.0) {
-        anyhow::bail!(
-            "--t {} must be a positive finite duration in seconds",
-            args.t
-        );
-    }
-    if args.h > args.t {
-        // It ran one step past the duration and reported 0 steps.
-        anyhow::bail!(
-            "--h {} is longer than the duration --t {}: not one step fits",
-            short(args.h),
-            short(args.t)
-        );
-    }
-    if args.every == 0 {
-        anyhow::bail!("--every must be at least 1");
-    }
-    let params = PendulumParams {
-        m: args.m,
-        l: args.l,
-        g: args.g,
-        theta0: args.theta0,
-    };
-    params.validate()?;
+    let (methods, params) = checked_inputs(&args)?;
     let out = &args.out;
     // The folder's files can be written: checked before the runs.
     wip_format::output::check_folder("--out", out)?;
@@ -160,43 +126,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     print_table(&summaries)?;
 
     if args.sweep {
-        let mut sweep = Vec::new();
-        for &method in &methods {
-            // Log scale: the errors span 1e-14 J (VI) to 1e3 J (diverging runs).
-            let mut plot = LinePlot::new(
-                &format!(
-                    "{}: energy error over {} s for several h",
-                    method.label(),
-                    args.t
-                ),
-                "t [s]",
-                "|E - E_exact| [J]",
-            )
-            .log_y();
-            for h in SWEEP_H {
-                let r = simulate_strided(method, h, args.t, &params, 1)?;
-                let de: Vec<f64> = r
-                    .energy
-                    .iter()
-                    .map(|e| (e - r.summary.energy_reference).abs())
-                    .collect();
-                plot = plot.series(&format!("h = {h} s"), &r.t, &de);
-                // The main run is already in the report when h equals --h.
-                if args.report && h != args.h {
-                    report_runs.push(report_data(&r));
-                }
-                sweep.push(r.summary);
-            }
-            write_svg(
-                &mut outputs,
-                &out.join(format!("sweep_{}.svg", method.name())),
-                &plot,
-            )?;
-        }
-        let json = serde_json::to_string_pretty(&sweep)?;
-        outputs.stage_owned(&out.join("sweep.json"), format!("{json}\n").as_bytes())?;
-        outln!("\nstep-size sweep over {} s:", args.t)?;
-        print_table(&sweep.iter().collect::<Vec<_>>())?;
+        write_sweep(&args, &methods, &params, &mut outputs, &mut report_runs)?;
     }
     if args.report {
         let html = wip_report::pendulum_report(&report_runs);
@@ -204,6 +134,96 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     crate::io::commit(outputs, false)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The methods and the pendulum of the command line, checked.
+fn checked_inputs(args: &Args) -> anyhow::Result<(Vec<Method>, PendulumParams)> {
+    let methods: Vec<Method> = if args.method.eq_ignore_ascii_case("all") {
+        Method::ALL.to_vec()
+    } else {
+        vec![args.method.parse::<Method>()?]
+    };
+    if !(args.h.is_finite() && args.h > 0.0) {
+        anyhow::bail!(
+            "--h {} must be a positive finite time step in seconds",
+            args.h
+        );
+    }
+    if !(args.t.is_finite() && args.t > 0.0) {
+        anyhow::bail!(
+            "--t {} must be a positive finite duration in seconds",
+            args.t
+        );
+    }
+    if args.h > args.t {
+        // It ran one step past the duration and reported 0 steps.
+        anyhow::bail!(
+            "--h {} is longer than the duration --t {}: not one step fits",
+            short(args.h),
+            short(args.t)
+        );
+    }
+    if args.every == 0 {
+        anyhow::bail!("--every must be at least 1");
+    }
+    let params = PendulumParams {
+        m: args.m,
+        l: args.l,
+        g: args.g,
+        theta0: args.theta0,
+    };
+    params.validate()?;
+    Ok((methods, params))
+}
+
+/// The step-size sweep (figs. 6–7): a plot of each method's energy error
+/// for every h of [`SWEEP_H`], `sweep.json`, and its table.
+fn write_sweep(
+    args: &Args,
+    methods: &[Method],
+    params: &PendulumParams,
+    outputs: &mut Outputs,
+    report_runs: &mut Vec<PendulumRunData>,
+) -> anyhow::Result<()> {
+    let out = &args.out;
+    let mut sweep = Vec::new();
+    for &method in methods {
+        // Log scale: the errors span 1e-14 J (VI) to 1e3 J (diverging runs).
+        let mut plot = LinePlot::new(
+            &format!(
+                "{}: energy error over {} s for several h",
+                method.label(),
+                args.t
+            ),
+            "t [s]",
+            "|E - E_exact| [J]",
+        )
+        .log_y();
+        for h in SWEEP_H {
+            let r = simulate_strided(method, h, args.t, params, 1)?;
+            let de: Vec<f64> = r
+                .energy
+                .iter()
+                .map(|e| (e - r.summary.energy_reference).abs())
+                .collect();
+            plot = plot.series(&format!("h = {h} s"), &r.t, &de);
+            // The main run is already in the report when h equals --h.
+            if args.report && h != args.h {
+                report_runs.push(report_data(&r));
+            }
+            sweep.push(r.summary);
+        }
+        write_svg(
+            outputs,
+            &out.join(format!("sweep_{}.svg", method.name())),
+            &plot,
+        )?;
+    }
+    let json = serde_json::to_string_pretty(&sweep)?;
+    outputs.stage_owned(&out.join("sweep.json"), format!("{json}\n").as_bytes())?;
+    outln!("\nstep-size sweep over {} s:", args.t)?;
+    print_table(&sweep.iter().collect::<Vec<_>>())?;
+    Ok(())
 }
 
 /// The run as the report crate's plain data.
@@ -235,11 +255,11 @@ fn write_run_files(outputs: &mut Outputs, out: &Path, run: &PendulumRun) -> anyh
         writeln!(
             csv,
             "{},{},{},{},{}",
-            csv_num(run.t[k]),
-            csv_num(run.q[k][0]),
-            csv_num(run.q[k][1]),
-            csv_num(run.energy[k]),
-            csv_num(run.constraint_error[k])
+            wip_format::num::csv(run.t[k]),
+            wip_format::num::csv(run.q[k][0]),
+            wip_format::num::csv(run.q[k][1]),
+            wip_format::num::csv(run.energy[k]),
+            wip_format::num::csv(run.constraint_error[k])
         )?;
     }
     outputs.stage_owned(&out.join(format!("{name}.csv")), csv.as_bytes())?;
@@ -296,16 +316,6 @@ fn write_comparison(outputs: &mut Outputs, out: &Path, runs: &[PendulumRun]) -> 
     write_svg(outputs, &out.join("energy_error.svg"), &energy)?;
     write_svg(outputs, &out.join("constraint_error.svg"), &constraint)?;
     Ok(())
-}
-
-/// Shortest text that reads back to the same f64; scientific notation outside
-/// [1e-4, 1e15) so that e.g. 4.8e-7 is not spelled with six leading zeros.
-fn csv_num(v: f64) -> String {
-    if v == 0.0 || (1e-4..1e15).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
 }
 
 fn write_svg(outputs: &mut Outputs, path: &Path, plot: &LinePlot) -> anyhow::Result<()> {

@@ -1,8 +1,8 @@
 //! `wip plan`: solve the optimal control problem of a spec and write the plan.
 
+use super::{choice, EXIT_INTERRUPTED};
 use crate::io::{check_outputs, outln, write_atomic, Outputs};
 use anyhow::Context;
-use clap::ValueEnum;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -11,39 +11,6 @@ use wip_plan::{Formulation, HessianKind, InitKind, LinearSolverKind, PlanSetting
 
 /// Exit code of a solve that ran but did not converge.
 pub const EXIT_NOT_CONVERGED: u8 = 1;
-/// Exit code of a solve stopped by Ctrl-C.
-pub const EXIT_INTERRUPTED: u8 = 130;
-
-#[derive(Clone, Copy, ValueEnum)]
-enum ModelArg {
-    Explicit,
-    Implicit,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum HessianArg {
-    Exact,
-    Lbfgs,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub(crate) enum LinearSolverArg {
-    /// The built-in KKT solver (fast, thread-safe, interruptible).
-    Builtin,
-    /// Debian's MUMPS (serialised; its analysis cannot be interrupted by
-    /// --time-limit or Ctrl-C).
-    Mumps,
-}
-
-impl LinearSolverArg {
-    /// The planner's choice.
-    pub(crate) fn kind(self) -> LinearSolverKind {
-        match self {
-            LinearSolverArg::Builtin => LinearSolverKind::Builtin,
-            LinearSolverArg::Mumps => LinearSolverKind::Mumps,
-        }
-    }
-}
 
 /// Plan an optimal motion through the waypoints of a JSON spec.
 #[derive(clap::Args)]
@@ -65,11 +32,11 @@ pub struct Args {
     #[arg(long)]
     csv: Option<PathBuf>,
     /// Model of the dynamics constraints (overrides the spec).
-    #[arg(long, value_enum)]
-    model: Option<ModelArg>,
+    #[arg(long, value_parser = choice::<Formulation>())]
+    model: Option<Formulation>,
     /// Second derivatives (overrides the spec).
-    #[arg(long, value_enum)]
-    hessian: Option<HessianArg>,
+    #[arg(long, value_parser = choice::<HessianKind>())]
+    hessian: Option<HessianKind>,
     /// Initial guess: `interpolate`, `consistent`, or the path of a plan to warm-start from.
     #[arg(long)]
     init: Option<String>,
@@ -89,9 +56,11 @@ pub struct Args {
     /// are not interrupted. Ctrl-C stops like the limit; a second Ctrl-C exits at once.
     #[arg(long)]
     time_limit: Option<f64>,
-    /// Linear solver of IPOPT's KKT systems (overrides the spec's solver.linear_solver).
-    #[arg(long, value_enum)]
-    linear_solver: Option<LinearSolverArg>,
+    /// Linear solver of IPOPT's KKT systems (overrides the spec's solver.linear_solver):
+    /// builtin, the built-in KKT solver (fast, thread-safe, interruptible), or mumps,
+    /// Debian's MUMPS (serialised; its analysis cannot be interrupted by --time-limit or Ctrl-C).
+    #[arg(long, value_parser = choice::<LinearSolverKind>())]
+    linear_solver: Option<LinearSolverKind>,
     /// Overwrite an existing output even when the solve fails.
     #[arg(long)]
     force: bool,
@@ -104,83 +73,19 @@ pub struct Args {
 /// Run `wip plan`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut spec = Spec::from_file(&args.spec)?;
-    let settings = PlanSettings {
-        model: args.model.map(|m| match m {
-            ModelArg::Explicit => Formulation::Explicit,
-            ModelArg::Implicit => Formulation::Implicit,
-        }),
-        hessian: args.hessian.map(|h| match h {
-            HessianArg::Exact => HessianKind::Exact,
-            HessianArg::Lbfgs => HessianKind::Lbfgs,
-        }),
-        init: args.init.as_deref().map(|s| match s {
-            "interpolate" => InitKind::Interpolate,
-            "consistent" => InitKind::Consistent,
-            path => InitKind::Plan(PathBuf::from(path)),
-        }),
-        print_level: Some(args.print_level),
-        time_limit: args.time_limit,
-        linear_solver: args.linear_solver.map(LinearSolverArg::kind),
-        interrupt: None,
-        last_iterate: None,
-        ipopt_log: None,
-    };
-    if let Some(t) = args.time_limit {
-        wip_plan::check_time_limit(t).map_err(|m| anyhow::anyhow!("--time-limit {m}"))?;
-    }
-
+    let settings = settings_of(&args)?;
     if args.check_derivatives {
         return check_derivatives(&mut spec, &settings);
     }
-
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| default_output(&args.spec));
     // The command line's linear solver wins over the spec's (one rule, said when they disagree).
     let mut warnings = spec.warnings.clone();
     warnings.extend(wip_plan::choose_linear_solver(
         &mut spec,
         settings.linear_solver,
     ));
-    // Every output is checked before the solve, against the inputs too.
     settings.apply(&mut spec);
-    let params_file = match &spec.raw.params {
-        Some(wip_plan::ParamsSource::Path(p)) => {
-            Some(args.spec.parent().unwrap_or(Path::new("")).join(p))
-        }
-        _ => None,
-    };
-    let mut inputs: Vec<(&str, &Path)> = vec![("the spec", &args.spec)];
-    if let InitKind::Plan(p) = &spec.init {
-        inputs.push(("the warm-start plan", p));
-    }
-    if let Some(p) = &params_file {
-        inputs.push(("the robot's parameters file", p));
-    }
-    let outs = PlanOutputs::new(&args, output.clone());
-    outs.check(&inputs)?;
-    // Before any thread or buffer of the solve: a plan that cannot fit is refused with the figures.
-    wip_plan::check_memory(&spec).with_context(|| args.spec.display().to_string())?;
-    // IPOPT opens its log by name: a name inside a private folder, which no
-    // one else can replace; the log is then staged like the other outputs.
-    let log_dir = match &args.ipopt_log {
-        Some(log) => Some(
-            wip_format::output::private_folder()
-                .with_context(|| format!("--ipopt-log {}: cannot be written", log.display()))?,
-        ),
-        None => None,
-    };
-    if !args.quiet && !spec.params_defaulted.is_empty() && spec.params_defaulted.len() < 11 {
-        eprintln!(
-            "note: params: {} not given, the default robot's values are used (docs/MODEL.md)",
-            spec.params_defaulted.join(", ")
-        );
-    }
-    // Not progress: said even with --quiet.
-    for w in &warnings {
-        eprintln!("warning: {w}");
-    }
+    let (outs, log_dir) = checked_outputs(&args, &spec)?;
+    say_notes(&args, &spec, &warnings);
     let interrupted = Arc::new(AtomicBool::new(false));
     let last_iterate = wip_plan::LastIterate::new();
     on_ctrl_c(&interrupted, &last_iterate, &spec, outs.targets(true).plan);
@@ -190,48 +95,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ipopt_log: log_dir.as_ref().map(|d| d.path().join(IPOPT_LOG)),
         ..settings
     };
-    let bar = crate::progress::spinner(args.quiet, "solving");
-    let mut progress = |info: &ipopt::IterationInfo| {
-        bar.set_message(format!(
-            "iter {:>3}  objective {:.6e}  inf_pr {:.1e}  inf_du {:.1e}{}",
-            info.iter,
-            info.objective,
-            info.inf_pr,
-            info.inf_du,
-            if info.restoration {
-                "  (restoration)"
-            } else {
-                ""
-            }
-        ));
-        bar.tick();
-        !interrupted.load(Ordering::SeqCst)
-    };
-    let plan = match wip_plan::solve(&spec, &settings, Some(&mut progress)) {
+    let plan = match solve_with_progress(&args, &spec, &settings, &interrupted)? {
         Ok(plan) => plan,
-        // Stopped during the set-up: no iterate exists, nothing is written.
-        Err(e @ wip_plan::PlanError::Stopped { interrupted, .. }) => {
-            bar.finish_and_clear();
-            eprintln!("{}: {e}", args.spec.display());
-            return Ok(ExitCode::from(if interrupted {
-                EXIT_INTERRUPTED
-            } else {
-                EXIT_NOT_CONVERGED
-            }));
-        }
-        // A spec field only IPOPT could judge (an option's value), or a plan
-        // too large for the memory: named with its file, as the spec's other errors.
-        Err(
-            e @ (wip_plan::PlanError::Spec(_)
-            | wip_plan::PlanError::NotEnoughMemory { .. }
-            | wip_plan::PlanError::OutOfMemory { .. }),
-        ) => {
-            bar.finish_and_clear();
-            anyhow::bail!("{}: {e}", args.spec.display())
-        }
-        Err(e) => return Err(e.into()),
+        Err(code) => return Ok(code),
     };
-    bar.finish_and_clear();
     let was_interrupted = interrupted.load(Ordering::SeqCst);
 
     let targets = outs.targets(!plan.converged);
@@ -252,6 +119,115 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(EXIT_NOT_CONVERGED)
     })
+}
+
+/// The command line's settings of the solve, checked.
+fn settings_of(args: &Args) -> anyhow::Result<PlanSettings> {
+    if let Some(t) = args.time_limit {
+        wip_plan::check_time_limit(t).map_err(|m| anyhow::anyhow!("--time-limit {m}"))?;
+    }
+    Ok(PlanSettings {
+        model: args.model,
+        hessian: args.hessian,
+        init: args.init.as_deref().map(InitKind::from_arg),
+        print_level: Some(args.print_level),
+        time_limit: args.time_limit,
+        linear_solver: args.linear_solver,
+        interrupt: None,
+        last_iterate: None,
+        ipopt_log: None,
+    })
+}
+
+/// Every output checked before the solve (against the inputs too), the
+/// plan's memory checked, and the private folder of IPOPT's log.
+fn checked_outputs(
+    args: &Args,
+    spec: &Spec,
+) -> anyhow::Result<(PlanOutputs, Option<tempfile::TempDir>)> {
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&args.spec));
+    let params_file = match &spec.raw.params {
+        Some(wip_plan::ParamsSource::Path(p)) => {
+            Some(args.spec.parent().unwrap_or(Path::new("")).join(p))
+        }
+        _ => None,
+    };
+    let mut inputs: Vec<(&str, &Path)> = vec![("the spec", &args.spec)];
+    if let InitKind::Plan(p) = &spec.init {
+        inputs.push(("the warm-start plan", p));
+    }
+    if let Some(p) = &params_file {
+        inputs.push(("the robot's parameters file", p));
+    }
+    let outs = PlanOutputs::new(args, output);
+    outs.check(&inputs)?;
+    // Before any thread or buffer of the solve: a plan that cannot fit is refused with the figures.
+    wip_plan::check_memory(spec).with_context(|| args.spec.display().to_string())?;
+    // IPOPT opens its log by name: a name inside a private folder, which no
+    // one else can replace; the log is then staged like the other outputs.
+    let log_dir = match &args.ipopt_log {
+        Some(log) => Some(
+            wip_format::output::private_folder()
+                .with_context(|| format!("--ipopt-log {}: cannot be written", log.display()))?,
+        ),
+        None => None,
+    };
+    Ok((outs, log_dir))
+}
+
+/// The defaulted robot parameters (unless `--quiet`) and the warnings
+/// (always: they are not progress).
+fn say_notes(args: &Args, spec: &Spec, warnings: &[impl std::fmt::Display]) {
+    if !args.quiet && !spec.params_defaulted.is_empty() && spec.params_defaulted.len() < 11 {
+        eprintln!(
+            "note: params: {} not given, the default robot's values are used (docs/MODEL.md)",
+            spec.params_defaulted.join(", ")
+        );
+    }
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// The solve with its progress on a spinner: the plan, or the exit code of
+/// a solve stopped before it had an iterate (nothing is written then).
+fn solve_with_progress(
+    args: &Args,
+    spec: &Spec,
+    settings: &PlanSettings,
+    interrupted: &AtomicBool,
+) -> anyhow::Result<Result<wip_plan::Plan, ExitCode>> {
+    let bar = crate::progress::spinner(args.quiet, "solving");
+    let mut progress = |info: &ipopt::IterationInfo| {
+        bar.set_message(info.to_string());
+        bar.tick();
+        !interrupted.load(Ordering::SeqCst)
+    };
+    let solved = wip_plan::solve(spec, settings, Some(&mut progress));
+    bar.finish_and_clear();
+    match solved {
+        Ok(plan) => Ok(Ok(plan)),
+        // Stopped during the set-up: no iterate exists, nothing is written.
+        Err(e @ wip_plan::PlanError::Stopped { interrupted, .. }) => {
+            eprintln!("{}: {e}", args.spec.display());
+            Ok(Err(ExitCode::from(if interrupted {
+                EXIT_INTERRUPTED
+            } else {
+                EXIT_NOT_CONVERGED
+            })))
+        }
+        // A spec field only IPOPT could judge (an option's value), or a plan
+        // too large for the memory: named with its file, as the spec's other errors.
+        Err(
+            e @ (wip_plan::PlanError::Spec(_)
+            | wip_plan::PlanError::NotEnoughMemory { .. }
+            | wip_plan::PlanError::OutOfMemory { .. }),
+        ) => anyhow::bail!("{}: {e}", args.spec.display()),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// The solve's summary on the standard error: its outcome and figures, the

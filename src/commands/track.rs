@@ -131,7 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     let compared: &[ControllerKind] = if chosen.is_empty() {
-        ControllerKind::ALL
+        &ControllerKind::ALL
     } else {
         &chosen
     };

@@ -7,6 +7,7 @@
 // Index loops mirror the maths of the example.
 #![allow(clippy::needless_range_loop)]
 
+use ipopt::{BasicProblem, ConstrainedProblem, Hs071};
 use ipopt_sys::*;
 use std::ffi::CString;
 use std::os::raw::c_char;
@@ -16,132 +17,105 @@ use std::slice;
 /// which is not thread-safe: two solves at once in this process hung.
 static MUMPS: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-const X_STAR: [f64; 4] = [1.0, 4.742_999_63, 3.821_149_98, 1.379_408_29];
-const F_STAR: f64 = 17.014_017_14;
+// HS071's maths is written once, in the safe crate's `ipopt::Hs071`; these
+// callbacks only move it through the raw C interface.
+const X_STAR: [f64; 4] = ipopt::Hs071::X_STAR;
+const F_STAR: f64 = ipopt::Hs071::F_STAR;
 /// IPOPT's sign convention: grad f + J^T lambda - z_L + z_U = 0.
-const LAMBDA_STAR: [f64; 2] = [-0.552_293_66, 0.161_468_56];
+const LAMBDA_STAR: [f64; 2] = ipopt::Hs071::LAMBDA_STAR;
 const Z_L0_STAR: f64 = 1.087_871;
+
+/// IPOPT's `Bool` of a callback's answer.
+fn ok(answer: bool) -> Bool {
+    Bool::from(answer)
+}
 
 unsafe extern "C" fn eval_f(
     _n: Index,
     x: *mut Number,
-    _new_x: Bool,
+    new_x: Bool,
     obj: *mut Number,
     _u: UserDataPtr,
 ) -> Bool {
-    let x = slice::from_raw_parts(x, 4);
-    *obj = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2];
-    1
+    ok(Hs071.objective(slice::from_raw_parts(x, 4), new_x != 0, &mut *obj))
 }
 
 unsafe extern "C" fn eval_grad_f(
     _n: Index,
     x: *mut Number,
-    _new_x: Bool,
+    new_x: Bool,
     grad: *mut Number,
     _u: UserDataPtr,
 ) -> Bool {
-    let x = slice::from_raw_parts(x, 4);
     let g = slice::from_raw_parts_mut(grad, 4);
-    g[0] = x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]);
-    g[1] = x[0] * x[3];
-    g[2] = x[0] * x[3] + 1.0;
-    g[3] = x[0] * (x[0] + x[1] + x[2]);
-    1
+    ok(Hs071.objective_grad(slice::from_raw_parts(x, 4), new_x != 0, g))
 }
 
 unsafe extern "C" fn eval_g(
     _n: Index,
     x: *mut Number,
-    _new_x: Bool,
+    new_x: Bool,
     _m: Index,
     g: *mut Number,
     _u: UserDataPtr,
 ) -> Bool {
-    let x = slice::from_raw_parts(x, 4);
     let g = slice::from_raw_parts_mut(g, 2);
-    g[0] = x[0] * x[1] * x[2] * x[3];
-    g[1] = x.iter().map(|v| v * v).sum();
-    1
+    ok(Hs071.constraint(slice::from_raw_parts(x, 4), new_x != 0, g))
 }
 
 unsafe extern "C" fn eval_jac_g(
     _n: Index,
     x: *mut Number,
-    _new_x: Bool,
+    new_x: Bool,
     _m: Index,
-    _nele: Index,
+    nele: Index,
     i_row: *mut Index,
     j_col: *mut Index,
     values: *mut Number,
     _u: UserDataPtr,
 ) -> Bool {
+    let nele = nele as usize;
     if values.is_null() {
-        // Dense 2x4.
-        let r = slice::from_raw_parts_mut(i_row, 8);
-        let c = slice::from_raw_parts_mut(j_col, 8);
-        for k in 0..8 {
-            r[k] = (k / 4) as Index;
-            c[k] = (k % 4) as Index;
-        }
+        let (r, c) = (
+            slice::from_raw_parts_mut(i_row, nele),
+            slice::from_raw_parts_mut(j_col, nele),
+        );
+        ok(Hs071.constraint_jacobian_indices(r, c))
     } else {
-        let x = slice::from_raw_parts(x, 4);
-        let v = slice::from_raw_parts_mut(values, 8);
-        v[0] = x[1] * x[2] * x[3];
-        v[1] = x[0] * x[2] * x[3];
-        v[2] = x[0] * x[1] * x[3];
-        v[3] = x[0] * x[1] * x[2];
-        for k in 0..4 {
-            v[4 + k] = 2.0 * x[k];
-        }
+        let v = slice::from_raw_parts_mut(values, nele);
+        ok(Hs071.constraint_jacobian_values(slice::from_raw_parts(x, 4), new_x != 0, v))
     }
-    1
 }
 
 unsafe extern "C" fn eval_h(
     _n: Index,
     x: *mut Number,
-    _new_x: Bool,
+    new_x: Bool,
     obj_factor: Number,
     _m: Index,
     lambda: *mut Number,
     _new_lambda: Bool,
-    _nele: Index,
+    nele: Index,
     i_row: *mut Index,
     j_col: *mut Index,
     values: *mut Number,
     _u: UserDataPtr,
 ) -> Bool {
+    let nele = nele as usize;
     if values.is_null() {
-        // Lower triangle, row by row.
-        let r = slice::from_raw_parts_mut(i_row, 10);
-        let c = slice::from_raw_parts_mut(j_col, 10);
-        let mut k = 0;
-        for row in 0..4 {
-            for col in 0..=row {
-                r[k] = row;
-                c[k] = col;
-                k += 1;
-            }
-        }
+        let (r, c) = (
+            slice::from_raw_parts_mut(i_row, nele),
+            slice::from_raw_parts_mut(j_col, nele),
+        );
+        ok(Hs071.hessian_indices(r, c))
     } else {
-        let x = slice::from_raw_parts(x, 4);
-        let l = slice::from_raw_parts(lambda, 2);
-        let v = slice::from_raw_parts_mut(values, 10);
-        let s = obj_factor;
-        // Order: (0,0) (1,0) (1,1) (2,0) (2,1) (2,2) (3,0) (3,1) (3,2) (3,3)
-        v[0] = s * 2.0 * x[3] + l[1] * 2.0;
-        v[1] = s * x[3] + l[0] * x[2] * x[3];
-        v[2] = l[1] * 2.0;
-        v[3] = s * x[3] + l[0] * x[1] * x[3];
-        v[4] = l[0] * x[0] * x[3];
-        v[5] = l[1] * 2.0;
-        v[6] = s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2];
-        v[7] = s * x[0] + l[0] * x[0] * x[2];
-        v[8] = s * x[0] + l[0] * x[0] * x[1];
-        v[9] = l[1] * 2.0;
+        let (x, l) = (
+            slice::from_raw_parts(x, 4),
+            slice::from_raw_parts(lambda, 2),
+        );
+        let v = slice::from_raw_parts_mut(values, nele);
+        ok(Hs071.hessian_values(x, new_x != 0, obj_factor, l, v))
     }
-    1
 }
 
 fn cstr(s: &str) -> CString {
@@ -185,27 +159,14 @@ fn assert_hs071_optimum(
     }
 
     // Stationarity of the Lagrangian, from the analytic gradient and Jacobian.
-    let grad = [
-        x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]),
-        x[0] * x[3],
-        x[0] * x[3] + 1.0,
-        x[0] * (x[0] + x[1] + x[2]),
-    ];
-    let jac = [
-        [
-            x[1] * x[2] * x[3],
-            x[0] * x[2] * x[3],
-            x[0] * x[1] * x[3],
-            x[0] * x[1] * x[2],
-        ],
-        [2.0 * x[0], 2.0 * x[1], 2.0 * x[2], 2.0 * x[3]],
-    ];
+    let (mut grad, mut jac) = ([0.0; 4], [0.0; 8]);
+    assert!(Hs071.objective_grad(x, true, &mut grad));
+    assert!(Hs071.constraint_jacobian_values(x, true, &mut jac));
     for i in 0..4 {
-        let r = grad[i] + jac[0][i] * lambda[0] + jac[1][i] * lambda[1] - z_l[i] + z_u[i];
+        let r = grad[i] + jac[i] * lambda[0] + jac[4 + i] * lambda[1] - z_l[i] + z_u[i];
         assert!(r.abs() < 1e-7, "stationarity residual {i}: {r}");
     }
 }
-
 #[test]
 fn hs071_through_the_raw_c_interface() {
     let _one_at_a_time = MUMPS.lock().unwrap_or_else(|e| e.into_inner());

@@ -59,6 +59,27 @@ pub struct IterationInfo {
     pub restoration: bool,
 }
 
+impl std::fmt::Display for IterationInfo {
+    /// The progress line of `wip plan` and the Python API's verbose solve:
+    /// `iter   3  objective 1.234567e1  inf_pr 1.0e-3  inf_du 2.0e-1`, with
+    /// `  (restoration)` inside the restoration phase.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "iter {:>3}  objective {:.6e}  inf_pr {:.1e}  inf_du {:.1e}{}",
+            self.iter,
+            self.objective,
+            self.inf_pr,
+            self.inf_du,
+            if self.restoration {
+                "  (restoration)"
+            } else {
+                ""
+            }
+        )
+    }
+}
+
 /// Which evaluation failed, and how.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CallbackFailure {
@@ -102,5 +123,30 @@ impl fmt::Display for CallbackFailure {
             " in iteration {} ({} failed evaluations in all)",
             self.iteration, self.occurrences
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::IterationInfo;
+
+    #[test]
+    fn the_progress_line_names_the_restoration_phase() {
+        let mut info = IterationInfo {
+            iter: 7,
+            objective: 12.5,
+            inf_pr: 1e-3,
+            inf_du: 0.25,
+            mu: 0.1,
+            d_norm: 1.0,
+            alpha_du: 1.0,
+            alpha_pr: 1.0,
+            ls_trials: 1,
+            restoration: false,
+        };
+        let line = "iter   7  objective 1.250000e1  inf_pr 1.0e-3  inf_du 2.5e-1";
+        assert_eq!(info.to_string(), line);
+        info.restoration = true;
+        assert_eq!(info.to_string(), format!("{line}  (restoration)"));
     }
 }

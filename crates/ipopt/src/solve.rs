@@ -344,43 +344,12 @@ impl Session {
         });
         let _in_solve = InSolve::enter();
         let _thread_clock = crate::cpu_time::ThreadClock::enter();
+        let shape = Shape::of(&def, options);
+        let same = self.prepare(&shape, options)?;
         let handle = self.handle.as_ref().ok_or(SolveError::CreateFailed)?;
 
-        let shape = Shape::of(&def, options);
-        let same = self.previous.as_ref() == Some(&shape);
-        // Until this solve ends well, the next one starts afresh.
-        self.previous = None;
-        self.reused = false;
-        let wanted = (
-            options.ipopt_options(),
-            options.output_path().map(|p| p.to_path_buf()),
-        );
-        if self.configured.as_ref() != Some(&wanted) {
-            self.configured = None;
-            handle.configure(options)?;
-            self.configured = Some(wanted);
-        }
-
         let (n, m) = (def.n, def.m);
-        // In range: checked by Definition::read.
-        let as_index = |v: usize| v as ipopt_sys::Index;
-        let raw_problem = ipopt_sys::IpoptSessionProblem {
-            n: as_index(n),
-            m: as_index(m),
-            x_l: def.x_l.as_ptr(),
-            x_u: def.x_u.as_ptr(),
-            g_l: def.g_l.as_ptr(),
-            g_u: def.g_u.as_ptr(),
-            nele_jac: as_index(def.jac_rows.len()),
-            nele_hess: as_index(def.hess_rows.len()),
-            eval_f: Some(callbacks::eval_f::<P>),
-            eval_g: Some(callbacks::eval_g::<P>),
-            eval_grad_f: Some(callbacks::eval_grad_f::<P>),
-            eval_jac_g: Some(callbacks::eval_jac_g::<P>),
-            eval_h: Some(callbacks::eval_h::<P>),
-            // Always installed: it counts iterations and stops the solve after a panic.
-            intermediate: Some(callbacks::intermediate::<P>),
-        };
+        let raw_problem = raw_problem::<P>(&def);
         let mut x = std::mem::take(&mut def.x0);
         let mut g = vec![0.0; m];
         let mut objective = f64::NAN;
@@ -441,40 +410,97 @@ impl Session {
             f.occurrences = state.failures;
             f
         });
-        let solution = Solution {
-            status: SolveStatus::from_code(code),
-            x,
-            z_l,
-            z_u,
-            lambda,
-            g,
-            objective,
-            iterations: state.iterations,
-            wall_time,
-            function_time: state.function_time,
-            failed_callback,
-        };
-        if let Some((callback, message)) = state.panic {
-            return Err(SolveError::CallbackPanicked {
-                callback,
-                message,
-                solution: Box::new(solution),
-            });
-        }
-        // IPOPT ends a solve whose linear solver ran out of memory as an
-        // error in the step computation: say what it was.
-        if let Some(what) = ipopt_kkt::take_out_of_memory() {
-            return Err(SolveError::OutOfMemory {
-                what: format!("the built-in linear solver's {what}"),
-            });
-        }
-        if solution.status == SolveStatus::InsufficientMemory {
-            return Err(SolveError::OutOfMemory {
-                what: "IPOPT's own data (it reported Insufficient_Memory)".into(),
-            });
-        }
-        Ok(solution)
+        let panic = state.panic;
+        outcome(
+            Solution {
+                status: SolveStatus::from_code(code),
+                x,
+                z_l,
+                z_u,
+                lambda,
+                g,
+                objective,
+                iterations: state.iterations,
+                wall_time,
+                function_time: state.function_time,
+                failed_callback,
+            },
+            panic,
+        )
     }
+
+    /// Set the session up for a solve of `shape`: whether it re-optimises
+    /// the previous solve's structures, and IPOPT's options set anew when
+    /// they changed.
+    fn prepare(&mut self, shape: &Shape, options: &Options) -> Result<bool, SolveError> {
+        let handle = self.handle.as_ref().ok_or(SolveError::CreateFailed)?;
+        let same = self.previous.as_ref() == Some(shape);
+        // Until this solve ends well, the next one starts afresh.
+        self.previous = None;
+        self.reused = false;
+        let wanted = (
+            options.ipopt_options(),
+            options.output_path().map(|p| p.to_path_buf()),
+        );
+        if self.configured.as_ref() != Some(&wanted) {
+            self.configured = None;
+            handle.configure(options)?;
+            self.configured = Some(wanted);
+        }
+        Ok(same)
+    }
+}
+
+/// The problem as the session shim takes it: `def`'s bounds (borrowed: `def`
+/// must outlive the solve) and the callbacks of `P`.
+fn raw_problem<P: ConstrainedProblem>(def: &Definition) -> ipopt_sys::IpoptSessionProblem {
+    // In range: checked by Definition::read.
+    let as_index = |v: usize| v as ipopt_sys::Index;
+    ipopt_sys::IpoptSessionProblem {
+        n: as_index(def.n),
+        m: as_index(def.m),
+        x_l: def.x_l.as_ptr(),
+        x_u: def.x_u.as_ptr(),
+        g_l: def.g_l.as_ptr(),
+        g_u: def.g_u.as_ptr(),
+        nele_jac: as_index(def.jac_rows.len()),
+        nele_hess: as_index(def.hess_rows.len()),
+        eval_f: Some(callbacks::eval_f::<P>),
+        eval_g: Some(callbacks::eval_g::<P>),
+        eval_grad_f: Some(callbacks::eval_grad_f::<P>),
+        eval_jac_g: Some(callbacks::eval_jac_g::<P>),
+        eval_h: Some(callbacks::eval_h::<P>),
+        // Always installed: it counts iterations and stops the solve after a panic.
+        intermediate: Some(callbacks::intermediate::<P>),
+    }
+}
+
+/// What a finished solve gives: its solution, or the error of a callback's
+/// panic (with the solution) or of memory that ran out.
+fn outcome(
+    solution: Solution,
+    panic: Option<(&'static str, String)>,
+) -> Result<Solution, SolveError> {
+    if let Some((callback, message)) = panic {
+        return Err(SolveError::CallbackPanicked {
+            callback,
+            message,
+            solution: Box::new(solution),
+        });
+    }
+    // IPOPT ends a solve whose linear solver ran out of memory as an
+    // error in the step computation: say what it was.
+    if let Some(what) = ipopt_kkt::take_out_of_memory() {
+        return Err(SolveError::OutOfMemory {
+            what: format!("the built-in linear solver's {what}"),
+        });
+    }
+    if solution.status == SolveStatus::InsufficientMemory {
+        return Err(SolveError::OutOfMemory {
+            what: "IPOPT's own data (it reported Insufficient_Memory)".into(),
+        });
+    }
+    Ok(solution)
 }
 
 /// Solves `problem` with IPOPT.

@@ -73,7 +73,7 @@ impl Fingerprinter {
         };
         files.extend(named_files(&value, spec.parent().unwrap_or(Path::new(""))));
         // The planner's one rule, on the spec as written.
-        let named = |v: &serde_json::Value| v.as_str().and_then(LinearSolverKind::from_name);
+        let named = |v: &serde_json::Value| v.as_str()?.parse::<LinearSolverKind>().ok();
         let solver = wip_plan::linear_solver_rule(
             self.linear_solver,
             named(&value["solver"]["options"]["linear_solver"]),

@@ -6,53 +6,8 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::path::PathBuf;
-use std::str::FromStr;
-
-/// A name that is none of a choice's names.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown {what} {got:?}: expected one of {expected}")]
-pub struct UnknownChoice {
-    /// Which choice (`"controller"`).
-    pub what: &'static str,
-    /// The name given.
-    pub got: String,
-    /// The names accepted, comma-separated.
-    pub expected: String,
-}
-
-/// `name()`, `Display` and `FromStr` of a unit-variant choice, from its list of names.
-macro_rules! named_choice {
-    ($ty:ident, $what:literal, $($variant:ident => $name:literal),+ $(,)?) => {
-        impl $ty {
-            /// Every value, in the order of the documentation.
-            pub const ALL: &'static [$ty] = &[$($ty::$variant),+];
-
-            /// The name used in files and on the command line.
-            pub fn name(self) -> &'static str {
-                match self {
-                    $($ty::$variant => $name),+
-                }
-            }
-        }
-
-        impl fmt::Display for $ty {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.pad(self.name())
-            }
-        }
-
-        impl FromStr for $ty {
-            type Err = UnknownChoice;
-            fn from_str(s: &str) -> Result<Self, UnknownChoice> {
-                $ty::ALL.iter().copied().find(|k| k.name() == s).ok_or_else(|| UnknownChoice {
-                    what: $what,
-                    got: s.to_string(),
-                    expected: [$($name),+].join(", "),
-                })
-            }
-        }
-    };
-}
+pub use wip_model::choice::UnknownChoice;
+use wip_model::named_choice;
 
 /// How IPOPT gets second derivatives.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
@@ -120,6 +75,16 @@ impl InitKind {
         }
     }
 
+    /// The form of the command line's `--init` and the Python API's `init=`:
+    /// `interpolate`, `consistent`, or else the path of a plan to warm-start from.
+    pub fn from_arg(s: &str) -> InitKind {
+        match s {
+            "interpolate" => InitKind::Interpolate,
+            "consistent" => InitKind::Consistent,
+            path => InitKind::Plan(PathBuf::from(path)),
+        }
+    }
+
     /// Read the one-string form back; any other text is an error.
     pub fn from_text(s: &str) -> Result<InitKind, UnknownChoice> {
         match s {
@@ -169,13 +134,20 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_unknown_names_list_the_choices() {
-        for &k in ControllerKind::ALL {
-            assert_eq!(k.name().parse::<ControllerKind>(), Ok(k));
-            assert_eq!(serde_json::to_string(&k).unwrap(), format!("\"{k}\""));
+        fn serde_names_are_the_names<T>(all: &[T])
+        where
+            T: Copy + PartialEq + fmt::Debug + fmt::Display + Serialize,
+            T: std::str::FromStr<Err = UnknownChoice>,
+        {
+            for &k in all {
+                assert_eq!(k.to_string().parse::<T>(), Ok(k));
+                assert_eq!(serde_json::to_string(&k).unwrap(), format!("\"{k}\""));
+            }
         }
-        for &k in HessianKind::ALL {
-            assert_eq!(k.name().parse::<HessianKind>(), Ok(k));
-        }
+        serde_names_are_the_names(&ControllerKind::ALL);
+        serde_names_are_the_names(&HessianKind::ALL);
+        serde_names_are_the_names(&crate::Formulation::ALL);
+        serde_names_are_the_names(&wip_model::Kinematics::ALL);
         let e = "lqr".parse::<ControllerKind>().unwrap_err().to_string();
         assert_eq!(
             e,
@@ -189,5 +161,11 @@ mod tests {
             assert_eq!(InitKind::from_text(&i.to_text()), Ok(i));
         }
         assert!(InitKind::from_text("warm").is_err());
+        assert_eq!(InitKind::from_arg("consistent"), InitKind::Consistent);
+        assert_eq!(InitKind::from_arg("interpolate"), InitKind::Interpolate);
+        assert_eq!(
+            InitKind::from_arg("out/p.json"),
+            InitKind::Plan("out/p.json".into())
+        );
     }
 }

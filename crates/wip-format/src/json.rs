@@ -117,13 +117,49 @@ impl<'de> DeserializeSeed<'de> for Twice {
     }
 }
 
-/// Read `text` as one JSON value with the [`Strict`] rules.
-fn read<const KEEP: bool>(text: &str, origin: &str) -> Result<Value, FormatError> {
+/// What is wrong in a JSON text, and where: the field path, the line and the column.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}line {line}, column {column}: {message}", if field.is_empty() { String::new() } else { format!("field `{field}`, ") })]
+pub struct Located {
+    /// Field path (`pushes[0].t`); empty at the top level.
+    pub field: String,
+    /// Line (1-based) of the field's value, or where the parser stopped.
+    pub line: usize,
+    /// Column (1-based).
+    pub column: usize,
+    /// What is wrong, without the place.
+    pub message: String,
+}
+
+impl Located {
+    fn new(field: String, (line, column): (usize, usize), message: String) -> Located {
+        Located {
+            field,
+            // serde_json says column 0 (and line 0) at the very start of the text.
+            line: line.max(1),
+            column: column.max(1),
+            message,
+        }
+    }
+
+    /// The error of the file (or document kind) `origin`.
+    pub fn in_file(self, origin: &str) -> FormatError {
+        invalid(origin, self.field, (self.line, self.column), self.message)
+    }
+}
+
+/// A `T` read straight from `text`, which holds one JSON value and nothing
+/// after it; an error names the field path and serde_json's own line and
+/// column (a syntax error, a mistyped value, an unknown or missing field),
+/// found by the path where serde has none. The reader of every input file:
+/// specs, robot parameters, scenarios, documents, manifests and sweeps.
+pub fn read_located<T: DeserializeOwned>(text: &str) -> Result<T, Located> {
     let mut de = serde_json::Deserializer::from_str(text);
     // Documents nest a few levels; serde_json's own limit (128) bounds the rest.
-    let value = serde_path_to_error::deserialize::<_, StrictValue<KEEP>>(&mut de).map_err(|e| {
+    let value = serde_path_to_error::deserialize::<_, T>(&mut de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
+        // "." is the top level, "?" a place serde could not name (the end of the text).
         let field = if path == "." || path == "?" {
             String::new()
         } else {
@@ -139,28 +175,28 @@ fn read<const KEEP: bool>(text: &str, origin: &str) -> Result<Value, FormatError
             0 => locate(text, &field),
             line => (line, inner.column()),
         };
-        invalid(origin, field, at, message)
+        Located::new(field, at, message)
     })?;
-    de.end().map_err(|e| {
-        invalid(
-            origin,
-            String::new(),
-            (e.line(), e.column()),
-            TRAILING.into(),
-        )
-    })?;
-    Ok(value.0)
+    // `{…} xyz`, `{…}{}` or `{…}\0`: one JSON value and nothing but white space after it.
+    de.end()
+        .map_err(|e| Located::new(String::new(), (e.line(), e.column()), TRAILING.into()))?;
+    Ok(value)
+}
+
+/// [`read_located`], its error that of the file (or document kind) `origin`.
+pub fn read_typed<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, FormatError> {
+    read_located(text).map_err(|e| e.in_file(origin))
 }
 
 /// Check that `text` is one JSON value, no object in it giving a key twice,
 /// and nothing after it (without building the value).
 pub fn check_strict(text: &str, origin: &str) -> Result<(), FormatError> {
-    read::<false>(text, origin).map(drop)
+    read_typed::<StrictValue<false>>(text, origin).map(drop)
 }
 
 /// `text` as one JSON [`Value`], no object in it giving a key twice, nothing after it.
 pub fn parse_value(text: &str, origin: &str) -> Result<Value, FormatError> {
-    read::<true>(text, origin)
+    read_typed::<StrictValue<true>>(text, origin).map(|v| v.0)
 }
 
 /// A `T` from `value`, which was read from `text`: an error names the field

@@ -111,19 +111,7 @@ fn parse<D: Document>(text: &str, origin: &str) -> Result<D, FormatError> {
             ))
         }
     }
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let doc: D = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        let field = if path == "." { String::new() } else { path };
-        invalid(
-            origin,
-            field,
-            inner.line(),
-            inner.column(),
-            bare_message(&inner),
-        )
-    })?;
+    let doc: D = crate::json::read_typed(text, origin)?;
     // No key given twice anywhere (serde's structs refuse their own fields
     // twice, not the keys of free-form objects such as the echoed spec).
     crate::json::check_strict(text, origin)?;

@@ -74,3 +74,41 @@ fn a_valid_document_reads_back_and_errors_point_at_the_field() {
         "{e}"
     );
 }
+
+/// The line and column (1-based) where `token` starts in `text`.
+fn place_of(text: &str, token: &str) -> (usize, usize) {
+    let at = text.find(token).expect("the token is in the text");
+    let line = text[..at].matches('\n').count() + 1;
+    (line, at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1)
+}
+
+#[test]
+fn a_plans_type_errors_unknown_fields_and_syntax_errors_carry_the_field_line_and_column() {
+    let text = plan_text();
+    let tau_max = text.find("\"tau_max\"").unwrap();
+    for (bad, token, field) in [
+        (text.replacen("\"demo\"", "1717171", 1), "1717171", "status"),
+        (
+            format!("{}\"tau_typo\"{}", &text[..tau_max], &text[tau_max + 9..]),
+            "\"tau_typo\"",
+            "bounds.tau_typo",
+        ),
+        (text.replacen("-0.02", "-0.02,,", 1), ",,", ""),
+    ] {
+        match Plan::<serde_json::Value>::from_json_str(&bad, "doc.json") {
+            Err(FormatError::Invalid {
+                origin,
+                field: f,
+                line,
+                column,
+                ..
+            }) => {
+                let (l, c) = place_of(&bad, token);
+                assert_eq!((origin.as_str(), f.as_str(), line), ("doc.json", field, l));
+                // serde_json points at the token's last character read.
+                assert!((c..=c + token.len()).contains(&column), "{column} vs {c}");
+            }
+            other => panic!("{token}: {other:?}"),
+        }
+    }
+}

@@ -61,21 +61,7 @@ pub enum Formulation {
     Implicit,
 }
 
-impl Formulation {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Formulation::Explicit => "explicit",
-            Formulation::Implicit => "implicit",
-        }
-    }
-}
-
-impl std::fmt::Display for Formulation {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(self.name())
-    }
-}
+crate::named_choice!(Formulation, "model", Explicit => "explicit", Implicit => "implicit");
 
 /// Local column of the next node's state component `j` within a step's 20 columns.
 const fn next(j: usize) -> usize {

@@ -44,18 +44,9 @@ pub enum Kinematics {
     Rolling,
 }
 
+crate::named_choice!(Kinematics, "kinematics", Paper => "paper", Rolling => "rolling");
+
 impl Kinematics {
-    /// Both variants, the paper's first.
-    pub const ALL: [Kinematics; 2] = [Kinematics::Paper, Kinematics::Rolling];
-
-    /// The name in files and on the command line: `"paper"`, `"rolling"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Kinematics::Paper => "paper",
-            Kinematics::Rolling => "rolling",
-        }
-    }
-
     /// Whether this is [`Kinematics::Paper`] (the default, left out of files).
     pub fn is_paper(&self) -> bool {
         *self == Kinematics::Paper
@@ -75,27 +66,6 @@ impl Kinematics {
             Kinematics::Paper => p.rw / p.dw,
             Kinematics::Rolling => p.rw / (2.0 * p.dw),
         }
-    }
-}
-
-impl std::fmt::Display for Kinematics {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(self.name())
-    }
-}
-
-/// A kinematics name that is neither `paper` nor `rolling`.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown kinematics {0:?}: expected \"paper\" or \"rolling\"")]
-pub struct UnknownKinematics(pub String);
-
-impl std::str::FromStr for Kinematics {
-    type Err = UnknownKinematics;
-    fn from_str(s: &str) -> Result<Kinematics, UnknownKinematics> {
-        Kinematics::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| UnknownKinematics(s.to_string()))
     }
 }
 
@@ -158,9 +128,14 @@ mod tests {
                 format!("\"{}\"", k.name())
             );
         }
+        let unknown = "roll".parse::<Kinematics>().unwrap_err();
         assert_eq!(
-            "roll".parse::<Kinematics>(),
-            Err(UnknownKinematics("roll".into()))
+            (
+                unknown.what,
+                unknown.got.as_str(),
+                unknown.expected.as_str()
+            ),
+            ("kinematics", "roll", "paper, rolling")
         );
     }
 

@@ -34,6 +34,7 @@
 #[cfg(test)]
 mod ad; // num-dual seeding: the independent derivative route of the unit tests
 pub mod batch;
+pub mod choice;
 pub mod error;
 pub mod geometry;
 mod kernels;
@@ -46,6 +47,7 @@ mod scalar;
 pub mod state;
 
 pub use batch::Formulation;
+pub use choice::{Choice, UnknownChoice};
 pub use error::{JsonError, ModelError, StepError};
 pub use kinematics::Kinematics;
 pub use model::Model;

@@ -31,6 +31,19 @@ pub enum SpecError {
         /// What is wrong, with the line and column in that file when it parses wrongly.
         message: String,
     },
+    /// A file the spec refers to (`params`) is not valid JSON for its type:
+    /// malformed, an unknown field or a value of the wrong type.
+    #[error("field `{field}`: {what} {}: {located}", path.display())]
+    ReferencedJson {
+        /// The spec's field holding the path (`params`).
+        field: String,
+        /// What the file is (`the robot's parameters file`).
+        what: String,
+        /// The path as resolved (against the spec's folder).
+        path: PathBuf,
+        /// What is wrong, and where in that file.
+        located: wip_format::json::Located,
+    },
     /// Malformed JSON, an unknown field or a value of the wrong type.
     #[error("{}line {line}, column {column}: {message}", if path.is_empty() { String::new() } else { format!("field `{path}`, ") })]
     Json {

@@ -281,7 +281,7 @@ pub const ALLOWED_OPTIONS: &[AllowedOption] = &[
     noted(
         "linear_solver",
         LINEAR,
-        Text(crate::spec::LINEAR_SOLVER_NAMES),
+        Text(crate::spec::LinearSolverKind::NAMES),
         "only the installed solvers, better given as `solver.linear_solver`; the HSL, \
          Pardiso and WSMP libraries are not installed",
     ),

@@ -67,8 +67,8 @@ pub use solve::{
     MAX_OBJECTIVE_SCALE, OBJECTIVE_TARGET, SCREEN_MARGIN,
 };
 pub use spec::{
-    check_solver_options, check_time_limit, LINEAR_SOLVER_NAMES, MAX_COORDINATE, MAX_HEADING,
-    MAX_OBSTACLES, MAX_TIME_LIMIT, WEIGHT_RANGE,
+    check_solver_options, check_time_limit, MAX_COORDINATE, MAX_HEADING, MAX_OBSTACLES,
+    MAX_TIME_LIMIT, WEIGHT_RANGE,
 };
 pub use spec::{
     Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,

@@ -275,24 +275,11 @@ pub enum LinearSolverKind {
     Mumps,
 }
 
+wip_model::named_choice!(LinearSolverKind, "linear solver", Builtin => "builtin", Mumps => "mumps");
+
 impl LinearSolverKind {
     fn is_default(&self) -> bool {
         *self == LinearSolverKind::Builtin
-    }
-
-    /// The name a spec and the command line use (`builtin`, `mumps`).
-    pub fn name(self) -> &'static str {
-        match self {
-            LinearSolverKind::Builtin => "builtin",
-            LinearSolverKind::Mumps => "mumps",
-        }
-    }
-
-    /// The solver of this name.
-    pub fn from_name(name: &str) -> Option<LinearSolverKind> {
-        [LinearSolverKind::Builtin, LinearSolverKind::Mumps]
-            .into_iter()
-            .find(|k| k.name() == name)
     }
 
     /// The `ipopt` crate's choice.
@@ -301,6 +288,26 @@ impl LinearSolverKind {
             LinearSolverKind::Builtin => ipopt::LinearSolver::Builtin,
             LinearSolverKind::Mumps => ipopt::LinearSolver::Mumps,
         }
+    }
+}
+
+#[cfg(test)]
+mod linear_solver_tests {
+    use super::LinearSolverKind;
+
+    #[test]
+    fn linear_solver_names_are_its_serde_names_and_the_ipopt_choice_follows() {
+        for k in LinearSolverKind::ALL {
+            let serde_name = serde_json::to_value(k).unwrap();
+            assert_eq!(serde_name.as_str(), Some(k.name()));
+            assert_eq!(k.name().parse::<LinearSolverKind>(), Ok(k));
+            assert_eq!(k.ipopt().name(), k.name());
+        }
+        let e = "ma27".parse::<LinearSolverKind>().unwrap_err();
+        assert_eq!(
+            (e.what, e.expected.as_str()),
+            ("linear solver", "builtin, mumps")
+        );
     }
 }
 
@@ -486,13 +493,6 @@ impl Default for ObjectiveWeights {
     }
 }
 
-/// serde_json's message without its trailing " at line L column C" (said separately).
-pub(crate) fn bare_message(e: &serde_json::Error) -> String {
-    let s = e.to_string();
-    let tail = format!(" at line {} column {}", e.line(), e.column());
-    s.strip_suffix(&tail).unwrap_or(&s).to_string()
-}
-
 /// Parse JSON into a [`RawSpec`], naming the field path of any error and the line and column.
 pub fn parse_raw(text: &str) -> Result<RawSpec, SpecError> {
     if text.trim().is_empty() {
@@ -504,33 +504,10 @@ pub fn parse_raw(text: &str) -> Result<RawSpec, SpecError> {
                 .into(),
         });
     }
-    let mut de = serde_json::Deserializer::from_str(text);
-    let raw = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        SpecError::Json {
-            // "." is the top level, "?" a position serde could not name (the end of the text).
-            path: if path == "." || path == "?" {
-                String::new()
-            } else {
-                path
-            },
-            // serde_json says column 0 at the start of a line.
-            line: inner.line().max(1),
-            column: inner.column().max(1),
-            message: bare_message(&inner),
-        }
-    })?;
-    // `{…} xyz`, `{…}{}` or `{…}\0`: one JSON value and nothing but white space after it.
-    de.end().map_err(|e| SpecError::Json {
-        path: String::new(),
-        line: e.line().max(1),
-        column: e.column().max(1),
-        message: TRAILING.into(),
-    })?;
-    Ok(raw)
+    wip_format::json::read_located(text).map_err(|e| SpecError::Json {
+        path: e.field,
+        line: e.line,
+        column: e.column,
+        message: e.message,
+    })
 }
-
-/// The message of text after a file's JSON value.
-pub(crate) const TRAILING: &str =
-    "unexpected text after the JSON value: a file holds one JSON object and nothing after it";

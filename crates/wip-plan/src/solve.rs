@@ -123,7 +123,7 @@ pub fn choose_linear_solver(
         .solver
         .options
         .remove("linear_solver")
-        .and_then(|v| v.as_str().and_then(LinearSolverKind::from_name));
+        .and_then(|v| v.as_str()?.parse::<LinearSolverKind>().ok());
     let field = spec.solver.linear_solver;
     // In order of precedence; the spec's field counts only when it names one.
     let named: Vec<(SolverSource, LinearSolverKind)> = [

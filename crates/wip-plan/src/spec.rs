@@ -7,7 +7,6 @@
 //! obviously impossible rejected before any solve.
 
 use crate::error::SpecError;
-use crate::raw::{bare_message, TRAILING};
 pub use crate::raw::{
     parse_raw, FreeTiming, HeadingWinding, LinearSolverKind, ObjectiveWeights, ParamsSource,
     RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Timing,
@@ -38,9 +37,6 @@ pub const MAX_OBSTACLES: usize = 1000;
 pub const WEIGHT_RANGE: (f64, f64) = (1e-6, 1e6);
 /// Largest time limit (s) of a solve, `solver.time_limit` or `--time-limit`: about 11.6 days.
 pub const MAX_TIME_LIMIT: f64 = 1e6;
-
-/// The linear solvers `solver.options.linear_solver` may name (the ones installed).
-pub const LINEAR_SOLVER_NAMES: &[&str] = &["builtin", "mumps"];
 
 /// Check the raw IPOPT options of a spec against the allow-list
 /// ([`crate::ALLOWED_OPTIONS`]): each name accepted, each value of its type
@@ -392,31 +388,14 @@ fn resolve_params(
             };
             let text = wip_format::read_text(&path)
                 .map_err(|e| referenced(format!("cannot be read: {e}")))?;
-            let mut de = serde_json::Deserializer::from_str(&text);
-            let overrides = serde_path_to_error::deserialize::<_, ParamOverrides>(&mut de)
-                .map_err(|e| {
-                    let field = e.path().to_string();
-                    let inner = e.into_inner();
-                    let at = if field == "." || field == "?" {
-                        String::new()
-                    } else {
-                        format!("field `{field}`, ")
-                    };
-                    referenced(format!(
-                        "{at}line {}, column {}: {}",
-                        inner.line().max(1),
-                        inner.column().max(1),
-                        bare_message(&inner)
-                    ))
-                })?;
-            de.end().map_err(|e| {
-                referenced(format!(
-                    "line {}, column {}: {TRAILING}",
-                    e.line().max(1),
-                    e.column().max(1)
-                ))
-            })?;
-            overrides
+            wip_format::json::read_located::<ParamOverrides>(&text).map_err(|located| {
+                SpecError::ReferencedJson {
+                    field: "params".into(),
+                    what: "the robot's parameters file".into(),
+                    path: path.clone(),
+                    located,
+                }
+            })?
         }
     };
     let params = overrides.resolve().map_err(|e| match e {

@@ -206,3 +206,80 @@ fn the_bounds_a_spec_file_leaves_out_are_listed() {
     );
     assert!(with(serde_json::json!({"tau_max": 0.2, "v_max": 40, "alpha_max": 0.4})).is_empty());
 }
+
+/// The line and column (1-based) where `token` starts in `text`, and its length.
+fn place_of(text: &str, token: &str) -> (usize, usize, usize) {
+    let at = text.find(token).expect("the token is in the text");
+    let line = text[..at].matches('\n').count() + 1;
+    let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column, token.len())
+}
+
+/// A reported place falls on `token` (serde_json points at its last character read).
+fn on_token(text: &str, token: &str, (line, column): (usize, usize)) -> bool {
+    let (l, c, len) = place_of(text, token);
+    line == l && (c..=c + len).contains(&column)
+}
+
+const LOCATED: &str = "{\n  \"h\": 0.05,\n  \"start\": {\"x\": 0, \"y\": 0, \"theta\": 0},\n  \"goal\": {\"t\": 1, \"x\": 0.1, \"y\": 0, \"theta\": 0}\n}";
+
+#[test]
+fn spec_errors_carry_the_field_line_and_column() {
+    for (edit, token, field) in [
+        (("\"x\": 0.1", "\"x\": \"far\""), "\"far\"", "goal.x"),
+        (("\"y\": 0,", "\"y\": 0, \"z\": 1,"), "\"z\"", "start.z"),
+        (("0.05,", "0.05,,"), ",,", ""),
+    ] {
+        let text = LOCATED.replacen(edit.0, edit.1, 1);
+        match parse(&text) {
+            Err(SpecError::Json {
+                path, line, column, ..
+            }) => {
+                assert_eq!(path, field, "{text}");
+                assert!(
+                    on_token(&text, token, (line, column)),
+                    "{line}:{column} {text}"
+                );
+            }
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn robot_parameter_file_errors_carry_the_field_line_and_column() {
+    let dir = std::env::temp_dir().join(format!("wip-params-located-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec_path = dir.join("spec.json");
+    std::fs::write(
+        &spec_path,
+        LOCATED.replacen('{', "{\"params\": \"robot.json\",", 1),
+    )
+    .unwrap();
+    for (robot, token, field) in [
+        ("{\n  \"mb\": \"heavy\"\n}", "\"heavy\"", "mb"),
+        ("{\n  \"mb\": 0.3,\n  \"mbb\": 1\n}", "\"mbb\"", "mbb"),
+        ("{\n  \"mb\": 0.3,,\n}", ",,", ""),
+    ] {
+        std::fs::write(dir.join("robot.json"), robot).unwrap();
+        let err = Spec::from_file(&spec_path).unwrap_err();
+        match err.inner() {
+            SpecError::ReferencedJson {
+                field: spec_field,
+                path,
+                located,
+                ..
+            } => {
+                assert_eq!(
+                    (spec_field.as_str(), path),
+                    ("params", &dir.join("robot.json"))
+                );
+                assert_eq!(located.field, field, "{robot}");
+                let at = (located.line, located.column);
+                assert!(on_token(robot, token, at), "{at:?} {robot}");
+            }
+            other => panic!("{robot}: {other:?}"),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,41 +1,37 @@
 //! The string choices of the Python API (`model="implicit"`), read by the
-//! libraries' own deserialisers so that the names are the spec's.
+//! libraries' own choice types, so that the names are the spec's and the
+//! command line's.
 
 use pyo3::exceptions::PyValueError;
 use pyo3::PyResult;
 
-/// `value` as the choice `T` (`what` names the argument in errors).
-pub fn choice<T: serde::de::DeserializeOwned>(
-    what: &str,
-    value: &str,
-    names: &[&str],
-) -> PyResult<T> {
-    serde_json::from_value(serde_json::Value::String(value.into())).map_err(|_| {
-        PyValueError::new_err(format!(
-            "{what}: {value:?} is not one of {}",
-            names.join(", ")
-        ))
-    })
+/// `value` as the choice `T`; the error names the argument (`what`) first.
+pub fn choice<T>(what: &str, value: &str) -> PyResult<T>
+where
+    T: std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    value
+        .parse()
+        .map_err(|e: T::Err| PyValueError::new_err(format!("{what}: {e}")))
 }
 
 pub fn formulation(value: &str) -> PyResult<wip_plan::Formulation> {
-    choice("model", value, &["explicit", "implicit"])
+    choice("model", value)
 }
 
 pub fn hessian(value: &str) -> PyResult<wip_plan::HessianKind> {
-    choice("hessian", value, &["exact", "lbfgs"])
+    choice("hessian", value)
 }
 
 pub fn linear_solver(value: &str) -> PyResult<wip_plan::LinearSolverKind> {
-    choice("linear_solver", value, wip_plan::LINEAR_SOLVER_NAMES)
+    choice("linear_solver", value)
 }
 
 pub fn kinematics(value: &str) -> PyResult<wip_model::Kinematics> {
-    choice("kinematics", value, &["paper", "rolling"])
+    choice("kinematics", value)
 }
 
 pub fn controller(value: &str) -> PyResult<wip_track::ControllerKind> {
-    value
-        .parse()
-        .map_err(|e: wip_format::UnknownChoice| PyValueError::new_err(format!("controller: {e}")))
+    choice("controller", value)
 }

@@ -107,13 +107,17 @@ pub fn spec_error(
             },
             message.clone(),
         ),
-        E::Referenced { field, .. } => (At::field(field.clone()), e.inner().to_string()),
+        E::Referenced { field, .. } | E::ReferencedJson { field, .. } => {
+            (At::field(field.clone()), e.inner().to_string())
+        }
         E::Unreachable(_) | E::InFile { .. } => (At::default(), e.inner().to_string()),
     };
     if located == Located::Dict {
         // The text's lines are not the user's: the field and what is wrong.
         let message = match &at.path {
-            Some(p) if !matches!(e.inner(), E::Referenced { .. }) => format!("field `{p}`: {bare}"),
+            Some(p) if !matches!(e.inner(), E::Referenced { .. } | E::ReferencedJson { .. }) => {
+                format!("field `{p}`: {bare}")
+            }
             _ => bare,
         };
         return raise(
@@ -233,7 +237,30 @@ pub fn track_error(
     let at = match e {
         E::Scenario { field, .. } => At::field(field.clone()),
         E::TooManyPlantSteps { .. } => At::field("substeps"),
-        E::ScenarioJson(_) => At::default(),
+        E::ScenarioJson(l) => {
+            let (message, at) = match located {
+                Located::Text => (
+                    message,
+                    At {
+                        line: Some(l.line),
+                        column: Some(l.column),
+                        ..At::field(l.field.clone())
+                    },
+                ),
+                // The text's lines are not the user's: the field and what is wrong.
+                Located::Dict => {
+                    let field = match l.field.as_str() {
+                        "" => String::new(),
+                        f => format!("field `{f}`: "),
+                    };
+                    (
+                        format!("scenario: {field}{}", l.message),
+                        At::field(l.field.clone()),
+                    )
+                }
+            };
+            return raise(py, "ScenarioError", message, at.in_file(file));
+        }
         E::Model(m) => {
             let at = match m {
                 wip_model::ModelError::InvalidParam { field, .. } => At::field(*field),

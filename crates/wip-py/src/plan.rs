@@ -431,11 +431,7 @@ fn init_of(py: Python<'_>, init: &Bound<'_, PyAny>) -> PyResult<Init> {
         return Ok(Init::Plan(Box::new(plan.get().document(py)?)));
     }
     if let Ok(text) = init.extract::<String>() {
-        return Ok(Init::Kind(match text.as_str() {
-            "consistent" => InitKind::Consistent,
-            "interpolate" => InitKind::Interpolate,
-            path => InitKind::Plan(PathBuf::from(path)),
-        }));
+        return Ok(Init::Kind(InitKind::from_arg(&text)));
     }
     Ok(Init::Kind(InitKind::Plan(init.extract::<PathBuf>()?)))
 }
@@ -557,18 +553,7 @@ fn solve(
     lines: &Lines,
 ) -> Result<wip_plan::Plan, wip_plan::PlanError> {
     let mut progress = |info: &ipopt::IterationInfo| {
-        lines.say(format!(
-            "iter {:>3}  objective {:.6e}  inf_pr {:.1e}  inf_du {:.1e}{}",
-            info.iter,
-            info.objective,
-            info.inf_pr,
-            info.inf_du,
-            if info.restoration {
-                "  (restoration)"
-            } else {
-                ""
-            }
-        ));
+        lines.say(info.to_string());
         true
     };
     let progress: Option<&mut dyn FnMut(&ipopt::IterationInfo) -> bool> = if lines.verbose() {

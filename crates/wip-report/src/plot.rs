@@ -254,55 +254,45 @@ impl LinePlot {
         self
     }
 
-    /// The line width (px, default 2) of the series added last.
-    pub fn line_width(mut self, px: u32) -> Self {
+    /// `self` with `change` made to the series added last (none: unchanged).
+    fn with_last(mut self, change: impl FnOnce(&mut Series)) -> Self {
         if let Some(s) = self.series.last_mut() {
-            s.width = px.max(1);
+            change(s);
         }
         self
+    }
+
+    /// The line width (px, default 2) of the series added last.
+    pub fn line_width(self, px: u32) -> Self {
+        self.with_last(|s| s.width = px.max(1))
     }
 
     /// The colour of the series added last (default: the palette's, by position).
-    pub fn color(mut self, color: RGBColor) -> Self {
-        if let Some(s) = self.series.last_mut() {
-            s.color = Some(color);
-        }
-        self
+    pub fn color(self, color: RGBColor) -> Self {
+        self.with_last(|s| s.color = Some(color))
     }
 
     /// Draw the series added last dashed.
-    pub fn dashed(mut self) -> Self {
-        if let Some(s) = self.series.last_mut() {
-            s.dashed = true;
-        }
-        self
+    pub fn dashed(self) -> Self {
+        self.with_last(|s| s.dashed = true)
     }
 
     /// Draw the series added last over the others (it keeps its place in the legend).
-    pub fn on_top(mut self) -> Self {
-        if let Some(s) = self.series.last_mut() {
-            s.on_top = true;
-        }
-        self
+    pub fn on_top(self) -> Self {
+        self.with_last(|s| s.on_top = true)
     }
 
     /// Pose labels keep off the series added last (an obstacle or its
     /// margin): they go anywhere near their pose before they cross it.
-    pub fn keep_labels_off(mut self) -> Self {
-        if let Some(s) = self.series.last_mut() {
-            s.keep_labels_off = true;
-        }
-        self
+    pub fn keep_labels_off(self) -> Self {
+        self.with_last(|s| s.keep_labels_off = true)
     }
 
     /// The series added last does not set the axis ranges: where it leaves
     /// the range of the others it is cut off (a fallen run's spike must not
     /// squash every other curve). Ignored when no other series has data.
-    pub fn off_range(mut self) -> Self {
-        if let Some(s) = self.series.last_mut() {
-            s.in_range = false;
-        }
-        self
+    pub fn off_range(self) -> Self {
+        self.with_last(|s| s.in_range = false)
     }
 
     /// A cross at `(x, y)` in `color` (its `y` clamped into the plot's range).
@@ -365,8 +355,8 @@ impl LinePlot {
         x.is_finite() && y.is_finite() && (!self.log_y || y > 0.0)
     }
 
-    /// Render to an SVG document.
-    pub fn to_svg(&self) -> Result<String, PlotError> {
+    /// A picture large enough for its axes, and series of equal lengths.
+    fn check_shape(&self) -> Result<(), PlotError> {
         if self.width < 120 || self.height < 90 {
             return Err(PlotError::InvalidSize {
                 plot: self.title.clone(),
@@ -384,9 +374,13 @@ impl LinePlot {
                 });
             }
         }
-        // Drawable pieces: each series split at unusable points, then thinned.
-        let pieces: Vec<Vec<Vec<(f64, f64)>>> = self
-            .series
+        Ok(())
+    }
+
+    /// The drawable pieces of each series: split at unusable points, then
+    /// thinned to the point budget.
+    fn drawable_pieces(&self) -> Vec<Pieces> {
+        self.series
             .iter()
             .map(|s| {
                 let segs = split_segments(&s.x, &s.y, |x, y| self.usable(x, y));
@@ -403,12 +397,13 @@ impl LinePlot {
                     segs
                 }
             })
-            .collect();
+            .collect()
+    }
 
-        let (x_range, y_range) = self.ranges(&pieces);
-        // Series that do not set the ranges are cut where they leave them.
-        let pieces: Vec<Vec<Vec<(f64, f64)>>> = self
-            .series
+    /// The pieces with the series that do not set the ranges cut where they
+    /// leave `y_range`.
+    fn cut_to_range(&self, pieces: Vec<Pieces>, y_range: (f64, f64)) -> Vec<Pieces> {
+        self.series
             .iter()
             .zip(pieces)
             .map(|(s, segs)| {
@@ -423,7 +418,15 @@ impl LinePlot {
                     })
                     .collect()
             })
-            .collect();
+            .collect()
+    }
+
+    /// Render to an SVG document.
+    pub fn to_svg(&self) -> Result<String, PlotError> {
+        self.check_shape()?;
+        let pieces = self.drawable_pieces();
+        let (x_range, y_range) = self.ranges(&pieces);
+        let pieces = self.cut_to_range(pieces, y_range);
         let mut svg = String::new();
         let plot_area;
         {
@@ -619,8 +622,32 @@ impl LinePlot {
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(205, 205, 205))
             .draw()?;
-        let x_span = chart.x_range();
-        let y_span = chart.y_range();
+        self.draw_all_series(&mut chart, pieces)?;
+        self.draw_marks_and_lines(&mut chart)?;
+        self.draw_poses(&mut chart, pieces)?;
+        if !self.legend_below
+            && (!self.series.is_empty() || !self.hlines.is_empty() || !self.pose_groups.is_empty())
+        {
+            chart
+                .configure_series_labels()
+                .position(self.legend_corner(pieces, (xr.start, xr.end), (yr.start, yr.end)))
+                .label_font(("sans-serif", 13))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(160, 160, 160))
+                .draw()?;
+        }
+        Ok(())
+    }
+
+    /// Every series (those `on_top` last), each with its legend entry.
+    fn draw_all_series<'a, 'b: 'a, Y>(
+        &self,
+        chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+        pieces: &[Vec<Vec<(f64, f64)>>],
+    ) -> Result<(), DrawingAreaErrorKind<<SVGBackend<'b> as DrawingBackend>::ErrorType>>
+    where
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
         let mut order: Vec<usize> = (0..self.series.len()).collect();
         order.sort_by_key(|&i| self.series[i].on_top);
         for i in order {
@@ -673,7 +700,20 @@ impl LinePlot {
                 }
             }
         }
-        // The marks: a cross, its y held inside the plot.
+        Ok(())
+    }
+
+    /// The marks (a cross, its y held inside the plot) and the horizontal
+    /// bound lines shown at this scale.
+    fn draw_marks_and_lines<'a, 'b: 'a, Y>(
+        &self,
+        chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+    ) -> Result<(), DrawingAreaErrorKind<<SVGBackend<'b> as DrawingBackend>::ErrorType>>
+    where
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let x_span = chart.x_range();
+        let y_span = chart.y_range();
         let (lo, hi) = (y_span.start.min(y_span.end), y_span.start.max(y_span.end));
         for m in &self.marks {
             if !(m.x.is_finite() && m.y.is_finite()) {
@@ -701,18 +741,6 @@ impl LinePlot {
                 ))?
                 .label(h.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], style));
-        }
-        self.draw_poses(&mut chart, pieces)?;
-        if !self.legend_below
-            && (!self.series.is_empty() || !self.hlines.is_empty() || !self.pose_groups.is_empty())
-        {
-            chart
-                .configure_series_labels()
-                .position(self.legend_corner(pieces, (xr.start, xr.end), (yr.start, yr.end)))
-                .label_font(("sans-serif", 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .draw()?;
         }
         Ok(())
     }
@@ -1061,6 +1089,9 @@ fn wrap(text: &str, max: usize) -> Vec<String> {
     }
     lines
 }
+
+/// One series as drawable pieces: runs of usable points.
+type Pieces = Vec<Vec<(f64, f64)>>;
 
 /// Split `(x, y)` into maximal runs of points accepted by `ok`.
 fn split_segments(x: &[f64], y: &[f64], ok: impl Fn(f64, f64) -> bool) -> Vec<Vec<(f64, f64)>> {

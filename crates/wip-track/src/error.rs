@@ -118,9 +118,11 @@ pub enum TrackError {
         /// The memory the run's series would take (bytes).
         bytes: f64,
     },
-    /// The scenario file is not valid JSON for the scenario schema.
+    /// The scenario's text is not valid JSON for the scenario schema
+    /// (malformed, an unknown field, a value of the wrong type, text after
+    /// the object), and where: the field path, the line and the column.
     #[error("scenario file: {0}")]
-    ScenarioJson(#[from] serde_json::Error),
+    ScenarioJson(wip_format::json::Located),
     /// The model rejected its parameters.
     #[error("model: {0}")]
     Model(#[from] wip_model::ModelError),

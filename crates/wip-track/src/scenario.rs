@@ -349,29 +349,9 @@ fn field_err(field: impl Into<String>, message: impl Into<String>) -> TrackError
 impl Scenario {
     /// Parse a scenario from JSON and check it; errors name the field.
     pub fn from_json_str(s: &str) -> Result<Scenario, TrackError> {
-        let mut de = serde_json::Deserializer::from_str(s);
-        let sc: Scenario = serde_path_to_error::deserialize::<_, ScenarioFile>(&mut de)
+        let sc: Scenario = wip_format::json::read_located::<ScenarioFile>(s)
             .map(Scenario::from)
-            .map_err(|e| {
-                let path = e.path().to_string();
-                let inner = e.into_inner();
-                if path == "." {
-                    TrackError::ScenarioJson(inner)
-                } else {
-                    field_err(path, inner.to_string())
-                }
-            })?;
-        // `{…} xyz`, `{…}{}` or `{…}\0`: one JSON value and nothing but white space after it.
-        de.end().map_err(|e| {
-            field_err(
-                "text after the JSON object",
-                format!(
-                    "line {}, column {}: a scenario file holds one JSON object and nothing after it",
-                    e.line(),
-                    e.column()
-                ),
-            )
-        })?;
+            .map_err(TrackError::ScenarioJson)?;
         sc.validate()?;
         Ok(sc)
     }
@@ -535,6 +515,35 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reading_errors_carry_the_field_line_and_column() {
+        let text = "{\n  \"seed\": 3,\n  \"pushes\": [{\"t\": 1, \"d_valpha\": 2}]\n}";
+        for (edit, token, field) in [
+            (("\"t\": 1", "\"t\": \"soon\""), "\"soon\"", "pushes[0].t"),
+            (
+                ("\"d_valpha\"", "\"d_valphax\""),
+                "\"d_valphax\"",
+                "pushes[0].d_valphax",
+            ),
+            (("3,", "3,,"), ",,", ""),
+            (("]\n}", "]\n} {}"), "{}", ""),
+        ] {
+            let bad = text.replacen(edit.0, edit.1, 1);
+            let at = bad.find(token).unwrap();
+            let line = bad[..at].matches('\n').count() + 1;
+            let column = at - bad[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+            match Scenario::from_json_str(&bad) {
+                Err(TrackError::ScenarioJson(e)) => {
+                    assert_eq!(e.field, field, "{bad}");
+                    assert_eq!(e.line, line, "{bad}");
+                    // serde_json points at the token's last character read.
+                    assert!((column..=column + token.len()).contains(&e.column), "{e:?}");
+                }
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
+    }
 
     #[test]
     fn defaults_and_a_full_file() {

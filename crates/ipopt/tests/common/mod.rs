@@ -99,24 +99,19 @@ impl BasicProblem for Hs071 {
 
 impl ConstrainedProblem for Hs071 {
     fn num_constraints(&self) -> usize {
-        2
+        ipopt::Hs071.num_constraints()
     }
     fn num_constraint_jacobian_non_zeros(&self) -> usize {
-        8
+        ipopt::Hs071.num_constraint_jacobian_non_zeros()
     }
     fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) -> bool {
-        g_l.copy_from_slice(&[25.0, 40.0]);
-        g_u.copy_from_slice(&[f64::INFINITY, 40.0]);
-        true
+        ipopt::Hs071.constraint_bounds(g_l, g_u)
     }
     fn constraint(&mut self, x: &[f64], new_x: bool, g: &mut [f64]) -> bool {
         ipopt::Hs071.constraint(x, new_x, g) && self.hit("eval_g", 2, g)
     }
     fn constraint_jacobian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
-        for k in 0..8 {
-            rows[k] = (k / 4) as i32;
-            cols[k] = (k % 4) as i32;
-        }
+        ipopt::Hs071.constraint_jacobian_indices(rows, cols);
         if let Some(c) = self.jac_col_override {
             cols[7] = c;
         }
@@ -126,15 +121,13 @@ impl ConstrainedProblem for Hs071 {
         ipopt::Hs071.constraint_jacobian_values(x, new_x, v) && self.hit("eval_jac_g", 3, v)
     }
     fn num_hessian_non_zeros(&self) -> usize {
-        10
+        ipopt::Hs071.num_hessian_non_zeros()
     }
     fn hessian_indices(&self, rows: &mut [i32], cols: &mut [i32]) -> bool {
-        let mut k = 0;
-        for r in 0..4 {
-            for c in 0..=r {
-                (rows[k], cols[k]) = if self.hessian_upper { (c, r) } else { (r, c) };
-                k += 1;
-            }
+        ipopt::Hs071.hessian_indices(rows, cols);
+        if self.hessian_upper {
+            // The same entries named by the upper triangle.
+            rows.swap_with_slice(cols);
         }
         true
     }
