@@ -466,6 +466,9 @@ fn pendulum_csv_numbers_follow_the_one_csv_rule() {
         assert_eq!(field, wip_format::num::csv(v), "{csv}");
         small += usize::from((1e-5..1e-4).contains(&v.abs()));
     }
-    assert!(small > 0, "no number between 1e-5 and 1e-4 to tell the rules apart:\n{csv}");
+    assert!(
+        small > 0,
+        "no number between 1e-5 and 1e-4 to tell the rules apart:\n{csv}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -42,7 +42,7 @@ pub enum SpecError {
         /// The path as resolved (against the spec's folder).
         path: PathBuf,
         /// What is wrong, and where in that file.
-        located: wip_format::json::Located,
+        located: Box<wip_format::json::Located>,
     },
     /// Malformed JSON, an unknown field or a value of the wrong type.
     #[error("{}line {line}, column {column}: {message}", if path.is_empty() { String::new() } else { format!("field `{path}`, ") })]

@@ -291,26 +291,6 @@ impl LinearSolverKind {
     }
 }
 
-#[cfg(test)]
-mod linear_solver_tests {
-    use super::LinearSolverKind;
-
-    #[test]
-    fn linear_solver_names_are_its_serde_names_and_the_ipopt_choice_follows() {
-        for k in LinearSolverKind::ALL {
-            let serde_name = serde_json::to_value(k).unwrap();
-            assert_eq!(serde_name.as_str(), Some(k.name()));
-            assert_eq!(k.name().parse::<LinearSolverKind>(), Ok(k));
-            assert_eq!(k.ipopt().name(), k.name());
-        }
-        let e = "ma27".parse::<LinearSolverKind>().unwrap_err();
-        assert_eq!(
-            (e.what, e.expected.as_str()),
-            ("linear solver", "builtin, mumps")
-        );
-    }
-}
-
 fn default_tol() -> f64 {
     1e-8
 }
@@ -510,4 +490,24 @@ pub fn parse_raw(text: &str) -> Result<RawSpec, SpecError> {
         column: e.column,
         message: e.message,
     })
+}
+
+#[cfg(test)]
+mod linear_solver_tests {
+    use super::LinearSolverKind;
+
+    #[test]
+    fn linear_solver_names_are_its_serde_names_and_the_ipopt_choice_follows() {
+        for k in LinearSolverKind::ALL {
+            let serde_name = serde_json::to_value(k).unwrap();
+            assert_eq!(serde_name.as_str(), Some(k.name()));
+            assert_eq!(k.name().parse::<LinearSolverKind>(), Ok(k));
+            assert_eq!(k.ipopt().name(), k.name());
+        }
+        let e = "ma27".parse::<LinearSolverKind>().unwrap_err();
+        assert_eq!(
+            (e.what, e.expected.as_str()),
+            ("linear solver", "builtin, mumps")
+        );
+    }
 }

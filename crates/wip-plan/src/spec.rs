@@ -393,7 +393,7 @@ fn resolve_params(
                     field: "params".into(),
                     what: "the robot's parameters file".into(),
                     path: path.clone(),
-                    located,
+                    located: Box::new(located),
                 }
             })?
         }

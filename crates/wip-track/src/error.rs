@@ -98,7 +98,7 @@ pub enum TrackError {
     NmpcHorizon {
         /// The planner's error.
         #[source]
-        source: wip_plan::PlanError,
+        source: Box<wip_plan::PlanError>,
     },
     /// A run of more plant steps than one run may hold (plan steps × substeps).
     #[error(

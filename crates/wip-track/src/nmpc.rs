@@ -415,30 +415,9 @@ fn horizon_error(e: wip_plan::PlanError) -> TrackError {
         wip_plan::PlanError::Spec(wip_plan::SpecError::Field { field, message, .. }) => {
             field_err(format!("nmpc ({field})"), message)
         }
-        source => TrackError::NmpcHorizon { source },
-    }
-}
-
-#[cfg(test)]
-mod horizon_error_tests {
-    use super::*;
-    use std::error::Error;
-
-    #[test]
-    fn a_planner_error_other_than_a_setting_is_kept_as_the_source() {
-        let e = horizon_error(wip_plan::PlanError::InitialGuess("no guess".into()));
-        assert!(matches!(
-            &e,
-            TrackError::NmpcHorizon {
-                source: wip_plan::PlanError::InitialGuess(m)
-            } if m == "no guess"
-        ));
-        assert!(e.source().is_some_and(|s| s.is::<wip_plan::PlanError>()));
-        let setting = wip_plan::SpecError::field("h", "must be > 0");
-        match horizon_error(wip_plan::PlanError::Spec(setting)) {
-            TrackError::Scenario { field, .. } => assert_eq!(field, "nmpc (h)"),
-            other => panic!("{other:?}"),
-        }
+        source => TrackError::NmpcHorizon {
+            source: Box::new(source),
+        },
     }
 }
 
@@ -666,6 +645,30 @@ impl<'a> NmpcRunner<'a> {
                 self.pending = Some(u);
                 now
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod horizon_error_tests {
+    use super::*;
+    use std::error::Error;
+
+    #[test]
+    fn a_planner_error_other_than_a_setting_is_kept_as_the_source() {
+        let e = horizon_error(wip_plan::PlanError::InitialGuess("no guess".into()));
+        assert!(matches!(
+            &e,
+            TrackError::NmpcHorizon { source } if matches!(
+                source.as_ref(),
+                wip_plan::PlanError::InitialGuess(m) if m == "no guess"
+            )
+        ));
+        assert!(e.source().is_some_and(|s| s.is::<wip_plan::PlanError>()));
+        let setting = wip_plan::SpecError::field("h", "must be > 0");
+        match horizon_error(wip_plan::PlanError::Spec(setting)) {
+            TrackError::Scenario { field, .. } => assert_eq!(field, "nmpc (h)"),
+            other => panic!("{other:?}"),
         }
     }
 }

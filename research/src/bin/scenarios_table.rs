@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut base = Scenario::default();
         base.plant.saturate = false;
         let sc = scenario(&base, json);
-        for &kind in ControllerKind::ALL {
+        for kind in ControllerKind::ALL {
             let c = Controller::design(kind, &reference, &sc)?;
             let r = run_seeds(&reference, &c, &sc, seeds)?;
             let w = &r.summary.worst;
