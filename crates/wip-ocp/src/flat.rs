@@ -19,9 +19,12 @@
 //!
 //! The objective is booked on stage 0 (only its sum matters).
 
+mod scatter;
+
 use crate::problem::{DynamicsForm, EvalError, Ocp, OcpShape, StageEval, StageHessian, StageShape};
 use crate::Iterate;
 use nalgebra::DVector;
+use scatter::Scatter;
 
 /// A flat NLP: IPOPT's view of a problem. Every method writes every entry
 /// of its output; an `Err` is a point where the functions cannot be evaluated.
@@ -88,7 +91,7 @@ pub struct StageMap {
 
 /// Where a derivative entry goes.
 #[derive(Debug, Clone, Copy)]
-enum Target {
+pub(crate) enum Target {
     Skip,
     DynW { stage: usize, r: usize, c: usize },
     DynNext { stage: usize, r: usize, c: usize },
@@ -132,8 +135,14 @@ pub struct FlatOcp<N: FlatNlp> {
     wu: Vec<DVector<f64>>,
     gl: Vec<DVector<f64>>,
     gu: Vec<DVector<f64>>,
-    jac: Vec<Target>,
-    hess: Vec<Target>,
+    jac: Scatter,
+    hess: Scatter,
+    /// Each flat variable's stage and index in `w` (a parameter's at its first stage).
+    var_slot: Vec<(usize, usize)>,
+    /// Where each flat variable's gradient goes (`None`: the given initial state).
+    grad_slot: Vec<Option<(usize, usize)>>,
+    /// The flat bounds, read again by [`FlatOcp::refresh_bounds`].
+    flat_bounds: [Vec<f64>; 4],
     z: Vec<f64>,
     grad: Vec<f64>,
     c: Vec<f64>,
@@ -175,8 +184,11 @@ impl<N: FlatNlp> FlatOcp<N> {
         me.place_rows(&map, &rl, &ru)?;
         me.build_shape();
         me.fill_bounds(&xl, &xu, &rl, &ru);
-        me.jac = me.jacobian_targets()?;
-        me.hess = me.hessian_targets()?;
+        me.jac = Scatter::new(&me.jacobian_targets()?, &me.shape);
+        me.hess = Scatter::new(&me.hessian_targets()?, &me.shape);
+        me.var_slot = (0..n).map(|v| me.slot_of(v)).collect();
+        me.grad_slot = (0..n).map(|v| me.hess_place(v)).collect();
+        me.flat_bounds = [xl, xu, rl, ru];
         Ok(me)
     }
 
@@ -218,8 +230,11 @@ impl<N: FlatNlp> FlatOcp<N> {
             wu: Vec::new(),
             gl: Vec::new(),
             gu: Vec::new(),
-            jac: Vec::new(),
-            hess: Vec::new(),
+            jac: Scatter::default(),
+            hess: Scatter::default(),
+            var_slot: Vec::new(),
+            grad_slot: Vec::new(),
+            flat_bounds: Default::default(),
             z: vec![0.0; n],
             grad: vec![0.0; n],
             c: vec![0.0; m],
@@ -580,27 +595,38 @@ impl<N: FlatNlp> FlatOcp<N> {
 
     /// The flat point of a trajectory.
     pub fn flatten(&self, w: &[DVector<f64>], z: &mut [f64]) {
-        for (v, role) in self.vars.iter().enumerate() {
-            z[v] = match *role {
-                VarRole::Stage { stage, index } => w[stage][self.augmented(stage, index)],
-                VarRole::Parameter { first, .. } => {
-                    let p = self.params.iter().position(|q| q.var == v).expect("listed");
-                    w[first][self.params[p].control]
-                }
-            };
+        for (zv, &(stage, i)) in z.iter_mut().zip(&self.var_slot) {
+            *zv = w[stage][i];
+        }
+    }
+
+    /// Variable `v`'s stage and index in `w` (a parameter's at its first stage).
+    fn slot_of(&self, v: usize) -> (usize, usize) {
+        match self.vars[v] {
+            VarRole::Stage { stage, index } => (stage, self.augmented(stage, index)),
+            VarRole::Parameter { first, .. } => {
+                let p = self.params.iter().position(|q| q.var == v).expect("listed");
+                (first, self.params[p].control)
+            }
         }
     }
 
     /// Read the NLP's bounds again (a receding horizon's measured start,
     /// its widened bounds): the same variables must be pinned as when the
     /// OCP was made (the shape depends on them), their values may change.
-    /// Allocates nothing but the flat bounds' copies.
+    /// Allocates nothing.
     pub fn refresh_bounds(&mut self) -> Result<(), String> {
-        let (n, m) = (self.vars.len(), self.rows.len());
-        let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+        let [mut xl, mut xu, mut rl, mut ru] = std::mem::take(&mut self.flat_bounds);
         self.nlp.variable_bounds(&mut xl, &mut xu);
-        let (mut rl, mut ru) = (vec![0.0; m], vec![0.0; m]);
         self.nlp.row_bounds(&mut rl, &mut ru);
+        let refreshed = self.refresh_from(&xl, &xu, &rl, &ru);
+        self.flat_bounds = [xl, xu, rl, ru];
+        refreshed
+    }
+
+    /// [`FlatOcp::refresh_bounds`] from the flat bounds just read.
+    fn refresh_from(&mut self, xl: &[f64], xu: &[f64], rl: &[f64], ru: &[f64]) -> Result<(), String> {
+        let n = xl.len();
         let pinned_now = (0..n).filter(|&v| xl[v] == xu[v]).count();
         if pinned_now != self.pinned.len() + self.x0.len() {
             return Err(format!(
@@ -630,7 +656,7 @@ impl<N: FlatNlp> FlatOcp<N> {
                 }
             }
         }
-        self.write_bounds(&xl, &xu, &rl, &ru);
+        self.write_bounds(xl, xu, rl, ru);
         Ok(())
     }
 
@@ -755,30 +781,19 @@ impl<N: FlatNlp> Ocp for FlatOcp<N> {
         self.jac_vals = jv;
         j.map_err(Self::err)?;
         for e in out.iter_mut() {
-            e.cost_gradient.fill(0.0);
-            e.dynamics_jacobian.fill(0.0);
-            e.dynamics_jacobian_next.fill(0.0);
-            e.equality_jacobian.fill(0.0);
-            e.inequality_jacobian.fill(0.0);
-            e.inequality_jacobian_next.fill(0.0);
+            e.cost_gradient.as_mut_slice().fill(0.0);
+            e.dynamics_jacobian.as_mut_slice().fill(0.0);
+            e.dynamics_jacobian_next.as_mut_slice().fill(0.0);
+            e.equality_jacobian.as_mut_slice().fill(0.0);
+            e.inequality_jacobian.as_mut_slice().fill(0.0);
+            e.inequality_jacobian_next.as_mut_slice().fill(0.0);
         }
-        for (v, &g) in self.grad.iter().enumerate() {
-            if let Some((stage, i)) = self.hess_place(v) {
+        for (&g, place) in self.grad.iter().zip(&self.grad_slot) {
+            if let Some((stage, i)) = *place {
                 out[stage].cost_gradient[i] += g;
             }
         }
-        for (t, &v) in self.jac.iter().zip(&self.jac_vals) {
-            match *t {
-                Target::DynW { stage, r, c } => out[stage].dynamics_jacobian[(r, c)] += v,
-                Target::DynNext { stage, r, c } => out[stage].dynamics_jacobian_next[(r, c)] += v,
-                Target::Eq { stage, r, c } => out[stage].equality_jacobian[(r, c)] += v,
-                Target::IneqW { stage, r, c } => out[stage].inequality_jacobian[(r, c)] += v,
-                Target::IneqNext { stage, r, c } => {
-                    out[stage].inequality_jacobian_next[(r, c)] += v
-                }
-                _ => {}
-            }
-        }
+        self.jac.jacobian(&self.jac_vals, out);
         for &(stage, wi, _, row) in &self.pinned {
             out[stage].equality_jacobian[(row, wi)] = 1.0;
         }
@@ -816,21 +831,10 @@ impl<N: FlatNlp> Ocp for FlatOcp<N> {
         self.hess_vals = hv;
         h.map_err(Self::err)?;
         for o in out.iter_mut() {
-            o.ww.fill(0.0);
-            o.wx.fill(0.0);
+            o.ww.as_mut_slice().fill(0.0);
+            o.wx.as_mut_slice().fill(0.0);
         }
-        for (t, &v) in self.hess.iter().zip(&self.hess_vals) {
-            match *t {
-                Target::Ww { stage, i, j } => {
-                    out[stage].ww[(i, j)] += v;
-                    if i != j {
-                        out[stage].ww[(j, i)] += v;
-                    }
-                }
-                Target::Wx { stage, i, j } => out[stage].wx[(i, j)] += v,
-                _ => {}
-            }
-        }
+        self.hess.hessian(&self.hess_vals, out);
         Ok(())
     }
 }

@@ -208,10 +208,12 @@ impl InteriorPoint {
                 Err(status) => return self.outcome(it, status, iter + 1, mu),
             }
             // After the last allowed iteration only the values are needed
-            // (the outcome's objective and infeasibility): a real-time
-            // iteration of one step saves a derivative evaluation.
-            let last = iter + 1 == self.settings.max_iter;
-            if let Err(e) = self.evaluate(problem, it, !last) {
+            // (the outcome's objective and infeasibility), and the line
+            // search evaluated them at the accepted point: a real-time
+            // iteration of one step evaluates no more.
+            if iter + 1 == self.settings.max_iter {
+                std::mem::swap(&mut self.evals, &mut self.trial_evals);
+            } else if let Err(e) = self.evaluate(problem, it, true) {
                 return self.outcome(it, Status::EvaluationFailed(e), iter + 1, mu);
             }
         }

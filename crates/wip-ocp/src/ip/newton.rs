@@ -51,7 +51,11 @@ impl NextFactors {
     /// Factorise `a` in place for stage `k` (partial pivoting).
     fn factor(&mut self, k: usize, a: &DMatrix<f64>) -> Result<(), SingularNext> {
         let n = a.nrows();
-        self.identity[k] = (0..n).all(|j| (0..n).all(|i| a[(i, j)] == f64::from(u8::from(i == j))));
+        self.identity[k] = a
+            .as_slice()
+            .iter()
+            .enumerate()
+            .all(|(at, &v)| v == f64::from(u8::from(at % (n + 1) == 0)));
         if self.identity[k] {
             return Ok(());
         }
@@ -175,8 +179,8 @@ pub(crate) fn build_lq(
     for k in 0..shape.len() {
         let e = &c.evals[k];
         let stage = &mut lq.stages[k];
-        stage.hessian.copy_from(&c.hessians[k].ww);
-        stage.gradient.copy_from(&e.cost_gradient);
+        copy(&mut stage.hessian, &c.hessians[k].ww);
+        copy(&mut stage.gradient, &e.cost_gradient);
         for i in 0..n_free(shape, k) {
             let (sigma, grad) = barrier(
                 c.it.w[k][i],
@@ -189,8 +193,8 @@ pub(crate) fn build_lq(
             stage.hessian[(i, i)] += sigma + c.delta_w;
             stage.gradient[i] += grad;
         }
-        stage.equality.copy_from(&e.equality_jacobian);
-        stage.equality_offset.copy_from(&e.equality);
+        copy(&mut stage.equality, &e.equality_jacobian);
+        copy(&mut stage.equality_offset, &e.equality);
         if k + 1 < shape.len() {
             dynamics_blocks(c, k, stage, next)?;
             substitute_cross_terms(&c.hessians[k].wx, stage, scratch);
@@ -198,6 +202,25 @@ pub(crate) fn build_lq(
         condense_inequalities(c, k, stage, scratch);
     }
     Ok(())
+}
+
+/// `to ← from`, two matrices of one size, as the flat copy of their storage.
+#[inline]
+fn copy<R: nalgebra::Dim, C: nalgebra::Dim>(
+    to: &mut nalgebra::OMatrix<f64, R, C>,
+    from: &nalgebra::OMatrix<f64, R, C>,
+) where
+    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<R, C>,
+{
+    to.as_mut_slice().copy_from_slice(from.as_slice());
+}
+
+/// `to ← −from`, two matrices of one size.
+#[inline]
+fn copy_negated(to: &mut DMatrix<f64>, from: &DMatrix<f64>) {
+    for (t, f) in to.as_mut_slice().iter_mut().zip(from.as_slice()) {
+        *t = -f;
+    }
 }
 
 /// Scratch of the condensation, sized for the largest stage.
@@ -222,15 +245,16 @@ impl Scratch {
 /// The Hessian's `(w_k, x_{k+1})` block `C` with `dx_{k+1} = F dw + f`
 /// substituted: `H += C F + (C F)ᵀ`, `g += C f`.
 fn substitute_cross_terms(cross: &DMatrix<f64>, stage: &mut crate::lq::LqStage, s: &mut Scratch) {
-    if cross.iter().all(|v| *v == 0.0) {
+    if cross.as_slice().iter().all(|v| *v == 0.0) {
         return;
     }
     let n = stage.hessian.nrows();
     let mut cf = s.cf.view_mut((0, 0), (n, n));
     cf.gemm(1.0, cross, &stage.dynamics, 0.0);
+    let h = stage.hessian.as_mut_slice();
     for j in 0..n {
         for i in 0..n {
-            stage.hessian[(i, j)] += cf[(i, j)] + cf[(j, i)];
+            h[i + j * n] += cf[(i, j)] + cf[(j, i)];
         }
     }
     stage.gradient.gemv(1.0, cross, &stage.dynamics_offset, 1.0);
@@ -269,11 +293,12 @@ fn condense_inequalities(c: &Condense, k: usize, stage: &mut crate::lq::LqStage,
             }
         }
         let weight = sigma * offset + grad_s;
+        let h = stage.hessian.as_mut_slice();
         for (j, &rj) in row.iter().enumerate() {
             stage.gradient[j] += weight * rj;
             if rj != 0.0 {
-                for (l, &rl) in row.iter().enumerate() {
-                    stage.hessian[(l, j)] += sigma * rl * rj;
+                for (hl, &rl) in h[j * n..(j + 1) * n].iter_mut().zip(row.iter()) {
+                    *hl += sigma * rl * rj;
                 }
             }
         }
@@ -291,13 +316,29 @@ fn dynamics_blocks(
     let nu1 = c.shape.stages[k + 1].nu;
     match c.shape.dynamics {
         DynamicsForm::Explicit => {
-            stage.dynamics.copy_from(&e.dynamics_jacobian);
-            stage.dynamics_offset.copy_from(&e.dynamics);
-            stage.dynamics_offset -= c.it.w[k + 1].rows(nu1, c.shape.stages[k + 1].nx);
+            copy(&mut stage.dynamics, &e.dynamics_jacobian);
+            let x_next = &c.it.w[k + 1].as_slice()[nu1..];
+            for ((o, f), x) in stage
+                .dynamics_offset
+                .as_mut_slice()
+                .iter_mut()
+                .zip(e.dynamics.as_slice())
+                .zip(x_next)
+            {
+                *o = f - x;
+            }
         }
         DynamicsForm::Implicit => {
             next.factor(k, &e.dynamics_jacobian_next)?;
-            stage.dynamics.copy_from(&e.dynamics_jacobian);
+            if next.identity[k] {
+                // ∂r/∂x⁺ = I: F = −∂r/∂w, f = −r without a solve.
+                copy_negated(&mut stage.dynamics, &e.dynamics_jacobian);
+                for (o, r) in stage.dynamics_offset.iter_mut().zip(e.dynamics.as_slice()) {
+                    *o = -r;
+                }
+                return Ok(());
+            }
+            copy(&mut stage.dynamics, &e.dynamics_jacobian);
             let rows = stage.dynamics.nrows();
             for col in stage.dynamics.as_mut_slice().chunks_exact_mut(rows) {
                 next.solve(k, col);
