@@ -102,6 +102,7 @@ fn benches(c: &mut Criterion) {
         }
     }
     group.finish();
+    real_time_phases(c, &r, &weights);
 
     // 100 Hz: five periods per plan step.
     let mut group = c.benchmark_group("nmpc warm step at 100 Hz, 1 s");
@@ -168,6 +169,73 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    group.finish();
+}
+
+/// The phases of a real-time iteration (`wip_ocp::RealTime`) on the
+/// 40-node horizon's own NLP at the plan's start, the measured tilt rate
+/// moved by ±0.01 rad/s each time: the preparation (linearise and factorise
+/// along the guess), the feedback (the measured state in, the torque out),
+/// and a whole iteration (both and the step's update).
+fn real_time_phases(c: &mut Criterion, r: &Reference, weights: &wip_track::nmpc::NmpcWeights) {
+    use wip_ocp::{FlatOcp, InteriorPoint, Iterate, Ocp, RealTime, Settings};
+    let n = 40;
+    let mut spec = HorizonSpec::new(r.params, r.h, n);
+    spec.bounds = r.limits.as_ref().unwrap().bounds;
+    spec.q = weights.q;
+    spec.r = weights.r;
+    spec.q_terminal = weights.terminal;
+    spec.q_arrival = weights.arrival;
+    spec.solver = HorizonSolver::Riccati;
+    let mut h = Horizon::new(spec).unwrap();
+    let (s, u) = window(r, 0, n);
+    h.solve(&r.states[0], &s, &u, StepBudget::default());
+    let nlp = h.transcription().clone();
+    let map = wip_plan::stage_map(&nlp);
+    let mut ocp = FlatOcp::new(
+        wip_plan::StagewiseNlp {
+            nlp,
+            objective_scale: 1.0,
+        },
+        map,
+    )
+    .unwrap();
+    let shape = ocp.shape().clone();
+    let mut it = Iterate::zeros(&shape);
+    ocp.unflatten(&ocp.nlp().nlp.x0.clone(), &mut it.w);
+    InteriorPoint::new(&shape, Settings::default())
+        .unwrap()
+        .solve(&mut ocp, &mut it);
+    let mut rt = RealTime::new(&shape, Settings::default(), 1e-6).unwrap();
+    rt.start(&mut ocp, &mut it).unwrap();
+    let mut group = c.benchmark_group("nmpc real-time iteration, 40 nodes");
+    group.sample_size(30);
+    let mut k = 0usize;
+    let mut measured = move || {
+        k += 1;
+        let mut x = r.states[0];
+        x[6] += if k.is_multiple_of(2) { 0.01 } else { -0.01 };
+        x
+    };
+    let mut torque = [0.0; 2];
+    group.bench_function("preparation", |b| {
+        b.iter(|| rt.prepare(&mut ocp, &it).unwrap())
+    });
+    group.bench_function("feedback", |b| {
+        b.iter(|| {
+            let x = measured();
+            rt.feedback(&x, &it, &mut torque);
+            black_box(torque)
+        })
+    });
+    group.bench_function("whole iteration", |b| {
+        b.iter(|| {
+            rt.prepare(&mut ocp, &it).unwrap();
+            let x = measured();
+            rt.feedback(&x, &it, &mut torque);
+            black_box(rt.finish(&mut it))
+        })
+    });
     group.finish();
 }
 

@@ -19,7 +19,7 @@ pub(crate) enum Kind {
 }
 
 /// The filter: pairs `(θ, φ)` no trial may dominate, and the limits on `θ`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Filter {
     entries: Vec<(f64, f64)>,
     theta_max: f64,
@@ -34,6 +34,14 @@ impl Filter {
             theta_max: 1e4 * theta0.max(1.0),
             theta_min: 1e-4 * theta0.max(1.0),
         }
+    }
+
+    /// Start again for a solve from `theta0`, keeping the entries' storage.
+    pub fn restart(&mut self, theta0: f64) {
+        let fresh = Filter::new(theta0);
+        self.entries.clear();
+        self.theta_max = fresh.theta_max;
+        self.theta_min = fresh.theta_min;
     }
 
     /// Forget every entry (a new barrier parameter).

@@ -53,21 +53,25 @@ impl Iterate {
         }
     }
 
-    /// Whether its sizes are `shape`'s.
+    /// Whether its sizes are `shape`'s (compared without building an
+    /// iterate of them: a warm solve allocates nothing).
     pub fn fits(&self, shape: &OcpShape) -> bool {
-        let z = Iterate::zeros(shape);
-        let same = |a: &[DVector<f64>], b: &[DVector<f64>]| {
-            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.len() == y.len())
+        let st = &shape.stages;
+        let k_stages = shape.len();
+        let sized = |v: &[DVector<f64>], count: usize, size: &dyn Fn(usize) -> usize| {
+            v.len() == count && v.iter().enumerate().all(|(k, x)| x.len() == size(k))
         };
-        same(&self.w, &z.w)
-            && same(&self.s, &z.s)
-            && same(&self.dynamics, &z.dynamics)
-            && same(&self.equality, &z.equality)
-            && same(&self.inequality, &z.inequality)
-            && same(&self.z_lower, &z.z_lower)
-            && same(&self.z_upper, &z.z_upper)
-            && same(&self.v_lower, &z.v_lower)
-            && same(&self.v_upper, &z.v_upper)
+        let n = |k: usize| st[k].n();
+        let n_ineq = |k: usize| st[k].n_ineq;
+        sized(&self.w, k_stages, &n)
+            && sized(&self.s, k_stages, &n_ineq)
+            && sized(&self.dynamics, k_stages.saturating_sub(1), &|k| shape.nx_next(k))
+            && sized(&self.equality, k_stages, &|k| st[k].n_eq)
+            && sized(&self.inequality, k_stages, &n_ineq)
+            && sized(&self.z_lower, k_stages, &n)
+            && sized(&self.z_upper, k_stages, &n)
+            && sized(&self.v_lower, k_stages, &n_ineq)
+            && sized(&self.v_upper, k_stages, &n_ineq)
     }
 
     /// `self += α d` on the primal part (`w`, `s`).
@@ -180,5 +184,30 @@ mod tests {
         assert_eq!(it.w[2].as_slice(), &[20.0, 21.0]);
         let eq: Vec<f64> = it.equality.iter().map(|e| e[0]).collect();
         assert_eq!(eq, [1.0, 2.0, 2.0]);
+    }
+
+    #[test]
+    fn an_iterate_fits_its_own_shape_and_no_other() {
+        let stage = |nu, nx, n_ineq| StageShape {
+            nu,
+            nx,
+            n_eq: 1,
+            n_ineq,
+        };
+        let shape = OcpShape {
+            stages: vec![stage(1, 2, 1), stage(1, 3, 0), stage(0, 2, 2)],
+            dynamics: DynamicsForm::Explicit,
+        };
+        let it = Iterate::zeros(&shape);
+        assert!(it.fits(&shape));
+        let mut other = shape.clone();
+        other.stages[2].n_ineq = 1;
+        assert!(!it.fits(&other));
+        let mut other = shape.clone();
+        other.stages[1].nx = 2;
+        assert!(!it.fits(&other));
+        let mut short = it.clone();
+        short.dynamics.pop();
+        assert!(!short.fits(&shape));
     }
 }

@@ -108,6 +108,7 @@ pub struct InteriorPoint {
     trial: Iterate,
     grad: Iterate,
     dx0: DVector<f64>,
+    filter: Filter,
     delta_w: f64,
     delta_w_last: f64,
     factorisations: usize,
@@ -157,6 +158,7 @@ impl InteriorPoint {
             trial: Iterate::zeros(shape),
             grad: Iterate::zeros(shape),
             dx0: DVector::zeros(st[0].nx),
+            filter: Filter::default(),
             delta_w: 0.0,
             delta_w_last: 0.0,
             factorisations: 0,
@@ -183,9 +185,23 @@ impl InteriorPoint {
         if let Err(status) = self.initialise(problem, it) {
             return self.outcome(it, status, 0, self.settings.mu_init);
         }
-        let mut mu = self.settings.mu_init;
         let theta0 = measure::theta(&self.shape, &self.evals, it);
-        let mut filter = Filter::new(theta0);
+        // The filter's storage is kept from solve to solve: a warm solve allocates nothing.
+        let mut filter = std::mem::take(&mut self.filter);
+        filter.restart(theta0);
+        let outcome = self.run_iterations(problem, it, &mut filter);
+        self.filter = filter;
+        outcome
+    }
+
+    /// The iterations of [`InteriorPoint::solve`] from an initialised `it`.
+    fn run_iterations(
+        &mut self,
+        problem: &mut impl Ocp,
+        it: &mut Iterate,
+        filter: &mut Filter,
+    ) -> Outcome {
+        let mut mu = self.settings.mu_init;
         for iter in 0..self.settings.max_iter {
             measure::lagrangian_gradient(&self.shape, &self.evals, it, &mut self.grad);
             let errors = self.errors(it);
@@ -203,7 +219,7 @@ impl InteriorPoint {
             if let Err(status) = self.newton_step(problem, it, mu) {
                 return self.outcome(it, status, iter, mu);
             }
-            match self.line_search(problem, it, mu, &mut filter) {
+            match self.line_search(problem, it, mu, filter) {
                 Ok(()) => {}
                 Err(status) => return self.outcome(it, status, iter + 1, mu),
             }
