@@ -14,7 +14,11 @@ DEB_PACKAGES := coinor-libipopt-dev libclang-dev g++ pkg-config chromium slurm-w
 VENV ?= .venv
 PY_REQUIREMENTS := crates/wip-py/requirements.txt
 # Build the extension into the venv (editable: python/wip is imported from the tree).
-MATURIN_DEVELOP = PATH="$(abspath $(VENV))/bin:$$PATH" VIRTUAL_ENV="$(abspath $(VENV))" $(VENV)/bin/maturin develop --release --quiet -m crates/wip-py/Cargo.toml
+# PyO3's build script reads the interpreter and the venv: the test build and
+# maturin see the same ones, so the extension reuses the test build's PyO3.
+PY_SIGNATURE = cpython-$(shell python3 -c 'import sys; print("%d.%d" % sys.version_info[:2])')-64bit
+PY_BUILD_ENV = PYO3_PYTHON="$(abspath $(VENV))/bin/python" VIRTUAL_ENV="$(abspath $(VENV))" PYO3_ENVIRONMENT_SIGNATURE="$(PY_SIGNATURE)"
+MATURIN_DEVELOP = PATH="$(abspath $(VENV))/bin:$$PATH" $(PY_BUILD_ENV) $(VENV)/bin/maturin develop --release --quiet -m crates/wip-py/Cargo.toml
 PYTEST = $(VENV)/bin/python -m pytest -p no:cacheprovider -q crates/wip-py/tests
 
 .PHONY: setup debian-packages venv python demo test bench lint fmt clean
@@ -57,24 +61,21 @@ test: setup
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
-	$(CARGO) test --workspace --release
+	$(PY_BUILD_ENV) $(CARGO) test --workspace --release
 	$(MATURIN_DEVELOP)
 	$(PYTEST)
 
-## bench: criterion benchmarks and the solve-time table, saved under out/bench/
+## bench: every bench target of the workspace and the nmpc closed-loop table,
+## saved under out/bench/ and rendered into docs/PERFORMANCE.md (scripts/performance.py).
+## CRITERION_ARGS="--warm-up-time 0.5 --measurement-time 2" shortens criterion's runs.
+CRITERION_ARGS ?=
 bench: setup
-	mkdir -p $(OUT)/bench
-	$(CARGO) bench --workspace --exclude wip-plan
-	@echo; echo "== Criterion medians"; python3 scripts/bench-table.py $(OUT)
-	@echo; echo "== Solve-time table of the paper's task (median of 5 solves each)"
-	$(CARGO) bench -p wip-plan --bench solve_table
-	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
-	$(CARGO) bench -p wip-plan --bench linear_solvers
+	$(CARGO) build --release --bin wip
+	CRITERION_ARGS="$(CRITERION_ARGS)" python3 scripts/performance.py run $(OUT)
+	python3 scripts/performance.py render $(OUT)
 	@echo; echo "== The Python call's overhead over the Rust solve (paper task)"
 	$(MATURIN_DEVELOP)
 	$(VENV)/bin/python crates/wip-py/benches/overhead.py
-	@echo; echo "== IPOPT's CPU clock: the C library's getrusage against the thread clock wip opts in to"
-	$(CARGO) bench -p wip-plan --bench cpu_clock
 
 lint:
 	$(CARGO) fmt --all -- --check
