@@ -625,7 +625,13 @@ impl<N: FlatNlp> FlatOcp<N> {
     }
 
     /// [`FlatOcp::refresh_bounds`] from the flat bounds just read.
-    fn refresh_from(&mut self, xl: &[f64], xu: &[f64], rl: &[f64], ru: &[f64]) -> Result<(), String> {
+    fn refresh_from(
+        &mut self,
+        xl: &[f64],
+        xu: &[f64],
+        rl: &[f64],
+        ru: &[f64],
+    ) -> Result<(), String> {
         let n = xl.len();
         let pinned_now = (0..n).filter(|&v| xl[v] == xu[v]).count();
         if pinned_now != self.pinned.len() + self.x0.len() {

@@ -52,7 +52,12 @@ fn horizon_problem() -> (FlatOcp<StagewiseNlp>, [f64; 9]) {
     x[6] = 0.8;
     x[7] = 3.0;
     x[8] = 3.0;
-    let out = h.solve(&x, &[[0.0; 9]; N + 1], &[[0.0; 2]; N], StepBudget::default());
+    let out = h.solve(
+        &x,
+        &[[0.0; 9]; N + 1],
+        &[[0.0; 2]; N],
+        StepBudget::default(),
+    );
     assert!(out.converged, "{}", out.status);
     let nlp = h.transcription().clone();
     let map = stage_map(&nlp);

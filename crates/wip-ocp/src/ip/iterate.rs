@@ -65,7 +65,9 @@ impl Iterate {
         let n_ineq = |k: usize| st[k].n_ineq;
         sized(&self.w, k_stages, &n)
             && sized(&self.s, k_stages, &n_ineq)
-            && sized(&self.dynamics, k_stages.saturating_sub(1), &|k| shape.nx_next(k))
+            && sized(&self.dynamics, k_stages.saturating_sub(1), &|k| {
+                shape.nx_next(k)
+            })
             && sized(&self.equality, k_stages, &|k| st[k].n_eq)
             && sized(&self.inequality, k_stages, &n_ineq)
             && sized(&self.z_lower, k_stages, &n)
