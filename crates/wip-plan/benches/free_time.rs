@@ -52,7 +52,7 @@ fn main() {
             rows.push(serde_json::json!({
                 "example": name, "model": plan.model, "cross_model": cross,
                 "iterations": plan.iterations, "objective": plan.objective, "gap_percent": gap,
-                "time_scale": scale, "status": plan.status, "converged": plan.converged,
+                "time_scale": scale, "status": plan.status.to_string(), "converged": plan.converged,
             }));
         }
     }
