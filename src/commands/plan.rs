@@ -92,6 +92,14 @@ pub struct Args {
     /// Linear solver of IPOPT's KKT systems (overrides the spec's solver.linear_solver).
     #[arg(long, value_enum)]
     linear_solver: Option<LinearSolverArg>,
+    /// Solve from this many initial guesses of distinct homotopy classes in
+    /// parallel and keep the best converged plan (overrides the spec's
+    /// search.starts; default 4 with obstacles, 1 without).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=wip_plan::MAX_STARTS as i64))]
+    starts: Option<u16>,
+    /// Threads of a multi-start (default: the machine's cores); the plan does not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    threads: Option<u16>,
     /// Overwrite an existing output even when the solve fails.
     #[arg(long)]
     force: bool,
@@ -124,6 +132,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         interrupt: None,
         last_iterate: None,
         ipopt_log: None,
+        starts: args.starts.map(usize::from),
+        threads: args.threads.map(usize::from),
     };
     if let Some(t) = args.time_limit {
         wip_plan::check_time_limit(t).map_err(|m| anyhow::anyhow!("--time-limit {m}"))?;
@@ -254,6 +264,35 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     })
 }
 
+/// The starts of a multi-start, one line each, the winner marked.
+fn print_search(search: &wip_format::Search) {
+    eprintln!(
+        "multi-start: {} starts in {:.3} s",
+        search.starts.len(),
+        search.wall_seconds
+    );
+    for (i, s) in search.starts.iter().enumerate() {
+        eprintln!(
+            "  {} start {i} ({}, class {}{}): {}, objective {:.6e}, {}, {:.3} s",
+            if search.winner == Some(i) { "*" } else { " " },
+            match s.guess {
+                wip_format::StartGuess::Spec => "the spec's init",
+                wip_format::StartGuess::Class => "planar path",
+            },
+            s.class,
+            if s.reached_class != s.class && !s.reached_class.is_empty() {
+                format!(" → {}", s.reached_class)
+            } else {
+                String::new()
+            },
+            s.status,
+            s.objective,
+            wip_format::num::count(s.iterations, "iteration"),
+            s.solve_seconds
+        );
+    }
+}
+
 /// The solve's summary on the standard error: its outcome and figures, the
 /// screening of the obstacle rows, the free final time.
 fn print_summary(spec: &Path, plan: &wip_plan::Plan) {
@@ -270,6 +309,9 @@ fn print_summary(spec: &Path, plan: &wip_plan::Plan) {
         100.0 * plan.function_seconds / plan.solve_seconds.max(1e-12),
         plan.max_dynamics_residual
     );
+    if let Some(search) = &plan.search {
+        print_search(search);
+    }
     if let Some(s) = &plan.screening {
         eprintln!(
             "obstacle rows: IPOPT had the {} of {} near the path, in {} solve{}{}",

@@ -47,7 +47,7 @@ pub use error::{FormatError, UnequalSteps};
 pub use input::{read_text, MAX_INPUT_BYTES};
 pub use locate::locate;
 pub use plan::{
-    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, TimeSegment, Tolerance,
+    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, Search, SearchStart, StartGuess, TimeSegment, Tolerance,
     Versions, CSV_STATE_COLUMNS, CSV_TORQUE_COLUMNS, GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};

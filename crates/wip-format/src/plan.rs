@@ -180,6 +180,62 @@ pub struct Screening {
     pub discs_out_of_reach: Vec<usize>,
 }
 
+/// The multi-start of a solve (`search.starts` above 1): every start, and
+/// which one the plan is. Absent when the plan came from one start.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct Search {
+    /// The starts in their fixed order: the spec's own initial guess first,
+    /// then guesses along planar paths of other homotopy classes, shortest first.
+    pub starts: Vec<SearchStart>,
+    /// The start this plan is (index in `starts`): the lowest objective among
+    /// the converged ones, the earlier on a tie; absent when none converged
+    /// (the plan is then the first start's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub winner: Option<usize>,
+    /// Wall time of the whole multi-start (s).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub wall_seconds: f64,
+}
+
+/// Where a start of a multi-start solve started from.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum StartGuess {
+    /// The spec's own initial guess (its `init`).
+    #[default]
+    Spec,
+    /// A consistent guess along a planar path of another homotopy class.
+    Class,
+}
+
+/// One start of a multi-start solve.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct SearchStart {
+    /// Where it started.
+    pub guess: StartGuess,
+    /// The homotopy class of the initial guess: per obstacle, in the spec's
+    /// order, `L` when the disc lies to the path's left (the path winds
+    /// counter-clockwise round its centre), `R` to its right.
+    pub class: String,
+    /// The class of the start's answer (the solve may change sides).
+    pub reached_class: String,
+    /// "solved", or why it stopped.
+    pub status: String,
+    /// Whether it converged.
+    pub converged: bool,
+    /// Its objective (NaN when it never reached a solve).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub objective: f64,
+    /// IPOPT iterations.
+    pub iterations: usize,
+    /// Wall time of its solve (s).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub solve_seconds: f64,
+    /// Its answer's path: `(x, y)` of every node (empty when it never reached a solve).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub path: Vec<[f64; 2]>,
+}
+
 fn is_zero(n: &usize) -> bool {
     *n == 0
 }
@@ -311,6 +367,9 @@ pub struct Plan<S = serde_json::Value> {
     /// The screening of the obstacle rows (absent when the solve had them all).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub screening: Option<Screening>,
+    /// Every start of a multi-start solve and which one won (absent after one start).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<Search>,
     /// Largest dynamics residual in model units (unscaled).
     #[serde(deserialize_with = "nan_if_null")]
     pub max_dynamics_residual: f64,
@@ -400,6 +459,7 @@ impl<S> Plan<S> {
             segments: Vec::new(),
             multipliers: None,
             screening: None,
+            search: None,
             max_dynamics_residual: f64::NAN,
             max_bound_violation: 0.0,
             spec: None,

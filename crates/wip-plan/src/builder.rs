@@ -90,6 +90,7 @@ impl Spec {
                 init: InitKind::default(),
                 solver: SolverSpec::default(),
                 heading_winding: Default::default(),
+                search: Default::default(),
             },
         }
     }

@@ -18,6 +18,7 @@ fn pinned_nodes(spec: &Spec) -> Vec<usize> {
     spec.poses.iter().map(|p| p.node).collect()
 }
 
+use crate::classes::PlanarPath;
 use crate::distance::DistanceRows;
 use crate::spec::Spec;
 use wip_model::state::State;
@@ -268,11 +269,7 @@ fn steer_along_bends(poses: &mut [[f64; 3]], moved: &[bool], pinned: &[usize]) {
 
 /// The dynamically (almost) consistent guess.
 pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
-    let n = spec.n_steps;
-    let h = spec.h;
-    let p = model.params();
-    let b = spec.bounds;
-    let mut poses = smooth_poses(spec);
+    let poses = smooth_poses(spec);
     let mut path: Vec<(f64, f64)> = poses.iter().map(|p| (p[0], p[1])).collect();
     let pinned = pinned_nodes(spec);
     let rows = DistanceRows::new(spec);
@@ -286,10 +283,91 @@ pub fn consistent(spec: &Spec, model: &Model) -> Vec<f64> {
         .zip(&path)
         .map(|(p, q)| (p[0], p[1]) != *q)
         .collect();
+    consistent_along(spec, model, poses, path, &moved)
+}
+
+/// The consistent guess along a planar path of another homotopy class
+/// ([`crate::classes::shortest_classes`]): each node sits as far along the
+/// path's leg, in arc length, as it sits along the smooth guess's segment
+/// (so that the robot keeps that guess's speed profile, leaving the start
+/// and reaching the goal at rest); then the path is smoothed and pushed out
+/// of the discs as [`consistent`] does with its bends, and every node turns
+/// along it.
+pub fn along_class(spec: &Spec, model: &Model, planar: &PlanarPath) -> Vec<f64> {
+    let poses = smooth_poses(spec);
+    let mut path: Vec<(f64, f64)> = poses.iter().map(|p| (p[0], p[1])).collect();
+    for (i, pair) in spec.poses.windows(2).enumerate() {
+        let (a, b) = (pair[0].node, pair[1].node);
+        let smooth = &path[a..=b];
+        let fractions = arc_fractions(smooth);
+        let leg = &planar.legs[i];
+        let placed: Vec<(f64, f64)> = fractions.iter().map(|&f| point_at(leg, f)).collect();
+        path[a..=b].copy_from_slice(&placed);
+    }
+    let pinned = pinned_nodes(spec);
+    for &k in &pinned {
+        path[k] = (poses[k][0], poses[k][1]);
+    }
+    let rows = DistanceRows::new(spec);
+    rows.push_out(&mut path, &pinned);
+    smooth_bends(&mut path, &pinned, &rows);
+    let moved = vec![true; path.len()];
+    consistent_along(spec, model, poses, path, &moved)
+}
+
+/// Each point's share of a polyline's arc length from its first point (evenly
+/// spread when the polyline has no length).
+fn arc_fractions(points: &[(f64, f64)]) -> Vec<f64> {
+    let mut cumulative = vec![0.0];
+    for w in points.windows(2) {
+        let last = cumulative[cumulative.len() - 1];
+        cumulative.push(last + (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1));
+    }
+    let total = cumulative[cumulative.len() - 1];
+    let m = (points.len() - 1).max(1) as f64;
+    cumulative
+        .iter()
+        .enumerate()
+        .map(|(j, c)| if total > 0.0 { c / total } else { j as f64 / m })
+        .collect()
+}
+
+/// The point a share `f` of the way along a polyline, in arc length.
+fn point_at(polyline: &[(f64, f64)], f: f64) -> (f64, f64) {
+    let lengths: Vec<f64> = polyline
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .collect();
+    let mut rest = f.clamp(0.0, 1.0) * lengths.iter().sum::<f64>();
+    for (w, l) in polyline.windows(2).zip(&lengths) {
+        if rest <= *l && *l > 0.0 {
+            let s = rest / l;
+            return (w[0].0 + s * (w[1].0 - w[0].0), w[0].1 + s * (w[1].1 - w[0].1));
+        }
+        rest -= l;
+    }
+    polyline[polyline.len() - 1]
+}
+
+/// The consistent guess on `poses` with their positions moved to `path`
+/// (the nodes `moved` turn along it): wheel rates from the group update,
+/// wheel angles integrated, torques from the wheel rows.
+fn consistent_along(
+    spec: &Spec,
+    model: &Model,
+    mut poses: Vec<[f64; 3]>,
+    path: Vec<(f64, f64)>,
+    moved: &[bool],
+) -> Vec<f64> {
+    let n = spec.n_steps;
+    let h = spec.h;
+    let p = model.params();
+    let b = spec.bounds;
+    let pinned = pinned_nodes(spec);
     for (p, (x, y)) in poses.iter_mut().zip(path) {
         (p[0], p[1]) = (x, y);
     }
-    steer_along_bends(&mut poses, &moved, &pinned);
+    steer_along_bends(&mut poses, moved, &pinned);
     let l = spec.layout();
     let mut z = vec![0.0; l.n_vars()];
     let mut states: Vec<State> = vec![[0.0; NX]; n + 1];

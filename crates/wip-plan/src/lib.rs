@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 mod builder;
+mod classes;
 mod derivcheck;
 mod diagnose;
 mod distance;
@@ -34,6 +35,7 @@ mod init;
 mod ipopt_options;
 mod iterate;
 mod memory;
+mod multistart;
 mod plan;
 mod raw;
 mod reach;
@@ -59,6 +61,7 @@ pub use ipopt_options::{
     ALLOWED_OPTIONS, REFUSAL_REASONS,
 };
 pub use iterate::iterate_plan;
+pub use multistart::{check_starts, default_starts, DEFAULT_STARTS, MAX_STARTS};
 pub use memory::{check_memory, memory_room, MemoryEstimate, MemoryLimit, MemoryRoom};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
@@ -73,7 +76,7 @@ pub use spec::{
 pub use spec::{
     Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,
     NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
-    RawTolerance, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
+    RawTolerance, SearchSpec, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use stagewise::{stage_map, StagewiseNlp};
 pub use transcription::{EvalFailure, Transcription};

@@ -382,6 +382,27 @@ pub struct RawSpec {
     /// heading (default), or exactly as written.
     #[serde(default, skip_serializing_if = "HeadingWinding::is_default")]
     pub heading_winding: HeadingWinding,
+    /// The multi-start over homotopy classes (default: see [`SearchSpec`]).
+    #[serde(default, skip_serializing_if = "SearchSpec::is_empty")]
+    pub search: SearchSpec,
+}
+
+/// The spec's `search`: how many initial guesses a solve starts from
+/// (in parallel threads), keeping the best converged plan.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSpec {
+    /// Starts: the spec's own initial guess and guesses along planar paths
+    /// of other homotopy classes, 1 to [`crate::MAX_STARTS`]; default
+    /// [`crate::DEFAULT_STARTS`] with obstacles, 1 without.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub starts: Option<usize>,
+}
+
+impl SearchSpec {
+    fn is_empty(&self) -> bool {
+        self.starts.is_none()
+    }
 }
 
 /// The spec's `timing`: with `free`, one time scale `s` in

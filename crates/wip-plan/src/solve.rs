@@ -40,6 +40,11 @@ pub struct PlanSettings {
     /// directly, not atomically: the command line gives it a temporary file
     /// and renames that with its other outputs. Not recorded in the plan.
     pub ipopt_log: Option<std::path::PathBuf>,
+    /// Initial guesses to solve from (the spec's `search.starts`; see [`crate::MAX_STARTS`]).
+    pub starts: Option<usize>,
+    /// Threads of a multi-start (default: the machine's cores, at most one
+    /// per start). The plan does not depend on it.
+    pub threads: Option<usize>,
 }
 
 /// What a solve is set up with: IPOPT's options and the wall-clock limit,
@@ -251,7 +256,7 @@ fn warm_from_plan<S>(
 /// Build the NLP of a spec (initial guess included, all its distance rows),
 /// without solving it.
 pub fn transcribe(spec: &Spec) -> Result<Transcription, PlanError> {
-    transcribe_from::<serde_json::Value>(spec, None, &|| Ok(()), None)
+    transcribe_from::<serde_json::Value>(spec, None, None, &|| Ok(()), None)
 }
 
 /// How near its disc's edge an obstacle row's point must be, in units of the
@@ -300,25 +305,27 @@ pub fn objective_scale(f0: f64) -> Option<f64> {
 }
 
 /// The model of a spec's parameters.
-fn model_of(spec: &Spec) -> Result<Model, PlanError> {
+pub(crate) fn model_of(spec: &Spec) -> Result<Model, PlanError> {
     Model::new(spec.params)
         .map_err(|e| PlanError::Spec(crate::SpecError::field("params", e.to_string())))
 }
 
-/// [`transcribe`], warm-started from `warm` when given (instead of the spec's
-/// `init`); `stopped` is asked between the set-up's steps and its error
+/// [`transcribe`], warm-started from `warm` when given, else from `guess`
+/// when given (instead of the spec's `init`); `stopped` is asked between the set-up's steps and its error
 /// returned. With `screen`, the obstacle rows are those near the initial
 /// point within that margin ([`DistanceRows::near`]) and those with a
 /// multiplier in the warm start; else all of them.
 fn transcribe_from<S>(
     spec: &Spec,
     warm: Option<&wip_format::Plan<S>>,
+    guess: Option<Vec<f64>>,
     stopped: &dyn Fn() -> Result<(), PlanError>,
     screen: Option<f64>,
 ) -> Result<Transcription, PlanError> {
     let model = model_of(spec)?;
     let (x0, warm) = match (warm, &spec.init) {
         (Some(plan), _) => warm_from_plan(spec, &model, plan, Path::new(IN_MEMORY))?,
+        (None, _) if guess.is_some() => (guess.unwrap_or_default(), None),
         (None, InitKind::Interpolate) => (init::interpolate(&initial_timing(spec)), None),
         (None, InitKind::Consistent) => (init::consistent(&initial_timing(spec), &model), None),
         (None, InitKind::Plan(path)) => {
@@ -372,7 +379,7 @@ fn transcribe_from<S>(
 /// The spec whose fixed timing a guess is built for: the spec itself, or
 /// with a free final time, its step stretched by the time scale the solve
 /// starts from (1 when the range allows it).
-fn initial_timing(spec: &Spec) -> std::borrow::Cow<'_, Spec> {
+pub(crate) fn initial_timing(spec: &Spec) -> std::borrow::Cow<'_, Spec> {
     match spec.time_scale {
         Some((lo, hi)) if !(lo..=hi).contains(&1.0) => {
             let mut s = spec.clone();
@@ -440,7 +447,31 @@ pub fn solve(
     settings: &PlanSettings,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Plan, PlanError> {
-    solve_impl::<serde_json::Value>(spec, settings, None, progress)
+    let starts = crate::multistart::starts_of(spec, settings)?;
+    if starts > 1 {
+        return crate::multistart::solve_starts(spec, settings, starts, progress);
+    }
+    solve_impl::<serde_json::Value>(spec, settings, None, None, progress)
+}
+
+/// [`solve`] from the initial point `guess` (the NLP's variables), whatever
+/// the spec's `init` says: one start of a multi-start.
+pub(crate) fn solve_guess(
+    spec: &Spec,
+    settings: &PlanSettings,
+    guess: Vec<f64>,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
+    solve_impl::<serde_json::Value>(spec, settings, None, Some(guess), progress)
+}
+
+/// One start's plain solve of a spec (its own `init`), never a multi-start.
+pub(crate) fn solve_once(
+    spec: &Spec,
+    settings: &PlanSettings,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<Plan, PlanError> {
+    solve_impl::<serde_json::Value>(spec, settings, None, None, progress)
 }
 
 /// [`solve`] warm-started from a plan in memory (its states, controls and, when
@@ -452,13 +483,14 @@ pub fn solve_from<S>(
     warm: &wip_format::Plan<S>,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Plan, PlanError> {
-    solve_impl(spec, settings, Some(warm), progress)
+    solve_impl(spec, settings, Some(warm), None, progress)
 }
 
 fn solve_impl<S>(
     spec: &Spec,
     settings: &PlanSettings,
     warm: Option<&wip_format::Plan<S>>,
+    guess: Option<Vec<f64>>,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<Plan, PlanError> {
     // The wall-clock limit covers the set-up too: the initial guess, the
@@ -494,7 +526,7 @@ fn solve_impl<S>(
     crate::memory::check_memory(&spec)?;
     let screen =
         (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
-    let mut nlp = transcribe_from(&spec, warm, &|| stopped_before_start(&spec), screen)?;
+    let mut nlp = transcribe_from(&spec, warm, guess, &|| stopped_before_start(&spec), screen)?;
     stopped_before_start(&spec)?;
     let mut options =
         solver_setup(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?.options;
@@ -682,6 +714,7 @@ fn solve_impl<S>(
             rows_out_of_reach,
             discs_out_of_reach: spec.discs_out_of_reach.clone(),
         }),
+        search: None,
         max_dynamics_residual,
         max_bound_violation,
         spec: Some(spec.raw.clone()),

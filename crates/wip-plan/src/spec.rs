@@ -10,7 +10,7 @@ use crate::error::SpecError;
 use crate::raw::{bare_message, TRAILING};
 pub use crate::raw::{
     parse_raw, FreeTiming, HeadingWinding, LinearSolverKind, ObjectiveWeights, ParamsSource,
-    RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SolverSpec, Timing,
+    RawBounds, RawMotion, RawPose, RawSpec, RawTolerance, SearchSpec, SolverSpec, Timing,
 };
 use std::path::Path;
 use wip_format::num::{given, grid_time, short};
@@ -238,6 +238,9 @@ impl Spec {
             check_time_limit(t).map_err(|m| SpecError::field("solver.time_limit", m))?;
         }
         check_solver_options(&raw.solver.options)?;
+        if let Some(k) = raw.search.starts {
+            crate::multistart::check_starts(k).map_err(|m| SpecError::field("search.starts", m))?;
+        }
         if !raw.solver.tol.is_finite() || raw.solver.tol <= 0.0 {
             return Err(SpecError::field(
                 "solver.tol",

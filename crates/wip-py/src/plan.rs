@@ -509,6 +509,8 @@ pub fn plan(
         interrupt: Some(interrupt.clone()),
         last_iterate: None,
         ipopt_log: None,
+        starts: None,
+        threads: None,
     };
     let origin = spec.origin();
     let defaulted = &spec.spec.params_defaulted;
