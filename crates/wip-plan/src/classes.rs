@@ -384,7 +384,7 @@ mod tests {
         let r: f64 = 0.6;
         let d: f64 = 2.0;
         let tangent = (d * d - r * r).sqrt();
-        let exact = 2.0 * tangent + r * (PI - 2.0 * (tangent / d).acos());
+        let exact = 2.0 * tangent + r * (PI - 2.0 * (r / d).acos());
         for p in &paths {
             let length: f64 = polyline(p)
                 .windows(2)
