@@ -70,6 +70,8 @@ bench: setup
 	$(CARGO) bench -p wip-plan --bench solve_table
 	@echo; echo "== The built-in linear solver against MUMPS (paper task, horizon sweep, two threads)"
 	$(CARGO) bench -p wip-plan --bench linear_solvers
+	@echo; echo "== Multi-start over homotopy classes against one solve (obstacle layouts, two threads)"
+	$(CARGO) bench -p wip-plan --bench multistart
 	@echo; echo "== The Python call's overhead over the Rust solve (paper task)"
 	$(MATURIN_DEVELOP)
 	$(VENV)/bin/python crates/wip-py/benches/overhead.py

@@ -31,6 +31,8 @@ fn solve(
     let settings = PlanSettings {
         model: Some(model),
         linear_solver: Some(linear_solver),
+        // One solve: the thread statistics see this thread's only.
+        starts: Some(1),
         ..Default::default()
     };
     let before = ipopt_kkt::thread_statistics();
