@@ -47,8 +47,9 @@ pub use error::{FormatError, UnequalSteps};
 pub use input::{read_text, MAX_INPUT_BYTES};
 pub use locate::locate;
 pub use plan::{
-    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, Search, SearchStart, StartGuess, TimeSegment, Tolerance,
-    Versions, CSV_STATE_COLUMNS, CSV_TORQUE_COLUMNS, GRID_TOLERANCE, PLAN_FORMAT,
+    Bounds, History, Multipliers, NodePose, Obstacle, Plan, Screening, Search, SearchStart,
+    StartGuess, TimeSegment, Tolerance, Versions, CSV_STATE_COLUMNS, CSV_TORQUE_COLUMNS,
+    GRID_TOLERANCE, PLAN_FORMAT,
 };
 pub use read::{Document, Problem};
 pub use track::{

@@ -48,7 +48,17 @@ fn main() {
     );
     println!(
         "{:<20} {:<9} {:>9} {:>9} {:>6} {:>6} {:>13} {:>13} {:>7} {:>13} {:>6}",
-        "layout", "model", "one ms", "multi ms", "ratio", "work", "one", "multi", "lower", "best of", "at"
+        "layout",
+        "model",
+        "one ms",
+        "multi ms",
+        "ratio",
+        "work",
+        "one",
+        "multi",
+        "lower",
+        "best of",
+        "at"
     );
     let mut rows = Vec::new();
     let mut ratios = Vec::new();

@@ -151,7 +151,10 @@ impl Graph {
                 let a = TAU * (i as f64 + 0.5) / SAMPLES_PER_DISC as f64;
                 let p = (c.0 + out * r * a.cos(), c.1 + out * r * a.sin());
                 // A sample inside another disc is of no use.
-                if discs.iter().all(|&(d, s)| (p.0 - d.0).hypot(p.1 - d.1) >= s) {
+                if discs
+                    .iter()
+                    .all(|&(d, s)| (p.0 - d.0).hypot(p.1 - d.1) >= s)
+                {
                     points.push(p);
                 }
             }
@@ -279,7 +282,12 @@ pub fn shortest_classes(spec: &Spec, k: usize) -> Vec<PlanarPath> {
     }
     let left = |leg: usize, v: usize| distance(point(v), point(graph.poses[leg + 1])) + after[leg];
     let mut f = Frontier::default();
-    f.push((0, graph.poses[0], vec![0; discs.len()]), 0.0, left(0, graph.poses[0]), None);
+    f.push(
+        (0, graph.poses[0], vec![0; discs.len()]),
+        0.0,
+        left(0, graph.poses[0]),
+        None,
+    );
     let mut found = Vec::new();
     let mut pops = 0;
     while let Some(Entry { state, .. }) = f.heap.pop() {
@@ -302,7 +310,12 @@ pub fn shortest_classes(spec: &Spec, k: usize) -> Vec<PlanarPath> {
         }
         // At the leg's end: on to the next leg from the same point.
         if leg + 1 < legs && v == graph.poses[leg + 1] {
-            f.push((leg + 1, v, crossings.clone()), cost, left(leg + 1, v), Some(state));
+            f.push(
+                (leg + 1, v, crossings.clone()),
+                cost,
+                left(leg + 1, v),
+                Some(state),
+            );
         }
         for (w, length, cuts) in &graph.edges[v] {
             let mut next = crossings.clone();
@@ -379,7 +392,10 @@ mod tests {
         let paths = shortest_classes(&spec, 2);
         assert_eq!(paths.len(), 2);
         let polyline = |p: &PlanarPath| -> Vec<(f64, f64)> { p.legs.concat() };
-        let classes: Vec<Signature> = paths.iter().map(|p| signature(&spec, &polyline(p))).collect();
+        let classes: Vec<Signature> = paths
+            .iter()
+            .map(|p| signature(&spec, &polyline(p)))
+            .collect();
         assert_ne!(classes[0], classes[1]);
         let r: f64 = 0.6;
         let d: f64 = 2.0;
@@ -391,7 +407,10 @@ mod tests {
                 .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
                 .sum();
             // The sampled circle lies 2 % outside the disc and cuts corners.
-            assert!(length > exact && length < exact * 1.02, "{length} against {exact}");
+            assert!(
+                length > exact && length < exact * 1.02,
+                "{length} against {exact}"
+            );
         }
     }
 }

@@ -342,7 +342,10 @@ fn point_at(polyline: &[(f64, f64)], f: f64) -> (f64, f64) {
     for (w, l) in polyline.windows(2).zip(&lengths) {
         if rest <= *l && *l > 0.0 {
             let s = rest / l;
-            return (w[0].0 + s * (w[1].0 - w[0].0), w[0].1 + s * (w[1].1 - w[0].1));
+            return (
+                w[0].0 + s * (w[1].0 - w[0].0),
+                w[0].1 + s * (w[1].1 - w[0].1),
+            );
         }
         rest -= l;
     }

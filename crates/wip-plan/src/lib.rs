@@ -61,8 +61,8 @@ pub use ipopt_options::{
     ALLOWED_OPTIONS, REFUSAL_REASONS,
 };
 pub use iterate::iterate_plan;
-pub use multistart::{check_starts, default_starts, DEFAULT_STARTS, MAX_STARTS};
 pub use memory::{check_memory, memory_room, MemoryEstimate, MemoryLimit, MemoryRoom};
+pub use multistart::{check_starts, default_starts, DEFAULT_STARTS, MAX_STARTS};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
     choose_linear_solver, linear_solver_rule, objective_scale, solve, solve_from, solver_options,

@@ -69,11 +69,18 @@ pub(crate) fn starts_of(spec: &Spec, settings: &PlanSettings) -> Result<usize, P
         check_starts(k).map_err(|m| crate::SpecError::field("search.starts", m))?;
         return Ok(k);
     }
-    let warm = matches!(settings.init.as_ref().unwrap_or(&spec.init), InitKind::Plan(_));
+    let warm = matches!(
+        settings.init.as_ref().unwrap_or(&spec.init),
+        InitKind::Plan(_)
+    );
     if warm {
         return Ok(1);
     }
-    Ok(spec.raw.search.starts.unwrap_or_else(|| default_starts(spec)))
+    Ok(spec
+        .raw
+        .search
+        .starts
+        .unwrap_or_else(|| default_starts(spec)))
 }
 
 /// One start: the spec's own guess, or a guess of a class.

@@ -31,7 +31,11 @@ fn bits(plan: &Plan) -> Vec<u64> {
     out.extend(plan.states.iter().flatten().map(|v| v.to_bits()));
     out.extend(plan.controls.iter().flatten().map(|v| v.to_bits()));
     for s in &plan.search.as_ref().expect("a multi-start").starts {
-        out.extend([s.objective.to_bits(), s.iterations as u64, s.converged as u64]);
+        out.extend([
+            s.objective.to_bits(),
+            s.iterations as u64,
+            s.converged as u64,
+        ]);
         out.extend(s.path.iter().flatten().map(|v| v.to_bits()));
     }
     out
@@ -106,9 +110,15 @@ fn the_winner_is_the_lowest_objective_among_the_converged_starts_and_the_classes
             .map(|(i, _)| i);
         assert_eq!(search.winner, best, "{name}");
         let w = search.winner.unwrap();
-        assert_eq!(plan.objective.to_bits(), search.starts[w].objective.to_bits());
+        assert_eq!(
+            plan.objective.to_bits(),
+            search.starts[w].objective.to_bits()
+        );
         let states_path: Vec<[f64; 2]> = plan.states.iter().map(|s| [s[0], s[1]]).collect();
-        assert_eq!(states_path, search.starts[w].path, "{name}: the plan is the winner's");
+        assert_eq!(
+            states_path, search.starts[w].path,
+            "{name}: the plan is the winner's"
+        );
         let mut classes: Vec<&str> = search.starts.iter().map(|s| s.class.as_str()).collect();
         assert!(classes.iter().all(|c| c.len() == spec.obstacles.len()));
         classes.sort();

@@ -463,7 +463,9 @@ fn summary_line(origin: &str, plan: &wip_plan::Plan) -> String {
 /// "implicit"), `init` ("consistent", "interpolate", a plan file, or a
 /// `wip.Plan` to warm-start from), `hessian` ("exact", "lbfgs"),
 /// `linear_solver` ("builtin", "mumps"), `time_limit` (s of wall clock,
-/// the set-up included). Returns the plan whether or not IPOPT converged
+/// the set-up included), `starts` (initial guesses of distinct homotopy
+/// classes solved in parallel, the best converged plan kept; the spec's
+/// `search.starts`, 1 to 16). Returns the plan whether or not IPOPT converged
 /// (see `converged`, `status`, `message`); errors are for problems that
 /// never reached a solve (`wip.SpecError`, `wip.WarmStartError`,
 /// `wip.SolverError`). The solve releases the GIL; Ctrl-C stops it within
@@ -476,7 +478,7 @@ fn summary_line(origin: &str, plan: &wip_plan::Plan) -> String {
 /// >>> warm.iterations < plan.iterations
 /// True
 #[pyfunction]
-#[pyo3(signature = (spec, *, model=None, init=None, hessian=None, linear_solver=None, time_limit=None, verbose=false))]
+#[pyo3(signature = (spec, *, model=None, init=None, hessian=None, linear_solver=None, time_limit=None, starts=None, verbose=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     py: Python<'_>,
@@ -486,9 +488,13 @@ pub fn plan(
     hessian: Option<&str>,
     linear_solver: Option<&str>,
     time_limit: Option<f64>,
+    starts: Option<usize>,
     verbose: bool,
 ) -> PyResult<Plan> {
     let spec = Spec::from_any(py, spec)?;
+    if let Some(k) = starts {
+        wip_plan::check_starts(k).map_err(|m| PyValueError::new_err(format!("starts {m}")))?;
+    }
     if let Some(t) = time_limit {
         wip_plan::check_time_limit(t)
             .map_err(|m| PyValueError::new_err(format!("time_limit {m}")))?;
@@ -509,7 +515,7 @@ pub fn plan(
         interrupt: Some(interrupt.clone()),
         last_iterate: None,
         ipopt_log: None,
-        starts: None,
+        starts,
         threads: None,
     };
     let origin = spec.origin();

@@ -270,6 +270,8 @@ def test_bad_choices_are_value_errors_naming_the_argument(paper_plan):
         (lambda: wip.track(paper_plan, PUSH, controller="pid"), "controller"),
         (lambda: wip.track(paper_plan, PUSH, seeds=0), "seeds"),
         (lambda: wip.plan(PAPER, time_limit=-1), "time_limit"),
+        (lambda: wip.plan(PAPER, starts=0), "starts"),
+        (lambda: wip.plan(PAPER, starts=17), "starts"),
         (lambda: wip.replay(paper_plan, threshold=float("nan")), "threshold"),
     ):
         with pytest.raises(ValueError) as raised:

@@ -137,3 +137,11 @@ def test_the_sweep_example_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     rows = [l for l in done.stdout.splitlines() if l.strip()[:1].isdigit()]
     assert len(rows) >= 2
+
+
+def test_more_starts_reach_a_lower_optimum_round_the_discs():
+    spec = EXAMPLES / "obstacles-3-chords.json"
+    one = wip.plan(spec, starts=1)
+    several = wip.plan(spec, starts=3)
+    assert one.converged and several.converged
+    assert several.objective < one.objective * (1 - 1e-3)

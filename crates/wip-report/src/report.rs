@@ -39,6 +39,8 @@ pub(crate) const WAYPOINT_FREE: RGBColor = RGBColor(0xa9, 0x8e, 0xe0);
 /// Obstacles (the discs), their robot-radius margin, and where the clearance binds.
 const OBSTACLE: RGBColor = RGBColor(0x4a, 0x55, 0x68);
 const MARGIN: RGBColor = RGBColor(0xa0, 0xae, 0xc0);
+/// The other starts' answers of a multi-start, faint under the plan.
+const CANDIDATE: RGBColor = RGBColor(0xcb, 0xd2, 0xdc);
 const CLEARANCE_ACTIVE: RGBColor = RGBColor(0xdd, 0x6b, 0x20);
 /// A node's clearance at most this (m) counts as active in the report.
 const ACTIVE_CLEARANCE: f64 = 1e-4;
@@ -398,6 +400,9 @@ fn xy_figure<S>(ctx: &Ctx<S>) -> Result<String, ReportError> {
     if !plan.obstacles.is_empty() {
         p = obstacle_series(p, plan);
     }
+    if let Some(search) = &plan.search {
+        p = candidate_series(p, search);
+    }
     // The plan over the runs, dashed, so that neither hides the other.
     p = plan_series(p, "plan", &xs(&plan.states), &ys(&plan.states)).line_width(3);
     if !plan.obstacles.is_empty() {
@@ -435,6 +440,39 @@ fn xy_figure<S>(ctx: &Ctx<S>) -> Result<String, ReportError> {
     }
     let p = p.poses("start", START, start).poses("goal", GOAL, goal);
     Ok(figure("fig-xy", Ok(p.to_svg()?)))
+}
+
+/// The paths the other starts of a multi-start reached (one faint series,
+/// broken between paths); nothing when no other start reached a solve.
+fn candidate_series(p: LinePlot, search: &wip_format::Search) -> LinePlot {
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    let others = search
+        .starts
+        .iter()
+        .enumerate()
+        .filter(|(i, s)| search.winner != Some(*i) && !s.path.is_empty());
+    let mut count = 0;
+    for (_, s) in others {
+        x.extend(s.path.iter().map(|q| q[0]));
+        y.extend(s.path.iter().map(|q| q[1]));
+        x.push(f64::NAN);
+        y.push(f64::NAN);
+        count += 1;
+    }
+    if count == 0 {
+        return p;
+    }
+    p.series(
+        &format!(
+            "answers of the other starts ({count} of {})",
+            search.starts.len()
+        ),
+        &x,
+        &y,
+    )
+    .color(CANDIDATE)
+    .line_width(1)
+    .keep_labels_off()
 }
 
 /// The obstacles' outlines (one series, broken between discs) and their
@@ -1180,6 +1218,27 @@ mod tests {
             "the 3D view gets the obstacles"
         );
         assert!(!table.contains("clearance rows"), "no screening recorded");
+        assert!(!xy.contains("other starts"), "no multi-start recorded");
+        let start = |path: Vec<[f64; 2]>| wip_format::SearchStart {
+            converged: true,
+            path,
+            ..Default::default()
+        };
+        let mut with_search = plan.clone();
+        with_search.search = Some(wip_format::Search {
+            starts: vec![
+                start(vec![[0.0, 0.0], [1.0, 0.0]]),
+                start(vec![[0.0, 0.0], [0.5, 0.7], [1.0, 0.0]]),
+            ],
+            winner: Some(0),
+            wall_seconds: 0.1,
+        });
+        let searched = plan_report(&with_search, &[]).unwrap();
+        let xy = fig(&searched, "fig-xy");
+        assert!(
+            xy.contains("answers of the other starts (1 of 2)"),
+            "the losing start's path is drawn under the plan"
+        );
         plan.screening = Some(wip_format::Screening {
             rows_solved: 12,
             rows_all: 321,

@@ -231,6 +231,7 @@ def plan(
     hessian: Optional[str] = None,
     linear_solver: Optional[str] = None,
     time_limit: Optional[float] = None,
+    starts: Optional[int] = None,
     verbose: bool = False,
 ) -> Plan: ...
 def load_plan(path: Path) -> Plan: ...
