@@ -356,3 +356,49 @@ fn a_warm_start_from_its_own_optimum_says_1_iteration_in_the_singular() {
     assert!(err.contains(", 1 iteration, "), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn starts_on_the_command_line_win_over_the_spec_and_bad_ones_exit_2() {
+    let dir = scratch("starts");
+    let out = dir.join("plan.json");
+    let run = plan_example("obstacles-3-chords.json", &out)
+        .args(["--starts", "3", "--threads", "1", "--force"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let starts = plan["search"]["starts"]
+        .as_array()
+        .expect("the starts recorded");
+    assert_eq!(starts.len(), 3);
+    let w = plan["search"]["winner"].as_u64().expect("a winner") as usize;
+    assert_eq!(plan["objective"], starts[w]["objective"]);
+    let one = dir.join("one.json");
+    let run = plan_example("obstacles-3-chords.json", &one)
+        .args(["--starts", "1"])
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let single: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&one).unwrap()).unwrap();
+    assert!(
+        single.get("search").is_none(),
+        "one start records no search"
+    );
+    for bad in ["0", "17", "two"] {
+        let run = plan_example("obstacles-3-chords.json", &dir.join("bad.json"))
+            .args(["--starts", bad])
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(2), "--starts {bad}");
+        assert!(
+            !dir.join("bad.json").exists(),
+            "--starts {bad} wrote a plan"
+        );
+    }
+}

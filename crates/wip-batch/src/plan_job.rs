@@ -19,6 +19,9 @@ pub(crate) fn solve(
     let settings = PlanSettings {
         print_level: Some(0),
         interrupt: Some(interrupt.clone()),
+        // The batch runs its jobs in parallel already: a job's multi-start
+        // takes its starts one after the other (the plan is the same).
+        threads: Some(1),
         ..Default::default()
     };
     let result = wip_plan::solve(spec, &settings, None);
