@@ -12,6 +12,7 @@
 //! Printed and saved as JSON under `out/bench/multistart.json`.
 //! Run with `cargo bench -p wip-plan --bench multistart` (or `make bench`).
 
+#[allow(dead_code)] // shared with the other solve benchmarks
 mod common;
 
 use common::{env_usize, median, root, save};

@@ -93,11 +93,18 @@ pub struct PlanarPath {
     pub legs: Vec<Vec<(f64, f64)>>,
 }
 
+/// A disc as the search sees it: centre and inflated radius.
+type Disc = ((f64, f64), f64);
+
+/// An edge of the visibility graph: the vertex it leads to, its length and
+/// the branch cuts it crosses, as (disc, ±1).
+type Edge = (usize, f64, Vec<(usize, i8)>);
+
 /// The visibility graph of a spec's discs and pinned poses.
 struct Graph {
     points: Vec<(f64, f64)>,
     /// Per vertex: (neighbour, length, branch-cut crossings as (disc, ±1)).
-    edges: Vec<Vec<(usize, f64, Vec<(usize, i8)>)>>,
+    edges: Vec<Vec<Edge>>,
     /// The vertex of each pinned pose.
     poses: Vec<usize>,
 }
@@ -105,14 +112,14 @@ struct Graph {
 /// The discs the search considers: not out of reach, the nearest
 /// [`MAX_SEARCH_DISCS`] to the chords between the pinned poses, as
 /// (centre, inflated radius).
-fn search_discs(spec: &Spec) -> Vec<((f64, f64), f64)> {
+fn search_discs(spec: &Spec) -> Vec<Disc> {
     let chord_distance = |c: (f64, f64)| {
         spec.poses
             .windows(2)
             .map(|w| segment_distance((w[0].x, w[0].y), (w[1].x, w[1].y), c))
             .fold(f64::INFINITY, f64::min)
     };
-    let mut discs: Vec<(f64, ((f64, f64), f64))> = spec
+    let mut discs: Vec<(f64, Disc)> = spec
         .obstacles
         .iter()
         .enumerate()
@@ -140,7 +147,7 @@ fn segment_distance(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
 }
 
 impl Graph {
-    fn new(spec: &Spec, discs: &[((f64, f64), f64)]) -> Graph {
+    fn new(spec: &Spec, discs: &[Disc]) -> Graph {
         let mut points: Vec<(f64, f64)> = spec.poses.iter().map(|p| (p.x, p.y)).collect();
         let poses = (0..points.len()).collect();
         // On a circle a little outside the inflated one, far enough out that
