@@ -17,9 +17,11 @@ fn example(name: &str) -> Spec {
     Spec::from_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
+/// One start from the spec's guess (tests/multistart.rs covers the multi-start).
 fn solve(spec: &Spec, model: Formulation) -> Plan {
     let settings = PlanSettings {
         model: Some(model),
+        starts: Some(1),
         ..Default::default()
     };
     let plan = wip_plan::solve(spec, &settings, None).expect("the solve runs");

@@ -54,7 +54,12 @@ fn the_riccati_plans_of_the_examples_reach_ipopts_objectives() {
             let mut spec = Spec::from_file(&root.join(format!("{name}.json"))).unwrap();
             spec.model = model;
             let (status, obj, iters, _) = riccati(&spec);
-            let plan = solve(&spec, &PlanSettings::default(), None).unwrap();
+            // One start: the same guess as the Riccati solve's.
+            let one = PlanSettings {
+                starts: Some(1),
+                ..Default::default()
+            };
+            let plan = solve(&spec, &one, None).unwrap();
             assert!(plan.converged, "{name} {model:?}: IPOPT did not converge");
             assert_eq!(
                 status,
