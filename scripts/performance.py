@@ -34,8 +34,9 @@ DATA = os.path.join(ROOT, "docs", "performance.json")
 # (`out/bench/<bench>.json`); every other bench target is a criterion bench.
 OWN_JSON = {("wip-plan", "solve_table"), ("wip-plan", "linear_solvers"), ("wip-plan", "cpu_clock"),
             ("wip-plan", "free_time"),
+            ("wip-plan", "multistart"),
             ("wip", "batch")}
-ENV_SETTINGS = ["WIP_BENCH_RUNS", "WIP_BENCH_ONLY", "WIP_BENCH_MUMPS_MAX_N", "WIP_BENCH_SHIFT"]
+ENV_SETTINGS = ["WIP_BENCH_MAX_STARTS", "WIP_BENCH_RUNS", "WIP_BENCH_ONLY", "WIP_BENCH_MUMPS_MAX_N", "WIP_BENCH_SHIFT"]
 
 
 def machine():
@@ -277,6 +278,21 @@ def render_cpu_clock(r):
             f"ratios); the plans of both clocks are {same}.")
 
 
+def render_multistart(r):
+    rows = [[x["layout"], x["model"], f"{x['one_ms']:.1f}", f"{x['multi_ms']:.1f}",
+             f"{x['ratio']:.2f}", f"{x['work']:.2f}", f"{x['one_objective']:.6e}",
+             f"{x['multi_objective']:.6e}",
+             f"{100 * (1 - x['multi_objective'] / x['one_objective']):.2f} %",
+             f"{x['best_objective']:.6e} (start {x['best_winner']} of {x['best_starts']})"]
+            for x in r["rows"]]
+    return (table(["layout", "model", "one solve ms", f"{r['starts']} starts ms", "ratio",
+                   "work", "one solve's objective", "multi-start's", "lower",
+                   "best of more starts"], rows)
+            + f"\n\nWall-time ratio on {r['threads']} threads: median {r['median_ratio']:.2f}, "
+            f"largest {r['largest_ratio']:.2f} (target ≤ 2.5). `work` is the starts' summed "
+            "solve times over the one solve's: on two free cores the ratio comes near half of it.")
+
+
 def render_nmpc_table(rows):
     return table(["scenario", "fell", "final error worst (median) m",
                   "step solve median / p99 / max ms", "CPU p99 ms", "period ms",
@@ -309,6 +325,9 @@ SECTIONS = {
     "batch": ("Batches", "`wip batch` on the release binary: 40 plan jobs (the converging "
               "examples, waypoints moved by up to 5 cm), then closed-loop runs (`tvlqr-dob`, "
               "every shipped scenario × seeds).", render_batch),
+    "multistart": ("Multi-start over homotopy classes",
+                   "`search.starts` at its default on the obstacle examples against one "
+                   "solve, two threads, pairs run in alternating order.", render_multistart),
     "cpu_clock": ("IPOPT's CPU clock",
                   "The paper task solved in child processes that alternate between the two "
                   "clocks IPOPT's timing calls can read, so that a change in load hits both.",

@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 mod builder;
+mod classes;
 mod cross;
 mod derivcheck;
 mod diagnose;
@@ -35,6 +36,7 @@ mod init;
 mod ipopt_options;
 mod iterate;
 mod memory;
+mod multistart;
 mod plan;
 mod raw;
 mod reach;
@@ -63,6 +65,7 @@ pub use ipopt_options::{
 };
 pub use iterate::iterate_plan;
 pub use memory::{check_memory, memory_room, MemoryEstimate, MemoryLimit, MemoryRoom};
+pub use multistart::{check_starts, default_starts, DEFAULT_STARTS, MAX_STARTS};
 pub use plan::{History, Multipliers, Plan, Versions, PLAN_FORMAT};
 pub use solve::{
     choose_linear_solver, linear_solver_rule, objective_scale, solve, solve_from, solver_options,
@@ -76,7 +79,7 @@ pub use spec::{
 pub use spec::{
     Bounds, Formulation, FreeTiming, HeadingWinding, HessianKind, InitKind, LinearSolverKind,
     NodePose, ObjectiveWeights, Obstacle, ParamsSource, RawBounds, RawMotion, RawPose, RawSpec,
-    RawTolerance, SolverBackend, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
+    RawTolerance, SearchSpec, SolverBackend, SolverSpec, Spec, Timing, GRID_TOLERANCE, MAX_STEPS,
 };
 pub use stagewise::{stage_map, StagewiseNlp};
 pub use termination::ipopt_termination;

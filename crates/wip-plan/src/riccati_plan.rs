@@ -303,6 +303,7 @@ fn plan_of(
             bound_upper: z_u,
             distance: nlp.distance.expand(&lambda[dynamics..]),
         }),
+        search: None,
         screening: (rows_out_of_reach > 0).then(|| wip_format::Screening {
             rows_solved: nlp.distance.n_rows(),
             rows_all: all_rows.n_rows(),
