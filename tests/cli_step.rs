@@ -100,7 +100,7 @@ fn a_params_file_that_cannot_be_used_is_named() {
     let o = step(&["--kinematics", "roll"], line);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("\"paper\" or \"rolling\""),
+        stderr(&o).contains("expected one of paper, rolling"),
         "{}",
         stderr(&o)
     );
