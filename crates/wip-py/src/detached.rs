@@ -49,8 +49,9 @@ impl Lines {
 pub enum OnInterrupt {
     /// Set the flag and wait for the work to stop (its result comes back with the error).
     Stop(Arc<AtomicBool>),
-    /// Raise at once; the work runs to its end unseen.
-    Abandon,
+    /// Raise at once, the work's result unseen; the flag, when given, is set
+    /// so that the work stops early instead of running to its end.
+    Abandon(Option<Arc<AtomicBool>>),
 }
 
 /// How the work ended.
@@ -197,11 +198,14 @@ where
                     flag.store(true, Ordering::SeqCst);
                     interrupted = Some(e);
                 }
-                OnInterrupt::Abandon => {
+                OnInterrupt::Abandon(flag) => {
+                    if let Some(flag) = flag {
+                        flag.store(true, Ordering::SeqCst);
+                    }
                     return Ok(Finished {
                         value: None,
                         interrupted: Some(e),
-                    })
+                    });
                 }
             }
         }

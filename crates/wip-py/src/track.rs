@@ -10,6 +10,8 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use wip_batch::inputs::LoadedPlan;
 use wip_track::{Controller, Scenario};
 
@@ -261,8 +263,9 @@ fn path_scenario(py: Python<'_>, path: PathBuf, plan: &LoadedPlan) -> PyResult<S
 /// "nmpc"), `seeds` its number of seeds (1 to 100000); the seeds run on
 /// `threads` threads (default: one per core) with the same result as on
 /// one, bit for bit. The run releases the GIL; Ctrl-C raises
-/// `KeyboardInterrupt` at once (the runs finish unseen). Nothing is printed
-/// unless `verbose`.
+/// `KeyboardInterrupt` at once, and the seeds not yet started are not run
+/// (each thread ends after its run under way). Nothing is printed unless
+/// `verbose`.
 ///
 /// >>> run = wip.track(plan, {"disturbances": {"pushes": [{"t": 1.0, "d_valpha": 2.0}]}})
 /// >>> run.metrics["final_position_error"] < 0.01
@@ -296,9 +299,12 @@ pub fn track(
     let threads = threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
-    let finished = detached::run(py, verbose, OnInterrupt::Abandon, move |lines| {
+    let stop = Arc::new(AtomicBool::new(false));
+    let seen = Some(stop.clone());
+    let finished = detached::run(py, verbose, OnInterrupt::Abandon(seen), move |lines| {
         let controller = Controller::design(kind, &loaded.reference, &sc)?;
-        let runs = wip_track::run_seeds_parallel(&loaded.reference, &controller, &sc, n, threads)?;
+        let runs =
+            wip_track::run_seeds_until(&loaded.reference, &controller, &sc, n, threads, &stop)?;
         let name = sc.run.name.clone().unwrap_or_default();
         let summary = (n > 1).then_some(&runs.summary);
         let mut doc = wip_track::track_document(

@@ -129,12 +129,27 @@ def test_ctrl_c_stops_a_solve_within_half_a_second_with_its_last_iterate():
 
 
 def test_ctrl_c_returns_from_a_tracking_run_within_half_a_second(paper_plan):
-    # Four nmpc runs on one thread: seconds. The run is left to finish unseen
-    # (docs/PYTHON.md), so it is kept short.
+    # Four nmpc runs on one thread: seconds. The run under way finishes
+    # unseen (docs/PYTHON.md), so it is kept short.
     sent = interrupt_main_after(0.3)
     with pytest.raises(KeyboardInterrupt):
         wip.track(paper_plan, EXAMPLES / "scenarios" / "nmpc-two-pushes-late.json", seeds=4, threads=1)
     assert time.perf_counter() - sent["at"] < INTERRUPT_LATENCY
+
+
+def test_ctrl_c_in_a_tracking_study_runs_no_further_seeds(paper_plan):
+    # 20000 tvlqr runs on one thread take many seconds; after Ctrl-C the
+    # worker ends its run under way (milliseconds) and starts no other, so
+    # the process uses no CPU to speak of while this thread sleeps.
+    sent = interrupt_main_after(0.3)
+    with pytest.raises(KeyboardInterrupt):
+        wip.track(paper_plan, EXAMPLES / "scenarios" / "noise.json", controller="tvlqr",
+                  seeds=20000, threads=1)
+    assert time.perf_counter() - sent["at"] < INTERRUPT_LATENCY
+    time.sleep(0.2)  # the run under way ends
+    cpu = time.process_time()
+    time.sleep(1.0)
+    assert time.process_time() - cpu < 0.3, "the seeds ran on after Ctrl-C"
 
 
 def test_ctrl_c_stops_a_batch_within_half_a_second_keeping_the_finished_jobs(tmp_path):

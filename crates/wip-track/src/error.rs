@@ -100,6 +100,12 @@ pub enum TrackError {
         #[source]
         source: Box<wip_plan::PlanError>,
     },
+    /// The caller's stop flag was set: the seeds not yet run were left out.
+    #[error("interrupted before all {seeds} runs had finished")]
+    Interrupted {
+        /// Runs asked for.
+        seeds: usize,
+    },
     /// A run of more plant steps than one run may hold (plan steps × substeps).
     #[error(
         "scenario: substeps: {plan_steps} plan steps × {substeps} substeps = {} plant steps, \

@@ -78,6 +78,6 @@ pub use scenario::{
     MAX_SEEDS,
 };
 pub use simulate::{
-    plant_steps, run_seeds, run_seeds_parallel, simulate, track_document, Controller,
-    ControllerState, Run, SeedRuns, MAX_PLANT_STEPS,
+    plant_steps, run_seeds, run_seeds_parallel, run_seeds_until, simulate, track_document,
+    Controller, ControllerState, Run, SeedRuns, MAX_PLANT_STEPS,
 };

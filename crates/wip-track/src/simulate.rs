@@ -18,6 +18,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
 use wip_format::FallCause;
 use wip_model::state::{Control, State, ALPHA, NX, THETA, VALPHA, X, Y};
 use wip_model::{Model, Params};
@@ -564,10 +565,14 @@ fn simulate_some(
     scenario: &Scenario,
     seeds: &[u64],
     indices: impl Iterator<Item = usize>,
+    stop: &AtomicBool,
 ) -> ThreadRuns {
     let mut out = Vec::new();
     let mut worst: Option<(usize, Run)> = None;
     for i in indices {
+        if stop.load(Ordering::Relaxed) {
+            return Err((i, TrackError::Interrupted { seeds: seeds.len() }));
+        }
         let r = simulate(reference, controller, scenario, seeds[i]).map_err(|e| (i, e))?;
         out.push((i, r.metrics, r.timing.clone()));
         let replace = worst.as_ref().is_none_or(|(_, w)| {
@@ -607,6 +612,22 @@ pub fn run_seeds_parallel(
     n: usize,
     threads: usize,
 ) -> Result<SeedRuns, TrackError> {
+    let never = AtomicBool::new(false);
+    run_seeds_until(reference, controller, scenario, n, threads, &never)
+}
+
+/// [`run_seeds_parallel`] that stops when `stop` is set: each thread looks
+/// before every run and ends there, and the call returns
+/// [`TrackError::Interrupted`] (a run under way finishes first: a caller
+/// that gives up waiting frees the cores within one run).
+pub fn run_seeds_until(
+    reference: &Reference,
+    controller: &Controller,
+    scenario: &Scenario,
+    n: usize,
+    threads: usize,
+    stop: &AtomicBool,
+) -> Result<SeedRuns, TrackError> {
     if n == 0 || n > MAX_SEEDS {
         return Err(TrackError::Scenario {
             field: "seeds".into(),
@@ -618,7 +639,14 @@ pub fn run_seeds_parallel(
         .collect();
     let threads = seed_threads(controller, threads, n).min(memory_threads(reference, scenario)?);
     let parts: Vec<ThreadRuns> = if threads == 1 {
-        vec![simulate_some(reference, controller, scenario, &seeds, 0..n)]
+        vec![simulate_some(
+            reference,
+            controller,
+            scenario,
+            &seeds,
+            0..n,
+            stop,
+        )]
     } else {
         std::thread::scope(|scope| {
             let handles: Vec<_> = (0..threads)
@@ -631,6 +659,7 @@ pub fn run_seeds_parallel(
                             scenario,
                             seeds,
                             (t..n).step_by(threads),
+                            stop,
                         )
                     })
                 })
