@@ -96,7 +96,7 @@ pub enum TrackError {
     /// `nmpc` settings (a setting's own error is a [`TrackError::Scenario`]).
     #[error("scenario: nmpc: {source}")]
     NmpcHorizon {
-        /// The planner's error.
+        /// The planner's error, boxed (so `source()` is a `Box<PlanError>`).
         #[source]
         source: Box<wip_plan::PlanError>,
     },

@@ -638,7 +638,10 @@ mod horizon_error_tests {
                 wip_plan::PlanError::InitialGuess(m) if m == "no guess"
             )
         ));
-        assert!(e.source().is_some_and(|s| s.is::<wip_plan::PlanError>()));
+        // The boxed error is the source (`Box<PlanError>`, as the variant holds it).
+        assert!(e
+            .source()
+            .is_some_and(|s| s.is::<Box<wip_plan::PlanError>>()));
         let setting = wip_plan::SpecError::field("h", "must be > 0");
         match horizon_error(wip_plan::PlanError::Spec(setting)) {
             TrackError::Scenario { field, .. } => assert_eq!(field, "nmpc (h)"),
