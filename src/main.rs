@@ -3,7 +3,7 @@
 //! A thin command line over the library crates: each subcommand lives in
 //! `src/commands/<name>.rs`, parses its arguments with clap, calls the
 //! libraries, and writes its outputs atomically.
-
+#![warn(clippy::too_many_lines)]
 // The doc comments of this crate are its --help text, written for the terminal.
 #![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
 #![forbid(unsafe_code)]

@@ -1,6 +1,7 @@
 //! What the research binaries share: the paper's plan fixture as a reference,
 //! scenarios written in the scenario file's own (flat) JSON, and environment
 //! switches.
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 
 use wip_track::{Reference, Scenario};

@@ -117,63 +117,13 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
             "apt-get install -y coinor-libipopt-dev (Debian's IPOPT ships MUMPS)",
         ),
     ] {
-        let options = ipopt::Options::new().tol(1e-10).linear_solver(solver);
-        let before = ipopt_kkt::thread_statistics();
-        let r = ipopt::solve(&mut Probe, &options, None);
-        let used = ipopt_kkt::thread_statistics().factorizations - before.factorizations;
-        // The built-in solver must have done the factorisations, MUMPS none of ours.
-        let right_solver = (solver == ipopt::LinearSolver::Builtin) == (used > 0);
-        let (ok, detail) = match &r {
-            Ok(s)
-                if s.status.is_success()
-                    && (s.x[0].abs() < 1e-8)
-                    && ((s.x[1] - 1.0).abs() < 1e-8)
-                    && right_solver =>
-            {
-                (
-                    true,
-                    format!(
-                        "solved a test QP through IPOPT in {}{}",
-                        wip_format::num::count(s.iterations, "iteration"),
-                        if used > 0 {
-                            format!(" ({used} factorisations)")
-                        } else {
-                            String::new()
-                        }
-                    ),
-                )
-            }
-            Ok(s) if !right_solver => (
-                false,
-                format!(
-                    "test QP: {} but the factorisations did not come from this solver",
-                    s.status.describe()
-                ),
-            ),
-            Ok(s) => (
-                false,
-                format!("test QP ended with: {}", s.status.describe()),
-            ),
-            Err(e) => (false, format!("test QP failed: {e}")),
-        };
-        all &= check(name, ok, &detail, fix);
+        all &= check_linear_solver(solver, name, fix);
     }
     // Neither is needed to solve, only to solve faster: huge pages for the
     // analysis of long horizons, and IPOPT's timing statistics read this
     // clock thousands of times a solve.
     outln!("huge pages: {}", ipopt_kkt::huge_page_advice())?;
-    let process = "the whole process's (libipopt's getrusage is the C library's: \
-                   slower, and max_cpu_time counts every thread)";
-    let clock = match ipopt::thread_cpu_clock_opt_in() {
-        Some(Ok(())) if ipopt::cpu_clock_is_per_thread() => {
-            "the solving thread's: wip opted in at start (libipopt's getrusage calls only, \
-             answered by crates/ipopt/src/cpu_time.rs; the program's getrusage is the C library's)"
-                .to_string()
-        }
-        Some(Err(e)) => format!("{process}: wip's opt-in to the thread clock failed ({e})"),
-        _ => format!("{process}: wip did not opt in to the thread clock"),
-    };
-    outln!("IPOPT's CPU clock: {clock}")?;
+    outln!("IPOPT's CPU clock: {}", cpu_clock())?;
     let chromium = command_version("chromium", "--version");
     // The browser is only needed by the report's rendering test.
     check(
@@ -203,4 +153,64 @@ pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+/// Solves a test QP with `solver` and checks that it answered and that the
+/// factorisations came from it; prints the check's line (with `fix` if it failed).
+fn check_linear_solver(solver: ipopt::LinearSolver, name: &str, fix: &str) -> bool {
+    let options = ipopt::Options::new().tol(1e-10).linear_solver(solver);
+    let before = ipopt_kkt::thread_statistics();
+    let r = ipopt::solve(&mut Probe, &options, None);
+    let used = ipopt_kkt::thread_statistics().factorizations - before.factorizations;
+    // The built-in solver must have done the factorisations, MUMPS none of ours.
+    let right_solver = (solver == ipopt::LinearSolver::Builtin) == (used > 0);
+    let (ok, detail) = match &r {
+        Ok(s)
+            if s.status.is_success()
+                && (s.x[0].abs() < 1e-8)
+                && ((s.x[1] - 1.0).abs() < 1e-8)
+                && right_solver =>
+        {
+            (
+                true,
+                format!(
+                    "solved a test QP through IPOPT in {}{}",
+                    wip_format::num::count(s.iterations, "iteration"),
+                    if used > 0 {
+                        format!(" ({used} factorisations)")
+                    } else {
+                        String::new()
+                    }
+                ),
+            )
+        }
+        Ok(s) if !right_solver => (
+            false,
+            format!(
+                "test QP: {} but the factorisations did not come from this solver",
+                s.status.describe()
+            ),
+        ),
+        Ok(s) => (
+            false,
+            format!("test QP ended with: {}", s.status.describe()),
+        ),
+        Err(e) => (false, format!("test QP failed: {e}")),
+    };
+    check(name, ok, &detail, fix)
+}
+
+/// Which CPU clock libipopt's timing calls read, and why.
+fn cpu_clock() -> String {
+    let process = "the whole process's (libipopt's getrusage is the C library's: \
+                   slower, and max_cpu_time counts every thread)";
+    match ipopt::thread_cpu_clock_opt_in() {
+        Some(Ok(())) if ipopt::cpu_clock_is_per_thread() => {
+            "the solving thread's: wip opted in at start (libipopt's getrusage calls only, \
+             answered by crates/ipopt/src/cpu_time.rs; the program's getrusage is the C library's)"
+                .to_string()
+        }
+        Some(Err(e)) => format!("{process}: wip's opt-in to the thread clock failed ({e})"),
+        _ => format!("{process}: wip did not opt in to the thread clock"),
+    }
 }

@@ -43,6 +43,29 @@ fn fmt_vec(v: &[f64]) -> String {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let sol = solve(&args)?;
+    let hessian_name = if args.lbfgs { "L-BFGS" } else { "exact" };
+    let text = if args.json {
+        json_report(&sol, hessian_name)?
+    } else {
+        text_report(&sol, hessian_name)?
+    };
+    // A closed pipe (`wip hs071 | head`) is not an error of the solve.
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            return Err(e).context("writing to stdout")
+        }
+        _ => {}
+    }
+    Ok(if sol.status.is_success() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// HS071 solved with the command line's Hessian, print level and progress lines.
+fn solve(args: &Args) -> anyhow::Result<ipopt::Solution> {
     let hessian = if args.lbfgs {
         HessianApproximation::LimitedMemory
     } else {
@@ -70,83 +93,83 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let sol = ipopt::solve(&mut Hs071, &options, progress).context("solving HS071")?;
+    ipopt::solve(&mut Hs071, &options, progress).context("solving HS071")
+}
 
-    let dx = max_abs_diff(&sol.x, &Hs071::X_STAR);
-    let df = (sol.objective - Hs071::F_STAR).abs();
-    let dl = max_abs_diff(&sol.lambda, &Hs071::LAMBDA_STAR);
-    let hessian_name = if args.lbfgs { "L-BFGS" } else { "exact" };
+/// The solution's distances to HS071's documented optimum: x, objective, λ.
+fn errors(sol: &ipopt::Solution) -> (f64, f64, f64) {
+    (
+        max_abs_diff(&sol.x, &Hs071::X_STAR),
+        (sol.objective - Hs071::F_STAR).abs(),
+        max_abs_diff(&sol.lambda, &Hs071::LAMBDA_STAR),
+    )
+}
+
+/// `--json`: the solution, its figures and its errors as one JSON document.
+fn json_report(sol: &ipopt::Solution, hessian_name: &str) -> anyhow::Result<String> {
+    let (dx, df, dl) = errors(sol);
+    let out = serde_json::json!({
+        "problem": "hs071",
+        "status": sol.status.name(),
+        "converged": sol.status.is_success(),
+        "message": sol.status.describe(),
+        "hessian": hessian_name,
+        "objective": sol.objective,
+        "x": sol.x,
+        "lambda": sol.lambda,
+        "z_l": sol.z_l,
+        "z_u": sol.z_u,
+        "g": sol.g,
+        "iterations": sol.iterations,
+        "solve_seconds": sol.wall_time.as_secs_f64(),
+        "function_seconds": sol.function_time.as_secs_f64(),
+        "error_vs_documented": { "x": dx, "objective": df, "lambda": dl },
+        "ipopt": ipopt::ipopt_version(),
+    });
+    Ok(format!("{}\n", serde_json::to_string_pretty(&out)?))
+}
+
+/// The solution for a reader: its outcome, values against the documented ones, times.
+fn text_report(sol: &ipopt::Solution, hessian_name: &str) -> anyhow::Result<String> {
+    let (dx, df, dl) = errors(sol);
     let mut text = String::new();
-    if args.json {
-        let out = serde_json::json!({
-            "problem": "hs071",
-            "status": sol.status.name(),
-            "converged": sol.status.is_success(),
-            "message": sol.status.describe(),
-            "hessian": hessian_name,
-            "objective": sol.objective,
-            "x": sol.x,
-            "lambda": sol.lambda,
-            "z_l": sol.z_l,
-            "z_u": sol.z_u,
-            "g": sol.g,
-            "iterations": sol.iterations,
-            "solve_seconds": sol.wall_time.as_secs_f64(),
-            "function_seconds": sol.function_time.as_secs_f64(),
-            "error_vs_documented": { "x": dx, "objective": df, "lambda": dl },
-            "ipopt": ipopt::ipopt_version(),
-        });
-        writeln!(text, "{}", serde_json::to_string_pretty(&out)?)?;
-    } else {
-        writeln!(
-            text,
-            "HS071 with IPOPT {} ({hessian_name} Hessian): {} after {}",
-            ipopt::ipopt_version(),
-            sol.status.describe(),
-            wip_format::num::count(sol.iterations, "iteration")
-        )?;
-        writeln!(
-            text,
-            "  objective {:>13.8}   (documented 17.01401714, |diff| {df:.1e})",
-            sol.objective
-        )?;
-        writeln!(
-            text,
-            "  x         {}   (max |diff| to documented {dx:.1e})",
-            fmt_vec(&sol.x)
-        )?;
-        writeln!(
-            text,
-            "  lambda    {}   (max |diff| to documented {dl:.1e})",
-            fmt_vec(&sol.lambda)
-        )?;
-        writeln!(text, "  z_l       {}", fmt_vec(&sol.z_l))?;
-        writeln!(text, "  z_u       {}", fmt_vec(&sol.z_u))?;
-        writeln!(
-            text,
-            "  g         {}   (bounds: g0 >= 25, g1 = 40)",
-            fmt_vec(&sol.g)
-        )?;
-        writeln!(
-            text,
-            "  time      {:.2} ms total, {:.3} ms in callbacks",
-            sol.wall_time.as_secs_f64() * 1e3,
-            sol.function_time.as_secs_f64() * 1e3
-        )?;
-        if let Some(f) = &sol.failed_callback {
-            writeln!(text, "  note      {f}")?;
-        }
+    writeln!(
+        text,
+        "HS071 with IPOPT {} ({hessian_name} Hessian): {} after {}",
+        ipopt::ipopt_version(),
+        sol.status.describe(),
+        wip_format::num::count(sol.iterations, "iteration")
+    )?;
+    writeln!(
+        text,
+        "  objective {:>13.8}   (documented 17.01401714, |diff| {df:.1e})",
+        sol.objective
+    )?;
+    writeln!(
+        text,
+        "  x         {}   (max |diff| to documented {dx:.1e})",
+        fmt_vec(&sol.x)
+    )?;
+    writeln!(
+        text,
+        "  lambda    {}   (max |diff| to documented {dl:.1e})",
+        fmt_vec(&sol.lambda)
+    )?;
+    writeln!(text, "  z_l       {}", fmt_vec(&sol.z_l))?;
+    writeln!(text, "  z_u       {}", fmt_vec(&sol.z_u))?;
+    writeln!(
+        text,
+        "  g         {}   (bounds: g0 >= 25, g1 = 40)",
+        fmt_vec(&sol.g)
+    )?;
+    writeln!(
+        text,
+        "  time      {:.2} ms total, {:.3} ms in callbacks",
+        sol.wall_time.as_secs_f64() * 1e3,
+        sol.function_time.as_secs_f64() * 1e3
+    )?;
+    if let Some(f) = &sol.failed_callback {
+        writeln!(text, "  note      {f}")?;
     }
-    // A closed pipe (`wip hs071 | head`) is not an error of the solve.
-    match std::io::stdout().lock().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            return Err(e).context("writing to stdout")
-        }
-        _ => {}
-    }
-    Ok(if sol.status.is_success() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(text)
 }

@@ -45,6 +45,7 @@
 //! solver.solve_in_place(&mut b).unwrap();
 //! assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] - 1.0).abs() < 1e-14);
 //! ```
+#![warn(clippy::too_many_lines)]
 #![warn(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(clippy::missing_safety_doc)]

@@ -114,6 +114,7 @@
 //! assert!((sol.lambda[0] - 2.0).abs() < 1e-8);
 //! assert_eq!(sol.iterations, iterations_seen);
 //! ```
+#![warn(clippy::too_many_lines)]
 #![warn(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(clippy::missing_safety_doc)]

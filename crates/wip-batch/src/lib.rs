@@ -33,6 +33,7 @@
 //! println!("{} ok, {} failed", outcome.counts.ok, outcome.counts.failed);
 //! # Ok::<(), wip_batch::BatchError>(())
 //! ```
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

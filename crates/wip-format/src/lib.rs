@@ -26,6 +26,7 @@
 //! let e = Plan::<serde_json::Value>::from_json_str(&broken, "plan.json").unwrap_err();
 //! assert!(e.to_string().starts_with("plan.json: field `states[0]`, line "), "{e}");
 //! ```
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

@@ -26,6 +26,7 @@
 //! let r = model.implicit_residual(0.05, &states[3], &[1e-3, 1e-3], &states[4]);
 //! assert!(r.iter().all(|ri| ri.abs() < 1e-12));
 //! ```
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // Greek local names follow the paper (ρ, μ, ψ, ...), next to Latin ones like `p`.

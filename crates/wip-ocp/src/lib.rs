@@ -1,6 +1,7 @@
 //! The stage-wise optimal control problem and a structure-exploiting solver
 //! for it: a Riccati recursion ([`Riccati`]) for the Newton step of the
 //! linear-quadratic subproblem ([`LqProblem`]). It knows nothing about robots.
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // Index loops mirror the block algebra of the recursion and the interior point.

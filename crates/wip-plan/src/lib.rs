@@ -19,6 +19,7 @@
 //! assert!(plan.converged, "{}", plan.message);
 //! println!("objective {} after {} iterations", plan.objective, plan.iterations);
 //! ```
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

@@ -10,6 +10,7 @@
 //! package's exceptions (python/wip/_errors.py); `arrays.rs` and `choices.rs`
 //! convert arguments and results. The Python side (python/wip) adds the
 //! status enum, the batch helper and the type stubs.
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 
 mod arrays;

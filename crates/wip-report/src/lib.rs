@@ -30,6 +30,7 @@
 //! let html = pendulum_report(&[run]);
 //! assert!(html.starts_with("<!DOCTYPE html>") && html.contains("VI"));
 //! ```
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

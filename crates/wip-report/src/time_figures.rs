@@ -87,76 +87,83 @@ pub(crate) fn control_figures<S>(ctx: &Ctx<S>, figs: &mut Vec<String>) {
     figs.push(controls.to_html());
 
     if tracks.iter().any(|tr| !tr.controls.is_empty()) {
-        // Both wheels of up to two runs; beyond that the larger |τ| of each run
-        // (what matters against the bound), so the legend stays readable.
-        let both = tracks.len() <= 2;
-        let title = if both {
-            "Applied torques (tracked runs)"
-        } else {
-            "Applied torques (tracked runs): max(|τ1|, |τ2|)"
-        };
-        let mut applied = TimeChart::new("fig-applied", title, "t [s]", "τ [N m]").fit_data();
-        let mut over: (Vec<f64>, Vec<f64>) = Default::default();
-        let mut who = Vec::new();
-        for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
-            let m = tr.controls.len().min(tr.t.len());
-            let tt = &tr.t[..m];
-            let u = &tr.controls[..m];
-            if both {
-                applied = ctx.run_chart(
-                    applied,
-                    i,
-                    &format!("{label} τ1"),
-                    tt,
-                    &u.iter().map(|u| u[0]).collect::<Vec<_>>(),
-                );
-                applied = ctx
-                    .run_chart(
-                        applied,
-                        i,
-                        &format!("{label} τ2"),
-                        tt,
-                        &u.iter().map(|u| u[1]).collect::<Vec<_>>(),
-                    )
-                    .dashed();
-            } else {
-                applied = ctx.run_chart(
-                    applied,
-                    i,
-                    label,
-                    tt,
-                    &u.iter()
-                        .map(|u| u[0].abs().max(u[1].abs()))
-                        .collect::<Vec<_>>(),
-                );
-            }
-            let above = above_index(tt, u, tau_max);
-            if !above.is_empty() {
-                let larger = |k: usize| {
-                    if u[k][0].abs() >= u[k][1].abs() {
-                        u[k][0]
-                    } else {
-                        u[k][1]
-                    }
-                };
-                let peak = above.iter().map(|&k| larger(k).abs()).fold(0.0, f64::max);
-                who.push((i + 1, peak));
-                for k in above {
-                    over.0.push(tt[k]);
-                    // At the wheel's signed torque when both wheels are drawn.
-                    over.1.push(if both { larger(k) } else { larger(k).abs() });
-                }
-            }
-        }
-        applied = applied.hline(tau_max, &format!("+τmax = {} N m", short(tau_max)));
-        if both {
-            applied = applied.hline(-tau_max, &format!("−τmax = {} N m", short(tau_max)));
-        }
-        if !who.is_empty() {
-            applied = applied.points(&violators(&who), &over.0, &over.1, VIOLATION);
-        }
-        figs.push(applied.to_html());
+        figs.push(applied_torques(ctx, tau_max));
     }
+}
+
+/// The tracked runs' applied torques against ±τmax, those above it marked:
+/// both wheels of up to two runs, beyond that the larger |τ| of each run.
+fn applied_torques<S>(ctx: &Ctx<S>, tau_max: f64) -> String {
+    let tracks = ctx.tracks;
+    // Both wheels of up to two runs; beyond that the larger |τ| of each run
+    // (what matters against the bound), so the legend stays readable.
+    let both = tracks.len() <= 2;
+    let title = if both {
+        "Applied torques (tracked runs)"
+    } else {
+        "Applied torques (tracked runs): max(|τ1|, |τ2|)"
+    };
+    let mut applied = TimeChart::new("fig-applied", title, "t [s]", "τ [N m]").fit_data();
+    let mut over: (Vec<f64>, Vec<f64>) = Default::default();
+    let mut who = Vec::new();
+    for (i, (tr, label)) in tracks.iter().zip(&ctx.legend).enumerate() {
+        let m = tr.controls.len().min(tr.t.len());
+        let tt = &tr.t[..m];
+        let u = &tr.controls[..m];
+        if both {
+            applied = ctx.run_chart(
+                applied,
+                i,
+                &format!("{label} τ1"),
+                tt,
+                &u.iter().map(|u| u[0]).collect::<Vec<_>>(),
+            );
+            applied = ctx
+                .run_chart(
+                    applied,
+                    i,
+                    &format!("{label} τ2"),
+                    tt,
+                    &u.iter().map(|u| u[1]).collect::<Vec<_>>(),
+                )
+                .dashed();
+        } else {
+            applied = ctx.run_chart(
+                applied,
+                i,
+                label,
+                tt,
+                &u.iter()
+                    .map(|u| u[0].abs().max(u[1].abs()))
+                    .collect::<Vec<_>>(),
+            );
+        }
+        let above = above_index(tt, u, tau_max);
+        if !above.is_empty() {
+            let larger = |k: usize| {
+                if u[k][0].abs() >= u[k][1].abs() {
+                    u[k][0]
+                } else {
+                    u[k][1]
+                }
+            };
+            let peak = above.iter().map(|&k| larger(k).abs()).fold(0.0, f64::max);
+            who.push((i + 1, peak));
+            for k in above {
+                over.0.push(tt[k]);
+                // At the wheel's signed torque when both wheels are drawn.
+                over.1.push(if both { larger(k) } else { larger(k).abs() });
+            }
+        }
+    }
+    applied = applied.hline(tau_max, &format!("+τmax = {} N m", short(tau_max)));
+    if both {
+        applied = applied.hline(-tau_max, &format!("−τmax = {} N m", short(tau_max)));
+    }
+    if !who.is_empty() {
+        applied = applied.points(&violators(&who), &over.0, &over.1, VIOLATION);
+    }
+    applied.to_html()
 }
 
 /// The legend of the torques above τmax: the runs and their peaks, or with

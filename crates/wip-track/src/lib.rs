@@ -49,6 +49,7 @@
 //! relies on). `paper-lqr` therefore falls in every scenario; it is kept as the
 //! paper's baseline. The discrete designs on the variational model are what
 //! track.
+#![warn(clippy::too_many_lines)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

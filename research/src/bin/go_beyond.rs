@@ -9,6 +9,7 @@
 //! SEED=1000 PUSHES=1,2 cargo run ... --bin go_beyond               # other seeds / pushes, with the worst run's end state
 //! ORACLE=1 ...   # gains designed on the plant's own robot (a bound for re-designs; not a controller)
 //! ```
+#![warn(clippy::too_many_lines)]
 use wip_research::{env_or, paper_reference, scenario};
 use wip_track::metrics::SeedSummary;
 use wip_track::observer::ObserverSettings;

@@ -3,6 +3,7 @@
 //! errors of each method over h ∈ {1, 0.1, 0.01, 0.001}, long runs, the
 //! small-amplitude period and RK4's order.
 //! `cargo run --release -p wip-research --bin pendulum_table`.
+#![warn(clippy::too_many_lines)]
 use wip_model::pendulum::{simulate, Method, PendulumParams};
 
 fn main() {

@@ -1,6 +1,7 @@
 //! The metrics of every controller on a set of scenarios over the synthetic
 //! reference (a quick look without a planner):
 //! `cargo run --release -p wip-research --bin scenarios_table`.
+#![warn(clippy::too_many_lines)]
 use wip_research::scenario;
 use wip_track::reference::synthetic_reference;
 use wip_track::{run_seeds, Controller, ControllerKind, Scenario};

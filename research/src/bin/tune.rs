@@ -1,5 +1,6 @@
 //! Try weights on a plan file:
 //! `FINAL_T=1.5 FINAL_QPOS=3 cargo run --release -p wip-research --bin tune -- PLAN.json qpos qθ qα qvα qvφ r [qi_d qi_θ]`.
+#![warn(clippy::too_many_lines)]
 use wip_research::{env_or, scenario};
 use wip_track::{run_seeds, Controller, ControllerKind, Reference, Scenario, Weights};
 
