@@ -74,6 +74,48 @@ pub fn interpolate(spec: &Spec) -> Vec<f64> {
     z
 }
 
+/// Per segment between pinned poses: chord length, duration, and direction of
+/// travel (forwards when the chord runs along the mean heading, backwards
+/// otherwise), from the resolved headings `th`.
+fn segment_chords(spec: &Spec, th: &[f64]) -> Vec<(f64, f64, f64)> {
+    spec.poses
+        .windows(2)
+        .enumerate()
+        .map(|(i, pair)| {
+            let (a, b) = (pair[0], pair[1]);
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
+            let along = dx * (th[i].cos() + th[i + 1].cos()) + dy * (th[i].sin() + th[i + 1].sin());
+            (
+                dx.hypot(dy),
+                b.t - a.t,
+                if along < 0.0 { -1.0 } else { 1.0 },
+            )
+        })
+        .collect()
+}
+
+/// Speed (m/s) through each interior pose: the mean of its two segments'
+/// chord speeds `seg`, so that the path's velocity is continuous in time;
+/// zero at a reversal. NaN at the start and goal, which are reached through
+/// the time warp of [`smooth_poses`].
+fn interior_speeds(spec: &Spec, seg: &[(f64, f64, f64)]) -> Vec<f64> {
+    let segments = spec.poses.len() - 1;
+    (0..spec.poses.len())
+        .map(|i| {
+            if i == 0 || i == segments {
+                return f64::NAN;
+            }
+            let (l0, t0, s0) = seg[i - 1];
+            let (l1, t1, s1) = seg[i];
+            if s0 != s1 {
+                0.0
+            } else {
+                0.5 * (l0 / t0 + l1 / t1)
+            }
+        })
+        .collect()
+}
+
 /// Poses `(x, y, θ)` at every node along a smooth path through the pinned poses.
 ///
 /// Each segment is a cubic Hermite curve whose end tangents point along the
@@ -87,40 +129,8 @@ fn smooth_poses(spec: &Spec) -> Vec<[f64; 3]> {
     let th = resolved_headings(spec);
     let segments = spec.poses.len() - 1;
     let mut poses = vec![[0.0; 3]; n + 1];
-    // Per segment: chord length, duration, and direction of travel (forwards when
-    // the chord runs along the mean heading, backwards otherwise).
-    let seg: Vec<(f64, f64, f64)> = spec
-        .poses
-        .windows(2)
-        .enumerate()
-        .map(|(i, pair)| {
-            let (a, b) = (pair[0], pair[1]);
-            let (dx, dy) = (b.x - a.x, b.y - a.y);
-            let along = dx * (th[i].cos() + th[i + 1].cos()) + dy * (th[i].sin() + th[i + 1].sin());
-            (
-                dx.hypot(dy),
-                b.t - a.t,
-                if along < 0.0 { -1.0 } else { 1.0 },
-            )
-        })
-        .collect();
-    // Speed (m/s) through each interior pose: the mean of its two segments'
-    // chord speeds, so that the path's velocity is continuous in time; zero at
-    // a reversal. The start and goal are reached through the time warp below.
-    let speed: Vec<f64> = (0..spec.poses.len())
-        .map(|i| {
-            if i == 0 || i == segments {
-                return f64::NAN;
-            }
-            let (l0, t0, s0) = seg[i - 1];
-            let (l1, t1, s1) = seg[i];
-            if s0 != s1 {
-                0.0
-            } else {
-                0.5 * (l0 / t0 + l1 / t1)
-            }
-        })
-        .collect();
+    let seg = segment_chords(spec, &th);
+    let speed = interior_speeds(spec, &seg);
     for (i, pair) in spec.poses.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let (chord, duration, sigma) = seg[i];

@@ -514,35 +514,66 @@ fn solve_impl<S>(
         spec.init = InitKind::Plan(IN_MEMORY.into());
     }
     let limit = solver_setup(&spec, false, 0)?.time_limit;
-    let stopped_before_start = |spec: &Spec| -> Result<(), PlanError> {
-        let interrupted = settings
-            .interrupt
-            .as_ref()
-            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst));
-        let timed_out = limit.is_some_and(|l| started.elapsed() > l);
-        if timed_out || interrupted {
-            return Err(PlanError::Stopped {
-                reason: stop_reason(spec, timed_out, interrupted, Termination::CallbackStop),
-                interrupted: interrupted && !timed_out,
-                seconds: started.elapsed().as_secs_f64(),
-            });
-        }
-        Ok(())
-    };
-    stopped_before_start(&spec)?;
+    let stop = StopCheck::new(started, limit, settings.interrupt.as_deref());
+    stop.before_start(&spec)?;
     crate::memory::check_memory(&spec)?;
     if spec.solver.backend == crate::SolverBackend::Riccati {
         crate::riccati_plan::check_ipopt_only(&spec, settings).map_err(PlanError::Spec)?;
-        let nlp = transcribe_from(&spec, warm, guess, &|| stopped_before_start(&spec), None)?;
-        stopped_before_start(&spec)?;
+        let nlp = transcribe_from(&spec, warm, guess, &|| stop.before_start(&spec), None)?;
+        stop.before_start(&spec)?;
         return crate::riccati_plan::solve(&spec, settings, nlp, progress, (started, limit));
     }
     let screen =
         (spec.solver.screen_obstacles && !spec.obstacles.is_empty()).then_some(SCREEN_MARGIN);
-    let mut nlp = transcribe_from(&spec, warm, guess, &|| stopped_before_start(&spec), screen)?;
-    stopped_before_start(&spec)?;
+    let mut nlp = transcribe_from(&spec, warm, guess, &|| stop.before_start(&spec), screen)?;
+    stop.before_start(&spec)?;
+    let options = ipopt_options(&spec, settings, &nlp)?;
+    // The first solve's options are the plan's: a screened solve repeats
+    // from them deterministically.
+    let recorded = recorded_options(&options);
+    let last_iterate = settings.last_iterate.clone();
+    let watch = Watch {
+        history: History::default(),
+        progress,
+        evaluated: last_iterate
+            .as_ref()
+            .map(|_| std::sync::Arc::new(std::sync::Mutex::new(Vec::new()))),
+        last_iterate,
+        iterations_before: 0,
+        stop: &stop,
+    };
+    let all_rows = DistanceRows::new(&spec);
+    let solved = solve_screened(&spec, &mut nlp, &options, screen, &all_rows, watch)?;
+    if solved.solution.status == ipopt::SolveStatus::InvalidOption
+        && solved.solution.iterations == 0
+    {
+        // IPOPT took an option's value but could not use it (a linear solver
+        // that is not installed): bad input, not a failed solve.
+        return Err(PlanError::Spec(crate::SpecError::field(
+            "solver",
+            invalid_option_message(&options),
+        )));
+    }
+    Ok(plan_of(
+        &spec,
+        &nlp,
+        solved,
+        recorded,
+        &all_rows,
+        screen.is_some(),
+        &stop,
+    ))
+}
+
+/// IPOPT's options for a solve of `nlp`: the spec's and the settings', IPOPT's
+/// own log file, and the objective's scaling unless the spec sets one.
+fn ipopt_options(
+    spec: &Spec,
+    settings: &PlanSettings,
+    nlp: &Transcription,
+) -> Result<Options, PlanError> {
     let mut options =
-        solver_setup(&spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?.options;
+        solver_setup(spec, nlp.warm.is_some(), settings.print_level.unwrap_or(0))?.options;
     if let Some(log) = &settings.ipopt_log {
         options = options.output_file(log);
     }
@@ -554,61 +585,162 @@ fn solve_impl<S>(
             options = options.raw("obj_scaling_factor", scale);
         }
     }
-    // The first solve's options are the plan's: a screened solve repeats
-    // from them deterministically.
-    let recorded = recorded_options(&options);
-    let last_iterate = settings.last_iterate.clone();
-    let evaluated = last_iterate
-        .as_ref()
-        .map(|_| std::sync::Arc::new(std::sync::Mutex::new(Vec::new())));
-    // The wall-clock limit is checked at every iteration, around the caller's
-    // progress callback, and inside the built-in solver's analysis and factorisations.
-    let timed_out = std::cell::Cell::new(false);
-    let interrupted = std::cell::Cell::new(false);
-    let over_time = || {
-        let over = limit.is_some_and(|l| started.elapsed() > l);
-        timed_out.set(timed_out.get() || over);
+    Ok(options)
+}
+
+/// The wall-clock limit and the interrupt flag of one solve, and whether
+/// either has stopped it. The limit is checked at every iteration, around the
+/// caller's progress callback, and inside the built-in solver's analysis and
+/// factorisations.
+struct StopCheck<'a> {
+    started: std::time::Instant,
+    limit: Option<std::time::Duration>,
+    interrupt: Option<&'a std::sync::atomic::AtomicBool>,
+    timed_out: std::cell::Cell<bool>,
+    interrupted: std::cell::Cell<bool>,
+}
+
+impl<'a> StopCheck<'a> {
+    fn new(
+        started: std::time::Instant,
+        limit: Option<std::time::Duration>,
+        interrupt: Option<&'a std::sync::atomic::AtomicBool>,
+    ) -> Self {
+        Self {
+            started,
+            limit,
+            interrupt,
+            timed_out: std::cell::Cell::new(false),
+            interrupted: std::cell::Cell::new(false),
+        }
+    }
+
+    fn interrupt_raised(&self) -> bool {
+        self.interrupt
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst))
+    }
+
+    fn past_limit(&self) -> bool {
+        self.limit.is_some_and(|l| self.started.elapsed() > l)
+    }
+
+    /// The error of a solve stopped (by the limit or an interrupt) before
+    /// IPOPT started; does not record the stop.
+    fn before_start(&self, spec: &Spec) -> Result<(), PlanError> {
+        let interrupted = self.interrupt_raised();
+        let timed_out = self.past_limit();
+        if timed_out || interrupted {
+            return Err(PlanError::Stopped {
+                reason: stop_reason(spec, timed_out, interrupted, Termination::CallbackStop),
+                interrupted: interrupted && !timed_out,
+                seconds: self.started.elapsed().as_secs_f64(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Whether the limit has passed, recorded.
+    fn over_time(&self) -> bool {
+        let over = self.past_limit();
+        self.timed_out.set(self.timed_out.get() || over);
         over
-    };
-    let asked_to_stop = || {
-        let stop = settings
-            .interrupt
-            .as_ref()
-            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst));
-        interrupted.set(interrupted.get() || stop);
+    }
+
+    /// Whether the interrupt flag is raised, recorded.
+    fn asked_to_stop(&self) -> bool {
+        let stop = self.interrupt_raised();
+        self.interrupted.set(self.interrupted.get() || stop);
         stop
-    };
-    let mut history = History::default();
-    let mut progress = progress;
-    // Iterations of earlier screened solves, so that the history counts on.
-    let iterations_before = std::cell::Cell::new(0);
-    let mut watch = |info: &IterationInfo| -> bool {
+    }
+
+    /// Whether the solve must stop now (the limit first), recorded.
+    fn stop_now(&self) -> bool {
+        self.over_time() || self.asked_to_stop()
+    }
+}
+
+/// What IPOPT's intermediate callback does at every iteration of every
+/// screened round: the history, the last iterate, the stop checks and the
+/// caller's progress callback.
+struct Watch<'a, 'p> {
+    history: History,
+    progress: Option<&'p mut dyn FnMut(&IterationInfo) -> bool>,
+    last_iterate: Option<LastIterate>,
+    /// The point of the last evaluation, shared with the transcription.
+    evaluated: Option<std::sync::Arc<std::sync::Mutex<Vec<f64>>>>,
+    /// Iterations of earlier screened solves, so that the history counts on.
+    iterations_before: usize,
+    stop: &'a StopCheck<'a>,
+}
+
+impl Watch<'_, '_> {
+    /// One iteration: false stops the solve.
+    fn iteration(&mut self, info: &IterationInfo) -> bool {
         let info = IterationInfo {
-            iter: info.iter + iterations_before.get(),
+            iter: info.iter + self.iterations_before,
             ..*info
         };
-        push_history(&mut history, &info);
-        if let (Some(last), Some(Ok(z))) = (&last_iterate, evaluated.as_ref().map(|e| e.lock())) {
+        push_history(&mut self.history, &info);
+        if let (Some(last), Some(Ok(z))) = (
+            &self.last_iterate,
+            self.evaluated.as_ref().map(|e| e.lock()),
+        ) {
             if !z.is_empty() {
                 last.set(info.iter, &z);
             }
         }
-        if over_time() || asked_to_stop() {
+        if self.stop.stop_now() {
             return false;
         }
-        progress.as_mut().is_none_or(|p| p(&info))
-    };
+        self.progress.as_mut().is_none_or(|p| p(&info))
+    }
+}
+
+/// The outcome of the solve rounds: the last round's solution and what the
+/// rounds add up to.
+struct Solved {
+    solution: ipopt::Solution,
+    /// A callback's panic that ended the last round.
+    panic_message: Option<String>,
+    /// Distance rows the last round left unsatisfied (a screened solve
+    /// stopped between rounds).
+    rows_missed: usize,
+    rounds: usize,
+    iterations: usize,
+    wall_seconds: f64,
+    function_seconds: f64,
+    history: History,
+}
+
+/// Solve `nlp` with IPOPT; with `screen`, again with the violated distance
+/// rows added until the answer satisfies every row of `all_rows` (or the
+/// solve fails or stops). `nlp` ends as the last round's transcription.
+fn solve_screened(
+    spec: &Spec,
+    nlp: &mut Transcription,
+    options: &Options,
+    screen: Option<f64>,
+    all_rows: &DistanceRows,
+    mut watch: Watch<'_, '_>,
+) -> Result<Solved, PlanError> {
     // Inside the built-in solver's factorisations too: one iteration of a
     // long horizon takes seconds.
-    let stop_now = || over_time() || asked_to_stop();
-    let all_rows = DistanceRows::new(&spec);
-    // Where every screened solve starts.
-    let start = (nlp.x0.clone(), nlp.warm.clone(), nlp.distance.clone());
+    let stop = watch.stop;
+    let stop_now = || stop.stop_now();
+    let start = RoundStart {
+        x0: nlp.x0.clone(),
+        warm: nlp.warm.clone(),
+        distance: nlp.distance.clone(),
+    };
     let (mut wall, mut function, mut rounds) = (0.0, 0.0, 0);
     let (solution, panic_message, rows_missed) = loop {
-        nlp.last_point = evaluated.clone();
+        nlp.last_point = watch.evaluated.clone();
         let outcome = ipopt::interruptible(&stop_now, || {
-            ipopt::solve(&mut nlp, &options, Some(&mut watch))
+            ipopt::solve(
+                &mut *nlp,
+                options,
+                Some(&mut |info: &IterationInfo| watch.iteration(info)),
+            )
         });
         rounds += 1;
         let (solution, panic_message) = match outcome {
@@ -623,11 +755,11 @@ fn solve_impl<S>(
                     "internal error: callback {callback} panicked: {message}"
                 )),
             ),
-            Err(e) => return Err(solver_error(&spec, e)),
+            Err(e) => return Err(solver_error(spec, e)),
         };
         wall += solution.wall_time.as_secs_f64();
         function += solution.function_time.as_secs_f64();
-        iterations_before.set(iterations_before.get() + solution.iterations);
+        watch.iterations_before += solution.iterations;
         let solved = solution.status.is_success() && panic_message.is_none();
         if screen.is_none() || !solved {
             break (solution, panic_message, 0);
@@ -640,50 +772,103 @@ fn solve_impl<S>(
         if missed == 0 {
             break (solution, panic_message, 0);
         }
-        // Again from the same start, with the rows near this answer added
-        // (or all of them): the answer lies inside a disc, a poor point to
-        // start from (from there the explicit model took 254 iterations to a
-        // worse optimum on a path the waypoint pulls through a disc).
+        // Again with the rows it had and those near its answer (all rows
+        // once the rounds run out).
         let keep = if rounds >= MAX_SCREENED_ROUNDS {
             vec![true; all_rows.n_rows()]
         } else {
             had
         };
-        let distance = DistanceRows::near(&spec, &solution.x, SCREEN_MARGIN, &keep);
-        let (x0, warm, first_rows) = &start;
-        let m = nlp.n_dynamics_rows();
-        let warm = warm.as_ref().map(|(z_l, z_u, l)| {
-            let mut lambda = l[..m].to_vec();
-            lambda.extend(distance.restrict(&first_rows.expand(&l[m..])));
-            (z_l.clone(), z_u.clone(), lambda)
-        });
-        let model = model_of(&spec)?;
-        let Some(next) =
-            Transcription::new_stoppable(&spec, &model, x0.clone(), distance, &stop_now)
-        else {
+        let Some(next) = next_round(spec, nlp, &start, &solution.x, &keep, &stop_now)? else {
             break (solution, panic_message, missed);
         };
-        nlp = next;
-        nlp.warm = warm;
+        *nlp = next;
     };
-    let (timed_out, interrupted) = (timed_out.get(), interrupted.get());
+    Ok(Solved {
+        solution,
+        panic_message,
+        rows_missed,
+        rounds,
+        iterations: watch.iterations_before,
+        wall_seconds: wall,
+        function_seconds: function,
+        history: watch.history,
+    })
+}
+
+/// Where every screened round starts: the first round's initial point, warm
+/// start and distance rows.
+struct RoundStart {
+    x0: Vec<f64>,
+    warm: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    distance: DistanceRows,
+}
+
+/// The next screened round's transcription: again from the same `start`
+/// (initial point, warm start, distance rows), with the rows `keep` and those
+/// near the answer `x`, the warm start's multipliers mapped to those rows.
+/// The answer lies inside a disc, a poor point to start from (from there the
+/// explicit model took 254 iterations to a worse optimum on a path the
+/// waypoint pulls through a disc). `None` when stopped while transcribing.
+fn next_round(
+    spec: &Spec,
+    nlp: &Transcription,
+    start: &RoundStart,
+    x: &[f64],
+    keep: &[bool],
+    stop_now: &dyn Fn() -> bool,
+) -> Result<Option<Transcription>, PlanError> {
+    let distance = DistanceRows::near(spec, x, SCREEN_MARGIN, keep);
+    let RoundStart {
+        x0,
+        warm,
+        distance: first_rows,
+    } = start;
+    let m = nlp.n_dynamics_rows();
+    let warm = warm.as_ref().map(|(z_l, z_u, l)| {
+        let mut lambda = l[..m].to_vec();
+        lambda.extend(distance.restrict(&first_rows.expand(&l[m..])));
+        (z_l.clone(), z_u.clone(), lambda)
+    });
+    let model = model_of(spec)?;
+    let Some(mut next) = Transcription::new_stoppable(spec, &model, x0.clone(), distance, stop_now)
+    else {
+        return Ok(None);
+    };
+    next.warm = warm;
+    Ok(Some(next))
+}
+
+/// The plan of the solve rounds `solved` of `nlp` (its last transcription),
+/// with the diagnosis when it did not converge.
+fn plan_of(
+    spec: &Spec,
+    nlp: &Transcription,
+    solved: Solved,
+    options: Vec<(String, String)>,
+    all_rows: &DistanceRows,
+    screened: bool,
+    stop: &StopCheck<'_>,
+) -> Plan {
+    let (timed_out, interrupted) = (stop.timed_out.get(), stop.interrupted.get());
+    let Solved {
+        solution,
+        panic_message,
+        rows_missed,
+        rounds,
+        iterations,
+        wall_seconds,
+        function_seconds,
+        history,
+    } = solved;
     let rows_out_of_reach = all_rows.rows().iter().filter(|r| r.out_of_reach).count();
-    if solution.status == ipopt::SolveStatus::InvalidOption && solution.iterations == 0 {
-        // IPOPT took an option's value but could not use it (a linear solver
-        // that is not installed): bad input, not a failed solve.
-        return Err(PlanError::Spec(crate::SpecError::field(
-            "solver",
-            invalid_option_message(&options),
-        )));
-    }
     // A screened solve stopped between its rounds has rows it did not satisfy.
     let converged = solution.status.is_success() && panic_message.is_none() && rows_missed == 0;
     let z = &solution.x;
-    let n = spec.n_steps;
     let (states, controls) = nlp.layout.unpack(z);
-    let (residuals, max_dynamics_residual, max_bound_violation) = violations(&nlp, z);
+    let (residuals, max_dynamics_residual, max_bound_violation) = violations(nlp, z);
     // The true step: `s·h` with a free final time.
-    let grid = crate::iterate::Grid::of(&spec, z);
+    let grid = crate::iterate::Grid::of(spec, z);
     let mut plan = Plan {
         format: PLAN_FORMAT.into(),
         status: if converged {
@@ -692,7 +877,7 @@ fn solve_impl<S>(
             Termination::SolverFailed(p.clone())
         } else {
             stop_reason(
-                &spec,
+                spec,
                 timed_out,
                 interrupted,
                 crate::termination::ipopt_termination(solution.status),
@@ -701,18 +886,18 @@ fn solve_impl<S>(
         converged,
         message: String::new(),
         objective: nlp.objective_value(z),
-        iterations: iterations_before.get(),
-        solve_seconds: wall,
-        function_seconds: function,
+        iterations,
+        solve_seconds: wall_seconds,
+        function_seconds,
         model: spec.model,
         hessian: Some(spec.hessian),
         init: Some(spec.init.clone()),
         h: grid.h,
         time_scale: grid.time_scale,
-        n_steps: n,
+        n_steps: spec.n_steps,
         params: spec.params,
         bounds: spec.bounds,
-        waypoints: grid.waypoints(&spec),
+        waypoints: grid.waypoints(spec),
         t: grid.t,
         segments: grid.segments,
         states,
@@ -727,7 +912,7 @@ fn solve_impl<S>(
                 .distance
                 .expand(&solution.lambda[nlp.n_dynamics_rows()..]),
         }),
-        screening: (screen.is_some() || rows_out_of_reach > 0).then(|| wip_format::Screening {
+        screening: (screened || rows_out_of_reach > 0).then(|| wip_format::Screening {
             rows_solved: nlp.distance.n_rows(),
             rows_all: all_rows.n_rows(),
             rounds,
@@ -739,20 +924,20 @@ fn solve_impl<S>(
         max_bound_violation,
         spec: Some(spec.raw.clone()),
         history,
-        options: recorded,
+        options,
         versions: Versions {
             wip: env!("CARGO_PKG_VERSION").into(),
             ipopt: ipopt::ipopt_version().into(),
         },
     };
     if !converged {
-        let mut msg = diagnose::explain(&spec, &nlp, &plan, &residuals, &solution);
+        let mut msg = diagnose::explain(spec, nlp, &plan, &residuals, &solution);
         if let Some(p) = panic_message {
             msg = format!("{p}\n{msg}");
         }
         plan.message = msg;
     }
-    Ok(plan)
+    plan
 }
 
 /// The message of a solve IPOPT refused to start with `options` (status
