@@ -24,6 +24,35 @@ struct Contribution {
     delayed_start: usize,
 }
 
+/// The shape of a factored front: `nrows × nc` (`delayed_in` of its
+/// columns delayed from its children, `plen` pattern rows), `k_elim` of its
+/// columns eliminated.
+#[derive(Clone, Copy)]
+struct FactoredFront {
+    nrows: usize,
+    nc: usize,
+    k_elim: usize,
+    delayed_in: usize,
+    plen: usize,
+}
+
+/// Buffers of one factorisation, reused front by front.
+#[derive(Default)]
+struct FrontScratch {
+    /// W = L21 D: a front's pattern rows scaled by its pivots.
+    wbuf: Vec<f64>,
+    /// The blocked product's padding (`minus_w_lt`).
+    pad: Vec<f64>,
+    /// The off-diagonals of a front's pivots.
+    od: Vec<f64>,
+    /// The pattern rows' part of an update matrix with delayed columns.
+    pattern_part: Vec<f64>,
+    /// A front's column indices, as pivoted.
+    cols: Vec<usize>,
+    /// Where a child's rows go in its parent's front (with delays).
+    position: Vec<usize>,
+}
+
 impl Structure {
     simd_dispatch! {
         /// Factorises the permuted, scaled matrix whose input entries are
@@ -46,6 +75,109 @@ impl Structure {
         w: &mut Vec<f64>,
         zero_tolerance: f64,
     ) -> Result<Factor, KktError> {
+        let mut f = self.reset_factor(storage)?;
+        // Update matrices of the fronts whose parent is not done yet, pushed
+        // in postorder.
+        let mut stack = self.take_update_stack(w)?;
+        let mut top = 0usize;
+        let mut pending: Vec<Contribution> = Vec::new();
+        let mut delayed_cols: Vec<usize> = Vec::new();
+        let mut scratch = FrontScratch::default();
+        let mut eliminated_so_far = 0usize;
+        for (step, &s) in self.postorder.iter().enumerate() {
+            if step % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
+                *w = stack;
+                return Err(KktError::Interrupted);
+            }
+            let ncols = self.panel(s).ncols;
+            let plen = self.pattern_of(s).len();
+            // The children's contributions are the last ones pending.
+            let first_kid = pending.len() - (self.children_ptr[s + 1] - self.children_ptr[s]);
+            let kids = &pending[first_kid..];
+            let delayed_in: usize = kids.iter().map(|c| c.delayed).sum();
+            // The front: the children's delayed columns, this supernode's
+            // own columns (all fully summed here), then its pattern rows.
+            let nc = delayed_in + ncols;
+            let nrows = nc + plen;
+            f.max_rows = f.max_rows.max(nrows);
+            let start = f.values.len();
+            f.values.resize(start + nrows * nc, 0.0);
+            self.assemble_front(
+                s,
+                kids,
+                &delayed_cols,
+                &stack,
+                scaled,
+                &mut f.values[start..],
+                nrows,
+                &mut scratch.cols,
+                &mut scratch.position,
+            );
+            let k_elim = self.factor_and_record(
+                &mut f,
+                s,
+                start,
+                (nrows, nc),
+                eliminated_so_far,
+                &mut scratch,
+                zero_tolerance,
+            );
+            eliminated_so_far += k_elim;
+            let front = &f.values[start..start + nrows * nc];
+            let delayed_out = nc - k_elim;
+            f.delayed += delayed_out;
+            let children_start = kids.first().map_or(top, |c| c.offset);
+            let q = delayed_out + plen;
+            if q == 0 {
+                top = children_start;
+                pending.truncate(first_kid);
+                continue;
+            }
+            // This front's update matrix, written above the children's
+            // matrices, then moved down over them.
+            let u_start = top;
+            f.stack_peak = f.stack_peak.max(u_start + q * q);
+            if stack.len() < u_start + q * q {
+                stack.resize(u_start + q * q, 0.0);
+            }
+            let (below, u) = stack.split_at_mut(u_start);
+            let shape = FactoredFront {
+                nrows,
+                nc,
+                k_elim,
+                delayed_in,
+                plen,
+            };
+            self.write_update_matrix::<A>(front, shape, kids, below, &mut u[..q * q], &mut scratch);
+            if children_start < u_start {
+                stack.copy_within(u_start..u_start + q * q, children_start);
+            }
+            top = children_start + q * q;
+            pending.truncate(first_kid);
+            let delayed_start = delayed_cols.len();
+            delayed_cols.extend_from_slice(&scratch.cols[k_elim..]);
+            pending.push(Contribution {
+                child: s,
+                offset: children_start,
+                q,
+                delayed: delayed_out,
+                delayed_start,
+            });
+        }
+        *w = stack;
+        if eliminated_so_far != self.n {
+            return Err(KktError::Internal(format!(
+                "{eliminated_so_far} of {} columns eliminated",
+                self.n
+            )));
+        }
+        Ok(f)
+    }
+
+    /// `storage` emptied for a new factorisation of this structure, its
+    /// arrays' memory kept.
+    #[inline(always)]
+    fn reset_factor(&self, storage: Factor) -> Result<Factor, KktError> {
         // Every array of the previous factor is reused: fresh pages for them
         // cost milliseconds per factorisation at large orders.
         let mut f = storage;
@@ -72,9 +204,14 @@ impl Structure {
             with_room_for_delays(self.len_values()),
             "the factor",
         )?;
-        // Update matrices of the fronts whose parent is not done yet, pushed
-        // in postorder; the stack's buffer keeps its length between
-        // factorisations (every entry is written before it is read).
+        Ok(f)
+    }
+
+    /// The stack of update matrices, taken from `w`: its buffer keeps its
+    /// length between factorisations (every entry is written before it is
+    /// read) and is grown to this structure's need at once.
+    #[inline(always)]
+    fn take_update_stack(&self, w: &mut Vec<f64>) -> Result<Vec<f64>, KktError> {
         let mut stack: Vec<f64> = std::mem::take(w);
         // Sized once, not grown front by front: each growth copies what is
         // pending. Growing this and the fronts made a solve's first
@@ -87,153 +224,123 @@ impl Structure {
             )?;
             stack.resize(with_room_for_delays(self.stack_len), 0.0);
         }
-        let mut top = 0usize;
-        let mut pending: Vec<Contribution> = Vec::new();
-        let mut delayed_cols: Vec<usize> = Vec::new();
-        let (mut wbuf, mut pad, mut od, mut pattern_part) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let (mut cols, mut position): (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
-        let mut eliminated_so_far = 0usize;
-        for (step, &s) in self.postorder.iter().enumerate() {
-            if step % POLL_EVERY == POLL_EVERY - 1 && crate::interrupt::should_stop() {
-                *w = stack;
-                return Err(KktError::Interrupted);
-            }
-            let ncols = self.panel(s).ncols;
-            let pattern = self.pattern_of(s);
-            let plen = pattern.len();
-            // The children's contributions are the last ones pending.
-            let first_kid = pending.len() - (self.children_ptr[s + 1] - self.children_ptr[s]);
-            let kids = &pending[first_kid..];
-            let delayed_in: usize = kids.iter().map(|c| c.delayed).sum();
-            // The front: the children's delayed columns, this supernode's
-            // own columns (all fully summed here), then its pattern rows.
-            let nc = delayed_in + ncols;
-            let nrows = nc + plen;
-            f.max_rows = f.max_rows.max(nrows);
-            let start = f.values.len();
-            f.values.resize(start + nrows * nc, 0.0);
-            let front = &mut f.values[start..];
-            self.assemble_front(
-                s,
-                kids,
-                &delayed_cols,
-                &stack,
-                scaled,
-                front,
-                nrows,
-                &mut cols,
-                &mut position,
-            );
-            od.clear();
-            od.resize(nc, 0.0);
-            let k_elim = factor_front(
-                front,
-                nrows,
-                nc,
-                &mut od,
-                &mut cols,
-                &mut f.inertia,
-                zero_tolerance,
-            );
-            let front = &f.values[start..start + nrows * nc];
-            f.offdiag[eliminated_so_far..eliminated_so_far + k_elim].copy_from_slice(&od[..k_elim]);
-            f.fronts[s] = FrontInfo {
-                start,
-                nrows,
-                eliminated: k_elim,
-                rows_start: f.rows.len(),
-                elim_start: eliminated_so_far,
-            };
-            eliminated_so_far += k_elim;
-            // Indices < n ≤ u32::MAX (the analysis checked the order).
-            f.rows.extend(cols.iter().map(|&c| c as u32));
-            f.rows.extend(pattern.iter().map(|&r| r as u32));
-            let delayed_out = nc - k_elim;
-            f.delayed += delayed_out;
-            let children_start = kids.first().map_or(top, |c| c.offset);
-            let q = delayed_out + plen;
-            if q == 0 {
-                top = children_start;
-                pending.truncate(first_kid);
-                continue;
-            }
-            // This front's update matrix, q × q: its delayed columns as they
-            // stand after its eliminations, then U = −W L21ᵀ (W = L21 D) on
-            // the pattern rows plus the children's entries there; written
-            // above the children's matrices, then moved down over them.
-            let u_start = top;
-            f.stack_peak = f.stack_peak.max(u_start + q * q);
-            if stack.len() < u_start + q * q {
-                stack.resize(u_start + q * q, 0.0);
-            }
-            let (below, u) = stack.split_at_mut(u_start);
-            let u = &mut u[..q * q];
-            for j in 0..delayed_out {
-                let column = &front[(k_elim + j) * nrows..(k_elim + j + 1) * nrows];
-                u[j * q + j..j * q + delayed_out].copy_from_slice(&column[k_elim + j..nc]);
-                u[j * q + delayed_out..(j + 1) * q].copy_from_slice(&column[nc..]);
-            }
-            if plen > 0 {
-                let ld = plen.next_multiple_of(BLOCK);
-                if wbuf.len() < ld * k_elim {
-                    wbuf.resize(ld * k_elim, 0.0);
-                }
-                if pad.len() < BLOCK * k_elim {
-                    pad.resize(BLOCK * k_elim, 0.0);
-                }
-                scale_by_d(front, nrows, nc, k_elim, &od, &mut wbuf);
-                if delayed_out == 0 {
-                    minus_w_lt::<A>(front, nrows, nc, k_elim, &wbuf, &mut pad, u);
-                } else {
-                    pattern_part.resize(plen * plen, 0.0);
-                    minus_w_lt::<A>(front, nrows, nc, k_elim, &wbuf, &mut pad, &mut pattern_part);
-                    for j in 0..plen {
-                        let at = (delayed_out + j) * q + delayed_out;
-                        u[at + j..at + plen]
-                            .copy_from_slice(&pattern_part[j * plen + j..(j + 1) * plen]);
-                    }
-                }
-                let mut delayed_before = 0;
-                for c in kids {
-                    let position =
-                        self.front_positions(c, delayed_before, delayed_in, &mut position);
-                    delayed_before += c.delayed;
-                    let split = self.split(c, delayed_in, nc, position);
-                    add_columns(
-                        &below[c.offset..],
-                        c.q,
-                        position,
-                        split..position.len(),
-                        u,
-                        q,
-                        nc - delayed_out,
-                    );
-                }
-            }
-            if children_start < u_start {
-                stack.copy_within(u_start..u_start + q * q, children_start);
-            }
-            top = children_start + q * q;
-            pending.truncate(first_kid);
-            let delayed_start = delayed_cols.len();
-            delayed_cols.extend_from_slice(&cols[k_elim..]);
-            pending.push(Contribution {
-                child: s,
-                offset: children_start,
-                q,
-                delayed: delayed_out,
-                delayed_start,
-            });
+        Ok(stack)
+    }
+
+    /// Factorises supernode `s`'s assembled front (`nrows × nc` from
+    /// `start` in `f.values`), records it in `f` (its place, pivots'
+    /// off-diagonals, row indices, inertia) and returns how many of its
+    /// columns it eliminated; `scratch.cols` are its columns as pivoted.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn factor_and_record(
+        &self,
+        f: &mut Factor,
+        s: usize,
+        start: usize,
+        (nrows, nc): (usize, usize),
+        eliminated_so_far: usize,
+        scratch: &mut FrontScratch,
+        zero_tolerance: f64,
+    ) -> usize {
+        let FrontScratch { od, cols, .. } = scratch;
+        od.clear();
+        od.resize(nc, 0.0);
+        let k_elim = factor_front(
+            &mut f.values[start..],
+            nrows,
+            nc,
+            od,
+            cols,
+            &mut f.inertia,
+            zero_tolerance,
+        );
+        f.offdiag[eliminated_so_far..eliminated_so_far + k_elim].copy_from_slice(&od[..k_elim]);
+        f.fronts[s] = FrontInfo {
+            start,
+            nrows,
+            eliminated: k_elim,
+            rows_start: f.rows.len(),
+            elim_start: eliminated_so_far,
+        };
+        // Indices < n ≤ u32::MAX (the analysis checked the order).
+        f.rows.extend(cols.iter().map(|&c| c as u32));
+        f.rows.extend(self.pattern_of(s).iter().map(|&r| r as u32));
+        k_elim
+    }
+
+    /// Writes a factored front's update matrix into `u`, q × q: its delayed
+    /// columns as they stand after its eliminations, then U = −W L21ᵀ
+    /// (W = L21 D) on the pattern rows plus the children's entries there
+    /// (the children `kids`' matrices in `below`).
+    #[inline(always)]
+    fn write_update_matrix<A: Arith>(
+        &self,
+        front: &[f64],
+        shape: FactoredFront,
+        kids: &[Contribution],
+        below: &[f64],
+        u: &mut [f64],
+        scratch: &mut FrontScratch,
+    ) {
+        let FactoredFront {
+            nrows,
+            nc,
+            k_elim,
+            delayed_in,
+            plen,
+        } = shape;
+        let FrontScratch {
+            wbuf,
+            pad,
+            od,
+            pattern_part,
+            position,
+            ..
+        } = scratch;
+        let delayed_out = nc - k_elim;
+        let q = delayed_out + plen;
+        for j in 0..delayed_out {
+            let column = &front[(k_elim + j) * nrows..(k_elim + j + 1) * nrows];
+            u[j * q + j..j * q + delayed_out].copy_from_slice(&column[k_elim + j..nc]);
+            u[j * q + delayed_out..(j + 1) * q].copy_from_slice(&column[nc..]);
         }
-        *w = stack;
-        if eliminated_so_far != self.n {
-            return Err(KktError::Internal(format!(
-                "{eliminated_so_far} of {} columns eliminated",
-                self.n
-            )));
+        if plen > 0 {
+            let ld = plen.next_multiple_of(BLOCK);
+            if wbuf.len() < ld * k_elim {
+                wbuf.resize(ld * k_elim, 0.0);
+            }
+            if pad.len() < BLOCK * k_elim {
+                pad.resize(BLOCK * k_elim, 0.0);
+            }
+            scale_by_d(front, nrows, nc, k_elim, od, wbuf);
+            if delayed_out == 0 {
+                minus_w_lt::<A>(front, nrows, nc, k_elim, wbuf, pad, u);
+            } else {
+                pattern_part.resize(plen * plen, 0.0);
+                minus_w_lt::<A>(front, nrows, nc, k_elim, wbuf, pad, pattern_part);
+                for j in 0..plen {
+                    let at = (delayed_out + j) * q + delayed_out;
+                    u[at + j..at + plen]
+                        .copy_from_slice(&pattern_part[j * plen + j..(j + 1) * plen]);
+                }
+            }
+            let mut delayed_before = 0;
+            for c in kids {
+                let position = self.front_positions(c, delayed_before, delayed_in, position);
+                delayed_before += c.delayed;
+                let split = self.split(c, delayed_in, nc, position);
+                add_columns(
+                    &below[c.offset..],
+                    c.q,
+                    position,
+                    split..position.len(),
+                    u,
+                    q,
+                    nc - delayed_out,
+                );
+            }
         }
-        Ok(f)
     }
 
     /// Assembles supernode `s`'s front (zeroed, `nrows` rows): the input

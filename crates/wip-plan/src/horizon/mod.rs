@@ -843,8 +843,6 @@ impl Horizon {
     ) -> HorizonSolve {
         let started = Instant::now();
         let cpu_started = ipopt::thread_cpu_seconds();
-        let periods = self.n_torques();
-        let n = self.model_steps();
         let fail = |status: wip_ocp::Termination, warm: bool| HorizonSolve {
             converged: false,
             status,
@@ -857,33 +855,92 @@ impl Horizon {
             infeasibility: f64::INFINITY,
             clearance_shortfall: f64::INFINITY,
         };
+        if let Some(why) = self.invalid_start(x0, states, controls, &offset) {
+            return fail(wip_ocp::Termination::InvalidStart(why), false);
+        }
+        self.set_reference(states, controls);
+        self.set_bounds(x0, &offset);
+        let warm = self.set_initial_point(x0, states, controls);
+        let is_warm = warm.is_some();
+        if self.spec.solver == HorizonSolver::Riccati {
+            return self.solve_on_riccati(warm, budget, shift, (started, cpu_started));
+        }
+        let options = self.ipopt_options(&budget, is_warm);
+        let (outcome, stopped_by_budget) = self.solve_within_budget(&options, &budget);
+        let seconds = started.elapsed().as_secs_f64();
+        let cpu_seconds = ipopt::thread_cpu_seconds() - cpu_started;
+        let solution = match outcome {
+            Ok(s) => s,
+            Err(e) => {
+                self.warm = warm.map(|p| self.shift(&p));
+                self.advance_to(self.grid.start_period + 1);
+                let mut f = fail(wip_ocp::Termination::SolverFailed(e.to_string()), is_warm);
+                (f.seconds, f.cpu_seconds) = (seconds, cpu_seconds);
+                return f;
+            }
+        };
+        let converged = solution.status.is_success();
+        let status = if stopped_by_budget {
+            wip_ocp::Termination::TimeLimit {
+                seconds: budget.seconds.unwrap_or_default(),
+            }
+        } else {
+            crate::termination::ipopt_termination(solution.status)
+        };
+        let (st, co) = self.solution_parts(&solution.x);
+        let (infeasibility, clearance_shortfall) = self.solution_violations(&solution, converged);
+        let iterations = solution.iterations;
+        let usable = self.keep_warm_start(solution, warm, converged, shift);
+        self.advance_to(self.grid.start_period + usize::from(shift || !usable));
+        HorizonSolve {
+            converged,
+            status,
+            iterations,
+            seconds,
+            cpu_seconds,
+            warm: is_warm,
+            states: st,
+            controls: co,
+            infeasibility,
+            clearance_shortfall,
+        }
+    }
+
+    /// Why a solve from `x0` on the reference `(states, controls)` with the
+    /// torque `offset` cannot start (the reference's length for this
+    /// horizon, a non-finite number), if it cannot.
+    fn invalid_start(
+        &self,
+        x0: &State,
+        states: &[State],
+        controls: &[Control],
+        offset: &Control,
+    ) -> Option<String> {
+        let periods = self.n_torques();
+        let n = self.model_steps();
         if states.len() != n + 1 || controls.len() != periods {
-            return fail(
-                wip_ocp::Termination::InvalidStart(format!(
-                    "the reference has {} states and {} torques, the horizon needs {} and {periods}",
-                    states.len(),
-                    controls.len(),
-                    n + 1
-                )),
-                false,
-            );
+            return Some(format!(
+                "the reference has {} states and {} torques, the horizon needs {} and {periods}",
+                states.len(),
+                controls.len(),
+                n + 1
+            ));
         }
         if x0
             .iter()
-            .chain(&offset)
+            .chain(offset)
             .chain(states.iter().flatten())
             .chain(controls.iter().flatten())
             .any(|v| !v.is_finite())
         {
-            return fail(
-                wip_ocp::Termination::InvalidStart(
-                    "the measured state or the reference is not finite".into(),
-                ),
-                false,
-            );
+            return Some("the measured state or the reference is not finite".into());
         }
+        None
+    }
+
+    /// Writes the reference into the tracking cost's targets.
+    fn set_reference(&mut self, states: &[State], controls: &[Control]) {
         let l = self.layout;
-        // The reference.
         if let Some(t) = self.nlp.tracking.as_mut() {
             for (slot, &i) in t.target.iter_mut().zip(&t.vars) {
                 *slot = match l.variable(i) {
@@ -896,7 +953,13 @@ impl Horizon {
                 };
             }
         }
-        // The bounds: the plan's, the start fixed to the measurement.
+    }
+
+    /// The bounds: the plan's, shifted by the torque `offset`, the start
+    /// fixed to the measurement `x0`.
+    fn set_bounds(&mut self, x0: &State, offset: &Control) {
+        let l = self.layout;
+        let n = self.model_steps();
         self.nlp.x_l.copy_from_slice(&self.lo);
         self.nlp.x_u.copy_from_slice(&self.hi);
         for k in 0..n {
@@ -921,12 +984,24 @@ impl Horizon {
             self.nlp.x_l[l.state(0, c)] = v;
             self.nlp.x_u[l.state(0, c)] = v;
         }
-        // The initial point; a warm start shifted to another period than
-        // this one does not fit a coarse tail's nodes.
+    }
+
+    /// Sets the NLP's initial point, primal and dual: the warm start if one
+    /// fits this solve (returned, taken from the horizon), else the
+    /// reference with its torques held over each period; the start is the
+    /// measurement `x0` and every value is clamped into the bounds.
+    fn set_initial_point(
+        &mut self,
+        x0: &State,
+        states: &[State],
+        controls: &[Control],
+    ) -> Option<Point> {
+        let l = self.layout;
+        // A warm start shifted to another period than this one does not fit
+        // a coarse tail's nodes.
         let warm = self.warm.take().filter(|_| {
             self.spec.coarse_tail.is_none() || self.warm_period == self.grid.start_period
         });
-        let is_warm = warm.is_some();
         let mut z = match &warm {
             Some(p) => p.z.clone(),
             None => {
@@ -947,9 +1022,12 @@ impl Horizon {
         self.nlp.warm = warm
             .as_ref()
             .map(|p| (p.z_l.clone(), p.z_u.clone(), p.lambda.clone()));
-        if self.spec.solver == HorizonSolver::Riccati {
-            return self.solve_on_riccati(warm, budget, shift, (started, cpu_started));
-        }
+        warm
+    }
+
+    /// IPOPT's options for one solve within `budget`'s iterations, warm
+    /// started when `is_warm`.
+    fn ipopt_options(&self, budget: &StepBudget, is_warm: bool) -> Options {
         let mut options = Options::new()
             .tol(self.spec.tol)
             .max_iter(budget.iterations)
@@ -976,6 +1054,17 @@ impl Horizon {
             // more after the push itself.
             options = options.warm_start(true).raw("mu_init", self.spec.mu_init);
         }
+        options
+    }
+
+    /// Solves the NLP with IPOPT in the kept session, stopped at the
+    /// budget's wall-clock limit if it has one; with whether a stopped
+    /// solve was stopped by that limit.
+    fn solve_within_budget(
+        &mut self,
+        options: &Options,
+        budget: &StepBudget,
+    ) -> (Result<ipopt::Solution, ipopt::SolveError>, bool) {
         // A wall-clock budget, when one is asked for, reads the budget's
         // clock from here; without one nothing below depends on time.
         let limit = budget.seconds;
@@ -1019,37 +1108,23 @@ impl Horizon {
         };
         let outcome = session.and_then(|session| {
             ipopt::interruptible(&over, || {
-                session.solve(&mut self.nlp, &options, Some(&mut watch))
+                session.solve(&mut self.nlp, options, Some(&mut watch))
             })
         });
-        let seconds = started.elapsed().as_secs_f64();
-        let cpu_seconds = ipopt::thread_cpu_seconds() - cpu_started;
-        let solution = match outcome {
-            Ok(s) => s,
-            Err(e) => {
-                self.warm = warm.map(|p| self.shift(&p));
-                self.advance_to(self.grid.start_period + 1);
-                let mut f = fail(wip_ocp::Termination::SolverFailed(e.to_string()), is_warm);
-                (f.seconds, f.cpu_seconds) = (seconds, cpu_seconds);
-                return f;
-            }
-        };
-        let converged = solution.status.is_success();
-        let status = if solution.status == ipopt::SolveStatus::UserRequestedStop
-            && (budget_spent.get() || over())
-        {
-            wip_ocp::Termination::TimeLimit {
-                seconds: limit.unwrap_or_default(),
-            }
-        } else {
-            crate::termination::ipopt_termination(solution.status)
-        };
-        let (st, co) = self.solution_parts(&solution.x);
-        // A converged solve's constraint values are IPOPT's own at its
-        // point; a stopped one's are evaluated afresh (IPOPT's may be of
-        // another point), and one stopped before its first iteration has
-        // no iterate of its own.
-        let (infeasibility, clearance_shortfall) = if converged {
+        let stopped_by_budget = matches!(
+            &outcome,
+            Ok(s) if s.status == ipopt::SolveStatus::UserRequestedStop
+        ) && (budget_spent.get() || over());
+        (outcome, stopped_by_budget)
+    }
+
+    /// The solution's constraint violations (infeasibility, clearance
+    /// shortfall). A converged solve's constraint values are IPOPT's own at
+    /// its point; a stopped one's are evaluated afresh (IPOPT's may be of
+    /// another point), and one stopped before its first iteration has no
+    /// iterate of its own.
+    fn solution_violations(&mut self, solution: &ipopt::Solution, converged: bool) -> (f64, f64) {
+        if converged {
             self.violations(&solution.g)
         } else if solution.iterations > 0 {
             let mut g = vec![0.0; solution.g.len()];
@@ -1060,7 +1135,19 @@ impl Horizon {
             }
         } else {
             (f64::INFINITY, f64::INFINITY)
-        };
+        }
+    }
+
+    /// Keeps the next solve's warm start: the solution (shifted by one step
+    /// when `shift`) if it is usable, else the previous warm start `warm`
+    /// shifted. Whether the solution was usable.
+    fn keep_warm_start(
+        &mut self,
+        solution: ipopt::Solution,
+        warm: Option<Point>,
+        converged: bool,
+        shift: bool,
+    ) -> bool {
         // An iterate stopped by the budget is where the next solve goes on
         // from (the real-time iteration idea: the solve continues over the
         // steps); an iterate with non-finite numbers is dropped.
@@ -1084,19 +1171,7 @@ impl Horizon {
         } else {
             warm.map(|p| self.shift(&p))
         };
-        self.advance_to(self.grid.start_period + usize::from(shift || !usable));
-        HorizonSolve {
-            converged,
-            status,
-            iterations: solution.iterations,
-            seconds,
-            cpu_seconds,
-            warm: is_warm,
-            states: st,
-            controls: co,
-            infeasibility,
-            clearance_shortfall,
-        }
+        usable
     }
 
     /// The states at every node and one torque per torque of the grid (its
