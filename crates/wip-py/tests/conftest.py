@@ -29,7 +29,8 @@ SLOW = {
     "solver": {"tol": 1e-14, "max_iter": 3000},
 }
 #: Fields of a plan document that depend on the machine (wall-clock times).
-TIMING_FIELDS = ("solve_seconds", "function_seconds")
+#: Wall-clock fields, at any depth (a multi-start records one per start and its own).
+TIMING_FIELDS = ("solve_seconds", "function_seconds", "wall_seconds")
 
 
 def wip_binary() -> Path:
@@ -93,8 +94,12 @@ def load_json(path: Path) -> Dict[str, Any]:
         return json.load(f)
 
 
-def without_timing(doc: Dict[str, Any]) -> Dict[str, Any]:
-    return {k: v for k, v in doc.items() if k not in TIMING_FIELDS}
+def without_timing(doc: Any) -> Any:
+    if isinstance(doc, dict):
+        return {k: without_timing(v) for k, v in doc.items() if k not in TIMING_FIELDS}
+    if isinstance(doc, list):
+        return [without_timing(v) for v in doc]
+    return doc
 
 
 def bits(values: Any) -> List[int]:
